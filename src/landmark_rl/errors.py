@@ -1,0 +1,9 @@
+"""The project's error type: one clear line for the user, never a traceback."""
+
+
+class LandmarkRLError(ValueError):
+    """Bad input: a malformed map, model or file, an unknown name, or a bad parameter value.
+
+    The message is a single line that names the file (and line, column) or the parameter and says
+    what was expected. The CLI prints it as ``error: <message>`` and exits with status 2.
+    """
