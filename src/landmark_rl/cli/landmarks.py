@@ -1,0 +1,96 @@
+"""``landmark-rl landmarks`` and ``landmark-rl export``: inspect and write models as .POMDP files.
+
+``landmarks FILE_OR_DOMAIN`` lists the ground-truth landmark observations (observations emitted by
+exactly one place) with the states that emit them, and the size of the model; ``--json`` prints
+one object instead. ``export DOMAIN PATH`` writes a domain (or a re-read .POMDP file) as a
+``.POMDP`` file that reads back exactly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from landmark_rl.io import add_pomdp_arguments, load_target, write_pomdp
+from landmark_rl.model import FinitePOMDP
+
+
+def landmark_listing(model: FinitePOMDP) -> dict:
+    """Sizes, discount and the landmark observations with their emitting states, as plain data."""
+    emitters = {
+        model.observation_names[o]: [
+            model.state_names[s] for s in model.emission[:, o].nonzero()[0]
+        ]
+        for o in model.landmark_observations
+    }
+    return {
+        "name": model.name,
+        "states": model.n_states,
+        "actions": model.n_actions,
+        "observations": model.n_observations,
+        "discount": model.discount,
+        "landmark_states": len(model.landmark_states),
+        "terminal_states": [model.state_names[s] for s in model.terminal.nonzero()[0]],
+        "goal_states": [model.state_names[s] for s in model.goal.nonzero()[0]],
+        "landmarks": list(emitters),
+        "landmark_emitters": emitters,
+    }
+
+
+def _landmarks(args: argparse.Namespace) -> int:
+    listing = landmark_listing(load_target(args.target, args))
+    if args.json:
+        print(json.dumps(listing))
+        return 0
+    print(
+        f"{listing['name']}: {listing['states']} states, {listing['actions']} actions, "
+        f"{listing['observations']} observations, discount {listing['discount']:g}"
+    )
+    print(
+        f"terminal states: {len(listing['terminal_states'])}, "
+        f"goal states: {len(listing['goal_states'])}"
+    )
+    print(
+        f"{len(listing['landmarks'])} landmark observations, "
+        f"{listing['landmark_states']} landmark states:"
+    )
+    for obs, states in listing["landmark_emitters"].items():
+        shown = ", ".join(states[:8]) + (f", … ({len(states)} states)" if len(states) > 8 else "")
+        print(f"  {obs}: {shown}")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    model = load_target(args.target, args)
+    path = write_pomdp(model, args.path)
+    print(
+        f"wrote {path} ({model.n_states} states, {model.n_actions} actions, "
+        f"{model.n_observations} observations)"
+    )
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``landmarks`` and ``export`` subcommands."""
+    parser = subparsers.add_parser(
+        "landmarks",
+        help="list a model's ground-truth landmark observations",
+        description="List the landmark observations of a domain or .POMDP file (an observation "
+        "emitted by exactly one place) with the states emitting them.",
+    )
+    parser.add_argument("target", metavar="FILE_OR_DOMAIN", help="a domain name or a .POMDP file")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_pomdp_arguments(parser)
+    parser.set_defaults(handler=_landmarks)
+
+    parser = subparsers.add_parser(
+        "export",
+        help="write a domain as a .POMDP file",
+        description="Write a domain (or a .POMDP file, with episode options applied) as a "
+        ".POMDP file that landmark-rl reads back exactly; terminal and goal states, places, "
+        "layout and names the format cannot hold travel in '# landmark-rl' comments.",
+    )
+    parser.add_argument("target", metavar="DOMAIN", help="a domain name or a .POMDP file")
+    parser.add_argument("path", metavar="PATH", help="the .POMDP file to write")
+    add_pomdp_arguments(parser)
+    parser.set_defaults(handler=_export)

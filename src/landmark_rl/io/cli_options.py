@@ -1,0 +1,66 @@
+"""Command-line options shared by every subcommand that accepts a ``.POMDP`` file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from landmark_rl.io.reader import DEFAULT_TOLERANCE, read_pomdp
+from landmark_rl.model import FinitePOMDP
+
+
+def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--terminal-states``, ``--goal-states``, ``--success-reward``, ``--tolerance``."""
+    group = parser.add_argument_group(".POMDP files (episode ends the format lacks)")
+    group.add_argument(
+        "--terminal-states",
+        metavar="STATES",
+        help="comma-separated state names or indices whose entry ends an episode "
+        "(default: from the file's landmark-rl comments, else none: episodes end at the step cap)",
+    )
+    group.add_argument(
+        "--goal-states",
+        metavar="STATES",
+        help="comma-separated states whose entry ends an episode as a success "
+        "(default: the terminal states)",
+    )
+    group.add_argument(
+        "--success-reward",
+        metavar="R",
+        type=float,
+        help="a transition rewarded with at least R ends the episode as a success "
+        "(it is redirected to an absorbing goal copy of its target state)",
+    )
+    group.add_argument(
+        "--tolerance",
+        metavar="EPS",
+        type=float,
+        default=DEFAULT_TOLERANCE,
+        help=f"rows of T and O may sum to 1 ± EPS (default {DEFAULT_TOLERANCE:g}, pomdp-solve's)",
+    )
+
+
+def pomdp_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The keyword arguments of :func:`read_pomdp` from arguments parsed by the options above."""
+    return {
+        "terminal_states": getattr(args, "terminal_states", None),
+        "goal_states": getattr(args, "goal_states", None),
+        "success_reward": getattr(args, "success_reward", None),
+        "tolerance": getattr(args, "tolerance", DEFAULT_TOLERANCE),
+    }
+
+
+def is_pomdp_path(target: str) -> bool:
+    """True when ``target`` names a ``.POMDP`` file (by suffix, any case) or an existing file."""
+    return target.lower().endswith(".pomdp") or Path(target).is_file()
+
+
+def load_target(target: str, args: argparse.Namespace | None = None) -> FinitePOMDP:
+    """A domain name (``landmark_rl.domains.load_domain``) or a ``.POMDP`` file path."""
+    if is_pomdp_path(target):
+        options = pomdp_options(args) if args is not None else {}
+        return read_pomdp(target, **options)
+    from landmark_rl.domains import load_domain
+
+    return load_domain(target)

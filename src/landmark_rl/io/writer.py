@@ -1,0 +1,188 @@
+"""Writer for Cassandra's ``.POMDP`` format: a FinitePOMDP as text that reads back exactly.
+
+Numbers are written with ``repr`` (the shortest text that parses to the same double), so
+``parse_pomdp(format_pomdp(m))`` reproduces every array bit for bit. What the format cannot say is
+kept in comment lines of the form ``# landmark-rl key: value`` that other tools ignore and
+:func:`landmark_rl.io.read_pomdp` reads back:
+
+* ``terminal`` / ``goal``: state indices of the terminal and goal masks;
+* ``reward-axes``: present when rewards are (A, S, S, O) but do not vary with o;
+* ``name``, ``places``, ``designer-landmarks``, ``layout-cells``/``-positions``/``-phase``,
+  ``card``;
+* ``state-names`` (likewise actions, observations): a JSON list, used instead of an inline list
+  when a name is not a valid pomdp-solve identifier (``[A-Za-z][A-Za-z0-9_-]*``, not reserved).
+
+T and O rows are written as single entries when sparse and as full rows otherwise; O uses the
+``*`` action when every action observes alike. Rewards are written as a base value
+(``R: * : * : * : *``), then per-target-state and per-source-state overrides, then single entries,
+relying on "the last specification wins".
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+
+from landmark_rl.model import FinitePOMDP
+
+_IDENT_RE = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
+_RESERVED = frozenset(
+    {
+        "discount",
+        "values",
+        "states",
+        "actions",
+        "observations",
+        "T",
+        "O",
+        "R",
+        "uniform",
+        "identity",
+        "reward",
+        "cost",
+        "start",
+        "include",
+        "exclude",
+        "reset",
+    }
+)
+
+
+def _num(x: float) -> str:
+    return repr(float(x))
+
+
+def _row(values: np.ndarray) -> str:
+    return " ".join(map(_num, values.tolist()))
+
+
+def _names_ok(names: tuple[str, ...]) -> bool:
+    return all(_IDENT_RE.fullmatch(n) and n not in _RESERVED for n in names)
+
+
+def _ints(values: np.ndarray) -> str:
+    return " ".join(str(int(v)) for v in np.asarray(values).reshape(-1))
+
+
+def _declare(lines: list[str], keyword: str, kind: str, names: tuple[str, ...]) -> None:
+    if _names_ok(names):
+        lines.append(f"{keyword}: {' '.join(names)}")
+    else:
+        lines.append(f"# landmark-rl {kind}-names: {json.dumps(list(names))}")
+        lines.append(f"{keyword}: {len(names)}")
+
+
+def _probability_rows(lines: list[str], letter: str, a: str, P: np.ndarray, cols: tuple) -> None:
+    """Rows of a (rows, cols) stochastic matrix: sparse rows as entries, dense ones in full."""
+    row_names, col_names = cols
+    width = P.shape[1]
+    for i, row in enumerate(P):
+        nonzero = np.flatnonzero(row)
+        if 4 * len(nonzero) <= width:
+            for j in nonzero:
+                lines.append(f"{letter}: {a} : {row_names[i]} : {col_names[j]} {_num(row[j])}")
+        else:
+            lines.append(f"{letter}: {a} : {row_names[i]}")
+            lines.append(_row(row))
+
+
+def _mode(values: np.ndarray) -> float:
+    uniq, counts = np.unique(values, return_counts=True)
+    return float(uniq[np.argmax(counts)])
+
+
+def _rewards(
+    lines: list[str], model: FinitePOMDP, s_ref: list[str], a_ref: list[str], o_ref: list[str]
+) -> None:
+    R = model.rewards
+    base = _mode(R)
+    lines.append(f"R: * : * : * : * {_num(base)}")
+    written = np.full(R.shape, base)
+    if R.ndim == 3:
+        # Whole target columns R[:, :, s2], then whole source blocks R[:, s, :], then entries.
+        for s2 in range(R.shape[2]):
+            col = R[:, :, s2]
+            if (col == col.flat[0]).all() and col.flat[0] != base:
+                lines.append(f"R: * : * : {s_ref[s2]} : * {_num(col.flat[0])}")
+                written[:, :, s2] = col.flat[0]
+        for s in range(R.shape[1]):
+            block = R[:, s, :]
+            if (block == block.flat[0]).all() and (written[:, s, :] != block).any():
+                lines.append(f"R: * : {s_ref[s]} : * : * {_num(block.flat[0])}")
+                written[:, s, :] = block.flat[0]
+        for a, s, s2 in np.argwhere(written != R):
+            lines.append(f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : * {_num(R[a, s, s2])}")
+    else:
+        for a, s, s2, o in np.argwhere(written != R):
+            lines.append(
+                f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o_ref[o]} {_num(R[a, s, s2, o])}"
+            )
+
+
+def format_pomdp(model: FinitePOMDP) -> str:
+    """The model as ``.POMDP`` text (see the module docstring for the encoding)."""
+    S, A = model.n_states, model.n_actions
+    lines = [
+        f"# {model.name}: written by landmark-rl ({S} states, {A} actions, "
+        f"{model.n_observations} observations)"
+    ]
+    lines.append(f"# landmark-rl name: {model.name}")
+    lines.append(f"# landmark-rl terminal: {_ints(np.flatnonzero(model.terminal))}")
+    lines.append(f"# landmark-rl goal: {_ints(np.flatnonzero(model.goal))}")
+    if not np.array_equal(model.places, np.arange(S)):
+        lines.append(f"# landmark-rl places: {_ints(model.places)}")
+    if model.designer_landmarks is not None:
+        lines.append(
+            f"# landmark-rl designer-landmarks: {_ints(np.array(model.designer_landmarks))}"
+        )
+    if model.layout is not None:
+        lines.append(f"# landmark-rl layout-cells: {json.dumps(list(model.layout.cells))}")
+        lines.append(f"# landmark-rl layout-positions: {_ints(model.layout.positions)}")
+        if model.layout.phase is not None:
+            lines.append(f"# landmark-rl layout-phase: {_ints(model.layout.phase)}")
+    if model.rewards.ndim == 4 and (model.rewards == model.rewards[..., :1]).all():
+        lines.append("# landmark-rl reward-axes: a s s' o")  # else read back as (A, S, S)
+    if model.card:
+        lines.append(f"# landmark-rl card: {json.dumps(model.card)}")
+    lines.append(f"discount: {_num(model.discount)}")
+    lines.append("values: reward")
+    names = {}
+    for keyword, kind, attr in (
+        ("states", "state", "state_names"),
+        ("actions", "action", "action_names"),
+        ("observations", "observation", "observation_names"),
+    ):
+        own = getattr(model, attr)
+        _declare(lines, keyword, kind, own)
+        names[kind] = list(own) if _names_ok(own) else [str(j) for j in range(len(own))]
+    s_ref, a_ref, o_ref = names["state"], names["action"], names["observation"]
+    starts = np.flatnonzero(model.start)
+    if len(starts) == 1 and model.start[starts[0]] == 1.0 and _names_ok(model.state_names):
+        lines.append(f"start: {s_ref[starts[0]]}")
+    else:
+        lines.append("start:")
+        lines.append(_row(model.start))
+    for a in range(A):
+        if np.array_equal(model.transitions[a], np.eye(S)):
+            lines.append(f"T: {a_ref[a]}")
+            lines.append("identity")
+        else:
+            _probability_rows(lines, "T", a_ref[a], model.transitions[a], (s_ref, s_ref))
+    O_ = model.observations
+    if all(np.array_equal(O_[0], O_[a]) for a in range(1, A)):
+        _probability_rows(lines, "O", "*", O_[0], (s_ref, o_ref))
+    else:
+        for a in range(A):
+            _probability_rows(lines, "O", a_ref[a], O_[a], (s_ref, o_ref))
+    _rewards(lines, model, s_ref, a_ref, o_ref)
+    return "\n".join(lines) + "\n"
+
+
+def write_pomdp(model: FinitePOMDP, path: str | Path) -> Path:
+    """Write ``model`` to ``path`` as a ``.POMDP`` file; returns the path."""
+    path = Path(path)
+    path.write_text(format_pomdp(model), encoding="utf-8")
+    return path
