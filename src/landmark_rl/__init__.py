@@ -1,0 +1,28 @@
+"""landmark-rl: Sarsa(λ), SarsaLandmark and automatic landmark discovery on finite POMDPs."""
+
+
+def _register_gym_environments() -> None:
+    # Registration stores entry-point strings only (no model is built); it makes
+    # gymnasium.make("landmark_rl/FourRooms-v0") work after `import landmark_rl`.
+    from landmark_rl.env import register_domains
+
+    register_domains()
+
+
+_register_gym_environments()
+
+#: Names re-exported lazily from subpackages, so that ``import landmark_rl`` stays light.
+_LAZY_EXPORTS = {
+    "learn": "landmark_rl.agents",
+    "LearningParams": "landmark_rl.agents",
+    "LearningResult": "landmark_rl.agents",
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY_EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'landmark_rl' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(module), name)

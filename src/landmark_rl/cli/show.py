@@ -1,0 +1,102 @@
+"""``landmark-rl show DOMAIN``: a domain's map with landmarks and goals marked, and its figures.
+
+DOMAIN is one of the paper's domains, the path of a map file
+(:func:`landmark_rl.domains.load_map`) or of a Cassandra ``.POMDP`` file (:mod:`landmark_rl.io`;
+drawn as one tile per state, its graph with a spectral layout). The text output is the map of
+every phase and the lists of goal and landmark observations; ``--out DIR`` also writes
+``<domain>_map.png`` (Figure 2 style) and ``<domain>_graph.png`` (Figure 3 style), ``--svg``
+adds SVG copies.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import FinitePOMDP
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "show",
+        help="print a domain's map with landmarks and goals marked; write its figures",
+        description="Print a domain's map (every phase) with goals (G), landmarks (L) and extra "
+        "landmarks (*, the paper's L*) marked; with --out, write the map and the observation "
+        "transition graph as figures.",
+    )
+    parser.add_argument(
+        "domain", metavar="DOMAIN", help="a domain name, a map file or a .POMDP file"
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", type=Path, help="write <domain>_map.png and <domain>_graph.png here"
+    )
+    parser.add_argument("--svg", action="store_true", help="with --out, also write SVG files")
+    parser.add_argument("--card", action="store_true", help="also print the domain's model card")
+    add_pomdp_arguments = _pomdp_io("add_pomdp_arguments")
+    if add_pomdp_arguments is not None:
+        add_pomdp_arguments(parser)
+    parser.set_defaults(handler=run)
+
+
+def _pomdp_io(name: str):
+    """A function of :mod:`landmark_rl.io` (the .POMDP reader), or ``None`` without it."""
+    try:
+        from landmark_rl import io
+    except ImportError:
+        return None
+    return getattr(io, name, None)
+
+
+def load_target(target: str, args: argparse.Namespace | None = None) -> tuple[FinitePOMDP, str]:
+    """The model named by ``target`` (domain name, map or .POMDP file) and a stem for file names."""
+    from landmark_rl import domains
+
+    if target in domains.DOMAIN_NAMES:
+        return domains.load_domain(target), target
+    path = Path(target)
+    if path.suffix.lower() == ".pomdp":
+        read_pomdp, pomdp_options = _pomdp_io("read_pomdp"), _pomdp_io("pomdp_options")
+        if read_pomdp is None or pomdp_options is None:
+            raise LandmarkRLError(
+                f"{target}: reading .POMDP files is not available in this version"
+            )
+        return read_pomdp(path, **(pomdp_options(args) if args is not None else {})), path.stem
+    if path.suffix or path.exists() or "/" in target:
+        load_map = getattr(domains, "load_map", None)
+        if load_map is None:
+            raise LandmarkRLError(f"{target}: reading map files is not available in this version")
+        return load_map(path), path.stem
+    raise LandmarkRLError(
+        f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)} "
+        "or a map file path"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    from landmark_rl import figures
+
+    model, stem = load_target(args.domain, args)
+    print(
+        f"{model.name}: {model.n_states} states, {model.n_actions} actions, "
+        f"{model.n_observations} observations, {len(model.landmark_states)} landmark states "
+        f"({len(model.landmark_observations)} landmark observations), "
+        f"{int(model.goal.sum())} goal states"
+    )
+    print()
+    print(figures.describe(model))
+    if args.card and model.card:
+        print()
+        print(model.card.rstrip())
+    if args.out is not None:
+        suffixes = [".png", ".svg"] if args.svg else [".png"]
+        written = []
+        for suffix in suffixes:
+            written.append(figures.plot_domain(model, args.out / f"{stem}_map{suffix}"))
+            written.append(
+                figures.plot_observation_graph(model, args.out / f"{stem}_graph{suffix}")
+            )
+        print()
+        for path in written:
+            print(f"wrote {path}")
+    return 0

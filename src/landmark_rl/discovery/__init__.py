@@ -1,0 +1,31 @@
+"""Automatic landmark identification: diverse density (MDD) and DD with concept filtering (DDCF).
+
+See :mod:`landmark_rl.discovery.identify` for the online identifiers (Algorithm 1),
+:mod:`~landmark_rl.discovery.diverse_density` for bags and DD (eq. 7–9),
+:mod:`~landmark_rl.discovery.graph` and :mod:`~landmark_rl.discovery.filtering` for the
+interaction graph and the congestion ratio (eq. 10–12, Algorithm 2).
+"""
+
+from landmark_rl.discovery.identify import (
+    IDENTIFIER_KINDS,
+    DDCFIdentifier,
+    DiscoveryParams,
+    DiscoveryStats,
+    Identifier,
+    MDDIdentifier,
+    make_identifier,
+    precision_recall,
+)
+from landmark_rl.discovery.report import format_landmarks
+
+__all__ = [
+    "IDENTIFIER_KINDS",
+    "DDCFIdentifier",
+    "DiscoveryParams",
+    "DiscoveryStats",
+    "Identifier",
+    "MDDIdentifier",
+    "format_landmarks",
+    "make_identifier",
+    "precision_recall",
+]

@@ -1,0 +1,206 @@
+"""The interaction graph G (Definition 2), hop distances and the local graph metrics of §3.4.
+
+Everything here works on dense boolean adjacency matrices over observation indices: the paper's
+domains have at most a few hundred observations, and dense matrix products make the metrics a
+handful of vectorised operations. Structural metrics (degree, BC, CC^(k), CR) are taken on the
+undirected graph without self-loops (SPEC §4): a wall bump o → o says nothing about how o connects
+the rest of the graph.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from landmark_rl.errors import LandmarkRLError
+
+
+def hop_distances(adjacency: np.ndarray, *, directed: bool) -> np.ndarray:
+    """All-pairs shortest-path hop counts of a boolean adjacency matrix (``inf`` if unreachable).
+
+    Args:
+        adjacency: (n, n) bool, ``adjacency[u, v]`` when there is an edge u → v.
+        directed: follow edges only forwards; ``False`` treats every edge as two-way.
+
+    Returns:
+        (n, n) float64 distances, 0 on the diagonal.
+    """
+    adjacency = np.asarray(adjacency, dtype=bool)
+    if adjacency.shape[0] == 0:
+        return np.zeros((0, 0))
+    return shortest_path(csr_matrix(adjacency), unweighted=True, directed=directed)
+
+
+def undirected_simple(adjacency: np.ndarray) -> np.ndarray:
+    """The undirected graph without self-loops of a directed adjacency matrix."""
+    adjacency = np.asarray(adjacency, dtype=bool)
+    undirected = adjacency | adjacency.T
+    np.fill_diagonal(undirected, False)
+    return undirected
+
+
+def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
+    """Bridging coefficient BC(v) of every vertex (eq. 10, Hwang et al. 2008).
+
+    BC(v) = d(v)^-1 / Σ_{v' ∈ N(v)} d(v')^-1 on the undirected simple graph. An isolated vertex
+    (degree 0) bridges nothing: its BC is 0. A neighbour always has degree ≥ 1, so the sum is
+    positive whenever d(v) > 0.
+    """
+    undirected = np.asarray(undirected, dtype=bool)
+    degree = undirected.sum(axis=1).astype(np.float64)
+    inverse_degree = np.divide(1.0, degree, out=np.zeros_like(degree), where=degree > 0)
+    neighbour_sum = undirected.astype(np.float64) @ inverse_degree
+    return np.divide(
+        inverse_degree, neighbour_sum, out=np.zeros_like(degree), where=neighbour_sum > 0
+    )
+
+
+def k_clustering_coefficient(
+    undirected: np.ndarray, k: int, distances: np.ndarray | None = None
+) -> np.ndarray:
+    """k-clustering coefficient CC^(k)(v) of every vertex (eq. 11, Jiang & Claramunt 2004).
+
+    The k-neighbourhood of v is every vertex u ≠ v within k hops of v; n^(k) is its size and
+    e^(k) the number of edges among its vertices (edges to v itself do not count, so CC^(1) is
+    the classic Watts–Strogatz coefficient). CC^(k) = 2 e^(k) / (n^(k) (n^(k) − 1)), and 0 when
+    n^(k) < 2 (too few neighbours to be clustered at all).
+
+    Args:
+        undirected: (n, n) bool undirected adjacency without self-loops.
+        k: neighbourhood depth, ≥ 1.
+        distances: undirected hop distances of ``undirected`` if already known.
+    """
+    if isinstance(k, bool) or int(k) != k or k < 1:
+        raise LandmarkRLError(f"k must be a positive integer, got {k!r}")
+    undirected = np.asarray(undirected, dtype=bool)
+    if distances is None:
+        distances = hop_distances(undirected, directed=False)
+    within = distances <= k
+    np.fill_diagonal(within, False)
+    within_f = within.astype(np.float64)
+    # ((W A) ∘ W) summed over a row counts each edge among the neighbourhood twice: that is 2e.
+    twice_edges = ((within_f @ undirected.astype(np.float64)) * within_f).sum(axis=1)
+    n = within.sum(axis=1).astype(np.float64)
+    pairs = n * (n - 1.0)
+    return np.divide(twice_edges, pairs, out=np.zeros_like(n), where=pairs > 0)
+
+
+def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
+    """Congestion ratio CR^(k) = BC / CC^(k) (eq. 12).
+
+    A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
+    the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0.
+    Peak comparisons between ``inf`` values fall back to BC (see :func:`local_peaks` and
+    :func:`landmark_rl.discovery.filtering.filter_concepts`).
+    """
+    bc = np.asarray(bc, dtype=np.float64)
+    cc = np.asarray(cc, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cr = bc / cc
+    cr[(cc == 0) & (bc > 0)] = np.inf
+    cr[(cc == 0) & (bc <= 0)] = 0.0
+    return cr
+
+
+def local_peaks(
+    values: np.ndarray,
+    adjacency: np.ndarray,
+    candidates: np.ndarray,
+    secondary: np.ndarray | None = None,
+) -> np.ndarray:
+    """Candidates whose value is at least that of every neighbouring candidate.
+
+    Neighbours that are not candidates are ignored (they are outside the set being searched), so
+    a candidate with no candidate neighbour is a peak. Ties count as peaks (``≥``), so a plateau
+    yields all its members. With ``secondary``, values are compared lexicographically as
+    ``(values, secondary)``: equal primary values are told apart by the secondary one.
+
+    Args:
+        values: (n,) primary values (may contain ``±inf``; NaN only at non-candidates).
+        adjacency: (n, n) bool, symmetric, no self-loops.
+        candidates: (n,) bool, the set being searched.
+        secondary: optional (n,) tie-break values.
+
+    Returns:
+        (n,) bool mask of the peaks (a subset of ``candidates``).
+    """
+    values = np.asarray(values, dtype=np.float64)
+    candidates = np.asarray(candidates, dtype=bool)
+    neighbour = np.asarray(adjacency, dtype=bool) & candidates[None, :] & candidates[:, None]
+    other = values[None, :]
+    mine = values[:, None]
+    with np.errstate(invalid="ignore"):
+        beaten = other > mine
+        if secondary is not None:
+            sec = np.asarray(secondary, dtype=np.float64)
+            beaten |= (other == mine) & (sec[None, :] > sec[:, None])
+    return candidates & ~(neighbour & beaten).any(axis=1)
+
+
+class InteractionGraph:
+    """The agent's interaction graph G over observations, grown from its own transitions.
+
+    An edge o → o' exists when the agent has experienced a transition from o to o' (Definition 2;
+    every edge has weight 1, so shortest paths are hop counts). Distances are recomputed only when
+    a transition adds an edge that was not there before.
+
+    Args:
+        n_observations: size of the observation space.
+    """
+
+    def __init__(self, n_observations: int) -> None:
+        self.n_observations = int(n_observations)
+        self.adjacency = np.zeros((self.n_observations, self.n_observations), dtype=bool)
+        self.seen = np.zeros(self.n_observations, dtype=bool)
+        self.version = 0  # bumped whenever an edge is added
+
+    def add_trajectory(self, observations: np.ndarray) -> bool:
+        """Add the transitions o_t → o_{t+1} of one episode; True when some edge is new."""
+        observations = np.asarray(observations, dtype=np.int64)
+        self.seen[observations] = True
+        if len(observations) < 2:
+            return False
+        src, dst = observations[:-1], observations[1:]
+        new = not self.adjacency[src, dst].all()
+        if new:
+            self.adjacency[src, dst] = True
+            self.version += 1
+        return new
+
+    def undirected(self) -> np.ndarray:
+        """(O, O) bool: G as an undirected graph without self-loops."""
+        return undirected_simple(self.adjacency)
+
+
+def contracted_adjacency(undirected: np.ndarray, members: np.ndarray) -> np.ndarray:
+    """Adjacency among ``members`` after contracting every path through non-members.
+
+    Two members are neighbours when they are adjacent, or joined by a path whose inner vertices
+    are all non-members (the graph minor on the members). This is the neighbourhood of a sparse
+    search set such as C_f, whose members are rarely adjacent to one another.
+
+    Args:
+        undirected: (n, n) bool symmetric adjacency without self-loops.
+        members: (n,) bool.
+
+    Returns:
+        (n, n) bool symmetric adjacency, nonzero only between members.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    undirected = np.asarray(undirected, dtype=bool)
+    members = np.asarray(members, dtype=bool)
+    outside = np.flatnonzero(~members)
+    result = undirected & members[:, None] & members[None, :]
+    if outside.size:
+        n_comp, labels = connected_components(
+            csr_matrix(undirected[np.ix_(outside, outside)]), directed=False
+        )
+        touches = np.zeros((len(members), n_comp), dtype=np.float64)
+        rows, cols = np.nonzero(undirected[:, outside])
+        touches[rows, labels[cols]] = 1.0
+        touches[~members] = 0.0
+        result |= (touches @ touches.T) > 0
+    np.fill_diagonal(result, False)
+    return result

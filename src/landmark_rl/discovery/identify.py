@@ -1,0 +1,507 @@
+"""Online landmark identifiers: MDD (McGovern & Barto's DD) and DDCF (Algorithm 1).
+
+Both follow Algorithm 1 after every one of the first ``params.episodes`` episodes: make a bag,
+update the concept set, search the DD peaks in the search set, add 1 to the running average ρ_c of
+each peak, mark a peak as a landmark when ρ_c > θ and it passes the static filter, then decay every
+ρ by λ. They differ in the distances and the search set:
+
+* MDD: distances from the model's true observation transition graph, handed over before learning;
+  search set = every observation seen so far.
+* DDCF: distances from the interaction graph G built from the agent's own transitions (recomputed
+  only when G gains an edge); search set = C_f, the concepts with a peak congestion ratio among
+  their neighbours in G (Algorithm 2).
+
+Typical use (``landmark_rl.agents.learn`` does this)::
+
+    identifier = make_identifier("ddcf", model, DiscoveryParams())
+    for each episode of the first params.episodes:
+        identifier.observe_episode(observations, actions, steps, success)
+        landmarks = identifier.landmark_mask
+    stats = identifier.stats()
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.discovery.diverse_density import DiverseDensity
+from landmark_rl.discovery.filtering import filter_concepts
+from landmark_rl.discovery.graph import (
+    InteractionGraph,
+    contracted_adjacency,
+    hop_distances,
+    local_peaks,
+    undirected_simple,
+)
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import FinitePOMDP
+
+#: Identifier kinds accepted by :func:`make_identifier`.
+IDENTIFIER_KINDS = ("mdd", "ddcf")
+
+#: Ways to measure d(B_ij, c); see :class:`DiscoveryParams`.
+DISTANCE_MODES = ("undirected", "directed")
+
+#: Which concepts a DD peak is compared with; see :class:`DiscoveryParams`.
+PEAK_NEIGHBOURHOODS = ("adjacent", "contracted")
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        raise LandmarkRLError(f"discovery.{name}: expected a number, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise LandmarkRLError(f"discovery.{name}: expected a number, got {value!r}") from None
+    if math.isnan(x):
+        raise LandmarkRLError(f"discovery.{name}: expected a number, got {value!r}")
+    return x
+
+
+def _integer(name: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise LandmarkRLError(f"discovery.{name} must be an integer ≥ {minimum}, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class DiscoveryParams:
+    """Parameters of automatic landmark identification (paper §3.3–3.6, §4.2).
+
+    Attributes:
+        episodes: identification runs after each of the first this many episodes (paper: 200).
+        theta: a peak concept becomes a landmark when its running average ρ_c exceeds θ (8.8).
+        decay: λ, every ρ_c is multiplied by it after each episode (0.9). With λ = 0.9 and
+            θ = 8.8, a concept must be a peak in about 21 consecutive episodes.
+        sigma: σ of Pr(B_ij ∈ c) = exp(−(d/σ)²) (1.0).
+        p_max: cap of Pr(B_ij ∈ c), in (0, 1) (0.99): without it one negative bag containing a
+            concept would zero its DD (SPEC §4, "a trap").
+        static_filter_distance: a landmark's distance to every known goal observation must exceed
+            this (2, i.e. at least 3 hops away).
+        k: depth of the k-clustering coefficient CC^(k) used by DDCF (2).
+        step_threshold: a fixed step threshold for positive bags, or ``None`` (default) for the
+            adaptive rule: positive = goal reached within the ``threshold_quantile`` quantile of
+            the lengths of all episodes so far, this one included.
+        threshold_quantile: quantile of the adaptive rule (0.5, the running median).
+        distances: ``"undirected"`` (default): d is the hop distance in the graph taken as
+            undirected, a symmetric similarity; ``"directed"``: d(B_ij, c) follows edges from the
+            instance to the concept (MDD then uses ``model.observation_distances`` as is).
+        peak_neighbourhood: the concepts a DD peak must match or beat (ties are peaks).
+            ``"adjacent"`` (default, as SPEC's prototype): its immediate graph neighbours that are
+            in the searched set; neighbours outside it are ignored. ``"contracted"``: the
+            searched concepts joined to it by an edge or by a path through unsearched concepts
+            only. The two agree when every concept is searched (MDD); for a sparse search set like
+            C_f, whose members are rarely adjacent, ``"adjacent"`` makes nearly every member a
+            peak and ``"contracted"`` nearly only the best one (docs/decisions.md, "Discovery").
+        threshold_window: the adaptive rule takes the quantile over the last this many episodes
+            only (``None``, default: all episodes so far).
+    """
+
+    episodes: int = 200
+    theta: float = 8.8
+    decay: float = 0.9
+    sigma: float = 1.0
+    p_max: float = 0.99
+    static_filter_distance: float = 2.0
+    k: int = 2
+    step_threshold: int | None = None
+    threshold_quantile: float = 0.5
+    distances: str = "undirected"
+    peak_neighbourhood: str = "adjacent"
+    threshold_window: int | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "episodes", _integer("episodes", self.episodes, 0))
+        set_(self, "k", _integer("k", self.k, 1))
+        theta = _number("theta", self.theta)
+        if not math.isfinite(theta):
+            raise LandmarkRLError(f"discovery.theta must be finite, got {self.theta!r}")
+        set_(self, "theta", theta)
+        decay = _number("decay", self.decay)
+        if not 0.0 <= decay <= 1.0:
+            raise LandmarkRLError(f"discovery.decay must lie in [0, 1], got {self.decay!r}")
+        set_(self, "decay", decay)
+        sigma = _number("sigma", self.sigma)
+        if not (sigma > 0 and math.isfinite(sigma)):
+            raise LandmarkRLError(f"discovery.sigma must be positive, got {self.sigma!r}")
+        set_(self, "sigma", sigma)
+        p_max = _number("p_max", self.p_max)
+        if not 0.0 < p_max < 1.0:
+            raise LandmarkRLError(f"discovery.p_max must lie in (0, 1), got {self.p_max!r}")
+        set_(self, "p_max", p_max)
+        sfd = _number("static_filter_distance", self.static_filter_distance)
+        if sfd < 0:
+            raise LandmarkRLError(
+                f"discovery.static_filter_distance must be ≥ 0, got {self.static_filter_distance!r}"
+            )
+        set_(self, "static_filter_distance", sfd)
+        if self.step_threshold is not None:
+            set_(self, "step_threshold", _integer("step_threshold", self.step_threshold, 1))
+        q = _number("threshold_quantile", self.threshold_quantile)
+        if not 0.0 <= q <= 1.0:
+            raise LandmarkRLError(
+                f"discovery.threshold_quantile must lie in [0, 1], got {self.threshold_quantile!r}"
+            )
+        set_(self, "threshold_quantile", q)
+        if self.threshold_window is not None:
+            set_(self, "threshold_window", _integer("threshold_window", self.threshold_window, 1))
+        if self.peak_neighbourhood not in PEAK_NEIGHBOURHOODS:
+            raise LandmarkRLError(
+                f"discovery.peak_neighbourhood: expected one of {', '.join(PEAK_NEIGHBOURHOODS)}, "
+                f"got {self.peak_neighbourhood!r}"
+            )
+        if self.distances not in DISTANCE_MODES:
+            raise LandmarkRLError(
+                f"discovery.distances: expected one of {', '.join(DISTANCE_MODES)}, "
+                f"got {self.distances!r}"
+            )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The parameters as plain data (for stores and reports)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class DiscoveryStats:
+    """What one run's identification did (Table 3, Figures 4–5).
+
+    Attributes:
+        kind: ``"mdd"`` or ``"ddcf"``.
+        landmarks: identified landmark observations, sorted.
+        landmark_episodes: observation → index (0-based) of the episode after which it was
+            identified.
+        mean_concepts: mean |C| over the DD searches (NaN if none ran).
+        mean_filtered_concepts: mean size of the searched set (|C_f| for DDCF, |C| for MDD).
+        identification_cpu_seconds: process CPU time spent inside the identifier, graph upkeep
+            included.
+        precision, recall: against the model's landmark observations, goal observations excluded
+            from both sides. Precision of an empty identified set is NaN (undefined, not 0 or 1),
+            so averages over runs skip it; recall with an empty truth is NaN too.
+        precision_with_goals, recall_with_goals: the same with goal observations kept.
+        dd_searches: number of DD searches run.
+        episodes_observed: episodes given to the identifier.
+        positive_bags, negative_bags: bag counts.
+    """
+
+    kind: str
+    landmarks: tuple[int, ...]
+    landmark_episodes: dict[int, int] = field(hash=False)
+    mean_concepts: float
+    mean_filtered_concepts: float
+    identification_cpu_seconds: float
+    precision: float
+    recall: float
+    precision_with_goals: float
+    recall_with_goals: float
+    dd_searches: int
+    episodes_observed: int
+    positive_bags: int
+    negative_bags: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """The statistics as plain data (JSON-friendly keys)."""
+        data = asdict(self)
+        data["landmarks"] = list(self.landmarks)
+        data["landmark_episodes"] = {str(o): e for o, e in self.landmark_episodes.items()}
+        return data
+
+
+def precision_recall(identified: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
+    """(precision, recall) of an identified index set against a true one; NaN when undefined."""
+    identified = set(int(o) for o in identified)
+    truth = set(int(o) for o in truth)
+    hits = len(identified & truth)
+    precision = hits / len(identified) if identified else math.nan
+    recall = hits / len(truth) if truth else math.nan
+    return precision, recall
+
+
+class Identifier:
+    """Shared part of Algorithm 1; subclasses supply distances and the search set."""
+
+    kind = ""
+
+    def __init__(self, model: FinitePOMDP, params: DiscoveryParams) -> None:
+        self.model = model
+        self.params = params
+        n = model.n_observations
+        self.n_observations = n
+        self.seen = np.zeros(n, dtype=bool)
+        self.rho = np.zeros(n)
+        self._landmarks = np.zeros(n, dtype=bool)
+        self._landmark_episodes: dict[int, int] = {}
+        self.known_goals = np.zeros(n, dtype=bool)
+        self.dd = DiverseDensity(
+            n,
+            params.sigma,
+            params.p_max,
+            params.step_threshold,
+            params.threshold_quantile,
+            params.threshold_window,
+        )
+        self.episodes_observed = 0
+        self.cpu_seconds = 0.0
+        self._concept_counts: list[int] = []
+        self._searched_counts: list[int] = []
+        self.last_search: np.ndarray = np.zeros(n, dtype=bool)
+        self.last_log_dd: np.ndarray = np.full(n, np.nan)
+        self.last_peaks: np.ndarray = np.zeros(n, dtype=bool)
+
+    # ------------------------------------------------------------- interface
+    @property
+    def landmark_mask(self) -> np.ndarray:
+        """(O,) bool: the landmarks identified so far (a copy)."""
+        return self._landmarks.copy()
+
+    @property
+    def landmark_episodes(self) -> dict[int, int]:
+        """Observation → episode index after which it became a landmark."""
+        return dict(self._landmark_episodes)
+
+    @property
+    def active(self) -> bool:
+        """True while the identifier still takes episodes (the first ``params.episodes``)."""
+        return self.episodes_observed < self.params.episodes
+
+    def observe_episode(
+        self,
+        observations: np.ndarray,
+        actions: np.ndarray | None = None,
+        steps: int | None = None,
+        success: bool = False,
+    ) -> np.ndarray:
+        """Take one finished episode and run one round of Algorithm 1.
+
+        Args:
+            observations: int array o_0 … o_T of the episode.
+            actions: the actions a_0 … a_{T-1} (not used by DD; accepted for the contract).
+            steps: number of steps the episode took (default ``len(observations) - 1``).
+            success: whether it ended in a goal state; its last observation is then a goal
+                observation known to the agent (used by the static filter).
+
+        Returns:
+            Indices of the observations that became landmarks in this round. After the first
+            ``params.episodes`` episodes the call does nothing and returns an empty array.
+        """
+        if not self.active:
+            return np.zeros(0, dtype=np.int64)
+        start = time.process_time()
+        obs = self._check_observations(observations)
+        steps = len(obs) - 1 if steps is None else int(steps)
+        if steps < 0:
+            raise LandmarkRLError(f"steps must be ≥ 0, got {steps}")
+        self.seen[obs] = True
+        if success:
+            self.known_goals[obs[-1]] = True
+        if self._update_structure(obs):
+            self.dd.set_distances(self._distances())
+        self.dd.add_bag(obs, steps, success)
+        new = self._search()
+        self.episodes_observed += 1
+        self.cpu_seconds += time.process_time() - start
+        return new
+
+    def stats(self) -> DiscoveryStats:
+        """Summary of the run so far (see :class:`DiscoveryStats`)."""
+        goals = self.model.goal_observations
+        truth_all = self.model.landmark_observations
+        truth = np.setdiff1d(truth_all, goals)
+        found_all = np.flatnonzero(self._landmarks)
+        found = np.setdiff1d(found_all, goals)
+        precision, recall = precision_recall(found, truth)
+        precision_g, recall_g = precision_recall(found_all, truth_all)
+
+        def mean(values: list[int]) -> float:
+            return float(np.mean(values)) if values else math.nan
+
+        return DiscoveryStats(
+            kind=self.kind,
+            landmarks=tuple(int(o) for o in found_all),
+            landmark_episodes=self.landmark_episodes,
+            mean_concepts=mean(self._concept_counts),
+            mean_filtered_concepts=mean(self._searched_counts),
+            identification_cpu_seconds=self.cpu_seconds,
+            precision=precision,
+            recall=recall,
+            precision_with_goals=precision_g,
+            recall_with_goals=recall_g,
+            dd_searches=len(self._concept_counts),
+            episodes_observed=self.episodes_observed,
+            positive_bags=self.dd.n_positive,
+            negative_bags=self.dd.n_bags - self.dd.n_positive,
+        )
+
+    # ------------------------------------------------------------- internals
+    def _check_observations(self, observations: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observations)
+        if obs.ndim != 1 or len(obs) == 0 or not np.issubdtype(obs.dtype, np.integer):
+            raise LandmarkRLError(
+                "observations: expected a non-empty 1-D int array o_0..o_T, "
+                f"got shape {obs.shape} dtype {obs.dtype}"
+            )
+        if obs.min() < 0 or obs.max() >= self.n_observations:
+            raise LandmarkRLError(
+                f"observations: indices must lie in 0..{self.n_observations - 1}, "
+                f"got {obs.min()}..{obs.max()}"
+            )
+        return obs.astype(np.int64)
+
+    def _search(self) -> np.ndarray:
+        """Search DD peaks, update ρ, mark landmarks, decay ρ (the loop body of Algorithm 1)."""
+        params = self.params
+        new: list[int] = []
+        # DD explains the positive bags; with none yet there is nothing to explain.
+        if self.dd.n_positive > 0:
+            search = self._search_set()
+            index = np.flatnonzero(search)
+            log_dd = np.full(self.n_observations, np.nan)
+            log_dd[index] = self.dd.log_dd(index)
+            # DD = 0 (log DD = -inf) means the concept contradicts a positive bag: never a peak.
+            neighbours = self._neighbours()
+            if params.peak_neighbourhood == "contracted":
+                neighbours = contracted_adjacency(neighbours, search)
+            peaks = local_peaks(log_dd, neighbours, search) & np.isfinite(log_dd)
+            distances = self._distances()
+            goals = np.flatnonzero(self.known_goals)
+            for c in np.flatnonzero(peaks):
+                self.rho[c] += 1.0
+                if self._landmarks[c] or self.rho[c] <= params.theta:
+                    continue
+                # Static filter: far enough from every goal observation the agent knows.
+                if goals.size and not (distances[c, goals] > params.static_filter_distance).all():
+                    continue
+                self._landmarks[c] = True
+                self._landmark_episodes[int(c)] = self.episodes_observed
+                new.append(int(c))
+            self._concept_counts.append(int(self.seen.sum()))
+            self._searched_counts.append(int(search.sum()))
+            self.last_search, self.last_log_dd, self.last_peaks = search, log_dd, peaks
+        self.rho *= params.decay
+        return np.array(new, dtype=np.int64)
+
+    def _update_structure(self, observations: np.ndarray) -> bool:
+        """Update what the distances depend on; True when they must be recomputed."""
+        raise NotImplementedError
+
+    def _distances(self) -> np.ndarray:
+        """(O, O) instance → concept distances in force."""
+        raise NotImplementedError
+
+    def _neighbours(self) -> np.ndarray:
+        """(O, O) bool symmetric adjacency without self-loops that defines DD peaks."""
+        raise NotImplementedError
+
+    def _search_set(self) -> np.ndarray:
+        """(O,) bool: the concepts the DD search looks at."""
+        raise NotImplementedError
+
+
+class MDDIdentifier(Identifier):
+    """McGovern & Barto's DD on all seen observations, with the model's true distances."""
+
+    kind = "mdd"
+
+    def __init__(self, model: FinitePOMDP, params: DiscoveryParams) -> None:
+        super().__init__(model, params)
+        start = time.process_time()
+        graph = model.observation_graph
+        if params.distances == "directed":
+            self._dist = np.asarray(model.observation_distances)
+        else:
+            self._dist = hop_distances(graph, directed=False)
+        self._adjacency = undirected_simple(graph)
+        self.dd.set_distances(self._dist)
+        self.cpu_seconds += time.process_time() - start
+
+    def _update_structure(self, observations: np.ndarray) -> bool:
+        return False
+
+    def _distances(self) -> np.ndarray:
+        return self._dist
+
+    def _neighbours(self) -> np.ndarray:
+        return self._adjacency
+
+    def _search_set(self) -> np.ndarray:
+        return self.seen.copy()
+
+
+class DDCFIdentifier(Identifier):
+    """DD with concept filtering (Algorithm 1): the agent's interaction graph, search over C_f."""
+
+    kind = "ddcf"
+
+    def __init__(self, model: FinitePOMDP, params: DiscoveryParams) -> None:
+        super().__init__(model, params)
+        self.graph = InteractionGraph(self.n_observations)
+        self._dist = np.full((self.n_observations, self.n_observations), np.inf)
+        self._undirected = np.zeros((self.n_observations, self.n_observations), dtype=bool)
+        self._undirected_dist = self._dist
+        self._filtered = np.zeros(self.n_observations, dtype=bool)
+        self._filter_version = -1
+        self.last_filter = None
+
+    def _update_structure(self, observations: np.ndarray) -> bool:
+        if not self.graph.add_trajectory(observations) and self._filter_version >= 0:
+            return False
+        seen = np.flatnonzero(self.graph.seen)
+        sub = self.graph.adjacency[np.ix_(seen, seen)]
+        undirected_sub = undirected_simple(sub)
+        undirected_dist_sub = hop_distances(undirected_sub, directed=False)
+        n = self.n_observations
+        self._undirected = np.zeros((n, n), dtype=bool)
+        self._undirected[np.ix_(seen, seen)] = undirected_sub
+        self._undirected_dist = np.full((n, n), np.inf)
+        self._undirected_dist[np.ix_(seen, seen)] = undirected_dist_sub
+        if self.params.distances == "directed":
+            self._dist = np.full((n, n), np.inf)
+            self._dist[np.ix_(seen, seen)] = hop_distances(sub, directed=True)
+        else:
+            self._dist = self._undirected_dist
+        self.last_filter = filter_concepts(
+            self.graph.seen, self._undirected, self.params.k, self._undirected_dist
+        )
+        self._filtered = self.last_filter.filtered
+        self._filter_version = self.graph.version
+        return True
+
+    def _distances(self) -> np.ndarray:
+        return self._dist
+
+    def _neighbours(self) -> np.ndarray:
+        return self._undirected
+
+    def _search_set(self) -> np.ndarray:
+        # The concept set only grows with G, so C_f changes only when G does.
+        return self._filtered & self.seen
+
+
+def make_identifier(kind: str, model: FinitePOMDP, params: DiscoveryParams | None = None):
+    """An online landmark identifier for ``model``.
+
+    Args:
+        kind: ``"mdd"`` (true distances, all concepts) or ``"ddcf"`` (interaction graph,
+            filtered concepts).
+        model: the POMDP; MDD reads its observation transition graph, both read its size and,
+            for :meth:`Identifier.stats`, its ground-truth landmarks.
+        params: :class:`DiscoveryParams` (defaults if ``None``).
+
+    Returns:
+        An :class:`Identifier`; call ``observe_episode`` after each episode.
+    """
+    params = DiscoveryParams() if params is None else params
+    if not isinstance(params, DiscoveryParams):
+        raise LandmarkRLError(f"discovery: expected DiscoveryParams, got {type(params).__name__}")
+    if kind == "mdd":
+        return MDDIdentifier(model, params)
+    if kind == "ddcf":
+        return DDCFIdentifier(model, params)
+    raise LandmarkRLError(
+        f"discovery kind: expected one of {', '.join(IDENTIFIER_KINDS)}, got {kind!r}"
+    )
