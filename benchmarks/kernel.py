@@ -1,0 +1,152 @@
+"""Measurements for ``benchmarks/run.py``: kernel speed, baselines, compile and start-up time.
+
+All numbers are per core: every measurement runs in one process, one at a time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+MUSHROOM_VENV = HERE / ".venv-mushroom"
+MUSHROOM_DRIVER = HERE / "kernel_mushroom_driver.py"
+sys.path.insert(0, str(HERE))
+
+
+def kernel_speed(domain: str, algorithm: str, repeats: int = 3) -> dict:
+    """Steps per CPU second of ``learn()`` over a full run with the paper's parameters.
+
+    The median over ``repeats`` seeds; compilation is excluded (``learning_cpu_seconds``).
+    """
+    from landmark_rl.agents import learn
+    from landmark_rl.domains import load_domain
+
+    model = load_domain(domain)
+    learn(model, algorithm, episodes=1, seed=0)  # compile / load the cache first
+    rates, mean_steps = [], []
+    for seed in range(repeats):
+        result = learn(model, algorithm, seed=seed)
+        rates.append(result.steps.sum() / result.learning_cpu_seconds)
+        mean_steps.append(result.steps.mean())
+    return {
+        "steps_per_second": statistics.median(rates),
+        "episodes": int(result.episodes),
+        "mean_steps": float(np.mean(mean_steps)),
+    }
+
+
+def numpy_speed(domain: str, algorithm: str, n_steps: int = 20_000) -> dict:
+    """Steps per CPU second of the plain Python + numpy implementation (first n_steps steps)."""
+    from kernel_numpy_baseline import numpy_sarsa
+
+    from landmark_rl.agents import LearningParams
+    from landmark_rl.domains import DEFAULT_EPISODES, load_domain
+
+    model = load_domain(domain)
+    steps, cpu = numpy_sarsa(
+        model, algorithm, LearningParams(), n_steps, DEFAULT_EPISODES.get(domain, 2000)
+    )
+    return {"steps_per_second": steps / cpu}
+
+
+def ensure_mushroom_venv() -> tuple[bool, str]:
+    """Create benchmarks/.venv-mushroom with mushroom-rl if missing; (ok, why not)."""
+    python = MUSHROOM_VENV / "bin" / "python"
+    check = [str(python), "-c", "import mushroom_rl.algorithms.value, mushroom_rl.core"]
+    if python.exists() and subprocess.run(check, capture_output=True).returncode == 0:
+        return True, ""
+    print("creating benchmarks/.venv-mushroom (pip install mushroom-rl) ...", file=sys.stderr)
+    made = subprocess.run([sys.executable, "-m", "venv", str(MUSHROOM_VENV)], capture_output=True)
+    if made.returncode != 0:
+        return False, "venv creation failed: " + made.stderr.decode()[-300:]
+    pip = subprocess.run(
+        [str(python), "-m", "pip", "install", "-q", "mushroom-rl"], capture_output=True
+    )
+    if pip.returncode != 0:
+        last = [line for line in pip.stderr.decode().splitlines() if line.strip()][-1:]
+        return False, "pip install mushroom-rl failed: " + " ".join(last)[:300]
+    probe = subprocess.run(check, capture_output=True)
+    if probe.returncode != 0:
+        last = [line for line in probe.stderr.decode().splitlines() if line.strip()][-1:]
+        return False, "mushroom-rl does not import: " + " ".join(last)[:300]
+    return True, ""
+
+
+def mushroom_speed(domain: str, n_steps: int = 20_000) -> dict:
+    """Steps per CPU second of mushroom-rl's tabular SARSALambda, in its own venv."""
+    from landmark_rl.agents import LearningParams
+    from landmark_rl.domains import load_domain
+
+    ok, why = ensure_mushroom_venv()
+    if not ok:
+        return {"steps_per_second": None, "why": why}
+    model = load_domain(domain)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{domain}.npz"
+        np.savez(
+            path,
+            transitions=model.transitions,
+            observations=model.observations,
+            rewards=model.rewards,
+            start=model.start,
+            terminal=model.terminal,
+            gamma=LearningParams().gamma,
+            max_steps=LearningParams().max_steps,
+        )
+        run = subprocess.run(
+            [str(MUSHROOM_VENV / "bin" / "python"), str(MUSHROOM_DRIVER), str(path), str(n_steps)],
+            capture_output=True,
+            text=True,
+        )
+    if run.returncode != 0:
+        last = [line for line in run.stderr.splitlines() if line.strip()][-1:]
+        return {"steps_per_second": None, "why": "driver failed: " + " ".join(last)[:300]}
+    data = json.loads(run.stdout.strip().splitlines()[-1])
+    return {"steps_per_second": data["steps"] / data["cpu_seconds"]}
+
+
+_STARTUP = """
+import time
+t0 = time.perf_counter()
+from landmark_rl.agents import learn
+from landmark_rl.domains import load_domain
+t1 = time.perf_counter()
+model = load_domain("four_rooms")
+t2 = time.perf_counter()
+learn(model, "sarsa_landmark", episodes=1)
+t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
+"""
+
+
+def startup_times() -> dict:
+    """Import, model build and first ``learn()`` call, with a fresh and with a warm numba cache.
+
+    ``first_learn`` is the kernel's compile time (cold) or cache-load time (cached); ``process``
+    is the wall time of the whole ``python -c`` process.
+    """
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("cold", "cached"):
+            start = time.perf_counter()
+            run = subprocess.run(
+                [sys.executable, "-c", _STARTUP], capture_output=True, text=True, env=env
+            )
+            elapsed = time.perf_counter() - start
+            if run.returncode != 0:
+                raise RuntimeError(run.stderr)
+            imports, model, first = (float(x) for x in run.stdout.split())
+            out[label] = {"imports": imports, "model": model, "first_learn": first}
+            out[label]["process"] = elapsed
+    return out

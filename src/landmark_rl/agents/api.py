@@ -1,0 +1,491 @@
+"""``learn()``: run Sarsa(λ), SarsaLandmark or SarsaLandmark with landmark discovery on a target.
+
+A target is a :class:`~landmark_rl.model.FinitePOMDP`, a domain name, or a ``gymnasium.Env`` with
+Discrete observation and action spaces. Models run in compiled kernels; Gymnasium environments
+run in a plain-Python loop through ``env.step`` with the reference learner.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.agents.kernels import run_episodes
+from landmark_rl.agents.params import (
+    DISCOVERY_ALGORITHMS,
+    LearningParams,
+    check_algorithm,
+    rule_of,
+)
+from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import FinitePOMDP
+
+#: Episodes when neither the caller nor the domain says how many.
+FALLBACK_EPISODES = 2000
+
+Advance = Callable[[int], None]
+
+#: A batch is split into about this many kernel calls when a progress bar is shown.
+PROGRESS_CHUNKS = 100
+
+
+@dataclass(frozen=True, eq=False)
+class LearningResult:
+    """Everything one learning run produced.
+
+    Attributes:
+        domain: name of the target (domain name, model name or Gymnasium id).
+        algorithm: one of :data:`landmark_rl.agents.ALGORITHMS`.
+        episodes: number of episodes run.
+        seed: the seed as given, as JSON-able data (``None`` for a Generator).
+        params: the :class:`LearningParams` used (with ``episodes`` filled in).
+        steps: int64 (episodes,), actions taken in each episode.
+        returns: float64 (episodes,), undiscounted sum of rewards of each episode.
+        q: float64 (O, A), the final Q table.
+        greedy_policy: int64 (O,), the first maximising action of each observation's Q row.
+        landmarks: int64 array of the landmark observations in use at the end.
+        landmark_episodes: observation → episode at which it became a landmark (0 for given ones).
+        discovery: the identifier's ``stats()`` for discovery algorithms, else ``None``.
+        wall_seconds: wall-clock time of the whole call (including compilation on first use).
+        learning_cpu_seconds: process CPU time spent in the learning kernels (or the Gym loop),
+            excluding landmark identification.
+        success: bool (episodes,), whether each episode ended in a goal state.
+    """
+
+    domain: str
+    algorithm: str
+    episodes: int
+    seed: Any
+    params: LearningParams
+    steps: np.ndarray
+    returns: np.ndarray
+    q: np.ndarray
+    greedy_policy: np.ndarray
+    landmarks: np.ndarray
+    landmark_episodes: dict[int, int]
+    discovery: Any
+    wall_seconds: float
+    learning_cpu_seconds: float
+    success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers as plain JSON-able data.
+
+        ``steps_per_second`` is total steps over ``learning_cpu_seconds`` (the learning loop's own
+        speed, without compilation or identification).
+        """
+        last = self.steps[-100:]
+        total_steps = int(self.steps.sum())
+        cpu = self.learning_cpu_seconds
+        return {
+            "domain": self.domain,
+            "algorithm": self.algorithm,
+            "episodes": int(self.episodes),
+            "seed": self.seed,
+            "mean_steps": float(self.steps.mean()),
+            "last100_mean_steps": float(last.mean()),
+            "mean_return": float(self.returns.mean()),
+            "last100_mean_return": float(self.returns[-100:].mean()),
+            "success_rate": float(self.success.mean()) if len(self.success) else float("nan"),
+            "total_steps": total_steps,
+            "wall_seconds": float(self.wall_seconds),
+            "learning_cpu_seconds": float(cpu),
+            "steps_per_second": float(total_steps / cpu) if cpu > 0 else float("nan"),
+            "n_landmarks": len(self.landmarks),
+        }
+
+
+# ------------------------------------------------------------------------------ inputs
+def _seed_as_data(seed: Any) -> Any:
+    if seed is None or isinstance(seed, np.random.Generator):
+        return None
+    if isinstance(seed, np.random.SeedSequence):
+        entropy = seed.entropy
+        if isinstance(entropy, (list, tuple, np.ndarray)):
+            entropy = [int(x) for x in entropy]
+        elif entropy is not None:
+            entropy = int(entropy)
+        return {"entropy": entropy, "spawn_key": [int(k) for k in seed.spawn_key]}
+    return int(seed)
+
+
+def _make_rng(seed: Any) -> np.random.Generator:
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if isinstance(seed, bool) or not (
+        seed is None or isinstance(seed, (int, np.integer, np.random.SeedSequence))
+    ):
+        raise LandmarkRLError(
+            f"seed: expected an int, a numpy SeedSequence or a Generator, got {seed!r}"
+        )
+    if isinstance(seed, (int, np.integer)) and int(seed) < 0:
+        raise LandmarkRLError(f"seed must be a non-negative integer, got {seed}")
+    return np.random.default_rng(seed)
+
+
+def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
+    """(model, env, name) for a target; exactly one of model and env is set."""
+    if isinstance(target, FinitePOMDP):
+        return target, None, target.name
+    if isinstance(target, str):
+        try:
+            from landmark_rl.io import is_pomdp_path, read_pomdp
+        except ImportError:  # pragma: no cover - the io package ships with the project
+            is_pomdp_path = None
+        if is_pomdp_path is not None and is_pomdp_path(target):
+            model = read_pomdp(target)
+            return model, None, model.name
+        from landmark_rl.domains import load_domain
+
+        return load_domain(target), None, target
+    try:
+        import gymnasium
+    except ImportError:  # pragma: no cover - gymnasium is a dependency
+        gymnasium = None
+    if gymnasium is not None and isinstance(target, gymnasium.Env):
+        from gymnasium.spaces import Discrete
+
+        for label, space in (
+            ("observation", target.observation_space),
+            ("action", target.action_space),
+        ):
+            if not isinstance(space, Discrete):
+                raise LandmarkRLError(
+                    f"gym environment: the {label} space must be Discrete, got {space}"
+                )
+        spec = getattr(target, "spec", None)
+        name = spec.id if spec is not None else type(target.unwrapped).__name__
+        return None, target, name
+    raise LandmarkRLError(
+        "target: expected a FinitePOMDP, a domain name or a gymnasium.Env with Discrete spaces, "
+        f"got {type(target).__name__}"
+    )
+
+
+def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
+    try:
+        from landmark_rl.domains import DEFAULT_EPISODES
+    except ImportError:
+        return FALLBACK_EPISODES
+    for key in (name, model.name if model is not None else None):
+        if key in DEFAULT_EPISODES:
+            return int(DEFAULT_EPISODES[key])
+    return FALLBACK_EPISODES
+
+
+def _landmark_mask(
+    landmarks: Any, n_observations: int, model: FinitePOMDP | None, algorithm: str
+) -> np.ndarray:
+    """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
+    mask = np.zeros(n_observations, dtype=bool)
+    if algorithm == "sarsa_lambda":
+        return mask  # Sarsa(λ) has no landmarks; any given ones are ignored
+    if algorithm in DISCOVERY_ALGORITHMS:
+        if landmarks is not None:
+            raise LandmarkRLError(
+                f"landmarks: {algorithm} identifies its landmarks itself; do not pass any"
+            )
+        return mask
+    if landmarks is None:
+        if model is not None:
+            return np.asarray(model.designer_landmark_mask, dtype=bool).copy()
+        return mask
+    arr = np.asarray(landmarks)
+    if arr.dtype == bool and arr.shape == (n_observations,):
+        return arr.copy()
+    for item in np.atleast_1d(arr).tolist():
+        if model is not None:
+            mask[model.observation_index(item)] = True
+            continue
+        if isinstance(item, bool) or not isinstance(item, int):
+            raise LandmarkRLError(
+                f"landmarks: {item!r} is not an observation index (names need a model)"
+            )
+        if not 0 <= item < n_observations:
+            raise LandmarkRLError(
+                f"landmarks: observation index {item} is out of range 0..{n_observations - 1}"
+            )
+        mask[item] = True
+    return mask
+
+
+@contextmanager
+def _progress(
+    enabled: bool, total: int, description: str
+) -> Iterator[Callable[[int], None] | None]:
+    """Yield ``advance(n)`` for a rich progress bar, or ``None`` when disabled."""
+    if not enabled:
+        yield None
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, transient=True) as bar:
+        task = bar.add_task(description, total=total)
+        yield lambda n: bar.advance(task, n)
+
+
+# ------------------------------------------------------------------------------- learn
+def learn(
+    target: Any,
+    algorithm: str = "sarsa_landmark",
+    *,
+    episodes: int | None = None,
+    seed: Any = 0,
+    params: LearningParams | None = None,
+    landmarks: Any = None,
+    discovery: Any = None,
+    progress: bool = False,
+) -> LearningResult:
+    """Learn on a target and return the learning curve, Q table and landmarks.
+
+    Args:
+        target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
+            ``.POMDP`` file (``landmark_rl.io.read_pomdp`` with its defaults) or a
+            ``gymnasium.Env`` with Discrete observation and action spaces.
+        algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd`` or
+            ``sarsa_landmark_ddcf``.
+        episodes: number of episodes; ``None`` → ``params.episodes``, else the domain's default
+            (``landmark_rl.domains.DEFAULT_EPISODES``), else 2000.
+        seed: an int, a ``np.random.SeedSequence`` or a ``np.random.Generator`` (used in place).
+        params: :class:`LearningParams` (defaults: the paper's).
+        landmarks: for ``sarsa_landmark``: observation indices or names, or an (O,) bool mask;
+            ``None`` → the model's designer landmarks (none for a plain Gymnasium env).
+        discovery: ``landmark_rl.discovery.DiscoveryParams`` for the discovery algorithms
+            (``None`` → its defaults).
+        progress: show a rich progress bar.
+
+    Raises:
+        LandmarkRLError: unknown algorithm, bad parameter, landmark out of range, unsupported
+            target.
+    """
+    wall_start = time.perf_counter()
+    check_algorithm(algorithm)
+    params = LearningParams() if params is None else params
+    if not isinstance(params, LearningParams):
+        raise LandmarkRLError(f"params: expected LearningParams, got {type(params).__name__}")
+    model, env, name = _resolve_target(target)
+    if episodes is None:
+        episodes = params.episodes or _default_episodes(name, model)
+    params = params.replace(episodes=episodes)  # validates episodes
+    seed_data = _seed_as_data(seed)
+    rng = _make_rng(seed)
+    rule = rule_of(algorithm)
+    n_observations = model.n_observations if model is not None else int(env.observation_space.n)
+    n_actions = model.n_actions if model is not None else int(env.action_space.n)
+    env_model = getattr(getattr(env, "unwrapped", None), "model", None)
+    mask_model = (
+        model if model is not None else (env_model if isinstance(env_model, FinitePOMDP) else None)
+    )
+    mask = _landmark_mask(landmarks, n_observations, mask_model, algorithm)
+    epsilons = params.epsilons(params.episodes)
+    q = np.zeros((n_observations, n_actions), dtype=np.float64)
+    discovery_stats = None
+    landmark_episodes = {int(o): 0 for o in np.flatnonzero(mask)}
+    with _progress(progress, params.episodes, f"{algorithm} on {name}") as advance_bar:
+
+        def advance(n: int) -> None:
+            if advance_bar is not None:
+                advance_bar(n)
+
+        if env is not None:
+            if algorithm in DISCOVERY_ALGORITHMS:
+                raise LandmarkRLError(
+                    f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
+                    "a .POMDP file), not a gymnasium.Env"
+                )
+            steps, returns, success, q, cpu = _learn_gym(
+                env, rule, params, mask, epsilons, rng, advance
+            )
+        elif algorithm in DISCOVERY_ALGORITHMS:
+            steps, returns, success, mask, landmark_episodes, discovery_stats, cpu = (
+                _learn_with_discovery(
+                    model, algorithm, params, q, epsilons, rng, discovery, advance
+                )
+            )
+        else:
+            steps, returns, success, cpu = _learn_batch(
+                model, rule, params, q, mask, epsilons, rng, advance, advance_bar is not None
+            )
+    return LearningResult(
+        domain=name,
+        algorithm=algorithm,
+        episodes=params.episodes,
+        seed=seed_data,
+        params=params,
+        steps=steps,
+        returns=returns,
+        q=q,
+        greedy_policy=np.argmax(q, axis=1).astype(np.int64),
+        landmarks=np.flatnonzero(mask).astype(np.int64),
+        landmark_episodes=landmark_episodes,
+        discovery=discovery_stats,
+        wall_seconds=time.perf_counter() - wall_start,
+        learning_cpu_seconds=cpu,
+        success=success,
+    )
+
+
+def _kernel_call(model, rule, params, q, mask, epsilons, rng, record=False):
+    return run_episodes(
+        rng,
+        model.kernel_arrays,
+        q,
+        mask,
+        epsilons,
+        rule=rule,
+        alpha=params.alpha,
+        gamma=params.gamma,
+        lam=params.lam,
+        max_steps=params.max_steps,
+        trace_cutoff=params.trace_cutoff,
+        record=record,
+    )
+
+
+def _warm_up(model, rule, params, q, mask, rng, record=False):
+    """A zero-episode call: compiles or loads the kernel outside the timed learning CPU."""
+    _kernel_call(model, rule, params, q, mask, np.empty(0), rng, record=record)
+
+
+def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked):
+    """All episodes in compiled code; chunked only to drive a progress bar (same results)."""
+    n = len(epsilons)
+    _warm_up(model, rule, params, q, mask, rng)
+    chunk = max(1, -(-n // PROGRESS_CHUNKS)) if chunked else max(n, 1)
+    parts = []
+    cpu = 0.0
+    for lo in range(0, n, chunk):
+        t0 = time.process_time()
+        parts.append(_kernel_call(model, rule, params, q, mask, epsilons[lo : lo + chunk], rng))
+        cpu += time.process_time() - t0
+        advance(len(parts[-1].steps))
+    return (
+        np.concatenate([p.steps for p in parts]),
+        np.concatenate([p.returns for p in parts]),
+        np.concatenate([p.success for p in parts]),
+        cpu,
+    )
+
+
+def _learn_with_discovery(model, algorithm, params, q, epsilons, rng, discovery, advance):
+    """SarsaLandmark that starts without landmarks and takes them from an identifier.
+
+    The first ``discovery.episodes`` episodes run one at a time with their trajectories
+    recorded; after each, the identifier sees the episode and the landmark mask is refreshed.
+    The rest run in one compiled batch with the final mask.
+    """
+    # Imported lazily: the discovery package builds on this one.
+    discovery_pkg = importlib.import_module("landmark_rl.discovery")
+
+    if discovery is None:
+        discovery = discovery_pkg.DiscoveryParams()
+    elif isinstance(discovery, dict):
+        discovery = discovery_pkg.DiscoveryParams(**discovery)
+    identifier = discovery_pkg.make_identifier(DISCOVERY_ALGORITHMS[algorithm], model, discovery)
+    rule = rule_of(algorithm)
+    n = len(epsilons)
+    n_discovery = min(int(discovery.episodes), n)
+    mask = np.zeros(model.n_observations, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = np.zeros(n, dtype=np.float64)
+    success = np.zeros(n, dtype=bool)
+    cpu = 0.0
+    _warm_up(model, rule, params, q, mask, rng, record=True)
+    for episode in range(n_discovery):
+        t0 = time.process_time()
+        batch = _kernel_call(
+            model, rule, params, q, mask, epsilons[episode : episode + 1], rng, record=True
+        )
+        cpu += time.process_time() - t0
+        steps[episode] = batch.steps[0]
+        returns[episode] = batch.returns[0]
+        success[episode] = batch.success[0]
+        identifier.observe_episode(
+            batch.observations, batch.actions, int(batch.steps[0]), bool(batch.success[0])
+        )
+        current = identifier.landmark_mask
+        mask = np.array(current() if callable(current) else current, dtype=bool)
+        advance(1)
+    if n_discovery < n:
+        rest = _learn_batch(
+            model, rule, params, q, mask, epsilons[n_discovery:], rng, advance, True
+        )
+        steps[n_discovery:], returns[n_discovery:], success[n_discovery:] = rest[:3]
+        cpu += rest[3]
+    landmark_episodes = {int(o): int(e) for o, e in dict(identifier.landmark_episodes).items()}
+    return steps, returns, success, mask, landmark_episodes, identifier.stats(), cpu
+
+
+def _learn_gym(env, rule, params, mask, epsilons, rng, advance):
+    """Plain-Python loop through ``env.step`` with the reference learner.
+
+    The environment is seeded once, from the agent's stream, at the first reset. ``terminated``
+    ends an episode with δ = r − Q(o, a); ``truncated`` (a TimeLimit) or ``max_steps`` ends it
+    after a bootstrapped update, as in the kernels. An episode counts as a success when it
+    terminated and ``info`` does not say otherwise (``is_success``, ``success`` or ``goal``).
+    """
+    obs_start = int(getattr(env.observation_space, "start", 0))
+    act_start = int(getattr(env.action_space, "start", 0))
+    learner = TabularSarsa(
+        int(env.observation_space.n), int(env.action_space.n), rule, params, mask
+    )
+    n = len(epsilons)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = np.zeros(n, dtype=np.float64)
+    success = np.zeros(n, dtype=bool)
+    env_seed = int(rng.integers(0, 2**31 - 1))
+    t0 = time.process_time()
+    for episode in range(n):
+        epsilon = float(epsilons[episode])
+        learner.start_episode()
+        obs, _ = env.reset(seed=env_seed if episode == 0 else None)
+        o = int(obs) - obs_start
+        a = learner.select_action(rng, o, epsilon)
+        t, total = 0, 0.0
+        while True:
+            obs2, r, terminated, truncated, info = env.step(a + act_start)
+            o2 = int(obs2) - obs_start
+            r = float(r)
+            total += r
+            t += 1
+            a2 = 0 if terminated else learner.select_action(rng, o2, epsilon)
+            learner.update(o, a, r, o2, a2, bool(terminated))
+            if terminated:
+                success[episode] = bool(_info_success(info))
+                break
+            if truncated or t >= params.max_steps:
+                break
+            o, a = o2, a2
+        steps[episode] = t
+        returns[episode] = total
+        advance(1)
+    cpu = time.process_time() - t0
+    return steps, returns, success, learner.q_table(), cpu
+
+
+def _info_success(info: dict[str, Any]) -> bool:
+    for key in ("is_success", "success", "goal"):
+        if key in info:
+            return bool(info[key])
+    return True

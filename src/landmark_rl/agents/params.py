@@ -1,0 +1,150 @@
+"""Learning parameters, algorithm names and ε schedules shared by kernels, reference and API."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.errors import LandmarkRLError
+
+#: Every algorithm ``learn()`` accepts, in the order of the paper's Table 2.
+ALGORITHMS = ("sarsa_lambda", "sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+
+#: Algorithms whose landmarks are identified during learning (by ``landmark_rl.discovery``).
+DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}
+
+#: Trace rule codes the kernels understand.
+RULE_SARSA_LAMBDA = 0  # eq. (1)-(3)
+RULE_SARSA_LANDMARK = 1  # eq. (4)-(6)
+
+#: Traces smaller than this are set to zero (and dropped from the live list); see
+#: docs/decisions.md, "Agents": it bounds the work per step and keeps denormals away.
+DEFAULT_TRACE_CUTOFF = 1e-8
+
+
+def rule_of(algorithm: str) -> int:
+    """Trace rule code of an algorithm name (raises LandmarkRLError for unknown names)."""
+    check_algorithm(algorithm)
+    return RULE_SARSA_LAMBDA if algorithm == "sarsa_lambda" else RULE_SARSA_LANDMARK
+
+
+def check_algorithm(algorithm: str) -> str:
+    """Return ``algorithm`` if it is known, else raise LandmarkRLError listing the known ones."""
+    if algorithm not in ALGORITHMS:
+        raise LandmarkRLError(
+            f"algorithm: unknown algorithm {algorithm!r}; expected one of {', '.join(ALGORITHMS)}"
+        )
+    return algorithm
+
+
+def _linear(episode: np.ndarray, n_episodes: int, start: float, end: float) -> np.ndarray:
+    # Endpoints are hit exactly: ε = start in the first episode and ε = end in the last one.
+    if n_episodes == 1:
+        return np.full(episode.shape, start)
+    frac = episode / (n_episodes - 1)
+    eps = start + (end - start) * frac
+    eps[episode == n_episodes - 1] = end
+    return eps
+
+
+def _constant(episode: np.ndarray, n_episodes: int, start: float, end: float) -> np.ndarray:
+    return np.full(episode.shape, start, dtype=np.float64)
+
+
+#: ε schedules by name: ``f(episode_indices, n_episodes, epsilon_start, epsilon_end) -> ε``.
+#: Register another one here to make it available to ``LearningParams`` and the CLI.
+EPSILON_SCHEDULES: dict[str, Callable[[np.ndarray, int, float, float], np.ndarray]] = {
+    "linear": _linear,
+    "constant": _constant,
+}
+
+
+def _check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = False) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise LandmarkRLError(f"{name}: expected a number, got {value!r}") from None
+    ok = math.isfinite(x) and (lo < x if lo_open else lo <= x) and x <= hi
+    if not ok:
+        interval = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        raise LandmarkRLError(f"{name} must lie in {interval}, got {value!r}")
+    return x
+
+
+def _check_positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) <= 0:
+        raise LandmarkRLError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class LearningParams:
+    """Parameters of Sarsa(λ) and SarsaLandmark (defaults: the paper's §4.2).
+
+    Attributes:
+        alpha: step size α in (0, 1].
+        gamma: discount γ in [0, 1].
+        lam: trace decay λ in [0, 1] (Sarsa(λ) only; SarsaLandmark uses λ = 1, eq. 5).
+        epsilon_start: ε in the first episode, in [0, 1] (the constant ε for ``"constant"``).
+        epsilon_end: ε in the last episode, in [0, 1] (ignored by ``"constant"``).
+        epsilon_schedule: a name in :data:`EPSILON_SCHEDULES` (``"linear"`` or ``"constant"``).
+        episodes: number of episodes, > 0; ``None`` means the domain's default
+            (``landmark_rl.domains.DEFAULT_EPISODES``, else 2000).
+        max_steps: actions per episode before it is truncated, > 0.
+        trace_cutoff: traces below this are set to 0, in [0, 1) (see docs/decisions.md).
+    """
+
+    alpha: float = 0.01
+    gamma: float = 0.9
+    lam: float = 0.9
+    epsilon_start: float = 0.5
+    epsilon_end: float = 0.0
+    epsilon_schedule: str = "linear"
+    episodes: int | None = None
+    max_steps: int = 5000
+    trace_cutoff: float = DEFAULT_TRACE_CUTOFF
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "alpha", _check_range("alpha", self.alpha, 0.0, 1.0, lo_open=True))
+        set_(self, "gamma", _check_range("gamma", self.gamma, 0.0, 1.0))
+        set_(self, "lam", _check_range("lam", self.lam, 0.0, 1.0))
+        set_(self, "epsilon_start", _check_range("epsilon_start", self.epsilon_start, 0.0, 1.0))
+        set_(self, "epsilon_end", _check_range("epsilon_end", self.epsilon_end, 0.0, 1.0))
+        if self.epsilon_schedule not in EPSILON_SCHEDULES:
+            known = ", ".join(EPSILON_SCHEDULES)
+            raise LandmarkRLError(
+                f"epsilon_schedule: unknown schedule {self.epsilon_schedule!r}; expected one of "
+                f"{known}"
+            )
+        if self.episodes is not None:
+            set_(self, "episodes", _check_positive_int("episodes", self.episodes))
+        set_(self, "max_steps", _check_positive_int("max_steps", self.max_steps))
+        cutoff = _check_range("trace_cutoff", self.trace_cutoff, 0.0, 1.0)
+        if cutoff >= 1.0:
+            raise LandmarkRLError(f"trace_cutoff must lie in [0, 1), got {self.trace_cutoff!r}")
+        set_(self, "trace_cutoff", cutoff)
+
+    def epsilons(self, n_episodes: int | None = None) -> np.ndarray:
+        """ε of every episode 0..n-1 (float64 array), from the schedule."""
+        n = (self.episodes or 2000) if n_episodes is None else int(n_episodes)
+        schedule = EPSILON_SCHEDULES[self.epsilon_schedule]
+        eps = np.asarray(
+            schedule(np.arange(n, dtype=np.float64), n, self.epsilon_start, self.epsilon_end),
+            dtype=np.float64,
+        )
+        return np.clip(eps, 0.0, 1.0)
+
+    def replace(self, **changes: Any) -> LearningParams:
+        """A copy with some fields changed (validated again)."""
+        fields = asdict(self)
+        fields.update(changes)
+        return LearningParams(**fields)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The parameters as plain JSON-able data."""
+        return asdict(self)

@@ -1,0 +1,255 @@
+"""``landmark-rl run``: learn on one target and print a summary (or JSON, or a learning curve).
+
+TARGET is a domain name (``four_rooms``), ``gym:<id>`` for any installed Gymnasium environment
+with Discrete spaces (``gym:CliffWalking-v1``), or a path to a Cassandra ``.POMDP`` file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.errors import LandmarkRLError
+
+GYM_PREFIX = "gym:"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from landmark_rl.agents.params import ALGORITHMS, EPSILON_SCHEDULES, LearningParams
+
+    defaults = LearningParams()
+    parser = subparsers.add_parser(
+        "run",
+        help="learn on a domain, a Gymnasium env or a .POMDP file and summarise the run",
+        description="Run Sarsa(λ), SarsaLandmark or SarsaLandmark with automatic landmark "
+        "discovery (MDD, DDCF) on one target. TARGET: a domain name, gym:<id> or a .POMDP path.",
+    )
+    parser.add_argument("target", metavar="TARGET", help="domain name, gym:<id> or .POMDP file")
+    parser.add_argument(
+        "--algorithm",
+        default="sarsa_landmark",
+        metavar="NAME",
+        help=f"one of {', '.join(ALGORITHMS)} (default: sarsa_landmark)",
+    )
+    parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    parser.add_argument("--alpha", type=float, default=defaults.alpha, help="step size α")
+    parser.add_argument("--gamma", type=float, default=defaults.gamma, help="discount γ")
+    parser.add_argument("--lam", type=float, default=defaults.lam, help="trace decay λ")
+    parser.add_argument(
+        "--epsilon-start", type=float, default=defaults.epsilon_start, help="ε in episode 1"
+    )
+    parser.add_argument(
+        "--epsilon-end", type=float, default=defaults.epsilon_end, help="ε in the last episode"
+    )
+    parser.add_argument(
+        "--epsilon-schedule",
+        default=defaults.epsilon_schedule,
+        metavar="NAME",
+        help=f"{' or '.join(EPSILON_SCHEDULES)} (constant uses --epsilon-start)",
+    )
+    parser.add_argument(
+        "--max-steps", type=int, default=defaults.max_steps, help="step cap per episode"
+    )
+    parser.add_argument(
+        "--trace-cutoff",
+        type=float,
+        default=defaults.trace_cutoff,
+        help="traces below this are set to 0",
+    )
+    parser.add_argument(
+        "--landmarks",
+        metavar="OBS",
+        help="comma-separated observation names or indices for sarsa_landmark "
+        "(default: the domain's designer landmarks)",
+    )
+    parser.add_argument(
+        "--curve-out", metavar="PREFIX", help="write the learning curve to PREFIX.csv, PREFIX.png"
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--show-landmarks",
+        action="store_true",
+        help="list the identified landmarks (discovery algorithms)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    try:
+        from landmark_rl.io import add_pomdp_arguments
+    except ImportError:  # pragma: no cover - the io package ships with the project
+        pass
+    else:
+        add_pomdp_arguments(parser)
+    parser.set_defaults(handler=run)
+
+
+def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
+    """The object ``learn()`` takes for a TARGET string (model or Gymnasium env)."""
+    if target.startswith(GYM_PREFIX):
+        env_id = target[len(GYM_PREFIX) :]
+        import gymnasium
+
+        import landmark_rl  # noqa: F401 - registers the landmark_rl/* environments
+
+        try:
+            return gymnasium.make(env_id)
+        except gymnasium.error.Error as error:
+            raise LandmarkRLError(f"TARGET {target}: {error}") from None
+    try:
+        from landmark_rl.io import load_target
+    except ImportError:  # pragma: no cover
+        from landmark_rl.domains import load_domain
+
+        return load_domain(target)
+    return load_target(target, args)
+
+
+def _landmark_list(text: str | None) -> list[int | str] | None:
+    if text is None:
+        return None
+    items = [item.strip() for item in text.split(",") if item.strip()]
+    return [int(item) if item.isdigit() else item for item in items]
+
+
+def _observation_name(target: Any, o: int) -> str:
+    names = getattr(target, "observation_names", None)
+    return names[o] if names is not None else str(o)
+
+
+def run(args: argparse.Namespace) -> int:
+    from landmark_rl.agents import LearningParams, learn
+    from landmark_rl.agents.params import check_algorithm
+    from landmark_rl.model import FinitePOMDP
+
+    check_algorithm(args.algorithm)
+    params = LearningParams(
+        alpha=args.alpha,
+        gamma=args.gamma,
+        lam=args.lam,
+        epsilon_start=args.epsilon_start,
+        epsilon_end=args.epsilon_end,
+        epsilon_schedule=args.epsilon_schedule,
+        episodes=args.episodes,
+        max_steps=args.max_steps,
+        trace_cutoff=args.trace_cutoff,
+    )
+    target = load_run_target(args.target, args)
+    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    result = learn(
+        target,
+        args.algorithm,
+        seed=args.seed,
+        params=params,
+        landmarks=_landmark_list(args.landmarks),
+        progress=show_progress,
+    )
+    model = target if isinstance(target, FinitePOMDP) else None
+    names_from = model if model is not None else getattr(target.unwrapped, "model", None)
+    summary = result.summary()
+    summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
+    summary["params"] = result.params.to_dict()
+    if args.curve_out:
+        summary["curve_files"] = write_curve(args.curve_out, result)
+    if args.json:
+        print(json.dumps(_jsonable(summary)))
+    else:
+        print_summary(summary)
+    if args.show_landmarks:
+        try:
+            from landmark_rl.discovery.report import format_landmarks
+        except ImportError:
+            print("(landmark listing is not available)", file=sys.stderr)
+        else:
+            if model is None:
+                raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
+            print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def print_summary(summary: dict[str, Any]) -> None:
+    """A small rich table of the headline numbers."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{summary['algorithm']} on {summary['domain']}", show_header=False)
+    table.add_column("what")
+    table.add_column("value", justify="right")
+    rows = [
+        ("episodes", f"{summary['episodes']}"),
+        ("seed", f"{summary['seed']}"),
+        ("mean steps / episode", f"{summary['mean_steps']:.2f}"),
+        ("last-100 mean steps", f"{summary['last100_mean_steps']:.2f}"),
+        ("mean return", f"{summary['mean_return']:.3f}"),
+        ("last-100 mean return", f"{summary['last100_mean_return']:.3f}"),
+        ("success rate", f"{summary['success_rate']:.3f}"),
+        ("wall time", f"{summary['wall_seconds']:.2f} s"),
+        ("learning CPU time", f"{summary['learning_cpu_seconds']:.2f} s"),
+        ("steps / s", f"{summary['steps_per_second']:,.0f}"),
+        ("landmarks", ", ".join(summary["landmarks"]) or "none"),
+    ]
+    for row in rows:
+        table.add_row(*row)
+    Console().print(table)
+    for path in summary.get("curve_files", []):
+        print(f"wrote {path}")
+
+
+def write_curve(prefix: str, result: Any) -> list[str]:
+    """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
+    base = Path(prefix)
+    if base.parent and not base.parent.exists():
+        raise LandmarkRLError(f"--curve-out: directory {base.parent} does not exist")
+    csv_path = base.with_name(base.name + ".csv")
+    png_path = base.with_name(base.name + ".png")
+    epsilons = result.params.epsilons(result.episodes)
+    with open(csv_path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["episode", "steps", "return", "success", "epsilon"])
+        for i in range(result.episodes):
+            writer.writerow(
+                [
+                    i,
+                    int(result.steps[i]),
+                    repr(float(result.returns[i])),
+                    int(result.success[i]) if len(result.success) else "",
+                    repr(float(epsilons[i])),
+                ]
+            )
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    episodes = np.arange(1, result.episodes + 1)
+    ax.plot(episodes, result.steps, lw=0.5, alpha=0.4, label="steps")
+    window = max(1, min(100, result.episodes // 10))
+    if window > 1:
+        smooth = np.convolve(result.steps, np.ones(window) / window, mode="valid")
+        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("steps per episode")
+    ax.set_yscale("log")
+    ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return [str(csv_path), str(png_path)]
