@@ -1,0 +1,96 @@
+"""The paper's five benchmark domains, the grid-map format, and a registry.
+
+>>> from landmark_rl.domains import load_domain
+>>> model = load_domain("four_rooms")
+>>> model.n_states, model.n_observations, len(model.landmark_states)
+(404, 40, 4)
+
+Domains are built once per process (cached); :func:`load_map` builds a user's own map file (format:
+:mod:`landmark_rl.domains.mapfile`, ``docs/map-format.md``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import cache
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import FinitePOMDP
+
+from . import elevator, four_rooms, large_landmark_grid, virtual_office, zigzag
+from .mapfile import GridMap, MapError, build_grid_pomdp, load_map, parse_map, read_map
+
+__all__ = [
+    "DEFAULT_EPISODES",
+    "DOMAIN_NAMES",
+    "GYM_IDS",
+    "PAPER_TABLE1",
+    "TABLE1_NOTES",
+    "GridMap",
+    "MapError",
+    "build_grid_pomdp",
+    "load_domain",
+    "load_map",
+    "parse_map",
+    "read_map",
+]
+
+DOMAIN_NAMES = ("four_rooms", "zigzag", "virtual_office", "large_landmark_grid", "elevator_escape")
+
+#: Table 1 of the paper: sizes and landmark states (goal states included).
+PAPER_TABLE1: dict[str, dict[str, int]] = {
+    "four_rooms": {"states": 404, "actions": 4, "observations": 40, "landmarks": 4},
+    "zigzag": {"states": 403, "actions": 4, "observations": 40, "landmarks": 4},
+    "virtual_office": {"states": 262, "actions": 4, "observations": 40, "landmarks": 4},
+    "large_landmark_grid": {"states": 1148, "actions": 4, "observations": 107, "landmarks": 50},
+    "elevator_escape": {"states": 674, "actions": 5, "observations": 245, "landmarks": 12},
+}
+
+#: Where a domain departs from its Table 1 row, and why; listings should show it.
+TABLE1_NOTES: dict[str, str] = {
+    "elevator_escape": (
+        "landmarks: 12 designer landmark states (switch, button, goals; the paper's 'by "
+        "definition'); the place rule of SPEC §2 finds 86, see docs/decisions.md"
+    ),
+}
+
+#: Episodes per run in the paper's experiments.
+DEFAULT_EPISODES: dict[str, int] = {
+    "four_rooms": 2000,
+    "zigzag": 10_000,
+    "virtual_office": 2000,
+    "large_landmark_grid": 10_000,
+    "elevator_escape": 10_000,
+}
+
+GYM_IDS: dict[str, str] = {
+    "four_rooms": "landmark_rl/FourRooms-v0",
+    "zigzag": "landmark_rl/Zigzag-v0",
+    "virtual_office": "landmark_rl/VirtualOffice-v0",
+    "large_landmark_grid": "landmark_rl/LargeLandmarkGrid-v0",
+    "elevator_escape": "landmark_rl/ElevatorEscape-v0",
+}
+
+_BUILDERS: dict[str, Callable[[], FinitePOMDP]] = {
+    "four_rooms": four_rooms.build,
+    "zigzag": zigzag.build,
+    "virtual_office": virtual_office.build,
+    "large_landmark_grid": large_landmark_grid.build,
+    "elevator_escape": elevator.build_elevator_escape,
+}
+
+
+@cache
+def load_domain(name: str) -> FinitePOMDP:
+    """The paper's domain ``name`` as a FinitePOMDP (built once, then cached; models are immutable).
+
+    Raises:
+        LandmarkRLError: ``name`` is not one of :data:`DOMAIN_NAMES`.
+    """
+    try:
+        builder = _BUILDERS[name]
+    except (KeyError, TypeError):
+        raise LandmarkRLError(
+            f"unknown domain {name!r}; expected one of {', '.join(DOMAIN_NAMES)}"
+        ) from None
+    return builder()

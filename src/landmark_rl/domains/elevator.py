@@ -1,0 +1,297 @@
+"""elevator_escape — turn on the light, press the button, take the elevator that opens.
+
+## Description
+
+The paper's own domain (Demir, Çilden & Polat 2019, §4.1): escape an 11×11 room by elevator. Two
+elevators (``E``) sit in a 3×3 shaft centred on the north wall; the call button ``B`` is just below
+the shaft and the light switch ``L`` in the south-west corner::
+
+    #############
+    #....###....#
+    #....###....#
+    #....E#E....#
+    #.....B.....#
+    #...........#
+    #...........#
+    #...........#
+    #...........#
+    #...........#
+    #...........#
+    #L..........#
+    #############
+
+The state is (position, light on, button pressed, which elevator door opens). The elevator that
+will open is drawn uniformly at the start of an episode and stays hidden until the press. The
+three phases (dark → lit → pressed) split the problem into three sub-regions joined by the
+switch and the button.
+
+## Action Space
+
+``Discrete(5)``: 0 N, 1 E, 2 S, 3 W (deterministic; a move into a wall or a closed elevator stays)
+and 4 ``interact``: at ``L`` in the dark it turns the lights on; at ``B`` with the lights on and
+the button unpressed it presses the button. Anywhere else, or again, it does nothing. Both are
+irreversible.
+
+## Observation Space
+
+``Discrete(245)``:
+
+* lights off — for each direction whether a wall (or a closed elevator) is adjacent:
+  ``"dark Nw E- S- Ww"`` (8 occur);
+* lights on — the wall-distance categories of the grid worlds, closed elevators being walls:
+  ``"lit N1 E2 Sc Wf"`` (46 occur);
+* button pressed — the same categories plus a heard direction of the open elevator,
+  ``"pressed N1 E2 Sc Wf hear N"``: the correct direction with probability 0.8, otherwise a
+  uniformly random one of N/E/S/W (so the correct one has 0.85, each other 0.05); 46 × 4 = 184;
+* unique observations at the switch in each phase (``"switch dark"``, ``"switch lit"``,
+  ``"switch pressed"``), at the button in the two lit phases (``"button lit"``,
+  ``"button pressed"``), and one per goal (``"goal@(3,5)"``, ``"goal@(3,7)"``): 7.
+
+8 + 46 + 184 + 7 = 245.
+
+## Rewards
+
++100 for the move into the open elevator (lights on, button pressed); −1 for every other action.
+
+## Starting State
+
+Uniform over every position but the two elevators (112 cells, switch and button included) and
+both hidden elevators, lights off, button unpressed: 224 start states.
+
+## Episode End
+
+The episode ends (success) when the agent enters the open elevator. The model itself has no step
+limit; the learners cap episodes at 5000 steps.
+
+## Landmarks
+
+By definition (paper §4.1) the landmarks are the switch, the button and the elevators: the
+designer set SarsaLandmark is given is the 7 unique observations above, emitted by
+2 × (3 + 2) + 2 = 12 states — Table 1's 12. States are 2 hidden values × (112 dark + 112 lit + 113
+pressed, the open elevator included) = 674.
+
+The rule of SPEC §2 (an observation emitted by exactly one place; places = (position, light,
+button), merging the hidden elevator) finds more: 98 landmark observations on 86 states. Every
+cell whose wall pattern or distance tuple occurs once in a phase is unique too, e.g. the dark
+south-east corner (walls east and south, found nowhere else) and the cells beside the shaft. No
+reading that keeps 245 observations avoids this (the south-east corner alone adds two states), so
+the ground truth (``model.landmark_observations``) has 86 landmark states, not 12. See
+``docs/decisions.md``.
+
+## Version History
+
+* v0: first release (landmark_rl 0.1.0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import FinitePOMDP, GridLayout
+
+from .mapfile import DIRECTION_LETTERS, MOVES, category_name, distance_categories, wall_distances
+
+CARD = __doc__
+
+#: The map of the paper's Figure 2(d) as reconstructed (SPEC §2): ``E`` elevators, ``B`` button,
+#: ``L`` light switch.
+ELEVATOR_MAP = (
+    "#############",
+    "#....###....#",
+    "#....###....#",
+    "#....E#E....#",
+    "#.....B.....#",
+    "#...........#",
+    "#...........#",
+    "#...........#",
+    "#...........#",
+    "#...........#",
+    "#...........#",
+    "#L..........#",
+    "#############",
+)
+ACTION_NAMES = ("N", "E", "S", "W", "interact")
+PHASE_NAMES = ("dark", "lit", "pressed")
+DARK, LIT, PRESSED = 0, 1, 2
+#: Observation kinds that are landmarks by design (with the goals): the paper's E, B and L.
+DESIGNED_KINDS = ("switch", "button")
+
+
+def heard_direction(position: tuple[int, int], elevator: tuple[int, int]) -> int:
+    """Index (N, E, S, W) of the true direction of ``elevator`` as heard from ``position``.
+
+    The direction of the larger displacement component; a tie goes to the vertical (N/S) one, the
+    elevators being in the north wall. Directly below the elevator the answer is N.
+    """
+    dr, dc = elevator[0] - position[0], elevator[1] - position[1]
+    if abs(dr) >= abs(dc) and dr != 0:
+        return 0 if dr < 0 else 2
+    return 1 if dc > 0 else 3
+
+
+def build_elevator_escape(
+    cells: tuple[str, ...] = ELEVATOR_MAP,
+    hearing_accuracy: float = 0.8,
+    goal_reward: float = 100.0,
+    step_reward: float = -1.0,
+    discount: float = 0.9,
+) -> FinitePOMDP:
+    """Build elevator_escape (see the module docstring for the semantics and its readings).
+
+    Args:
+        cells: the map; must contain exactly one ``L``, one ``B`` and one or more ``E`` cells and
+            be enclosed by ``#``.
+        hearing_accuracy: probability that the heard direction is drawn as the true one; otherwise
+            it is uniform over N/E/S/W (paper: 0.8).
+        goal_reward: reward for entering the open elevator (paper: +100).
+        step_reward: reward of every other action (paper: −1).
+        discount: the model's discount factor.
+
+    Raises:
+        LandmarkRLError: a malformed map or a parameter out of range.
+    """
+    if not 0.0 <= hearing_accuracy <= 1.0:
+        raise LandmarkRLError(f"hearing_accuracy must lie in [0, 1], got {hearing_accuracy}")
+    cells = tuple(cells)
+    if len({len(row) for row in cells}) != 1:
+        raise LandmarkRLError("elevator map: every row must have the same length")
+    marks = {ch: [(r, c) for r, row in enumerate(cells) for c, x in enumerate(row) if x == ch]
+             for ch in "LBE"}  # fmt: skip
+    if len(marks["L"]) != 1 or len(marks["B"]) != 1 or not marks["E"]:
+        raise LandmarkRLError(
+            "elevator map: expected exactly one 'L', one 'B' and at least one 'E'"
+        )
+    height, width = len(cells), len(cells[0])
+    for r, row in enumerate(cells):
+        for c, ch in enumerate(row):
+            if ch not in "#.LBE":
+                raise LandmarkRLError(f"elevator map: row {r} column {c}: unknown character {ch!r}")
+            if (r in (0, height - 1) or c in (0, width - 1)) and ch != "#":
+                raise LandmarkRLError(f"elevator map: row {r} column {c}: the border must be '#'")
+    switch, button, elevators = marks["L"][0], marks["B"][0], marks["E"]
+    floor = [(r, c) for r, row in enumerate(cells) for c, ch in enumerate(row) if ch in ".LB"]
+
+    # State enumeration: hidden elevator h, then phase, then position; in the pressed phase the open
+    # elevator h is a state too (the goal).
+    states: list[tuple[int, int, tuple[int, int]]] = []
+    for h in range(len(elevators)):
+        for phase in (DARK, LIT, PRESSED):
+            positions = [*floor, elevators[h]] if phase == PRESSED else floor
+            states.extend((h, phase, pos) for pos in positions)
+    index = {state: i for i, state in enumerate(states)}
+    n_states, n_actions = len(states), len(ACTION_NAMES)
+
+    def blocked(h: int, phase: int, r: int, c: int) -> bool:
+        """Wall for moving: walls, and every elevator but the open one after the press."""
+        if cells[r][c] == "#":
+            return True
+        if cells[r][c] == "E":
+            return not (phase == PRESSED and (r, c) == elevators[h])
+        return False
+
+    def sight_wall(r: int, c: int) -> bool:
+        # Vision always stops at an elevator door (closed, or open onto the cabin's back wall):
+        # the reading that gives Table 1's 245 observations (docs/decisions.md).
+        return cells[r][c] in "#E"
+
+    obs_names: list[str] = []
+    obs_index: dict[str, int] = {}
+
+    def obs_id(label: str) -> int:
+        if label not in obs_index:
+            obs_index[label] = len(obs_names)
+            obs_names.append(label)
+        return obs_index[label]
+
+    emission: list[dict[int, float]] = []
+    for h, phase, (r, c) in states:
+        if (r, c) in elevators:
+            emission.append({obs_id(f"goal@({r},{c})"): 1.0})
+        elif (r, c) == switch:
+            emission.append({obs_id(f"switch {PHASE_NAMES[phase]}"): 1.0})
+        elif (r, c) == button and phase != DARK:
+            emission.append({obs_id(f"button {PHASE_NAMES[phase]}"): 1.0})
+        elif phase == DARK:
+            adjacent = [sight_wall(r + dr, c + dc) for dr, dc in MOVES]
+            label = " ".join(
+                f"{d}{'w' if wall else '-'}"
+                for d, wall in zip(DIRECTION_LETTERS, adjacent, strict=True)
+            )
+            emission.append({obs_id(f"dark {label}"): 1.0})
+        else:
+            vision = category_name(distance_categories(wall_distances(sight_wall, r, c)))
+            if phase == LIT:
+                emission.append({obs_id(f"lit {vision}"): 1.0})
+            else:
+                true_dir = heard_direction((r, c), elevators[h])
+                row: dict[int, float] = {}
+                for d, letter in enumerate(DIRECTION_LETTERS):
+                    p = (1.0 - hearing_accuracy) / 4 + (hearing_accuracy if d == true_dir else 0.0)
+                    if p > 0:
+                        row[obs_id(f"pressed {vision} hear {letter}")] = p
+                emission.append(row)
+
+    goal = np.array([(r, c) in elevators for _, _, (r, c) in states])
+    transitions = np.zeros((n_actions, n_states, n_states))
+    rewards = np.zeros((n_actions, n_states, n_states))
+    for s, (h, phase, (r, c)) in enumerate(states):
+        if goal[s]:
+            transitions[:, s, s] = 1.0  # absorbing
+            continue
+        for a in range(n_actions):
+            if a < 4:
+                dr, dc = MOVES[a]
+                target = (r + dr, c + dc)
+                s2 = s if blocked(h, phase, *target) else index[(h, phase, target)]
+            elif (r, c) == switch and phase == DARK:
+                s2 = index[(h, LIT, (r, c))]
+            elif (r, c) == button and phase == LIT:
+                s2 = index[(h, PRESSED, (r, c))]
+            else:
+                s2 = s
+            transitions[a, s, s2] = 1.0
+            rewards[a, s, s2] = goal_reward if goal[s2] else step_reward
+
+    observations = np.zeros((n_actions, n_states, len(obs_names)))
+    for s, row in enumerate(emission):
+        for o, p in row.items():
+            observations[:, s, o] = p
+
+    start = np.array([phase == DARK for _, phase, _ in states], dtype=np.float64)
+    start /= start.sum()
+    # A place merges the hidden elevator: (position, phase) — SPEC §2.
+    place_index: dict[tuple[int, tuple[int, int]], int] = {}
+    places = np.array(
+        [place_index.setdefault((phase, pos), len(place_index)) for _, phase, pos in states]
+    )
+    designer = tuple(
+        sorted(i for label, i in obs_index.items() if label.split()[0] in DESIGNED_KINDS
+               or label.startswith("goal@"))
+    )  # fmt: skip
+    side = {elevators[0]: "west", elevators[-1]: "east"} if len(elevators) == 2 else {}
+    state_names = tuple(
+        f"({r},{c}) {PHASE_NAMES[phase]} open={side.get(elevators[h], h)}"
+        for h, phase, (r, c) in states
+    )
+    return FinitePOMDP(
+        transitions=transitions,
+        observations=observations,
+        rewards=rewards,
+        start=start,
+        terminal=goal,
+        goal=goal,
+        discount=discount,
+        state_names=state_names,
+        action_names=ACTION_NAMES,
+        observation_names=tuple(obs_names),
+        places=places,
+        name="elevator_escape",
+        layout=GridLayout(
+            cells=cells,
+            positions=np.array([pos for _, _, pos in states], dtype=np.int64),
+            phase=np.array([phase for _, phase, _ in states], dtype=np.int64),
+        ),
+        designer_landmarks=designer,
+        card=CARD,
+    )

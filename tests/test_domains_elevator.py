@@ -1,0 +1,179 @@
+"""elevator_escape: the readings of SPEC §2 built into the model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from landmark_rl.domains import load_domain
+from landmark_rl.domains.elevator import (
+    ELEVATOR_MAP,
+    build_elevator_escape,
+    heard_direction,
+)
+from landmark_rl.errors import LandmarkRLError
+
+N, E, S, W, INTERACT = range(5)
+SWITCH, BUTTON = (11, 1), (4, 6)
+WEST_LIFT, EAST_LIFT = (3, 5), (3, 7)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_domain("elevator_escape")
+
+
+def sid(model, cell, phase, side):
+    return model.state_index(f"({cell[0]},{cell[1]}) {phase} open={side}")
+
+
+def step(model, s, a):
+    (s2,) = np.flatnonzero(model.transitions[a, s])
+    return s2, model.rewards[a, s, s2]
+
+
+def emitted(model, s):
+    row = model.observations[0, s]
+    return {model.observation_names[o]: row[o] for o in np.flatnonzero(row)}
+
+
+def test_counts_by_phase(model):
+    floor = sum(row.count(".") + row.count("L") + row.count("B") for row in ELEVATOR_MAP)
+    assert floor == 112
+    phase = model.layout.phase
+    assert np.bincount(phase).tolist() == [2 * floor, 2 * floor, 2 * (floor + 1)]
+    kinds = [name.split()[0] for name in model.observation_names]
+    assert kinds.count("dark") == 8
+    assert kinds.count("lit") == 46
+    assert kinds.count("pressed") == 46 * 4
+    assert len(kinds) - kinds.count("dark") - kinds.count("lit") - kinds.count("pressed") == 7
+    assert model.action_names == ("N", "E", "S", "W", "interact")
+
+
+def test_start_is_dark_everywhere_but_elevators(model):
+    starts = np.flatnonzero(model.start)
+    assert len(starts) == 224
+    assert np.allclose(model.start[starts], 1 / 224)
+    assert (model.layout.phase[starts] == 0).all()
+    positions = {tuple(p) for p in model.layout.positions[starts]}
+    assert WEST_LIFT not in positions and EAST_LIFT not in positions
+    assert SWITCH in positions and BUTTON in positions
+
+
+def test_switch_turns_lights_on_irreversibly(model):
+    for side in ("west", "east"):
+        dark = sid(model, SWITCH, "dark", side)
+        lit, reward = step(model, dark, INTERACT)
+        assert lit == sid(model, SWITCH, "lit", side) and reward == -1.0
+        assert step(model, lit, INTERACT)[0] == lit
+        # Moving never changes the phase back.
+        above, _ = step(model, lit, N)
+        assert model.layout.phase[above] == 1
+
+
+def test_button_needs_the_lights(model):
+    dark = sid(model, BUTTON, "dark", "west")
+    assert step(model, dark, INTERACT) == (dark, -1.0)
+    lit = sid(model, BUTTON, "lit", "west")
+    pressed, reward = step(model, lit, INTERACT)
+    assert pressed == sid(model, BUTTON, "pressed", "west") and reward == -1.0
+    assert step(model, pressed, INTERACT)[0] == pressed
+
+
+def test_interact_elsewhere_does_nothing(model):
+    s = sid(model, (7, 7), "lit", "east")
+    assert step(model, s, INTERACT) == (s, -1.0)
+
+
+def test_closed_elevator_is_a_wall_open_one_is_the_goal(model):
+    below_west = (4, 5)
+    for phase in ("dark", "lit"):
+        s = sid(model, below_west, phase, "west")
+        assert step(model, s, N) == (s, -1.0)
+    s = sid(model, below_west, "pressed", "east")
+    assert step(model, s, N) == (s, -1.0)  # the west door stays closed
+    s = sid(model, below_west, "pressed", "west")
+    goal, reward = step(model, s, N)
+    assert model.goal[goal] and reward == 100.0
+    assert tuple(model.layout.positions[goal]) == WEST_LIFT
+    assert emitted(model, goal) == {"goal@(3,5)": 1.0}
+    assert all(model.transitions[a, goal, goal] == 1.0 for a in range(5))
+    # From beside the shaft: (3, 8) west enters the open east elevator.
+    goal, reward = step(model, sid(model, (3, 8), "pressed", "east"), W)
+    assert model.goal[goal] and reward == 100.0
+
+
+def test_dark_observation_is_adjacent_walls(model):
+    # (11, 11): south-east corner; (4, 5): the closed elevator is north; (3, 4): elevator east.
+    assert emitted(model, sid(model, (11, 11), "dark", "west")) == {"dark N- Ew Sw W-": 1.0}
+    assert emitted(model, sid(model, (4, 5), "dark", "east")) == {"dark Nw E- S- W-": 1.0}
+    assert emitted(model, sid(model, (3, 4), "dark", "east")) == {"dark N- Ew S- W-": 1.0}
+    assert emitted(model, sid(model, BUTTON, "dark", "east")) == {"dark Nw E- S- W-": 1.0}
+
+
+def test_lit_observation_is_wall_distance(model):
+    # (4, 5): elevator door north (1); 8 to the south wall, 7 east (through B), 5 west.
+    assert emitted(model, sid(model, (4, 5), "lit", "west")) == {"lit N1 Ef Sf Wc": 1.0}
+    # (6, 6): 3 north to the shaft wall (3, 6), 6 south; 6 east and west: equal.
+    assert emitted(model, sid(model, (6, 6), "lit", "east")) == {"lit Nc Ee Sf We": 1.0}
+    assert emitted(model, sid(model, BUTTON, "lit", "east")) == {"button lit": 1.0}
+    assert emitted(model, sid(model, SWITCH, "lit", "east")) == {"switch lit": 1.0}
+
+
+def test_hearing_is_noisy_towards_the_open_elevator(model):
+    s = sid(model, (10, 5), "pressed", "west")  # straight below the west elevator
+    probabilities = emitted(model, s)
+    assert len(probabilities) == 4
+    assert len({name[: -len("hear N")] for name in probabilities}) == 1  # one vision, 4 sounds
+    by_direction = {name[-1]: p for name, p in probabilities.items()}
+    assert by_direction == pytest.approx({"N": 0.85, "E": 0.05, "S": 0.05, "W": 0.05})
+    east = emitted(model, sid(model, (10, 5), "pressed", "east"))
+    assert set(east) == set(probabilities)  # same vision: doors stop the eye in every phase
+    assert {name[-1]: p for name, p in east.items()}["N"] == pytest.approx(0.85)
+    s = sid(model, (3, 10), "pressed", "east")
+    assert {name[-1]: p for name, p in emitted(model, s).items()}["W"] == pytest.approx(0.85)
+    assert emitted(model, sid(model, SWITCH, "pressed", "east")) == {"switch pressed": 1.0}
+    assert emitted(model, sid(model, BUTTON, "pressed", "west")) == {"button pressed": 1.0}
+
+
+def test_heard_direction():
+    assert heard_direction((10, 5), (3, 5)) == 0  # N
+    assert heard_direction((3, 1), (3, 5)) == 1  # E
+    assert heard_direction((3, 10), (3, 7)) == 3  # W
+    assert heard_direction((7, 1), (3, 5)) == 0  # tie → vertical
+    assert heard_direction((4, 9), (3, 5)) == 3
+
+
+def test_places_merge_only_the_hidden_elevator(model):
+    west = sid(model, (6, 6), "lit", "west")
+    east = sid(model, (6, 6), "lit", "east")
+    assert model.places[west] == model.places[east]
+    assert model.places[west] != model.places[sid(model, (6, 6), "pressed", "west")]
+    assert len(np.unique(model.places)) == 112 * 3 + 2  # two goals at different cells
+
+
+def test_designed_landmarks(model):
+    names = sorted(model.observation_names[o] for o in model.designer_landmarks)
+    assert names == sorted(
+        ["switch dark", "switch lit", "switch pressed", "button lit", "button pressed",
+         "goal@(3,5)", "goal@(3,7)"]
+    )  # fmt: skip
+    assert model.landmark_mask[list(model.designer_landmarks)].all()
+    # Without places every pre-press observation has a twin: only the goals stay unique.
+    strict = model.replace(places=None)
+    assert sorted(strict.observation_names[o] for o in strict.landmark_observations) == [
+        "goal@(3,5)",
+        "goal@(3,7)",
+    ]
+
+
+def test_hearing_accuracy_parameter():
+    exact = build_elevator_escape(hearing_accuracy=1.0)
+    s = exact.state_index("(10,5) pressed open=west")
+    assert exact.observations[0, s].max() == 1.0
+    assert exact.n_observations < 245  # without noise some (vision, sound) pairs never occur
+    assert build_elevator_escape(hearing_accuracy=0.0).n_observations == 245
+    with pytest.raises(LandmarkRLError, match="hearing_accuracy"):
+        build_elevator_escape(hearing_accuracy=1.2)
+    with pytest.raises(LandmarkRLError, match="exactly one 'L'"):
+        build_elevator_escape(cells=tuple(row.replace("L", ".") for row in ELEVATOR_MAP))

@@ -1,0 +1,164 @@
+"""Search zigzag layouts whose doorways alternate top/bottom and that fit Table 1 exactly.
+
+The paper's zigzag (Table 1: 403 states, 40 observations, 4 landmark states = 3 doorways + goal)
+is "four rooms in a row visited in order"; its name suggests doorways alternating between the top
+and the bottom of the inner walls. The reference map has all three doorways near the top because
+no layout of four *equal* 10×10 rooms with alternating doorways fits Table 1. This script searches
+wider: rooms of equal height H but unequal widths, doorways at depth 1..3 from the top or the bottom
+(alternating), the goal anywhere in the last room. It scores layouts only by Table 1 (never by
+learning results, and never by MDD/DDCF), and prints every exact match.
+
+Semantics are those of ``landmark_rl.domains.mapfile`` (SPEC §2); a match found here is verified
+by building it with the project's own builder.
+
+Usage::
+
+    .venv/bin/python tools/search_zigzag_layouts.py [--height 10] [--min-width 6] [--max-width 14]
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+
+import numpy as np
+
+from landmark_rl.domains.mapfile import MapError, build_grid_pomdp, parse_map
+
+TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS = 403, 40, 4
+
+
+def wall_distances_array(wall: np.ndarray) -> np.ndarray:
+    """(4, H, W) steps to the nearest wall N, E, S, W for every cell (valid on free cells)."""
+    height, width = wall.shape
+    k = np.zeros((4, height, width), dtype=np.int64)
+    for r in range(1, height):
+        k[0, r] = np.where(wall[r - 1], 1, k[0, r - 1] + 1)
+    for r in range(height - 2, -1, -1):
+        k[2, r] = np.where(wall[r + 1], 1, k[2, r + 1] + 1)
+    for c in range(1, width):
+        k[3, :, c] = np.where(wall[:, c - 1], 1, k[3, :, c - 1] + 1)
+    for c in range(width - 2, -1, -1):
+        k[1, :, c] = np.where(wall[:, c + 1], 1, k[1, :, c + 1] + 1)
+    return k
+
+
+def observation_codes(wall: np.ndarray) -> np.ndarray:
+    """(H, W) integer code of each cell's category tuple (0..624); -1 on walls."""
+    k = wall_distances_array(wall)
+    opposite = k[[2, 3, 0, 1]]
+    cats = np.where(k == 1, 0, np.where(k == 2, 1, np.where(k < opposite, 2,
+                    np.where(k > opposite, 3, 4))))  # fmt: skip
+    codes = cats[0] + 5 * cats[1] + 25 * cats[2] + 125 * cats[3]
+    return np.where(wall, -1, codes)
+
+
+def zigzag_grid(height: int, widths: tuple[int, ...], door_rows: tuple[int, ...]) -> list[str]:
+    """Rooms of ``widths`` side by side, inner walls with one doorway each at ``door_rows``."""
+    total = sum(widths) + len(widths) + 1
+    rows = [["#"] * total for _ in range(height + 2)]
+    col = 1
+    wall_cols = []
+    for i, w in enumerate(widths):
+        for r in range(1, height + 1):
+            for c in range(col, col + w):
+                rows[r][c] = "."
+        col += w
+        if i < len(widths) - 1:
+            wall_cols.append(col)
+            col += 1
+    for wc, dr in zip(wall_cols, door_rows, strict=True):
+        rows[dr][wc] = "D"
+    return ["".join(r) for r in rows]
+
+
+def matches(height: int, widths: tuple[int, ...], door_rows: tuple[int, ...]):
+    """Goal cells in the last room for which the layout fits Table 1 with doorway landmarks."""
+    grid = zigzag_grid(height, widths, door_rows)
+    wall = np.array([[ch == "#" for ch in row] for row in grid])
+    codes = observation_codes(wall)
+    free = codes >= 0
+    if int(free.sum()) != TARGET_STATES:
+        return []
+    values, counts = np.unique(codes[free], return_counts=True)
+    mult = dict(zip(values.tolist(), counts.tolist(), strict=True))
+    doors = [(r, c) for r, row in enumerate(grid) for c, ch in enumerate(row) if ch == "D"]
+    door_codes = {int(codes[r, c]) for r, c in doors}
+    if any(mult[code] != 1 for code in door_codes) or len(door_codes) != len(doors):
+        return []
+    uniques = {v for v, m in mult.items() if m == 1}
+    distinct = len(mult)
+    first_col = sum(widths[:-1]) + len(widths)
+    found = []
+    for r in range(1, height + 1):
+        for c in range(first_col, first_col + widths[-1]):
+            if any(abs(r - dr) + abs(c - dc) == 1 for dr, dc in doors):
+                continue  # the last room would be reachable only through the goal
+            m = mult[int(codes[r, c])]
+            # The goal cell's tuple loses one emitter; the goal adds its own observation.
+            n_obs = distinct - (m == 1) + 1
+            after = uniques - {int(codes[r, c])} if m == 1 else uniques
+            if m == 2:
+                after = uniques | {int(codes[r, c])}
+            if n_obs == TARGET_OBS and after == door_codes:
+                found.append((r, c))
+    return found
+
+
+def doorway_rows(height: int, depths: int, alternate: bool):
+    """Rows of the three inner doorways: depth 1..depths from the top or the bottom."""
+    near_top = range(1, depths + 1)
+    near_bottom = range(height, height - depths, -1)
+    if not alternate:
+        yield from itertools.product([*near_top, *near_bottom], repeat=3)
+        return
+    yield from itertools.product(near_top, near_bottom, near_top)
+    yield from itertools.product(near_bottom, near_top, near_bottom)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--height", type=int, nargs="*", default=[10, 8, 16, 5, 20])
+    parser.add_argument("--min-width", type=int, default=4)
+    parser.add_argument("--max-width", type=int, default=20)
+    parser.add_argument("--depths", type=int, default=3, help="doorway rows from top/bottom")
+    parser.add_argument(
+        "--no-alternate",
+        action="store_true",
+        help="also allow doorways on the same side (a check: finds the reference map)",
+    )
+    args = parser.parse_args()
+    started = time.perf_counter()
+    evaluated = 0
+    results = []
+    for height in args.height:
+        if 400 % height:
+            continue
+        total_width = 400 // height
+        span = range(args.min_width, args.max_width + 1)
+        for widths in itertools.product(span, repeat=4):
+            if sum(widths) != total_width:
+                continue
+            for door_rows in doorway_rows(height, args.depths, not args.no_alternate):
+                evaluated += 1
+                for goal in matches(height, widths, door_rows):
+                    results.append((height, widths, door_rows, goal))
+    print(f"evaluated {evaluated} layouts in {time.perf_counter() - started:.1f} s; "
+          f"{len(results)} exact (layout, goal) matches")  # fmt: skip
+    for height, widths, door_rows, goal in results[:50]:
+        grid = zigzag_grid(height, widths, door_rows)
+        grid[goal[0]] = grid[goal[0]][: goal[1]] + "G" + grid[goal[0]][goal[1] + 1 :]
+        try:
+            model = build_grid_pomdp(parse_map("\n".join(grid)))
+        except MapError as error:
+            ok = f"rejected ({error})"
+        else:
+            check = (model.n_states, model.n_observations, len(model.landmark_states))
+            ok = check == (TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS)
+        print(f"H={height} widths={widths} doors={door_rows} goal={goal} verified={ok}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
