@@ -17,6 +17,11 @@ from landmark_rl.errors import LandmarkRLError
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMAND_MODULES = (
     "domains",
+    "show",
+    "run",
+    "landmarks",
+    "reproduce",
+    "report",
 )
 
 

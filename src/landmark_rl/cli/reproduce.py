@@ -1,0 +1,117 @@
+"""``landmark-rl reproduce``: run the reproduction sweep (resumable), then write the report.
+
+Without ``--spec`` it runs the packaged quick sweep (``--full``: the paper's protocol,
+5 domains × 4 algorithms × 50 runs). Results go to ``--out``/<spec hash>/; rerunning the same
+command resumes, doing only the runs not stored yet. Ctrl-C stops cleanly.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from landmark_rl.errors import LandmarkRLError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "reproduce",
+        help="run the reproduction sweep (quick, or --full) and write the report",
+        description="Run every (domain, algorithm, run) of a spec with reproducible seeds, store "
+        "each run, and write report.md / report.json / figures. Rerun to resume.",
+    )
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument(
+        "--full", action="store_true", help="the paper's protocol (packaged paper.toml, 1000 runs)"
+    )
+    which.add_argument("--spec", metavar="FILE", help="an experiment spec (TOML) of your own")
+    parser.add_argument(
+        "--out", metavar="DIR", default="results", help="results root (default: results/)"
+    )
+    parser.add_argument(
+        "--backend",
+        choices=("local", "ray", "slurm"),
+        default="local",
+        help="local process pool (default), Ray cluster, or Slurm job array (submitit)",
+    )
+    parser.add_argument("--address", metavar="ADDR", help="Ray cluster address (ray backend)")
+    parser.add_argument(
+        "--local",
+        action="store_true",
+        help="slurm backend: run the jobs with submitit's LocalExecutor (for testing)",
+    )
+    parser.add_argument(
+        "--workers", type=int, metavar="N", help="parallel workers (default: all cores)"
+    )
+    parser.add_argument(
+        "--runs-per-task", type=int, metavar="N", help="runs grouped per task (default: automatic)"
+    )
+    parser.add_argument(
+        "--slurm-option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="submitit parameter for the slurm backend, e.g. slurm_partition=cpu (repeatable)",
+    )
+    parser.add_argument("--no-report", action="store_true", help="run the sweep only")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.set_defaults(handler=run)
+
+
+def _slurm_options(pairs: list[str]) -> dict[str, object]:
+    options: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise LandmarkRLError(f"--slurm-option: expected KEY=VALUE, got {pair!r}")
+        options[key] = int(value) if value.isdigit() else value
+    return options
+
+
+def run(args: argparse.Namespace) -> int:
+    from landmark_rl.experiments import load_packaged_spec, load_spec, run_sweep
+    from landmark_rl.experiments.backends import check_options
+
+    check_options(args.backend, args.address, args.local)
+
+    if args.spec:
+        spec = load_spec(args.spec)
+    else:
+        spec = load_packaged_spec("paper" if args.full else "quick")
+    if args.workers is not None and args.workers < 1:
+        raise LandmarkRLError(f"--workers must be a positive integer, got {args.workers}")
+    print(
+        f"{spec.name} [{spec.spec_hash}]: {spec.total_runs} runs "
+        f"({len(spec.domains)} domains × {len(spec.algorithms)} algorithms × {spec.runs}) "
+        f"→ {Path(args.out) / spec.spec_hash}",
+        file=sys.stderr,
+    )
+    outcome = run_sweep(
+        spec,
+        args.out,
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        local=args.local,
+        runs_per_task=args.runs_per_task,
+        progress=not args.no_progress,
+        backend_options=_slurm_options(args.slurm_option),
+    )
+    stored = outcome.already_done + outcome.done_now
+    rate = outcome.steps / outcome.seconds if outcome.seconds > 0 else 0.0
+    print(
+        f"{outcome.done_now} runs done now, {outcome.already_done} already stored, "
+        f"{stored}/{outcome.total} in {outcome.spec_dir} "
+        f"({outcome.seconds:.1f} s, {rate / 1e6:.1f} M steps/s)",
+        file=sys.stderr,
+    )
+    if outcome.interrupted:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    if not args.no_report:
+        from landmark_rl.report import write_report
+
+        path = write_report(outcome.spec_dir)
+        print(f"report: {path}", file=sys.stderr)
+    return 0

@@ -1,0 +1,247 @@
+"""Where the tasks of a sweep run: a local process pool, a Ray cluster, or Slurm (submitit).
+
+Every backend is a function ``backend(tasks, *, workers, poll, address, local, log_dir, options)``
+that runs :func:`landmark_rl.experiments.runner.execute_task` on every task, calls ``poll()``
+regularly (the progress display reads the store), raises the first task failure as an error and
+lets ``KeyboardInterrupt`` through after stopping its workers. Workers write to the store; the store
+is the only channel back, so the backends differ only in how they start work.
+
+The ``ray`` and ``slurm`` backends need the results directory on a filesystem every worker sees.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+from landmark_rl.errors import LandmarkRLError
+
+BACKENDS = ("local", "ray", "slurm")
+_POLL_SECONDS = 0.5
+# One BLAS thread per worker: the workers already fill the cores.
+_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+class TaskFailed(LandmarkRLError):
+    """A worker raised; the message names the task's first run and the error."""
+
+
+def get_backend(name: str) -> Callable[..., None]:
+    """The backend function for a name in :data:`BACKENDS`."""
+    table = {"local": run_local, "ray": run_ray, "slurm": run_slurm}
+    if name not in table:
+        raise LandmarkRLError(
+            f"--backend: unknown backend {name!r}; expected one of {', '.join(BACKENDS)}"
+        )
+    return table[name]
+
+
+def check_options(backend: str, address: str | None, local: bool) -> None:
+    """Reject options that the chosen backend does not take (before any work starts)."""
+    get_backend(backend)
+    if address and backend != "ray":
+        raise LandmarkRLError(f"--address is for the ray backend; the {backend} backend takes none")
+    if local and backend != "slurm":
+        raise LandmarkRLError(f"--local is for the slurm backend; the {backend} backend takes none")
+
+
+def _describe(task: Any) -> str:
+    first = task.addresses[0]
+    return f"{first.domain}/{first.algorithm} runs {first.run}..{task.addresses[-1].run}"
+
+
+def _fail(task: Any, error: BaseException) -> TaskFailed:
+    message = str(error).splitlines()[0] if str(error) else ""
+    return TaskFailed(f"task {_describe(task)} failed: {type(error).__name__}: {message}")
+
+
+# ----------------------------------------------------------------------------- local
+
+
+def run_local(
+    tasks: Sequence[Any],
+    *,
+    workers: int,
+    poll: Callable[[], None],
+    address: str | None = None,
+    local: bool = False,
+    log_dir: Path | None = None,
+    options: dict[str, Any] | None = None,
+) -> None:
+    """A process pool (spawn start method) over ``workers`` processes."""
+    from landmark_rl.experiments.runner import execute_task
+
+    check_options("local", address, local)
+    for key, value in _THREAD_ENV.items():
+        os.environ.setdefault(key, value)
+    context = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)) or 1, mp_context=context)
+    futures: dict[Future, Any] = {}
+    try:
+        futures = {pool.submit(execute_task, task): task for task in tasks}
+        order = {future: i for i, future in enumerate(futures)}
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=_POLL_SECONDS, return_when=FIRST_COMPLETED)
+            poll()
+            for future in sorted(finished, key=order.__getitem__):  # report the first task's error
+                error = future.exception()
+                if isinstance(error, KeyboardInterrupt):
+                    raise KeyboardInterrupt  # Ctrl-C reached the worker before this process
+                if error is not None:
+                    raise _fail(futures[future], error)
+    except BaseException:
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    # shutdown(cancel_futures=True) drops queued tasks but waits for the running ones; terminating
+    # the workers is safe because every result file is written atomically.
+    processes = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(timeout=5)
+
+
+# ----------------------------------------------------------------------------- ray
+
+
+def run_ray(
+    tasks: Sequence[Any],
+    *,
+    workers: int,
+    poll: Callable[[], None],
+    address: str | None = None,
+    local: bool = False,
+    log_dir: Path | None = None,
+    options: dict[str, Any] | None = None,
+) -> None:
+    """Ray tasks (one CPU each) on the cluster at ``address``, or on a local Ray instance.
+
+    An already initialised Ray (``ray.init`` called by the caller) is used as it is.
+    """
+    try:
+        import ray
+    except ImportError:
+        raise LandmarkRLError("the ray backend needs ray: pip install 'landmark-rl[ray]'") from None
+    from landmark_rl.experiments.runner import execute_task
+
+    check_options("ray", address, local)
+    started_here = False
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        started_here = True
+    remote = ray.remote(num_cpus=1, max_retries=0)(execute_task)
+    refs: dict[Any, Any] = {}
+    try:
+        refs = {remote.remote(task): task for task in tasks}
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1, timeout=_POLL_SECONDS)
+            poll()
+            for ref in ready:
+                try:
+                    ray.get(ref)
+                except Exception as error:  # a RayTaskError wraps the worker's exception
+                    raise _fail(refs[ref], getattr(error, "cause", None) or error) from None
+    except BaseException:
+        for ref in refs:
+            try:
+                ray.cancel(ref, force=True)
+            except Exception:
+                pass
+        raise
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+# ----------------------------------------------------------------------------- slurm
+
+
+def run_slurm(
+    tasks: Sequence[Any],
+    *,
+    workers: int,
+    poll: Callable[[], None],
+    address: str | None = None,
+    local: bool = False,
+    log_dir: Path | None = None,
+    options: dict[str, Any] | None = None,
+) -> None:
+    """A Slurm job array via submitit (one task per array element, ``workers`` at a time).
+
+    With ``local=True`` submitit's LocalExecutor runs the jobs as local processes instead (for
+    testing), at most ``workers`` at a time. ``options`` go to ``update_parameters`` (e.g.
+    ``slurm_partition``, ``timeout_min``).
+    """
+    try:
+        import submitit
+    except ImportError:
+        raise LandmarkRLError(
+            "the slurm backend needs submitit: pip install 'landmark-rl[slurm]'"
+        ) from None
+    from landmark_rl.experiments.runner import execute_task
+
+    check_options("slurm", address, local)
+    folder = Path(log_dir or ".submitit") / "%j"
+    parameters = {"timeout_min": 240, "cpus_per_task": 1}
+    parameters.update(options or {})
+    if local:
+        # LocalExecutor starts every submitted job at once; keep at most ``workers`` running.
+        executor = submitit.LocalExecutor(folder=folder)
+        executor.update_parameters(timeout_min=parameters["timeout_min"])
+    else:
+        executor = submitit.AutoExecutor(folder=folder, cluster="slurm")
+        executor.update_parameters(slurm_array_parallelism=workers, **parameters)
+    queue = list(tasks)
+    running: list[tuple[Any, Any]] = []
+    jobs: list[Any] = []
+    try:
+        if not local:
+            jobs = executor.map_array(execute_task, queue)
+            running, queue = list(zip(jobs, queue, strict=True)), []
+        while queue or running:
+            while local and queue and len(running) < workers:
+                task = queue.pop(0)
+                job = executor.submit(execute_task, task)
+                jobs.append(job)
+                running.append((job, task))
+            time.sleep(_POLL_SECONDS)
+            poll()
+            running = _collect_finished(running)
+    except BaseException:
+        for job in jobs:
+            try:
+                if not job.done():
+                    job.cancel(check=False)
+            except Exception:
+                pass
+        raise
+
+
+def _collect_finished(running: list[tuple[Any, Any]]) -> list[tuple[Any, Any]]:
+    """The jobs still running; raises TaskFailed for the first job that failed."""
+    still = []
+    for job, task in running:
+        if not job.done():
+            still.append((job, task))
+            continue
+        try:
+            job.result()
+        except Exception as error:  # submitit's FailedJobError carries the worker traceback
+            raise _fail(task, error) from None
+    return still

@@ -1,0 +1,438 @@
+"""Experiment specs: which (domain, algorithm, run) cells a sweep runs, and with which parameters.
+
+A spec is a TOML file::
+
+    name = "paper"
+    root_seed = 20190101
+    runs = 50
+    domains = ["four_rooms", "zigzag", ...]
+    algorithms = ["sarsa_lambda", "sarsa_landmark", ...]
+
+    [episodes]            # per domain; a domain left out gets the paper's count
+    four_rooms = 2000
+
+    [learning]            # fields of landmark_rl.agents.LearningParams
+    alpha = 0.01
+
+    [discovery]           # fields of landmark_rl.discovery.DiscoveryParams
+    theta = 8.8
+
+Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
+key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
+parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`,
+so two specs that would produce the same results share a hash and a changed default or result
+format gives a new one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from landmark_rl.errors import LandmarkRLError
+
+#: Bump when the layout or meaning of the stored per-run files changes.
+RESULTS_SCHEMA_VERSION = 1
+
+#: Fixed name tables. A run's seed uses the *position in these tables*, never the order a spec
+#: lists things in, so adding or reordering domains in a spec leaves every other run's seed alone.
+DOMAIN_TABLE: tuple[str, ...] = (
+    "four_rooms",
+    "zigzag",
+    "virtual_office",
+    "large_landmark_grid",
+    "elevator_escape",
+)
+ALGORITHM_TABLE: tuple[str, ...] = (
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+)
+#: Algorithms that run a landmark identifier (and so use the [discovery] table).
+DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}
+
+_TOP_LEVEL_KEYS = (
+    "name",
+    "description",
+    "root_seed",
+    "runs",
+    "domains",
+    "algorithms",
+    "episodes",
+    "learning",
+    "discovery",
+)
+_PACKAGE_SPECS = "landmark_rl.experiments_specs"
+
+
+def domain_index(name: str) -> int:
+    """Stable index of a domain for seeding: its place in :data:`DOMAIN_TABLE`.
+
+    A registered domain outside the table (a later addition) gets ``1000 + crc32(name) % 10**6``,
+    which is stable too and cannot collide with the table.
+    """
+    if name in DOMAIN_TABLE:
+        return DOMAIN_TABLE.index(name)
+    import zlib
+
+    return 1000 + zlib.crc32(name.encode()) % 10**6
+
+
+def algorithm_index(name: str) -> int:
+    """Stable index of an algorithm for seeding: its place in :data:`ALGORITHM_TABLE`."""
+    return ALGORITHM_TABLE.index(name)
+
+
+def known_domains() -> tuple[str, ...]:
+    """Domain names a spec may use: the registry's when it is importable, else the fixed table."""
+    try:
+        from landmark_rl.domains import DOMAIN_NAMES
+    except ImportError:
+        return DOMAIN_TABLE
+    return tuple(DOMAIN_NAMES)
+
+
+def _params_class(module: str, name: str) -> type | None:
+    try:
+        cls = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError):
+        return None
+    return cls if dataclasses.is_dataclass(cls) else None
+
+
+def learning_params_class() -> type | None:
+    """``landmark_rl.agents.LearningParams`` when available (the [learning] table's fields)."""
+    return _params_class("landmark_rl.agents", "LearningParams")
+
+
+def discovery_params_class() -> type | None:
+    """``landmark_rl.discovery.DiscoveryParams`` when available (the [discovery] table's fields)."""
+    return _params_class("landmark_rl.discovery", "DiscoveryParams")
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """A validated experiment spec.
+
+    Attributes:
+        name: short name (not part of the hash).
+        description: free text (not part of the hash).
+        root_seed: root of every run's ``np.random.SeedSequence``.
+        runs: independent runs per (domain, algorithm).
+        domains: domain registry names, in the order the report lists them.
+        algorithms: algorithm names (see :data:`ALGORITHM_TABLE`).
+        episodes: episodes per domain, resolved for every domain of the spec.
+        learning: [learning] values, every field of ``LearningParams`` resolved.
+        discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
+        source: where the spec was read from (for messages).
+        text: the TOML text it was read from (copied next to the results).
+    """
+
+    name: str
+    root_seed: int
+    runs: int
+    domains: tuple[str, ...]
+    algorithms: tuple[str, ...]
+    episodes: Mapping[str, int]
+    learning: Mapping[str, Any] = field(default_factory=dict)
+    discovery: Mapping[str, Any] = field(default_factory=dict)
+    description: str = ""
+    source: str = "<spec>"
+    text: str = ""
+
+    def normalised(self) -> dict[str, Any]:
+        """The content that determines the results, as plain JSON-able data."""
+        return {
+            "root_seed": self.root_seed,
+            "runs": self.runs,
+            "domains": list(self.domains),
+            "algorithms": list(self.algorithms),
+            "episodes": {d: int(self.episodes[d]) for d in self.domains},
+            "learning": dict(sorted(self.learning.items())),
+            "discovery": dict(sorted(self.discovery.items())),
+        }
+
+    @property
+    def spec_hash(self) -> str:
+        """12 hex digits of SHA-256 over the normalised content and the results-schema version."""
+        payload = json.dumps(
+            {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised()},
+            sort_keys=True,
+            separators=(",", ":"),
+        )
+        return hashlib.sha256(payload.encode()).hexdigest()[:12]
+
+    @property
+    def total_runs(self) -> int:
+        return self.runs * len(self.domains) * len(self.algorithms)
+
+    def to_toml(self) -> str:
+        """The spec as TOML: the original text when there is one, else generated from the fields."""
+        if self.text:
+            return self.text
+        return dumps_toml({"name": self.name, "description": self.description, **self.normalised()})
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+def load_spec(path: str | Path) -> ExperimentSpec:
+    """Read and validate a spec file. Raises LandmarkRLError (one line) on any problem."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise LandmarkRLError(f"{path}: cannot read spec ({error.strerror})") from None
+    return parse_spec(text, source=str(path))
+
+
+def packaged_spec_path(name: str) -> Path:
+    """Path of a spec shipped inside the package (``quick`` or ``paper``)."""
+    root = resources.files(_PACKAGE_SPECS)
+    candidate = root / f"{name}.toml"
+    if not candidate.is_file():
+        shipped = sorted(
+            p.name.removesuffix(".toml") for p in root.iterdir() if p.name.endswith(".toml")
+        )
+        raise LandmarkRLError(f"no packaged spec {name!r}; shipped: {', '.join(shipped)}")
+    return Path(str(candidate))
+
+
+def load_packaged_spec(name: str) -> ExperimentSpec:
+    """Load ``quick`` or ``paper`` from the package data."""
+    return load_spec(packaged_spec_path(name))
+
+
+def parse_spec(text: str, source: str = "<spec>") -> ExperimentSpec:
+    """Validate TOML text as a spec; ``source`` names it in error messages."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise LandmarkRLError(f"{source}: invalid TOML: {error}") from None
+    return spec_from_mapping(data, source=source, text=text)
+
+
+def spec_from_mapping(
+    data: Mapping[str, Any], source: str = "<spec>", text: str = ""
+) -> ExperimentSpec:
+    """Validate an already-parsed spec mapping (used by tests and by :func:`parse_spec`)."""
+    _check_keys(data, _TOP_LEVEL_KEYS, source, "top level")
+    for required in ("root_seed", "runs", "domains", "algorithms"):
+        if required not in data:
+            raise LandmarkRLError(f"{source}: missing key {required!r}")
+    name = _get_str(data, "name", source, default=Path(source).stem)
+    description = _get_str(data, "description", source, default="")
+    root_seed = _get_int(data, "root_seed", source, minimum=0)
+    runs = _get_int(data, "runs", source, minimum=1)
+    domains = _get_names(data, "domains", known_domains(), source)
+    algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
+
+    from landmark_rl.report.paper import PAPER_EPISODES  # here: report imports this module
+
+    episodes_table = data.get("episodes", {})
+    if not isinstance(episodes_table, Mapping):
+        raise LandmarkRLError(f"{source}: 'episodes' must be a table of domain = count")
+    _check_keys(episodes_table, domains, source, "[episodes]")
+    episodes: dict[str, int] = {}
+    for domain in domains:
+        if domain in episodes_table:
+            episodes[domain] = _get_int(
+                episodes_table, domain, source, minimum=1, section="episodes"
+            )
+        elif domain in PAPER_EPISODES:
+            episodes[domain] = PAPER_EPISODES[domain]
+        else:
+            raise LandmarkRLError(f"{source}: [episodes] needs a count for domain {domain!r}")
+
+    learning = _resolve_params(
+        data.get("learning", {}), learning_params_class(), "learning", source, exclude=("episodes",)
+    )
+    discovery = _resolve_params(
+        data.get("discovery", {}), discovery_params_class(), "discovery", source
+    )
+    if "episodes" in discovery:
+        # The identifier runs after each of the first N episodes; N beyond a run's length is allowed
+        # (it just runs throughout) but must be a positive count.
+        if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
+            raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
+    return ExperimentSpec(
+        name=name,
+        description=description,
+        root_seed=root_seed,
+        runs=runs,
+        domains=domains,
+        algorithms=algorithms,
+        episodes=episodes,
+        learning=learning,
+        discovery=discovery,
+        source=source,
+        text=text,
+    )
+
+
+def _check_keys(
+    table: Mapping[str, Any], allowed: tuple[str, ...] | Any, source: str, where: str
+) -> None:
+    allowed = tuple(allowed)
+    for key in table:
+        if key not in allowed:
+            raise LandmarkRLError(
+                f"{source}: unknown key {key!r} in {where}; allowed: {', '.join(allowed)}"
+            )
+
+
+def _get_str(data: Mapping[str, Any], key: str, source: str, default: str) -> str:
+    value = data.get(key, default)
+    if not isinstance(value, str):
+        raise LandmarkRLError(f"{source}: {key!r} must be a string, got {value!r}")
+    return value
+
+
+def _get_int(
+    data: Mapping[str, Any], key: str, source: str, minimum: int, section: str | None = None
+) -> int:
+    value = data[key]
+    where = f"[{section}] {key!r}" if section else repr(key)
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise LandmarkRLError(f"{source}: {where} must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def _get_names(
+    data: Mapping[str, Any], key: str, allowed: tuple[str, ...], source: str
+) -> tuple[str, ...]:
+    value = data[key]
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise LandmarkRLError(
+            f"{source}: {key!r} must be a non-empty list of names from: {', '.join(allowed)}"
+        )
+    for name in value:
+        if name not in allowed:
+            raise LandmarkRLError(
+                f"{source}: {key!r} has unknown name {name!r}; allowed: {', '.join(allowed)}"
+            )
+    if len(set(value)) != len(value):
+        dup = next(v for i, v in enumerate(value) if v in value[:i])
+        raise LandmarkRLError(f"{source}: {key!r} lists {dup!r} twice")
+    return tuple(value)
+
+
+def _resolve_params(
+    table: Any, cls: type | None, section: str, source: str, exclude: tuple[str, ...] = ()
+) -> dict[str, Any]:
+    """Check a parameter table against a dataclass and return every field's value.
+
+    Fields in ``exclude`` are set elsewhere in the spec (the episode count comes from [episodes])
+    and are neither accepted nor stored.
+
+    Without the dataclass (its module not importable) the table is kept as given, so specs can
+    still be parsed and hashed; the runner refuses to run such a spec.
+    """
+    if not isinstance(table, Mapping):
+        raise LandmarkRLError(f"{source}: [{section}] must be a table")
+    for key in exclude:
+        if key in table:
+            raise LandmarkRLError(
+                f"{source}: [{section}] {key!r} is not allowed here; set it in the [{key}] table"
+            )
+    if cls is None:
+        return {k: _plain(table[k], section, k, source) for k in sorted(table)}
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in exclude}
+    _check_keys(table, tuple(fields), source, f"[{section}]")
+    resolved: dict[str, Any] = {}
+    for name, fld in fields.items():
+        default = _field_default(fld)
+        if name in table:
+            resolved[name] = _coerce(table[name], default, section, name, source)
+        elif default is not dataclasses.MISSING:
+            resolved[name] = _plain(default, section, name, source)
+        else:
+            raise LandmarkRLError(f"{source}: [{section}] needs a value for {name!r}")
+    try:
+        cls(**resolved)
+    except LandmarkRLError as error:
+        raise LandmarkRLError(f"{source}: [{section}] {error}") from None
+    except (TypeError, ValueError) as error:
+        raise LandmarkRLError(f"{source}: [{section}] {error}") from None
+    return resolved
+
+
+def _field_default(fld: dataclasses.Field) -> Any:
+    if fld.default is not dataclasses.MISSING:
+        return fld.default
+    if fld.default_factory is not dataclasses.MISSING:
+        return fld.default_factory()
+    return dataclasses.MISSING
+
+
+def _coerce(value: Any, default: Any, section: str, key: str, source: str) -> Any:
+    """Give ``value`` the type of the field's default (int -> float where a float is expected)."""
+    where = f"{source}: [{section}] {key!r}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise LandmarkRLError(f"{where} must be true or false, got {value!r}")
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise LandmarkRLError(f"{where} must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise LandmarkRLError(f"{where} must be finite, got {value!r}")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise LandmarkRLError(f"{where} must be an integer, got {value!r}")
+        return value
+    if isinstance(default, str) and not isinstance(value, str):
+        raise LandmarkRLError(f"{where} must be a string, got {value!r}")
+    return _plain(value, section, key, source)
+
+
+def _plain(value: Any, section: str, key: str, source: str) -> Any:
+    """A JSON-able copy of a parameter value (tuples become lists)."""
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise LandmarkRLError(f"{source}: [{section}] {key!r} must be finite, got {value!r}")
+        return value
+    if isinstance(value, (list, tuple)):
+        return [_plain(v, section, key, source) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v, section, key, source) for k, v in sorted(value.items())}
+    if hasattr(value, "value") and isinstance(value.value, (str, int)):  # enums
+        return value.value
+    raise LandmarkRLError(f"{source}: [{section}] {key!r} has an unsupported value {value!r}")
+
+
+def dumps_toml(data: Mapping[str, Any]) -> str:
+    """Minimal TOML writer for spec-shaped data (scalars, lists of scalars, one level of tables)."""
+
+    def scalar(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            return repr(v)
+        if isinstance(v, str):
+            return json.dumps(v, ensure_ascii=False)
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(scalar(x) for x in v) + "]"
+        raise TypeError(f"cannot write {v!r} as TOML")
+
+    lines = [f"{k} = {scalar(v)}" for k, v in data.items() if not isinstance(v, Mapping)]
+    for k, v in data.items():
+        if isinstance(v, Mapping):
+            lines += ["", f"[{k}]"] + [
+                f"{kk} = {scalar(vv)}" for kk, vv in v.items() if vv is not None
+            ]
+    return "\n".join(lines) + "\n"

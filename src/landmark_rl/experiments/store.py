@@ -1,0 +1,388 @@
+"""The result store: one ``.npz`` file per run, written atomically, checked when read.
+
+Layout (see docs/results-schema.md)::
+
+    <results>/<spec_hash>/spec.toml            the spec, as given
+    <results>/<spec_hash>/manifest.json        spec hash, schema version, normalised spec
+    <results>/<spec_hash>/<domain>/<algorithm>/run_0000.npz
+
+Each run file keeps the deterministic result arrays (``steps``, ``returns``, ...) apart from the
+timings and metadata; ``data_digest`` is a SHA-256 over the deterministic arrays (name, dtype,
+shape, bytes), so two runs can be compared byte for byte through it, and a damaged file is
+recognised (it fails to load, lacks a key or its arrays no longer match the digest) and redone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import platform
+import sys
+import tempfile
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
+
+MANIFEST = "manifest.json"
+SPEC_COPY = "spec.toml"
+
+#: Arrays every run file holds in its deterministic part.
+REQUIRED_DATA = ("steps", "returns")
+#: Timing fields (seconds); never part of the digest.
+TIMING_FIELDS = ("wall_seconds", "learning_cpu_seconds", "identification_cpu_seconds")
+_TIMING_PREFIX = "timing__"
+_META_KEY = "meta_json"
+_DIGEST_KEY = "data_digest"
+
+
+class CorruptRunError(LandmarkRLError):
+    """A stored run file cannot be trusted (unreadable, incomplete, or its digest differs)."""
+
+
+class RunAddress(NamedTuple):
+    """Where a run lives: the spec it belongs to, its cell and its index in that cell."""
+
+    spec_hash: str
+    domain: str
+    algorithm: str
+    run: int
+
+    def relative_path(self) -> Path:
+        return Path(self.domain) / self.algorithm / f"run_{self.run:04d}.npz"
+
+    def label(self) -> str:
+        return f"{self.domain}/{self.algorithm}/run {self.run}"
+
+
+@dataclass
+class RunRecord:
+    """One run's results as stored.
+
+    Attributes:
+        data: deterministic arrays (digest covers exactly these).
+        timing: seconds spent (wall, learning CPU, identification CPU); vary between machines.
+        meta: address, seed, library versions, host...; plain JSON data.
+    """
+
+    data: dict[str, np.ndarray]
+    timing: dict[str, float] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def digest(self) -> str:
+        return data_digest(self.data)
+
+
+def data_digest(data: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 hex digest over arrays in key order: name, dtype, shape and C-order bytes."""
+    h = hashlib.sha256()
+    for key in sorted(data):
+        arr = np.ascontiguousarray(data[key])
+        h.update(key.encode())
+        h.update(b"\0")
+        h.update(arr.dtype.str.encode())
+        h.update(repr(arr.shape).encode())
+        h.update(arr.tobytes())
+    return h.hexdigest()
+
+
+def library_versions() -> dict[str, str]:
+    """Versions of the libraries that can change results, for the run's metadata."""
+    versions = {"python": platform.python_version()}
+    for name in ("numpy", "numba", "scipy", "landmark_rl"):
+        module = sys.modules.get(name)
+        if module is None:
+            try:
+                module = __import__(name)
+            except ImportError:
+                continue
+        versions[name] = str(getattr(module, "__version__", "unknown"))
+    if versions.get("landmark_rl") == "unknown":
+        try:
+            from importlib.metadata import version
+
+            versions["landmark_rl"] = version("landmark-rl")
+        except Exception:
+            pass
+    return versions
+
+
+# ----------------------------------------------------------------------------- files
+
+
+def write_run(path: Path, record: RunRecord) -> None:
+    """Write a run file atomically: temp file in its directory, fsync, os.replace, fsync dir."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrays: dict[str, np.ndarray] = {}
+    for key, value in record.data.items():
+        if key == _META_KEY or key == _DIGEST_KEY or key.startswith(_TIMING_PREFIX):
+            raise ValueError(f"reserved result key {key!r}")
+        arrays[key] = np.asarray(value)
+    for key, value in record.timing.items():
+        arrays[_TIMING_PREFIX + key] = np.asarray(float(value))
+    arrays[_META_KEY] = np.asarray(json.dumps(record.meta, sort_keys=True))
+    arrays[_DIGEST_KEY] = np.asarray(data_digest(record.data))
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            np.savez_compressed(handle, **arrays)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp_name, path)
+    except BaseException:
+        Path(tmp_name).unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def read_run(path: Path) -> RunRecord:
+    """Load and verify a run file; raises :class:`CorruptRunError` when it cannot be trusted."""
+    try:
+        raw = path.read_bytes()
+        with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
+            contents = {key: npz[key] for key in npz.files}
+    except Exception as error:
+        raise CorruptRunError(
+            f"{path}: unreadable run file ({type(error).__name__}: {error})"
+        ) from None
+    if _META_KEY not in contents or _DIGEST_KEY not in contents:
+        raise CorruptRunError(f"{path}: run file lacks its metadata or digest")
+    try:
+        meta = json.loads(str(contents.pop(_META_KEY)))
+    except json.JSONDecodeError:
+        raise CorruptRunError(f"{path}: run metadata is not valid JSON") from None
+    stored_digest = str(contents.pop(_DIGEST_KEY))
+    timing = {
+        key.removeprefix(_TIMING_PREFIX): float(value)
+        for key, value in contents.items()
+        if key.startswith(_TIMING_PREFIX)
+    }
+    data = {key: value for key, value in contents.items() if not key.startswith(_TIMING_PREFIX)}
+    missing = [key for key in REQUIRED_DATA if key not in data]
+    if missing:
+        raise CorruptRunError(f"{path}: run file lacks {', '.join(missing)}")
+    if data_digest(data) != stored_digest:
+        raise CorruptRunError(f"{path}: data digest does not match the stored arrays")
+    return RunRecord(data=data, timing=timing, meta=meta)
+
+
+# ----------------------------------------------------------------------------- the store
+
+
+class RunStore:
+    """The results of one spec under ``<results>/<spec_hash>/``.
+
+    Args:
+        results_dir: the results root (several specs can share it, one subdirectory each).
+        spec: the spec whose runs this store holds.
+    """
+
+    def __init__(self, results_dir: str | Path, spec: ExperimentSpec):
+        self.results_dir = Path(results_dir)
+        self.spec = spec
+        self.spec_hash = spec.spec_hash
+        self.root = self.results_dir / self.spec_hash
+
+    # ---------------------------------------------------------------- setup
+    def prepare(self) -> None:
+        """Create the directory with its spec copy and manifest, or check the existing one.
+
+        A directory whose manifest names another spec hash or schema version is refused rather
+        than mixed into.
+        """
+        self.root.mkdir(parents=True, exist_ok=True)
+        manifest_path = self.root / MANIFEST
+        manifest = {
+            "spec_hash": self.spec_hash,
+            "results_schema": RESULTS_SCHEMA_VERSION,
+            "name": self.spec.name,
+            "spec": self.spec.normalised(),
+        }
+        if manifest_path.exists():
+            existing = read_manifest(self.root)
+            if (
+                existing.get("spec_hash") != self.spec_hash
+                or existing.get("results_schema") != RESULTS_SCHEMA_VERSION
+            ):
+                raise LandmarkRLError(
+                    f"{manifest_path}: holds results of spec {existing.get('spec_hash')} "
+                    f"(schema {existing.get('results_schema')}), not {self.spec_hash} "
+                    f"(schema {RESULTS_SCHEMA_VERSION}); use another --out directory"
+                )
+        else:
+            _atomic_text(manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+        if not (self.root / SPEC_COPY).exists():
+            _atomic_text(self.root / SPEC_COPY, self.spec.to_toml())
+        self.remove_stale_temporaries()
+
+    def remove_stale_temporaries(self) -> int:
+        """Delete temp files left by killed writers (a finished write never leaves one)."""
+        count = 0
+        for tmp in self.root.glob("*/*/.run_*.tmp"):
+            tmp.unlink(missing_ok=True)
+            count += 1
+        return count
+
+    # ---------------------------------------------------------------- runs
+    def addresses(self) -> list[RunAddress]:
+        """Every run of the spec, in the spec's order."""
+        return [
+            RunAddress(self.spec_hash, d, a, r)
+            for d in self.spec.domains
+            for a in self.spec.algorithms
+            for r in range(self.spec.runs)
+        ]
+
+    def path(self, address: RunAddress) -> Path:
+        return self.root / address.relative_path()
+
+    def write(self, address: RunAddress, record: RunRecord) -> Path:
+        """Store a run's record (its metadata gets the address and the spec hash)."""
+        if address.spec_hash != self.spec_hash:
+            raise ValueError(f"address {address} belongs to another spec")
+        record.meta.update(
+            {
+                "results_schema": RESULTS_SCHEMA_VERSION,
+                "spec_hash": address.spec_hash,
+                "domain": address.domain,
+                "algorithm": address.algorithm,
+                "run": address.run,
+            }
+        )
+        path = self.path(address)
+        write_run(path, record)
+        return path
+
+    def read(self, address: RunAddress) -> RunRecord:
+        """Load a run, checking that it is intact and belongs to this address."""
+        path = self.path(address)
+        record = read_run(path)
+        expected = {
+            "spec_hash": address.spec_hash,
+            "domain": address.domain,
+            "algorithm": address.algorithm,
+            "run": address.run,
+            "results_schema": RESULTS_SCHEMA_VERSION,
+        }
+        for key, value in expected.items():
+            if record.meta.get(key) != value:
+                raise CorruptRunError(
+                    f"{path}: {key} is {record.meta.get(key)!r}, expected {value!r}"
+                )
+        return record
+
+    def is_complete(self, address: RunAddress) -> bool:
+        """True when the run's file exists and verifies."""
+        try:
+            self.read(address)
+        except CorruptRunError:
+            return False
+        return True
+
+    def missing(self, addresses: Iterable[RunAddress] | None = None) -> list[RunAddress]:
+        """The runs still to do; damaged files are moved aside (``*.corrupt``) and redone."""
+        todo = []
+        for address in self.addresses() if addresses is None else addresses:
+            path = self.path(address)
+            if not path.exists():
+                todo.append(address)
+                continue
+            try:
+                self.read(address)
+            except CorruptRunError as error:
+                print(f"warning: {error}; the run will be redone", file=sys.stderr)
+                os.replace(path, path.with_suffix(".npz.corrupt"))
+                todo.append(address)
+        return todo
+
+    def count_files(self) -> int:
+        """How many run files exist (cheap; used by the progress display)."""
+        return sum(1 for _ in self.root.glob("*/*/run_*.npz"))
+
+    def records(self) -> Iterator[tuple[RunAddress, RunRecord]]:
+        """Every intact run of the spec (damaged ones are skipped with a warning)."""
+        yield from iter_records(self.root)
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_manifest(spec_dir: Path) -> dict[str, Any]:
+    """The manifest of a spec directory; LandmarkRLError when it is missing or malformed."""
+    path = Path(spec_dir) / MANIFEST
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise LandmarkRLError(f"{spec_dir}: not a results directory (no {MANIFEST})") from None
+    except (OSError, json.JSONDecodeError) as error:
+        raise LandmarkRLError(f"{path}: unreadable manifest ({error})") from None
+
+
+def find_spec_dirs(results_dir: str | Path) -> list[Path]:
+    """Spec directories under a results root, or the directory itself when it is one."""
+    results_dir = Path(results_dir)
+    if not results_dir.is_dir():
+        raise LandmarkRLError(f"{results_dir}: no such results directory")
+    if (results_dir / MANIFEST).exists():
+        return [results_dir]
+    found = sorted(p.parent for p in results_dir.glob(f"*/{MANIFEST}"))
+    if not found:
+        raise LandmarkRLError(f"{results_dir}: no results found (no */{MANIFEST})")
+    return found
+
+
+def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]:
+    """Every intact run under a spec directory, checked against the directory's spec hash."""
+    spec_dir = Path(spec_dir)
+    manifest = read_manifest(spec_dir)
+    spec_hash = manifest["spec_hash"]
+    if manifest.get("results_schema") != RESULTS_SCHEMA_VERSION:
+        raise LandmarkRLError(
+            f"{spec_dir}: results schema {manifest.get('results_schema')} is not the supported "
+            f"{RESULTS_SCHEMA_VERSION}"
+        )
+    for path in sorted(spec_dir.glob("*/*/run_*.npz")):
+        try:
+            record = read_run(path)
+        except CorruptRunError as error:
+            print(f"warning: skipping {error}", file=sys.stderr)
+            continue
+        meta = record.meta
+        if meta.get("spec_hash") != spec_hash:
+            print(
+                f"warning: skipping {path}: it belongs to spec {meta.get('spec_hash')}",
+                file=sys.stderr,
+            )
+            continue
+        yield RunAddress(spec_hash, meta["domain"], meta["algorithm"], int(meta["run"])), record

@@ -1,0 +1,1 @@
+"""Experiment specs shipped with the package: ``quick.toml`` and ``paper.toml``."""

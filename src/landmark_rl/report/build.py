@@ -1,0 +1,618 @@
+"""Build the reproduction report from whatever runs a results directory holds.
+
+``write_report(spec_dir)`` writes ``report.md``, ``report.json`` and ``figures/*.png|svg`` into the
+spec directory (or ``out_dir``): Table 1 (our models against the paper), Table 2 (mean steps per
+episode, 95% Student-t CI, n, the paper's value and whether it lies in our interval), Table 3
+(concept counts), Figure 4 (identification CPU time), Figure 5 (precision and recall), learning
+curves with 95% bands, the domain figures, and the paper's claims each marked holds / does not
+hold with the numbers behind the verdict.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
+from landmark_rl.experiments.store import iter_records, read_manifest
+from landmark_rl.report.paper import (
+    ALGORITHM_LABELS,
+    DOMAIN_LABELS,
+    PAPER_FIGURE_CLAIMS,
+    PAPER_TABLE1,
+    PAPER_TABLE2,
+    PAPER_TABLE3,
+)
+from landmark_rl.report.stats import CONFIDENCE, Estimate, mean_ci, welch_less
+
+#: Significance level of the one-sided Welch tests behind "beats".
+ALPHA = 0.05
+#: An automatic variant is "close to" SarsaLandmark when it closes at least this fraction of the
+#: gap between Sarsa(λ) and SarsaLandmark (docs/decisions.md, "Experiments"). The paper's own Table
+#: 2 closes at least 0.64 of it (MDD on virtual_office), so 0.5 accepts every case the paper calls
+#: close; it was fixed before any of our results existed.
+CLOSE_GAP_FRACTION = 0.5
+
+SARSA, LANDMARK, MDD, DDCF = ALGORITHM_TABLE
+AUTOMATIC = (MDD, DDCF)
+
+
+@dataclass
+class RunSummary:
+    """The numbers of one stored run that the report uses."""
+
+    domain: str
+    algorithm: str
+    run: int
+    mean_steps: float
+    mean_return: float
+    steps: np.ndarray = field(repr=False)
+    concepts: float = math.nan
+    filtered_concepts: float = math.nan
+    identification_cpu_seconds: float = math.nan
+    precision: float = math.nan
+    recall: float = math.nan
+    landmarks: int = 0
+    wall_seconds: float = math.nan
+
+
+def _scalar(data: dict[str, np.ndarray], key: str) -> float:
+    return float(data[key]) if key in data else math.nan
+
+
+def collect(spec_dir: str | Path) -> list[RunSummary]:
+    """Summaries of every intact run under a spec directory."""
+    summaries = []
+    for address, record in iter_records(spec_dir):
+        data, timing = record.data, record.timing
+        steps = np.asarray(data["steps"])
+        is_discovery = address.algorithm in AUTOMATIC
+        summaries.append(
+            RunSummary(
+                domain=address.domain,
+                algorithm=address.algorithm,
+                run=address.run,
+                mean_steps=float(steps.mean()) if len(steps) else math.nan,
+                mean_return=float(np.asarray(data["returns"]).mean()) if len(steps) else math.nan,
+                steps=steps,
+                concepts=_scalar(data, "discovery_mean_concepts"),
+                filtered_concepts=_scalar(data, "discovery_mean_filtered_concepts"),
+                identification_cpu_seconds=(
+                    timing.get("identification_cpu_seconds", math.nan) if is_discovery else math.nan
+                ),
+                precision=_scalar(data, "discovery_precision"),
+                recall=_scalar(data, "discovery_recall"),
+                landmarks=len(data.get("landmarks", ())),
+                wall_seconds=timing.get("wall_seconds", math.nan),
+            )
+        )
+    return summaries
+
+
+class Results:
+    """Runs indexed by (domain, algorithm), with the orders the report lists them in."""
+
+    def __init__(
+        self,
+        summaries: Iterable[RunSummary],
+        domains: Iterable[str] = (),
+        algorithms: Iterable[str] = (),
+    ):
+        self.cells: dict[tuple[str, str], list[RunSummary]] = {}
+        for s in summaries:
+            self.cells.setdefault((s.domain, s.algorithm), []).append(s)
+        for runs in self.cells.values():
+            runs.sort(key=lambda s: s.run)
+        self.domains = _ordered(domains, {d for d, _ in self.cells}, DOMAIN_TABLE)
+        self.algorithms = _ordered(algorithms, {a for _, a in self.cells}, ALGORITHM_TABLE)
+
+    def runs(self, domain: str, algorithm: str) -> list[RunSummary]:
+        return self.cells.get((domain, algorithm), [])
+
+    def values(self, domain: str, algorithm: str, attr: str) -> np.ndarray:
+        return np.asarray(
+            [getattr(s, attr) for s in self.runs(domain, algorithm)], dtype=np.float64
+        )
+
+    def estimate(self, domain: str, algorithm: str, attr: str) -> Estimate:
+        return mean_ci(self.values(domain, algorithm, attr))
+
+    @property
+    def n_runs(self) -> int:
+        return sum(len(v) for v in self.cells.values())
+
+
+def _ordered(preferred: Iterable[str], present: set[str], table: tuple[str, ...]) -> list[str]:
+    """The spec's order for names that have results, then any other names found on disk."""
+    out = [n for n in dict.fromkeys(preferred) if n in present]
+    rest = [n for n in present if n not in out]
+    out += sorted(rest, key=lambda n: (table.index(n) if n in table else len(table), n))
+    return out
+
+
+# ----------------------------------------------------------------------------- tables
+
+
+def table1(domains: Iterable[str]) -> list[dict[str, Any]]:
+    """Our models' |S|, |A|, |Ω|, landmark states beside the paper's Table 1."""
+    rows = []
+    for domain in domains:
+        row: dict[str, Any] = {"domain": domain}
+        try:
+            from landmark_rl.domains import load_domain
+
+            model = load_domain(domain)
+            ours = {
+                "states": model.n_states,
+                "actions": model.n_actions,
+                "observations": model.n_observations,
+                "landmarks": len(model.landmark_states),
+            }
+        except Exception as error:
+            print(f"warning: Table 1: cannot build {domain}: {error}", file=sys.stderr)
+            ours = {}
+        paper = PAPER_TABLE1.get(domain, {})
+        for key in ("states", "actions", "observations", "landmarks"):
+            row[key] = ours.get(key)
+            row[f"paper_{key}"] = paper.get(key)
+        row["matches_paper"] = bool(ours) and all(ours[k] == paper.get(k) for k in ours)
+        rows.append(row)
+    return rows
+
+
+def table2(results: Results) -> list[dict[str, Any]]:
+    """Mean steps per episode over all episodes of a run, mean ± 95% CI over runs."""
+    rows = []
+    for domain in results.domains:
+        for algorithm in results.algorithms:
+            est = results.estimate(domain, algorithm, "mean_steps")
+            if est.n == 0:
+                continue
+            paper = PAPER_TABLE2.get(domain, {}).get(algorithm)
+            rows.append(
+                {
+                    "domain": domain,
+                    "algorithm": algorithm,
+                    **est.to_dict(),
+                    "paper_mean": paper[0] if paper else None,
+                    "paper_ci_half_width": paper[1] if paper else None,
+                    "paper_in_our_ci": est.contains(paper[0]) if paper else None,
+                }
+            )
+    return rows
+
+
+def table3(results: Results) -> list[dict[str, Any]]:
+    """Concepts of the DD search: |C| (all concepts) and |C_f| (searched set) for MDD and DDCF.
+
+    The paper's Table 3 reports MDD's |C| and DDCF's |C_f| (for MDD the two are the same).
+    """
+    rows = []
+    for domain in results.domains:
+        row: dict[str, Any] = {"domain": domain}
+        found = False
+        for algorithm, kind in ((MDD, "mdd"), (DDCF, "ddcf")):
+            c = results.estimate(domain, algorithm, "concepts")
+            cf = results.estimate(domain, algorithm, "filtered_concepts")
+            found |= cf.n > 0
+            row[f"{kind}_concepts"] = c.to_dict()
+            row[f"{kind}_searched_concepts"] = cf.to_dict()
+            row[f"paper_{kind}"] = PAPER_TABLE3.get(domain, {}).get(kind)
+        if found:
+            rows.append(row)
+    return rows
+
+
+def discovery_table(results: Results) -> list[dict[str, Any]]:
+    """Identification CPU time, precision, recall and landmark counts (Figures 4 and 5)."""
+    rows = []
+    for domain in results.domains:
+        for algorithm in AUTOMATIC:
+            if not results.runs(domain, algorithm):
+                continue
+            rows.append(
+                {
+                    "domain": domain,
+                    "algorithm": algorithm,
+                    "identification_cpu_seconds": results.estimate(
+                        domain, algorithm, "identification_cpu_seconds"
+                    ).to_dict(),
+                    "precision": results.estimate(domain, algorithm, "precision").to_dict(),
+                    "recall": results.estimate(domain, algorithm, "recall").to_dict(),
+                    "landmarks": results.estimate(domain, algorithm, "landmarks").to_dict(),
+                }
+            )
+    return rows
+
+
+# ----------------------------------------------------------------------------- claims
+
+
+def _verdict(checks: list[dict[str, Any]], expected_domains: int | None = None) -> str:
+    if not checks or any(c["holds"] is None for c in checks):
+        return "not measured"
+    return "holds" if all(c["holds"] for c in checks) else "does not hold"
+
+
+def _beats(results: Results, domain: str, better: str, worse: str) -> dict[str, Any] | None:
+    a = results.values(domain, better, "mean_steps")
+    b = results.values(domain, worse, "mean_steps")
+    if len(a) == 0 or len(b) == 0:
+        return None
+    p = welch_less(a, b)
+    holds = None if math.isnan(p) else bool(a.mean() < b.mean() and p < ALPHA)
+    return {
+        "domain": domain,
+        "better": better,
+        "worse": worse,
+        "mean_better": float(a.mean()),
+        "mean_worse": float(b.mean()),
+        "p_value": None if math.isnan(p) else p,
+        "holds": holds,
+    }
+
+
+def _compare(
+    results: Results, domain: str, attr: str, first: str, second: str, relation: str
+) -> dict[str, Any] | None:
+    """Compare the mean ``attr`` of two algorithms: relation '<', '<=' or '>' (first vs second)."""
+    a = results.values(domain, first, attr)
+    b = results.values(domain, second, attr)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if len(a) == 0 or len(b) == 0:
+        return None
+    ma, mb = float(a.mean()), float(b.mean())
+    holds = {"<": ma < mb, "<=": ma <= mb, ">": ma > mb}[relation]
+    p = welch_less(a, b) if relation in ("<", "<=") else welch_less(b, a)
+    return {
+        "domain": domain,
+        "first": first,
+        "second": second,
+        "attribute": attr,
+        "relation": relation,
+        f"mean_{first}": ma,
+        f"mean_{second}": mb,
+        "n": [len(a), len(b)],
+        "p_value": None if math.isnan(p) else p,
+        "holds": bool(holds),
+    }
+
+
+def claims(results: Results) -> list[dict[str, Any]]:
+    """The paper's qualitative claims (SPEC §1), each with a verdict and its evidence."""
+    domains = results.domains
+    out = []
+
+    def add(
+        cid: str, text: str, rule: str, checks: list[dict[str, Any] | None], scope: str
+    ) -> None:
+        present = [c for c in checks if c is not None]
+        out.append(
+            {
+                "id": cid,
+                "claim": text,
+                "rule": rule,
+                "scope": scope,
+                "verdict": _verdict(present),
+                "checks": present,
+            }
+        )
+
+    every = f"{len(domains)} domain(s) with results"
+    add(
+        "landmark_beats_sarsa",
+        "SarsaLandmark beats Sarsa(λ) on every domain.",
+        f"mean steps lower and one-sided Welch t-test p < {ALPHA}, on each domain",
+        [_beats(results, d, LANDMARK, SARSA) for d in domains],
+        every,
+    )
+    add(
+        "automatic_beat_sarsa",
+        "SarsaLandmark+MDD and SarsaLandmark+DDCF beat Sarsa(λ) on every domain.",
+        f"mean steps lower and one-sided Welch t-test p < {ALPHA}, each variant on each domain",
+        [_beats(results, d, auto, SARSA) for d in domains for auto in AUTOMATIC],
+        every,
+    )
+    close_checks = []
+    for d in domains:
+        sarsa = results.values(d, SARSA, "mean_steps")
+        landmark = results.values(d, LANDMARK, "mean_steps")
+        for auto in AUTOMATIC:
+            values = results.values(d, auto, "mean_steps")
+            if not (len(sarsa) and len(landmark) and len(values)):
+                continue
+            gap = float(sarsa.mean() - landmark.mean())
+            closed = float(sarsa.mean() - values.mean()) / gap if gap > 0 else math.nan
+            holds = bool(
+                values.mean() <= landmark.mean() or (gap > 0 and closed >= CLOSE_GAP_FRACTION)
+            )
+            close_checks.append(
+                {
+                    "domain": d,
+                    "algorithm": auto,
+                    "mean_sarsa_lambda": float(sarsa.mean()),
+                    "mean_sarsa_landmark": float(landmark.mean()),
+                    "mean_automatic": float(values.mean()),
+                    "gap_closed": None if math.isnan(closed) else closed,
+                    "holds": holds,
+                }
+            )
+    add(
+        "automatic_close_to_landmark",
+        "Both automatic variants come close to SarsaLandmark.",
+        "gap closed = (Sarsa(λ) − variant) / (Sarsa(λ) − SarsaLandmark) in mean steps is at least "
+        f"{CLOSE_GAP_FRACTION} (or the variant is at least as good as SarsaLandmark), "
+        "on each domain",
+        close_checks,
+        every,
+    )
+    add(
+        "ddcf_steps_le_mdd",
+        "DDCF ≤ MDD in steps on zigzag and virtual_office.",
+        "mean steps of SarsaLandmark+DDCF ≤ those of SarsaLandmark+MDD",
+        [
+            _compare(results, d, "mean_steps", DDCF, MDD, "<=")
+            for d in ("zigzag", "virtual_office")
+            if d in domains
+        ],
+        "zigzag, virtual_office",
+    )
+    add(
+        "ddcf_fewer_concepts",
+        "DDCF uses fewer concepts than MDD on every domain (Table 3).",
+        "mean size of the searched concept set (|C_f| for DDCF, |C| for MDD) lower for DDCF",
+        [_compare(results, d, "filtered_concepts", DDCF, MDD, "<") for d in domains],
+        every,
+    )
+    add(
+        "ddcf_less_cpu",
+        "DDCF needs less identification CPU time than MDD on every domain (Figure 4).",
+        "mean identification CPU seconds lower for DDCF",
+        [_compare(results, d, "identification_cpu_seconds", DDCF, MDD, "<") for d in domains],
+        every,
+    )
+    add(
+        "ddcf_more_precise",
+        "DDCF is more precise than MDD on every domain (Figure 5a).",
+        "mean precision (runs that identified nothing left out) higher for DDCF",
+        [_compare(results, d, "precision", DDCF, MDD, ">") for d in domains],
+        every,
+    )
+    recall = [_compare(results, d, "recall", DDCF, MDD, ">") for d in domains]
+    present = [c for c in recall if c is not None]
+    majority = sum(bool(c["holds"]) for c in present) > len(present) / 2 if present else None
+    out.append(
+        {
+            "id": "ddcf_recall_generally_higher",
+            "claim": "DDCF's recall is generally higher than MDD's (Figure 5b).",
+            "rule": "mean recall higher for DDCF on more than half of the domains",
+            "scope": every,
+            "verdict": "not measured"
+            if majority is None
+            else ("holds" if majority else "does not hold"),
+            "checks": present,
+        }
+    )
+    return out
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def build_report(spec_dir: str | Path) -> dict[str, Any]:
+    """The report's content as plain data (what ``report.json`` holds)."""
+    spec_dir = Path(spec_dir)
+    manifest = read_manifest(spec_dir)
+    spec = manifest.get("spec", {})
+    results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
+    expected = spec.get("runs", 0) * len(spec.get("domains", ())) * len(spec.get("algorithms", ()))
+    return {
+        "spec_hash": manifest.get("spec_hash"),
+        "name": manifest.get("name"),
+        "spec": spec,
+        "runs_found": results.n_runs,
+        "runs_expected": expected,
+        "confidence": CONFIDENCE,
+        "table1": table1(spec.get("domains") or results.domains),
+        "table2": table2(results),
+        "table3": table3(results),
+        "identification": discovery_table(results),
+        "claims": claims(results),
+        "paper_figures": PAPER_FIGURE_CLAIMS,
+        "_results": results,
+    }
+
+
+def write_report(
+    spec_dir: str | Path, out_dir: str | Path | None = None, figures: bool = True
+) -> Path:
+    """Write report.md, report.json and figures/ of one spec directory; returns report.md."""
+    spec_dir = Path(spec_dir)
+    out = Path(out_dir) if out_dir is not None else spec_dir
+    out.mkdir(parents=True, exist_ok=True)
+    content = build_report(spec_dir)
+    results: Results = content.pop("_results")
+    figure_files: dict[str, list[str]] = {}
+    if figures:
+        from landmark_rl.report.plots import write_figures
+
+        figure_files = write_figures(results, content, out / "figures")
+    content["figures"] = figure_files
+    (out / "report.json").write_text(
+        json.dumps(_json_safe(content), indent=2) + "\n", encoding="utf-8"
+    )
+    md_path = out / "report.md"
+    md_path.write_text(render_markdown(content), encoding="utf-8")
+    return md_path
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _fmt(value: Any, digits: int = 2) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
+    return str(value)
+
+
+def _est(d: dict[str, Any], digits: int = 2) -> str:
+    if not d or d.get("n", 0) == 0 or d.get("mean") is None:
+        return "–"
+    if d.get("ci_half_width") is None:
+        return f"{d['mean']:.{digits}f}"
+    return f"{d['mean']:.{digits}f} ± {d['ci_half_width']:.{digits}f}"
+
+
+def _dl(domain: str) -> str:
+    return DOMAIN_LABELS.get(domain, domain)
+
+
+def _al(algorithm: str) -> str:
+    return ALGORITHM_LABELS.get(algorithm, algorithm)
+
+
+def render_markdown(content: dict[str, Any]) -> str:
+    """report.md from the report content."""
+    lines = [
+        f"# Reproduction report: {content.get('name')} [{content.get('spec_hash')}]",
+        "",
+        f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals are "
+        f"{int(content['confidence'] * 100)}% Student-t confidence intervals over runs (n shown). "
+        "The paper's maps are not published, so our domains are reconstructions (SPEC §2): "
+        "numbers are ours beside the paper's, not a match of them.",
+        "",
+        "## Claims of the paper",
+        "",
+        "| claim | verdict | rule |",
+        "|---|---|---|",
+    ]
+    for claim in content["claims"]:
+        lines.append(f"| {claim['claim']} | **{claim['verdict']}** | {claim['rule']} |")
+    lines += ["", "Evidence per domain:", ""]
+    for claim in content["claims"]:
+        lines.append(f"- **{claim['claim']}** — {claim['verdict']}")
+        for check in claim["checks"]:
+            lines.append("  - " + _check_text(check))
+    spec = content.get("spec", {})
+    lines += [
+        "",
+        "## Table 1: domains",
+        "",
+        "| domain | S | A | Ω | landmarks | paper S / A / Ω / landmarks | matches |",
+        "|---|---:|---:|---:|---:|---|---|",
+    ]
+    for row in content["table1"]:
+        paper = " / ".join(
+            _fmt(row[f"paper_{k}"]) for k in ("states", "actions", "observations", "landmarks")
+        )
+        lines.append(
+            f"| {_dl(row['domain'])} | {_fmt(row['states'])} | {_fmt(row['actions'])} | "
+            f"{_fmt(row['observations'])} | {_fmt(row['landmarks'])} | {paper} | "
+            f"{_fmt(row['matches_paper'])} |"
+        )
+    episodes = {d: spec.get("episodes", {})[d] for d in spec.get("domains", [])}
+    lines += [
+        "",
+        "## Table 2: mean steps per episode",
+        "",
+        "Mean over all episodes of a run, then mean ± 95% CI over runs. "
+        f"Episodes per run: {', '.join(f'{_dl(d)} {n}' for d, n in episodes.items())}.",
+        "",
+        "| domain | algorithm | ours | n | paper | paper value in our CI |",
+        "|---|---|---:|---:|---:|---|",
+    ]
+    for row in content["table2"]:
+        paper = (
+            f"{row['paper_mean']:.2f} ± {row['paper_ci_half_width']:.2f}"
+            if row["paper_mean"] is not None
+            else "–"
+        )
+        lines.append(
+            f"| {_dl(row['domain'])} | {_al(row['algorithm'])} | {_est(row)} | {row['n']} | "
+            f"{paper} | "
+            f"{_fmt(row['paper_in_our_ci'])} |"
+        )
+    lines += [
+        "",
+        "## Table 3: concepts used by the DD search",
+        "",
+        "|C|: concepts seen (MDD searches all of them); |C_f|: the filtered set DDCF searches. "
+        "Means over the DD searches of a run, then over runs.",
+        "",
+        "| domain | MDD \\|C\\| | paper MDD | DDCF \\|C_f\\| | paper DDCF | DDCF \\|C\\| |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for row in content["table3"]:
+        lines.append(
+            f"| {_dl(row['domain'])} | {_est(row['mdd_searched_concepts'], 1)} | "
+            f"{_fmt(row['paper_mdd'])} | {_est(row['ddcf_searched_concepts'], 1)} | "
+            f"{_fmt(row['paper_ddcf'])} | {_est(row['ddcf_concepts'], 1)} |"
+        )
+    lines += [
+        "",
+        "## Identification: CPU time, precision, recall (Figures 4 and 5)",
+        "",
+        f"Paper: {content['paper_figures']['figure4']} {content['paper_figures']['figure5']}",
+        "",
+        "| domain | method | CPU seconds | precision | recall | landmarks identified |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for row in content["identification"]:
+        lines.append(
+            f"| {_dl(row['domain'])} | {_al(row['algorithm'])} | "
+            f"{_est(row['identification_cpu_seconds'], 3)} | {_est(row['precision'])} | "
+            f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
+        )
+    figures = content.get("figures", {})
+    if figures:
+        lines += ["", "## Figures", ""]
+        for name, files in figures.items():
+            png = next((f for f in files if f.endswith(".png")), None)
+            if png:
+                lines += [f"### {name}", "", f"![{name}]({png})", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _check_text(check: dict[str, Any]) -> str:
+    domain = _dl(check["domain"])
+    verdict = {True: "yes", False: "no", None: "n/a"}[check.get("holds")]
+    if "better" in check:
+        p = check["p_value"]
+        return (
+            f"{domain}: {_al(check['better'])} {check['mean_better']:.2f} vs {_al(check['worse'])} "
+            f"{check['mean_worse']:.2f} (p = {_fmt(p, 3) if p is not None else '–'}): {verdict}"
+        )
+    if "gap_closed" in check:
+        gap = check["gap_closed"]
+        return (
+            f"{domain}: {_al(check['algorithm'])} {check['mean_automatic']:.2f}, Sarsa(λ) "
+            f"{check['mean_sarsa_lambda']:.2f}, SarsaLandmark {check['mean_sarsa_landmark']:.2f}, "
+            f"gap closed {_fmt(gap)}: {verdict}"
+        )
+    first, second = check["first"], check["second"]
+    return (
+        f"{domain}: {check['attribute']} DDCF {check[f'mean_{first}']:.3g} {check['relation']} "
+        f"MDD {check[f'mean_{second}']:.3g}? {verdict}"
+    )

@@ -1,0 +1,191 @@
+"""Figures of the report (PNG and SVG): Figures 4 and 5, learning curves, the domains."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.stats import curve_band, smooth
+
+if TYPE_CHECKING:
+    from landmark_rl.report.build import Results
+
+FORMATS = ("png", "svg")
+#: Learning curves are smoothed with a trailing window of this fraction of the episodes.
+SMOOTHING_FRACTION = 0.02
+COLOURS = {
+    "sarsa_lambda": "#7f7f7f",
+    "sarsa_landmark": "#1f77b4",
+    "sarsa_landmark_mdd": "#ff7f0e",
+    "sarsa_landmark_ddcf": "#2ca02c",
+}
+#: Use a log axis when the largest bar is this many times the smallest.
+LOG_RATIO = 20.0
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(figure: Any, directory: Path, stem: str) -> list[str]:
+    directory.mkdir(parents=True, exist_ok=True)
+    files = []
+    for fmt in FORMATS:
+        path = directory / f"{stem}.{fmt}"
+        figure.savefig(
+            path, dpi=120, bbox_inches="tight", metadata={"Date": None} if fmt == "svg" else None
+        )
+        files.append(f"{directory.name}/{path.name}")
+    _pyplot().close(figure)
+    return files
+
+
+def write_figures(
+    results: Results, content: dict[str, Any], directory: Path
+) -> dict[str, list[str]]:
+    """Write every figure; returns name → files relative to the report directory."""
+    figures: dict[str, list[str]] = {}
+    rows = content.get("identification", [])
+    if rows:
+        figures["Figure 4: identification CPU time"] = figure4(rows, directory)
+        figures["Figure 5: precision and recall"] = figure5(rows, directory)
+    for domain in results.domains:
+        files = learning_curves(results, domain, directory)
+        if files:
+            figures[f"Learning curves: {DOMAIN_LABELS.get(domain, domain)}"] = files
+    figures.update(
+        domain_figures(results.domains or content.get("spec", {}).get("domains", []), directory)
+    )
+    return figures
+
+
+def _bars(ax: Any, rows: list[dict[str, Any]], key: str) -> tuple[list[str], list[float]]:
+    domains = list(dict.fromkeys(r["domain"] for r in rows))
+    x = np.arange(len(domains))
+    width = 0.38
+    values = []
+    for offset, algorithm in (
+        (-width / 2, "sarsa_landmark_mdd"),
+        (width / 2, "sarsa_landmark_ddcf"),
+    ):
+        by_domain = {r["domain"]: r[key] for r in rows if r["algorithm"] == algorithm}
+        means = [by_domain.get(d, {}).get("mean") for d in domains]
+        halves = [by_domain.get(d, {}).get("ci_half_width") for d in domains]
+        m = np.array([np.nan if v is None else v for v in means], dtype=float)
+        h = np.array([0.0 if v is None else v for v in halves], dtype=float)
+        values += [v for v in m if math.isfinite(v)]
+        label = "MDD" if algorithm.endswith("mdd") else "DDCF"
+        ax.bar(x + offset, m, width, yerr=h, capsize=3, label=label, color=COLOURS[algorithm])
+    ax.set_xticks(x, [DOMAIN_LABELS.get(d, d) for d in domains], rotation=20, ha="right")
+    ax.legend()
+    return domains, values
+
+
+def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
+    """Mean identification CPU time per domain, MDD beside DDCF (log axis when spread is wide)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    _, values = _bars(ax, rows, "identification_cpu_seconds")
+    positive = [v for v in values if v > 0]
+    if positive and max(positive) / min(positive) > LOG_RATIO:
+        ax.set_yscale("log")
+    ax.set_ylabel("identification CPU time per run (s)")
+    ax.set_title("Figure 4: CPU time of landmark identification (mean, 95% CI)")
+    return _save(fig, directory, "figure4_cpu_time")
+
+
+def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
+    """Precision (a) and recall (b) per domain, MDD beside DDCF, with 95% CIs."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    for ax, key, title in (
+        (axes[0], "precision", "(a) precision"),
+        (axes[1], "recall", "(b) recall"),
+    ):
+        _bars(ax, rows, key)
+        ax.set_ylim(0, 1.05)
+        ax.set_title(title)
+    fig.suptitle("Figure 5: landmark identification quality (mean, 95% CI)")
+    return _save(fig, directory, "figure5_precision_recall")
+
+
+def learning_curves(results: Results, domain: str, directory: Path) -> list[str]:
+    """Smoothed steps per episode with pointwise 95% bands over runs, every algorithm."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    drawn = False
+    lowest = math.inf
+    for algorithm in results.algorithms:
+        runs = results.runs(domain, algorithm)
+        if not runs:
+            continue
+        length = min(len(r.steps) for r in runs)
+        if length == 0:
+            continue
+        window = max(1, round(length * SMOOTHING_FRACTION))
+        curves = np.stack([smooth(r.steps[:length], window) for r in runs])
+        mean, low, high = curve_band(curves)
+        episodes = np.arange(1, length + 1)
+        colour = COLOURS.get(algorithm)
+        label = f"{ALGORITHM_LABELS.get(algorithm, algorithm)} (n={len(runs)})"
+        ax.plot(episodes, mean, color=colour, label=label, linewidth=1.2)
+        # The t band of a few runs can reach below zero; an episode takes at least one step.
+        ax.fill_between(episodes, np.maximum(low, 1.0), high, color=colour, alpha=0.2, linewidth=0)
+        lowest = min(lowest, float(mean.min()))
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return []
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=max(0.8, lowest / 2))
+    ax.set_xlabel("episode")
+    ax.set_ylabel(f"steps per episode (moving average, {SMOOTHING_FRACTION:.0%} of the episodes)")
+    ax.set_title(f"Learning curves: {DOMAIN_LABELS.get(domain, domain)} (mean, 95% band)")
+    ax.legend(fontsize=8)
+    return _save(fig, directory, f"learning_{domain}")
+
+
+def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
+    """Maps with landmarks marked and observation transition graphs (landmark_rl.figures)."""
+    try:
+        from landmark_rl import figures as domain_plots
+        from landmark_rl.domains import load_domain
+    except ImportError:
+        return {}
+    out: dict[str, list[str]] = {}
+    directory.mkdir(parents=True, exist_ok=True)
+    for domain in domains:
+        label = DOMAIN_LABELS.get(domain, domain)
+        try:
+            model = load_domain(domain)
+        except Exception as error:
+            print(f"warning: cannot build {domain} for its figures: {error}", file=sys.stderr)
+            continue
+        for kind, function in (
+            ("map", getattr(domain_plots, "plot_domain", None)),
+            ("observation graph", getattr(domain_plots, "plot_observation_graph", None)),
+        ):
+            if function is None:
+                continue
+            stem = f"domain_{domain}_{kind.replace(' ', '_')}"
+            files = []
+            try:
+                for fmt in FORMATS:
+                    function(model, directory / f"{stem}.{fmt}", title=f"{label}: {kind}")
+                    files.append(f"{directory.name}/{stem}.{fmt}")
+            except Exception as error:
+                print(f"warning: {kind} of {domain} not drawn: {error}", file=sys.stderr)
+                _pyplot().close("all")
+                continue
+            out[f"{label}: {kind}"] = files
+    return out

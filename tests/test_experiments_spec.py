@@ -1,0 +1,204 @@
+"""Experiment specs: parsing, validation messages, hashing, packaged copies."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import (
+    ALGORITHM_TABLE,
+    DOMAIN_TABLE,
+    algorithm_index,
+    domain_index,
+    load_packaged_spec,
+    load_spec,
+    packaged_spec_path,
+    parse_spec,
+)
+
+REPO = Path(__file__).resolve().parents[1]
+
+BASE = """
+name = "t"
+root_seed = 7
+runs = 2
+domains = ["four_rooms", "zigzag"]
+algorithms = ["sarsa_lambda", "sarsa_landmark"]
+
+[episodes]
+four_rooms = 30
+zigzag = 40
+
+[learning]
+alpha = 0.01
+
+[discovery]
+theta = 8.8
+"""
+
+
+def test_paper_spec_is_the_papers_protocol():
+    spec = load_packaged_spec("paper")
+    assert spec.runs == 50
+    assert spec.domains == DOMAIN_TABLE and spec.algorithms == ALGORITHM_TABLE
+    assert spec.total_runs == 1000
+    assert dict(spec.episodes) == {
+        "four_rooms": 2000,
+        "zigzag": 10_000,
+        "virtual_office": 2000,
+        "large_landmark_grid": 10_000,
+        "elevator_escape": 10_000,
+    }
+    learning = spec.learning
+    assert (learning["alpha"], learning["gamma"], learning["lam"]) == (0.01, 0.9, 0.9)
+    assert (learning["epsilon_start"], learning["epsilon_end"]) == (0.5, 0.0)
+    assert learning["epsilon_schedule"] == "linear" and learning["max_steps"] == 5000
+    discovery = spec.discovery
+    assert (discovery["episodes"], discovery["theta"], discovery["decay"]) == (200, 8.8, 0.9)
+
+
+def test_quick_spec_is_a_smaller_paper_sweep():
+    quick, paper = load_packaged_spec("quick"), load_packaged_spec("paper")
+    assert quick.runs < paper.runs
+    assert quick.domains == paper.domains and quick.algorithms == paper.algorithms
+    assert quick.learning == paper.learning and quick.discovery == paper.discovery
+    assert quick.spec_hash != paper.spec_hash
+
+
+@pytest.mark.parametrize("name", ["paper", "quick"])
+def test_repository_copies_match_the_packaged_specs(name):
+    shipped = packaged_spec_path(name).read_text(encoding="utf-8")
+    assert (REPO / "experiments" / f"{name}.toml").read_text(encoding="utf-8") == shipped
+
+
+def test_missing_episodes_fall_back_to_the_papers_counts():
+    spec = parse_spec(BASE.replace("zigzag = 40\n", ""))
+    assert spec.episodes["zigzag"] == 10_000 and spec.episodes["four_rooms"] == 30
+
+
+def test_defaults_are_resolved_into_the_normalised_spec():
+    spec = parse_spec(BASE)
+    assert spec.learning["gamma"] == 0.9  # not in the file, taken from LearningParams
+    assert "episodes" not in spec.learning  # set per domain by [episodes]
+    assert spec.discovery["episodes"] == 200
+
+
+def test_hash_ignores_formatting_name_and_redundant_defaults():
+    a = parse_spec(BASE)
+    b = parse_spec(
+        BASE.replace('name = "t"', 'name = "other"\ndescription = "x"')
+        .replace("alpha = 0.01", "alpha = 0.01\ngamma = 0.9")
+        .replace("[episodes]", "# comment\n[episodes]")
+    )
+    assert a.spec_hash == b.spec_hash
+    assert len(a.spec_hash) == 12
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("root_seed = 7", "root_seed = 8"),
+        ("runs = 2", "runs = 3"),
+        ("zigzag = 40", "zigzag = 41"),
+        ("alpha = 0.01", "alpha = 0.02"),
+        ("theta = 8.8", "theta = 9.0"),
+        ('"sarsa_lambda", "sarsa_landmark"', '"sarsa_lambda"'),
+    ],
+)
+def test_hash_changes_with_content(old, new):
+    assert parse_spec(BASE).spec_hash != parse_spec(BASE.replace(old, new)).spec_hash
+
+
+def test_int_and_float_spellings_hash_the_same():
+    a = parse_spec(BASE.replace("theta = 8.8", "theta = 9"))
+    b = parse_spec(BASE.replace("theta = 8.8", "theta = 9.0"))
+    assert a.spec_hash == b.spec_hash
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        ("runs = 2", "runz = 2", r"spec\.toml: unknown key 'runz' in top level; allowed: name, "),
+        ("alpha = 0.01", "alpah = 0.01", r"unknown key 'alpah' in \[learning\]; allowed: alpha"),
+        ("theta = 8.8", "thta = 8.8", r"unknown key 'thta' in \[discovery\]; allowed: episodes"),
+        ('"zigzag"]', '"zigzog"]', r"'domains' has unknown name 'zigzog'; allowed: four_rooms"),
+        ('"sarsa_landmark"]', '"sarsa"]', r"unknown name 'sarsa'; allowed: sarsa_lambda"),
+        ("zigzag = 40", "zigzag = 0", r"\[episodes\] 'zigzag' must be an integer >= 1, got 0"),
+        ("four_rooms = 30", "four_rooms = 30\nvirtual_office = 5", r"unknown key 'virtual_office'"),
+        ("runs = 2", "runs = 0", r"'runs' must be an integer >= 1, got 0"),
+        ("runs = 2", 'runs = "2"', r"'runs' must be an integer >= 1"),
+        ("alpha = 0.01", "alpha = 2.0", r"\[learning\] alpha must lie in \(0, 1\]"),
+        ("alpha = 0.01", 'alpha = "x"', r"\[learning\] 'alpha' must be a number"),
+        ("alpha = 0.01", "episodes = 5", r"\[learning\] 'episodes' is not allowed here"),
+        ("runs = 2", "", r"missing key 'runs'"),
+        ("runs = 2", "runs = [", r"spec\.toml: invalid TOML: .*line"),
+    ],
+)
+def test_bad_specs_are_rejected_with_one_clear_line(tmp_path, old, new, expected):
+    path = tmp_path / "spec.toml"
+    path.write_text(BASE.replace(old, new, 1), encoding="utf-8")
+    with pytest.raises(LandmarkRLError, match=expected) as info:
+        load_spec(path)
+    message = str(info.value)
+    assert "\n" not in message and str(path) in message
+
+
+def test_unreadable_spec_file_is_reported(tmp_path):
+    with pytest.raises(LandmarkRLError, match="cannot read spec"):
+        load_spec(tmp_path / "nope.toml")
+
+
+def test_unknown_packaged_spec_lists_the_shipped_ones():
+    with pytest.raises(LandmarkRLError, match="shipped: paper, quick"):
+        load_packaged_spec("fast")
+
+
+def test_to_toml_round_trips():
+    spec = parse_spec(BASE)
+    spec_without_text = type(spec)(**{**spec.__dict__, "text": ""})
+    again = parse_spec(spec_without_text.to_toml())
+    assert again.spec_hash == spec.spec_hash
+    assert tomllib.loads(spec_without_text.to_toml())["runs"] == 2
+
+
+def test_seed_indices_come_from_fixed_tables():
+    assert [domain_index(d) for d in DOMAIN_TABLE] == list(range(len(DOMAIN_TABLE)))
+    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(4))
+    assert domain_index("some_new_domain") >= 1000
+    assert domain_index("some_new_domain") == domain_index("some_new_domain")
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**32),
+    runs=st.integers(1, 100),
+    episodes=st.integers(1, 10**5),
+    alpha=st.floats(1e-4, 1.0),
+)
+def test_hash_is_a_function_of_content(seed, runs, episodes, alpha):
+    text = (
+        BASE.replace("root_seed = 7", f"root_seed = {seed}")
+        .replace("runs = 2", f"runs = {runs}")
+        .replace("zigzag = 40", f"zigzag = {episodes}")
+        .replace("alpha = 0.01", f"alpha = {alpha!r}")
+    )
+    a, b = parse_spec(text), parse_spec(text)
+    assert a.spec_hash == b.spec_hash
+    assert a.normalised()["learning"]["alpha"] == alpha
+
+
+def test_hash_is_the_same_in_another_process():
+    code = (
+        "from landmark_rl.experiments import load_packaged_spec as l; print(l('paper').spec_hash)"
+    )
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.stdout.strip() == load_packaged_spec("paper").spec_hash

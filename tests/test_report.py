@@ -1,0 +1,255 @@
+"""The report: statistics, tables, claims and the files written, from synthetic stored runs."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import stats
+
+from landmark_rl.experiments.spec import parse_spec
+from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore
+from landmark_rl.report.build import CLOSE_GAP_FRACTION, build_report, write_report
+from landmark_rl.report.paper import PAPER_TABLE2
+from landmark_rl.report.stats import curve_band, mean_ci, smooth, welch_less
+
+SPEC = """
+name = "synthetic"
+root_seed = 3
+runs = 6
+domains = ["four_rooms", "zigzag"]
+algorithms = ["sarsa_lambda", "sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf"]
+[episodes]
+four_rooms = 50
+zigzag = 60
+"""
+
+#: Mean steps per episode of the synthetic runs: landmarks help, DDCF is better than MDD.
+LEVELS = {
+    "sarsa_lambda": 300.0,
+    "sarsa_landmark": 100.0,
+    "sarsa_landmark_mdd": 150.0,
+    "sarsa_landmark_ddcf": 120.0,
+}
+
+
+def _fill(root, levels=LEVELS, runs=None, skip=()):
+    spec = parse_spec(SPEC, source="synthetic.toml")
+    store = RunStore(root, spec)
+    store.prepare()
+    rng = np.random.default_rng(0)
+    for address in store.addresses():
+        if (address.domain, address.algorithm) in skip or (
+            runs is not None and address.run >= runs
+        ):
+            continue
+        n = spec.episodes[address.domain]
+        level = levels[address.algorithm]
+        steps = np.maximum(1, rng.normal(level, level * 0.1, n)).astype(np.int64)
+        data = {"steps": steps, "returns": -0.01 * steps.astype(np.float64)}
+        timing = {"wall_seconds": 1.0, "learning_cpu_seconds": 0.5}
+        if address.algorithm.endswith(("mdd", "ddcf")):
+            ddcf = address.algorithm.endswith("ddcf")
+            data |= {
+                "discovery_mean_concepts": np.asarray(40.0),
+                "discovery_mean_filtered_concepts": np.asarray(
+                    12.0 + rng.random() if ddcf else 40.0
+                ),
+                "discovery_precision": np.asarray(0.6 + 0.1 * rng.random() if ddcf else 0.3),
+                "discovery_recall": np.asarray(0.9 if ddcf else 0.8 + 0.05 * rng.random()),
+            }
+            timing["identification_cpu_seconds"] = 0.05 if ddcf else 0.2 + 0.01 * rng.random()
+        store.write(address, RunRecord(data=data, timing=timing))
+    return store
+
+
+@pytest.fixture
+def filled(tmp_path):
+    return _fill(tmp_path / "results")
+
+
+# ----------------------------------------------------------------------------- statistics
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=60))
+def test_mean_ci_is_the_student_t_interval(values):
+    est = mean_ci(values)
+    x = np.asarray(values)
+    assert est.n == len(x)
+    assert math.isclose(est.mean, x.mean(), rel_tol=1e-9, abs_tol=1e-9)
+    sem = stats.sem(x)
+    if sem > 0:
+        low, high = stats.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=sem)
+        assert math.isclose(est.low, low, rel_tol=1e-6, abs_tol=1e-6)
+        assert math.isclose(est.high, high, rel_tol=1e-6, abs_tol=1e-6)
+
+
+def test_mean_ci_edge_cases():
+    assert mean_ci([]).n == 0
+    one = mean_ci([3.0])
+    assert one.mean == 3.0 and math.isnan(one.half_width) and not one.contains(3.0)
+    with_nan = mean_ci([1.0, float("nan"), 3.0])
+    assert with_nan.n == 2 and with_nan.mean == 2.0
+
+
+def test_welch_less_direction_and_degenerate_samples():
+    rng = np.random.default_rng(1)
+    low, high = rng.normal(0, 1, 30), rng.normal(3, 1, 30)
+    assert welch_less(low, high) < 0.001 < 0.999 < welch_less(high, low)
+    assert welch_less([1, 1, 1], [2, 2, 2]) == 0.0
+    assert welch_less([2, 2], [1, 1]) == 1.0
+    assert math.isnan(welch_less([1.0], [2.0, 3.0]))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.lists(st.floats(0, 1e4), min_size=1, max_size=80), st.integers(1, 20))
+def test_smooth_is_a_trailing_mean(values, window):
+    out = smooth(np.asarray(values), window)
+    for i in (0, len(values) // 2, len(values) - 1):
+        expected = np.mean(values[max(0, i - window + 1) : i + 1])
+        assert math.isclose(out[i], expected, rel_tol=1e-9, abs_tol=1e-6)
+
+
+def test_curve_band_brackets_the_mean():
+    curves = np.random.default_rng(2).random((5, 20))
+    mean, low, high = curve_band(curves)
+    assert np.all(low <= mean) and np.all(mean <= high)
+    np.testing.assert_allclose(mean, curves.mean(axis=0))
+
+
+# ----------------------------------------------------------------------------- tables, claims
+
+
+def test_table2_matches_an_independent_computation(filled):
+    content = build_report(filled.root)
+    rows = {(r["domain"], r["algorithm"]): r for r in content["table2"]}
+    assert len(rows) == 8 and content["runs_found"] == content["runs_expected"] == 48
+    for (domain, algorithm), row in rows.items():
+        means = [
+            filled.read(RunAddress(filled.spec_hash, domain, algorithm, i)).data["steps"].mean()
+            for i in range(6)
+        ]
+        low, high = stats.t.interval(0.95, 5, loc=np.mean(means), scale=stats.sem(means))
+        assert row["n"] == 6
+        assert math.isclose(row["ci_low"], low, rel_tol=1e-9)
+        assert math.isclose(row["ci_high"], high, rel_tol=1e-9)
+        paper_mean = PAPER_TABLE2[domain][algorithm][0]
+        assert row["paper_mean"] == paper_mean
+        assert row["paper_in_our_ci"] == (low <= paper_mean <= high)
+
+
+def test_claims_hold_when_the_data_say_so(filled):
+    verdicts = {c["id"]: c["verdict"] for c in build_report(filled.root)["claims"]}
+    assert verdicts == {
+        "landmark_beats_sarsa": "holds",
+        "automatic_beat_sarsa": "holds",
+        "automatic_close_to_landmark": "holds",  # MDD closes 0.75 of the gap, DDCF 0.9
+        "ddcf_steps_le_mdd": "holds",
+        "ddcf_fewer_concepts": "holds",
+        "ddcf_less_cpu": "holds",
+        "ddcf_more_precise": "holds",
+        "ddcf_recall_generally_higher": "holds",
+    }
+
+
+def test_claims_fail_when_the_data_say_so(tmp_path):
+    levels = dict(LEVELS, sarsa_landmark=320.0, sarsa_landmark_mdd=100.0, sarsa_landmark_ddcf=305.0)
+    claims = {c["id"]: c for c in build_report(_fill(tmp_path, levels).root)["claims"]}
+    assert claims["landmark_beats_sarsa"]["verdict"] == "does not hold"
+    assert claims["automatic_beat_sarsa"]["verdict"] == "does not hold"  # DDCF is worse
+    assert claims["ddcf_steps_le_mdd"]["verdict"] == "does not hold"
+    ddcf_checks = [
+        c for c in claims["automatic_beat_sarsa"]["checks"] if c["better"].endswith("ddcf")
+    ]
+    assert all(c["p_value"] is not None for c in ddcf_checks)
+
+
+def test_close_to_uses_the_gap_fraction(tmp_path):
+    # MDD closes (300 - 210) / (300 - 100) = 0.45 of the gap: below the threshold.
+    levels = dict(LEVELS, sarsa_landmark_mdd=210.0)
+    claim = next(
+        c
+        for c in build_report(_fill(tmp_path, levels).root)["claims"]
+        if c["id"] == "automatic_close_to_landmark"
+    )
+    assert claim["verdict"] == "does not hold"
+    mdd = [c for c in claim["checks"] if c["algorithm"] == "sarsa_landmark_mdd"]
+    for check in mdd:
+        assert check["gap_closed"] < CLOSE_GAP_FRACTION and check["holds"] is False
+
+
+def test_partial_results_are_reported_as_far_as_they_go(tmp_path):
+    store = _fill(tmp_path, runs=1, skip={("zigzag", "sarsa_landmark_ddcf")})
+    content = build_report(store.root)
+    assert content["runs_found"] == 7
+    assert all(r["n"] == 1 and r["ci_half_width"] is None for r in content["table2"])
+    verdicts = {c["id"]: c["verdict"] for c in content["claims"]}
+    assert verdicts["landmark_beats_sarsa"] == "not measured"  # one run: no test possible
+
+
+# ----------------------------------------------------------------------------- files
+
+
+def test_write_report_writes_markdown_json_and_figures(filled):
+    md = write_report(filled.root)
+    text = md.read_text()
+    for heading in (
+        "## Claims of the paper",
+        "## Table 1",
+        "## Table 2",
+        "## Table 3",
+        "## Figures",
+    ):
+        assert heading in text
+    assert "84.54 ± 6.69" in text  # the paper's value beside ours
+    content = json.loads((filled.root / "report.json").read_text())
+    assert {r["algorithm"] for r in content["table2"]} == set(LEVELS)
+    assert all(
+        c["verdict"] in ("holds", "does not hold", "not measured") for c in content["claims"]
+    )
+    figures = filled.root / "figures"
+    for stem in (
+        "figure4_cpu_time",
+        "figure5_precision_recall",
+        "learning_four_rooms",
+        "learning_zigzag",
+    ):
+        for ext in ("png", "svg"):
+            assert (figures / f"{stem}.{ext}").stat().st_size > 1000
+    for files in content["figures"].values():
+        assert all((filled.root / f).exists() for f in files)
+
+
+def test_report_cli_covers_every_spec_under_a_root(tmp_path):
+    first = _fill(tmp_path / "results")
+    other_spec = parse_spec(SPEC.replace("root_seed = 3", "root_seed = 4"))
+    second = RunStore(tmp_path / "results", other_spec)
+    second.prepare()
+    result = subprocess.run(
+        [sys.executable, "-m", "landmark_rl", "report", str(tmp_path / "results"), "--no-figures"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    assert (first.root / "report.md").exists() and (second.root / "report.md").exists()
+    empty = json.loads((second.root / "report.json").read_text())
+    assert empty["runs_found"] == 0 and empty["table2"] == []
+
+
+def test_report_cli_rejects_a_directory_without_results(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "landmark_rl", "report", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2
+    assert result.stderr.strip() == f"error: {tmp_path}: no results found (no */manifest.json)"
