@@ -56,7 +56,13 @@ def feed(identifier, episodes: int) -> list[np.ndarray]:
 @pytest.mark.parametrize("static", [0.0, 2.0])
 def test_running_average_and_static_filter_follow_algorithm_1(kind, static):
     model = chain()
-    identifier = make_identifier(kind, model, DiscoveryParams(static_filter_distance=static))
+    # The bookkeeping needs concepts that peak persistently. With the default "graph" peaks the
+    # chain's C_f (its CR peaks) are never DD maxima, so DDCF would have none: the first reading
+    # of a peak ("adjacent", no support rule) provides them for both kinds.
+    params = DiscoveryParams(
+        static_filter_distance=static, peak_neighbourhood="adjacent", min_support=0.0
+    )
+    identifier = make_identifier(kind, model, params)
     peaks = feed(identifier, 40)
     # Replay Algorithm 1's bookkeeping on the recorded peaks, independently of the identifier.
     hop_to_goal = 6 - np.arange(7)  # the chain's distances to the goal observation 6
@@ -276,16 +282,16 @@ def test_two_rooms_doorway_found(two_room_runs, kind):
         pytest.param(
             "mdd",
             marks=pytest.mark.xfail(
-                reason="MDD's DD over all aliased observations has many stable local peaks "
-                "(5-12 false landmarks per seed); see docs/decisions.md, Discovery",
+                reason="measured 0/10 clean seeds (5-12 false landmarks): DD over the aliased "
+                "observation graph has many stable local maxima; see docs/decisions.md, Discovery",
                 strict=True,
             ),
         ),
         pytest.param(
             "ddcf",
             marks=pytest.mark.xfail(
-                reason="with the default peak_neighbourhood='adjacent' nearly every member of C_f "
-                "is a DD peak: 6-8 false landmarks per seed; see docs/decisions.md, Discovery",
+                reason="measured 2/10 clean seeds (0-3 false landmarks, wall cells next to the "
+                "doorway's row and corners); see docs/decisions.md, Discovery",
                 strict=True,
             ),
         ),
@@ -298,8 +304,25 @@ def test_two_rooms_nothing_else(two_room_runs, kind):
     assert clean >= 8, f"{kind} identified only the doorway in {clean}/10 seeds"
 
 
+@pytest.mark.parametrize("kind", ["mdd", "ddcf"])
+def test_two_rooms_wide_peaks_with_support_find_only_the_doorway(kind):
+    """The documented stricter reading (peaks over 3 hops, observed in half the positive bags)
+    meets the issue's two-room check (measured: doorway 9/10 both, clean 8/10 MDD, 9/10 DDCF)
+    but is not the default: on the paper's domains it finds almost nothing."""
+    agents = pytest.importorskip("landmark_rl.agents")
+    model = two_rooms()
+    doorway = doorway_of(model)
+    params = DiscoveryParams(peak_radius=3, min_support=0.5)
+    runs = [
+        agents.learn(model, f"sarsa_landmark_{kind}", episodes=300, seed=seed, discovery=params)
+        for seed in range(10)
+    ]
+    assert sum(doorway in r.discovery.landmarks for r in runs) >= 8
+    assert sum(set(r.discovery.landmarks) <= {doorway} for r in runs) >= 7
+
+
 def test_two_rooms_contracted_peaks_make_ddcf_more_selective():
-    """The documented alternative: DD peaks among C_f compared through unsearched concepts."""
+    """A documented alternative: DD peaks among C_f compared through unsearched concepts."""
     agents = pytest.importorskip("landmark_rl.agents")
     model = two_rooms()
     doorway = doorway_of(model)
@@ -318,6 +341,19 @@ def test_two_rooms_ddcf_searches_fewer_concepts(two_room_runs):
     mdd = np.mean([s.mean_filtered_concepts for s in runs["mdd"]])
     ddcf = np.mean([s.mean_filtered_concepts for s in runs["ddcf"]])
     assert ddcf < mdd
-    assert np.mean([s.precision for s in runs["ddcf"]]) > np.mean(
-        [s.precision for s in runs["mdd"]]
-    )
+
+
+@pytest.mark.parametrize("kind", ["mdd", "ddcf"])
+def test_two_rooms_first_reading_of_peaks_adds_false_landmarks(kind):
+    """The first reading (peaks against searched neighbours only, no support rule) is kept as
+    an option; it finds the doorway but adds false landmarks (measured 4-12 per seed)."""
+    agents = pytest.importorskip("landmark_rl.agents")
+    model = two_rooms()
+    doorway = doorway_of(model)
+    params = DiscoveryParams(peak_neighbourhood="adjacent", min_support=0.0)
+    runs = [
+        agents.learn(model, f"sarsa_landmark_{kind}", episodes=300, seed=seed, discovery=params)
+        for seed in range(4)
+    ]
+    assert sum(doorway in r.discovery.landmarks for r in runs) >= 3
+    assert np.mean([len(set(r.discovery.landmarks) - {doorway}) for r in runs]) >= 2

@@ -42,8 +42,8 @@ class ModelError(LandmarkRLError):
 class KernelArrays(NamedTuple):
     """A FinitePOMDP laid out for compiled code: CSR rows of cumulative probabilities.
 
-    Row ``s * A + a`` of the transition CSR lists the successors of (s, a); row ``s2 * A + a`` of the
-    observation CSR lists the observations possible after action a lands in s2. Cumulative
+    Row ``s * A + a`` of the transition CSR lists the successors of (s, a); row ``s2 * A + a`` of
+    the observation CSR lists the observations possible after action a lands in s2. Cumulative
     probabilities end at exactly 1.0 in every row.
     """
 
@@ -156,7 +156,9 @@ class FinitePOMDP:
             raise ModelError(f"observations must have shape (A={A}, S={S}, O>0), got {O_.shape}")
         n_obs = O_.shape[2]
         if R.shape not in ((A, S, S), (A, S, S, n_obs)):
-            raise ModelError(f"rewards must have shape {(A, S, S)} or {(A, S, S, n_obs)}, got {R.shape}")
+            raise ModelError(
+                f"rewards must have shape {(A, S, S)} or {(A, S, S, n_obs)}, got {R.shape}"
+            )
         for label, arr in (("transitions", T), ("observations", O_), ("rewards", R)):
             if not np.all(np.isfinite(arr)):
                 raise ModelError(f"{label} contains a non-finite value")
@@ -212,7 +214,9 @@ class FinitePOMDP:
             dl = tuple(int(o) for o in self.designer_landmarks)
             for o in dl:
                 if not 0 <= o < n_obs:
-                    raise ModelError(f"designer landmark {o} is not an observation index (0..{n_obs - 1})")
+                    raise ModelError(
+                        f"designer landmark {o} is not an observation index (0..{n_obs - 1})"
+                    )
             set_(self, "designer_landmarks", dl)
         if self.layout is not None and np.asarray(self.layout.positions).shape != (S, 2):
             raise ModelError(f"layout positions must have shape ({S}, 2)")
@@ -228,7 +232,11 @@ class FinitePOMDP:
         set_(self, "discount", float(self.discount))
         set_(self, "state_names", _as_names(self.state_names, S, "s", "state_names"))
         set_(self, "action_names", _as_names(self.action_names, A, "a", "action_names"))
-        set_(self, "observation_names", _as_names(self.observation_names, n_obs, "o", "observation_names"))
+        set_(
+            self,
+            "observation_names",
+            _as_names(self.observation_names, n_obs, "o", "observation_names"),
+        )
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -349,7 +357,7 @@ class FinitePOMDP:
             reward_sao = np.ascontiguousarray(self.rewards)
         O_sa = np.transpose(self.observations, (1, 0, 2)).reshape(S * A, n_obs)
         obs_ptr, obs_id, obs_cum = _csr_cumulative(O_sa)
-        start_ptr, start_states, start_cum = _csr_cumulative(self.start[None, :])
+        _, start_states, start_cum = _csr_cumulative(self.start[None, :])
         init_ptr, init_id, init_cum = _csr_cumulative(self.observations[0])
         arrays = KernelArrays(
             S, A, n_obs, trans_ptr, trans_next, trans_cum, trans_reward, obs_ptr, obs_id, obs_cum,
@@ -389,8 +397,10 @@ class FinitePOMDP:
             "states": self.n_states,
             "actions": self.n_actions,
             "observations": self.n_observations,
-            "landmarks": int(len(self.landmark_states)),
-            "landmark_observations": [self.observation_names[o] for o in self.landmark_observations],
+            "landmarks": len(self.landmark_states),
+            "landmark_observations": [
+                self.observation_names[o] for o in self.landmark_observations
+            ],
             "discount": self.discount,
         }
 

@@ -11,6 +11,9 @@ forces a recomputation from all bags.
 
 from __future__ import annotations
 
+import bisect
+import math
+
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
@@ -57,6 +60,23 @@ def log_diverse_density(
     return log_pos.sum(axis=0) + log_none[~positive].sum(axis=0)
 
 
+def sorted_quantile(values: list[int], q: float) -> float:
+    """``np.quantile(values, q)`` (its default "linear" method) of an already sorted list.
+
+    The same arithmetic as numpy's, so thresholds are bit-identical, without sorting again.
+    """
+    n = len(values)
+    virtual = (n - 1) * q
+    if virtual >= n - 1:
+        return float(values[-1])
+    below = math.floor(virtual)
+    gamma = virtual - below
+    a, b = values[below], values[below + 1]
+    diff = b - a
+    # numpy's _lerp: from the nearer end, which keeps the result monotone in q.
+    return float(b - diff * (1.0 - gamma)) if gamma >= 0.5 else float(a + diff * gamma)
+
+
 class DiverseDensity:
     """Collects labelled bags and keeps log DD of every concept up to date.
 
@@ -99,6 +119,8 @@ class DiverseDensity:
         self._labels = np.zeros(16, dtype=bool)
         self.n_bags = 0
         self._lengths: list[int] = []
+        self._positive_counts = np.zeros(self.n_observations)
+        self._sorted_lengths: list[int] = []  # kept sorted: the running quantile costs O(log n)
         self._log1m: np.ndarray | None = None
         self._sums = np.zeros(self.n_observations)
         self._valid_upto = np.zeros(self.n_observations, dtype=np.int64)
@@ -118,6 +140,11 @@ class DiverseDensity:
     def n_positive(self) -> int:
         return int(self.labels.sum())
 
+    def positive_support(self) -> np.ndarray:
+        """(O,) fraction of the positive bags that contain each observation (0 without any)."""
+        n = self.n_positive
+        return self._positive_counts / n if n else np.zeros(self.n_observations)
+
     def threshold(self) -> float:
         """The step threshold in force for the latest episode."""
         if self.step_threshold is not None:
@@ -125,12 +152,14 @@ class DiverseDensity:
         if not self._lengths:
             return np.inf
         window = self.threshold_window
-        lengths = self._lengths[-window:] if window else self._lengths
-        return float(np.quantile(lengths, self.threshold_quantile))
+        if window:
+            return float(np.quantile(self._lengths[-window:], self.threshold_quantile))
+        return sorted_quantile(self._sorted_lengths, self.threshold_quantile)
 
     def add_bag(self, observations: np.ndarray, steps: int, success: bool) -> bool:
         """Make the bag of one episode (its distinct observations) and return its label."""
         self._lengths.append(int(steps))
+        bisect.insort(self._sorted_lengths, int(steps))
         positive = bool(success) and steps <= self.threshold()
         if self.n_bags == len(self._labels):
             self._bags = np.concatenate([self._bags, np.zeros_like(self._bags)])
@@ -138,16 +167,44 @@ class DiverseDensity:
         row = self._bags[self.n_bags]
         row[np.asarray(observations, dtype=np.int64)] = 1.0
         self._labels[self.n_bags] = positive
+        if positive:
+            self._positive_counts += row
         self.n_bags += 1
         return positive
 
     # ------------------------------------------------------------- densities
     def set_distances(self, distances: np.ndarray) -> None:
-        """Use a new (O, O) distance matrix (instance → concept); drops the cached sums."""
-        p = instance_probabilities(distances, self.sigma, self.p_max)
-        self._log1m = np.log1p(-p)
-        self._sums[:] = 0.0
-        self._valid_upto[:] = 0
+        """Use a new (O, O) distance matrix (instance → concept).
+
+        The cached sum of a concept is dropped (and recomputed from all stored bags when next
+        asked for) only when its column of instance probabilities changed.
+        """
+        log1m = np.log1p(-instance_probabilities(distances, self.sigma, self.p_max))
+        if self._log1m is None:
+            changed = np.ones(self.n_observations, dtype=bool)
+        else:
+            changed = (log1m != self._log1m).any(axis=0)
+        self._log1m = log1m
+        self._sums[changed] = 0.0
+        self._valid_upto[changed] = 0
+
+    def update_distance_columns(self, distances: np.ndarray, columns: np.ndarray) -> None:
+        """Take new distances to the given concepts only (the other columns are unchanged).
+
+        Equivalent to :meth:`set_distances` when only ``distances[:, columns]`` changed; the
+        cached sums of the columns whose probabilities changed are dropped.
+        """
+        if self._log1m is None:
+            self.set_distances(distances)
+            return
+        columns = np.asarray(columns, dtype=np.int64)
+        if not columns.size:
+            return
+        fresh = np.log1p(-instance_probabilities(distances[:, columns], self.sigma, self.p_max))
+        changed = columns[(fresh != self._log1m[:, columns]).any(axis=0)]
+        self._log1m[:, columns] = fresh
+        self._sums[changed] = 0.0
+        self._valid_upto[changed] = 0
 
     def log_dd(self, concepts: np.ndarray) -> np.ndarray:
         """log DD of the given concept indices (``-inf`` where DD = 0), brought up to date.

@@ -34,6 +34,7 @@ def filter_concepts(
     undirected: np.ndarray,
     k: int,
     undirected_distances: np.ndarray | None = None,
+    clustering: np.ndarray | None = None,
 ) -> FilterResult:
     """C_f: the concepts whose congestion ratio is a peak among their immediate neighbours.
 
@@ -51,18 +52,25 @@ def filter_concepts(
         undirected: (O, O) bool undirected adjacency of G without self-loops.
         k: the depth of the k-clustering coefficient.
         undirected_distances: undirected hop distances of ``undirected``, if already computed.
+        clustering: (O,) CC^(k) of every observation, if already computed (kept up to date
+            incrementally by DDCF); otherwise computed here.
     """
     concepts = np.asarray(concepts, dtype=bool)
     n = len(concepts)
     index = np.flatnonzero(concepts)
     # Only the concepts are in G; working on that subgraph keeps the dense products small.
     sub = np.asarray(undirected, dtype=bool)[np.ix_(index, index)]
-    if undirected_distances is None:
-        sub_dist = hop_distances(sub, directed=False)
-    else:
-        sub_dist = np.asarray(undirected_distances)[np.ix_(index, index)]
+    sub_dist = None
+    if clustering is None:
+        if undirected_distances is None:
+            sub_dist = hop_distances(sub, directed=False)
+        else:
+            sub_dist = np.asarray(undirected_distances)[np.ix_(index, index)]
     bc_sub = bridging_coefficient(sub)
-    cc_sub = k_clustering_coefficient(sub, k, sub_dist)
+    if clustering is None:
+        cc_sub = k_clustering_coefficient(sub, k, sub_dist)
+    else:
+        cc_sub = np.asarray(clustering, dtype=np.float64)[index]
     cr_sub = congestion_ratio(bc_sub, cc_sub)
     infinite = np.isinf(cr_sub)
     candidates = sub.any(axis=1)

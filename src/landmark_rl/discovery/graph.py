@@ -32,6 +32,31 @@ def hop_distances(adjacency: np.ndarray, *, directed: bool) -> np.ndarray:
     return shortest_path(csr_matrix(adjacency), unweighted=True, directed=directed)
 
 
+def observation_transition_graph(model) -> np.ndarray:
+    """The model's observation transition graph, computed afresh with sparse products.
+
+    Equal to ``model.observation_graph`` (o → o2 when a non-terminal state emitting o reaches,
+    under some action a, a state s2 with O(o2 | a, s2) > 0), but neither read from nor stored in
+    the model's cache, so that MDD pays for its precomputation in every run; sparse because
+    transition and observation matrices of grid worlds are almost empty.
+
+    Args:
+        model: a :class:`~landmark_rl.model.FinitePOMDP`.
+
+    Returns:
+        (O, O) bool adjacency.
+    """
+    emits = (np.asarray(model.observations) > 0).any(axis=0)
+    emits[np.asarray(model.terminal)] = False  # the agent never acts from a terminal state
+    emits_t = csr_matrix(emits.T, dtype=np.int64)
+    adjacency = np.zeros((model.n_observations, model.n_observations), dtype=bool)
+    for a in range(model.n_actions):
+        reach = csr_matrix(model.transitions[a] > 0, dtype=np.int64)
+        follow = csr_matrix(model.observations[a] > 0, dtype=np.int64)
+        adjacency |= ((emits_t @ reach) @ follow).toarray() > 0
+    return adjacency
+
+
 def undirected_simple(adjacency: np.ndarray) -> np.ndarray:
     """The undirected graph without self-loops of a directed adjacency matrix."""
     adjacency = np.asarray(adjacency, dtype=bool)
@@ -78,9 +103,13 @@ def k_clustering_coefficient(
         distances = hop_distances(undirected, directed=False)
     within = distances <= k
     np.fill_diagonal(within, False)
-    within_f = within.astype(np.float64)
     # ((W A) ∘ W) summed over a row counts each edge among the neighbourhood twice: that is 2e.
-    twice_edges = ((within_f @ undirected.astype(np.float64)) * within_f).sum(axis=1)
+    # Sparse integer products: exact counts, single-threaded (a dense BLAS product of these
+    # sparse 0/1 matrices costs more CPU, most of it in idle BLAS threads).
+    w = csr_matrix(within, dtype=np.int64)
+    twice_edges = np.asarray(
+        (w @ csr_matrix(undirected, dtype=np.int64)).multiply(w).sum(axis=1), dtype=np.float64
+    ).reshape(-1)
     n = within.sum(axis=1).astype(np.float64)
     pairs = n * (n - 1.0)
     return np.divide(twice_edges, pairs, out=np.zeros_like(n), where=pairs > 0)
@@ -142,8 +171,8 @@ class InteractionGraph:
     """The agent's interaction graph G over observations, grown from its own transitions.
 
     An edge o → o' exists when the agent has experienced a transition from o to o' (Definition 2;
-    every edge has weight 1, so shortest paths are hop counts). Distances are recomputed only when
-    a transition adds an edge that was not there before.
+    every edge has weight 1, so shortest paths are hop counts). :meth:`add_trajectory_edges`
+    reports the edges an episode adds, so that distances can be brought up to date edge by edge.
 
     Args:
         n_observations: size of the observation space.
@@ -157,20 +186,76 @@ class InteractionGraph:
 
     def add_trajectory(self, observations: np.ndarray) -> bool:
         """Add the transitions o_t → o_{t+1} of one episode; True when some edge is new."""
+        return len(self.add_trajectory_edges(observations)) > 0
+
+    def add_trajectory_edges(self, observations: np.ndarray) -> np.ndarray:
+        """Add the transitions of one episode and return the new edges.
+
+        Returns:
+            (m, 2) int64 array of the edges (o, o') that were not in G before, in order of first
+            occurrence in the episode (empty when nothing is new).
+        """
         observations = np.asarray(observations, dtype=np.int64)
         self.seen[observations] = True
         if len(observations) < 2:
-            return False
+            return np.zeros((0, 2), dtype=np.int64)
         src, dst = observations[:-1], observations[1:]
-        new = not self.adjacency[src, dst].all()
-        if new:
-            self.adjacency[src, dst] = True
-            self.version += 1
-        return new
+        fresh = ~self.adjacency[src, dst]
+        if not fresh.any():
+            return np.zeros((0, 2), dtype=np.int64)
+        pairs = np.stack([src[fresh], dst[fresh]], axis=1)
+        _, first = np.unique(pairs[:, 0] * self.n_observations + pairs[:, 1], return_index=True)
+        pairs = pairs[np.sort(first)]
+        self.adjacency[pairs[:, 0], pairs[:, 1]] = True
+        self.version += 1
+        return pairs
 
     def undirected(self) -> np.ndarray:
         """(O, O) bool: G as an undirected graph without self-loops."""
         return undirected_simple(self.adjacency)
+
+
+def insert_edge_distances(
+    distances: np.ndarray, u: int, v: int, *, directed: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bring all-pairs hop distances up to date, in place, after inserting the edge u → v.
+
+    A shortest path that uses the new edge uses it once: d'(a, b) = min(d(a, b), d(a, u) + 1 +
+    d(v, b)), and for an undirected edge also through v → u. Only rows a with d(a, u) + 1 <
+    d(a, v) can improve through u → v (otherwise d(a, u) + 1 + d(v, b) ≥ d(a, v) + d(v, b) ≥
+    d(a, b)), so the work is O(n) per changed row instead of a breadth-first search from every
+    vertex. Exact for unweighted graphs.
+
+    Args:
+        distances: (n, n) float64 hop distances (``inf`` when unreachable, 0 on the diagonal of
+            every vertex in the graph); updated in place.
+        u, v: the endpoints (u ≠ v).
+        directed: whether the distances follow edge directions.
+
+    Returns:
+        (rows, columns): sorted indices of the rows and of the columns in which some distance
+        changed (equal for undirected distances).
+    """
+    changed_rows, changed_columns = [], []
+    ends = ((u, v),) if directed else ((u, v), (v, u))
+    for a, b in ends:
+        # The rows improving through u → v and through v → u are disjoint, and what the second
+        # pass reads of the first pass's result (row u) only gained paths of no use to it, so
+        # two passes give the simultaneous update of every pair.
+        rows = np.flatnonzero(distances[:, a] + 1.0 < distances[:, b])
+        if not rows.size:
+            continue
+        block = distances[rows]
+        through = distances[rows, a, None] + 1.0 + distances[None, b, :]
+        shorter = through < block
+        block[shorter] = through[shorter]
+        distances[rows] = block
+        changed_rows.append(rows[shorter.any(axis=1)])
+        changed_columns.append(np.flatnonzero(shorter.any(axis=0)))
+    if not changed_rows:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty
+    return np.unique(np.concatenate(changed_rows)), np.unique(np.concatenate(changed_columns))
 
 
 def contracted_adjacency(undirected: np.ndarray, members: np.ndarray) -> np.ndarray:

@@ -5,11 +5,14 @@ update the concept set, search the DD peaks in the search set, add 1 to the runn
 each peak, mark a peak as a landmark when ρ_c > θ and it passes the static filter, then decay every
 ρ by λ. They differ in the distances and the search set:
 
-* MDD: distances from the model's true observation transition graph, handed over before learning;
-  search set = every observation seen so far.
-* DDCF: distances from the interaction graph G built from the agent's own transitions (recomputed
-  only when G gains an edge); search set = C_f, the concepts with a peak congestion ratio among
-  their neighbours in G (Algorithm 2).
+* MDD: distances from the model's true observation transition graph, computed once per run
+  before learning; search set = every observation seen so far.
+* DDCF: distances from the interaction graph G built from the agent's own transitions, kept up to
+  date edge by edge (:mod:`~landmark_rl.discovery.upkeep`); search set = C_f, the concepts with a
+  peak congestion ratio among their neighbours in G (Algorithm 2).
+
+A searched concept is a DD peak (default ``peak_neighbourhood="graph"``) when no concept of C
+within ``peak_radius`` hops has a higher DD; see :class:`DiscoveryParams`.
 
 Typical use (``landmark_rl.agents.learn`` does this)::
 
@@ -36,7 +39,13 @@ from landmark_rl.discovery.graph import (
     contracted_adjacency,
     hop_distances,
     local_peaks,
+    observation_transition_graph,
     undirected_simple,
+)
+from landmark_rl.discovery.upkeep import (
+    insert_directed_edges,
+    insert_undirected_edges,
+    recount_clustering,
 )
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
@@ -48,7 +57,7 @@ IDENTIFIER_KINDS = ("mdd", "ddcf")
 DISTANCE_MODES = ("undirected", "directed")
 
 #: Which concepts a DD peak is compared with; see :class:`DiscoveryParams`.
-PEAK_NEIGHBOURHOODS = ("adjacent", "contracted")
+PEAK_NEIGHBOURHOODS = ("graph", "adjacent", "contracted")
 
 
 def _number(name: str, value: Any) -> float:
@@ -91,15 +100,27 @@ class DiscoveryParams:
         distances: ``"undirected"`` (default): d is the hop distance in the graph taken as
             undirected, a symmetric similarity; ``"directed"``: d(B_ij, c) follows edges from the
             instance to the concept (MDD then uses ``model.observation_distances`` as is).
-        peak_neighbourhood: the concepts a DD peak must match or beat (ties are peaks).
-            ``"adjacent"`` (default, as SPEC's prototype): its immediate graph neighbours that are
-            in the searched set; neighbours outside it are ignored. ``"contracted"``: the
-            searched concepts joined to it by an edge or by a path through unsearched concepts
-            only. The two agree when every concept is searched (MDD); for a sparse search set like
-            C_f, whose members are rarely adjacent, ``"adjacent"`` makes nearly every member a
-            peak and ``"contracted"`` nearly only the best one (docs/decisions.md, "Discovery").
+        peak_neighbourhood: the concepts a searched concept must match or beat to be a DD peak
+            (ties are peaks). ``"graph"`` (default): every concept of C within ``peak_radius``
+            hops, searched or not; their DD is evaluated for the comparison, so a peak is a local
+            maximum of the DD distribution itself and C_f only limits where peaks are looked
+            for. ``"adjacent"`` (the first reading, as SPEC's prototype): its immediate
+            neighbours that are in the searched set, others ignored (``peak_radius`` unused);
+            for a sparse C_f, whose members are rarely adjacent, nearly every member is then a
+            "peak" whatever its DD. ``"contracted"``: the searched concepts joined to it by an
+            edge or by a path through unsearched concepts only. See docs/decisions.md,
+            "Discovery".
         threshold_window: the adaptive rule takes the quantile over the last this many episodes
             only (``None``, default: all episodes so far).
+        peak_radius: for ``peak_neighbourhood="graph"``, the hop radius r of the comparison
+            (3: the conventional 3σ extent of the Gaussian kernel at σ = 1, beyond which an
+            instance's Pr is below e⁻⁹; concepts closer than that share evidence, so a peak must
+            dominate them all). 1 gives the immediate graph neighbours.
+        min_support: a DD peak counts only when at least this fraction of the positive bags
+            contains the concept itself (0.5). McGovern & Barto's premise, quoted in the paper:
+            a bottleneck "must be observed in positive bags but not in negative ones". DD alone
+            rewards a rarely visited concept next to a busy one (its own rare visits keep it out
+            of negative bags while its neighbours explain the positive bags). 0 disables it.
     """
 
     episodes: int = 200
@@ -112,8 +133,10 @@ class DiscoveryParams:
     step_threshold: int | None = None
     threshold_quantile: float = 0.5
     distances: str = "undirected"
-    peak_neighbourhood: str = "adjacent"
+    peak_neighbourhood: str = "graph"
     threshold_window: int | None = None
+    peak_radius: int = 1
+    min_support: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -151,6 +174,13 @@ class DiscoveryParams:
         set_(self, "threshold_quantile", q)
         if self.threshold_window is not None:
             set_(self, "threshold_window", _integer("threshold_window", self.threshold_window, 1))
+        set_(self, "peak_radius", _integer("peak_radius", self.peak_radius, 1))
+        support = _number("min_support", self.min_support)
+        if not 0.0 <= support <= 1.0:
+            raise LandmarkRLError(
+                f"discovery.min_support must lie in [0, 1], got {self.min_support!r}"
+            )
+        set_(self, "min_support", support)
         if self.peak_neighbourhood not in PEAK_NEIGHBOURHOODS:
             raise LandmarkRLError(
                 f"discovery.peak_neighbourhood: expected one of {', '.join(PEAK_NEIGHBOURHOODS)}, "
@@ -187,6 +217,9 @@ class DiscoveryStats:
         dd_searches: number of DD searches run.
         episodes_observed: episodes given to the identifier.
         positive_bags, negative_bags: bag counts.
+        structure_cpu_seconds: the part of ``identification_cpu_seconds`` spent on distances
+            and structure: MDD's precomputation from the model, DDCF's upkeep of G, D_G,
+            BC/CC/CR and C_f (the rest is bags, DD, peaks and running averages).
     """
 
     kind: str
@@ -203,6 +236,7 @@ class DiscoveryStats:
     episodes_observed: int
     positive_bags: int
     negative_bags: int
+    structure_cpu_seconds: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The statistics as plain data (JSON-friendly keys)."""
@@ -247,6 +281,7 @@ class Identifier:
         )
         self.episodes_observed = 0
         self.cpu_seconds = 0.0
+        self.structure_cpu_seconds = 0.0
         self._concept_counts: list[int] = []
         self._searched_counts: list[int] = []
         self.last_search: np.ndarray = np.zeros(n, dtype=bool)
@@ -299,8 +334,10 @@ class Identifier:
         self.seen[obs] = True
         if success:
             self.known_goals[obs[-1]] = True
+        structure_start = time.process_time()
         if self._update_structure(obs):
             self.dd.set_distances(self._distances())
+        self.structure_cpu_seconds += time.process_time() - structure_start
         self.dd.add_bag(obs, steps, success)
         new = self._search()
         self.episodes_observed += 1
@@ -335,6 +372,7 @@ class Identifier:
             episodes_observed=self.episodes_observed,
             positive_bags=self.dd.n_positive,
             negative_bags=self.dd.n_bags - self.dd.n_positive,
+            structure_cpu_seconds=self.structure_cpu_seconds,
         )
 
     # ------------------------------------------------------------- internals
@@ -359,14 +397,28 @@ class Identifier:
         # DD explains the positive bags; with none yet there is nothing to explain.
         if self.dd.n_positive > 0:
             search = self._search_set()
-            index = np.flatnonzero(search)
+            if params.peak_neighbourhood == "graph":
+                # A peak of the DD distribution over C: its DD must match every concept within
+                # peak_radius hops, searched or not, so those neighbours' DD is evaluated too.
+                within = self._within_radius() & self.seen[None, :] & search[:, None]
+                evaluated = search | within.any(axis=0)
+            else:
+                evaluated = search
+            index = np.flatnonzero(evaluated)
             log_dd = np.full(self.n_observations, np.nan)
             log_dd[index] = self.dd.log_dd(index)
             # DD = 0 (log DD = -inf) means the concept contradicts a positive bag: never a peak.
-            neighbours = self._neighbours()
-            if params.peak_neighbourhood == "contracted":
-                neighbours = contracted_adjacency(neighbours, search)
-            peaks = local_peaks(log_dd, neighbours, search) & np.isfinite(log_dd)
+            if params.peak_neighbourhood == "graph":
+                with np.errstate(invalid="ignore"):
+                    beaten = (within & (log_dd[None, :] > log_dd[:, None])).any(axis=1)
+                peaks = search & ~beaten & np.isfinite(log_dd)
+            else:
+                neighbours = self._neighbours()
+                if params.peak_neighbourhood == "contracted":
+                    neighbours = contracted_adjacency(neighbours, search)
+                peaks = local_peaks(log_dd, neighbours, search) & np.isfinite(log_dd)
+            if params.min_support > 0:
+                peaks &= self.dd.positive_support() >= params.min_support
             distances = self._distances()
             goals = np.flatnonzero(self.known_goals)
             for c in np.flatnonzero(peaks):
@@ -386,7 +438,10 @@ class Identifier:
         return np.array(new, dtype=np.int64)
 
     def _update_structure(self, observations: np.ndarray) -> bool:
-        """Update what the distances depend on; True when they must be recomputed."""
+        """Update what the distances depend on; True when the DD must take them again.
+
+        A subclass that brings the DD distances up to date itself returns False.
+        """
         raise NotImplementedError
 
     def _distances(self) -> np.ndarray:
@@ -401,6 +456,10 @@ class Identifier:
         """(O,) bool: the concepts the DD search looks at."""
         raise NotImplementedError
 
+    def _within_radius(self) -> np.ndarray:
+        """(O, O) bool: pairs 1..peak_radius hops apart in the undirected graph of the peaks."""
+        raise NotImplementedError
+
 
 class MDDIdentifier(Identifier):
     """McGovern & Barto's DD on all seen observations, with the model's true distances."""
@@ -410,14 +469,16 @@ class MDDIdentifier(Identifier):
     def __init__(self, model: FinitePOMDP, params: DiscoveryParams) -> None:
         super().__init__(model, params)
         start = time.process_time()
-        graph = model.observation_graph
-        if params.distances == "directed":
-            self._dist = np.asarray(model.observation_distances)
-        else:
-            self._dist = hop_distances(graph, directed=False)
+        # Computed here, not read from the model's cache, so that every run pays MDD's
+        # distance precomputation the same way DDCF pays for its graph upkeep.
+        graph = observation_transition_graph(model)
+        self._dist = hop_distances(graph, directed=params.distances == "directed")
         self._adjacency = undirected_simple(graph)
+        hops = hop_distances(self._adjacency, directed=False)
+        self._within = (hops <= params.peak_radius) & (hops > 0)
         self.dd.set_distances(self._dist)
         self.cpu_seconds += time.process_time() - start
+        self.structure_cpu_seconds += time.process_time() - start
 
     def _update_structure(self, observations: np.ndarray) -> bool:
         return False
@@ -431,6 +492,9 @@ class MDDIdentifier(Identifier):
     def _search_set(self) -> np.ndarray:
         return self.seen.copy()
 
+    def _within_radius(self) -> np.ndarray:
+        return self._within
+
 
 class DDCFIdentifier(Identifier):
     """DD with concept filtering (Algorithm 1): the agent's interaction graph, search over C_f."""
@@ -440,36 +504,77 @@ class DDCFIdentifier(Identifier):
     def __init__(self, model: FinitePOMDP, params: DiscoveryParams) -> None:
         super().__init__(model, params)
         self.graph = InteractionGraph(self.n_observations)
-        self._dist = np.full((self.n_observations, self.n_observations), np.inf)
-        self._undirected = np.zeros((self.n_observations, self.n_observations), dtype=bool)
-        self._undirected_dist = self._dist
+        n = self.n_observations
+        self._undirected = np.zeros((n, n), dtype=bool)
+        self._undirected_dist = np.full((n, n), np.inf)
+        # With undirected d the DD distances are the structural ones (one matrix, shared).
+        if params.distances == "directed":
+            self._dist = np.full((n, n), np.inf)
+        else:
+            self._dist = self._undirected_dist
         self._filtered = np.zeros(self.n_observations, dtype=bool)
         self._filter_version = -1
+        self._within = np.zeros((n, n), dtype=bool)
+        self._within_version = -1
+        self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. 11)
+        self._twice_edges = np.zeros(n)
+        self._hood_size = np.zeros(n)
+        self._clustering = np.zeros(n)
         self.last_filter = None
 
     def _update_structure(self, observations: np.ndarray) -> bool:
-        if not self.graph.add_trajectory(observations) and self._filter_version >= 0:
+        was_seen = self.graph.seen.copy()
+        new_edges = self.graph.add_trajectory_edges(observations)
+        first = self._filter_version < 0
+        if not len(new_edges) and not first:
             return False
-        seen = np.flatnonzero(self.graph.seen)
-        sub = self.graph.adjacency[np.ix_(seen, seen)]
-        undirected_sub = undirected_simple(sub)
-        undirected_dist_sub = hop_distances(undirected_sub, directed=False)
+        # Everything is kept up to date edge by edge (exact, compiled: discovery.upkeep):
+        # distances in O(O) per changed row instead of a breadth-first search from every
+        # vertex, CC^(k) counts only for the vertices whose k-neighbourhood or the edges inside
+        # it changed, and DD sums only for the concepts whose distance column changed.
+        appeared = np.flatnonzero(self.graph.seen & ~was_seen)
+        self._undirected_dist[appeared, appeared] = 0.0
+        directed = self.params.distances == "directed"
+        if directed:
+            self._dist[appeared, appeared] = 0.0
         n = self.n_observations
-        self._undirected = np.zeros((n, n), dtype=bool)
-        self._undirected[np.ix_(seen, seen)] = undirected_sub
-        self._undirected_dist = np.full((n, n), np.inf)
-        self._undirected_dist[np.ix_(seen, seen)] = undirected_dist_sub
-        if self.params.distances == "directed":
-            self._dist = np.full((n, n), np.inf)
-            self._dist[np.ix_(seen, seen)] = hop_distances(sub, directed=True)
-        else:
-            self._dist = self._undirected_dist
+        changed = np.zeros(n, dtype=bool)
+        changed[appeared] = True  # their diagonal became 0
+        affected = np.zeros(n, dtype=bool)
+        if len(new_edges):
+            insert_undirected_edges(
+                self._undirected_dist, self._undirected, self._within_k, new_edges,
+                float(self.params.k), affected, changed,
+            )  # fmt: skip
+            if directed:
+                insert_directed_edges(self._dist, new_edges, changed)
+        self._update_clustering(np.flatnonzero(affected))
         self.last_filter = filter_concepts(
-            self.graph.seen, self._undirected, self.params.k, self._undirected_dist
+            self.graph.seen,
+            self._undirected,
+            self.params.k,
+            self._undirected_dist,
+            clustering=self._clustering,
         )
         self._filtered = self.last_filter.filtered
         self._filter_version = self.graph.version
-        return True
+        if first:
+            self.dd.set_distances(self._dist)
+        else:
+            self.dd.update_distance_columns(self._dist, np.flatnonzero(changed))
+        return False  # the DD distances are already brought up to date
+
+    def _update_clustering(self, rows: np.ndarray) -> None:
+        """Recount 2e^(k) and n^(k) (eq. 11) for the given vertices, then CC^(k) for all."""
+        if rows.size:
+            recount_clustering(
+                self._within_k, self._undirected, rows, self._twice_edges, self._hood_size
+            )
+        # The same arithmetic as k_clustering_coefficient, so the values are identical.
+        pairs = self._hood_size * (self._hood_size - 1.0)
+        self._clustering = np.divide(
+            self._twice_edges, pairs, out=np.zeros(self.n_observations), where=pairs > 0
+        )
 
     def _distances(self) -> np.ndarray:
         return self._dist
@@ -480,6 +585,15 @@ class DDCFIdentifier(Identifier):
     def _search_set(self) -> np.ndarray:
         # The concept set only grows with G, so C_f changes only when G does.
         return self._filtered & self.seen
+
+    def _within_radius(self) -> np.ndarray:
+        if self.params.peak_radius == 1:
+            return self._undirected
+        if self._within_version != self._filter_version:
+            d = self._undirected_dist
+            self._within = (d <= self.params.peak_radius) & (d > 0)
+            self._within_version = self._filter_version
+        return self._within
 
 
 def make_identifier(kind: str, model: FinitePOMDP, params: DiscoveryParams | None = None):

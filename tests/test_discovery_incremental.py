@@ -1,0 +1,177 @@
+"""Incremental upkeep of DDCF (distances, C_f, DD sums) against from-scratch computations, the
+running quantile, MDD's fresh observation graph, and the "graph" peak rule with its support."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from landmark_rl.discovery import DiscoveryParams, make_identifier
+from landmark_rl.discovery.diverse_density import (
+    DiverseDensity,
+    instance_probabilities,
+    log_diverse_density,
+    sorted_quantile,
+)
+from landmark_rl.discovery.filtering import filter_concepts
+from landmark_rl.discovery.graph import (
+    hop_distances,
+    insert_edge_distances,
+    observation_transition_graph,
+    undirected_simple,
+)
+from landmark_rl.model import FinitePOMDP
+
+
+def grid(n: int = 4) -> FinitePOMDP:
+    """An n×n grid, actions N E S W, observation = state, goal in the last cell."""
+    S = n * n
+    T = np.zeros((4, S, S))
+    moves = [(-1, 0), (0, 1), (1, 0), (0, -1)]
+    for s in range(S):
+        r, c = divmod(s, n)
+        for a, (dr, dc) in enumerate(moves):
+            r2, c2 = min(max(r + dr, 0), n - 1), min(max(c + dc, 0), n - 1)
+            T[a, s, r2 * n + c2] = 1.0
+    O = np.zeros((4, S, S))
+    O[:, np.arange(S), np.arange(S)] = 1.0
+    start = np.zeros(S)
+    start[0] = 1.0
+    terminal = np.zeros(S, dtype=bool)
+    terminal[-1] = True
+    return FinitePOMDP(T, O, np.zeros((4, S, S)), start, terminal, name="grid")
+
+
+def random_walks(model: FinitePOMDP, seed: int, episodes: int) -> list[tuple[np.ndarray, bool]]:
+    """Random-walk trajectories of random length; success when the goal was reached."""
+    rng = np.random.default_rng(seed)
+    S = model.n_states
+    out = []
+    for _ in range(episodes):
+        s, path = 0, [0]
+        for _ in range(int(rng.integers(0, 40))):
+            s = int(np.argmax(model.transitions[int(rng.integers(4)), s]))
+            path.append(s)
+            if model.terminal[s]:
+                break
+        out.append((np.array(path), bool(model.terminal[s]) and s == S - 1))
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(2, 12).flatmap(
+        lambda n: st.tuples(
+            st.just(n),
+            st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=40),
+        )
+    ),
+    st.booleans(),
+)
+def test_edge_insertion_equals_breadth_first_search(case, directed):
+    n, edges = case
+    adjacency = np.zeros((n, n), dtype=bool)
+    distances = np.full((n, n), np.inf)
+    np.fill_diagonal(distances, 0.0)
+    for u, v in edges:
+        if u == v:
+            continue
+        adjacency[u, v] = True
+        if not directed:
+            adjacency[v, u] = True
+        before = distances.copy()
+        rows, columns = insert_edge_distances(distances, u, v, directed=directed)
+        np.testing.assert_array_equal(distances, hop_distances(adjacency, directed=directed))
+        changed = distances != before
+        assert rows.tolist() == np.flatnonzero(changed.any(axis=1)).tolist()
+        assert columns.tolist() == np.flatnonzero(changed.any(axis=0)).tolist()
+
+
+@pytest.mark.parametrize("distances", ["undirected", "directed"])
+@pytest.mark.parametrize("seed", range(4))
+def test_ddcf_upkeep_equals_recomputation_from_scratch(distances, seed):
+    """After every episode: distances, BC/CC/CR and C_f identical to a recomputation from
+    scratch, DD equal (to rounding) to a batch over all bags."""
+    model = grid()
+    params = DiscoveryParams(distances=distances)
+    identifier = make_identifier("ddcf", model, params)
+    for observations, success in random_walks(model, seed, 60):
+        identifier.observe_episode(observations, None, len(observations) - 1, success)
+        seen = np.flatnonzero(identifier.graph.seen)
+        sub = identifier.graph.adjacency[np.ix_(seen, seen)]
+        undirected = undirected_simple(sub)
+        expected_u = hop_distances(undirected, directed=False)
+        np.testing.assert_array_equal(identifier._undirected_dist[np.ix_(seen, seen)], expected_u)
+        expected_d = hop_distances(sub, directed=True) if distances == "directed" else expected_u
+        np.testing.assert_array_equal(identifier._dist[np.ix_(seen, seen)], expected_d)
+        full = np.zeros((model.n_observations,) * 2, dtype=bool)
+        full[np.ix_(seen, seen)] = undirected
+        scratch = filter_concepts(identifier.graph.seen, full, params.k)
+        for got, want in zip(identifier.last_filter, scratch, strict=True):
+            np.testing.assert_array_equal(got, want)
+        if identifier.dd.n_positive:
+            index = np.flatnonzero(~np.isnan(identifier.last_log_dd))
+            dist = np.full((model.n_observations,) * 2, np.inf)
+            dist[np.ix_(seen, seen)] = expected_d
+            log1m = np.log1p(-instance_probabilities(dist, params.sigma, params.p_max))
+            batch = log_diverse_density(identifier.dd.bags, identifier.dd.labels, log1m)
+            np.testing.assert_allclose(identifier.last_log_dd[index], batch[index], rtol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.integers(1, 5000), min_size=1, max_size=60),
+    st.one_of(st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0]), st.floats(0.0, 1.0)),
+)
+def test_sorted_quantile_is_numpy_quantile(values, q):
+    assert sorted_quantile(sorted(values), q) == float(np.quantile(values, q))
+
+
+def test_positive_support_counts_own_occurrences():
+    dd = DiverseDensity(4, step_threshold=10)
+    dd.add_bag([0, 1], 5, True)
+    dd.add_bag([1, 2], 5, True)
+    dd.add_bag([3], 50, True)  # too long: negative
+    np.testing.assert_allclose(dd.positive_support(), [0.5, 1.0, 0.5, 0.0])
+    assert DiverseDensity(2).positive_support().tolist() == [0.0, 0.0]
+
+
+def test_fresh_observation_graph_equals_the_models():
+    np.testing.assert_array_equal(observation_transition_graph(grid()), grid().observation_graph)
+    domains = pytest.importorskip("landmark_rl.domains")
+    for name in ("four_rooms", "elevator_escape"):
+        model = domains.load_domain(name)
+        np.testing.assert_array_equal(observation_transition_graph(model), model.observation_graph)
+
+
+@pytest.mark.parametrize("kind", ["mdd", "ddcf"])
+@pytest.mark.parametrize("radius, support", [(1, 0.0), (2, 0.5), (3, 0.5), (3, 0.9)])
+def test_graph_peaks_are_local_maxima_of_all_concepts_within_radius(kind, radius, support):
+    """Brute force: a searched concept peaks iff no seen concept within r hops has higher DD,
+    its DD is positive and at least `support` of the positive bags contain it."""
+    model = grid()
+    params = DiscoveryParams(peak_radius=radius, min_support=support)
+    identifier = make_identifier(kind, model, params)
+    for observations, success in random_walks(model, 7, 50):
+        identifier.observe_episode(observations, None, len(observations) - 1, success)
+        if not identifier.dd.n_positive:
+            continue
+        seen = np.flatnonzero(identifier.seen)
+        hops = hop_distances(identifier._neighbours(), directed=False)
+        got = identifier.last_log_dd
+        log1m = np.log1p(-instance_probabilities(identifier._distances(), 1.0, params.p_max))
+        batch = log_diverse_density(identifier.dd.bags, identifier.dd.labels, log1m)
+        support_of = identifier.dd.positive_support()
+        for c in np.flatnonzero(identifier.last_search):
+            near = [u for u in seen if 0 < hops[c, u] <= radius]
+            # Every concept the rule compares with has its DD evaluated, and correctly.
+            assert not np.isnan(got[[c, *near]]).any()
+            np.testing.assert_allclose(got[[c, *near]], batch[[c, *near]], rtol=1e-12)
+            expected = (
+                np.isfinite(got[c])
+                and all(got[u] <= got[c] for u in near)
+                and support_of[c] >= support
+            )
+            assert identifier.last_peaks[c] == expected, (c, got[c], near)
