@@ -6,14 +6,8 @@ project's registry names.
 
 from __future__ import annotations
 
-#: Table 1: |S|, |A|, |Ω| and landmark states (goal states included).
-PAPER_TABLE1: dict[str, dict[str, int]] = {
-    "four_rooms": {"states": 404, "actions": 4, "observations": 40, "landmarks": 4},
-    "zigzag": {"states": 403, "actions": 4, "observations": 40, "landmarks": 4},
-    "virtual_office": {"states": 262, "actions": 4, "observations": 40, "landmarks": 4},
-    "large_landmark_grid": {"states": 1148, "actions": 4, "observations": 107, "landmarks": 50},
-    "elevator_escape": {"states": 674, "actions": 5, "observations": 245, "landmarks": 12},
-}
+# Table 1 lives with the domains it describes; re-exported here for the report.
+from landmark_rl.domains import PAPER_TABLE1  # noqa: F401
 
 #: Table 2: mean steps per episode over all episodes of a run, (mean, 95% CI half-width), 50 runs.
 PAPER_TABLE2: dict[str, dict[str, tuple[float, float]]] = {
