@@ -3,12 +3,14 @@
 For each domain and identifier: mean identification CPU seconds per run (Figure 4) and the part
 spent on distances and structure, the ratio DDCF / MDD, the learning CPU seconds of the whole
 run, mean |C| and mean searched-set size (|C_f| for DDCF; Table 3), precision and recall
-(Figure 5), mean steps per episode. Runs one process, one run at a time, BLAS on one thread.
+(Figure 5), mean steps per episode. Both DD accounting modes are measured (``dd_update``:
+"incremental", the default, and "full", Algorithm 1 as written); their identification results are
+identical, only the cost differs. Runs one process, one run at a time, BLAS on one thread.
 
 Usage::
 
     .venv/bin/python benchmarks/discovery.py [--seeds 2] [--episodes N] [--domains a,b]
-        [--set peak_radius=3 --set min_support=0.5 ...]
+        [--modes incremental,full] [--set peak_radius=3 --set min_support=0.5 ...]
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--episodes", type=int, default=None, help="default: the domain's")
     parser.add_argument("--domains", default=",".join(DOMAIN_NAMES))
+    parser.add_argument("--modes", default="incremental,full", help="dd_update modes to measure")
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE",
         help="override a DiscoveryParams field (value parsed as a Python literal or kept as text)",
@@ -50,11 +53,27 @@ def main(argv: list[str] | None = None) -> int:
             overrides[key] = ast.literal_eval(text)
         except (ValueError, SyntaxError):
             overrides[key] = text
-    discovery = DiscoveryParams(**overrides)
-    print(f"discovery parameters: {discovery}")
+    modes = args.modes.split(",")
+    print(f"discovery parameters: {DiscoveryParams(**overrides)}")
     # Compile (or load) every kernel and touch every code path before timing anything.
     for kind in ("mdd", "ddcf"):
-        learn(load_domain("four_rooms"), f"sarsa_landmark_{kind}", episodes=30, seed=0)
+        for mode in modes:
+            learn(
+                load_domain("four_rooms"), f"sarsa_landmark_{kind}", episodes=30, seed=0,
+                discovery=DiscoveryParams(**{**overrides, "dd_update": mode}),
+            )  # fmt: skip
+    tables = {}
+    for mode in modes:
+        discovery = DiscoveryParams(**{**overrides, "dd_update": mode})
+        print(f"\ndd_update={mode}")
+        tables[mode] = _measure(args, discovery)
+    for mode, table in tables.items():
+        _summary(mode, table)
+    return 0
+
+
+def _measure(args, discovery: DiscoveryParams) -> dict:
+    """Per domain and identifier, the means over seeds (printed as they come)."""
     header = (
         f"{'domain':<20} {'id':<5} {'id cpu s':>9} {'struct s':>9} {'learn cpu s':>11} "
         f"{'|C|':>6} {'|Cf|':>6} {'prec':>5} {'rec':>5} {'found':>5} {'steps':>7}"
@@ -90,9 +109,15 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
         table[name] = means
+    return table
+
+
+def _summary(mode: str, table: dict) -> None:
+    """The acceptance table of one mode: DDCF vs MDD cost, identification vs learning."""
     print(
-        "\nmean identification (DD) CPU seconds per run, its structure part (MDD: distance "
-        "precomputation;\nDDCF: G, D_G, BC/CC/CR, C_f), and the learning CPU of the whole run:"
+        f"\n[dd_update={mode}] mean identification (DD) CPU seconds per run, its structure part "
+        "(MDD: distance\nprecomputation; DDCF: G, D_G, BC/CC/CR, C_f), and the learning CPU of "
+        "the whole run:"
     )
     print(
         f"  {'domain':<20} {'MDD':>7} {'DDCF':>7} {'DDCF/MDD':>8} {'MDD st':>7} {'DDCF st':>7} "
@@ -108,9 +133,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(
             f"  {name:<20} {mdd[0]:>7.3f} {ddcf[0]:>7.3f} {ratio:>8.2f} {mdd[1]:>7.3f} "
-            f"{ddcf[1]:>7.3f} {learning:>7.2f}  {checks}"
+            f"{ddcf[1]:>7.3f} {learning:>7.3f}  {checks}"
         )
-    return 0
 
 
 if __name__ == "__main__":

@@ -5,17 +5,17 @@ the observation space. With L = log1p(−P), where P[j, c] = Pr(instance j ∈ c
 log Π_j (1 − P[j, c]) = (b @ L)[c] for every concept at once. Negative bags contribute that value
 (eq. 9, second line), positive bags log(1 − exp(that)) (first line), and log DD is the sum over
 bags (eq. 8). Per-concept sums are kept and brought up to date incrementally: a new bag costs one
-vector–matrix product over the requested concepts, and only a change of the distance matrix
-forces a recomputation from all bags.
+sum over its instances per requested concept, and only a change of the concept's distances forces
+a recomputation from all bags. The kernels are in :mod:`landmark_rl.discovery.rounds`.
 """
 
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
 
+from landmark_rl.discovery import rounds
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -86,6 +86,10 @@ class DiverseDensity:
     so far (or of the last ``threshold_window`` ones), this one included. A label is fixed when
     the bag is made.
 
+    Storage and arithmetic are those of :mod:`landmark_rl.discovery.rounds` (compiled): bags as
+    sorted instance lists, per-concept sums added bag by bag in order, so that
+    ``log_dd(..., full=True)`` (recomputed over all bags) equals the incremental result exactly.
+
     Args:
         n_observations: size of the observation space.
         sigma: Gaussian width σ of Pr(B_ij ∈ c).
@@ -109,36 +113,53 @@ class DiverseDensity:
             raise LandmarkRLError(f"p_max must lie in (0, 1), got {p_max!r}")
         if not sigma > 0:
             raise LandmarkRLError(f"sigma must be positive, got {sigma!r}")
-        self.n_observations = int(n_observations)
+        n = self.n_observations = int(n_observations)
         self.sigma = float(sigma)
         self.p_max = float(p_max)
         self.step_threshold = step_threshold
         self.threshold_quantile = float(threshold_quantile)
         self.threshold_window = threshold_window
-        self._bags = np.zeros((16, self.n_observations), dtype=np.float64)
-        self._labels = np.zeros(16, dtype=bool)
-        self.n_bags = 0
-        self._lengths: list[int] = []
-        self._positive_counts = np.zeros(self.n_observations)
-        self._sorted_lengths: list[int] = []  # kept sorted: the running quantile costs O(log n)
-        self._log1m: np.ndarray | None = None
-        self._sums = np.zeros(self.n_observations)
-        self._valid_upto = np.zeros(self.n_observations, dtype=np.int64)
+        self._step_threshold_code = -1 if step_threshold is None else int(step_threshold)
+        self._window_code = int(threshold_window or 0)
+        capacity = 16
+        self._instances = np.zeros(capacity * max(n, 1), dtype=np.int64)
+        self._offsets = np.zeros(capacity + 1, dtype=np.int64)
+        self._labels = np.zeros(capacity, dtype=bool)
+        self._lengths = np.zeros(capacity, dtype=np.int64)
+        self._sorted_lengths = np.zeros(capacity, dtype=np.int64)
+        self._counts = np.zeros(2, dtype=np.int64)  # n_bags, n_positive
+        self._mark = np.zeros(n, dtype=bool)
+        self._positive_counts = np.zeros(n)
+        # log(1 − Pr) of every whole hop count: distances are looked up, not exponentiated.
+        self._table = np.log1p(-instance_probabilities(np.arange(n + 1.0), self.sigma, self.p_max))
+        self._log1m_t = np.zeros((n, n))  # [c, j] = log(1 − Pr(instance j ∈ concept c))
+        self._has_distances = False
+        self._sums = np.zeros(n)
+        self._valid_upto = np.zeros(n, dtype=np.int64)
 
     # ------------------------------------------------------------------ bags
     @property
+    def n_bags(self) -> int:
+        return int(self._counts[0])
+
+    @property
+    def n_positive(self) -> int:
+        return int(self._counts[1])
+
+    @property
     def bags(self) -> np.ndarray:
-        """(n_bags, O) 0/1 matrix of the bags so far."""
-        return self._bags[: self.n_bags]
+        """(n_bags, O) 0/1 matrix of the bags so far (built on request)."""
+        n_bags = self.n_bags
+        bags = np.zeros((n_bags, self.n_observations))
+        sizes = np.diff(self._offsets[: n_bags + 1])
+        rows = np.repeat(np.arange(n_bags), sizes)
+        bags[rows, self._instances[: self._offsets[n_bags]]] = 1.0
+        return bags
 
     @property
     def labels(self) -> np.ndarray:
         """(n_bags,) bool: which bags are positive."""
         return self._labels[: self.n_bags]
-
-    @property
-    def n_positive(self) -> int:
-        return int(self.labels.sum())
 
     def positive_support(self) -> np.ndarray:
         """(O,) fraction of the positive bags that contain each observation (0 without any)."""
@@ -149,28 +170,45 @@ class DiverseDensity:
         """The step threshold in force for the latest episode."""
         if self.step_threshold is not None:
             return float(self.step_threshold)
-        if not self._lengths:
+        n_bags = self.n_bags
+        if not n_bags:
             return np.inf
         window = self.threshold_window
         if window:
-            return float(np.quantile(self._lengths[-window:], self.threshold_quantile))
-        return sorted_quantile(self._sorted_lengths, self.threshold_quantile)
+            return float(np.quantile(self._lengths[max(0, n_bags - window) : n_bags],
+                                     self.threshold_quantile))  # fmt: skip
+        return sorted_quantile(self._sorted_lengths[:n_bags].tolist(), self.threshold_quantile)
+
+    def _reserve(self, n_instances: int) -> None:
+        """Room for one more bag of up to ``n_instances`` instances (capacities double)."""
+        n_bags = self.n_bags
+        if n_bags + 1 >= len(self._offsets):
+            grow = len(self._labels)
+            self._offsets = np.concatenate([self._offsets, np.zeros(grow, dtype=np.int64)])
+            self._labels = np.concatenate([self._labels, np.zeros(grow, dtype=bool)])
+            self._lengths = np.concatenate([self._lengths, np.zeros(grow, dtype=np.int64)])
+            self._sorted_lengths = np.concatenate(
+                [self._sorted_lengths, np.zeros(grow, dtype=np.int64)]
+            )
+        needed = self._offsets[n_bags] + n_instances
+        if needed > len(self._instances):
+            size = max(needed, 2 * len(self._instances))
+            grown = np.zeros(size, dtype=np.int64)
+            grown[: len(self._instances)] = self._instances
+            self._instances = grown
 
     def add_bag(self, observations: np.ndarray, steps: int, success: bool) -> bool:
         """Make the bag of one episode (its distinct observations) and return its label."""
-        self._lengths.append(int(steps))
-        bisect.insort(self._sorted_lengths, int(steps))
-        positive = bool(success) and steps <= self.threshold()
-        if self.n_bags == len(self._labels):
-            self._bags = np.concatenate([self._bags, np.zeros_like(self._bags)])
-            self._labels = np.concatenate([self._labels, np.zeros_like(self._labels)])
-        row = self._bags[self.n_bags]
-        row[np.asarray(observations, dtype=np.int64)] = 1.0
-        self._labels[self.n_bags] = positive
-        if positive:
-            self._positive_counts += row
-        self.n_bags += 1
-        return positive
+        obs = np.asarray(observations, dtype=np.int64)
+        self._reserve(min(len(obs), self.n_observations))
+        return bool(
+            rounds.add_bag(
+                obs, int(steps), bool(success), self._mark, self._instances, self._offsets,
+                self._labels, self._lengths, self._sorted_lengths, self._positive_counts,
+                self._counts, self._step_threshold_code, self.threshold_quantile,
+                self._window_code,
+            )
+        )  # fmt: skip
 
     # ------------------------------------------------------------- densities
     def set_distances(self, distances: np.ndarray) -> None:
@@ -179,14 +217,8 @@ class DiverseDensity:
         The cached sum of a concept is dropped (and recomputed from all stored bags when next
         asked for) only when its column of instance probabilities changed.
         """
-        log1m = np.log1p(-instance_probabilities(distances, self.sigma, self.p_max))
-        if self._log1m is None:
-            changed = np.ones(self.n_observations, dtype=bool)
-        else:
-            changed = (log1m != self._log1m).any(axis=0)
-        self._log1m = log1m
-        self._sums[changed] = 0.0
-        self._valid_upto[changed] = 0
+        self._refresh(distances, np.arange(self.n_observations), force=not self._has_distances)
+        self._has_distances = True
 
     def update_distance_columns(self, distances: np.ndarray, columns: np.ndarray) -> None:
         """Take new distances to the given concepts only (the other columns are unchanged).
@@ -194,35 +226,34 @@ class DiverseDensity:
         Equivalent to :meth:`set_distances` when only ``distances[:, columns]`` changed; the
         cached sums of the columns whose probabilities changed are dropped.
         """
-        if self._log1m is None:
+        if not self._has_distances:
             self.set_distances(distances)
             return
-        columns = np.asarray(columns, dtype=np.int64)
-        if not columns.size:
-            return
-        fresh = np.log1p(-instance_probabilities(distances[:, columns], self.sigma, self.p_max))
-        changed = columns[(fresh != self._log1m[:, columns]).any(axis=0)]
-        self._log1m[:, columns] = fresh
-        self._sums[changed] = 0.0
-        self._valid_upto[changed] = 0
+        self._refresh(distances, np.asarray(columns, dtype=np.int64), force=False)
 
-    def log_dd(self, concepts: np.ndarray) -> np.ndarray:
+    def _refresh(self, distances: np.ndarray, columns: np.ndarray, *, force: bool) -> None:
+        distances = np.asarray(distances, dtype=np.float64)
+        if distances.shape != (self.n_observations, self.n_observations):
+            raise LandmarkRLError(
+                f"diverse density: distances must have shape ({self.n_observations}, "
+                f"{self.n_observations}), got {distances.shape}"
+            )
+        rounds.refresh_columns(
+            distances, columns, self._table, self.sigma, self.p_max, force, self._log1m_t,
+            self._sums, self._valid_upto,
+        )  # fmt: skip
+
+    def log_dd(self, concepts: np.ndarray, *, full: bool = False) -> np.ndarray:
         """log DD of the given concept indices (``-inf`` where DD = 0), brought up to date.
 
-        Only the requested columns are computed, each from the first bag it has not yet seen.
+        Only the requested columns are computed, each from the first bag it has not yet seen
+        (``full=True``: from the first bag, as Algorithm 1 is written; the same values).
         """
-        if self._log1m is None:
+        if not self._has_distances:
             raise LandmarkRLError("diverse density: set_distances() must be called first")
         concepts = np.asarray(concepts, dtype=np.int64)
-        stale = concepts[self._valid_upto[concepts] < self.n_bags]
-        # Stale columns are grouped by how far they are up to date: normally all new bags since
-        # the last call (one group) or all bags after a distance change (another group).
-        for start in np.unique(self._valid_upto[stale]):
-            cols = stale[self._valid_upto[stale] == start]
-            self._sums[cols] += log_diverse_density(
-                self._bags[start : self.n_bags],
-                self._labels[start : self.n_bags],
-                self._log1m[:, cols],
-            )
-            self._valid_upto[cols] = self.n_bags
+        rounds.update_sums(
+            concepts, full, self._log1m_t, self._instances, self._offsets, self._labels,
+            self.n_bags, self._sums, self._valid_upto,
+        )  # fmt: skip
         return self._sums[concepts].copy()

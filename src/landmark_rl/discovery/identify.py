@@ -42,6 +42,7 @@ from landmark_rl.discovery.graph import (
     observation_transition_graph,
     undirected_simple,
 )
+from landmark_rl.discovery.rounds import search_round
 from landmark_rl.discovery.upkeep import (
     insert_directed_edges,
     insert_undirected_edges,
@@ -58,6 +59,9 @@ DISTANCE_MODES = ("undirected", "directed")
 
 #: Which concepts a DD peak is compared with; see :class:`DiscoveryParams`.
 PEAK_NEIGHBOURHOODS = ("graph", "adjacent", "contracted")
+
+#: How log DD is brought up to date each round; see :class:`DiscoveryParams`.
+DD_UPDATE_MODES = ("incremental", "full")
 
 
 def _number(name: str, value: Any) -> float:
@@ -121,6 +125,12 @@ class DiscoveryParams:
             a bottleneck "must be observed in positive bags but not in negative ones". DD alone
             rewards a rarely visited concept next to a busy one (its own rare visits keep it out
             of negative bags while its neighbours explain the positive bags). 0 disables it.
+        dd_update: ``"incremental"`` (default): each concept's log DD sum is extended by the
+            bags it has not seen and recomputed from all bags only when its distances changed;
+            ``"full"``: the DD of every evaluated concept is recomputed over all bags every
+            round, as Algorithm 1 is written (cost grows with rounds × bags × searched set,
+            which is what makes a smaller search set pay). Identical results; only the cost
+            differs.
     """
 
     episodes: int = 200
@@ -137,6 +147,7 @@ class DiscoveryParams:
     threshold_window: int | None = None
     peak_radius: int = 1
     min_support: float = 0.0
+    dd_update: str = "incremental"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -185,6 +196,11 @@ class DiscoveryParams:
             raise LandmarkRLError(
                 f"discovery.peak_neighbourhood: expected one of {', '.join(PEAK_NEIGHBOURHOODS)}, "
                 f"got {self.peak_neighbourhood!r}"
+            )
+        if self.dd_update not in DD_UPDATE_MODES:
+            raise LandmarkRLError(
+                f"discovery.dd_update: expected one of {', '.join(DD_UPDATE_MODES)}, "
+                f"got {self.dd_update!r}"
             )
         if self.distances not in DISTANCE_MODES:
             raise LandmarkRLError(
@@ -287,6 +303,8 @@ class Identifier:
         self.last_search: np.ndarray = np.zeros(n, dtype=bool)
         self.last_log_dd: np.ndarray = np.full(n, np.nan)
         self.last_peaks: np.ndarray = np.zeros(n, dtype=bool)
+        self._full = params.dd_update == "full"
+        self._new = np.zeros(n, dtype=np.int64)
 
     # ------------------------------------------------------------- interface
     @property
@@ -393,48 +411,67 @@ class Identifier:
     def _search(self) -> np.ndarray:
         """Search DD peaks, update ρ, mark landmarks, decay ρ (the loop body of Algorithm 1)."""
         params = self.params
-        new: list[int] = []
+        new = self._new[:0]
         # DD explains the positive bags; with none yet there is nothing to explain.
         if self.dd.n_positive > 0:
             search = self._search_set()
             if params.peak_neighbourhood == "graph":
-                # A peak of the DD distribution over C: its DD must match every concept within
-                # peak_radius hops, searched or not, so those neighbours' DD is evaluated too.
-                within = self._within_radius() & self.seen[None, :] & search[:, None]
-                evaluated = search | within.any(axis=0)
+                new = self._search_graph_peaks(search)
             else:
-                evaluated = search
-            index = np.flatnonzero(evaluated)
-            log_dd = np.full(self.n_observations, np.nan)
-            log_dd[index] = self.dd.log_dd(index)
-            # DD = 0 (log DD = -inf) means the concept contradicts a positive bag: never a peak.
-            if params.peak_neighbourhood == "graph":
-                with np.errstate(invalid="ignore"):
-                    beaten = (within & (log_dd[None, :] > log_dd[:, None])).any(axis=1)
-                peaks = search & ~beaten & np.isfinite(log_dd)
-            else:
-                neighbours = self._neighbours()
-                if params.peak_neighbourhood == "contracted":
-                    neighbours = contracted_adjacency(neighbours, search)
-                peaks = local_peaks(log_dd, neighbours, search) & np.isfinite(log_dd)
-            if params.min_support > 0:
-                peaks &= self.dd.positive_support() >= params.min_support
-            distances = self._distances()
-            goals = np.flatnonzero(self.known_goals)
-            for c in np.flatnonzero(peaks):
-                self.rho[c] += 1.0
-                if self._landmarks[c] or self.rho[c] <= params.theta:
-                    continue
-                # Static filter: far enough from every goal observation the agent knows.
-                if goals.size and not (distances[c, goals] > params.static_filter_distance).all():
-                    continue
-                self._landmarks[c] = True
-                self._landmark_episodes[int(c)] = self.episodes_observed
-                new.append(int(c))
-            self._concept_counts.append(int(self.seen.sum()))
-            self._searched_counts.append(int(search.sum()))
-            self.last_search, self.last_log_dd, self.last_peaks = search, log_dd, peaks
+                new = self._search_set_peaks(search)
+            self.last_search = search
         self.rho *= params.decay
+        return new.copy()
+
+    def _search_graph_peaks(self, search: np.ndarray) -> np.ndarray:
+        """The default rule, one compiled call: peaks of DD among all concepts within the radius."""
+        dd = self.dd
+        log_dd = np.empty(self.n_observations)
+        peaks = np.empty(self.n_observations, dtype=bool)
+        n_new, n_seen, n_search = search_round(
+            search, self._within_radius(), self.seen, self._full, dd._log1m_t, dd._instances,
+            dd._offsets, dd._labels, dd._counts, dd._sums, dd._valid_upto,
+            dd._positive_counts, self.params.min_support, self.rho, self._landmarks,
+            self.known_goals, self._distances(), self.params.theta,
+            self.params.static_filter_distance, log_dd, peaks, self._new,
+        )  # fmt: skip
+        self._concept_counts.append(n_seen)
+        self._searched_counts.append(n_search)
+        self.last_log_dd, self.last_peaks = log_dd, peaks
+        new = self._new[:n_new]
+        for c in new.tolist():
+            self._landmark_episodes[c] = self.episodes_observed
+        return new
+
+    def _search_set_peaks(self, search: np.ndarray) -> np.ndarray:
+        """The "adjacent" and "contracted" rules: peaks among neighbours in the searched set."""
+        params = self.params
+        index = np.flatnonzero(search)
+        log_dd = np.full(self.n_observations, np.nan)
+        log_dd[index] = self.dd.log_dd(index, full=self._full)
+        neighbours = self._neighbours()
+        if params.peak_neighbourhood == "contracted":
+            neighbours = contracted_adjacency(neighbours, search)
+        # DD = 0 (log DD = -inf) means the concept contradicts a positive bag: never a peak.
+        peaks = local_peaks(log_dd, neighbours, search) & np.isfinite(log_dd)
+        if params.min_support > 0:
+            peaks &= self.dd.positive_support() >= params.min_support
+        distances = self._distances()
+        goals = np.flatnonzero(self.known_goals)
+        new: list[int] = []
+        for c in np.flatnonzero(peaks):
+            self.rho[c] += 1.0
+            if self._landmarks[c] or self.rho[c] <= params.theta:
+                continue
+            # Static filter: far enough from every goal observation the agent knows.
+            if goals.size and not (distances[c, goals] > params.static_filter_distance).all():
+                continue
+            self._landmarks[c] = True
+            self._landmark_episodes[int(c)] = self.episodes_observed
+            new.append(int(c))
+        self._concept_counts.append(int(self.seen.sum()))
+        self._searched_counts.append(int(search.sum()))
+        self.last_log_dd, self.last_peaks = log_dd, peaks
         return np.array(new, dtype=np.int64)
 
     def _update_structure(self, observations: np.ndarray) -> bool:

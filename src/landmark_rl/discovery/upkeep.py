@@ -90,15 +90,20 @@ def recount_clustering(within, adjacency, vertices, twice_edges, hood_size):
     2e^(k)(v) = Σ_ij W[v, i] A[i, j] W[v, j] counts each edge among v's k-neighbourhood twice.
     """
     n = within.shape[0]
+    hood = np.empty(n, dtype=np.int64)
     for t in range(vertices.shape[0]):
         v = vertices[t]
-        twice = 0
+        # List the neighbourhood first: O(n + |hood|²) per vertex instead of O(n²).
         size = 0
         for i in range(n):
             if within[v, i]:
+                hood[size] = i
                 size += 1
-                for j in range(n):
-                    if within[v, j] and adjacency[i, j]:
-                        twice += 1
+        twice = 0
+        for a in range(size):
+            i = hood[a]
+            for b in range(size):
+                if adjacency[i, hood[b]]:
+                    twice += 1
         twice_edges[v] = twice
         hood_size[v] = size

@@ -1,0 +1,252 @@
+"""Compiled kernels of one identification round: bag insert, DD sums, peaks, ρ and landmarks.
+
+One round of Algorithm 1 costs a few microseconds of arithmetic on the paper's domains; done as
+a dozen numpy calls it cost ~100 µs of fixed overhead, the same for MDD and DDCF. These kernels
+do the round in two calls on preallocated arrays (grown by doubling on the Python side).
+
+Arithmetic, chosen so that the two DD accounting modes agree to the bit:
+
+* A bag is stored as its sorted distinct observations (``instances[offsets[b]:offsets[b+1]]``).
+* Bag b's contribution to concept c is ``log_none = Σ_j lt[c, j]`` over its instances in
+  ascending order, where ``lt[c, j] = log(1 − Pr(B_bj ∈ c))``; a positive bag contributes
+  ``log(1 − exp(log_none))`` (eq. 9, first line), a negative one ``log_none`` (second line).
+* log DD(c) (eq. 8) is the sum of the contributions of bags 0, 1, …, n−1, added in that order.
+  The incremental mode continues the running sum from the first bag it has not seen; the full
+  mode (Algorithm 1 as written) restarts from 0 every round. Both add the same numbers in the
+  same order, so their results are identical.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _log1m_probability(d, table, sigma, p_max):
+    """log(1 − min(exp(−(d/σ)²), p_max)), 0 when unreachable; hop counts come from ``table``."""
+    if not math.isfinite(d):
+        return 0.0
+    if d >= 0.0 and d < table.shape[0] and d == math.floor(d):
+        return table[int(d)]
+    p = math.exp(-((d / sigma) ** 2))
+    return math.log1p(-min(p, p_max))
+
+
+@njit(cache=True)
+def refresh_columns(distances, columns, table, sigma, p_max, force, lt, sums, valid_upto):
+    """Take new instance → concept distances for the given concept columns (in place).
+
+    Args:
+        distances: (O, O) float64, ``distances[j, c]`` from instance j to concept c.
+        columns: int64 concept indices to refresh.
+        table: log(1 − Pr) of hop counts 0, 1, …, computed with numpy (bit-identical to
+            :func:`~landmark_rl.discovery.diverse_density.instance_probabilities`).
+        sigma, p_max: σ and the cap, for distances that are not whole hop counts.
+        force: drop the cached sums of every column, changed or not.
+        lt: (O, O) float64, ``lt[c, j]`` = log(1 − Pr(j ∈ c)), updated in place.
+        sums, valid_upto: cached log DD sums and the number of bags each covers; a column whose
+            probabilities changed is reset to (0, 0).
+    """
+    n = distances.shape[0]
+    for t in range(columns.shape[0]):
+        c = columns[t]
+        changed = force
+        for j in range(n):
+            value = _log1m_probability(distances[j, c], table, sigma, p_max)
+            if value != lt[c, j]:
+                lt[c, j] = value
+                changed = True
+        if changed:
+            sums[c] = 0.0
+            valid_upto[c] = 0
+
+
+@njit(cache=True)
+def _sorted_quantile(values, n, q):
+    """np.quantile(values[:n], q) of sorted values (numpy's "linear" method, same arithmetic)."""
+    virtual = (n - 1) * q
+    if virtual >= n - 1:
+        return float(values[n - 1])
+    below = int(virtual)  # virtual ≥ 0: truncation is the floor
+    gamma = virtual - below
+    a = float(values[below])
+    diff = float(values[below + 1]) - a
+    b = float(values[below + 1])
+    if gamma >= 0.5:
+        return b - diff * (1.0 - gamma)
+    return a + diff * gamma
+
+
+@njit(cache=True)
+def add_bag(
+    observations, steps, success, mark, instances, offsets, labels, lengths, sorted_lengths,
+    positive_counts, counts, step_threshold, quantile, window,
+):  # fmt: skip
+    """Store one episode's bag and return its label (positive = success within the threshold).
+
+    Args:
+        observations: int64 o_0 … o_T of the episode (indices already checked).
+        steps: the episode's length; success: whether it reached a goal.
+        mark: (O,) bool scratch, all False on entry and on return.
+        instances, offsets, labels, lengths: bag storage; capacity for this bag is ensured by
+            the caller.
+        sorted_lengths: the lengths so far, kept sorted (the running quantile).
+        positive_counts: (O,) per observation, the number of positive bags containing it.
+        counts: int64 [n_bags, n_positive], updated.
+        step_threshold: a fixed threshold, or −1 for the adaptive rule.
+        quantile, window: the adaptive rule's quantile, over the last ``window`` episodes
+            (0: all of them).
+    """
+    n_bags = counts[0]
+    lengths[n_bags] = steps
+    # Insert into the sorted lengths (after equal values, as bisect.insort).
+    i = n_bags
+    while i > 0 and sorted_lengths[i - 1] > steps:
+        sorted_lengths[i] = sorted_lengths[i - 1]
+        i -= 1
+    sorted_lengths[i] = steps
+    if step_threshold >= 0:
+        threshold = float(step_threshold)
+    elif window > 0 and window < n_bags + 1:
+        recent = np.sort(lengths[n_bags + 1 - window : n_bags + 1])
+        threshold = _sorted_quantile(recent, window, quantile)
+    else:
+        threshold = _sorted_quantile(sorted_lengths, n_bags + 1, quantile)
+    positive = success and steps <= threshold
+    for t in range(observations.shape[0]):
+        mark[observations[t]] = True
+    start = offsets[n_bags]
+    end = start
+    for j in range(mark.shape[0]):
+        if mark[j]:
+            mark[j] = False
+            instances[end] = j
+            end += 1
+            if positive:
+                positive_counts[j] += 1.0
+    offsets[n_bags + 1] = end
+    labels[n_bags] = positive
+    counts[0] = n_bags + 1
+    if positive:
+        counts[1] += 1
+    return positive
+
+
+@njit(cache=True)
+def _log_dd_from(c, first_bag, total, lt, instances, offsets, labels, n_bags):
+    """``total`` plus the contributions of bags first_bag … n_bags−1 to concept c (eq. 8–9)."""
+    for b in range(first_bag, n_bags):
+        log_none = 0.0
+        for t in range(offsets[b], offsets[b + 1]):
+            log_none += lt[c, instances[t]]
+        if labels[b]:
+            total += math.log(-math.expm1(log_none))
+        else:
+            total += log_none
+    return total
+
+
+@njit(cache=True)
+def update_sums(concepts, full, lt, instances, offsets, labels, n_bags, sums, valid_upto):
+    """Bring log DD of the given concepts up to date over all ``n_bags`` bags (in place).
+
+    ``full``: recompute each from the first bag (Algorithm 1 as written); otherwise continue
+    each cached sum from the first bag it has not seen.
+    """
+    for t in range(concepts.shape[0]):
+        c = concepts[t]
+        if full:
+            sums[c] = _log_dd_from(c, 0, 0.0, lt, instances, offsets, labels, n_bags)
+        elif valid_upto[c] < n_bags:
+            sums[c] = _log_dd_from(
+                c, valid_upto[c], sums[c], lt, instances, offsets, labels, n_bags
+            )
+        valid_upto[c] = n_bags
+
+
+@njit(cache=True)
+def search_round(
+    search, within, seen, full, lt, instances, offsets, labels, counts, sums, valid_upto,
+    positive_counts, min_support, rho, landmarks, known_goals, distances, theta,
+    static_distance, log_dd, peaks, new,
+):  # fmt: skip
+    """DD peak search with the "graph" rule, ρ update, threshold and static filter (Algorithm 1).
+
+    A searched concept is a peak when no seen concept within the radius (``within``) has a
+    higher DD and its DD > 0; with ``min_support`` > 0 it must also be in at least that fraction
+    of the positive bags. Each peak gets ρ_c += 1; a peak that is not yet a landmark becomes one
+    when ρ_c > θ and its distance to every known goal exceeds ``static_distance``. ρ decay is
+    left to the caller (it happens in every round, searched or not).
+
+    Args:
+        search: (O,) bool, the searched concepts (MDD: C, DDCF: C_f).
+        within: (O, O) bool, pairs 1..peak_radius hops apart.
+        log_dd, peaks: (O,) outputs: log DD of the evaluated concepts (NaN elsewhere), peaks.
+        new: (O,) int64 output, the new landmarks in ascending order.
+
+    Returns:
+        (number of new landmarks, |C|, size of the search set).
+    """
+    n = seen.shape[0]
+    n_bags = counts[0]
+    n_positive = counts[1]
+    for c in range(n):
+        log_dd[c] = np.nan
+        peaks[c] = False
+    n_seen = 0
+    n_search = 0
+    for c in range(n):
+        if seen[c]:
+            n_seen += 1
+        if not search[c]:
+            continue
+        n_search += 1
+        # The peak is judged against the DD of its neighbours, searched or not: evaluate them.
+        for c2 in range(-1, n):
+            other = c if c2 < 0 else c2
+            if c2 >= 0 and not (within[c, c2] and seen[c2]):
+                continue
+            if math.isnan(log_dd[other]):
+                if full:
+                    log_dd[other] = _log_dd_from(
+                        other, 0, 0.0, lt, instances, offsets, labels, n_bags
+                    )
+                else:
+                    if valid_upto[other] < n_bags:
+                        sums[other] = _log_dd_from(
+                            other, valid_upto[other], sums[other], lt, instances, offsets,
+                            labels, n_bags,
+                        )  # fmt: skip
+                        valid_upto[other] = n_bags
+                    log_dd[other] = sums[other]
+    n_new = 0
+    for c in range(n):
+        if not search[c] or not math.isfinite(log_dd[c]):
+            continue  # DD = 0 contradicts a positive bag: never a peak
+        beaten = False
+        for c2 in range(n):
+            if within[c, c2] and seen[c2] and log_dd[c2] > log_dd[c]:
+                beaten = True
+                break
+        if beaten:
+            continue
+        if min_support > 0.0 and not positive_counts[c] / n_positive >= min_support:
+            continue
+        peaks[c] = True
+        rho[c] += 1.0
+        if landmarks[c] or rho[c] <= theta:
+            continue
+        far = True  # static filter: far enough from every goal observation the agent knows
+        for g in range(n):
+            if known_goals[g] and not distances[c, g] > static_distance:
+                far = False
+                break
+        if not far:
+            continue
+        landmarks[c] = True
+        new[n_new] = c
+        n_new += 1
+    return n_new, n_seen, n_search
