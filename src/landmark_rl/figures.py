@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import save_figure_atomically
 from landmark_rl.model import FinitePOMDP
 
 #: Cell colours (RGB in [0, 1]) of the map image and of the figures.
@@ -305,7 +306,7 @@ def _save(figure, path: str | Path) -> Path:
     if suffix not in (".png", ".svg", ".pdf"):
         raise LandmarkRLError(f"figure path {str(path)!r}: expected a .png, .svg or .pdf file name")
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, bbox_inches="tight")
+    save_figure_atomically(figure, path, bbox_inches="tight")
     return path
 
 

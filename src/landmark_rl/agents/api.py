@@ -135,21 +135,15 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     if isinstance(target, FinitePOMDP):
         return target, None, target.name
     if isinstance(target, str):
-        try:
-            from landmark_rl.io import is_pomdp_path, read_pomdp
-        except ImportError:  # pragma: no cover - the io package ships with the project
-            is_pomdp_path = None
-        if is_pomdp_path is not None and is_pomdp_path(target):
-            model = read_pomdp(target)
-            return model, None, model.name
-        from landmark_rl.domains import load_domain
+        # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
+        from landmark_rl.domains import DOMAIN_NAMES
+        from landmark_rl.io import load_target
 
-        return load_domain(target), None, target
-    try:
-        import gymnasium
-    except ImportError:  # pragma: no cover - gymnasium is a dependency
-        gymnasium = None
-    if gymnasium is not None and isinstance(target, gymnasium.Env):
+        model = load_target(target)
+        return model, None, target if target in DOMAIN_NAMES else model.name
+    import gymnasium
+
+    if isinstance(target, gymnasium.Env):
         from gymnasium.spaces import Discrete
 
         for label, space in (
@@ -170,10 +164,8 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
 
 
 def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
-    try:
-        from landmark_rl.domains import DEFAULT_EPISODES
-    except ImportError:
-        return FALLBACK_EPISODES
+    from landmark_rl.domains import DEFAULT_EPISODES
+
     for key in (name, model.name if model is not None else None):
         if key in DEFAULT_EPISODES:
             return int(DEFAULT_EPISODES[key])

@@ -2,15 +2,18 @@
 
 Each subcommand lives in its own module of this package and exposes ``register(subparsers)``,
 which adds its parser and sets ``handler`` (a function taking the parsed arguments and returning
-an exit status). Errors of the project (:class:`landmark_rl.errors.LandmarkRLError`) are printed
-as one line, without a traceback.
+an exit status). Errors of the project (:class:`landmark_rl.errors.LandmarkRLError`), bad flags
+and operating-system errors (an output path that is a file, a full disk) are printed as one
+``error:`` line, without a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+from typing import NoReturn
 
 from landmark_rl.errors import LandmarkRLError
 
@@ -24,29 +27,65 @@ COMMAND_MODULES = (
     "report",
 )
 
+#: Exit status of bad input (LandmarkRLError, bad flags), as argparse uses for bad flags.
+EXIT_BAD_INPUT = 2
+#: Exit status of an operating-system error while running a command.
+EXIT_OS_ERROR = 1
+#: Exit status after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one ``error:`` line pointing at ``--help``."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrorParser(
         prog="landmark-rl",
         description="Sarsa(λ), SarsaLandmark and automatic landmark discovery on POMDPs.",
     )
+    # Subparsers inherit the parser class, so their errors are one line too.
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
         importlib.import_module(f"landmark_rl.cli.{name}").register(subparsers)
     return parser
 
 
+def _silence_stdout() -> None:
+    # The reader of our stdout went away (``| head``): further writes, including the interpreter's
+    # flush at exit, must not raise again.
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    finally:
+        os.close(devnull)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.handler(args) or 0)
+        status = int(args.handler(args) or 0)
+        sys.stdout.flush()
+        return status
     except LandmarkRLError as error:
         print(f"error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except OSError as error:
+        where = f"{error.filename}: " if error.filename else ""
+        print(f"error: {where}{error.strerror or error}", file=sys.stderr)
+        return EXIT_OS_ERROR
 
 
 if __name__ == "__main__":

@@ -75,10 +75,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "landmarks",
         help="list a model's ground-truth landmark observations",
-        description="List the landmark observations of a domain or .POMDP file (an observation "
-        "emitted by exactly one place) with the states emitting them.",
+        description="List the landmark observations of a domain, map or .POMDP file (an "
+        "observation emitted by exactly one place) with the states emitting them.",
     )
-    parser.add_argument("target", metavar="FILE_OR_DOMAIN", help="a domain name or a .POMDP file")
+    parser.add_argument(
+        "target", metavar="FILE_OR_DOMAIN", help="a domain name, a .map or a .POMDP file"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=_landmarks)

@@ -1,7 +1,8 @@
 """``landmark-rl run``: learn on one target and print a summary (or JSON, or a learning curve).
 
 TARGET is a domain name (``four_rooms``), ``gym:<id>`` for any installed Gymnasium environment
-with Discrete spaces (``gym:CliffWalking-v1``), or a path to a Cassandra ``.POMDP`` file.
+with Discrete spaces (``gym:CliffWalking-v1``), a grid-map file (``*.map``) or a Cassandra
+``.POMDP`` file.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import atomic_open, save_figure_atomically
 
 GYM_PREFIX = "gym:"
 
@@ -26,11 +28,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     defaults = LearningParams()
     parser = subparsers.add_parser(
         "run",
-        help="learn on a domain, a Gymnasium env or a .POMDP file and summarise the run",
+        help="learn on a domain, a Gymnasium env, a map or a .POMDP file and summarise the run",
         description="Run Sarsa(λ), SarsaLandmark or SarsaLandmark with automatic landmark "
-        "discovery (MDD, DDCF) on one target. TARGET: a domain name, gym:<id> or a .POMDP path.",
+        "discovery (MDD, DDCF) on one target. TARGET: a domain name, gym:<id>, a .map or a "
+        ".POMDP path.",
     )
-    parser.add_argument("target", metavar="TARGET", help="domain name, gym:<id> or .POMDP file")
+    parser.add_argument(
+        "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"
+    )
     parser.add_argument(
         "--algorithm",
         default="sarsa_landmark",
@@ -79,12 +84,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="list the identified landmarks (discovery algorithms)",
     )
     parser.add_argument("--no-progress", action="store_true", help="never show a progress bar")
-    try:
-        from landmark_rl.io import add_pomdp_arguments
-    except ImportError:  # pragma: no cover - the io package ships with the project
-        pass
-    else:
-        add_pomdp_arguments(parser)
+    from landmark_rl.io import add_pomdp_arguments
+
+    add_pomdp_arguments(parser)
     parser.set_defaults(handler=run)
 
 
@@ -100,12 +102,8 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
             return gymnasium.make(env_id)
         except gymnasium.error.Error as error:
             raise LandmarkRLError(f"TARGET {target}: {error}") from None
-    try:
-        from landmark_rl.io import load_target
-    except ImportError:  # pragma: no cover
-        from landmark_rl.domains import load_domain
+    from landmark_rl.io import load_target
 
-        return load_domain(target)
     return load_target(target, args)
 
 
@@ -139,6 +137,9 @@ def run(args: argparse.Namespace) -> int:
         trace_cutoff=args.trace_cutoff,
     )
     target = load_run_target(args.target, args)
+    if args.show_landmarks and not isinstance(target, FinitePOMDP):
+        # Said before learning, not after a run whose listing cannot be printed.
+        raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     result = learn(
         target,
@@ -160,14 +161,9 @@ def run(args: argparse.Namespace) -> int:
     else:
         print_summary(summary)
     if args.show_landmarks:
-        try:
-            from landmark_rl.discovery.report import format_landmarks
-        except ImportError:
-            print("(landmark listing is not available)", file=sys.stderr)
-        else:
-            if model is None:
-                raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
-            print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
+        from landmark_rl.discovery.report import format_landmarks
+
+        print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
 
 
@@ -219,7 +215,7 @@ def write_curve(prefix: str, result: Any) -> list[str]:
     csv_path = base.with_name(base.name + ".csv")
     png_path = base.with_name(base.name + ".png")
     epsilons = result.params.epsilons(result.episodes)
-    with open(csv_path, "w", newline="") as handle:
+    with atomic_open(csv_path, "w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["episode", "steps", "return", "success", "epsilon"])
         for i in range(result.episodes):
@@ -232,12 +228,11 @@ def write_curve(prefix: str, result: Any) -> list[str]:
                     repr(float(epsilons[i])),
                 ]
             )
-    import matplotlib
+    # A bare Figure, not pyplot: no global backend switch and nothing to close.
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.add_subplot()
     episodes = np.arange(1, result.episodes + 1)
     ax.plot(episodes, result.steps, lw=0.5, alpha=0.4, label="steps")
     window = max(1, min(100, result.episodes // 10))
@@ -250,6 +245,5 @@ def write_curve(prefix: str, result: Any) -> list[str]:
     ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(png_path, dpi=120)
-    plt.close(fig)
+    save_figure_atomically(fig, png_path, dpi=120)
     return [str(csv_path), str(png_path)]

@@ -13,7 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from landmark_rl.errors import LandmarkRLError
+from landmark_rl.io import add_pomdp_arguments
+from landmark_rl.io import load_target as load_model
 from landmark_rl.model import FinitePOMDP
 
 
@@ -33,44 +34,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--svg", action="store_true", help="with --out, also write SVG files")
     parser.add_argument("--card", action="store_true", help="also print the domain's model card")
-    add_pomdp_arguments = _pomdp_io("add_pomdp_arguments")
-    if add_pomdp_arguments is not None:
-        add_pomdp_arguments(parser)
+    add_pomdp_arguments(parser)
     parser.set_defaults(handler=run)
-
-
-def _pomdp_io(name: str):
-    """A function of :mod:`landmark_rl.io` (the .POMDP reader), or ``None`` without it."""
-    try:
-        from landmark_rl import io
-    except ImportError:
-        return None
-    return getattr(io, name, None)
 
 
 def load_target(target: str, args: argparse.Namespace | None = None) -> tuple[FinitePOMDP, str]:
     """The model named by ``target`` (domain name, map or .POMDP file) and a stem for file names."""
     from landmark_rl import domains
 
-    if target in domains.DOMAIN_NAMES:
-        return domains.load_domain(target), target
-    path = Path(target)
-    if path.suffix.lower() == ".pomdp":
-        read_pomdp, pomdp_options = _pomdp_io("read_pomdp"), _pomdp_io("pomdp_options")
-        if read_pomdp is None or pomdp_options is None:
-            raise LandmarkRLError(
-                f"{target}: reading .POMDP files is not available in this version"
-            )
-        return read_pomdp(path, **(pomdp_options(args) if args is not None else {})), path.stem
-    if path.suffix or path.exists() or "/" in target:
-        load_map = getattr(domains, "load_map", None)
-        if load_map is None:
-            raise LandmarkRLError(f"{target}: reading map files is not available in this version")
-        return load_map(path), path.stem
-    raise LandmarkRLError(
-        f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)} "
-        "or a map file path"
-    )
+    model = load_model(target, args)
+    return model, target if target in domains.DOMAIN_NAMES else Path(target).stem
 
 
 def run(args: argparse.Namespace) -> int:

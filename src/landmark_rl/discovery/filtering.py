@@ -8,11 +8,10 @@ import numpy as np
 
 from landmark_rl.discovery.graph import (
     bridging_coefficient,
-    congestion_ratio,
     hop_distances,
     k_clustering_coefficient,
-    local_peaks,
 )
+from landmark_rl.discovery.upkeep import congestion_peaks
 
 
 class FilterResult(NamedTuple):
@@ -59,7 +58,9 @@ def filter_concepts(
     n = len(concepts)
     index = np.flatnonzero(concepts)
     # Only the concepts are in G; working on that subgraph keeps the dense products small.
-    sub = np.asarray(undirected, dtype=bool)[np.ix_(index, index)]
+    # Two takes: the same C-ordered matrix as np.ix_ indexing at a fraction of its cost (the
+    # layout matters: it selects the BLAS kernel, hence the summation order, of BC's product).
+    sub = np.ascontiguousarray(np.asarray(undirected, dtype=bool)[index][:, index])
     sub_dist = None
     if clustering is None:
         if undirected_distances is None:
@@ -71,11 +72,11 @@ def filter_concepts(
         cc_sub = k_clustering_coefficient(sub, k, sub_dist)
     else:
         cc_sub = np.asarray(clustering, dtype=np.float64)[index]
-    cr_sub = congestion_ratio(bc_sub, cc_sub)
-    infinite = np.isinf(cr_sub)
-    candidates = sub.any(axis=1)
-    peaks_sub = local_peaks(
-        infinite.astype(np.float64), sub, candidates, secondary=np.where(infinite, bc_sub, cr_sub)
+    # CR (eq. 12) and its peaks compiled (congestion_ratio and local_peaks as loops, identical).
+    # BC stays the numpy product above: its floating-point sums decide CR ties, and BLAS's
+    # summation order cannot be reproduced in a loop (docs/decisions.md, "Discovery").
+    cr_sub, peaks_sub = congestion_peaks(
+        bc_sub, np.ascontiguousarray(cc_sub, dtype=np.float64), sub
     )
     filtered = np.zeros(n, dtype=bool)
     filtered[index[peaks_sub]] = True

@@ -13,6 +13,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
+from landmark_rl.discovery.upkeep import add_transitions
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -73,7 +74,7 @@ def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
     positive whenever d(v) > 0.
     """
     undirected = np.asarray(undirected, dtype=bool)
-    degree = undirected.sum(axis=1).astype(np.float64)
+    degree = np.count_nonzero(undirected, axis=1).astype(np.float64)
     inverse_degree = np.divide(1.0, degree, out=np.zeros_like(degree), where=degree > 0)
     neighbour_sum = undirected.astype(np.float64) @ inverse_degree
     return np.divide(
@@ -195,20 +196,21 @@ class InteractionGraph:
             (m, 2) int64 array of the edges (o, o') that were not in G before, in order of first
             occurrence in the episode (empty when nothing is new).
         """
-        observations = np.asarray(observations, dtype=np.int64)
-        self.seen[observations] = True
-        if len(observations) < 2:
-            return np.zeros((0, 2), dtype=np.int64)
-        src, dst = observations[:-1], observations[1:]
-        fresh = ~self.adjacency[src, dst]
-        if not fresh.any():
-            return np.zeros((0, 2), dtype=np.int64)
-        pairs = np.stack([src[fresh], dst[fresh]], axis=1)
-        _, first = np.unique(pairs[:, 0] * self.n_observations + pairs[:, 1], return_index=True)
-        pairs = pairs[np.sort(first)]
-        self.adjacency[pairs[:, 0], pairs[:, 1]] = True
-        self.version += 1
-        return pairs
+        observations = np.ascontiguousarray(observations, dtype=np.int64)
+        if observations.ndim != 1:
+            raise LandmarkRLError(f"observations: expected a 1-D array, got {observations.shape}")
+        if len(observations) and not (
+            0 <= observations.min() and observations.max() < self.n_observations
+        ):
+            raise LandmarkRLError(
+                f"observations: indices must lie in 0..{self.n_observations - 1}, "
+                f"got {observations.min()}..{observations.max()}"
+            )
+        pairs = np.empty((max(len(observations) - 1, 0), 2), dtype=np.int64)
+        count = add_transitions(self.adjacency, self.seen, observations, pairs)
+        if count:
+            self.version += 1
+        return pairs[:count]
 
     def undirected(self) -> np.ndarray:
         """(O, O) bool: G as an undirected graph without self-loops."""

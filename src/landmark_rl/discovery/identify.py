@@ -46,6 +46,7 @@ from landmark_rl.discovery.rounds import search_round
 from landmark_rl.discovery.upkeep import (
     insert_directed_edges,
     insert_undirected_edges,
+    rebuild_undirected_edges,
     recount_clustering,
 )
 from landmark_rl.errors import LandmarkRLError
@@ -62,6 +63,10 @@ PEAK_NEIGHBOURHOODS = ("graph", "adjacent", "contracted")
 
 #: How log DD is brought up to date each round; see :class:`DiscoveryParams`.
 DD_UPDATE_MODES = ("incremental", "full")
+
+#: DDCF redoes its distances by breadth-first search instead of edge by edge when an episode
+#: adds more than this many edges (measured on elevator_escape: 30–60 edges cost the same).
+REBUILD_EDGES = 32
 
 
 def _number(name: str, value: Any) -> float:
@@ -579,7 +584,14 @@ class DDCFIdentifier(Identifier):
         changed[appeared] = True  # their diagonal became 0
         affected = np.zeros(n, dtype=bool)
         if len(new_edges):
-            insert_undirected_edges(
+            # Same results either way; edge by edge costs O(changed rows × O) per edge, a full
+            # search O(O · (O + |E|)) per batch, so long batches (early episodes) are redone.
+            insert = (
+                rebuild_undirected_edges
+                if len(new_edges) > REBUILD_EDGES
+                else insert_undirected_edges
+            )
+            insert(
                 self._undirected_dist, self._undirected, self._within_k, new_edges,
                 float(self.params.k), affected, changed,
             )  # fmt: skip

@@ -20,7 +20,6 @@ import json
 import os
 import platform
 import sys
-import tempfile
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
+from landmark_rl.files import atomic_open, write_text_atomically
 
 MANIFEST = "manifest.json"
 SPEC_COPY = "spec.toml"
@@ -130,30 +130,8 @@ def write_run(path: Path, record: RunRecord) -> None:
         arrays[_TIMING_PREFIX + key] = np.asarray(float(value))
     arrays[_META_KEY] = np.asarray(json.dumps(record.meta, sort_keys=True))
     arrays[_DIGEST_KEY] = np.asarray(data_digest(record.data))
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez_compressed(handle, **arrays)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
-
-
-def _fsync_dir(directory: Path) -> None:
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    with atomic_open(path, "wb", durable=True) as handle:
+        np.savez_compressed(handle, **arrays)
 
 
 def read_run(path: Path) -> RunRecord:
@@ -231,9 +209,11 @@ class RunStore:
                     f"(schema {RESULTS_SCHEMA_VERSION}); use another --out directory"
                 )
         else:
-            _atomic_text(manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+            write_text_atomically(
+                manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+            )
         if not (self.root / SPEC_COPY).exists():
-            _atomic_text(self.root / SPEC_COPY, self.spec.to_toml())
+            write_text_atomically(self.root / SPEC_COPY, self.spec.to_toml())
         self.remove_stale_temporaries()
 
     def remove_stale_temporaries(self) -> int:
@@ -323,19 +303,6 @@ class RunStore:
     def records(self) -> Iterator[tuple[RunAddress, RunRecord]]:
         """Every intact run of the spec (damaged ones are skipped with a warning)."""
         yield from iter_records(self.root)
-
-
-def _atomic_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def read_manifest(spec_dir: Path) -> dict[str, Any]:

@@ -6,8 +6,12 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.io.reader import DEFAULT_TOLERANCE, read_pomdp
 from landmark_rl.model import FinitePOMDP
+
+#: Suffix of the grid-map files of :func:`landmark_rl.domains.load_map` (docs/map-format.md).
+MAP_SUFFIX = ".map"
 
 
 def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,15 +56,33 @@ def pomdp_options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def is_pomdp_path(target: str) -> bool:
-    """True when ``target`` names a ``.POMDP`` file (by suffix, any case) or an existing file."""
-    return target.lower().endswith(".pomdp") or Path(target).is_file()
+    """True when ``target`` names a ``.POMDP`` file: by suffix (any case), or an existing file
+    that is not a map file (``.map``)."""
+    path = Path(target)
+    if path.suffix.lower() == MAP_SUFFIX:
+        return False
+    return path.suffix.lower() == ".pomdp" or path.is_file()
 
 
 def load_target(target: str, args: argparse.Namespace | None = None) -> FinitePOMDP:
-    """A domain name (``landmark_rl.domains.load_domain``) or a ``.POMDP`` file path."""
+    """The model a command-line TARGET names: a domain name, a map file or a ``.POMDP`` file.
+
+    A name of :data:`landmark_rl.domains.DOMAIN_NAMES` wins over a file of that name; a path
+    ending in ``.map`` is read by :func:`landmark_rl.domains.load_map`; a path ending in
+    ``.POMDP`` (any case), or any other existing file, by :func:`read_pomdp` with the options
+    of :func:`add_pomdp_arguments`. Anything else is looked up as a domain name, so a typo gives
+    the list of known domains.
+    """
+    from landmark_rl import domains
+
+    if target in domains.DOMAIN_NAMES:
+        return domains.load_domain(target)
+    if Path(target).suffix.lower() == MAP_SUFFIX:
+        return domains.load_map(target)
     if is_pomdp_path(target):
         options = pomdp_options(args) if args is not None else {}
         return read_pomdp(target, **options)
-    from landmark_rl.domains import load_domain
-
-    return load_domain(target)
+    raise LandmarkRLError(
+        f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)}, "
+        "a .map file or a .POMDP file"
+    )

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from landmark_rl.files import write_text_atomically
 from landmark_rl.model import FinitePOMDP
 
 _IDENT_RE = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
@@ -184,5 +185,4 @@ def format_pomdp(model: FinitePOMDP) -> str:
 def write_pomdp(model: FinitePOMDP, path: str | Path) -> Path:
     """Write ``model`` to ``path`` as a ``.POMDP`` file; returns the path."""
     path = Path(path)
-    path.write_text(format_pomdp(model), encoding="utf-8")
-    return path
+    return write_text_atomically(path, format_pomdp(model))

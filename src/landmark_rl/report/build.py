@@ -22,6 +22,7 @@ import numpy as np
 
 from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
 from landmark_rl.experiments.store import iter_records, read_manifest
+from landmark_rl.files import write_text_atomically
 from landmark_rl.report.paper import (
     ALGORITHM_LABELS,
     DOMAIN_LABELS,
@@ -445,11 +446,9 @@ def write_report(
 
         figure_files = write_figures(results, content, out / "figures")
     content["figures"] = figure_files
-    (out / "report.json").write_text(
-        json.dumps(_json_safe(content), indent=2) + "\n", encoding="utf-8"
-    )
+    write_text_atomically(out / "report.json", json.dumps(_json_safe(content), indent=2) + "\n")
     md_path = out / "report.md"
-    md_path.write_text(render_markdown(content), encoding="utf-8")
+    write_text_atomically(md_path, render_markdown(content))
     return md_path
 
 

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from landmark_rl.files import save_figure_atomically
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import curve_band, smooth
 
@@ -42,8 +43,12 @@ def _save(figure: Any, directory: Path, stem: str) -> list[str]:
     files = []
     for fmt in FORMATS:
         path = directory / f"{stem}.{fmt}"
-        figure.savefig(
-            path, dpi=120, bbox_inches="tight", metadata={"Date": None} if fmt == "svg" else None
+        save_figure_atomically(
+            figure,
+            path,
+            dpi=120,
+            bbox_inches="tight",
+            metadata={"Date": None} if fmt == "svg" else None,
         )
         files.append(f"{directory.name}/{path.name}")
     _pyplot().close(figure)
