@@ -25,7 +25,7 @@ from landmark_rl.experiments.runner import (
     run_sweep,
 )
 from landmark_rl.experiments.spec import parse_spec
-from landmark_rl.experiments.store import RunAddress, RunStore
+from landmark_rl.experiments.store import RunAddress, RunStore, find_spec_dirs
 
 TINY = """
 name = "tiny"
@@ -236,6 +236,9 @@ def test_sigkill_in_the_middle_then_resume_is_identical(tmp_path, slow, slow_ref
     assert not list(cell.glob(".*.tmp"))
     report = out / slow.spec_hash / "report.md"
     assert f"report: {report}" in resumed.stderr and "| zigzag | Sarsa(λ) |" in report.read_text()
+    # results/<spec name> points at the hash directory, and the report command lists it once
+    assert (out / "slow").is_symlink() and (out / "slow" / "report.md").read_text()
+    assert find_spec_dirs(out) == [out / slow.spec_hash]
 
 
 def test_ctrl_c_stops_cleanly_and_resume_finishes(tmp_path, slow, slow_reference):

@@ -114,4 +114,27 @@ def run(args: argparse.Namespace) -> int:
 
         path = write_report(outcome.spec_dir)
         print(f"report: {path}", file=sys.stderr)
+        alias = _link_by_name(Path(args.out), spec.name, Path(outcome.spec_dir))
+        if alias is not None:
+            print(f"        {alias / path.name}", file=sys.stderr)
     return 0
+
+
+def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
+    """Point ``<root>/<spec name>`` at the newest results of that spec (e.g. results/quick).
+
+    Results live under the spec's hash so that different versions never mix; the link gives the
+    README and the user a stable path. Replaced atomically; skipped where links are unsupported
+    or a real file or directory already has that name.
+    """
+    alias = root / name
+    if not name or name == spec_dir.name or (alias.exists() and not alias.is_symlink()):
+        return None
+    temporary = root / f".{name}.link-tmp"
+    try:
+        temporary.unlink(missing_ok=True)
+        temporary.symlink_to(spec_dir.name, target_is_directory=True)
+        temporary.replace(alias)
+    except OSError:
+        return None
+    return alias

@@ -323,7 +323,8 @@ def find_spec_dirs(results_dir: str | Path) -> list[Path]:
         raise LandmarkRLError(f"{results_dir}: no such results directory")
     if (results_dir / MANIFEST).exists():
         return [results_dir]
-    found = sorted(p.parent for p in results_dir.glob(f"*/{MANIFEST}"))
+    # Name links (results/quick -> <hash>, written by `reproduce`) would list a spec twice.
+    found = sorted(p.parent for p in results_dir.glob(f"*/{MANIFEST}") if not p.parent.is_symlink())
     if not found:
         raise LandmarkRLError(f"{results_dir}: no results found (no */{MANIFEST})")
     return found
