@@ -3,21 +3,20 @@
 from __future__ import annotations
 
 import itertools
+from fractions import Fraction
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from landmark_rl.discovery.filtering import filter_concepts
 from landmark_rl.discovery.graph import (
     InteractionGraph,
-    bridging_coefficient,
-    congestion_ratio,
     hop_distances,
-    k_clustering_coefficient,
+    k_clustering_counts,
     local_peaks,
 )
 from landmark_rl.discovery.upkeep import (
-    congestion_peaks,
     insert_undirected_edges,
     rebuild_undirected_edges,
     recount_clustering,
@@ -67,26 +66,82 @@ def test_rebuild_equals_edge_by_edge_and_bfs(n, seed, batches, k):
     np.testing.assert_array_equal(reb[0][np.ix_(vertices, vertices)], bfs)
 
 
-@settings(max_examples=60, deadline=None)
-@given(n=st.integers(1, 16), seed=st.integers(0, 10**6), density=st.floats(0.0, 0.6))
-def test_congestion_peaks_equals_numpy(n, seed, density):
-    rng = np.random.default_rng(seed)
-    sub = rng.random((n, n)) < density
-    sub = sub | sub.T
-    np.fill_diagonal(sub, False)
-    bc = bridging_coefficient(sub)
-    cc = k_clustering_coefficient(sub, 1)
-    cr_expected = congestion_ratio(bc, cc)
-    infinite = np.isinf(cr_expected)
-    peaks_expected = local_peaks(
-        infinite.astype(np.float64),
-        sub,
-        sub.any(axis=1),
-        secondary=np.where(infinite, bc, cr_expected),
+def _exact_filter(adjacency, k):
+    """BC, CC, CR and C_f from exact fractions (pure Python), each rounded once to float."""
+    n = len(adjacency)
+    degree = adjacency.sum(axis=1)
+    twice_edges, hood_size = k_clustering_counts(adjacency, k)
+    bc, cc, cr = np.zeros(n), np.zeros(n), np.zeros(n)
+    for v in range(n):
+        if degree[v]:
+            inverse_sum = sum(Fraction(1, int(degree[u])) for u in np.flatnonzero(adjacency[v]))
+            exact_bc = Fraction(1, int(degree[v])) / inverse_sum
+            bc[v] = float(exact_bc)  # Fraction → float rounds correctly
+        pairs = int(hood_size[v]) * (int(hood_size[v]) - 1)
+        if pairs and twice_edges[v]:
+            cc[v] = float(Fraction(int(twice_edges[v]), pairs))
+            cr[v] = float(exact_bc * Fraction(pairs, int(twice_edges[v])))
+        else:
+            cr[v] = np.inf if degree[v] else 0.0
+    infinite = np.isinf(cr)
+    peaks = local_peaks(
+        infinite.astype(np.float64), adjacency, degree > 0, secondary=np.where(infinite, bc, cr)
     )
-    cr, peaks = congestion_peaks(bc, cc, sub)
-    np.testing.assert_array_equal(cr, cr_expected)
-    np.testing.assert_array_equal(peaks, peaks_expected)
+    return peaks, bc, cc, cr
+
+
+def _random_graph(n, seed, density):
+    rng = np.random.default_rng(seed)
+    adjacency = rng.random((n, n)) < density
+    adjacency = adjacency | adjacency.T
+    np.fill_diagonal(adjacency, False)
+    return adjacency
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 16),
+    seed=st.integers(0, 10**6),
+    density=st.floats(0.0, 0.6),
+    k=st.integers(1, 3),
+)
+def test_filter_equals_exact_rational_reference(n, seed, density, k):
+    """BC and CR are the correctly rounded exact fractions, so C_f has no rounding ties."""
+    adjacency = _random_graph(n, seed, density)
+    got = filter_concepts(np.ones(n, dtype=bool), adjacency, k)
+    for g, want in zip(got, _exact_filter(adjacency, k), strict=True):
+        np.testing.assert_array_equal(g, want)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 30), seed=st.integers(0, 10**6), density=st.floats(0.05, 0.5))
+def test_filter_independent_of_layout_and_numbering(n, seed, density):
+    """Fortran order, a non-contiguous view or a relabelling of the vertices give the same bits."""
+    adjacency = _random_graph(n, seed, density)
+    concepts = np.ones(n, dtype=bool)
+    base = filter_concepts(concepts, adjacency, 2)
+    for variant in (np.asfortranarray(adjacency), np.repeat(adjacency, 2, axis=1)[:, ::2]):
+        for got, want in zip(filter_concepts(concepts, variant, 2), base, strict=True):
+            np.testing.assert_array_equal(got, want)
+    order = np.random.default_rng(seed + 1).permutation(n)
+    permuted = filter_concepts(concepts, adjacency[np.ix_(order, order)], 2)
+    back = np.argsort(order)
+    for got, want in zip(permuted, base, strict=True):
+        np.testing.assert_array_equal(got[back], want)
+
+
+def test_mathematical_cr_tie_is_exact():
+    """Mathematically equal CRs are equal to the bit, so both ends of a tie are kept."""
+    # A triangle 1–2–3 with a pendant 0 on 1: vertices 2 and 3 are alike.
+    adjacency = np.zeros((4, 4), dtype=bool)
+    for u, v in ((0, 1), (1, 2), (1, 3), (2, 3)):
+        adjacency[u, v] = adjacency[v, u] = True
+    peaks, _, _, cr = _exact_filter(adjacency, 1)
+    got = filter_concepts(np.ones(4, dtype=bool), adjacency, 1)
+    np.testing.assert_array_equal(got.filtered, peaks)
+    np.testing.assert_array_equal(got.cr, cr)
+    assert got.cr[2] == got.cr[3]  # symmetric pair: equal to the bit
+    assert got.filtered[2] and got.filtered[3]
 
 
 @given(st.lists(st.integers(0, 5), min_size=0, max_size=30))

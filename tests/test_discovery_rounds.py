@@ -3,6 +3,8 @@ bag labels against numpy's quantile, and the distance → probability lookup."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -128,11 +130,18 @@ def test_storage_grows_past_its_first_capacity():
 
 @pytest.mark.parametrize("sigma", [1.0, 2.5])
 def test_probability_lookup_equals_numpy(sigma):
-    """Hop counts are looked up (bit-identical); other distances are computed (to rounding)."""
+    """Looked-up hop counts and computed distances are both the scalar C-library values
+    (bit for bit, whatever SIMD numpy uses), and numpy's to rounding."""
     distances = np.array([[0.0, 1.0, 2.0], [3.0, np.inf, 25.0], [0.5, 1.7, 40.0]])
     dd = DiverseDensity(3, sigma=sigma)
     dd.set_distances(distances)
+    scalar = np.array(
+        [
+            [0.0 if np.isinf(d) else math.log1p(-min(math.exp(-((d / sigma) ** 2)), dd.p_max))
+             for d in row]
+            for row in distances
+        ]
+    )  # fmt: skip
+    np.testing.assert_array_equal(dd._log1m_t.T, scalar)
     expected = np.log1p(-instance_probabilities(distances, sigma, dd.p_max))
-    whole = np.isinf(distances) | (distances == np.floor(distances))
-    np.testing.assert_array_equal(dd._log1m_t.T[whole], expected[whole])
     np.testing.assert_allclose(dd._log1m_t.T, expected, rtol=1e-14, atol=0)

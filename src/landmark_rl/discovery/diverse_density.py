@@ -131,7 +131,7 @@ class DiverseDensity:
         self._mark = np.zeros(n, dtype=bool)
         self._positive_counts = np.zeros(n)
         # log(1 − Pr) of every whole hop count: distances are looked up, not exponentiated.
-        self._table = np.log1p(-instance_probabilities(np.arange(n + 1.0), self.sigma, self.p_max))
+        self._table = rounds.log1m_table(n + 1, self.sigma, self.p_max)
         self._log1m_t = np.zeros((n, n))  # [c, j] = log(1 − Pr(instance j ∈ concept c))
         self._has_distances = False
         self._sums = np.zeros(n)

@@ -6,12 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from landmark_rl.discovery.graph import (
-    bridging_coefficient,
-    hop_distances,
-    k_clustering_coefficient,
-)
-from landmark_rl.discovery.upkeep import congestion_peaks
+from landmark_rl.discovery.graph import bridging_fractions, k_clustering_counts
+from landmark_rl.discovery.upkeep import congestion_filter
 
 
 class FilterResult(NamedTuple):
@@ -33,50 +29,41 @@ def filter_concepts(
     undirected: np.ndarray,
     k: int,
     undirected_distances: np.ndarray | None = None,
-    clustering: np.ndarray | None = None,
 ) -> FilterResult:
     """C_f: the concepts whose congestion ratio is a peak among their immediate neighbours.
 
     BC (eq. 10), CC^(k) (eq. 11) and CR^(k) = BC / CC^(k) (eq. 12) are computed on the undirected
-    interaction graph without self-loops. A concept is kept when its CR is at least that of every
-    neighbour (ties keep all tied concepts). Edge cases:
+    interaction graph without self-loops, restricted to the concepts. A concept is kept when its
+    CR is at least that of every neighbour (ties keep all tied concepts). Edge cases:
 
     * CC^(k) = 0 with BC > 0 gives CR = ``inf``; such a concept beats every finite CR, and among
       neighbours that are both ``inf`` the larger BC wins (ties again keep both).
     * An isolated concept (no edge to another observation, e.g. seen only in a one-observation
       episode) has no neighbourhood to be a peak in: it is never kept.
 
+    BC and CR are the correctly rounded values of exact fractions of integers (see
+    :mod:`landmark_rl.discovery.upkeep`), so C_f depends on the graph alone: not on the BLAS
+    build, summation order, memory layout or vertex numbering. DDCF keeps the same quantities
+    up to date incrementally and gets bit-identical results.
+
     Args:
         concepts: (O,) bool, the concept set C (observations seen so far).
         undirected: (O, O) bool undirected adjacency of G without self-loops.
         k: the depth of the k-clustering coefficient.
         undirected_distances: undirected hop distances of ``undirected``, if already computed.
-        clustering: (O,) CC^(k) of every observation, if already computed (kept up to date
-            incrementally by DDCF); otherwise computed here.
     """
     concepts = np.asarray(concepts, dtype=bool)
     n = len(concepts)
     index = np.flatnonzero(concepts)
-    # Only the concepts are in G; working on that subgraph keeps the dense products small.
-    # Two takes: the same C-ordered matrix as np.ix_ indexing at a fraction of its cost (the
-    # layout matters: it selects the BLAS kernel, hence the summation order, of BC's product).
-    sub = np.ascontiguousarray(np.asarray(undirected, dtype=bool)[index][:, index])
+    sub = np.asarray(undirected, dtype=bool)[np.ix_(index, index)]
     sub_dist = None
-    if clustering is None:
-        if undirected_distances is None:
-            sub_dist = hop_distances(sub, directed=False)
-        else:
-            sub_dist = np.asarray(undirected_distances)[np.ix_(index, index)]
-    bc_sub = bridging_coefficient(sub)
-    if clustering is None:
-        cc_sub = k_clustering_coefficient(sub, k, sub_dist)
-    else:
-        cc_sub = np.asarray(clustering, dtype=np.float64)[index]
-    # CR (eq. 12) and its peaks compiled (congestion_ratio and local_peaks as loops, identical).
-    # BC stays the numpy product above: its floating-point sums decide CR ties, and BLAS's
-    # summation order cannot be reproduced in a loop (docs/decisions.md, "Discovery").
-    cr_sub, peaks_sub = congestion_peaks(
-        bc_sub, np.ascontiguousarray(cc_sub, dtype=np.float64), sub
+    if undirected_distances is not None:
+        sub_dist = np.asarray(undirected_distances)[np.ix_(index, index)]
+    twice_edges, hood_size = k_clustering_counts(sub, k, sub_dist)
+    bc_sub, num, den, degree = bridging_fractions(sub)
+    cc_sub, cr_sub = np.empty(len(index)), np.empty(len(index))
+    peaks_sub = congestion_filter(
+        np.ascontiguousarray(sub), degree, bc_sub, num, den, twice_edges, hood_size, cc_sub, cr_sub
     )
     filtered = np.zeros(n, dtype=bool)
     filtered[index[peaks_sub]] = True

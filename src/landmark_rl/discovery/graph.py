@@ -13,7 +13,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from landmark_rl.discovery.upkeep import add_transitions
+from landmark_rl.discovery.upkeep import add_transitions, refresh_bridging
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -70,16 +70,48 @@ def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
     """Bridging coefficient BC(v) of every vertex (eq. 10, Hwang et al. 2008).
 
     BC(v) = d(v)^-1 / Σ_{v' ∈ N(v)} d(v')^-1 on the undirected simple graph. An isolated vertex
-    (degree 0) bridges nothing: its BC is 0. A neighbour always has degree ≥ 1, so the sum is
-    positive whenever d(v) > 0.
+    (degree 0) bridges nothing: its BC is 0. Computed exactly as a fraction of integers and
+    rounded once (:func:`~landmark_rl.discovery.upkeep.refresh_bridging`), so the result depends
+    on the graph alone, not on the BLAS build, the summation order or the memory layout.
     """
+    return bridging_fractions(undirected)[0]
+
+
+def bridging_fractions(undirected: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(BC, its exact numerator, denominator, degree) of every vertex, computed from scratch.
+
+    The denominator is 0 where the integers would not stay below 2⁵³ and BC was summed in
+    floats instead (see :func:`landmark_rl.discovery.upkeep.refresh_bridging`).
+    """
+    undirected = np.ascontiguousarray(undirected, dtype=bool)
+    n = undirected.shape[0]
+    degree = np.full(n, -1, dtype=np.int64)
+    bc = np.zeros(n)
+    num = np.zeros(n, dtype=np.int64)
+    den = np.ones(n, dtype=np.int64)
+    refresh_bridging(undirected, np.arange(n, dtype=np.int64), degree, bc, num, den)
+    return bc, num, den, degree
+
+
+def k_clustering_counts(
+    undirected: np.ndarray, k: int, distances: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(2e^(k), n^(k)) of every vertex, the integer counts of eq. 11 (see below), int64."""
+    if isinstance(k, bool) or int(k) != k or k < 1:
+        raise LandmarkRLError(f"k must be a positive integer, got {k!r}")
     undirected = np.asarray(undirected, dtype=bool)
-    degree = np.count_nonzero(undirected, axis=1).astype(np.float64)
-    inverse_degree = np.divide(1.0, degree, out=np.zeros_like(degree), where=degree > 0)
-    neighbour_sum = undirected.astype(np.float64) @ inverse_degree
-    return np.divide(
-        inverse_degree, neighbour_sum, out=np.zeros_like(degree), where=neighbour_sum > 0
-    )
+    if distances is None:
+        distances = hop_distances(undirected, directed=False)
+    within = distances <= k
+    np.fill_diagonal(within, False)
+    # ((W A) ∘ W) summed over a row counts each edge among the neighbourhood twice: that is 2e.
+    # Sparse integer products: exact counts, single-threaded (a dense BLAS product of these
+    # sparse 0/1 matrices costs more CPU, most of it in idle BLAS threads).
+    w = csr_matrix(within, dtype=np.int64)
+    twice_edges = np.asarray(
+        (w @ csr_matrix(undirected, dtype=np.int64)).multiply(w).sum(axis=1), dtype=np.int64
+    ).reshape(-1)
+    return twice_edges, np.count_nonzero(within, axis=1).astype(np.int64)
 
 
 def k_clustering_coefficient(
@@ -97,30 +129,18 @@ def k_clustering_coefficient(
         k: neighbourhood depth, ≥ 1.
         distances: undirected hop distances of ``undirected`` if already known.
     """
-    if isinstance(k, bool) or int(k) != k or k < 1:
-        raise LandmarkRLError(f"k must be a positive integer, got {k!r}")
-    undirected = np.asarray(undirected, dtype=bool)
-    if distances is None:
-        distances = hop_distances(undirected, directed=False)
-    within = distances <= k
-    np.fill_diagonal(within, False)
-    # ((W A) ∘ W) summed over a row counts each edge among the neighbourhood twice: that is 2e.
-    # Sparse integer products: exact counts, single-threaded (a dense BLAS product of these
-    # sparse 0/1 matrices costs more CPU, most of it in idle BLAS threads).
-    w = csr_matrix(within, dtype=np.int64)
-    twice_edges = np.asarray(
-        (w @ csr_matrix(undirected, dtype=np.int64)).multiply(w).sum(axis=1), dtype=np.float64
-    ).reshape(-1)
-    n = within.sum(axis=1).astype(np.float64)
-    pairs = n * (n - 1.0)
-    return np.divide(twice_edges, pairs, out=np.zeros_like(n), where=pairs > 0)
+    twice_edges, hood_size = k_clustering_counts(undirected, k, distances)
+    pairs = hood_size * (hood_size - 1.0)
+    return np.divide(twice_edges, pairs, out=np.zeros(len(pairs)), where=pairs > 0)
 
 
 def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
     """Congestion ratio CR^(k) = BC / CC^(k) (eq. 12).
 
     A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
-    the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0.
+    the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0. This is the
+    plain float quotient; C_f itself uses the correctly rounded exact ratio
+    (:func:`landmark_rl.discovery.upkeep.congestion_filter`), which can differ in the last bit.
     Peak comparisons between ``inf`` values fall back to BC (see :func:`local_peaks` and
     :func:`landmark_rl.discovery.filtering.filter_concepts`).
     """

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.discovery.diverse_density import DiverseDensity
-from landmark_rl.discovery.filtering import filter_concepts
+from landmark_rl.discovery.filtering import FilterResult
 from landmark_rl.discovery.graph import (
     InteractionGraph,
     contracted_adjacency,
@@ -44,10 +44,12 @@ from landmark_rl.discovery.graph import (
 )
 from landmark_rl.discovery.rounds import search_round
 from landmark_rl.discovery.upkeep import (
+    congestion_filter,
     insert_directed_edges,
     insert_undirected_edges,
     rebuild_undirected_edges,
     recount_clustering,
+    refresh_bridging,
 )
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
@@ -559,9 +561,16 @@ class DDCFIdentifier(Identifier):
         self._within = np.zeros((n, n), dtype=bool)
         self._within_version = -1
         self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. 11)
-        self._twice_edges = np.zeros(n)
-        self._hood_size = np.zeros(n)
-        self._clustering = np.zeros(n)
+        # Integer counts of eq. 11 and the exact fraction of BC (eq. 10) of every vertex:
+        # C_f then depends on G alone (docs/decisions.md, "Discovery", fifth pass).
+        self._twice_edges = np.zeros(n, dtype=np.int64)
+        self._hood_size = np.zeros(n, dtype=np.int64)
+        self._degree = np.zeros(n, dtype=np.int64)
+        self._bc = np.zeros(n)
+        self._bc_num = np.zeros(n, dtype=np.int64)
+        self._bc_den = np.ones(n, dtype=np.int64)
+        self._cc = np.zeros(n)
+        self._cr = np.zeros(n)
         self.last_filter = None
 
     def _update_structure(self, observations: np.ndarray) -> bool:
@@ -597,33 +606,30 @@ class DDCFIdentifier(Identifier):
             )  # fmt: skip
             if directed:
                 insert_directed_edges(self._dist, new_edges, changed)
-        self._update_clustering(np.flatnonzero(affected))
-        self.last_filter = filter_concepts(
-            self.graph.seen,
-            self._undirected,
-            self.params.k,
-            self._undirected_dist,
-            clustering=self._clustering,
+        rows = np.flatnonzero(affected)
+        if rows.size:
+            recount_clustering(
+                self._within_k, self._undirected, rows, self._twice_edges, self._hood_size
+            )
+        # BC changes only where a degree changed or a neighbour's did (the ends of new edges
+        # and their neighbours); CR and its peaks are redone for all, a compiled O(O²) loop.
+        refresh_bridging(
+            self._undirected, new_edges.reshape(-1), self._degree, self._bc, self._bc_num,
+            self._bc_den,
+        )  # fmt: skip
+        self._filtered = congestion_filter(
+            self._undirected, self._degree, self._bc, self._bc_num, self._bc_den,
+            self._twice_edges, self._hood_size, self._cc, self._cr,
+        )  # fmt: skip
+        self.last_filter = FilterResult(
+            self._filtered, self._bc.copy(), self._cc.copy(), self._cr.copy()
         )
-        self._filtered = self.last_filter.filtered
         self._filter_version = self.graph.version
         if first:
             self.dd.set_distances(self._dist)
         else:
             self.dd.update_distance_columns(self._dist, np.flatnonzero(changed))
         return False  # the DD distances are already brought up to date
-
-    def _update_clustering(self, rows: np.ndarray) -> None:
-        """Recount 2e^(k) and n^(k) (eq. 11) for the given vertices, then CC^(k) for all."""
-        if rows.size:
-            recount_clustering(
-                self._within_k, self._undirected, rows, self._twice_edges, self._hood_size
-            )
-        # The same arithmetic as k_clustering_coefficient, so the values are identical.
-        pairs = self._hood_size * (self._hood_size - 1.0)
-        self._clustering = np.divide(
-            self._twice_edges, pairs, out=np.zeros(self.n_observations), where=pairs > 0
-        )
 
     def _distances(self) -> np.ndarray:
         return self._dist

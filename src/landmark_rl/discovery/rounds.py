@@ -31,8 +31,28 @@ def _log1m_probability(d, table, sigma, p_max):
         return 0.0
     if d >= 0.0 and d < table.shape[0] and d == math.floor(d):
         return table[int(d)]
+    return _log1m_formula(d, sigma, p_max)
+
+
+@njit(cache=True)
+def _log1m_formula(d, sigma, p_max):
+    """log(1 − min(exp(−(d/σ)²), p_max)) with the C library's exp and log1p, scalar."""
     p = math.exp(-((d / sigma) ** 2))
     return math.log1p(-min(p, p_max))
+
+
+@njit(cache=True)
+def log1m_table(size, sigma, p_max):
+    """log(1 − Pr) of the hop counts 0 … size − 1, by :func:`_log1m_formula`.
+
+    Scalar C-library calls rather than numpy's ufuncs: numpy picks a SIMD implementation of exp
+    and log1p by CPU (on an AVX-512 machine two of the first 300 entries differ in the last bit
+    from the scalar ones, the one for d = 0 among them), and these values decide DD ties.
+    """
+    table = np.empty(size)
+    for d in range(size):
+        table[d] = _log1m_formula(float(d), sigma, p_max)
+    return table
 
 
 @njit(cache=True)
@@ -42,8 +62,8 @@ def refresh_columns(distances, columns, table, sigma, p_max, force, lt, sums, va
     Args:
         distances: (O, O) float64, ``distances[j, c]`` from instance j to concept c.
         columns: int64 concept indices to refresh.
-        table: log(1 − Pr) of hop counts 0, 1, …, computed with numpy (bit-identical to
-            :func:`~landmark_rl.discovery.diverse_density.instance_probabilities`).
+        table: log(1 − Pr) of hop counts 0, 1, … (:func:`log1m_table`, the same values as
+            computing them here).
         sigma, p_max: σ and the cap, for distances that are not whole hop counts.
         force: drop the cached sums of every column, changed or not.
         lt: (O, O) float64, ``lt[c, j]`` = log(1 − Pr(j ∈ c)), updated in place.

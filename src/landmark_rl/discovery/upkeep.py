@@ -189,55 +189,168 @@ def rebuild_undirected_edges(distances, adjacency, within, edges, k, affected, c
                 affected[z] = True  # the new edge lies inside z's k-neighbourhood
 
 
-@njit(cache=True)
-def congestion_peaks(bc, cc, sub):
-    """CR^(k) (eq. 12) and its peaks among immediate neighbours (Algorithm 2), on the subgraph.
+#: Integers below 2⁵³ are exact in float64, so the quotient of two of them is correctly rounded.
+_EXACT = 2**53
 
-    The arithmetic and comparisons of :func:`~landmark_rl.discovery.graph.congestion_ratio` and
-    :func:`~landmark_rl.discovery.graph.local_peaks` with (CR = inf, BC-or-CR) compared
-    lexicographically, written as loops (identical results, no n² temporaries).
+
+@njit(cache=True)
+def _gcd(a, b):
+    while b:
+        a, b = b, a % b
+    return a
+
+
+@njit(cache=True)
+def _times(a, b):
+    """a · b for a, b ≥ 0, or −1 when the product would not be below 2⁵³."""
+    if a == 0 or b == 0:
+        return 0
+    if a > (_EXACT - 1) // b:
+        return -1
+    return a * b
+
+
+@njit(cache=True)
+def _bridging(adjacency, degree, v, scratch):
+    """BC(v) of eq. 10 and the reduced fraction num/den it is the rounding of (den = 0: inexact).
+
+    BC(v) = d(v)⁻¹ / Σ_{v' ∈ N(v)} d(v')⁻¹ = L / (d(v) · Σ L / d(v')) with L the lcm of the
+    neighbours' degrees: integers, so when they stay below 2⁵³ the float is the correctly
+    rounded exact value (equal fractions give equal floats, whatever the vertex numbering,
+    memory layout or BLAS). Otherwise (never on the paper's domains) the sum of 1/d(v') is taken
+    in a fixed order, by decreasing degree, which depends on the neighbours' degrees alone.
+    """
+    d = degree[v]
+    if d == 0:
+        return 0.0, 0, 1  # an isolated vertex bridges nothing
+    size = 0
+    for u in range(adjacency.shape[0]):
+        if adjacency[v, u]:
+            # Insertion by decreasing degree: a canonical order of the neighbour degrees.
+            k = degree[u]
+            i = size
+            while i > 0 and scratch[i - 1] < k:
+                scratch[i] = scratch[i - 1]
+                i -= 1
+            scratch[i] = k
+            size += 1
+    lcm = 1
+    for t in range(size):
+        lcm = _times(lcm // _gcd(lcm, scratch[t]), scratch[t])
+        if lcm < 0:
+            break
+    if lcm > 0:
+        total = 0
+        for t in range(size):
+            total += lcm // scratch[t]
+            if total >= _EXACT:
+                total = -1
+                break
+        den = _times(d, total) if total > 0 else -1
+        if den > 0:
+            g = _gcd(lcm, den)
+            return (lcm // g) / (den // g), lcm // g, den // g
+    inverse_sum = 0.0
+    for t in range(size):
+        inverse_sum += 1.0 / scratch[t]
+    return (1.0 / d) / inverse_sum, 0, 0
+
+
+@njit(cache=True)
+def refresh_bridging(adjacency, touched, degree, bc, bc_num, bc_den):
+    """Bring degrees and BC (eq. 10) up to date after edges were added at ``touched`` (in place).
+
+    A vertex's BC depends on its neighbours and their degrees only, so it is recomputed when its
+    own degree changed or a neighbour's did; every vertex's value is exactly what a computation
+    from scratch gives (:func:`_bridging` is a function of the graph alone).
 
     Args:
-        bc, cc: (m,) BC and CC^(k) of the subgraph's vertices.
-        sub: (m, m) bool undirected adjacency of the subgraph without self-loops.
+        adjacency: (n, n) bool undirected adjacency without self-loops.
+        touched: int64 vertices whose adjacency rows may have changed (both ends of every new
+            edge); all vertices, with ``degree`` all −1, for a computation from scratch.
+        degree: (n,) int64 degrees, updated.
+        bc, bc_num, bc_den: (n,) BC and its exact fraction (``bc_den`` 0 when inexact), updated.
+    """
+    n = adjacency.shape[0]
+    redo = np.zeros(n, dtype=np.bool_)
+    for t in range(touched.shape[0]):
+        x = touched[t]
+        d = 0
+        for y in range(n):
+            if adjacency[x, y]:
+                d += 1
+        if d != degree[x]:
+            degree[x] = d
+            redo[x] = True
+            for y in range(n):
+                if adjacency[x, y]:
+                    redo[y] = True
+    scratch = np.empty(n, dtype=np.int64)
+    for x in range(n):
+        if redo[x]:
+            bc[x], bc_num[x], bc_den[x] = _bridging(adjacency, degree, x, scratch)
+
+
+@njit(cache=True)
+def _congestion(bc, num, den, twice_edges, hood_size):
+    """CR^(k) = BC / CC^(k) (eq. 12), CC^(k) = 2e / (n(n − 1)) (eq. 11); inf when CC = 0 < BC.
+
+    From the exact fractions when the integers stay below 2⁵³ (the correctly rounded ratio:
+    mathematically tied CRs are bit-equal), else BC / CC in floats.
+    """
+    pairs = hood_size * (hood_size - 1)
+    if twice_edges == 0 or pairs == 0:
+        return np.inf if bc > 0.0 else 0.0
+    if den > 0:
+        g1 = _gcd(num, twice_edges)
+        g2 = _gcd(pairs, den)
+        top = _times(num // g1, pairs // g2)
+        bottom = _times(den // g2, twice_edges // g1)
+        if top >= 0 and bottom > 0:
+            return top / bottom
+    return bc / (twice_edges / pairs)
+
+
+@njit(cache=True)
+def congestion_filter(adjacency, degree, bc, bc_num, bc_den, twice_edges, hood_size, cc, cr):
+    """CC^(k), CR^(k) (eq. 11–12) of every vertex and C_f, the CR peaks (Algorithm 2).
+
+    A vertex with an edge is kept when its (CR = inf, BC if CR = inf else CR), compared
+    lexicographically, is at least that of every neighbour (ties keep all of them).
+
+    Args:
+        adjacency: (n, n) bool undirected adjacency without self-loops.
+        degree, bc, bc_num, bc_den: as kept by :func:`refresh_bridging`.
+        twice_edges, hood_size: (n,) int64 2e^(k) and n^(k) (:func:`recount_clustering`).
+        cc, cr: (n,) float64 outputs.
 
     Returns:
-        (cr, peaks): (m,) float64 CR and (m,) bool, the vertices with an edge whose
-        (CR = inf, BC if inf else CR) is at least that of every neighbour.
+        (n,) bool, the filtered concepts.
     """
-    m = bc.shape[0]
-    cr = np.empty(m)
-    primary = np.empty(m)
-    secondary = np.empty(m)
-    for i in range(m):
-        if cc[i] == 0.0:
-            cr[i] = np.inf if bc[i] > 0.0 else 0.0
-        else:
-            cr[i] = bc[i] / cc[i]
-        infinite = cr[i] == np.inf or cr[i] == -np.inf
+    n = adjacency.shape[0]
+    primary = np.empty(n)
+    secondary = np.empty(n)
+    for i in range(n):
+        pairs = hood_size[i] * (hood_size[i] - 1)
+        cc[i] = twice_edges[i] / pairs if pairs > 0 else 0.0
+        cr[i] = _congestion(bc[i], bc_num[i], bc_den[i], twice_edges[i], hood_size[i])
+        infinite = cr[i] == np.inf
         primary[i] = 1.0 if infinite else 0.0
         secondary[i] = bc[i] if infinite else cr[i]
-    candidate = np.zeros(m, dtype=np.bool_)
-    for i in range(m):
-        for j in range(m):
-            if sub[i, j]:
-                candidate[i] = True
-                break
-    peaks = np.zeros(m, dtype=np.bool_)
-    for i in range(m):
-        if not candidate[i]:
-            continue
+    peaks = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if degree[i] == 0:
+            continue  # an isolated concept has no neighbourhood to be a peak in
         beaten = False
-        for j in range(m):
-            if not (sub[i, j] and candidate[j]):
-                continue
-            if primary[j] > primary[i] or (
-                primary[j] == primary[i] and secondary[j] > secondary[i]
+        for j in range(n):
+            if adjacency[i, j] and (
+                primary[j] > primary[i]
+                or (primary[j] == primary[i] and secondary[j] > secondary[i])
             ):
                 beaten = True
                 break
         peaks[i] = not beaten
-    return cr, peaks
+    return peaks
 
 
 @njit(cache=True)
