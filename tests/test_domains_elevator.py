@@ -7,15 +7,22 @@ import pytest
 
 from landmark_rl.domains import load_domain
 from landmark_rl.domains.elevator import (
+    DEFAULT_BUTTON,
+    DEFAULT_ELEVATORS,
+    DEFAULT_SHAFT,
+    DEFAULT_SWITCH,
     ELEVATOR_MAP,
     build_elevator_escape,
+    elevator_map,
     heard_direction,
 )
 from landmark_rl.errors import LandmarkRLError
 
 N, E, S, W, INTERACT = range(5)
-SWITCH, BUTTON = (11, 1), (4, 6)
-WEST_LIFT, EAST_LIFT = (3, 5), (3, 7)
+SWITCH, BUTTON = DEFAULT_SWITCH, DEFAULT_BUTTON
+WEST_LIFT, EAST_LIFT = DEFAULT_ELEVATORS
+#: The layout before the search of tools/search_elevator_layouts.py (both doors facing south).
+PREVIOUS_LAYOUT = {"button": (4, 6), "elevators": ((3, 5), (3, 7))}
 
 
 @pytest.fixture(scope="module")
@@ -86,42 +93,56 @@ def test_interact_elsewhere_does_nothing(model):
 
 
 def test_closed_elevator_is_a_wall_open_one_is_the_goal(model):
-    below_west = (4, 5)
+    west_door = (WEST_LIFT[0], WEST_LIFT[1] - 1)  # the west elevator opens to the west
+    assert model.layout.cells[west_door[0]][west_door[1]] == "."
     for phase in ("dark", "lit"):
-        s = sid(model, below_west, phase, "west")
-        assert step(model, s, N) == (s, -1.0)
-    s = sid(model, below_west, "pressed", "east")
-    assert step(model, s, N) == (s, -1.0)  # the west door stays closed
-    s = sid(model, below_west, "pressed", "west")
-    goal, reward = step(model, s, N)
+        s = sid(model, west_door, phase, "west")
+        assert step(model, s, E) == (s, -1.0)
+    s = sid(model, west_door, "pressed", "east")
+    assert step(model, s, E) == (s, -1.0)  # the west door stays closed
+    s = sid(model, west_door, "pressed", "west")
+    goal, reward = step(model, s, E)
     assert model.goal[goal] and reward == 100.0
     assert tuple(model.layout.positions[goal]) == WEST_LIFT
-    assert emitted(model, goal) == {"goal@(3,5)": 1.0}
+    assert emitted(model, goal) == {f"goal@({WEST_LIFT[0]},{WEST_LIFT[1]})": 1.0}
     assert all(model.transitions[a, goal, goal] == 1.0 for a in range(5))
-    # From beside the shaft: (3, 8) west enters the open east elevator.
-    goal, reward = step(model, sid(model, (3, 8), "pressed", "east"), W)
+    # The shaft's solid cells are walls even after the press: below the west elevator.
+    assert model.layout.cells[WEST_LIFT[0] + 1][WEST_LIFT[1]] == "#"
+    below_shaft = sid(model, (4, 5), "pressed", "west")
+    assert step(model, below_shaft, N) == (below_shaft, -1.0)
+    # The east elevator opens to the east: from its door, west enters it when it is open.
+    east_door = (EAST_LIFT[0], EAST_LIFT[1] + 1)
+    goal, reward = step(model, sid(model, east_door, "pressed", "east"), W)
     assert model.goal[goal] and reward == 100.0
+    assert tuple(model.layout.positions[goal]) == EAST_LIFT
+    s = sid(model, east_door, "pressed", "west")
+    assert step(model, s, W) == (s, -1.0)
 
 
 def test_dark_observation_is_adjacent_walls(model):
-    # (11, 11): south-east corner; (4, 5): the closed elevator is north; (3, 4): elevator east.
+    # (11, 11): south-east corner; (4, 5): the shaft is north; (3, 4): the shaft is east;
+    # (1, 4): the north wall and the closed west elevator; (2, 8): the closed east elevator west.
     assert emitted(model, sid(model, (11, 11), "dark", "west")) == {"dark N- Ew Sw W-": 1.0}
     assert emitted(model, sid(model, (4, 5), "dark", "east")) == {"dark Nw E- S- W-": 1.0}
     assert emitted(model, sid(model, (3, 4), "dark", "east")) == {"dark N- Ew S- W-": 1.0}
+    assert emitted(model, sid(model, (1, 4), "dark", "east")) == {"dark Nw Ew S- W-": 1.0}
+    assert emitted(model, sid(model, (2, 8), "dark", "west")) == {"dark N- E- S- Ww": 1.0}
     assert emitted(model, sid(model, BUTTON, "dark", "east")) == {"dark Nw E- S- W-": 1.0}
 
 
 def test_lit_observation_is_wall_distance(model):
-    # (4, 5): elevator door north (1); 8 to the south wall, 7 east (through B), 5 west.
+    # (4, 5): shaft north (1); 8 to the south wall, 7 east (through B), 5 west.
     assert emitted(model, sid(model, (4, 5), "lit", "west")) == {"lit N1 Ef Sf Wc": 1.0}
     # (6, 6): 3 north to the shaft wall (3, 6), 6 south; 6 east and west: equal.
     assert emitted(model, sid(model, (6, 6), "lit", "east")) == {"lit Nc Ee Sf We": 1.0}
     assert emitted(model, sid(model, BUTTON, "lit", "east")) == {"button lit": 1.0}
     assert emitted(model, sid(model, SWITCH, "lit", "east")) == {"switch lit": 1.0}
+    # (2, 8): the closed east elevator stops the eye at 1 west; 2 north to the outer wall.
+    assert emitted(model, sid(model, (2, 8), "lit", "west")) == {"lit N2 Ef Sf W1": 1.0}
 
 
 def test_hearing_is_noisy_towards_the_open_elevator(model):
-    s = sid(model, (10, 5), "pressed", "west")  # straight below the west elevator
+    s = sid(model, (10, 5), "pressed", "west")  # straight below the west elevator (1, 5)
     probabilities = emitted(model, s)
     assert len(probabilities) == 4
     assert len({name[: -len("hear N")] for name in probabilities}) == 1  # one vision, 4 sounds
@@ -129,8 +150,8 @@ def test_hearing_is_noisy_towards_the_open_elevator(model):
     assert by_direction == pytest.approx({"N": 0.85, "E": 0.05, "S": 0.05, "W": 0.05})
     east = emitted(model, sid(model, (10, 5), "pressed", "east"))
     assert set(east) == set(probabilities)  # same vision: doors stop the eye in every phase
-    assert {name[-1]: p for name, p in east.items()}["N"] == pytest.approx(0.85)
-    s = sid(model, (3, 10), "pressed", "east")
+    assert {name[-1]: p for name, p in east.items()}["N"] == pytest.approx(0.85)  # (-8, +2)
+    s = sid(model, (3, 10), "pressed", "east")  # (-1, -3) to (2, 7)
     assert {name[-1]: p for name, p in emitted(model, s).items()}["W"] == pytest.approx(0.85)
     assert emitted(model, sid(model, SWITCH, "pressed", "east")) == {"switch pressed": 1.0}
     assert emitted(model, sid(model, BUTTON, "pressed", "west")) == {"button pressed": 1.0}
@@ -156,14 +177,14 @@ def test_designed_landmarks(model):
     names = sorted(model.observation_names[o] for o in model.designer_landmarks)
     assert names == sorted(
         ["switch dark", "switch lit", "switch pressed", "button lit", "button pressed",
-         "goal@(3,5)", "goal@(3,7)"]
+         "goal@(1,5)", "goal@(2,7)"]
     )  # fmt: skip
     assert model.landmark_mask[list(model.designer_landmarks)].all()
     # Without places every pre-press observation has a twin: only the goals stay unique.
     strict = model.replace(places=None)
     assert sorted(strict.observation_names[o] for o in strict.landmark_observations) == [
-        "goal@(3,5)",
-        "goal@(3,7)",
+        "goal@(1,5)",
+        "goal@(2,7)",
     ]
 
 
@@ -177,3 +198,46 @@ def test_hearing_accuracy_parameter():
         build_elevator_escape(hearing_accuracy=1.2)
     with pytest.raises(LandmarkRLError, match="exactly one 'L'"):
         build_elevator_escape(cells=tuple(row.replace("L", ".") for row in ELEVATOR_MAP))
+
+
+def test_layout_parameters_draw_the_map():
+    assert elevator_map() == ELEVATOR_MAP
+    assert len(ELEVATOR_MAP) == 13 and {len(row) for row in ELEVATOR_MAP} == {13}
+    (top, left), (bottom, right) = DEFAULT_SHAFT
+    shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
+    drawn = {(r, c): ch for r, row in enumerate(ELEVATOR_MAP) for c, ch in enumerate(row)}
+    assert {cell for cell, ch in drawn.items() if ch == "E"} == set(DEFAULT_ELEVATORS)
+    assert {cell for cell, ch in drawn.items() if ch == "#" and cell in shaft} == shaft - set(
+        DEFAULT_ELEVATORS
+    )
+    assert drawn[DEFAULT_SWITCH] == "L" and drawn[DEFAULT_BUTTON] == "B"
+    moved = build_elevator_escape(switch=(11, 11))
+    assert moved.layout.cells[11][11] == "L" and moved.layout.cells[11][1] == "."
+
+
+def test_previous_layout_still_fits_table1():
+    previous = build_elevator_escape(**PREVIOUS_LAYOUT)
+    assert (previous.n_states, previous.n_actions, previous.n_observations) == (674, 5, 245)
+    assert previous.layout.cells[3][5] == "E" and previous.layout.cells[1][5] == "#"
+    assert previous.layout.cells != ELEVATOR_MAP
+
+
+@pytest.mark.parametrize(
+    ("layout", "message"),
+    [
+        ({"switch": (0, 1)}, "switch"),
+        ({"button": (2, 6)}, "button"),  # inside the shaft
+        ({"button": DEFAULT_SWITCH}, "different cells"),
+        ({"elevators": ((5, 5), (3, 7))}, "cells of the shaft"),
+        ({"elevators": ((2, 6), (3, 7))}, "floor cell beside it"),  # no door
+        ({"shaft": ((0, 5), (3, 7))}, "shaft"),
+    ],
+)
+def test_bad_layout_parameters(layout, message):
+    with pytest.raises(LandmarkRLError, match=message):
+        build_elevator_escape(**layout)
+
+
+def test_cells_and_layout_parameters_exclude_each_other():
+    with pytest.raises(LandmarkRLError, match="not both"):
+        build_elevator_escape(ELEVATOR_MAP, switch=(11, 11))

@@ -2,15 +2,16 @@
 
 ## Description
 
-The paper's own domain (Demir, Çilden & Polat 2019, §4.1): escape an 11×11 room by elevator. Two
-elevators (``E``) sit in a 3×3 shaft centred on the north wall; the call button ``B`` is just below
-the shaft and the light switch ``L`` in the south-west corner::
+The paper's own domain (Demir, Çilden & Polat 2019, §4.1): escape an 11×11 room by elevator. A
+solid 3×3 shaft is centred on the north wall; its two elevators (``E``) open to the west at the top
+(1, 5) and to the east one row lower (2, 7); the call button ``B`` is below the shaft's south-east
+corner and the light switch ``L`` in the south-west corner::
 
     #############
+    #....E##....#
+    #....##E....#
     #....###....#
-    #....###....#
-    #....E#E....#
-    #.....B.....#
+    #......B....#
     #...........#
     #...........#
     #...........#
@@ -24,6 +25,11 @@ The state is (position, light on, button pressed, which elevator door opens). Th
 will open is drawn uniformly at the start of an episode and stays hidden until the press. The
 three phases (dark → lit → pressed) split the problem into three sub-regions joined by the
 switch and the button.
+
+The layout is a parameter (``build_elevator_escape(switch=, button=, elevators=, shaft=)``). This
+one was chosen by ``tools/search_elevator_layouts.py`` among the 45 layouts of its search space
+that match Table 1 exactly, as the one whose Sarsa(λ) and SarsaLandmark baselines come closest to
+the paper's (SPEC §2; see ``docs/decisions.md``). The counts below are the same for every match.
 
 ## Action Space
 
@@ -45,7 +51,7 @@ irreversible.
   uniformly random one of N/E/S/W (so the correct one has 0.85, each other 0.05); 46 × 4 = 184;
 * unique observations at the switch in each phase (``"switch dark"``, ``"switch lit"``,
   ``"switch pressed"``), at the button in the two lit phases (``"button lit"``,
-  ``"button pressed"``), and one per goal (``"goal@(3,5)"``, ``"goal@(3,7)"``): 7.
+  ``"button pressed"``), and one per goal (``"goal@(1,5)"``, ``"goal@(2,7)"``): 7.
 
 8 + 46 + 184 + 7 = 245.
 
@@ -80,7 +86,10 @@ the ground truth (``model.landmark_observations``) has 86 landmark states, not 1
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0).
+* v0: first release (landmark_rl 0.1.0). Until the layout search the elevators were at (3, 5)
+  and (3, 7), both opening south, and the button at (4, 6) (now
+  ``build_elevator_escape(button=(4, 6), elevators=((3, 5), (3, 7)))``); Sarsa(λ) needed 46 steps
+  per episode there and SarsaLandmark 50.
 """
 
 from __future__ import annotations
@@ -94,23 +103,79 @@ from .mapfile import DIRECTION_LETTERS, MOVES, category_name, distance_categorie
 
 CARD = __doc__
 
-#: The map of the paper's Figure 2(d) as reconstructed (SPEC §2): ``E`` elevators, ``B`` button,
+#: Side of the square room inside the outer wall (paper: "a 11×11 grid").
+ROOM_SIZE = 11
+#: The default layout (SPEC §2's reading of Figure 2(d)): light switch ``L``, call button ``B``,
+#: the two elevators ``E`` and the solid elevator shaft, given by its inclusive corners
+#: (top-left, bottom-right). Rows and columns are 0-based with the outer wall at 0 and 12.
+DEFAULT_SWITCH = (11, 1)
+DEFAULT_BUTTON = (4, 7)
+DEFAULT_ELEVATORS = ((1, 5), (2, 7))
+DEFAULT_SHAFT = ((1, 5), (3, 7))
+
+
+def elevator_map(
+    switch: tuple[int, int] = DEFAULT_SWITCH,
+    button: tuple[int, int] = DEFAULT_BUTTON,
+    elevators: tuple[tuple[int, int], ...] = DEFAULT_ELEVATORS,
+    shaft: tuple[tuple[int, int], tuple[int, int]] = DEFAULT_SHAFT,
+) -> tuple[str, ...]:
+    """Draw an elevator_escape map: an 11×11 room inside the outer wall.
+
+    Args:
+        switch: the light switch ``L`` (a floor cell).
+        button: the call button ``B`` (a floor cell other than the switch).
+        elevators: the elevator cells ``E``, inside the shaft, each beside a floor cell (its door).
+        shaft: the shaft's inclusive corners ``((top, left), (bottom, right))``; its cells that
+            are not elevators are solid wall ``#``.
+
+    Returns:
+        The map rows, as :func:`build_elevator_escape` takes them.
+
+    Raises:
+        LandmarkRLError: a cell outside the room, overlapping marks, or an elevator without a door.
+    """
+    size = ROOM_SIZE + 2
+    (top, left), (bottom, right) = shaft
+
+    def inside(cell: tuple[int, int]) -> bool:
+        return 1 <= cell[0] <= ROOM_SIZE and 1 <= cell[1] <= ROOM_SIZE
+
+    if not (inside((top, left)) and inside((bottom, right)) and top <= bottom and left <= right):
+        raise LandmarkRLError(
+            f"elevator shaft {shaft}: expected ((top, left), (bottom, right)) inside rows and "
+            f"columns 1..{ROOM_SIZE}"
+        )
+    in_shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
+    elevators = tuple(tuple(e) for e in elevators)
+    if not elevators or len(set(elevators)) != len(elevators) or not set(elevators) <= in_shaft:
+        raise LandmarkRLError(
+            f"elevators {elevators}: expected distinct cells of the shaft {shaft}"
+        )
+    for name, cell in (("switch", switch), ("button", button)):
+        if not inside(cell) or tuple(cell) in in_shaft:
+            raise LandmarkRLError(
+                f"{name} {cell}: expected a floor cell (rows and columns 1..{ROOM_SIZE}, "
+                "outside the shaft)"
+            )
+    if tuple(switch) == tuple(button):
+        raise LandmarkRLError(f"switch and button: expected different cells, both are {switch}")
+    grid = [["#"] * size for _ in range(size)]
+    for r in range(1, ROOM_SIZE + 1):
+        for c in range(1, ROOM_SIZE + 1):
+            grid[r][c] = "#" if (r, c) in in_shaft else "."
+    for r, c in elevators:
+        if not any(grid[r + dr][c + dc] == "." for dr, dc in MOVES):
+            raise LandmarkRLError(f"elevator {(r, c)}: expected a floor cell beside it (its door)")
+        grid[r][c] = "E"
+    grid[switch[0]][switch[1]] = "L"
+    grid[button[0]][button[1]] = "B"
+    return tuple("".join(row) for row in grid)
+
+
+#: The default map (SPEC §2's reconstruction of Figure 2(d)): ``E`` elevators, ``B`` button,
 #: ``L`` light switch.
-ELEVATOR_MAP = (
-    "#############",
-    "#....###....#",
-    "#....###....#",
-    "#....E#E....#",
-    "#.....B.....#",
-    "#...........#",
-    "#...........#",
-    "#...........#",
-    "#...........#",
-    "#...........#",
-    "#...........#",
-    "#L..........#",
-    "#############",
-)
+ELEVATOR_MAP = elevator_map()
 ACTION_NAMES = ("N", "E", "S", "W", "interact")
 PHASE_NAMES = ("dark", "lit", "pressed")
 DARK, LIT, PRESSED = 0, 1, 2
@@ -131,26 +196,47 @@ def heard_direction(position: tuple[int, int], elevator: tuple[int, int]) -> int
 
 
 def build_elevator_escape(
-    cells: tuple[str, ...] = ELEVATOR_MAP,
+    cells: tuple[str, ...] | None = None,
     hearing_accuracy: float = 0.8,
     goal_reward: float = 100.0,
     step_reward: float = -1.0,
     discount: float = 0.9,
+    *,
+    switch: tuple[int, int] | None = None,
+    button: tuple[int, int] | None = None,
+    elevators: tuple[tuple[int, int], ...] | None = None,
+    shaft: tuple[tuple[int, int], tuple[int, int]] | None = None,
 ) -> FinitePOMDP:
     """Build elevator_escape (see the module docstring for the semantics and its readings).
 
+    The layout is either a whole map (``cells``) or drawn by :func:`elevator_map` from ``switch``,
+    ``button``, ``elevators`` and ``shaft`` (each defaulting to the default layout's); with
+    neither, the default map.
+
     Args:
         cells: the map; must contain exactly one ``L``, one ``B`` and one or more ``E`` cells and
-            be enclosed by ``#``.
+            be enclosed by ``#``. Not together with the layout keywords.
         hearing_accuracy: probability that the heard direction is drawn as the true one; otherwise
             it is uniform over N/E/S/W (paper: 0.8).
         goal_reward: reward for entering the open elevator (paper: +100).
         step_reward: reward of every other action (paper: −1).
         discount: the model's discount factor.
+        switch: the light switch cell (see :func:`elevator_map`).
+        button: the call button cell.
+        elevators: the elevator cells.
+        shaft: the elevator shaft's inclusive corners ``((top, left), (bottom, right))``.
 
     Raises:
         LandmarkRLError: a malformed map or a parameter out of range.
     """
+    layout = {"switch": switch, "button": button, "elevators": elevators, "shaft": shaft}
+    given = {key: value for key, value in layout.items() if value is not None}
+    if cells is not None and given:
+        raise LandmarkRLError(
+            f"build_elevator_escape: give either cells or {'/'.join(given)}, not both"
+        )
+    if cells is None:
+        cells = elevator_map(**given) if given else ELEVATOR_MAP
     if not 0.0 <= hearing_accuracy <= 1.0:
         raise LandmarkRLError(f"hearing_accuracy must lie in [0, 1], got {hearing_accuracy}")
     cells = tuple(cells)
