@@ -341,6 +341,27 @@ class FinitePOMDP:
         return seen
 
     @cached_property
+    def fingerprint(self) -> str:
+        """16 hex digits of SHA-256 over everything that shapes an episode or its scoring.
+
+        Dynamics, rewards, start and episode ends, places, designer landmarks and names: two
+        models with the same fingerprint give the same runs. Sweeps fold it into their spec hash,
+        so results of an older version of a domain are never mixed with a newer one's.
+        """
+        import hashlib
+        import json
+
+        digest = hashlib.sha256()
+        for array in (self.transitions, self.observations, self.rewards, self.start,
+                      self.terminal, self.goal, self.places):  # fmt: skip
+            digest.update(str(array.shape).encode())
+            digest.update(np.ascontiguousarray(array).tobytes())
+        names = [self.state_names, self.action_names, self.observation_names]
+        extra = {"discount": self.discount, "designer": self.designer_landmarks, "names": names}
+        digest.update(json.dumps(extra, sort_keys=True).encode())
+        return digest.hexdigest()[:16]
+
+    @cached_property
     def kernel_arrays(self) -> KernelArrays:
         """The model laid out for numba kernels (see :class:`KernelArrays`)."""
         A, S, n_obs = self.n_actions, self.n_states, self.n_observations

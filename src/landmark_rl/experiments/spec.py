@@ -19,9 +19,9 @@ A spec is a TOML file::
 
 Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
 key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
-parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`,
-so two specs that would produce the same results share a hash and a changed default or result
-format gives a new one.
+parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`
+and the fingerprint of each domain's model, so two specs that would produce the same results
+share a hash and a changed default, result format or domain gives a new one.
 """
 
 from __future__ import annotations
@@ -164,9 +164,15 @@ class ExperimentSpec:
 
     @property
     def spec_hash(self) -> str:
-        """12 hex digits of SHA-256 over the normalised content and the results-schema version."""
+        """12 hex digits of SHA-256 over the normalised content, the results-schema version and
+        the fingerprint of every domain's model (:attr:`landmark_rl.model.FinitePOMDP.fingerprint`).
+        """
+        from landmark_rl.domains import load_domain
+
+        # The domains' own content counts too: a changed map must not reuse old results.
+        models = {domain: load_domain(domain).fingerprint for domain in self.domains}
         payload = json.dumps(
-            {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised()},
+            {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised(), "models": models},
             sort_keys=True,
             separators=(",", ":"),
         )
