@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -80,7 +81,11 @@ def run_local(
     for key, value in _THREAD_ENV.items():
         os.environ.setdefault(key, value)
     context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)) or 1, mp_context=context)
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(tasks)) or 1,
+        mp_context=context,
+        initializer=_ignore_interrupts,
+    )
     futures: dict[Future, Any] = {}
     try:
         futures = {pool.submit(execute_task, task): task for task in tasks}
@@ -101,16 +106,27 @@ def run_local(
     pool.shutdown(wait=True)
 
 
+def _ignore_interrupts() -> None:
+    """Pool workers leave Ctrl-C to the driver, which stops them (see :func:`_stop_pool`).
+
+    A terminal sends SIGINT to the whole process group; a worker interrupted in the middle of
+    writing to the pool's pipes would make the executor's threads print tracebacks.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _stop_pool(pool: ProcessPoolExecutor) -> None:
-    # shutdown(cancel_futures=True) drops queued tasks but waits for the running ones; terminating
-    # the workers is safe because every result file is written atomically.
+    # Terminating the workers is safe because every result file is written atomically. Kill them
+    # first, then shut down and wait: the executor then sees a broken pool and tears its queues
+    # and threads down in order (shutting down without waiting first races its feeder thread
+    # against the closing pipes, which prints "Bad file descriptor" tracebacks at exit).
     processes = list(getattr(pool, "_processes", {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
     for process in processes:
         if process.is_alive():
             process.terminate()
     for process in processes:
         process.join(timeout=5)
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 # ----------------------------------------------------------------------------- ray
