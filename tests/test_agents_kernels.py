@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.agents import LearningParams
-from landmark_rl.agents.kernels import run_episodes, sample_row, select_action
+from landmark_rl.agents.kernels import run_episodes, run_with_params, sample_row, select_action
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.agents.reference import TabularSarsa, reference_run
 from landmark_rl.errors import LandmarkRLError
@@ -57,19 +57,7 @@ def four_rooms() -> FinitePOMDP:
 
 def kernel_run(model, rule, params, landmark, epsilons, seed):
     q = np.zeros((model.n_observations, model.n_actions))
-    batch = run_episodes(
-        np.random.default_rng(seed),
-        model.kernel_arrays,
-        q,
-        landmark,
-        epsilons,
-        rule=rule,
-        alpha=params.alpha,
-        gamma=params.gamma,
-        lam=params.lam,
-        max_steps=params.max_steps,
-        trace_cutoff=params.trace_cutoff,
-    )
+    batch = run_with_params(model, rule, params, q, landmark, epsilons, np.random.default_rng(seed))
     return batch, q
 
 

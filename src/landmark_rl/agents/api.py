@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.agents.kernels import run_episodes
+from landmark_rl.agents.kernels import run_with_params
 from landmark_rl.agents.params import (
     DISCOVERY_ALGORITHMS,
     LearningParams,
@@ -338,26 +338,9 @@ def learn(
     )
 
 
-def _kernel_call(model, rule, params, q, mask, epsilons, rng, record=False):
-    return run_episodes(
-        rng,
-        model.kernel_arrays,
-        q,
-        mask,
-        epsilons,
-        rule=rule,
-        alpha=params.alpha,
-        gamma=params.gamma,
-        lam=params.lam,
-        max_steps=params.max_steps,
-        trace_cutoff=params.trace_cutoff,
-        record=record,
-    )
-
-
 def _warm_up(model, rule, params, q, mask, rng, record=False):
     """A zero-episode call: compiles or loads the kernel outside the timed learning CPU."""
-    _kernel_call(model, rule, params, q, mask, np.empty(0), rng, record=record)
+    run_with_params(model, rule, params, q, mask, np.empty(0), rng, record=record)
 
 
 def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked):
@@ -369,7 +352,7 @@ def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked):
     cpu = 0.0
     for lo in range(0, n, chunk):
         t0 = time.process_time()
-        parts.append(_kernel_call(model, rule, params, q, mask, epsilons[lo : lo + chunk], rng))
+        parts.append(run_with_params(model, rule, params, q, mask, epsilons[lo : lo + chunk], rng))
         cpu += time.process_time() - t0
         advance(len(parts[-1].steps))
     return (
@@ -406,7 +389,7 @@ def _learn_with_discovery(model, algorithm, params, q, epsilons, rng, discovery,
     _warm_up(model, rule, params, q, mask, rng, record=True)
     for episode in range(n_discovery):
         t0 = time.process_time()
-        batch = _kernel_call(
+        batch = run_with_params(
             model, rule, params, q, mask, epsilons[episode : episode + 1], rng, record=True
         )
         cpu += time.process_time() - t0

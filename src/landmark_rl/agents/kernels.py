@@ -310,3 +310,27 @@ def run_episodes(
             steps, returns, success, record_obs[: length + 1].copy(), record_act[:length].copy()
         )
     return BatchResult(steps, returns, success, None, None)
+
+
+def run_with_params(model, rule, params, q, landmark_mask, epsilons, rng, record=False):
+    """:func:`run_episodes` on ``model`` with the rule's constants taken from ``params``.
+
+    Args:
+        model: a FinitePOMDP (its ``kernel_arrays`` are used).
+        params: a :class:`~landmark_rl.agents.params.LearningParams`.
+        The others as in :func:`run_episodes`.
+    """
+    return run_episodes(
+        rng,
+        model.kernel_arrays,
+        q,
+        landmark_mask,
+        epsilons,
+        rule=rule,
+        alpha=params.alpha,
+        gamma=params.gamma,
+        lam=params.lam,
+        max_steps=params.max_steps,
+        trace_cutoff=params.trace_cutoff,
+        record=record,
+    )
