@@ -131,6 +131,34 @@ def test_fixed_threshold_and_window():
     assert windowed.threshold() == 75.0
 
 
+def _bag_rows(dd: DiverseDensity) -> list[list[int]]:
+    return [np.flatnonzero(row).tolist() for row in dd.bags]
+
+
+def test_truncated_negative_bags_hold_the_failed_budget_only():
+    whole = DiverseDensity(6, step_threshold=3)
+    cut = DiverseDensity(6, step_threshold=3, truncate_negatives=True)
+    episodes = [
+        ([0, 1, 2, 5], 3, True),  # positive: kept whole
+        ([0, 1, 2, 3, 4, 5], 5, True),  # too slow: o_0..o_3 only
+        ([0, 4, 4, 4, 3, 1, 2], 6, False),  # failure: o_0..o_3 only
+        ([2, 3], 1, False),  # shorter than the budget: whole
+    ]
+    for obs, steps, success in episodes:
+        assert whole.add_bag(obs, steps, success) == cut.add_bag(obs, steps, success)
+    assert _bag_rows(whole) == [[0, 1, 2, 5], [0, 1, 2, 3, 4, 5], [0, 1, 2, 3, 4], [2, 3]]
+    assert _bag_rows(cut) == [[0, 1, 2, 5], [0, 1, 2, 3], [0, 4], [2, 3]]
+    assert cut.labels.tolist() == whole.labels.tolist() == [True, False, False, False]
+
+
+def test_truncation_follows_the_adaptive_threshold():
+    dd = DiverseDensity(8, truncate_negatives=True)
+    dd.add_bag([0, 1], 1, True)  # median(1) = 1: positive
+    # median(1, 6) = 3.5: negative, cut after ⌊3.5⌋ = 3 steps (o_0..o_3).
+    assert not dd.add_bag([0, 2, 3, 4, 5, 6, 7], 6, True)
+    assert _bag_rows(dd)[1] == [0, 2, 3, 4]
+
+
 def test_bad_parameters_raise():
     with pytest.raises(LandmarkRLError, match="p_max"):
         DiverseDensity(3, p_max=1.0)

@@ -172,12 +172,25 @@ def test_ddcf_concepts_come_from_its_own_graph():
         ({"peak_neighbourhood": "all"}, "peak_neighbourhood"),
         ({"static_filter_distance": -1}, "static_filter_distance"),
         ({"theta": "x"}, "theta"),
+        ({"negative_bags": "prefix"}, "negative_bags"),
     ],
 )
 def test_bad_parameters_raise_one_line(changes, word):
     with pytest.raises(LandmarkRLError, match=word) as info:
         DiscoveryParams(**changes)
     assert "\n" not in str(info.value)
+
+
+def test_truncated_negative_bags_keep_the_full_trajectory_for_the_graph():
+    """Algorithm 1: G from the full trajectory, the bag from the filtered one."""
+    params = DiscoveryParams(step_threshold=2, negative_bags="truncated")
+    ddcf = make_identifier("ddcf", chain(), params)
+    ddcf.observe_episode(np.arange(5), None, 4, True)  # slower than 2 steps: negative
+    assert np.flatnonzero(ddcf.dd.bags[0]).tolist() == [0, 1, 2]
+    assert ddcf.graph.adjacency[3, 4] and ddcf.graph.seen[4]
+    whole = make_identifier("ddcf", chain(), DiscoveryParams(step_threshold=2))
+    whole.observe_episode(np.arange(5), None, 4, True)
+    assert np.flatnonzero(whole.dd.bags[0]).tolist() == [0, 1, 2, 3, 4]
 
 
 def test_bad_kind_and_input():
@@ -282,8 +295,9 @@ def test_two_rooms_doorway_found(two_room_runs, kind):
         pytest.param(
             "mdd",
             marks=pytest.mark.xfail(
-                reason="measured 0/10 clean seeds (5-12 false landmarks): DD over the aliased "
-                "observation graph has many stable local maxima; see docs/decisions.md, Discovery",
+                reason="measured 0/10 clean seeds (5-12 false landmarks), and 0/10 under every "
+                "bag rule, p_max and peak radius tried: DD over the aliased observation graph has "
+                "5-9 stable local maxima; see docs/decisions.md, Discovery, sixth pass",
                 strict=True,
             ),
         ),

@@ -98,6 +98,8 @@ class DiverseDensity:
         threshold_quantile: quantile of the episode lengths used by the adaptive rule.
         threshold_window: the adaptive rule looks at the last this many episodes only
             (``None``: all of them).
+        truncate_negatives: a negative bag holds only the observations of the first
+            ⌊threshold⌋ steps (``DiscoveryParams.negative_bags="truncated"``).
     """
 
     def __init__(
@@ -108,6 +110,7 @@ class DiverseDensity:
         step_threshold: int | None = None,
         threshold_quantile: float = 0.5,
         threshold_window: int | None = None,
+        truncate_negatives: bool = False,
     ) -> None:
         if not 0.0 < p_max < 1.0:
             raise LandmarkRLError(f"p_max must lie in (0, 1), got {p_max!r}")
@@ -119,6 +122,7 @@ class DiverseDensity:
         self.step_threshold = step_threshold
         self.threshold_quantile = float(threshold_quantile)
         self.threshold_window = threshold_window
+        self.truncate_negatives = bool(truncate_negatives)
         self._step_threshold_code = -1 if step_threshold is None else int(step_threshold)
         self._window_code = int(threshold_window or 0)
         capacity = 16
@@ -206,7 +210,7 @@ class DiverseDensity:
                 obs, int(steps), bool(success), self._mark, self._instances, self._offsets,
                 self._labels, self._lengths, self._sorted_lengths, self._positive_counts,
                 self._counts, self._step_threshold_code, self.threshold_quantile,
-                self._window_code,
+                self._window_code, self.truncate_negatives,
             )
         )  # fmt: skip
 

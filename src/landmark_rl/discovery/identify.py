@@ -63,6 +63,9 @@ DISTANCE_MODES = ("undirected", "directed")
 #: Which concepts a DD peak is compared with; see :class:`DiscoveryParams`.
 PEAK_NEIGHBOURHOODS = ("graph", "adjacent", "contracted")
 
+#: What a negative bag holds; see :class:`DiscoveryParams`.
+NEGATIVE_BAGS = ("whole", "truncated")
+
 #: How log DD is brought up to date each round; see :class:`DiscoveryParams`.
 DD_UPDATE_MODES = ("incremental", "full")
 
@@ -138,6 +141,13 @@ class DiscoveryParams:
             round, as Algorithm 1 is written (cost grows with rounds × bags × searched set,
             which is what makes a smaller search set pay). Identical results; only the cost
             differs.
+        negative_bags: what the bag of an episode labelled negative holds. ``"whole"``
+            (default, the issue's reading): its distinct observations, like a positive bag.
+            ``"truncated"``: only those of o_0 … o_⌊threshold⌋, what the agent saw within the
+            step budget it failed (Algorithm 1 keeps the full trajectory for G but makes the
+            bag "from filtered trajectory"); a slow episode that crossed the bottleneck only
+            after its budget then no longer counts against it. Positive bags are whole either
+            way. See docs/decisions.md, "Discovery", sixth pass.
     """
 
     episodes: int = 200
@@ -155,6 +165,7 @@ class DiscoveryParams:
     peak_radius: int = 1
     min_support: float = 0.0
     dd_update: str = "incremental"
+    negative_bags: str = "whole"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -203,6 +214,11 @@ class DiscoveryParams:
             raise LandmarkRLError(
                 f"discovery.peak_neighbourhood: expected one of {', '.join(PEAK_NEIGHBOURHOODS)}, "
                 f"got {self.peak_neighbourhood!r}"
+            )
+        if self.negative_bags not in NEGATIVE_BAGS:
+            raise LandmarkRLError(
+                f"discovery.negative_bags: expected one of {', '.join(NEGATIVE_BAGS)}, "
+                f"got {self.negative_bags!r}"
             )
         if self.dd_update not in DD_UPDATE_MODES:
             raise LandmarkRLError(
@@ -301,6 +317,7 @@ class Identifier:
             params.step_threshold,
             params.threshold_quantile,
             params.threshold_window,
+            params.negative_bags == "truncated",
         )
         self.episodes_observed = 0
         self.cpu_seconds = 0.0

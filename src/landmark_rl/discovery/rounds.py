@@ -103,7 +103,7 @@ def _sorted_quantile(values, n, q):
 @njit(cache=True)
 def add_bag(
     observations, steps, success, mark, instances, offsets, labels, lengths, sorted_lengths,
-    positive_counts, counts, step_threshold, quantile, window,
+    positive_counts, counts, step_threshold, quantile, window, truncate_negatives=False,
 ):  # fmt: skip
     """Store one episode's bag and return its label (positive = success within the threshold).
 
@@ -119,6 +119,8 @@ def add_bag(
         step_threshold: a fixed threshold, or −1 for the adaptive rule.
         quantile, window: the adaptive rule's quantile, over the last ``window`` episodes
             (0: all of them).
+        truncate_negatives: a negative bag holds only o_0 … o_⌊threshold⌋, what the agent saw
+            within the step budget it failed (``DiscoveryParams.negative_bags``).
     """
     n_bags = counts[0]
     lengths[n_bags] = steps
@@ -136,7 +138,10 @@ def add_bag(
     else:
         threshold = _sorted_quantile(sorted_lengths, n_bags + 1, quantile)
     positive = success and steps <= threshold
-    for t in range(observations.shape[0]):
+    n_taken = observations.shape[0]
+    if truncate_negatives and not positive and threshold + 1.0 < n_taken:
+        n_taken = int(threshold) + 1  # threshold ≥ 0: int() is the floor
+    for t in range(n_taken):
         mark[observations[t]] = True
     start = offsets[n_bags]
     end = start
