@@ -371,3 +371,26 @@ def test_two_rooms_first_reading_of_peaks_adds_false_landmarks(kind):
     ]
     assert sum(doorway in r.discovery.landmarks for r in runs) >= 3
     assert np.mean([len(set(r.discovery.landmarks) - {doorway}) for r in runs]) >= 2
+
+
+# ---------------------------------------------------------------- the issue's learning claim
+def test_ddcf_beats_sarsa_lambda_on_zigzag():
+    """Issue 4: SarsaLandmark+DDCF takes fewer mean steps per episode than Sarsa(λ) on zigzag,
+    paired over 10 seeds at the paper's episode count, 95 % t interval on the difference."""
+    agents = pytest.importorskip("landmark_rl.agents")
+    domains = pytest.importorskip("landmark_rl.domains")
+    model = domains.load_domain("zigzag")
+    episodes = domains.DEFAULT_EPISODES["zigzag"]
+
+    def mean_steps(algorithm: str) -> np.ndarray:
+        return np.array(
+            [
+                agents.learn(model, algorithm, episodes=episodes, seed=s).steps.mean()
+                for s in range(10)
+            ]
+        )
+
+    diff = mean_steps("sarsa_lambda") - mean_steps("sarsa_landmark_ddcf")
+    stats = pytest.importorskip("scipy.stats")
+    half = stats.t.ppf(0.975, len(diff) - 1) * diff.std(ddof=1) / np.sqrt(len(diff))
+    assert diff.mean() - half > 0, (diff.mean(), half)
