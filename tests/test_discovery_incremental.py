@@ -175,3 +175,72 @@ def test_graph_peaks_are_local_maxima_of_all_concepts_within_radius(kind, radius
                 and support_of[c] >= support
             )
             assert identifier.last_peaks[c] == expected, (c, got[c], near)
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(2, 70), seed=st.integers(0, 10**6), rounds=st.integers(1, 6))
+def test_cached_column_refresh_equals_recomputation_from_all_bags(n, seed, rounds):
+    """dd_cache: after each change of distances, every changed column the search evaluates has
+    the log DD of a recomputation from all bags, to the bit; the others are dropped."""
+    rng = np.random.default_rng(seed)
+    dd = DiverseDensity(n)
+    distances = rng.integers(0, 6, size=(n, n)).astype(float)
+    dd.set_distances(distances)
+    for _ in range(rounds):
+        for _ in range(int(rng.integers(0, 8))):
+            bag = rng.integers(0, n, size=int(rng.integers(1, 2 * n + 1)))
+            dd.add_bag(bag, int(rng.integers(1, 30)), bool(rng.random() < 0.6))
+        # Ask for a few sums so that some columns have cached contributions, others not.
+        dd.log_dd(np.flatnonzero(rng.random(n) < 0.5))
+        before = dd._log1m_t.copy()
+        columns = np.flatnonzero(rng.random(n) < 0.5)
+        rows = np.flatnonzero(rng.random(n) < 0.5)
+        new = distances.copy()
+        new[np.ix_(rows, columns)] = rng.integers(0, 8, size=(len(rows), len(columns)))
+        new[np.ix_(rows, columns)] = np.where(
+            rng.random((len(rows), len(columns))) < 0.2, np.inf, new[np.ix_(rows, columns)]
+        )
+        distances = new
+        search = rng.random(n) < 0.3
+        within = rng.random((n, n)) < 0.1
+        seen = rng.random(n) < 0.8
+        valid_before = dd._valid_upto.copy()
+        dd.update_distance_columns(distances, columns, search, within, seen, rows)
+        reference = DiverseDensity(n)
+        reference._instances, reference._offsets = dd._instances, dd._offsets
+        reference._labels, reference._counts = dd._labels, dd._counts
+        reference.set_distances(distances)
+        np.testing.assert_array_equal(dd._log1m_t, reference._log1m_t)
+        changed = (before != dd._log1m_t).any(axis=1)
+        evaluated = seen & (search | (within & search[:, None]).any(axis=0))
+        for c in range(n):
+            if changed[c] and evaluated[c]:
+                assert dd._valid_upto[c] == dd.n_bags
+                want = reference.log_dd(np.array([c]), full=True)[0]
+                assert dd._sums[c] == want or (np.isneginf(want) and np.isneginf(dd._sums[c]))
+            elif changed[c]:
+                assert dd._valid_upto[c] == 0
+            else:
+                assert dd._valid_upto[c] == valid_before[c]
+        # Whatever was kept or redone, sums brought up to date equal the full recomputation.
+        index = np.arange(n)
+        np.testing.assert_array_equal(dd.log_dd(index), reference.log_dd(index, full=True))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_ddcf_incremental_dd_equals_full_every_round(seed):
+    """DDCF's cached column refresh gives, every round, the log DD and peaks of dd_update="full"
+    to the bit (G gains edges in most rounds of these random walks)."""
+    model = grid(5)
+    runs = [
+        make_identifier("ddcf", model, DiscoveryParams(dd_update=mode))
+        for mode in ("incremental", "full")
+    ]
+    for observations, success in random_walks(model, seed, 80):
+        for identifier in runs:
+            identifier.observe_episode(observations, None, len(observations) - 1, success)
+        inc, full = runs
+        if inc.dd.n_positive:
+            np.testing.assert_array_equal(inc.last_log_dd, full.last_log_dd)
+            np.testing.assert_array_equal(inc.last_peaks, full.last_peaks)
+    assert inc.landmark_episodes == full.landmark_episodes

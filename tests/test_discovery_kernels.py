@@ -41,8 +41,8 @@ def _state(n):
 def test_rebuild_equals_edge_by_edge_and_bfs(n, seed, batches, k):
     rng = np.random.default_rng(seed)
     inc, reb = _state(n), _state(n)
-    inc_counts = (np.zeros(n), np.zeros(n))
-    reb_counts = (np.zeros(n), np.zeros(n))
+    inc_counts = (np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
+    reb_counts = (np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
     for size in batches:
         edges = rng.integers(0, n, size=(size, 2)).astype(np.int64)
         for dist, *_ in (inc, reb):
@@ -50,7 +50,8 @@ def test_rebuild_equals_edge_by_edge_and_bfs(n, seed, batches, k):
         affected = [np.zeros(n, dtype=bool) for _ in range(2)]
         changed = [np.zeros(n, dtype=bool) for _ in range(2)]
         before = inc[0].copy()
-        insert_undirected_edges(*inc, edges, float(k), affected[0], changed[0])
+        # Edge by edge, an edge inside an unchanged k-neighbourhood updates 2e^(k) itself.
+        insert_undirected_edges(*inc, edges, float(k), affected[0], changed[0], inc_counts[0])
         rebuild_undirected_edges(*reb, edges, float(k), affected[1], changed[1])
         for a, b in zip(inc, reb, strict=True):
             np.testing.assert_array_equal(a, b)

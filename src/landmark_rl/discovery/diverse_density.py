@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from landmark_rl.discovery import rounds
+from landmark_rl.discovery import dd_cache, rounds
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -140,6 +140,11 @@ class DiverseDensity:
         self._has_distances = False
         self._sums = np.zeros(n)
         self._valid_upto = np.zeros(n, dtype=np.int64)
+        # Per-bag contributions, for update_distance_columns with a search (dd_cache.py).
+        self._bag_bits = np.zeros((capacity, (n + 63) // 64), dtype=np.uint64)
+        self._bits_upto = 0
+        self._contrib = np.zeros((n, capacity))
+        self._contrib_upto = np.zeros(n, dtype=np.int64)
 
     # ------------------------------------------------------------------ bags
     @property
@@ -222,18 +227,55 @@ class DiverseDensity:
         asked for) only when its column of instance probabilities changed.
         """
         self._refresh(distances, np.arange(self.n_observations), force=not self._has_distances)
+        self._contrib_upto[:] = 0  # contributions of changed columns may be stale
         self._has_distances = True
 
-    def update_distance_columns(self, distances: np.ndarray, columns: np.ndarray) -> None:
+    def update_distance_columns(
+        self,
+        distances: np.ndarray,
+        columns: np.ndarray,
+        search: np.ndarray | None = None,
+        within: np.ndarray | None = None,
+        seen: np.ndarray | None = None,
+        rows: np.ndarray | None = None,
+    ) -> None:
         """Take new distances to the given concepts only (the other columns are unchanged).
 
         Equivalent to :meth:`set_distances` when only ``distances[:, columns]`` changed; the
-        cached sums of the columns whose probabilities changed are dropped.
+        cached sums of the columns whose probabilities changed are dropped. Given the coming
+        "graph" peak search (``search``, ``within``, ``seen`` as for ``rounds.search_round``),
+        the changed columns it evaluates are instead brought up to date over the stored bags at
+        once, recomputing only the bags that hold an instance whose probability changed
+        (:mod:`~landmark_rl.discovery.dd_cache`; the same sums as from all bags, to the bit).
+        ``rows``: the instances whose distances to ``columns`` may have changed (default all).
         """
         if not self._has_distances:
             self.set_distances(distances)
             return
-        self._refresh(distances, np.asarray(columns, dtype=np.int64), force=False)
+        columns = np.asarray(columns, dtype=np.int64)
+        if search is None:
+            self._refresh(distances, columns, force=False)
+            self._contrib_upto[columns] = 0  # their contributions may be stale now
+            return
+        distances = np.asarray(distances, dtype=np.float64)
+        n_bags = self.n_bags
+        if n_bags > self._contrib.shape[1]:
+            size = max(n_bags, 2 * self._contrib.shape[1])
+            grown = np.zeros((self.n_observations, size))
+            grown[:, : self._contrib.shape[1]] = self._contrib
+            self._contrib = grown
+            bits = np.zeros((size, self._bag_bits.shape[1]), dtype=np.uint64)
+            bits[: len(self._bag_bits)] = self._bag_bits
+            self._bag_bits = bits
+        dd_cache.encode_bags(self._instances, self._offsets, self._bits_upto, n_bags,
+                             self._bag_bits)  # fmt: skip
+        self._bits_upto = n_bags
+        rows = np.arange(self.n_observations) if rows is None else np.asarray(rows, np.int64)
+        dd_cache.refresh_columns_cached(
+            distances, columns, rows, self._table, self.sigma, self.p_max, self._log1m_t,
+            self._sums, self._valid_upto, search, within, seen, self._instances, self._offsets,
+            self._labels, n_bags, self._bag_bits, self._contrib, self._contrib_upto,
+        )  # fmt: skip
 
     def _refresh(self, distances: np.ndarray, columns: np.ndarray, *, force: bool) -> None:
         distances = np.asarray(distances, dtype=np.float64)

@@ -612,15 +612,16 @@ class DDCFIdentifier(Identifier):
         if len(new_edges):
             # Same results either way; edge by edge costs O(changed rows × O) per edge, a full
             # search O(O · (O + |E|)) per batch, so long batches (early episodes) are redone.
-            insert = (
-                rebuild_undirected_edges
-                if len(new_edges) > REBUILD_EDGES
-                else insert_undirected_edges
-            )
-            insert(
-                self._undirected_dist, self._undirected, self._within_k, new_edges,
-                float(self.params.k), affected, changed,
-            )  # fmt: skip
+            if len(new_edges) > REBUILD_EDGES:
+                rebuild_undirected_edges(
+                    self._undirected_dist, self._undirected, self._within_k, new_edges,
+                    float(self.params.k), affected, changed,
+                )  # fmt: skip
+            else:
+                insert_undirected_edges(
+                    self._undirected_dist, self._undirected, self._within_k, new_edges,
+                    float(self.params.k), affected, changed, self._twice_edges,
+                )  # fmt: skip
             if directed:
                 insert_directed_edges(self._dist, new_edges, changed)
         rows = np.flatnonzero(affected)
@@ -644,6 +645,15 @@ class DDCFIdentifier(Identifier):
         self._filter_version = self.graph.version
         if first:
             self.dd.set_distances(self._dist)
+        elif self.params.peak_neighbourhood == "graph" and not self._full:
+            # The changed columns this round's search evaluates are redone now, each only for
+            # the bags holding an instance whose distance to it changed (dd_cache.py). With
+            # undirected d only the changed rows can have changed entries in a changed column.
+            columns = np.flatnonzero(changed)
+            self.dd.update_distance_columns(
+                self._dist, columns, self._search_set(), self._within_radius(), self.seen,
+                None if directed else columns,
+            )  # fmt: skip
         else:
             self.dd.update_distance_columns(self._dist, np.flatnonzero(changed))
         return False  # the DD distances are already brought up to date

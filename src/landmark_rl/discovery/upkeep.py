@@ -33,7 +33,7 @@ def _relax_through(distances, a, b, changed_rows, changed_columns):
 
 
 @njit(cache=True)
-def insert_undirected_edges(distances, adjacency, within, edges, k, affected, changed):
+def insert_undirected_edges(distances, adjacency, within, edges, k, affected, changed, twice_edges):
     """Insert undirected edges one by one, keeping distances and k-neighbourhoods up to date.
 
     Args:
@@ -42,9 +42,12 @@ def insert_undirected_edges(distances, adjacency, within, edges, k, affected, ch
         within: (n, n) bool, ``0 < distances <= k`` (the k-neighbourhoods), updated in place.
         edges: (m, 2) int64 edges in insertion order; self-loops and known edges are skipped.
         k: the neighbourhood depth of CC^(k).
-        affected: (n,) bool, set for every vertex whose k-neighbourhood or the edges inside it
-            changed (its CC^(k) counts must be redone).
+        affected: (n,) bool, set for every vertex whose k-neighbourhood changed (its CC^(k)
+            counts must be redone).
         changed: (n,) bool, set for every vertex whose row (= column) of distances changed.
+        twice_edges: (n,) int64 2e^(k) of eq. 11: a vertex whose k-neighbourhood stays the same
+            but gains the new edge inside it gets + 2 here (exact) instead of a recount, unless
+            it is already marked ``affected``.
     """
     n = distances.shape[0]
     rows = np.zeros(n, dtype=np.bool_)
@@ -61,15 +64,21 @@ def insert_undirected_edges(distances, adjacency, within, edges, k, affected, ch
         for x in range(n):
             if rows[x]:
                 changed[x] = True
-                affected[x] = True
                 for y in range(n):
                     d = distances[x, y]
                     inside = d > 0.0 and d <= k
-                    within[x, y] = inside
-                    within[y, x] = inside
+                    # Only a changed k-neighbourhood changes the counts, not a shorter distance
+                    # beyond k (most changed rows on noisy graphs).
+                    if inside != within[x, y]:
+                        within[x, y] = inside
+                        within[y, x] = inside
+                        affected[x] = True
+                        affected[y] = True
         for z in range(n):
-            if within[z, u] and within[z, v]:
-                affected[z] = True  # the new edge lies inside z's k-neighbourhood
+            if within[z, u] and within[z, v] and not affected[z]:
+                # The new edge lies inside z's unchanged k-neighbourhood: one more edge among
+                # its members (a recount would give the same integer).
+                twice_edges[z] += 2
 
 
 @njit(cache=True)
@@ -87,24 +96,38 @@ def insert_directed_edges(distances, edges, changed_columns):
 def recount_clustering(within, adjacency, vertices, twice_edges, hood_size):
     """2e^(k)(v) and n^(k)(v) of eq. 11 for the given vertices (in place).
 
-    2e^(k)(v) = Σ_ij W[v, i] A[i, j] W[v, j] counts each edge among v's k-neighbourhood twice.
+    2e^(k)(v) = Σ_ij W[v, i] A[i, j] W[v, j] counts each edge among v's k-neighbourhood twice,
+    here as Σ over the neighbourhood's members i of how many of i's neighbours lie in it.
     """
     n = within.shape[0]
-    hood = np.empty(n, dtype=np.int64)
+    if vertices.shape[0] == 0:
+        return
+    # Adjacency lists, built once per call: O(n² + Σ_v (n + Σ_{i ∈ hood(v)} deg i)) instead of
+    # O(Σ_v (n + |hood(v)|²)); on noisy graphs neighbourhoods of 30–70 vertices are common.
+    start = np.zeros(n + 1, dtype=np.int64)
+    for x in range(n):
+        count = 0
+        for y in range(n):
+            if adjacency[x, y]:
+                count += 1
+        start[x + 1] = start[x] + count
+    neighbours = np.empty(start[n], dtype=np.int64)
+    for x in range(n):
+        t = start[x]
+        for y in range(n):
+            if adjacency[x, y]:
+                neighbours[t] = y
+                t += 1
     for t in range(vertices.shape[0]):
         v = vertices[t]
-        # List the neighbourhood first: O(n + |hood|²) per vertex instead of O(n²).
         size = 0
+        twice = 0
         for i in range(n):
             if within[v, i]:
-                hood[size] = i
                 size += 1
-        twice = 0
-        for a in range(size):
-            i = hood[a]
-            for b in range(size):
-                if adjacency[i, hood[b]]:
-                    twice += 1
+                for s in range(start[i], start[i + 1]):
+                    if within[v, neighbours[s]]:
+                        twice += 1
         twice_edges[v] = twice
         hood_size[v] = size
 
@@ -117,9 +140,8 @@ def rebuild_undirected_edges(distances, adjacency, within, edges, k, affected, c
     :func:`insert_undirected_edges`; cheaper when an episode brings many edges at once (a long
     first episode adds hundreds, each of which would relax O(changed rows × O) entries), since a
     search from every vertex of G costs O(O · (O + |E|)) whatever the batch size. ``affected`` is
-    set for every vertex whose k-neighbourhood changed or contains both ends of a new edge — a
-    subset of what the edge-by-edge version marks, and still every vertex whose CC^(k) counts
-    can have changed.
+    set for every vertex whose k-neighbourhood changed or contains both ends of a new edge:
+    every vertex whose CC^(k) counts can have changed (the counts themselves are not touched).
     """
     n = distances.shape[0]
     m = edges.shape[0]
