@@ -459,7 +459,8 @@ def _csr_cumulative(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
 def sample_row(rng: np.random.Generator, ptr: np.ndarray, cum: np.ndarray, row: int) -> int:
     """Entry index of a draw from CSR row ``row`` (the protocol of the module docstring).
 
-    The compiled twin lives in :mod:`landmark_rl.agents.kernels`; both must stay identical.
+    :mod:`landmark_rl.agents.kernels` compiles this very function with numba, so it must stay
+    within what ``njit`` accepts.
     """
     lo, hi = int(ptr[row]), int(ptr[row + 1])
     if hi - lo == 1:

@@ -26,20 +26,10 @@ from numba import njit
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import KernelArrays
+from landmark_rl.model import sample_row as model_sample_row
 
-
-@njit(cache=True)
-def sample_row(rng, ptr, cum, row):  # pragma: no cover - compiled
-    """Compiled twin of :func:`landmark_rl.model.sample_row` (keep them identical)."""
-    lo = ptr[row]
-    hi = ptr[row + 1]
-    if hi - lo == 1:
-        return lo
-    u = rng.random()
-    for k in range(lo, hi - 1):
-        if u < cum[k]:
-            return k
-    return hi - 1
+#: :func:`landmark_rl.model.sample_row` compiled: one source for the kernels and the reference.
+sample_row = njit(cache=True)(model_sample_row)
 
 
 @njit(cache=True)

@@ -13,23 +13,10 @@ order. The numbers added, and their order, are those of a recomputation from all
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
-from landmark_rl.discovery.rounds import _log1m_probability
-
-
-@njit(cache=True)
-def _contribution(c, b, lt, instances, offsets, labels):
-    """Bag b's term of log DD(c): Σ_j lt[c, j] over its instances in ascending order (eq. 9)."""
-    log_none = 0.0
-    for t in range(offsets[b], offsets[b + 1]):
-        log_none += lt[c, instances[t]]
-    if labels[b]:
-        return math.log(-math.expm1(log_none))
-    return log_none
+from landmark_rl.discovery.rounds import _log1m_probability, bag_term
 
 
 @njit(cache=True)
@@ -111,7 +98,7 @@ def refresh_columns_cached(
                         stale = True
                         break
             if stale:
-                contrib[c, b] = _contribution(c, b, lt, instances, offsets, labels)
+                contrib[c, b] = bag_term(c, b, lt, instances, offsets, labels)
             total += contrib[c, b]
         contrib_upto[c] = n_bags
         sums[c] = total

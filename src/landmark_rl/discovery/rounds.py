@@ -161,16 +161,22 @@ def add_bag(
 
 
 @njit(cache=True)
+def bag_term(c, b, lt, instances, offsets, labels):
+    """Bag b's term of log DD(c) (eq. 9): log Pr(c | B_b), from Σ_j log(1 − Pr(B_bj ∈ c)) over
+    its instances in ascending order — log(1 − Π) for a positive bag, the sum itself otherwise."""
+    log_none = 0.0
+    for t in range(offsets[b], offsets[b + 1]):
+        log_none += lt[c, instances[t]]
+    if labels[b]:
+        return math.log(-math.expm1(log_none))
+    return log_none
+
+
+@njit(cache=True)
 def _log_dd_from(c, first_bag, total, lt, instances, offsets, labels, n_bags):
     """``total`` plus the contributions of bags first_bag … n_bags−1 to concept c (eq. 8–9)."""
     for b in range(first_bag, n_bags):
-        log_none = 0.0
-        for t in range(offsets[b], offsets[b + 1]):
-            log_none += lt[c, instances[t]]
-        if labels[b]:
-            total += math.log(-math.expm1(log_none))
-        else:
-            total += log_none
+        total += bag_term(c, b, lt, instances, offsets, labels)
     return total
 
 

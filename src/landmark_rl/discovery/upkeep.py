@@ -93,17 +93,10 @@ def insert_directed_edges(distances, edges, changed_columns):
 
 
 @njit(cache=True)
-def recount_clustering(within, adjacency, vertices, twice_edges, hood_size):
-    """2e^(k)(v) and n^(k)(v) of eq. 11 for the given vertices (in place).
-
-    2e^(k)(v) = Σ_ij W[v, i] A[i, j] W[v, j] counts each edge among v's k-neighbourhood twice,
-    here as Σ over the neighbourhood's members i of how many of i's neighbours lie in it.
-    """
-    n = within.shape[0]
-    if vertices.shape[0] == 0:
-        return
-    # Adjacency lists, built once per call: O(n² + Σ_v (n + Σ_{i ∈ hood(v)} deg i)) instead of
-    # O(Σ_v (n + |hood(v)|²)); on noisy graphs neighbourhoods of 30–70 vertices are common.
+def _adjacency_lists(adjacency):
+    """CSR adjacency lists of a dense boolean matrix: the neighbours of x, ascending, are
+    ``neighbours[start[x]:start[x + 1]]``."""
+    n = adjacency.shape[0]
     start = np.zeros(n + 1, dtype=np.int64)
     for x in range(n):
         count = 0
@@ -118,6 +111,22 @@ def recount_clustering(within, adjacency, vertices, twice_edges, hood_size):
             if adjacency[x, y]:
                 neighbours[t] = y
                 t += 1
+    return start, neighbours
+
+
+@njit(cache=True)
+def recount_clustering(within, adjacency, vertices, twice_edges, hood_size):
+    """2e^(k)(v) and n^(k)(v) of eq. 11 for the given vertices (in place).
+
+    2e^(k)(v) = Σ_ij W[v, i] A[i, j] W[v, j] counts each edge among v's k-neighbourhood twice,
+    here as Σ over the neighbourhood's members i of how many of i's neighbours lie in it.
+    """
+    n = within.shape[0]
+    if vertices.shape[0] == 0:
+        return
+    # Adjacency lists, built once per call: O(n² + Σ_v (n + Σ_{i ∈ hood(v)} deg i)) instead of
+    # O(Σ_v (n + |hood(v)|²)); on noisy graphs neighbourhoods of 30–70 vertices are common.
+    start, neighbours = _adjacency_lists(adjacency)
     for t in range(vertices.shape[0]):
         v = vertices[t]
         size = 0
@@ -152,22 +161,7 @@ def rebuild_undirected_edges(distances, adjacency, within, edges, k, affected, c
             adjacency[u, v] = True
             adjacency[v, u] = True
             fresh[e] = True
-    # Adjacency lists (ascending) of the updated graph.
-    degree = np.zeros(n, dtype=np.int64)
-    for x in range(n):
-        for y in range(n):
-            if adjacency[x, y]:
-                degree[x] += 1
-    start = np.zeros(n + 1, dtype=np.int64)
-    for x in range(n):
-        start[x + 1] = start[x] + degree[x]
-    neighbours = np.empty(start[n], dtype=np.int64)
-    for x in range(n):
-        t = start[x]
-        for y in range(n):
-            if adjacency[x, y]:
-                neighbours[t] = y
-                t += 1
+    start, neighbours = _adjacency_lists(adjacency)
     row = np.empty(n)
     queue = np.empty(n, dtype=np.int64)
     for s in range(n):
