@@ -19,10 +19,22 @@ _LAZY_EXPORTS = {
 }
 
 
+#: Subpackages reachable as attributes (``lrl.io.read_pomdp``) without importing them up front.
+_LAZY_SUBMODULES = frozenset(
+    {"agents", "discovery", "domains", "env", "experiments", "figures", "io", "model", "report"}
+)
+
+
 def __getattr__(name: str):
+    import importlib
+
+    if name in _LAZY_SUBMODULES:
+        return importlib.import_module(f"landmark_rl.{name}")
     module = _LAZY_EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'landmark_rl' has no attribute {name!r}")
-    import importlib
-
     return getattr(importlib.import_module(module), name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | _LAZY_SUBMODULES | set(_LAZY_EXPORTS))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import os
 import sys
 from typing import NoReturn
@@ -42,11 +43,19 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
+def _version() -> str:
+    try:
+        return importlib.metadata.version("landmark-rl")
+    except importlib.metadata.PackageNotFoundError:  # run from a source tree without installing
+        return "unknown (not installed)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog="landmark-rl",
         description="Sarsa(λ), SarsaLandmark and automatic landmark discovery on POMDPs.",
     )
+    parser.add_argument("--version", action="version", version=f"landmark-rl {_version()}")
     # Subparsers inherit the parser class, so their errors are one line too.
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMAND_MODULES:
