@@ -243,6 +243,34 @@ def test_gym_path_on_our_env_matches_the_model_kernel_statistically():
     assert abs(np.mean(via_gym) - np.mean(via_kernel)) < 0.25 * np.mean(via_kernel) + 1.0
 
 
+# --------------------------------------------------------------------- the ablation
+@pytest.mark.parametrize(
+    ("target", "episodes", "seed"),
+    [("four_rooms", 300, 0), ("four_rooms", 300, 7), ("elevator_escape", 40, 2), (None, 80, 3)],
+)
+def test_sarsa_landmark_none_is_sarsa_with_lambda_one(target, episodes, seed):
+    """With no landmarks, SarsaLandmark (eq. 4-6) is Sarsa(λ) with λ = 1, episode for episode."""
+    model = random_pomdp(5) if target is None else target
+    none = learn(model, "sarsa_landmark_none", episodes=episodes, seed=seed)
+    lam1 = learn(
+        model, "sarsa_lambda", episodes=episodes, seed=seed, params=LearningParams(lam=1.0)
+    )
+    empty = learn(model, "sarsa_landmark", episodes=episodes, seed=seed, landmarks=[])
+    assert none.algorithm == "sarsa_landmark_none" and len(none.landmarks) == 0
+    for other in (lam1, empty):
+        np.testing.assert_array_equal(none.steps, other.steps)
+        np.testing.assert_array_equal(none.returns, other.returns)
+        np.testing.assert_array_equal(none.q, other.q)
+    # The test can fail: λ = 0.9 (the default) is a different learner on the same seed.
+    default = learn(model, "sarsa_lambda", episodes=episodes, seed=seed)
+    assert not np.array_equal(none.q, default.q)
+
+
+def test_sarsa_landmark_none_refuses_landmarks():
+    with pytest.raises(LandmarkRLError, match="runs without landmarks"):
+        learn(random_pomdp(1), "sarsa_landmark_none", episodes=2, landmarks=[0])
+
+
 # --------------------------------------------------------------------- the paper's claim
 def test_sarsa_landmark_beats_sarsa_lambda_on_four_rooms():
     """Acceptance (c): paired over 10 seeds, 2000 episodes, paper parameters, 95% t CI."""

@@ -45,6 +45,16 @@ def test_run_is_reproducible_and_matches_learn(capsys):
     assert a["landmarks"] == []
 
 
+def test_run_the_ablation_without_landmarks(capsys):
+    from landmark_rl import LearningParams, learn
+
+    args = ("four_rooms", "--algorithm", "sarsa_landmark_none", "--episodes", "40", "--seed", "2")
+    data = run_json(capsys, *args)
+    assert data["algorithm"] == "sarsa_landmark_none" and data["landmarks"] == []
+    lam1 = learn("four_rooms", "sarsa_lambda", episodes=40, seed=2, params=LearningParams(lam=1))
+    assert data["mean_steps"] == pytest.approx(lam1.steps.mean(), rel=0, abs=0)
+
+
 def test_run_summary_table_and_curve(tmp_path, capsys):
     prefix = tmp_path / "curve"
     code = main(["run", "four_rooms", "--episodes", "30", "--curve-out", str(prefix)])

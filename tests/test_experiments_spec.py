@@ -49,7 +49,7 @@ def test_paper_spec_is_the_papers_protocol():
     spec = load_packaged_spec("paper")
     assert spec.runs == 50
     assert spec.domains == DOMAIN_TABLE and spec.algorithms == ALGORITHM_TABLE
-    assert spec.total_runs == 1000
+    assert spec.total_runs == 1250  # 5 domains x (4 + the ablation) x 50
     assert dict(spec.episodes) == {
         "four_rooms": 2000,
         "zigzag": 10_000,
@@ -171,7 +171,14 @@ def test_to_toml_round_trips():
 
 def test_seed_indices_come_from_fixed_tables():
     assert [domain_index(d) for d in DOMAIN_TABLE] == list(range(len(DOMAIN_TABLE)))
-    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(4))
+    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(5))
+    # Appended, never inserted: the paper's four keep the indices (and seeds) they always had.
+    assert ALGORITHM_TABLE[:4] == (
+        "sarsa_lambda",
+        "sarsa_landmark",
+        "sarsa_landmark_mdd",
+        "sarsa_landmark_ddcf",
+    )
     assert domain_index("some_new_domain") >= 1000
     assert domain_index("some_new_domain") == domain_index("some_new_domain")
 

@@ -24,18 +24,26 @@ name = "synthetic"
 root_seed = 3
 runs = 6
 domains = ["four_rooms", "zigzag"]
-algorithms = ["sarsa_lambda", "sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf"]
+algorithms = [
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+    "sarsa_landmark_none",
+]
 [episodes]
 four_rooms = 50
 zigzag = 60
 """
 
-#: Mean steps per episode of the synthetic runs: landmarks help, DDCF is better than MDD.
+#: Mean steps per episode of the synthetic runs: landmarks help, DDCF is better than MDD, and
+#: λ = 1 alone (no landmarks) brings most of the gain.
 LEVELS = {
     "sarsa_lambda": 300.0,
     "sarsa_landmark": 100.0,
     "sarsa_landmark_mdd": 150.0,
     "sarsa_landmark_ddcf": 120.0,
+    "sarsa_landmark_none": 130.0,
 }
 
 
@@ -52,7 +60,11 @@ def _fill(root, levels=LEVELS, runs=None, skip=()):
         n = spec.episodes[address.domain]
         level = levels[address.algorithm]
         steps = np.maximum(1, rng.normal(level, level * 0.1, n)).astype(np.int64)
-        data = {"steps": steps, "returns": -0.01 * steps.astype(np.float64)}
+        data = {
+            "steps": steps,
+            "returns": -0.01 * steps.astype(np.float64),
+            "success": rng.random(n) < 0.97,
+        }
         timing = {"wall_seconds": 1.0, "learning_cpu_seconds": 0.5}
         if address.algorithm.endswith(("mdd", "ddcf")):
             ddcf = address.algorithm.endswith("ddcf")
@@ -130,19 +142,27 @@ def test_curve_band_brackets_the_mean():
 def test_table2_matches_an_independent_computation(filled):
     content = build_report(filled.root)
     rows = {(r["domain"], r["algorithm"]): r for r in content["table2"]}
-    assert len(rows) == 8 and content["runs_found"] == content["runs_expected"] == 48
+    assert len(rows) == 10 and content["runs_found"] == content["runs_expected"] == 60
     for (domain, algorithm), row in rows.items():
         means = [
             filled.read(RunAddress(filled.spec_hash, domain, algorithm, i)).data["steps"].mean()
             for i in range(6)
         ]
-        low, high = stats.t.interval(0.95, 5, loc=np.mean(means), scale=stats.sem(means))
-        assert row["n"] == 6
-        assert math.isclose(row["ci_low"], low, rel_tol=1e-9)
-        assert math.isclose(row["ci_high"], high, rel_tol=1e-9)
-        paper_mean = PAPER_TABLE2[domain][algorithm][0]
-        assert row["paper_mean"] == paper_mean
-        assert row["paper_in_our_ci"] == (low <= paper_mean <= high)
+        boot = stats.bootstrap(
+            (np.asarray(means),), np.mean, n_resamples=9999, rng=np.random.default_rng(20190101)
+        ).confidence_interval
+        t_low, t_high = stats.t.interval(0.95, 5, loc=np.mean(means), scale=stats.sem(means))
+        assert row["n"] == 6 and row["ci_method"] == "BCa bootstrap"
+        assert math.isclose(row["ci_low"], boot.low, rel_tol=1e-9)
+        assert math.isclose(row["ci_high"], boot.high, rel_tol=1e-9)
+        assert math.isclose(row["t_ci_half_width"], (t_high - t_low) / 2, rel_tol=1e-9)
+        assert 0.9 < row["success_rate"]["mean"] <= row["success_rate"]["ci_high"] <= 1.0
+        paper = PAPER_TABLE2[domain].get(algorithm)
+        if paper is None:  # the ablation is not in the paper
+            assert algorithm == "sarsa_landmark_none" and row["paper_in_our_ci"] is None
+            continue
+        assert row["paper_mean"] == paper[0]
+        assert row["paper_in_our_ci"] == (boot.low <= paper[0] <= boot.high)
 
 
 def test_claims_hold_when_the_data_say_so(filled):
@@ -151,6 +171,9 @@ def test_claims_hold_when_the_data_say_so(filled):
         "landmark_beats_sarsa": "holds",
         "automatic_beat_sarsa": "holds",
         "automatic_close_to_landmark": "holds",  # MDD closes 0.75 of the gap, DDCF 0.9
+        # 150 and 120 against 100 steps, runs with little spread: clearly different.
+        "automatic_no_significant_difference": "does not hold",
+        "automatic_beat_landmark_large": "not measured",  # neither large domain is in the spec
         "ddcf_steps_le_mdd": "holds",
         "ddcf_fewer_concepts": "holds",
         "ddcf_less_cpu": "holds",
@@ -188,8 +211,9 @@ def test_close_to_uses_the_gap_fraction(tmp_path):
 def test_partial_results_are_reported_as_far_as_they_go(tmp_path):
     store = _fill(tmp_path, runs=1, skip={("zigzag", "sarsa_landmark_ddcf")})
     content = build_report(store.root)
-    assert content["runs_found"] == 7
-    assert all(r["n"] == 1 and r["ci_half_width"] is None for r in content["table2"])
+    assert content["runs_found"] == 9  # 2 domains x 5 algorithms x 1 run, one cell missing
+    assert all(r["n"] == 1 and r["ci_low"] is None for r in content["table2"])
+    assert all(r["ci_method"] == "none" and r["t_ci_half_width"] is None for r in content["table2"])
     verdicts = {c["id"]: c["verdict"] for c in content["claims"]}
     assert verdicts["landmark_beats_sarsa"] == "not measured"  # one run: no test possible
 
@@ -209,17 +233,36 @@ def test_write_report_writes_markdown_json_and_figures(filled):
     ):
         assert heading in text
     assert "84.54 ± 6.69" in text  # the paper's value beside ours
+    assert "## What drives the gain" in text and "| claim | our runs | paper's numbers |" in text
     content = json.loads((filled.root / "report.json").read_text())
     assert {r["algorithm"] for r in content["table2"]} == set(LEVELS)
-    assert all(
-        c["verdict"] in ("holds", "does not hold", "not measured") for c in content["claims"]
-    )
+    ids = {c["id"] for c in content["claims"]}
+    assert {"automatic_no_significant_difference", "automatic_beat_landmark_large"} <= ids
+    for claim in content["claims"]:
+        assert claim["verdict"] in ("holds", "does not hold", "not measured")
+        assert claim["paper_verdict"] in (
+            "holds",
+            "does not hold",
+            "not measured",
+            "not computable",
+        )
+    gain = {r["domain"]: r for r in content["what_drives_the_gain"]}
+    assert set(gain) == {"four_rooms", "zigzag"}
+    for row in gain.values():  # (300 - 130) / (300 - 100), up to the runs' noise
+        assert row["lambda_one_share"] == pytest.approx(0.85, abs=0.03)
+        outcomes = {c["algorithm"]: c["outcome"] for c in row["versus_no_landmarks"]}
+        assert outcomes == {
+            "sarsa_landmark": "faster",
+            "sarsa_landmark_mdd": "slower",
+            "sarsa_landmark_ddcf": "faster",
+        }
     figures = filled.root / "figures"
     for stem in (
         "figure4_cpu_time",
         "figure5_precision_recall",
         "learning_four_rooms",
         "learning_zigzag",
+        "what_drives_the_gain",
     ):
         for ext in ("png", "svg"):
             assert (figures / f"{stem}.{ext}").stat().st_size > 1000

@@ -19,6 +19,7 @@ import numpy as np
 from landmark_rl.agents.kernels import run_with_params
 from landmark_rl.agents.params import (
     DISCOVERY_ALGORITHMS,
+    NO_LANDMARKS_ALGORITHM,
     LearningParams,
     check_algorithm,
     rule_of,
@@ -185,6 +186,12 @@ def _landmark_mask(
                 f"landmarks: {algorithm} identifies its landmarks itself; do not pass any"
             )
         return mask
+    if algorithm == NO_LANDMARKS_ALGORITHM:
+        if landmarks is not None:
+            raise LandmarkRLError(
+                f"landmarks: {algorithm} runs without landmarks; use sarsa_landmark to give some"
+            )
+        return mask
     if landmarks is None:
         if model is not None:
             return np.asarray(model.designer_landmark_mask, dtype=bool).copy()
@@ -255,8 +262,9 @@ def learn(
         target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
             ``.POMDP`` file (``landmark_rl.io.read_pomdp`` with its defaults) or a
             ``gymnasium.Env`` with Discrete observation and action spaces.
-        algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd`` or
-            ``sarsa_landmark_ddcf``.
+        algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
+            ``sarsa_landmark_ddcf`` or ``sarsa_landmark_none`` (SarsaLandmark with an empty
+            landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks).
         episodes: number of episodes; ``None`` → ``params.episodes``, else the domain's default
             (``landmark_rl.domains.DEFAULT_EPISODES``), else 2000.
         seed: an int, a ``np.random.SeedSequence`` or a ``np.random.Generator`` (used in place).

@@ -11,8 +11,19 @@ import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
 
-#: Every algorithm ``learn()`` accepts, in the order of the paper's Table 2.
-ALGORITHMS = ("sarsa_lambda", "sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+#: Every algorithm ``learn()`` accepts: the paper's Table 2 in its order, then the ablation
+#: ``sarsa_landmark_none`` (SarsaLandmark's rule, eq. 4-6, with an empty landmark set, i.e.
+#: Sarsa with λ = 1; it separates the effect of λ = 1 from that of the landmarks).
+ALGORITHMS = (
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+    "sarsa_landmark_none",
+)
+
+#: The ablation: SarsaLandmark without any landmark (never given any, never identifies any).
+NO_LANDMARKS_ALGORITHM = "sarsa_landmark_none"
 
 #: Algorithms whose landmarks are identified during learning (by ``landmark_rl.discovery``).
 DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}

@@ -29,9 +29,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "run",
         help="learn on a domain, a Gymnasium env, a map or a .POMDP file and summarise the run",
-        description="Run Sarsa(λ), SarsaLandmark or SarsaLandmark with automatic landmark "
-        "discovery (MDD, DDCF) on one target. TARGET: a domain name, gym:<id>, a .map or a "
-        ".POMDP path.",
+        description="Run Sarsa(λ), SarsaLandmark, SarsaLandmark with automatic landmark "
+        "discovery (MDD, DDCF) or SarsaLandmark without landmarks (sarsa_landmark_none, the "
+        "λ = 1 ablation) on one target. TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
     )
     parser.add_argument(
         "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"

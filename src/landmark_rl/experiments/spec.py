@@ -53,11 +53,13 @@ DOMAIN_TABLE: tuple[str, ...] = (
     "large_landmark_grid",
     "elevator_escape",
 )
+#: New algorithms are appended (never inserted), so existing runs keep their seeds.
 ALGORITHM_TABLE: tuple[str, ...] = (
     "sarsa_lambda",
     "sarsa_landmark",
     "sarsa_landmark_mdd",
     "sarsa_landmark_ddcf",
+    "sarsa_landmark_none",
 )
 #: Algorithms that run a landmark identifier (and so use the [discovery] table).
 DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}

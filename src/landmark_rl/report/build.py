@@ -23,6 +23,10 @@ import numpy as np
 from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
 from landmark_rl.experiments.store import iter_records, read_manifest
 from landmark_rl.files import write_text_atomically
+from landmark_rl.report import claims as claim_rules
+from landmark_rl.report.ablation import gain_table
+from landmark_rl.report.ablation import render_markdown as render_gain
+from landmark_rl.report.claims import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.paper import (
     ALGORITHM_LABELS,
     DOMAIN_LABELS,
@@ -31,17 +35,34 @@ from landmark_rl.report.paper import (
     PAPER_TABLE2,
     PAPER_TABLE3,
 )
-from landmark_rl.report.stats import CONFIDENCE, Estimate, mean_ci, welch_less
+from landmark_rl.report.stats import (
+    CONFIDENCE,
+    Estimate,
+    Interval,
+    bootstrap_ci,
+    mean_ci,
+    welch_less,
+)
 
-#: Significance level of the one-sided Welch tests behind "beats".
-ALPHA = 0.05
-#: An automatic variant is "close to" SarsaLandmark when it closes at least this fraction of the
-#: gap between Sarsa(λ) and SarsaLandmark (docs/decisions.md, "Experiments"). The paper's own Table
-#: 2 closes at least 0.64 of it (MDD on virtual_office), so 0.5 accepts every case the paper calls
-#: close; it was fixed before any of our results existed.
-CLOSE_GAP_FRACTION = 0.5
+#: The range of each quantity the report puts an interval on: bootstrap intervals are clipped
+#: to it (a run's mean steps per episode is at least 1; rates and fractions lie in [0, 1]).
+RANGES: dict[str, tuple[float, float]] = {
+    "mean_steps": (1.0, math.inf),
+    "success_rate": (0.0, 1.0),
+    "precision": (0.0, 1.0),
+    "recall": (0.0, 1.0),
+    "identification_cpu_seconds": (0.0, math.inf),
+    "concepts": (0.0, math.inf),
+    "filtered_concepts": (0.0, math.inf),
+    "landmarks": (0.0, math.inf),
+}
+#: What the report says about its intervals (every table's intervals are these).
+INTERVAL_NOTE = (
+    "95% BCa bootstrap intervals of the mean over runs (scipy.stats.bootstrap, 9999 resamples, "
+    "fixed seed; percentile bootstrap where BCa is undefined), clipped to the quantity's range"
+)
 
-SARSA, LANDMARK, MDD, DDCF = ALGORITHM_TABLE
+SARSA, LANDMARK, MDD, DDCF, NO_LANDMARKS = ALGORITHM_TABLE
 AUTOMATIC = (MDD, DDCF)
 
 
@@ -62,6 +83,7 @@ class RunSummary:
     recall: float = math.nan
     landmarks: int = 0
     wall_seconds: float = math.nan
+    success_rate: float = math.nan
 
 
 def _scalar(data: dict[str, np.ndarray], key: str) -> float:
@@ -74,6 +96,7 @@ def collect(spec_dir: str | Path) -> list[RunSummary]:
     for address, record in iter_records(spec_dir):
         data, timing = record.data, record.timing
         steps = np.asarray(data["steps"])
+        success = np.asarray(data.get("success", ()), dtype=bool)
         is_discovery = address.algorithm in AUTOMATIC
         summaries.append(
             RunSummary(
@@ -92,6 +115,7 @@ def collect(spec_dir: str | Path) -> list[RunSummary]:
                 recall=_scalar(data, "discovery_recall"),
                 landmarks=len(data.get("landmarks", ())),
                 wall_seconds=timing.get("wall_seconds", math.nan),
+                success_rate=float(success.mean()) if len(success) else math.nan,
             )
         )
     return summaries
@@ -123,7 +147,13 @@ class Results:
         )
 
     def estimate(self, domain: str, algorithm: str, attr: str) -> Estimate:
+        """Mean and Student-t interval (the form of the paper's "± 95% CI")."""
         return mean_ci(self.values(domain, algorithm, attr))
+
+    def interval(self, domain: str, algorithm: str, attr: str) -> Interval:
+        """Mean and bootstrap interval, clipped to the quantity's range (:data:`RANGES`)."""
+        bounds = RANGES.get(attr, (-math.inf, math.inf))
+        return bootstrap_ci(self.values(domain, algorithm, attr), bounds)
 
     @property
     def n_runs(self) -> int:
@@ -169,25 +199,37 @@ def table1(domains: Iterable[str]) -> list[dict[str, Any]]:
 
 
 def table2(results: Results) -> list[dict[str, Any]]:
-    """Mean steps per episode over all episodes of a run, mean ± 95% CI over runs."""
+    """Mean steps per episode over all episodes of a run, mean and 95% interval over runs.
+
+    ``ci_low``/``ci_high`` are the bootstrap interval (:data:`INTERVAL_NOTE`), which decides
+    ``paper_in_our_ci``; ``t_ci_half_width`` is the Student-t half-width, the form of the paper's
+    ± (for comparison). ``success_rate`` is the fraction of episodes that reached a goal.
+    """
     rows = []
     for domain in results.domains:
         for algorithm in results.algorithms:
-            est = results.estimate(domain, algorithm, "mean_steps")
+            est = results.interval(domain, algorithm, "mean_steps")
             if est.n == 0:
                 continue
+            t_est = results.estimate(domain, algorithm, "mean_steps")
             paper = PAPER_TABLE2.get(domain, {}).get(algorithm)
             rows.append(
                 {
                     "domain": domain,
                     "algorithm": algorithm,
                     **est.to_dict(),
+                    "t_ci_half_width": _finite_or_none(t_est.half_width),
+                    "success_rate": results.interval(domain, algorithm, "success_rate").to_dict(),
                     "paper_mean": paper[0] if paper else None,
                     "paper_ci_half_width": paper[1] if paper else None,
                     "paper_in_our_ci": est.contains(paper[0]) if paper else None,
                 }
             )
     return rows
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 def table3(results: Results) -> list[dict[str, Any]]:
@@ -200,8 +242,8 @@ def table3(results: Results) -> list[dict[str, Any]]:
         row: dict[str, Any] = {"domain": domain}
         found = False
         for algorithm, kind in ((MDD, "mdd"), (DDCF, "ddcf")):
-            c = results.estimate(domain, algorithm, "concepts")
-            cf = results.estimate(domain, algorithm, "filtered_concepts")
+            c = results.interval(domain, algorithm, "concepts")
+            cf = results.interval(domain, algorithm, "filtered_concepts")
             found |= cf.n > 0
             row[f"{kind}_concepts"] = c.to_dict()
             row[f"{kind}_searched_concepts"] = cf.to_dict()
@@ -222,12 +264,12 @@ def discovery_table(results: Results) -> list[dict[str, Any]]:
                 {
                     "domain": domain,
                     "algorithm": algorithm,
-                    "identification_cpu_seconds": results.estimate(
+                    "identification_cpu_seconds": results.interval(
                         domain, algorithm, "identification_cpu_seconds"
                     ).to_dict(),
-                    "precision": results.estimate(domain, algorithm, "precision").to_dict(),
-                    "recall": results.estimate(domain, algorithm, "recall").to_dict(),
-                    "landmarks": results.estimate(domain, algorithm, "landmarks").to_dict(),
+                    "precision": results.interval(domain, algorithm, "precision").to_dict(),
+                    "recall": results.interval(domain, algorithm, "recall").to_dict(),
+                    "landmarks": results.interval(domain, algorithm, "landmarks").to_dict(),
                 }
             )
     return rows
@@ -240,24 +282,6 @@ def _verdict(checks: list[dict[str, Any]], expected_domains: int | None = None) 
     if not checks or any(c["holds"] is None for c in checks):
         return "not measured"
     return "holds" if all(c["holds"] for c in checks) else "does not hold"
-
-
-def _beats(results: Results, domain: str, better: str, worse: str) -> dict[str, Any] | None:
-    a = results.values(domain, better, "mean_steps")
-    b = results.values(domain, worse, "mean_steps")
-    if len(a) == 0 or len(b) == 0:
-        return None
-    p = welch_less(a, b)
-    holds = None if math.isnan(p) else bool(a.mean() < b.mean() and p < ALPHA)
-    return {
-        "domain": domain,
-        "better": better,
-        "worse": worse,
-        "mean_better": float(a.mean()),
-        "mean_worse": float(b.mean()),
-        "p_value": None if math.isnan(p) else p,
-        "holds": holds,
-    }
 
 
 def _compare(
@@ -306,65 +330,18 @@ def claims(results: Results) -> list[dict[str, Any]]:
             }
         )
 
+    # The claims on mean steps, with their paper verdicts: landmark_rl.report.claims.
+    out += claim_rules.step_claims(
+        claim_rules.run_table(
+            {
+                (d, a): results.values(d, a, "mean_steps")
+                for d in domains
+                for a in results.algorithms
+            }
+        ),
+        domains,
+    )
     every = f"{len(domains)} domain(s) with results"
-    add(
-        "landmark_beats_sarsa",
-        "SarsaLandmark beats Sarsa(λ) on every domain.",
-        f"mean steps lower and one-sided Welch t-test p < {ALPHA}, on each domain",
-        [_beats(results, d, LANDMARK, SARSA) for d in domains],
-        every,
-    )
-    add(
-        "automatic_beat_sarsa",
-        "SarsaLandmark+MDD and SarsaLandmark+DDCF beat Sarsa(λ) on every domain.",
-        f"mean steps lower and one-sided Welch t-test p < {ALPHA}, each variant on each domain",
-        [_beats(results, d, auto, SARSA) for d in domains for auto in AUTOMATIC],
-        every,
-    )
-    close_checks = []
-    for d in domains:
-        sarsa = results.values(d, SARSA, "mean_steps")
-        landmark = results.values(d, LANDMARK, "mean_steps")
-        for auto in AUTOMATIC:
-            values = results.values(d, auto, "mean_steps")
-            if not (len(sarsa) and len(landmark) and len(values)):
-                continue
-            gap = float(sarsa.mean() - landmark.mean())
-            closed = float(sarsa.mean() - values.mean()) / gap if gap > 0 else math.nan
-            holds = bool(
-                values.mean() <= landmark.mean() or (gap > 0 and closed >= CLOSE_GAP_FRACTION)
-            )
-            close_checks.append(
-                {
-                    "domain": d,
-                    "algorithm": auto,
-                    "mean_sarsa_lambda": float(sarsa.mean()),
-                    "mean_sarsa_landmark": float(landmark.mean()),
-                    "mean_automatic": float(values.mean()),
-                    "gap_closed": None if math.isnan(closed) else closed,
-                    "holds": holds,
-                }
-            )
-    add(
-        "automatic_close_to_landmark",
-        "Both automatic variants come close to SarsaLandmark.",
-        "gap closed = (Sarsa(λ) − variant) / (Sarsa(λ) − SarsaLandmark) in mean steps is at least "
-        f"{CLOSE_GAP_FRACTION} (or the variant is at least as good as SarsaLandmark), "
-        "on each domain",
-        close_checks,
-        every,
-    )
-    add(
-        "ddcf_steps_le_mdd",
-        "DDCF ≤ MDD in steps on zigzag and virtual_office.",
-        "mean steps of SarsaLandmark+DDCF ≤ those of SarsaLandmark+MDD",
-        [
-            _compare(results, d, "mean_steps", DDCF, MDD, "<=")
-            for d in ("zigzag", "virtual_office")
-            if d in domains
-        ],
-        "zigzag, virtual_office",
-    )
     add(
         "ddcf_fewer_concepts",
         "DDCF uses fewer concepts than MDD on every domain (Table 3).",
@@ -401,7 +378,7 @@ def claims(results: Results) -> list[dict[str, Any]]:
             "checks": present,
         }
     )
-    return out
+    return claim_rules.add_paper_verdicts(out, domains)
 
 
 # ----------------------------------------------------------------------------- writing
@@ -426,6 +403,8 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "table3": table3(results),
         "identification": discovery_table(results),
         "claims": claims(results),
+        "what_drives_the_gain": gain_table(results),
+        "intervals": INTERVAL_NOTE,
         "paper_figures": PAPER_FIGURE_CLAIMS,
         "_results": results,
     }
@@ -479,6 +458,10 @@ def _fmt(value: Any, digits: int = 2) -> str:
 def _est(d: dict[str, Any], digits: int = 2) -> str:
     if not d or d.get("n", 0) == 0 or d.get("mean") is None:
         return "–"
+    if "ci_method" in d:  # a bootstrap interval: asymmetric, shown as [low, high]
+        if d.get("ci_low") is None:
+            return f"{d['mean']:.{digits}f}"
+        return f"{d['mean']:.{digits}f} [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
     if d.get("ci_half_width") is None:
         return f"{d['mean']:.{digits}f}"
     return f"{d['mean']:.{digits}f} ± {d['ci_half_width']:.{digits}f}"
@@ -497,23 +480,38 @@ def render_markdown(content: dict[str, Any]) -> str:
     lines = [
         f"# Reproduction report: {content.get('name')} [{content.get('spec_hash')}]",
         "",
-        f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals are "
-        f"{int(content['confidence'] * 100)}% Student-t confidence intervals over runs (n shown). "
+        f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals: "
+        f"{content.get('intervals', INTERVAL_NOTE)} (n shown); Table 2 gives the Student-t "
+        "half-width beside, the form of the paper's ±. "
         "The paper's maps are not published, so our domains are reconstructions (SPEC §2): "
         "numbers are ours beside the paper's, not a match of them.",
         "",
         "## Claims of the paper",
         "",
-        "| claim | verdict | rule |",
-        "|---|---|---|",
+        "*Our runs*: the rule applied to our runs. *Paper's numbers*: the same rule applied to "
+        "the paper's own Table 2 (means, SDs recovered from its 95% CIs, n = 50 runs) or Table 3; "
+        "*not computable* where the paper prints no numbers (Figures 4 and 5).",
+        "",
+        "| claim | our runs | paper's numbers | rule |",
+        "|---|---|---|---|",
     ]
     for claim in content["claims"]:
-        lines.append(f"| {claim['claim']} | **{claim['verdict']}** | {claim['rule']} |")
+        lines.append(
+            f"| {claim['claim']} | **{claim['verdict']}** | "
+            f"{claim.get('paper_verdict', claim_rules.NOT_COMPUTABLE)} | {claim['rule']} |"
+        )
     lines += ["", "Evidence per domain:", ""]
     for claim in content["claims"]:
-        lines.append(f"- **{claim['claim']}** — {claim['verdict']}")
+        lines.append(
+            f"- **{claim['claim']}** — ours: {claim['verdict']}; paper's numbers: "
+            f"{claim.get('paper_verdict', claim_rules.NOT_COMPUTABLE)}"
+            + (f" ({claim['paper_note']})" if claim.get("paper_note") else "")
+        )
         for check in claim["checks"]:
             lines.append("  - " + _check_text(check))
+        for check in claim.get("paper_checks", []):
+            lines.append("  - paper: " + _check_text(check))
+    lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     spec = content.get("spec", {})
     lines += [
         "",
@@ -536,11 +534,16 @@ def render_markdown(content: dict[str, Any]) -> str:
         "",
         "## Table 2: mean steps per episode",
         "",
-        "Mean over all episodes of a run, then mean ± 95% CI over runs. "
+        "Mean over all episodes of a run, then the mean over runs with its 95% BCa bootstrap "
+        "interval [low, high] (clipped to ≥ 1 step), and the Student-t half-width (± t, the form "
+        "of the paper's own ± 95% CI). *Paper value in our CI* uses the bootstrap interval. "
+        "Success: fraction of episodes that reached a goal (bootstrap interval, clipped to "
+        "[0, 1]). SarsaLandmark with no landmarks is the ablation (not in the paper). "
         f"Episodes per run: {', '.join(f'{_dl(d)} {n}' for d, n in episodes.items())}.",
         "",
-        "| domain | algorithm | ours | n | paper | paper value in our CI |",
-        "|---|---|---:|---:|---:|---|",
+        "| domain | algorithm | ours [95% bootstrap] | ± t | success | n | paper | "
+        "paper value in our CI |",
+        "|---|---|---:|---:|---:|---:|---:|---|",
     ]
     for row in content["table2"]:
         paper = (
@@ -549,16 +552,16 @@ def render_markdown(content: dict[str, Any]) -> str:
             else "–"
         )
         lines.append(
-            f"| {_dl(row['domain'])} | {_al(row['algorithm'])} | {_est(row)} | {row['n']} | "
-            f"{paper} | "
-            f"{_fmt(row['paper_in_our_ci'])} |"
+            f"| {_dl(row['domain'])} | {_al(row['algorithm'])} | {_est(row)} | "
+            f"{_fmt(row.get('t_ci_half_width'))} | {_est(row.get('success_rate', {}), 3)} | "
+            f"{row['n']} | {paper} | {_fmt(row['paper_in_our_ci'])} |"
         )
     lines += [
         "",
         "## Table 3: concepts used by the DD search",
         "",
         "|C|: concepts seen (MDD searches all of them); |C_f|: the filtered set DDCF searches. "
-        "Means over the DD searches of a run, then over runs.",
+        "Means over the DD searches of a run, then over runs, with 95% BCa bootstrap intervals.",
         "",
         "| domain | MDD \\|C\\| | paper MDD | DDCF \\|C_f\\| | paper DDCF | DDCF \\|C\\| |",
         "|---|---:|---:|---:|---:|---:|",
@@ -574,6 +577,9 @@ def render_markdown(content: dict[str, Any]) -> str:
         "## Identification: CPU time, precision, recall (Figures 4 and 5)",
         "",
         f"Paper: {content['paper_figures']['figure4']} {content['paper_figures']['figure5']}",
+        "",
+        "Means over runs with 95% BCa bootstrap intervals, clipped to the quantity's range "
+        "(precision and recall in [0, 1], seconds and counts ≥ 0).",
         "",
         "| domain | method | CPU seconds | precision | recall | landmarks identified |",
         "|---|---|---:|---:|---:|---:|",
@@ -594,14 +600,25 @@ def render_markdown(content: dict[str, Any]) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
+def _p_text(p: float | None) -> str:
+    if p is None:
+        return "–"
+    return "< 0.001" if p < 0.001 else f"= {p:.3f}"
+
+
 def _check_text(check: dict[str, Any]) -> str:
     domain = _dl(check["domain"])
     verdict = {True: "yes", False: "no", None: "n/a"}[check.get("holds")]
     if "better" in check:
-        p = check["p_value"]
         return (
             f"{domain}: {_al(check['better'])} {check['mean_better']:.2f} vs {_al(check['worse'])} "
-            f"{check['mean_worse']:.2f} (p = {_fmt(p, 3) if p is not None else '–'}): {verdict}"
+            f"{check['mean_worse']:.2f} (one-sided p {_p_text(check['p_value'])}): {verdict}"
+        )
+    if "p_value_two_sided" in check:
+        return (
+            f"{domain}: {_al(check['algorithm'])} {check['mean_automatic']:.2f} vs SarsaLandmark "
+            f"{check['mean_sarsa_landmark']:.2f} (two-sided p "
+            f"{_p_text(check['p_value_two_sided'])}): {verdict}"
         )
     if "gap_closed" in check:
         gap = check["gap_closed"]

@@ -75,7 +75,12 @@ ALGORITHM_LABELS: dict[str, str] = {
     "sarsa_landmark": "SarsaLandmark",
     "sarsa_landmark_mdd": "SarsaLandmark+MDD",
     "sarsa_landmark_ddcf": "SarsaLandmark+DDCF",
+    # Not in the paper: the ablation (SPEC §1), SarsaLandmark with an empty landmark set.
+    "sarsa_landmark_none": "SarsaLandmark, no landmarks (λ = 1)",
 }
+
+#: The domains §4.3 calls "the large problems" (where the automatic variants beat SarsaLandmark).
+PAPER_LARGE_DOMAINS = ("large_landmark_grid", "elevator_escape")
 
 #: Figures 4 and 5 are bar charts without printed values; the text states only their shape.
 PAPER_FIGURE_CLAIMS = {

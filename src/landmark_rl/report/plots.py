@@ -11,7 +11,7 @@ import numpy as np
 
 from landmark_rl.files import save_figure_atomically
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
-from landmark_rl.report.stats import curve_band, smooth
+from landmark_rl.report.stats import positive_curve_band, smooth
 
 if TYPE_CHECKING:
     from landmark_rl.report.build import Results
@@ -24,6 +24,7 @@ COLOURS = {
     "sarsa_landmark": "#1f77b4",
     "sarsa_landmark_mdd": "#ff7f0e",
     "sarsa_landmark_ddcf": "#2ca02c",
+    "sarsa_landmark_none": "#9467bd",
 }
 #: Use a log axis when the largest bar is this many times the smallest.
 LOG_RATIO = 20.0
@@ -64,6 +65,11 @@ def write_figures(
     if rows:
         figures["Figure 4: identification CPU time"] = figure4(rows, directory)
         figures["Figure 5: precision and recall"] = figure5(rows, directory)
+    gain = content.get("what_drives_the_gain", [])
+    if gain:
+        from landmark_rl.report.ablation import figure as gain_figure
+
+        figures["What drives the gain"] = gain_figure(gain, directory)
     for domain in results.domains:
         files = learning_curves(results, domain, directory)
         if files:
@@ -84,16 +90,23 @@ def _bars(ax: Any, rows: list[dict[str, Any]], key: str) -> tuple[list[str], lis
         (width / 2, "sarsa_landmark_ddcf"),
     ):
         by_domain = {r["domain"]: r[key] for r in rows if r["algorithm"] == algorithm}
-        means = [by_domain.get(d, {}).get("mean") for d in domains]
-        halves = [by_domain.get(d, {}).get("ci_half_width") for d in domains]
-        m = np.array([np.nan if v is None else v for v in means], dtype=float)
-        h = np.array([0.0 if v is None else v for v in halves], dtype=float)
+        m, err = _means_and_errors([by_domain.get(d, {}) for d in domains])
         values += [v for v in m if math.isfinite(v)]
         label = "MDD" if algorithm.endswith("mdd") else "DDCF"
-        ax.bar(x + offset, m, width, yerr=h, capsize=3, label=label, color=COLOURS[algorithm])
+        ax.bar(x + offset, m, width, yerr=err, capsize=3, label=label, color=COLOURS[algorithm])
     ax.set_xticks(x, [DOMAIN_LABELS.get(d, d) for d in domains], rotation=20, ha="right")
     ax.legend()
     return domains, values
+
+
+def _means_and_errors(cells: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """Means and (2, n) asymmetric error bars from interval dicts (ci_low/ci_high; 0 if none)."""
+    m = np.array([np.nan if c.get("mean") is None else c["mean"] for c in cells], dtype=float)
+    low = np.array([c.get("ci_low") if c.get("ci_low") is not None else np.nan for c in cells])
+    high = np.array([c.get("ci_high") if c.get("ci_high") is not None else np.nan for c in cells])
+    below = np.where(np.isfinite(low), m - low.astype(float), 0.0)
+    above = np.where(np.isfinite(high), high.astype(float) - m, 0.0)
+    return m, np.nan_to_num(np.vstack([np.maximum(below, 0), np.maximum(above, 0)]))
 
 
 def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
@@ -105,7 +118,7 @@ def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
     if positive and max(positive) / min(positive) > LOG_RATIO:
         ax.set_yscale("log")
     ax.set_ylabel("identification CPU time per run (s)")
-    ax.set_title("Figure 4: CPU time of landmark identification (mean, 95% CI)")
+    ax.set_title("Figure 4: CPU time of landmark identification (mean, 95% bootstrap CI)")
     return _save(fig, directory, "figure4_cpu_time")
 
 
@@ -120,16 +133,21 @@ def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
         _bars(ax, rows, key)
         ax.set_ylim(0, 1.05)
         ax.set_title(title)
-    fig.suptitle("Figure 5: landmark identification quality (mean, 95% CI)")
+    fig.suptitle("Figure 5: landmark identification quality (mean, 95% bootstrap CI)")
     return _save(fig, directory, "figure5_precision_recall")
 
 
 def learning_curves(results: Results, domain: str, directory: Path) -> list[str]:
-    """Smoothed steps per episode with pointwise 95% bands over runs, every algorithm."""
+    """Smoothed steps per episode with pointwise 95% bands over runs, every algorithm.
+
+    Line: the geometric mean over runs of each run's moving average; band: the 95% t band of the
+    mean log (:func:`~landmark_rl.report.stats.positive_curve_band`), positive by construction
+    and clipped at 1 step, so it never leaves the log axis; the axis limits enclose every band.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
     drawn = False
-    lowest = math.inf
+    lowest, highest = math.inf, 0.0
     for algorithm in results.algorithms:
         runs = results.runs(domain, algorithm)
         if not runs:
@@ -139,25 +157,30 @@ def learning_curves(results: Results, domain: str, directory: Path) -> list[str]
             continue
         window = max(1, round(length * SMOOTHING_FRACTION))
         curves = np.stack([smooth(r.steps[:length], window) for r in runs])
-        mean, low, high = curve_band(curves)
+        mean, low, high = positive_curve_band(curves, floor=1.0)
         episodes = np.arange(1, length + 1)
         colour = COLOURS.get(algorithm)
         label = f"{ALGORITHM_LABELS.get(algorithm, algorithm)} (n={len(runs)})"
         ax.plot(episodes, mean, color=colour, label=label, linewidth=1.2)
-        # The t band of a few runs can reach below zero; an episode takes at least one step.
-        ax.fill_between(episodes, np.maximum(low, 1.0), high, color=colour, alpha=0.2, linewidth=0)
-        lowest = min(lowest, float(mean.min()))
+        ax.fill_between(episodes, low, high, color=colour, alpha=0.2, linewidth=0)
+        lowest = min(lowest, float(low.min()))
+        highest = max(highest, float(high.max()))
         drawn = True
     if not drawn:
         plt.close(fig)
         return []
     ax.set_yscale("log")
-    ax.set_ylim(bottom=max(0.8, lowest / 2))
+    ax.set_ylim(*curve_limits(lowest, highest))
     ax.set_xlabel("episode")
     ax.set_ylabel(f"steps per episode (moving average, {SMOOTHING_FRACTION:.0%} of the episodes)")
-    ax.set_title(f"Learning curves: {DOMAIN_LABELS.get(domain, domain)} (mean, 95% band)")
+    ax.set_title(f"Learning curves: {DOMAIN_LABELS.get(domain, domain)} (geometric mean, 95% band)")
     ax.legend(fontsize=8)
     return _save(fig, directory, f"learning_{domain}")
+
+
+def curve_limits(lowest: float, highest: float) -> tuple[float, float]:
+    """Log-axis limits that enclose every band (lowest ≥ 1 step: both limits positive)."""
+    return 0.8 * max(lowest, 1.0), 1.25 * max(highest, lowest, 1.0)
 
 
 def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:

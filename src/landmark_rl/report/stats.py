@@ -1,4 +1,11 @@
-"""Statistics of the report: Student-t confidence intervals, Welch tests, smoothed curves."""
+"""Statistics of the report: bootstrap and Student-t intervals, Welch tests, smoothed curves.
+
+The report's tables use :func:`bootstrap_ci` (BCa bootstrap of the mean, clipped to the
+quantity's range): steps, precision, recall, success rates and CPU seconds are bounded or skewed,
+and a symmetric t interval of a few runs leaves their range (recall 0.95 ± 0.11). The Student-t
+interval (:func:`mean_ci`) stays available and is reported beside Table 2, the form of the
+paper's own "± 95% CI".
+"""
 
 from __future__ import annotations
 
@@ -11,6 +18,13 @@ from scipy import stats
 
 #: Confidence level of every interval in the report (the paper's: 95%).
 CONFIDENCE = 0.95
+#: Bootstrap resamples per interval, and the seed of their stream: a fixed seed makes the report
+#: a function of the stored runs (the same runs give the same intervals, digit for digit).
+BOOTSTRAP_RESAMPLES = 9999
+BOOTSTRAP_SEED = 20190101
+#: How the bootstrap interval is formed: bias-corrected and accelerated (Efron 1987), which
+#: corrects the percentile interval for the skew of run-level means of few runs.
+BOOTSTRAP_METHOD = "BCa"
 
 
 @dataclass(frozen=True)
@@ -73,6 +87,86 @@ def mean_ci(values: np.ndarray | list[float], confidence: float = CONFIDENCE) ->
     return Estimate(mean, half, n)
 
 
+@dataclass(frozen=True)
+class Interval:
+    """A mean with a (possibly asymmetric) confidence interval over ``n`` runs.
+
+    ``method`` names how the interval was formed: ``"BCa bootstrap"``, ``"percentile bootstrap"``
+    (where BCa is undefined, e.g. very few distinct values), ``"degenerate"`` (every run equal:
+    the interval is the point) or ``"none"`` (fewer than two runs: no interval).
+    """
+
+    mean: float
+    low: float
+    high: float
+    n: int
+    method: str
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` lies in the interval (False when there is no interval)."""
+        return bool(self.n >= 2 and self.low <= value <= self.high)
+
+    def to_dict(self) -> dict[str, float | int | str | None]:
+        return {
+            "mean": _finite(self.mean),
+            "ci_low": _finite(self.low),
+            "ci_high": _finite(self.high),
+            "ci_method": self.method,
+            "n": self.n,
+        }
+
+
+def bootstrap_ci(
+    values: np.ndarray | list[float],
+    bounds: tuple[float, float] = (-math.inf, math.inf),
+    confidence: float = CONFIDENCE,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+) -> Interval:
+    """Mean and BCa bootstrap interval of the mean (``scipy.stats.bootstrap``), clipped to bounds.
+
+    NaN values are left out (``n`` counts what is used). The resampling stream is seeded with
+    ``seed`` on every call, so an interval is a function of its values. Where BCa is undefined
+    (its jackknife or bias estimate degenerates, e.g. one value differing from all others among
+    few runs) the percentile interval is used, and ``method`` says so. The interval is clipped to
+    ``bounds``, the quantity's range (precision in [0, 1], steps ≥ 1, ...); a bootstrap interval
+    of the mean lies within the range of the values anyway, so clipping only guards rounding.
+    """
+    x = np.asarray(values, dtype=np.float64).ravel()
+    x = x[np.isfinite(x)]
+    n = len(x)
+    lo_bound, hi_bound = bounds
+    if n == 0:
+        return Interval(math.nan, math.nan, math.nan, 0, "none")
+    mean = float(x.mean())
+    if n < 2:
+        return Interval(mean, math.nan, math.nan, 1, "none")
+    if float(x.max()) == float(x.min()):
+        return Interval(mean, mean, mean, n, "degenerate")
+    low = high = math.nan
+    method = f"{BOOTSTRAP_METHOD} bootstrap"
+    for scipy_method in (BOOTSTRAP_METHOD, "percentile"):
+        with warnings.catch_warnings():
+            # BCa warns (and returns NaN) on data it cannot handle; the fallback covers that.
+            warnings.simplefilter("ignore")
+            result = stats.bootstrap(
+                (x,),
+                np.mean,
+                confidence_level=confidence,
+                n_resamples=n_resamples,
+                method=scipy_method,
+                rng=np.random.default_rng(seed),
+            )
+        low = float(result.confidence_interval.low)
+        high = float(result.confidence_interval.high)
+        if math.isfinite(low) and math.isfinite(high):
+            method = f"{scipy_method} bootstrap" if scipy_method != BOOTSTRAP_METHOD else method
+            break
+    low = float(np.clip(low, lo_bound, hi_bound))
+    high = float(np.clip(high, lo_bound, hi_bound))
+    return Interval(float(np.clip(mean, lo_bound, hi_bound)), low, high, n, method)
+
+
 def welch_less(a: np.ndarray | list[float], b: np.ndarray | list[float]) -> float:
     """One-sided Welch t-test p-value for mean(a) < mean(b); NaN when either has < 2 values.
 
@@ -116,3 +210,23 @@ def curve_band(
         float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * curves.std(axis=0, ddof=1) / math.sqrt(n)
     )
     return mean, mean - half, mean + half
+
+
+def positive_curve_band(
+    curves: np.ndarray, floor: float = 1.0, confidence: float = CONFIDENCE
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pointwise geometric mean and band of (runs, episodes) curves of positive values.
+
+    The band is the Student-t interval of the mean of ``log(curve)``, exponentiated: a band for
+    the geometric mean that is positive by construction, so it never leaves a log axis; it is
+    clipped below at ``floor`` (an episode takes at least one step). Band = mean when n = 1.
+    """
+    curves = np.asarray(curves, dtype=np.float64)
+    logs = np.log(np.maximum(curves, floor))
+    n = curves.shape[0]
+    centre = logs.mean(axis=0)
+    mean = np.exp(centre)
+    if n < 2:
+        return mean, mean.copy(), mean.copy()
+    half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * logs.std(axis=0, ddof=1) / math.sqrt(n)
+    return mean, np.maximum(np.exp(centre - half), floor), np.exp(centre + half)

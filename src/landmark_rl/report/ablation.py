@@ -1,0 +1,194 @@
+"""What drives the gain: Sarsa(λ) → λ = 1 → landmarks given → landmarks identified.
+
+SarsaLandmark differs from Sarsa(λ) in two ways at once: λ = 1 between landmarks (eq. 5) and the
+landmarks that cut the traces. The ablation ``sarsa_landmark_none`` (SarsaLandmark with an empty
+landmark set) has the first without the second, so the ladder of mean steps per episode
+
+    Sarsa(λ)  →  no landmarks (λ = 1)  →  landmarks given  →  landmarks identified (MDD, DDCF)
+
+separates the two effects. For each domain the report gives the rungs with their intervals, the
+share of SarsaLandmark's gain over Sarsa(λ) already reached with λ = 1 alone, and a two-sided
+Welch test of each landmark variant against no landmarks (faster / slower / no significant
+difference at p < 0.05).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from landmark_rl.report.claims import ALPHA, Sample, welch_p
+from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS, PAPER_TABLE2
+
+if TYPE_CHECKING:
+    from landmark_rl.report.build import Results
+
+SARSA, NONE, LANDMARK, MDD, DDCF = (
+    "sarsa_lambda",
+    "sarsa_landmark_none",
+    "sarsa_landmark",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+)
+#: The rungs of the ladder, in order.
+LADDER = (SARSA, NONE, LANDMARK, MDD, DDCF)
+RUNG_LABELS = {
+    SARSA: "Sarsa(λ)",
+    NONE: "λ = 1, no landmarks",
+    LANDMARK: "landmarks given",
+    MDD: "identified (MDD)",
+    DDCF: "identified (DDCF)",
+}
+
+
+def _versus_none(results: Results, domain: str, algorithm: str) -> dict[str, Any] | None:
+    a = Sample.of(results.values(domain, algorithm, "mean_steps"))
+    b = Sample.of(results.values(domain, NONE, "mean_steps"))
+    if a is None or b is None:
+        return None
+    p = welch_p(a, b, "two-sided")
+    if math.isnan(p):
+        outcome = "not measured"
+    elif p >= ALPHA:
+        outcome = "no significant difference"
+    else:
+        outcome = "faster" if a.mean < b.mean else "slower"
+    return {
+        "algorithm": algorithm,
+        "mean": a.mean,
+        "mean_no_landmarks": b.mean,
+        "difference": a.mean - b.mean,
+        "p_value_two_sided": None if math.isnan(p) else p,
+        "outcome": outcome,
+    }
+
+
+def gain_table(results: Results) -> list[dict[str, Any]]:
+    """One row per domain that has the ablation's runs: the ladder, the λ = 1 share, the tests.
+
+    ``lambda_one_share`` = (Sarsa(λ) − no landmarks) / (Sarsa(λ) − SarsaLandmark) in mean steps:
+    the part of the gain of given landmarks that λ = 1 alone already brings (above 1: λ = 1 alone
+    does better than the landmarks; None when SarsaLandmark does not beat Sarsa(λ)).
+    """
+    rows = []
+    for domain in results.domains:
+        if not results.runs(domain, NONE):
+            continue
+        steps = {
+            algorithm: results.interval(domain, algorithm, "mean_steps").to_dict()
+            for algorithm in LADDER
+            if results.runs(domain, algorithm)
+        }
+        share = None
+        sarsa, none, landmark = (steps.get(a, {}).get("mean") for a in (SARSA, NONE, LANDMARK))
+        if None not in (sarsa, none, landmark) and sarsa - landmark > 0:
+            share = (sarsa - none) / (sarsa - landmark)
+        rows.append(
+            {
+                "domain": domain,
+                "steps": steps,
+                "lambda_one_share": share,
+                "versus_no_landmarks": [
+                    c
+                    for c in (_versus_none(results, domain, a) for a in (LANDMARK, MDD, DDCF))
+                    if c is not None
+                ],
+            }
+        )
+    return rows
+
+
+def _cell(d: dict[str, Any] | None) -> str:
+    if not d or d.get("mean") is None:
+        return "–"
+    if d.get("ci_low") is None:
+        return f"{d['mean']:.1f}"
+    return f"{d['mean']:.1f} [{d['ci_low']:.1f}, {d['ci_high']:.1f}]"
+
+
+def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]:
+    """The section "What drives the gain" (empty when no domain has the ablation's runs)."""
+    if not rows:
+        return []
+    lines = [
+        "",
+        "## What drives the gain",
+        "",
+        "SarsaLandmark differs from Sarsa(λ) twice: λ = 1 between landmarks, and the landmarks "
+        "that cut the traces. The ablation *SarsaLandmark with no landmarks* (not in the paper) "
+        "has the first without the second. Mean steps per episode along the ladder Sarsa(λ) → "
+        "λ = 1 → landmarks given → landmarks identified; "
+        f"intervals: {interval_note}. *Share from λ = 1* = (Sarsa(λ) − no landmarks) / "
+        "(Sarsa(λ) − SarsaLandmark). The last three columns compare each landmark variant with "
+        f"no landmarks (difference in mean steps, two-sided Welch p; significant at p < {ALPHA}).",
+        "",
+        "| domain | "
+        + " | ".join(RUNG_LABELS[a] for a in LADDER)
+        + " | share from λ = 1 | given vs none | MDD vs none | DDCF vs none |",
+        "|---|" + "---:|" * len(LADDER) + "---:|---|---|---|",
+    ]
+    for row in rows:
+        versus = {c["algorithm"]: c for c in row["versus_no_landmarks"]}
+        share = row["lambda_one_share"]
+        cells = [_cell(row["steps"].get(a)) for a in LADDER]
+        tests = []
+        for algorithm in (LANDMARK, MDD, DDCF):
+            c = versus.get(algorithm)
+            if c is None:
+                tests.append("–")
+                continue
+            p = c["p_value_two_sided"]
+            p_text = "–" if p is None else (f"{p:.3f}" if p >= 0.001 else "< 0.001")
+            tests.append(f"{c['difference']:+.1f} (p {p_text}): {c['outcome']}")
+        lines.append(
+            f"| {DOMAIN_LABELS.get(row['domain'], row['domain'])} | "
+            + " | ".join(cells)
+            + f" | {'–' if share is None else f'{share:.2f}'} | "
+            + " | ".join(tests)
+            + " |"
+        )
+    return lines
+
+
+def figure(rows: list[dict[str, Any]], directory: Path) -> list[str]:
+    """One panel per domain: the ladder's mean steps with their intervals, the paper's beside."""
+    from landmark_rl.report.plots import COLOURS, _pyplot, _save
+
+    plt = _pyplot()
+    n = len(rows)
+    fig, axes = plt.subplots(1, n, figsize=(3.0 * n + 1, 4.2), squeeze=False)
+    for ax, row in zip(axes[0], rows, strict=True):
+        x = np.arange(len(LADDER))
+        for i, algorithm in enumerate(LADDER):
+            d = row["steps"].get(algorithm)
+            if not d or d.get("mean") is None:
+                continue
+            mean = d["mean"]
+            low = mean if d.get("ci_low") is None else d["ci_low"]
+            high = mean if d.get("ci_high") is None else d["ci_high"]
+            ax.bar(
+                i,
+                mean,
+                0.7,
+                yerr=[[mean - low], [high - mean]],
+                capsize=3,
+                color=COLOURS.get(algorithm),
+                label=ALGORITHM_LABELS.get(algorithm, algorithm),
+            )
+            paper = PAPER_TABLE2.get(row["domain"], {}).get(algorithm)
+            if paper is not None:
+                ax.plot(i, paper[0], marker="_", markersize=18, color="black", mew=2)
+        ax.set_xticks(x, [RUNG_LABELS[a] for a in LADDER], rotation=35, ha="right", fontsize=8)
+        ax.set_ylim(bottom=0)
+        ax.set_title(DOMAIN_LABELS.get(row["domain"], row["domain"]), fontsize=10)
+    axes[0][0].set_ylabel("mean steps per episode")
+    fig.suptitle(
+        "What drives the gain: mean steps per episode (bars: ours with 95% bootstrap intervals; "
+        "black ticks: the paper's Table 2)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return _save(fig, directory, "what_drives_the_gain")
