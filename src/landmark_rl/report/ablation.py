@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from landmark_rl.report.claims import ALPHA, Sample, welch_p
+from landmark_rl.report.claim_rules import ALPHA, Sample, welch_p
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS, PAPER_TABLE2
 
 if TYPE_CHECKING:

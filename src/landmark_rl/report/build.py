@@ -23,10 +23,10 @@ import numpy as np
 from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
 from landmark_rl.experiments.store import iter_records, read_manifest
 from landmark_rl.files import write_text_atomically
-from landmark_rl.report import claims as claim_rules
+from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
-from landmark_rl.report.claims import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
+from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.paper import (
     ALGORITHM_LABELS,
     DOMAIN_LABELS,
@@ -330,7 +330,7 @@ def claims(results: Results) -> list[dict[str, Any]]:
             }
         )
 
-    # The claims on mean steps, with their paper verdicts: landmark_rl.report.claims.
+    # The claims on mean steps, with their paper verdicts: landmark_rl.report.claim_rules.
     out += claim_rules.step_claims(
         claim_rules.run_table(
             {
