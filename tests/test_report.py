@@ -182,6 +182,13 @@ def test_claims_hold_when_the_data_say_so(filled):
     }
 
 
+def test_the_report_is_a_function_of_the_stored_runs(filled):
+    """Same runs, same report: seeded bootstrap, no timing in any verdict on steps."""
+    first, second = build_report(filled.root), build_report(filled.root)
+    for key in ("table2", "table3", "identification", "claims", "what_drives_the_gain"):
+        assert first[key] == second[key]
+
+
 def test_claims_fail_when_the_data_say_so(tmp_path):
     levels = dict(LEVELS, sarsa_landmark=320.0, sarsa_landmark_mdd=100.0, sarsa_landmark_ddcf=305.0)
     claims = {c["id"]: c for c in build_report(_fill(tmp_path, levels).root)["claims"]}

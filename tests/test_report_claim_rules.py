@@ -239,3 +239,5 @@ def test_curve_bands_stay_on_the_log_axis():
     assert np.all(low >= 1.0) and np.all(low <= mean) and np.all(mean <= high)
     bottom, top = curve_limits(float(low.min()), float(high.max()))
     assert 0 < bottom <= low.min() and high.max() <= top
+    _, low, high = positive_curve_band(curves, floor=1.0, ceiling=5000.0)
+    assert np.all(high <= 5000.0) and np.all(low >= 1.0)  # no band above max_steps either

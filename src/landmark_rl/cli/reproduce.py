@@ -1,8 +1,9 @@
 """``landmark-rl reproduce``: run the reproduction sweep (resumable), then write the report.
 
 Without ``--spec`` it runs the packaged quick sweep (``--full``: the paper's protocol,
-5 domains × 4 algorithms × 50 runs). Results go to ``--out``/<spec hash>/; rerunning the same
-command resumes, doing only the runs not stored yet. Ctrl-C stops cleanly.
+5 domains × (4 algorithms + the ablation sarsa_landmark_none) × 50 runs). Results go to
+``--out``/<spec hash>/; rerunning the same command resumes, doing only the runs not stored yet.
+Ctrl-C stops cleanly.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     which = parser.add_mutually_exclusive_group()
     which.add_argument(
-        "--full", action="store_true", help="the paper's protocol (packaged paper.toml, 1000 runs)"
+        "--full",
+        action="store_true",
+        help="the paper's protocol (packaged paper.toml: 1000 runs + 250 of the ablation)",
     )
     which.add_argument("--spec", metavar="FILE", help="an experiment spec (TOML) of your own")
     parser.add_argument(

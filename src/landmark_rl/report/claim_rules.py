@@ -393,7 +393,7 @@ def add_paper_verdicts(claims: list[dict[str, Any]], domains: list[str]) -> list
             checks = paper_concept_checks(domains)
             claim["paper_verdict"] = verdict(checks)
             claim["paper_checks"] = checks
-            claim["paper_note"] = "Table 3 counts (no spread printed: means compared)"
+            claim["paper_note"] = "Table 3 counts; no spread is printed, so the counts are compared"
             continue
         claim["paper_verdict"] = NOT_COMPUTABLE
         claim["paper_checks"] = []

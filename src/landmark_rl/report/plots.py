@@ -71,7 +71,8 @@ def write_figures(
 
         figures["What drives the gain"] = gain_figure(gain, directory)
     for domain in results.domains:
-        files = learning_curves(results, domain, directory)
+        max_steps = content.get("spec", {}).get("learning", {}).get("max_steps")
+        files = learning_curves(results, domain, directory, max_steps=max_steps)
         if files:
             figures[f"Learning curves: {DOMAIN_LABELS.get(domain, domain)}"] = files
     figures.update(
@@ -137,12 +138,15 @@ def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
     return _save(fig, directory, "figure5_precision_recall")
 
 
-def learning_curves(results: Results, domain: str, directory: Path) -> list[str]:
+def learning_curves(
+    results: Results, domain: str, directory: Path, max_steps: float | None = None
+) -> list[str]:
     """Smoothed steps per episode with pointwise 95% bands over runs, every algorithm.
 
     Line: the geometric mean over runs of each run's moving average; band: the 95% t band of the
     mean log (:func:`~landmark_rl.report.stats.positive_curve_band`), positive by construction
-    and clipped at 1 step, so it never leaves the log axis; the axis limits enclose every band.
+    and clipped to [1, max_steps] steps, so it never leaves the log axis; the axis limits
+    enclose every band.
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -157,7 +161,8 @@ def learning_curves(results: Results, domain: str, directory: Path) -> list[str]
             continue
         window = max(1, round(length * SMOOTHING_FRACTION))
         curves = np.stack([smooth(r.steps[:length], window) for r in runs])
-        mean, low, high = positive_curve_band(curves, floor=1.0)
+        ceiling = math.inf if max_steps is None else float(max_steps)
+        mean, low, high = positive_curve_band(curves, floor=1.0, ceiling=ceiling)
         episodes = np.arange(1, length + 1)
         colour = COLOURS.get(algorithm)
         label = f"{ALGORITHM_LABELS.get(algorithm, algorithm)} (n={len(runs)})"

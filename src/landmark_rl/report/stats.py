@@ -213,13 +213,17 @@ def curve_band(
 
 
 def positive_curve_band(
-    curves: np.ndarray, floor: float = 1.0, confidence: float = CONFIDENCE
+    curves: np.ndarray,
+    floor: float = 1.0,
+    ceiling: float = math.inf,
+    confidence: float = CONFIDENCE,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pointwise geometric mean and band of (runs, episodes) curves of positive values.
 
     The band is the Student-t interval of the mean of ``log(curve)``, exponentiated: a band for
     the geometric mean that is positive by construction, so it never leaves a log axis; it is
-    clipped below at ``floor`` (an episode takes at least one step). Band = mean when n = 1.
+    clipped to [``floor``, ``ceiling``] (an episode takes at least one step and at most
+    max_steps). Band = mean when n = 1.
     """
     curves = np.asarray(curves, dtype=np.float64)
     logs = np.log(np.maximum(curves, floor))
@@ -229,4 +233,5 @@ def positive_curve_band(
     if n < 2:
         return mean, mean.copy(), mean.copy()
     half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * logs.std(axis=0, ddof=1) / math.sqrt(n)
-    return mean, np.maximum(np.exp(centre - half), floor), np.exp(centre + half)
+    low = np.clip(np.exp(centre - half), floor, ceiling)
+    return mean, low, np.clip(np.exp(centre + half), floor, ceiling)
