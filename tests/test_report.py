@@ -6,6 +6,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +16,12 @@ from scipy import stats
 
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore
-from landmark_rl.report.build import CLOSE_GAP_FRACTION, build_report, write_report
+from landmark_rl.report.build import (
+    CLOSE_GAP_FRACTION,
+    build_report,
+    out_of_range,
+    write_report,
+)
 from landmark_rl.report.paper import PAPER_TABLE2
 from landmark_rl.report.stats import curve_band, mean_ci, smooth, welch_less
 
@@ -47,7 +53,7 @@ LEVELS = {
 }
 
 
-def _fill(root, levels=LEVELS, runs=None, skip=()):
+def _fill(root, levels=LEVELS, runs=None, skip=(), extra=None):
     spec = parse_spec(SPEC, source="synthetic.toml")
     store = RunStore(root, spec)
     store.prepare()
@@ -77,6 +83,8 @@ def _fill(root, levels=LEVELS, runs=None, skip=()):
                 "discovery_recall": np.asarray(0.9 if ddcf else 0.8 + 0.05 * rng.random()),
             }
             timing["identification_cpu_seconds"] = 0.05 if ddcf else 0.2 + 0.01 * rng.random()
+        if extra is not None:
+            data |= extra(address)
         store.write(address, RunRecord(data=data, timing=timing))
     return store
 
@@ -189,6 +197,50 @@ def test_the_report_is_a_function_of_the_stored_runs(filled):
         assert first[key] == second[key]
 
 
+def test_intervals_of_bounded_quantities_stay_in_range(tmp_path):
+    """Recall 1 on every run but one (0.5), precision 0 on all but one: t intervals leave [0, 1]."""
+
+    def extra(address):
+        if not address.algorithm.endswith(("mdd", "ddcf")):
+            return {}
+        first = address.run == 0
+        return {
+            "discovery_recall": np.asarray(0.5 if first else 1.0),
+            "discovery_precision": np.asarray(1.0 if first else 0.0),
+        }
+
+    store = _fill(tmp_path, extra=extra)
+    content = build_report(store.root)
+    assert out_of_range(content) == []
+    for row in content["identification"]:
+        recall, precision = row["recall"], row["precision"]
+        assert recall["mean"] == pytest.approx(11 / 12) and recall["ci_high"] <= 1.0
+        assert precision["mean"] == pytest.approx(1 / 6) and precision["ci_low"] >= 0.0
+        t_recall = mean_ci([0.5] + [1.0] * 5)
+        assert t_recall.high > 1.0  # what the Student-t interval would have shown
+    # The checker finds an interval out of range (it can fail).
+    content["identification"][0]["recall"]["ci_high"] = 1.02
+    assert len(out_of_range(content)) == 1
+
+
+REPORT_JSON = Path(__file__).resolve().parents[1] / "docs" / "results" / "report.json"
+
+
+@pytest.mark.skipif(
+    not REPORT_JSON.exists() or '"ci_method"' not in REPORT_JSON.read_text(),
+    reason="docs/results/report.json predates bootstrap intervals (rebuilt by the reproduction)",
+)
+def test_the_committed_report_has_every_claim_and_intervals_in_range():
+    content = json.loads(REPORT_JSON.read_text())
+    assert out_of_range(content) == []
+    assert {r["domain"] for r in content["table2"] if r["algorithm"] == "sarsa_landmark_none"} == {
+        r["domain"] for r in content["table2"]
+    }
+    ids = {c["id"] for c in content["claims"]}
+    assert {"automatic_no_significant_difference", "automatic_beat_landmark_large"} <= ids
+    assert all("paper_verdict" in c for c in content["claims"])
+
+
 def test_claims_fail_when_the_data_say_so(tmp_path):
     levels = dict(LEVELS, sarsa_landmark=320.0, sarsa_landmark_mdd=100.0, sarsa_landmark_ddcf=305.0)
     claims = {c["id"]: c for c in build_report(_fill(tmp_path, levels).root)["claims"]}
@@ -241,6 +293,7 @@ def test_write_report_writes_markdown_json_and_figures(filled):
         assert heading in text
     assert "84.54 ± 6.69" in text  # the paper's value beside ours
     assert "## What drives the gain" in text and "| claim | our runs | paper's numbers |" in text
+    assert "| SarsaLandmark, no landmarks (λ = 1) |" in text  # the wide Table 2's fifth column
     content = json.loads((filled.root / "report.json").read_text())
     assert {r["algorithm"] for r in content["table2"]} == set(LEVELS)
     ids = {c["id"] for c in content["claims"]}

@@ -556,6 +556,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_fmt(row.get('t_ci_half_width'))} | {_est(row.get('success_rate', {}), 3)} | "
             f"{row['n']} | {paper} | {_fmt(row['paper_in_our_ci'])} |"
         )
+    lines += _table2_wide(content["table2"])
     lines += [
         "",
         "## Table 3: concepts used by the DD search",
@@ -598,6 +599,67 @@ def render_markdown(content: dict[str, Any]) -> str:
             if png:
                 lines += [f"### {name}", "", f"![{name}]({png})", ""]
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _table2_wide(rows: list[dict[str, Any]]) -> list[str]:
+    """Table 2 in the paper's layout (one row per domain, one column per algorithm)."""
+    algorithms = list(dict.fromkeys(r["algorithm"] for r in rows))
+    domains = list(dict.fromkeys(r["domain"] for r in rows))
+    if not rows:
+        return []
+    cells = {(r["domain"], r["algorithm"]): r for r in rows}
+    lines = [
+        "",
+        "In the paper's layout (ours, with the paper's mean in parentheses):",
+        "",
+        "| domain | " + " | ".join(_al(a) for a in algorithms) + " |",
+        "|---|" + "---:|" * len(algorithms),
+    ]
+    for domain in domains:
+        out = []
+        for algorithm in algorithms:
+            row = cells.get((domain, algorithm))
+            if row is None:
+                out.append("–")
+                continue
+            paper = f" ({row['paper_mean']:.2f})" if row["paper_mean"] is not None else ""
+            out.append(_est(row, 1) + paper)
+        lines.append(f"| {_dl(domain)} | " + " | ".join(out) + " |")
+    return lines
+
+
+def out_of_range(content: dict[str, Any]) -> list[str]:
+    """Every interval of the report content that leaves its quantity's range (:data:`RANGES`).
+
+    Returns one line per offending interval (empty when all are in range): Table 2 (mean steps,
+    success rate), Table 3 (concept counts), identification (seconds, precision, recall,
+    landmarks) and the gain ladder (mean steps).
+    """
+    found: list[tuple[str, str, dict[str, Any]]] = []
+    for row in content.get("table2", []):
+        where = f"table2 {row['domain']} {row['algorithm']}"
+        found += [(where, "mean_steps", row), (where, "success_rate", row.get("success_rate"))]
+    for row in content.get("table3", []):
+        for kind in ("mdd", "ddcf"):
+            for key in ("concepts", "searched_concepts"):
+                found.append((f"table3 {row['domain']}", "concepts", row.get(f"{kind}_{key}")))
+    for row in content.get("identification", []):
+        where = f"identification {row['domain']} {row['algorithm']}"
+        for key in ("identification_cpu_seconds", "precision", "recall", "landmarks"):
+            found.append((where, key, row.get(key)))
+    for row in content.get("what_drives_the_gain", []):
+        for algorithm, cell in row.get("steps", {}).items():
+            found.append((f"gain {row['domain']} {algorithm}", "mean_steps", cell))
+    problems = []
+    for where, key, cell in found:
+        if not cell:
+            continue
+        lo, hi = RANGES[key]
+        for end in ("ci_low", "mean", "ci_high"):
+            value = cell.get(end)
+            if value is not None and not lo <= value <= hi:
+                problems.append(f"{where}: {key} {end} = {value} outside [{lo}, {hi}]")
+    return problems
 
 
 def _p_text(p: float | None) -> str:
