@@ -2,10 +2,13 @@
 
 ``write_report(spec_dir)`` writes ``report.md``, ``report.json`` and ``figures/*.png|svg`` into the
 spec directory (or ``out_dir``): Table 1 (our models against the paper), Table 2 (mean steps per
-episode, 95% Student-t CI, n, the paper's value and whether it lies in our interval), Table 3
-(concept counts), Figure 4 (identification CPU time), Figure 5 (precision and recall), learning
-curves with 95% bands, the domain figures, and the paper's claims each marked holds / does not
-hold with the numbers behind the verdict.
+episode with a 95% bootstrap interval and the Student-t half-width, n, the paper's value and
+whether it lies in our interval; the ablation ``sarsa_landmark_none`` beside the paper's four),
+"What drives the gain" (:mod:`landmark_rl.report.ablation`), Table 3 (concept counts), Figure 4
+(identification CPU time), Figure 5 (precision and recall), learning curves with 95% bands, the
+domain figures, and the paper's claims, each with a verdict on our runs and one by the same rule
+on the paper's own numbers (:mod:`landmark_rl.report.claim_rules`). Every interval of a table is
+a bootstrap interval clipped to its quantity's range (:data:`RANGES`).
 """
 
 from __future__ import annotations
