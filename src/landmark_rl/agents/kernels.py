@@ -11,9 +11,12 @@ the order of :mod:`landmark_rl.agents.reference`, so both give identical episode
 3. each step: successor state, then observation (``sample_row`` each), then — unless the
    successor is terminal — the next action (step 2).
 
-Traces are kept as a list of live (observation, action) pairs, so the cost of a step does not
-depend on the size of the Q table; a trace that decays below ``trace_cutoff`` is set to 0 and
-dropped (the reference applies the same rule).
+Traces are kept as a time-ordered list of live (observation, action) pairs with their values
+read from a table by age (see :func:`run_episodes_kernel`), so the cost of a step does not
+depend on the size of the Q table and no trace is ever decayed one by one. By default
+(``trace_cutoff = 0``) the kernel is exact: every episode and every Q bit equals the reference
+with no cutoff; a positive ``trace_cutoff`` drops traces below it (the reference applies the
+same rule), an opt-in approximation.
 """
 
 from __future__ import annotations
@@ -67,6 +70,14 @@ def select_action(rng, q, o, n_actions, epsilon):  # pragma: no cover - compiled
     return best_a
 
 
+#: Traces below this are "tiny": a trace table entry < 2^-960 times any step α·δ ≥ 2^-62 is still
+#: a normal number, and the update it makes is skipped when it provably changes nothing.
+TINY_TRACE = 2.0**-960
+#: 2^54: |x| ≤ |q|·2^-54 is strictly below half an ulp of a normal q, so fl(q + x) == q.
+_HALF_ULP_SCALE = 2.0**54
+_SMALLEST_NORMAL = 2.0**-1022
+
+
 @njit(cache=True)
 def run_episodes_kernel(  # pragma: no cover - compiled
     rng,
@@ -103,18 +114,43 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     Returns (steps, returns, success, trajectory_length). When ``record_obs`` is non-empty
     (length ``max_steps + 1``, with ``record_act`` of length ``max_steps``) the observations
     o_0..o_T and actions a_0..a_{T-1} of the last episode are written there.
+
+    Traces by age. A replacing trace is 1 at a visit and is then multiplied by the same
+    ``decay`` every step until the next visit (or a landmark, which zeroes it), so its value is
+    ``table[age]`` with ``table[k] = fl(table[k-1] · decay)``: the same multiplications as the
+    reference makes, hence bit-identical values, and no per-step decay work at all. The table
+    ends at the first value that is 0 or below ``trace_cutoff`` (the reference drops the trace
+    there) and grows on demand, so it never holds more ages than the episode reached.
+
+    Live traces are a doubly linked list of pairs in visit order (oldest first): a visit
+    unlinks the pair and appends it, the oldest traces die first (unlinked from the head), a
+    landmark or a new episode empties the list. Every step costs O(live traces).
+
+    Exact shortcuts (each leaves every Q bit-identical to the reference):
+    - α·δ == 0 changes no Q (q + 0 == q; Q is never -0.0), so the Q loop is skipped;
+    - a pair whose trace is tiny (< :data:`TINY_TRACE`, typically subnormal: slow on x86) is
+      skipped when |q| ≥ max(|α·δ|·table[tiny_age]·2^54, 2^-1022): its increment is then below
+      half an ulp of q and rounding gives q back.
     """
     n_episodes = epsilons.shape[0]
     steps = np.zeros(n_episodes, dtype=np.int64)
     returns = np.zeros(n_episodes, dtype=np.float64)
     success = np.zeros(n_episodes, dtype=np.bool_)
     n_pairs = q.shape[0]
-    live_trace = np.zeros(n_pairs, dtype=np.float64)
-    slot_of = np.full(n_pairs, -1, dtype=np.int64)
-    # Live traces as a compact list: pair index and trace value by slot, and the slot of each
-    # pair (-1 when its trace is 0). Dropping swaps the last slot in.
-    live = np.empty(n_pairs, dtype=np.int64)
-    n_live = 0
+    # Linked list over pairs 0..n_pairs-1 with sentinel n_pairs: nxt[end] is the oldest pair,
+    # prv[end] the newest; visit[p] is the time of p's last visit, -1 when p has no trace.
+    end = n_pairs
+    nxt = np.empty(n_pairs + 1, dtype=np.int64)
+    prv = np.empty(n_pairs + 1, dtype=np.int64)
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    nxt[end] = end
+    prv[end] = end
+    # Trace by age: table[0..n_table-1]; table_done once the next value would be dropped.
+    table = np.empty(64, dtype=np.float64)
+    table[0] = 1.0
+    n_table = 1
+    table_done = False
+    tiny_age = max_steps + 1  # first age whose trace is tiny (beyond any age until reached)
     start_ptr = np.empty(2, dtype=np.int64)
     start_ptr[0] = 0
     start_ptr[1] = start_states.shape[0]
@@ -126,9 +162,12 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     t = 0
     for episode in range(n_episodes):
         epsilon = epsilons[episode]
-        for i in range(n_live):
-            slot_of[live[i]] = -1
-        n_live = 0
+        p = nxt[end]
+        while p != end:
+            visit[p] = -1
+            p = nxt[p]
+        nxt[end] = end
+        prv[end] = end
         s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
         o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
         a = select_action(rng, q, o, n_actions, epsilon)
@@ -161,41 +200,72 @@ def run_episodes_kernel(  # pragma: no cover - compiled
             step = alpha * delta
             if landmark_rule and landmark[o]:
                 # eq. (5), landmark case: every other trace is set to 0.
-                for i in range(n_live):
-                    slot_of[live[i]] = -1
-                n_live = 0
+                p = nxt[end]
+                while p != end:
+                    visit[p] = -1
+                    p = nxt[p]
+                nxt[end] = end
+                prv[end] = end
             else:
-                # Take the current pair out first; it gets the replacing trace below.
-                j = slot_of[pair]
-                if j >= 0:
-                    n_live -= 1
-                    last = live[n_live]
-                    live[j] = last
-                    live_trace[j] = live_trace[n_live]
-                    slot_of[last] = j
-                    slot_of[pair] = -1
-                i = 0
-                # eq. (2) / (5) then eq. (3) / (6) for every other live pair, in one pass.
-                while i < n_live:
-                    p = live[i]
-                    e = live_trace[i] * decay
+                # The current pair's old trace is replaced below (eq. 1 / 4): unlink it.
+                if visit[pair] >= 0:
+                    before = prv[pair]
+                    after = nxt[pair]
+                    nxt[before] = after
+                    prv[after] = before
+                # eq. (2) / (5): every other trace is now table[t - visit]; unlink the oldest
+                # pairs whose trace the reference has dropped (0 or below the cutoff).
+                while True:
+                    p = nxt[end]
+                    if p == end:
+                        break
+                    age = t - visit[p]
+                    if age < n_table:
+                        break
+                    if table_done:
+                        visit[p] = -1
+                        after = nxt[p]
+                        nxt[end] = after
+                        prv[after] = end
+                        continue
+                    # Ages grow by one per step: extend the table by one value.
+                    e = table[n_table - 1] * decay
                     if e < trace_cutoff or e == 0.0:
-                        n_live -= 1
-                        last = live[n_live]
-                        live[i] = last
-                        live_trace[i] = live_trace[n_live]
-                        slot_of[last] = i
-                        slot_of[p] = -1
-                    else:
-                        live_trace[i] = e
-                        q[p] += step * e
-                        i += 1
-            # eq. (1) / (4): replacing trace, then its share of eq. (3) / (6).
-            slot_of[pair] = n_live
-            live[n_live] = pair
-            live_trace[n_live] = 1.0
-            n_live += 1
-            q[pair] += step * 1.0
+                        table_done = True
+                        continue
+                    if n_table == table.shape[0]:
+                        bigger = np.empty(2 * n_table, dtype=np.float64)
+                        bigger[:n_table] = table[:n_table]
+                        table = bigger
+                    if e < TINY_TRACE and tiny_age > n_table:
+                        tiny_age = n_table
+                    table[n_table] = e
+                    n_table += 1
+            # eq. (1) / (4): the replacing trace, table[0] = 1, appended as the newest.
+            newest = prv[end]
+            nxt[newest] = pair
+            prv[pair] = newest
+            nxt[pair] = end
+            prv[end] = pair
+            visit[pair] = t
+            # eq. (3) / (6) for every live pair, newest first; α·δ = 0 would change nothing.
+            if step != 0.0:
+                p = pair
+                while p != end:
+                    age = t - visit[p]
+                    if age >= tiny_age:
+                        break
+                    q[p] += step * table[age]
+                    p = prv[p]
+                if p != end:
+                    bound = abs(step) * table[tiny_age] * _HALF_ULP_SCALE
+                    if bound < _SMALLEST_NORMAL:
+                        bound = _SMALLEST_NORMAL
+                    while p != end:
+                        qp = q[p]
+                        if not abs(qp) >= bound:
+                            q[p] = qp + step * table[t - visit[p]]
+                        p = prv[p]
             if done:
                 success[episode] = goal[s2]
                 break

@@ -21,9 +21,9 @@ DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddc
 RULE_SARSA_LAMBDA = 0  # eq. (1)-(3)
 RULE_SARSA_LANDMARK = 1  # eq. (4)-(6)
 
-#: Traces smaller than this are set to zero (and dropped from the live list); see
-#: docs/decisions.md, "Agents": it bounds the work per step and keeps denormals away.
-DEFAULT_TRACE_CUTOFF = 1e-8
+#: Default trace cutoff: 0, the exact algorithm (SPEC §3). A positive cutoff sets traces below it
+#: to zero, an opt-in approximation; see docs/decisions.md, "Agents".
+DEFAULT_TRACE_CUTOFF = 0.0
 
 
 def rule_of(algorithm: str) -> int:
@@ -95,7 +95,8 @@ class LearningParams:
         episodes: number of episodes, > 0; ``None`` means the domain's default
             (``landmark_rl.domains.DEFAULT_EPISODES``, else 2000).
         max_steps: actions per episode before it is truncated, > 0.
-        trace_cutoff: traces below this are set to 0, in [0, 1) (see docs/decisions.md).
+        trace_cutoff: traces below this are set to 0, in [0, 1); 0 (default) is exact, a
+            positive value an approximation (see docs/decisions.md, "Agents").
     """
 
     alpha: float = 0.01
