@@ -70,12 +70,14 @@ def select_action(rng, q, o, n_actions, epsilon):  # pragma: no cover - compiled
     return best_a
 
 
-#: Traces below this are "tiny": a trace table entry < 2^-960 times any step α·δ ≥ 2^-62 is still
-#: a normal number, and the update it makes is skipped when it provably changes nothing.
-TINY_TRACE = 2.0**-960
-#: 2^54: |x| ≤ |q|·2^-54 is strictly below half an ulp of a normal q, so fl(q + x) == q.
-_HALF_ULP_SCALE = 2.0**54
-_SMALLEST_NORMAL = 2.0**-1022
+#: Scale of the exact "settled" test: |x| ≤ |q|·2^-55 (with |q| ≥ 2^-1000) is below half an ulp
+#: of q even after rounding, so fl(q + x) == q.
+_SETTLE_SCALE = 2.0**55
+_SETTLE_FLOOR = 2.0**-1000
+#: Traces at or above this are always applied without testing (the test cannot pass for them
+#: unless |q| ≫ |α·δ|): it only saves the test's cost.
+_SETTLE_FROM = 2.0**-30
+_MAX_FINITE = 1.7976931348623157e308
 
 
 @njit(cache=True)
@@ -118,39 +120,39 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     Traces by age. A replacing trace is 1 at a visit and is then multiplied by the same
     ``decay`` every step until the next visit (or a landmark, which zeroes it), so its value is
     ``table[age]`` with ``table[k] = fl(table[k-1] · decay)``: the same multiplications as the
-    reference makes, hence bit-identical values, and no per-step decay work at all. The table
-    ends at the first value that is 0 or below ``trace_cutoff`` (the reference drops the trace
-    there) and grows on demand, so it never holds more ages than the episode reached.
+    reference makes, hence bit-identical values. The table ends at the first value that is 0 or
+    below ``trace_cutoff`` (the reference drops the trace there) and grows on demand.
 
-    Live traces are a doubly linked list of pairs in visit order (oldest first): a visit
-    unlinks the pair and appends it, the oldest traces die first (unlinked from the head), a
-    landmark or a new episode empties the list. Every step costs O(live traces).
-
-    Exact shortcuts (each leaves every Q bit-identical to the reference):
-    - α·δ == 0 changes no Q (q + 0 == q; Q is never -0.0), so the Q loop is skipped;
-    - a pair whose trace is tiny (< :data:`TINY_TRACE`, typically subnormal: slow on x86) is
-      skipped when |q| ≥ max(|α·δ|·table[tiny_age]·2^54, 2^-1022): its increment is then below
-      half an ulp of q and rounding gives q back.
+    Lazy updates. Eq. (3)/(6) adds α·δ_t·η_t(p) to every pair at every step; here α·δ_t is
+    stored and each pair catches up (:func:`catch_up`, in time order, so the same floating-point
+    operations in the same order per pair) only when its Q is about to be read — the row of the
+    next observation and the current pair, before the next action and δ — at a landmark (before
+    the other traces are zeroed) and at the end of the episode. Any order across pairs gives the
+    same bits, as each addition touches one pair. So Q, steps and returns equal the reference's
+    exactly, while a pair that is not read costs nothing per step, and a pair whose remaining
+    increments cannot change its Q is skipped for good (see :func:`catch_up`).
     """
     n_episodes = epsilons.shape[0]
     steps = np.zeros(n_episodes, dtype=np.int64)
     returns = np.zeros(n_episodes, dtype=np.float64)
     success = np.zeros(n_episodes, dtype=np.bool_)
     n_pairs = q.shape[0]
-    # Linked list over pairs 0..n_pairs-1 with sentinel n_pairs: nxt[end] is the oldest pair,
-    # prv[end] the newest; visit[p] is the time of p's last visit, -1 when p has no trace.
-    end = n_pairs
-    nxt = np.empty(n_pairs + 1, dtype=np.int64)
-    prv = np.empty(n_pairs + 1, dtype=np.int64)
+    # visit[p]: time of p's last visit this episode (-1: no trace); done[p]: the last time
+    # whose update p has received; live: the pairs with a trace (to catch up at the end).
     visit = np.full(n_pairs, -1, dtype=np.int64)
-    nxt[end] = end
-    prv[end] = end
+    done = np.zeros(n_pairs, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    todo = np.empty(n_pairs + n_actions + 1, dtype=np.int64)  # pairs to catch up before δ
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)  # α·δ_t of step t = 1..T
     # Trace by age: table[0..n_table-1]; table_done once the next value would be dropped.
-    table = np.empty(64, dtype=np.float64)
+    table = np.empty(max_steps + 1, dtype=np.float64)
+    table_settle = np.empty(max_steps + 1, dtype=np.float64)
     table[0] = 1.0
+    table_settle[0] = _SETTLE_SCALE
     n_table = 1
     table_done = False
-    tiny_age = max_steps + 1  # first age whose trace is tiny (beyond any age until reached)
+    check_from = max_steps + 1  # first age with table < _SETTLE_FROM (none yet)
     start_ptr = np.empty(2, dtype=np.int64)
     start_ptr[0] = 0
     start_ptr[1] = start_states.shape[0]
@@ -162,12 +164,7 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     t = 0
     for episode in range(n_episodes):
         epsilon = epsilons[episode]
-        p = nxt[end]
-        while p != end:
-            visit[p] = -1
-            p = nxt[p]
-        nxt[end] = end
-        prv[end] = end
+        big = 0.0  # max |α·δ| of the episode so far
         s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
         o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
         a = select_action(rng, q, o, n_actions, epsilon)
@@ -188,85 +185,87 @@ def run_episodes_kernel(  # pragma: no cover - compiled
             if recording:
                 record_act[t - 1] = a
                 record_obs[t] = o2
+            # Ages now reach t - 1 at most: extend the table by one value if needed.
+            if not table_done and n_table < t:
+                e = table[n_table - 1] * decay
+                if e < trace_cutoff or e == 0.0:
+                    table_done = True
+                else:
+                    if e < _SETTLE_FROM and check_from > n_table:
+                        check_from = n_table
+                    table[n_table] = e
+                    table_settle[n_table] = e * _SETTLE_SCALE
+                    n_table += 1
             pair = o * n_actions + a
-            done = terminal[s2]
+            is_done = terminal[s2]
+            at_landmark = landmark_rule and landmark[o]
+            # Q as the reference has it after step t - 1 for every pair read below: the current
+            # pair and the next observation's row; at a landmark every live pair, as its trace
+            # is about to be zeroed.
+            if at_landmark:
+                todo[:n_live] = live[:n_live]
+                n_todo = n_live
+            else:
+                todo[0] = pair
+                n_todo = 1
+                if not is_done:
+                    row = o2 * n_actions
+                    for b in range(n_actions):
+                        todo[1 + b] = row + b
+                    n_todo = 1 + n_actions
+            for i in range(n_todo):
+                p = todo[i]
+                v = visit[p]
+                tau = done[p] + 1
+                if v < 0 or tau > t - 1:
+                    continue
+                done[p] = t - 1
+                age = tau - v
+                last = t - 1 - v
+                if last >= n_table:
+                    last = n_table - 1  # older traces are 0: nothing to add
+                if age > last:
+                    continue
+                qp = q[p]
+                stop = last + 1 if last < check_from else check_from
+                while age < stop:
+                    qp = qp + steps_of[v + age] * table[age]
+                    age += 1
+                while age <= last:
+                    # Exact skip: see the docstring.
+                    bound = big * table_settle[age]
+                    if bound < _SETTLE_FLOOR:
+                        bound = _SETTLE_FLOOR
+                    if abs(qp) >= bound:
+                        break
+                    qp = qp + steps_of[v + age] * table[age]
+                    age += 1
+                q[p] = qp
             a2 = 0
-            if done:
+            if is_done:
                 # Q of a terminal observation is 0.
                 delta = r - q[pair]
             else:
                 a2 = select_action(rng, q, o2, n_actions, epsilon)
                 delta = r + gamma * q[o2 * n_actions + a2] - q[pair]
             step = alpha * delta
-            if landmark_rule and landmark[o]:
+            steps_of[t] = step
+            m = abs(step)
+            if big == big and not m <= big:
+                # A larger |α·δ|; NaN (a NaN or infinite α·δ) disables the exact skip.
+                big = m if m <= _MAX_FINITE else np.nan
+            if at_landmark:
                 # eq. (5), landmark case: every other trace is set to 0.
-                p = nxt[end]
-                while p != end:
-                    visit[p] = -1
-                    p = nxt[p]
-                nxt[end] = end
-                prv[end] = end
-            else:
-                # The current pair's old trace is replaced below (eq. 1 / 4): unlink it.
-                if visit[pair] >= 0:
-                    before = prv[pair]
-                    after = nxt[pair]
-                    nxt[before] = after
-                    prv[after] = before
-                # eq. (2) / (5): every other trace is now table[t - visit]; unlink the oldest
-                # pairs whose trace the reference has dropped (0 or below the cutoff).
-                while True:
-                    p = nxt[end]
-                    if p == end:
-                        break
-                    age = t - visit[p]
-                    if age < n_table:
-                        break
-                    if table_done:
-                        visit[p] = -1
-                        after = nxt[p]
-                        nxt[end] = after
-                        prv[after] = end
-                        continue
-                    # Ages grow by one per step: extend the table by one value.
-                    e = table[n_table - 1] * decay
-                    if e < trace_cutoff or e == 0.0:
-                        table_done = True
-                        continue
-                    if n_table == table.shape[0]:
-                        bigger = np.empty(2 * n_table, dtype=np.float64)
-                        bigger[:n_table] = table[:n_table]
-                        table = bigger
-                    if e < TINY_TRACE and tiny_age > n_table:
-                        tiny_age = n_table
-                    table[n_table] = e
-                    n_table += 1
-            # eq. (1) / (4): the replacing trace, table[0] = 1, appended as the newest.
-            newest = prv[end]
-            nxt[newest] = pair
-            prv[pair] = newest
-            nxt[pair] = end
-            prv[end] = pair
+                for i in range(n_live):
+                    visit[live[i]] = -1
+                n_live = 0
+            # eq. (1) / (4): the replacing trace, table[0] = 1, from this step on.
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
             visit[pair] = t
-            # eq. (3) / (6) for every live pair, newest first; α·δ = 0 would change nothing.
-            if step != 0.0:
-                p = pair
-                while p != end:
-                    age = t - visit[p]
-                    if age >= tiny_age:
-                        break
-                    q[p] += step * table[age]
-                    p = prv[p]
-                if p != end:
-                    bound = abs(step) * table[tiny_age] * _HALF_ULP_SCALE
-                    if bound < _SMALLEST_NORMAL:
-                        bound = _SMALLEST_NORMAL
-                    while p != end:
-                        qp = q[p]
-                        if not abs(qp) >= bound:
-                            q[p] = qp + step * table[t - visit[p]]
-                        p = prv[p]
-            if done:
+            done[pair] = t - 1
+            if is_done:
                 success[episode] = goal[s2]
                 break
             if t >= max_steps:
@@ -275,6 +274,38 @@ def run_episodes_kernel(  # pragma: no cover - compiled
             s = s2
             o = o2
             a = a2
+        # End of the episode: every pair receives its updates up to t; traces are cleared.
+        for i in range(n_live):
+            p = live[i]
+            v = visit[p]
+            tau = done[p] + 1
+            if v < 0 or tau > t:
+                continue
+            done[p] = t
+            age = tau - v
+            last = t - v
+            if last >= n_table:
+                last = n_table - 1  # older traces are 0: nothing to add
+            if age > last:
+                continue
+            qp = q[p]
+            stop = last + 1 if last < check_from else check_from
+            while age < stop:
+                qp = qp + steps_of[v + age] * table[age]
+                age += 1
+            while age <= last:
+                # Exact skip: see the docstring.
+                bound = big * table_settle[age]
+                if bound < _SETTLE_FLOOR:
+                    bound = _SETTLE_FLOOR
+                if abs(qp) >= bound:
+                    break
+                qp = qp + steps_of[v + age] * table[age]
+                age += 1
+            q[p] = qp
+        for i in range(n_live):
+            visit[live[i]] = -1
+        n_live = 0
         steps[episode] = t
         returns[episode] = total
     return steps, returns, success, t
