@@ -37,14 +37,26 @@ sample_row = njit(cache=True)(model_sample_row)
 
 @njit(cache=True)
 def select_action(rng, q, o, n_actions, epsilon):  # pragma: no cover - compiled
-    """ε-greedy action for observation ``o`` from the flat Q table, ties broken uniformly.
+    """ε-greedy action for observation ``o`` from the flat Q table, ties broken uniformly."""
+    u = rng.random()
+    if u < epsilon:
+        return explore_action(rng, n_actions)
+    return greedy_action(rng, q, o, n_actions)
+
+
+@njit(cache=True)
+def explore_action(rng, n_actions):  # pragma: no cover - compiled
+    """The uniformly random action of an ε-greedy step that explores."""
+    a = int(rng.random() * n_actions)
+    return a if a < n_actions else n_actions - 1
+
+
+@njit(cache=True)
+def greedy_action(rng, q, o, n_actions):  # pragma: no cover - compiled
+    """A maximiser of Q(o, ·), ties broken uniformly (one draw only when there are ties).
 
     Two passes over the row instead of a tie buffer: the compiled loop stays in registers.
     """
-    u = rng.random()
-    if u < epsilon:
-        a = int(rng.random() * n_actions)
-        return a if a < n_actions else n_actions - 1
     base = o * n_actions
     best = q[base]
     best_a = 0
@@ -203,16 +215,28 @@ def run_episodes_kernel(  # pragma: no cover - compiled
             # pair and the next observation's row; at a landmark every live pair, as its trace
             # is about to be zeroed.
             if at_landmark:
-                todo[:n_live] = live[:n_live]
+                for i in range(n_live):
+                    todo[i] = live[i]
                 n_todo = n_live
             else:
                 todo[0] = pair
                 n_todo = 1
-                if not is_done:
-                    row = o2 * n_actions
-                    for b in range(n_actions):
-                        todo[1 + b] = row + b
-                    n_todo = 1 + n_actions
+            a2 = 0
+            row = o2 * n_actions
+            greedy = False
+            if not is_done:
+                # The ε-greedy draw first (as select_action): exploring reads Q(o', a') only.
+                if rng.random() < epsilon:
+                    a2 = explore_action(rng, n_actions)
+                    if not at_landmark:
+                        todo[1] = row + a2
+                        n_todo = 2
+                else:
+                    greedy = True
+                    if not at_landmark:
+                        for b in range(n_actions):
+                            todo[1 + b] = row + b
+                        n_todo = 1 + n_actions
             for i in range(n_todo):
                 p = todo[i]
                 v = visit[p]
@@ -241,13 +265,13 @@ def run_episodes_kernel(  # pragma: no cover - compiled
                     qp = qp + steps_of[v + age] * table[age]
                     age += 1
                 q[p] = qp
-            a2 = 0
             if is_done:
                 # Q of a terminal observation is 0.
                 delta = r - q[pair]
             else:
-                a2 = select_action(rng, q, o2, n_actions, epsilon)
-                delta = r + gamma * q[o2 * n_actions + a2] - q[pair]
+                if greedy:
+                    a2 = greedy_action(rng, q, o2, n_actions)
+                delta = r + gamma * q[row + a2] - q[pair]
             step = alpha * delta
             steps_of[t] = step
             m = abs(step)
