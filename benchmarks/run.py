@@ -3,7 +3,9 @@
 Prints one table: steps per CPU second (one core) of our compiled kernel (both algorithms, full
 runs with the paper's parameters), of a plain Python + numpy implementation and of mushroom-rl's
 tabular ``SARSALambda`` (in benchmarks/.venv-mushroom, created on first use), with the ratios
-and the targets; then the kernel's start-up time with a fresh and a warm numba cache.
+and the targets; then the exact default kernel beside today's live-list kernel with the old
+cutoff 1e-8 (same runs, alternated); then the kernel's start-up time with a fresh and a warm
+numba cache.
 
 Usage: ``python benchmarks/run.py [--quick] [--json PATH]``.
 """
@@ -17,9 +19,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from kernel import kernel_speed, mushroom_speed, numpy_speed, startup_times
+from kernel import exact_vs_live_list, kernel_speed, mushroom_speed, numpy_speed, startup_times
 
 DOMAINS = ("four_rooms", "elevator_escape")
+#: Where the exact default kernel is compared with today's (live list, cutoff 1e-8) kernel.
+EXACT_DOMAINS = ("four_rooms", "elevator_escape", "large_landmark_grid", "zigzag")
 ALGORITHMS = ("sarsa_lambda", "sarsa_landmark")
 TARGET_STEPS = 15e6
 TARGET_VS_MUSHROOM = 300
@@ -63,6 +67,12 @@ def main(argv: list[str] | None = None) -> int:
                 }
             )
             print(f"measured {domain} {algorithm}", file=sys.stderr)
+    exact_rows = []
+    for domain in DOMAINS if args.quick else EXACT_DOMAINS:
+        for algorithm in ALGORITHMS:
+            exact_rows.append({"domain": domain, "algorithm": algorithm})
+            exact_rows[-1].update(exact_vs_live_list(domain, algorithm, repeats))
+            print(f"compared exact / live list on {domain} {algorithm}", file=sys.stderr)
     startup = startup_times()
 
     header = (
@@ -81,6 +91,26 @@ def main(argv: list[str] | None = None) -> int:
         f"targets: ≥ {TARGET_STEPS / 1e6:.0f} M steps/s per core, ≥ {TARGET_VS_NUMPY}× numpy, "
         f"≥ {TARGET_VS_MUSHROOM}× mushroom-rl"
     )
+    print()
+    header = (
+        f"{'domain':<20} {'algorithm':<15} {'exact default':>14} {'lazy':>10} {'live list':>10} "
+        f"{'today 1e-8':>11} {'default/today':>14}  same episodes / Q bits"
+    )
+    print(header)
+    print("-" * len(header))
+    for r in exact_rows:
+        print(
+            f"{r['domain']:<20} {r['algorithm']:<15} {_fmt(r['exact']):>14} "
+            f"{_fmt(r['exact_lazy']):>10} {_fmt(r['exact_live_list']):>10} "
+            f"{_fmt(r['live_list_1e-8']):>11} {r['ratio']:>14.2f}  "
+            f"{'yes' if r['same_episodes'] else 'no'} / {'yes' if r['same_q'] else 'no'}"
+        )
+    print(
+        "exact kernels (trace_cutoff 0, bit-identical): lazy (default for sarsa_lambda) and live "
+        "list (default for sarsa_landmark); today 1e-8: the live list with the cutoff that was "
+        "the default before issue 11. Steps per CPU second of the kernel call, taking turns seed "
+        "by seed, medians"
+    )
     for label in ("cold", "cached"):
         s = startup[label]
         print(
@@ -94,7 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     for note in notes:
         print(note)
     if args.json:
-        Path(args.json).write_text(json.dumps({"rows": rows, "startup": startup}, indent=2))
+        Path(args.json).write_text(
+            json.dumps(
+                {"rows": rows, "exact_vs_live_list": exact_rows, "startup": startup}, indent=2
+            )
+        )
     return 0
 
 

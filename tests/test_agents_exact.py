@@ -1,10 +1,11 @@
 """The default learner is the exact algorithm (SPEC §3): kernel ≡ cutoff-free reference, bitwise.
 
-The compiled kernel reads traces from a table by age and lets pairs catch up lazily, skipping
-additions that provably round to nothing; these tests compare it with the plain-Python reference
-(``trace_cutoff = 0``: every trace kept until it underflows to exactly 0) on all five paper
-domains, both rules, several seeds, with episodes long enough for traces to reach the subnormal
-range, and on random POMDPs. Equality is of step counts, returns and the bits of every Q value.
+The compiled kernels — the lazy one (traces from a table by age, pairs catch up when read,
+additions that provably round to nothing skipped) and the live list — are compared with the
+plain-Python reference with ``trace_cutoff = 0`` (every trace kept until it underflows to
+exactly 0) on all five paper domains, both rules, several seeds, with episodes long enough for
+traces to reach the subnormal range, and on random POMDPs. Equality is of step counts, returns
+and the bits of every Q value.
 """
 
 from __future__ import annotations
@@ -15,39 +16,53 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.agents import DEFAULT_TRACE_CUTOFF, LearningParams
-from landmark_rl.agents.kernels import run_with_params
+from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.agents.reference import reference_run
 from landmark_rl.domains import load_domain
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 
 RULES = (RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK)
 DOMAINS = ("four_rooms", "zigzag", "virtual_office", "large_landmark_grid", "elevator_escape")
 
 
-def kernel(model, rule, params, landmark, epsilons, seed):
+def kernel(model, rule, params, landmark, epsilons, seed, name=None):
     q = np.zeros((model.n_observations, model.n_actions))
-    batch = run_with_params(model, rule, params, q, landmark, epsilons, np.random.default_rng(seed))
+    batch = run_with_params(
+        model, rule, params, q, landmark, epsilons, np.random.default_rng(seed), kernel=name
+    )
     return batch, q
 
 
 def assert_bit_identical(model, rule, params, landmark, epsilons, seed):
-    """Kernel with ``params`` ≡ reference with no cutoff; returns (batch, q)."""
-    batch, q = kernel(model, rule, params, landmark, epsilons, seed)
+    """Every kernel with ``params`` ≡ the reference with no cutoff; returns (batch, q, q_ref)
+    of the rule's default kernel."""
     exact = params.replace(trace_cutoff=0.0)
     steps, returns, success, q_ref = reference_run(
         model, rule, exact, landmark, epsilons, np.random.default_rng(seed)
     )
-    np.testing.assert_array_equal(batch.steps, steps)
-    np.testing.assert_array_equal(batch.returns, returns)
-    np.testing.assert_array_equal(batch.success, success)
-    np.testing.assert_array_equal(q.view(np.int64), q_ref.view(np.int64))
-    return batch, q, q_ref
+    for name in (None, *KERNELS):
+        batch, q = kernel(model, rule, params, landmark, epsilons, seed, name)
+        np.testing.assert_array_equal(batch.steps, steps, err_msg=str(name))
+        np.testing.assert_array_equal(batch.returns, returns, err_msg=str(name))
+        np.testing.assert_array_equal(batch.success, success, err_msg=str(name))
+        np.testing.assert_array_equal(q.view(np.int64), q_ref.view(np.int64), err_msg=str(name))
+        if name is None:
+            default = (batch, q, q_ref)
+    return default
 
 
 def test_the_default_learner_has_no_cutoff():
     assert DEFAULT_TRACE_CUTOFF == 0.0
     assert LearningParams().trace_cutoff == 0.0
+    assert set(DEFAULT_KERNEL) == set(RULES) and set(DEFAULT_KERNEL.values()) <= set(KERNELS)
+
+
+def test_unknown_kernel_is_an_error():
+    model = slow_goal_pomdp(0)
+    with pytest.raises(LandmarkRLError, match="kernel must be one of lazy, live_list"):
+        kernel(model, 0, LearningParams(), np.zeros(4, bool), [0.1], 0, "fast")
 
 
 @pytest.fixture(scope="module")
@@ -95,8 +110,10 @@ def test_long_episodes_reach_subnormal_traces_and_a_cutoff_would_change_q(domain
     subnormal_age = np.log(2.0**-1022) / np.log(decay)
     assert batch.steps.max() > subnormal_age, "episodes too short to reach subnormal traces"
     # The same run with the old default cutoff differs in Q: the comparison above is sharp.
-    _, q_cut = kernel(model, rule, params.replace(trace_cutoff=1e-8), landmark, epsilons, 4)
-    assert not np.array_equal(q_cut.view(np.int64), q_ref.view(np.int64))
+    for name in KERNELS:
+        cut = params.replace(trace_cutoff=1e-8)
+        _, q_cut = kernel(model, rule, cut, landmark, epsilons, 4, name)
+        assert not np.array_equal(q_cut.view(np.int64), q_ref.view(np.int64))
 
 
 def slow_goal_pomdp(seed: int, n_states=7, n_actions=3, n_obs=4) -> FinitePOMDP:

@@ -11,12 +11,12 @@ the order of :mod:`landmark_rl.agents.reference`, so both give identical episode
 3. each step: successor state, then observation (``sample_row`` each), then — unless the
    successor is terminal — the next action (step 2).
 
-Traces are kept as a time-ordered list of live (observation, action) pairs with their values
-read from a table by age (see :func:`run_episodes_kernel`), so the cost of a step does not
-depend on the size of the Q table and no trace is ever decayed one by one. By default
-(``trace_cutoff = 0``) the kernel is exact: every episode and every Q bit equals the reference
-with no cutoff; a positive ``trace_cutoff`` drops traces below it (the reference applies the
-same rule), an opt-in approximation.
+Traces are read from a table by age and Q updates are applied lazily, pair by pair, when a Q
+value is read (see :func:`lazy_kernel`), so the cost of a step does not depend on the size
+of the Q table and no trace is decayed one by one. By default (``trace_cutoff = 0``) the kernel is
+exact: every episode and every Q bit equals the reference with no cutoff; a positive
+``trace_cutoff`` drops traces below it (the reference applies the same rule), an opt-in
+approximation.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ _MAX_FINITE = 1.7976931348623157e308
 
 
 @njit(cache=True)
-def run_episodes_kernel(  # pragma: no cover - compiled
+def lazy_kernel(  # pragma: no cover - compiled
     rng,
     trans_ptr,
     trans_next,
@@ -136,13 +136,25 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     below ``trace_cutoff`` (the reference drops the trace there) and grows on demand.
 
     Lazy updates. Eq. (3)/(6) adds α·δ_t·η_t(p) to every pair at every step; here α·δ_t is
-    stored and each pair catches up (:func:`catch_up`, in time order, so the same floating-point
-    operations in the same order per pair) only when its Q is about to be read — the row of the
-    next observation and the current pair, before the next action and δ — at a landmark (before
-    the other traces are zeroed) and at the end of the episode. Any order across pairs gives the
-    same bits, as each addition touches one pair. So Q, steps and returns equal the reference's
-    exactly, while a pair that is not read costs nothing per step, and a pair whose remaining
-    increments cannot change its Q is skipped for good (see :func:`catch_up`).
+    stored (``steps_of``) and a pair *catches up* — receives its pending additions
+    ``q[p] += α·δ_τ · table[τ - visit[p]]`` in time order, the reference's very operations on
+    this pair — only when its Q is about to be read: the current pair and, when the next action
+    is greedy, the next observation's row (only Q(o', a') when it explores) before δ; every live
+    pair at a landmark (before the other traces are zeroed) and at the end of the episode. Each
+    addition touches one pair, so the order across pairs does not matter: Q, steps and returns
+    equal the reference's bit for bit, and a pair that is not read costs nothing per step.
+
+    Exact skips (each addition skipped would have returned q unchanged):
+    - a trace aged past the table is 0; α·δ = 0 adds ±0 (Q is never -0.0);
+    - from the first age whose trace is below 2^-30 on, a pair's remaining additions are
+      skipped once |q[p]| ≥ max(big·table[age]·2^55, 2^-1000), where ``big`` ≥ every |α·δ_τ| of
+      the episode so far (NaN, which disables the skip, after a NaN or infinite α·δ): every
+      later increment is then below half an ulp of q[p] even after rounding (traces only
+      shrink). This also keeps the slow subnormal arithmetic away unless Q itself is tiny.
+
+    The catch-up is written out twice (before δ, at the end of the episode) rather than called:
+    a compiled call per pair passes its arrays with reference counting and made the kernel
+    2-3x slower.
     """
     n_episodes = epsilons.shape[0]
     steps = np.zeros(n_episodes, dtype=np.int64)
@@ -335,6 +347,158 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     return steps, returns, success, t
 
 
+@njit(cache=True)
+def live_list_kernel(  # pragma: no cover - compiled
+    rng,
+    trans_ptr,
+    trans_next,
+    trans_cum,
+    trans_reward,
+    obs_ptr,
+    obs_id,
+    obs_cum,
+    reward_sao,
+    start_states,
+    start_cum,
+    init_obs_ptr,
+    init_obs_id,
+    init_obs_cum,
+    terminal,
+    goal,
+    n_actions,
+    landmark,
+    q,
+    epsilons,
+    rule,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    record_obs,
+    record_act,
+):
+    """:func:`lazy_kernel`'s contract, with eager updates: the live traces as a compact list.
+
+    Every step multiplies each live trace by the decay, swap-removes it once it is 0 (or below
+    ``trace_cutoff``) and adds α·δ·η to its pair: plainly the reference's operations, restricted
+    to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. It is the
+    default for SarsaLandmark, whose traces die at every landmark: the live list stays short
+    and the eager update beats the lazy kernel's per-step bookkeeping (docs/decisions.md,
+    "Agents"). Before issue 11 it was the only kernel, with a default cutoff of 1e-8.
+    """
+    n_episodes = epsilons.shape[0]
+    steps = np.zeros(n_episodes, dtype=np.int64)
+    returns = np.zeros(n_episodes, dtype=np.float64)
+    success = np.zeros(n_episodes, dtype=np.bool_)
+    n_pairs = q.shape[0]
+    live_trace = np.zeros(n_pairs, dtype=np.float64)
+    slot_of = np.full(n_pairs, -1, dtype=np.int64)
+    # Live traces as a compact list: pair index and trace value by slot, and the slot of each
+    # pair (-1 when its trace is 0). Dropping swaps the last slot in.
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    start_ptr = np.empty(2, dtype=np.int64)
+    start_ptr[0] = 0
+    start_ptr[1] = start_states.shape[0]
+    reward_has_obs = reward_sao.shape[0] > 0
+    recording = record_obs.shape[0] > 0
+    landmark_rule = rule == 1
+    # eq. (2): other traces decay by γλ; eq. (5): by γ away from landmarks (λ = 1).
+    decay = gamma if landmark_rule else gamma * lam
+    t = 0
+    for episode in range(n_episodes):
+        epsilon = epsilons[episode]
+        for i in range(n_live):
+            slot_of[live[i]] = -1
+        n_live = 0
+        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
+        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        a = select_action(rng, q, o, n_actions, epsilon)
+        if recording:
+            record_obs[0] = o
+        t = 0
+        total = 0.0
+        while True:
+            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
+            s2 = trans_next[k]
+            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
+            if reward_has_obs:
+                r = reward_sao[a, s, s2, o2]
+            else:
+                r = trans_reward[k]
+            total += r
+            t += 1
+            if recording:
+                record_act[t - 1] = a
+                record_obs[t] = o2
+            pair = o * n_actions + a
+            done = terminal[s2]
+            a2 = 0
+            if done:
+                # Q of a terminal observation is 0.
+                delta = r - q[pair]
+            else:
+                a2 = select_action(rng, q, o2, n_actions, epsilon)
+                delta = r + gamma * q[o2 * n_actions + a2] - q[pair]
+            step = alpha * delta
+            if landmark_rule and landmark[o]:
+                # eq. (5), landmark case: every other trace is set to 0.
+                for i in range(n_live):
+                    slot_of[live[i]] = -1
+                n_live = 0
+            else:
+                # Take the current pair out first; it gets the replacing trace below.
+                j = slot_of[pair]
+                if j >= 0:
+                    n_live -= 1
+                    last = live[n_live]
+                    live[j] = last
+                    live_trace[j] = live_trace[n_live]
+                    slot_of[last] = j
+                    slot_of[pair] = -1
+                i = 0
+                # eq. (2) / (5) then eq. (3) / (6) for every other live pair, in one pass.
+                while i < n_live:
+                    p = live[i]
+                    e = live_trace[i] * decay
+                    if e < trace_cutoff or e == 0.0:
+                        n_live -= 1
+                        last = live[n_live]
+                        live[i] = last
+                        live_trace[i] = live_trace[n_live]
+                        slot_of[last] = i
+                        slot_of[p] = -1
+                    else:
+                        live_trace[i] = e
+                        q[p] += step * e
+                        i += 1
+            # eq. (1) / (4): replacing trace, then its share of eq. (3) / (6).
+            slot_of[pair] = n_live
+            live[n_live] = pair
+            live_trace[n_live] = 1.0
+            n_live += 1
+            q[pair] += step * 1.0
+            if done:
+                success[episode] = goal[s2]
+                break
+            if t >= max_steps:
+                # Truncated, not terminal: the update above bootstrapped from Q(o', a').
+                break
+            s = s2
+            o = o2
+            a = a2
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, t
+
+
+#: The compiled kernels, interchangeable bit for bit.
+KERNELS = {"lazy": lazy_kernel, "live_list": live_list_kernel}
+#: The faster kernel per rule, measured on the paper domains (docs/decisions.md, "Agents").
+DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "lazy", RULE_SARSA_LANDMARK: "live_list"}
+
+
 class BatchResult(NamedTuple):
     """What a batch of episodes produced."""
 
@@ -359,6 +523,7 @@ def run_episodes(
     max_steps: int,
     trace_cutoff: float,
     record: bool = False,
+    kernel: str | None = None,
 ) -> BatchResult:
     """Run one compiled batch of episodes (one ε per episode), updating ``q`` (O, A) in place.
 
@@ -370,6 +535,8 @@ def run_episodes(
         epsilons: float64 (n,), ε of each episode of the batch.
         rule: :data:`RULE_SARSA_LAMBDA` or :data:`RULE_SARSA_LANDMARK`.
         record: record the trajectory of the (last) episode; use with one episode.
+        kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL` of the rule. Both
+            give identical results (exact with ``trace_cutoff = 0``); only speed differs.
     """
     n_obs, n_actions = arrays.n_observations, arrays.n_actions
     if q.shape != (n_obs, n_actions) or q.dtype != np.float64 or not q.flags.c_contiguous:
@@ -390,7 +557,11 @@ def run_episodes(
     else:
         record_obs = np.empty(0, dtype=np.int64)
         record_act = np.empty(0, dtype=np.int64)
-    steps, returns, success, length = run_episodes_kernel(
+    if kernel is None:
+        kernel = DEFAULT_KERNEL[rule]
+    if kernel not in KERNELS:
+        raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+    steps, returns, success, length = KERNELS[kernel](
         rng,
         arrays.trans_ptr,
         arrays.trans_next,
@@ -427,7 +598,9 @@ def run_episodes(
     return BatchResult(steps, returns, success, None, None)
 
 
-def run_with_params(model, rule, params, q, landmark_mask, epsilons, rng, record=False):
+def run_with_params(
+    model, rule, params, q, landmark_mask, epsilons, rng, record=False, kernel=None
+):
     """:func:`run_episodes` on ``model`` with the rule's constants taken from ``params``.
 
     Args:
@@ -448,4 +621,5 @@ def run_with_params(model, rule, params, q, landmark_mask, epsilons, rng, record
         max_steps=params.max_steps,
         trace_cutoff=params.trace_cutoff,
         record=record,
+        kernel=kernel,
     )

@@ -66,7 +66,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--trace-cutoff",
         type=float,
         default=defaults.trace_cutoff,
-        help="traces below this are set to 0",
+        help="traces below this are set to 0 (default 0: the exact algorithm; > 0 approximates)",
     )
     parser.add_argument(
         "--landmarks",
