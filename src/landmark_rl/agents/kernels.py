@@ -11,9 +11,12 @@ the order of :mod:`landmark_rl.agents.reference`, so both give identical episode
 3. each step: successor state, then observation (``sample_row`` each), then — unless the
    successor is terminal — the next action (step 2).
 
-Traces are kept as a list of live (observation, action) pairs, so the cost of a step does not
-depend on the size of the Q table; a trace that decays below ``trace_cutoff`` is set to 0 and
-dropped (the reference applies the same rule).
+Traces are read from a table by age and Q updates are applied lazily, pair by pair, when a Q
+value is read (see :func:`lazy_kernel`), so the cost of a step does not depend on the size
+of the Q table and no trace is decayed one by one. By default (``trace_cutoff = 0``) the kernel is
+exact: every episode and every Q bit equals the reference with no cutoff; a positive
+``trace_cutoff`` drops traces below it (the reference applies the same rule), an opt-in
+approximation.
 """
 
 from __future__ import annotations
@@ -34,14 +37,26 @@ sample_row = njit(cache=True)(model_sample_row)
 
 @njit(cache=True)
 def select_action(rng, q, o, n_actions, epsilon):  # pragma: no cover - compiled
-    """ε-greedy action for observation ``o`` from the flat Q table, ties broken uniformly.
+    """ε-greedy action for observation ``o`` from the flat Q table, ties broken uniformly."""
+    u = rng.random()
+    if u < epsilon:
+        return explore_action(rng, n_actions)
+    return greedy_action(rng, q, o, n_actions)
+
+
+@njit(cache=True)
+def explore_action(rng, n_actions):  # pragma: no cover - compiled
+    """The uniformly random action of an ε-greedy step that explores."""
+    a = int(rng.random() * n_actions)
+    return a if a < n_actions else n_actions - 1
+
+
+@njit(cache=True)
+def greedy_action(rng, q, o, n_actions):  # pragma: no cover - compiled
+    """A maximiser of Q(o, ·), ties broken uniformly (one draw only when there are ties).
 
     Two passes over the row instead of a tie buffer: the compiled loop stays in registers.
     """
-    u = rng.random()
-    if u < epsilon:
-        a = int(rng.random() * n_actions)
-        return a if a < n_actions else n_actions - 1
     base = o * n_actions
     best = q[base]
     best_a = 0
@@ -67,8 +82,18 @@ def select_action(rng, q, o, n_actions, epsilon):  # pragma: no cover - compiled
     return best_a
 
 
+#: Scale of the exact "settled" test: |x| ≤ |q|·2^-55 (with |q| ≥ 2^-1000) is below half an ulp
+#: of q even after rounding, so fl(q + x) == q.
+_SETTLE_SCALE = 2.0**55
+_SETTLE_FLOOR = 2.0**-1000
+#: Traces at or above this are always applied without testing (the test cannot pass for them
+#: unless |q| ≫ |α·δ|): it only saves the test's cost.
+_SETTLE_FROM = 2.0**-30
+_MAX_FINITE = 1.7976931348623157e308
+
+
 @njit(cache=True)
-def run_episodes_kernel(  # pragma: no cover - compiled
+def lazy_kernel(  # pragma: no cover - compiled
     rng,
     trans_ptr,
     trans_next,
@@ -103,6 +128,264 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     Returns (steps, returns, success, trajectory_length). When ``record_obs`` is non-empty
     (length ``max_steps + 1``, with ``record_act`` of length ``max_steps``) the observations
     o_0..o_T and actions a_0..a_{T-1} of the last episode are written there.
+
+    Traces by age. A replacing trace is 1 at a visit and is then multiplied by the same
+    ``decay`` every step until the next visit (or a landmark, which zeroes it), so its value is
+    ``table[age]`` with ``table[k] = fl(table[k-1] · decay)``: the same multiplications as the
+    reference makes, hence bit-identical values. The table ends at the first value that is 0 or
+    below ``trace_cutoff`` (the reference drops the trace there) and grows on demand.
+
+    Lazy updates. Eq. (3)/(6) adds α·δ_t·η_t(p) to every pair at every step; here α·δ_t is
+    stored (``steps_of``) and a pair *catches up* — receives its pending additions
+    ``q[p] += α·δ_τ · table[τ - visit[p]]`` in time order, the reference's very operations on
+    this pair — only when its Q is about to be read: the current pair and, when the next action
+    is greedy, the next observation's row (only Q(o', a') when it explores) before δ; every live
+    pair at a landmark (before the other traces are zeroed) and at the end of the episode. Each
+    addition touches one pair, so the order across pairs does not matter: Q, steps and returns
+    equal the reference's bit for bit, and a pair that is not read costs nothing per step.
+
+    Exact skips (each addition skipped would have returned q unchanged):
+    - a trace aged past the table is 0; α·δ = 0 adds ±0 (Q is never -0.0);
+    - from the first age whose trace is below 2^-30 on, a pair's remaining additions are
+      skipped once |q[p]| ≥ max(big·table[age]·2^55, 2^-1000), where ``big`` ≥ every |α·δ_τ| of
+      the episode so far (NaN, which disables the skip, after a NaN or infinite α·δ): every
+      later increment is then below half an ulp of q[p] even after rounding (traces only
+      shrink). This also keeps the slow subnormal arithmetic away unless Q itself is tiny.
+
+    The catch-up is written out twice (before δ, at the end of the episode) rather than called:
+    a compiled call per pair passes its arrays with reference counting and made the kernel
+    2-3x slower.
+    """
+    n_episodes = epsilons.shape[0]
+    steps = np.zeros(n_episodes, dtype=np.int64)
+    returns = np.zeros(n_episodes, dtype=np.float64)
+    success = np.zeros(n_episodes, dtype=np.bool_)
+    n_pairs = q.shape[0]
+    # visit[p]: time of p's last visit this episode (-1: no trace); done[p]: the last time
+    # whose update p has received; live: the pairs with a trace (to catch up at the end).
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    done = np.zeros(n_pairs, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    todo = np.empty(n_pairs + n_actions + 1, dtype=np.int64)  # pairs to catch up before δ
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)  # α·δ_t of step t = 1..T
+    # Trace by age: table[0..n_table-1]; table_done once the next value would be dropped.
+    table = np.empty(max_steps + 1, dtype=np.float64)
+    table_settle = np.empty(max_steps + 1, dtype=np.float64)
+    table[0] = 1.0
+    table_settle[0] = _SETTLE_SCALE
+    n_table = 1
+    table_done = False
+    check_from = max_steps + 1  # first age with table < _SETTLE_FROM (none yet)
+    start_ptr = np.empty(2, dtype=np.int64)
+    start_ptr[0] = 0
+    start_ptr[1] = start_states.shape[0]
+    reward_has_obs = reward_sao.shape[0] > 0
+    recording = record_obs.shape[0] > 0
+    landmark_rule = rule == 1
+    # eq. (2): other traces decay by γλ; eq. (5): by γ away from landmarks (λ = 1).
+    decay = gamma if landmark_rule else gamma * lam
+    t = 0
+    for episode in range(n_episodes):
+        epsilon = epsilons[episode]
+        big = 0.0  # max |α·δ| of the episode so far
+        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
+        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        a = select_action(rng, q, o, n_actions, epsilon)
+        if recording:
+            record_obs[0] = o
+        t = 0
+        total = 0.0
+        while True:
+            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
+            s2 = trans_next[k]
+            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
+            if reward_has_obs:
+                r = reward_sao[a, s, s2, o2]
+            else:
+                r = trans_reward[k]
+            total += r
+            t += 1
+            if recording:
+                record_act[t - 1] = a
+                record_obs[t] = o2
+            # Ages now reach t - 1 at most: extend the table by one value if needed.
+            if not table_done and n_table < t:
+                e = table[n_table - 1] * decay
+                if e < trace_cutoff or e == 0.0:
+                    table_done = True
+                else:
+                    if e < _SETTLE_FROM and check_from > n_table:
+                        check_from = n_table
+                    table[n_table] = e
+                    table_settle[n_table] = e * _SETTLE_SCALE
+                    n_table += 1
+            pair = o * n_actions + a
+            is_done = terminal[s2]
+            at_landmark = landmark_rule and landmark[o]
+            # Q as the reference has it after step t - 1 for every pair read below: the current
+            # pair and the next observation's row; at a landmark every live pair, as its trace
+            # is about to be zeroed.
+            if at_landmark:
+                for i in range(n_live):
+                    todo[i] = live[i]
+                n_todo = n_live
+            else:
+                todo[0] = pair
+                n_todo = 1
+            a2 = 0
+            row = o2 * n_actions
+            greedy = False
+            if not is_done:
+                # The ε-greedy draw first (as select_action): exploring reads Q(o', a') only.
+                if rng.random() < epsilon:
+                    a2 = explore_action(rng, n_actions)
+                    if not at_landmark:
+                        todo[1] = row + a2
+                        n_todo = 2
+                else:
+                    greedy = True
+                    if not at_landmark:
+                        for b in range(n_actions):
+                            todo[1 + b] = row + b
+                        n_todo = 1 + n_actions
+            for i in range(n_todo):
+                p = todo[i]
+                v = visit[p]
+                tau = done[p] + 1
+                if v < 0 or tau > t - 1:
+                    continue
+                done[p] = t - 1
+                age = tau - v
+                last = t - 1 - v
+                if last >= n_table:
+                    last = n_table - 1  # older traces are 0: nothing to add
+                if age > last:
+                    continue
+                qp = q[p]
+                stop = last + 1 if last < check_from else check_from
+                while age < stop:
+                    qp = qp + steps_of[v + age] * table[age]
+                    age += 1
+                while age <= last:
+                    # Exact skip: see the docstring.
+                    bound = big * table_settle[age]
+                    if bound < _SETTLE_FLOOR:
+                        bound = _SETTLE_FLOOR
+                    if abs(qp) >= bound:
+                        break
+                    qp = qp + steps_of[v + age] * table[age]
+                    age += 1
+                q[p] = qp
+            if is_done:
+                # Q of a terminal observation is 0.
+                delta = r - q[pair]
+            else:
+                if greedy:
+                    a2 = greedy_action(rng, q, o2, n_actions)
+                delta = r + gamma * q[row + a2] - q[pair]
+            step = alpha * delta
+            steps_of[t] = step
+            m = abs(step)
+            if big == big and not m <= big:
+                # A larger |α·δ|; NaN (a NaN or infinite α·δ) disables the exact skip.
+                big = m if m <= _MAX_FINITE else np.nan
+            if at_landmark:
+                # eq. (5), landmark case: every other trace is set to 0.
+                for i in range(n_live):
+                    visit[live[i]] = -1
+                n_live = 0
+            # eq. (1) / (4): the replacing trace, table[0] = 1, from this step on.
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
+            visit[pair] = t
+            done[pair] = t - 1
+            if is_done:
+                success[episode] = goal[s2]
+                break
+            if t >= max_steps:
+                # Truncated, not terminal: the update above bootstrapped from Q(o', a').
+                break
+            s = s2
+            o = o2
+            a = a2
+        # End of the episode: every pair receives its updates up to t; traces are cleared.
+        for i in range(n_live):
+            p = live[i]
+            v = visit[p]
+            tau = done[p] + 1
+            if v < 0 or tau > t:
+                continue
+            done[p] = t
+            age = tau - v
+            last = t - v
+            if last >= n_table:
+                last = n_table - 1  # older traces are 0: nothing to add
+            if age > last:
+                continue
+            qp = q[p]
+            stop = last + 1 if last < check_from else check_from
+            while age < stop:
+                qp = qp + steps_of[v + age] * table[age]
+                age += 1
+            while age <= last:
+                # Exact skip: see the docstring.
+                bound = big * table_settle[age]
+                if bound < _SETTLE_FLOOR:
+                    bound = _SETTLE_FLOOR
+                if abs(qp) >= bound:
+                    break
+                qp = qp + steps_of[v + age] * table[age]
+                age += 1
+            q[p] = qp
+        for i in range(n_live):
+            visit[live[i]] = -1
+        n_live = 0
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, t
+
+
+@njit(cache=True)
+def live_list_kernel(  # pragma: no cover - compiled
+    rng,
+    trans_ptr,
+    trans_next,
+    trans_cum,
+    trans_reward,
+    obs_ptr,
+    obs_id,
+    obs_cum,
+    reward_sao,
+    start_states,
+    start_cum,
+    init_obs_ptr,
+    init_obs_id,
+    init_obs_cum,
+    terminal,
+    goal,
+    n_actions,
+    landmark,
+    q,
+    epsilons,
+    rule,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    record_obs,
+    record_act,
+):
+    """:func:`lazy_kernel`'s contract, with eager updates: the live traces as a compact list.
+
+    Every step multiplies each live trace by the decay, swap-removes it once it is 0 (or below
+    ``trace_cutoff``) and adds α·δ·η to its pair: plainly the reference's operations, restricted
+    to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. It is the
+    default for SarsaLandmark, whose traces die at every landmark: the live list stays short
+    and the eager update beats the lazy kernel's per-step bookkeeping (docs/decisions.md,
+    "Agents"). Before issue 11 it was the only kernel, with a default cutoff of 1e-8.
     """
     n_episodes = epsilons.shape[0]
     steps = np.zeros(n_episodes, dtype=np.int64)
@@ -210,6 +493,12 @@ def run_episodes_kernel(  # pragma: no cover - compiled
     return steps, returns, success, t
 
 
+#: The compiled kernels, interchangeable bit for bit.
+KERNELS = {"lazy": lazy_kernel, "live_list": live_list_kernel}
+#: The faster kernel per rule, measured on the paper domains (docs/decisions.md, "Agents").
+DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "lazy", RULE_SARSA_LANDMARK: "live_list"}
+
+
 class BatchResult(NamedTuple):
     """What a batch of episodes produced."""
 
@@ -234,6 +523,7 @@ def run_episodes(
     max_steps: int,
     trace_cutoff: float,
     record: bool = False,
+    kernel: str | None = None,
 ) -> BatchResult:
     """Run one compiled batch of episodes (one ε per episode), updating ``q`` (O, A) in place.
 
@@ -245,6 +535,8 @@ def run_episodes(
         epsilons: float64 (n,), ε of each episode of the batch.
         rule: :data:`RULE_SARSA_LAMBDA` or :data:`RULE_SARSA_LANDMARK`.
         record: record the trajectory of the (last) episode; use with one episode.
+        kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL` of the rule. Both
+            give identical results (exact with ``trace_cutoff = 0``); only speed differs.
     """
     n_obs, n_actions = arrays.n_observations, arrays.n_actions
     if q.shape != (n_obs, n_actions) or q.dtype != np.float64 or not q.flags.c_contiguous:
@@ -265,7 +557,11 @@ def run_episodes(
     else:
         record_obs = np.empty(0, dtype=np.int64)
         record_act = np.empty(0, dtype=np.int64)
-    steps, returns, success, length = run_episodes_kernel(
+    if kernel is None:
+        kernel = DEFAULT_KERNEL[rule]
+    if kernel not in KERNELS:
+        raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
+    steps, returns, success, length = KERNELS[kernel](
         rng,
         arrays.trans_ptr,
         arrays.trans_next,
@@ -302,7 +598,9 @@ def run_episodes(
     return BatchResult(steps, returns, success, None, None)
 
 
-def run_with_params(model, rule, params, q, landmark_mask, epsilons, rng, record=False):
+def run_with_params(
+    model, rule, params, q, landmark_mask, epsilons, rng, record=False, kernel=None
+):
     """:func:`run_episodes` on ``model`` with the rule's constants taken from ``params``.
 
     Args:
@@ -323,4 +621,5 @@ def run_with_params(model, rule, params, q, landmark_mask, epsilons, rng, record
         max_steps=params.max_steps,
         trace_cutoff=params.trace_cutoff,
         record=record,
+        kernel=kernel,
     )
