@@ -156,6 +156,8 @@ class DiverseDensity:
         self._terms = np.zeros((n, capacity))
         self._bag_bits = np.zeros((capacity, words), dtype=np.uint64)
         self._pending = np.zeros((n, words), dtype=np.uint64)
+        # Machine-independent work done so far (rounds.WORK_COUNTS), incremented by the kernels.
+        self.work = np.zeros(len(rounds.WORK_COUNTS), dtype=np.int64)
 
     # ------------------------------------------------------------------ bags
     @property
@@ -296,6 +298,6 @@ class DiverseDensity:
         rounds.update_sums(
             concepts, full, self._log1m_t, self._instances, self._offsets, self._labels,
             self.n_bags, self._sums, self._valid_upto, self._terms, self._bag_bits,
-            self._pending, out,
+            self._pending, out, self.work,
         )  # fmt: skip
         return out

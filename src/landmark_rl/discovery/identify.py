@@ -253,6 +253,15 @@ class DiscoveryStats:
         structure_cpu_seconds: the part of ``identification_cpu_seconds`` spent on distances
             and structure: MDD's precomputation from the model, DDCF's upkeep of G, D_G,
             BC/CC/CR and C_f (the rest is bags, DD, peaks and running averages).
+        dd_evaluations, dd_bag_terms, dd_instance_terms: machine-independent work of the DD
+            search (:data:`landmark_rl.discovery.rounds.WORK_COUNTS`): concepts whose log DD
+            was computed or brought up to date, bag terms (eq. 9) computed, and instance terms
+            log(1 − Pr) added into them. The same numbers on any machine.
+        graph_edges_added: directed edges added to DDCF's interaction graph G (MDD: the edges
+            of the model's observation transition graph, read once).
+        distance_entries_changed: entries of the distance matrix that were computed or changed:
+            MDD's precomputation (every reachable pair, once), DDCF's D_G upkeep summed over
+            episodes.
     """
 
     kind: str
@@ -270,6 +279,11 @@ class DiscoveryStats:
     positive_bags: int
     negative_bags: int
     structure_cpu_seconds: float = 0.0
+    dd_evaluations: int = 0
+    dd_bag_terms: int = 0
+    dd_instance_terms: int = 0
+    graph_edges_added: int = 0
+    distance_entries_changed: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """The statistics as plain data (JSON-friendly keys)."""
@@ -346,6 +360,8 @@ class Identifier:
         self.episodes_observed = 0
         self.cpu_seconds = 0.0
         self.structure_cpu_seconds = 0.0
+        self.graph_edges_added = 0
+        self.distance_entries_changed = 0
         self._concept_counts: list[int] = []
         self._searched_counts: list[int] = []
         self.last_search: np.ndarray = np.zeros(n, dtype=bool)
@@ -439,6 +455,11 @@ class Identifier:
             positive_bags=self.dd.n_positive,
             negative_bags=self.dd.n_bags - self.dd.n_positive,
             structure_cpu_seconds=self.structure_cpu_seconds,
+            dd_evaluations=int(self.dd.work[0]),
+            dd_bag_terms=int(self.dd.work[1]),
+            dd_instance_terms=int(self.dd.work[2]),
+            graph_edges_added=self.graph_edges_added,
+            distance_entries_changed=self.distance_entries_changed,
         )
 
     # ------------------------------------------------------------- internals
@@ -483,7 +504,7 @@ class Identifier:
             dd._offsets, dd._labels, dd._counts, dd._sums, dd._valid_upto, dd._terms,
             dd._bag_bits, dd._pending, dd._positive_counts, self.params.min_support, self.rho,
             self._landmarks, self.known_goals, self._distances(), self.params.theta,
-            self.params.static_filter_distance, log_dd, peaks, self._new,
+            self.params.static_filter_distance, log_dd, peaks, self._new, dd.work,
         )  # fmt: skip
         self._concept_counts.append(n_seen)
         self._searched_counts.append(n_search)
@@ -564,6 +585,8 @@ class MDDIdentifier(Identifier):
         hops = hop_distances(self._adjacency, directed=False)
         self._hood = adjacency_lists((hops <= params.peak_radius) & (hops > 0))
         self.dd.set_distances(self._dist)
+        self.graph_edges_added = int(np.count_nonzero(graph))
+        self.distance_entries_changed = int(np.count_nonzero(np.isfinite(self._dist)))
         self.cpu_seconds += time.process_time() - start
         self.structure_cpu_seconds += time.process_time() - start
 
@@ -651,6 +674,8 @@ class DDCFIdentifier(Identifier):
         )  # fmt: skip
         if not updated:
             return False
+        self.graph_edges_added += int(count)
+        self.distance_entries_changed += int(np.bitwise_count(self._pair_bits).sum())
         if count:
             self.graph.version += 1
         changed = self._changed

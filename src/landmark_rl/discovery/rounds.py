@@ -23,6 +23,11 @@ import math
 import numpy as np
 from numba import njit
 
+#: The machine-independent work counters the DD kernels increment (``work[i]``): concepts whose
+#: log DD was computed or brought up to date (a cached sum returned as is does not count), bag
+#: terms of eq. 9 computed, and instance terms log(1 − Pr(B_ij ∈ c)) added into them.
+WORK_COUNTS = ("dd_evaluations", "dd_bag_terms", "dd_instance_terms")
+
 
 @njit(cache=True)
 def _log1m_probability(d, table, sigma, p_max):
@@ -183,9 +188,12 @@ def add_bag(
 
 
 @njit(cache=True, inline="always")  # hot: no call overhead
-def bag_term(c, b, lt, instances, offsets, labels):
+def bag_term(c, b, lt, instances, offsets, labels, work):
     """Bag b's term of log DD(c) (eq. 9): log Pr(c | B_b), from Σ_j log(1 − Pr(B_bj ∈ c)) over
-    its instances in ascending order — log(1 − Π) for a positive bag, the sum itself otherwise."""
+    its instances in ascending order — log(1 − Π) for a positive bag, the sum itself otherwise.
+    Counts one bag term and the bag's instances in ``work`` (see :data:`WORK_COUNTS`)."""
+    work[1] += 1
+    work[2] += offsets[b + 1] - offsets[b]
     log_none = 0.0
     for t in range(offsets[b], offsets[b + 1]):
         log_none += lt[c, instances[t]]
@@ -195,10 +203,10 @@ def bag_term(c, b, lt, instances, offsets, labels):
 
 
 @njit(cache=True, inline="always")  # hot: no call overhead
-def _log_dd_from(c, first_bag, total, lt, instances, offsets, labels, n_bags):
+def _log_dd_from(c, first_bag, total, lt, instances, offsets, labels, n_bags, work):
     """``total`` plus the contributions of bags first_bag … n_bags−1 to concept c (eq. 8–9)."""
     for b in range(first_bag, n_bags):
-        total += bag_term(c, b, lt, instances, offsets, labels)
+        total += bag_term(c, b, lt, instances, offsets, labels, work)
     return total
 
 
@@ -220,7 +228,9 @@ def _has_marks(pending, c):
 
 
 @njit(cache=True, inline="always")  # hot: no call overhead
-def evaluate(c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits, pending):
+def evaluate(
+    c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits, pending, work
+):  # fmt: skip
     """Bring log DD(c) up to date over all ``n_bags`` bags (eq. 8) and return it.
 
     The sum continues from the first bag it has not seen; if instances of c changed probability
@@ -234,13 +244,13 @@ def evaluate(c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms,
         total = 0.0
         for b in range(n_bags):
             if b >= upto or _intersects(bag_bits, b, pending, c):
-                terms[c, b] = bag_term(c, b, lt, instances, offsets, labels)
+                terms[c, b] = bag_term(c, b, lt, instances, offsets, labels, work)
             total += terms[c, b]
         pending[c, :] = 0
     else:
         total = sums[c]
         for b in range(upto, n_bags):
-            term = bag_term(c, b, lt, instances, offsets, labels)
+            term = bag_term(c, b, lt, instances, offsets, labels, work)
             terms[c, b] = term
             total += term
     sums[c] = total
@@ -250,20 +260,24 @@ def evaluate(c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms,
 
 @njit(cache=True, inline="always")  # hot: no call overhead
 def _dd_now(c, full, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits,
-            pending):  # fmt: skip
-    """log DD(c) over all bags: from the first bag (``full``) or by :func:`evaluate`."""
+            pending, work):  # fmt: skip
+    """log DD(c) over all bags: from the first bag (``full``) or by :func:`evaluate`.
+
+    Counts an evaluation in ``work[0]`` unless the cached sum is returned as it is."""
     if full:
-        return _log_dd_from(c, 0, 0.0, lt, instances, offsets, labels, n_bags)
+        work[0] += 1
+        return _log_dd_from(c, 0, 0.0, lt, instances, offsets, labels, n_bags, work)
     if valid_upto[c] < n_bags or _has_marks(pending, c):
+        work[0] += 1
         return evaluate(c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms,
-                        bag_bits, pending)  # fmt: skip
+                        bag_bits, pending, work)  # fmt: skip
     return sums[c]
 
 
 @njit(cache=True)
 def update_sums(
     concepts, full, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits,
-    pending, out,
+    pending, out, work,
 ):  # fmt: skip
     """log DD of the given concepts over all ``n_bags`` bags, into ``out``.
 
@@ -272,14 +286,14 @@ def update_sums(
     """
     for t in range(concepts.shape[0]):
         out[t] = _dd_now(concepts[t], full, lt, instances, offsets, labels, n_bags, sums,
-                         valid_upto, terms, bag_bits, pending)  # fmt: skip
+                         valid_upto, terms, bag_bits, pending, work)  # fmt: skip
 
 
 @njit(cache=True)
 def search_round(
     search, hood, hood_size, seen, full, lt, instances, offsets, labels, counts, sums,
     valid_upto, terms, bag_bits, pending, positive_counts, min_support, rho, landmarks,
-    known_goals, distances, theta, static_distance, log_dd, peaks, new,
+    known_goals, distances, theta, static_distance, log_dd, peaks, new, work,
 ):  # fmt: skip
     """DD peak search with the "graph" rule, ρ update, threshold and static filter (Algorithm 1).
 
@@ -301,6 +315,7 @@ def search_round(
         sums, valid_upto, terms, bag_bits, pending: the DD caches (:func:`evaluate`).
         log_dd, peaks: (O,) outputs: log DD of the evaluated concepts (NaN elsewhere), peaks.
         new: (O,) int64 output, the new landmarks in ascending order.
+        work: int64 counters (:data:`WORK_COUNTS`), incremented.
 
     Returns:
         (number of new landmarks, |C|, size of the search set).
@@ -324,7 +339,7 @@ def search_round(
             continue
         if math.isnan(log_dd[c]):  # (checked here: a call passing a dozen arrays costs more)
             log_dd[c] = _dd_now(c, full, lt, instances, offsets, labels, n_bags, sums,
-                                valid_upto, terms, bag_bits, pending)  # fmt: skip
+                                valid_upto, terms, bag_bits, pending, work)  # fmt: skip
         value = log_dd[c]
         if not math.isfinite(value):
             continue  # DD = 0 contradicts a positive bag: never a peak
@@ -335,7 +350,8 @@ def search_round(
                 continue
             if math.isnan(log_dd[other]):
                 log_dd[other] = _dd_now(other, full, lt, instances, offsets, labels, n_bags,
-                                        sums, valid_upto, terms, bag_bits, pending)  # fmt: skip
+                                        sums, valid_upto, terms, bag_bits, pending,
+                                        work)  # fmt: skip
             if log_dd[other] > value:
                 beaten = True
                 break

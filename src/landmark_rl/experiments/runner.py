@@ -93,7 +93,73 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
         progress=False,
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-    return record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    if address.algorithm in DISCOVERY_ALGORITHMS:
+        oracle0 = time.process_time()
+        record.data.update(oracle_runs(spec, address, model, learning, result.landmarks))
+        record.timing["oracle_cpu_seconds"] = time.process_time() - oracle0
+    return record
+
+
+#: The oracle runs of a discovery run (SarsaLandmark given a fixed landmark set from episode 0),
+#: by the key under which their per-episode steps are stored.
+ORACLE_RUNS = {
+    "oracle_identified_steps": "the run's final identified set, false landmarks included",
+    "oracle_clean_steps": "the run's final identified set minus its false landmarks",
+    "oracle_truth_steps": "every ground-truth landmark (model.landmark_observations)",
+}
+
+
+def oracle_runs(
+    spec: ExperimentSpec,
+    address: RunAddress,
+    model: Any,
+    learning: Any,
+    identified: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Oracle diagnostics of one MDD/DDCF run: SarsaLandmark given fixed landmark sets.
+
+    Each oracle is ``learn(model, "sarsa_landmark", landmarks=mask)`` with the landmark set
+    given before the first episode and kept, the run's own episode count and learning
+    parameters, and the run's own seed (``run_seed(spec, address)``: the same random stream as
+    the identified run, common random numbers for the paired differences of the report). The
+    sets: the run's final identified set (``identified``); that set intersected with the ground
+    truth (its false landmarks removed: ``oracle_clean_landmarks``); every ground-truth landmark
+    observation. Two equal sets give the same run, which is then run once.
+
+    Returns:
+        The arrays to store with the run: ``oracle_*_steps`` (int64 per episode, see
+        :data:`ORACLE_RUNS`) and ``oracle_clean_landmarks``.
+    """
+    from landmark_rl.agents import learn
+
+    truth = np.asarray(model.landmark_observations, dtype=np.int64)
+    identified = np.asarray(sorted(int(o) for o in np.asarray(identified).ravel()), dtype=np.int64)
+    clean = np.intersect1d(identified, truth)
+    episodes = int(spec.episodes[address.domain])
+    sets = {
+        "oracle_identified_steps": identified,
+        "oracle_clean_steps": clean,
+        "oracle_truth_steps": np.unique(truth),
+    }
+    done: dict[bytes, np.ndarray] = {}
+    out: dict[str, np.ndarray] = {"oracle_clean_landmarks": clean}
+    for key, landmarks in sets.items():
+        mask = np.zeros(model.n_observations, dtype=bool)
+        mask[landmarks] = True
+        if mask.tobytes() not in done:
+            result = learn(
+                model,
+                "sarsa_landmark",
+                episodes=episodes,
+                seed=run_seed(spec, address),
+                params=learning,
+                landmarks=mask,
+                progress=False,
+            )
+            done[mask.tobytes()] = np.asarray(result.steps, dtype=np.int64)
+        out[key] = done[mask.tobytes()]
+    return out
 
 
 def record_from_result(

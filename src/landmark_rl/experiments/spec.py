@@ -42,7 +42,9 @@ from landmark_rl.errors import LandmarkRLError
 
 #: Bump when the layout or meaning of the stored per-run files changes. 2: version 1 stored
 #: DiscoveryStats.structure_cpu_seconds (a part of it) as timing__identification_cpu_seconds.
-RESULTS_SCHEMA_VERSION = 2
+#: 3: MDD/DDCF runs store their oracle runs (``oracle_*``) and the identifiers' work counts
+#: (``discovery_dd_bag_terms``, ...).
+RESULTS_SCHEMA_VERSION = 3
 
 #: Fixed name tables. A run's seed uses the *position in these tables*, never the order a spec
 #: lists things in, so adding or reordering domains in a spec leaves every other run's seed alone.
