@@ -1,0 +1,332 @@
+"""The CPU pass: identification cost of every MDD/DDCF run, measured so noise cannot flip it.
+
+The identification CPU seconds recorded during a sweep are a few milliseconds per run, measured
+while other workers share the cores: two runs of the same sweep can order MDD and DDCF
+differently. This pass measures them again after the sweep, in one process, with BLAS (and
+numba) on one thread:
+
+1. For each stored MDD/DDCF run, its discovery episodes are regenerated: the learning loop of
+   ``landmark_rl.agents.learn`` for the first ``discovery.episodes`` episodes, with the run's seed,
+   parameters and identifier in the loop (identification feeds the landmarks back into learning,
+   so the episodes depend on it). The regenerated steps and identified landmarks must equal the
+   stored ones, else the run is refused (other code or library versions made the results).
+2. The recorded episodes are replayed through a fresh identifier ``repeats`` times (default 5):
+   the identifier's own accounting (``DiscoveryStats.identification_cpu_seconds``: construction,
+   MDD's precomputation included, and every ``observe_episode``), with the garbage collector
+   off. Repeats are interleaved across the runs of a domain (repeat 1 of every run, then repeat
+   2, ...) and MDD and DDCF alternate, so a slow drift of the machine's load hits both alike.
+3. Per run: the median of the repeats (and min, max), the in-sweep seconds for comparison, and
+   the identifier's machine-independent work counts (:data:`WORK_FIELDS`), the same on every
+   machine and every repeat.
+
+The result is ``<spec_dir>/cpu_pass.json``; :func:`load_or_measure` reuses it while every run's
+digest, the spec hash and the repeat count still match. ``python -m landmark_rl.experiments.
+cpu_pass SPEC_DIR [--repeats K]`` runs the pass on its own (what :func:`run_cpu_pass` starts, as a
+child process whose thread variables are set before numpy is imported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS, ExperimentSpec, load_spec
+from landmark_rl.experiments.store import (
+    SPEC_COPY,
+    RunAddress,
+    RunRecord,
+    iter_records,
+    library_versions,
+    read_manifest,
+)
+from landmark_rl.files import write_text_atomically
+
+#: Replays per run; the pass keeps their median.
+DEFAULT_REPEATS = 5
+#: Name of the pass's output in the spec directory.
+CPU_PASS_FILE = "cpu_pass.json"
+#: Bump when the measurement changes (an older file is then measured again).
+CPU_PASS_VERSION = 1
+#: Work counts of ``DiscoveryStats`` reported beside the seconds (machine-independent).
+WORK_FIELDS = (
+    "dd_evaluations",
+    "dd_bag_terms",
+    "dd_instance_terms",
+    "graph_edges_added",
+    "distance_entries_changed",
+)
+#: Thread variables set for the pass's process (before numpy and numba are imported).
+THREAD_VARIABLES = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "NUMBA_NUM_THREADS": "1",
+}
+
+
+# ----------------------------------------------------------------------------- one run
+
+
+def discovery_episodes(
+    spec: ExperimentSpec, address: RunAddress, model: Any
+) -> tuple[list[tuple[np.ndarray, np.ndarray, int, bool]], Any, np.ndarray]:
+    """Regenerate the discovery episodes of a stored MDD/DDCF run.
+
+    The loop is that of ``landmark_rl.agents.api._learn_with_discovery`` (the same kernel calls
+    in the same order on the same random stream), stopped after the identification episodes.
+
+    Returns:
+        (episodes, stats, steps): each episode as (observations, actions, steps, success), the
+        identifier's ``DiscoveryStats`` and the steps of those episodes (to check against the
+        stored run).
+    """
+    from landmark_rl.agents.api import _make_rng, _warm_up
+    from landmark_rl.agents.kernels import run_with_params
+    from landmark_rl.agents.params import rule_of
+    from landmark_rl.discovery import make_identifier
+    from landmark_rl.experiments.runner import _params, run_seed
+
+    learning, discovery = _params(spec, address.algorithm)
+    episodes = int(spec.episodes[address.domain])
+    learning = learning.replace(episodes=episodes)
+    rng = _make_rng(run_seed(spec, address))
+    rule = rule_of(address.algorithm)
+    epsilons = learning.epsilons(episodes)
+    q = np.zeros((model.n_observations, model.n_actions), dtype=np.float64)
+    mask = np.zeros(model.n_observations, dtype=bool)
+    identifier = make_identifier(DISCOVERY_ALGORITHMS[address.algorithm], model, discovery)
+    _warm_up(model, rule, learning, q, mask, rng, record=True)
+    recorded = []
+    for episode in range(min(int(discovery.episodes), episodes)):
+        batch = run_with_params(
+            model, rule, learning, q, mask, epsilons[episode : episode + 1], rng, record=True
+        )
+        item = (
+            np.array(batch.observations, dtype=np.int64),
+            np.array(batch.actions, dtype=np.int64),
+            int(batch.steps[0]),
+            bool(batch.success[0]),
+        )
+        recorded.append(item)
+        identifier.observe_episode(*item)
+        mask = np.array(identifier.landmark_mask, dtype=bool)
+    steps = np.array([item[2] for item in recorded], dtype=np.int64)
+    return recorded, identifier.stats(), steps
+
+
+def replay(kind: str, model: Any, discovery: Any, episodes: list[tuple]) -> Any:
+    """One replay of recorded episodes through a fresh identifier; returns its DiscoveryStats."""
+    from landmark_rl.discovery import make_identifier
+
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        identifier = make_identifier(kind, model, discovery)
+        for item in episodes:
+            identifier.observe_episode(*item)
+        return identifier.stats()
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _check_replayable(
+    address: RunAddress, record: RunRecord, stats: Any, steps: np.ndarray
+) -> None:
+    stored_steps = np.asarray(record.data["steps"])[: len(steps)]
+    stored_landmarks = np.asarray(record.data.get("landmarks", ()), dtype=np.int64)
+    if not np.array_equal(stored_steps, steps) or not np.array_equal(
+        np.asarray(sorted(stats.landmarks), dtype=np.int64), stored_landmarks
+    ):
+        raise LandmarkRLError(
+            f"cpu pass: {address.label()}: the regenerated discovery episodes differ from the "
+            "stored run (made by other code or library versions?); rerun the sweep"
+        )
+
+
+# ----------------------------------------------------------------------------- the pass
+
+
+def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool = False) -> dict:
+    """Measure every stored MDD/DDCF run of a spec directory (see the module docstring)."""
+    from landmark_rl.domains import load_domain
+
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
+        raise LandmarkRLError(f"cpu pass: repeats must be a positive integer, got {repeats!r}")
+    spec_dir = Path(spec_dir)
+    manifest = read_manifest(spec_dir)
+    spec = load_spec(spec_dir / SPEC_COPY)
+    if spec.spec_hash != manifest.get("spec_hash"):
+        raise LandmarkRLError(
+            f"cpu pass: {spec_dir}: its spec.toml gives spec hash {spec.spec_hash}, not the "
+            f"manifest's {manifest.get('spec_hash')} (other code or domains?)"
+        )
+    records = _discovery_records(spec_dir)
+    by_domain: dict[str, list[tuple[RunAddress, RunRecord]]] = {}
+    for address, record in records:
+        by_domain.setdefault(address.domain, []).append((address, record))
+    rows = []
+    started = time.perf_counter()
+    for domain, items in by_domain.items():
+        model = load_domain(domain)
+        # Alternate the two methods run by run, so that repeats interleave them.
+        items.sort(key=lambda item: (item[0].run, item[0].algorithm))
+        prepared = []
+        for address, record in items:
+            episodes, stats, steps = discovery_episodes(spec, address, model)
+            _check_replayable(address, record, stats, steps)
+            discovery = _params_of(spec, address)
+            prepared.append((address, record, episodes, discovery, []))
+        last: dict[RunAddress, Any] = {}
+        for _ in range(repeats):
+            for address, record, episodes, discovery, seconds in prepared:
+                kind = DISCOVERY_ALGORITHMS[address.algorithm]
+                stats = replay(kind, model, discovery, episodes)
+                _check_replayable(address, record, stats, np.array([e[2] for e in episodes]))
+                seconds.append(float(stats.identification_cpu_seconds))
+                last[address] = stats
+        for address, record, episodes, _discovery, seconds in prepared:
+            work = {name: int(getattr(last[address], name)) for name in WORK_FIELDS}
+            rows.append(
+                {
+                    "domain": address.domain,
+                    "algorithm": address.algorithm,
+                    "run": address.run,
+                    "digest": record.digest,
+                    "seconds": seconds,
+                    "median_seconds": float(np.median(seconds)),
+                    "min_seconds": float(np.min(seconds)),
+                    "max_seconds": float(np.max(seconds)),
+                    "in_sweep_seconds": float(
+                        record.timing.get("identification_cpu_seconds", float("nan"))
+                    ),
+                    "episodes": len(episodes),
+                    "work": work,
+                }
+            )
+        if progress:
+            print(
+                f"cpu pass: {domain}: {len(prepared)} runs × {repeats} "
+                f"({time.perf_counter() - started:.0f} s)",
+                file=sys.stderr,
+            )
+    return {
+        "version": CPU_PASS_VERSION,
+        "spec_hash": manifest.get("spec_hash"),
+        "repeats": repeats,
+        "threads": {name: os.environ.get(name) for name in THREAD_VARIABLES},
+        "versions": library_versions(),
+        "seconds": time.perf_counter() - started,
+        "runs": rows,
+    }
+
+
+def _params_of(spec: ExperimentSpec, address: RunAddress) -> Any:
+    from landmark_rl.experiments.runner import _params
+
+    return _params(spec, address.algorithm)[1]
+
+
+def _discovery_records(spec_dir: Path) -> list[tuple[RunAddress, RunRecord]]:
+    return [(a, r) for a, r in iter_records(spec_dir) if a.algorithm in DISCOVERY_ALGORITHMS]
+
+
+def _is_current(content: dict, spec_dir: Path, repeats: int) -> bool:
+    """Whether a stored pass covers exactly the runs now stored, with the same settings."""
+    try:
+        manifest = read_manifest(spec_dir)
+        if (
+            content.get("version") != CPU_PASS_VERSION
+            or content.get("spec_hash") != manifest.get("spec_hash")
+            or content.get("repeats") != repeats
+        ):
+            return False
+        stored = {(r["domain"], r["algorithm"], r["run"]): r["digest"] for r in content["runs"]}
+    except (KeyError, TypeError, LandmarkRLError):
+        return False
+    now = {
+        (a.domain, a.algorithm, a.run): record.digest for a, record in _discovery_records(spec_dir)
+    }
+    return stored == now
+
+
+def write(spec_dir: str | Path, content: dict) -> Path:
+    path = Path(spec_dir) / CPU_PASS_FILE
+    write_text_atomically(path, json.dumps(content, indent=1) + "\n")
+    return path
+
+
+def load(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS) -> dict | None:
+    """The stored pass of a spec directory when it is current, else ``None``."""
+    path = Path(spec_dir) / CPU_PASS_FILE
+    try:
+        content = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return None
+    return content if _is_current(content, Path(spec_dir), repeats) else None
+
+
+def run_cpu_pass(
+    spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool = True
+) -> dict | None:
+    """The pass of a spec directory: reused when current, else measured in a child process.
+
+    The child process has its thread variables (:data:`THREAD_VARIABLES`) set before numpy is
+    imported, so BLAS and numba use one thread whatever the caller's process has loaded.
+    Returns ``None`` when the directory holds no MDD/DDCF run.
+    """
+    spec_dir = Path(spec_dir)
+    current = load(spec_dir, repeats)
+    if current is not None:
+        return current
+    if not _discovery_records(spec_dir):
+        return None
+    env = {**os.environ, **THREAD_VARIABLES}
+    command = [sys.executable, "-m", "landmark_rl.experiments.cpu_pass", str(spec_dir)]
+    command += ["--repeats", str(repeats)]
+    if not progress:
+        command.append("--quiet")
+    completed = subprocess.run(command, env=env, check=False)
+    if completed.returncode != 0:
+        raise LandmarkRLError(f"cpu pass on {spec_dir} failed (exit status {completed.returncode})")
+    content = load(spec_dir, repeats)
+    if content is None:
+        raise LandmarkRLError(f"cpu pass on {spec_dir} wrote no current {CPU_PASS_FILE}")
+    return content
+
+
+def main(argv: Iterable[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m landmark_rl.experiments.cpu_pass", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("spec_dir", help="a spec directory (results/<spec hash>)")
+    parser.add_argument("--repeats", type=int, default=DEFAULT_REPEATS)
+    parser.add_argument("--quiet", action="store_true")
+    args = parser.parse_args(list(argv) if argv is not None else None)
+    for name, value in THREAD_VARIABLES.items():
+        if os.environ.get(name) != value:
+            print(f"cpu pass: warning: {name} is not {value}", file=sys.stderr)
+    try:
+        content = measure(args.spec_dir, args.repeats, progress=not args.quiet)
+        path = write(args.spec_dir, content)
+    except LandmarkRLError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    if not args.quiet:
+        print(f"cpu pass: {path} ({content['seconds']:.0f} s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
