@@ -24,15 +24,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", metavar="DIR", help="write the report here (default: the spec directory)"
     )
     parser.add_argument("--no-figures", action="store_true", help="tables and claims only")
+    from landmark_rl.cli.reproduce import add_cpu_pass_options
+
+    add_cpu_pass_options(parser)
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from landmark_rl.cli.reproduce import cpu_pass
     from landmark_rl.experiments.store import find_spec_dirs
     from landmark_rl.report import write_report
 
     spec_dirs = find_spec_dirs(args.results_dir)
     for spec_dir in spec_dirs:
+        cpu_pass(spec_dir, args)
         out = None
         if args.out:
             out = Path(args.out) if len(spec_dirs) == 1 else Path(args.out) / spec_dir.name

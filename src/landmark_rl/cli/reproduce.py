@@ -55,6 +55,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="submitit parameter for the slurm backend, e.g. slurm_partition=cpu (repeatable)",
     )
     parser.add_argument("--no-report", action="store_true", help="run the sweep only")
+    add_cpu_pass_options(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
 
@@ -112,12 +113,48 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_report:
         from landmark_rl.report import write_report
 
+        cpu_pass(outcome.spec_dir, args)
         path = write_report(outcome.spec_dir)
         print(f"report: {path}", file=sys.stderr)
         alias = _link_by_name(Path(args.out), spec.name, Path(outcome.spec_dir))
         if alias is not None:
             print(f"        {alias / path.name}", file=sys.stderr)
     return 0
+
+
+def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
+    """Options of the CPU pass run before a report (shared by ``reproduce`` and ``report``)."""
+    parser.add_argument(
+        "--cpu-repeats",
+        type=int,
+        metavar="K",
+        default=None,
+        help="CPU pass: replays of each MDD/DDCF run's identification, median kept (default 5)",
+    )
+    parser.add_argument(
+        "--no-cpu-pass",
+        action="store_true",
+        help="skip the CPU pass (the Figure 4 claim then uses the in-sweep timings)",
+    )
+
+
+def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:
+    """Run (or reuse) the CPU pass of a spec directory unless ``--no-cpu-pass``.
+
+    A pass that cannot replay the runs is reported as a warning: the report is still written,
+    its Figure 4 claim on the in-sweep timings.
+    """
+    if getattr(args, "no_cpu_pass", False):
+        return
+    from landmark_rl.experiments.cpu_pass import DEFAULT_REPEATS, run_cpu_pass
+
+    repeats = DEFAULT_REPEATS if args.cpu_repeats is None else args.cpu_repeats
+    if repeats < 1:
+        raise LandmarkRLError(f"--cpu-repeats must be a positive integer, got {repeats}")
+    try:
+        run_cpu_pass(spec_dir, repeats, progress=not getattr(args, "no_progress", False))
+    except LandmarkRLError as error:
+        print(f"warning: {error}; Figure 4 uses the in-sweep timings", file=sys.stderr)
 
 
 def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:

@@ -242,14 +242,14 @@ def _discovery_records(spec_dir: Path) -> list[tuple[RunAddress, RunRecord]]:
     return [(a, r) for a, r in iter_records(spec_dir) if a.algorithm in DISCOVERY_ALGORITHMS]
 
 
-def _is_current(content: dict, spec_dir: Path, repeats: int) -> bool:
+def _is_current(content: dict, spec_dir: Path, repeats: int | None) -> bool:
     """Whether a stored pass covers exactly the runs now stored, with the same settings."""
     try:
         manifest = read_manifest(spec_dir)
         if (
             content.get("version") != CPU_PASS_VERSION
             or content.get("spec_hash") != manifest.get("spec_hash")
-            or content.get("repeats") != repeats
+            or (repeats is not None and content.get("repeats") != repeats)
         ):
             return False
         stored = {(r["domain"], r["algorithm"], r["run"]): r["digest"] for r in content["runs"]}
@@ -267,8 +267,11 @@ def write(spec_dir: str | Path, content: dict) -> Path:
     return path
 
 
-def load(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS) -> dict | None:
-    """The stored pass of a spec directory when it is current, else ``None``."""
+def load(spec_dir: str | Path, repeats: int | None = None) -> dict | None:
+    """The stored pass of a spec directory when it is current, else ``None``.
+
+    Current: same pass version and spec hash, the same runs with the same digests and, unless
+    ``repeats`` is ``None``, the same number of repeats."""
     path = Path(spec_dir) / CPU_PASS_FILE
     try:
         content = json.loads(path.read_text(encoding="utf-8"))

@@ -23,6 +23,8 @@ import numpy as np
 from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
 from landmark_rl.experiments.store import iter_records, read_manifest
 from landmark_rl.files import write_text_atomically
+from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
+from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.paper import (
     ALGORITHM_LABELS,
     DOMAIN_LABELS,
@@ -414,6 +416,9 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
     spec = manifest.get("spec", {})
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
     expected = spec.get("runs", 0) * len(spec.get("domains", ())) * len(spec.get("algorithms", ()))
+    diagnostics = build_diagnostics(spec_dir, list(results.domains))
+    repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
+    cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
     return {
         "spec_hash": manifest.get("spec_hash"),
         "name": manifest.get("name"),
@@ -425,7 +430,8 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "table2": table2(results),
         "table3": table3(results),
         "identification": discovery_table(results),
-        "claims": claims(results),
+        "claims": replace_claim(claims(results), cpu),
+        **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
         "_results": results,
     }
@@ -584,6 +590,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_est(row['identification_cpu_seconds'], 3)} | {_est(row['precision'])} | "
             f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
         )
+    lines += render_diagnostics(content)
     figures = content.get("figures", {})
     if figures:
         lines += ["", "## Figures", ""]

@@ -64,6 +64,9 @@ def write_figures(
     if rows:
         figures["Figure 4: identification CPU time"] = figure4(rows, directory)
         figures["Figure 5: precision and recall"] = figure5(rows, directory)
+    from landmark_rl.report.diagnostics import timeline_figures
+
+    figures.update(timeline_figures(content, directory))
     for domain in results.domains:
         files = learning_curves(results, domain, directory)
         if files:

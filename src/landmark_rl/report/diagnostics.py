@@ -1,0 +1,569 @@
+"""Diagnostics of the automatic variants: oracle landmark sets, the identification timeline, and
+the Figure 4 claim measured by the CPU pass.
+
+* **Oracles** (stored with every MDD/DDCF run by ``experiments.runner.oracle_runs``): mean steps
+  of SarsaLandmark given, from episode 0 and on the run's own seed, (c) the run's final
+  identified set, (a) that set minus its false landmarks, (b) every ground-truth landmark. The
+  cost of false landmarks is the identified run's mean steps minus (a), paired run by run; it
+  splits into (c) − (a), what the false landmarks cost when the set is given from the start,
+  and run − (c), what identifying the set online (late, growing) costs against having it from
+  the start.
+* **Timeline**: the episode after which each landmark was identified, run by run, true and false.
+* **CPU** (``experiments.cpu_pass``): per domain the ratio of mean identification CPU seconds
+  DDCF / MDD, each run's seconds the median of the pass's repeats, with a 95% bootstrap interval;
+  the claim ``ddcf_less_cpu`` holds on a domain when the whole interval lies below 1, does not
+  hold when it lies above 1, and is "not distinguishable" when it contains 1. The in-sweep
+  seconds and the machine-independent work counts are shown beside.
+
+Intervals here are 95% percentile bootstrap intervals of the mean over runs
+(``scipy.stats.bootstrap``, :data:`BOOTSTRAP_RESAMPLES` resamples, fixed seed, so the report is
+deterministic); paired differences are resampled run by run.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.experiments.store import iter_records
+from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+
+MDD, DDCF = "sarsa_landmark_mdd", "sarsa_landmark_ddcf"
+AUTOMATIC = (MDD, DDCF)
+CONFIDENCE = 0.95
+BOOTSTRAP_RESAMPLES = 9999
+BOOTSTRAP_SEED = 20190101
+#: Work counts shown beside the seconds (``experiments.cpu_pass.WORK_FIELDS``).
+WORK_SHOWN = ("dd_instance_terms", "dd_bag_terms", "distance_entries_changed")
+NOT_DISTINGUISHABLE = "not distinguishable"
+
+
+# ----------------------------------------------------------------------------- statistics
+
+
+def bootstrap_mean(values: Any) -> dict[str, Any]:
+    """Mean with a 95% percentile bootstrap interval (NaN values left out); no interval if n < 2."""
+    x = np.asarray(values, dtype=np.float64).ravel()
+    x = x[np.isfinite(x)]
+    return _bootstrap((x,), lambda a: float(np.mean(a)), len(x))
+
+
+def bootstrap_ratio(numerator: Any, denominator: Any) -> dict[str, Any]:
+    """mean(numerator) / mean(denominator) of two independent samples, with a bootstrap interval."""
+    a = np.asarray(numerator, dtype=np.float64)
+    b = np.asarray(denominator, dtype=np.float64)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if len(a) == 0 or len(b) == 0 or b.mean() <= 0:
+        return {"mean": None, "ci_low": None, "ci_high": None, "n": [len(a), len(b)]}
+    out = _bootstrap((a, b), lambda x, y: float(np.mean(x) / np.mean(y)), min(len(a), len(b)))
+    out["n"] = [len(a), len(b)]
+    return out
+
+
+def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable, n: int) -> dict[str, Any]:
+    if n == 0:
+        return {"mean": None, "ci_low": None, "ci_high": None, "n": 0}
+    point = statistic(*samples)
+    low = high = None
+    if n >= 2:
+        if all(np.ptp(s) == 0 for s in samples):
+            low = high = point  # no spread: the bootstrap distribution is a point
+        else:
+            from scipy.stats import bootstrap
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                result = bootstrap(
+                    samples,
+                    statistic,
+                    n_resamples=BOOTSTRAP_RESAMPLES,
+                    confidence_level=CONFIDENCE,
+                    method="percentile",
+                    vectorized=False,
+                    paired=False,
+                    rng=np.random.default_rng(BOOTSTRAP_SEED),
+                )
+            low = float(result.confidence_interval.low)
+            high = float(result.confidence_interval.high)
+    return {"mean": float(point), "ci_low": low, "ci_high": high, "n": n}
+
+
+# ----------------------------------------------------------------------------- collection
+
+
+@dataclass
+class DiscoveryRun:
+    """What the diagnostics use of one stored MDD/DDCF run."""
+
+    domain: str
+    algorithm: str
+    run: int
+    mean_steps: float
+    oracle: dict[str, float] = field(default_factory=dict)
+    landmarks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    landmark_episodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    in_sweep_seconds: float = math.nan
+    work: dict[str, float] = field(default_factory=dict)
+
+
+ORACLE_KEYS = {
+    "identified_from_start": "oracle_identified_steps",
+    "clean_from_start": "oracle_clean_steps",
+    "truth_from_start": "oracle_truth_steps",
+}
+
+
+def collect_discovery_runs(spec_dir: str | Path) -> list[DiscoveryRun]:
+    """Every intact MDD/DDCF run of a spec directory."""
+    out = []
+    for address, record in iter_records(spec_dir):
+        if address.algorithm not in AUTOMATIC:
+            continue
+        data = record.data
+        steps = np.asarray(data["steps"])
+        oracle = {
+            name: float(np.asarray(data[key]).mean())
+            for name, key in ORACLE_KEYS.items()
+            if key in data and np.asarray(data[key]).size
+        }
+        work = {
+            name: float(data[f"discovery_{name}"])
+            for name in WORK_SHOWN
+            if f"discovery_{name}" in data
+        }
+        out.append(
+            DiscoveryRun(
+                domain=address.domain,
+                algorithm=address.algorithm,
+                run=address.run,
+                mean_steps=float(steps.mean()) if len(steps) else math.nan,
+                oracle=oracle,
+                landmarks=np.asarray(data.get("landmarks", ()), dtype=np.int64),
+                landmark_episodes=np.asarray(data.get("landmark_episodes", ()), dtype=np.int64),
+                in_sweep_seconds=float(record.timing.get("identification_cpu_seconds", math.nan)),
+                work=work,
+            )
+        )
+    out.sort(key=lambda r: (r.domain, r.algorithm, r.run))
+    return out
+
+
+def _truth(domain: str) -> np.ndarray | None:
+    try:
+        from landmark_rl.domains import load_domain
+
+        return np.asarray(load_domain(domain).landmark_observations, dtype=np.int64)
+    except Exception:
+        return None
+
+
+def _domains(runs: list[DiscoveryRun], order: list[str]) -> list[str]:
+    present = {r.domain for r in runs}
+    return [d for d in order if d in present] + sorted(present - set(order))
+
+
+# ----------------------------------------------------------------------------- oracles
+
+
+def oracle_table(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str, Any]]:
+    """Per domain and method: the run, the three oracles and the costs, mean with intervals."""
+    rows = []
+    for domain in _domains(runs, domains):
+        truth = _truth(domain)
+        for algorithm in AUTOMATIC:
+            cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
+            cell = [r for r in cell if len(r.oracle) == len(ORACLE_KEYS)]
+            if not cell:
+                continue
+            run = np.array([r.mean_steps for r in cell])
+            given = {k: np.array([r.oracle[k] for r in cell]) for k in ORACLE_KEYS}
+            row: dict[str, Any] = {
+                "domain": domain,
+                "algorithm": algorithm,
+                "n": len(cell),
+                "identified_run": bootstrap_mean(run),
+                **{k: bootstrap_mean(v) for k, v in given.items()},
+                "false_landmark_cost": bootstrap_mean(run - given["clean_from_start"]),
+                "false_landmark_cost_from_start": bootstrap_mean(
+                    given["identified_from_start"] - given["clean_from_start"]
+                ),
+                "online_cost": bootstrap_mean(run - given["identified_from_start"]),
+            }
+            if truth is not None:
+                true_found = [len(np.intersect1d(r.landmarks, truth)) for r in cell]
+                false_found = [len(np.setdiff1d(r.landmarks, truth)) for r in cell]
+                row["true_landmarks"] = bootstrap_mean(true_found)
+                row["false_landmarks"] = bootstrap_mean(false_found)
+                row["ground_truth_landmarks"] = len(truth)
+            rows.append(row)
+    return rows
+
+
+# ----------------------------------------------------------------------------- timeline
+
+
+def identification_timeline(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str, Any]]:
+    """Per domain and method: (run, episode, observation) of every identification, true/false."""
+    rows = []
+    for domain in _domains(runs, domains):
+        truth = _truth(domain)
+        truth_set = set() if truth is None else {int(o) for o in truth}
+        for algorithm in AUTOMATIC:
+            cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
+            if not cell:
+                continue
+            true_events, false_events = [], []
+            for r in cell:
+                for o, e in zip(r.landmarks.tolist(), r.landmark_episodes.tolist(), strict=False):
+                    (true_events if o in truth_set else false_events).append([r.run, e, o])
+            rows.append(
+                {
+                    "domain": domain,
+                    "algorithm": algorithm,
+                    "runs": [r.run for r in cell],
+                    "true": true_events,
+                    "false": false_events,
+                    "median_episode_true": _median([e[1] for e in true_events]),
+                    "median_episode_false": _median([e[1] for e in false_events]),
+                }
+            )
+    return rows
+
+
+def _median(values: list[int]) -> float | None:
+    return float(np.median(values)) if values else None
+
+
+# ----------------------------------------------------------------------------- CPU
+
+
+def cpu_table(
+    runs: list[DiscoveryRun], domains: list[str], cpu_pass: dict | None
+) -> list[dict[str, Any]]:
+    """Per domain: identification CPU of MDD and DDCF, their ratio with an interval, the outcome.
+
+    ``cpu_pass`` is the content of ``cpu_pass.json`` (:mod:`landmark_rl.experiments.cpu_pass`);
+    without it the in-sweep seconds stand in (``source`` says which).
+    """
+    measured: dict[tuple[str, str, int], dict] = {}
+    if cpu_pass:
+        measured = {(r["domain"], r["algorithm"], r["run"]): r for r in cpu_pass.get("runs", [])}
+    rows = []
+    for domain in _domains(runs, domains):
+        row: dict[str, Any] = {"domain": domain, "source": "cpu pass" if measured else "in sweep"}
+        seconds = {}
+        cells = {a: [r for r in runs if r.domain == domain and r.algorithm == a] for a in AUTOMATIC}
+        if not all(cells.values()):
+            continue  # a domain without both methods is not compared
+        for algorithm, kind in ((MDD, "mdd"), (DDCF, "ddcf")):
+            cell = cells[algorithm]
+            if measured:
+                values = [
+                    measured[(domain, algorithm, r.run)]["median_seconds"]
+                    for r in cell
+                    if (domain, algorithm, r.run) in measured
+                ]
+                spread = [
+                    (m["max_seconds"] - m["min_seconds"]) / m["median_seconds"]
+                    for r in cell
+                    if (m := measured.get((domain, algorithm, r.run))) and m["median_seconds"] > 0
+                ]
+                row[f"{kind}_repeat_spread"] = _median(spread)
+            else:
+                values = [r.in_sweep_seconds for r in cell]
+            seconds[kind] = np.asarray(values, dtype=np.float64)
+            row[f"{kind}_seconds"] = bootstrap_mean(values)
+            row[f"{kind}_in_sweep_seconds"] = bootstrap_mean([r.in_sweep_seconds for r in cell])
+            row[f"{kind}_work"] = {
+                name: bootstrap_mean([r.work.get(name, math.nan) for r in cell])
+                for name in WORK_SHOWN
+            }
+        row["ratio"] = bootstrap_ratio(seconds["ddcf"], seconds["mdd"])
+        row["work_ratio"] = {
+            name: _ratio_of_means(row["ddcf_work"][name], row["mdd_work"][name])
+            for name in WORK_SHOWN
+        }
+        row["outcome"] = cpu_outcome(row["ratio"])
+        rows.append(row)
+    return rows
+
+
+def _ratio_of_means(a: dict, b: dict) -> float | None:
+    if a.get("mean") is None or not b.get("mean"):
+        return None
+    return float(a["mean"] / b["mean"])
+
+
+def cpu_outcome(ratio: dict[str, Any]) -> str:
+    """One domain's outcome from the DDCF / MDD ratio interval.
+
+    "holds" when the interval lies below 1, "does not hold" above 1, "not distinguishable" when
+    it contains 1, "not measured" without an interval (fewer than 2 runs of a method).
+    """
+    low, high = ratio.get("ci_low"), ratio.get("ci_high")
+    if low is None or high is None:
+        return "not measured"
+    if high < 1.0:
+        return "holds"
+    if low > 1.0:
+        return "does not hold"
+    return NOT_DISTINGUISHABLE
+
+
+def combine_outcomes(outcomes: list[str]) -> str:
+    """The claim's verdict over domains: any failure → "does not hold"; all hold → "holds"."""
+    if not outcomes or "not measured" in outcomes:
+        return "not measured"
+    if "does not hold" in outcomes:
+        return "does not hold"
+    if all(o == "holds" for o in outcomes):
+        return "holds"
+    return NOT_DISTINGUISHABLE
+
+
+def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]:
+    """The claim ``ddcf_less_cpu`` (Figure 4) judged on the CPU pass (see the module docstring)."""
+    checks = []
+    for row in rows:
+        outcome = row["outcome"]
+        checks.append(
+            {
+                "domain": row["domain"],
+                "first": DDCF,
+                "second": MDD,
+                "attribute": "identification CPU seconds",
+                "relation": "<",
+                f"mean_{DDCF}": row["ddcf_seconds"]["mean"],
+                f"mean_{MDD}": row["mdd_seconds"]["mean"],
+                "ratio": row["ratio"]["mean"],
+                "ratio_ci_low": row["ratio"]["ci_low"],
+                "ratio_ci_high": row["ratio"]["ci_high"],
+                "source": row["source"],
+                "outcome": outcome,
+                "holds": {"holds": True, "does not hold": False}.get(outcome),
+            }
+        )
+    source = (
+        f"the CPU pass (one process, one BLAS thread, median of {repeats} replays per run)"
+        if rows and rows[0]["source"] == "cpu pass"
+        else "the in-sweep timings (no CPU pass was run)"
+    )
+    return {
+        "id": "ddcf_less_cpu",
+        "claim": "DDCF needs less identification CPU time than MDD on every domain (Figure 4).",
+        "rule": (
+            "per domain, the 95% bootstrap interval of mean DDCF / mean MDD identification CPU "
+            f"seconds, from {source}: below 1 → holds, above 1 → does not hold, containing 1 → "
+            "not distinguishable; the claim holds when every domain holds"
+        ),
+        "scope": f"{len(rows)} domain(s) with results",
+        "verdict": combine_outcomes([c["outcome"] for c in checks]),
+        "paper_verdict": "not computable",
+        "checks": checks,
+    }
+
+
+def replace_claim(claims: list[dict[str, Any]], claim: dict[str, Any]) -> list[dict[str, Any]]:
+    """``claims`` with the entry of the same id replaced (appended when absent)."""
+    out = [claim if c.get("id") == claim["id"] else c for c in claims]
+    if not any(c.get("id") == claim["id"] for c in claims):
+        out.append(claim)
+    return out
+
+
+# ----------------------------------------------------------------------------- assembly
+
+
+def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any]:
+    """The report's diagnostics content: oracle table, timeline, CPU table (JSON-able)."""
+    from landmark_rl.experiments import cpu_pass as cpu
+
+    runs = collect_discovery_runs(spec_dir)
+    measured = cpu.load(spec_dir)
+    return {
+        "oracle": oracle_table(runs, domains),
+        "identification_timeline": identification_timeline(runs, domains),
+        "identification_cpu": cpu_table(runs, domains, measured),
+        "cpu_pass": None
+        if measured is None
+        else {
+            "repeats": measured.get("repeats"),
+            "threads": measured.get("threads"),
+            "seconds": measured.get("seconds"),
+            "versions": measured.get("versions"),
+        },
+    }
+
+
+# ----------------------------------------------------------------------------- markdown
+
+
+def _interval(d: dict[str, Any] | None, digits: int = 1) -> str:
+    if not d or d.get("mean") is None:
+        return "–"
+    text = f"{d['mean']:.{digits}f}"
+    if d.get("ci_low") is not None and d.get("ci_high") is not None:
+        text += f" [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
+    return text
+
+
+def _dl(domain: str) -> str:
+    return DOMAIN_LABELS.get(domain, domain)
+
+
+def _method(algorithm: str) -> str:
+    return "MDD" if algorithm == MDD else "DDCF" if algorithm == DDCF else algorithm
+
+
+def render_markdown(content: dict[str, Any]) -> list[str]:
+    """The diagnostics sections of report.md (lines)."""
+    lines: list[str] = []
+    oracle = content.get("oracle") or []
+    if oracle:
+        lines += [
+            "",
+            "## Oracle diagnostics of the automatic variants",
+            "",
+            "Mean steps per episode of SarsaLandmark given a fixed landmark set from episode 0, "
+            "with each MDD/DDCF run's own seed and episodes: **(c)** the run's final identified "
+            "set, **(a)** that set minus its false landmarks, **(b)** every ground-truth "
+            "landmark. *Cost of false landmarks* = identified run − (a), paired run by run; it "
+            "splits into (c) − (a) (false landmarks, set given from the start) and run − (c) "
+            "(identifying online instead of having the set from the start). Mean over runs "
+            "[95% percentile bootstrap interval].",
+            "",
+            "| domain | method | n | identified run | (c) identified set | (a) false removed | "
+            "(b) all true | cost of false landmarks | (c) − (a) | run − (c) | true / false "
+            "identified (of all true) |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        ]
+        for row in oracle:
+            counts = "–"
+            if "true_landmarks" in row:
+                counts = (
+                    f"{row['true_landmarks']['mean']:.1f} / {row['false_landmarks']['mean']:.1f} "
+                    f"(of {row['ground_truth_landmarks']})"
+                )
+            lines.append(
+                f"| {_dl(row['domain'])} | {_method(row['algorithm'])} | {row['n']} | "
+                f"{_interval(row['identified_run'])} | "
+                f"{_interval(row['identified_from_start'])} | "
+                f"{_interval(row['clean_from_start'])} | {_interval(row['truth_from_start'])} | "
+                f"{_interval(row['false_landmark_cost'])} | "
+                f"{_interval(row['false_landmark_cost_from_start'])} | "
+                f"{_interval(row['online_cost'])} | {counts} |"
+            )
+    timeline = content.get("identification_timeline") or []
+    if timeline:
+        lines += [
+            "",
+            "## When landmarks are identified",
+            "",
+            "Episode (0-based) after which each landmark was identified, over all runs; the "
+            "figures *Identification timeline* show every run.",
+            "",
+            "| domain | method | true identified | median episode (true) | false identified | "
+            "median episode (false) |",
+            "|---|---|---:|---:|---:|---:|",
+        ]
+        for row in timeline:
+            lines.append(
+                f"| {_dl(row['domain'])} | {_method(row['algorithm'])} | {len(row['true'])} | "
+                f"{_fmt(row['median_episode_true'])} | {len(row['false'])} | "
+                f"{_fmt(row['median_episode_false'])} |"
+            )
+    cpu = content.get("identification_cpu") or []
+    if cpu:
+        meta = content.get("cpu_pass")
+        if meta:
+            how = (
+                f"measured by the CPU pass after the sweep: one process, BLAS and numba on one "
+                f"thread, each run's discovery episodes replayed {meta.get('repeats')} times "
+                "through a fresh identifier, the median per run"
+            )
+        else:
+            how = "the in-sweep timings (the CPU pass has not run on these results)"
+        lines += [
+            "",
+            "## Identification CPU time, measured apart (Figure 4)",
+            "",
+            f"Seconds per run, {how}; mean over runs [95% bootstrap interval]. DDCF / MDD: "
+            "ratio of the means with its bootstrap interval; below 1 on the whole interval → "
+            "DDCF is faster, containing 1 → not distinguishable. In-sweep: the seconds recorded "
+            "during the sweep (other workers running). Work: machine-independent counts of "
+            "the identifiers, DDCF / MDD — instance terms added into DD (`dd_instance_terms`), "
+            "DD bag terms, distance entries computed or changed.",
+            "",
+            "| domain | MDD s | DDCF s | DDCF / MDD | outcome | in-sweep MDD / DDCF s | "
+            "repeat spread MDD / DDCF | work DDCF / MDD: DD instances, bag terms, distances |",
+            "|---|---:|---:|---:|---|---:|---:|---|",
+        ]
+        for row in cpu:
+            work = ", ".join(_fmt(row["work_ratio"][name]) for name in WORK_SHOWN)
+            spread = f"{_pct(row.get('mdd_repeat_spread'))} / {_pct(row.get('ddcf_repeat_spread'))}"
+            lines.append(
+                f"| {_dl(row['domain'])} | {_interval(row['mdd_seconds'], 4)} | "
+                f"{_interval(row['ddcf_seconds'], 4)} | {_interval(row['ratio'], 2)} | "
+                f"**{row['outcome']}** | {_fmt(row['mdd_in_sweep_seconds']['mean'], 4)} / "
+                f"{_fmt(row['ddcf_in_sweep_seconds']['mean'], 4)} | {spread} | {work} |"
+            )
+    return lines
+
+
+def _fmt(value: Any, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _pct(value: float | None) -> str:
+    return "–" if value is None else f"{100 * value:.0f}%"
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list[str]]:
+    """One figure per domain: identification episode of each landmark per run, true vs false."""
+    from landmark_rl.report.plots import _pyplot, _save
+
+    rows = content.get("identification_timeline") or []
+    by_domain: dict[str, list[dict]] = {}
+    for row in rows:
+        by_domain.setdefault(row["domain"], []).append(row)
+    out: dict[str, list[str]] = {}
+    for domain, cells in by_domain.items():
+        plt = _pyplot()
+        fig, axes = plt.subplots(1, len(cells), figsize=(5.5 * len(cells), 3.8), squeeze=False)
+        for ax, row in zip(axes[0], cells, strict=True):
+            position = {run: i for i, run in enumerate(row["runs"])}
+            for events, colour, marker, label in (
+                (row["true"], "#2ca02c", "o", "true landmark"),
+                (row["false"], "#d62728", "x", "false landmark"),
+            ):
+                if events:
+                    ax.scatter(
+                        [e[1] for e in events],
+                        [position[e[0]] for e in events],
+                        c=colour,
+                        marker=marker,
+                        s=18,
+                        label=f"{label} ({len(events)})",
+                    )
+            ax.set_xlabel("episode of identification")
+            ax.set_ylabel("run")
+            ax.set_ylim(-0.8, max(len(row["runs"]) - 0.2, 0.2))
+            ax.set_xlim(left=0)
+            ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
+            ax.legend(fontsize=8, loc="upper right")
+        fig.suptitle(f"Identification timeline: {_dl(domain)}")
+        out[f"Identification timeline: {_dl(domain)}"] = _save(fig, directory, f"timeline_{domain}")
+    return out
