@@ -539,29 +539,35 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
     by_domain: dict[str, list[dict]] = {}
     for row in rows:
         by_domain.setdefault(row["domain"], []).append(row)
+    horizon = (content.get("spec", {}).get("discovery") or {}).get("episodes")
     out: dict[str, list[str]] = {}
     for domain, cells in by_domain.items():
         plt = _pyplot()
+        from matplotlib.ticker import MaxNLocator
+
         fig, axes = plt.subplots(1, len(cells), figsize=(5.5 * len(cells), 3.8), squeeze=False)
         for ax, row in zip(axes[0], cells, strict=True):
             position = {run: i for i, run in enumerate(row["runs"])}
-            for events, colour, marker, label in (
-                (row["true"], "#2ca02c", "o", "true landmark"),
-                (row["false"], "#d62728", "x", "false landmark"),
+            # True landmarks drawn just above a run's line, false ones just below.
+            for events, colour, marker, offset, label in (
+                (row["true"], "#2ca02c", "o", 0.15, "true landmark"),
+                (row["false"], "#d62728", "x", -0.15, "false landmark"),
             ):
                 if events:
                     ax.scatter(
                         [e[1] for e in events],
-                        [position[e[0]] for e in events],
+                        [position[e[0]] + offset for e in events],
                         c=colour,
                         marker=marker,
                         s=18,
+                        alpha=0.7,
                         label=f"{label} ({len(events)})",
                     )
-            ax.set_xlabel("episode of identification")
+            ax.set_xlabel("episode after which it was identified")
             ax.set_ylabel("run")
+            ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylim(-0.8, max(len(row["runs"]) - 0.2, 0.2))
-            ax.set_xlim(left=0)
+            ax.set_xlim(0, horizon if horizon else None)
             ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
             ax.legend(fontsize=8, loc="upper right")
         fig.suptitle(f"Identification timeline: {_dl(domain)}")
