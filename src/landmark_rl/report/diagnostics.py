@@ -573,3 +573,54 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
         fig.suptitle(f"Identification timeline: {_dl(domain)}")
         out[f"Identification timeline: {_dl(domain)}"] = _save(fig, directory, f"timeline_{domain}")
     return out
+
+
+def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
+    """Figure 4 from the CPU pass: mean identification seconds per domain, MDD beside DDCF, with
+    their bootstrap intervals (asymmetric); ``[]`` when the report has no CPU pass."""
+    from landmark_rl.report.plots import COLOURS, LOG_RATIO, _pyplot, _save
+
+    rows = [r for r in content.get("identification_cpu") or [] if r["source"] == "cpu pass"]
+    if not rows:
+        return []
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    x = np.arange(len(rows))
+    width = 0.38
+    values = []
+    for offset, kind, algorithm in ((-width / 2, "mdd", MDD), (width / 2, "ddcf", DDCF)):
+        est = [r[f"{kind}_seconds"] for r in rows]
+        mean = np.array([np.nan if e["mean"] is None else e["mean"] for e in est])
+        low = np.array(
+            [m if e["ci_low"] is None else e["ci_low"] for m, e in zip(mean, est, strict=True)]
+        )
+        high = np.array(
+            [m if e["ci_high"] is None else e["ci_high"] for m, e in zip(mean, est, strict=True)]
+        )
+        values += [v for v in mean if math.isfinite(v)]
+        ax.bar(
+            x + offset,
+            mean,
+            width,
+            yerr=np.vstack([mean - low, high - mean]),
+            capsize=3,
+            label=_method(algorithm),
+            color=COLOURS[algorithm],
+        )
+    for i, row in enumerate(rows):
+        ax.annotate(row["outcome"], (x[i], 0), xytext=(0, -2), textcoords="offset points",
+                    ha="center", va="top", fontsize=7)  # fmt: skip
+    ax.set_xticks(x, [_dl(r["domain"]) for r in rows], rotation=20, ha="right")
+    ax.tick_params(axis="x", pad=12)
+    positive = [v for v in values if v > 0]
+    if positive and max(positive) / min(positive) > LOG_RATIO:
+        ax.set_yscale("log")
+    repeats = (content.get("cpu_pass") or {}).get("repeats")
+    ax.set_ylabel("identification CPU time per run (s)")
+    ax.set_title(
+        f"Figure 4: CPU time of landmark identification\n(CPU pass, median of {repeats} "
+        "replays per run; mean, 95% bootstrap)",
+        fontsize=10,
+    )
+    ax.legend()
+    return _save(fig, directory, "figure4_cpu_time")

@@ -62,7 +62,11 @@ def write_figures(
     figures: dict[str, list[str]] = {}
     rows = content.get("identification", [])
     if rows:
-        figures["Figure 4: identification CPU time"] = figure4(rows, directory)
+        from landmark_rl.report.diagnostics import figure4_cpu_pass
+
+        figures["Figure 4: identification CPU time"] = figure4_cpu_pass(
+            content, directory
+        ) or figure4(rows, directory)
         figures["Figure 5: precision and recall"] = figure5(rows, directory)
     from landmark_rl.report.diagnostics import timeline_figures
 
