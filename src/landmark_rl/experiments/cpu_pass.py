@@ -35,6 +35,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,7 +46,6 @@ from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS, ExperimentSpec, l
 from landmark_rl.experiments.store import (
     SPEC_COPY,
     RunAddress,
-    RunRecord,
     iter_records,
     library_versions,
     read_manifest,
@@ -141,16 +141,13 @@ def replay(kind: str, model: Any, discovery: Any, episodes: list[tuple]) -> Any:
             gc.enable()
 
 
-def _check_replayable(
-    address: RunAddress, record: RunRecord, stats: Any, steps: np.ndarray
-) -> None:
-    stored_steps = np.asarray(record.data["steps"])[: len(steps)]
-    stored_landmarks = np.asarray(record.data.get("landmarks", ()), dtype=np.int64)
-    if not np.array_equal(stored_steps, steps) or not np.array_equal(
-        np.asarray(sorted(stats.landmarks), dtype=np.int64), stored_landmarks
+def _check_replayable(stored: _Stored, stats: Any, steps: np.ndarray) -> None:
+    if not np.array_equal(stored.steps_head[: len(steps)], steps) or not np.array_equal(
+        np.asarray(sorted(stats.landmarks), dtype=np.int64), stored.landmarks
     ):
         raise LandmarkRLError(
-            f"cpu pass: {address.label()}: the regenerated discovery episodes differ from the "
+            f"cpu pass: {stored.address.label()}: the regenerated discovery episodes differ "
+            "from the "
             "stored run (made by other code or library versions?); rerun the sweep"
         )
 
@@ -172,52 +169,51 @@ def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool
             f"cpu pass: {spec_dir}: its spec.toml gives spec hash {spec.spec_hash}, not the "
             f"manifest's {manifest.get('spec_hash')} (other code or domains?)"
         )
-    records = _discovery_records(spec_dir)
-    by_domain: dict[str, list[tuple[RunAddress, RunRecord]]] = {}
-    for address, record in records:
-        by_domain.setdefault(address.domain, []).append((address, record))
+    by_domain: dict[str, list[_Stored]] = {}
+    for item in _discovery_records(spec_dir):
+        by_domain.setdefault(item.address.domain, []).append(item)
     rows = []
     started = time.perf_counter()
     for domain, items in by_domain.items():
         model = load_domain(domain)
-        # Alternate the two methods run by run, so that repeats interleave them.
-        items.sort(key=lambda item: (item[0].run, item[0].algorithm))
-        prepared = []
-        for address, record in items:
-            episodes, stats, steps = discovery_episodes(spec, address, model)
-            _check_replayable(address, record, stats, steps)
-            discovery = _params_of(spec, address)
-            prepared.append((address, record, episodes, discovery, []))
-        last: dict[RunAddress, Any] = {}
-        for _ in range(repeats):
-            for address, record, episodes, discovery, seconds in prepared:
-                kind = DISCOVERY_ALGORITHMS[address.algorithm]
-                stats = replay(kind, model, discovery, episodes)
-                _check_replayable(address, record, stats, np.array([e[2] for e in episodes]))
-                seconds.append(float(stats.identification_cpu_seconds))
-                last[address] = stats
-        for address, record, episodes, _discovery, seconds in prepared:
-            work = {name: int(getattr(last[address], name)) for name in WORK_FIELDS}
-            rows.append(
-                {
-                    "domain": address.domain,
-                    "algorithm": address.algorithm,
-                    "run": address.run,
-                    "digest": record.digest,
-                    "seconds": seconds,
-                    "median_seconds": float(np.median(seconds)),
-                    "min_seconds": float(np.min(seconds)),
-                    "max_seconds": float(np.max(seconds)),
-                    "in_sweep_seconds": float(
-                        record.timing.get("identification_cpu_seconds", float("nan"))
-                    ),
-                    "episodes": len(episodes),
-                    "work": work,
-                }
-            )
+        # Runs with the same index (MDD's and DDCF's) are measured together, their replays
+        # alternating; only their episodes are held in memory at a time.
+        groups: dict[int, list[_Stored]] = {}
+        for item in items:
+            groups.setdefault(item.address.run, []).append(item)
+        for run in sorted(groups):
+            group = sorted(groups[run], key=lambda item: item.address.algorithm)
+            prepared = []
+            for item in group:
+                episodes, stats, steps = discovery_episodes(spec, item.address, model)
+                _check_replayable(item, stats, steps)
+                prepared.append((item, episodes, _params_of(spec, item.address), [], []))
+            for _ in range(repeats):
+                for item, episodes, discovery, seconds, last in prepared:
+                    kind = DISCOVERY_ALGORITHMS[item.address.algorithm]
+                    stats = replay(kind, model, discovery, episodes)
+                    _check_replayable(item, stats, np.array([e[2] for e in episodes]))
+                    seconds.append(float(stats.identification_cpu_seconds))
+                    last[:] = [stats]
+            for item, episodes, _discovery, seconds, last in prepared:
+                rows.append(
+                    {
+                        "domain": item.address.domain,
+                        "algorithm": item.address.algorithm,
+                        "run": item.address.run,
+                        "digest": item.digest,
+                        "seconds": seconds,
+                        "median_seconds": float(np.median(seconds)),
+                        "min_seconds": float(np.min(seconds)),
+                        "max_seconds": float(np.max(seconds)),
+                        "in_sweep_seconds": item.in_sweep_seconds,
+                        "episodes": len(episodes),
+                        "work": {name: int(getattr(last[0], name)) for name in WORK_FIELDS},
+                    }
+                )
         if progress:
             print(
-                f"cpu pass: {domain}: {len(prepared)} runs × {repeats} "
+                f"cpu pass: {domain}: {len(items)} runs × {repeats} "
                 f"({time.perf_counter() - started:.0f} s)",
                 file=sys.stderr,
             )
@@ -238,8 +234,30 @@ def _params_of(spec: ExperimentSpec, address: RunAddress) -> Any:
     return _params(spec, address.algorithm)[1]
 
 
-def _discovery_records(spec_dir: Path) -> list[tuple[RunAddress, RunRecord]]:
-    return [(a, r) for a, r in iter_records(spec_dir) if a.algorithm in DISCOVERY_ALGORITHMS]
+@dataclass(frozen=True)
+class _Stored:
+    """What the pass needs of a stored MDD/DDCF run (not its whole record)."""
+
+    address: RunAddress
+    digest: str
+    steps_head: np.ndarray
+    landmarks: np.ndarray
+    in_sweep_seconds: float
+
+
+def _discovery_records(spec_dir: Path, head: int = 100_000) -> list[_Stored]:
+    """The stored MDD/DDCF runs, each with its first ``head`` episodes' steps."""
+    return [
+        _Stored(
+            address,
+            record.digest,
+            np.asarray(record.data["steps"])[:head].copy(),
+            np.asarray(record.data.get("landmarks", ()), dtype=np.int64),
+            float(record.timing.get("identification_cpu_seconds", float("nan"))),
+        )
+        for address, record in iter_records(spec_dir)
+        if address.algorithm in DISCOVERY_ALGORITHMS
+    ]
 
 
 def _is_current(content: dict, spec_dir: Path, repeats: int | None) -> bool:
@@ -256,7 +274,8 @@ def _is_current(content: dict, spec_dir: Path, repeats: int | None) -> bool:
     except (KeyError, TypeError, LandmarkRLError):
         return False
     now = {
-        (a.domain, a.algorithm, a.run): record.digest for a, record in _discovery_records(spec_dir)
+        (r.address.domain, r.address.algorithm, r.address.run): r.digest
+        for r in _discovery_records(spec_dir, head=0)
     }
     return stored == now
 

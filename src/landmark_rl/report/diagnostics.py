@@ -569,7 +569,8 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.set_ylim(-0.8, max(len(row["runs"]) - 0.2, 0.2))
             ax.set_xlim(0, horizon if horizon else None)
             ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
-            ax.legend(fontsize=8, loc="upper right")
+            if row["true"] or row["false"]:
+                ax.legend(fontsize=8, loc="upper right")
         fig.suptitle(f"Identification timeline: {_dl(domain)}")
         out[f"Identification timeline: {_dl(domain)}"] = _save(fig, directory, f"timeline_{domain}")
     return out
