@@ -30,6 +30,8 @@ from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
+from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
+from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.paper import (
     ALGORITHM_LABELS,
     DOMAIN_LABELS,
@@ -394,6 +396,9 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
     spec = manifest.get("spec", {})
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
     expected = spec.get("runs", 0) * len(spec.get("domains", ())) * len(spec.get("algorithms", ()))
+    diagnostics = build_diagnostics(spec_dir, list(results.domains))
+    repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
+    cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
     return {
         "spec_hash": manifest.get("spec_hash"),
         "name": manifest.get("name"),
@@ -405,9 +410,10 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "table2": table2(results),
         "table3": table3(results),
         "identification": discovery_table(results),
-        "claims": claims(results),
         "what_drives_the_gain": gain_table(results),
         "intervals": INTERVAL_NOTE,
+        "claims": replace_claim(claims(results), cpu),
+        **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
         "_results": results,
     }
@@ -594,6 +600,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_est(row['identification_cpu_seconds'], 3)} | {_est(row['precision'])} | "
             f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
         )
+    lines += render_diagnostics(content)
     figures = content.get("figures", {})
     if figures:
         lines += ["", "## Figures", ""]

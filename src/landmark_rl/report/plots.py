@@ -63,13 +63,20 @@ def write_figures(
     figures: dict[str, list[str]] = {}
     rows = content.get("identification", [])
     if rows:
-        figures["Figure 4: identification CPU time"] = figure4(rows, directory)
+        from landmark_rl.report.diagnostics import figure4_cpu_pass
+
+        figures["Figure 4: identification CPU time"] = figure4_cpu_pass(
+            content, directory
+        ) or figure4(rows, directory)
         figures["Figure 5: precision and recall"] = figure5(rows, directory)
     gain = content.get("what_drives_the_gain", [])
     if gain:
         from landmark_rl.report.ablation import figure as gain_figure
 
         figures["What drives the gain"] = gain_figure(gain, directory)
+    from landmark_rl.report.diagnostics import timeline_figures
+
+    figures.update(timeline_figures(content, directory))
     for domain in results.domains:
         max_steps = content.get("spec", {}).get("learning", {}).get("max_steps")
         files = learning_curves(results, domain, directory, max_steps=max_steps)
