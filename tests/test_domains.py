@@ -55,15 +55,13 @@ def test_grid_landmark_states_match_table1(name):
     assert name not in TABLE1_NOTES
 
 
-def test_elevator_landmarks_designer_set_matches_table1_and_mismatch_is_noted():
+def test_elevator_landmarks_match_table1_and_are_the_designed_ones():
     model = load_domain("elevator_escape")
     designer_states = np.flatnonzero(model.emission[:, model.designer_landmark_mask].any(axis=1))
     assert len(designer_states) == PAPER_TABLE1["elevator_escape"]["landmarks"]
-    # The designed landmarks are landmarks under the place rule too; the rule finds more.
-    assert set(designer_states) <= set(model.landmark_states)
-    assert len(model.landmark_states) > len(designer_states)
-    assert "elevator_escape" in TABLE1_NOTES
-    assert str(len(model.landmark_states)) in TABLE1_NOTES["elevator_escape"]
+    # The place rule finds exactly the designed landmarks (switch, button, goals): Table 1's 12.
+    assert set(designer_states) == set(model.landmark_states)
+    assert "elevator_escape" not in TABLE1_NOTES
 
 
 @pytest.mark.parametrize("name", DOMAIN_NAMES)

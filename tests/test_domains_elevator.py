@@ -5,28 +5,39 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from landmark_rl.domains import load_domain
+from landmark_rl.domains import PAPER_TABLE1, TABLE1_NOTES, load_domain
 from landmark_rl.domains.elevator import (
     DEFAULT_BUTTON,
     DEFAULT_ELEVATORS,
-    DEFAULT_SHAFT,
     DEFAULT_SWITCH,
+    DEFAULT_WALLS,
     ELEVATOR_MAP,
+    SHAFT_LAYOUT,
     build_elevator_escape,
     elevator_map,
     heard_direction,
+    path_directions,
 )
 from landmark_rl.errors import LandmarkRLError
 
 N, E, S, W, INTERACT = range(5)
-SWITCH, BUTTON = DEFAULT_SWITCH, DEFAULT_BUTTON
-WEST_LIFT, EAST_LIFT = DEFAULT_ELEVATORS
-#: The layout before the search of tools/search_elevator_layouts.py (both doors facing south).
-PREVIOUS_LAYOUT = {"button": (4, 6), "elevators": ((3, 5), (3, 7))}
+# Most tests below pin the semantics on the solid-shaft layout of issues 2-10 with the
+# "wall" sensing (cells are easy to reason about there); the default reading has its own tests.
+SWITCH, BUTTON = SHAFT_LAYOUT["switch"], SHAFT_LAYOUT["button"]
+WEST_LIFT, EAST_LIFT = SHAFT_LAYOUT["elevators"]
+DEFAULT_SHAFT = SHAFT_LAYOUT["shaft"]
+#: The layout before the search of issue 2 (both doors facing south).
+PREVIOUS_LAYOUT = {"button": (4, 6), "elevators": ((3, 5), (3, 7)), "shaft": DEFAULT_SHAFT,
+                   "switch": (11, 1)}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def model():
+    return build_elevator_escape(**SHAFT_LAYOUT, elevator_sensing="wall")
+
+
+@pytest.fixture(scope="module")
+def default():
     return load_domain("elevator_escape")
 
 
@@ -44,8 +55,10 @@ def emitted(model, s):
     return {model.observation_names[o]: row[o] for o in np.flatnonzero(row)}
 
 
-def test_counts_by_phase(model):
-    floor = sum(row.count(".") + row.count("L") + row.count("B") for row in ELEVATOR_MAP)
+@pytest.mark.parametrize("which", ["model", "default"])
+def test_counts_by_phase(which, request):
+    model = request.getfixturevalue(which)
+    floor = sum(row.count(".") + row.count("L") + row.count("B") for row in model.layout.cells)
     assert floor == 112
     phase = model.layout.phase
     assert np.bincount(phase).tolist() == [2 * floor, 2 * floor, 2 * (floor + 1)]
@@ -203,15 +216,19 @@ def test_hearing_accuracy_parameter():
 def test_layout_parameters_draw_the_map():
     assert elevator_map() == ELEVATOR_MAP
     assert len(ELEVATOR_MAP) == 13 and {len(row) for row in ELEVATOR_MAP} == {13}
-    (top, left), (bottom, right) = DEFAULT_SHAFT
-    shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
     drawn = {(r, c): ch for r, row in enumerate(ELEVATOR_MAP) for c, ch in enumerate(row)}
     assert {cell for cell, ch in drawn.items() if ch == "E"} == set(DEFAULT_ELEVATORS)
-    assert {cell for cell, ch in drawn.items() if ch == "#" and cell in shaft} == shaft - set(
-        DEFAULT_ELEVATORS
-    )
+    inner = {(r, c) for r in range(1, 12) for c in range(1, 12)}
+    assert {cell for cell, ch in drawn.items() if ch == "#" and cell in inner} == set(DEFAULT_WALLS)
     assert drawn[DEFAULT_SWITCH] == "L" and drawn[DEFAULT_BUTTON] == "B"
-    moved = build_elevator_escape(switch=(11, 11))
+    shaft_map = elevator_map(**SHAFT_LAYOUT)
+    (top, left), (bottom, right) = DEFAULT_SHAFT
+    shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
+    drawn = {(r, c): ch for r, row in enumerate(shaft_map) for c, ch in enumerate(row)}
+    assert {cell for cell, ch in drawn.items() if ch == "#" and cell in shaft} == shaft - set(
+        SHAFT_LAYOUT["elevators"]
+    )
+    moved = build_elevator_escape(**{**SHAFT_LAYOUT, "switch": (11, 11)})
     assert moved.layout.cells[11][11] == "L" and moved.layout.cells[11][1] == "."
 
 
@@ -227,7 +244,7 @@ def test_previous_layout_still_fits_table1():
     [
         ({"switch": (0, 1)}, "switch"),
         ({"button": (2, 6)}, "button"),  # inside the shaft
-        ({"button": DEFAULT_SWITCH}, "different cells"),
+        ({"button": SWITCH}, "different cells"),
         ({"elevators": ((5, 5), (3, 7))}, "cells of the shaft"),
         ({"elevators": ((2, 6), (3, 7))}, "floor cell beside it"),  # no door
         ({"shaft": ((0, 5), (3, 7))}, "shaft"),
@@ -235,9 +252,118 @@ def test_previous_layout_still_fits_table1():
 )
 def test_bad_layout_parameters(layout, message):
     with pytest.raises(LandmarkRLError, match=message):
+        build_elevator_escape(**{**SHAFT_LAYOUT, **layout})
+
+
+@pytest.mark.parametrize(
+    ("layout", "message"),
+    [
+        ({"elevators": ((0, 0), (7, 12))}, "outer-wall cells other than its corners"),
+        ({"elevators": (DEFAULT_WALLS[0], (7, 12))}, "not walls"),
+        ({"walls": ((0, 3),)}, "wall"),
+        ({"switch": DEFAULT_WALLS[1]}, "switch"),
+    ],
+)
+def test_bad_free_layout_parameters(layout, message):
+    with pytest.raises(LandmarkRLError, match=message):
         build_elevator_escape(**layout)
+
+
+def test_bad_readings():
+    with pytest.raises(LandmarkRLError, match="elevator_sensing"):
+        build_elevator_escape(elevator_sensing="glass")
+    with pytest.raises(LandmarkRLError, match="hearing"):
+        build_elevator_escape(hearing="smell")
+    with pytest.raises(LandmarkRLError, match="border"):
+        build_elevator_escape(cells=("E" + ELEVATOR_MAP[0][1:], *ELEVATOR_MAP[1:]))
 
 
 def test_cells_and_layout_parameters_exclude_each_other():
     with pytest.raises(LandmarkRLError, match="not both"):
         build_elevator_escape(ELEVATOR_MAP, switch=(11, 11))
+
+
+# ----------------------------------------------------------------------------- the default reading
+def test_default_matches_table1_by_the_place_rule(default):
+    row = PAPER_TABLE1["elevator_escape"]
+    assert (default.n_states, default.n_actions, default.n_observations) == (
+        row["states"], row["actions"], row["observations"]
+    )  # fmt: skip
+    assert len(default.landmark_states) == row["landmarks"] == 12
+    # The place-rule landmarks are exactly the designed ones (switch x3, button x2, goals).
+    assert set(default.landmark_observations) == set(default.designer_landmarks)
+    assert len(default.designer_landmarks) == 7
+    assert "elevator_escape" not in TABLE1_NOTES
+
+
+def test_domains_json_row_matches_table1(capsys):
+    import json
+
+    from landmark_rl.cli import main
+
+    assert main(["domains", "--json"]) == 0
+    (row,) = [r for r in json.loads(capsys.readouterr().out) if r["name"] == "elevator_escape"]
+    assert row["matches"] and row["mismatched"] == [] and row["note"] == ""
+    assert row["landmarks"] == row["designer_landmark_states"] == 12
+
+
+def test_shaft_layout_still_has_the_extra_rule_landmarks(model):
+    # The old reading: 86 landmark states by the place rule (why the default changed).
+    assert (model.n_states, model.n_observations) == (674, 245)
+    assert len(model.landmark_states) == 86
+
+
+def _door(model, elevator):
+    cells = model.layout.cells
+    r, c = elevator
+    for a, (dr, dc) in enumerate(((-1, 0), (0, 1), (1, 0), (0, -1))):
+        door = (r + dr, c + dc)
+        if (
+            0 <= door[0] < len(cells)
+            and 0 <= door[1] < len(cells[0])
+            and cells[door[0]][door[1]] != "#"
+        ):
+            return door, (a + 2) % 4  # the move from the door into the elevator
+    raise AssertionError(elevator)
+
+
+def test_default_elevators_in_the_outer_wall_open_and_end_the_episode(default):
+    names = {e: n for e, n in zip(sorted(DEFAULT_ELEVATORS, key=lambda e: e[1]), ("west", "east"),
+                                  strict=True)}  # fmt: skip
+    for elevator in DEFAULT_ELEVATORS:
+        door, into = _door(default, elevator)
+        other = next(n for e, n in names.items() if e != elevator)
+        for phase, side in (("dark", names[elevator]), ("lit", names[elevator]),
+                            ("pressed", other)):  # fmt: skip
+            s = sid(default, door, phase, side)
+            assert step(default, s, into) == (s, -1.0)  # closed: a wall for moving
+        goal, reward = step(default, sid(default, door, "pressed", names[elevator]), into)
+        assert default.goal[goal] and reward == 100.0
+        assert tuple(default.layout.positions[goal]) == elevator
+
+
+def test_dark_sensor_reading_at_an_elevator_door(default):
+    door, into = _door(default, DEFAULT_ELEVATORS[1])
+    letter = "NESW"[into]
+    dark = next(iter(emitted(default, sid(default, door, "dark", "west"))))
+    assert f"{letter}-" in dark  # "dark_open": the door is not felt as a wall
+    walled = build_elevator_escape(elevator_sensing="wall")
+    name = next(iter(emitted(walled, sid(walled, door, "dark", "west"))))
+    assert f"{letter}w" in name
+    lit = next(iter(emitted(default, sid(default, door, "lit", "west"))))
+    assert f"{letter}1" in lit  # vision stops at the door
+    seeing = build_elevator_escape(elevator_sensing="open")
+    lit = next(iter(emitted(seeing, sid(seeing, door, "lit", "west"))))
+    assert f"{letter}2" in lit  # the eye meets the cabin's back wall
+
+
+def test_path_hearing_goes_round_walls():
+    cells = elevator_map(**SHAFT_LAYOUT)
+    directions = path_directions(cells, (1, 5))  # the west elevator opens to the west
+    assert directions[(1, 4)] == 1  # E, straight in
+    assert directions[(4, 6)] == 3  # below the shaft: W first, round its corner
+    assert directions[(4, 5)] == 3
+    model = build_elevator_escape(**SHAFT_LAYOUT, elevator_sensing="wall", hearing="path")
+    s = model.state_index("(4,6) pressed open=west")
+    assert {name[-1]: p for name, p in emitted(model, s).items()}["W"] == pytest.approx(0.85)
+    assert model.n_observations == 245

@@ -47,12 +47,7 @@ PAPER_TABLE1: dict[str, dict[str, int]] = {
 }
 
 #: Where a domain departs from its Table 1 row, and why; listings should show it.
-TABLE1_NOTES: dict[str, str] = {
-    "elevator_escape": (
-        "landmarks: 12 designer landmark states (switch, button, goals; the paper's 'by "
-        "definition'); the place rule of SPEC §2 finds 86, see docs/decisions.md"
-    ),
-}
+TABLE1_NOTES: dict[str, str] = {}
 
 #: Episodes per run in the paper's experiments.
 DEFAULT_EPISODES: dict[str, int] = {

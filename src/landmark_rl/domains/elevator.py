@@ -105,29 +105,57 @@ CARD = __doc__
 
 #: Side of the square room inside the outer wall (paper: "a 11×11 grid").
 ROOM_SIZE = 11
-#: The default layout (SPEC §2's reading of Figure 2(d)): light switch ``L``, call button ``B``,
-#: the two elevators ``E`` and the solid elevator shaft, given by its inclusive corners
-#: (top-left, bottom-right). Rows and columns are 0-based with the outer wall at 0 and 12.
-DEFAULT_SWITCH = (11, 1)
-DEFAULT_BUTTON = (4, 7)
-DEFAULT_ELEVATORS = ((1, 5), (2, 7))
-DEFAULT_SHAFT = ((1, 5), (3, 7))
+#: The default layout (issue 11; see the module docstring and ``docs/decisions.md``). Rows and
+#: columns are 0-based with the outer wall at 0 and 12; an elevator may sit in the outer wall.
+DEFAULT_SWITCH = (6, 6)
+DEFAULT_BUTTON = (9, 6)
+DEFAULT_ELEVATORS = ((0, 11), (7, 12))
+DEFAULT_WALLS = ((1, 1), (4, 6), (5, 6), (6, 1), (6, 4), (6, 8), (6, 11), (7, 6), (8, 6))
+#: How the sensors treat an elevator door (closed, or open onto the cabin).
+ELEVATOR_SENSING = ("wall", "dark_open", "open")
+DEFAULT_ELEVATOR_SENSING = "dark_open"
+#: Which compass direction the hearing sensor reports as "the direction of the elevator".
+HEARING_RULES = ("dominant", "path")
+DEFAULT_HEARING = "dominant"
+#: The layout of issues 2–10 (a solid 3×3 shaft centred on the north wall), for comparison:
+#: ``build_elevator_escape(**SHAFT_LAYOUT, elevator_sensing="wall")``.
+SHAFT_LAYOUT = {
+    "switch": (11, 1),
+    "button": (4, 7),
+    "elevators": ((1, 5), (2, 7)),
+    "shaft": ((1, 5), (3, 7)),
+}
+
+Cell = tuple[int, int]
+
+
+def _corner_free_border(cell: Cell) -> bool:
+    r, c = cell
+    size = ROOM_SIZE + 2
+    on_border = r in (0, size - 1) or c in (0, size - 1)
+    corner = r in (0, size - 1) and c in (0, size - 1)
+    inside_grid = 0 <= r < size and 0 <= c < size
+    return inside_grid and on_border and not corner
 
 
 def elevator_map(
-    switch: tuple[int, int] = DEFAULT_SWITCH,
-    button: tuple[int, int] = DEFAULT_BUTTON,
-    elevators: tuple[tuple[int, int], ...] = DEFAULT_ELEVATORS,
-    shaft: tuple[tuple[int, int], tuple[int, int]] = DEFAULT_SHAFT,
+    switch: Cell = DEFAULT_SWITCH,
+    button: Cell = DEFAULT_BUTTON,
+    elevators: tuple[Cell, ...] = DEFAULT_ELEVATORS,
+    shaft: tuple[Cell, Cell] | None = None,
+    walls: tuple[Cell, ...] | None = None,
 ) -> tuple[str, ...]:
     """Draw an elevator_escape map: an 11×11 room inside the outer wall.
 
     Args:
         switch: the light switch ``L`` (a floor cell).
         button: the call button ``B`` (a floor cell other than the switch).
-        elevators: the elevator cells ``E``, inside the shaft, each beside a floor cell (its door).
-        shaft: the shaft's inclusive corners ``((top, left), (bottom, right))``; its cells that
-            are not elevators are solid wall ``#``.
+        elevators: the elevator cells ``E``: room cells (inside the shaft when one is given) or
+            cells of the outer wall other than its corners; each beside a floor cell (its door).
+        shaft: a solid rectangle ``((top, left), (bottom, right))`` of wall cells (those that are
+            not elevators), the layout of issues 2–10.
+        walls: further wall cells inside the room (pillars, recesses).
+            With neither ``shaft`` nor ``walls``, the default walls :data:`DEFAULT_WALLS`.
 
     Returns:
         The map rows, as :func:`build_elevator_escape` takes them.
@@ -136,45 +164,75 @@ def elevator_map(
         LandmarkRLError: a cell outside the room, overlapping marks, or an elevator without a door.
     """
     size = ROOM_SIZE + 2
-    (top, left), (bottom, right) = shaft
 
-    def inside(cell: tuple[int, int]) -> bool:
+    def inside(cell: Cell) -> bool:
         return 1 <= cell[0] <= ROOM_SIZE and 1 <= cell[1] <= ROOM_SIZE
 
-    if not (inside((top, left)) and inside((bottom, right)) and top <= bottom and left <= right):
-        raise LandmarkRLError(
-            f"elevator shaft {shaft}: expected ((top, left), (bottom, right)) inside rows and "
-            f"columns 1..{ROOM_SIZE}"
-        )
-    in_shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
+    if shaft is None and walls is None:
+        walls = DEFAULT_WALLS
+    solid: set[Cell] = set()
+    in_shaft: set[Cell] = set()
+    if shaft is not None:
+        (top, left), (bottom, right) = shaft
+        if not (
+            inside((top, left)) and inside((bottom, right)) and top <= bottom and left <= right
+        ):
+            raise LandmarkRLError(
+                f"elevator shaft {shaft}: expected ((top, left), (bottom, right)) inside rows and "
+                f"columns 1..{ROOM_SIZE}"
+            )
+        in_shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
+        solid |= in_shaft
+    for cell in walls or ():
+        cell = tuple(cell)
+        if not inside(cell):
+            raise LandmarkRLError(
+                f"wall {cell}: expected a room cell (rows and columns 1..{ROOM_SIZE})"
+            )
+        solid.add(cell)
     elevators = tuple(tuple(e) for e in elevators)
-    if not elevators or len(set(elevators)) != len(elevators) or not set(elevators) <= in_shaft:
-        raise LandmarkRLError(
-            f"elevators {elevators}: expected distinct cells of the shaft {shaft}"
+    allowed = (
+        (lambda e: e in in_shaft)
+        if shaft is not None
+        else (lambda e: (inside(e) and e not in solid) or _corner_free_border(e))
+    )
+    if not elevators or len(set(elevators)) != len(elevators) or not all(map(allowed, elevators)):
+        where = (
+            f"cells of the shaft {shaft}"
+            if shaft is not None
+            else (
+                "distinct room cells that are not walls, or outer-wall cells other than its corners"
+            )
         )
+        raise LandmarkRLError(f"elevators {elevators}: expected {where}")
     for name, cell in (("switch", switch), ("button", button)):
-        if not inside(cell) or tuple(cell) in in_shaft:
+        if not inside(cell) or tuple(cell) in solid or tuple(cell) in elevators:
             raise LandmarkRLError(
                 f"{name} {cell}: expected a floor cell (rows and columns 1..{ROOM_SIZE}, "
-                "outside the shaft)"
+                "not a wall or an elevator)"
             )
     if tuple(switch) == tuple(button):
         raise LandmarkRLError(f"switch and button: expected different cells, both are {switch}")
     grid = [["#"] * size for _ in range(size)]
     for r in range(1, ROOM_SIZE + 1):
         for c in range(1, ROOM_SIZE + 1):
-            grid[r][c] = "#" if (r, c) in in_shaft else "."
+            grid[r][c] = "#" if (r, c) in solid else "."
     for r, c in elevators:
-        if not any(grid[r + dr][c + dc] == "." for dr, dc in MOVES):
-            raise LandmarkRLError(f"elevator {(r, c)}: expected a floor cell beside it (its door)")
         grid[r][c] = "E"
+    for r, c in elevators:
+        doors = [
+            (r + dr, c + dc)
+            for dr, dc in MOVES
+            if 0 <= r + dr < size and 0 <= c + dc < size and grid[r + dr][c + dc] == "."
+        ]
+        if not doors:
+            raise LandmarkRLError(f"elevator {(r, c)}: expected a floor cell beside it (its door)")
     grid[switch[0]][switch[1]] = "L"
     grid[button[0]][button[1]] = "B"
     return tuple("".join(row) for row in grid)
 
 
-#: The default map (SPEC §2's reconstruction of Figure 2(d)): ``E`` elevators, ``B`` button,
-#: ``L`` light switch.
+#: The default map: ``E`` elevators, ``B`` button, ``L`` light switch, ``#`` walls.
 ELEVATOR_MAP = elevator_map()
 ACTION_NAMES = ("N", "E", "S", "W", "interact")
 PHASE_NAMES = ("dark", "lit", "pressed")
@@ -183,16 +241,41 @@ DARK, LIT, PRESSED = 0, 1, 2
 DESIGNED_KINDS = ("switch", "button")
 
 
-def heard_direction(position: tuple[int, int], elevator: tuple[int, int]) -> int:
+def heard_direction(position: Cell, elevator: Cell) -> int:
     """Index (N, E, S, W) of the true direction of ``elevator`` as heard from ``position``.
 
-    The direction of the larger displacement component; a tie goes to the vertical (N/S) one, the
-    elevators being in the north wall. Directly below the elevator the answer is N.
+    The ``"dominant"`` hearing rule: the direction of the larger displacement component; a tie
+    goes to the vertical (N/S) one. Directly below the elevator the answer is N.
     """
     dr, dc = elevator[0] - position[0], elevator[1] - position[1]
     if abs(dr) >= abs(dc) and dr != 0:
         return 0 if dr < 0 else 2
     return 1 if dc > 0 else 3
+
+
+def path_directions(cells: tuple[str, ...], elevator: Cell) -> dict[Cell, int]:
+    """The ``"path"`` hearing rule: from each floor cell, the first move (N, E, S, W) of a
+    shortest path to ``elevator`` through floor cells (the sound comes round the walls); among
+    equally short paths the first direction in the order N, E, S, W.
+    """
+    height, width = len(cells), len(cells[0])
+    dist = {tuple(elevator): 0}
+    queue = [tuple(elevator)]
+    for r, c in queue:
+        for dr, dc in MOVES:
+            cell = (r + dr, c + dc)
+            if (0 <= cell[0] < height and 0 <= cell[1] < width and cell not in dist
+                    and cells[cell[0]][cell[1]] in ".LB"):  # fmt: skip
+                dist[cell] = dist[(r, c)] + 1
+                queue.append(cell)
+    out = {}
+    for (r, c), k in dist.items():
+        if k == 0:
+            continue
+        out[(r, c)] = next(
+            d for d, (dr, dc) in enumerate(MOVES) if dist.get((r + dr, c + dc), -1) == k - 1
+        )
+    return out
 
 
 def build_elevator_escape(
@@ -202,20 +285,24 @@ def build_elevator_escape(
     step_reward: float = -1.0,
     discount: float = 0.9,
     *,
-    switch: tuple[int, int] | None = None,
-    button: tuple[int, int] | None = None,
-    elevators: tuple[tuple[int, int], ...] | None = None,
-    shaft: tuple[tuple[int, int], tuple[int, int]] | None = None,
+    switch: Cell | None = None,
+    button: Cell | None = None,
+    elevators: tuple[Cell, ...] | None = None,
+    shaft: tuple[Cell, Cell] | None = None,
+    walls: tuple[Cell, ...] | None = None,
+    elevator_sensing: str = DEFAULT_ELEVATOR_SENSING,
+    hearing: str = DEFAULT_HEARING,
 ) -> FinitePOMDP:
     """Build elevator_escape (see the module docstring for the semantics and its readings).
 
     The layout is either a whole map (``cells``) or drawn by :func:`elevator_map` from ``switch``,
-    ``button``, ``elevators`` and ``shaft`` (each defaulting to the default layout's); with
-    neither, the default map.
+    ``button``, ``elevators``, ``shaft`` and ``walls`` (each defaulting to the default layout's;
+    giving ``shaft`` or ``walls`` replaces the default walls); with neither, the default map.
 
     Args:
         cells: the map; must contain exactly one ``L``, one ``B`` and one or more ``E`` cells and
-            be enclosed by ``#``. Not together with the layout keywords.
+            be enclosed by ``#`` (an ``E`` may replace an outer-wall cell other than a corner).
+            Not together with the layout keywords.
         hearing_accuracy: probability that the heard direction is drawn as the true one; otherwise
             it is uniform over N/E/S/W (paper: 0.8).
         goal_reward: reward for entering the open elevator (paper: +100).
@@ -224,16 +311,34 @@ def build_elevator_escape(
         switch: the light switch cell (see :func:`elevator_map`).
         button: the call button cell.
         elevators: the elevator cells.
-        shaft: the elevator shaft's inclusive corners ``((top, left), (bottom, right))``.
+        shaft: a solid rectangular elevator shaft ``((top, left), (bottom, right))``.
+        walls: wall cells inside the room.
+        elevator_sensing: how the sensors treat an elevator door: ``"wall"`` (a wall for both
+            the dark sensor and vision), ``"dark_open"`` (vision stops at the door, the dark
+            sensor does not feel it as a wall; the default), ``"open"`` (neither: the eye looks
+            into the cabin and meets its back wall one cell further).
+        hearing: the true direction of the open elevator: ``"dominant"`` (the larger displacement
+            component, a tie going to N/S; the default) or ``"path"`` (the first move of a
+            shortest path, :func:`path_directions`).
 
     Raises:
         LandmarkRLError: a malformed map or a parameter out of range.
     """
-    layout = {"switch": switch, "button": button, "elevators": elevators, "shaft": shaft}
+    layout = {"switch": switch, "button": button, "elevators": elevators, "shaft": shaft,
+              "walls": walls}  # fmt: skip
     given = {key: value for key, value in layout.items() if value is not None}
     if cells is not None and given:
         raise LandmarkRLError(
             f"build_elevator_escape: give either cells or {'/'.join(given)}, not both"
+        )
+    if elevator_sensing not in ELEVATOR_SENSING:
+        raise LandmarkRLError(
+            f"elevator_sensing: expected one of {', '.join(ELEVATOR_SENSING)}, "
+            f"got {elevator_sensing!r}"
+        )
+    if hearing not in HEARING_RULES:
+        raise LandmarkRLError(
+            f"hearing: expected one of {', '.join(HEARING_RULES)}, got {hearing!r}"
         )
     if cells is None:
         cells = elevator_map(**given) if given else ELEVATOR_MAP
@@ -253,14 +358,22 @@ def build_elevator_escape(
         for c, ch in enumerate(row):
             if ch not in "#.LBE":
                 raise LandmarkRLError(f"elevator map: row {r} column {c}: unknown character {ch!r}")
-            if (r in (0, height - 1) or c in (0, width - 1)) and ch != "#":
-                raise LandmarkRLError(f"elevator map: row {r} column {c}: the border must be '#'")
+            border = r in (0, height - 1) or c in (0, width - 1)
+            corner = r in (0, height - 1) and c in (0, width - 1)
+            if border and not (ch == "#" or (ch == "E" and not corner)):
+                raise LandmarkRLError(
+                    f"elevator map: row {r} column {c}: the border must be '#' (or an 'E' that "
+                    "is not a corner)"
+                )
     switch, button, elevators = marks["L"][0], marks["B"][0], marks["E"]
     floor = [(r, c) for r, row in enumerate(cells) for c, ch in enumerate(row) if ch in ".LB"]
+    for e in elevators:
+        if not any((e[0] + dr, e[1] + dc) in set(floor) for dr, dc in MOVES):
+            raise LandmarkRLError(f"elevator map: elevator {e} has no floor cell beside it")
 
     # State enumeration: hidden elevator h, then phase, then position; in the pressed phase the open
     # elevator h is a state too (the goal).
-    states: list[tuple[int, int, tuple[int, int]]] = []
+    states: list[tuple[int, int, Cell]] = []
     for h in range(len(elevators)):
         for phase in (DARK, LIT, PRESSED):
             positions = [*floor, elevators[h]] if phase == PRESSED else floor
@@ -268,18 +381,32 @@ def build_elevator_escape(
     index = {state: i for i, state in enumerate(states)}
     n_states, n_actions = len(states), len(ACTION_NAMES)
 
+    def cell_at(r: int, c: int) -> str:
+        return cells[r][c] if 0 <= r < height and 0 <= c < width else "#"
+
     def blocked(h: int, phase: int, r: int, c: int) -> bool:
         """Wall for moving: walls, and every elevator but the open one after the press."""
-        if cells[r][c] == "#":
+        ch = cell_at(r, c)
+        if ch == "#":
             return True
-        if cells[r][c] == "E":
+        if ch == "E":
             return not (phase == PRESSED and (r, c) == elevators[h])
         return False
 
+    def dark_wall(r: int, c: int) -> bool:
+        ch = cell_at(r, c)
+        return ch == "#" or (ch == "E" and elevator_sensing == "wall")
+
     def sight_wall(r: int, c: int) -> bool:
-        # Vision always stops at an elevator door (closed, or open onto the cabin's back wall):
-        # the reading that gives Table 1's 245 observations (docs/decisions.md).
-        return cells[r][c] in "#E"
+        # Vision stops at an elevator door (closed, or open onto the cabin) unless
+        # elevator_sensing == "open"; outside the map is the cabin's back wall.
+        ch = cell_at(r, c)
+        return ch == "#" or (ch == "E" and elevator_sensing != "open")
+
+    if hearing == "path":
+        true_directions = [path_directions(cells, e) for e in elevators]
+    else:
+        true_directions = [{p: heard_direction(p, e) for p in floor} for e in elevators]
 
     obs_names: list[str] = []
     obs_index: dict[str, int] = {}
@@ -299,7 +426,7 @@ def build_elevator_escape(
         elif (r, c) == button and phase != DARK:
             emission.append({obs_id(f"button {PHASE_NAMES[phase]}"): 1.0})
         elif phase == DARK:
-            adjacent = [sight_wall(r + dr, c + dc) for dr, dc in MOVES]
+            adjacent = [dark_wall(r + dr, c + dc) for dr, dc in MOVES]
             label = " ".join(
                 f"{d}{'w' if wall else '-'}"
                 for d, wall in zip(DIRECTION_LETTERS, adjacent, strict=True)
@@ -310,7 +437,7 @@ def build_elevator_escape(
             if phase == LIT:
                 emission.append({obs_id(f"lit {vision}"): 1.0})
             else:
-                true_dir = heard_direction((r, c), elevators[h])
+                true_dir = true_directions[h][(r, c)]
                 row: dict[int, float] = {}
                 for d, letter in enumerate(DIRECTION_LETTERS):
                     p = (1.0 - hearing_accuracy) / 4 + (hearing_accuracy if d == true_dir else 0.0)
@@ -355,7 +482,13 @@ def build_elevator_escape(
         sorted(i for label, i in obs_index.items() if label.split()[0] in DESIGNED_KINDS
                or label.startswith("goal@"))
     )  # fmt: skip
-    side = {elevators[0]: "west", elevators[-1]: "east"} if len(elevators) == 2 else {}
+    side: dict[Cell, str] = {}
+    if len(elevators) == 2:
+        a, b = elevators
+        if a[1] != b[1]:
+            side = {min(a, b, key=lambda e: e[1]): "west", max(a, b, key=lambda e: e[1]): "east"}
+        else:
+            side = {min(a, b): "north", max(a, b): "south"}
     state_names = tuple(
         f"({r},{c}) {PHASE_NAMES[phase]} open={side.get(elevators[h], h)}"
         for h, phase, (r, c) in states
