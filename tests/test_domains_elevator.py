@@ -203,7 +203,7 @@ def test_designed_landmarks(model):
 
 def test_hearing_accuracy_parameter():
     exact = build_elevator_escape(hearing_accuracy=1.0)
-    s = exact.state_index("(10,5) pressed open=west")
+    s = exact.state_index("(10,5) pressed open=north")
     assert exact.observations[0, s].max() == 1.0
     assert exact.n_observations < 245  # without noise some (vision, sound) pairs never occur
     assert build_elevator_escape(hearing_accuracy=0.0).n_observations == 245
@@ -327,34 +327,49 @@ def _door(model, elevator):
     raise AssertionError(elevator)
 
 
+def _sides(model):
+    """Elevator cell -> the name of the hidden value that opens it (from the goal states)."""
+    out = {}
+    for g in np.flatnonzero(model.goal):
+        out[tuple(int(x) for x in model.layout.positions[g])] = model.state_names[g].split("=")[1]
+    return out
+
+
 def test_default_elevators_in_the_outer_wall_open_and_end_the_episode(default):
-    names = {e: n for e, n in zip(sorted(DEFAULT_ELEVATORS, key=lambda e: e[1]), ("west", "east"),
-                                  strict=True)}  # fmt: skip
+    sides = _sides(default)
+    assert set(sides) == set(DEFAULT_ELEVATORS) and len(set(sides.values())) == 2
     for elevator in DEFAULT_ELEVATORS:
         door, into = _door(default, elevator)
-        other = next(n for e, n in names.items() if e != elevator)
-        for phase, side in (("dark", names[elevator]), ("lit", names[elevator]),
-                            ("pressed", other)):  # fmt: skip
+        other = next(side for e, side in sides.items() if e != elevator)
+        for phase, side in (
+            ("dark", sides[elevator]),
+            ("lit", sides[elevator]),
+            ("pressed", other),
+        ):
             s = sid(default, door, phase, side)
             assert step(default, s, into) == (s, -1.0)  # closed: a wall for moving
-        goal, reward = step(default, sid(default, door, "pressed", names[elevator]), into)
+        goal, reward = step(default, sid(default, door, "pressed", sides[elevator]), into)
         assert default.goal[goal] and reward == 100.0
         assert tuple(default.layout.positions[goal]) == elevator
 
 
 def test_dark_sensor_reading_at_an_elevator_door(default):
     door, into = _door(default, DEFAULT_ELEVATORS[1])
+    side = _sides(default)[DEFAULT_ELEVATORS[0]]
     letter = "NESW"[into]
-    dark = next(iter(emitted(default, sid(default, door, "dark", "west"))))
+    dark = next(iter(emitted(default, sid(default, door, "dark", side))))
     assert f"{letter}-" in dark  # "dark_open": the door is not felt as a wall
     walled = build_elevator_escape(elevator_sensing="wall")
-    name = next(iter(emitted(walled, sid(walled, door, "dark", "west"))))
+    name = next(iter(emitted(walled, sid(walled, door, "dark", side))))
     assert f"{letter}w" in name
-    lit = next(iter(emitted(default, sid(default, door, "lit", "west"))))
+    lit = next(iter(emitted(default, sid(default, door, "lit", side))))
     assert f"{letter}1" in lit  # vision stops at the door
     seeing = build_elevator_escape(elevator_sensing="open")
-    lit = next(iter(emitted(seeing, sid(seeing, door, "lit", "west"))))
+    lit = next(iter(emitted(seeing, sid(seeing, door, "lit", side))))
     assert f"{letter}2" in lit  # the eye meets the cabin's back wall
+    # Under the other two sensings the default layout does not match Table 1.
+    for other in (walled, seeing):
+        assert (other.n_observations, len(other.landmark_states)) != (245, 12)
 
 
 def test_path_hearing_goes_round_walls():

@@ -2,23 +2,24 @@
 
 ## Description
 
-The paper's own domain (Demir, Çilden & Polat 2019, §4.1): escape an 11×11 room by elevator. A
-solid 3×3 shaft is centred on the north wall; its two elevators (``E``) open to the west at the top
-(1, 5) and to the east one row lower (2, 7); the call button ``B`` is below the shaft's south-east
-corner and the light switch ``L`` in the south-west corner::
+The paper's own domain (Demir, Çilden & Polat 2019, §4.1): escape an 11×11 room by elevator.
+Nine room cells are wall: a free-standing partition of five cells down the middle column
+(rows 4–8, column 6) and a two-cell stub on the west and on the east wall at row 6. The two
+elevators ``E`` sit in the east outer wall at rows 1 and 7 (doors (1, 11) and (7, 11)); the
+call button ``B`` is on the north wall at (1, 5) and the light switch ``L`` at (5, 9)::
 
     #############
-    #....E##....#
-    #....##E....#
-    #....###....#
-    #......B....#
+    #....B......E
+    #...........#
+    #...........#
+    #.....#.....#
+    #.....#..L..#
+    ###...#...###
+    #.....#.....E
+    #.....#.....#
     #...........#
     #...........#
     #...........#
-    #...........#
-    #...........#
-    #...........#
-    #L..........#
     #############
 
 The state is (position, light on, button pressed, which elevator door opens). The elevator that
@@ -26,32 +27,50 @@ will open is drawn uniformly at the start of an episode and stays hidden until t
 three phases (dark → lit → pressed) split the problem into three sub-regions joined by the
 switch and the button.
 
-The layout is a parameter (``build_elevator_escape(switch=, button=, elevators=, shaft=)``). This
-one was chosen by ``tools/search_elevator_layouts.py`` among the 45 layouts of its search space
-that match Table 1 exactly, as the one whose Sarsa(λ) and SarsaLandmark baselines come closest to
-the paper's (SPEC §2; see ``docs/decisions.md``). The counts below are the same for every match.
+The layout and the readings the text leaves open are parameters of :func:`build_elevator_escape`
+(``switch=, button=, elevators=, walls=, shaft=, elevator_sensing=, hearing=``; the layout of
+issues 2–10 is :data:`SHAFT_LAYOUT` with ``elevator_sensing="wall"``). This reading was chosen by
+``tools/search_elevator_layouts.py`` (issue 11): it matches all four numbers of Table 1 with
+landmarks counted by the place rule of SPEC §2, and among the matches the search measured its
+Sarsa(λ) and SarsaLandmark come closest to the paper's (``docs/decisions.md``, "Domains").
+
+## Readings
+
+* **Elevator sensing** (``elevator_sensing="dark_open"``): in the dark the agent feels walls;
+  an elevator door is not a wall to that sense. With the lights on the eye stops at the door
+  (closed, or open onto the cabin) as at a wall. ``"wall"`` (the door is a wall to both senses,
+  the reading of issues 2–10) and ``"open"`` (the eye looks into the cabin and meets its back
+  wall) are the alternatives. Only ``"dark_open"`` gave Table 1's 12 landmark states in the
+  search; the solid-shaft layouts give 12 under none.
+* **Hearing** (``hearing="dominant"``): the true direction is the compass direction
+  of the larger component of the displacement to the open elevator, a tie going to N/S; the
+  sensor reports it with 0.8 and otherwise a uniform one of N/E/S/W. ``"path"`` (the first move
+  of a shortest path to the elevator: the sound comes round the walls) is the alternative; both
+  were ranked, ``"dominant"`` came closest to the paper's baselines. Because every direction
+  stays possible, the observation *set* does not depend on this rule.
+* **interact**: at the switch in the dark it turns the lights on; at the button with the lights
+  on and the button unpressed it presses it; anywhere else, or again, it does nothing (−1). Both
+  are irreversible. Pressing in the dark is not a reading here: the text says the button must be
+  seen, and a fourth phase would not give 674 states with 112 floor cells.
 
 ## Action Space
 
 ``Discrete(5)``: 0 N, 1 E, 2 S, 3 W (deterministic; a move into a wall or a closed elevator stays)
-and 4 ``interact``: at ``L`` in the dark it turns the lights on; at ``B`` with the lights on and
-the button unpressed it presses the button. Anywhere else, or again, it does nothing. Both are
-irreversible.
+and 4 ``interact``.
 
 ## Observation Space
 
 ``Discrete(245)``:
 
-* lights off — for each direction whether a wall (or a closed elevator) is adjacent:
-  ``"dark Nw E- S- Ww"`` (8 occur);
-* lights on — the wall-distance categories of the grid worlds, closed elevators being walls:
-  ``"lit N1 E2 Sc Wf"`` (46 occur);
+* lights off — for each direction whether a wall is adjacent (``elevator_sensing`` decides for
+  an elevator door): ``"dark Nw E- S- Ww"`` (8 occur);
+* lights on — the wall-distance categories of the grid worlds: ``"lit N1 E2 Sc Wf"`` (46 occur);
 * button pressed — the same categories plus a heard direction of the open elevator,
-  ``"pressed N1 E2 Sc Wf hear N"``: the correct direction with probability 0.8, otherwise a
-  uniformly random one of N/E/S/W (so the correct one has 0.85, each other 0.05); 46 × 4 = 184;
+  ``"pressed N1 E2 Sc Wf hear N"``: the true direction with probability 0.8, otherwise a
+  uniformly random one of N/E/S/W (so the true one has 0.85, each other 0.05); 46 × 4 = 184;
 * unique observations at the switch in each phase (``"switch dark"``, ``"switch lit"``,
   ``"switch pressed"``), at the button in the two lit phases (``"button lit"``,
-  ``"button pressed"``), and one per goal (``"goal@(1,5)"``, ``"goal@(2,7)"``): 7.
+  ``"button pressed"``), and one per goal (``"goal@(r,c)"``): 7.
 
 8 + 46 + 184 + 7 = 245.
 
@@ -61,8 +80,8 @@ irreversible.
 
 ## Starting State
 
-Uniform over every position but the two elevators (112 cells, switch and button included) and
-both hidden elevators, lights off, button unpressed: 224 start states.
+Uniform over every floor cell (switch and button included; the elevators are not floor) and both
+hidden elevators, lights off, button unpressed: 224 start states.
 
 ## Episode End
 
@@ -71,25 +90,21 @@ limit; the learners cap episodes at 5000 steps.
 
 ## Landmarks
 
-By definition (paper §4.1) the landmarks are the switch, the button and the elevators: the
-designer set SarsaLandmark is given is the 7 unique observations above, emitted by
-2 × (3 + 2) + 2 = 12 states — Table 1's 12. States are 2 hidden values × (112 dark + 112 lit + 113
-pressed, the open elevator included) = 674.
-
-The rule of SPEC §2 (an observation emitted by exactly one place; places = (position, light,
-button), merging the hidden elevator) finds more: 98 landmark observations on 86 states. Every
-cell whose wall pattern or distance tuple occurs once in a phase is unique too, e.g. the dark
-south-east corner (walls east and south, found nowhere else) and the cells beside the shaft. No
-reading that keeps 245 observations avoids this (the south-east corner alone adds two states), so
-the ground truth (``model.landmark_observations``) has 86 landmark states, not 12. See
-``docs/decisions.md``.
+States are 2 hidden values × (112 dark + 112 lit + 113 pressed, the open elevator included) = 674.
+The landmarks are the switch, the button and the elevators (paper: "by definition"): the 7
+unique observations above, emitted by 2 × (3 + 2) + 2 = 12 states. The place rule of SPEC §2 (an
+observation emitted by exactly one place; places = (position, phase), merging the hidden
+elevator) finds exactly these: in this layout every dark wall pattern and every lit distance
+tuple is met at two cells at least. SarsaLandmark is given the same 7 observations.
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0). Until the layout search the elevators were at (3, 5)
-  and (3, 7), both opening south, and the button at (4, 6) (now
-  ``build_elevator_escape(button=(4, 6), elevators=((3, 5), (3, 7)))``); Sarsa(λ) needed 46 steps
-  per episode there and SarsaLandmark 50.
+* v0: first release (landmark_rl 0.1.0): solid 3×3 shaft, elevators (3, 5) and (3, 7) opening
+  south, button (4, 6), switch (11, 1), ``elevator_sensing="wall"``; 86 landmark states by the
+  place rule.
+* v1 (issue 2): same shaft, elevators (1, 5) and (2, 7), button (4, 7) — :data:`SHAFT_LAYOUT`;
+  still 86 landmark states by the place rule.
+* v2 (issue 11): this layout and reading; 12 landmark states by the place rule.
 """
 
 from __future__ import annotations
@@ -107,10 +122,10 @@ CARD = __doc__
 ROOM_SIZE = 11
 #: The default layout (issue 11; see the module docstring and ``docs/decisions.md``). Rows and
 #: columns are 0-based with the outer wall at 0 and 12; an elevator may sit in the outer wall.
-DEFAULT_SWITCH = (6, 6)
-DEFAULT_BUTTON = (9, 6)
-DEFAULT_ELEVATORS = ((0, 11), (7, 12))
-DEFAULT_WALLS = ((1, 1), (4, 6), (5, 6), (6, 1), (6, 4), (6, 8), (6, 11), (7, 6), (8, 6))
+DEFAULT_SWITCH = (5, 9)
+DEFAULT_BUTTON = (1, 5)
+DEFAULT_ELEVATORS = ((1, 12), (7, 12))
+DEFAULT_WALLS = ((4, 6), (5, 6), (6, 1), (6, 2), (6, 6), (6, 10), (6, 11), (7, 6), (8, 6))
 #: How the sensors treat an elevator door (closed, or open onto the cabin).
 ELEVATOR_SENSING = ("wall", "dark_open", "open")
 DEFAULT_ELEVATOR_SENSING = "dark_open"
