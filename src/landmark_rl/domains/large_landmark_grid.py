@@ -3,10 +3,11 @@
 ## Description
 
 A 55×29 grid (outer wall included) of rooms and 1–3-cell-wide corridors joined by doorways, after
-James & Singh (2009). The goal is at (2, 1) in the north-west; the four designer landmarks ``L``
-are doorway-like cells at (2, 26), (13, 13), (18, 27) and (34, 9). Map:
+James & Singh (2009). The goal is at (42, 6) in a south-western room; the four
+designer landmarks ``L`` are doorways at (2, 26), (13, 13), (18, 27) and (33, 9). Map:
 ``domains/maps/large_landmark_grid.map``. A reconstruction found by a search over "brick" grids
-(the paper's figure is not in its text), see ``docs/decisions.md``.
+(the paper's figure is not in its text) that matches Table 1 and, among the exact matches
+evaluated, comes closest to the paper's two baselines; see ``docs/decisions.md``.
 
 ## Action Space
 
@@ -16,7 +17,7 @@ are doorway-like cells at (2, 26), (13, 13), (18, 27) and (34, 9). Map:
 
 ``Discrete(107)``: per direction the distance to the nearest wall as ``1``, ``2``, or closer /
 further / equal than the opposite direction (rays pass through doorways), e.g. ``"N1 E2 Sc Wf"``;
-the goal emits ``"goal@(2,1)"``.
+the goal emits ``"goal@(42,6)"``.
 
 ## Rewards
 
@@ -39,7 +40,8 @@ given only the observations of the ``L`` cells.
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0).
+* v0: first release (landmark_rl 0.1.0). Until the layout search of issue 11 the map was the
+  reference layout (``reference-maps/large_landmark_grid.txt``: goal (2, 1), ``L`` (34, 9)).
 """
 
 from __future__ import annotations
