@@ -118,11 +118,11 @@ def test_every_cell_observes_wall_distance_categories(name):
         # NW corner of four_rooms: walls N and W adjacent; east the ray crosses the goal doorway
         # to column 22 (21 steps), south it stops at the wall of row 11 (10 steps).
         ("four_rooms", (1, 1), "N1 Ef Sf W1"),
-        # Doorway (11, 2) in the west horizontal wall: walls E and W, 11 steps north and south.
-        ("four_rooms", (11, 2), "Ne E1 Se W1"),
-        # Room cell (11, 12): wall (11, 11) to the west, 10 steps east to (11, 22); 11 steps north
-        # to row 0 and 11 south to row 22 (through the doorway (13, 12)): equal.
-        ("four_rooms", (11, 12), "Ne Ef Se W1"),
+        # Doorway (11, 18) in the east horizontal wall: walls E and W, 11 steps north and south.
+        ("four_rooms", (11, 18), "Ne E1 Se W1"),
+        # Room cell (11, 10): wall (11, 11) to the east, 10 steps west to (11, 0); 11 steps north
+        # to row 0 and 11 south to row 22 (through the doorway (13, 10)): equal.
+        ("four_rooms", (11, 10), "Ne E1 Se Wf"),
         # zigzag first doorway: N and S walls; east through the second doorway to column 33 (22),
         # west to column 0 (11).
         ("zigzag", (1, 11), "N1 Ef S1 Wc"),
