@@ -272,3 +272,22 @@ def test_model_card(name):
     assert f"Discrete({model.n_observations})" in model.card
     assert str(row["states"]) in model.card
     assert model.layout is not None and model.layout.positions.shape == (model.n_states, 2)
+
+
+@pytest.mark.parametrize(
+    ("name", "on_doorways"),
+    # four_rooms: the goal doorway and two doorways, plus one room cell (no Sutton-like layout
+    # with all four on doorways fits Table 1, docs/decisions.md); zigzag: 3 doorways + goal.
+    [("four_rooms", 3), ("zigzag", 4)],
+)
+def test_grid_landmarks_lie_on_doorways_and_goal(name, on_doorways):
+    model = load_domain(name)
+    cells = model.layout.cells
+    marks = [cells[r][c] for r, c in (model.layout.positions[s] for s in model.landmark_states)]
+    assert sum(ch in "DG" for ch in marks) == on_doorways
+    (goal,) = np.flatnonzero(model.goal)
+    r, c = model.layout.positions[goal]
+    if name == "four_rooms":  # "the goal state resides in a doorway": walls on two opposite sides
+        assert (cells[r - 1][c] == cells[r + 1][c] == "#") or (
+            cells[r][c - 1] == cells[r][c + 1] == "#"
+        )

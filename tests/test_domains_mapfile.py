@@ -96,7 +96,7 @@ def test_designer_landmarks_from_l_cells():
 
 
 def test_touching_doorways_form_one_doorway():
-    # Two touching D's (like four_rooms' (13, 11)-(13, 12)): neither alone joins two rooms.
+    # Two touching D's (like four_rooms' (13, 10)-(13, 11)): neither alone joins two rooms.
     text = "#######\n#..#..#\n#..DD.#\n#..##.#\n#..#G.#\n#######\n"
     assert parse_map(text).name == "grid"
 

@@ -11,15 +11,25 @@ learning results, and never by MDD/DDCF), and prints every exact match.
 Semantics are those of ``landmark_rl.domains.mapfile`` (SPEC §2); a match found here is verified
 by building it with the project's own builder.
 
+With ``--baselines K`` the first K verified matches (in a seeded random order) are also run
+with Sarsa(λ) and SarsaLandmark (``trace_cutoff=0``, the exact learner; ``--seeds`` seeds of
+``--episodes`` episodes) and ranked by |log(ours/paper)| summed over the two (paper: 3006.68 /
+335.79), SPEC §2's preference among exact matches; MDD and DDCF are never run.
+
 Usage::
 
     .venv/bin/python tools/search_zigzag_layouts.py [--height 10] [--min-width 6] [--max-width 14]
+    .venv/bin/python tools/search_zigzag_layouts.py --no-alternate --height 10 --min-width 8 \
+        --max-width 12 --baselines 20 --seeds 1
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import json
+import math
+import random
 import time
 
 import numpy as np
@@ -27,6 +37,8 @@ import numpy as np
 from landmark_rl.domains.mapfile import MapError, build_grid_pomdp, parse_map
 
 TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS = 403, 40, 4
+PAPER = {"sarsa_lambda": 3006.68, "sarsa_landmark": 335.79}
+HEADER = "name: zigzag\nrewards: goal=1.0 step=-0.01\nstart: west\ndiscount: 0.9\nmap:\n"
 
 
 def wall_distances_array(wall: np.ndarray) -> np.ndarray:
@@ -128,6 +140,10 @@ def main() -> int:
         action="store_true",
         help="also allow doorways on the same side (a check: finds the reference map)",
     )
+    parser.add_argument("--baselines", type=int, default=0, help="matches to run learners on")
+    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--episodes", type=int, default=10_000)
+    parser.add_argument("--out", default=None, help="JSON file for the ranked matches")
     args = parser.parse_args()
     started = time.perf_counter()
     evaluated = 0
@@ -146,7 +162,8 @@ def main() -> int:
                     results.append((height, widths, door_rows, goal))
     print(f"evaluated {evaluated} layouts in {time.perf_counter() - started:.1f} s; "
           f"{len(results)} exact (layout, goal) matches")  # fmt: skip
-    for height, widths, door_rows, goal in results[:50]:
+    verified = []
+    for height, widths, door_rows, goal in results:
         grid = zigzag_grid(height, widths, door_rows)
         grid[goal[0]] = grid[goal[0]][: goal[1]] + "G" + grid[goal[0]][goal[1] + 1 :]
         try:
@@ -156,8 +173,42 @@ def main() -> int:
         else:
             check = (model.n_states, model.n_observations, len(model.landmark_states))
             ok = check == (TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS)
-        print(f"H={height} widths={widths} doors={door_rows} goal={goal} verified={ok}")
+            if ok:
+                verified.append((height, widths, door_rows, goal, grid))
+        if len(verified) <= 50:
+            print(f"H={height} widths={widths} doors={door_rows} goal={goal} verified={ok}")
+    if args.baselines:
+        rank_by_baselines(verified, args)
     return 0
+
+
+def rank_by_baselines(verified, args) -> None:
+    """Run both baselines on up to ``args.baselines`` verified matches and print them ranked."""
+    import numpy as np
+
+    from landmark_rl.agents import learn
+    from landmark_rl.agents.params import LearningParams
+
+    params = LearningParams(trace_cutoff=0.0)
+    chosen = random.Random(0).sample(verified, min(args.baselines, len(verified)))
+    rows = []
+    for height, widths, door_rows, goal, grid in chosen:
+        model = build_grid_pomdp(parse_map(HEADER + "\n".join(grid) + "\n"))
+        row = {"height": height, "widths": widths, "doors": door_rows, "goal": goal}
+        for alg in PAPER:
+            runs = [learn(model, alg, episodes=args.episodes, seed=s, params=params).steps.mean()
+                    for s in range(args.seeds)]  # fmt: skip
+            row[alg] = float(np.mean(runs))
+        row["score"] = sum(abs(math.log(row[a] / PAPER[a])) for a in PAPER)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    rows.sort(key=lambda r: r["score"])
+    if args.out:
+        with open(args.out, "w") as fh:
+            json.dump(rows, fh)
+    print("ranked:")
+    for row in rows:
+        print(json.dumps(row))
 
 
 if __name__ == "__main__":

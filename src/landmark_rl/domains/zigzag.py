@@ -4,10 +4,12 @@
 
 A 12×45 grid (outer wall included): four 10×10 rooms side by side, separated by walls at columns
 11, 22 and 33. Doorways: (1, 11) and (1, 22) in the top row of the first two inner walls, (2, 33)
-in the second row of the third; the goal is at (5, 40) in the easternmost room. Every room looks
+in the second row of the third; the goal is at (9, 39) in the easternmost room. Every room looks
 almost the same to the agent, so it needs a different policy per room from the same observations.
 Map: ``domains/maps/zigzag.map``. A reconstruction (the paper's figure is not in its text); the
-doorways do not alternate top/bottom, see ``docs/decisions.md``.
+doorways do not alternate top/bottom (no layout of this kind that does fits Table 1); the goal
+cell is the one, among those searched, whose baselines come closest to the paper's, see
+``docs/decisions.md``.
 
 ## Action Space
 
@@ -17,7 +19,7 @@ doorways do not alternate top/bottom, see ``docs/decisions.md``.
 
 ``Discrete(40)``: per direction the distance to the nearest wall as ``1``, ``2``, or closer /
 further / equal than the opposite direction (rays pass through doorways), e.g. ``"N1 E2 Sc Wf"``;
-the goal emits ``"goal@(5,40)"``.
+the goal emits ``"goal@(9,39)"``.
 
 ## Rewards
 
@@ -38,7 +40,8 @@ goal. SarsaLandmark is given every landmark.
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0).
+* v0: first release (landmark_rl 0.1.0). Until the search of issue 11 the goal was at (5, 40)
+  (``reference-maps/zigzag.txt``).
 """
 
 from __future__ import annotations
