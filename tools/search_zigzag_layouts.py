@@ -21,6 +21,8 @@ Usage::
     .venv/bin/python tools/search_zigzag_layouts.py [--height 10] [--min-width 6] [--max-width 14]
     .venv/bin/python tools/search_zigzag_layouts.py --no-alternate --height 10 --min-width 8 \
         --max-width 12 --baselines 20 --seeds 1
+    .venv/bin/python tools/search_zigzag_layouts.py --no-alternate --height 10 --min-width 10 \
+        --max-width 10 --baselines 3 --seeds 3 --pick 1-1-2/9-39 1-1-2/6-38 1-1-2/5-40
 """
 
 from __future__ import annotations
@@ -144,6 +146,12 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--episodes", type=int, default=10_000)
     parser.add_argument("--out", default=None, help="JSON file for the ranked matches")
+    parser.add_argument(
+        "--pick",
+        nargs="*",
+        default=[],
+        help="with --baselines: evaluate only these matches, as ROWS/GOAL, e.g. 1-1-2/9-39",
+    )
     args = parser.parse_args()
     started = time.perf_counter()
     evaluated = 0
@@ -162,37 +170,49 @@ def main() -> int:
                     results.append((height, widths, door_rows, goal))
     print(f"evaluated {evaluated} layouts in {time.perf_counter() - started:.1f} s; "
           f"{len(results)} exact (layout, goal) matches")  # fmt: skip
-    verified = []
-    for height, widths, door_rows, goal in results:
-        grid = zigzag_grid(height, widths, door_rows)
-        grid[goal[0]] = grid[goal[0]][: goal[1]] + "G" + grid[goal[0]][goal[1] + 1 :]
-        try:
-            model = build_grid_pomdp(parse_map("\n".join(grid)))
-        except MapError as error:
-            ok = f"rejected ({error})"
-        else:
-            check = (model.n_states, model.n_observations, len(model.landmark_states))
-            ok = check == (TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS)
-            if ok:
-                verified.append((height, widths, door_rows, goal, grid))
-        if len(verified) <= 50:
-            print(f"H={height} widths={widths} doors={door_rows} goal={goal} verified={ok}")
+    for height, widths, door_rows, goal in results[:50]:
+        print(f"H={height} widths={widths} doors={door_rows} goal={goal} "
+              f"verified={verify(height, widths, door_rows, goal) is not None}")  # fmt: skip
     if args.baselines:
-        rank_by_baselines(verified, args)
+        rank_by_baselines(results, args)
     return 0
 
 
-def rank_by_baselines(verified, args) -> None:
-    """Run both baselines on up to ``args.baselines`` verified matches and print them ranked."""
+def verify(height, widths, door_rows, goal):
+    """The match's grid rows if the project's builder confirms Table 1, else None."""
+    grid = zigzag_grid(height, widths, door_rows)
+    grid[goal[0]] = grid[goal[0]][: goal[1]] + "G" + grid[goal[0]][goal[1] + 1 :]
+    try:
+        model = build_grid_pomdp(parse_map("\n".join(grid)))
+    except MapError:
+        return None
+    check = (model.n_states, model.n_observations, len(model.landmark_states))
+    return grid if check == (TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS) else None
+
+
+def rank_by_baselines(results, args) -> None:
+    """Run both baselines on up to ``args.baselines`` verified matches, print them ranked."""
     import numpy as np
 
     from landmark_rl.agents import learn
     from landmark_rl.agents.params import LearningParams
 
     params = LearningParams(trace_cutoff=0.0)
-    chosen = random.Random(0).sample(verified, min(args.baselines, len(verified)))
+    if args.pick:
+        wanted = []
+        for spec in args.pick:
+            rows, goal = spec.split("/")
+            wanted.append((tuple(map(int, rows.split("-"))), tuple(map(int, goal.split("-")))))
+        chosen = [m for key in wanted for m in results if (m[2], m[3]) == key]
+    else:
+        chosen = random.Random(0).sample(results, len(results))
     rows = []
-    for height, widths, door_rows, goal, grid in chosen:
+    for height, widths, door_rows, goal in chosen:
+        if len(rows) == args.baselines:
+            break
+        grid = verify(height, widths, door_rows, goal)
+        if grid is None:
+            continue
         model = build_grid_pomdp(parse_map(HEADER + "\n".join(grid) + "\n"))
         row = {"height": height, "widths": widths, "doors": door_rows, "goal": goal}
         for alg in PAPER:
