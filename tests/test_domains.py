@@ -116,11 +116,11 @@ def test_every_cell_observes_wall_distance_categories(name):
         # NW corner of four_rooms: walls N and W adjacent; east the ray crosses the goal doorway
         # to column 22 (21 steps), south it stops at the wall of row 11 (10 steps).
         ("four_rooms", (1, 1), "N1 Ef Sf W1"),
-        # Doorway (11, 2) in the west horizontal wall: walls E and W, 11 steps north and south.
-        ("four_rooms", (11, 2), "Ne E1 Se W1"),
-        # Room cell (11, 12): wall (11, 11) to the west, 10 steps east to (11, 22); 11 steps north
-        # to row 0 and 11 south to row 22 (through the doorway (13, 12)): equal.
-        ("four_rooms", (11, 12), "Ne Ef Se W1"),
+        # Doorway (11, 18) in the east horizontal wall: walls E and W, 11 steps north and south.
+        ("four_rooms", (11, 18), "Ne E1 Se W1"),
+        # Room cell (11, 10): wall (11, 11) to the east, 10 steps west to (11, 0); 11 steps north
+        # to row 0 and 11 south to row 22 (through the doorway (13, 10)): equal.
+        ("four_rooms", (11, 10), "Ne E1 Se Wf"),
         # zigzag first doorway: N and S walls; east through the second doorway to column 33 (22),
         # west to column 0 (11).
         ("zigzag", (1, 11), "N1 Ef S1 Wc"),
@@ -270,3 +270,22 @@ def test_model_card(name):
     assert f"Discrete({model.n_observations})" in model.card
     assert str(row["states"]) in model.card
     assert model.layout is not None and model.layout.positions.shape == (model.n_states, 2)
+
+
+@pytest.mark.parametrize(
+    ("name", "on_doorways"),
+    # four_rooms: the goal doorway and two doorways, plus one room cell (no Sutton-like layout
+    # with all four on doorways fits Table 1, docs/decisions.md); zigzag: 3 doorways + goal.
+    [("four_rooms", 3), ("zigzag", 4)],
+)
+def test_grid_landmarks_lie_on_doorways_and_goal(name, on_doorways):
+    model = load_domain(name)
+    cells = model.layout.cells
+    marks = [cells[r][c] for r, c in (model.layout.positions[s] for s in model.landmark_states)]
+    assert sum(ch in "DG" for ch in marks) == on_doorways
+    (goal,) = np.flatnonzero(model.goal)
+    r, c = model.layout.positions[goal]
+    if name == "four_rooms":  # "the goal state resides in a doorway": walls on two opposite sides
+        assert (cells[r - 1][c] == cells[r + 1][c] == "#") or (
+            cells[r][c - 1] == cells[r][c + 1] == "#"
+        )
