@@ -8,6 +8,8 @@ interaction graph and the congestion ratio (eq. 10–12, Algorithm 2).
 
 from landmark_rl.discovery.identify import (
     IDENTIFIER_KINDS,
+    PRESET_NAMES,
+    PRESETS,
     DDCFIdentifier,
     DiscoveryParams,
     DiscoveryStats,
@@ -20,6 +22,8 @@ from landmark_rl.discovery.report import format_landmarks
 
 __all__ = [
     "IDENTIFIER_KINDS",
+    "PRESETS",
+    "PRESET_NAMES",
     "DDCFIdentifier",
     "DiscoveryParams",
     "DiscoveryStats",

@@ -68,6 +68,19 @@ DD_UPDATE_MODES = ("incremental", "full")
 REBUILD_EDGES = 32
 
 
+#: Discovery presets (SPEC §6): ``paper`` is the paper's identification, every default of
+#: :class:`DiscoveryParams`; ``improved`` was designed on generated maps only
+#: (``landmark_rl.domains.generator.DESIGN_SET``; docs/decisions.md, "Discovery", issue 13),
+#: never on the paper's five domains.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "improved": {},
+}
+
+#: Preset names, ``paper`` first (the default everywhere).
+PRESET_NAMES = tuple(PRESETS)
+
+
 def _number(name: str, value: Any) -> float:
     if isinstance(value, bool):
         raise LandmarkRLError(f"discovery.{name}: expected a number, got {value!r}")
@@ -142,6 +155,22 @@ class DiscoveryParams:
             bag "from filtered trajectory"); a slow episode that crossed the bottleneck only
             after its budget then no longer counts against it. Positive bags are whole either
             way. See docs/decisions.md, "Discovery", sixth pass.
+        start_filter: McGovern & Barto's static filter around the start region, which the
+            paper replaced by the distance-to-goal filter (``False``, the paper). ``True``: a
+            concept that was the first observation o_0 of any episode so far never becomes a
+            landmark (concepts near the start are in many bags only because episodes begin
+            there). Where episodes start on landmarks (large_landmark_grid starts at its ``L``
+            cells) this removes exactly those landmarks; that is the filter's documented
+            cost, not special-cased. Needs ``peak_neighbourhood="graph"``.
+        remove_below: landmark upkeep (``None``, the paper: once a landmark, always). A number:
+            during the identification episodes a landmark whose running average ρ_c, after the
+            round's decay, has fallen to this value or below (it stopped being a peak) is
+            removed; it may come back later by the usual test. Needs
+            ``peak_neighbourhood="graph"``.
+
+    ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
+    ``DiscoveryParams.preset("improved")`` the ``improved`` preset of SPEC §6 (its values and the
+    measurements behind them: :data:`PRESETS`, docs/decisions.md, "Discovery").
     """
 
     episodes: int = 200
@@ -160,6 +189,21 @@ class DiscoveryParams:
     min_support: float = 0.0
     dd_update: str = "incremental"
     negative_bags: str = "whole"
+    start_filter: bool = False
+    remove_below: float | None = None
+
+    @classmethod
+    def preset(cls, name: str, **changes: Any) -> DiscoveryParams:
+        """The parameters of preset ``name`` (:data:`PRESETS`), with ``changes`` on top.
+
+        Raises:
+            LandmarkRLError: unknown preset or bad parameter.
+        """
+        if name not in PRESETS:
+            raise LandmarkRLError(
+                f"discovery preset: expected one of {', '.join(PRESETS)}, got {name!r}"
+            )
+        return cls(**{**PRESETS[name], **changes})
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -218,6 +262,24 @@ class DiscoveryParams:
             raise LandmarkRLError(
                 f"discovery.dd_update: expected one of {', '.join(DD_UPDATE_MODES)}, "
                 f"got {self.dd_update!r}"
+            )
+        if not isinstance(self.start_filter, (bool, np.bool_)):
+            raise LandmarkRLError(
+                f"discovery.start_filter: expected true or false, got {self.start_filter!r}"
+            )
+        set_(self, "start_filter", bool(self.start_filter))
+        if self.remove_below is not None:
+            below = _number("remove_below", self.remove_below)
+            if not (0.0 <= below < self.theta):
+                raise LandmarkRLError(
+                    f"discovery.remove_below must lie in [0, theta), got {self.remove_below!r}"
+                )
+            set_(self, "remove_below", below)
+        if (self.start_filter or self.remove_below is not None) and (
+            self.peak_neighbourhood != "graph"
+        ):
+            raise LandmarkRLError(
+                "discovery.start_filter and remove_below need peak_neighbourhood='graph'"
             )
         if self.distances not in DISTANCE_MODES:
             raise LandmarkRLError(
@@ -334,6 +396,8 @@ class Identifier:
         self._landmarks = np.zeros(n, dtype=bool)
         self._landmark_episodes: dict[int, int] = {}
         self.known_goals = np.zeros(n, dtype=bool)
+        self.started = np.zeros(n, dtype=bool)  # first observations o_0 of episodes so far
+        self.removals = 0  # landmarks removed by ``remove_below``
         self.dd = DiverseDensity(
             n,
             params.sigma,
@@ -398,6 +462,7 @@ class Identifier:
         if steps < 0:
             raise LandmarkRLError(f"steps must be ≥ 0, got {steps}")
         self.seen[obs] = True
+        self.started[obs[0]] = True
         if success:
             self.known_goals[obs[-1]] = True
         structure_start = time.process_time()
@@ -470,6 +535,11 @@ class Identifier:
                 new = self._search_set_peaks(search)
             self.last_search = search
         self.rho *= params.decay
+        if params.remove_below is not None:
+            for c in np.flatnonzero(self._landmarks & (self.rho <= params.remove_below)):
+                self._landmarks[c] = False
+                del self._landmark_episodes[int(c)]
+                self.removals += 1
         return new.copy()
 
     def _search_graph_peaks(self, search: np.ndarray) -> np.ndarray:
@@ -478,13 +548,18 @@ class Identifier:
         log_dd = np.empty(self.n_observations)
         peaks = np.empty(self.n_observations, dtype=bool)
         hood, hood_size = self._radius_lists()
+        # With the start filter, start observations are passed as if already landmarks: they
+        # accumulate ρ like any peak but can never pass the threshold test.
+        landmarks = self._landmarks | self.started if self.params.start_filter else self._landmarks
         n_new, n_seen, n_search = search_round(
             search, hood, hood_size, self.seen, self._full, dd._log1m_t, dd._instances,
             dd._offsets, dd._labels, dd._counts, dd._sums, dd._valid_upto, dd._terms,
             dd._bag_bits, dd._pending, dd._positive_counts, self.params.min_support, self.rho,
-            self._landmarks, self.known_goals, self._distances(), self.params.theta,
+            landmarks, self.known_goals, self._distances(), self.params.theta,
             self.params.static_filter_distance, log_dd, peaks, self._new,
         )  # fmt: skip
+        if landmarks is not self._landmarks:
+            self._landmarks[self._new[:n_new]] = True
         self._concept_counts.append(n_seen)
         self._searched_counts.append(n_search)
         self.last_log_dd, self.last_peaks = log_dd, peaks

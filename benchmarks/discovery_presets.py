@@ -1,0 +1,128 @@
+"""Benchmark of the discovery presets (``paper``, ``improved``) on generated maps (issue 13).
+
+For each preset, side by side, over the maps of a set (``landmark_rl.domains.generator``) × run
+seeds: MDD and DDCF precision and recall (mean over runs; runs with an empty identified set have
+no precision and are skipped, their count is printed), mean steps per episode as a ratio to
+``sarsa_landmark_none`` on the same map and seed (mean of the per-map ratios), and the fraction of
+maps where the method is no slower than ``sarsa_landmark_none`` (mean steps over the seeds ≤ its
+mean). The reference rows ``sarsa_landmark`` (given the ground-truth landmarks) are printed too.
+
+``--set evaluation`` (default) is the fixed evaluation set; ``--set design`` the maps the
+``improved`` preset was designed on. ``--param key=value`` overrides preset parameters of the
+``improved`` column (design experiments: one change at a time). One process, one run at a time.
+
+Usage::
+
+    .venv/bin/python benchmarks/discovery_presets.py [--set evaluation|design] [--episodes 2000]
+        [--presets paper,improved] [--param min_support=0.5 ...] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import math
+import time
+
+import numpy as np
+
+from landmark_rl.agents import learn
+from landmark_rl.discovery import DiscoveryParams
+from landmark_rl.domains import generator
+
+
+def _value(text: str):
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def measure(maps, seeds, presets, episodes, overrides=None):
+    """Per map: mean steps of every algorithm and per-run discovery statistics."""
+    rows = []
+    for kind, map_seed in maps:
+        model = generator.generate(kind, map_seed)
+        row = {"map": f"{kind}/{map_seed}", "steps": {}, "precision": {}, "recall": {}}
+        for algorithm in ("sarsa_landmark_none", "sarsa_landmark"):
+            row["steps"][algorithm] = [
+                float(learn(model, algorithm, episodes=episodes, seed=s).steps.mean())
+                for s in seeds
+            ]
+        for preset in presets:
+            params = DiscoveryParams.preset(
+                preset, **(overrides if overrides and preset != "paper" else {})
+            )
+            for kind_ in ("mdd", "ddcf"):
+                key = f"{kind_}/{preset}"
+                runs = [
+                    learn(model, f"sarsa_landmark_{kind_}", episodes=episodes, seed=s,
+                          discovery=params)
+                    for s in seeds
+                ]  # fmt: skip
+                row["steps"][key] = [float(r.steps.mean()) for r in runs]
+                row["precision"][key] = [r.discovery.precision for r in runs]
+                row["recall"][key] = [r.discovery.recall for r in runs]
+        rows.append(row)
+    return rows
+
+
+def summarise(rows, key):
+    ratios, no_slower = [], []
+    for row in rows:
+        none = np.mean(row["steps"]["sarsa_landmark_none"])
+        mine = np.mean(row["steps"][key])
+        ratios.append(mine / none)
+        no_slower.append(mine <= none)
+    out = {"ratio": float(np.mean(ratios)), "no_slower": float(np.mean(no_slower))}
+    if key in rows[0]["precision"]:
+        precision = [p for row in rows for p in row["precision"][key] if not math.isnan(p)]
+        recall = [p for row in rows for p in row["recall"][key] if not math.isnan(p)]
+        total = sum(len(row["precision"][key]) for row in rows)
+        out["precision"] = float(np.mean(precision)) if precision else math.nan
+        out["recall"] = float(np.mean(recall)) if recall else math.nan
+        out["empty"] = total - len(precision)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--set", choices=("evaluation", "design"), default="evaluation")
+    parser.add_argument("--episodes", type=int, default=2000)
+    parser.add_argument("--presets", default="paper,improved")
+    parser.add_argument("--seeds", type=int, help="run seeds 0..N-1 (default: the set's)")
+    parser.add_argument("--maps", type=int, help="only the first N maps of the set")
+    parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--json", metavar="PATH", help="also write the per-map numbers")
+    args = parser.parse_args(argv)
+    maps = generator.EVALUATION_SET if args.set == "evaluation" else generator.DESIGN_SET
+    maps = maps[: args.maps] if args.maps else maps
+    seeds = tuple(range(args.seeds)) if args.seeds else generator.EVALUATION_RUN_SEEDS
+    overrides = dict(item.split("=", 1) for item in args.param)
+    overrides = {k: _value(v) for k, v in overrides.items()}
+    presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+    t0 = time.perf_counter()
+    rows = measure(maps, seeds, presets, args.episodes, overrides)
+    print(
+        f"{args.set} set: {len(maps)} maps x {len(seeds)} seeds, {args.episodes} episodes"
+        + (f", improved with {overrides}" if overrides else "")
+        + f" ({time.perf_counter() - t0:.0f} s)"
+    )
+    print(f"{'method':<22} {'precision':>9} {'recall':>7} {'empty':>5} {'steps/none':>10} "
+          f"{'no slower':>9}")  # fmt: skip
+    keys = ["sarsa_landmark"] + [f"{k}/{p}" for p in presets for k in ("mdd", "ddcf")]
+    for key in keys:
+        s = summarise(rows, key)
+        print(
+            f"{key:<22} {s.get('precision', math.nan):>9.3f} {s.get('recall', math.nan):>7.3f} "
+            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['no_slower']:>9.2f}"
+        )
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as handle:
+            json.dump(rows, handle, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
