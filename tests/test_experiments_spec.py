@@ -49,7 +49,8 @@ def test_paper_spec_is_the_papers_protocol():
     spec = load_packaged_spec("paper")
     assert spec.runs == 50
     assert spec.domains == DOMAIN_TABLE and spec.algorithms == ALGORITHM_TABLE
-    assert spec.total_runs == 1250  # 5 domains x (4 + the ablation) x 50
+    # 5 domains x (4 + the ablation + MDD and DDCF with the improved preset) x 50
+    assert spec.total_runs == 1750
     assert dict(spec.episodes) == {
         "four_rooms": 2000,
         "zigzag": 10_000,

@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "landmarks",
     "reproduce",
     "report",
+    "generate",
 )
 
 #: Exit status of bad input (LandmarkRLError, bad flags), as argparse uses for bad flags.

@@ -74,6 +74,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="comma-separated observation names or indices for sarsa_landmark "
         "(default: the domain's designer landmarks)",
     )
+    from landmark_rl.discovery import PRESET_NAMES
+
+    parser.add_argument(
+        "--discovery-preset",
+        default="paper",
+        choices=PRESET_NAMES,
+        help="landmark identification preset of the discovery algorithms: paper (the paper's, "
+        "default) or improved (SPEC §6, designed on generated maps)",
+    )
     parser.add_argument(
         "--curve-out", metavar="PREFIX", help="write the learning curve to PREFIX.csv, PREFIX.png"
     )
@@ -121,7 +130,7 @@ def _observation_name(target: Any, o: int) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from landmark_rl.agents import LearningParams, learn
-    from landmark_rl.agents.params import check_algorithm
+    from landmark_rl.agents.params import DISCOVERY_ALGORITHMS, check_algorithm
     from landmark_rl.model import FinitePOMDP
 
     check_algorithm(args.algorithm)
@@ -141,6 +150,11 @@ def run(args: argparse.Namespace) -> int:
         # Said before learning, not after a run whose listing cannot be printed.
         raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    discovery = None
+    if args.algorithm in DISCOVERY_ALGORITHMS:
+        from landmark_rl.discovery import DiscoveryParams
+
+        discovery = DiscoveryParams.preset(args.discovery_preset)
     result = learn(
         target,
         args.algorithm,
@@ -148,12 +162,17 @@ def run(args: argparse.Namespace) -> int:
         params=params,
         landmarks=_landmark_list(args.landmarks),
         progress=show_progress,
+        discovery=discovery,
     )
     model = target if isinstance(target, FinitePOMDP) else None
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
+    if result.discovery is not None:
+        summary["discovery_preset"] = args.discovery_preset
+        summary["precision"] = result.discovery.precision
+        summary["recall"] = result.discovery.recall
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
     if args.json:
@@ -200,6 +219,12 @@ def print_summary(summary: dict[str, Any]) -> None:
         ("steps / s", f"{summary['steps_per_second']:,.0f}"),
         ("landmarks", ", ".join(summary["landmarks"]) or "none"),
     ]
+    if "precision" in summary:
+        rows += [
+            ("discovery preset", summary["discovery_preset"]),
+            ("precision", f"{summary['precision']:.3f}"),
+            ("recall", f"{summary['recall']:.3f}"),
+        ]
     for row in rows:
         table.add_row(*row)
     Console().print(table)

@@ -167,6 +167,17 @@ class DiscoveryParams:
             round's decay, has fallen to this value or below (it stopped being a peak) is
             removed; it may come back later by the usual test. Needs
             ``peak_neighbourhood="graph"``.
+        min_purity: an aliasing filter (0.0, the paper: off). A landmark observation is emitted
+            by one place, so in a deterministic world each action taken from it leads to one
+            next observation; an aliased observation (several places) usually leads to
+            several. With ``min_purity`` = q > 0 a concept may become a landmark only when, for
+            every action taken from it at least ``purity_samples`` times in the agent's own
+            transitions, the most frequent next observation has a share ≥ q, and at least one
+            action has that many samples; a landmark that later fails the test is removed
+            (during the identification episodes). Perceptual aliasing detected by inconsistent
+            transitions, as in Whitehead & Ballard's and Chrisman's work. Needs
+            ``peak_neighbourhood="graph"``.
+        purity_samples: samples of an action needed before it counts in the aliasing filter (3).
 
     ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
     ``DiscoveryParams.preset("improved")`` the ``improved`` preset of SPEC §6 (its values and the
@@ -191,6 +202,8 @@ class DiscoveryParams:
     negative_bags: str = "whole"
     start_filter: bool = False
     remove_below: float | None = None
+    min_purity: float = 0.0
+    purity_samples: int = 3
 
     @classmethod
     def preset(cls, name: str, **changes: Any) -> DiscoveryParams:
@@ -275,11 +288,19 @@ class DiscoveryParams:
                     f"discovery.remove_below must lie in [0, theta), got {self.remove_below!r}"
                 )
             set_(self, "remove_below", below)
-        if (self.start_filter or self.remove_below is not None) and (
+        purity = _number("min_purity", self.min_purity)
+        if not 0.0 <= purity <= 1.0:
+            raise LandmarkRLError(
+                f"discovery.min_purity must lie in [0, 1], got {self.min_purity!r}"
+            )
+        set_(self, "min_purity", purity)
+        set_(self, "purity_samples", _integer("purity_samples", self.purity_samples, 1))
+        if (self.start_filter or self.remove_below is not None or purity > 0) and (
             self.peak_neighbourhood != "graph"
         ):
             raise LandmarkRLError(
-                "discovery.start_filter and remove_below need peak_neighbourhood='graph'"
+                "discovery.start_filter, remove_below and min_purity need "
+                "peak_neighbourhood='graph'"
             )
         if self.distances not in DISTANCE_MODES:
             raise LandmarkRLError(
@@ -397,7 +418,11 @@ class Identifier:
         self._landmark_episodes: dict[int, int] = {}
         self.known_goals = np.zeros(n, dtype=bool)
         self.started = np.zeros(n, dtype=bool)  # first observations o_0 of episodes so far
-        self.removals = 0  # landmarks removed by ``remove_below``
+        self.removals = 0  # landmarks removed by ``remove_below`` or ``min_purity``
+        # (o, a, o') counts of the agent's transitions, for the aliasing filter
+        self._successors = (
+            np.zeros((n, model.n_actions, n), dtype=np.int64) if params.min_purity > 0 else None
+        )
         self.dd = DiverseDensity(
             n,
             params.sigma,
@@ -463,6 +488,9 @@ class Identifier:
             raise LandmarkRLError(f"steps must be ≥ 0, got {steps}")
         self.seen[obs] = True
         self.started[obs[0]] = True
+        if self._successors is not None and actions is not None and len(obs) > 1:
+            acts = np.asarray(actions, dtype=np.int64)[: len(obs) - 1]
+            np.add.at(self._successors, (obs[: len(acts)], acts, obs[1 : len(acts) + 1]), 1)
         if success:
             self.known_goals[obs[-1]] = True
         structure_start = time.process_time()
@@ -535,6 +563,12 @@ class Identifier:
                 new = self._search_set_peaks(search)
             self.last_search = search
         self.rho *= params.decay
+        if params.min_purity > 0:
+            impure = self._landmarks & ~self._pure()
+            for c in np.flatnonzero(impure):
+                self._landmarks[c] = False
+                del self._landmark_episodes[int(c)]
+                self.removals += 1
         if params.remove_below is not None:
             for c in np.flatnonzero(self._landmarks & (self.rho <= params.remove_below)):
                 self._landmarks[c] = False
@@ -550,7 +584,8 @@ class Identifier:
         hood, hood_size = self._radius_lists()
         # With the start filter, start observations are passed as if already landmarks: they
         # accumulate ρ like any peak but can never pass the threshold test.
-        landmarks = self._landmarks | self.started if self.params.start_filter else self._landmarks
+        blocked = self._blocked()
+        landmarks = self._landmarks if blocked is None else self._landmarks | blocked
         n_new, n_seen, n_search = search_round(
             search, hood, hood_size, self.seen, self._full, dd._log1m_t, dd._instances,
             dd._offsets, dd._labels, dd._counts, dd._sums, dd._valid_upto, dd._terms,
@@ -567,6 +602,25 @@ class Identifier:
         for c in new.tolist():
             self._landmark_episodes[c] = self.episodes_observed
         return new
+
+    def _blocked(self) -> np.ndarray | None:
+        """(O,) bool: concepts the improved filters keep from becoming landmarks (or None)."""
+        blocked = None
+        if self.params.start_filter:
+            blocked = self.started.copy()
+        if self.params.min_purity > 0:
+            impure = ~self._pure()
+            blocked = impure if blocked is None else blocked | impure
+        return blocked
+
+    def _pure(self) -> np.ndarray:
+        """(O,) bool: concepts passing the aliasing filter (``DiscoveryParams.min_purity``)."""
+        counts = self._successors
+        totals = counts.sum(axis=2)
+        sampled = totals >= self.params.purity_samples
+        share = counts.max(axis=2) / np.maximum(totals, 1)
+        worst = np.where(sampled, share, 1.0).min(axis=1)
+        return sampled.any(axis=1) & (worst >= self.params.min_purity)
 
     def _search_set_peaks(self, search: np.ndarray) -> np.ndarray:
         """The "adjacent" and "contracted" rules: peaks among neighbours in the searched set."""

@@ -28,7 +28,8 @@ from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
     ExperimentSpec,
     algorithm_index,
-    discovery_params_class,
+    algorithm_preset,
+    discovery_params,
     domain_index,
     learning_params_class,
 )
@@ -65,13 +66,7 @@ def _params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
     if learning_cls is None:
         raise LandmarkRLError("landmark_rl.agents.LearningParams is not available")
     learning = learning_cls(**spec.learning)
-    discovery = None
-    if algorithm in DISCOVERY_ALGORITHMS:
-        discovery_cls = discovery_params_class()
-        if discovery_cls is None:
-            raise LandmarkRLError("landmark_rl.discovery.DiscoveryParams is not available")
-        discovery = discovery_cls(**spec.discovery)
-    return learning, discovery
+    return learning, discovery_params(spec.discovery, algorithm)
 
 
 def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
@@ -85,7 +80,7 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     cpu0, wall0 = time.process_time(), time.perf_counter()
     result = learn(
         model,
-        address.algorithm,
+        algorithm_preset(address.algorithm)[0],  # *_improved: the same learner, another preset
         episodes=episodes,
         seed=seed,
         params=learning,
@@ -147,7 +142,11 @@ def record_from_result(
         "spawn_key": list(seed.spawn_key),
         "episodes": int(spec.episodes[address.domain]),
         "learning": dict(spec.learning),
-        "discovery": dict(spec.discovery) if address.algorithm in DISCOVERY_ALGORITHMS else None,
+        "discovery": (
+            discovery_params(spec.discovery, address.algorithm).to_dict()
+            if address.algorithm in DISCOVERY_ALGORITHMS
+            else None
+        ),
         "versions": library_versions(),
         "host": platform.node(),
         "pid": os.getpid(),

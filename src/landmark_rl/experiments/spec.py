@@ -60,9 +60,32 @@ ALGORITHM_TABLE: tuple[str, ...] = (
     "sarsa_landmark_mdd",
     "sarsa_landmark_ddcf",
     "sarsa_landmark_none",
+    "sarsa_landmark_mdd_improved",
+    "sarsa_landmark_ddcf_improved",
 )
 #: Algorithms that run a landmark identifier (and so use the [discovery] table).
-DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}
+DISCOVERY_ALGORITHMS = {
+    "sarsa_landmark_mdd": "mdd",
+    "sarsa_landmark_ddcf": "ddcf",
+    "sarsa_landmark_mdd_improved": "mdd",
+    "sarsa_landmark_ddcf_improved": "ddcf",
+}
+#: Discovery presets a spec may run (``discovery_presets``); ``paper`` is always run.
+SPEC_PRESETS = ("paper", "improved")
+#: A discovery algorithm run with a non-paper preset is a table entry of its own,
+#: ``<algorithm>_<preset>`` (appended to :data:`ALGORITHM_TABLE`, so the paper preset's runs keep
+#: their spawn keys, seeds and numbers): entry → (algorithm ``learn`` runs, preset).
+PRESET_ALGORITHMS = {
+    f"{algorithm}_{preset}": (algorithm, preset)
+    for algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+    for preset in SPEC_PRESETS[1:]
+}
+
+
+def algorithm_preset(name: str) -> tuple[str, str]:
+    """(algorithm ``learn`` runs, discovery preset) of a table entry; ``paper`` for plain ones."""
+    return PRESET_ALGORITHMS.get(name, (name, "paper"))
+
 
 _TOP_LEVEL_KEYS = (
     "name",
@@ -74,8 +97,25 @@ _TOP_LEVEL_KEYS = (
     "episodes",
     "learning",
     "discovery",
+    "discovery_presets",
 )
 _PACKAGE_SPECS = "landmark_rl.experiments_specs"
+
+
+def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
+    """``DiscoveryParams`` of a table entry: the spec's [discovery] values, and for a preset
+    entry (``*_improved``) the preset's changes on top; ``None`` for other algorithms."""
+    if algorithm not in DISCOVERY_ALGORITHMS:
+        return None
+    cls = discovery_params_class()
+    if cls is None:
+        raise LandmarkRLError("landmark_rl.discovery.DiscoveryParams is not available")
+    _, preset = algorithm_preset(algorithm)
+    if preset == "paper":
+        return cls(**discovery)
+    from landmark_rl.discovery import PRESETS
+
+    return cls(**{**discovery, **PRESETS[preset]})
 
 
 def domain_index(name: str) -> int:
@@ -245,6 +285,17 @@ def spec_from_mapping(
     runs = _get_int(data, "runs", source, minimum=1)
     domains = _get_names(data, "domains", known_domains(), source)
     algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
+    if "discovery_presets" in data:
+        presets = _get_names(data, "discovery_presets", SPEC_PRESETS, source)
+        # Every discovery algorithm listed also runs with each other preset, as its own entry.
+        extra = tuple(
+            f"{algorithm}_{preset}"
+            for preset in presets
+            if preset != "paper"
+            for algorithm in algorithms
+            if f"{algorithm}_{preset}" in PRESET_ALGORITHMS
+        )
+        algorithms += tuple(a for a in extra if a not in algorithms)
 
     from landmark_rl.report.paper import PAPER_EPISODES  # here: report imports this module
 

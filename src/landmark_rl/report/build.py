@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
+from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE, algorithm_preset
+from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
 from landmark_rl.experiments.store import iter_records, read_manifest
 from landmark_rl.files import write_text_atomically
 from landmark_rl.report import claim_rules
@@ -38,6 +39,8 @@ from landmark_rl.report.paper import (
     PAPER_TABLE2,
     PAPER_TABLE3,
 )
+from landmark_rl.report.presets import preset_table
+from landmark_rl.report.presets import render_markdown as render_presets
 from landmark_rl.report.stats import (
     CONFIDENCE,
     Estimate,
@@ -65,7 +68,7 @@ INTERVAL_NOTE = (
     "fixed seed; percentile bootstrap where BCa is undefined), clipped to the quantity's range"
 )
 
-SARSA, LANDMARK, MDD, DDCF, NO_LANDMARKS = ALGORITHM_TABLE
+SARSA, LANDMARK, MDD, DDCF, NO_LANDMARKS = ALGORITHM_TABLE[:5]
 AUTOMATIC = (MDD, DDCF)
 
 
@@ -220,6 +223,10 @@ def table2(results: Results) -> list[dict[str, Any]]:
                 {
                     "domain": domain,
                     "algorithm": algorithm,
+                    # "paper" / "improved" for the discovery algorithms, None for the others
+                    "discovery_preset": (
+                        algorithm_preset(algorithm)[1] if algorithm in DISCOVERY else None
+                    ),
                     **est.to_dict(),
                     "t_ci_half_width": _finite_or_none(t_est.half_width),
                     "success_rate": results.interval(domain, algorithm, "success_rate").to_dict(),
@@ -407,6 +414,7 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "identification": discovery_table(results),
         "claims": claims(results),
         "what_drives_the_gain": gain_table(results),
+        "discovery_presets": preset_table(results),
         "intervals": INTERVAL_NOTE,
         "paper_figures": PAPER_FIGURE_CLAIMS,
         "_results": results,
@@ -515,6 +523,7 @@ def render_markdown(content: dict[str, Any]) -> str:
         for check in claim.get("paper_checks", []):
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
+    lines += render_presets(content.get("discovery_presets", []))
     spec = content.get("spec", {})
     lines += [
         "",

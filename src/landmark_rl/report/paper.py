@@ -77,6 +77,9 @@ ALGORITHM_LABELS: dict[str, str] = {
     "sarsa_landmark_ddcf": "SarsaLandmark+DDCF",
     # Not in the paper: the ablation (SPEC §1), SarsaLandmark with an empty landmark set.
     "sarsa_landmark_none": "SarsaLandmark, no landmarks (λ = 1)",
+    # Not in the paper: the improved discovery preset (SPEC §6).
+    "sarsa_landmark_mdd_improved": "SarsaLandmark+MDD (improved)",
+    "sarsa_landmark_ddcf_improved": "SarsaLandmark+DDCF (improved)",
 }
 
 #: The domains §4.3 calls "the large problems" (where the automatic variants beat SarsaLandmark).

@@ -1,0 +1,66 @@
+"""``landmark-rl generate``: write a generated landmark POMDP (a room layout) as a map file.
+
+The layouts come from :mod:`landmark_rl.domains.generator` (seeded; the same kind and seed give
+the same map). The file is an ordinary ``.map`` (docs/map-format.md): ``landmark-rl run x.map``
+learns on it, ``landmark-rl show x.map`` draws it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from landmark_rl.domains.generator import KINDS
+
+    parser = subparsers.add_parser(
+        "generate",
+        help="write a generated room layout (a landmark POMDP) as a .map file",
+        description="Generate a seeded room layout (docs/map-format.md semantics, ground-truth "
+        "landmarks by the place rule) and write it as a map file, or print it.",
+    )
+    parser.add_argument("--kind", required=True, metavar="KIND", help=f"one of {', '.join(KINDS)}")
+    parser.add_argument("--seed", type=int, default=0, help="layout seed ≥ 0 (default: 0)")
+    parser.add_argument("--out", metavar="PATH", help="write the map here (default: print it)")
+    parser.add_argument(
+        "--json", action="store_true", help="print a JSON summary (size, ground truth) instead"
+    )
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from landmark_rl.domains.generator import generate_map
+    from landmark_rl.files import atomic_open
+
+    generated = generate_map(args.kind, args.seed)
+    model = generated.model
+    if args.out:
+        with atomic_open(args.out, "w", encoding="utf-8") as handle:
+            handle.write(generated.text)
+    truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
+    summary = {
+        "name": model.name,
+        "kind": args.kind,
+        "seed": args.seed,
+        "states": model.n_states,
+        "actions": model.n_actions,
+        "observations": model.n_observations,
+        "landmark_observations": [model.observation_names[o] for o in truth],
+        "goal_observations": [model.observation_names[o] for o in model.goal_observations],
+        "out": args.out,
+    }
+    if args.json:
+        print(json.dumps(summary))
+    elif args.out:
+        print(
+            f"wrote {args.out}: {model.n_states} states, {model.n_observations} observations, "
+            f"{len(truth)} landmark observation(s) besides the goals",
+            file=sys.stderr,
+        )
+    else:
+        sys.stdout.write(generated.text)
+    return 0

@@ -1,0 +1,139 @@
+"""The discovery presets side by side (issue 13): ``paper`` and ``improved`` MDD and DDCF.
+
+The paper's claims are judged on the ``paper`` preset only (``claim_rules``, ``build.claims``
+look at the plain algorithm names). This section shows, per domain, each preset's mean steps,
+precision, recall and concept counts, and the ``improved`` variants against
+``sarsa_landmark_none`` and SarsaLandmark: the difference in mean steps per episode with a 95%
+bootstrap interval (independent runs: each sample resampled on its own), whatever the outcome.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy import stats
+
+from landmark_rl.experiments.spec import PRESET_ALGORITHMS, algorithm_preset
+from landmark_rl.report.paper import DOMAIN_LABELS
+from landmark_rl.report.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE
+
+if TYPE_CHECKING:
+    from landmark_rl.report.build import Results
+
+NONE, LANDMARK = "sarsa_landmark_none", "sarsa_landmark"
+BASES = ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+
+
+def difference_ci(
+    a: np.ndarray, b: np.ndarray, confidence: float = CONFIDENCE
+) -> dict[str, float | int | str | None]:
+    """mean(a) − mean(b) with a bootstrap interval (two independent samples, BCa, else
+    percentile); NaN values are left out; no interval with fewer than two values on a side."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    out: dict[str, float | int | str | None] = {
+        "difference": None, "ci_low": None, "ci_high": None, "n": len(a), "n_other": len(b),
+        "ci_method": "none",
+    }  # fmt: skip
+    if not len(a) or not len(b):
+        return out
+    out["difference"] = float(a.mean() - b.mean())
+    if len(a) < 2 or len(b) < 2:
+        return out
+
+    def statistic(x, y, axis=-1):
+        return np.mean(x, axis=axis) - np.mean(y, axis=axis)
+
+    for method in ("BCa", "percentile"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = stats.bootstrap(
+                (a, b), statistic, confidence_level=confidence, n_resamples=BOOTSTRAP_RESAMPLES,
+                method=method, rng=np.random.default_rng(BOOTSTRAP_SEED),
+            )  # fmt: skip
+        low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
+        if math.isfinite(low) and math.isfinite(high):
+            out.update(ci_low=low, ci_high=high, ci_method=f"{method} bootstrap")
+            break
+    return out
+
+
+def preset_table(results: Results) -> list[dict[str, Any]]:
+    """One row per (domain, discovery algorithm of any preset) present in the results."""
+    rows = []
+    algorithms = [a for a in (*BASES, *PRESET_ALGORITHMS) if a in results.algorithms]
+    if not any(a in PRESET_ALGORITHMS for a in algorithms):
+        return rows
+    for domain in results.domains:
+        for algorithm in algorithms:
+            if not results.runs(domain, algorithm):
+                continue
+            base, preset = algorithm_preset(algorithm)
+            steps = results.values(domain, algorithm, "mean_steps")
+            row = {
+                "domain": domain,
+                "algorithm": algorithm,
+                "method": base.removeprefix("sarsa_landmark_"),
+                "discovery_preset": preset,
+                "mean_steps": results.interval(domain, algorithm, "mean_steps").to_dict(),
+                "precision": results.interval(domain, algorithm, "precision").to_dict(),
+                "recall": results.interval(domain, algorithm, "recall").to_dict(),
+                "concepts": results.interval(domain, algorithm, "concepts").to_dict(),
+                "searched_concepts": results.interval(
+                    domain, algorithm, "filtered_concepts"
+                ).to_dict(),
+                "landmarks": results.interval(domain, algorithm, "landmarks").to_dict(),
+            }
+            for other, key in ((NONE, "versus_no_landmarks"), (LANDMARK, "versus_landmark")):
+                if results.runs(domain, other):
+                    row[key] = difference_ci(steps, results.values(domain, other, "mean_steps"))
+            rows.append(row)
+    return rows
+
+
+def _num(d: dict[str, Any] | None, digits: int) -> str:
+    if not d or d.get("mean") is None:
+        return "–"
+    return f"{d['mean']:.{digits}f}"
+
+
+def _diff(d: dict[str, Any] | None) -> str:
+    if not d or d.get("difference") is None:
+        return "–"
+    if d.get("ci_low") is None:
+        return f"{d['difference']:+.1f}"
+    return f"{d['difference']:+.1f} [{d['ci_low']:+.1f}, {d['ci_high']:+.1f}]"
+
+
+def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
+    """The section "Discovery presets" (empty without runs of a non-paper preset)."""
+    if not rows:
+        return []
+    lines = [
+        "",
+        "## Discovery presets: paper and improved",
+        "",
+        "The `improved` preset (SPEC §6) was designed on generated maps only "
+        "(`landmark_rl.domains.generator`), never on these domains; the paper's claims above are "
+        "judged on the `paper` preset. Mean steps per episode, precision, recall, |C| and the "
+        "searched set; the last two columns give the difference in mean steps against "
+        "SarsaLandmark without landmarks and against SarsaLandmark (negative: faster), with its "
+        "95% bootstrap interval.",
+        "",
+        "| domain | method | preset | mean steps | precision | recall | concepts | searched | "
+        "vs no landmarks | vs SarsaLandmark |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for row in rows:
+        lines.append(
+            f"| {DOMAIN_LABELS.get(row['domain'], row['domain'])} | {row['method'].upper()} | "
+            f"{row['discovery_preset']} | {_num(row['mean_steps'], 1)} | "
+            f"{_num(row['precision'], 2)} | {_num(row['recall'], 2)} | "
+            f"{_num(row['concepts'], 1)} | {_num(row['searched_concepts'], 1)} | "
+            f"{_diff(row.get('versus_no_landmarks'))} | {_diff(row.get('versus_landmark'))} |"
+        )
+    return lines

@@ -1,0 +1,77 @@
+"""The generator of landmark POMDPs (issue 13): seeded room layouts with ground truth."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from landmark_rl.domains import generator, load_map, parse_map
+from landmark_rl.errors import LandmarkRLError
+
+
+@pytest.mark.parametrize("kind", generator.KINDS)
+def test_same_seed_same_map_and_seeds_differ(kind):
+    texts = [generator.generate_text(kind, seed) for seed in range(6)]
+    assert texts == [generator.generate_text(kind, seed) for seed in range(6)]
+    assert len(set(texts)) == 6
+
+
+@pytest.mark.parametrize("kind", generator.KINDS)
+def test_maps_are_valid_with_landmarks_and_start_in_the_west(kind):
+    for seed in range(20):
+        generated = generator.generate_map(kind, seed)
+        model = generated.model
+        grid = parse_map(generated.text)  # the text is a valid map file
+        assert grid.name == f"gen_{kind}_{seed}"
+        truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
+        assert truth.size >= 1
+        assert 1 <= model.goal.sum() <= 2
+        assert model.n_actions == 4
+        # start: the westernmost room(s), free cells beside the west wall among them
+        start_cols = {c for _, c in grid.start_cells}
+        assert min(start_cols) == 1
+        assert all(ch in "#.DG" for row in grid.cells for ch in row)
+        assert sum(row.count("D") for row in grid.cells) >= 1
+
+
+def test_kinds_differ_in_shape():
+    rows = [generator.generate_map("rooms_row", s).text for s in range(10)]
+    grids = [generator.generate_map("rooms_grid", s).text for s in range(10)]
+    # a grid of rooms has a horizontal inner wall with a doorway; a row of rooms never has one
+    assert all(t.count("D") <= 3 for t in rows)
+    assert any(t.count("D") >= 3 for t in grids)
+
+
+def test_design_and_evaluation_sets_are_disjoint_and_big_enough():
+    assert not set(generator.DESIGN_SET) & set(generator.EVALUATION_SET)
+    assert len(generator.EVALUATION_SET) >= 30
+    assert len(generator.EVALUATION_RUN_SEEDS) >= 3
+
+
+def test_bad_kind_and_seed_raise_one_line():
+    with pytest.raises(LandmarkRLError, match="expected one of rooms_row, rooms_grid"):
+        generator.generate("maze", 0)
+    with pytest.raises(LandmarkRLError, match="seed must be an integer"):
+        generator.generate("rooms_row", -1)
+
+
+def test_cli_writes_a_map_that_loads(tmp_path):
+    out = tmp_path / "x.map"
+    done = subprocess.run(
+        [sys.executable, "-m", "landmark_rl", "generate", "--kind", "rooms_grid", "--seed", "3",
+         "--out", str(out), "--json"],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    summary = json.loads(done.stdout)
+    model = load_map(out)
+    assert summary["states"] == model.n_states == generator.generate("rooms_grid", 3).n_states
+    assert len(summary["landmark_observations"]) >= 1
+    bad = subprocess.run(
+        [sys.executable, "-m", "landmark_rl", "generate", "--kind", "maze"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
