@@ -318,6 +318,35 @@ def test_two_rooms_nothing_else(two_room_runs, kind):
     assert clean >= 8, f"{kind} identified only the doorway in {clean}/10 seeds"
 
 
+@pytest.fixture(scope="module")
+def two_room_improved_runs():
+    agents = pytest.importorskip("landmark_rl.agents")
+    model = two_rooms()
+    params = DiscoveryParams.preset("improved")
+    runs = {
+        kind: [
+            agents.learn(
+                model, f"sarsa_landmark_{kind}", episodes=1000, seed=seed, discovery=params
+            ).discovery
+            for seed in range(10)
+        ]
+        for kind in ("mdd", "ddcf")
+    }
+    return model, runs
+
+
+@pytest.mark.parametrize("kind", ["mdd", "ddcf"])
+def test_two_rooms_improved_preset_finds_the_doorway_and_nothing_else(two_room_improved_runs, kind):
+    """Issue 13: the improved preset (designed on generated maps, not on this problem) passes
+    the two-room check that the paper preset fails (strict xfails above)."""
+    model, runs = two_room_improved_runs
+    doorway = doorway_of(model)
+    found = sum(doorway in s.landmarks for s in runs[kind])
+    clean = sum(set(s.landmarks) <= {doorway} for s in runs[kind])
+    assert found >= 9, f"{kind} found the doorway in {found}/10 seeds"
+    assert clean >= 8, f"{kind} identified only the doorway in {clean}/10 seeds"
+
+
 @pytest.mark.parametrize("kind", ["mdd", "ddcf"])
 def test_two_rooms_wide_peaks_with_support_find_only_the_doorway(kind):
     """The documented stricter reading (peaks over 3 hops, observed in half the positive bags)

@@ -113,3 +113,92 @@ def test_cli_run_prints_precision_recall_and_preset(tmp_path):
     default = run("--algorithm", "sarsa_landmark_mdd")
     assert default["discovery_preset"] == "paper"
     assert "precision" not in run("--algorithm", "sarsa_landmark")
+
+
+def test_aliasing_test_sees_what_follows_an_observation():
+    from landmark_rl.discovery.identify import AliasingTest
+
+    test = AliasingTest(n_actions=2, n_observations=4, depth=2, samples=2)
+    assert test.purity(0) == 0.0  # no evidence yet
+    test.add(np.array([0, 1, 2]), np.array([0, 0]))
+    assert test.purity(0) == 0.0  # one sample is not enough
+    test.add(np.array([0, 1, 3]), np.array([0, 0]))
+    # after 0, action 0 always gives 1, but actions (0, 0) give 2 or 3: 0 is aliased at depth 2
+    assert test.purity(0) == 0.5
+    assert test.purity(1) == 0.5
+    shallow = AliasingTest(n_actions=2, n_observations=4, depth=1, samples=2)
+    shallow.add(np.array([0, 1, 2]), np.array([0, 0]))
+    shallow.add(np.array([0, 1, 3]), np.array([0, 0]))
+    assert shallow.purity(0) == 1.0 and shallow.purity(1) == 0.5
+    # extended incrementally: the same as built at once
+    test.add(np.array([0, 1, 2, 0, 1, 2]), np.array([0, 0, 1, 0, 0]))
+    fresh = AliasingTest(n_actions=2, n_observations=4, depth=2, samples=2)
+    for obs, acts in test._episodes:
+        fresh.add(obs, acts)
+    assert fresh.purity(0) == test.purity(0) and fresh.purity(1) == test.purity(1)
+
+
+def test_improved_preset_is_more_precise_on_design_maps():
+    """On three maps of the design set (1 seed each) the improved preset's DDCF identifies
+    fewer false landmarks than the paper's (measured on the whole set: docs/decisions.md)."""
+    from landmark_rl.agents import learn
+    from landmark_rl.domains import generator
+
+    def precision(preset):
+        values = []
+        for kind, seed in generator.DESIGN_SET[:6:2]:
+            model = generator.generate(kind, seed)
+            run = learn(model, "sarsa_landmark_ddcf", episodes=300, seed=0,
+                        discovery=DiscoveryParams.preset(preset))  # fmt: skip
+            values.append(run.discovery.precision)
+        return np.nanmean(values)
+
+    assert precision("improved") > precision("paper") + 0.2
+
+
+def _synthetic_store(root, presets: bool):
+    from landmark_rl.experiments.store import RunRecord, RunStore
+
+    text = SPEC.replace('"sarsa_landmark_ddcf"]', '"sarsa_landmark_ddcf", "sarsa_landmark"]')
+    text += "[episodes]\nfour_rooms = 40\n"
+    if presets:
+        text = text.replace("[episodes]", 'discovery_presets = ["paper", "improved"]\n[episodes]')
+    spec = parse_spec(text)
+    store = RunStore(root, spec)
+    store.prepare()
+    levels = {"sarsa_landmark_none": 100.0, "sarsa_landmark": 90.0, "sarsa_landmark_ddcf": 150.0,
+              "sarsa_landmark_ddcf_improved": 95.0}  # fmt: skip
+    for address in store.addresses():
+        rng = np.random.default_rng(address.run)  # the same numbers with or without presets
+        level = levels[address.algorithm]
+        steps = np.maximum(1, rng.normal(level, 5.0, 40)).astype(np.int64)
+        data = {"steps": steps, "returns": -0.01 * steps, "success": np.ones(40, dtype=bool)}
+        if "ddcf" in address.algorithm:
+            improved = address.algorithm.endswith("improved")
+            data |= {
+                "discovery_mean_concepts": np.asarray(40.0),
+                "discovery_mean_filtered_concepts": np.asarray(12.0),
+                "discovery_precision": np.asarray(0.95 if improved else 0.4),
+                "discovery_recall": np.asarray(0.5),
+            }
+        store.write(address, RunRecord(data=data, timing={"wall_seconds": 1.0}))
+    return store
+
+
+def test_report_sets_the_presets_side_by_side_and_judges_claims_on_paper(tmp_path):
+    from landmark_rl.report.build import build_report, render_markdown
+
+    plain = build_report(_synthetic_store(tmp_path / "a", presets=False).root)
+    both = build_report(_synthetic_store(tmp_path / "b", presets=True).root)
+    assert plain["discovery_presets"] == []
+    assert [c["verdict"] for c in plain["claims"]] == [c["verdict"] for c in both["claims"]]
+    presets = {r["discovery_preset"] for r in both["table2"] if "ddcf" in r["algorithm"]}
+    assert presets == {"paper", "improved"}
+    assert {r["discovery_preset"] for r in both["table2"] if "ddcf" not in r["algorithm"]} == {None}
+    rows = {r["algorithm"]: r for r in both["discovery_presets"]}
+    improved = rows["sarsa_landmark_ddcf_improved"]
+    assert improved["precision"]["mean"] == pytest.approx(0.95)
+    versus = improved["versus_no_landmarks"]
+    assert versus["ci_low"] < -5.0 < versus["ci_high"] < 0  # 95 against 100 steps
+    text = render_markdown(both)
+    assert "## Discovery presets: paper and improved" in text and "improved" in text

@@ -168,16 +168,25 @@ class DiscoveryParams:
             removed; it may come back later by the usual test. Needs
             ``peak_neighbourhood="graph"``.
         min_purity: an aliasing filter (0.0, the paper: off). A landmark observation is emitted
-            by one place, so in a deterministic world each action taken from it leads to one
-            next observation; an aliased observation (several places) usually leads to
-            several. With ``min_purity`` = q > 0 a concept may become a landmark only when, for
-            every action taken from it at least ``purity_samples`` times in the agent's own
-            transitions, the most frequent next observation has a share ≥ q, and at least one
-            action has that many samples; a landmark that later fails the test is removed
-            (during the identification episodes). Perceptual aliasing detected by inconsistent
-            transitions, as in Whitehead & Ballard's and Chrisman's work. Needs
-            ``peak_neighbourhood="graph"``.
-        purity_samples: samples of an action needed before it counts in the aliasing filter (3).
+            by one place, so in a deterministic world what follows it is a function of the
+            actions taken from it; after an aliased observation (several places) the same
+            actions usually lead to different observations, sooner or later. With
+            ``min_purity`` = q > 0 a concept may become a landmark only when, in the agent's own
+            trajectories of the identification episodes, for every sequence of 1 ..
+            ``purity_depth`` actions taken from it at least ``purity_samples`` times, the most
+            frequent observation at the end has a share ≥ q, and at least one sequence has
+            that many samples; a landmark that later fails the test is removed (during the
+            identification episodes). Perceptual aliasing detected by inconsistent
+            transitions, as in Whitehead & Ballard's and Chrisman's work; q < 1 tolerates
+            noisy observations. Needs ``peak_neighbourhood="graph"``.
+        harm_window: landmark upkeep by its effect (``None``, the paper: off). A number W:
+            W episodes after a concept became a landmark, it is removed for good when the mean
+            length of those W episodes exceeds that of the W episodes up to its identification
+            (its use lengthened the episodes, although ε and learning make them shorter).
+            Needs ``peak_neighbourhood="graph"``.
+        purity_depth: longest action sequence of the aliasing filter (1: next observation only;
+            at most 12).
+        purity_samples: samples of an action sequence needed before it counts in the filter (2).
 
     ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
     ``DiscoveryParams.preset("improved")`` the ``improved`` preset of SPEC §6 (its values and the
@@ -202,8 +211,10 @@ class DiscoveryParams:
     negative_bags: str = "whole"
     start_filter: bool = False
     remove_below: float | None = None
+    harm_window: int | None = None
     min_purity: float = 0.0
-    purity_samples: int = 3
+    purity_depth: int = 1
+    purity_samples: int = 2
 
     @classmethod
     def preset(cls, name: str, **changes: Any) -> DiscoveryParams:
@@ -295,11 +306,18 @@ class DiscoveryParams:
             )
         set_(self, "min_purity", purity)
         set_(self, "purity_samples", _integer("purity_samples", self.purity_samples, 1))
-        if (self.start_filter or self.remove_below is not None or purity > 0) and (
-            self.peak_neighbourhood != "graph"
-        ):
+        set_(self, "purity_depth", _integer("purity_depth", self.purity_depth, 1))
+        if self.purity_depth > 12:
             raise LandmarkRLError(
-                "discovery.start_filter, remove_below and min_purity need "
+                f"discovery.purity_depth must be at most 12, got {self.purity_depth!r}"
+            )
+        if self.harm_window is not None:
+            set_(self, "harm_window", _integer("harm_window", self.harm_window, 1))
+        improved = self.start_filter or purity > 0
+        improved |= self.remove_below is not None or self.harm_window is not None
+        if improved and (self.peak_neighbourhood != "graph"):
+            raise LandmarkRLError(
+                "discovery.start_filter, remove_below, harm_window and min_purity need "
                 "peak_neighbourhood='graph'"
             )
         if self.distances not in DISTANCE_MODES:
@@ -401,6 +419,69 @@ def _load_kernels() -> None:
             identifier.observe_episode(path, None, len(path) - 1, success)
 
 
+class AliasingTest:
+    """What follows each observation in the agent's trajectories (``DiscoveryParams.min_purity``).
+
+    Trajectories are stored as they come. A concept's record is built the first time the
+    concept is asked about and extended by later episodes only (so the cost is paid for the few
+    concepts that come near the threshold): the distinct (action sequence of length 1..depth,
+    observation at its end) pairs that followed a visit, as sorted integer codes with counts.
+    """
+
+    def __init__(self, n_actions: int, n_observations: int, depth: int, samples: int) -> None:
+        self.n_actions = n_actions
+        self.n_observations = n_observations
+        self.depth = depth
+        self.samples = samples
+        self.stride = n_actions**depth  # codes of sequences of up to `depth` actions
+        self._episodes: list[tuple[np.ndarray, np.ndarray]] = []
+        self._records: dict[int, tuple[np.ndarray, np.ndarray, int, float]] = {}
+
+    def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
+        """Store one episode: o_0..o_T and a_0..a_{T-1}."""
+        self._episodes.append((observations, actions))
+
+    def _pairs(self, c: int, start: int) -> np.ndarray:
+        parts = []
+        for obs, acts in self._episodes[start:]:
+            horizon = len(acts)
+            t = np.flatnonzero(obs[:horizon] == c)
+            code = np.zeros(len(t), dtype=np.int64)
+            for j in range(self.depth):
+                keep = t + j < horizon
+                t, code = t[keep], code[keep]
+                if not len(t):
+                    break
+                code = code * self.n_actions + acts[t + j]
+                parts.append((j * self.stride + code) * self.n_observations + obs[t + j + 1])
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
+
+    def purity(self, c: int) -> float:
+        """The smallest share of the most frequent end observation over the action sequences
+        from c with enough samples; 0.0 when none has enough samples yet (no evidence)."""
+        pairs, counts, done, value = self._records.get(
+            c, (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0, 0.0)
+        )
+        if done == len(self._episodes):
+            return value
+        new = self._pairs(c, done)
+        if len(new):
+            pairs, inverse = np.unique(np.concatenate((pairs, new)), return_inverse=True)
+            weights = np.concatenate((counts, np.ones(len(new), dtype=np.int64)))
+            counts = np.bincount(inverse, weights=weights).astype(np.int64)
+        value = 0.0
+        if len(pairs):
+            keys = pairs // self.n_observations  # sorted, since pairs are
+            starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+            totals = np.add.reduceat(counts, starts)
+            sampled = totals >= self.samples
+            if sampled.any():
+                shares = np.maximum.reduceat(counts, starts) / totals
+                value = float(shares[sampled].min())
+        self._records[c] = (pairs, counts, len(self._episodes), value)
+        return value
+
+
 class Identifier:
     """Shared part of Algorithm 1; subclasses supply distances and the search set."""
 
@@ -419,10 +500,14 @@ class Identifier:
         self.known_goals = np.zeros(n, dtype=bool)
         self.started = np.zeros(n, dtype=bool)  # first observations o_0 of episodes so far
         self.removals = 0  # landmarks removed by ``remove_below`` or ``min_purity``
-        # (o, a, o') counts of the agent's transitions, for the aliasing filter
-        self._successors = (
-            np.zeros((n, model.n_actions, n), dtype=np.int64) if params.min_purity > 0 else None
+        self._aliasing = (
+            AliasingTest(model.n_actions, n, params.purity_depth, params.purity_samples)
+            if params.min_purity > 0
+            else None
         )
+        self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
+        self._banned = np.zeros(n, dtype=bool)  # removed by ``harm_window``, for good
+        self._lengths: list[int] = []
         self.dd = DiverseDensity(
             n,
             params.sigma,
@@ -488,9 +573,8 @@ class Identifier:
             raise LandmarkRLError(f"steps must be ≥ 0, got {steps}")
         self.seen[obs] = True
         self.started[obs[0]] = True
-        if self._successors is not None and actions is not None and len(obs) > 1:
-            acts = np.asarray(actions, dtype=np.int64)[: len(obs) - 1]
-            np.add.at(self._successors, (obs[: len(acts)], acts, obs[1 : len(acts) + 1]), 1)
+        if self._aliasing is not None and actions is not None:
+            self._aliasing.add(obs, np.asarray(actions, dtype=np.int64)[: len(obs) - 1])
         if success:
             self.known_goals[obs[-1]] = True
         structure_start = time.process_time()
@@ -498,6 +582,9 @@ class Identifier:
             self.dd.set_distances(self._distances())
         self.structure_cpu_seconds += time.process_time() - structure_start
         self.dd.add_bag(obs, steps, success)
+        self._lengths.append(steps)
+        if self.params.harm_window is not None:
+            self._remove_harmful()
         new = self._search()
         self.episodes_observed += 1
         self.cpu_seconds += time.process_time() - start
@@ -564,8 +651,8 @@ class Identifier:
             self.last_search = search
         self.rho *= params.decay
         if params.min_purity > 0:
-            impure = self._landmarks & ~self._pure()
-            for c in np.flatnonzero(impure):
+            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(c)]
+            for c in impure:
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
@@ -603,24 +690,47 @@ class Identifier:
             self._landmark_episodes[c] = self.episodes_observed
         return new
 
+    def _remove_harmful(self) -> None:
+        """``harm_window``: judge the landmarks identified W episodes before this one."""
+        w = self.params.harm_window
+        k = self.episodes_observed  # index of the episode just added
+        for c, e in list(self._landmark_episodes.items()):
+            if e != k - w or e + 1 < w:
+                continue
+            before = np.mean(self._lengths[e + 1 - w : e + 1])
+            after = np.mean(self._lengths[e + 1 : e + 1 + w])
+            if after > before:
+                self._landmarks[c] = False
+                del self._landmark_episodes[c]
+                self._banned[c] = True
+                self.removals += 1
+
     def _blocked(self) -> np.ndarray | None:
         """(O,) bool: concepts the improved filters keep from becoming landmarks (or None)."""
-        blocked = None
+        blocked = self._banned.copy() if self.params.harm_window is not None else None
         if self.params.start_filter:
-            blocked = self.started.copy()
+            blocked = self.started.copy() if blocked is None else blocked | self.started
         if self.params.min_purity > 0:
-            impure = ~self._pure()
+            # Only the concepts that could pass the threshold test this round are tested.
+            impure = np.zeros(self.n_observations, dtype=bool)
+            candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
+            for c in np.flatnonzero(candidates):
+                impure[c] = not self._pure(c)
             blocked = impure if blocked is None else blocked | impure
         return blocked
 
-    def _pure(self) -> np.ndarray:
-        """(O,) bool: concepts passing the aliasing filter (``DiscoveryParams.min_purity``)."""
-        counts = self._successors
-        totals = counts.sum(axis=2)
-        sampled = totals >= self.params.purity_samples
-        share = counts.max(axis=2) / np.maximum(totals, 1)
-        worst = np.where(sampled, share, 1.0).min(axis=1)
-        return sampled.any(axis=1) & (worst >= self.params.min_purity)
+    def _pure(self, c: int) -> bool:
+        """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``)."""
+        if self._aliasing is None:
+            return True
+        if self._aliased[c]:
+            return False
+        value = self._aliasing.purity(int(c))
+        # With q = 1 one sequence with two different outcomes settles it for good (a share
+        # below 1 never returns to 1), so such a concept is not looked at again.
+        if self.params.min_purity == 1.0 and 0.0 < value < 1.0:
+            self._aliased[c] = True
+        return value >= self.params.min_purity
 
     def _search_set_peaks(self, search: np.ndarray) -> np.ndarray:
         """The "adjacent" and "contracted" rules: peaks among neighbours in the searched set."""
