@@ -74,7 +74,10 @@ REBUILD_EDGES = 32
 #: never on the paper's five domains.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
-    "improved": {},
+    # The aliasing filter over action sequences of up to 4 steps: on the design set it raised
+    # precision from 0.28 / 0.34 (MDD / DDCF) to 0.94 / 0.94 at the same recall; every other
+    # candidate, alone or on top of it, was measured and left out (docs/decisions.md).
+    "improved": {"min_purity": 1.0, "purity_depth": 4},
 }
 
 #: Preset names, ``paper`` first (the default everywhere).
