@@ -172,7 +172,7 @@ def test_to_toml_round_trips():
 
 def test_seed_indices_come_from_fixed_tables():
     assert [domain_index(d) for d in DOMAIN_TABLE] == list(range(len(DOMAIN_TABLE)))
-    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(5))
+    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(7))
     # Appended, never inserted: the paper's four keep the indices (and seeds) they always had.
     assert ALGORITHM_TABLE[:4] == (
         "sarsa_lambda",

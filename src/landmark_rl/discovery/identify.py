@@ -558,7 +558,9 @@ class Identifier:
 
         Args:
             observations: int array o_0 … o_T of the episode.
-            actions: the actions a_0 … a_{T-1} (not used by DD; accepted for the contract).
+            actions: the actions a_0 … a_{T-1} (not used by DD; the aliasing filter
+                ``min_purity`` needs them: without them it has no evidence and blocks every
+                concept).
             steps: number of steps the episode took (default ``len(observations) - 1``).
             success: whether it ended in a goal state; its last observation is then a goal
                 observation known to the agent (used by the static filter).
