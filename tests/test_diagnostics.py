@@ -286,3 +286,25 @@ def test_report_has_the_diagnostics(stored, tmp_path):
     assert "## Identification CPU time, measured apart (Figure 4)" in text
     for domain in spec.domains:
         assert (tmp_path / "report" / "figures" / f"timeline_{domain}.png").exists()
+
+
+def test_cpu_pass_on_a_sweep_with_both_presets_times_the_paper_runs(tmp_path):
+    # Regression: the full reproduction's pass stopped at the first *_improved entry (rule_of
+    # knew only learn()'s names); the pass now times the paper preset's runs only.
+    text = SPEC.replace('domains = ["four_rooms", "zigzag"]', 'domains = ["four_rooms"]')
+    text = text.replace("zigzag = 60\n", "").replace(
+        "runs = 2", 'runs = 1\ndiscovery_presets = ["paper", "improved"]'
+    )
+    spec = parse_spec(text, source="presets.toml")
+    store = RunStore(tmp_path, spec)
+    store.prepare()
+    (store.root / "spec.toml").write_text(text)
+    addresses = list(store.addresses())
+    assert {a.algorithm for a in addresses} >= {"sarsa_landmark_ddcf_improved"}
+    for address in addresses:
+        store.write(address, execute_run(spec, address))
+    content = cpu_pass.measure(store.root, repeats=1)
+    assert sorted(row["algorithm"] for row in content["runs"]) == [
+        "sarsa_landmark_ddcf",
+        "sarsa_landmark_mdd",
+    ]

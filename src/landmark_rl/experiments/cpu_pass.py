@@ -42,7 +42,12 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS, ExperimentSpec, load_spec
+from landmark_rl.experiments.spec import (
+    DISCOVERY_ALGORITHMS,
+    ExperimentSpec,
+    algorithm_preset,
+    load_spec,
+)
 from landmark_rl.experiments.store import (
     SPEC_COPY,
     RunAddress,
@@ -101,7 +106,7 @@ def discovery_episodes(
     episodes = int(spec.episodes[address.domain])
     learning = learning.replace(episodes=episodes)
     rng = _make_rng(run_seed(spec, address))
-    rule = rule_of(address.algorithm)
+    rule = rule_of(algorithm_preset(address.algorithm)[0])  # *_improved: same learner
     epsilons = learning.epsilons(episodes)
     q = np.zeros((model.n_observations, model.n_actions), dtype=np.float64)
     mask = np.zeros(model.n_observations, dtype=bool)
@@ -256,7 +261,10 @@ def _discovery_records(spec_dir: Path, head: int = 100_000) -> list[_Stored]:
             float(record.timing.get("identification_cpu_seconds", float("nan"))),
         )
         for address, record in iter_records(spec_dir)
+        # The paper preset's runs only: they are what the Figure 4 claim judges; the improved
+        # preset's identification (about 10x dearer) keeps its in-sweep seconds.
         if address.algorithm in DISCOVERY_ALGORITHMS
+        and algorithm_preset(address.algorithm)[1] == "paper"
     ]
 
 
