@@ -191,8 +191,14 @@ def _cli(spec_path: Path, out: Path, *extra: str) -> list[str]:
 
 
 def _start_and_wait_for_results(cmd: list[str], cell: Path, timeout: float = 90.0):
+    # A shell's background job starts with SIGINT ignored, and Python then installs no Ctrl-C
+    # handler: give the sweep the disposition a terminal's foreground job has.
     process = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
