@@ -54,8 +54,6 @@ def exact_vs_live_list(domain: str, algorithm: str, repeats: int = 3) -> dict:
     over the seeds. ``same_episodes``: today's step counts equal the exact ones on every seed;
     ``same_q``: so do the bits of the final Q table.
     """
-    from kernel_live_list import run_live_list
-
     from landmark_rl.agents import LearningParams
     from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
     from landmark_rl.agents.params import rule_of
@@ -85,9 +83,10 @@ def exact_vs_live_list(domain: str, algorithm: str, repeats: int = 3) -> dict:
             results[name] = (batch.steps, q)
         q_old = np.zeros(shape)
         t0 = time.process_time()
-        steps, _, _ = run_live_list(
-            np.random.default_rng(seed), model.kernel_arrays, q_old, mask, epsilons, rule, today
-        )
+        steps = run_with_params(
+            model, rule, today, q_old, mask, epsilons, np.random.default_rng(seed),
+            kernel="live_list",
+        ).steps  # fmt: skip
         rates["today"].append(steps.sum() / (time.process_time() - t0))
         steps_exact, q_exact = results[DEFAULT_KERNEL[rule]]
         for other_steps, other_q in results.values():  # the exact kernels agree bit for bit
