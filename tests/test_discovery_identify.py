@@ -259,18 +259,33 @@ def two_rooms() -> FinitePOMDP:
     return mapfile.build_grid_pomdp(mapfile.parse_map(text))
 
 
-@pytest.fixture(scope="module")
-def two_room_runs():
+def _two_room_runs(discovery=None):
+    """The two-room model and, for MDD and DDCF, the DiscoveryStats of seeds 0-9."""
     agents = pytest.importorskip("landmark_rl.agents")
     model = two_rooms()
     runs = {
         kind: [
-            agents.learn(model, f"sarsa_landmark_{kind}", episodes=1000, seed=seed).discovery
+            agents.learn(
+                model, f"sarsa_landmark_{kind}", episodes=1000, seed=seed, discovery=discovery
+            ).discovery
             for seed in range(10)
         ]
         for kind in ("mdd", "ddcf")
     }
     return model, runs
+
+
+def _found_and_clean(model, stats):
+    """Seeds whose identified set holds the doorway, and seeds where it holds nothing else."""
+    doorway = doorway_of(model)
+    found = sum(doorway in s.landmarks for s in stats)
+    clean = sum(set(s.landmarks) <= {doorway} for s in stats)
+    return found, clean
+
+
+@pytest.fixture(scope="module")
+def two_room_runs():
+    return _two_room_runs()
 
 
 def doorway_of(model: FinitePOMDP) -> int:
@@ -284,8 +299,7 @@ def doorway_of(model: FinitePOMDP) -> int:
 @pytest.mark.parametrize("kind", ["mdd", "ddcf"])
 def test_two_rooms_doorway_found(two_room_runs, kind):
     model, runs = two_room_runs
-    doorway = doorway_of(model)
-    found = sum(doorway in s.landmarks for s in runs[kind])
+    found, _ = _found_and_clean(model, runs[kind])
     assert found >= 9, f"{kind} found the doorway in {found}/10 seeds"
 
 
@@ -313,34 +327,20 @@ def test_two_rooms_doorway_found(two_room_runs, kind):
 )
 def test_two_rooms_nothing_else(two_room_runs, kind):
     model, runs = two_room_runs
-    doorway = doorway_of(model)
-    clean = sum(set(s.landmarks) <= {doorway} for s in runs[kind])
+    _, clean = _found_and_clean(model, runs[kind])
     assert clean >= 8, f"{kind} identified only the doorway in {clean}/10 seeds"
 
 
 @pytest.fixture(scope="module")
 def two_room_improved_runs():
-    agents = pytest.importorskip("landmark_rl.agents")
-    model = two_rooms()
-    params = DiscoveryParams.preset("improved")
-    runs = {
-        kind: [
-            agents.learn(
-                model, f"sarsa_landmark_{kind}", episodes=1000, seed=seed, discovery=params
-            ).discovery
-            for seed in range(10)
-        ]
-        for kind in ("mdd", "ddcf")
-    }
-    return model, runs
+    return _two_room_runs(DiscoveryParams.preset("improved"))
 
 
 @pytest.mark.parametrize("kind", ["mdd", "ddcf"])
 def test_two_rooms_improved_preset_finds_the_doorway(two_room_improved_runs, kind):
     """Issue 13: the improved preset (designed on generated maps, not on this problem)."""
     model, runs = two_room_improved_runs
-    doorway = doorway_of(model)
-    found = sum(doorway in s.landmarks for s in runs[kind])
+    found, _ = _found_and_clean(model, runs[kind])
     assert found >= 9, f"{kind} found the doorway in {found}/10 seeds"
 
 
@@ -362,8 +362,7 @@ def test_two_rooms_improved_preset_finds_the_doorway(two_room_improved_runs, kin
 )
 def test_two_rooms_improved_preset_finds_nothing_else(two_room_improved_runs, kind):
     model, runs = two_room_improved_runs
-    doorway = doorway_of(model)
-    clean = sum(set(s.landmarks) <= {doorway} for s in runs[kind])
+    _, clean = _found_and_clean(model, runs[kind])
     assert clean >= 8, f"{kind} identified only the doorway in {clean}/10 seeds"
 
 
