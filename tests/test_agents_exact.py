@@ -1,4 +1,5 @@
-"""The default learner is the exact algorithm (SPEC §3): kernel ≡ cutoff-free reference, bitwise.
+"""The default learner is the exact algorithm (docs/semantics.md#learning): kernel ≡ cutoff-free
+reference, bitwise.
 
 The compiled kernels — the lazy one (traces from a table by age, pairs catch up when read,
 additions that provably round to nothing skipped) and the live list — are compared with the

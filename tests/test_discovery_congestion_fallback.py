@@ -1,4 +1,4 @@
-"""CR^(k) = BC / CC^(k) (eq. 11-12) on both paths of upkeep._congestion.
+"""CR^(k) = BC / CC^(k) (eq. (11)–(12) on both paths of upkeep._congestion.
 
 The float path (BC not an exact fraction, or integers beyond 2**53) is only reached on graphs far
 larger than the test domains, so it is called directly here.
@@ -19,8 +19,8 @@ from landmark_rl.discovery import upkeep
 )
 def test_exact_and_float_paths_give_bc_over_cc(bc_num, bc_den, twice_edges, hood_size):
     bc = bc_num / bc_den
-    cc = twice_edges / (hood_size * (hood_size - 1))  # eq. 11
-    expected = bc / cc  # eq. 12
+    cc = twice_edges / (hood_size * (hood_size - 1))  # eq. (11)
+    expected = bc / cc  # eq. (12)
     exact = upkeep._congestion(bc, bc_num, bc_den, twice_edges, hood_size)
     inexact = upkeep._congestion(bc, 0, 0, twice_edges, hood_size)  # den = 0: float path
     assert exact == pytest.approx(expected, rel=1e-15)

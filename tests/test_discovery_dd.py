@@ -1,4 +1,5 @@
-"""Diverse density (eq. 8-9) against hand formulas, the p_max cap, bag labels, incremental sums."""
+"""Diverse density (eq. (8)–(9) against hand formulas, the p_max cap, bag labels, incremental
+sums."""
 
 from __future__ import annotations
 
@@ -37,7 +38,7 @@ def pr(d: float, sigma: float = 1.0) -> float:
 
 
 def hand_dd(bags: list[tuple[list[int], bool]], concept: int, sigma: float = 1.0) -> float:
-    """DD by eq. (8)-(9) in plain floats."""
+    """DD by eq. (8)–(9) in plain floats."""
     dd = 1.0
     for instances, positive in bags:
         none = 1.0

@@ -311,7 +311,7 @@ def test_two_rooms_doorway_found(two_room_runs, kind):
             marks=pytest.mark.xfail(
                 reason="measured 0/10 clean seeds (5-12 false landmarks), and 0/10 under every "
                 "bag rule, p_max and peak radius tried: DD over the aliased observation graph has "
-                "5-9 stable local maxima; see docs/decisions.md, Discovery, sixth pass",
+                "5-9 stable local maxima; see docs/decisions.md#two-room-check",
                 strict=True,
             ),
         ),
@@ -319,7 +319,7 @@ def test_two_rooms_doorway_found(two_room_runs, kind):
             "ddcf",
             marks=pytest.mark.xfail(
                 reason="measured 2/10 clean seeds (0-3 false landmarks, wall cells next to the "
-                "doorway's row and corners); see docs/decisions.md, Discovery",
+                "doorway's row and corners); see docs/decisions.md#two-room-check",
                 strict=True,
             ),
         ),
@@ -353,7 +353,7 @@ def test_two_rooms_improved_preset_finds_the_doorway(two_room_improved_runs, kin
                 reason="measured 6/10 clean seeds with the improved preset (paper: 0/10); the "
                 "rest add 1-2 cells near the west room's south-west corner, whose twins in the "
                 "east room the agent rarely visits, so the aliasing filter has no evidence "
-                "against them; see docs/decisions.md, Discovery, issue 13",
+                "against them; see docs/decisions.md#improved-evaluation",
                 strict=True,
             ),
         ),

@@ -140,7 +140,8 @@ def test_aliasing_test_sees_what_follows_an_observation():
 
 def test_improved_preset_is_more_precise_on_design_maps():
     """On three maps of the design set (1 seed each) the improved preset's DDCF identifies
-    fewer false landmarks than the paper's (measured on the whole set: docs/decisions.md)."""
+    fewer false landmarks than the paper's (measured on the whole set:
+    docs/decisions.md#improved-evaluation)."""
     from landmark_rl.agents import learn
     from landmark_rl.domains import generator
 

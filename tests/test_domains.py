@@ -80,7 +80,8 @@ def test_goals_emit_their_own_landmark_observation(name):
 
 # ----------------------------------------------------------------------------- semantics
 def expected_observation(cells: tuple[str, ...], r: int, c: int) -> str:
-    """An independent statement of SPEC §2's categories, scanning the map's characters."""
+    """An independent statement of the categories of docs/semantics.md#grid-semantics, scanning the
+    map's characters."""
     if cells[r][c] == "G":
         return f"goal@({r},{c})"
     k = []
@@ -275,7 +276,8 @@ def test_model_card(name):
 @pytest.mark.parametrize(
     ("name", "on_doorways"),
     # four_rooms: the goal doorway and two doorways, plus one room cell (no Sutton-like layout
-    # with all four on doorways fits Table 1, docs/decisions.md); zigzag: 3 doorways + goal.
+    # with all four on doorways fits Table 1, docs/decisions.md#grid-departures); zigzag: 3 doorways
+    # + goal.
     [("four_rooms", 3), ("zigzag", 4)],
 )
 def test_grid_landmarks_lie_on_doorways_and_goal(name, on_doorways):

@@ -1,4 +1,4 @@
-"""elevator_escape: the readings of SPEC §2 built into the model."""
+"""elevator_escape: the readings of docs/semantics.md#elevator-escape built into the model."""
 
 from __future__ import annotations
 

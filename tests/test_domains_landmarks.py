@@ -1,4 +1,5 @@
-"""Landmark derivation (SPEC §2) and model validation on small hand-made POMDPs."""
+"""Landmark derivation (docs/semantics.md#landmarks) and model validation on small hand-made
+POMDPs."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ order the compiled kernels use, so a seeded environment consumes randomness exac
 
 An episode terminates when it enters a terminal state; ``info["success"]`` says whether that state
 is a goal. The environment never truncates; the registered domains get ``max_episode_steps=5000``
-(SPEC §3) through Gymnasium's ``TimeLimit`` wrapper.
+(docs/semantics.md#learning) through Gymnasium's ``TimeLimit`` wrapper.
 
 The paper's five domains are registered as ``landmark_rl/<Name>-v0``
 (``landmark_rl.domains.GYM_IDS``) when :mod:`landmark_rl` is imported; registration stores only an
@@ -31,7 +31,8 @@ from gymnasium import spaces
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP, sample_row
 
-#: The step limit of the registered domains (SPEC §3: at most 5000 steps per episode).
+#: The step limit of the registered domains (docs/semantics.md#learning: at most 5000 steps per
+#: episode).
 MAX_EPISODE_STEPS = 5000
 
 _ENTRY_POINT = "landmark_rl.env:FinitePOMDPEnv"

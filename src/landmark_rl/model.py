@@ -118,7 +118,8 @@ class FinitePOMDP:
         discount: the model's discount factor in [0, 1].
         state_names, action_names, observation_names: names (defaults ``s0``, ``a0``, ``o0``...).
         places: (S,) int, the place of each state; states that differ only in a variable the agent
-            never senses share a place (SPEC §2). Defaults to one place per state.
+            never senses share a place (docs/semantics.md#landmarks). Defaults to one place per
+            state.
         name: a short name for listings.
         layout: a :class:`GridLayout` for grid worlds, used by figures and renderers.
         designer_landmarks: observation indices SarsaLandmark is given by the domain's designer;
@@ -266,7 +267,7 @@ class FinitePOMDP:
         """Sorted indices of the ground-truth landmark observations.
 
         An observation is a landmark when exactly one place emits it with positive probability
-        (SPEC §2); by default every state is its own place.
+        (docs/semantics.md#landmarks); by default every state is its own place.
         """
         n_places = int(self.places.max()) + 1
         place_emits = np.zeros((n_places, self.n_observations), dtype=bool)

@@ -384,8 +384,8 @@ def live_list_kernel(  # pragma: no cover - compiled
     ``trace_cutoff``) and adds α·δ·η to its pair: plainly the reference's operations, restricted
     to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. It is the
     default for SarsaLandmark, whose traces die at every landmark: the live list stays short
-    and the eager update beats the lazy kernel's per-step bookkeeping (docs/decisions.md,
-    "Agents"). Before issue 11 it was the only kernel, with a default cutoff of 1e-8.
+    and the eager update beats the lazy kernel's per-step bookkeeping (docs/decisions.md#kernels).
+    Before issue 11 it was the only kernel, with a default cutoff of 1e-8.
     """
     n_episodes = epsilons.shape[0]
     steps = np.zeros(n_episodes, dtype=np.int64)
@@ -495,7 +495,7 @@ def live_list_kernel(  # pragma: no cover - compiled
 
 #: The compiled kernels, interchangeable bit for bit.
 KERNELS = {"lazy": lazy_kernel, "live_list": live_list_kernel}
-#: The faster kernel per rule, measured on the paper domains (docs/decisions.md, "Agents").
+#: The faster kernel per rule, measured on the paper domains (docs/decisions.md#kernels).
 DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "lazy", RULE_SARSA_LANDMARK: "live_list"}
 
 

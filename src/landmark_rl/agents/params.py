@@ -12,7 +12,7 @@ import numpy as np
 from landmark_rl.errors import LandmarkRLError
 
 #: Every algorithm ``learn()`` accepts: the paper's Table 2 in its order, then the ablation
-#: ``sarsa_landmark_none`` (SarsaLandmark's rule, eq. 4-6, with an empty landmark set, i.e.
+#: ``sarsa_landmark_none`` (SarsaLandmark's rule, eq. (4)–(6), with an empty landmark set, i.e.
 #: Sarsa with λ = 1; it separates the effect of λ = 1 from that of the landmarks).
 ALGORITHMS = (
     "sarsa_lambda",
@@ -29,11 +29,11 @@ NO_LANDMARKS_ALGORITHM = "sarsa_landmark_none"
 DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}
 
 #: Trace rule codes the kernels understand.
-RULE_SARSA_LAMBDA = 0  # eq. (1)-(3)
-RULE_SARSA_LANDMARK = 1  # eq. (4)-(6)
+RULE_SARSA_LAMBDA = 0  # eq. (1)–(3)
+RULE_SARSA_LANDMARK = 1  # eq. (4)–(6)
 
-#: Default trace cutoff: 0, the exact algorithm (SPEC §3). A positive cutoff sets traces below it
-#: to zero, an opt-in approximation; see docs/decisions.md, "Agents".
+#: Default trace cutoff: 0, the exact algorithm (docs/semantics.md#learning). A positive cutoff sets
+#: traces below it to zero, an opt-in approximation; see docs/decisions.md#exact-learner.
 DEFAULT_TRACE_CUTOFF = 0.0
 
 
@@ -99,7 +99,7 @@ class LearningParams:
     Attributes:
         alpha: step size α in (0, 1].
         gamma: discount γ in [0, 1].
-        lam: trace decay λ in [0, 1] (Sarsa(λ) only; SarsaLandmark uses λ = 1, eq. 5).
+        lam: trace decay λ in [0, 1] (Sarsa(λ) only; SarsaLandmark uses λ = 1, eq. (5).
         epsilon_start: ε in the first episode, in [0, 1] (the constant ε for ``"constant"``).
         epsilon_end: ε in the last episode, in [0, 1] (ignored by ``"constant"``).
         epsilon_schedule: a name in :data:`EPSILON_SCHEDULES` (``"linear"`` or ``"constant"``).
@@ -107,7 +107,7 @@ class LearningParams:
             (``landmark_rl.domains.DEFAULT_EPISODES``, else 2000).
         max_steps: actions per episode before it is truncated, > 0.
         trace_cutoff: traces below this are set to 0, in [0, 1); 0 (default) is exact, a
-            positive value an approximation (see docs/decisions.md, "Agents").
+            positive value an approximation (see docs/decisions.md#exact-learner).
     """
 
     alpha: float = 0.01

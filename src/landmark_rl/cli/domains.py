@@ -1,10 +1,10 @@
 """``landmark-rl domains``: the paper's Table 1, our models beside the paper's numbers.
 
 ``landmarks`` counts the ground-truth landmark states (states emitting an observation that exactly
-one place emits, goals included; SPEC §2). ``designer`` counts the states emitting an observation
-of the designer set SarsaLandmark is given. A row matches when states, actions, observations and
-landmarks all equal the paper's; where a domain departs, ``landmark_rl.domains.TABLE1_NOTES``
-says why and the listing shows it.
+one place emits, goals included; docs/semantics.md#landmarks). ``designer`` counts the states
+emitting an observation of the designer set SarsaLandmark is given. A row matches when states,
+actions, observations and landmarks all equal the paper's; where a domain departs,
+``landmark_rl.domains.TABLE1_NOTES`` says why and the listing shows it.
 """
 
 from __future__ import annotations

@@ -81,7 +81,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="paper",
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
-        "default) or improved (SPEC §6, designed on generated maps)",
+        "default) or improved (designed on generated maps)",
     )
     parser.add_argument(
         "--curve-out", metavar="PREFIX", help="write the learning curve to PREFIX.csv, PREFIX.png"

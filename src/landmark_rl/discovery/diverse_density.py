@@ -1,10 +1,10 @@
-"""Bags of observations and their diverse density (eq. 7–9), in log space.
+"""Bags of observations and their diverse density (eq. (7)–(9), in log space.
 
 A bag is the set of distinct observations of one finished episode, stored as a binary vector over
 the observation space. With L = log1p(−P), where P[j, c] = Pr(instance j ∈ concept c), a bag b gives
 log Π_j (1 − P[j, c]) = (b @ L)[c] for every concept at once. Negative bags contribute that value
-(eq. 9, second line), positive bags log(1 − exp(that)) (first line), and log DD is the sum over
-bags (eq. 8). Per-concept sums are kept and brought up to date only when asked for: a new bag costs
+(eq. (9), second line), positive bags log(1 − exp(that)) (first line), and log DD is the sum over
+bags (eq. (8). Per-concept sums are kept and brought up to date only when asked for: a new bag costs
 one sum over its instances per requested concept, and a change of the concept's distances costs,
 when its DD is next needed, the bags that hold an instance whose probability changed
 (:mod:`~landmark_rl.discovery.dd_cache`). The kernels are in :mod:`landmark_rl.discovery.rounds`.
@@ -23,9 +23,9 @@ from landmark_rl.errors import LandmarkRLError
 def instance_probabilities(distances: np.ndarray, sigma: float, p_max: float) -> np.ndarray:
     """Pr(B_ij ∈ c) = min(exp(−(d(B_ij, c)/σ)²), p_max), and 0 where c is unreachable.
 
-    The cap p_max < 1 is the remedy for the trap of SPEC §4: uncapped, a concept's own instance has
-    probability exactly 1 and a single negative bag containing the concept (failed episodes pass
-    through doorways too) would set its DD to 0 for good.
+    The cap p_max < 1 is the remedy for the trap of docs/semantics.md#trap: uncapped, a concept's
+    own instance has probability exactly 1 and a single negative bag containing the concept (failed
+    episodes pass through doorways too) would set its DD to 0 for good.
 
     Args:
         distances: hop distances, ``distances[j, c]`` from instance j to concept c (``inf`` when
@@ -43,7 +43,7 @@ def instance_probabilities(distances: np.ndarray, sigma: float, p_max: float) ->
 def log_diverse_density(
     bags: np.ndarray, positive: np.ndarray, log1m_probabilities: np.ndarray
 ) -> np.ndarray:
-    """log DD(c) of every concept column (eq. 8–9), ``-inf`` where DD = 0.
+    """log DD(c) of every concept column (eq. (8)–(9), ``-inf`` where DD = 0.
 
     Args:
         bags: (n_bags, O) 0/1 matrix, row i the distinct observations of bag i.

@@ -3,8 +3,8 @@
 Everything here works on dense boolean adjacency matrices over observation indices: the paper's
 domains have at most a few hundred observations, and dense matrix products make the metrics a
 handful of vectorised operations. Structural metrics (degree, BC, CC^(k), CR) are taken on the
-undirected graph without self-loops (SPEC §4): a wall bump o → o says nothing about how o connects
-the rest of the graph.
+undirected graph without self-loops (docs/semantics.md#ddcf): a wall bump o → o says nothing about
+how o connects the rest of the graph.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def undirected_simple(adjacency: np.ndarray) -> np.ndarray:
 
 
 def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
-    """Bridging coefficient BC(v) of every vertex (eq. 10, Hwang et al. 2008).
+    """Bridging coefficient BC(v) of every vertex (eq. (10), Hwang et al. 2008).
 
     BC(v) = d(v)^-1 / Σ_{v' ∈ N(v)} d(v')^-1 on the undirected simple graph. An isolated vertex
     (degree 0) bridges nothing: its BC is 0. Computed exactly as a fraction of integers and
@@ -100,7 +100,7 @@ def bridging_fractions(undirected: np.ndarray) -> tuple[np.ndarray, ...]:
 def k_clustering_counts(
     undirected: np.ndarray, k: int, distances: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(2e^(k), n^(k)) of every vertex, the integer counts of eq. 11 (see below), int64."""
+    """(2e^(k), n^(k)) of every vertex, the integer counts of eq. (11) (see below), int64."""
     if isinstance(k, bool) or int(k) != k or k < 1:
         raise LandmarkRLError(f"k must be a positive integer, got {k!r}")
     undirected = np.asarray(undirected, dtype=bool)
@@ -121,7 +121,7 @@ def k_clustering_counts(
 def k_clustering_coefficient(
     undirected: np.ndarray, k: int, distances: np.ndarray | None = None
 ) -> np.ndarray:
-    """k-clustering coefficient CC^(k)(v) of every vertex (eq. 11, Jiang & Claramunt 2004).
+    """k-clustering coefficient CC^(k)(v) of every vertex (eq. (11), Jiang & Claramunt 2004).
 
     The k-neighbourhood of v is every vertex u ≠ v within k hops of v; n^(k) is its size and
     e^(k) the number of edges among its vertices (edges to v itself do not count, so CC^(1) is
@@ -139,7 +139,7 @@ def k_clustering_coefficient(
 
 
 def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
-    """Congestion ratio CR^(k) = BC / CC^(k) (eq. 12).
+    """Congestion ratio CR^(k) = BC / CC^(k) (eq. (12).
 
     A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
     the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0. This is the

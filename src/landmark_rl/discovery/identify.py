@@ -68,15 +68,16 @@ DD_UPDATE_MODES = ("incremental", "full")
 REBUILD_EDGES = 32
 
 
-#: Discovery presets (SPEC §6): ``paper`` is the paper's identification, every default of
-#: :class:`DiscoveryParams`; ``improved`` was designed on generated maps only
-#: (``landmark_rl.domains.generator.DESIGN_SET``; docs/decisions.md, "Discovery", issue 13),
+#: Discovery presets (docs/semantics.md#improved-preset): ``paper`` is the paper's identification,
+#: every default of :class:`DiscoveryParams`; ``improved`` was designed on generated maps only
+#: (``landmark_rl.domains.generator.DESIGN_SET``; docs/decisions.md#generator),
 #: never on the paper's five domains.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
     # The aliasing filter over action sequences of up to 4 steps: on the design set it raised
     # precision from 0.28 / 0.34 (MDD / DDCF) to 0.94 / 0.94 at the same recall; every other
-    # candidate, alone or on top of it, was measured and left out (docs/decisions.md).
+    # candidate, alone or on top of it, was measured and left out
+    # (docs/decisions.md#aliasing-filter).
     "improved": {"min_purity": 1.0, "purity_depth": 4},
 }
 
@@ -113,7 +114,7 @@ class DiscoveryParams:
             θ = 8.8, a concept must be a peak in about 21 consecutive episodes.
         sigma: σ of Pr(B_ij ∈ c) = exp(−(d/σ)²) (1.0).
         p_max: cap of Pr(B_ij ∈ c), in (0, 1) (0.99): without it one negative bag containing a
-            concept would zero its DD (SPEC §4, "a trap").
+            concept would zero its DD (docs/semantics.md#trap).
         static_filter_distance: a landmark's distance to every known goal observation must exceed
             this (2, i.e. at least 3 hops away).
         k: depth of the k-clustering coefficient CC^(k) used by DDCF (2).
@@ -128,12 +129,11 @@ class DiscoveryParams:
             (ties are peaks). ``"graph"`` (default): every concept of C within ``peak_radius``
             hops, searched or not; their DD is evaluated for the comparison, so a peak is a local
             maximum of the DD distribution itself and C_f only limits where peaks are looked
-            for. ``"adjacent"`` (the first reading, as SPEC's prototype): its immediate
+            for. ``"adjacent"`` (the first reading, as the calibration prototype's): its immediate
             neighbours that are in the searched set, others ignored (``peak_radius`` unused);
             for a sparse C_f, whose members are rarely adjacent, nearly every member is then a
             "peak" whatever its DD. ``"contracted"``: the searched concepts joined to it by an
-            edge or by a path through unsearched concepts only. See docs/decisions.md,
-            "Discovery".
+            edge or by a path through unsearched concepts only. See docs/decisions.md#peaks.
         threshold_window: the adaptive rule takes the quantile over the last this many episodes
             only (``None``, default: all episodes so far).
         peak_radius: for ``peak_neighbourhood="graph"``, the hop radius r of the comparison
@@ -157,7 +157,7 @@ class DiscoveryParams:
             step budget it failed (Algorithm 1 keeps the full trajectory for G but makes the
             bag "from filtered trajectory"); a slow episode that crossed the bottleneck only
             after its budget then no longer counts against it. Positive bags are whole either
-            way. See docs/decisions.md, "Discovery", sixth pass.
+            way. See docs/decisions.md#negative-bags.
         start_filter: McGovern & Barto's static filter around the start region, which the
             paper replaced by the distance-to-goal filter (``False``, the paper). ``True``: a
             concept that was the first observation o_0 of any episode so far never becomes a
@@ -192,8 +192,9 @@ class DiscoveryParams:
         purity_samples: samples of an action sequence needed before it counts in the filter (2).
 
     ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
-    ``DiscoveryParams.preset("improved")`` the ``improved`` preset of SPEC §6 (its values and the
-    measurements behind them: :data:`PRESETS`, docs/decisions.md, "Discovery").
+    ``DiscoveryParams.preset("improved")`` the ``improved`` preset of
+    docs/semantics.md#improved-preset (its values and the measurements behind them: :data:`PRESETS`,
+    docs/decisions.md#improved-preset).
     """
 
     episodes: int = 200
@@ -359,7 +360,7 @@ class DiscoveryStats:
             BC/CC/CR and C_f (the rest is bags, DD, peaks and running averages).
         dd_evaluations, dd_bag_terms, dd_instance_terms: machine-independent work of the DD
             search (:data:`landmark_rl.discovery.rounds.WORK_COUNTS`): concepts whose log DD
-            was computed or brought up to date, bag terms (eq. 9) computed, and instance terms
+            was computed or brought up to date, bag terms (eq. (9) computed, and instance terms
             log(1 − Pr) added into them. The same numbers on any machine.
         graph_edges_added: directed edges added to DDCF's interaction graph G (MDD: the edges
             of the model's observation transition graph, read once).
@@ -870,12 +871,12 @@ class DDCFIdentifier(Identifier):
         self._filter_version = -1
         self._hood = adjacency_lists(np.zeros((n, n), dtype=bool))
         self._hood_version = -1
-        self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. 11)
+        self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. (11)
         # The undirected G also as adjacency lists (upkeep.py), grown in place.
         self._neighbour_lists = np.zeros((n, n), dtype=np.int32)
         self._degree = np.zeros(n, dtype=np.int64)
-        # Integer counts of eq. 11 and the exact fraction of BC (eq. 10) of every vertex:
-        # C_f then depends on G alone (docs/decisions.md, "Discovery", fifth pass).
+        # Integer counts of eq. (11) and the exact fraction of BC (eq. (10) of every vertex:
+        # C_f then depends on G alone (docs/decisions.md#congestion-ratio).
         self._twice_edges = np.zeros(n, dtype=np.int64)
         self._hood_size = np.zeros(n, dtype=np.int64)
         self._bc_degree = np.zeros(n, dtype=np.int64)

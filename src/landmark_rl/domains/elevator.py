@@ -31,8 +31,9 @@ The layout and the readings the text leaves open are parameters of :func:`build_
 (``switch=, button=, elevators=, walls=, shaft=, elevator_sensing=, hearing=``; the layout of
 issues 2–10 is :data:`SHAFT_LAYOUT` with ``elevator_sensing="wall"``). This reading was chosen by
 ``tools/search_elevator_layouts.py`` (issue 11): it matches all four numbers of Table 1 with
-landmarks counted by the place rule of SPEC §2, and among the matches the search measured its
-Sarsa(λ) and SarsaLandmark come closest to the paper's (``docs/decisions.md``, "Domains").
+landmarks counted by the place rule of docs/semantics.md#landmarks, and among the matches the search
+measured its Sarsa(λ) and SarsaLandmark come closest to the paper's
+(``docs/decisions.md#elevator-layout``).
 
 ## Readings
 
@@ -92,10 +93,11 @@ limit; the learners cap episodes at 5000 steps.
 
 States are 2 hidden values × (112 dark + 112 lit + 113 pressed, the open elevator included) = 674.
 The landmarks are the switch, the button and the elevators (paper: "by definition"): the 7
-unique observations above, emitted by 2 × (3 + 2) + 2 = 12 states. The place rule of SPEC §2 (an
-observation emitted by exactly one place; places = (position, phase), merging the hidden
-elevator) finds exactly these: in this layout every dark wall pattern and every lit distance
-tuple is met at two cells at least. SarsaLandmark is given the same 7 observations.
+unique observations above, emitted by 2 × (3 + 2) + 2 = 12 states. The place rule of
+docs/semantics.md#landmarks (an observation emitted by exactly one place; places = (position,
+phase), merging the hidden elevator) finds exactly these: in this layout every dark wall pattern and
+every lit distance tuple is met at two cells at least. SarsaLandmark is given the same 7
+observations.
 
 ## Version History
 
@@ -120,8 +122,9 @@ CARD = __doc__
 
 #: Side of the square room inside the outer wall (paper: "a 11×11 grid").
 ROOM_SIZE = 11
-#: The default layout (issue 11; see the module docstring and ``docs/decisions.md``). Rows and
-#: columns are 0-based with the outer wall at 0 and 12; an elevator may sit in the outer wall.
+#: The default layout (issue 11; see the module docstring and
+#: ``docs/decisions.md#elevator-layout``). Rows and columns are 0-based with the outer wall at 0 and
+#: 12; an elevator may sit in the outer wall.
 DEFAULT_SWITCH = (5, 9)
 DEFAULT_BUTTON = (1, 5)
 DEFAULT_ELEVATORS = ((1, 12), (7, 12))
@@ -488,7 +491,7 @@ def build_elevator_escape(
 
     start = np.array([phase == DARK for _, phase, _ in states], dtype=np.float64)
     start /= start.sum()
-    # A place merges the hidden elevator: (position, phase) — SPEC §2.
+    # A place merges the hidden elevator: (position, phase) — docs/semantics.md#landmarks.
     place_index: dict[tuple[int, tuple[int, int]], int] = {}
     places = np.array(
         [place_index.setdefault((phase, pos), len(place_index)) for _, phase, pos in states]

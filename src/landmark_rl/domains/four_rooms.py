@@ -8,7 +8,7 @@ rooms differ in size. Doorways: (13, 10) between the two western rooms, (13, 11)
 south-west and south-east rooms, (11, 18) between the two eastern rooms; the goal is the doorway
 (5, 11) between the two northern rooms. Map: ``domains/maps/four_rooms.map``. A reconstruction:
 the paper's Figure 2(a) is not in its text; this layout matches Table 1 and, among the matches
-searched, comes closest to the paper's two baselines (see ``docs/decisions.md``).
+searched, comes closest to the paper's two baselines (see ``docs/decisions.md#grid-maps``).
 
 ## Action Space
 

@@ -1,11 +1,11 @@
 """Seeded generator of landmark POMDPs: room layouts built as grid maps (``docs/map-format.md``).
 
-Used to design and test landmark discovery away from the paper's five domains (SPEC §6). Every
-map follows the semantics of SPEC §2 through the map-file builder: walls ``#``, 1-cell doorways
-``D`` in the 1-cell walls between rooms, goals ``G`` (+1.0 on entering, −0.01 for every other
-transition, as four_rooms), episodes start uniformly in the westernmost room(s) (``start:
-west``). Ground truth is the model's own place rule (``FinitePOMDP.landmark_observations``);
-nothing is listed by hand.
+Used to design and test landmark discovery away from the paper's five domains
+(docs/semantics.md#improved-preset). Every map follows the semantics of
+docs/semantics.md#grid-semantics through the map-file builder: walls ``#``, 1-cell doorways ``D`` in
+the 1-cell walls between rooms, goals ``G`` (+1.0 on entering, −0.01 for every other transition, as
+four_rooms), episodes start uniformly in the westernmost room(s) (``start: west``). Ground truth is
+the model's own place rule (``FinitePOMDP.landmark_observations``); nothing is listed by hand.
 
 Kinds (:data:`KINDS`):
 
@@ -174,7 +174,7 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
     raise LandmarkRLError(f"generator: no layout with a landmark for {kind} seed {seed}")
 
 
-#: Layouts the ``improved`` discovery preset was designed on (docs/decisions.md, "Discovery").
+#: Layouts the ``improved`` discovery preset was designed on (docs/decisions.md#generator).
 DESIGN_SET = tuple((kind, seed) for seed in range(12) for kind in KINDS)
 
 #: Layouts it is evaluated on, disjoint from :data:`DESIGN_SET`, never used while designing:

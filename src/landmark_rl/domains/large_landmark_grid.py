@@ -7,7 +7,7 @@ James & Singh (2009). The goal is at (42, 6) in a south-western room; the four
 designer landmarks ``L`` are doorways at (2, 26), (13, 13), (18, 27) and (33, 9). Map:
 ``domains/maps/large_landmark_grid.map``. A reconstruction found by a search over "brick" grids
 (the paper's figure is not in its text) that matches Table 1 and, among the exact matches
-evaluated, comes closest to the paper's two baselines; see ``docs/decisions.md``.
+evaluated, comes closest to the paper's two baselines; see ``docs/decisions.md#grid-maps``.
 
 ## Action Space
 

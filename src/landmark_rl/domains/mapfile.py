@@ -45,14 +45,14 @@ start cell without passing through a goal.
 Errors raise :class:`MapError` with ``file:line:column: what was expected`` (1-based, counted in
 the file, header included).
 
-Semantics of the built model (SPEC §2). States are the free cells (goals included), named
-``"(r,c)"`` with 0-based row and column of the grid. Actions ``N, E, S, W`` are deterministic; a
-move into a wall stays. For each direction d, k_d is the number of steps to the nearest wall cell
-(adjacent wall → 1); doorways, goals and marks are free, so rays pass through them. The category
-of d is ``1`` if k_d = 1, ``2`` if k_d = 2, else ``c`` (closer) if k_d < k_opposite, ``f``
-(further) if k_d > k_opposite and ``e`` (equal) otherwise; the observation is named like
-``"N1 E2 Sc Wf"``. Each goal emits its own observation ``"goal@(r,c)"``. Observations are numbered
-in order of first appearance, row by row.
+Semantics of the built model (docs/semantics.md#grid-semantics). States are the free cells (goals
+included), named ``"(r,c)"`` with 0-based row and column of the grid. Actions ``N, E, S, W`` are
+deterministic; a move into a wall stays. For each direction d, k_d is the number of steps to the
+nearest wall cell (adjacent wall → 1); doorways, goals and marks are free, so rays pass through
+them. The category of d is ``1`` if k_d = 1, ``2`` if k_d = 2, else ``c`` (closer) if k_d <
+k_opposite, ``f`` (further) if k_d > k_opposite and ``e`` (equal) otherwise; the observation is
+named like ``"N1 E2 Sc Wf"``. Each goal emits its own observation ``"goal@(r,c)"``. Observations are
+numbered in order of first appearance, row by row.
 """
 
 from __future__ import annotations
@@ -406,7 +406,8 @@ def wall_distances(is_wall, r: int, c: int) -> tuple[int, int, int, int]:
 
 
 def distance_categories(k: tuple[int, int, int, int]) -> tuple[str, str, str, str]:
-    """Per-direction categories (SPEC §2): ``1``, ``2``, else ``c``/``f``/``e`` vs the opposite."""
+    """Per-direction categories (docs/semantics.md#grid-semantics): ``1``, ``2``, else
+    ``c``/``f``/``e`` vs the opposite."""
     cats = []
     for d in range(4):
         kd, ko = k[d], k[(d + 2) % 4]
@@ -434,7 +435,8 @@ def goal_observation_name(r: int, c: int) -> str:
 
 # --------------------------------------------------------------------------- builder
 def build_grid_pomdp(grid: GridMap, card: str = "") -> FinitePOMDP:
-    """Build the POMDP of a grid map with the wall-distance semantics of SPEC §2.
+    """Build the POMDP of a grid map with the wall-distance semantics of
+    docs/semantics.md#grid-semantics.
 
     Args:
         grid: a parsed map (see :func:`parse_map`).

@@ -7,7 +7,7 @@ landmarks lie on the doorways: room A (rows 1–10, columns 1–10), room B east
 columns 12–21) and room C south of A (rows 12–21, columns 1–10); the rest is wall. Doorways:
 (3, 11) between A and B and (11, 10) between A and C. Two goals in B, at (1, 16) and (6, 17).
 Map: ``domains/maps/virtual_office.map``. A reconstruction (the paper's figure is not in its text),
-see ``docs/decisions.md``.
+see ``docs/decisions.md#grid-maps``.
 
 ## Action Space
 

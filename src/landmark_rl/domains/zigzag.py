@@ -9,7 +9,7 @@ almost the same to the agent, so it needs a different policy per room from the s
 Map: ``domains/maps/zigzag.map``. A reconstruction (the paper's figure is not in its text); the
 doorways do not alternate top/bottom (no layout of this kind that does fits Table 1); the goal
 cell is the one, among those searched, whose baselines come closest to the paper's, see
-``docs/decisions.md``.
+``docs/decisions.md#grid-maps``.
 
 ## Action Space
 

@@ -323,7 +323,7 @@ def _compare(
 
 
 def claims(results: Results) -> list[dict[str, Any]]:
-    """The paper's qualitative claims (SPEC §1), each with a verdict and its evidence."""
+    """The paper's qualitative claims (docs/semantics.md#claims), each with verdict and evidence."""
     domains = results.domains
     out = []
 
@@ -500,8 +500,9 @@ def render_markdown(content: dict[str, Any]) -> str:
         f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals: "
         f"{content.get('intervals', INTERVAL_NOTE)} (n shown); Table 2 gives the Student-t "
         "half-width beside, the form of the paper's ±. "
-        "The paper's maps are not published, so our domains are reconstructions (SPEC §2): "
-        "numbers are ours beside the paper's, not a match of them.",
+        "The paper's maps are not published, so our domains are reconstructions "
+        "(docs/semantics.md#reconstruction): numbers are ours beside the paper's, not a match of "
+        "them.",
         "",
         "## Claims of the paper",
         "",

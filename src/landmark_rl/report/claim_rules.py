@@ -7,7 +7,7 @@ deviation from its 95% CI half-width and n = 50 runs: ``sd = half · √n / t_{0
 So each claim gets two verdicts by one rule: ``verdict`` (our runs) and ``paper_verdict`` (the
 paper's own numbers); ``not computable`` where the paper prints no numbers (Figures 4 and 5).
 
-Claims and rules (docs/decisions.md, "Experiments"):
+Claims and rules (docs/decisions.md#claims):
 
 - ``landmark_beats_sarsa``, ``automatic_beat_sarsa``: "A beats B" = mean steps lower and a
   one-sided Welch t-test p < 0.05, on each domain.

@@ -1,4 +1,5 @@
-"""The paper's published numbers (Demir, Çilden & Polat 2019; SPEC §1), in one place.
+"""The paper's published numbers (Demir, Çilden & Polat 2019; docs/semantics.md#targets), in one
+place.
 
 Everything the report puts "beside ours" comes from here. Domain and algorithm names are the
 project's registry names.
@@ -75,9 +76,10 @@ ALGORITHM_LABELS: dict[str, str] = {
     "sarsa_landmark": "SarsaLandmark",
     "sarsa_landmark_mdd": "SarsaLandmark+MDD",
     "sarsa_landmark_ddcf": "SarsaLandmark+DDCF",
-    # Not in the paper: the ablation (SPEC §1), SarsaLandmark with an empty landmark set.
+    # Not in the paper: the ablation (docs/semantics.md#ablation), SarsaLandmark with an empty
+    # landmark set.
     "sarsa_landmark_none": "SarsaLandmark, no landmarks (λ = 1)",
-    # Not in the paper: the improved discovery preset (SPEC §6).
+    # Not in the paper: the improved discovery preset (docs/semantics.md#improved-preset).
     "sarsa_landmark_mdd_improved": "SarsaLandmark+MDD (improved)",
     "sarsa_landmark_ddcf_improved": "SarsaLandmark+DDCF (improved)",
 }

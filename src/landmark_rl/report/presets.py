@@ -117,10 +117,10 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "",
         "## Discovery presets: paper and improved",
         "",
-        "The `improved` preset (SPEC §6) was designed on generated maps only "
-        "(`landmark_rl.domains.generator`), never on these domains; the paper's claims above are "
-        "judged on the `paper` preset. Mean steps per episode, precision, recall, |C| and the "
-        "searched set; the last two columns give the difference in mean steps against "
+        "The `improved` preset (docs/semantics.md#improved-preset) was designed on generated "
+        "maps only (`landmark_rl.domains.generator`), never on these domains; the paper's claims "
+        "above are judged on the `paper` preset. Mean steps per episode, precision, recall, |C| "
+        "and the searched set; the last two columns give the difference in mean steps against "
         "SarsaLandmark without landmarks and against SarsaLandmark (negative: faster), with its "
         "95% bootstrap interval.",
         "",
