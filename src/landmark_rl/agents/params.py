@@ -10,23 +10,20 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.paper import DISCOVERY_ENTRIES, LEARN_ALGORITHMS
 
 #: Every algorithm ``learn()`` accepts: the paper's Table 2 in its order, then the ablation
 #: ``sarsa_landmark_none`` (SarsaLandmark's rule, eq. (4)–(6), with an empty landmark set, i.e.
 #: Sarsa with λ = 1; it separates the effect of λ = 1 from that of the landmarks).
-ALGORITHMS = (
-    "sarsa_lambda",
-    "sarsa_landmark",
-    "sarsa_landmark_mdd",
-    "sarsa_landmark_ddcf",
-    "sarsa_landmark_none",
-)
+ALGORITHMS = LEARN_ALGORITHMS
 
 #: The ablation: SarsaLandmark without any landmark (never given any, never identifies any).
 NO_LANDMARKS_ALGORITHM = "sarsa_landmark_none"
 
 #: Algorithms whose landmarks are identified during learning (by ``landmark_rl.discovery``).
-DISCOVERY_ALGORITHMS = {"sarsa_landmark_mdd": "mdd", "sarsa_landmark_ddcf": "ddcf"}
+DISCOVERY_ALGORITHMS = {
+    name: kind for name, kind in DISCOVERY_ENTRIES.items() if name in ALGORITHMS
+}
 
 #: Trace rule codes the kernels understand.
 RULE_SARSA_LAMBDA = 0  # eq. (1)–(3)

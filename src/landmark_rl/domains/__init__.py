@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import cache
 
+from landmark_rl import paper as _paper
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 
@@ -35,36 +36,15 @@ __all__ = [
     "read_map",
 ]
 
-DOMAIN_NAMES = ("four_rooms", "zigzag", "virtual_office", "large_landmark_grid", "elevator_escape")
-
+# The registry lives in landmark_rl.paper; these names are its aliases.
+DOMAIN_NAMES = _paper.DOMAIN_NAMES
 #: Table 1 of the paper: sizes and landmark states (goal states included).
-PAPER_TABLE1: dict[str, dict[str, int]] = {
-    "four_rooms": {"states": 404, "actions": 4, "observations": 40, "landmarks": 4},
-    "zigzag": {"states": 403, "actions": 4, "observations": 40, "landmarks": 4},
-    "virtual_office": {"states": 262, "actions": 4, "observations": 40, "landmarks": 4},
-    "large_landmark_grid": {"states": 1148, "actions": 4, "observations": 107, "landmarks": 50},
-    "elevator_escape": {"states": 674, "actions": 5, "observations": 245, "landmarks": 12},
-}
-
+PAPER_TABLE1 = _paper.PAPER_TABLE1
 #: Where a domain departs from its Table 1 row, and why; listings should show it.
 TABLE1_NOTES: dict[str, str] = {}
-
 #: Episodes per run in the paper's experiments.
-DEFAULT_EPISODES: dict[str, int] = {
-    "four_rooms": 2000,
-    "zigzag": 10_000,
-    "virtual_office": 2000,
-    "large_landmark_grid": 10_000,
-    "elevator_escape": 10_000,
-}
-
-GYM_IDS: dict[str, str] = {
-    "four_rooms": "landmark_rl/FourRooms-v0",
-    "zigzag": "landmark_rl/Zigzag-v0",
-    "virtual_office": "landmark_rl/VirtualOffice-v0",
-    "large_landmark_grid": "landmark_rl/LargeLandmarkGrid-v0",
-    "elevator_escape": "landmark_rl/ElevatorEscape-v0",
-}
+DEFAULT_EPISODES = _paper.PAPER_EPISODES
+GYM_IDS = _paper.GYM_IDS
 
 _BUILDERS: dict[str, Callable[[], FinitePOMDP]] = {
     "four_rooms": four_rooms.build,
@@ -89,3 +69,7 @@ def load_domain(name: str) -> FinitePOMDP:
             f"unknown domain {name!r}; expected one of {', '.join(DOMAIN_NAMES)}"
         ) from None
     return builder()
+
+
+if set(_BUILDERS) != set(DOMAIN_NAMES):  # pragma: no cover - a registry edit without a builder
+    raise RuntimeError("landmark_rl.domains: a paper domain without a builder")

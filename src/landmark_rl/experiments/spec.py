@@ -38,7 +38,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from landmark_rl import paper
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.paper import PAPER_EPISODES
 
 #: Bump when the layout or meaning of the stored per-run files changes. 2: version 1 stored
 #: DiscoveryStats.structure_cpu_seconds (a part of it) as timing__identification_cpu_seconds.
@@ -48,40 +50,17 @@ RESULTS_SCHEMA_VERSION = 3
 
 #: Fixed name tables. A run's seed uses the *position in these tables*, never the order a spec
 #: lists things in, so adding or reordering domains in a spec leaves every other run's seed alone.
-DOMAIN_TABLE: tuple[str, ...] = (
-    "four_rooms",
-    "zigzag",
-    "virtual_office",
-    "large_landmark_grid",
-    "elevator_escape",
-)
+DOMAIN_TABLE: tuple[str, ...] = paper.DOMAIN_NAMES
 #: New algorithms are appended (never inserted), so existing runs keep their seeds.
-ALGORITHM_TABLE: tuple[str, ...] = (
-    "sarsa_lambda",
-    "sarsa_landmark",
-    "sarsa_landmark_mdd",
-    "sarsa_landmark_ddcf",
-    "sarsa_landmark_none",
-    "sarsa_landmark_mdd_improved",
-    "sarsa_landmark_ddcf_improved",
-)
+ALGORITHM_TABLE: tuple[str, ...] = paper.ALGORITHM_NAMES
 #: Algorithms that run a landmark identifier (and so use the [discovery] table).
-DISCOVERY_ALGORITHMS = {
-    "sarsa_landmark_mdd": "mdd",
-    "sarsa_landmark_ddcf": "ddcf",
-    "sarsa_landmark_mdd_improved": "mdd",
-    "sarsa_landmark_ddcf_improved": "ddcf",
-}
+DISCOVERY_ALGORITHMS = paper.DISCOVERY_ENTRIES
 #: Discovery presets a spec may run (``discovery_presets``); ``paper`` is always run.
-SPEC_PRESETS = ("paper", "improved")
+SPEC_PRESETS = paper.DISCOVERY_PRESETS
 #: A discovery algorithm run with a non-paper preset is a table entry of its own,
 #: ``<algorithm>_<preset>`` (appended to :data:`ALGORITHM_TABLE`, so the paper preset's runs keep
 #: their spawn keys, seeds and numbers): entry → (algorithm ``learn`` runs, preset).
-PRESET_ALGORITHMS = {
-    f"{algorithm}_{preset}": (algorithm, preset)
-    for algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
-    for preset in SPEC_PRESETS[1:]
-}
+PRESET_ALGORITHMS = paper.PRESET_ENTRIES
 
 
 def algorithm_preset(name: str) -> tuple[str, str]:
@@ -298,8 +277,6 @@ def spec_from_mapping(
             if f"{algorithm}_{preset}" in PRESET_ALGORITHMS
         )
         algorithms += tuple(a for a in extra if a not in algorithms)
-
-    from landmark_rl.report.paper import PAPER_EPISODES  # here: report imports this module
 
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):
