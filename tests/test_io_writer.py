@@ -11,12 +11,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from landmark_rl.cli.options import add_pomdp_arguments, pomdp_options
 from landmark_rl.io import (
     PomdpFileError,
-    add_pomdp_arguments,
     format_pomdp,
     parse_pomdp,
-    pomdp_options,
     read_pomdp,
     write_pomdp,
 )

@@ -7,3 +7,7 @@ class LandmarkRLError(ValueError):
     The message is a single line that names the file (and line, column) or the parameter and says
     what was expected. The CLI prints it as ``error: <message>`` and exits with status 2.
     """
+
+
+class PomdpFileError(LandmarkRLError):
+    """A ``.POMDP`` file is malformed: ``file:line:col: expected …, found …`` in one line."""

@@ -327,20 +327,6 @@ class FinitePOMDP:
 
         return shortest_path(csr_matrix(self.observation_graph), unweighted=True, directed=True)
 
-    def reachable_states(self) -> np.ndarray:
-        """Bool mask of the states reachable from the start distribution."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import breadth_first_order
-
-        adj = (self.transitions > 0).any(axis=0)
-        adj[self.terminal] = False
-        graph = csr_matrix(adj)
-        seen = np.zeros(self.n_states, dtype=bool)
-        for s in np.flatnonzero(self.start > 0):
-            if not seen[s]:
-                seen[breadth_first_order(graph, s, directed=True, return_predecessors=False)] = True
-        return seen
-
     @cached_property
     def fingerprint(self) -> str:
         """16 hex digits of SHA-256 over everything that shapes an episode or its scoring.

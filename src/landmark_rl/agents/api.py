@@ -7,7 +7,6 @@ run in a plain-Python loop through ``env.step`` with the reference learner.
 
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -25,8 +24,12 @@ from landmark_rl.agents.params import (
     rule_of,
 )
 from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.paper import DOMAIN_NAMES
+from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
+from landmark_rl.targets import load_target
 
 #: Episodes when neither the caller nor the domain says how many.
 FALLBACK_EPISODES = 2000
@@ -137,9 +140,6 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         return target, None, target.name
     if isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
-        from landmark_rl.domains import DOMAIN_NAMES
-        from landmark_rl.io import load_target
-
         model = load_target(target)
         return model, None, target if target in DOMAIN_NAMES else model.name
     import gymnasium
@@ -165,8 +165,6 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
 
 
 def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
-    from landmark_rl.domains import DEFAULT_EPISODES
-
     for key in (name, model.name if model is not None else None):
         if key in DEFAULT_EPISODES:
             return int(DEFAULT_EPISODES[key])
@@ -378,14 +376,11 @@ def _learn_with_discovery(model, algorithm, params, q, epsilons, rng, discovery,
     recorded; after each, the identifier sees the episode and the landmark mask is refreshed.
     The rest run in one compiled batch with the final mask.
     """
-    # Imported lazily: the discovery package builds on this one.
-    discovery_pkg = importlib.import_module("landmark_rl.discovery")
-
     if discovery is None:
-        discovery = discovery_pkg.DiscoveryParams()
+        discovery = DiscoveryParams()
     elif isinstance(discovery, dict):
-        discovery = discovery_pkg.DiscoveryParams(**discovery)
-    identifier = discovery_pkg.make_identifier(DISCOVERY_ALGORITHMS[algorithm], model, discovery)
+        discovery = DiscoveryParams(**discovery)
+    identifier = make_identifier(DISCOVERY_ALGORITHMS[algorithm], model, discovery)
     rule = rule_of(algorithm)
     n = len(epsilons)
     n_discovery = min(int(discovery.episodes), n)

@@ -11,7 +11,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from landmark_rl.io import add_pomdp_arguments, load_target, write_pomdp
+from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.io import write_pomdp
 from landmark_rl.model import FinitePOMDP
 
 

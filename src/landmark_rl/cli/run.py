@@ -93,7 +93,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="list the identified landmarks (discovery algorithms)",
     )
     parser.add_argument("--no-progress", action="store_true", help="never show a progress bar")
-    from landmark_rl.io import add_pomdp_arguments
+    from landmark_rl.cli.options import add_pomdp_arguments
 
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=run)
@@ -105,13 +105,15 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
         env_id = target[len(GYM_PREFIX) :]
         import gymnasium
 
-        import landmark_rl  # noqa: F401 - registers the landmark_rl/* environments
+        from landmark_rl.env import register_domains
+
+        register_domains()  # the landmark_rl/* ids (idempotent)
 
         try:
             return gymnasium.make(env_id)
         except gymnasium.error.Error as error:
             raise LandmarkRLError(f"TARGET {target}: {error}") from None
-    from landmark_rl.io import load_target
+    from landmark_rl.cli.options import load_target
 
     return load_target(target, args)
 

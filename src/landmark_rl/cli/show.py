@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from landmark_rl.io import add_pomdp_arguments
-from landmark_rl.io import load_target as load_model
+from landmark_rl.cli.options import add_pomdp_arguments
+from landmark_rl.cli.options import load_target as load_model
 from landmark_rl.model import FinitePOMDP
 
 

@@ -1,7 +1,9 @@
 """Where the tasks of a sweep run: a local process pool, a Ray cluster, or Slurm (submitit).
 
-Every backend is a function ``backend(tasks, *, workers, poll, address, local, log_dir, options)``
-that runs :func:`landmark_rl.experiments.runner.execute_task` on every task, calls ``poll()``
+Every backend is a function
+``backend(tasks, *, work, workers, poll, address, local, log_dir, options)`` that runs ``work``
+(the runner's :func:`~landmark_rl.experiments.runner.execute_task`, passed in so that this module
+does not import the runner) on every task, calls ``poll()``
 regularly (the progress display reads the store), raises the first task failure as an error and
 lets ``KeyboardInterrupt`` through after stopping its workers. Workers write to the store; the store
 is the only channel back, so the backends differ only in how they start work.
@@ -67,6 +69,7 @@ def _fail(task: Any, error: BaseException) -> TaskFailed:
 def run_local(
     tasks: Sequence[Any],
     *,
+    work: Callable[[Any], int],
     workers: int,
     poll: Callable[[], None],
     address: str | None = None,
@@ -75,8 +78,6 @@ def run_local(
     options: dict[str, Any] | None = None,
 ) -> None:
     """A process pool (spawn start method) over ``workers`` processes."""
-    from landmark_rl.experiments.runner import execute_task
-
     check_options("local", address, local)
     for key, value in _THREAD_ENV.items():
         os.environ.setdefault(key, value)
@@ -88,7 +89,7 @@ def run_local(
     )
     futures: dict[Future, Any] = {}
     try:
-        futures = {pool.submit(execute_task, task): task for task in tasks}
+        futures = {pool.submit(work, task): task for task in tasks}
         order = {future: i for i, future in enumerate(futures)}
         pending = set(futures)
         while pending:
@@ -135,6 +136,7 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
 def run_ray(
     tasks: Sequence[Any],
     *,
+    work: Callable[[Any], int],
     workers: int,
     poll: Callable[[], None],
     address: str | None = None,
@@ -150,8 +152,6 @@ def run_ray(
         import ray
     except ImportError:
         raise LandmarkRLError("the ray backend needs ray: pip install 'landmark-rl[ray]'") from None
-    from landmark_rl.experiments.runner import execute_task
-
     check_options("ray", address, local)
     started_here = False
     if not ray.is_initialized():
@@ -160,7 +160,7 @@ def run_ray(
         else:
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
         started_here = True
-    remote = ray.remote(num_cpus=1, max_retries=0)(execute_task)
+    remote = ray.remote(num_cpus=1, max_retries=0)(work)
     refs: dict[Any, Any] = {}
     try:
         refs = {remote.remote(task): task for task in tasks}
@@ -191,6 +191,7 @@ def run_ray(
 def run_slurm(
     tasks: Sequence[Any],
     *,
+    work: Callable[[Any], int],
     workers: int,
     poll: Callable[[], None],
     address: str | None = None,
@@ -210,8 +211,6 @@ def run_slurm(
         raise LandmarkRLError(
             "the slurm backend needs submitit: pip install 'landmark-rl[slurm]'"
         ) from None
-    from landmark_rl.experiments.runner import execute_task
-
     check_options("slurm", address, local)
     folder = Path(log_dir or ".submitit") / "%j"
     parameters = {"timeout_min": 240, "cpus_per_task": 1}
@@ -228,12 +227,12 @@ def run_slurm(
     jobs: list[Any] = []
     try:
         if not local:
-            jobs = executor.map_array(execute_task, queue)
+            jobs = executor.map_array(work, queue)
             running, queue = list(zip(jobs, queue, strict=True)), []
         while queue or running:
             while local and queue and len(running) < workers:
                 task = queue.pop(0)
-                job = executor.submit(execute_task, task)
+                job = executor.submit(work, task)
                 jobs.append(job)
                 running.append((job, task))
             time.sleep(_POLL_SECONDS)

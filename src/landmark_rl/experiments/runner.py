@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.backends import check_options, get_backend
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
     ExperimentSpec,
@@ -377,8 +378,6 @@ def run_sweep(
     Ctrl-C stops the workers and returns with ``interrupted=True``; every finished run is stored,
     and rerunning does only the rest.
     """
-    from landmark_rl.experiments.backends import check_options, get_backend
-
     check_options(backend, address, local)
     run_backend = get_backend(backend)
     workers = default_workers() if workers is None else int(workers)
@@ -403,6 +402,7 @@ def run_sweep(
         with monitor:
             run_backend(
                 tasks,
+                work=execute_task,
                 workers=workers,
                 poll=monitor.poll,
                 address=address,

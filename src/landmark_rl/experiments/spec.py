@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import json
 import math
 import tomllib
@@ -118,30 +117,22 @@ def algorithm_index(name: str) -> int:
 
 
 def known_domains() -> tuple[str, ...]:
-    """Domain names a spec may use: the registry's when it is importable, else the fixed table."""
-    try:
-        from landmark_rl.domains import DOMAIN_NAMES
-    except ImportError:
-        return DOMAIN_TABLE
-    return tuple(DOMAIN_NAMES)
+    """Domain names a spec may use: those of :data:`landmark_rl.paper.DOMAIN_NAMES`."""
+    return DOMAIN_TABLE
 
 
-def _params_class(module: str, name: str) -> type | None:
-    try:
-        cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError):
-        return None
-    return cls if dataclasses.is_dataclass(cls) else None
+def learning_params_class() -> type:
+    """``landmark_rl.agents.LearningParams`` (the [learning] table's fields)."""
+    from landmark_rl.agents.params import LearningParams
+
+    return LearningParams
 
 
-def learning_params_class() -> type | None:
-    """``landmark_rl.agents.LearningParams`` when available (the [learning] table's fields)."""
-    return _params_class("landmark_rl.agents", "LearningParams")
+def discovery_params_class() -> type:
+    """``landmark_rl.discovery.DiscoveryParams`` (the [discovery] table's fields)."""
+    from landmark_rl.discovery import DiscoveryParams
 
-
-def discovery_params_class() -> type | None:
-    """``landmark_rl.discovery.DiscoveryParams`` when available (the [discovery] table's fields)."""
-    return _params_class("landmark_rl.discovery", "DiscoveryParams")
+    return DiscoveryParams
 
 
 @dataclass(frozen=True)

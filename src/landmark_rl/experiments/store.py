@@ -296,14 +296,6 @@ class RunStore:
                 todo.append(address)
         return todo
 
-    def count_files(self) -> int:
-        """How many run files exist (cheap; used by the progress display)."""
-        return sum(1 for _ in self.root.glob("*/*/run_*.npz"))
-
-    def records(self) -> Iterator[tuple[RunAddress, RunRecord]]:
-        """Every intact run of the spec (damaged ones are skipped with a warning)."""
-        yield from iter_records(self.root)
-
 
 def read_manifest(spec_dir: Path) -> dict[str, Any]:
     """The manifest of a spec directory; LandmarkRLError when it is missing or malformed."""

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.errors import PomdpFileError
 from landmark_rl.model import GridLayout
 
 
@@ -33,8 +34,6 @@ def apply_episode_options(fields: dict[str, Any], success_reward: float) -> dict
     is returned. When rewards depend on the observation, a transition's reward is its expectation
     over the observation drawn after it.
     """
-    from landmark_rl.io.reader import PomdpFileError
-
     T = np.asarray(fields["transitions"], dtype=np.float64)
     O_ = np.asarray(fields["observations"], dtype=np.float64)
     R = np.asarray(fields["rewards"], dtype=np.float64)

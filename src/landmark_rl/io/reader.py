@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.errors import LandmarkRLError
+from landmark_rl.errors import PomdpFileError
+from landmark_rl.io.episodes import apply_episode_options
 from landmark_rl.model import PROBABILITY_TOLERANCE, FinitePOMDP, GridLayout, ModelError
 
 #: Rows of T and O and the start vector may deviate from 1 by this much (pomdp-solve's EPSILON);
@@ -43,10 +44,6 @@ _STATEMENTS = frozenset(
     {"discount", "values", "states", "actions", "observations", "start", "T", "O", "R"}
 )
 _RESERVED = _STATEMENTS | {"uniform", "identity", "reward", "cost", "include", "exclude", "reset"}
-
-
-class PomdpFileError(LandmarkRLError):
-    """A ``.POMDP`` file is malformed: ``file:line:col: expected …, found …`` in one line."""
 
 
 def _describe(token: str | None) -> str:
@@ -611,8 +608,6 @@ def parse_pomdp(
 
     See :func:`read_pomdp` for the episode options; ``source`` names the text in error messages.
     """
-    from landmark_rl.io.episodes import apply_episode_options
-
     parser = _Parser(text, source, tolerance)
     parser.parse()
     fields = parser.arrays()

@@ -20,11 +20,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from landmark_rl.report.canvas import COLOURS, save, subplots
 from landmark_rl.report.claim_rules import ALPHA, Sample, welch_p
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS, PAPER_TABLE2
 
 if TYPE_CHECKING:
-    from landmark_rl.report.build import Results
+    from landmark_rl.report.results import Results
 
 SARSA, NONE, LANDMARK, MDD, DDCF = (
     "sarsa_lambda",
@@ -155,11 +156,9 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
 
 def figure(rows: list[dict[str, Any]], directory: Path) -> list[str]:
     """One panel per domain: the ladder's mean steps with their intervals, the paper's beside."""
-    from landmark_rl.report.plots import COLOURS, _pyplot, _save
 
-    plt = _pyplot()
     n = len(rows)
-    fig, axes = plt.subplots(1, n, figsize=(3.0 * n + 1, 4.2), squeeze=False)
+    fig, axes = subplots(1, n, figsize=(3.0 * n + 1, 4.2), squeeze=False)
     for ax, row in zip(axes[0], rows, strict=True):
         x = np.arange(len(LADDER))
         for i, algorithm in enumerate(LADDER):
@@ -191,4 +190,4 @@ def figure(rows: list[dict[str, Any]], directory: Path) -> list[str]:
         fontsize=10,
     )
     fig.tight_layout()
-    return _save(fig, directory, "what_drives_the_gain")
+    return save(fig, directory, "what_drives_the_gain")

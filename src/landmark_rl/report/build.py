@@ -17,15 +17,14 @@ import json
 import math
 import sys
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE, algorithm_preset
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.store import iter_records, read_manifest
+from landmark_rl.experiments.spec import algorithm_preset
+from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import write_text_atomically
 from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
@@ -41,140 +40,31 @@ from landmark_rl.report.paper import (
     PAPER_TABLE2,
     PAPER_TABLE3,
 )
+from landmark_rl.report.plots import write_figures
 from landmark_rl.report.presets import preset_table
 from landmark_rl.report.presets import render_markdown as render_presets
+from landmark_rl.report.results import (  # noqa: F401 (re-exported)
+    AUTOMATIC,
+    DDCF,
+    LANDMARK,
+    MDD,
+    NO_LANDMARKS,
+    RANGES,
+    SARSA,
+    Results,
+    RunSummary,
+    collect,
+)
 from landmark_rl.report.stats import (
     CONFIDENCE,
-    Estimate,
-    Interval,
-    bootstrap_ci,
-    mean_ci,
     welch_less,
 )
 
-#: The range of each quantity the report puts an interval on: bootstrap intervals are clipped
-#: to it (a run's mean steps per episode is at least 1; rates and fractions lie in [0, 1]).
-RANGES: dict[str, tuple[float, float]] = {
-    "mean_steps": (1.0, math.inf),
-    "success_rate": (0.0, 1.0),
-    "precision": (0.0, 1.0),
-    "recall": (0.0, 1.0),
-    "identification_cpu_seconds": (0.0, math.inf),
-    "concepts": (0.0, math.inf),
-    "filtered_concepts": (0.0, math.inf),
-    "landmarks": (0.0, math.inf),
-}
 #: What the report says about its intervals (every table's intervals are these).
 INTERVAL_NOTE = (
     "95% BCa bootstrap intervals of the mean over runs (scipy.stats.bootstrap, 9999 resamples, "
     "fixed seed; percentile bootstrap where BCa is undefined), clipped to the quantity's range"
 )
-
-SARSA, LANDMARK, MDD, DDCF, NO_LANDMARKS = ALGORITHM_TABLE[:5]
-AUTOMATIC = (MDD, DDCF)
-
-
-@dataclass
-class RunSummary:
-    """The numbers of one stored run that the report uses."""
-
-    domain: str
-    algorithm: str
-    run: int
-    mean_steps: float
-    mean_return: float
-    steps: np.ndarray = field(repr=False)
-    concepts: float = math.nan
-    filtered_concepts: float = math.nan
-    identification_cpu_seconds: float = math.nan
-    precision: float = math.nan
-    recall: float = math.nan
-    landmarks: int = 0
-    wall_seconds: float = math.nan
-    success_rate: float = math.nan
-
-
-def _scalar(data: dict[str, np.ndarray], key: str) -> float:
-    return float(data[key]) if key in data else math.nan
-
-
-def collect(spec_dir: str | Path) -> list[RunSummary]:
-    """Summaries of every intact run under a spec directory."""
-    summaries = []
-    for address, record in iter_records(spec_dir):
-        data, timing = record.data, record.timing
-        steps = np.asarray(data["steps"])
-        success = np.asarray(data.get("success", ()), dtype=bool)
-        is_discovery = address.algorithm in AUTOMATIC
-        summaries.append(
-            RunSummary(
-                domain=address.domain,
-                algorithm=address.algorithm,
-                run=address.run,
-                mean_steps=float(steps.mean()) if len(steps) else math.nan,
-                mean_return=float(np.asarray(data["returns"]).mean()) if len(steps) else math.nan,
-                steps=steps,
-                concepts=_scalar(data, "discovery_mean_concepts"),
-                filtered_concepts=_scalar(data, "discovery_mean_filtered_concepts"),
-                identification_cpu_seconds=(
-                    timing.get("identification_cpu_seconds", math.nan) if is_discovery else math.nan
-                ),
-                precision=_scalar(data, "discovery_precision"),
-                recall=_scalar(data, "discovery_recall"),
-                landmarks=len(data.get("landmarks", ())),
-                wall_seconds=timing.get("wall_seconds", math.nan),
-                success_rate=float(success.mean()) if len(success) else math.nan,
-            )
-        )
-    return summaries
-
-
-class Results:
-    """Runs indexed by (domain, algorithm), with the orders the report lists them in."""
-
-    def __init__(
-        self,
-        summaries: Iterable[RunSummary],
-        domains: Iterable[str] = (),
-        algorithms: Iterable[str] = (),
-    ):
-        self.cells: dict[tuple[str, str], list[RunSummary]] = {}
-        for s in summaries:
-            self.cells.setdefault((s.domain, s.algorithm), []).append(s)
-        for runs in self.cells.values():
-            runs.sort(key=lambda s: s.run)
-        self.domains = _ordered(domains, {d for d, _ in self.cells}, DOMAIN_TABLE)
-        self.algorithms = _ordered(algorithms, {a for _, a in self.cells}, ALGORITHM_TABLE)
-
-    def runs(self, domain: str, algorithm: str) -> list[RunSummary]:
-        return self.cells.get((domain, algorithm), [])
-
-    def values(self, domain: str, algorithm: str, attr: str) -> np.ndarray:
-        return np.asarray(
-            [getattr(s, attr) for s in self.runs(domain, algorithm)], dtype=np.float64
-        )
-
-    def estimate(self, domain: str, algorithm: str, attr: str) -> Estimate:
-        """Mean and Student-t interval (the form of the paper's "± 95% CI")."""
-        return mean_ci(self.values(domain, algorithm, attr))
-
-    def interval(self, domain: str, algorithm: str, attr: str) -> Interval:
-        """Mean and bootstrap interval, clipped to the quantity's range (:data:`RANGES`)."""
-        bounds = RANGES.get(attr, (-math.inf, math.inf))
-        return bootstrap_ci(self.values(domain, algorithm, attr), bounds)
-
-    @property
-    def n_runs(self) -> int:
-        return sum(len(v) for v in self.cells.values())
-
-
-def _ordered(preferred: Iterable[str], present: set[str], table: tuple[str, ...]) -> list[str]:
-    """The spec's order for names that have results, then any other names found on disk."""
-    out = [n for n in dict.fromkeys(preferred) if n in present]
-    rest = [n for n in present if n not in out]
-    out += sorted(rest, key=lambda n: (table.index(n) if n in table else len(table), n))
-    return out
-
 
 # ----------------------------------------------------------------------------- tables
 
@@ -438,8 +328,6 @@ def write_report(
     results: Results = content.pop("_results")
     figure_files: dict[str, list[str]] = {}
     if figures:
-        from landmark_rl.report.plots import write_figures
-
         figure_files = write_figures(results, content, out / "figures")
     content["figures"] = figure_files
     write_text_atomically(out / "report.json", json.dumps(_json_safe(content), indent=2) + "\n")

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.experiments.store import iter_records
+from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 
 MDD, DDCF = "sarsa_landmark_mdd", "sarsa_landmark_ddcf"
@@ -533,7 +534,6 @@ def _pct(value: float | None) -> str:
 
 def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list[str]]:
     """One figure per domain: identification episode of each landmark per run, true vs false."""
-    from landmark_rl.report.plots import _pyplot, _save
 
     rows = content.get("identification_timeline") or []
     by_domain: dict[str, list[dict]] = {}
@@ -542,10 +542,9 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
     horizon = (content.get("spec", {}).get("discovery") or {}).get("episodes")
     out: dict[str, list[str]] = {}
     for domain, cells in by_domain.items():
-        plt = _pyplot()
         from matplotlib.ticker import MaxNLocator
 
-        fig, axes = plt.subplots(1, len(cells), figsize=(5.5 * len(cells), 3.8), squeeze=False)
+        fig, axes = subplots(1, len(cells), figsize=(5.5 * len(cells), 3.8), squeeze=False)
         for ax, row in zip(axes[0], cells, strict=True):
             position = {run: i for i, run in enumerate(row["runs"])}
             # True landmarks drawn just above a run's line, false ones just below.
@@ -572,20 +571,18 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             if row["true"] or row["false"]:
                 ax.legend(fontsize=8, loc="upper right")
         fig.suptitle(f"Identification timeline: {_dl(domain)}")
-        out[f"Identification timeline: {_dl(domain)}"] = _save(fig, directory, f"timeline_{domain}")
+        out[f"Identification timeline: {_dl(domain)}"] = save(fig, directory, f"timeline_{domain}")
     return out
 
 
 def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
     """Figure 4 from the CPU pass: mean identification seconds per domain, MDD beside DDCF, with
     their bootstrap intervals (asymmetric); ``[]`` when the report has no CPU pass."""
-    from landmark_rl.report.plots import COLOURS, LOG_RATIO, _pyplot, _save
 
     rows = [r for r in content.get("identification_cpu") or [] if r["source"] == "cpu pass"]
     if not rows:
         return []
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = subplots(figsize=(7, 4))
     x = np.arange(len(rows))
     width = 0.38
     values = []
@@ -624,4 +621,4 @@ def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
         fontsize=10,
     )
     ax.legend()
-    return _save(fig, directory, "figure4_cpu_time")
+    return save(fig, directory, "figure4_cpu_time")

@@ -9,51 +9,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from landmark_rl.files import save_figure_atomically
+from landmark_rl.report.ablation import figure as gain_figure
+from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
+from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import positive_curve_band, smooth
 
 if TYPE_CHECKING:
-    from landmark_rl.report.build import Results
+    from landmark_rl.report.results import Results
 
-FORMATS = ("png", "svg")
 #: Learning curves are smoothed with a trailing window of this fraction of the episodes.
 SMOOTHING_FRACTION = 0.02
-COLOURS = {
-    "sarsa_lambda": "#7f7f7f",
-    "sarsa_landmark": "#1f77b4",
-    "sarsa_landmark_mdd": "#ff7f0e",
-    "sarsa_landmark_ddcf": "#2ca02c",
-    "sarsa_landmark_none": "#9467bd",
-}
-#: Use a log axis when the largest bar is this many times the smallest.
-LOG_RATIO = 20.0
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(figure: Any, directory: Path, stem: str) -> list[str]:
-    directory.mkdir(parents=True, exist_ok=True)
-    files = []
-    for fmt in FORMATS:
-        path = directory / f"{stem}.{fmt}"
-        save_figure_atomically(
-            figure,
-            path,
-            dpi=120,
-            bbox_inches="tight",
-            metadata={"Date": None} if fmt == "svg" else None,
-        )
-        files.append(f"{directory.name}/{path.name}")
-    _pyplot().close(figure)
-    return files
+_save = save
 
 
 def write_figures(
@@ -63,18 +30,13 @@ def write_figures(
     figures: dict[str, list[str]] = {}
     rows = content.get("identification", [])
     if rows:
-        from landmark_rl.report.diagnostics import figure4_cpu_pass
-
         figures["Figure 4: identification CPU time"] = figure4_cpu_pass(
             content, directory
         ) or figure4(rows, directory)
         figures["Figure 5: precision and recall"] = figure5(rows, directory)
     gain = content.get("what_drives_the_gain", [])
     if gain:
-        from landmark_rl.report.ablation import figure as gain_figure
-
         figures["What drives the gain"] = gain_figure(gain, directory)
-    from landmark_rl.report.diagnostics import timeline_figures
 
     figures.update(timeline_figures(content, directory))
     for domain in results.domains:
@@ -119,8 +81,7 @@ def _means_and_errors(cells: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarr
 
 def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
     """Mean identification CPU time per domain, MDD beside DDCF (log axis when spread is wide)."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = subplots(figsize=(7, 4))
     _, values = _bars(ax, rows, "identification_cpu_seconds")
     positive = [v for v in values if v > 0]
     if positive and max(positive) / min(positive) > LOG_RATIO:
@@ -132,8 +93,7 @@ def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
 
 def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
     """Precision (a) and recall (b) per domain, MDD beside DDCF, with 95% CIs."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig, axes = subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, key, title in (
         (axes[0], "precision", "(a) precision"),
         (axes[1], "recall", "(b) recall"),
@@ -155,8 +115,7 @@ def learning_curves(
     and clipped to [1, max_steps] steps, so it never leaves the log axis; the axis limits
     enclose every band.
     """
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = subplots(figsize=(7, 4))
     drawn = False
     lowest, highest = math.inf, 0.0
     for algorithm in results.algorithms:
@@ -179,7 +138,6 @@ def learning_curves(
         highest = max(highest, float(high.max()))
         drawn = True
     if not drawn:
-        plt.close(fig)
         return []
     ax.set_yscale("log")
     ax.set_ylim(*curve_limits(lowest, highest))
@@ -225,7 +183,6 @@ def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
                     files.append(f"{directory.name}/{stem}.{fmt}")
             except Exception as error:
                 print(f"warning: {kind} of {domain} not drawn: {error}", file=sys.stderr)
-                _pyplot().close("all")
                 continue
             out[f"{label}: {kind}"] = files
     return out

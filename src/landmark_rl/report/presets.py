@@ -21,7 +21,7 @@ from landmark_rl.report.paper import DOMAIN_LABELS
 from landmark_rl.report.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE
 
 if TYPE_CHECKING:
-    from landmark_rl.report.build import Results
+    from landmark_rl.report.results import Results
 
 NONE, LANDMARK = "sarsa_landmark_none", "sarsa_landmark"
 BASES = ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")

@@ -1,17 +1,16 @@
-"""Command-line options shared by every subcommand that accepts a ``.POMDP`` file."""
+"""Command-line options shared by every subcommand that accepts a TARGET (``.POMDP`` files)."""
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
-from landmark_rl.errors import LandmarkRLError
-from landmark_rl.io.reader import DEFAULT_TOLERANCE, read_pomdp
+from landmark_rl import targets
+from landmark_rl.io.reader import DEFAULT_TOLERANCE
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.targets import is_pomdp_path
 
-#: Suffix of the grid-map files of :func:`landmark_rl.domains.load_map` (docs/map-format.md).
-MAP_SUFFIX = ".map"
+__all__ = ["add_pomdp_arguments", "is_pomdp_path", "load_target", "pomdp_options"]
 
 
 def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
@@ -55,34 +54,6 @@ def pomdp_options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def is_pomdp_path(target: str) -> bool:
-    """True when ``target`` names a ``.POMDP`` file: by suffix (any case), or an existing file
-    that is not a map file (``.map``)."""
-    path = Path(target)
-    if path.suffix.lower() == MAP_SUFFIX:
-        return False
-    return path.suffix.lower() == ".pomdp" or path.is_file()
-
-
 def load_target(target: str, args: argparse.Namespace | None = None) -> FinitePOMDP:
-    """The model a command-line TARGET names: a domain name, a map file or a ``.POMDP`` file.
-
-    A name of :data:`landmark_rl.domains.DOMAIN_NAMES` wins over a file of that name; a path
-    ending in ``.map`` is read by :func:`landmark_rl.domains.load_map`; a path ending in
-    ``.POMDP`` (any case), or any other existing file, by :func:`read_pomdp` with the options
-    of :func:`add_pomdp_arguments`. Anything else is looked up as a domain name, so a typo gives
-    the list of known domains.
-    """
-    from landmark_rl import domains
-
-    if target in domains.DOMAIN_NAMES:
-        return domains.load_domain(target)
-    if Path(target).suffix.lower() == MAP_SUFFIX:
-        return domains.load_map(target)
-    if is_pomdp_path(target):
-        options = pomdp_options(args) if args is not None else {}
-        return read_pomdp(target, **options)
-    raise LandmarkRLError(
-        f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)}, "
-        "a .map file or a .POMDP file"
-    )
+    """:func:`landmark_rl.targets.load_target` with the ``.POMDP`` options of parsed ``args``."""
+    return targets.load_target(target, pomdp_options(args) if args is not None else None)
