@@ -249,7 +249,8 @@ def test_gym_path_on_our_env_matches_the_model_kernel_statistically():
     [("four_rooms", 300, 0), ("four_rooms", 300, 7), ("elevator_escape", 40, 2), (None, 80, 3)],
 )
 def test_sarsa_landmark_none_is_sarsa_with_lambda_one(target, episodes, seed):
-    """With no landmarks, SarsaLandmark (eq. (4)–(6) is Sarsa(λ) with λ = 1, episode for episode."""
+    """With no landmarks, SarsaLandmark (eq. (4)–(6)) is Sarsa(λ) with λ = 1, episode for
+    episode."""
     model = random_pomdp(5) if target is None else target
     none = learn(model, "sarsa_landmark_none", episodes=episodes, seed=seed)
     lam1 = learn(

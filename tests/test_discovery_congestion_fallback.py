@@ -1,4 +1,4 @@
-"""CR^(k) = BC / CC^(k) (eq. (11)–(12) on both paths of upkeep._congestion.
+"""CR^(k) = BC / CC^(k) (eq. (11)–(12)) on both paths of upkeep._congestion.
 
 The float path (BC not an exact fraction, or integers beyond 2**53) is only reached on graphs far
 larger than the test domains, so it is called directly here.

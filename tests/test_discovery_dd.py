@@ -1,4 +1,4 @@
-"""Diverse density (eq. (8)–(9) against hand formulas, the p_max cap, bag labels, incremental
+"""Diverse density (eq. (8)–(9)) against hand formulas, the p_max cap, bag labels, incremental
 sums."""
 
 from __future__ import annotations

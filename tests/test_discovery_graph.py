@@ -1,4 +1,4 @@
-"""BC, CC^(k), CR (eq. (10)–(12), peaks, FILTER_CONCEPTS and the interaction graph, checked
+"""BC, CC^(k), CR (eq. (10)–(12)), peaks, FILTER_CONCEPTS and the interaction graph, checked
 against networkx and small hand-made graphs."""
 
 from __future__ import annotations

@@ -96,7 +96,7 @@ class LearningParams:
     Attributes:
         alpha: step size α in (0, 1].
         gamma: discount γ in [0, 1].
-        lam: trace decay λ in [0, 1] (Sarsa(λ) only; SarsaLandmark uses λ = 1, eq. (5).
+        lam: trace decay λ in [0, 1] (Sarsa(λ) only; SarsaLandmark uses λ = 1, eq. (5)).
         epsilon_start: ε in the first episode, in [0, 1] (the constant ε for ``"constant"``).
         epsilon_end: ε in the last episode, in [0, 1] (ignored by ``"constant"``).
         epsilon_schedule: a name in :data:`EPSILON_SCHEDULES` (``"linear"`` or ``"constant"``).

@@ -16,7 +16,7 @@ from landmark_rl.model import FinitePOMDP, sample_row
 
 
 class TabularSarsa:
-    """Sarsa(λ) (eq. (1)–(3) or SarsaLandmark (eq. (4)–(6) on a tabular Q over (observation,
+    """Sarsa(λ) (eq. (1)–(3)) or SarsaLandmark (eq. (4)–(6)) on a tabular Q over (observation,
     action).
 
     Args:

@@ -1,7 +1,7 @@
 """Automatic landmark identification: diverse density (MDD) and DD with concept filtering (DDCF).
 
 See :mod:`landmark_rl.discovery.identify` for the online identifiers (Algorithm 1),
-:mod:`~landmark_rl.discovery.diverse_density` for bags and DD (eq. (7)–(9),
+:mod:`~landmark_rl.discovery.diverse_density` for bags and DD (eq. (7)–(9)),
 :mod:`~landmark_rl.discovery.graph` and :mod:`~landmark_rl.discovery.filtering` for the
 interaction graph and the congestion ratio (eq. (10)–(12), Algorithm 2).
 """

@@ -1,8 +1,8 @@
 """DD after a change of distances: cached per-bag terms, recomputed lazily (compiled).
 
 When G gains an edge, the distances from some instances j to some concepts c change, and with
-them log(1 − Pr(j ∈ c)). A concept's log DD (eq. (8) is the sum of one term per bag (eq. (9), and a
-bag's term for c changes only when the bag contains an instance whose probability for c changed
+them log(1 − Pr(j ∈ c)). A concept's log DD (eq. (8)) is the sum of one term per bag (eq. (9)), and
+a bag's term for c changes only when the bag contains an instance whose probability for c changed
 — on elevator_escape about one bag in six. So every concept keeps its terms ``terms[c, b]``
 (:func:`landmark_rl.discovery.rounds.evaluate` writes them as it adds them up), and a change of
 distances only marks, per concept, the instances whose probability changed (``pending``). When

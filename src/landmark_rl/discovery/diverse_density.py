@@ -1,12 +1,12 @@
-"""Bags of observations and their diverse density (eq. (7)–(9), in log space.
+"""Bags of observations and their diverse density (eq. (7)–(9)), in log space.
 
 A bag is the set of distinct observations of one finished episode, stored as a binary vector over
 the observation space. With L = log1p(−P), where P[j, c] = Pr(instance j ∈ concept c), a bag b gives
 log Π_j (1 − P[j, c]) = (b @ L)[c] for every concept at once. Negative bags contribute that value
 (eq. (9), second line), positive bags log(1 − exp(that)) (first line), and log DD is the sum over
-bags (eq. (8). Per-concept sums are kept and brought up to date only when asked for: a new bag costs
-one sum over its instances per requested concept, and a change of the concept's distances costs,
-when its DD is next needed, the bags that hold an instance whose probability changed
+bags (eq. (8)). Per-concept sums are kept and brought up to date only when asked for: a new bag
+costs one sum over its instances per requested concept, and a change of the concept's distances
+costs, when its DD is next needed, the bags that hold an instance whose probability changed
 (:mod:`~landmark_rl.discovery.dd_cache`). The kernels are in :mod:`landmark_rl.discovery.rounds`.
 """
 
@@ -43,7 +43,7 @@ def instance_probabilities(distances: np.ndarray, sigma: float, p_max: float) ->
 def log_diverse_density(
     bags: np.ndarray, positive: np.ndarray, log1m_probabilities: np.ndarray
 ) -> np.ndarray:
-    """log DD(c) of every concept column (eq. (8)–(9), ``-inf`` where DD = 0.
+    """log DD(c) of every concept column (eq. (8)–(9)), ``-inf`` where DD = 0.
 
     Args:
         bags: (n_bags, O) 0/1 matrix, row i the distinct observations of bag i.

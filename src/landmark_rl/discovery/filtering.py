@@ -32,9 +32,9 @@ def filter_concepts(
 ) -> FilterResult:
     """C_f: the concepts whose congestion ratio is a peak among their immediate neighbours.
 
-    BC (eq. (10), CC^(k) (eq. (11) and CR^(k) = BC / CC^(k) (eq. (12) are computed on the undirected
-    interaction graph without self-loops, restricted to the concepts. A concept is kept when its
-    CR is at least that of every neighbour (ties keep all tied concepts). Edge cases:
+    BC (eq. (10)), CC^(k) (eq. (11)) and CR^(k) = BC / CC^(k) (eq. (12)) are computed on the
+    undirected interaction graph without self-loops, restricted to the concepts. A concept is kept
+    when its CR is at least that of every neighbour (ties keep all tied concepts). Edge cases:
 
     * CC^(k) = 0 with BC > 0 gives CR = ``inf``; such a concept beats every finite CR, and among
       neighbours that are both ``inf`` the larger BC wins (ties again keep both).

@@ -139,7 +139,7 @@ def k_clustering_coefficient(
 
 
 def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
-    """Congestion ratio CR^(k) = BC / CC^(k) (eq. (12).
+    """Congestion ratio CR^(k) = BC / CC^(k) (eq. (12)).
 
     A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
     the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0. This is the

@@ -360,7 +360,7 @@ class DiscoveryStats:
             BC/CC/CR and C_f (the rest is bags, DD, peaks and running averages).
         dd_evaluations, dd_bag_terms, dd_instance_terms: machine-independent work of the DD
             search (:data:`landmark_rl.discovery.rounds.WORK_COUNTS`): concepts whose log DD
-            was computed or brought up to date, bag terms (eq. (9) computed, and instance terms
+            was computed or brought up to date, bag terms (eq. (9)) computed, and instance terms
             log(1 − Pr) added into them. The same numbers on any machine.
         graph_edges_added: directed edges added to DDCF's interaction graph G (MDD: the edges
             of the model's observation transition graph, read once).
@@ -871,11 +871,11 @@ class DDCFIdentifier(Identifier):
         self._filter_version = -1
         self._hood = adjacency_lists(np.zeros((n, n), dtype=bool))
         self._hood_version = -1
-        self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. (11)
+        self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. (11))
         # The undirected G also as adjacency lists (upkeep.py), grown in place.
         self._neighbour_lists = np.zeros((n, n), dtype=np.int32)
         self._degree = np.zeros(n, dtype=np.int64)
-        # Integer counts of eq. (11) and the exact fraction of BC (eq. (10) of every vertex:
+        # Integer counts of eq. (11) and the exact fraction of BC (eq. (10)) of every vertex:
         # C_f then depends on G alone (docs/decisions.md#congestion-ratio).
         self._twice_edges = np.zeros(n, dtype=np.int64)
         self._hood_size = np.zeros(n, dtype=np.int64)

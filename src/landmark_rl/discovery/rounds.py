@@ -10,7 +10,7 @@ Arithmetic, chosen so that the two DD accounting modes agree to the bit:
 * Bag b's contribution to concept c is ``log_none = Σ_j lt[c, j]`` over its instances in
   ascending order, where ``lt[c, j] = log(1 − Pr(B_bj ∈ c))``; a positive bag contributes
   ``log(1 − exp(log_none))`` (eq. (9), first line), a negative one ``log_none`` (second line).
-* log DD(c) (eq. (8) is the sum of the contributions of bags 0, 1, …, n−1, added in that order.
+* log DD(c) (eq. (8)) is the sum of the contributions of bags 0, 1, …, n−1, added in that order.
   The incremental mode continues the running sum from the first bag it has not seen; the full
   mode (Algorithm 1 as written) restarts from 0 every round. Both add the same numbers in the
   same order, so their results are identical.
@@ -189,7 +189,7 @@ def add_bag(
 
 @njit(cache=True, inline="always")  # hot: no call overhead
 def bag_term(c, b, lt, instances, offsets, labels, work):
-    """Bag b's term of log DD(c) (eq. (9): log Pr(c | B_b), from Σ_j log(1 − Pr(B_bj ∈ c)) over
+    """Bag b's term of log DD(c) (eq. (9)): log Pr(c | B_b), from Σ_j log(1 − Pr(B_bj ∈ c)) over
     its instances in ascending order — log(1 − Π) for a positive bag, the sum itself otherwise.
     Counts one bag term and the bag's instances in ``work`` (see :data:`WORK_COUNTS`)."""
     work[1] += 1
@@ -204,7 +204,7 @@ def bag_term(c, b, lt, instances, offsets, labels, work):
 
 @njit(cache=True, inline="always")  # hot: no call overhead
 def _log_dd_from(c, first_bag, total, lt, instances, offsets, labels, n_bags, work):
-    """``total`` plus the contributions of bags first_bag … n_bags−1 to concept c (eq. (8)–(9)."""
+    """``total`` plus the contributions of bags first_bag … n_bags−1 to concept c (eq. (8)–(9))."""
     for b in range(first_bag, n_bags):
         total += bag_term(c, b, lt, instances, offsets, labels, work)
     return total
@@ -231,7 +231,7 @@ def _has_marks(pending, c):
 def evaluate(
     c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits, pending, work
 ):  # fmt: skip
-    """Bring log DD(c) up to date over all ``n_bags`` bags (eq. (8) and return it.
+    """Bring log DD(c) up to date over all ``n_bags`` bags (eq. (8)) and return it.
 
     The sum continues from the first bag it has not seen; if instances of c changed probability
     (``pending``, :mod:`~landmark_rl.discovery.dd_cache`), the terms of the bags holding one are

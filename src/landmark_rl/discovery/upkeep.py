@@ -2,7 +2,7 @@
 
 The same arithmetic as :func:`landmark_rl.discovery.graph.insert_edge_distances` (the numpy
 reference, tested against breadth-first search) and as the counts of
-:func:`landmark_rl.discovery.graph.k_clustering_coefficient` (eq. (11), written as loops so that
+:func:`landmark_rl.discovery.graph.k_clustering_coefficient` (eq. (11)), written as loops so that
 an episode that adds a few edges costs microseconds instead of a few numpy calls per edge.
 Distances are integer-valued floats (``inf`` when unreachable) and counts are integers, so the
 results are bit-identical to the numpy versions.
@@ -345,7 +345,7 @@ def _bridging(neighbours, degree, v, scratch):
 
 @njit(cache=True)
 def refresh_bridging(neighbours, degree, touched, bc_degree, bc, bc_num, bc_den, redone):
-    """Bring BC (eq. (10) up to date after edges were added at ``touched`` (in place).
+    """Bring BC (eq. (10)) up to date after edges were added at ``touched`` (in place).
 
     A vertex's BC depends on its neighbours and their degrees only, so it is recomputed when its
     own degree changed or a neighbour's did; every vertex's value is exactly what a computation
@@ -377,7 +377,7 @@ def refresh_bridging(neighbours, degree, touched, bc_degree, bc, bc_num, bc_den,
 
 @njit(cache=True)
 def _congestion(bc, num, den, twice_edges, hood_size):
-    """CR^(k) = BC / CC^(k) (eq. (12), CC^(k) = 2e / (n(n − 1)) (eq. (11); inf when CC = 0 < BC.
+    """CR^(k) = BC / CC^(k) (eq. (12)), CC^(k) = 2e / (n(n − 1)) (eq. (11)); inf when CC = 0 < BC.
 
     From the exact fractions when the integers stay below 2⁵³ (the correctly rounded ratio:
     mathematically tied CRs are bit-equal), else BC / CC in floats.
@@ -407,7 +407,7 @@ def _peak_key(bc, cr, i):
 def congestion_filter(
     neighbours, degree, bc, bc_num, bc_den, twice_edges, hood_size, dirty, cc, cr, peaks
 ):  # fmt: skip
-    """CC^(k), CR^(k) (eq. (11)–(12) and C_f, the CR peaks (Algorithm 2), where they can change.
+    """CC^(k), CR^(k) (eq. (11)–(12)) and C_f, the CR peaks (Algorithm 2), where they can change.
 
     A vertex with an edge is kept when its (CR = inf, BC if CR = inf else CR), compared
     lexicographically, is at least that of every neighbour (ties keep all of them). CC and CR

@@ -1,6 +1,6 @@
 """What drives the gain: Sarsa(λ) → λ = 1 → landmarks given → landmarks identified.
 
-SarsaLandmark differs from Sarsa(λ) in two ways at once: λ = 1 between landmarks (eq. (5) and the
+SarsaLandmark differs from Sarsa(λ) in two ways at once: λ = 1 between landmarks (eq. (5)) and the
 landmarks that cut the traces. The ablation ``sarsa_landmark_none`` (SarsaLandmark with an empty
 landmark set) has the first without the second, so the ladder of mean steps per episode
 
