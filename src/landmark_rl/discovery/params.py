@@ -1,7 +1,8 @@
 """The parameters of landmark identification: :class:`DiscoveryParams` and its presets.
 
-Every choice of docs/decisions.md ("Discovery") is a field here, with the paper's value as its
-default; :data:`PRESETS` names the ``paper`` and ``improved`` sets of values.
+Every choice of the decision record's Discovery section (docs/decisions.md#bags onwards) is a
+field here, with the paper's value as its default; :data:`PRESETS` names the ``paper`` and
+``improved`` sets of values.
 """
 
 from __future__ import annotations
