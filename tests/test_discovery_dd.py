@@ -12,9 +12,8 @@ from hypothesis import strategies as st
 
 from landmark_rl.discovery.diverse_density import (
     DiverseDensity,
-    instance_probabilities,
-    log_diverse_density,
 )
+from landmark_rl.discovery.reference import instance_probabilities, log_diverse_density
 from landmark_rl.errors import LandmarkRLError
 
 INF = math.inf

@@ -12,14 +12,13 @@ import pytest
 from landmark_rl.discovery.filtering import filter_concepts
 from landmark_rl.discovery.graph import (
     InteractionGraph,
-    bridging_coefficient,
-    congestion_ratio,
     contracted_adjacency,
     hop_distances,
     k_clustering_coefficient,
     local_peaks,
     undirected_simple,
 )
+from landmark_rl.discovery.reference import bridging_coefficient, congestion_ratio
 from landmark_rl.errors import LandmarkRLError
 
 

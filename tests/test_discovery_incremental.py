@@ -11,8 +11,6 @@ from hypothesis import strategies as st
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.discovery.diverse_density import (
     DiverseDensity,
-    instance_probabilities,
-    log_diverse_density,
     sorted_quantile,
 )
 from landmark_rl.discovery.filtering import filter_concepts
@@ -22,6 +20,7 @@ from landmark_rl.discovery.graph import (
     observation_transition_graph,
     undirected_simple,
 )
+from landmark_rl.discovery.reference import instance_probabilities, log_diverse_density
 from landmark_rl.model import FinitePOMDP
 
 

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 
 from landmark_rl.agents import learn
 from landmark_rl.discovery import DiscoveryParams, make_identifier
-from landmark_rl.discovery.diverse_density import DiverseDensity, instance_probabilities
+from landmark_rl.discovery.diverse_density import DiverseDensity
+from landmark_rl.discovery.reference import instance_probabilities
 from landmark_rl.errors import LandmarkRLError
 from test_discovery_incremental import grid, random_walks
 

@@ -20,47 +20,6 @@ from landmark_rl.discovery import dd_cache, rounds
 from landmark_rl.errors import LandmarkRLError
 
 
-def instance_probabilities(distances: np.ndarray, sigma: float, p_max: float) -> np.ndarray:
-    """Pr(B_ij ∈ c) = min(exp(−(d(B_ij, c)/σ)²), p_max), and 0 where c is unreachable.
-
-    The cap p_max < 1 is the remedy for the trap of docs/semantics.md#trap: uncapped, a concept's
-    own instance has probability exactly 1 and a single negative bag containing the concept (failed
-    episodes pass through doorways too) would set its DD to 0 for good.
-
-    Args:
-        distances: hop distances, ``distances[j, c]`` from instance j to concept c (``inf`` when
-            unreachable).
-        sigma: the Gaussian width σ > 0.
-        p_max: the cap, in (0, 1).
-    """
-    d = np.asarray(distances, dtype=np.float64)
-    with np.errstate(invalid="ignore", over="ignore"):
-        p = np.exp(-np.square(d / sigma))
-    p[~np.isfinite(d)] = 0.0
-    return np.minimum(p, p_max)
-
-
-def log_diverse_density(
-    bags: np.ndarray, positive: np.ndarray, log1m_probabilities: np.ndarray
-) -> np.ndarray:
-    """log DD(c) of every concept column (eq. (8)–(9)), ``-inf`` where DD = 0.
-
-    Args:
-        bags: (n_bags, O) 0/1 matrix, row i the distinct observations of bag i.
-        positive: (n_bags,) bool labels.
-        log1m_probabilities: (O, C) matrix log(1 − Pr(instance j ∈ concept c)).
-
-    Returns:
-        (C,) float64 log DD.
-    """
-    bags = np.asarray(bags, dtype=np.float64)
-    positive = np.asarray(positive, dtype=bool)
-    log_none = bags @ log1m_probabilities  # log Π_j (1 − p_jc), one row per bag
-    with np.errstate(divide="ignore"):
-        log_pos = np.log(-np.expm1(log_none[positive]))  # log(1 − Π_j (1 − p_jc))
-    return log_pos.sum(axis=0) + log_none[~positive].sum(axis=0)
-
-
 def sorted_quantile(values: list[int], q: float) -> float:
     """``np.quantile(values, q)`` (its default "linear" method) of an already sorted list.
 

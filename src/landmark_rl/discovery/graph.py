@@ -66,17 +66,6 @@ def undirected_simple(adjacency: np.ndarray) -> np.ndarray:
     return undirected
 
 
-def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
-    """Bridging coefficient BC(v) of every vertex (eq. (10), Hwang et al. 2008).
-
-    BC(v) = d(v)^-1 / Σ_{v' ∈ N(v)} d(v')^-1 on the undirected simple graph. An isolated vertex
-    (degree 0) bridges nothing: its BC is 0. Computed exactly as a fraction of integers and
-    rounded once (:func:`~landmark_rl.discovery.upkeep.refresh_bridging`), so the result depends
-    on the graph alone, not on the BLAS build, the summation order or the memory layout.
-    """
-    return bridging_fractions(undirected)[0]
-
-
 def bridging_fractions(undirected: np.ndarray) -> tuple[np.ndarray, ...]:
     """(BC, its exact numerator, denominator, neighbours, degree) of every vertex, from scratch.
 
@@ -136,25 +125,6 @@ def k_clustering_coefficient(
     twice_edges, hood_size = k_clustering_counts(undirected, k, distances)
     pairs = hood_size * (hood_size - 1.0)
     return np.divide(twice_edges, pairs, out=np.zeros(len(pairs)), where=pairs > 0)
-
-
-def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
-    """Congestion ratio CR^(k) = BC / CC^(k) (eq. (12)).
-
-    A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
-    the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0. This is the
-    plain float quotient; C_f itself uses the correctly rounded exact ratio
-    (:func:`landmark_rl.discovery.upkeep.congestion_filter`), which can differ in the last bit.
-    Peak comparisons between ``inf`` values fall back to BC (see :func:`local_peaks` and
-    :func:`landmark_rl.discovery.filtering.filter_concepts`).
-    """
-    bc = np.asarray(bc, dtype=np.float64)
-    cc = np.asarray(cc, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cr = bc / cc
-    cr[(cc == 0) & (bc > 0)] = np.inf
-    cr[(cc == 0) & (bc <= 0)] = 0.0
-    return cr
 
 
 def local_peaks(
