@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sys
 import time
 import types
 
@@ -151,10 +150,11 @@ def tiny_discovery(monkeypatch):
         made.append((kind, identifier))
         return identifier
 
-    fake = types.ModuleType("landmark_rl.discovery")
-    fake.DiscoveryParams = lambda **kw: types.SimpleNamespace(**{"episodes": 10, **kw})
-    fake.make_identifier = make_identifier
-    monkeypatch.setitem(sys.modules, "landmark_rl.discovery", fake)
+    from landmark_rl.agents import api
+
+    fake_params = lambda **kw: types.SimpleNamespace(**{"episodes": 10, **kw})  # noqa: E731
+    monkeypatch.setattr(api, "DiscoveryParams", fake_params)
+    monkeypatch.setattr(api, "make_identifier", make_identifier)
     return made
 
 
@@ -193,10 +193,12 @@ def test_discovery_hook_uses_identified_landmarks(tiny_discovery):
 
 def test_identification_cpu_is_not_learning_cpu(monkeypatch):
     model = random_pomdp(3)
-    fake = types.ModuleType("landmark_rl.discovery")
-    fake.DiscoveryParams = lambda **kw: types.SimpleNamespace(episodes=5)
-    fake.make_identifier = lambda kind, m, p: TinyIdentifier(m, p, at=99, burn=0.04)
-    monkeypatch.setitem(sys.modules, "landmark_rl.discovery", fake)
+    from landmark_rl.agents import api
+
+    monkeypatch.setattr(api, "DiscoveryParams", lambda **kw: types.SimpleNamespace(episodes=5))
+    monkeypatch.setattr(
+        api, "make_identifier", lambda kind, m, p: TinyIdentifier(m, p, at=99, burn=0.04)
+    )
     result = learn(model, "sarsa_landmark_mdd", episodes=20, seed=0)
     assert result.wall_seconds >= 0.2
     assert result.learning_cpu_seconds < 0.1
