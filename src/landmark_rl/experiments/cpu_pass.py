@@ -21,8 +21,8 @@ numba) on one thread:
 
 The result is ``<spec_dir>/cpu_pass.json``; :func:`load_or_measure` reuses it while every run's
 digest, the spec hash and the repeat count still match. ``python -m landmark_rl.experiments.
-cpu_pass SPEC_DIR [--repeats K]`` runs the pass on its own (what :func:`run_cpu_pass` starts, as a
-child process whose thread variables are set before numpy is imported).
+cpu_pass RESULTS_DIR [--repeats K]`` runs the pass on its own (what :func:`run_cpu_pass` starts, as
+a child process whose thread variables are set before numpy is imported).
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ from landmark_rl.experiments.spec import (
     load_spec,
 )
 from landmark_rl.experiments.store import (
-    SPEC_COPY,
+    STORED_TOML,
     RunAddress,
     iter_records,
     library_versions,
@@ -168,7 +168,7 @@ def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool
         raise LandmarkRLError(f"cpu pass: repeats must be a positive integer, got {repeats!r}")
     spec_dir = Path(spec_dir)
     manifest = read_manifest(spec_dir)
-    spec = load_spec(spec_dir / SPEC_COPY)
+    spec = load_spec(spec_dir / STORED_TOML)
     if spec.spec_hash != manifest.get("spec_hash"):
         raise LandmarkRLError(
             f"cpu pass: {spec_dir}: its spec.toml gives spec hash {spec.spec_hash}, not the "

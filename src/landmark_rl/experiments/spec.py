@@ -55,7 +55,7 @@ ALGORITHM_TABLE: tuple[str, ...] = paper.ALGORITHM_NAMES
 #: Algorithms that run a landmark identifier (and so use the [discovery] table).
 DISCOVERY_ALGORITHMS = paper.DISCOVERY_ENTRIES
 #: Discovery presets a spec may run (``discovery_presets``); ``paper`` is always run.
-SPEC_PRESETS = paper.DISCOVERY_PRESETS
+DISCOVERY_PRESETS = paper.DISCOVERY_PRESETS
 #: A discovery algorithm run with a non-paper preset is a table entry of its own,
 #: ``<algorithm>_<preset>`` (appended to :data:`ALGORITHM_TABLE`, so the paper preset's runs keep
 #: their spawn keys, seeds and numbers): entry → (algorithm ``learn`` runs, preset).
@@ -79,7 +79,7 @@ _TOP_LEVEL_KEYS = (
     "discovery",
     "discovery_presets",
 )
-_PACKAGE_SPECS = "landmark_rl.experiments_specs"
+_PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
 
 def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
@@ -219,7 +219,7 @@ def load_spec(path: str | Path) -> ExperimentSpec:
 
 def packaged_spec_path(name: str) -> Path:
     """Path of a spec shipped inside the package (``quick`` or ``paper``)."""
-    root = resources.files(_PACKAGE_SPECS)
+    root = resources.files(_PACKAGED_TOMLS)
     candidate = root / f"{name}.toml"
     if not candidate.is_file():
         shipped = sorted(
@@ -258,7 +258,7 @@ def spec_from_mapping(
     domains = _get_names(data, "domains", known_domains(), source)
     algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
     if "discovery_presets" in data:
-        presets = _get_names(data, "discovery_presets", SPEC_PRESETS, source)
+        presets = _get_names(data, "discovery_presets", DISCOVERY_PRESETS, source)
         # Every discovery algorithm listed also runs with each other preset, as its own entry.
         extra = tuple(
             f"{algorithm}_{preset}"

@@ -32,7 +32,7 @@ from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
 from landmark_rl.files import atomic_open, write_text_atomically
 
 MANIFEST = "manifest.json"
-SPEC_COPY = "spec.toml"
+STORED_TOML = "spec.toml"
 
 #: Arrays every run file holds in its deterministic part.
 REQUIRED_DATA = ("steps", "returns")
@@ -212,8 +212,8 @@ class RunStore:
             write_text_atomically(
                 manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n"
             )
-        if not (self.root / SPEC_COPY).exists():
-            write_text_atomically(self.root / SPEC_COPY, self.spec.to_toml())
+        if not (self.root / STORED_TOML).exists():
+            write_text_atomically(self.root / STORED_TOML, self.spec.to_toml())
         self.remove_stale_temporaries()
 
     def remove_stale_temporaries(self) -> int:
