@@ -347,6 +347,341 @@ def lazy_kernel(  # pragma: no cover - compiled
     return steps, returns, success, t
 
 
+@njit(cache=True, inline="always")
+def catch_up(  # pragma: no cover - compiled
+    p, upto, visit, done, q, steps_of, table, table_settle, n_table, check_from, big
+):
+    """:func:`lazy_kernel`'s catch-up of pair ``p`` through time ``upto`` (its docstring).
+
+    Inlined at numba's IR level (``inline="always"``), so no compiled call per pair.
+    """
+    v = visit[p]
+    tau = done[p] + 1
+    if v < 0 or tau > upto:
+        return
+    done[p] = upto
+    age = tau - v
+    last = upto - v
+    if last >= n_table:
+        last = n_table - 1  # older traces are 0: nothing to add
+    if age > last:
+        return
+    qp = q[p]
+    stop = last + 1 if last < check_from else check_from
+    while age < stop:
+        qp = qp + steps_of[v + age] * table[age]
+        age += 1
+    while age <= last:
+        # Exact skip: see lazy_kernel's docstring.
+        bound = big * table_settle[age]
+        if bound < _SETTLE_FLOOR:
+            bound = _SETTLE_FLOOR
+        if abs(qp) >= bound:
+            break
+        qp = qp + steps_of[v + age] * table[age]
+        age += 1
+    q[p] = qp
+
+
+#: Steps a trace stays in :func:`window_kernel`'s eager window after its visit.
+WINDOW = 1024
+
+
+@njit(cache=True)
+def window_kernel(  # pragma: no cover - compiled
+    rng,
+    trans_ptr,
+    trans_next,
+    trans_cum,
+    trans_reward,
+    obs_ptr,
+    obs_id,
+    obs_cum,
+    reward_sao,
+    start_states,
+    start_cum,
+    init_obs_ptr,
+    init_obs_id,
+    init_obs_cum,
+    terminal,
+    goal,
+    n_actions,
+    landmark,
+    q,
+    epsilons,
+    rule,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    record_obs,
+    record_act,
+):
+    """:func:`lazy_kernel`'s contract: young traces updated eagerly in a SIMD window, old lazily.
+
+    A pair's trace is *young* for the ``WINDOW`` steps after its visit (fewer when the trace table
+    is shorter): its Q and its trace then live in two contiguous slot arrays, and every step runs
+    one loop over the slots, ``e = e · decay; q_slot = q_slot + α·δ · e`` (the reference's two
+    operations, no fused multiply-add, vectorised by LLVM). After ``WINDOW`` steps the slot's Q goes
+    back to ``q`` and the pair becomes lazy: its later additions (``α·δ_τ · table[τ - visit]``,
+    bit-identical to the repeated product) are applied in time order by :func:`catch_up` when its
+    Q is read, at a landmark and at the end of the episode, with the exact "settled" skip of
+    :func:`lazy_kernel`. The window's pairs leave in visit order through a ring of the pairs of the
+    last ``WINDOW`` steps (a revisited pair's old entry is stale: its visit time changed). Reads
+    take a pair's Q from its slot when it has one, else from ``q`` after its catch-up.
+
+    Why faster: most of an exact trace's additions that can change Q fall in its first ~200
+    steps (γλ = 0.81); there the slot loop costs a fraction of a cycle per pair, where the lazy
+    catch-up is a dependent chain with a data-dependent exit per pair read. Bits are unchanged:
+    each pair still receives the reference's additions, in time order.
+    """
+    n_episodes = epsilons.shape[0]
+    steps = np.zeros(n_episodes, dtype=np.int64)
+    returns = np.zeros(n_episodes, dtype=np.float64)
+    success = np.zeros(n_episodes, dtype=np.bool_)
+    n_pairs = q.shape[0]
+    landmark_rule = rule == 1
+    decay = gamma if landmark_rule else gamma * lam
+    # The trace by age, complete: table[0..n_table-1].
+    table = np.empty(max_steps + 1, dtype=np.float64)
+    table_settle = np.empty(max_steps + 1, dtype=np.float64)
+    table[0] = 1.0
+    table_settle[0] = _SETTLE_SCALE
+    n_table = 1
+    check_from = max_steps + 1
+    while n_table < max_steps + 1:
+        e = table[n_table - 1] * decay
+        if e < trace_cutoff or e == 0.0:
+            break
+        if e < _SETTLE_FROM and check_from > n_table:
+            check_from = n_table
+        table[n_table] = e
+        table_settle[n_table] = e * _SETTLE_SCALE
+        n_table += 1
+    K = WINDOW if WINDOW < n_table else n_table
+    R = 1
+    while R < K:
+        R *= 2
+    mask_r = R - 1
+    ring = np.zeros(R, dtype=np.int64)
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    done = np.zeros(n_pairs, dtype=np.int64)
+    slot_of = np.full(n_pairs, -1, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    slot_pair = np.empty(K + 1, dtype=np.int64)
+    slot_e = np.empty(K + 1, dtype=np.float64)
+    slot_q = np.empty(K + 1, dtype=np.float64)
+    n_slots = 0
+    vals = np.empty(n_actions, dtype=np.float64)
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)
+    start_ptr = np.empty(2, dtype=np.int64)
+    start_ptr[0] = 0
+    start_ptr[1] = start_states.shape[0]
+    reward_has_obs = reward_sao.shape[0] > 0
+    recording = record_obs.shape[0] > 0
+    t = 0
+    for episode in range(n_episodes):
+        epsilon = epsilons[episode]
+        big = 0.0
+        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
+        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        # No traces yet: q is current.
+        u = rng.random()
+        if u < epsilon:
+            a = explore_action(rng, n_actions)
+        else:
+            a = greedy_action(rng, q, o, n_actions)
+        if recording:
+            record_obs[0] = o
+        t = 0
+        total = 0.0
+        while True:
+            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
+            s2 = trans_next[k]
+            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
+            if reward_has_obs:
+                r = reward_sao[a, s, s2, o2]
+            else:
+                r = trans_reward[k]
+            total += r
+            t += 1
+            if recording:
+                record_act[t - 1] = a
+                record_obs[t] = o2
+            pair = o * n_actions + a
+            is_done = terminal[s2]
+            at_landmark = landmark_rule and landmark[o]
+            # Q(pair) as of step t - 1.
+            j = slot_of[pair]
+            if j >= 0:
+                q_pair = slot_q[j]
+            else:
+                catch_up(
+                    pair,
+                    t - 1,
+                    visit,
+                    done,
+                    q,
+                    steps_of,
+                    table,
+                    table_settle,
+                    n_table,
+                    check_from,
+                    big,
+                )
+                q_pair = q[pair]
+            a2 = 0
+            row = o2 * n_actions
+            if is_done:
+                delta = r - q_pair
+            else:
+                if rng.random() < epsilon:
+                    a2 = explore_action(rng, n_actions)
+                    p2 = row + a2
+                    j = slot_of[p2]
+                    if j >= 0:
+                        q_next = slot_q[j]
+                    else:
+                        catch_up(
+                            p2,
+                            t - 1,
+                            visit,
+                            done,
+                            q,
+                            steps_of,
+                            table,
+                            table_settle,
+                            n_table,
+                            check_from,
+                            big,
+                        )
+                        q_next = q[p2]
+                else:
+                    for b in range(n_actions):
+                        p2 = row + b
+                        j = slot_of[p2]
+                        if j >= 0:
+                            vals[b] = slot_q[j]
+                        else:
+                            catch_up(
+                                p2,
+                                t - 1,
+                                visit,
+                                done,
+                                q,
+                                steps_of,
+                                table,
+                                table_settle,
+                                n_table,
+                                check_from,
+                                big,
+                            )
+                            vals[b] = q[p2]
+                    a2 = greedy_action(rng, vals, 0, n_actions)
+                    q_next = vals[a2]
+                delta = r + gamma * q_next - q_pair
+            step = alpha * delta
+            steps_of[t] = step
+            m = abs(step)
+            if big == big and not m <= big:
+                big = m if m <= _MAX_FINITE else np.nan
+            if at_landmark:
+                # Every other trace is set to 0: bring every pair up to t - 1 first.
+                for i in range(n_slots):
+                    p = slot_pair[i]
+                    q[p] = slot_q[i]
+                    done[p] = t - 1
+                    slot_of[p] = -1
+                n_slots = 0
+                for i in range(n_live):
+                    p = live[i]
+                    catch_up(
+                        p,
+                        t - 1,
+                        visit,
+                        done,
+                        q,
+                        steps_of,
+                        table,
+                        table_settle,
+                        n_table,
+                        check_from,
+                        big,
+                    )
+                    visit[p] = -1
+                n_live = 0
+            else:
+                # The pair that entered the window K steps ago leaves it: lazy from now on.
+                if t > K:
+                    p = ring[(t - K) & mask_r]
+                    if visit[p] == t - K:
+                        j = slot_of[p]
+                        if j >= 0:
+                            q[p] = slot_q[j]
+                            done[p] = t - 1
+                            slot_of[p] = -1
+                            n_slots -= 1
+                            if j < n_slots:
+                                last_p = slot_pair[n_slots]
+                                slot_pair[j] = last_p
+                                slot_e[j] = slot_e[n_slots]
+                                slot_q[j] = slot_q[n_slots]
+                                slot_of[last_p] = j
+                # The current pair leaves the window; it re-enters with trace 1 below.
+                j = slot_of[pair]
+                if j >= 0:
+                    slot_of[pair] = -1
+                    n_slots -= 1
+                    if j < n_slots:
+                        last_p = slot_pair[n_slots]
+                        slot_pair[j] = last_p
+                        slot_e[j] = slot_e[n_slots]
+                        slot_q[j] = slot_q[n_slots]
+                        slot_of[last_p] = j
+                # eq. (2)/(5) then (3)/(6) for every young trace.
+                for i in range(n_slots):
+                    e = slot_e[i] * decay
+                    slot_e[i] = e
+                    slot_q[i] = slot_q[i] + step * e
+            # eq. (1)/(4): the replacing trace.
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
+            visit[pair] = t
+            done[pair] = t
+            slot_of[pair] = n_slots
+            slot_pair[n_slots] = pair
+            slot_e[n_slots] = 1.0
+            slot_q[n_slots] = q_pair + step * 1.0
+            n_slots += 1
+            ring[t & mask_r] = pair
+            if is_done:
+                success[episode] = goal[s2]
+                break
+            if t >= max_steps:
+                break
+            s = s2
+            o = o2
+            a = a2
+        # End of the episode: the window's values back to q, every lazy pair up to t.
+        for i in range(n_slots):
+            p = slot_pair[i]
+            q[p] = slot_q[i]
+            done[p] = t
+            slot_of[p] = -1
+        n_slots = 0
+        for i in range(n_live):
+            p = live[i]
+            catch_up(p, t, visit, done, q, steps_of, table, table_settle, n_table, check_from, big)
+            visit[p] = -1
+        n_live = 0
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, t
+
+
 @njit(cache=True)
 def live_list_kernel(  # pragma: no cover - compiled
     rng,
@@ -494,9 +829,9 @@ def live_list_kernel(  # pragma: no cover - compiled
 
 
 #: The compiled kernels, interchangeable bit for bit.
-KERNELS = {"lazy": lazy_kernel, "live_list": live_list_kernel}
+KERNELS = {"lazy": lazy_kernel, "live_list": live_list_kernel, "window": window_kernel}
 #: The faster kernel per rule, measured on the paper domains (docs/decisions.md, "Agents").
-DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "lazy", RULE_SARSA_LANDMARK: "live_list"}
+DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window", RULE_SARSA_LANDMARK: "live_list"}
 
 
 class BatchResult(NamedTuple):
