@@ -106,6 +106,88 @@ def exact_vs_live_list(domain: str, algorithm: str, repeats: int = 3) -> dict:
     }
 
 
+#: The default kernel per rule before issue 17 (the window kernel replaced lazy for Sarsa(λ)).
+PREVIOUS_DEFAULT = {0: "lazy", 1: "live_list"}
+
+
+def _floor_call(model, rule, params, q, mask, epsilons, rng):
+    """:func:`kernel_floor.floor_kernel` with :func:`run_episodes`' arguments (q fixed)."""
+    from kernel_floor import floor_kernel
+
+    ka = model.kernel_arrays
+    empty = np.empty(0, dtype=np.int64)
+    return floor_kernel(
+        rng, ka.trans_ptr, ka.trans_next, ka.trans_cum, ka.trans_reward, ka.obs_ptr, ka.obs_id,
+        ka.obs_cum, ka.reward_sao, ka.start_states, ka.start_cum, ka.init_obs_ptr,
+        ka.init_obs_id, ka.init_obs_cum, ka.terminal, ka.goal, ka.n_actions,
+        np.ascontiguousarray(mask, dtype=np.bool_), q.reshape(-1),
+        np.ascontiguousarray(epsilons, dtype=np.float64), int(rule), params.alpha,
+        params.gamma, params.lam, params.max_steps, params.trace_cutoff, empty, empty,
+    )[0]  # fmt: skip
+
+
+def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
+    """Every exact kernel and the no-learning floor, full runs with the paper's parameters.
+
+    Per seed 0..repeats-1, in turn (so that load from other processes hits them alike): each
+    kernel in :data:`KERNELS` from Q = 0, then the floor on the final Q of that seed's run with
+    the same ε schedule. Steps per CPU second of the kernel call alone, medians over the seeds.
+    Every kernel's step counts and Q bits are checked equal (they are exact) before a number is
+    reported. ``default`` / ``previous``: the rule's default now and before issue 17.
+    """
+    from landmark_rl.agents import LearningParams
+    from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
+    from landmark_rl.agents.params import rule_of
+    from landmark_rl.domains import DEFAULT_EPISODES, load_domain
+
+    model = load_domain(domain)
+    rule = rule_of(algorithm)
+    mask = model.designer_landmark_mask
+    params = LearningParams()
+    epsilons = params.epsilons(DEFAULT_EPISODES.get(domain, 2000))
+    shape = (model.n_observations, model.n_actions)
+    for name in KERNELS:  # compile or load every kernel first
+        run_with_params(model, rule, params, np.zeros(shape), mask, epsilons[:1],
+                        np.random.default_rng(), kernel=name)  # fmt: skip
+    _floor_call(model, rule, params, np.zeros(shape), mask, epsilons[:1], np.random.default_rng())
+    rates: dict[str, list[float]] = {name: [] for name in (*KERNELS, "floor")}
+    mean_steps = []
+    for seed in range(repeats):
+        results = {}
+        for name in KERNELS:
+            q = np.zeros(shape)
+            t0 = time.process_time()
+            batch = run_with_params(
+                model, rule, params, q, mask, epsilons, np.random.default_rng(seed), kernel=name
+            )
+            rates[name].append(batch.steps.sum() / (time.process_time() - t0))
+            results[name] = (batch.steps, q)
+        steps, q = results[DEFAULT_KERNEL[rule]]
+        for name, (other_steps, other_q) in results.items():
+            if not (np.array_equal(other_steps, steps) and
+                    np.array_equal(other_q.view(np.int64), q.view(np.int64))):  # fmt: skip
+                raise AssertionError(f"{name} differs from the default on {domain} {algorithm}")
+        mean_steps.append(steps.mean())
+        t0 = time.process_time()
+        floor_steps = _floor_call(
+            model, rule, params, q.copy(), mask, epsilons, np.random.default_rng(seed)
+        )
+        rates["floor"].append(floor_steps.sum() / (time.process_time() - t0))
+    med = {name: statistics.median(values) for name, values in rates.items()}
+    default, previous = DEFAULT_KERNEL[rule], PREVIOUS_DEFAULT[rule]
+    return {
+        "default_kernel": default,
+        "previous_kernel": previous,
+        "floor": med["floor"],
+        **{f"kernel_{name}": med[name] for name in KERNELS},
+        "default": med[default],
+        "previous": med[previous],
+        "default_vs_previous": med[default] / med[previous],
+        "default_vs_floor": med[default] / med["floor"],
+        "mean_steps": float(np.mean(mean_steps)),
+    }
+
+
 def numpy_speed(domain: str, algorithm: str, n_steps: int = 20_000) -> dict:
     """Steps per CPU second of the plain Python + numpy implementation (first n_steps steps)."""
     from kernel_numpy_baseline import numpy_sarsa
