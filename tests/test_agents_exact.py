@@ -155,14 +155,15 @@ def test_kernel_is_bit_identical_on_random_long_episode_pomdps(
     assert_bit_identical(model, rule, params, landmark, params.epsilons(8), seed + 1)
 
 
-def test_window_kernel_traces_leave_the_window_and_catch_up_lazily(domains):
+@pytest.mark.parametrize("rule", RULES)
+def test_window_kernels_traces_leave_the_window_and_catch_up_lazily(domains, rule):
     # Episodes far longer than the window, so pairs leave it (ring expiry) and are revisited
-    # after it: the lazy half of the window kernel is exercised, and still bit-identical.
+    # after it: the lazy half of the window kernels is exercised, and still bit-identical.
     from landmark_rl.agents.kernels import WINDOW
 
     model = domains["large_landmark_grid"]
     params = LearningParams(max_steps=3 * WINDOW)
     landmark = np.zeros(model.n_observations, dtype=bool)
     epsilons = params.epsilons(2000)[:2]
-    batch, _, _ = assert_bit_identical(model, RULE_SARSA_LAMBDA, params, landmark, epsilons, 7)
+    batch, _, _ = assert_bit_identical(model, rule, params, landmark, epsilons, 7 + rule)
     assert batch.steps.max() > 2 * WINDOW

@@ -11,12 +11,14 @@ the order of :mod:`landmark_rl.agents.reference`, so both give identical episode
 3. each step: successor state, then observation (``sample_row`` each), then — unless the
    successor is terminal — the next action (step 2).
 
-Traces are read from a table by age and Q updates are applied lazily, pair by pair, when a Q
-value is read (see :func:`lazy_kernel`), so the cost of a step does not depend on the size
-of the Q table and no trace is decayed one by one. By default (``trace_cutoff = 0``) the kernel is
-exact: every episode and every Q bit equals the reference with no cutoff; a positive
-``trace_cutoff`` drops traces below it (the reference applies the same rule), an opt-in
-approximation.
+Four interchangeable kernels (:data:`KERNELS`), bit-identical to each other and, by default
+(``trace_cutoff = 0``), to the reference with no cutoff: every episode and every Q bit. A
+positive ``trace_cutoff`` drops traces below it (the reference applies the same rule), an opt-in
+approximation. :func:`lazy_kernel` reads traces from a table by age and applies Q updates lazily,
+pair by pair, when a Q value is read; :func:`live_list_kernel` updates the live traces eagerly;
+:func:`window_kernel` and :func:`window_wt_kernel` (the defaults since issue 17,
+:data:`DEFAULT_KERNEL`) update the traces of the last ``WINDOW`` steps eagerly in one vectorised
+loop and older ones lazily.
 """
 
 from __future__ import annotations
@@ -682,6 +684,275 @@ def window_kernel(  # pragma: no cover - compiled
     return steps, returns, success, t
 
 
+#: ``done`` of a pair with nothing pending in :func:`window_wt_kernel` (later than any time).
+_NONE_PENDING = 1 << 62
+
+
+@njit(cache=True)
+def window_wt_kernel(  # pragma: no cover - compiled
+    rng,
+    trans_ptr,
+    trans_next,
+    trans_cum,
+    trans_reward,
+    obs_ptr,
+    obs_id,
+    obs_cum,
+    reward_sao,
+    start_states,
+    start_cum,
+    init_obs_ptr,
+    init_obs_id,
+    init_obs_cum,
+    terminal,
+    goal,
+    n_actions,
+    landmark,
+    q,
+    epsilons,
+    rule,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    record_obs,
+    record_act,
+):
+    """:func:`window_kernel` with ``q`` kept current for every pair (the window writes through).
+
+    Same window of young traces and lazy old ones, but after the slot loop every slot's Q is
+    stored back to ``q`` (a scatter of the window's values), and ``done[p]`` is ``_NONE_PENDING``
+    for a pair in the window or without a trace: a read is then ``q[p]`` after one test
+    (``done[p] < t - 1`` → catch up), with no slot look-up, and ε-greedy reads the Q row in
+    place. It pays the scatter per step and saves the look-ups per read: the faster kernel when
+    the window holds few pairs (SarsaLandmark, whose traces die at landmarks).
+    """
+    n_episodes = epsilons.shape[0]
+    steps = np.zeros(n_episodes, dtype=np.int64)
+    returns = np.zeros(n_episodes, dtype=np.float64)
+    success = np.zeros(n_episodes, dtype=np.bool_)
+    n_pairs = q.shape[0]
+    landmark_rule = rule == 1
+    decay = gamma if landmark_rule else gamma * lam
+    table = np.empty(max_steps + 1, dtype=np.float64)
+    table_settle = np.empty(max_steps + 1, dtype=np.float64)
+    table[0] = 1.0
+    table_settle[0] = _SETTLE_SCALE
+    n_table = 1
+    check_from = max_steps + 1
+    while n_table < max_steps + 1:
+        e = table[n_table - 1] * decay
+        if e < trace_cutoff or e == 0.0:
+            break
+        if e < _SETTLE_FROM and check_from > n_table:
+            check_from = n_table
+        table[n_table] = e
+        table_settle[n_table] = e * _SETTLE_SCALE
+        n_table += 1
+    K = WINDOW if WINDOW < n_table else n_table
+    R = 1
+    while R < K:
+        R *= 2
+    mask_r = R - 1
+    ring = np.zeros(R, dtype=np.int64)
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    done = np.full(n_pairs, _NONE_PENDING, dtype=np.int64)
+    slot_of = np.full(n_pairs, -1, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    slot_pair = np.empty(K + 1, dtype=np.int64)
+    slot_e = np.empty(K + 1, dtype=np.float64)
+    slot_q = np.empty(K + 1, dtype=np.float64)
+    n_slots = 0
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)
+    start_ptr = np.empty(2, dtype=np.int64)
+    start_ptr[0] = 0
+    start_ptr[1] = start_states.shape[0]
+    reward_has_obs = reward_sao.shape[0] > 0
+    recording = record_obs.shape[0] > 0
+    t = 0
+    for episode in range(n_episodes):
+        epsilon = epsilons[episode]
+        big = 0.0
+        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
+        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        a = select_action(rng, q, o, n_actions, epsilon)
+        if recording:
+            record_obs[0] = o
+        t = 0
+        total = 0.0
+        while True:
+            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
+            s2 = trans_next[k]
+            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
+            if reward_has_obs:
+                r = reward_sao[a, s, s2, o2]
+            else:
+                r = trans_reward[k]
+            total += r
+            t += 1
+            if recording:
+                record_act[t - 1] = a
+                record_obs[t] = o2
+            pair = o * n_actions + a
+            is_done = terminal[s2]
+            at_landmark = landmark_rule and landmark[o]
+            if done[pair] < t - 1:
+                catch_up(
+                    pair,
+                    t - 1,
+                    visit,
+                    done,
+                    q,
+                    steps_of,
+                    table,
+                    table_settle,
+                    n_table,
+                    check_from,
+                    big,
+                )
+            a2 = 0
+            row = o2 * n_actions
+            if is_done:
+                delta = r - q[pair]
+            else:
+                if rng.random() < epsilon:
+                    a2 = explore_action(rng, n_actions)
+                    p2 = row + a2
+                    if done[p2] < t - 1:
+                        catch_up(
+                            p2,
+                            t - 1,
+                            visit,
+                            done,
+                            q,
+                            steps_of,
+                            table,
+                            table_settle,
+                            n_table,
+                            check_from,
+                            big,
+                        )
+                else:
+                    for b in range(n_actions):
+                        p2 = row + b
+                        if done[p2] < t - 1:
+                            catch_up(
+                                p2,
+                                t - 1,
+                                visit,
+                                done,
+                                q,
+                                steps_of,
+                                table,
+                                table_settle,
+                                n_table,
+                                check_from,
+                                big,
+                            )
+                    a2 = greedy_action(rng, q, o2, n_actions)
+                delta = r + gamma * q[row + a2] - q[pair]
+            q_pair = q[pair]
+            step = alpha * delta
+            steps_of[t] = step
+            m = abs(step)
+            if big == big and not m <= big:
+                big = m if m <= _MAX_FINITE else np.nan
+            if at_landmark:
+                for i in range(n_slots):
+                    slot_of[slot_pair[i]] = -1
+                    visit[slot_pair[i]] = -1
+                n_slots = 0
+                for i in range(n_live):
+                    p = live[i]
+                    if done[p] < t - 1:
+                        catch_up(
+                            p,
+                            t - 1,
+                            visit,
+                            done,
+                            q,
+                            steps_of,
+                            table,
+                            table_settle,
+                            n_table,
+                            check_from,
+                            big,
+                        )
+                    visit[p] = -1
+                    done[p] = _NONE_PENDING
+                n_live = 0
+            else:
+                if t > K:
+                    p = ring[(t - K) & mask_r]
+                    if visit[p] == t - K:
+                        j = slot_of[p]
+                        if j >= 0:
+                            done[p] = t - 1
+                            slot_of[p] = -1
+                            n_slots -= 1
+                            if j < n_slots:
+                                last_p = slot_pair[n_slots]
+                                slot_pair[j] = last_p
+                                slot_e[j] = slot_e[n_slots]
+                                slot_q[j] = slot_q[n_slots]
+                                slot_of[last_p] = j
+                j = slot_of[pair]
+                if j >= 0:
+                    slot_of[pair] = -1
+                    n_slots -= 1
+                    if j < n_slots:
+                        last_p = slot_pair[n_slots]
+                        slot_pair[j] = last_p
+                        slot_e[j] = slot_e[n_slots]
+                        slot_q[j] = slot_q[n_slots]
+                        slot_of[last_p] = j
+                # eq. (2)/(5) then (3)/(6) for every young trace, then Q written through.
+                for i in range(n_slots):
+                    e = slot_e[i] * decay
+                    slot_e[i] = e
+                    slot_q[i] = slot_q[i] + step * e
+                for i in range(n_slots):
+                    q[slot_pair[i]] = slot_q[i]
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
+            visit[pair] = t
+            done[pair] = _NONE_PENDING
+            slot_of[pair] = n_slots
+            slot_pair[n_slots] = pair
+            slot_e[n_slots] = 1.0
+            qn = q_pair + step * 1.0
+            slot_q[n_slots] = qn
+            q[pair] = qn
+            n_slots += 1
+            ring[t & mask_r] = pair
+            if is_done:
+                success[episode] = goal[s2]
+                break
+            if t >= max_steps:
+                break
+            s = s2
+            o = o2
+            a = a2
+        for i in range(n_slots):
+            slot_of[slot_pair[i]] = -1
+        n_slots = 0
+        for i in range(n_live):
+            p = live[i]
+            if done[p] < t:
+                catch_up(
+                    p, t, visit, done, q, steps_of, table, table_settle, n_table, check_from, big
+                )
+            visit[p] = -1
+            done[p] = _NONE_PENDING
+        n_live = 0
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, t
+
+
 @njit(cache=True)
 def live_list_kernel(  # pragma: no cover - compiled
     rng,
@@ -717,10 +988,10 @@ def live_list_kernel(  # pragma: no cover - compiled
 
     Every step multiplies each live trace by the decay, swap-removes it once it is 0 (or below
     ``trace_cutoff``) and adds α·δ·η to its pair: plainly the reference's operations, restricted
-    to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. It is the
-    default for SarsaLandmark, whose traces die at every landmark: the live list stays short
-    and the eager update beats the lazy kernel's per-step bookkeeping (docs/decisions.md,
-    "Agents"). Before issue 11 it was the only kernel, with a default cutoff of 1e-8.
+    to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. It was the
+    default for SarsaLandmark from issue 11 to issue 17 (its traces die at every landmark, so the
+    list stays short; docs/decisions.md, "Agents"). Before issue 11 it was the only kernel, with
+    a default cutoff of 1e-8.
     """
     n_episodes = epsilons.shape[0]
     steps = np.zeros(n_episodes, dtype=np.int64)
@@ -829,9 +1100,14 @@ def live_list_kernel(  # pragma: no cover - compiled
 
 
 #: The compiled kernels, interchangeable bit for bit.
-KERNELS = {"lazy": lazy_kernel, "live_list": live_list_kernel, "window": window_kernel}
+KERNELS = {
+    "lazy": lazy_kernel,
+    "live_list": live_list_kernel,
+    "window": window_kernel,
+    "window_wt": window_wt_kernel,
+}
 #: The faster kernel per rule, measured on the paper domains (docs/decisions.md, "Agents").
-DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window", RULE_SARSA_LANDMARK: "live_list"}
+DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window", RULE_SARSA_LANDMARK: "window_wt"}
 
 
 class BatchResult(NamedTuple):
