@@ -45,68 +45,7 @@ def kernel_speed(domain: str, algorithm: str, repeats: int = 3) -> dict:
     }
 
 
-def exact_vs_live_list(domain: str, algorithm: str, repeats: int = 3) -> dict:
-    """The exact kernels (the default for the rule, and both candidates) beside today's kernel.
-
-    Today's kernel is the live list with the old default cutoff 1e-8. All run the same full
-    runs (paper parameters, seeds 0..repeats-1), taking turns seed by seed so that load from
-    other processes hits them alike; steps per CPU second of the kernel call alone, medians
-    over the seeds. ``same_episodes``: today's step counts equal the exact ones on every seed;
-    ``same_q``: so do the bits of the final Q table.
-    """
-    from landmark_rl.agents import LearningParams
-    from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
-    from landmark_rl.agents.params import rule_of
-    from landmark_rl.domains import DEFAULT_EPISODES, load_domain
-
-    model = load_domain(domain)
-    rule = rule_of(algorithm)
-    mask = model.designer_landmark_mask
-    exact = LearningParams()
-    today = LearningParams(trace_cutoff=1e-8)
-    epsilons = exact.epsilons(DEFAULT_EPISODES.get(domain, 2000))
-    shape = (model.n_observations, model.n_actions)
-    rates: dict[str, list[float]] = {name: [] for name in (*KERNELS, "today")}
-    same_episodes = same_q = True
-    for name in KERNELS:  # compile or load every kernel first
-        run_with_params(model, rule, exact, np.zeros(shape), mask, epsilons[:1],
-                        np.random.default_rng(), kernel=name)  # fmt: skip
-    for seed in range(repeats):
-        results = {}
-        for name in KERNELS:
-            q = np.zeros(shape)
-            t0 = time.process_time()
-            batch = run_with_params(
-                model, rule, exact, q, mask, epsilons, np.random.default_rng(seed), kernel=name
-            )
-            rates[name].append(batch.steps.sum() / (time.process_time() - t0))
-            results[name] = (batch.steps, q)
-        q_old = np.zeros(shape)
-        t0 = time.process_time()
-        steps = run_with_params(
-            model, rule, today, q_old, mask, epsilons, np.random.default_rng(seed),
-            kernel="live_list",
-        ).steps  # fmt: skip
-        rates["today"].append(steps.sum() / (time.process_time() - t0))
-        steps_exact, q_exact = results[DEFAULT_KERNEL[rule]]
-        for other_steps, other_q in results.values():  # the exact kernels agree bit for bit
-            assert np.array_equal(other_steps, steps_exact)
-            assert np.array_equal(other_q.view(np.int64), q_exact.view(np.int64))
-        same_episodes &= bool(np.array_equal(steps, steps_exact))
-        same_q &= bool(np.array_equal(q_old.view(np.int64), q_exact.view(np.int64)))
-    med = {name: statistics.median(values) for name, values in rates.items()}
-    return {
-        "default_kernel": DEFAULT_KERNEL[rule],
-        "exact": med[DEFAULT_KERNEL[rule]],
-        **{f"exact_{name}": med[name] for name in KERNELS},
-        "live_list_1e-8": med["today"],
-        "ratio": med[DEFAULT_KERNEL[rule]] / med["today"],
-        "same_episodes": same_episodes,
-        "same_q": same_q,
-    }
-
-
-#: The default kernel per rule before issue 17 (the window kernel replaced lazy for Sarsa(λ)).
+#: The default kernel per rule before issue 17 (now: window, window_wt).
 PREVIOUS_DEFAULT = {0: "lazy", 1: "live_list"}
 
 
