@@ -7,8 +7,10 @@ no precision and are skipped, their count is printed), mean steps per episode as
 maps where the method is no slower than ``sarsa_landmark_none`` (mean steps over the seeds ≤ its
 mean). The reference rows ``sarsa_landmark`` (given the ground-truth landmarks) are printed too.
 
-``--set evaluation`` (default) is the fixed evaluation set; ``--set design`` the maps the
-``improved`` preset was designed on. ``--param key=value`` overrides preset parameters of the
+``--set evaluation`` (default) is the fixed evaluation set of the first two kinds; ``--set
+design`` the maps the ``improved`` preset was first designed on; ``--set evaluation2`` /
+``design2`` the second sets (with ``equal_rooms_row``, where the ground-truth landmarks pay off;
+docs/incoming/improved.md). ``--param key=value`` overrides preset parameters of the
 ``improved`` column (design experiments: one change at a time). One process, one run at a time.
 
 Usage::
@@ -30,6 +32,13 @@ import numpy as np
 from landmark_rl.agents import learn
 from landmark_rl.discovery import DiscoveryParams
 from landmark_rl.domains import generator
+
+SETS = {
+    "evaluation": generator.EVALUATION_SET,
+    "design": generator.DESIGN_SET,
+    "evaluation2": generator.EVALUATION_SET_2,
+    "design2": generator.DESIGN_SET_2,
+}
 
 
 def _value(text: str):
@@ -88,15 +97,17 @@ def summarise(rows, key):
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--set", choices=("evaluation", "design"), default="evaluation")
+    parser.add_argument("--set", choices=tuple(SETS), default="evaluation")
     parser.add_argument("--episodes", type=int, default=2000)
     parser.add_argument("--presets", default="paper,improved")
     parser.add_argument("--seeds", type=int, help="run seeds 0..N-1 (default: the set's)")
     parser.add_argument("--maps", type=int, help="only the first N maps of the set")
+    parser.add_argument("--kind", help="only the maps of this generator kind")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--json", metavar="PATH", help="also write the per-map numbers")
     args = parser.parse_args(argv)
-    maps = generator.EVALUATION_SET if args.set == "evaluation" else generator.DESIGN_SET
+    maps = SETS[args.set]
+    maps = tuple(m for m in maps if m[0] == args.kind) if args.kind else maps
     maps = maps[: args.maps] if args.maps else maps
     seeds = tuple(range(args.seeds)) if args.seeds else generator.EVALUATION_RUN_SEEDS
     overrides = dict(item.split("=", 1) for item in args.param)

@@ -46,14 +46,35 @@ def test_kinds_differ_in_shape():
     assert any(t.count("D") >= 3 for t in grids)
 
 
+def test_equal_rooms_row_has_four_equal_square_rooms():
+    sides = set()
+    for seed in range(10):
+        cells = parse_map(generator.generate_text("equal_rooms_row", seed)).cells
+        side = len(cells) - 2
+        sides.add(side)
+        assert 8 <= side <= 10 and len(cells[0]) == 4 * (side + 1) + 1
+        walls = [c for c in range(len(cells[0])) if all(row[c] in "#D" for row in cells)]
+        assert walls == [k * (side + 1) for k in range(5)]  # equal rooms: walls every side + 1
+        assert sum(row.count("D") for row in cells) == 3
+    assert len(sides) >= 2
+
+
 def test_design_and_evaluation_sets_are_disjoint_and_big_enough():
     assert not set(generator.DESIGN_SET) & set(generator.EVALUATION_SET)
     assert len(generator.EVALUATION_SET) >= 30
     assert len(generator.EVALUATION_RUN_SEEDS) >= 3
+    # the second sets: the new kind, disjoint from both design sets; the old sets unchanged
+    assert set(generator.DESIGN_SET) <= set(generator.DESIGN_SET_2)
+    evaluation = set(generator.EVALUATION_SET_2)
+    assert not evaluation & (set(generator.DESIGN_SET_2) | set(generator.EVALUATION_SET))
+    assert len(evaluation) >= 30 and {k for k, _ in evaluation} == {"equal_rooms_row"}
+    assert len(generator.DESIGN_SET) == 24 and len(generator.EVALUATION_SET) == 40
 
 
 def test_bad_kind_and_seed_raise_one_line():
-    with pytest.raises(LandmarkRLError, match="expected one of rooms_row, rooms_grid"):
+    with pytest.raises(
+        LandmarkRLError, match="expected one of rooms_row, rooms_grid, equal_rooms_row"
+    ):
         generator.generate("maze", 0)
     with pytest.raises(LandmarkRLError, match="seed must be an integer"):
         generator.generate("rooms_row", -1)

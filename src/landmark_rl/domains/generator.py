@@ -16,6 +16,12 @@ Kinds (:data:`KINDS`):
   doorways form a random spanning tree of the room adjacency, plus each remaining wall gets a
   doorway with probability 1/3 (so some maps have two routes). Goal(s) in a room of the
   easternmost column.
+* ``equal_rooms_row`` — 4 equal square rooms side by side (side 8–10 cells, one side per map), one
+  doorway in each inner wall at a random row. Every cell of a room has the observation of the
+  same cell of the other rooms unless a doorway is in its row or column of sight, so the aliased
+  stretches are long; added after measuring where the ground-truth landmarks pay off against
+  ``sarsa_landmark_none`` (the only family of those tried where they do on most maps;
+  docs/incoming/improved.md). Goal(s) in the easternmost room.
 
 One goal, or two (probability 1/4) in the same room, never in a room corner (a corner goal makes
 the mirror corner of another room unique) nor beside a doorway. A layout whose ground truth has
@@ -39,7 +45,7 @@ from landmark_rl.model import FinitePOMDP
 from .mapfile import build_grid_pomdp, parse_map
 
 #: Layout kinds of :func:`generate`.
-KINDS = ("rooms_row", "rooms_grid")
+KINDS = ("rooms_row", "rooms_grid", "equal_rooms_row")
 
 #: Draws tried before a seed is declared unusable (never reached on seeds 0–9999, tested on some).
 MAX_DRAWS = 100
@@ -77,6 +83,21 @@ def _rooms_row(rng: np.random.Generator) -> tuple[np.ndarray, list[tuple[int, in
         left += w + 1
     for a in rooms[:-1]:
         grid[int(rng.integers(1, height + 1)), a[3] + 1] = "D"
+    return grid, rooms
+
+
+def _equal_rooms_row(
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, list[tuple[int, int, int, int]]]:
+    n, side = 4, int(rng.integers(8, 11))
+    grid = np.full((side + 2, n * (side + 1) + 1), "#")
+    rooms = []
+    for i in range(n):
+        left = 1 + i * (side + 1)
+        grid[1 : side + 1, left : left + side] = "."
+        rooms.append((1, left, side, left + side - 1))
+    for a in rooms[:-1]:
+        grid[int(rng.integers(1, side + 1)), a[3] + 1] = "D"
     return grid, rooms
 
 
@@ -157,7 +178,11 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
     """
     seed = _check(kind, seed)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(KINDS.index(kind),)))
-    build = _rooms_row if kind == "rooms_row" else _rooms_grid
+    build = {
+        "rooms_row": _rooms_row,
+        "rooms_grid": _rooms_grid,
+        "equal_rooms_row": _equal_rooms_row,
+    }[kind]
     for _ in range(MAX_DRAWS):
         grid, rooms = build(rng)
         _place_goals(rng, grid, rooms[-1])
@@ -175,9 +200,21 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
 
 
 #: Layouts the ``improved`` discovery preset was designed on (docs/decisions.md, "Discovery").
-DESIGN_SET = tuple((kind, seed) for seed in range(12) for kind in KINDS)
+DESIGN_SET = tuple((kind, seed) for seed in range(12) for kind in ("rooms_row", "rooms_grid"))
 
 #: Layouts it is evaluated on, disjoint from :data:`DESIGN_SET`, never used while designing:
 #: 40 maps, each run with :data:`EVALUATION_RUN_SEEDS`.
-EVALUATION_SET = tuple((kind, seed) for seed in range(1000, 1020) for kind in KINDS)
+EVALUATION_SET = tuple(
+    (kind, seed) for seed in range(1000, 1020) for kind in ("rooms_row", "rooms_grid")
+)
 EVALUATION_RUN_SEEDS = (0, 1, 2)
+
+#: The second design set (``equal_rooms_row``, where the ground-truth landmarks pay off against
+#: ``sarsa_landmark_none``; docs/incoming/improved.md): the old design set plus 16 maps of the new
+#: kind. The improved preset's second design used these maps only.
+DESIGN_SET_2 = DESIGN_SET + tuple(("equal_rooms_row", seed) for seed in range(16))
+
+#: The second evaluation set, disjoint from both design sets, never used while designing: 30
+#: ``equal_rooms_row`` maps, each run with :data:`EVALUATION_RUN_SEEDS`. :data:`EVALUATION_SET`
+#: stays the evaluation of the first two kinds.
+EVALUATION_SET_2 = tuple(("equal_rooms_row", seed) for seed in range(1000, 1030))
