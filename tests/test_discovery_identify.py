@@ -344,22 +344,9 @@ def test_two_rooms_improved_preset_finds_the_doorway(two_room_improved_runs, kin
     assert found >= 9, f"{kind} found the doorway in {found}/10 seeds"
 
 
-@pytest.mark.parametrize(
-    "kind",
-    [
-        pytest.param(
-            "mdd",
-            marks=pytest.mark.xfail(
-                reason="measured 6/10 clean seeds with the improved preset (paper: 0/10); the "
-                "rest add 1-2 cells near the west room's south-west corner, whose twins in the "
-                "east room the agent rarely visits, so the aliasing filter has no evidence "
-                "against them; see docs/decisions.md, Discovery, issue 13",
-                strict=True,
-            ),
-        ),
-        "ddcf",  # measured 9/10 clean (paper: 2/10)
-    ],
-)
+# measured 9/10 clean for both (paper: 0/10 MDD, 2/10 DDCF); MDD was 6/10 before the preset's
+# start filter and min_support (docs/decisions.md, Discovery, issue 13)
+@pytest.mark.parametrize("kind", ["mdd", "ddcf"])
 def test_two_rooms_improved_preset_finds_nothing_else(two_room_improved_runs, kind):
     model, runs = two_room_improved_runs
     _, clean = _found_and_clean(model, runs[kind])

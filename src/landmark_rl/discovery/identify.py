@@ -74,10 +74,16 @@ REBUILD_EDGES = 32
 #: never on the paper's five domains.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
-    # The aliasing filter over action sequences of up to 4 steps: on the design set it raised
-    # precision from 0.28 / 0.34 (MDD / DDCF) to 0.94 / 0.94 at the same recall; every other
-    # candidate, alone or on top of it, was measured and left out (docs/decisions.md).
-    "improved": {"min_purity": 1.0, "purity_depth": 4},
+    # The aliasing filter over action sequences of up to 8 steps: on the first design set
+    # (depth 4) it raised precision from 0.28 / 0.34 (MDD / DDCF) to 0.94 / 0.94 at the same
+    # recall; on the second (equal_rooms_row, where true landmarks pay) depth 8 raised it
+    # further, 0.75 / 0.80 -> 0.89 / 0.88, with steps 0.83 / 0.81 -> 0.77 / 0.77 x none. The
+    # start filter on top: precision +0.04 / +0.05 there, same steps. min_support = 0.5: neutral
+    # in precision and steps on the design sets, more maps no slower than none on the first set
+    # (0.42 / 0.50 -> 0.54), recall -0.12 / -0.10 there (unique cells off the routes); the general
+    # remedy for a DD peak seen in few positive bags (the two-room check). Measurements:
+    # docs/decisions.md (issue 13).
+    "improved": {"min_purity": 1.0, "purity_depth": 8, "start_filter": True, "min_support": 0.5},
 }
 
 #: Preset names, ``paper`` first (the default everywhere).
