@@ -74,6 +74,15 @@ def test_spec_presets_add_entries_and_keep_the_paper_seeds():
         parse_spec(SPEC + 'discovery_presets = ["paper", "best"]\n')
 
 
+def test_a_changed_preset_changes_the_hash_of_specs_that_run_it(monkeypatch):
+    plain = parse_spec(SPEC)
+    both = parse_spec(SPEC + 'discovery_presets = ["paper", "improved"]\n')
+    before = plain.spec_hash, both.spec_hash
+    monkeypatch.setitem(PRESETS, "improved", {**PRESETS["improved"], "theta": 9.0})
+    assert plain.spec_hash == before[0]  # no preset entry: the hash does not look at presets
+    assert both.spec_hash != before[1]  # old results of the old preset are not reused
+
+
 def test_improved_entries_run_the_same_learner_with_the_preset(tmp_path):
     from landmark_rl.experiments.runner import execute_run
     from landmark_rl.experiments.store import RunAddress

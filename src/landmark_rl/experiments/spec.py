@@ -216,11 +216,17 @@ class ExperimentSpec:
 
         # The domains' own content counts too: a changed map must not reuse old results.
         models = {domain: load_domain(domain).fingerprint for domain in self.domains}
-        payload = json.dumps(
-            {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised(), "models": models},
-            sort_keys=True,
-            separators=(",", ":"),
-        )
+        content = {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised()}
+        content["models"] = models
+        # A preset's values live in code (PRESETS), not in the spec: a spec that runs a non-paper
+        # preset hashes them too, so a changed preset never reuses old results. Specs without
+        # one keep their hash.
+        presets = sorted({algorithm_preset(a)[1] for a in self.algorithms} - {"paper"})
+        if presets:
+            from landmark_rl.discovery import PRESETS
+
+            content["presets"] = {p: PRESETS[p] for p in presets}
+        payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
     @property
