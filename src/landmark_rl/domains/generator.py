@@ -211,7 +211,8 @@ EVALUATION_RUN_SEEDS = (0, 1, 2)
 
 #: The second design set (``equal_rooms_row``, where the ground-truth landmarks pay off against
 #: ``sarsa_landmark_none``; docs/incoming/improved.md): the old design set plus 16 maps of the new
-#: kind. The improved preset's second design used these maps only.
+#: kind. The improved preset's second design was measured on these maps (never on the evaluation
+#: sets nor on the paper's domains).
 DESIGN_SET_2 = DESIGN_SET + tuple(("equal_rooms_row", seed) for seed in range(16))
 
 #: The second evaluation set, disjoint from both design sets, never used while designing: 30
