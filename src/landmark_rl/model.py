@@ -33,6 +33,9 @@ from landmark_rl.errors import LandmarkRLError
 
 #: Rows of T and O (and the start distribution) must sum to 1 within this tolerance.
 PROBABILITY_TOLERANCE = 1e-6
+#: Rewards larger than this in magnitude are refused: any run's return (at most ~1e9 steps of it)
+#: and the learner's value estimates then stay far below the float64 overflow at 1.8e308.
+MAX_ABS_REWARD = 1e100
 
 
 class ModelError(LandmarkRLError):
@@ -162,6 +165,12 @@ class FinitePOMDP:
         for label, arr in (("transitions", T), ("observations", O_), ("rewards", R)):
             if not np.all(np.isfinite(arr)):
                 raise ModelError(f"{label} contains a non-finite value")
+        if R.size and np.abs(R).max() > MAX_ABS_REWARD:
+            where = tuple(int(i) for i in np.unravel_index(np.argmax(np.abs(R)), R.shape))
+            raise ModelError(
+                f"rewards{list(where)} = {R[where]:g} exceeds the cap MAX_ABS_REWARD="
+                f"{MAX_ABS_REWARD:g} in magnitude (sums of such rewards overflow value estimates)"
+            )
         if (T < 0).any():
             a, s, s2 = np.argwhere(T < 0)[0]
             raise ModelError(f"transitions[{a}, {s}, {s2}] = {T[a, s, s2]} is negative")

@@ -81,6 +81,13 @@ MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1))
 ACTION_NAMES = ("N", "E", "S", "W")
 DIRECTION_LETTERS = "NESW"
 
+#: Size caps (docs/map-format.md, "Size caps"), checked before the model's arrays are allocated:
+#: the grid's cells (rows × columns) and its free cells (the states; T and R are 4·S·S entries).
+MAX_MAP_CELLS = 2**16
+MAX_MAP_STATES = 2048
+#: Largest map file read, in bytes.
+MAX_MAP_BYTES = 2**20
+
 _HEADER_LINE = re.compile(r"^\s*([A-Za-z_]\w*)\s*:(.*)$")
 
 
@@ -138,6 +145,9 @@ def read_map(path: str | Path) -> GridMap:
     """
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_MAP_BYTES:
+            raise MapError(f"{path}: {size} bytes, more than the cap MAX_MAP_BYTES={MAX_MAP_BYTES}")
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise MapError(f"{path}: cannot read map file ({error.strerror or error})") from None
@@ -195,6 +205,11 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
         return f"{source}:{line0 + r}:{c + 1}"
 
     width = len(grid_lines[0])
+    if len(grid_lines) * width > MAX_MAP_CELLS:
+        raise MapError(
+            f"{where(0, 0)}: the grid has {len(grid_lines)}x{width} cells, more than the cap "
+            f"MAX_MAP_CELLS={MAX_MAP_CELLS}"
+        )
     for r, row in enumerate(grid_lines):
         if len(row) != width:
             col = min(len(row), width)
@@ -218,6 +233,13 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
                     f"{where(r, c)}: free cell on the map's border; expected '#' (the map must be "
                     "enclosed by walls)"
                 )
+
+    n_free = sum(len(row) - row.count(WALL) for row in cells)
+    if n_free > MAX_MAP_STATES:
+        raise MapError(
+            f"{where(0, 0)}: the grid has {n_free} free cells (states), more than the cap "
+            f"MAX_MAP_STATES={MAX_MAP_STATES}"
+        )
 
     name = header["name"][0] if "name" in header else default_name
     if not name:

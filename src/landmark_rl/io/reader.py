@@ -31,13 +31,45 @@ from landmark_rl.model import PROBABILITY_TOLERANCE, FinitePOMDP, GridLayout, Mo
 #: rows off by more than :data:`landmark_rl.model.PROBABILITY_TOLERANCE` are renormalised.
 DEFAULT_TOLERANCE = 1e-5
 
-#: Dense arrays larger than this many entries are refused (a mistyped count would exhaust memory).
-MAX_DENSE_ENTRIES = 2**28
+# Size caps (docs/map-format.md, "Size caps"), checked before anything is allocated, so that a
+# mistyped count or a hostile file gets one clear error instead of a MemoryError or a hang.
+#: Largest ``.POMDP`` file read, in bytes (the largest corpus file is 0.6 MB).
+MAX_FILE_BYTES = 32 * 2**20
+#: Most states, actions or observations one file may declare.
+MAX_COUNT = 65_536
+#: Largest dense array, in entries (8 bytes each): T (A·S·S), O (A·S·O), R (A·S·S) and the
+#: observation-dependent rewards (A·S·S·O). 2**24 entries = 128 MiB per array.
+MAX_DENSE_ENTRIES = 2**24
+#: Most array entries all T/O/R statements of a file may write together (``*`` wildcards make
+#: one line cost A·S·S entries); past it the file is refused instead of running for minutes.
+MAX_EXPANSION = 2**29
+#: Longest integer token (state index, count, pragma value) in digits.
+MAX_INT_DIGITS = 9
 
 _TOKEN_RE = re.compile(r"#[^\n]*|:|[+-][ \t]+[^\s:#]+|[^\s:#]+")
 _NUMBER_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _INT_RE = re.compile(r"\d+")
-_PRAGMA_RE = re.compile(r"^[ \t]*#[ \t]*landmark-rl[ \t]+([a-z-]+):[ \t]*(.*?)[ \t]*$", re.M)
+_PRAGMA_LINE_RE = re.compile(r"^[ \t]*#[ \t]*landmark-rl(?![\w-])(.*)$", re.M)
+_PRAGMA_RE = re.compile(r"[ \t]+([a-z-]+):[ \t]*(.*?)[ \t\r]*")
+_PRAGMA_INT_RE = re.compile(rf"\d{{1,{MAX_INT_DIGITS}}}")
+#: Every ``# landmark-rl key:`` the writer emits; any other key is an error.
+PRAGMA_KEYS = frozenset(
+    {
+        "name",
+        "terminal",
+        "goal",
+        "places",
+        "designer-landmarks",
+        "layout-cells",
+        "layout-positions",
+        "layout-phase",
+        "reward-axes",
+        "card",
+        "state-names",
+        "action-names",
+        "observation-names",
+    }
+)
 
 _STATEMENTS = frozenset(
     {"discount", "values", "states", "actions", "observations", "start", "T", "O", "R"}
@@ -79,6 +111,8 @@ class _Parser:
         self.start: np.ndarray | None = None
         self.start_at = -1
         self.T: np.ndarray | None = None
+        self.expansion = 0  # array entries written so far (bounded by MAX_EXPANSION)
+        self.statement = 0  # token index of the statement being parsed
 
     # ------------------------------------------------------------------ errors
     def location(self, k: int) -> str:
@@ -170,7 +204,7 @@ class _Parser:
         found = self.index[kind].get(tok)
         if found is None:
             if _INT_RE.fullmatch(tok):
-                found = int(tok)
+                found = int(tok) if len(tok) <= MAX_INT_DIGITS else self.counts[kind]
                 if found >= self.counts[kind]:
                     raise self.fail_at(
                         self.pos, f"{kind} index {tok} is out of range 0..{self.counts[kind] - 1}"
@@ -179,6 +213,20 @@ class _Parser:
                 raise self.fail(self.pos, f"a {kind} name, index or '*'")
         self.pos += 1
         return found
+
+    def size(self, kind: str, ref: int | slice) -> int:
+        """How many entries ``ref`` selects along the axis of ``kind`` (``*`` selects all)."""
+        return self.counts[kind] if isinstance(ref, slice) else 1
+
+    def charge(self, entries: int) -> None:
+        """Count ``entries`` array writes; refuse the file once they pass MAX_EXPANSION."""
+        self.expansion += entries
+        if self.expansion > MAX_EXPANSION:
+            raise self.fail_at(
+                self.statement,
+                f"the statements up to here write {self.expansion} array entries, more than the "
+                f"cap MAX_EXPANSION={MAX_EXPANSION} ('*' wildcards expand to every index)",
+            )
 
     def name_of(self, kind: str, ref: int | slice) -> str:
         if isinstance(ref, slice):
@@ -190,6 +238,7 @@ class _Parser:
     def parse(self) -> None:
         while self.pos < self.n:
             k = self.pos
+            self.statement = k
             tok = self.tokens[k]
             if tok not in _STATEMENTS:
                 raise self.fail(
@@ -225,9 +274,15 @@ class _Parser:
             raise self.fail_at(k, f"'{keyword}:' is declared twice")
         tok = self.peek()
         if tok is not None and _INT_RE.fullmatch(tok) and self.at_statement(self.pos + 1):
-            count = int(tok)
+            count = int(tok) if len(tok) <= MAX_INT_DIGITS else MAX_COUNT + 1
             if count < 1:
                 raise self.fail_at(self.pos, f"'{keyword}:' needs at least 1, got {tok}")
+            if count > MAX_COUNT:
+                raise self.fail_at(
+                    self.pos,
+                    f"'{keyword}:' {_describe(tok)[1:-1]} is more than the cap "
+                    f"MAX_COUNT={MAX_COUNT}",
+                )
             self.pos += 1
             names = None
         else:
@@ -240,6 +295,10 @@ class _Parser:
                 self.pos += 1
             if not names:
                 raise self.fail(self.pos, f"a count or a list of {kind} names")
+            if len(names) > MAX_COUNT:
+                raise self.fail_at(
+                    k, f"{len(names)} {kind} names are more than the cap MAX_COUNT={MAX_COUNT}"
+                )
             if len(set(names)) != len(names):
                 dup = next(n for j, n in enumerate(names) if n in names[:j])
                 raise self.fail_at(k, f"{kind} name {dup!r} is declared twice")
@@ -262,8 +321,9 @@ class _Parser:
         if A * S * S > MAX_DENSE_ENTRIES or A * S * n_obs > MAX_DENSE_ENTRIES:
             raise self.fail_at(
                 k,
-                f"model too large ({S} states, {A} actions, {n_obs} "
-                f"observations; at most {MAX_DENSE_ENTRIES} entries per array)",
+                f"model too large ({S} states, {A} actions, {n_obs} observations need "
+                f"{max(A * S * S, A * S * n_obs)} entries in one array; the cap "
+                f"MAX_DENSE_ENTRIES is {MAX_DENSE_ENTRIES})",
             )
         self.T = np.zeros((A, S, S))
         self.O = np.zeros((A, S, n_obs))
@@ -335,6 +395,7 @@ class _Parser:
         S = self.counts["state"]
         a = self.ref("action")
         if self.peek() != ":":
+            self.charge(self.size("action", a) * S * S)
             body = self.peek()
             if body in ("uniform", "identity"):
                 self.pos += 1
@@ -347,6 +408,7 @@ class _Parser:
         self.pos += 1
         s = self.ref("state")
         if self.peek() != ":":
+            self.charge(self.size("action", a) * self.size("state", s) * S)
             body = self.peek()
             if body in ("uniform", "reset"):
                 self.pos += 1
@@ -358,6 +420,7 @@ class _Parser:
             return
         self.pos += 1
         s2 = self.ref("state")
+        self.charge(self.size("action", a) * self.size("state", s) * self.size("state", s2))
         self.T[a, s, s2] = self.probability("a probability")
         self.t_last[a, s] = k
 
@@ -365,6 +428,7 @@ class _Parser:
         S, n_obs = self.counts["state"], self.counts["observation"]
         a = self.ref("action")
         if self.peek() != ":":
+            self.charge(self.size("action", a) * S * n_obs)
             if self.peek() == "uniform":
                 self.pos += 1
                 self.O[a] = 1.0 / n_obs
@@ -376,6 +440,7 @@ class _Parser:
         self.pos += 1
         s2 = self.ref("state")
         if self.peek() != ":":
+            self.charge(self.size("action", a) * self.size("state", s2) * n_obs)
             if self.peek() == "uniform":
                 self.pos += 1
                 self.O[a, s2] = 1.0 / n_obs
@@ -386,12 +451,22 @@ class _Parser:
             return
         self.pos += 1
         o = self.ref("observation")
+        self.charge(self.size("action", a) * self.size("state", s2) * self.size("observation", o))
         self.O[a, s2, o] = self.probability("a probability")
         self.o_last[a, s2] = k
 
     def rewards_4d(self) -> np.ndarray:
         if self.R4 is None:
             n_obs = self.counts["observation"]
+            entries = self.R3.size * n_obs
+            if entries > MAX_DENSE_ENTRIES:
+                A, S = self.counts["action"], self.counts["state"]
+                raise self.fail_at(
+                    self.statement,
+                    f"observation-dependent rewards need {A}x{S}x{S}x{n_obs} = {entries} "
+                    f"entries, more than the cap MAX_DENSE_ENTRIES={MAX_DENSE_ENTRIES}",
+                )
+            self.charge(entries)
             self.R4 = np.repeat(self.R3[..., None], n_obs, axis=3)
         return self.R4
 
@@ -413,7 +488,9 @@ class _Parser:
         a = self.ref("action")
         self.expect_colon()
         s = self.ref("state")
+        block = self.size("action", a) * self.size("state", s)
         if self.peek() != ":":
+            self.charge(block * S * n_obs)
             what = f"R: {self.name_of('action', a)} : {self.name_of('state', s)}"
             what += f" (a {S}x{n_obs} matrix)"
             matrix = self.numbers(S * n_obs, what, False).reshape(S, n_obs)
@@ -421,7 +498,9 @@ class _Parser:
             return
         self.pos += 1
         s2 = self.ref("state")
+        block *= self.size("state", s2)
         if self.peek() != ":":
+            self.charge(block * n_obs)
             what = (
                 f"R: {self.name_of('action', a)} : {self.name_of('state', s)} : "
                 f"{self.name_of('state', s2)}"
@@ -430,6 +509,7 @@ class _Parser:
             return
         self.pos += 1
         o = self.ref("observation")
+        self.charge(block * (n_obs if self.R4 is not None and isinstance(o, slice) else 1))
         value = self.number("a reward value")
         if isinstance(o, slice):
             if self.R4 is None:
@@ -498,83 +578,173 @@ class _Parser:
 
 # --------------------------------------------------------------------- pragmas
 def _pragmas(text: str, source: str) -> dict[str, tuple[int, str]]:
-    """``# landmark-rl key: value`` comment lines (written by :func:`format_pomdp`)."""
+    """``# landmark-rl key: value`` comment lines (written by :func:`format_pomdp`).
+
+    Every comment line that starts with ``landmark-rl`` must be one of :data:`PRAGMA_KEYS`,
+    given once; its value is checked by the key's own reader below.
+    """
     found: dict[str, tuple[int, str]] = {}
-    for match in _PRAGMA_RE.finditer(text):
+    for match in _PRAGMA_LINE_RE.finditer(text):
         line = text.count("\n", 0, match.start()) + 1
-        found[match.group(1)] = (line, match.group(2))
+        pragma = _PRAGMA_RE.fullmatch(match.group(1))
+        if pragma is None or pragma.group(1) not in PRAGMA_KEYS:
+            raise PomdpFileError(
+                f"{source}:{line}:1: expected '# landmark-rl <key>: <value>' with a key among "
+                f"{', '.join(sorted(PRAGMA_KEYS))}, found {_describe(match.group(0).strip())}"
+            )
+        key = pragma.group(1)
+        if key in found:
+            raise PomdpFileError(
+                f"{source}:{line}:1: 'landmark-rl {key}:' is given twice "
+                f"(first on line {found[key][0]})"
+            )
+        found[key] = (line, pragma.group(2))
     return found
 
 
-def _pragma_ints(pragmas: dict[str, tuple[int, str]], key: str, source: str) -> list[int] | None:
+def _pragma_ints(
+    pragmas: dict[str, tuple[int, str]],
+    key: str,
+    source: str,
+    *,
+    below: int | None = None,
+    length: int | None = None,
+) -> list[int] | None:
+    """Non-negative integers of at most MAX_INT_DIGITS digits (``length`` of them, ``< below``)."""
+    if key not in pragmas:
+        return None
+    line, value = pragmas[key]
+    parts = value.split()
+    where = f"{source}:{line}:1"
+    bad = next((p for p in parts if not _PRAGMA_INT_RE.fullmatch(p)), None)
+    if bad is not None:
+        raise PomdpFileError(
+            f"{where}: expected non-negative integers of at most {MAX_INT_DIGITS} digits after "
+            f"'landmark-rl {key}:', found {_describe(bad)}"
+        )
+    if length is not None and len(parts) != length:
+        raise PomdpFileError(
+            f"{where}: expected {length} integers after 'landmark-rl {key}:', found {len(parts)}"
+        )
+    ints = [int(p) for p in parts]
+    if below is not None:
+        over = next((v for v in ints if v >= below), None)
+        if over is not None:
+            raise PomdpFileError(
+                f"{where}: 'landmark-rl {key}:' value {over} is out of range 0..{below - 1}"
+            )
+    return ints
+
+
+def _pragma_json(pragmas: dict[str, tuple[int, str]], key: str, source: str, kind: str) -> Any:
+    """A JSON value of ``kind`` ``"string"`` or ``"list of strings"``."""
     if key not in pragmas:
         return None
     line, value = pragmas[key]
     try:
-        return [int(v) for v in value.split()]
-    except ValueError:
+        parsed = json.loads(value)
+    except (ValueError, RecursionError):  # RecursionError: thousands of nested brackets
         raise PomdpFileError(
-            f"{source}:{line}:1: expected integers after 'landmark-rl {key}:', found {value!r}"
+            f"{source}:{line}:1: expected JSON after 'landmark-rl {key}:', found {_describe(value)}"
         ) from None
-
-
-def _pragma_json(pragmas: dict[str, tuple[int, str]], key: str, source: str) -> Any:
-    if key not in pragmas:
-        return None
-    line, value = pragmas[key]
-    try:
-        return json.loads(value)
-    except json.JSONDecodeError:
+    if kind == "string":
+        ok = isinstance(parsed, str)
+    else:
+        ok = isinstance(parsed, list) and all(isinstance(v, str) for v in parsed)
+    if not ok:
         raise PomdpFileError(
-            f"{source}:{line}:1: expected JSON after 'landmark-rl {key}:', found {value!r}"
-        ) from None
+            f"{source}:{line}:1: expected a JSON {kind} after 'landmark-rl {key}:', "
+            f"found {_describe(value)}"
+        )
+    return parsed
 
 
 def _metadata(fields: dict[str, Any], pragmas: dict[str, tuple[int, str]], source: str) -> None:
     """Apply the writer's comment pragmas that carry what the format lacks."""
-    S = fields["transitions"].shape[1]
+    A, S, n_obs = fields["observations"].shape
+    counts = {"state": S, "action": A, "observation": n_obs}
     for kind, key in (
         ("state", "state_names"),
         ("action", "action_names"),
         ("observation", "observation_names"),
     ):
-        names = _pragma_json(pragmas, f"{kind}-names", source)
+        names = _pragma_json(pragmas, f"{kind}-names", source, "list of strings")
         if names is not None:
+            line = pragmas[f"{kind}-names"][0]
             if fields[key] is not None:
                 raise PomdpFileError(
-                    f"{source}:{pragmas[f'{kind}-names'][0]}:1: "
-                    f"'{kind}-names' given for {kind}s that have names"
+                    f"{source}:{line}:1: '{kind}-names' given for {kind}s that have names"
+                )
+            if len(names) != counts[kind]:
+                raise PomdpFileError(
+                    f"{source}:{line}:1: expected {counts[kind]} names after "
+                    f"'landmark-rl {kind}-names:', found {len(names)}"
+                )
+            if len(set(names)) != len(names) or not all(names):
+                raise PomdpFileError(
+                    f"{source}:{line}:1: 'landmark-rl {kind}-names:' has an empty or repeated name"
                 )
             fields[key] = names
     if "name" in pragmas:
-        fields["name"] = pragmas["name"][1]
-    places = _pragma_ints(pragmas, "places", source)
+        line, value = pragmas["name"]
+        if not value or len(value) > 200:
+            raise PomdpFileError(
+                f"{source}:{line}:1: expected a name of 1 to 200 characters after "
+                f"'landmark-rl name:', found {_describe(value)}"
+            )
+        fields["name"] = value
+    places = _pragma_ints(pragmas, "places", source, length=S)
     if places is not None:
         fields["places"] = np.array(places, dtype=np.int64)
-    designer = _pragma_ints(pragmas, "designer-landmarks", source)
+    designer = _pragma_ints(pragmas, "designer-landmarks", source, below=n_obs)
     if designer is not None:
         fields["designer_landmarks"] = tuple(designer)
-    cells = _pragma_json(pragmas, "layout-cells", source)
-    positions = _pragma_ints(pragmas, "layout-positions", source)
-    if cells is not None and positions is not None:
-        phase = _pragma_ints(pragmas, "layout-phase", source)
-        try:
-            fields["layout"] = GridLayout(
-                cells=tuple(str(c) for c in cells),
-                positions=np.array(positions, dtype=np.int64).reshape(S, 2),
-                phase=None if phase is None else np.array(phase, dtype=np.int64),
-            )
-        except ValueError:
+    layout_keys = [k for k in ("layout-cells", "layout-positions", "layout-phase") if k in pragmas]
+    if layout_keys and not {"layout-cells", "layout-positions"} <= set(layout_keys):
+        line = pragmas[layout_keys[0]][0]
+        raise PomdpFileError(
+            f"{source}:{line}:1: 'landmark-rl layout-cells:' and 'layout-positions:' go together"
+        )
+    if layout_keys:
+        cells = _pragma_json(pragmas, "layout-cells", source, "list of strings")
+        positions = np.array(
+            _pragma_ints(pragmas, "layout-positions", source, length=2 * S), dtype=np.int64
+        ).reshape(S, 2)
+        height = len(cells)
+        inside = (positions[:, 0] < height) & np.array(
+            [c < len(cells[r]) if r < height else False for r, c in positions.tolist()], dtype=bool
+        )
+        if not inside.all():
+            s = int(np.argmin(inside))
             line = pragmas["layout-positions"][0]
             raise PomdpFileError(
-                f"{source}:{line}:1: layout positions do not fit {S} states"
-            ) from None
-    if "reward-axes" in pragmas and fields["rewards"].ndim == 3:
-        n_obs = fields["observations"].shape[2]
-        fields["rewards"] = np.repeat(fields["rewards"][..., None], n_obs, axis=3)
-    card = _pragma_json(pragmas, "card", source)
+                f"{source}:{line}:1: layout position {tuple(positions[s].tolist())} of state {s} "
+                "is outside the layout's cells"
+            )
+        phase = _pragma_ints(pragmas, "layout-phase", source, length=S)
+        fields["layout"] = GridLayout(
+            cells=tuple(cells),
+            positions=positions,
+            phase=None if phase is None else np.array(phase, dtype=np.int64),
+        )
+    if "reward-axes" in pragmas:
+        line, value = pragmas["reward-axes"]
+        if value.split() != ["a", "s", "s'", "o"]:
+            raise PomdpFileError(
+                f"{source}:{line}:1: expected \"a s s' o\" after 'landmark-rl reward-axes:', "
+                f"found {_describe(value)}"
+            )
+        if fields["rewards"].ndim == 3:
+            if fields["rewards"].size * n_obs > MAX_DENSE_ENTRIES:
+                raise PomdpFileError(
+                    f"{source}:{line}:1: observation-dependent rewards need "
+                    f"{fields['rewards'].size * n_obs} entries, more than the cap "
+                    f"MAX_DENSE_ENTRIES={MAX_DENSE_ENTRIES}"
+                )
+            fields["rewards"] = np.repeat(fields["rewards"][..., None], n_obs, axis=3)
+    card = _pragma_json(pragmas, "card", source, "string")
     if card is not None:
-        fields["card"] = str(card)
+        fields["card"] = card
 
 
 def _indices(selection: Sequence[str | int] | str, names: Sequence[str], what: str) -> np.ndarray:
@@ -613,18 +783,25 @@ def parse_pomdp(
     """
     from landmark_rl.io.episodes import apply_episode_options
 
+    if len(text) > MAX_FILE_BYTES:
+        raise PomdpFileError(
+            f"{source}: {len(text)} characters, more than the cap MAX_FILE_BYTES={MAX_FILE_BYTES}"
+        )
+    tolerance = float(tolerance)
+    if not 0.0 <= tolerance < 1.0:  # NaN fails too: it would switch the row-sum check off
+        raise PomdpFileError(f"{source}: tolerance {tolerance!r} must be a number in [0, 1)")
+    pragmas = _pragmas(text, source)
     parser = _Parser(text, source, tolerance)
     parser.parse()
     fields = parser.arrays()
-    pragmas = _pragmas(text, source)
     fields["name"] = Path(source).stem if source != "<string>" else "pomdp"
     _metadata(fields, pragmas, source)
     S = fields["transitions"].shape[1]
     names = fields["state_names"] or [f"s{j}" for j in range(S)]
     if terminal_states is None and "terminal" in pragmas:
-        terminal_states = _pragma_ints(pragmas, "terminal", source)
+        terminal_states = _pragma_ints(pragmas, "terminal", source, below=S)
         if goal_states is None and "goal" in pragmas:
-            goal_states = _pragma_ints(pragmas, "goal", source)
+            goal_states = _pragma_ints(pragmas, "goal", source, below=S)
     terminal = (
         np.zeros(S, dtype=bool)
         if terminal_states is None
@@ -678,6 +855,11 @@ def read_pomdp(
     """
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise PomdpFileError(
+                f"{path}: {path.stat().st_size} bytes, more than the cap "
+                f"MAX_FILE_BYTES={MAX_FILE_BYTES}"
+            )
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as error:
         raise PomdpFileError(f"{path}: cannot read ({error.strerror or error})") from None
