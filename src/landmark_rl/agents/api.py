@@ -327,6 +327,7 @@ def learn(
             steps, returns, success, cpu = _learn_batch(
                 model, rule, params, q, mask, epsilons, rng, advance, advance_bar is not None
             )
+    _check_divergence(q, returns, model, params, name)
     return LearningResult(
         domain=name,
         algorithm=algorithm,
@@ -344,6 +345,42 @@ def learn(
         learning_cpu_seconds=cpu,
         success=success,
     )
+
+
+#: Q may exceed the largest possible discounted return, max|r| · min(1/(1-γ), max_steps), by at
+#: most this factor before a run is stopped as diverging (the learned values cannot be right).
+DIVERGENCE_FACTOR = 100.0
+
+
+def q_bound(model: FinitePOMDP, params: LearningParams) -> float:
+    """The bound on |Q| past which a run counts as diverging (see :data:`DIVERGENCE_FACTOR`)."""
+    r_max = float(np.abs(model.rewards).max()) if model.rewards.size else 0.0
+    gamma = float(params.gamma)
+    horizon = (
+        float(params.max_steps) if gamma >= 1.0 else min(1.0 / (1.0 - gamma), params.max_steps)
+    )
+    return DIVERGENCE_FACTOR * max(r_max, 1e-300) * horizon
+
+
+def _check_divergence(q, returns, model, params, name) -> None:
+    """Stop with a clear error when Q or the returns are not finite or Q is beyond
+    :func:`q_bound` (checked once after learning, outside the compiled loop: no episode changes)."""
+    finite = bool(np.isfinite(q).all()) and bool(np.isfinite(returns).all())
+    if not finite:
+        raise LandmarkRLError(
+            f"{name}: learning diverged (Q or an episode's return is not finite); the rewards are "
+            "too large for float64 sums - rescale them"
+        )
+    if model is None or not q.size:
+        return
+    bound = q_bound(model, params)
+    worst = float(np.abs(q).max())
+    if worst > bound:
+        raise LandmarkRLError(
+            f"{name}: learning diverged (max |Q| = {worst:.3g} is beyond {bound:.3g} = "
+            f"{DIVERGENCE_FACTOR:g} x max|reward| x min(1/(1-gamma), max_steps)); a task without "
+            "terminal states needs gamma < 1"
+        )
 
 
 def _warm_up(model, rule, params, q, mask, rng, record=False):

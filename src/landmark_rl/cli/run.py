@@ -175,6 +175,13 @@ def run(args: argparse.Namespace) -> int:
         summary["recall"] = result.discovery.recall
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
+    undefined = {
+        key: UNDEFINED_REASONS.get(key, "undefined")
+        for key, value in summary.items()
+        if isinstance(value, (float, np.floating)) and not np.isfinite(value)
+    }
+    if undefined:
+        summary["undefined"] = undefined  # each null statistic with the reason it has no value
     if args.json:
         print(json.dumps(_jsonable(summary)))
     else:
@@ -184,6 +191,15 @@ def run(args: argparse.Namespace) -> int:
 
         print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+#: Why a statistic of ``run --json`` is ``null`` (it has no value, it is not a number).
+UNDEFINED_REASONS = {
+    "precision": "no landmark was identified (precision is 0/0)",
+    "recall": "the model has no landmark observation besides goals (recall is 0/0)",
+    "success_rate": "no episode ran",
+    "steps_per_second": "no learning CPU time was measured",
+}
 
 
 def _jsonable(value: Any) -> Any:
