@@ -9,13 +9,43 @@ once it is complete, so an error or Ctrl-C never leaves a half-written file behi
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
 
+from landmark_rl.errors import LandmarkRLError
+
 _UMASK: int | None = None
+
+#: Names that become parts of paths (spec names, domains and algorithms in run metadata): a
+#: letter or digit, then letters, digits, ``_ . + -``; at most 100 characters; never ``..``.
+_SAFE_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]{0,99}")
+
+
+def is_safe_name(name: object) -> bool:
+    """True when ``name`` may become one path component (see :data:`_SAFE_NAME_RE`)."""
+    return isinstance(name, str) and bool(_SAFE_NAME_RE.fullmatch(name)) and ".." not in name
+
+
+def check_safe_name(name: object, what: str) -> str:
+    """``name`` unchanged, or LandmarkRLError when it could escape or clutter a directory."""
+    if not is_safe_name(name):
+        raise LandmarkRLError(
+            f"{what} {name!r}: expected a name of letters, digits and '_ . + -' (at most 100, "
+            "starting with a letter or digit, no '..', no path separators)"
+        )
+    return str(name)
+
+
+def check_inside(path: str | Path, root: str | Path, what: str = "output") -> Path:
+    """``path`` unchanged when it resolves inside ``root`` (links followed), else an error."""
+    resolved, top = Path(path).resolve(), Path(root).resolve()
+    if resolved != top and top not in resolved.parents:
+        raise LandmarkRLError(f"{what} {str(path)!r} resolves outside {str(root)!r}; not written")
+    return Path(path)
 
 
 def _file_mode() -> int:
@@ -55,6 +85,8 @@ def atomic_path(path: str | Path, *, durable: bool = False) -> Iterator[Path]:
         durable: fsync the file and its directory, so the file survives a power cut (run files).
     """
     path = Path(path)
+    if path.is_dir():
+        raise LandmarkRLError(f"{path}: is a directory; expected the path of a file to write")
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -65,7 +97,10 @@ def atomic_path(path: str | Path, *, durable: bool = False) -> Iterator[Path]:
         if durable:
             with open(tmp, "rb+") as handle:
                 os.fsync(handle.fileno())
-        os.replace(tmp, path)
+        try:
+            os.replace(tmp, path)
+        except OSError as error:  # name the target, not the temporary file
+            raise OSError(error.errno, error.strerror, str(path)) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -111,6 +111,11 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
             return gymnasium.make(env_id)
         except gymnasium.error.Error as error:
             raise LandmarkRLError(f"TARGET {target}: {error}") from None
+        except ImportError as error:  # gym:<module>:<id> names a module that does not import
+            raise LandmarkRLError(
+                f"TARGET {target}: cannot import module {error.name or env_id.split(':')[0]!r} "
+                f"({type(error).__name__}: {error})".split("\n")[0]
+            ) from None
     from landmark_rl.io import load_target
 
     return load_target(target, args)

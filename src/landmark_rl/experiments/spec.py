@@ -39,12 +39,19 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import check_safe_name, is_safe_name
 
 #: Bump when the layout or meaning of the stored per-run files changes. 2: version 1 stored
 #: DiscoveryStats.structure_cpu_seconds (a part of it) as timing__identification_cpu_seconds.
 #: 3: MDD/DDCF runs store their oracle runs (``oracle_*``) and the identifiers' work counts
 #: (``discovery_dd_bag_terms``, ...).
 RESULTS_SCHEMA_VERSION = 3
+
+#: Caps on a spec (each run is one file, and its episodes are arrays in memory): runs per
+#: (domain, algorithm), episodes per run, and the spec file's size.
+MAX_RUNS = 10_000
+MAX_EPISODES = 10_000_000
+MAX_SPEC_BYTES = 2**20
 
 #: Fixed name tables. A run's seed uses the *position in these tables*, never the order a spec
 #: lists things in, so adding or reordering domains in a spec leaves every other run's seed alone.
@@ -241,9 +248,15 @@ def load_spec(path: str | Path) -> ExperimentSpec:
     """Read and validate a spec file. Raises LandmarkRLError (one line) on any problem."""
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_SPEC_BYTES:
+            raise LandmarkRLError(f"{path}: more than {MAX_SPEC_BYTES} bytes; not a spec")
         text = path.read_text(encoding="utf-8")
     except OSError as error:
-        raise LandmarkRLError(f"{path}: cannot read spec ({error.strerror})") from None
+        raise LandmarkRLError(f"{path}: cannot read spec ({error.strerror or error})") from None
+    except UnicodeDecodeError as error:
+        raise LandmarkRLError(
+            f"{path}: not a UTF-8 text file (byte {error.start}); expected a TOML spec"
+        ) from None
     return parse_spec(text, source=str(path))
 
 
@@ -282,9 +295,11 @@ def spec_from_mapping(
         if required not in data:
             raise LandmarkRLError(f"{source}: missing key {required!r}")
     name = _get_str(data, "name", source, default=Path(source).stem)
+    if not is_safe_name(name):  # it becomes the link <out>/<name>
+        check_safe_name(name, f"{source}: 'name'")
     description = _get_str(data, "description", source, default="")
     root_seed = _get_int(data, "root_seed", source, minimum=0)
-    runs = _get_int(data, "runs", source, minimum=1)
+    runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     domains = _get_names(data, "domains", known_domains(), source)
     algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
     if "discovery_presets" in data:
@@ -309,7 +324,7 @@ def spec_from_mapping(
     for domain in domains:
         if domain in episodes_table:
             episodes[domain] = _get_int(
-                episodes_table, domain, source, minimum=1, section="episodes"
+                episodes_table, domain, source, minimum=1, section="episodes", maximum=MAX_EPISODES
             )
         elif domain in PAPER_EPISODES:
             episodes[domain] = PAPER_EPISODES[domain]
@@ -361,12 +376,22 @@ def _get_str(data: Mapping[str, Any], key: str, source: str, default: str) -> st
 
 
 def _get_int(
-    data: Mapping[str, Any], key: str, source: str, minimum: int, section: str | None = None
+    data: Mapping[str, Any],
+    key: str,
+    source: str,
+    minimum: int,
+    section: str | None = None,
+    maximum: int | None = None,
 ) -> int:
     value = data[key]
     where = f"[{section}] {key!r}" if section else repr(key)
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise LandmarkRLError(f"{source}: {where} must be an integer >= {minimum}, got {value!r}")
+    if maximum is not None and value > maximum:
+        raise LandmarkRLError(
+            f"{source}: {where} is {value}, more than the cap {maximum} (runs are stored one file "
+            "each)"
+        )
     return value
 
 

@@ -19,6 +19,7 @@ import io
 import json
 import os
 import platform
+import re
 import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -29,7 +30,7 @@ import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
-from landmark_rl.files import atomic_open, write_text_atomically
+from landmark_rl.files import atomic_open, is_safe_name, write_text_atomically
 
 MANIFEST = "manifest.json"
 SPEC_COPY = "spec.toml"
@@ -309,11 +310,22 @@ def read_manifest(spec_dir: Path) -> dict[str, Any]:
     """The manifest of a spec directory; LandmarkRLError when it is missing or malformed."""
     path = Path(spec_dir) / MANIFEST
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        manifest = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise LandmarkRLError(f"{spec_dir}: not a results directory (no {MANIFEST})") from None
-    except (OSError, json.JSONDecodeError) as error:
+    except (OSError, ValueError, RecursionError) as error:  # ValueError: bad JSON or UTF-8
         raise LandmarkRLError(f"{path}: unreadable manifest ({error})") from None
+    if not isinstance(manifest, dict):
+        raise LandmarkRLError(f"{path}: expected a JSON object, found {type(manifest).__name__}")
+    spec_hash = manifest.get("spec_hash")
+    if not isinstance(spec_hash, str) or not re.fullmatch(r"[0-9a-f]{4,64}", spec_hash):
+        raise LandmarkRLError(f"{path}: expected 'spec_hash' as a hex string, found {spec_hash!r}")
+    if not isinstance(manifest.get("spec", {}), dict):
+        raise LandmarkRLError(f"{path}: expected 'spec' as a JSON object")
+    name = manifest.get("name")
+    if name is not None and not is_safe_name(name):
+        raise LandmarkRLError(f"{path}: 'name' {name!r} is not a safe name")
+    return manifest
 
 
 def find_spec_dirs(results_dir: str | Path) -> list[Path]:
@@ -347,6 +359,10 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
             print(f"warning: skipping {error}", file=sys.stderr)
             continue
         meta = record.meta
+        problem = _meta_problem(meta)
+        if problem:
+            print(f"warning: skipping {path}: {problem}", file=sys.stderr)
+            continue
         if meta.get("spec_hash") != spec_hash:
             print(
                 f"warning: skipping {path}: it belongs to spec {meta.get('spec_hash')}",
@@ -354,3 +370,16 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
             )
             continue
         yield RunAddress(spec_hash, meta["domain"], meta["algorithm"], int(meta["run"])), record
+
+
+def _meta_problem(meta: Any) -> str | None:
+    """Why a run's metadata cannot be used (its domain and algorithm become file names)."""
+    if not isinstance(meta, dict):
+        return "run metadata is not a JSON object"
+    for key in ("domain", "algorithm"):
+        if not is_safe_name(meta.get(key)):
+            return f"run metadata {key} {meta.get(key)!r} is not a safe name"
+    run = meta.get("run")
+    if isinstance(run, bool) or not isinstance(run, int) or run < 0:
+        return f"run metadata run {run!r} is not a non-negative integer"
+    return None

@@ -14,6 +14,27 @@ from landmark_rl.model import FinitePOMDP
 MAP_SUFFIX = ".map"
 
 
+def _tolerance(text: str) -> float:
+    """``--tolerance``: a number in [0, 1) (NaN would switch the row-sum check off)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if value != value or value in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
 def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--terminal-states``, ``--goal-states``, ``--success-reward``, ``--tolerance``."""
     group = parser.add_argument_group(".POMDP files (episode ends the format lacks)")
@@ -32,14 +53,14 @@ def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--success-reward",
         metavar="R",
-        type=float,
+        type=_finite,
         help="a transition rewarded with at least R ends the episode as a success "
         "(it is redirected to an absorbing goal copy of its target state)",
     )
     group.add_argument(
         "--tolerance",
         metavar="EPS",
-        type=float,
+        type=_tolerance,
         default=DEFAULT_TOLERANCE,
         help=f"rows of T and O may sum to 1 ± EPS (default {DEFAULT_TOLERANCE:g}, pomdp-solve's)",
     )

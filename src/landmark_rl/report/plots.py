@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from landmark_rl.files import save_figure_atomically
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import check_inside, save_figure_atomically
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import positive_curve_band, smooth
 
@@ -43,7 +44,9 @@ def _save(figure: Any, directory: Path, stem: str) -> list[str]:
     directory.mkdir(parents=True, exist_ok=True)
     files = []
     for fmt in FORMATS:
-        path = directory / f"{stem}.{fmt}"
+        path = check_inside(directory / f"{stem}.{fmt}", directory, "figure")
+        if path.parent != directory or "/" in stem or stem.startswith("."):
+            raise LandmarkRLError(f"figure name {stem!r} is not a plain file name; not written")
         save_figure_atomically(
             figure,
             path,
@@ -221,7 +224,8 @@ def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
             files = []
             try:
                 for fmt in FORMATS:
-                    function(model, directory / f"{stem}.{fmt}", title=f"{label}: {kind}")
+                    target = check_inside(directory / f"{stem}.{fmt}", directory, "figure")
+                    function(model, target, title=f"{label}: {kind}")
                     files.append(f"{directory.name}/{stem}.{fmt}")
             except Exception as error:
                 print(f"warning: {kind} of {domain} not drawn: {error}", file=sys.stderr)
