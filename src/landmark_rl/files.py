@@ -8,6 +8,7 @@ once it is complete, so an error or Ctrl-C never leaves a half-written file behi
 
 from __future__ import annotations
 
+import fcntl
 import os
 import re
 import tempfile
@@ -132,3 +133,95 @@ def save_figure_atomically(figure, path: str | Path, **savefig_kwargs) -> Path:
     with atomic_path(path) as tmp:
         figure.savefig(tmp, format=path.suffix.lstrip(".").lower() or None, **savefig_kwargs)
     return path
+
+
+# ----------------------------------------------------------------------------- locks
+#: The advisory lock of a results (spec) directory, held by the process that sweeps or reports.
+LOCK_FILE = ".lock"
+#: Held shared by every process that writes run files (the workers); a cleanup of temporary
+#: files runs only when it can take this one exclusively, i.e. when no writer is alive.
+WRITERS_FILE = ".writers"
+_HELD: dict[str, int] = {}
+
+
+class DirectoryBusyError(LandmarkRLError):
+    """Another live process holds a results directory's lock."""
+
+
+@contextmanager
+def directory_lock(directory: str | Path) -> Iterator[None]:
+    """Hold the exclusive advisory lock (``fcntl.flock``) of ``directory`` for the block.
+
+    Re-entrant within one process; a second process is refused at once with a clear error
+    (the lock dies with its holder, so a killed sweep never leaves it behind).
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    key = str(directory.resolve())
+    if key in _HELD:
+        _HELD[key] += 1
+        try:
+            yield
+        finally:
+            _HELD[key] -= 1
+        return
+    fd = os.open(directory / LOCK_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+        os.close(fd)
+        raise DirectoryBusyError(
+            f"{directory}: another landmark-rl process (pid {holder}) is writing here; wait "
+            "for it to finish (or stop it) and rerun, or use another --out"
+        ) from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+    _HELD[key] = 1
+    try:
+        yield
+    finally:
+        del _HELD[key]
+        os.close(fd)  # releases the lock
+
+
+@contextmanager
+def writer_lock(directory: str | Path) -> Iterator[None]:
+    """Mark this process as a live writer of ``directory`` (a shared lock) for the block."""
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    fd = os.open(directory / WRITERS_FILE, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH)
+        yield
+    finally:
+        os.close(fd)
+
+
+def no_live_writers(directory: str | Path) -> bool:
+    """True when no process holds :func:`writer_lock` on ``directory`` right now."""
+    path = Path(directory) / WRITERS_FILE
+    if not path.exists():
+        return True
+    fd = os.open(path, os.O_RDWR)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return False
+    finally:
+        os.close(fd)
+    return True
+
+
+def remove_temporaries(directory: str | Path, pattern: str = ".*.tmp") -> int:
+    """Delete temporary files of :func:`atomic_path` matching ``pattern`` under ``directory``,
+    but only when no live writer holds :func:`writer_lock` there (their files are in use)."""
+    directory = Path(directory)
+    if not directory.is_dir() or not no_live_writers(directory):
+        return 0
+    count = 0
+    for tmp in directory.glob(pattern):
+        if tmp.is_file():
+            tmp.unlink(missing_ok=True)
+            count += 1
+    return count

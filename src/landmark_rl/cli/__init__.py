@@ -13,7 +13,9 @@ import argparse
 import importlib
 import importlib.metadata
 import os
+import signal
 import sys
+import threading
 from typing import NoReturn
 
 from landmark_rl.errors import LandmarkRLError
@@ -76,9 +78,27 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
+#: The signal that interrupted the command (SIGINT or SIGTERM), for its exit status 128 + n.
+interrupted_by: list[int] = []
+
+
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM (kill, timeout, a batch scheduler) is handled like Ctrl-C: workers are stopped,
+    temporary files removed, finished runs kept; the command exits with 128 + 15."""
+    interrupted_by.append(signum)
+    raise KeyboardInterrupt
+
+
+def interrupt_status() -> int:
+    """The exit status of an interrupted command: 130 for SIGINT, 143 for SIGTERM."""
+    return 128 + (interrupted_by[-1] if interrupted_by else signal.SIGINT)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         status = int(args.handler(args) or 0)
         sys.stdout.flush()
@@ -91,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return interrupt_status() if interrupted_by else EXIT_INTERRUPTED
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
         print(f"error: {where}{error.strerror or error}", file=sys.stderr)

@@ -112,7 +112,9 @@ def run(args: argparse.Namespace) -> int:
     )
     if outcome.interrupted:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
-        return 130
+        from landmark_rl.cli import interrupt_status
+
+        return interrupt_status()
     if not args.no_report:
         from landmark_rl.report import write_report
 
@@ -167,8 +169,10 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     README and the user a stable path. Replaced atomically; skipped where links are unsupported
     or a real file or directory already has that name.
     """
+    from landmark_rl.files import is_safe_name
+
     alias = root / name
-    if not name or name == spec_dir.name or (alias.exists() and not alias.is_symlink()):
+    if not is_safe_name(name) or name == spec_dir.name or (alias.exists() and not alias.is_symlink()):
         return None
     temporary = root / f".{name}.link-tmp"
     try:

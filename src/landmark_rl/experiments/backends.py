@@ -113,6 +113,23 @@ def _ignore_interrupts() -> None:
     writing to the pool's pipes would make the executor's threads print tracebacks.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the driver's terminate() must still stop us
+    _exit_with_parent()
+
+
+def _exit_with_parent() -> None:
+    """A worker whose driver died (SIGKILL) exits within a second instead of running on."""
+    import threading
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="landmark-rl-parent-watch", daemon=True).start()
 
 
 def _stop_pool(pool: ProcessPoolExecutor) -> None:

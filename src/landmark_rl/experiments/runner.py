@@ -34,6 +34,7 @@ from landmark_rl.experiments.spec import (
     learning_params_class,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
+from landmark_rl.files import directory_lock, writer_lock
 
 #: Largest number of runs grouped into one task when the caller does not say.
 MAX_RUNS_PER_TASK = 10
@@ -279,11 +280,12 @@ def run_task(task: Task, executor: RunFunction | None = None) -> int:
     store = RunStore(task.results_dir, task.spec)
     run = execute_run if executor is None else executor
     done = 0
-    for address in task.addresses:
-        if store.is_complete(address):
-            continue
-        store.write(address, run(task.spec, address))
-        done += 1
+    with writer_lock(store.root):
+        for address in task.addresses:
+            if store.is_complete(address):
+                continue
+            store.write(address, run(task.spec, address))
+            done += 1
     return done
 
 
@@ -387,6 +389,18 @@ def run_sweep(
     if executor is None:
         _params(spec, spec.algorithms[0])  # fail early, in the parent, if the agents are missing
     store = RunStore(results_dir, spec)
+    with directory_lock(store.root):
+        return _sweep_locked(
+            store, spec, results_dir, run_backend, workers, address, local, runs_per_task,
+            progress, executor, backend_options,
+        )  # fmt: skip
+
+
+def _sweep_locked(
+    store, spec, results_dir, run_backend, workers, address, local, runs_per_task, progress,
+    executor, backend_options,
+) -> SweepOutcome:  # fmt: skip
+    """:func:`run_sweep` while holding the directory's lock (one sweep per directory)."""
     store.prepare()
     todo = store.missing()
     outcome = SweepOutcome(
@@ -410,11 +424,12 @@ def run_sweep(
                 log_dir=store.root / ".logs",
                 options=backend_options or {},
             )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (the CLI turns it into this)
         outcome.interrupted = True
     finally:
         monitor.poll(force=True)
         outcome.seconds = time.perf_counter() - start
+        store.remove_stale_temporaries()  # of workers stopped mid-write (none alive by now)
     return outcome
 
 

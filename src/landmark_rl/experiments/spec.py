@@ -294,9 +294,9 @@ def spec_from_mapping(
     for required in ("root_seed", "runs", "domains", "algorithms"):
         if required not in data:
             raise LandmarkRLError(f"{source}: missing key {required!r}")
-    name = _get_str(data, "name", source, default=Path(source).stem)
-    if not is_safe_name(name):  # it becomes the link <out>/<name>
-        check_safe_name(name, f"{source}: 'name'")
+    stem = Path(source).stem
+    name = _get_str(data, "name", source, default=stem if is_safe_name(stem) else "spec")
+    check_safe_name(name, f"{source}: 'name'")  # it becomes the link <out>/<name>
     description = _get_str(data, "description", source, default="")
     root_seed = _get_int(data, "root_seed", source, minimum=0)
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)

@@ -30,7 +30,12 @@ import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
-from landmark_rl.files import atomic_open, is_safe_name, write_text_atomically
+from landmark_rl.files import (
+    atomic_open,
+    is_safe_name,
+    remove_temporaries,
+    write_text_atomically,
+)
 
 MANIFEST = "manifest.json"
 SPEC_COPY = "spec.toml"
@@ -218,12 +223,12 @@ class RunStore:
         self.remove_stale_temporaries()
 
     def remove_stale_temporaries(self) -> int:
-        """Delete temp files left by killed writers (a finished write never leaves one)."""
-        count = 0
-        for tmp in self.root.glob("*/*/.run_*.tmp"):
-            tmp.unlink(missing_ok=True)
-            count += 1
-        return count
+        """Delete temp files left by killed writers (a finished write never leaves one).
+
+        Only when no live writer holds the directory's writers lock (:func:`writer_lock`), so a
+        file another process is still writing is never touched.
+        """
+        return remove_temporaries(self.root, "*/*/.run_*.tmp")
 
     # ---------------------------------------------------------------- runs
     def addresses(self) -> list[RunAddress]:
@@ -359,9 +364,8 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
             print(f"warning: skipping {error}", file=sys.stderr)
             continue
         meta = record.meta
-        problem = _meta_problem(meta)
-        if problem:
-            print(f"warning: skipping {path}: {problem}", file=sys.stderr)
+        if not isinstance(meta, dict):
+            print(f"warning: skipping {path}: run metadata is not a JSON object", file=sys.stderr)
             continue
         if meta.get("spec_hash") != spec_hash:
             print(
@@ -369,13 +373,15 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
                 file=sys.stderr,
             )
             continue
+        problem = _meta_problem(meta)
+        if problem:
+            print(f"warning: skipping {path}: {problem}", file=sys.stderr)
+            continue
         yield RunAddress(spec_hash, meta["domain"], meta["algorithm"], int(meta["run"])), record
 
 
 def _meta_problem(meta: Any) -> str | None:
     """Why a run's metadata cannot be used (its domain and algorithm become file names)."""
-    if not isinstance(meta, dict):
-        return "run metadata is not a JSON object"
     for key in ("domain", "algorithm"):
         if not is_safe_name(meta.get(key)):
             return f"run metadata {key} {meta.get(key)!r} is not a safe name"

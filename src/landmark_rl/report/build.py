@@ -26,7 +26,7 @@ import numpy as np
 from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE, algorithm_preset
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
 from landmark_rl.experiments.store import iter_records, read_manifest
-from landmark_rl.files import write_text_atomically
+from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
@@ -434,6 +434,15 @@ def write_report(
     spec_dir = Path(spec_dir)
     out = Path(out_dir) if out_dir is not None else spec_dir
     out.mkdir(parents=True, exist_ok=True)
+    # One writer per directory: a sweep or another report there is refused, not raced; then the
+    # temporary files a killed report left behind are removed (no live writer can own them).
+    with directory_lock(spec_dir), directory_lock(out):
+        remove_temporaries(out, ".*.tmp")
+        remove_temporaries(out / "figures", ".*.tmp")
+        return _write_report_locked(spec_dir, out, figures)
+
+
+def _write_report_locked(spec_dir: Path, out: Path, figures: bool) -> Path:
     content = build_report(spec_dir)
     results: Results = content.pop("_results")
     figure_files: dict[str, list[str]] = {}
