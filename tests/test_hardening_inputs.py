@@ -11,11 +11,15 @@ import time
 import numpy as np
 import pytest
 
-from landmark_rl.domains.mapfile import MAX_MAP_CELLS, MAX_MAP_STATES, MapError, parse_map
+from landmark_rl import model as model_module
+from landmark_rl.domains import mapfile
+from landmark_rl.domains.mapfile import MapError, parse_map
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.io import PomdpFileError, format_pomdp, parse_pomdp
-from landmark_rl.io.reader import MAX_COUNT, MAX_DENSE_ENTRIES, MAX_EXPANSION
-from landmark_rl.model import MAX_ABS_REWARD, corridor
+from landmark_rl.io import PomdpFileError, format_pomdp, parse_pomdp, reader
+from landmark_rl.model import corridor
+
+# The caps are looked up where used, so that this file also runs (and fails) on the code
+# before the fix, which lacks them.
 
 PREAMBLE = "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\n"
 BODY = "T: * identity\nO: * uniform\n"
@@ -97,7 +101,7 @@ def test_unknown_or_repeated_pragmas_are_refused():
 def test_wildcard_expansion_is_bounded():
     text = "discount: 0.9\nstates: 100\nactions: 1600\nobservations: 1\n" + "T: * uniform\n" * 40
     message = _refused(text, "MAX_EXPANSION")
-    assert str(MAX_EXPANSION) in message
+    assert str(reader.MAX_EXPANSION) in message
 
 
 # --- memory: states 16384 in 82 bytes; observation-dependent rewards of 7.45 GiB
@@ -109,11 +113,11 @@ def test_large_counts_are_refused_before_allocating():
 
 def test_observation_dependent_rewards_are_within_the_cap():
     text = "discount: 0.9\nstates: 1000\nactions: 1\nobservations: 1000\nR: * : * : * : 0 0\n"
-    _refused(text, "observation-dependent rewards", str(MAX_DENSE_ENTRIES))
+    _refused(text, "observation-dependent rewards", "MAX_DENSE_ENTRIES")
 
 
 def test_counts_beyond_max_count_are_refused():
-    _refused(f"discount: 0.9\nstates: {MAX_COUNT + 1}\n", "MAX_COUNT")
+    _refused("discount: 0.9\nstates: 65537\n", "MAX_COUNT")
 
 
 def test_nan_tolerance_is_refused():
@@ -136,11 +140,11 @@ def test_a_large_map_is_refused_before_building():
     rows[1] = "#G" + "." * (side - 3) + "#"
     with pytest.raises(MapError, match="MAX_MAP_STATES") as caught:
         parse_map("\n".join(rows))
-    assert str(MAX_MAP_STATES) in str(caught.value)
+    assert str(mapfile.MAX_MAP_STATES) in str(caught.value)
     wide = ["#" * 300] * 300
     with pytest.raises(MapError, match="MAX_MAP_CELLS"):
         parse_map("\n".join(wide))
-    assert 300 * 300 > MAX_MAP_CELLS
+    assert 300 * 300 > mapfile.MAX_MAP_CELLS
 
 
 # --- rewards goal=1e308 step=-1e308 gave NaN in Q
@@ -150,4 +154,4 @@ def test_overflowing_rewards_are_refused_at_model_build():
 
     with pytest.raises(LandmarkRLError, match="MAX_ABS_REWARD"):
         build_grid_pomdp(parse_map(text))
-    assert MAX_ABS_REWARD < 1e308
+    assert model_module.MAX_ABS_REWARD < 1e308

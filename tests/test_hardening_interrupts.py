@@ -20,7 +20,6 @@ import pytest
 from landmark_rl.experiments.runner import execute_run
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunAddress, RunStore
-from landmark_rl.files import DirectoryBusyError, directory_lock
 
 SLOW = """
 name = "slow"
@@ -193,6 +192,8 @@ def test_a_second_sweep_on_the_same_directory_is_refused(sweep, slow, slow_refer
 
 
 def test_directory_lock_is_reentrant_and_exclusive_between_processes(tmp_path):
+    from landmark_rl.files import DirectoryBusyError, directory_lock
+
     with directory_lock(tmp_path), directory_lock(tmp_path):
         code = (
             "import sys; from landmark_rl.files import directory_lock\n"

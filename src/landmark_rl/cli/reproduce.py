@@ -172,7 +172,9 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     from landmark_rl.files import is_safe_name
 
     alias = root / name
-    if not is_safe_name(name) or name == spec_dir.name or (alias.exists() and not alias.is_symlink()):
+    if not is_safe_name(name) or name == spec_dir.name:
+        return None
+    if alias.exists() and not alias.is_symlink():
         return None
     temporary = root / f".{name}.link-tmp"
     try:
