@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: test reproduce lint format bench clean
+.PHONY: test reproduce lint format bench fuzz clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
@@ -28,6 +28,13 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+
+# 10 000 mutated inputs (corpus, maps, specs, .POMDP exports, manifests), each in a worker capped
+# at 4 GiB of address space and 10 s; prints a table and fails on any non-package exception.
+FUZZ_CASES ?= 10000
+FUZZ_SEED ?= 0
+fuzz: $(STAMP)
+	PYTHONPATH=src $(PY) tools/fuzz.py --cases $(FUZZ_CASES) --seed $(FUZZ_SEED)
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -184,3 +184,13 @@ def test_undefined_statistics_are_null_with_a_reason(capsys):
     assert summary["precision"] is None
     assert "precision" in summary["undefined"] and "0/0" in summary["undefined"]["precision"]
     assert "NaN" not in json.dumps(summary)
+
+
+# ----------------------------------------------------------------------------- found by make fuzz
+
+
+def test_spec_with_a_5000_digit_integer_is_one_error():
+    # tomllib raises ValueError (Python's 4300-digit limit), not TOMLDecodeError
+    with pytest.raises(LandmarkRLError, match="invalid TOML") as caught:
+        parse_spec(SPEC.replace("root_seed = 3", "root_seed = " + "9" * 5001), source="s.toml")
+    assert "\n" not in str(caught.value)

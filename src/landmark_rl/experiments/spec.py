@@ -283,6 +283,9 @@ def parse_spec(text: str, source: str = "<spec>") -> ExperimentSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise LandmarkRLError(f"{source}: invalid TOML: {error}") from None
+    except (ValueError, RecursionError) as error:  # an integer of > 4300 digits; deep nesting
+        message = str(error).split(";")[0]
+        raise LandmarkRLError(f"{source}: invalid TOML: {message}") from None
     return spec_from_mapping(data, source=source, text=text)
 
 
