@@ -194,3 +194,11 @@ def test_spec_with_a_5000_digit_integer_is_one_error():
     with pytest.raises(LandmarkRLError, match="invalid TOML") as caught:
         parse_spec(SPEC.replace("root_seed = 3", "root_seed = " + "9" * 5001), source="s.toml")
     assert "\n" not in str(caught.value)
+
+
+@pytest.mark.parametrize("option", ["--episodes", "--max-steps"])
+def test_huge_episodes_or_max_steps_are_one_error(option, capsys):
+    # before: a 7.28 TiB allocation and a traceback
+    argv = ["run", "zigzag", "--algorithm", "sarsa_landmark_mdd", "--episodes", "2"]
+    line = _one_error(capsys, [*argv, option, "1000000000000"])
+    assert "more than the cap" in line

@@ -155,3 +155,13 @@ def test_overflowing_rewards_are_refused_at_model_build():
     with pytest.raises(LandmarkRLError, match="MAX_ABS_REWARD"):
         build_grid_pomdp(parse_map(text))
     assert model_module.MAX_ABS_REWARD < 1e308
+
+
+# --- found by make fuzz (seed 1, case 2666): a 5000-digit number followed by a letter took 10 s
+# (the number pattern backtracked quadratically); a pragma value with a long run of blanks.
+def test_long_tokens_are_parsed_in_linear_time():
+    bad = "9" * 5000 + "x"
+    began = time.perf_counter()
+    _refused(_small(body="T: * identity\nO: * uniform\nR: * : * : * : * " + bad + "\n"), "a reward")
+    _refused(_small("# landmark-rl name: a" + " " * 100_000 + "b\n" + "# landmark-rl x\n"), "key")
+    assert time.perf_counter() - began < 1.0

@@ -86,9 +86,17 @@ def _check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = Fa
     return x
 
 
-def _check_positive_int(name: str, value: Any) -> int:
+#: Caps on ``episodes`` and ``max_steps`` (per-episode arrays and recorded trajectories are
+#: allocated at these lengths; past them a run would end in a MemoryError).
+MAX_EPISODES = 10_000_000
+MAX_STEPS = 10_000_000
+
+
+def _check_positive_int(name: str, value: Any, cap: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) <= 0:
         raise LandmarkRLError(f"{name} must be a positive integer, got {value!r}")
+    if cap is not None and int(value) > cap:
+        raise LandmarkRLError(f"{name} is {int(value)}, more than the cap {cap}")
     return int(value)
 
 
@@ -134,8 +142,8 @@ class LearningParams:
                 f"{known}"
             )
         if self.episodes is not None:
-            set_(self, "episodes", _check_positive_int("episodes", self.episodes))
-        set_(self, "max_steps", _check_positive_int("max_steps", self.max_steps))
+            set_(self, "episodes", _check_positive_int("episodes", self.episodes, MAX_EPISODES))
+        set_(self, "max_steps", _check_positive_int("max_steps", self.max_steps, MAX_STEPS))
         cutoff = _check_range("trace_cutoff", self.trace_cutoff, 0.0, 1.0)
         if cutoff >= 1.0:
             raise LandmarkRLError(f"trace_cutoff must lie in [0, 1), got {self.trace_cutoff!r}")

@@ -47,10 +47,10 @@ MAX_EXPANSION = 2**29
 MAX_INT_DIGITS = 9
 
 _TOKEN_RE = re.compile(r"#[^\n]*|:|[+-][ \t]+[^\s:#]+|[^\s:#]+")
-_NUMBER_RE = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_NUMBER_RE = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")  # no backtracking
 _INT_RE = re.compile(r"\d+")
 _PRAGMA_LINE_RE = re.compile(r"^[ \t]*#[ \t]*landmark-rl(?![\w-])(.*)$", re.M)
-_PRAGMA_RE = re.compile(r"[ \t]+([a-z-]+):[ \t]*(.*?)[ \t\r]*")
+_PRAGMA_RE = re.compile(r"[ \t]+([a-z-]+):(.*)")  # the value is stripped in Python: no backtracking
 _PRAGMA_INT_RE = re.compile(rf"\d{{1,{MAX_INT_DIGITS}}}")
 #: Every ``# landmark-rl key:`` the writer emits; any other key is an error.
 PRAGMA_KEYS = frozenset(
@@ -598,7 +598,7 @@ def _pragmas(text: str, source: str) -> dict[str, tuple[int, str]]:
                 f"{source}:{line}:1: 'landmark-rl {key}:' is given twice "
                 f"(first on line {found[key][0]})"
             )
-        found[key] = (line, pragma.group(2))
+        found[key] = (line, pragma.group(2).strip(" \t\r"))
     return found
 
 
