@@ -207,7 +207,9 @@ class _Parser:
                 found = int(tok) if len(tok) <= MAX_INT_DIGITS else self.counts[kind]
                 if found >= self.counts[kind]:
                     raise self.fail_at(
-                        self.pos, f"{kind} index {tok} is out of range 0..{self.counts[kind] - 1}"
+                        self.pos,
+                        f"{kind} index {_describe(tok)[1:-1]} is out of range "
+                        f"0..{self.counts[kind] - 1}",
                     )
             else:
                 raise self.fail(self.pos, f"a {kind} name, index or '*'")
