@@ -10,7 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from landmark_rl.files import save_figure_atomically
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import check_inside, save_figure_atomically
 
 FORMATS = ("png", "svg")
 COLOURS = {
@@ -39,7 +40,9 @@ def save(figure: Any, directory: Path, stem: str) -> list[str]:
     directory.mkdir(parents=True, exist_ok=True)
     files = []
     for fmt in FORMATS:
-        path = directory / f"{stem}.{fmt}"
+        path = check_inside(directory / f"{stem}.{fmt}", directory, "figure")
+        if path.parent != directory or "/" in stem or stem.startswith("."):
+            raise LandmarkRLError(f"figure name {stem!r} is not a plain file name; not written")
         save_figure_atomically(
             figure,
             path,

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
 from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
@@ -179,7 +180,8 @@ def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
             files = []
             try:
                 for fmt in FORMATS:
-                    function(model, directory / f"{stem}.{fmt}", title=f"{label}: {kind}")
+                    target = check_inside(directory / f"{stem}.{fmt}", directory, "figure")
+                    function(model, target, title=f"{label}: {kind}")
                     files.append(f"{directory.name}/{stem}.{fmt}")
             except Exception as error:
                 print(f"warning: {kind} of {domain} not drawn: {error}", file=sys.stderr)
