@@ -18,6 +18,7 @@ import sys
 import threading
 from typing import NoReturn
 
+from landmark_rl.cli.signals import interrupt_status, interrupted_by, terminate
 from landmark_rl.errors import LandmarkRLError
 
 #: Subcommand modules, in the order ``--help`` lists them.
@@ -78,28 +79,12 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
-#: The signal that interrupted the command (SIGINT or SIGTERM), for its exit status 128 + n.
-interrupted_by: list[int] = []
-
-
-def _terminate(signum: int, frame: object) -> None:
-    """SIGTERM (kill, timeout, a batch scheduler) is handled like Ctrl-C: workers are stopped,
-    temporary files removed, finished runs kept; the command exits with 128 + 15."""
-    interrupted_by.append(signum)
-    raise KeyboardInterrupt
-
-
-def interrupt_status() -> int:
-    """The exit status of an interrupted command: 130 for SIGINT, 143 for SIGTERM."""
-    return 128 + (interrupted_by[-1] if interrupted_by else signal.SIGINT)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = None
     if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _terminate)
+        previous = signal.signal(signal.SIGTERM, terminate)
     try:
         return _main(args)
     finally:

@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if outcome.interrupted:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
-        from landmark_rl.cli import interrupt_status
+        from landmark_rl.cli.signals import interrupt_status
 
         return interrupt_status()
     if not args.no_report:
