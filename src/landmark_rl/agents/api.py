@@ -1,8 +1,18 @@
 """``learn()``: run Sarsa(λ), SarsaLandmark or SarsaLandmark with landmark discovery on a target.
 
-A target is a :class:`~landmark_rl.model.FinitePOMDP`, a domain name, or a ``gymnasium.Env`` with
+A target is a :class:`~landmark_rl.model.FinitePOMDP`, a string the command line accepts as
+TARGET (a domain name, a ``.map`` or ``.POMDP`` path, ``gym:<id>``), or a ``gymnasium.Env`` with
 Discrete observation and action spaces. Models run in compiled kernels; Gymnasium environments
 run in a plain-Python loop through ``env.step`` with the reference learner.
+
+Success of a Gymnasium episode (:data:`GYM_SUCCESS_RULES`): ``info["is_success"]`` at the
+episode's last step when the environment gives it (``info["success"]`` for this project's own
+environments); otherwise, for an environment with a tabular model ``env.unwrapped.P`` (Gymnasium's
+toy_text: FrozenLake, CliffWalking, Taxi, ...), ending the episode by a terminating transition
+with the best reward any terminating transition of ``P`` has (FrozenLake: the goal, reward 1,
+not a hole, reward 0; CliffWalking: its only terminal, the goal; Taxi: the drop-off, reward 20);
+otherwise terminating with a reward > 0. A truncated episode (time limit) is a success only when
+``info`` says so. :attr:`LearningResult.success_rule` names the rule used.
 """
 
 from __future__ import annotations
@@ -27,6 +37,19 @@ from landmark_rl.agents.params import (
 from landmark_rl.agents.reference import TabularSarsa
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
+
+#: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
+GYM_PREFIX = "gym:"
+
+#: How ``success`` is decided, as :attr:`LearningResult.success_rule` names it.
+GYM_SUCCESS_RULES = {
+    "goal_state": "the episode entered a goal state of the model (FinitePOMDP targets)",
+    "info_is_success": "info['is_success'] at the episode's last step, given by the environment",
+    "info_success": "info['success'] at the episode's last step (landmark_rl environments)",
+    "best_terminal_reward": "terminated by a transition with the highest reward of any "
+    "terminating transition of the environment's tabular model P (toy_text)",
+    "terminated_positive_reward": "terminated with a reward > 0 (no info and no tabular P)",
+}
 
 #: Episodes when neither the caller nor the domain says how many.
 FALLBACK_EPISODES = 2000
@@ -57,7 +80,10 @@ class LearningResult:
         wall_seconds: wall-clock time of the whole call (including compilation on first use).
         learning_cpu_seconds: process CPU time spent in the learning kernels (or the Gym loop),
             excluding landmark identification.
-        success: bool (episodes,), whether each episode ended in a goal state.
+        success: bool (episodes,), whether each episode was a success: it ended in a goal
+            state (models) or met the Gymnasium rule of :data:`GYM_SUCCESS_RULES`.
+        success_rule: the key of :data:`GYM_SUCCESS_RULES` that decided ``success`` (several
+            joined by ``+`` when the environment gave ``info`` for some episodes only).
     """
 
     domain: str
@@ -75,6 +101,7 @@ class LearningResult:
     wall_seconds: float
     learning_cpu_seconds: float
     success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    success_rule: str = "goal_state"
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers as plain JSON-able data.
@@ -95,6 +122,7 @@ class LearningResult:
             "mean_return": float(self.returns.mean()),
             "last100_mean_return": float(self.returns[-100:].mean()),
             "success_rate": float(self.success.mean()) if len(self.success) else float("nan"),
+            "success_rule": self.success_rule,
             "total_steps": total_steps,
             "wall_seconds": float(self.wall_seconds),
             "learning_cpu_seconds": float(cpu),
@@ -135,7 +163,9 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     """(model, env, name) for a target; exactly one of model and env is set."""
     if isinstance(target, FinitePOMDP):
         return target, None, target.name
-    if isinstance(target, str):
+    if isinstance(target, str) and target.startswith(GYM_PREFIX):
+        target = make_gym_env(target)
+    elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
         from landmark_rl.domains import DOMAIN_NAMES
         from landmark_rl.io import load_target
@@ -162,6 +192,23 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         "target: expected a FinitePOMDP, a domain name or a gymnasium.Env with Discrete spaces, "
         f"got {type(target).__name__}"
     )
+
+
+def make_gym_env(target: str) -> Any:
+    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included).
+
+    Raises:
+        LandmarkRLError: the id is not registered or cannot be made.
+    """
+    env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
+    import gymnasium
+
+    import landmark_rl  # noqa: F401 - registers the landmark_rl/* environments
+
+    try:
+        return gymnasium.make(env_id)
+    except gymnasium.error.Error as error:
+        raise LandmarkRLError(f"TARGET {GYM_PREFIX}{env_id}: {error}") from None
 
 
 def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
@@ -260,8 +307,9 @@ def learn(
 
     Args:
         target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
-            ``.POMDP`` file (``landmark_rl.io.read_pomdp`` with its defaults) or a
-            ``gymnasium.Env`` with Discrete observation and action spaces.
+            ``.map`` file (``landmark_rl.domains.load_map``) or a ``.POMDP`` file
+            (``landmark_rl.io.read_pomdp`` with its defaults), ``gym:<id>`` (``gymnasium.make``)
+            or a ``gymnasium.Env`` with Discrete observation and action spaces.
         algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
             ``sarsa_landmark_ddcf`` or ``sarsa_landmark_none`` (SarsaLandmark with an empty
             landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks).
@@ -302,6 +350,7 @@ def learn(
     q = np.zeros((n_observations, n_actions), dtype=np.float64)
     discovery_stats = None
     landmark_episodes = {int(o): 0 for o in np.flatnonzero(mask)}
+    success_rule = "goal_state"
     with _progress(progress, params.episodes, f"{algorithm} on {name}") as advance_bar:
 
         def advance(n: int) -> None:
@@ -314,7 +363,7 @@ def learn(
                     f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
                     "a .POMDP file), not a gymnasium.Env"
                 )
-            steps, returns, success, q, cpu = _learn_gym(
+            steps, returns, success, q, cpu, success_rule = _learn_gym(
                 env, rule, params, mask, epsilons, rng, advance
             )
         elif algorithm in DISCOVERY_ALGORITHMS:
@@ -343,6 +392,7 @@ def learn(
         wall_seconds=time.perf_counter() - wall_start,
         learning_cpu_seconds=cpu,
         success=success,
+        success_rule=success_rule,
     )
 
 
@@ -425,8 +475,8 @@ def _learn_gym(env, rule, params, mask, epsilons, rng, advance):
 
     The environment is seeded once, from the agent's stream, at the first reset. ``terminated``
     ends an episode with δ = r − Q(o, a); ``truncated`` (a TimeLimit) or ``max_steps`` ends it
-    after a bootstrapped update, as in the kernels. An episode counts as a success when it
-    terminated and ``info`` does not say otherwise (``is_success``, ``success`` or ``goal``).
+    after a bootstrapped update, as in the kernels. Success follows the module's rule
+    (:data:`GYM_SUCCESS_RULES`); the rules used are returned joined by ``+``.
     """
     obs_start = int(getattr(env.observation_space, "start", 0))
     act_start = int(getattr(env.action_space, "start", 0))
@@ -437,6 +487,8 @@ def _learn_gym(env, rule, params, mask, epsilons, rng, advance):
     steps = np.zeros(n, dtype=np.int64)
     returns = np.zeros(n, dtype=np.float64)
     success = np.zeros(n, dtype=bool)
+    fallback, best_reward = _fallback_success_rule(env)
+    rules_used: set[str] = set()
     env_seed = int(rng.integers(0, 2**31 - 1))
     t0 = time.process_time()
     for episode in range(n):
@@ -454,21 +506,51 @@ def _learn_gym(env, rule, params, mask, epsilons, rng, advance):
             t += 1
             a2 = 0 if terminated else learner.select_action(rng, o2, epsilon)
             learner.update(o, a, r, o2, a2, bool(terminated))
-            if terminated:
-                success[episode] = bool(_info_success(info))
-                break
-            if truncated or t >= params.max_steps:
+            if terminated or truncated or t >= params.max_steps:
+                rule_used, ok = _episode_success(info, bool(terminated), r, fallback, best_reward)
+                success[episode] = ok
+                rules_used.add(rule_used)
                 break
             o, a = o2, a2
         steps[episode] = t
         returns[episode] = total
         advance(1)
     cpu = time.process_time() - t0
-    return steps, returns, success, learner.q_table(), cpu
+    success_rule = "+".join(sorted(rules_used)) if rules_used else fallback
+    return steps, returns, success, learner.q_table(), cpu, success_rule
 
 
-def _info_success(info: dict[str, Any]) -> bool:
-    for key in ("is_success", "success", "goal"):
-        if key in info:
-            return bool(info[key])
-    return True
+def _fallback_success_rule(env: Any) -> tuple[str, float]:
+    """The rule for episodes whose ``info`` says nothing, and the best terminating reward.
+
+    An environment with a toy_text tabular model (``env.unwrapped.P[s][a]`` a list of
+    ``(p, s2, reward, terminated)``) gets ``best_terminal_reward``; any other
+    ``terminated_positive_reward``.
+    """
+    table = getattr(getattr(env, "unwrapped", env), "P", None)
+    best = -np.inf
+    try:
+        for by_action in table.values():
+            for outcomes in by_action.values():
+                for outcome in outcomes:
+                    _, _, reward, terminates = outcome
+                    if terminates:
+                        best = max(best, float(reward))
+    except (AttributeError, TypeError, ValueError):
+        best = -np.inf
+    if np.isfinite(best):
+        return "best_terminal_reward", best
+    return "terminated_positive_reward", 0.0
+
+
+def _episode_success(
+    info: dict[str, Any], terminated: bool, reward: float, fallback: str, best_reward: float
+) -> tuple[str, bool]:
+    """(rule used, success) for an episode whose last step gave ``info``, ``terminated``, ``r``."""
+    if "is_success" in info:
+        return "info_is_success", bool(info["is_success"])
+    if "success" in info:
+        return "info_success", bool(info["success"])
+    if fallback == "best_terminal_reward":
+        return fallback, terminated and reward >= best_reward
+    return fallback, terminated and reward > 0

@@ -16,10 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.agents.api import GYM_PREFIX
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open, save_figure_atomically
-
-GYM_PREFIX = "gym:"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -44,23 +43,39 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    parser.add_argument("--alpha", type=float, default=defaults.alpha, help="step size α")
-    parser.add_argument("--gamma", type=float, default=defaults.gamma, help="discount γ")
-    parser.add_argument("--lam", type=float, default=defaults.lam, help="trace decay λ")
     parser.add_argument(
-        "--epsilon-start", type=float, default=defaults.epsilon_start, help="ε in episode 1"
+        "--alpha", type=float, default=defaults.alpha, help="step size α (default: %(default)s)"
     )
     parser.add_argument(
-        "--epsilon-end", type=float, default=defaults.epsilon_end, help="ε in the last episode"
+        "--gamma", type=float, default=defaults.gamma, help="discount γ (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--lam", type=float, default=defaults.lam, help="trace decay λ (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--epsilon-start",
+        type=float,
+        default=defaults.epsilon_start,
+        help="ε in episode 1 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--epsilon-end",
+        type=float,
+        default=defaults.epsilon_end,
+        help="ε in the last episode (default: %(default)s)",
     )
     parser.add_argument(
         "--epsilon-schedule",
         default=defaults.epsilon_schedule,
         metavar="NAME",
-        help=f"{' or '.join(EPSILON_SCHEDULES)} (constant uses --epsilon-start)",
+        help=f"{' or '.join(EPSILON_SCHEDULES)} (constant uses --epsilon-start; "
+        "default: %(default)s)",
     )
     parser.add_argument(
-        "--max-steps", type=int, default=defaults.max_steps, help="step cap per episode"
+        "--max-steps",
+        type=int,
+        default=defaults.max_steps,
+        help="step cap per episode (default: %(default)s)",
     )
     parser.add_argument(
         "--trace-cutoff",
@@ -102,15 +117,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
     """The object ``learn()`` takes for a TARGET string (model or Gymnasium env)."""
     if target.startswith(GYM_PREFIX):
-        env_id = target[len(GYM_PREFIX) :]
-        import gymnasium
+        from landmark_rl.agents.api import make_gym_env
 
-        import landmark_rl  # noqa: F401 - registers the landmark_rl/* environments
-
-        try:
-            return gymnasium.make(env_id)
-        except gymnasium.error.Error as error:
-            raise LandmarkRLError(f"TARGET {target}: {error}") from None
+        return make_gym_env(target)
     from landmark_rl.io import load_target
 
     return load_target(target, args)
@@ -214,6 +223,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         ("mean return", f"{summary['mean_return']:.3f}"),
         ("last-100 mean return", f"{summary['last100_mean_return']:.3f}"),
         ("success rate", f"{summary['success_rate']:.3f}"),
+        ("success rule", summary["success_rule"]),
         ("wall time", f"{summary['wall_seconds']:.2f} s"),
         ("learning CPU time", f"{summary['learning_cpu_seconds']:.2f} s"),
         ("steps / s", f"{summary['steps_per_second']:,.0f}"),
