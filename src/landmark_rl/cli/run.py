@@ -164,6 +164,14 @@ def run(args: argparse.Namespace) -> int:
         from landmark_rl.discovery import DiscoveryParams
 
         discovery = DiscoveryParams.preset(args.discovery_preset)
+    if isinstance(target, FinitePOMDP):
+        warn_if_no_terminal_state(target, args.target, params.max_steps)
+        from landmark_rl.agents import jit_cache
+
+        modules = jit_cache.LEARNING_MODULES
+        if args.algorithm in DISCOVERY_ALGORITHMS:
+            modules += jit_cache.DISCOVERY_MODULES
+        jit_cache.notify_if_cold(modules)
     result = learn(
         target,
         args.algorithm,
@@ -174,6 +182,8 @@ def run(args: argparse.Namespace) -> int:
         discovery=discovery,
     )
     model = target if isinstance(target, FinitePOMDP) else None
+    if result.discovery is not None and len(result.landmarks) == 0:
+        warn_no_landmarks(result)
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
@@ -193,6 +203,41 @@ def run(args: argparse.Namespace) -> int:
 
         print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+def warn_if_no_terminal_state(model: Any, target: str, max_steps: int) -> bool:
+    """Warn on stderr when no state of ``model`` ends an episode (classic ``.POMDP`` files)."""
+    if np.asarray(model.terminal).any():
+        return False
+    print(
+        f"warning: {target} has no terminal state: every episode runs to the step cap "
+        f"({max_steps} steps) and none succeeds; give --terminal-states, --goal-states or "
+        "--success-reward",
+        file=sys.stderr,
+    )
+    return True
+
+
+def no_landmarks_reason(result: Any) -> str:
+    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``."""
+    stats = result.discovery
+    observed = stats.episodes_observed
+    if not result.success[:observed].any():
+        return (
+            f"no episode of the {observed} identification episodes reached a goal, so diverse "
+            "density had no positive bag (a file without goal states? see --goal-states)"
+        )
+    if stats.positive_bags == 0 or stats.negative_bags == 0:
+        kind = "positive" if stats.positive_bags == 0 else "negative"
+        return f"no {kind} bag in {observed} identification episodes, so DD never ran"
+    return (
+        f"no concept stayed a diverse-density peak long enough to pass θ in {stats.dd_searches} "
+        f"searches over {observed} episodes (too few identification episodes?)"
+    )
+
+
+def warn_no_landmarks(result: Any) -> None:
+    print(f"warning: no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr)
 
 
 def _jsonable(value: Any) -> Any:
