@@ -66,8 +66,9 @@ def test_show_prints_the_marked_map(capsys):
 def test_show_writes_map_and_graph_figures(tmp_path, capsys):
     assert main(["show", "virtual_office", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    for kind in ("map", "graph"):
-        path = tmp_path / f"virtual_office_{kind}.png"
+    for kind in ("map", "observation_graph"):
+        # The names the report uses for the same figures (docs/results/figures/).
+        path = tmp_path / f"domain_virtual_office_{kind}.png"
         assert matplotlib.image.imread(path).shape[2] in (3, 4)
         assert f"wrote {path}" in out
     assert not list(tmp_path.glob("*.svg"))
@@ -81,7 +82,8 @@ def test_show_svg_and_a_map_file(tmp_path, capsys):
     out = capsys.readouterr().out
     assert figures.text_map(domains.load_domain("zigzag")) in out
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "zigzag_graph.png", "zigzag_graph.svg", "zigzag_map.png", "zigzag_map.svg",
+        "domain_zigzag_map.png", "domain_zigzag_map.svg",
+        "domain_zigzag_observation_graph.png", "domain_zigzag_observation_graph.svg",
     ]  # fmt: skip
 
 
@@ -102,5 +104,5 @@ def test_show_draws_a_pomdp_file_without_layout(tmp_path, capsys):
     assert main(["show", str(path), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert out.startswith("4x3.95: 11 states, 4 actions, 6 observations")
-    for kind in ("map", "graph"):
-        assert matplotlib.image.imread(tmp_path / f"4x3.95_{kind}.png").ndim == 3
+    for kind in ("map", "observation_graph"):
+        assert matplotlib.image.imread(tmp_path / f"domain_4x3.95_{kind}.png").ndim == 3

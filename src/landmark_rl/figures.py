@@ -63,6 +63,47 @@ def state_marks(model: FinitePOMDP) -> np.ndarray:
     return marks
 
 
+def landmark_counts(model: FinitePOMDP) -> dict[str, int]:
+    """Landmark states as Table 1 counts them (goals included), split by their map mark.
+
+    Keys ``"L"``, ``"L*"``, ``"G"`` (landmark states drawn with that mark) and ``"total"``
+    (``len(model.landmark_states)``, the ``landmarks`` column of ``landmark-rl domains``).
+    """
+    marks = state_marks(model)
+    landmark = np.zeros(model.n_states, dtype=bool)
+    landmark[model.landmark_states] = True
+    counts = {mark: int((landmark & (marks == mark)).sum()) for mark in ("L", "L*", "G")}
+    counts["total"] = int(landmark.sum())
+    return counts
+
+
+def landmark_count_note(model: FinitePOMDP) -> str:
+    """One line for figures and text: the landmark states and how the map marks them.
+
+    E.g. ``4 landmark states (Table 1, goals included) = 3 L + 1 G``; the count is the
+    ``landmarks`` column of Table 1 (``landmark-rl domains``).
+    """
+    counts = landmark_counts(model)
+    parts = [f"{counts[m]} {m}" for m in ("L", "L*", "G") if counts[m]]
+    return f"{counts['total']} landmark states (Table 1, goals included)" + (
+        " = " + " + ".join(parts) if parts else ""
+    )
+
+
+#: Stems of a domain's two figures, the same for ``landmark-rl show`` and the report.
+FIGURE_KINDS = {"map": "map", "observation graph": "observation_graph"}
+
+
+def figure_stem(domain: str, kind: str) -> str:
+    """The file stem of a figure: ``domain_<domain>_map`` or ``domain_<domain>_observation_graph``.
+
+    Args:
+        domain: the domain name (or a map/.POMDP file's stem).
+        kind: ``"map"`` or ``"observation graph"`` (keys of :data:`FIGURE_KINDS`).
+    """
+    return f"domain_{domain}_{FIGURE_KINDS[kind]}"
+
+
 def observation_marks(model: FinitePOMDP) -> np.ndarray:
     """The mark of every observation: ``"G"`` (emitted by a goal), ``"L"``, ``"L*"`` or ``""``."""
     marks = np.full(model.n_observations, "", dtype=object)
@@ -212,6 +253,7 @@ def describe(model: FinitePOMDP, *, max_names: int = 12) -> str:
         blocks.append(
             "legend: # wall  . free  D doorway  G goal  L landmark  * extra landmark (L*)"
         )
+    blocks.append(landmark_count_note(model))
     obs_marks = observation_marks(model)
     for label, mark in (
         ("goal observations", "G"),
@@ -355,7 +397,7 @@ def _tile_figure(model: FinitePOMDP, title: str):
         handles += _legend_handles(["wall"])
         handles[-1].set_label("terminal, not a goal")
     figure.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
-    figure.suptitle(title + "\n(one tile per state)", fontsize=9)
+    figure.suptitle(f"{title}\n{landmark_count_note(model)} (one tile per state)", fontsize=9)
     return figure
 
 
@@ -412,10 +454,7 @@ def plot_domain(model: FinitePOMDP, path: str | Path, *, title: str | None = Non
 
 def domain_figure(model: FinitePOMDP, *, title: str | None = None):
     """The map figure of :func:`plot_domain` as a ``matplotlib.figure.Figure`` (not saved)."""
-    title = title or (
-        f"{model.name}: {model.n_states} states, {model.n_observations} observations, "
-        f"{len(model.landmark_states)} landmark states"
-    )
+    title = title or f"{model.name}: {model.n_states} states, {model.n_observations} observations"
     if model.layout is None:
         return _tile_figure(model, title)
     layers = phases(model)
@@ -431,11 +470,18 @@ def domain_figure(model: FinitePOMDP, *, title: str | None = None):
         if len(layers) > 1:
             ax.set_title(phase_title(model, phase), fontsize=9)
     order = ["wall", "door", "start", "goal", "L", "L*", "blocked"]
+    handles = _legend_handles([k for k in order if k in used])
+    marks = state_marks(model)
+    for handle, kind in zip(handles, [k for k in order if k in used], strict=True):
+        mark = {"goal": "G", "L": "L", "L*": "L*"}.get(kind)
+        if mark is not None:  # state counts, as Table 1 counts landmark states
+            n = int((marks == mark).sum())
+            handle.set_label(f"{handle.get_label()}: {n} state{'' if n == 1 else 's'}")
     figure.legend(
-        handles=_legend_handles([k for k in order if k in used]), loc="outside lower center",
+        handles=handles, loc="outside lower center",
         ncol=min(4, len(used)), fontsize=8, frameon=False,
     )  # fmt: skip
-    figure.suptitle(title, fontsize=10)
+    figure.suptitle(f"{title}\n{landmark_count_note(model)}", fontsize=10)
     return figure
 
 
@@ -592,9 +638,9 @@ def observation_graph_figure(model: FinitePOMDP, *, title: str | None = None):
     marks = observation_marks(model)
     styles = [
         ("", "0.55", "observation"),
-        ("L*", COLOURS["L*"], "landmark (L*)"),
-        ("L", COLOURS["L"], "landmark (L)"),
-        ("G", COLOURS["goal"], "goal (G)"),
+        ("L*", COLOURS["L*"], "landmark observation (L*)"),
+        ("L", COLOURS["L"], "landmark observation (L)"),
+        ("G", COLOURS["goal"], "goal observation (G)"),
     ]
     for mark, colour, label in styles:
         members = np.flatnonzero(marks == mark)
@@ -620,10 +666,11 @@ def observation_graph_figure(model: FinitePOMDP, *, title: str | None = None):
     ax.autoscale_view()
     ax.set_axis_off()
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=4, fontsize=8, frameon=False)
-    figure.suptitle(
+    title = (
         title
         or f"{model.name}: observation transition graph, {model.n_observations} observations, "
-        f"{len(edges)} edges",
-        fontsize=10,
+        f"{len(edges)} edges"
     )
+    # Legend counts are observations; the note gives the states Table 1 counts.
+    figure.suptitle(f"{title}\n{landmark_count_note(model)}", fontsize=10)
     return figure

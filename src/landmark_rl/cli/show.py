@@ -4,7 +4,8 @@ DOMAIN is one of the paper's domains, the path of a map file
 (:func:`landmark_rl.domains.load_map`) or of a Cassandra ``.POMDP`` file (:mod:`landmark_rl.io`;
 drawn as one tile per state, its graph with a spectral layout). The text output is the map of
 every phase and the lists of goal and landmark observations; ``--out DIR`` also writes
-``<domain>_map.png`` (Figure 2 style) and ``<domain>_graph.png`` (Figure 3 style), ``--svg``
+``domain_<domain>_map.png`` (Figure 2 style) and ``domain_<domain>_observation_graph.png``
+(Figure 3 style), the names the report uses (:func:`landmark_rl.figures.figure_stem`); ``--svg``
 adds SVG copies.
 """
 
@@ -30,7 +31,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "domain", metavar="DOMAIN", help="a domain name, a map file or a .POMDP file"
     )
     parser.add_argument(
-        "--out", metavar="DIR", type=Path, help="write <domain>_map.png and <domain>_graph.png here"
+        "--out",
+        metavar="DIR",
+        type=Path,
+        help="write domain_<domain>_map.png and domain_<domain>_observation_graph.png here",
     )
     parser.add_argument("--svg", action="store_true", help="with --out, also write SVG files")
     parser.add_argument("--card", action="store_true", help="also print the domain's model card")
@@ -65,9 +69,11 @@ def run(args: argparse.Namespace) -> int:
         suffixes = [".png", ".svg"] if args.svg else [".png"]
         written = []
         for suffix in suffixes:
-            written.append(figures.plot_domain(model, args.out / f"{stem}_map{suffix}"))
+            map_stem = figures.figure_stem(stem, "map")
+            graph_stem = figures.figure_stem(stem, "observation graph")
+            written.append(figures.plot_domain(model, args.out / f"{map_stem}{suffix}"))
             written.append(
-                figures.plot_observation_graph(model, args.out / f"{stem}_graph{suffix}")
+                figures.plot_observation_graph(model, args.out / f"{graph_stem}{suffix}")
             )
         print()
         for path in written:

@@ -217,7 +217,7 @@ def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
         ):
             if function is None:
                 continue
-            stem = f"domain_{domain}_{kind.replace(' ', '_')}"
+            stem = domain_plots.figure_stem(domain, kind)
             files = []
             try:
                 for fmt in FORMATS:
