@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: test reproduce lint format bench clean
+.PHONY: test reproduce lint format bench docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
@@ -15,6 +15,7 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks tools
 	$(VENV)/bin/ruff format --check src tests benchmarks tools
 	$(PY) -m pytest -q
+	$(VENV)/bin/mkdocs build --strict --quiet
 
 reproduce: $(STAMP)
 	$(VENV)/bin/landmark-rl reproduce
@@ -26,8 +27,13 @@ format: $(STAMP)
 	$(VENV)/bin/ruff check --fix src tests benchmarks tools
 	$(VENV)/bin/ruff format src tests benchmarks tools
 
+# The documentation site (mkdocs, API reference from the docstrings) into site/; strict: a broken
+# link or docstring warning fails.
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict
+
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) results .pytest_cache
+	rm -rf $(VENV) results site .pytest_cache
