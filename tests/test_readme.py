@@ -17,6 +17,7 @@ import re
 import shutil
 import subprocess
 import sys
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,14 +25,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+#: The READMEs whose blocks run (paths relative to the clone's root, where their commands run).
+READMES = ("README.md", "examples/README.md")
 MARKER = re.compile(r"<!--\s*readme-test:\s*(\w+)\s*(.*?)\s*-->")
-FENCE = re.compile(r"^```(\w*)\s*$")
+FENCE = re.compile(r"^\s*```(\w*)\s*$")  # also indented, inside a list item
 #: Directories of the clone the README's commands read.
 CLONE_DIRS = ("examples", "experiments")
 
 
 @dataclass(frozen=True)
 class Block:
+    file: str
     language: str
     line: int  # 1-based line of the opening fence
     text: str
@@ -39,7 +43,7 @@ class Block:
     reason: str
 
 
-def readme_blocks(text: str) -> list[Block]:
+def readme_blocks(text: str, file: str = "README.md") -> list[Block]:
     """The fenced blocks of ``text`` with the marker of the line before each."""
     blocks, lines = [], text.splitlines()
     i = 0
@@ -51,16 +55,17 @@ def readme_blocks(text: str) -> list[Block]:
         start = i
         body = []
         i += 1
-        while i < len(lines) and not lines[i].startswith("```"):
+        while i < len(lines) and not lines[i].lstrip().startswith("```"):
             body.append(lines[i])
             i += 1
         previous = next((ln for ln in reversed(lines[:start]) if ln.strip()), "")
         marker = MARKER.search(previous)
         blocks.append(
             Block(
+                file=file,
                 language=match.group(1),
                 line=start + 1,
-                text="\n".join(body) + "\n",
+                text=textwrap.dedent("\n".join(body)) + "\n",
                 marker=marker.group(1) if marker else "",
                 reason=marker.group(2) if marker else "",
             )
@@ -70,7 +75,10 @@ def readme_blocks(text: str) -> list[Block]:
 
 
 BLOCKS = [
-    b for b in readme_blocks(README.read_text(encoding="utf-8")) if b.language in ("sh", "python")
+    block
+    for name in READMES
+    for block in readme_blocks((ROOT / name).read_text(encoding="utf-8"), name)
+    if block.language in ("sh", "python")
 ]
 
 
@@ -87,7 +95,7 @@ def _params():
                     reason="slow README block: runs in CI (LANDMARK_RL_CI=1)",
                 ),
             ]
-        yield pytest.param(block, id=f"{block.language}-line{block.line}", marks=marks)
+        yield pytest.param(block, id=f"{block.file}:{block.line}-{block.language}", marks=marks)
 
 
 @pytest.fixture()
@@ -113,7 +121,7 @@ def user_dir(tmp_path):
 
 
 def test_the_readme_has_the_blocks_this_test_runs():
-    languages = [b.language for b in BLOCKS]
+    languages = [b.language for b in BLOCKS if b.file == "README.md"]
     assert languages.count("sh") >= 3 and languages.count("python") >= 1
     for block in BLOCKS:
         assert block.marker in ("", "skip", "ci"), block
@@ -142,7 +150,7 @@ def test_readme_block_runs(block, user_dir):
         command = [sys.executable, "-c", block.text]
     done = subprocess.run(command, cwd=work, env=env, capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, (
-        f"README.md line {block.line} ({block.language}) failed with {done.returncode}:\n"
+        f"{block.file} line {block.line} ({block.language}) failed with {done.returncode}:\n"
         f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}"
     )
     assert "Traceback" not in done.stderr
