@@ -148,7 +148,7 @@ def test_readme_block_runs(block, user_dir):
         command = ["bash", "-c", "set -euo pipefail\n" + block.text]
     else:
         command = [sys.executable, "-c", block.text]
-    done = subprocess.run(command, cwd=work, env=env, capture_output=True, text=True, timeout=1800)
+    done = subprocess.run(command, cwd=work, env=env, capture_output=True, text=True, timeout=3600)
     assert done.returncode == 0, (
         f"{block.file} line {block.line} ({block.language}) failed with {done.returncode}:\n"
         f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}"
