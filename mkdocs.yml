@@ -1,7 +1,6 @@
 # The documentation site: `make docs` builds it into site/ (strict: any warning fails), and
 # `make test` builds it too. README.md stays the front door; docs/index.md points to it.
-# Pages of docs/ that are not on main yet (docs/semantics.md, docs/paper-map.md, docs/history.md)
-# are added to the nav when they land; a nav entry of a missing file would fail the strict build.
+# A nav entry of a missing file fails the strict build: add pages here when they land.
 site_name: landmark-rl
 site_description: Sarsa(λ), SarsaLandmark and automatic landmark discovery (MDD, DDCF) on POMDPs
 docs_dir: docs
@@ -23,7 +22,10 @@ nav:
   - Map format: map-format.md
   - Experiments: experiments.md
   - Results schema: results-schema.md
+  - Semantics: semantics.md
+  - Paper map: paper-map.md
   - Decisions: decisions.md
+  - History: history.md
   - Full reproduction report: results/report.md
   - API reference:
       - Overview: api/index.md

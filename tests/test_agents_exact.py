@@ -1,4 +1,5 @@
-"""The default learner is the exact algorithm (SPEC §3): kernel ≡ cutoff-free reference, bitwise.
+"""The default learner is the exact algorithm (docs/semantics.md#learning): kernel ≡ cutoff-free
+reference, bitwise.
 
 The compiled kernels — the lazy one (traces from a table by age, pairs catch up when read,
 additions that provably round to nothing skipped) and the live list — are compared with the
@@ -153,3 +154,17 @@ def test_kernel_is_bit_identical_on_random_long_episode_pomdps(
     landmark = np.array([(landmark_bits >> i) & 1 for i in range(4)], dtype=bool)
     params = LearningParams(alpha=alpha, gamma=gamma, lam=lam, max_steps=700)
     assert_bit_identical(model, rule, params, landmark, params.epsilons(8), seed + 1)
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_window_kernels_traces_leave_the_window_and_catch_up_lazily(domains, rule):
+    # Episodes far longer than the window, so pairs leave it (ring expiry) and are revisited
+    # after it: the lazy half of the window kernels is exercised, and still bit-identical.
+    from landmark_rl.agents.kernels import WINDOW
+
+    model = domains["large_landmark_grid"]
+    params = LearningParams(max_steps=3 * WINDOW)
+    landmark = np.zeros(model.n_observations, dtype=bool)
+    epsilons = params.epsilons(2000)[:2]
+    batch, _, _ = assert_bit_identical(model, rule, params, landmark, epsilons, 7 + rule)
+    assert batch.steps.max() > 2 * WINDOW

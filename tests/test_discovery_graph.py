@@ -1,4 +1,4 @@
-"""BC, CC^(k), CR (eq. 10-12), peaks, FILTER_CONCEPTS and the interaction graph, checked
+"""BC, CC^(k), CR (eq. (10)–(12)), peaks, FILTER_CONCEPTS and the interaction graph, checked
 against networkx and small hand-made graphs."""
 
 from __future__ import annotations
@@ -12,14 +12,13 @@ import pytest
 from landmark_rl.discovery.filtering import filter_concepts
 from landmark_rl.discovery.graph import (
     InteractionGraph,
-    bridging_coefficient,
-    congestion_ratio,
     contracted_adjacency,
     hop_distances,
     k_clustering_coefficient,
     local_peaks,
     undirected_simple,
 )
+from landmark_rl.discovery.reference import bridging_coefficient, congestion_ratio
 from landmark_rl.errors import LandmarkRLError
 
 

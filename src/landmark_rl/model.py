@@ -118,7 +118,8 @@ class FinitePOMDP:
         discount: the model's discount factor in [0, 1].
         state_names, action_names, observation_names: names (defaults ``s0``, ``a0``, ``o0``...).
         places: (S,) int, the place of each state; states that differ only in a variable the agent
-            never senses share a place (SPEC §2). Defaults to one place per state.
+            never senses share a place (docs/semantics.md#landmarks). Defaults to one place per
+            state.
         name: a short name for listings.
         layout: a :class:`GridLayout` for grid worlds, used by figures and renderers.
         designer_landmarks: observation indices SarsaLandmark is given by the domain's designer;
@@ -266,7 +267,7 @@ class FinitePOMDP:
         """Sorted indices of the ground-truth landmark observations.
 
         An observation is a landmark when exactly one place emits it with positive probability
-        (SPEC §2); by default every state is its own place.
+        (docs/semantics.md#landmarks); by default every state is its own place.
         """
         n_places = int(self.places.max()) + 1
         place_emits = np.zeros((n_places, self.n_observations), dtype=bool)
@@ -325,20 +326,6 @@ class FinitePOMDP:
         from scipy.sparse.csgraph import shortest_path
 
         return shortest_path(csr_matrix(self.observation_graph), unweighted=True, directed=True)
-
-    def reachable_states(self) -> np.ndarray:
-        """Bool mask of the states reachable from the start distribution."""
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import breadth_first_order
-
-        adj = (self.transitions > 0).any(axis=0)
-        adj[self.terminal] = False
-        graph = csr_matrix(adj)
-        seen = np.zeros(self.n_states, dtype=bool)
-        for s in np.flatnonzero(self.start > 0):
-            if not seen[s]:
-                seen[breadth_first_order(graph, s, directed=True, return_predecessors=False)] = True
-        return seen
 
     @cached_property
     def fingerprint(self) -> str:

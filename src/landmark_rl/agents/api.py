@@ -17,7 +17,6 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -35,8 +34,12 @@ from landmark_rl.agents.params import (
     rule_of,
 )
 from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.paper import DOMAIN_NAMES
+from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
+from landmark_rl.targets import load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -167,9 +170,6 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         target = make_gym_env(target)
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
-        from landmark_rl.domains import DOMAIN_NAMES
-        from landmark_rl.io import load_target
-
         model = load_target(target)
         return model, None, target if target in DOMAIN_NAMES else model.name
     import gymnasium
@@ -203,8 +203,9 @@ def make_gym_env(target: str) -> Any:
     env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
     import gymnasium
 
-    import landmark_rl  # noqa: F401 - registers the landmark_rl/* environments
+    from landmark_rl.env import register_domains
 
+    register_domains()  # the landmark_rl/* ids (idempotent)
     try:
         return gymnasium.make(env_id)
     except gymnasium.error.Error as error:
@@ -212,8 +213,6 @@ def make_gym_env(target: str) -> Any:
 
 
 def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
-    from landmark_rl.domains import DEFAULT_EPISODES
-
     for key in (name, model.name if model is not None else None):
         if key in DEFAULT_EPISODES:
             return int(DEFAULT_EPISODES[key])
@@ -428,14 +427,11 @@ def _learn_with_discovery(model, algorithm, params, q, epsilons, rng, discovery,
     recorded; after each, the identifier sees the episode and the landmark mask is refreshed.
     The rest run in one compiled batch with the final mask.
     """
-    # Imported lazily: the discovery package builds on this one.
-    discovery_pkg = importlib.import_module("landmark_rl.discovery")
-
     if discovery is None:
-        discovery = discovery_pkg.DiscoveryParams()
+        discovery = DiscoveryParams()
     elif isinstance(discovery, dict):
-        discovery = discovery_pkg.DiscoveryParams(**discovery)
-    identifier = discovery_pkg.make_identifier(DISCOVERY_ALGORITHMS[algorithm], model, discovery)
+        discovery = DiscoveryParams(**discovery)
+    identifier = make_identifier(DISCOVERY_ALGORITHMS[algorithm], model, discovery)
     rule = rule_of(algorithm)
     n = len(epsilons)
     n_discovery = min(int(discovery.episodes), n)
@@ -529,6 +525,8 @@ def _fallback_success_rule(env: Any) -> tuple[str, float]:
     """
     table = getattr(getattr(env, "unwrapped", env), "P", None)
     best = -np.inf
+    if not isinstance(table, dict):
+        return "terminated_positive_reward", 0.0
     try:
         for by_action in table.values():
             for outcomes in by_action.values():

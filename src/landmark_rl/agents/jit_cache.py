@@ -11,8 +11,8 @@ matches the module), so the command line can say why the first run is slow
 
 from __future__ import annotations
 
-import importlib
 import sys
+from types import ModuleType
 from typing import TextIO
 
 #: Modules whose compiled functions every learning run uses.
@@ -41,7 +41,7 @@ def cold_kernels(modules: tuple[str, ...] = LEARNING_MODULES) -> list[str]:
 
     cold = []
     for name in modules:
-        module = importlib.import_module(name)
+        module = _module(name)
         dispatchers = [
             value
             for value in vars(module).values()
@@ -50,6 +50,17 @@ def cold_kernels(modules: tuple[str, ...] = LEARNING_MODULES) -> list[str]:
         if dispatchers and not any(_is_warm(d) for d in dispatchers):
             cold.append(name)
     return cold
+
+
+def _module(name: str) -> ModuleType:
+    """The module of a name of :data:`LEARNING_MODULES` or :data:`DISCOVERY_MODULES`."""
+    import landmark_rl.agents.kernels
+    import landmark_rl.discovery.dd_cache
+    import landmark_rl.discovery.rounds
+    import landmark_rl.discovery.upkeep
+    import landmark_rl.model  # noqa: F401
+
+    return sys.modules[name]
 
 
 def _is_warm(dispatcher) -> bool:

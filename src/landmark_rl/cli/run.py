@@ -96,7 +96,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="paper",
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
-        "default) or improved (SPEC §6, designed on generated maps)",
+        "default) or improved (designed on generated maps)",
     )
     parser.add_argument(
         "--curve-out", metavar="PREFIX", help="write the learning curve to PREFIX.csv, PREFIX.png"
@@ -108,7 +108,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="list the identified landmarks (discovery algorithms)",
     )
     parser.add_argument("--no-progress", action="store_true", help="never show a progress bar")
-    from landmark_rl.io import add_pomdp_arguments
+    from landmark_rl.cli.options import add_pomdp_arguments
 
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=run)
@@ -120,7 +120,7 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
         from landmark_rl.agents.api import make_gym_env
 
         return make_gym_env(target)
-    from landmark_rl.io import load_target
+    from landmark_rl.cli.options import load_target
 
     return load_target(target, args)
 
@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
         warn_if_no_terminal_state(target, args.target, params.max_steps)
         from landmark_rl.agents import jit_cache
 
-        modules = jit_cache.LEARNING_MODULES
+        modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
         if args.algorithm in DISCOVERY_ALGORITHMS:
             modules += jit_cache.DISCOVERY_MODULES
         jit_cache.notify_if_cold(modules)

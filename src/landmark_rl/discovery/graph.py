@@ -3,8 +3,8 @@
 Everything here works on dense boolean adjacency matrices over observation indices: the paper's
 domains have at most a few hundred observations, and dense matrix products make the metrics a
 handful of vectorised operations. Structural metrics (degree, BC, CC^(k), CR) are taken on the
-undirected graph without self-loops (SPEC §4): a wall bump o → o says nothing about how o connects
-the rest of the graph.
+undirected graph without self-loops (docs/semantics.md#ddcf): a wall bump o → o says nothing about
+how o connects the rest of the graph.
 """
 
 from __future__ import annotations
@@ -66,17 +66,6 @@ def undirected_simple(adjacency: np.ndarray) -> np.ndarray:
     return undirected
 
 
-def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
-    """Bridging coefficient BC(v) of every vertex (eq. 10, Hwang et al. 2008).
-
-    BC(v) = d(v)^-1 / Σ_{v' ∈ N(v)} d(v')^-1 on the undirected simple graph. An isolated vertex
-    (degree 0) bridges nothing: its BC is 0. Computed exactly as a fraction of integers and
-    rounded once (:func:`~landmark_rl.discovery.upkeep.refresh_bridging`), so the result depends
-    on the graph alone, not on the BLAS build, the summation order or the memory layout.
-    """
-    return bridging_fractions(undirected)[0]
-
-
 def bridging_fractions(undirected: np.ndarray) -> tuple[np.ndarray, ...]:
     """(BC, its exact numerator, denominator, neighbours, degree) of every vertex, from scratch.
 
@@ -100,7 +89,7 @@ def bridging_fractions(undirected: np.ndarray) -> tuple[np.ndarray, ...]:
 def k_clustering_counts(
     undirected: np.ndarray, k: int, distances: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(2e^(k), n^(k)) of every vertex, the integer counts of eq. 11 (see below), int64."""
+    """(2e^(k), n^(k)) of every vertex, the integer counts of eq. (11) (see below), int64."""
     if isinstance(k, bool) or int(k) != k or k < 1:
         raise LandmarkRLError(f"k must be a positive integer, got {k!r}")
     undirected = np.asarray(undirected, dtype=bool)
@@ -121,7 +110,7 @@ def k_clustering_counts(
 def k_clustering_coefficient(
     undirected: np.ndarray, k: int, distances: np.ndarray | None = None
 ) -> np.ndarray:
-    """k-clustering coefficient CC^(k)(v) of every vertex (eq. 11, Jiang & Claramunt 2004).
+    """k-clustering coefficient CC^(k)(v) of every vertex (eq. (11), Jiang & Claramunt 2004).
 
     The k-neighbourhood of v is every vertex u ≠ v within k hops of v; n^(k) is its size and
     e^(k) the number of edges among its vertices (edges to v itself do not count, so CC^(1) is
@@ -136,25 +125,6 @@ def k_clustering_coefficient(
     twice_edges, hood_size = k_clustering_counts(undirected, k, distances)
     pairs = hood_size * (hood_size - 1.0)
     return np.divide(twice_edges, pairs, out=np.zeros(len(pairs)), where=pairs > 0)
-
-
-def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
-    """Congestion ratio CR^(k) = BC / CC^(k) (eq. 12).
-
-    A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
-    the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0. This is the
-    plain float quotient; C_f itself uses the correctly rounded exact ratio
-    (:func:`landmark_rl.discovery.upkeep.congestion_filter`), which can differ in the last bit.
-    Peak comparisons between ``inf`` values fall back to BC (see :func:`local_peaks` and
-    :func:`landmark_rl.discovery.filtering.filter_concepts`).
-    """
-    bc = np.asarray(bc, dtype=np.float64)
-    cc = np.asarray(cc, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cr = bc / cc
-    cr[(cc == 0) & (bc > 0)] = np.inf
-    cr[(cc == 0) & (bc <= 0)] = 0.0
-    return cr
 
 
 def local_peaks(

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import json
 import math
 import tomllib
@@ -38,7 +37,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from landmark_rl import paper
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.paper import PAPER_EPISODES
 
 #: Bump when the layout or meaning of the stored per-run files changes. 2: version 1 stored
 #: DiscoveryStats.structure_cpu_seconds (a part of it) as timing__identification_cpu_seconds.
@@ -48,40 +49,17 @@ RESULTS_SCHEMA_VERSION = 3
 
 #: Fixed name tables. A run's seed uses the *position in these tables*, never the order a spec
 #: lists things in, so adding or reordering domains in a spec leaves every other run's seed alone.
-DOMAIN_TABLE: tuple[str, ...] = (
-    "four_rooms",
-    "zigzag",
-    "virtual_office",
-    "large_landmark_grid",
-    "elevator_escape",
-)
+DOMAIN_TABLE: tuple[str, ...] = paper.DOMAIN_NAMES
 #: New algorithms are appended (never inserted), so existing runs keep their seeds.
-ALGORITHM_TABLE: tuple[str, ...] = (
-    "sarsa_lambda",
-    "sarsa_landmark",
-    "sarsa_landmark_mdd",
-    "sarsa_landmark_ddcf",
-    "sarsa_landmark_none",
-    "sarsa_landmark_mdd_improved",
-    "sarsa_landmark_ddcf_improved",
-)
+ALGORITHM_TABLE: tuple[str, ...] = paper.ALGORITHM_NAMES
 #: Algorithms that run a landmark identifier (and so use the [discovery] table).
-DISCOVERY_ALGORITHMS = {
-    "sarsa_landmark_mdd": "mdd",
-    "sarsa_landmark_ddcf": "ddcf",
-    "sarsa_landmark_mdd_improved": "mdd",
-    "sarsa_landmark_ddcf_improved": "ddcf",
-}
+DISCOVERY_ALGORITHMS = paper.DISCOVERY_ENTRIES
 #: Discovery presets a spec may run (``discovery_presets``); ``paper`` is always run.
-SPEC_PRESETS = ("paper", "improved")
+DISCOVERY_PRESETS = paper.DISCOVERY_PRESETS
 #: A discovery algorithm run with a non-paper preset is a table entry of its own,
 #: ``<algorithm>_<preset>`` (appended to :data:`ALGORITHM_TABLE`, so the paper preset's runs keep
 #: their spawn keys, seeds and numbers): entry → (algorithm ``learn`` runs, preset).
-PRESET_ALGORITHMS = {
-    f"{algorithm}_{preset}": (algorithm, preset)
-    for algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
-    for preset in SPEC_PRESETS[1:]
-}
+PRESET_ALGORITHMS = paper.PRESET_ENTRIES
 
 
 def algorithm_preset(name: str) -> tuple[str, str]:
@@ -101,7 +79,7 @@ _TOP_LEVEL_KEYS = (
     "discovery",
     "discovery_presets",
 )
-_PACKAGE_SPECS = "landmark_rl.experiments_specs"
+_PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
 
 def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
@@ -139,30 +117,22 @@ def algorithm_index(name: str) -> int:
 
 
 def known_domains() -> tuple[str, ...]:
-    """Domain names a spec may use: the registry's when it is importable, else the fixed table."""
-    try:
-        from landmark_rl.domains import DOMAIN_NAMES
-    except ImportError:
-        return DOMAIN_TABLE
-    return tuple(DOMAIN_NAMES)
+    """Domain names a spec may use: those of :data:`landmark_rl.paper.DOMAIN_NAMES`."""
+    return DOMAIN_TABLE
 
 
-def _params_class(module: str, name: str) -> type | None:
-    try:
-        cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError):
-        return None
-    return cls if dataclasses.is_dataclass(cls) else None
+def learning_params_class() -> type:
+    """``landmark_rl.agents.LearningParams`` (the [learning] table's fields)."""
+    from landmark_rl.agents.params import LearningParams
+
+    return LearningParams
 
 
-def learning_params_class() -> type | None:
-    """``landmark_rl.agents.LearningParams`` when available (the [learning] table's fields)."""
-    return _params_class("landmark_rl.agents", "LearningParams")
+def discovery_params_class() -> type:
+    """``landmark_rl.discovery.DiscoveryParams`` (the [discovery] table's fields)."""
+    from landmark_rl.discovery import DiscoveryParams
 
-
-def discovery_params_class() -> type | None:
-    """``landmark_rl.discovery.DiscoveryParams`` when available (the [discovery] table's fields)."""
-    return _params_class("landmark_rl.discovery", "DiscoveryParams")
+    return DiscoveryParams
 
 
 @dataclass(frozen=True)
@@ -249,7 +219,7 @@ def load_spec(path: str | Path) -> ExperimentSpec:
 
 def packaged_spec_path(name: str) -> Path:
     """Path of a spec shipped inside the package (``quick`` or ``paper``)."""
-    root = resources.files(_PACKAGE_SPECS)
+    root = resources.files(_PACKAGED_TOMLS)
     candidate = root / f"{name}.toml"
     if not candidate.is_file():
         shipped = sorted(
@@ -288,7 +258,7 @@ def spec_from_mapping(
     domains = _get_names(data, "domains", known_domains(), source)
     algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
     if "discovery_presets" in data:
-        presets = _get_names(data, "discovery_presets", SPEC_PRESETS, source)
+        presets = _get_names(data, "discovery_presets", DISCOVERY_PRESETS, source)
         # Every discovery algorithm listed also runs with each other preset, as its own entry.
         extra = tuple(
             f"{algorithm}_{preset}"
@@ -298,8 +268,6 @@ def spec_from_mapping(
             if f"{algorithm}_{preset}" in PRESET_ALGORITHMS
         )
         algorithms += tuple(a for a in extra if a not in algorithms)
-
-    from landmark_rl.report.paper import PAPER_EPISODES  # here: report imports this module
 
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):

@@ -32,7 +32,7 @@ from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
 from landmark_rl.files import atomic_open, write_text_atomically
 
 MANIFEST = "manifest.json"
-SPEC_COPY = "spec.toml"
+STORED_TOML = "spec.toml"
 
 #: Arrays every run file holds in its deterministic part.
 REQUIRED_DATA = ("steps", "returns")
@@ -212,8 +212,8 @@ class RunStore:
             write_text_atomically(
                 manifest_path, json.dumps(manifest, indent=2, sort_keys=True) + "\n"
             )
-        if not (self.root / SPEC_COPY).exists():
-            write_text_atomically(self.root / SPEC_COPY, self.spec.to_toml())
+        if not (self.root / STORED_TOML).exists():
+            write_text_atomically(self.root / STORED_TOML, self.spec.to_toml())
         self.remove_stale_temporaries()
 
     def remove_stale_temporaries(self) -> int:
@@ -295,14 +295,6 @@ class RunStore:
                 os.replace(path, path.with_suffix(".npz.corrupt"))
                 todo.append(address)
         return todo
-
-    def count_files(self) -> int:
-        """How many run files exist (cheap; used by the progress display)."""
-        return sum(1 for _ in self.root.glob("*/*/run_*.npz"))
-
-    def records(self) -> Iterator[tuple[RunAddress, RunRecord]]:
-        """Every intact run of the spec (damaged ones are skipped with a warning)."""
-        yield from iter_records(self.root)
 
 
 def read_manifest(spec_dir: Path) -> dict[str, Any]:
