@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: test reproduce lint typecheck format bench fuzz clean
+.PHONY: test reproduce lint typecheck format bench fuzz docs clean
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
@@ -14,6 +14,7 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	PATH="$(abspath $(VENV))/bin:$$PATH" $(VENV)/bin/pre-commit run --all-files
 	$(PY) -m pytest -q
+	$(VENV)/bin/mkdocs build --strict --quiet
 
 reproduce: $(STAMP)
 	$(VENV)/bin/landmark-rl reproduce
@@ -28,6 +29,11 @@ format: $(STAMP)
 	$(VENV)/bin/ruff check --fix src tests benchmarks tools
 	$(VENV)/bin/ruff format src tests benchmarks tools
 
+# The documentation site (mkdocs, API reference from the docstrings) into site/; strict: a broken
+# link or docstring warning fails.
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict
+
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
 
@@ -39,4 +45,4 @@ fuzz: $(STAMP)
 	PYTHONPATH=src $(PY) tools/fuzz.py --cases $(FUZZ_CASES) --seed $(FUZZ_SEED)
 
 clean:
-	rm -rf $(VENV) results .pytest_cache
+	rm -rf $(VENV) results site .pytest_cache

@@ -16,10 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.agents.api import GYM_PREFIX
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open, save_figure_atomically
-
-GYM_PREFIX = "gym:"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -44,23 +43,39 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    parser.add_argument("--alpha", type=float, default=defaults.alpha, help="step size α")
-    parser.add_argument("--gamma", type=float, default=defaults.gamma, help="discount γ")
-    parser.add_argument("--lam", type=float, default=defaults.lam, help="trace decay λ")
     parser.add_argument(
-        "--epsilon-start", type=float, default=defaults.epsilon_start, help="ε in episode 1"
+        "--alpha", type=float, default=defaults.alpha, help="step size α (default: %(default)s)"
     )
     parser.add_argument(
-        "--epsilon-end", type=float, default=defaults.epsilon_end, help="ε in the last episode"
+        "--gamma", type=float, default=defaults.gamma, help="discount γ (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--lam", type=float, default=defaults.lam, help="trace decay λ (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--epsilon-start",
+        type=float,
+        default=defaults.epsilon_start,
+        help="ε in episode 1 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--epsilon-end",
+        type=float,
+        default=defaults.epsilon_end,
+        help="ε in the last episode (default: %(default)s)",
     )
     parser.add_argument(
         "--epsilon-schedule",
         default=defaults.epsilon_schedule,
         metavar="NAME",
-        help=f"{' or '.join(EPSILON_SCHEDULES)} (constant uses --epsilon-start)",
+        help=f"{' or '.join(EPSILON_SCHEDULES)} (constant uses --epsilon-start; "
+        "default: %(default)s)",
     )
     parser.add_argument(
-        "--max-steps", type=int, default=defaults.max_steps, help="step cap per episode"
+        "--max-steps",
+        type=int,
+        default=defaults.max_steps,
+        help="step cap per episode (default: %(default)s)",
     )
     parser.add_argument(
         "--trace-cutoff",
@@ -102,22 +117,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
     """The object ``learn()`` takes for a TARGET string (model or Gymnasium env)."""
     if target.startswith(GYM_PREFIX):
-        env_id = target[len(GYM_PREFIX) :]
-        import gymnasium
+        from landmark_rl.agents.api import make_gym_env
 
-        from landmark_rl.env import register_domains
-
-        register_domains()  # the landmark_rl/* ids (idempotent)
-
-        try:
-            return gymnasium.make(env_id)
-        except gymnasium.error.Error as error:
-            raise LandmarkRLError(f"TARGET {target}: {error}") from None
-        except ImportError as error:  # gym:<module>:<id> names a module that does not import
-            raise LandmarkRLError(
-                f"TARGET {target}: cannot import module {error.name or env_id.split(':')[0]!r} "
-                f"({type(error).__name__}: {error})".split("\n")[0]
-            ) from None
+        return make_gym_env(target)
     from landmark_rl.cli.options import load_target
 
     return load_target(target, args)
@@ -162,6 +164,14 @@ def run(args: argparse.Namespace) -> int:
         from landmark_rl.discovery import DiscoveryParams
 
         discovery = DiscoveryParams.preset(args.discovery_preset)
+    if isinstance(target, FinitePOMDP):
+        warn_if_no_terminal_state(target, args.target, params.max_steps)
+        from landmark_rl.agents import jit_cache
+
+        modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
+        if args.algorithm in DISCOVERY_ALGORITHMS:
+            modules += jit_cache.DISCOVERY_MODULES
+        jit_cache.notify_if_cold(modules)
     result = learn(
         target,
         args.algorithm,
@@ -172,6 +182,8 @@ def run(args: argparse.Namespace) -> int:
         discovery=discovery,
     )
     model = target if isinstance(target, FinitePOMDP) else None
+    if result.discovery is not None and len(result.landmarks) == 0:
+        warn_no_landmarks(result)
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
@@ -209,6 +221,41 @@ UNDEFINED_REASONS = {
 }
 
 
+def warn_if_no_terminal_state(model: Any, target: str, max_steps: int) -> bool:
+    """Warn on stderr when no state of ``model`` ends an episode (classic ``.POMDP`` files)."""
+    if np.asarray(model.terminal).any():
+        return False
+    print(
+        f"warning: {target} has no terminal state: every episode runs to the step cap "
+        f"({max_steps} steps) and none succeeds; give --terminal-states, --goal-states or "
+        "--success-reward",
+        file=sys.stderr,
+    )
+    return True
+
+
+def no_landmarks_reason(result: Any) -> str:
+    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``."""
+    stats = result.discovery
+    observed = stats.episodes_observed
+    if not result.success[:observed].any():
+        return (
+            f"no episode of the {observed} identification episodes reached a goal, so diverse "
+            "density had no positive bag (a file without goal states? see --goal-states)"
+        )
+    if stats.positive_bags == 0 or stats.negative_bags == 0:
+        kind = "positive" if stats.positive_bags == 0 else "negative"
+        return f"no {kind} bag in {observed} identification episodes, so DD never ran"
+    return (
+        f"no concept stayed a diverse-density peak long enough to pass θ in {stats.dd_searches} "
+        f"searches over {observed} episodes (too few identification episodes?)"
+    )
+
+
+def warn_no_landmarks(result: Any) -> None:
+    print(f"warning: no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr)
+
+
 def _jsonable(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
@@ -237,6 +284,7 @@ def print_summary(summary: dict[str, Any]) -> None:
         ("mean return", f"{summary['mean_return']:.3f}"),
         ("last-100 mean return", f"{summary['last100_mean_return']:.3f}"),
         ("success rate", f"{summary['success_rate']:.3f}"),
+        ("success rule", summary["success_rule"]),
         ("wall time", f"{summary['wall_seconds']:.2f} s"),
         ("learning CPU time", f"{summary['learning_cpu_seconds']:.2f} s"),
         ("steps / s", f"{summary['steps_per_second']:,.0f}"),
