@@ -149,7 +149,11 @@ def test_no_submodule_imports_its_own_package():
 
 def test_every_module_has_a_documented_layer():
     layers = documented_layers()
-    assert layers["paper"] == 0 and layers["cli"] > layers["report"] > layers["experiments"]
+    assert (
+        layers["errors"] == 0
+        and layers["paper"] == 1
+        and layers["cli"] > layers["report"] > layers["experiments"]
+    )
     missing = sorted({top(name) for name in modules()} - set(layers))
     assert not missing, f"add these to the layer list of docs/architecture.md: {missing}"
 
