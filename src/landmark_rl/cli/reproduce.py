@@ -26,7 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     which.add_argument(
         "--full",
         action="store_true",
-        help="the paper's protocol (packaged paper.toml: 1000 runs + 250 of the ablation)",
+        help="the paper's protocol (packaged paper.toml: 5 domains × 7 entries × 50 runs = 1750)",
     )
     which.add_argument("--spec", metavar="FILE", help="an experiment spec (TOML) of your own")
     parser.add_argument(
