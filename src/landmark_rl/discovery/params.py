@@ -105,11 +105,12 @@ class DiscoveryParams:
         threshold_window: the adaptive rule takes the quantile over the last this many episodes
             only (``None``, default: all episodes so far).
         peak_radius: for ``peak_neighbourhood="graph"``, the hop radius r of the comparison
-            (3: the conventional 3σ extent of the Gaussian kernel at σ = 1, beyond which an
-            instance's Pr is below e⁻⁹; concepts closer than that share evidence, so a peak must
-            dominate them all). 1 gives the immediate graph neighbours.
+            (1, the default: the immediate graph neighbours). 3 would be the conventional 3σ
+            extent of the Gaussian kernel at σ = 1, beyond which an instance's Pr is below e⁻⁹;
+            measured and not adopted (docs/decisions.md#peak-radius-support).
         min_support: a DD peak counts only when at least this fraction of the positive bags
-            contains the concept itself (0.5). McGovern & Barto's premise, quoted in the paper:
+            contains the concept itself (0.0, the default: off; the ``improved`` preset sets
+            0.5). McGovern & Barto's premise, quoted in the paper:
             a bottleneck "must be observed in positive bags but not in negative ones". DD alone
             rewards a rarely visited concept next to a busy one (its own rare visits keep it out
             of negative bags while its neighbours explain the positive bags). 0 disables it.

@@ -52,7 +52,7 @@ RESULTS_SCHEMA_VERSION = 3
 #: (domain, algorithm), episodes per run, and the spec file's size.
 MAX_RUNS = 10_000
 MAX_EPISODES = 10_000_000
-MAX_SPEC_BYTES = 2**20
+MAX_TOML_BYTES = 2**20
 
 #: Fixed name tables. A run's seed uses the *position in these tables*, never the order a spec
 #: lists things in, so adding or reordering domains in a spec leaves every other run's seed alone.
@@ -224,8 +224,8 @@ def load_spec(path: str | Path) -> ExperimentSpec:
     """Read and validate a spec file. Raises LandmarkRLError (one line) on any problem."""
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_SPEC_BYTES:
-            raise LandmarkRLError(f"{path}: more than {MAX_SPEC_BYTES} bytes; not a spec")
+        if path.stat().st_size > MAX_TOML_BYTES:
+            raise LandmarkRLError(f"{path}: more than {MAX_TOML_BYTES} bytes; not a spec")
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise LandmarkRLError(f"{path}: cannot read spec ({error.strerror or error})") from None
