@@ -95,8 +95,6 @@ def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     if algorithm not in DISCOVERY_ALGORITHMS:
         return None
     cls = discovery_params_class()
-    if cls is None:
-        raise LandmarkRLError("landmark_rl.discovery.DiscoveryParams is not available")
     _, preset = algorithm_preset(algorithm)
     if preset == "paper":
         return cls(**discovery)

@@ -21,7 +21,6 @@ if TYPE_CHECKING:
 
 #: Learning curves are smoothed with a trailing window of this fraction of the episodes.
 SMOOTHING_FRACTION = 0.02
-_save = save
 
 
 def write_figures(
@@ -89,7 +88,7 @@ def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
         ax.set_yscale("log")
     ax.set_ylabel("identification CPU time per run (s)")
     ax.set_title("Figure 4: CPU time of landmark identification (mean, 95% bootstrap CI)")
-    return _save(fig, directory, "figure4_cpu_time")
+    return save(fig, directory, "figure4_cpu_time")
 
 
 def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
@@ -103,7 +102,7 @@ def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
         ax.set_ylim(0, 1.05)
         ax.set_title(title)
     fig.suptitle("Figure 5: landmark identification quality (mean, 95% bootstrap CI)")
-    return _save(fig, directory, "figure5_precision_recall")
+    return save(fig, directory, "figure5_precision_recall")
 
 
 def learning_curves(
@@ -146,7 +145,7 @@ def learning_curves(
     ax.set_ylabel(f"steps per episode (moving average, {SMOOTHING_FRACTION:.0%} of the episodes)")
     ax.set_title(f"Learning curves: {DOMAIN_LABELS.get(domain, domain)} (geometric mean, 95% band)")
     ax.legend(fontsize=8)
-    return _save(fig, directory, f"learning_{domain}")
+    return save(fig, directory, f"learning_{domain}")
 
 
 def curve_limits(lowest: float, highest: float) -> tuple[float, float]:
