@@ -26,7 +26,13 @@ import numpy as np
 
 from landmark_rl.errors import PomdpFileError
 from landmark_rl.io.episodes import apply_episode_options
-from landmark_rl.model import PROBABILITY_TOLERANCE, FinitePOMDP, GridLayout, ModelError
+from landmark_rl.model import (
+    MAX_DENSE_ENTRIES,
+    PROBABILITY_TOLERANCE,
+    FinitePOMDP,
+    GridLayout,
+    ModelError,
+)
 
 #: Rows of T and O and the start vector may deviate from 1 by this much (pomdp-solve's EPSILON);
 #: rows off by more than :data:`landmark_rl.model.PROBABILITY_TOLERANCE` are renormalised.
@@ -38,9 +44,9 @@ DEFAULT_TOLERANCE = 1e-5
 MAX_FILE_BYTES = 32 * 2**20
 #: Most states, actions or observations one file may declare.
 MAX_COUNT = 65_536
-#: Largest dense array, in entries (8 bytes each): T (A·S·S), O (A·S·O), R (A·S·S) and the
-#: observation-dependent rewards (A·S·S·O). 2**24 entries = 128 MiB per array.
-MAX_DENSE_ENTRIES = 2**24
+#: Largest dense array the reader fills, in entries (8 bytes each): T (A·S·S), O (A·S·O),
+#: R (A·S·S) and the observation-dependent rewards (A·S·S·O). The model's own cap
+#: (2**24 entries = 128 MiB per array), imported from landmark_rl.model.
 #: Most array entries all T/O/R statements of a file may write together (``*`` wildcards make
 #: one line cost A·S·S entries); past it the file is refused instead of running for minutes.
 MAX_EXPANSION = 2**29
