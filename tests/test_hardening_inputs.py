@@ -133,18 +133,20 @@ def test_round_trip_of_an_export_still_reads():
     np.testing.assert_array_equal(again.transitions, model.transitions)
 
 
-# --- a 150 x 150 map asked for 14.3 GiB
-def test_a_large_map_is_refused_before_building():
-    side = 150
+# --- a 150 x 150 map asked for 14.3 GiB (dense T); the sparse model carries 2**21 free cells, and
+# past the caps a map is refused before anything is built
+def test_a_map_past_the_caps_is_refused_before_building():
+    side = 1500  # 1498² free cells > MAX_MAP_STATES, 1500² cells <= MAX_MAP_CELLS
+    assert (side - 2) ** 2 > mapfile.MAX_MAP_STATES and side * side <= mapfile.MAX_MAP_CELLS
     rows = ["#" * side] + ["#" + "." * (side - 2) + "#"] * (side - 2) + ["#" * side]
     rows[1] = "#G" + "." * (side - 3) + "#"
     with pytest.raises(MapError, match="MAX_MAP_STATES") as caught:
         parse_map("\n".join(rows))
     assert str(mapfile.MAX_MAP_STATES) in str(caught.value)
-    wide = ["#" * 300] * 300
+    wide = ["#" * 2100] * 2100
+    assert 2100 * 2100 > mapfile.MAX_MAP_CELLS
     with pytest.raises(MapError, match="MAX_MAP_CELLS"):
         parse_map("\n".join(wide))
-    assert 300 * 300 > mapfile.MAX_MAP_CELLS
 
 
 # --- rewards goal=1e308 step=-1e308 gave NaN in Q

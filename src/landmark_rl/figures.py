@@ -27,6 +27,10 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import save_figure_atomically
 from landmark_rl.model import FinitePOMDP
 
+#: Largest model (in states) the matplotlib figures draw; past it they refuse with one line
+#: (a map of 10⁵ cells is unreadable at any figure size, and drawing it takes minutes).
+MAX_FIGURE_STATES = 2**16
+
 #: Cell colours (RGB in [0, 1]) of the map image and of the figures.
 COLOURS: dict[str, tuple[float, float, float]] = {
     "wall": (0.18, 0.18, 0.20),
@@ -53,8 +57,8 @@ def state_marks(model: FinitePOMDP) -> np.ndarray:
     the designer set, an extra one (``L*``) when it is a ground-truth landmark state that does not.
     """
     marks = np.full(model.n_states, "", dtype=object)
-    emission = model.emission
-    designer = emission[:, model.designer_landmark_mask].any(axis=1)
+    designer = np.zeros(model.n_states, dtype=bool)
+    designer[model.designer_landmark_states] = True
     landmark = np.zeros(model.n_states, dtype=bool)
     landmark[model.landmark_states] = True
     marks[landmark & ~designer] = "L*"
@@ -333,6 +337,14 @@ def rgb_map(
 
 
 # --------------------------------------------------------------------------- figures
+def _check_figure_size(model: FinitePOMDP) -> None:
+    if model.n_states > MAX_FIGURE_STATES:
+        raise LandmarkRLError(
+            f"{model.name}: {model.n_states} states, more than the figures draw "
+            f"(MAX_FIGURE_STATES={MAX_FIGURE_STATES})"
+        )
+
+
 def _new_figure(width: float, height: float):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -454,6 +466,7 @@ def plot_domain(model: FinitePOMDP, path: str | Path, *, title: str | None = Non
 
 def domain_figure(model: FinitePOMDP, *, title: str | None = None):
     """The map figure of :func:`plot_domain` as a ``matplotlib.figure.Figure`` (not saved)."""
+    _check_figure_size(model)
     title = title or f"{model.name}: {model.n_states} states, {model.n_observations} observations"
     if model.layout is None:
         return _tile_figure(model, title)
@@ -535,8 +548,8 @@ def grid_graph_layout(model: FinitePOMDP) -> np.ndarray:
         if layout.phase is None
         else np.asarray(layout.phase, dtype=np.float64)
     )
-    emission = model.emission.astype(np.float64)  # (S, O)
-    counts = emission.sum(axis=0)
+    emission = model.emission_matrix.astype(np.float64)  # sparse (S, O)
+    counts = np.asarray(emission.sum(axis=0), dtype=np.float64).reshape(-1)
     counts[counts == 0] = 1.0
     rows = emission.T @ positions[:, 0] / counts
     cols = emission.T @ positions[:, 1] / counts
@@ -614,6 +627,7 @@ def plot_observation_graph(
 
 def observation_graph_figure(model: FinitePOMDP, *, title: str | None = None):
     """The figure of :func:`plot_observation_graph` as a matplotlib ``Figure`` (not saved)."""
+    _check_figure_size(model)
     from matplotlib.collections import LineCollection
 
     graph = model.observation_graph.copy()

@@ -409,7 +409,7 @@ DIVERGENCE_FACTOR = 100.0
 
 def q_bound(model: FinitePOMDP, params: LearningParams) -> float:
     """The bound on |Q| past which a run counts as diverging (see :data:`DIVERGENCE_FACTOR`)."""
-    r_max = float(np.abs(model.rewards).max()) if model.rewards.size else 0.0
+    r_max = model.max_abs_reward
     gamma = float(params.gamma)
     horizon = (
         float(params.max_steps) if gamma >= 1.0 else min(1.0 / (1.0 - gamma), params.max_steps)

@@ -128,10 +128,10 @@ def reference_run(
             k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_actions + a)
             s2 = int(ka.trans_next[k])
             o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_actions + a)])
-            if model.reward_depends_on_observation:
-                r = float(model.rewards[a, s, s2, o2])
+            if ka.reward_sao.size:
+                r = float(ka.reward_sao[a, s, s2, o2])
             else:
-                r = float(model.rewards[a, s, s2])
+                r = float(ka.trans_reward[k])
             total += r
             t += 1
             done = bool(model.terminal[s2])

@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def designer_landmark_states(model: FinitePOMDP) -> int:
     """How many states emit an observation of the designer landmark set."""
-    return int(model.emission[:, model.designer_landmark_mask].any(axis=1).sum())
+    return len(model.designer_landmark_states)
 
 
 def table1_rows() -> list[dict[str, Any]]:

@@ -19,9 +19,7 @@ from landmark_rl.model import FinitePOMDP
 def landmark_listing(model: FinitePOMDP) -> dict:
     """Sizes, discount and the landmark observations with their emitting states, as plain data."""
     emitters = {
-        model.observation_names[o]: [
-            model.state_names[s] for s in model.emission[:, o].nonzero()[0]
-        ]
+        model.observation_names[o]: [model.state_names[s] for s in model.states_emitting(o)]
         for o in model.landmark_observations
     }
     return {

@@ -15,6 +15,7 @@ from scipy.sparse.csgraph import shortest_path
 
 from landmark_rl.discovery.upkeep import add_transitions, adjacency_lists, refresh_bridging
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import observation_adjacency
 
 
 def hop_distances(adjacency: np.ndarray, *, directed: bool) -> np.ndarray:
@@ -38,8 +39,9 @@ def observation_transition_graph(model) -> np.ndarray:
 
     Equal to ``model.observation_graph`` (o → o2 when a non-terminal state emitting o reaches,
     under some action a, a state s2 with O(o2 | a, s2) > 0), but neither read from nor stored in
-    the model's cache, so that MDD pays for its precomputation in every run; sparse because
-    transition and observation matrices of grid worlds are almost empty.
+    the model's cache, so that MDD pays for its precomputation in every run; sparse products over
+    the model's stored rows (:func:`landmark_rl.model.observation_adjacency`), so nothing of size
+    S × S is formed.
 
     Args:
         model: a :class:`~landmark_rl.model.FinitePOMDP`.
@@ -47,15 +49,7 @@ def observation_transition_graph(model) -> np.ndarray:
     Returns:
         (O, O) bool adjacency.
     """
-    emits = (np.asarray(model.observations) > 0).any(axis=0)
-    emits[np.asarray(model.terminal)] = False  # the agent never acts from a terminal state
-    emits_t = csr_matrix(emits.T, dtype=np.int64)
-    adjacency = np.zeros((model.n_observations, model.n_observations), dtype=bool)
-    for a in range(model.n_actions):
-        reach = csr_matrix(model.transitions[a] > 0, dtype=np.int64)
-        follow = csr_matrix(model.observations[a] > 0, dtype=np.int64)
-        adjacency |= ((emits_t @ reach) @ follow).toarray() > 0
-    return adjacency
+    return observation_adjacency(model).toarray()
 
 
 def undirected_simple(adjacency: np.ndarray) -> np.ndarray:

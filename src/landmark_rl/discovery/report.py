@@ -30,7 +30,7 @@ def _stats_of(result: Any) -> DiscoveryStats:
 
 
 def _where(model: FinitePOMDP, observation: int) -> str:
-    states = np.flatnonzero(model.emission[:, observation])
+    states = model.states_emitting(observation)
     if model.layout is not None:
         positions = np.asarray(model.layout.positions)
         # Several states may share a cell (hidden variables, phases): list each cell once.

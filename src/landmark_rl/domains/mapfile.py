@@ -58,7 +58,6 @@ numbered in order of first appearance, row by row.
 from __future__ import annotations
 
 import re
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,11 +81,12 @@ ACTION_NAMES = ("N", "E", "S", "W")
 DIRECTION_LETTERS = "NESW"
 
 #: Size caps (docs/map-format.md, "Size caps"), checked before the model's arrays are allocated:
-#: the grid's cells (rows × columns) and its free cells (the states; T and R are 4·S·S entries).
-MAX_MAP_CELLS = 2**16
-MAX_MAP_STATES = 2048
-#: Largest map file read, in bytes.
-MAX_MAP_BYTES = 2**20
+#: the grid's cells (rows × columns, 2048 × 2048) and its free cells (the states). The model is
+#: sparse (4·S transitions, S observations), so a map at the caps builds in well under 4 GiB.
+MAX_MAP_CELLS = 2**22
+MAX_MAP_STATES = 2**21
+#: Largest map file read, in bytes (a 2048 × 2048 grid with its newlines and a header).
+MAX_MAP_BYTES = 2**23
 
 _HEADER_LINE = re.compile(r"^\s*([A-Za-z_]\w*)\s*:(.*)$")
 
@@ -217,24 +217,27 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
                 f"{where(r, col)}: row has {len(row)} characters, expected {width} like the first "
                 "row (every row must have the same length; spaces count)"
             )
-        for c, ch in enumerate(row):
-            if ch not in GRID_CHARACTERS:
-                raise MapError(
-                    f"{where(r, c)}: unknown character {ch!r}; expected one of "
-                    "'#' wall, '.' or ' ' free, 'D' doorway, 'G' goal, 'S' start, 'L' landmark"
-                )
+        if not GRID_CHARACTERS.issuperset(row):
+            c, ch = next((c, ch) for c, ch in enumerate(row) if ch not in GRID_CHARACTERS)
+            raise MapError(
+                f"{where(r, c)}: unknown character {ch!r}; expected one of "
+                "'#' wall, '.' or ' ' free, 'D' doorway, 'G' goal, 'S' start, 'L' landmark"
+            )
     cells = tuple(row.replace(" ", FREE) for row in grid_lines)
     height = len(cells)
-    for r in range(height):
-        for c in range(width):
-            on_border = r in (0, height - 1) or c in (0, width - 1)
-            if on_border and cells[r][c] != WALL:
-                raise MapError(
-                    f"{where(r, c)}: free cell on the map's border; expected '#' (the map must be "
-                    "enclosed by walls)"
-                )
+    grid = _char_array(cells)
+    border = np.zeros((height, width), dtype=bool)
+    border[[0, -1], :] = True
+    border[:, [0, -1]] = True
+    open_border = border & (grid != ord(WALL))
+    if open_border.any():
+        r, c = (int(v) for v in np.unravel_index(int(np.argmax(open_border)), grid.shape))
+        raise MapError(
+            f"{where(r, c)}: free cell on the map's border; expected '#' (the map must be "
+            "enclosed by walls)"
+        )
 
-    n_free = sum(len(row) - row.count(WALL) for row in cells)
+    n_free = int(np.count_nonzero(grid != ord(WALL)))
     if n_free > MAX_MAP_STATES:
         raise MapError(
             f"{where(0, 0)}: the grid has {n_free} free cells (states), more than the cap "
@@ -248,12 +251,11 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     goal_reward, step_reward = _parse_rewards(header.get("rewards"), source)
     discount = _parse_discount(header.get("discount"), source)
 
-    goals = [(r, c) for r in range(height) for c in range(width) if cells[r][c] == GOAL]
-    if not goals:
+    if not (grid == ord(GOAL)).any():
         raise MapError(f"{where(0, 0)}: the grid has no goal cell; expected at least one 'G'")
 
-    rooms = _rooms(cells)
-    _check_doorways(cells, rooms, where)
+    rooms = _rooms(grid)
+    _check_doorways(grid, rooms, where)
 
     if "start" in header:
         mode, ln, col = header["start"]
@@ -267,7 +269,7 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
         has_s = any(START in row for row in cells)
         mode = "marked" if has_s else "west"
         mode_where = where(0, 0)
-    start_cells = _start_cells(cells, rooms, mode)
+    start_cells = _start_cells(grid, rooms, mode)
     if not start_cells:
         wanted = {
             "west": "a room (free cells that are not doorways or goals)",
@@ -277,7 +279,7 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
         }[mode]
         raise MapError(f"{mode_where}: no start cell for 'start: {mode}'; expected {wanted}")
 
-    _check_reachable(cells, start_cells, where)
+    _check_reachable(grid, start_cells, where)
     return GridMap(name, cells, tuple(start_cells), goal_reward, step_reward, discount, source)
 
 
@@ -315,100 +317,116 @@ def _parse_discount(entry: tuple[str, int, int] | None, source: str) -> float:
     return value
 
 
-def _neighbours(r: int, c: int, height: int, width: int):
-    for dr, dc in MOVES:
-        rr, cc = r + dr, c + dc
-        if 0 <= rr < height and 0 <= cc < width:
-            yield rr, cc
+def _char_array(cells: tuple[str, ...]) -> np.ndarray:
+    """The grid as an (H, W) uint8 array of its (ASCII) characters."""
+    data = "".join(cells).encode("ascii")
+    return np.frombuffer(data, dtype=np.uint8).reshape(len(cells), len(cells[0]))
 
 
-def _components(cells: tuple[str, ...], member) -> np.ndarray:
-    """Label 4-connected components of the cells where ``member(ch)``; -1 elsewhere."""
-    height, width = len(cells), len(cells[0])
-    label = np.full((height, width), -1, dtype=np.int64)
-    count = 0
-    for r in range(height):
-        for c in range(width):
-            if label[r, c] >= 0 or not member(cells[r][c]):
-                continue
-            label[r, c] = count
-            queue = deque([(r, c)])
-            while queue:
-                y, x = queue.popleft()
-                for yy, xx in _neighbours(y, x, height, width):
-                    if label[yy, xx] < 0 and member(cells[yy][xx]):
-                        label[yy, xx] = count
-                        queue.append((yy, xx))
-            count += 1
-    return label
+def _components(member: np.ndarray) -> np.ndarray:
+    """Label the 4-connected components of ``member`` (H, W bool); -1 elsewhere.
+
+    Components are numbered in row-major order of their first cell, as a scan of the grid finds
+    them (so the first failing doorway or room an error names does not depend on the labeller).
+    """
+    from scipy.ndimage import label
+
+    raw, count = label(member)  # the default structure is the 4-neighbourhood cross
+    flat = raw.reshape(-1)
+    firsts = np.full(count + 1, flat.size, dtype=np.int64)
+    np.minimum.at(firsts, flat, np.arange(flat.size))
+    order = np.argsort(firsts[1:], kind="stable")
+    renumber = np.empty(count + 1, dtype=np.int64)
+    renumber[0] = -1
+    renumber[1 + order] = np.arange(count)
+    return renumber[raw]
 
 
-def _rooms(cells: tuple[str, ...]) -> np.ndarray:
+def _rooms(grid: np.ndarray) -> np.ndarray:
     """Room label per cell: components of free cells that are neither doorways nor goals."""
-    return _components(cells, lambda ch: ch not in (WALL, DOORWAY, GOAL))
+    return _components(~np.isin(grid, [ord(WALL), ord(DOORWAY), ord(GOAL)]))
 
 
-def _check_doorways(cells: tuple[str, ...], rooms: np.ndarray, where) -> None:
-    height, width = len(cells), len(cells[0])
-    groups = _components(cells, lambda ch: ch == DOORWAY)
-    for g in range(int(groups.max()) + 1):
-        members = list(zip(*np.nonzero(groups == g), strict=True))
-        touched = {
-            int(rooms[yy, xx])
-            for y, x in members
-            for yy, xx in _neighbours(int(y), int(x), height, width)
-            if rooms[yy, xx] >= 0
-        }
-        if len(touched) < 2:
-            r, c = (int(v) for v in members[0])
-            raise MapError(
-                f"{where(r, c)}: doorway joins {len(touched)} room(s); expected a 'D' (or a group "
-                "of touching 'D's) between two different rooms"
-            )
+def _shifted(array: np.ndarray, dr: int, dc: int, fill: int) -> np.ndarray:
+    """``out[r, c] = array[r + dr, c + dc]`` (``fill`` outside the grid)."""
+    out = np.full_like(array, fill)
+    height, width = array.shape
+    out[max(-dr, 0) : height - max(dr, 0), max(-dc, 0) : width - max(dc, 0)] = array[
+        max(dr, 0) : height - max(-dr, 0), max(dc, 0) : width - max(-dc, 0)
+    ]
+    return out
 
 
-def _start_cells(cells: tuple[str, ...], rooms: np.ndarray, mode: str) -> list[tuple[int, int]]:
-    height, width = len(cells), len(cells[0])
-    everywhere = [(r, c) for r in range(height) for c in range(width)]
+def _check_doorways(grid: np.ndarray, rooms: np.ndarray, where) -> None:
+    groups = _components(grid == ord(DOORWAY))
+    n_groups = int(groups.max()) + 1
+    if n_groups == 0:
+        return
+    pairs = []
+    for dr, dc in MOVES:
+        room_next = _shifted(rooms, dr, dc, -1)
+        touch = (groups >= 0) & (room_next >= 0)
+        pairs.append(groups[touch] * (int(rooms.max()) + 1) + room_next[touch])
+    touched = np.bincount(
+        np.unique(np.concatenate(pairs)) // (int(rooms.max()) + 1), minlength=n_groups
+    )
+    bad = np.flatnonzero(touched < 2)
+    if len(bad):
+        g = int(bad[0])
+        r, c = (int(v) for v in np.unravel_index(int(np.argmax(groups == g)), grid.shape))
+        raise MapError(
+            f"{where(r, c)}: doorway joins {int(touched[g])} room(s); expected a 'D' (or a group "
+            "of touching 'D's) between two different rooms"
+        )
+
+
+def _start_cells(grid: np.ndarray, rooms: np.ndarray, mode: str) -> list[tuple[int, int]]:
     if mode == "marked":
-        return [(r, c) for r, c in everywhere if cells[r][c] == START]
-    if mode == "landmarks":
-        return [(r, c) for r, c in everywhere if cells[r][c] == LANDMARK]
-    if mode == "free":
-        return [(r, c) for r, c in everywhere if cells[r][c] not in (WALL, GOAL)]
-    n_rooms = int(rooms.max()) + 1
-    if n_rooms == 0:
-        return []
-    west_col = [min(c for r, c in everywhere if rooms[r, c] == k) for k in range(n_rooms)]
-    chosen = {k for k in range(n_rooms) if west_col[k] == min(west_col)}
-    return [(r, c) for r, c in everywhere if rooms[r, c] in chosen]
+        chosen = grid == ord(START)
+    elif mode == "landmarks":
+        chosen = grid == ord(LANDMARK)
+    elif mode == "free":
+        chosen = ~np.isin(grid, [ord(WALL), ord(GOAL)])
+    else:
+        n_rooms = int(rooms.max()) + 1
+        if n_rooms == 0:
+            return []
+        columns = np.broadcast_to(np.arange(grid.shape[1]), grid.shape)
+        west_col = np.full(n_rooms, grid.shape[1], dtype=np.int64)
+        inside = rooms >= 0
+        np.minimum.at(west_col, rooms[inside], columns[inside])
+        chosen = inside & (west_col[np.maximum(rooms, 0)] == west_col.min())
+    rows, cols = np.nonzero(chosen)
+    return list(zip(rows.tolist(), cols.tolist(), strict=True))
 
 
-def _check_reachable(cells: tuple[str, ...], start_cells, where) -> None:
-    height, width = len(cells), len(cells[0])
-    seen = np.zeros((height, width), dtype=bool)
-    queue = deque(start_cells)
+def _check_reachable(grid: np.ndarray, start_cells, where) -> None:
+    # Goals are absorbing: nothing lies beyond them, so walk the non-goal free cells from the
+    # starts (their components) and reach a goal from a reached neighbour.
+    walkable = ~np.isin(grid, [ord(WALL), ord(GOAL)])
+    components = _components(walkable)
+    reached_label = np.zeros(int(components.max()) + 2, dtype=bool)
+    for r, c in start_cells:
+        reached_label[components[r, c] + 1] = True
+    seen = reached_label[components + 1] & walkable
     for r, c in start_cells:
         seen[r, c] = True
-    while queue:
-        r, c = queue.popleft()
-        if cells[r][c] == GOAL:
-            continue  # goals are absorbing: nothing lies beyond them
-        for rr, cc in _neighbours(r, c, height, width):
-            if not seen[rr, cc] and cells[rr][cc] != WALL:
-                seen[rr, cc] = True
-                queue.append((rr, cc))
-    for r in range(height):
-        for c in range(width):
-            if cells[r][c] == GOAL and not seen[r, c]:
-                raise MapError(f"{where(r, c)}: goal cannot be reached from any start cell")
-    for r in range(height):
-        for c in range(width):
-            if cells[r][c] != WALL and not seen[r, c]:
-                raise MapError(
-                    f"{where(r, c)}: free cell cannot be reached from any start cell; expected "
-                    "every free cell to be reachable (wall it in with '#' or connect it)"
-                )
+    goal = grid == ord(GOAL)
+    near = np.zeros_like(seen)
+    for dr, dc in MOVES:
+        near |= _shifted(seen.view(np.uint8), dr, dc, 0).astype(bool)
+    seen |= goal & near
+    unreached_goal = goal & ~seen
+    if unreached_goal.any():
+        r, c = (int(v) for v in np.unravel_index(int(np.argmax(unreached_goal)), grid.shape))
+        raise MapError(f"{where(r, c)}: goal cannot be reached from any start cell")
+    unreached = (grid != ord(WALL)) & ~seen
+    if unreached.any():
+        r, c = (int(v) for v in np.unravel_index(int(np.argmax(unreached)), grid.shape))
+        raise MapError(
+            f"{where(r, c)}: free cell cannot be reached from any start cell; expected "
+            "every free cell to be reachable (wall it in with '#' or connect it)"
+        )
 
 
 # --------------------------------------------------------------------------- observations
@@ -456,66 +474,128 @@ def goal_observation_name(r: int, c: int) -> str:
 
 
 # --------------------------------------------------------------------------- builder
+def wall_distance_grid(wall: np.ndarray) -> np.ndarray:
+    """(4, H, W) int64: for every cell, the steps (N, E, S, W) to the nearest wall cell.
+
+    The array form of :func:`wall_distances` (equal on every non-wall cell of an enclosed grid):
+    a cell next to a wall in direction d is 1, otherwise one more than its neighbour in d.
+
+    Args:
+        wall: (H, W) bool, the wall cells; the border must be wall.
+    """
+    height, width = wall.shape
+    k = np.ones((4, height, width), dtype=np.int64)
+    for r in range(1, height):  # N: from the row above
+        k[0, r] = np.where(wall[r - 1], 1, k[0, r - 1] + 1)
+    for r in range(height - 2, -1, -1):  # S: from the row below
+        k[2, r] = np.where(wall[r + 1], 1, k[2, r + 1] + 1)
+    for c in range(1, width):  # W: from the column to the left
+        k[3, :, c] = np.where(wall[:, c - 1], 1, k[3, :, c - 1] + 1)
+    for c in range(width - 2, -1, -1):  # E: from the column to the right
+        k[1, :, c] = np.where(wall[:, c + 1], 1, k[1, :, c + 1] + 1)
+    return k
+
+
+#: Category letters of :func:`distance_categories`, by code 0..4.
+_CATEGORY_LETTERS = ("1", "2", "c", "f", "e")
+
+
+def _category_codes(k: np.ndarray) -> np.ndarray:
+    """(n,) int code of the four categories of rows of ``k`` (n, 4): base-5 digits N, E, S, W."""
+    code = np.zeros(len(k), dtype=np.int64)
+    for d in range(4):
+        kd, ko = k[:, d], k[:, (d + 2) % 4]
+        digit = np.select([kd == 1, kd == 2, kd < ko, kd > ko], [0, 1, 2, 3], default=4).astype(
+            np.int64
+        )
+        code = code * 5 + digit
+    return code
+
+
+def _category_label(code: int) -> str:
+    digits = []
+    for _ in range(4):
+        digits.append(_CATEGORY_LETTERS[code % 5])
+        code //= 5
+    cats = tuple(reversed(digits))
+    return category_name((cats[0], cats[1], cats[2], cats[3]))
+
+
 def build_grid_pomdp(grid: GridMap, card: str = "") -> FinitePOMDP:
     """Build the POMDP of a grid map with the wall-distance semantics of
     docs/semantics.md#grid-semantics.
+
+    The model is built from coordinate triples (:meth:`FinitePOMDP.from_triples`) with array
+    operations over the whole grid: no dense (A, S, S) array and no per-cell Python loop beyond
+    the state names, so a 1001 × 1001 map of ~820 000 states builds in seconds.
 
     Args:
         grid: a parsed map (see :func:`parse_map`).
         card: the model card (markdown) stored on the model.
     """
-    states = grid.free_cells()
-    index = {cell: i for i, cell in enumerate(states)}
-    n_states, n_actions = len(states), len(MOVES)
-    goal = np.array([grid.cells[r][c] == GOAL for r, c in states])
+    chars = _char_array(grid.cells)
+    height, width = chars.shape
+    wall = chars == ord(WALL)
+    rows, cols = np.nonzero(~wall)  # the states, row-major
+    n_states, n_actions = len(rows), len(MOVES)
+    index = np.full((height, width), -1, dtype=np.int64)
+    index[rows, cols] = np.arange(n_states)
+    goal = chars[rows, cols] == ord(GOAL)
 
-    obs_names: list[str] = []
-    obs_index: dict[str, int] = {}
-    emits = np.empty(n_states, dtype=np.int64)
-    for s, (r, c) in enumerate(states):
-        if goal[s]:
-            label = goal_observation_name(r, c)
+    # Observation of every state: its category code, or its own goal observation; observations
+    # are numbered in order of first appearance, row by row.
+    k = wall_distance_grid(wall)[:, rows, cols].T  # (S, 4)
+    code = _category_codes(k)
+    code[goal] = 5**4 + np.arange(int(goal.sum()))
+    unique, first, emits = np.unique(code, return_index=True, return_inverse=True)
+    appearance = np.argsort(first, kind="stable")
+    rank = np.empty(len(unique), dtype=np.int64)
+    rank[appearance] = np.arange(len(unique))
+    emits = rank[emits.reshape(-1)]
+    obs_names = []
+    for u in appearance:
+        s = int(first[u])
+        c = int(unique[u])
+        if c >= 5**4:
+            obs_names.append(goal_observation_name(int(rows[s]), int(cols[s])))
         else:
-            label = category_name(distance_categories(wall_distances(grid.is_wall, r, c)))
-        if label not in obs_index:
-            obs_index[label] = len(obs_names)
-            obs_names.append(label)
-        emits[s] = obs_index[label]
+            obs_names.append(_category_label(c))
 
-    transitions = np.zeros((n_actions, n_states, n_states))
-    rewards = np.zeros((n_actions, n_states, n_states))
-    for s, (r, c) in enumerate(states):
-        for a, (dr, dc) in enumerate(MOVES):
-            if goal[s]:
-                transitions[a, s, s] = 1.0  # absorbing; the agent never acts here
-                continue
-            target = (r + dr, c + dc)
-            s2 = s if grid.is_wall(*target) else index[target]
-            transitions[a, s, s2] = 1.0
-            rewards[a, s, s2] = grid.goal_reward if goal[s2] else grid.step_reward
-    observations = np.zeros((n_actions, n_states, len(obs_names)))
-    observations[:, np.arange(n_states), emits] = 1.0
+    states = np.arange(n_states)
+    t_a, t_s, t_s2, r_val = [], [], [], []
+    for a, (dr, dc) in enumerate(MOVES):
+        target = index[rows + dr, cols + dc]  # the border is wall, so no index leaves the grid
+        s2 = np.where((target < 0) | goal, states, target)  # a wall stays; goals absorb
+        t_a.append(np.full(n_states, a))
+        t_s.append(states)
+        t_s2.append(s2)
+        r_val.append(np.where(goal, 0.0, np.where(goal[s2], grid.goal_reward, grid.step_reward)))
+    t_a_all, t_s_all, t_s2_all = np.concatenate(t_a), np.concatenate(t_s), np.concatenate(t_s2)
+    ones = np.ones(n_states * n_actions)
 
     start = np.zeros(n_states)
-    for cell in grid.start_cells:
-        start[index[cell]] = 1.0
+    start_rows, start_cols = np.array(grid.start_cells, dtype=np.int64).reshape(-1, 2).T
+    start[index[start_rows, start_cols]] = 1.0
     start /= start.sum()
 
-    marked = grid.cells_marked(LANDMARK)
-    designer = tuple(sorted({int(emits[index[cell]]) for cell in marked})) if marked else None
-    return FinitePOMDP(
-        transitions=transitions,
-        observations=observations,
-        rewards=rewards,
+    marked = chars[rows, cols] == ord(LANDMARK)
+    designer = tuple(sorted({int(o) for o in emits[marked]})) if marked.any() else None
+    return FinitePOMDP.from_triples(
+        n_states,
+        n_actions,
+        len(obs_names),
+        transitions=(t_a_all, t_s_all, t_s2_all, ones),
+        observations=(t_a_all, t_s_all, np.tile(emits, n_actions), ones),
+        rewards=(t_a_all, t_s_all, t_s2_all, np.concatenate(r_val)),
         start=start,
         terminal=goal,
         goal=goal,
         discount=grid.discount,
-        state_names=tuple(f"({r},{c})" for r, c in states),
+        state_names=[f"({r},{c})" for r, c in zip(rows.tolist(), cols.tolist(), strict=True)],
         action_names=ACTION_NAMES,
         observation_names=tuple(obs_names),
         name=grid.name,
-        layout=GridLayout(cells=grid.cells, positions=np.array(states, dtype=np.int64)),
+        layout=GridLayout(cells=grid.cells, positions=np.column_stack([rows, cols])),
         designer_landmarks=designer,
         card=card,
     )
