@@ -36,6 +36,11 @@ docs: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+	$(PY) benchmarks/size_sweep.py --max-states $(BENCH_MAX_STATES)
+
+# The sparse model's size sweep (grids of 9×9 rooms) goes up to this many states in `make bench`;
+# `make bench BENCH_MAX_STATES=1100000` runs it to the 1001×1001 map and beyond (~2 min).
+BENCH_MAX_STATES ?= 110000
 
 # 10 000 mutated inputs (corpus, maps, specs, .POMDP exports, manifests), each in a worker capped
 # at 4 GiB of address space and 10 s; prints a table and fails on any non-package exception.

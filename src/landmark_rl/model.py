@@ -170,6 +170,18 @@ def _canonical(key: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndar
     return key[keep], values[keep]
 
 
+def _unique_ints(values: np.ndarray) -> np.ndarray:
+    """Sorted distinct values of an int array (a sort and a mask: faster than ``np.unique``'s
+    hashing on millions of keys)."""
+    ordered = np.sort(values)
+    if len(ordered) < 2:
+        return ordered
+    keep = np.empty(len(ordered), dtype=bool)
+    keep[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=keep[1:])
+    return ordered[keep]
+
+
 def _check_index_range(coo: _Coo, label: str) -> None:
     for axis, (size, idx) in enumerate(zip(coo.shape, coo.index, strict=True)):
         if len(idx) and (idx.min() < 0 or idx.max() >= size):
@@ -626,7 +638,7 @@ class FinitePOMDP:
 
         S, A, n_obs = self.n_states, self.n_actions, self.n_observations
         rows = np.repeat(np.arange(S * A, dtype=np.int64), np.diff(self._o_ptr)) // A
-        key = np.unique(rows * n_obs + self._o_col)
+        key = _unique_ints(rows * n_obs + self._o_col)
         ptr, col = _csr_from_keys(key, S, n_obs)
         return csr_array((np.ones(len(col), dtype=bool), col, ptr), shape=(S, n_obs))
 
@@ -654,7 +666,7 @@ class FinitePOMDP:
         (docs/semantics.md#landmarks); by default every state is its own place.
         """
         s, o = self._emission_pairs()
-        place_obs = np.unique(self.places[s] * self.n_observations + o)
+        place_obs = _unique_ints(self.places[s] * self.n_observations + o)
         counts = np.bincount(place_obs % self.n_observations, minlength=self.n_observations)
         return np.flatnonzero(counts == 1)
 
@@ -669,13 +681,13 @@ class FinitePOMDP:
     def landmark_states(self) -> np.ndarray:
         """Sorted indices of the states that emit a landmark observation (Table 1 counts these)."""
         s, o = self._emission_pairs()
-        return np.unique(s[self.landmark_mask[o]])
+        return _unique_ints(s[self.landmark_mask[o]])
 
     @cached_property
     def goal_observations(self) -> np.ndarray:
         """Observations emitted by goal states."""
         s, o = self._emission_pairs()
-        return np.unique(o[self.goal[s]])
+        return _unique_ints(o[self.goal[s]])
 
     @cached_property
     def designer_landmark_mask(self) -> np.ndarray:
@@ -690,7 +702,7 @@ class FinitePOMDP:
     def designer_landmark_states(self) -> np.ndarray:
         """Sorted states that emit one of the observations of :attr:`designer_landmark_mask`."""
         s, o = self._emission_pairs()
-        return np.unique(s[self.designer_landmark_mask[o]])
+        return _unique_ints(s[self.designer_landmark_mask[o]])
 
     @cached_property
     def observation_graph_matrix(self) -> Any:
