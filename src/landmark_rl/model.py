@@ -8,6 +8,10 @@ Axis conventions follow Cassandra's ``.POMDP`` format, so a file maps onto the a
 * ``rewards[a, s, s2]`` = R(s, a, s2), or ``rewards[a, s, s2, o]`` when the reward also depends on
   the observation received (``R: a : s : s' : o`` lines of a ``.POMDP`` file).
 
+The model is stored sparsely (CSR rows of the positive probabilities, the nonzero rewards); the
+dense arrays above are built on demand for models up to :data:`MAX_DENSE_ENTRIES` entries, and
+everything in the package works from the sparse form, so models of a million states fit in memory.
+
 Episodes start in a state drawn from ``start``; the first observation is drawn from
 ``observations[0, s0]`` (the file format has no initial observation; every domain shipped here
 observes independently of the action, so the choice matters only for imported files). An episode

@@ -21,8 +21,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Generate a seeded room layout (docs/map-format.md semantics, ground-truth "
         "landmarks by the place rule) and write it as a map file, or print it.",
     )
-    parser.add_argument("--kind", required=True, metavar="KIND", help=f"one of {', '.join(KINDS)}")
+    parser.add_argument(
+        "--kind",
+        required=True,
+        metavar="KIND",
+        help=f"one of {', '.join(KINDS)}, or room_grid (a --rooms × --rooms grid of square rooms, "
+        "for size sweeps: --rooms 100 gives the 1001×1001 map of 829 800 states)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="layout seed ≥ 0 (default: 0)")
+    parser.add_argument("--rooms", type=int, default=10, help="room_grid: rooms per side")
+    parser.add_argument("--room-size", type=int, default=9, help="room_grid: cells per room side")
     parser.add_argument("--out", metavar="PATH", help="write the map here (default: print it)")
     parser.add_argument(
         "--json", action="store_true", help="print a JSON summary (size, ground truth) instead"
@@ -36,11 +44,18 @@ def run(args: argparse.Namespace) -> int:
     from landmark_rl.domains.generator import generate_map
     from landmark_rl.files import atomic_open
 
-    generated = generate_map(args.kind, args.seed)
-    model = generated.model
+    if args.kind == "room_grid":
+        from landmark_rl.domains.generator import room_grid_text
+        from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
+
+        text = room_grid_text(args.rooms, args.room_size, args.seed)
+        model = build_grid_pomdp(parse_map(text, source="<room_grid>"))
+    else:
+        generated = generate_map(args.kind, args.seed)
+        model, text = generated.model, generated.text
     if args.out:
         with atomic_open(args.out, "w", encoding="utf-8") as handle:
-            handle.write(generated.text)
+            handle.write(text)
     truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
     summary = {
         "name": model.name,
@@ -62,5 +77,5 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     else:
-        sys.stdout.write(generated.text)
+        sys.stdout.write(text)
     return 0
