@@ -273,3 +273,18 @@ def test_a_50k_state_map_loads_and_learns_without_s_squared_memory(tmp_path):
     # One dense (S, S) float64 array would be 21 GB; the whole load and learning stays far below
     # even one S × S bit matrix (336 MB).
     assert peak < S * S / 8, f"peak {peak / 2**20:.0f} MiB"
+
+
+def test_a_model_past_the_dense_cap_is_written_from_its_sparse_form(monkeypatch):
+    from landmark_rl.io import writer
+    from landmark_rl.io.reader import parse_pomdp
+
+    model = load_domain("zigzag")
+    dense_text = writer.format_pomdp(model)
+    monkeypatch.setattr(writer, "MAX_DENSE_ENTRIES", 1000)  # the sparse path, on a small model
+    sparse_text = writer.format_pomdp(model)
+    assert sparse_text != dense_text
+    again = parse_pomdp(sparse_text)
+    _assert_bytes_equal(again.kernel_arrays[3:], model.kernel_arrays[3:])
+    np.testing.assert_array_equal(again.rewards, model.rewards)
+    assert again.fingerprint == model.fingerprint

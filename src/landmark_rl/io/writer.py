@@ -16,6 +16,11 @@ T and O rows are written as single entries when sparse and as full rows otherwis
 ``*`` action when every action observes alike. Rewards are written as a base value
 (``R: * : * : * : *``), then per-target-state and per-source-state overrides, then single entries,
 relying on "the last specification wins".
+
+Models too large for dense arrays (more than :data:`~landmark_rl.model.MAX_DENSE_ENTRIES`
+entries in T, O or R) are written from their sparse form: T and O row by row as above, rewards as
+a base of 0 and one line per nonzero reward. (The reader's own dense caps refuse such a file;
+other tools can read it.)
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from landmark_rl.files import write_text_atomically
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP
 
 _IDENT_RE = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
 _RESERVED = frozenset(
@@ -90,6 +95,40 @@ def _probability_rows(lines: list[str], letter: str, a: str, P: np.ndarray, cols
             lines.append(_row(row))
 
 
+def _sparse_probability_rows(lines: list[str], letter: str, a: str, P, cols: tuple) -> None:
+    """:func:`_probability_rows` of a scipy.sparse CSR matrix, a row at a time."""
+    row_names, col_names = cols
+    width = P.shape[1]
+    for i in range(P.shape[0]):
+        lo, hi = int(P.indptr[i]), int(P.indptr[i + 1])
+        nonzero, values = P.indices[lo:hi], P.data[lo:hi]
+        if 4 * len(nonzero) <= width:
+            for j, v in zip(nonzero.tolist(), values.tolist(), strict=True):
+                lines.append(f"{letter}: {a} : {row_names[i]} : {col_names[j]} {_num(v)}")
+        else:
+            row = np.zeros(width)
+            row[nonzero] = values
+            lines.append(f"{letter}: {a} : {row_names[i]}")
+            lines.append(_row(row))
+
+
+def _sparse_rewards(
+    lines: list[str], model: FinitePOMDP, s_ref: list[str], a_ref: list[str], o_ref: list[str]
+) -> None:
+    lines.append("R: * : * : * : * 0.0")
+    *index, values = model.reward_triples()
+    for entry in zip(*(i.tolist() for i in index), values.tolist(), strict=True):
+        a, s, s2 = entry[0], entry[1], entry[2]
+        o = o_ref[entry[3]] if len(index) == 4 else "*"
+        lines.append(f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o} {_num(entry[-1])}")
+
+
+def _fits_dense(model: FinitePOMDP) -> bool:
+    A, S, n_obs = model.n_actions, model.n_states, model.n_observations
+    sizes = (A * S * S, A * S * n_obs, int(np.prod(model.reward_shape, dtype=object)))
+    return max(sizes) <= MAX_DENSE_ENTRIES
+
+
 def _mode(values: np.ndarray) -> float:
     uniq, counts = np.unique(values, return_counts=True)
     return float(uniq[np.argmax(counts)])
@@ -144,7 +183,12 @@ def format_pomdp(model: FinitePOMDP) -> str:
         lines.append(f"# landmark-rl layout-positions: {_ints(model.layout.positions)}")
         if model.layout.phase is not None:
             lines.append(f"# landmark-rl layout-phase: {_ints(model.layout.phase)}")
-    if model.rewards.ndim == 4 and (model.rewards == model.rewards[..., :1]).all():
+    dense = _fits_dense(model)
+    if (
+        dense
+        and model.reward_depends_on_observation
+        and (model.rewards == model.rewards[..., :1]).all()
+    ):
         lines.append("# landmark-rl reward-axes: a s s' o")  # else read back as (A, S, S)
     if model.card:
         lines.append(f"# landmark-rl card: {json.dumps(model.card)}")
@@ -166,6 +210,17 @@ def format_pomdp(model: FinitePOMDP) -> str:
     else:
         lines.append("start:")
         lines.append(_row(model.start))
+    if not dense:
+        for a in range(A):
+            _sparse_probability_rows(
+                lines, "T", a_ref[a], model.transition_matrix(a), (s_ref, s_ref)
+            )
+        for a in range(A):
+            _sparse_probability_rows(
+                lines, "O", a_ref[a], model.observation_matrix(a), (s_ref, o_ref)
+            )
+        _sparse_rewards(lines, model, s_ref, a_ref, o_ref)
+        return "\n".join(lines) + "\n"
     for a in range(A):
         if np.array_equal(model.transitions[a], np.eye(S)):
             lines.append(f"T: {a_ref[a]}")
