@@ -288,3 +288,13 @@ def test_a_model_past_the_dense_cap_is_written_from_its_sparse_form(monkeypatch)
     _assert_bytes_equal(again.kernel_arrays[3:], model.kernel_arrays[3:])
     np.testing.assert_array_equal(again.rewards, model.rewards)
     assert again.fingerprint == model.fingerprint
+
+
+def test_discovery_refuses_more_observations_than_its_dense_tables_hold_with_one_line():
+    from landmark_rl.discovery.identify import make_identifier
+
+    model = corridor(5000)  # observation = state: (O, O) tables of 25 M entries
+    for kind in ("mdd", "ddcf"):
+        with pytest.raises(LandmarkRLError, match="MAX_DENSE_ENTRIES") as caught:
+            make_identifier(kind, model)
+        assert "\n" not in str(caught.value)

@@ -55,7 +55,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
 from landmark_rl.discovery.rounds import index_range, search_round
 from landmark_rl.discovery.upkeep import adjacency_lists, ddcf_episode, insert_directed_edges
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, corridor
+from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP, corridor
 
 #: DDCF redoes its distances by a search from every vertex instead of edge by edge when an
 #: episode adds more than this many edges (measured on elevator_escape: 32 and 64 cost the same,
@@ -703,6 +703,13 @@ def make_identifier(kind: str, model: FinitePOMDP, params: DiscoveryParams | Non
     params = DiscoveryParams() if params is None else params
     if not isinstance(params, DiscoveryParams):
         raise LandmarkRLError(f"discovery: expected DiscoveryParams, got {type(params).__name__}")
+    n_obs = model.n_observations
+    if n_obs * n_obs > MAX_DENSE_ENTRIES:
+        # The identifiers keep (O, O) distance and graph tables; refuse before allocating them.
+        raise LandmarkRLError(
+            f"discovery: {n_obs} observations need (O, O) tables of {n_obs * n_obs} entries, more "
+            f"than the cap MAX_DENSE_ENTRIES={MAX_DENSE_ENTRIES}"
+        )
     if kind == "mdd":
         return MDDIdentifier(model, params)
     if kind == "ddcf":
