@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed-stamp
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,ray,slurm]'
+	$(PY) -m pip install --quiet -e '.[dev,ray,slurm,minigrid]'
 	@touch $(STAMP)
 
 test: $(STAMP)

@@ -1,4 +1,5 @@
-"""What a TARGET names — a paper domain, a grid-map file or a ``.POMDP`` file — read in one place.
+"""What a TARGET names — a paper domain, a grid-map file, a ``.POMDP`` file or a MiniGrid layout
+(``minigrid:<env-id>?seed=N``) — read in one place.
 
 The command line's TARGET and a string given to :func:`landmark_rl.agents.learn` mean the same
 (docs/decisions.md#load-target). This module sits above :mod:`landmark_rl.domains` and
@@ -31,14 +32,18 @@ def is_pomdp_path(target: str) -> bool:
 
 
 def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> FinitePOMDP:
-    """The model a TARGET names: a domain name, a map file or a ``.POMDP`` file.
+    """The model a TARGET names: a domain name, a map file, a ``.POMDP`` file or a MiniGrid layout.
 
     A name of :data:`landmark_rl.domains.DOMAIN_NAMES` wins over a file of that name; a path
     ending in ``.map`` is read by :func:`landmark_rl.domains.load_map`; a path ending in
     ``.POMDP`` (any case), or any other existing file, by :func:`read_pomdp` with
     ``pomdp_options`` (its keyword arguments). Anything else is looked up as a domain name, so a
-    typo gives the list of known domains.
+    typo gives the list of known domains. ``minigrid:<env-id>[?seed=N&...]`` (and its domain name
+    ``minigrid_<env-id>_seed<N>``) is one MiniGrid layout compiled by
+    :mod:`landmark_rl.domains.minigrid`.
     """
+    if domains.minigrid.is_minigrid_name(target):
+        return domains.load_domain(target)
     if target in domains.DOMAIN_NAMES:
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
@@ -47,5 +52,5 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
         return read_pomdp(target, **dict(pomdp_options or {}))
     raise LandmarkRLError(
         f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)}, "
-        "a .map file or a .POMDP file"
+        "a .map file, a .POMDP file or minigrid:<env-id>[?seed=N]"
     )

@@ -1,6 +1,7 @@
 """``landmark-rl show DOMAIN``: a domain's map with landmarks and goals marked, and its figures.
 
-DOMAIN is one of the paper's domains, the path of a map file
+DOMAIN is one of the paper's domains, a MiniGrid layout (``minigrid:<env-id>?seed=N``), the path
+of a map file
 (:func:`landmark_rl.domains.load_map`) or of a Cassandra ``.POMDP`` file (:mod:`landmark_rl.io`;
 drawn as one tile per state, its graph with a spectral layout). The text output is the map of
 every phase and the lists of goal and landmark observations; ``--out DIR`` also writes
@@ -43,10 +44,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def load_target(target: str, args: argparse.Namespace | None = None) -> tuple[FinitePOMDP, str]:
-    """The model named by ``target`` (domain name, map or .POMDP file) and a stem for file names."""
+    """The model named by ``target`` (domain name, map or .POMDP file, MiniGrid layout) and a stem
+    for file names (a MiniGrid layout's is its domain name, ``minigrid_<env-id>_seed<N>``)."""
     from landmark_rl import domains
 
     model = load_model(target, args)
+    if domains.minigrid.is_minigrid_name(target):
+        return model, model.name
     return model, target if target in domains.DOMAIN_NAMES else Path(target).stem
 
 

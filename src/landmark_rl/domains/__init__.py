@@ -5,6 +5,9 @@
 >>> model.n_states, model.n_observations, len(model.landmark_states)
 (404, 40, 4)
 
+A name ``minigrid_<env-id>_seed<N>`` (or a TARGET ``minigrid:<env-id>?seed=N``) is one MiniGrid
+layout compiled by :mod:`landmark_rl.domains.minigrid` (the optional extra ``minigrid``).
+
 Domains are built once per process (cached); :func:`load_map` builds a user's own map file (format:
 :mod:`landmark_rl.domains.mapfile`, ``docs/map-format.md``).
 """
@@ -18,7 +21,7 @@ from landmark_rl import paper as _paper
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 
-from . import elevator, four_rooms, large_landmark_grid, virtual_office, zigzag
+from . import elevator, four_rooms, large_landmark_grid, minigrid, virtual_office, zigzag
 from .mapfile import GridMap, MapError, build_grid_pomdp, load_map, parse_map, read_map
 
 __all__ = [
@@ -59,9 +62,14 @@ _BUILDERS: dict[str, Callable[[], FinitePOMDP]] = {
 def load_domain(name: str) -> FinitePOMDP:
     """The paper's domain ``name`` as a FinitePOMDP (built once, then cached; models are immutable).
 
+    A MiniGrid name or TARGET (:func:`landmark_rl.domains.minigrid.is_minigrid_name`) is compiled
+    from its layout instead.
+
     Raises:
-        LandmarkRLError: ``name`` is not one of :data:`DOMAIN_NAMES`.
+        LandmarkRLError: ``name`` is not one of :data:`DOMAIN_NAMES` nor a MiniGrid layout.
     """
+    if minigrid.is_minigrid_name(name):
+        return minigrid.load(name)
     try:
         builder = _BUILDERS[name]
     except (KeyError, TypeError):

@@ -11,6 +11,11 @@ A spec is a TOML file::
     [episodes]            # per domain; a domain left out gets the paper's count
     four_rooms = 2000
 
+A domain may also be a MiniGrid layout, given as a TARGET ``"minigrid:<env-id>?seed=N"`` or as its
+domain name ``minigrid_<env-id>_seed<N>`` (:mod:`landmark_rl.domains.minigrid`); the spec keeps
+the name (a safe file name for the store and the figures), and ``[episodes]`` accepts either form
+as a key (MiniGrid layouts have no paper count, so they need one).
+
     [learning]            # fields of landmark_rl.agents.LearningParams
     alpha = 0.01
 
@@ -122,8 +127,25 @@ def algorithm_index(name: str) -> int:
 
 
 def known_domains() -> tuple[str, ...]:
-    """Domain names a spec may use: those of :data:`landmark_rl.paper.DOMAIN_NAMES`."""
+    """Domain names a spec may use: those of :data:`landmark_rl.paper.DOMAIN_NAMES` (and any
+    MiniGrid layout, see :func:`normalise_domain`)."""
     return DOMAIN_TABLE
+
+
+def normalise_domain(name: Any, source: str) -> Any:
+    """A spec's domain entry as the domain name it stands for.
+
+    A MiniGrid TARGET ``minigrid:<env-id>?seed=N`` becomes its name ``minigrid_<env-id>_seed<N>``
+    (checked); anything else is returned unchanged for the usual checks.
+    """
+    from landmark_rl.domains.minigrid import domain_name, is_minigrid_name
+
+    if not is_minigrid_name(name):
+        return name
+    try:
+        return domain_name(name)
+    except LandmarkRLError as error:
+        raise LandmarkRLError(f"{source}: 'domains': {error}") from None
 
 
 def learning_params_class() -> type:
@@ -277,7 +299,17 @@ def spec_from_mapping(
     description = _get_str(data, "description", source, default="")
     root_seed = _get_int(data, "root_seed", source, minimum=0)
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
-    domains = _get_names(data, "domains", known_domains(), source)
+    raw_domains = data["domains"]
+    minigrid_domains: tuple[str, ...] = ()
+    if isinstance(raw_domains, list):
+        # MiniGrid entries are checked (and renamed) here; they are allowed names from then on.
+        raw_domains = [normalise_domain(d, source) for d in raw_domains]
+        minigrid_domains = tuple(
+            d for d in raw_domains if isinstance(d, str) and d.startswith("minigrid_")
+        )
+    domains = _get_names(
+        {"domains": raw_domains}, "domains", known_domains() + minigrid_domains, source
+    )
     algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
     if "discovery_presets" in data:
         presets = _get_names(data, "discovery_presets", DISCOVERY_PRESETS, source)
@@ -294,6 +326,7 @@ def spec_from_mapping(
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):
         raise LandmarkRLError(f"{source}: 'episodes' must be a table of domain = count")
+    episodes_table = {normalise_domain(k, source): v for k, v in episodes_table.items()}
     _check_keys(episodes_table, domains, source, "[episodes]")
     episodes: dict[str, int] = {}
     for domain in domains:

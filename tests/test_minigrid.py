@@ -1,0 +1,236 @@
+"""MiniGrid layouts compiled into FinitePOMDPs (issue 18): model ≡ env replay, targets, CLI."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("minigrid")
+
+from landmark_rl.cli import main
+from landmark_rl.domains import load_domain
+from landmark_rl.domains import minigrid as mg
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import parse_spec
+from landmark_rl.targets import load_target
+
+SPEC = Path(__file__).resolve().parents[1] / "experiments" / "minigrid.toml"
+SPEC_TARGETS = tomllib.loads(SPEC.read_text(encoding="utf-8"))["domains"]
+REPLAY_STEPS = 10_000
+
+
+def replay(layout: mg.MiniGridLayout, steps: int, seed: int) -> dict[str, int]:
+    """Random actions in the real env and in the model, compared step by step.
+
+    Views are compared through their ids (two views share an id exactly when their bytes are
+    equal); the env's goal reward is the model's times MiniGrid's time factor.
+    """
+    model = layout.model
+    successor = model.transitions.argmax(axis=2)  # (A, S): every row has one successor
+    emits = model.observations[0].argmax(axis=1)
+    rng = np.random.default_rng(seed)
+    env = mg.make_env(layout.target.env_id)
+    counts = {"episodes": 0, "goals": 0, "ends": 0}
+    try:
+        obs, _ = env.reset(seed=layout.target.seed)
+        s = int(np.flatnonzero(model.start)[0])
+        t = 0
+        assert layout.view_ids[mg.view_key(obs, layout.target.direction)] == emits[s]
+        for _ in range(steps):
+            a = int(rng.integers(model.n_actions))
+            obs, reward, terminated, truncated, _ = env.step(layout.env_actions[a])
+            t += 1
+            s2 = int(successor[a, s])
+            assert model.transitions[a, s, s2] == 1.0
+            key = mg.view_key(obs, layout.target.direction)
+            assert layout.view_ids.get(key) == emits[s2], (model.state_names[s], a, t)
+            expected = model.rewards[a, s, s2] * (1.0 - 0.9 * t / layout.max_steps)
+            assert reward == pytest.approx(expected, abs=1e-12), (model.state_names[s], a)
+            assert bool(terminated) == bool(model.terminal[s2])
+            assert bool(model.goal[s2]) == (terminated and reward > 0)
+            s = s2
+            if terminated or truncated:
+                counts["ends"] += 1
+                counts["goals"] += int(model.goal[s2])
+                counts["episodes"] += 1
+                obs, _ = env.reset(seed=layout.target.seed)
+                s, t = int(np.flatnonzero(model.start)[0]), 0
+    finally:
+        env.close()
+    return counts
+
+
+@pytest.mark.parametrize("target", SPEC_TARGETS)
+def test_model_replays_the_real_env(target: str) -> None:
+    layout = mg.load_layout(target)
+    counts = replay(layout, REPLAY_STEPS, seed=7)
+    # The comparison must have covered episode ends, or termination was never checked.
+    assert counts["ends"] > 0
+
+
+def test_replay_catches_a_wrong_model() -> None:
+    """The replay can fail: one transition redirected elsewhere is caught."""
+    import dataclasses
+
+    layout = mg.load_layout("minigrid:MiniGrid-Empty-5x5-v0")
+    model = layout.model
+    transitions = model.transitions.copy()
+    s = int(np.flatnonzero(model.start)[0])
+    forward = layout.env_actions.index(2)
+    s2 = int(transitions[forward, s].argmax())
+    wrong = (s2 + 1) % model.n_states
+    transitions[forward, s] = 0.0
+    transitions[forward, s, wrong] = 1.0
+    broken = dataclasses.replace(layout, model=model.replace(transitions=transitions))
+    with pytest.raises(AssertionError):
+        replay(broken, 2000, seed=0)
+
+
+def test_sizes_match_the_feasibility_probe() -> None:
+    """The issue's probe counted these with minigrid 3.2.0, seed 0."""
+    four_rooms = load_target("minigrid:MiniGrid-FourRooms-v0?seed=0")
+    assert (four_rooms.n_states, four_rooms.n_observations) == (1040, 452)
+    assert len(four_rooms.landmark_observations) == 355
+    empty = load_target("minigrid:MiniGrid-Empty-8x8-v0")
+    assert (empty.n_states, empty.n_observations) == (142, 86)
+    multiroom = load_target("minigrid:MiniGrid-MultiRoom-N4-S5-v1")
+    assert (multiroom.n_states, multiroom.n_observations) == (1096, 279)
+    assert len(multiroom.landmark_observations) == 0
+
+
+def test_action_subsets() -> None:
+    assert load_target("minigrid:MiniGrid-Empty-5x5-v0").action_names == (
+        "left", "right", "forward",
+    )  # fmt: skip
+    assert load_target("minigrid:MiniGrid-MultiRoom-N4-S5-v1").action_names[-1] == "toggle"
+    door_key = load_target("minigrid:MiniGrid-DoorKey-6x6-v0")
+    assert door_key.action_names == ("left", "right", "forward", "pickup", "drop", "toggle")
+    every = mg.load_layout("minigrid:MiniGrid-Empty-5x5-v0?actions=all")
+    assert every.env_actions == tuple(range(7))
+    # pickup, drop, toggle and done change nothing in an empty room: self-loops.
+    T = every.model.transitions
+    assert all((T[a].argmax(axis=1) == np.arange(T.shape[1])).all() for a in (3, 4, 5, 6))
+
+
+def test_direction_option_splits_views() -> None:
+    plain = load_target("minigrid:MiniGrid-Empty-8x8-v0")
+    with_dir = mg.load_layout("minigrid:MiniGrid-Empty-8x8-v0?direction=1")
+    assert with_dir.model.n_states == plain.n_states
+    assert with_dir.model.n_observations >= plain.n_observations
+    assert replay(with_dir, 2000, seed=1)["ends"] >= 0
+
+
+def test_goal_reward_is_constant_and_terminals_absorb() -> None:
+    model = load_target("minigrid:MiniGrid-LavaCrossingS9N1-v0")
+    assert set(np.unique(model.rewards)) == {0.0, 1.0}
+    into_goal = model.rewards > 0
+    assert model.goal[np.nonzero(into_goal)[2]].all()
+    lava = model.terminal & ~model.goal
+    assert lava.any()  # lava ends episodes without success
+    for s in np.flatnonzero(model.terminal):
+        assert (model.transitions[:, s, s] == 1.0).all()
+
+
+def test_names_and_targets_agree() -> None:
+    target = mg.parse_target("minigrid:MiniGrid-FourRooms-v0?seed=3&direction=1")
+    assert target.name == "minigrid_MiniGrid-FourRooms-v0_seed3_dir"
+    assert mg.parse_target(target.name) == target
+    assert mg.parse_target(target.target) == target
+    assert load_domain("minigrid_MiniGrid-Empty-5x5-v0_seed0") is load_target(
+        "minigrid:MiniGrid-Empty-5x5-v0?seed=0"
+    )
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [
+        ("minigrid:MiniGrid-NoSuchEnv-v0", "MiniGrid-NoSuchEnv"),
+        ("minigrid:CartPole-v1", "not a MiniGrid environment"),
+        ("minigrid:MiniGrid-Empty-5x5-v0?seed=-1", "seed must be an integer"),
+        ("minigrid:MiniGrid-Empty-5x5-v0?seed=abc", "seed must be an integer"),
+        ("minigrid:MiniGrid-Empty-5x5-v0?colour=red", "unknown option 'colour'"),
+        ("minigrid:MiniGrid-Empty-5x5-v0?seed=1&seed=2", "given twice"),
+        ("minigrid:MiniGrid-Empty-5x5-v0?direction=yes", "direction must be 0 or 1"),
+        ("minigrid:MiniGrid-FourRooms-v0?max_states=100", "more than max_states=100"),
+        ("minigrid:some/Env-v0", "expected a MiniGrid id"),
+        ("minigrid_MiniGrid-Empty-5x5-v0", "expected minigrid_<env-id>_seed<N>"),
+        ("minigrid:MiniGrid-Dynamic-Obstacles-5x5-v0", "not deterministic"),
+    ],
+)
+def test_bad_targets_give_one_line(target: str, message: str) -> None:
+    with pytest.raises(LandmarkRLError, match=message) as info:
+        load_target(target)
+    assert "\n" not in str(info.value)
+
+
+def test_missing_package_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "minigrid", None)  # import minigrid → ImportError
+    with pytest.raises(LandmarkRLError, match=r"landmark-rl\[minigrid\]"):
+        mg.make_env("MiniGrid-Empty-5x5-v0")
+
+
+def test_cli_landmarks_json(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["landmarks", "minigrid:MiniGrid-LavaCrossingS9N1-v0", "--json"]) == 0
+    listing = json.loads(capsys.readouterr().out)
+    model = load_target("minigrid:MiniGrid-LavaCrossingS9N1-v0")
+    assert listing["name"] == model.name
+    assert listing["states"] == model.n_states
+    assert len(listing["landmarks"]) == len(model.landmark_observations)
+
+
+def test_cli_show_writes_the_map(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    target = "minigrid:MiniGrid-DoorKey-5x5-v0"
+    assert main(["show", target, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    name = load_target(target).name
+    assert (tmp_path / f"domain_{name}_map.png").stat().st_size > 0
+    assert (tmp_path / f"domain_{name}_observation_graph.png").stat().st_size > 0
+    assert "G" in out and "#" in out
+
+
+def test_cli_bad_target_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["landmarks", "minigrid:MiniGrid-NoSuchEnv-v0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "MiniGrid-NoSuchEnv" in err and "\n" not in err and "Traceback" not in err
+
+
+def test_spec_accepts_minigrid_targets_and_names() -> None:
+    spec = parse_spec(SPEC.read_text(encoding="utf-8"), str(SPEC))
+    assert all(d.startswith("minigrid_") for d in spec.domains)
+    assert len(spec.domains) >= 4
+    assert parse_spec(spec.to_toml()).normalised() == spec.normalised()
+    with pytest.raises(LandmarkRLError, match="seed must be an integer"):
+        parse_spec(
+            'root_seed = 1\nruns = 1\nalgorithms = ["sarsa_lambda"]\n'
+            'domains = ["minigrid:MiniGrid-Empty-5x5-v0?seed=x"]\n'
+        )
+    with pytest.raises(LandmarkRLError, match="needs a count"):
+        parse_spec(
+            'root_seed = 1\nruns = 1\nalgorithms = ["sarsa_lambda"]\n'
+            'domains = ["minigrid_MiniGrid-Empty-5x5-v0_seed0"]\n'
+        )
+
+
+def test_learning_on_a_layout_reaches_the_goal() -> None:
+    """Sarsa(λ) on the compiled model learns (fixed seed, margin: 5 × the shortest path)."""
+    from landmark_rl.agents import learn
+
+    model = load_target("minigrid:MiniGrid-Empty-5x5-v0")
+    result = learn(model, "sarsa_lambda", episodes=300, seed=0)
+    assert result.success[-50:].all()
+    assert result.steps[-50:].mean() < 5 * 6  # 6 steps is the shortest path from the start
+
+
+def test_discrete_env_matches_the_model() -> None:
+    env = mg.discrete_env("minigrid:MiniGrid-Empty-5x5-v0")
+    model = load_target("minigrid:MiniGrid-Empty-5x5-v0")
+    obs, _ = env.reset()
+    assert obs == model.observations[0, int(np.flatnonzero(model.start)[0])].argmax()
+    assert env.action_space.n == model.n_actions
+    env.close()
