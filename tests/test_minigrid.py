@@ -234,3 +234,17 @@ def test_discrete_env_matches_the_model() -> None:
     assert obs == model.observations[0, int(np.flatnonzero(model.start)[0])].argmax()
     assert env.action_space.n == model.n_actions
     env.close()
+
+
+def test_cli_show_identify_draws_identified_landmarks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = "minigrid:MiniGrid-LavaCrossingS9N1-v0"
+    args = ["show", target, "--identify", "ddcf", "--episodes", "300", "--out", str(tmp_path)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("DDCF (seed 0, 300 episodes)"))
+    identified = int(line.split(": ", 1)[1].split()[0])
+    assert identified > 0
+    name = load_target(target).name
+    assert (tmp_path / f"domain_{name}_map_identified_ddcf.png").stat().st_size > 0

@@ -7,7 +7,10 @@ drawn as one tile per state, its graph with a spectral layout). The text output 
 every phase and the lists of goal and landmark observations; ``--out DIR`` also writes
 ``domain_<domain>_map.png`` (Figure 2 style) and ``domain_<domain>_observation_graph.png``
 (Figure 3 style), the names the report uses (:func:`landmark_rl.figures.figure_stem`); ``--svg``
-adds SVG copies.
+adds SVG copies. ``--identify mdd|ddcf`` also runs that identifier once (SarsaLandmark with
+discovery, the paper's parameters, ``--seed``, ``--episodes``), lists the landmarks it identified
+against the ground truth and, with ``--out``, draws them: ``domain_<domain>_map_identified_<kind>``
+marks identified landmarks ``L`` and ground-truth landmarks it missed ``L*``.
 """
 
 from __future__ import annotations
@@ -39,6 +42,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--svg", action="store_true", help="with --out, also write SVG files")
     parser.add_argument("--card", action="store_true", help="also print the domain's model card")
+    parser.add_argument(
+        "--identify",
+        choices=("mdd", "ddcf"),
+        help="also run this identifier once and show the landmarks it identified",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="with --identify, the run's seed (default 0)"
+    )
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="with --identify, episodes of the run (default: the domain's, else 2000)",
+    )
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=run)
 
@@ -69,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
     if args.card and model.card:
         print()
         print(model.card.rstrip())
+    identified = _identify(model, args) if args.identify else None
     if args.out is not None:
         suffixes = [".png", ".svg"] if args.svg else [".png"]
         written = []
@@ -79,7 +97,40 @@ def run(args: argparse.Namespace) -> int:
             written.append(
                 figures.plot_observation_graph(model, args.out / f"{graph_stem}{suffix}")
             )
+            if identified is not None:
+                title = (
+                    f"{model.name}: landmarks identified by {args.identify.upper()} "
+                    f"(seed {args.seed}): L identified, L* ground truth missed"
+                )
+                path = args.out / f"{map_stem}_identified_{args.identify}{suffix}"
+                written.append(figures.plot_domain(identified, path, title=title))
         print()
         for path in written:
             print(f"wrote {path}")
     return 0
+
+
+def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:
+    """Run ``--identify`` once; print its landmarks; the model with them as the designer set."""
+    from landmark_rl.agents import learn
+    from landmark_rl.errors import LandmarkRLError
+
+    if args.seed < 0:
+        raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
+    result = learn(model, f"sarsa_landmark_{args.identify}", episodes=args.episodes, seed=args.seed)
+    found = {int(o) for o in result.landmarks}
+    truth = {int(o) for o in model.landmark_observations}
+    hits = len(found & truth)
+    precision = hits / len(found) if found else float("nan")
+    recall = hits / len(truth) if truth else float("nan")
+    print()
+    print(
+        f"{args.identify.upper()} (seed {args.seed}, {result.episodes} episodes): "
+        f"{len(found)} landmark observations identified, {hits} of them ground truth "
+        f"(precision {precision:.2f}, recall {recall:.2f} of {len(truth)})"
+    )
+    names = [model.observation_names[o] for o in sorted(found)]
+    if names:
+        shown = ", ".join(names[:12]) + (f", … ({len(names) - 12} more)" if len(names) > 12 else "")
+        print(f"identified: {shown}")
+    return model.replace(designer_landmarks=tuple(sorted(found)))

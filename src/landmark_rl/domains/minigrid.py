@@ -219,9 +219,14 @@ def make_env(env_id: str) -> Any:
     try:
         import minigrid  # noqa: F401  (registers the MiniGrid-* ids)
         from minigrid.minigrid_env import MiniGridEnv
-    except ImportError:
+    except ImportError as error:
+        if error.name == "minigrid":
+            raise LandmarkRLError(
+                f"TARGET {PREFIX}{env_id}: the package 'minigrid' is not installed; {INSTALL_HINT}"
+            ) from None
+        detail = str(error).split("\n")[0]
         raise LandmarkRLError(
-            f"TARGET {PREFIX}{env_id}: the package 'minigrid' is not installed; {INSTALL_HINT}"
+            f"TARGET {PREFIX}{env_id}: cannot import minigrid ({detail})"
         ) from None
     import gymnasium
 
