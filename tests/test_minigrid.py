@@ -23,25 +23,47 @@ SPEC_TARGETS = tomllib.loads(SPEC.read_text(encoding="utf-8"))["domains"]
 REPLAY_STEPS = 10_000
 
 
+def goal_distances(successor: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Steps from each state to the nearest goal under the model (backward BFS; inf if none)."""
+    dist = np.full(successor.shape[1], np.inf)
+    dist[goal] = 0.0
+    for _ in range(successor.shape[1]):
+        better = np.minimum(dist, dist[successor].min(axis=0) + 1.0)
+        if (better == dist).all():
+            break
+        dist = better
+    return dist
+
+
 def replay(layout: mg.MiniGridLayout, steps: int, seed: int) -> dict[str, int]:
     """Random actions in the real env and in the model, compared step by step.
 
-    Views are compared through their ids (two views share an id exactly when their bytes are
-    equal); the env's goal reward is the model's times MiniGrid's time factor.
+    In each episode a share of the actions, drawn uniformly in [0.3, 1], is uniform over the
+    actions; the others head for the goal along the model's shortest path, so that goal and lava
+    terminations are compared too (a uniform walk hardly ever reaches DoorKey's or MultiRoom's
+    goal before MiniGrid truncates). Views are
+    compared through their ids (two views share an id exactly when their bytes are equal); the
+    env's goal reward is the model's times MiniGrid's time factor.
     """
     model = layout.model
     successor = model.transitions.argmax(axis=2)  # (A, S): every row has one successor
+    dist = goal_distances(successor, model.goal)
     emits = model.observations[0].argmax(axis=1)
     rng = np.random.default_rng(seed)
     env = mg.make_env(layout.target.env_id)
-    counts = {"episodes": 0, "goals": 0, "ends": 0}
+    counts = {"episodes": 0, "goals": 0, "terminated": 0}
+    visited: set[int] = set()
     try:
         obs, _ = env.reset(seed=layout.target.seed)
+        random_share = rng.uniform(0.3, 1.0)
         s = int(np.flatnonzero(model.start)[0])
         t = 0
         assert layout.view_ids[mg.view_key(obs, layout.target.direction)] == emits[s]
         for _ in range(steps):
-            a = int(rng.integers(model.n_actions))
+            if rng.random() < random_share:
+                a = int(rng.integers(model.n_actions))
+            else:
+                a = int(np.argmin(dist[successor[:, s]]))
             obs, reward, terminated, truncated, _ = env.step(layout.env_actions[a])
             t += 1
             s2 = int(successor[a, s])
@@ -53,14 +75,17 @@ def replay(layout: mg.MiniGridLayout, steps: int, seed: int) -> dict[str, int]:
             assert bool(terminated) == bool(model.terminal[s2])
             assert bool(model.goal[s2]) == (terminated and reward > 0)
             s = s2
+            visited.add(s)
             if terminated or truncated:
-                counts["ends"] += 1
+                counts["terminated"] += int(terminated)
                 counts["goals"] += int(model.goal[s2])
                 counts["episodes"] += 1
                 obs, _ = env.reset(seed=layout.target.seed)
+                random_share = rng.uniform(0.3, 1.0)
                 s, t = int(np.flatnonzero(model.start)[0]), 0
     finally:
         env.close()
+    counts["states_visited"] = len(visited)
     return counts
 
 
@@ -68,8 +93,8 @@ def replay(layout: mg.MiniGridLayout, steps: int, seed: int) -> dict[str, int]:
 def test_model_replays_the_real_env(target: str) -> None:
     layout = mg.load_layout(target)
     counts = replay(layout, REPLAY_STEPS, seed=7)
-    # The comparison must have covered episode ends, or termination was never checked.
-    assert counts["ends"] > 0
+    # The comparison must have covered goals, or termination was never checked.
+    assert counts["goals"] > 0
 
 
 def test_replay_catches_a_wrong_model() -> None:
@@ -121,7 +146,7 @@ def test_direction_option_splits_views() -> None:
     with_dir = mg.load_layout("minigrid:MiniGrid-Empty-8x8-v0?direction=1")
     assert with_dir.model.n_states == plain.n_states
     assert with_dir.model.n_observations >= plain.n_observations
-    assert replay(with_dir, 2000, seed=1)["ends"] >= 0
+    assert replay(with_dir, 2000, seed=1)["episodes"] > 0
 
 
 def test_goal_reward_is_constant_and_terminals_absorb() -> None:
