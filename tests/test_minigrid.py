@@ -192,6 +192,14 @@ def test_bad_targets_give_one_line(target: str, message: str) -> None:
     assert "\n" not in str(info.value)
 
 
+def test_too_large_for_the_dense_model_is_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
+    """DoorKey-8x8 (9210 states) is past the dense cap; a lowered cap shows the same error."""
+    monkeypatch.setattr(mg, "MAX_DENSE_ENTRIES", 1000)
+    with pytest.raises(LandmarkRLError, match="needs the sparse FinitePOMDP") as info:
+        mg.compile_layout("minigrid:MiniGrid-Empty-5x5-v0")
+    assert "\n" not in str(info.value)
+
+
 def test_missing_package_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     import sys
 

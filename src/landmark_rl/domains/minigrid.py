@@ -85,6 +85,9 @@ _DIRECTIONS = ">v<^"  # MiniGrid's agent_dir 0 east, 1 south, 2 west, 3 north
 #: Expansions re-run under another random state to catch a step() that draws randomness.
 _DETERMINISM_CHECKS = 200
 INSTALL_HINT = "install the extra: pip install 'landmark-rl[minigrid]'"
+#: Entries one dense (A, S, S) array of FinitePOMDP may have here (io.reader's MAX_DENSE_ENTRIES):
+#: past it the layout needs the sparse model (DoorKey-8x8: 6 · 9210² ≈ 5 · 10⁸).
+MAX_DENSE_ENTRIES = 2**24
 
 
 @dataclass(frozen=True)
@@ -489,6 +492,12 @@ def _build_model(
     sparse constructor would take them as they are.
     """
     n_states = len(states)
+    if n_actions * n_states * max(n_states, n_obs) > MAX_DENSE_ENTRIES:
+        raise LandmarkRLError(
+            f"TARGET {target.target}: {n_states} states × {n_actions} actions do not fit the "
+            f"dense model (more than {MAX_DENSE_ENTRIES} entries per array); this layout needs "
+            "the sparse FinitePOMDP"
+        )
     acts, rows, cols, rews = coo
     transitions = np.zeros((n_actions, n_states, n_states))
     transitions[acts, rows, cols] = 1.0
