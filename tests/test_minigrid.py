@@ -260,6 +260,14 @@ def test_learning_on_a_layout_reaches_the_goal() -> None:
     assert result.steps[-50:].mean() < 5 * 6  # 6 steps is the shortest path from the start
 
 
+def test_learn_takes_the_target_string() -> None:
+    from landmark_rl.agents import learn
+
+    result = learn("minigrid:MiniGrid-Empty-5x5-v0?seed=0", "sarsa_landmark_ddcf", episodes=50)
+    assert result.domain == "minigrid_MiniGrid-Empty-5x5-v0_seed0"
+    assert result.discovery is not None
+
+
 def test_discrete_env_matches_the_model() -> None:
     env = mg.discrete_env("minigrid:MiniGrid-Empty-5x5-v0")
     model = load_target("minigrid:MiniGrid-Empty-5x5-v0")
