@@ -192,6 +192,14 @@ def test_bad_targets_give_one_line(target: str, message: str) -> None:
     assert "\n" not in str(info.value)
 
 
+def test_max_states_is_the_cap_of_the_search() -> None:
+    """A cap at the layout's size builds it; one state fewer stops the search."""
+    size = load_target("minigrid:MiniGrid-Empty-5x5-v0").n_states
+    assert load_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={size}").n_states == size
+    with pytest.raises(LandmarkRLError, match=f"more than max_states={size - 1} "):
+        load_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={size - 1}")
+
+
 def test_too_large_for_the_dense_model_is_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
     """DoorKey-8x8 (9210 states) is past the dense cap; a lowered cap shows the same error."""
     monkeypatch.setattr(mg, "MAX_DENSE_ENTRIES", 1000)

@@ -530,16 +530,9 @@ def _compiled(target: MiniGridTarget) -> MiniGridLayout:
 
 
 def load_layout(text: str) -> MiniGridLayout:
-    """The compiled layout a ``minigrid:`` TARGET or ``minigrid_`` name names (cached)."""
-    target = parse_target(text)
-    # The cap does not change the model; one cache entry per model, the cap still enforced.
-    layout = _compiled(MiniGridTarget(target.env_id, target.seed, target.direction, target.actions))
-    if layout.model.n_states > target.max_states:
-        raise LandmarkRLError(
-            f"TARGET {text}: more than max_states={target.max_states} reachable "
-            "states; raise it with ?max_states=N"
-        )
-    return layout
+    """The compiled layout a ``minigrid:`` TARGET or ``minigrid_`` name names (cached per target:
+    the same layout under another ``max_states`` is compiled again, with that cap)."""
+    return _compiled(parse_target(text))
 
 
 def load(text: str) -> FinitePOMDP:
