@@ -200,12 +200,13 @@ def test_max_states_is_the_cap_of_the_search() -> None:
         load_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={size - 1}")
 
 
-def test_too_large_for_the_dense_model_is_one_line(monkeypatch: pytest.MonkeyPatch) -> None:
-    """DoorKey-8x8 (9210 states) is past the dense cap; a lowered cap shows the same error."""
-    monkeypatch.setattr(mg, "MAX_DENSE_ENTRIES", 1000)
-    with pytest.raises(LandmarkRLError, match="needs the sparse FinitePOMDP") as info:
-        mg.compile_layout("minigrid:MiniGrid-Empty-5x5-v0")
-    assert "\n" not in str(info.value)
+def test_compiled_layout_is_sparse_one_successor_per_pair() -> None:
+    """The model is built from triples: one stored successor and one view per (s, a)."""
+    model = load_target("minigrid:MiniGrid-Empty-8x8-v0")
+    pairs = model.n_states * model.n_actions
+    assert model.sparse_transitions.shape == (pairs, model.n_states)
+    assert model.sparse_transitions.nnz == pairs
+    assert model.sparse_observations.nnz == pairs
 
 
 def test_missing_package_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -85,9 +85,6 @@ _DIRECTIONS = ">v<^"  # MiniGrid's agent_dir 0 east, 1 south, 2 west, 3 north
 #: Expansions re-run under another random state to catch a step() that draws randomness.
 _DETERMINISM_CHECKS = 200
 INSTALL_HINT = "install the extra: pip install 'landmark-rl[minigrid]'"
-#: Entries one dense (A, S, S) array of FinitePOMDP may have here (io.reader's MAX_DENSE_ENTRIES):
-#: past it the layout needs the sparse model (DoorKey-8x8: 6 · 9210² ≈ 5 · 10⁸).
-MAX_DENSE_ENTRIES = 2**24
 
 
 @dataclass(frozen=True)
@@ -488,29 +485,22 @@ def _build_model(
 ) -> FinitePOMDP:
     """The one place the FinitePOMDP is constructed, from COO triples (a, s, s2) → 1, reward.
 
-    Every (s, a) has exactly one successor, so the triples are the whole transition model; a
-    sparse constructor would take them as they are.
+    Every (s, a) has exactly one successor, so the triples are the whole transition model, and
+    the model is sparse: layouts of tens of thousands of states fit (DoorKey-8x8: 9210).
     """
     n_states = len(states)
-    if n_actions * n_states * max(n_states, n_obs) > MAX_DENSE_ENTRIES:
-        raise LandmarkRLError(
-            f"TARGET {target.target}: {n_states} states × {n_actions} actions do not fit the "
-            f"dense model (more than {MAX_DENSE_ENTRIES} entries per array); this layout needs "
-            "the sparse FinitePOMDP"
-        )
     acts, rows, cols, rews = coo
-    transitions = np.zeros((n_actions, n_states, n_states))
-    transitions[acts, rows, cols] = 1.0
-    rewards = np.zeros((n_actions, n_states, n_states))
-    rewards[acts, rows, cols] = rews
-    observations = np.zeros((n_actions, n_states, n_obs))
-    observations[:, np.arange(n_states), emits] = 1.0
+    every_action = np.repeat(np.arange(n_actions), n_states)
+    every_state = np.tile(np.arange(n_states), n_actions)
     start = np.zeros(n_states)
     start[0] = 1.0
-    return FinitePOMDP(
-        transitions=transitions,
-        observations=observations,
-        rewards=rewards,
+    return FinitePOMDP.from_triples(
+        n_states,
+        n_actions,
+        n_obs,
+        transitions=(acts, rows, cols, np.ones(len(acts))),
+        observations=(every_action, every_state, emits[every_state], np.ones(len(every_state))),
+        rewards=(acts, rows, cols, rews),
         start=start,
         terminal=terminal,
         goal=goal,

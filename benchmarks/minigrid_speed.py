@@ -7,7 +7,7 @@ mapped to the model's observation ids). Rates are steps per CPU second of learni
 of the layout and of the kernel excluded); the Gymnasium loop runs fewer episodes (its early
 episodes are the long ones, so its rate is if anything flattered by them being long).
 
-    PYTHONPATH=src python benchmarks/minigrid.py [--target minigrid:MiniGrid-FourRooms-v0]
+    PYTHONPATH=src python benchmarks/minigrid_speed.py [--target minigrid:MiniGrid-FourRooms-v0]
 """
 
 from __future__ import annotations
@@ -17,11 +17,6 @@ import json
 import statistics
 import sys
 import time
-from pathlib import Path
-
-# Run as a script, this file's directory comes first on sys.path, and this file is named like the
-# package it measures: drop the directory so that `import minigrid` finds Farama's package.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).resolve().parent]
 
 #: The issue's acceptance bar: the kernel at least this many times the Gymnasium loop.
 REQUIRED_RATIO = 1000.0
