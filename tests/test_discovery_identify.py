@@ -438,11 +438,11 @@ def test_kernels_are_loaded_before_anything_is_timed():
     code = (
         "import numba\n"
         "from landmark_rl.discovery import DiscoveryParams, make_identifier\n"
-        "from landmark_rl.discovery import dd_cache, rounds, upkeep\n"
+        "from landmark_rl.discovery import bag_terms, dd_search, interaction_graph\n"
         "from landmark_rl.domains import load_domain\n"
         "make_identifier('ddcf', load_domain('four_rooms'), DiscoveryParams())\n"
-        "kernels = [upkeep.ddcf_episode, rounds.search_round, rounds.add_bag,\n"
-        "           rounds.index_range, dd_cache.mark_changed_columns]\n"
+        "kernels = [interaction_graph.ddcf_episode, dd_search.search_round, dd_search.add_bag,\n"
+        "           dd_search.index_range, bag_terms.mark_changed_columns]\n"
         "print(sum(not k.signatures for k in kernels))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

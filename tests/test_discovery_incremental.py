@@ -196,7 +196,7 @@ def _bit_rows(marks: np.ndarray) -> np.ndarray:
 @settings(max_examples=60, deadline=None)
 @given(n=st.integers(2, 140), seed=st.integers(0, 10**6), rounds=st.integers(1, 6))
 def test_cached_terms_after_a_change_of_distances_equal_recomputation(n, seed, rounds):
-    """dd_cache: a change of distances marks exactly the (concept, instance) pairs whose
+    """bag_terms: a change of distances marks exactly the (concept, instance) pairs whose
     probability changed and touches no sum; a sum asked for afterwards equals a recomputation
     from all bags, to the bit, whether it was up to date, behind or marked."""
     rng = np.random.default_rng(seed)

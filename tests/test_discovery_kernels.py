@@ -16,7 +16,7 @@ from landmark_rl.discovery.graph import (
     k_clustering_counts,
     local_peaks,
 )
-from landmark_rl.discovery.upkeep import (
+from landmark_rl.discovery.interaction_graph import (
     adjacency_lists,
     insert_undirected_edges,
     rebuild_undirected_edges,
@@ -201,6 +201,6 @@ def test_trajectory_edges_in_order_of_first_occurrence(observations):
 
 
 def test_bit_index_of_every_power_of_two():
-    from landmark_rl.discovery.upkeep import _bit_index
+    from landmark_rl.discovery.interaction_graph import _bit_index
 
     assert [_bit_index(np.uint64(1) << np.uint64(i)) for i in range(64)] == list(range(64))

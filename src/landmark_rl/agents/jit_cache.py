@@ -19,9 +19,9 @@ from typing import TextIO
 LEARNING_MODULES = ("landmark_rl.model", "landmark_rl.agents.kernels")
 #: Modules the discovery algorithms add.
 DISCOVERY_MODULES = (
-    "landmark_rl.discovery.rounds",
-    "landmark_rl.discovery.upkeep",
-    "landmark_rl.discovery.dd_cache",
+    "landmark_rl.discovery.dd_search",
+    "landmark_rl.discovery.interaction_graph",
+    "landmark_rl.discovery.bag_terms",
 )
 
 NOTICE = "compiling kernels (once; later runs load them from numba's cache)…"
@@ -55,9 +55,9 @@ def cold_kernels(modules: tuple[str, ...] = LEARNING_MODULES) -> list[str]:
 def _module(name: str) -> ModuleType:
     """The module of a name of :data:`LEARNING_MODULES` or :data:`DISCOVERY_MODULES`."""
     import landmark_rl.agents.kernels
-    import landmark_rl.discovery.dd_cache
-    import landmark_rl.discovery.rounds
-    import landmark_rl.discovery.upkeep
+    import landmark_rl.discovery.bag_terms
+    import landmark_rl.discovery.dd_search
+    import landmark_rl.discovery.interaction_graph
     import landmark_rl.model  # noqa: F401
 
     return sys.modules[name]

@@ -3,7 +3,10 @@
 See :mod:`landmark_rl.discovery.identify` for the online identifiers (Algorithm 1),
 :mod:`~landmark_rl.discovery.diverse_density` for bags and DD (eq. (7)–(9)),
 :mod:`~landmark_rl.discovery.graph` and :mod:`~landmark_rl.discovery.filtering` for the
-interaction graph and the congestion ratio (eq. (10)–(12), Algorithm 2).
+interaction graph and the congestion ratio (eq. (10)–(12), Algorithm 2). The compiled kernels:
+:mod:`~landmark_rl.discovery.dd_search` (bags, DD and its peaks),
+:mod:`~landmark_rl.discovery.bag_terms` (per-bag DD terms) and
+:mod:`~landmark_rl.discovery.interaction_graph` (G and the concept filter, kept up to date).
 """
 
 from landmark_rl.discovery.identify import (

@@ -7,7 +7,8 @@ log Π_j (1 − P[j, c]) = (b @ L)[c] for every concept at once. Negative bags c
 bags (eq. (8)). Per-concept sums are kept and brought up to date only when asked for: a new bag
 costs one sum over its instances per requested concept, and a change of the concept's distances
 costs, when its DD is next needed, the bags that hold an instance whose probability changed
-(:mod:`~landmark_rl.discovery.dd_cache`). The kernels are in :mod:`landmark_rl.discovery.rounds`.
+(:mod:`~landmark_rl.discovery.bag_terms`). The kernels are in
+:mod:`landmark_rl.discovery.dd_search`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import math
 
 import numpy as np
 
-from landmark_rl.discovery import dd_cache, rounds
+from landmark_rl.discovery import bag_terms, dd_search
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -55,7 +56,7 @@ class DiverseDensity:
     so far (or of the last ``threshold_window`` ones), this one included. A label is fixed when
     the bag is made.
 
-    Storage and arithmetic are those of :mod:`landmark_rl.discovery.rounds` (compiled): bags as
+    Storage and arithmetic are those of :mod:`landmark_rl.discovery.dd_search` (compiled): bags as
     sorted instance lists, per-concept sums added bag by bag in order, so that
     ``log_dd(..., full=True)`` (recomputed over all bags) equals the incremental result exactly.
 
@@ -104,19 +105,19 @@ class DiverseDensity:
         self._mark = np.zeros(n, dtype=bool)
         self._positive_counts = np.zeros(n)
         # log(1 − Pr) of every whole hop count: distances are looked up, not exponentiated.
-        self._table = rounds.log1m_table(n + 1, self.sigma, self.p_max)
+        self._table = dd_search.log1m_table(n + 1, self.sigma, self.p_max)
         self._log1m_t = np.zeros((n, n))  # [c, j] = log(1 − Pr(instance j ∈ concept c))
         self._has_distances = False
         self._sums = np.zeros(n)
         self._valid_upto = np.zeros(n, dtype=np.int64)
         # Every bag's term of every concept's sum, the bags as bit sets and, per concept, the
-        # instances whose probability changed since (rounds.evaluate, dd_cache.py).
+        # instances whose probability changed since (dd_search.evaluate, bag_terms.py).
         words = (n + 63) // 64
         self._terms = np.zeros((n, capacity))
         self._bag_bits = np.zeros((capacity, words), dtype=np.uint64)
         self._pending = np.zeros((n, words), dtype=np.uint64)
-        # Machine-independent work done so far (rounds.WORK_COUNTS), incremented by the kernels.
-        self.work = np.zeros(len(rounds.WORK_COUNTS), dtype=np.int64)
+        # Machine-independent work done so far (dd_search.WORK_COUNTS), incremented by the kernels.
+        self.work = np.zeros(len(dd_search.WORK_COUNTS), dtype=np.int64)
 
     # ------------------------------------------------------------------ bags
     @property
@@ -187,7 +188,7 @@ class DiverseDensity:
         obs = np.asarray(observations, dtype=np.int64)
         self._reserve(min(len(obs), self.n_observations))
         return bool(
-            rounds.add_bag(
+            dd_search.add_bag(
                 obs, int(steps), bool(success), self._mark, self._instances, self._offsets,
                 self._labels, self._lengths, self._sorted_lengths, self._positive_counts,
                 self._counts, self._step_threshold_code, self.threshold_quantile,
@@ -213,7 +214,7 @@ class DiverseDensity:
         Equivalent to :meth:`set_distances` when only ``distances[:, columns]`` changed. A
         changed column keeps its per-bag terms; when its DD is next needed, only the bags
         holding an instance whose probability changed are recomputed
-        (:mod:`~landmark_rl.discovery.dd_cache`; the same sums as from all bags, to the bit).
+        (:mod:`~landmark_rl.discovery.bag_terms`; the same sums as from all bags, to the bit).
 
         Args:
             distances: (O, O) instance → concept distances.
@@ -227,7 +228,7 @@ class DiverseDensity:
         distances = np.asarray(distances, dtype=np.float64)
         if pair_bits is None:
             pair_bits = _every_pair(self.n_observations)
-        dd_cache.mark_changed_columns(
+        bag_terms.mark_changed_columns(
             distances, np.asarray(columns, dtype=np.int64), pair_bits, self._table, self.sigma,
             self.p_max, self._log1m_t, self._pending,
         )  # fmt: skip
@@ -239,7 +240,7 @@ class DiverseDensity:
                 f"diverse density: distances must have shape ({self.n_observations}, "
                 f"{self.n_observations}), got {distances.shape}"
             )
-        rounds.refresh_columns(
+        dd_search.refresh_columns(
             distances, columns, self._table, self.sigma, self.p_max, force, self._log1m_t,
             self._sums, self._valid_upto, self._pending,
         )  # fmt: skip
@@ -254,7 +255,7 @@ class DiverseDensity:
             raise LandmarkRLError("diverse density: set_distances() must be called first")
         concepts = np.asarray(concepts, dtype=np.int64)
         out = np.empty(len(concepts))
-        rounds.update_sums(
+        dd_search.update_sums(
             concepts, full, self._log1m_t, self._instances, self._offsets, self._labels,
             self.n_bags, self._sums, self._valid_upto, self._terms, self._bag_bits,
             self._pending, out, self.work,

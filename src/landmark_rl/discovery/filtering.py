@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 
 from landmark_rl.discovery.graph import bridging_fractions, k_clustering_counts
-from landmark_rl.discovery.upkeep import congestion_filter
+from landmark_rl.discovery.interaction_graph import congestion_filter
 
 
 class FilterResult(NamedTuple):
@@ -42,9 +42,9 @@ def filter_concepts(
       episode) has no neighbourhood to be a peak in: it is never kept.
 
     BC and CR are the correctly rounded values of exact fractions of integers (see
-    :mod:`landmark_rl.discovery.upkeep`), so C_f depends on the graph alone: not on the BLAS
-    build, summation order, memory layout or vertex numbering. DDCF keeps the same quantities
-    up to date incrementally and gets bit-identical results.
+    :mod:`landmark_rl.discovery.interaction_graph`), so C_f depends on the graph alone: not on
+    the BLAS build, summation order, memory layout or vertex numbering. DDCF keeps the same
+    quantities up to date incrementally and gets bit-identical results.
 
     Args:
         concepts: (O,) bool, the concept set C (observations seen so far).

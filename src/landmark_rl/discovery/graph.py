@@ -13,7 +13,11 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from landmark_rl.discovery.upkeep import add_transitions, adjacency_lists, refresh_bridging
+from landmark_rl.discovery.interaction_graph import (
+    add_transitions,
+    adjacency_lists,
+    refresh_bridging,
+)
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -70,8 +74,9 @@ def bridging_fractions(undirected: np.ndarray) -> tuple[np.ndarray, ...]:
     """(BC, its exact numerator, denominator, neighbours, degree) of every vertex, from scratch.
 
     The denominator is 0 where the integers would not stay below 2⁵³ and BC was summed in
-    floats instead (see :func:`landmark_rl.discovery.upkeep.refresh_bridging`). ``neighbours``
-    and ``degree`` are the adjacency lists it was computed on (``upkeep.adjacency_lists``).
+    floats instead (see :func:`landmark_rl.discovery.interaction_graph.refresh_bridging`).
+    ``neighbours`` and ``degree`` are the adjacency lists it was computed on
+    (``interaction_graph.adjacency_lists``).
     """
     undirected = np.ascontiguousarray(undirected, dtype=bool)
     n = undirected.shape[0]

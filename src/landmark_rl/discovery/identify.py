@@ -8,8 +8,8 @@ each peak, mark a peak as a landmark when ρ_c > θ and it passes the static fil
 * MDD: distances from the model's true observation transition graph, computed once per run
   before learning; search set = every observation seen so far.
 * DDCF: distances from the interaction graph G built from the agent's own transitions, kept up to
-  date edge by edge (:mod:`~landmark_rl.discovery.upkeep`); search set = C_f, the concepts with a
-  peak congestion ratio among their neighbours in G (Algorithm 2).
+  date edge by edge (:mod:`~landmark_rl.discovery.interaction_graph`); search set = C_f, the
+  concepts with a peak congestion ratio among their neighbours in G (Algorithm 2).
 
 A searched concept is a DD peak (default ``peak_neighbourhood="graph"``) when no concept of C
 within ``peak_radius`` hops has a higher DD; see :class:`DiscoveryParams`.
@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.discovery.dd_search import index_range, search_round
 from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.discovery.filtering import FilterResult
 from landmark_rl.discovery.graph import (
@@ -41,6 +42,11 @@ from landmark_rl.discovery.graph import (
     local_peaks,
     observation_transition_graph,
     undirected_simple,
+)
+from landmark_rl.discovery.interaction_graph import (
+    adjacency_lists,
+    ddcf_episode,
+    insert_directed_edges,
 )
 from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DD_UPDATE_MODES,
@@ -52,8 +58,6 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     PRESETS,
     DiscoveryParams,
 )
-from landmark_rl.discovery.rounds import index_range, search_round
-from landmark_rl.discovery.upkeep import adjacency_lists, ddcf_episode, insert_directed_edges
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP, corridor
 
@@ -87,7 +91,7 @@ class DiscoveryStats:
             and structure: MDD's precomputation from the model, DDCF's upkeep of G, D_G,
             BC/CC/CR and C_f (the rest is bags, DD, peaks and running averages).
         dd_evaluations, dd_bag_terms, dd_instance_terms: machine-independent work of the DD
-            search (:data:`landmark_rl.discovery.rounds.WORK_COUNTS`): concepts whose log DD
+            search (:data:`landmark_rl.discovery.dd_search.WORK_COUNTS`): concepts whose log DD
             was computed or brought up to date, bag terms (eq. (9)) computed, and instance terms
             log(1 − Pr) added into them. The same numbers on any machine.
         graph_edges_added: directed edges added to DDCF's interaction graph G (MDD: the edges
@@ -538,7 +542,7 @@ class Identifier:
         raise NotImplementedError
 
     def _radius_lists(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lists of the concepts 1..peak_radius hops apart (``upkeep.adjacency_lists`` layout)."""
+        """Lists of the concepts 1..peak_radius hops apart (``adjacency_lists`` layout)."""
         raise NotImplementedError
 
 
@@ -600,7 +604,7 @@ class DDCFIdentifier(Identifier):
         self._hood = adjacency_lists(np.zeros((n, n), dtype=bool))
         self._hood_version = -1
         self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. (11))
-        # The undirected G also as adjacency lists (upkeep.py), grown in place.
+        # The undirected G also as adjacency lists (interaction_graph.py), grown in place.
         self._neighbour_lists = np.zeros((n, n), dtype=np.int32)
         self._degree = np.zeros(n, dtype=np.int64)
         # Integer counts of eq. (11) and the exact fraction of BC (eq. (10)) of every vertex:
@@ -628,10 +632,11 @@ class DDCFIdentifier(Identifier):
         )
 
     def _update_structure(self, observations: np.ndarray) -> bool:
-        # Everything is kept up to date in one compiled call (discovery.upkeep.ddcf_episode,
-        # exact): distances edge by edge in O(O) per changed row, or by one bit-set search from
-        # every vertex when an episode brings many edges; CC^(k) counts only for the vertices
-        # whose k-neighbourhood or the edges inside it changed; BC where a degree changed.
+        # Everything is kept up to date in one compiled call
+        # (discovery.interaction_graph.ddcf_episode, exact): distances edge by edge in O(O) per
+        # changed row, or by one bit-set search from every vertex when an episode brings many
+        # edges; CC^(k) counts only for the vertices whose k-neighbourhood or the edges inside
+        # it changed; BC where a degree changed.
         if len(self._pairs) < len(observations):
             self._pairs = np.empty((2 * len(observations), 2), dtype=np.int64)
         directed = self.params.distances == "directed"

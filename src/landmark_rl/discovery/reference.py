@@ -56,8 +56,9 @@ def bridging_coefficient(undirected: np.ndarray) -> np.ndarray:
 
     BC(v) = d(v)^-1 / Σ_{v' ∈ N(v)} d(v')^-1 on the undirected simple graph. An isolated vertex
     (degree 0) bridges nothing: its BC is 0. Computed exactly as a fraction of integers and
-    rounded once (:func:`~landmark_rl.discovery.upkeep.refresh_bridging`), so the result depends
-    on the graph alone, not on the BLAS build, the summation order or the memory layout.
+    rounded once (:func:`~landmark_rl.discovery.interaction_graph.refresh_bridging`), so the
+    result depends on the graph alone, not on the BLAS build, the summation order or the memory
+    layout.
     """
     return bridging_fractions(undirected)[0]
 
@@ -68,7 +69,8 @@ def congestion_ratio(bc: np.ndarray, cc: np.ndarray) -> np.ndarray:
     A vertex with CC^(k) = 0 and BC > 0 bridges without any clustering around it, the limit of
     the ratio: its CR is ``inf``. An isolated vertex (BC = 0, CC = 0) has CR 0. This is the
     plain float quotient; C_f itself uses the correctly rounded exact ratio
-    (:func:`landmark_rl.discovery.upkeep.congestion_filter`), which can differ in the last bit.
+    (:func:`landmark_rl.discovery.interaction_graph.congestion_filter`), which can differ in the
+    last bit.
     Peak comparisons between ``inf`` values fall back to BC (see :func:`local_peaks` and
     :func:`landmark_rl.discovery.filtering.filter_concepts`).
     """

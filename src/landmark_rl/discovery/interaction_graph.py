@@ -1,4 +1,8 @@
-"""Compiled upkeep of DDCF's interaction-graph structure, one call per episode.
+"""DDCF's interaction graph G (Definition 2) and its concept filter, kept up to date (compiled).
+
+One call per episode (:func:`ddcf_episode`) adds the agent's transitions to G and brings D_G, the
+counts of CC^(k) (eq. (11)), BC (eq. (10)), CR (eq. (12)) and C_f (Algorithm 2) up to date;
+:mod:`landmark_rl.discovery.graph` computes the same from scratch with numpy.
 
 The same arithmetic as :func:`landmark_rl.discovery.graph.insert_edge_distances` (the numpy
 reference, tested against breadth-first search) and as the counts of

@@ -1,4 +1,4 @@
-"""The compiled identification round (discovery.rounds): full ≡ incremental DD accounting,
+"""The compiled identification round (discovery.dd_search): full ≡ incremental DD accounting,
 bag labels against numpy's quantile, and the distance → probability lookup."""
 
 from __future__ import annotations

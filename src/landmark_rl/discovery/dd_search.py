@@ -1,4 +1,8 @@
-"""Compiled kernels of one identification round: bag insert, DD sums, peaks, ρ and landmarks.
+"""The diverse-density search, compiled: bags, DD over bags (eq. (7)–(9)), its peaks, ρ, landmarks.
+
+One call of :func:`add_bag` and one of :func:`search_round` make one identification round of
+Algorithm 1 (MDD and DDCF alike): the bag and its label, the DD of the searched concepts, their
+peaks, the running averages ρ and the landmark test.
 
 One round of Algorithm 1 costs a few microseconds of arithmetic on the paper's domains; done as
 a dozen numpy calls it cost ~100 µs of fixed overhead, the same for MDD and DDCF. These kernels
@@ -76,7 +80,7 @@ def refresh_columns(
         lt: (O, O) float64, ``lt[c, j]`` = log(1 − Pr(j ∈ c)), updated in place.
         sums, valid_upto: cached log DD sums and the number of bags each covers; a column whose
             probabilities changed is reset to (0, 0): recomputed from the first bag.
-        pending: the marks of :mod:`~landmark_rl.discovery.dd_cache`, cleared for such a column.
+        pending: the marks of :mod:`~landmark_rl.discovery.bag_terms`, cleared for such a column.
     """
     n = distances.shape[0]
     for t in range(columns.shape[0]):
@@ -234,7 +238,7 @@ def evaluate(
     """Bring log DD(c) up to date over all ``n_bags`` bags (eq. (8)) and return it.
 
     The sum continues from the first bag it has not seen; if instances of c changed probability
-    (``pending``, :mod:`~landmark_rl.discovery.dd_cache`), the terms of the bags holding one are
+    (``pending``, :mod:`~landmark_rl.discovery.bag_terms`), the terms of the bags holding one are
     recomputed first and all terms added again from the first bag. Either way each term is
     stored in ``terms[c, b]`` and the result equals :func:`_log_dd_from` over all bags, to the
     bit (the same numbers added in the same order).
