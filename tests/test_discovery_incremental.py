@@ -3,16 +3,16 @@ running quantile, MDD's fresh observation graph, and the "graph" peak rule with 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.discovery import DiscoveryParams, make_identifier
-from landmark_rl.discovery.diverse_density import (
-    DiverseDensity,
-    sorted_quantile,
-)
+from landmark_rl.discovery.dd_search import sorted_quantile
+from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.discovery.filtering import filter_concepts
 from landmark_rl.discovery.graph import (
     hop_distances,
@@ -131,7 +131,41 @@ def test_ddcf_upkeep_equals_recomputation_from_scratch(distances, seed, size, ma
     st.one_of(st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0]), st.floats(0.0, 1.0)),
 )
 def test_sorted_quantile_is_numpy_quantile(values, q):
-    assert sorted_quantile(sorted(values), q) == float(np.quantile(values, q))
+    ordered = np.array(sorted(values), dtype=np.int64)
+    assert sorted_quantile(ordered, len(values), q) == float(np.quantile(values, q))
+
+
+def _former_python_sorted_quantile(values: list[int], q: float) -> float:
+    """The plain-Python copy diverse_density.py had before the compiled one became the only one
+    (kept here, unchanged, as the record of what the Python threshold returned)."""
+    n = len(values)
+    virtual = (n - 1) * q
+    if virtual >= n - 1:
+        return float(values[-1])
+    below = math.floor(virtual)
+    gamma = virtual - below
+    a, b = values[below], values[below + 1]
+    diff = b - a
+    return float(b - diff * (1.0 - gamma)) if gamma >= 0.5 else float(a + diff * gamma)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(st.integers(0, 10**7), min_size=1, max_size=80),
+    st.one_of(st.sampled_from([0.0, 0.25, 0.5, 0.75, 1.0]), st.floats(0.0, 1.0)),
+    st.integers(0, 5),
+)
+def test_one_sorted_quantile_gives_what_both_former_copies_gave(values, q, spare):
+    """The compiled function on a prefix of a longer buffer (as both callers pass it) equals the
+    former Python copy, and the threshold of a DiverseDensity fed these lengths equals it too."""
+    ordered = sorted(values)
+    buffer = np.array(ordered + [10**9] * spare, dtype=np.int64)  # entries past n are ignored
+    expected = _former_python_sorted_quantile(ordered, q)
+    assert sorted_quantile(buffer, len(values), q) == expected
+    dd = DiverseDensity(3, threshold_quantile=q)
+    for steps in values:
+        dd.add_bag(np.array([0, 1]), steps, True)
+    assert dd.threshold() == expected
 
 
 def test_positive_support_counts_own_occurrences():

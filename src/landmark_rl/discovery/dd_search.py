@@ -98,8 +98,18 @@ def refresh_columns(
 
 
 @njit(cache=True)
-def _sorted_quantile(values, n, q):
-    """np.quantile(values[:n], q) of sorted values (numpy's "linear" method, same arithmetic)."""
+def sorted_quantile(values, n, q):
+    """``np.quantile(values[:n], q)`` of sorted values, without sorting again.
+
+    numpy's default "linear" method with its arithmetic, so thresholds are bit-identical to it.
+    The one implementation: the compiled round (:func:`add_bag`) and
+    ``DiverseDensity.threshold`` (from Python) both call it.
+
+    Args:
+        values: a sorted numeric array of at least ``n`` entries.
+        n: how many leading entries count (≥ 1).
+        q: the quantile, in [0, 1].
+    """
     virtual = (n - 1) * q
     if virtual >= n - 1:
         return float(values[n - 1])
@@ -108,7 +118,7 @@ def _sorted_quantile(values, n, q):
     a = float(values[below])
     diff = float(values[below + 1]) - a
     b = float(values[below + 1])
-    if gamma >= 0.5:
+    if gamma >= 0.5:  # numpy's _lerp: from the nearer end, monotone in q
         return b - diff * (1.0 - gamma)
     return a + diff * gamma
 
@@ -162,9 +172,9 @@ def add_bag(
         threshold = float(step_threshold)
     elif window > 0 and window < n_bags + 1:
         recent = np.sort(lengths[n_bags + 1 - window : n_bags + 1])
-        threshold = _sorted_quantile(recent, window, quantile)
+        threshold = sorted_quantile(recent, window, quantile)
     else:
-        threshold = _sorted_quantile(sorted_lengths, n_bags + 1, quantile)
+        threshold = sorted_quantile(sorted_lengths, n_bags + 1, quantile)
     positive = success and steps <= threshold
     n_taken = observations.shape[0]
     if truncate_negatives and not positive and threshold + 1.0 < n_taken:

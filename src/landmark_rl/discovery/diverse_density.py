@@ -13,29 +13,10 @@ costs, when its DD is next needed, the bags that hold an instance whose probabil
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from landmark_rl.discovery import bag_terms, dd_search
 from landmark_rl.errors import LandmarkRLError
-
-
-def sorted_quantile(values: list[int], q: float) -> float:
-    """``np.quantile(values, q)`` (its default "linear" method) of an already sorted list.
-
-    The same arithmetic as numpy's, so thresholds are bit-identical, without sorting again.
-    """
-    n = len(values)
-    virtual = (n - 1) * q
-    if virtual >= n - 1:
-        return float(values[-1])
-    below = math.floor(virtual)
-    gamma = virtual - below
-    a, b = values[below], values[below + 1]
-    diff = b - a
-    # numpy's _lerp: from the nearer end, which keeps the result monotone in q.
-    return float(b - diff * (1.0 - gamma)) if gamma >= 0.5 else float(a + diff * gamma)
 
 
 def _every_pair(n: int) -> np.ndarray:
@@ -159,7 +140,7 @@ class DiverseDensity:
         if window:
             return float(np.quantile(self._lengths[max(0, n_bags - window) : n_bags],
                                      self.threshold_quantile))  # fmt: skip
-        return sorted_quantile(self._sorted_lengths[:n_bags].tolist(), self.threshold_quantile)
+        return dd_search.sorted_quantile(self._sorted_lengths, n_bags, self.threshold_quantile)
 
     def _reserve(self, n_instances: int) -> None:
         """Room for one more bag of up to ``n_instances`` instances (capacities double)."""
