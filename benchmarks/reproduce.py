@@ -27,9 +27,10 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from landmark_rl.experiments import load_packaged_spec, run_sweep
-from landmark_rl.experiments.runner import default_workers, execute_run
+from landmark_rl.experiments.runner import default_workers
 from landmark_rl.experiments.spec import spec_from_mapping
 from landmark_rl.experiments.store import RunAddress
+from landmark_rl.experiments.worker import execute_run
 
 #: Wall-time budget of the full reproduction on 2 cores (issue 5).
 BUDGET_SECONDS = 15 * 60

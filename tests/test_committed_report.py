@@ -11,9 +11,9 @@ import pytest
 
 from landmark_rl.agents import learn
 from landmark_rl.domains import load_domain
-from landmark_rl.experiments.runner import _params, run_seed
 from landmark_rl.experiments.spec import load_packaged_spec
 from landmark_rl.experiments.store import RunAddress
+from landmark_rl.experiments.worker import run_params, run_seed
 
 REPORT = Path(__file__).resolve().parents[1] / "docs" / "results" / "report.json"
 
@@ -57,7 +57,7 @@ def test_identified_landmarks_are_the_committed_ones(report, domain, algorithm, 
         if r["domain"] == domain and r["algorithm"] == algorithm
     ]
     committed = {(e, o) for r, e, o in row["true"] + row["false"] if r == run}
-    learning, discovery = _params(spec, algorithm)
+    learning, discovery = run_params(spec, algorithm)
     result = learn(
         load_domain(domain),
         algorithm,

@@ -13,9 +13,9 @@ from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments import cpu_pass
-from landmark_rl.experiments.runner import execute_run, run_seed
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunRecord, RunStore
+from landmark_rl.experiments.worker import execute_run, run_seed
 from landmark_rl.report.build import write_report
 from landmark_rl.report.diagnostics import (
     NOT_DISTINGUISHABLE,

@@ -84,8 +84,8 @@ def test_a_changed_preset_changes_the_hash_of_specs_that_run_it(monkeypatch):
 
 
 def test_improved_entries_run_the_same_learner_with_the_preset(tmp_path):
-    from landmark_rl.experiments.runner import execute_run
     from landmark_rl.experiments.store import RunAddress
+    from landmark_rl.experiments.worker import execute_run
 
     spec = parse_spec(
         SPEC + 'discovery_presets = ["paper", "improved"]\n[episodes]\nfour_rooms = 250\n'

@@ -18,15 +18,10 @@ import numpy as np
 import pytest
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.experiments.runner import (
-    execute_run,
-    plan_tasks,
-    record_from_result,
-    run_seed,
-    run_sweep,
-)
+from landmark_rl.experiments.runner import plan_tasks, run_sweep
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunAddress, RunStore, find_spec_dirs
+from landmark_rl.experiments.worker import execute_run, record_from_result, run_seed
 
 TINY = """
 name = "tiny"

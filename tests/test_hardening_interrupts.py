@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from landmark_rl.experiments.runner import execute_run
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunAddress, RunStore
+from landmark_rl.experiments.worker import execute_run
 
 SLOW = """
 name = "slow"

@@ -4,12 +4,13 @@
 >>> spec = load_packaged_spec("quick")
 >>> outcome = run_sweep(spec, "results")          # doctest: +SKIP
 
-See :mod:`~landmark_rl.experiments.spec`, :mod:`~landmark_rl.experiments.runner`,
+See :mod:`~landmark_rl.experiments.spec`, :mod:`~landmark_rl.experiments.runner` (the sweep
+driver), :mod:`~landmark_rl.experiments.worker` (one run and its oracles, a task of runs),
 :mod:`~landmark_rl.experiments.store` and :mod:`~landmark_rl.experiments.backends`;
 the stored format is documented in ``docs/results-schema.md``.
 """
 
-from landmark_rl.experiments.runner import SweepOutcome, plan_tasks, run_seed, run_sweep
+from landmark_rl.experiments.runner import SweepOutcome, plan_tasks, run_sweep
 from landmark_rl.experiments.spec import (
     ALGORITHM_TABLE,
     DOMAIN_TABLE,
@@ -21,6 +22,7 @@ from landmark_rl.experiments.spec import (
     parse_spec,
 )
 from landmark_rl.experiments.store import CorruptRunError, RunAddress, RunRecord, RunStore
+from landmark_rl.experiments.worker import run_seed
 
 __all__ = [
     "ALGORITHM_TABLE",

@@ -2,8 +2,8 @@
 
 Every backend is a function
 ``backend(tasks, *, work, workers, poll, address, local, log_dir, options)`` that runs ``work``
-(the runner's :func:`~landmark_rl.experiments.runner.execute_task`, passed in so that this module
-does not import the runner) on every task, calls ``poll()``
+(:func:`~landmark_rl.experiments.worker.execute_task`, passed in by the sweep driver so that
+this module imports neither the driver nor the worker) on every task, calls ``poll()``
 regularly (the progress display reads the store), raises the first task failure as an error and
 lets ``KeyboardInterrupt`` through after stopping its workers. Workers write to the store; the store
 is the only channel back, so the backends differ only in how they start work.

@@ -100,9 +100,9 @@ def discovery_episodes(
     from landmark_rl.agents.kernels import run_with_params
     from landmark_rl.agents.params import rule_of
     from landmark_rl.discovery import make_identifier
-    from landmark_rl.experiments.runner import _params, run_seed
+    from landmark_rl.experiments.worker import run_params, run_seed
 
-    learning, discovery = _params(spec, address.algorithm)
+    learning, discovery = run_params(spec, address.algorithm)
     episodes = int(spec.episodes[address.domain])
     learning = learning.replace(episodes=episodes)
     rng = _make_rng(run_seed(spec, address))
@@ -234,9 +234,9 @@ def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool
 
 
 def _params_of(spec: ExperimentSpec, address: RunAddress) -> Any:
-    from landmark_rl.experiments.runner import _params
+    from landmark_rl.experiments.worker import run_params
 
-    return _params(spec, address.algorithm)[1]
+    return run_params(spec, address.algorithm)[1]
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Diagnostics of the automatic variants: oracle landmark sets, the identification timeline, and
 the Figure 4 claim measured by the CPU pass.
 
-* **Oracles** (stored with every MDD/DDCF run by ``experiments.runner.oracle_runs``): mean steps
+* **Oracles** (stored with every MDD/DDCF run by ``experiments.worker.oracle_runs``): mean steps
   of SarsaLandmark given, from episode 0 and on the run's own seed, (c) the run's final
   identified set, (a) that set minus its false landmarks, (b) every ground-truth landmark. The
   cost of false landmarks is the identified run's mean steps minus (a), paired run by run; it

@@ -1,0 +1,303 @@
+"""The worker side of a sweep: one run, its oracle runs and its record; a task of runs.
+
+A backend (:mod:`landmark_rl.experiments.backends`) calls :func:`execute_task` in each worker
+process; the sweep driver (:mod:`landmark_rl.experiments.runner`) hands it to the backend, so
+that neither the backends nor this module import the driver. Every run is seeded from its address
+alone (:func:`run_seed`) and written straight into the
+:class:`~landmark_rl.experiments.store.RunStore`, the only channel back.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import (
+    DISCOVERY_ALGORITHMS,
+    ExperimentSpec,
+    algorithm_index,
+    algorithm_preset,
+    discovery_params,
+    domain_index,
+    learning_params_class,
+)
+from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
+from landmark_rl.files import writer_lock
+
+
+def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequence:
+    """The run's seed sequence: root seed, spawn key from the fixed name tables."""
+    key = (domain_index(address.domain), algorithm_index(address.algorithm), address.run)
+    return np.random.SeedSequence(spec.root_seed, spawn_key=key)
+
+
+# ----------------------------------------------------------------------------- one run
+
+_MODELS: dict[str, Any] = {}
+
+
+def _model(domain: str) -> Any:
+    # Building a domain takes a moment (maps, distances); a worker builds each one once.
+    if domain not in _MODELS:
+        from landmark_rl.domains import load_domain
+
+        _MODELS[domain] = load_domain(domain)
+    return _MODELS[domain]
+
+
+def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
+    """(``LearningParams``, ``DiscoveryParams`` or ``None``) of one algorithm of the spec."""
+    learning_cls = learning_params_class()
+    if learning_cls is None:
+        raise LandmarkRLError("landmark_rl.agents.LearningParams is not available")
+    learning = learning_cls(**spec.learning)
+    return learning, discovery_params(spec.discovery, algorithm)
+
+
+def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
+    """Run one address with ``landmark_rl.agents.learn`` and turn the result into a record."""
+    from landmark_rl.agents import learn
+
+    model = _model(address.domain)
+    learning, discovery = run_params(spec, address.algorithm)
+    seed = run_seed(spec, address)
+    episodes = int(spec.episodes[address.domain])
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    result = learn(
+        model,
+        algorithm_preset(address.algorithm)[0],  # *_improved: the same learner, another preset
+        episodes=episodes,
+        seed=seed,
+        params=learning,
+        discovery=discovery,
+        progress=False,
+    )
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    if address.algorithm in DISCOVERY_ALGORITHMS:
+        oracle0 = time.process_time()
+        record.data.update(oracle_runs(spec, address, model, learning, result.landmarks))
+        record.timing["oracle_cpu_seconds"] = time.process_time() - oracle0
+    return record
+
+
+#: The oracle runs of a discovery run (SarsaLandmark given a fixed landmark set from episode 0),
+#: by the key under which their per-episode steps are stored.
+ORACLE_RUNS = {
+    "oracle_identified_steps": "the run's final identified set, false landmarks included",
+    "oracle_clean_steps": "the run's final identified set minus its false landmarks",
+    "oracle_truth_steps": "every ground-truth landmark (model.landmark_observations)",
+}
+
+
+def oracle_runs(
+    spec: ExperimentSpec,
+    address: RunAddress,
+    model: Any,
+    learning: Any,
+    identified: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Oracle diagnostics of one MDD/DDCF run: SarsaLandmark given fixed landmark sets.
+
+    Each oracle is ``learn(model, "sarsa_landmark", landmarks=mask)`` with the landmark set
+    given before the first episode and kept, the run's own episode count and learning
+    parameters, and the run's own seed (``run_seed(spec, address)``: the same random stream as
+    the identified run, common random numbers for the paired differences of the report). The
+    sets: the run's final identified set (``identified``); that set intersected with the ground
+    truth (its false landmarks removed: ``oracle_clean_landmarks``); every ground-truth landmark
+    observation. Two equal sets give the same run, which is then run once.
+
+    Returns:
+        The arrays to store with the run: ``oracle_*_steps`` (int64 per episode, see
+        :data:`ORACLE_RUNS`) and ``oracle_clean_landmarks``.
+    """
+    from landmark_rl.agents import learn
+
+    truth = np.asarray(model.landmark_observations, dtype=np.int64)
+    identified = np.asarray(sorted(int(o) for o in np.asarray(identified).ravel()), dtype=np.int64)
+    clean = np.intersect1d(identified, truth)
+    episodes = int(spec.episodes[address.domain])
+    sets = {
+        "oracle_identified_steps": identified,
+        "oracle_clean_steps": clean,
+        "oracle_truth_steps": np.unique(truth),
+    }
+    done: dict[bytes, np.ndarray] = {}
+    out: dict[str, np.ndarray] = {"oracle_clean_landmarks": clean}
+    for key, landmarks in sets.items():
+        mask = np.zeros(model.n_observations, dtype=bool)
+        mask[landmarks] = True
+        if mask.tobytes() not in done:
+            result = learn(
+                model,
+                "sarsa_landmark",
+                episodes=episodes,
+                seed=run_seed(spec, address),
+                params=learning,
+                landmarks=mask,
+                progress=False,
+            )
+            done[mask.tobytes()] = np.asarray(result.steps, dtype=np.int64)
+        out[key] = done[mask.tobytes()]
+    return out
+
+
+def record_from_result(
+    spec: ExperimentSpec,
+    address: RunAddress,
+    result: Any,
+    seed: np.random.SeedSequence,
+    *,
+    cpu_seconds: float,
+    wall_seconds: float,
+) -> RunRecord:
+    """Split a ``LearningResult`` into deterministic arrays, timings and metadata."""
+    landmarks = np.asarray(
+        sorted(int(o) for o in np.asarray(result.landmarks).ravel()), dtype=np.int64
+    )
+    identified_at = dict(getattr(result, "landmark_episodes", {}) or {})
+    # -1 marks a landmark given before learning (SarsaLandmark) rather than identified.
+    landmark_episodes = np.asarray(
+        [int(identified_at.get(int(o), -1)) for o in landmarks], dtype=np.int64
+    )
+    data: dict[str, np.ndarray] = {
+        "steps": np.asarray(result.steps, dtype=np.int64),
+        "returns": np.asarray(result.returns, dtype=np.float64),
+        "success": np.asarray(getattr(result, "success", ()), dtype=bool),
+        "q": np.asarray(result.q, dtype=np.float64),
+        "landmarks": landmarks,
+        "landmark_episodes": landmark_episodes,
+    }
+    identification_cpu = 0.0
+    stats = getattr(result, "discovery", None)
+    if stats is not None:
+        for name, value in _stats_items(stats):
+            if _is_timing(name):
+                # Only the identifier's total: structure_cpu_seconds is a part of it.
+                if name == "identification_cpu_seconds":
+                    identification_cpu = float(value)
+                continue
+            array = np.asarray(value)
+            if array.dtype.kind in "biuf":
+                data[f"discovery_{name}"] = array.astype(
+                    np.float64 if array.dtype.kind == "f" else np.int64
+                )
+    timing = {
+        "wall_seconds": float(getattr(result, "wall_seconds", wall_seconds) or wall_seconds),
+        "learning_cpu_seconds": float(getattr(result, "learning_cpu_seconds", cpu_seconds) or 0.0),
+        "identification_cpu_seconds": identification_cpu,
+        "run_cpu_seconds": cpu_seconds,
+    }
+    meta = {
+        "root_seed": spec.root_seed,
+        "spawn_key": list(seed.spawn_key),
+        "episodes": int(spec.episodes[address.domain]),
+        "learning": dict(spec.learning),
+        "discovery": (
+            discovery_params(spec.discovery, address.algorithm).to_dict()
+            if address.algorithm in DISCOVERY_ALGORITHMS
+            else None
+        ),
+        "versions": library_versions(),
+        "host": platform.node(),
+        "pid": os.getpid(),
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    return RunRecord(data=data, timing=timing, meta=meta)
+
+
+def _is_timing(name: str) -> bool:
+    return any(word in name for word in ("seconds", "cpu", "time"))
+
+
+def _stats_items(stats: Any) -> list[tuple[str, Any]]:
+    """Scalar and array fields of a DiscoveryStats (dataclass, NamedTuple, mapping or object)."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(stats):
+        items = [(f.name, getattr(stats, f.name)) for f in dataclasses.fields(stats)]
+    elif hasattr(stats, "_asdict"):
+        items = list(stats._asdict().items())
+    elif isinstance(stats, dict):
+        items = list(stats.items())
+    else:
+        items = [(k, v) for k, v in vars(stats).items() if not k.startswith("_")]
+    out = []
+    for name, value in items:
+        if isinstance(value, (bool, int, float, np.integer, np.floating)) or (
+            isinstance(value, np.ndarray) and value.dtype.kind in "biuf"
+        ):
+            out.append((name, value))
+        elif isinstance(value, (list, tuple)) and all(
+            isinstance(v, (int, float, np.number)) for v in value
+        ):
+            integral = all(isinstance(v, (int, np.integer)) for v in value)  # empty: int64 too
+            out.append((name, np.asarray(value, dtype=np.int64 if integral else np.float64)))
+    return out
+
+
+# ----------------------------------------------------------------------------- tasks
+
+
+@dataclass(frozen=True)
+class Task:
+    """A group of runs one worker does in a row (sharing its domain build and compiled kernels)."""
+
+    results_dir: str
+    spec: ExperimentSpec
+    addresses: tuple[RunAddress, ...]
+
+    @property
+    def cost(self) -> float:
+        return sum(self.spec.episodes[a.domain] for a in self.addresses)
+
+
+#: Which function a worker calls per run; tests replace it through ``run_task(..., executor=)``.
+RunFunction = Callable[[ExperimentSpec, RunAddress], RunRecord]
+
+
+def run_task(task: Task, executor: RunFunction | None = None) -> int:
+    """Worker entry point: do each run of the task that is not stored yet; return how many ran.
+
+    Runs already complete (a resumed or duplicated task) are skipped, so a task may be retried.
+    """
+    store = RunStore(task.results_dir, task.spec)
+    run = execute_run if executor is None else executor
+    done = 0
+    with writer_lock(store.root):
+        for address in task.addresses:
+            if store.is_complete(address):
+                continue
+            store.write(address, run(task.spec, address))
+            done += 1
+    return done
+
+
+@dataclass(frozen=True)
+class BoundTask:
+    """A task together with a replacement per-run function (tests, benchmarks)."""
+
+    task: Task
+    executor: RunFunction
+
+    @property
+    def cost(self) -> float:
+        return self.task.cost
+
+    @property
+    def addresses(self) -> tuple[RunAddress, ...]:
+        return self.task.addresses
+
+
+def execute_task(task: Task | BoundTask) -> int:
+    """What a backend calls in the worker (module-level, so every backend can pickle it)."""
+    if isinstance(task, BoundTask):
+        return run_task(task.task, task.executor)
+    return run_task(task)
