@@ -152,7 +152,7 @@ def test_ddcf_concepts_come_from_its_own_graph():
         ({"p_max": 1.0}, "p_max"),
         ({"p_max": 0.0}, "p_max"),
         ({"theta": math.inf}, "theta"),
-        ({"decay": 1.5}, "decay"),
+        ({"rho_decay": 1.5}, "rho_decay"),
         ({"sigma": -1}, "sigma"),
         ({"k": 0}, "k"),
         ({"k": 1.5}, "k"),
@@ -447,3 +447,14 @@ def test_kernels_are_loaded_before_anything_is_timed():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "0", out.stdout + out.stderr
+
+
+def test_former_decay_keyword_and_attribute_still_work_with_a_warning():
+    with pytest.warns(FutureWarning, match="use 'rho_decay'"):
+        old = DiscoveryParams(decay=0.8)
+    assert old == DiscoveryParams(rho_decay=0.8)
+    with pytest.warns(FutureWarning, match="use 'rho_decay'"):
+        assert old.decay == 0.8
+    assert "decay" not in old.to_dict()
+    with pytest.warns(FutureWarning), pytest.raises(LandmarkRLError, match="rho_decay only"):
+        DiscoveryParams(decay=0.8, rho_decay=0.8)

@@ -16,6 +16,8 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import (
     ALGORITHM_TABLE,
     DOMAIN_TABLE,
+    HASHED_NAMES,
+    _hashed_names,
     algorithm_index,
     domain_index,
     load_packaged_spec,
@@ -63,7 +65,7 @@ def test_paper_spec_is_the_papers_protocol():
     assert (learning["epsilon_start"], learning["epsilon_end"]) == (0.5, 0.0)
     assert learning["epsilon_schedule"] == "linear" and learning["max_steps"] == 5000
     discovery = spec.discovery
-    assert (discovery["episodes"], discovery["theta"], discovery["decay"]) == (200, 8.8, 0.9)
+    assert (discovery["episodes"], discovery["theta"], discovery["rho_decay"]) == (200, 8.8, 0.9)
 
 
 def test_quick_spec_is_a_smaller_paper_sweep():
@@ -210,3 +212,30 @@ def test_hash_is_the_same_in_another_process():
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert out.stdout.strip() == load_packaged_spec("paper").spec_hash
+
+
+# ------------------------------------------------------------- the renamed rho_decay (was decay)
+
+
+def test_former_decay_key_is_read_with_one_warning_and_the_same_hash():
+    """A spec that still says ``decay`` runs and hashes like one that says ``rho_decay``."""
+    new = parse_spec(BASE + "rho_decay = 0.8\n")
+    with pytest.warns(FutureWarning, match="'decay' is deprecated, use 'rho_decay'") as caught:
+        old = parse_spec(BASE + "decay = 0.8\n")
+    assert len(caught) == 1
+    assert old.discovery["rho_decay"] == 0.8 and "decay" not in old.discovery
+    assert old.spec_hash == new.spec_hash
+
+
+def test_rho_decay_is_hashed_under_its_former_name():
+    """The value is hashed (another value, another hash) under the key ``decay``: the name the
+    committed results' hash ac86ab97bc22 was computed with (tests/test_committed_report.py)."""
+    assert parse_spec(BASE + "rho_decay = 0.8\n").spec_hash != parse_spec(BASE).spec_hash
+    assert HASHED_NAMES == {"rho_decay": "decay"}
+    hashed = _hashed_names(parse_spec(BASE).normalised()["discovery"])
+    assert hashed["decay"] == 0.9 and "rho_decay" not in hashed
+
+
+def test_both_names_of_rho_decay_is_an_error():
+    with pytest.raises(LandmarkRLError, match="both 'rho_decay' and 'decay'"):
+        parse_spec(BASE + "rho_decay = 0.8\ndecay = 0.8\n")

@@ -408,7 +408,7 @@ class Identifier:
             else:
                 new = self._search_set_peaks(search)
             self.last_search = search
-        self.rho *= params.decay
+        self.rho *= params.rho_decay
         if params.min_purity > 0:
             impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(c)]
             for c in impure:

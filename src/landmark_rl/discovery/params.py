@@ -7,7 +7,9 @@ field here, with the paper's value as its default; :data:`PRESETS` names the ``p
 
 from __future__ import annotations
 
+import functools
 import math
+import warnings
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -29,6 +31,11 @@ NEGATIVE_BAGS = ("whole", "truncated")
 
 #: How log DD is brought up to date each round; see :class:`DiscoveryParams`.
 DD_UPDATE_MODES = ("incremental", "full")
+
+#: The one-line warning for the former name of ``DiscoveryParams.rho_decay``.
+DECAY_RENAMED = (
+    "DiscoveryParams: 'decay' is deprecated, use 'rho_decay' (the same ρ decay of Algorithm 1)"
+)
 
 
 #: Discovery presets (docs/semantics.md#improved-preset): ``paper`` is the paper's identification,
@@ -78,8 +85,11 @@ class DiscoveryParams:
     Attributes:
         episodes: identification runs after each of the first this many episodes (paper: 200).
         theta: a peak concept becomes a landmark when its running average ρ_c exceeds θ (8.8).
-        decay: λ, every ρ_c is multiplied by it after each episode (0.9). With λ = 0.9 and
-            θ = 8.8, a concept must be a peak in about 21 consecutive episodes.
+        rho_decay: the paper's λ of Algorithm 1 (not Sarsa's λ, ``LearningParams.lam``): every
+            ρ_c is multiplied by it after each episode (0.9). With 0.9 and θ = 8.8, a concept
+            must be a peak in about 21 consecutive episodes. Formerly ``decay``; that keyword
+            (and TOML key) still works, with a ``FutureWarning``, and the spec hash still
+            names it ``decay`` (``experiments.spec.HASHED_NAMES``).
         sigma: σ of Pr(B_ij ∈ c) = exp(−(d/σ)²) (1.0).
         p_max: cap of Pr(B_ij ∈ c), in (0, 1) (0.99): without it one negative bag containing a
             concept would zero its DD (docs/semantics.md#trap).
@@ -168,7 +178,7 @@ class DiscoveryParams:
 
     episodes: int = 200
     theta: float = 8.8
-    decay: float = 0.9
+    rho_decay: float = 0.9
     sigma: float = 1.0
     p_max: float = 0.99
     static_filter_distance: float = 2.0
@@ -202,6 +212,12 @@ class DiscoveryParams:
             )
         return cls(**{**PRESETS[name], **changes})
 
+    @property
+    def decay(self) -> float:
+        """Deprecated: the former name of :attr:`rho_decay` (read-only; warns)."""
+        warnings.warn(DECAY_RENAMED, FutureWarning, stacklevel=2)
+        return self.rho_decay
+
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "episodes", _integer("episodes", self.episodes, 0))
@@ -210,10 +226,10 @@ class DiscoveryParams:
         if not math.isfinite(theta):
             raise LandmarkRLError(f"discovery.theta must be finite, got {self.theta!r}")
         set_(self, "theta", theta)
-        decay = _number("decay", self.decay)
-        if not 0.0 <= decay <= 1.0:
-            raise LandmarkRLError(f"discovery.decay must lie in [0, 1], got {self.decay!r}")
-        set_(self, "decay", decay)
+        rho_decay = _number("rho_decay", self.rho_decay)
+        if not 0.0 <= rho_decay <= 1.0:
+            raise LandmarkRLError(f"discovery.rho_decay must lie in [0, 1], got {self.rho_decay!r}")
+        set_(self, "rho_decay", rho_decay)
         sigma = _number("sigma", self.sigma)
         if not (sigma > 0 and math.isfinite(sigma)):
             raise LandmarkRLError(f"discovery.sigma must be positive, got {self.sigma!r}")
@@ -302,3 +318,22 @@ class DiscoveryParams:
     def to_dict(self) -> dict[str, Any]:
         """The parameters as plain data (for stores and reports)."""
         return asdict(self)
+
+
+_dataclass_init = DiscoveryParams.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init_accepting_decay(self: DiscoveryParams, *args: Any, **kwargs: Any) -> None:
+    # The former keyword ``decay`` is taken here, outside the dataclass's fields, so that
+    # ``fields()``, ``asdict()``, ``replace()`` and the spec's [discovery] keys see ``rho_decay``
+    # only; functools.wraps keeps the dataclass's signature for help() and the API pages.
+    if "decay" in kwargs:
+        warnings.warn(DECAY_RENAMED, FutureWarning, stacklevel=2)
+        if "rho_decay" in kwargs:
+            raise LandmarkRLError("discovery: give rho_decay only, not also decay (its old name)")
+        kwargs["rho_decay"] = kwargs.pop("decay")
+    _dataclass_init(self, *args, **kwargs)
+
+
+DiscoveryParams.__init__ = _init_accepting_decay  # type: ignore[method-assign]

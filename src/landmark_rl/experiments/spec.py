@@ -31,6 +31,7 @@ import hashlib
 import json
 import math
 import tomllib
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -67,6 +68,13 @@ DISCOVERY_PRESETS = paper.DISCOVERY_PRESETS
 #: ``<algorithm>_<preset>`` (appended to :data:`ALGORITHM_TABLE`, so the paper preset's runs keep
 #: their spawn keys, seeds and numbers): entry → (algorithm ``learn`` runs, preset).
 PRESET_ALGORITHMS = paper.PRESET_ENTRIES
+#: Renamed [discovery] keys: former name → current field. The former name is still read (with a
+#: ``FutureWarning``), and the spec hash keeps hashing the value under the former name
+#: (:data:`HASHED_NAMES`), so existing results directories keep their hash.
+RENAMED_DISCOVERY_KEYS = {"decay": "rho_decay"}
+#: Field → the name its value is hashed under (:attr:`ExperimentSpec.spec_hash`): the name it had
+#: when the hash of stored results was made. ``DiscoveryParams.rho_decay`` was ``decay``.
+HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
 
 
 def algorithm_preset(name: str) -> tuple[str, str]:
@@ -191,7 +199,10 @@ class ExperimentSpec:
 
         # The domains' own content counts too: a changed map must not reuse old results.
         models = {domain: load_domain(domain).fingerprint for domain in self.domains}
-        content = {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised()}
+        spec = self.normalised()
+        # Renamed fields are hashed under their former names: the same hash as before the rename.
+        spec["discovery"] = _hashed_names(spec["discovery"])
+        content = {"results_schema": RESULTS_SCHEMA_VERSION, "spec": spec}
         content["models"] = models
         # A preset's values live in code (PRESETS), not in the spec: a spec that runs a non-paper
         # preset hashes them too, so a changed preset never reuses old results. Specs without
@@ -200,7 +211,7 @@ class ExperimentSpec:
         if presets:
             from landmark_rl.discovery import PRESETS
 
-            content["presets"] = {p: PRESETS[p] for p in presets}
+            content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
@@ -310,8 +321,9 @@ def spec_from_mapping(
         data.get("learning", {}), learning_params_class(), "learning", source, exclude=("episodes",)
     )
     discovery = _resolve_params(
-        data.get("discovery", {}), discovery_params_class(), "discovery", source
-    )
+        _renamed_keys(data.get("discovery", {}), source), discovery_params_class(), "discovery",
+        source,
+    )  # fmt: skip
     if "episodes" in discovery:
         # The identifier runs after each of the first N episodes; N beyond a run's length is allowed
         # (it just runs throughout) but must be a positive count.
@@ -330,6 +342,30 @@ def spec_from_mapping(
         source=source,
         text=text,
     )
+
+
+def _hashed_names(values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with renamed fields under the names the hash has always used, sorted."""
+    return dict(sorted((HASHED_NAMES.get(k, k), v) for k, v in values.items()))
+
+
+def _renamed_keys(table: Any, source: str) -> Any:
+    """A [discovery] table with former key names replaced by the current ones (one warning
+    each); giving both names is an error."""
+    if not isinstance(table, Mapping) or not any(k in table for k in RENAMED_DISCOVERY_KEYS):
+        return table
+    out = dict(table)
+    for old, new in RENAMED_DISCOVERY_KEYS.items():
+        if old in out:
+            if new in out:
+                raise LandmarkRLError(f"{source}: [discovery] gives both {new!r} and {old!r}")
+            warnings.warn(
+                f"{source}: [discovery] {old!r} is deprecated, use {new!r} (same meaning)",
+                FutureWarning,
+                stacklevel=2,
+            )
+            out[new] = out.pop(old)
+    return out
 
 
 def _check_keys(
