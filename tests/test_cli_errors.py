@@ -103,12 +103,12 @@ def test_closed_stdout_is_not_a_traceback():
 
 
 def test_show_landmarks_on_a_gym_env_fails_before_learning(capsys, monkeypatch):
-    import landmark_rl.agents as agents
+    import landmark_rl.cli.run as run_command
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("learn() ran although the listing cannot be printed")
 
-    monkeypatch.setattr(agents, "learn", must_not_run)
+    monkeypatch.setattr(run_command, "learn", must_not_run)  # where the command looks it up
     assert main(["run", "gym:FrozenLake-v1", "--show-landmarks", "--episodes", "3"]) == 2
     assert "--show-landmarks" in _one_error_line(capsys.readouterr().err)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 import landmark_rl.domains as domains
+import landmark_rl.experiments.spec as spec_module
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.model import FinitePOMDP
 
@@ -46,5 +47,6 @@ def test_spec_hash_changes_when_a_domain_changes(monkeypatch):
     original = parse_spec(SPEC, source="fp.toml").spec_hash
     assert parse_spec(SPEC, source="fp.toml").spec_hash == original
     real = domains.load_domain("four_rooms")
-    monkeypatch.setattr(domains, "load_domain", lambda name: real.replace(discount=0.5))
+    # Patched where the spec looks it up (a module-level import of experiments/spec.py).
+    monkeypatch.setattr(spec_module, "load_domain", lambda name: real.replace(discount=0.5))
     assert parse_spec(SPEC, source="fp.toml").spec_hash != original

@@ -1,15 +1,12 @@
 """landmark-rl: Sarsa(λ), SarsaLandmark and automatic landmark discovery on finite POMDPs."""
 
+import importlib
 
-def _register_gym_environments() -> None:
-    # Registration stores entry-point strings only (no model is built); it makes
-    # gymnasium.make("landmark_rl/FourRooms-v0") work after `import landmark_rl`.
-    from landmark_rl.env import register_domains
+from landmark_rl.env import register_domains as _register_domains
 
-    register_domains()
-
-
-_register_gym_environments()
+# Registration stores entry-point strings only (no model is built); it makes
+# gymnasium.make("landmark_rl/FourRooms-v0") work after `import landmark_rl`.
+_register_domains()
 
 #: Names re-exported lazily from subpackages, so that ``import landmark_rl`` stays light.
 _LAZY_EXPORTS = {
@@ -26,8 +23,6 @@ _LAZY_SUBMODULES = frozenset(
 
 
 def __getattr__(name: str):
-    import importlib
-
     if name in _LAZY_SUBMODULES:
         return importlib.import_module(f"landmark_rl.{name}")
     module = _LAZY_EXPORTS.get(name)

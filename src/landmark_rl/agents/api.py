@@ -23,7 +23,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
+import gymnasium
 import numpy as np
+from gymnasium.spaces import Discrete
 
 from landmark_rl.agents.kernels import run_with_params
 from landmark_rl.agents.params import (
@@ -35,6 +37,7 @@ from landmark_rl.agents.params import (
 )
 from landmark_rl.agents.reference import TabularSarsa
 from landmark_rl.discovery import DiscoveryParams, make_identifier
+from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
@@ -172,11 +175,7 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
         model = load_target(target)
         return model, None, target if target in DOMAIN_NAMES else model.name
-    import gymnasium
-
     if isinstance(target, gymnasium.Env):
-        from gymnasium.spaces import Discrete
-
         for label, space in (
             ("observation", target.observation_space),
             ("action", target.action_space),
@@ -201,10 +200,6 @@ def make_gym_env(target: str) -> Any:
         LandmarkRLError: the id is not registered or cannot be made.
     """
     env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
-    import gymnasium
-
-    from landmark_rl.env import register_domains
-
     register_domains()  # the landmark_rl/* ids (idempotent)
     try:
         return gymnasium.make(env_id)
@@ -275,6 +270,8 @@ def _progress(
     if not enabled:
         yield None
         return
+    # rich.progress takes ~0.1 s to import and only a progress bar needs it; `import landmark_rl`
+    # loads this module, so a script or CLI call without a bar does not pay for it.
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

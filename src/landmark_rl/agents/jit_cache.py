@@ -15,6 +15,15 @@ import sys
 from types import ModuleType
 from typing import TextIO
 
+from numba.core.registry import CPUDispatcher
+
+# The modules whose dispatchers cold_kernels inspects (looked up in sys.modules by name).
+import landmark_rl.agents.kernels
+import landmark_rl.discovery.bag_terms
+import landmark_rl.discovery.dd_search
+import landmark_rl.discovery.interaction_graph
+import landmark_rl.model  # noqa: F401
+
 #: Modules whose compiled functions every learning run uses.
 LEARNING_MODULES = ("landmark_rl.model", "landmark_rl.agents.kernels")
 #: Modules the discovery algorithms add.
@@ -37,8 +46,6 @@ def cold_kernels(modules: tuple[str, ...] = LEARNING_MODULES) -> list[str]:
     module's code is in the cache. Anything this check cannot read (a numba without these
     internals) counts as warm: the notice is a hint, never an error.
     """
-    from numba.core.registry import CPUDispatcher
-
     cold = []
     for name in modules:
         module = _module(name)
@@ -54,12 +61,6 @@ def cold_kernels(modules: tuple[str, ...] = LEARNING_MODULES) -> list[str]:
 
 def _module(name: str) -> ModuleType:
     """The module of a name of :data:`LEARNING_MODULES` or :data:`DISCOVERY_MODULES`."""
-    import landmark_rl.agents.kernels
-    import landmark_rl.discovery.bag_terms
-    import landmark_rl.discovery.dd_search
-    import landmark_rl.discovery.interaction_graph
-    import landmark_rl.model  # noqa: F401
-
     return sys.modules[name]
 
 

@@ -14,6 +14,7 @@ import json
 import sys
 from typing import Any
 
+from landmark_rl import domains
 from landmark_rl.model import FinitePOMDP
 
 _FIELDS = ("states", "actions", "observations", "landmarks")
@@ -37,8 +38,6 @@ def designer_landmark_states(model: FinitePOMDP) -> int:
 
 def table1_rows() -> list[dict[str, Any]]:
     """One row per domain: our numbers, the paper's, ``matches`` and the note, as plain data."""
-    from landmark_rl import domains
-
     notes = getattr(domains, "TABLE1_NOTES", {})
     rows = []
     for name in domains.DOMAIN_NAMES:
@@ -73,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         json.dump(rows, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
+    # rich loads only when a table is printed (not when the CLI starts).
     from rich.console import Console
     from rich.table import Table
 

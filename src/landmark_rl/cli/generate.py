@@ -11,10 +11,13 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
+from landmark_rl.domains.generator import KINDS, generate_map
+from landmark_rl.files import atomic_open
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from landmark_rl.domains.generator import KINDS
-
     parser = subparsers.add_parser(
         "generate",
         help="write a generated room layout (a landmark POMDP) as a .map file",
@@ -31,11 +34,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from landmark_rl.domains.generator import generate_map
-    from landmark_rl.files import atomic_open
-
     generated = generate_map(args.kind, args.seed)
     model = generated.model
     if args.out:

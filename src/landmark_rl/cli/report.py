@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from landmark_rl.cli.reproduce import add_cpu_pass_options, cpu_pass
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -24,14 +26,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out", metavar="DIR", help="write the report here (default: the spec directory)"
     )
     parser.add_argument("--no-figures", action="store_true", help="tables and claims only")
-    from landmark_rl.cli.reproduce import add_cpu_pass_options
-
     add_cpu_pass_options(parser)
     parser.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from landmark_rl.cli.reproduce import cpu_pass
+    # experiments and report (matplotlib, scipy.stats) load here, not when the CLI starts.
     from landmark_rl.experiments.store import find_spec_dirs
     from landmark_rl.report import write_report
 

@@ -12,7 +12,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from landmark_rl.cli.signals import interrupt_status
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import is_safe_name
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -74,6 +76,8 @@ def _slurm_options(pairs: list[str]) -> dict[str, object]:
 
 
 def run(args: argparse.Namespace) -> int:
+    # Every subcommand module is imported when the CLI starts (to register it): the sweep
+    # machinery and the report load only when this command runs.
     from landmark_rl.experiments import load_packaged_spec, load_spec, run_sweep
     from landmark_rl.experiments.backends import check_options
 
@@ -112,8 +116,6 @@ def run(args: argparse.Namespace) -> int:
     )
     if outcome.interrupted:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
-        from landmark_rl.cli.signals import interrupt_status
-
         return interrupt_status()
     if not args.no_report:
         from landmark_rl.report import write_report
@@ -151,6 +153,7 @@ def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:
     """
     if getattr(args, "no_cpu_pass", False):
         return
+    # Loaded when the pass runs, not when the CLI starts (as in run()).
     from landmark_rl.experiments.cpu_pass import DEFAULT_REPEATS, run_cpu_pass
 
     repeats = DEFAULT_REPEATS if args.cpu_repeats is None else args.cpu_repeats
@@ -169,8 +172,6 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     README and the user a stable path. Replaced atomically; skipped where links are unsupported
     or a real file or directory already has that name.
     """
-    from landmark_rl.files import is_safe_name
-
     alias = root / name
     if not is_safe_name(name) or name == spec_dir.name:
         return None

@@ -16,14 +16,24 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.agents.api import GYM_PREFIX
+from landmark_rl.agents import jit_cache, learn
+from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
+from landmark_rl.agents.params import (
+    ALGORITHMS,
+    DISCOVERY_ALGORITHMS,
+    EPSILON_SCHEDULES,
+    LearningParams,
+    check_algorithm,
+)
+from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
+from landmark_rl.discovery.report import format_landmarks
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open, save_figure_atomically
+from landmark_rl.model import FinitePOMDP
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from landmark_rl.agents.params import ALGORITHMS, EPSILON_SCHEDULES, LearningParams
-
     defaults = LearningParams()
     parser = subparsers.add_parser(
         "run",
@@ -89,8 +99,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="comma-separated observation names or indices for sarsa_landmark "
         "(default: the domain's designer landmarks)",
     )
-    from landmark_rl.discovery import PRESET_NAMES
-
     parser.add_argument(
         "--discovery-preset",
         default="paper",
@@ -108,8 +116,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="list the identified landmarks (discovery algorithms)",
     )
     parser.add_argument("--no-progress", action="store_true", help="never show a progress bar")
-    from landmark_rl.cli.options import add_pomdp_arguments
-
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=run)
 
@@ -117,11 +123,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
     """The object ``learn()`` takes for a TARGET string (model or Gymnasium env)."""
     if target.startswith(GYM_PREFIX):
-        from landmark_rl.agents.api import make_gym_env
-
         return make_gym_env(target)
-    from landmark_rl.cli.options import load_target
-
     return load_target(target, args)
 
 
@@ -138,10 +140,6 @@ def _observation_name(target: Any, o: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from landmark_rl.agents import LearningParams, learn
-    from landmark_rl.agents.params import DISCOVERY_ALGORITHMS, check_algorithm
-    from landmark_rl.model import FinitePOMDP
-
     check_algorithm(args.algorithm)
     params = LearningParams(
         alpha=args.alpha,
@@ -161,13 +159,9 @@ def run(args: argparse.Namespace) -> int:
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     discovery = None
     if args.algorithm in DISCOVERY_ALGORITHMS:
-        from landmark_rl.discovery import DiscoveryParams
-
         discovery = DiscoveryParams.preset(args.discovery_preset)
     if isinstance(target, FinitePOMDP):
         warn_if_no_terminal_state(target, args.target, params.max_steps)
-        from landmark_rl.agents import jit_cache
-
         modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
         if args.algorithm in DISCOVERY_ALGORITHMS:
             modules += jit_cache.DISCOVERY_MODULES
@@ -206,8 +200,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         print_summary(summary)
     if args.show_landmarks:
-        from landmark_rl.discovery.report import format_landmarks
-
         print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
 
@@ -270,6 +262,7 @@ def _jsonable(value: Any) -> Any:
 
 def print_summary(summary: dict[str, Any]) -> None:
     """A small rich table of the headline numbers."""
+    # rich loads only when a summary is printed, not when the CLI starts.
     from rich.console import Console
     from rich.table import Table
 
@@ -324,7 +317,8 @@ def write_curve(prefix: str, result: Any) -> list[str]:
                     repr(float(epsilons[i])),
                 ]
             )
-    # A bare Figure, not pyplot: no global backend switch and nothing to close.
+    # A bare Figure, not pyplot: no global backend switch and nothing to close; matplotlib
+    # (~0.3 s) loads only when a curve is drawn, not when the CLI starts.
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(7, 4))

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import shortest_path
+from scipy.sparse.csgraph import connected_components, shortest_path
 
 from landmark_rl.discovery.interaction_graph import (
     add_transitions,
@@ -273,8 +273,6 @@ def contracted_adjacency(undirected: np.ndarray, members: np.ndarray) -> np.ndar
     Returns:
         (n, n) bool symmetric adjacency, nonzero only between members.
     """
-    from scipy.sparse.csgraph import connected_components
-
     undirected = np.asarray(undirected, dtype=bool)
     members = np.asarray(members, dtype=bool)
     outside = np.flatnonzero(~members)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -120,8 +121,6 @@ def _ignore_interrupts() -> None:
 
 def _exit_with_parent() -> None:
     """A worker whose driver died (SIGKILL) exits within a second instead of running on."""
-    import threading
-
     parent = os.getppid()
 
     def watch() -> None:
@@ -165,7 +164,7 @@ def run_ray(
 
     An already initialised Ray (``ray.init`` called by the caller) is used as it is.
     """
-    try:
+    try:  # an optional extra, imported only when this backend runs
         import ray
     except ImportError:
         raise LandmarkRLError("the ray backend needs ray: pip install 'landmark-rl[ray]'") from None
@@ -222,7 +221,7 @@ def run_slurm(
     testing), at most ``workers`` at a time. ``options`` go to ``update_parameters`` (e.g.
     ``slurm_partition``, ``timeout_min``).
     """
-    try:
+    try:  # an optional extra, imported only when this backend runs
         import submitit
     except ImportError:
         raise LandmarkRLError(

@@ -41,6 +41,11 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.agents.api import _make_rng, _warm_up
+from landmark_rl.agents.kernels import run_with_params
+from landmark_rl.agents.params import rule_of
+from landmark_rl.discovery import make_identifier
+from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
@@ -55,6 +60,7 @@ from landmark_rl.experiments.store import (
     library_versions,
     read_manifest,
 )
+from landmark_rl.experiments.worker import run_params, run_seed
 from landmark_rl.files import write_text_atomically
 
 #: Replays per run; the pass keeps their median.
@@ -96,12 +102,6 @@ def discovery_episodes(
         identifier's ``DiscoveryStats`` and the steps of those episodes (to check against the
         stored run).
     """
-    from landmark_rl.agents.api import _make_rng, _warm_up
-    from landmark_rl.agents.kernels import run_with_params
-    from landmark_rl.agents.params import rule_of
-    from landmark_rl.discovery import make_identifier
-    from landmark_rl.experiments.worker import run_params, run_seed
-
     learning, discovery = run_params(spec, address.algorithm)
     episodes = int(spec.episodes[address.domain])
     learning = learning.replace(episodes=episodes)
@@ -132,8 +132,6 @@ def discovery_episodes(
 
 def replay(kind: str, model: Any, discovery: Any, episodes: list[tuple]) -> Any:
     """One replay of recorded episodes through a fresh identifier; returns its DiscoveryStats."""
-    from landmark_rl.discovery import make_identifier
-
     enabled = gc.isenabled()
     gc.disable()
     try:
@@ -162,8 +160,6 @@ def _check_replayable(stored: _Stored, stats: Any, steps: np.ndarray) -> None:
 
 def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool = False) -> dict:
     """Measure every stored MDD/DDCF run of a spec directory (see the module docstring)."""
-    from landmark_rl.domains import load_domain
-
     if isinstance(repeats, bool) or not isinstance(repeats, int) or repeats < 1:
         raise LandmarkRLError(f"cpu pass: repeats must be a positive integer, got {repeats!r}")
     spec_dir = Path(spec_dir)
@@ -234,8 +230,6 @@ def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool
 
 
 def _params_of(spec: ExperimentSpec, address: RunAddress) -> Any:
-    from landmark_rl.experiments.worker import run_params
-
     return run_params(spec, address.algorithm)[1]
 
 

@@ -207,6 +207,7 @@ class _Monitor:
 
     def __enter__(self) -> _Monitor:
         if self.show:
+            # Only the driver's display needs rich; every worker process imports this package.
             from rich.console import Console
             from rich.progress import (
                 BarColumn,

@@ -32,6 +32,7 @@ import json
 import math
 import tomllib
 import warnings
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -39,6 +40,9 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl import paper
+from landmark_rl.agents.params import LearningParams
+from landmark_rl.discovery import PRESETS, DiscoveryParams
+from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import check_safe_name, is_safe_name
 from landmark_rl.paper import PAPER_EPISODES
@@ -106,8 +110,6 @@ def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     _, preset = algorithm_preset(algorithm)
     if preset == "paper":
         return cls(**discovery)
-    from landmark_rl.discovery import PRESETS
-
     return cls(**{**discovery, **PRESETS[preset]})
 
 
@@ -119,8 +121,6 @@ def domain_index(name: str) -> int:
     """
     if name in DOMAIN_TABLE:
         return DOMAIN_TABLE.index(name)
-    import zlib
-
     return 1000 + zlib.crc32(name.encode()) % 10**6
 
 
@@ -136,15 +136,11 @@ def known_domains() -> tuple[str, ...]:
 
 def learning_params_class() -> type:
     """``landmark_rl.agents.LearningParams`` (the [learning] table's fields)."""
-    from landmark_rl.agents.params import LearningParams
-
     return LearningParams
 
 
 def discovery_params_class() -> type:
     """``landmark_rl.discovery.DiscoveryParams`` (the [discovery] table's fields)."""
-    from landmark_rl.discovery import DiscoveryParams
-
     return DiscoveryParams
 
 
@@ -195,8 +191,6 @@ class ExperimentSpec:
         """12 hex digits of SHA-256 over the normalised content, the results-schema version and
         the fingerprint of every domain's model (:attr:`landmark_rl.model.FinitePOMDP.fingerprint`).
         """
-        from landmark_rl.domains import load_domain
-
         # The domains' own content counts too: a changed map must not reuse old results.
         models = {domain: load_domain(domain).fingerprint for domain in self.domains}
         spec = self.normalised()
@@ -209,8 +203,6 @@ class ExperimentSpec:
         # one keep their hash.
         presets = sorted({algorithm_preset(a)[1] for a in self.algorithms} - {"paper"})
         if presets:
-            from landmark_rl.discovery import PRESETS
-
             content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(payload.encode()).hexdigest()[:12]

@@ -23,6 +23,7 @@ import re
 import sys
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -113,8 +114,6 @@ def library_versions() -> dict[str, str]:
         versions[name] = str(getattr(module, "__version__", "unknown"))
     if versions.get("landmark_rl") == "unknown":
         try:
-            from importlib.metadata import version
-
             versions["landmark_rl"] = version("landmark-rl")
         except Exception:
             pass

@@ -9,6 +9,7 @@ alone (:func:`run_seed`) and written straight into the
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import platform
 import time
@@ -18,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.agents import learn
+from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
@@ -46,8 +49,6 @@ _MODELS: dict[str, Any] = {}
 def _model(domain: str) -> Any:
     # Building a domain takes a moment (maps, distances); a worker builds each one once.
     if domain not in _MODELS:
-        from landmark_rl.domains import load_domain
-
         _MODELS[domain] = load_domain(domain)
     return _MODELS[domain]
 
@@ -63,8 +64,6 @@ def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
 
 def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     """Run one address with ``landmark_rl.agents.learn`` and turn the result into a record."""
-    from landmark_rl.agents import learn
-
     model = _model(address.domain)
     learning, discovery = run_params(spec, address.algorithm)
     seed = run_seed(spec, address)
@@ -118,8 +117,6 @@ def oracle_runs(
         The arrays to store with the run: ``oracle_*_steps`` (int64 per episode, see
         :data:`ORACLE_RUNS`) and ``oracle_clean_landmarks``.
     """
-    from landmark_rl.agents import learn
-
     truth = np.asarray(model.landmark_observations, dtype=np.int64)
     identified = np.asarray(sorted(int(o) for o in np.asarray(identified).ravel()), dtype=np.int64)
     clean = np.intersect1d(identified, truth)
@@ -219,8 +216,6 @@ def _is_timing(name: str) -> bool:
 
 def _stats_items(stats: Any) -> list[tuple[str, Any]]:
     """Scalar and array fields of a DiscoveryStats (dataclass, NamedTuple, mapping or object)."""
-    import dataclasses
-
     if dataclasses.is_dataclass(stats):
         items = [(f.name, getattr(stats, f.name)) for f in dataclasses.fields(stats)]
     elif hasattr(stats, "_asdict"):

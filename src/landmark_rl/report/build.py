@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.domains import load_domain
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
 from landmark_rl.experiments.spec import algorithm_preset
 from landmark_rl.experiments.store import read_manifest
@@ -75,8 +76,6 @@ def table1(domains: Iterable[str]) -> list[dict[str, Any]]:
     for domain in domains:
         row: dict[str, Any] = {"domain": domain}
         try:
-            from landmark_rl.domains import load_domain
-
             model = load_domain(domain)
             ours = {
                 "states": model.n_states,

@@ -27,6 +27,8 @@ LOG_RATIO = 20.0
 
 def subplots(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float], **kwargs: Any):
     """``(figure, axes)`` as ``pyplot.subplots`` returns them, on an Agg canvas of its own."""
+    # matplotlib (~0.3 s to import) only when a figure is drawn, as in landmark_rl.figures:
+    # reading stored runs and building the tables need not load it.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

@@ -30,7 +30,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.stats import bootstrap
 
+from landmark_rl.domains import load_domain
+from landmark_rl.experiments import cpu_pass as cpu
 from landmark_rl.experiments.store import iter_records
 from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
@@ -76,8 +79,6 @@ def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable, n: int) -> 
         if all(np.ptp(s) == 0 for s in samples):
             low = high = point  # no spread: the bootstrap distribution is a point
         else:
-            from scipy.stats import bootstrap
-
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 result = bootstrap(
@@ -157,8 +158,6 @@ def collect_discovery_runs(spec_dir: str | Path) -> list[DiscoveryRun]:
 
 def _truth(domain: str) -> np.ndarray | None:
     try:
-        from landmark_rl.domains import load_domain
-
         return np.asarray(load_domain(domain).landmark_observations, dtype=np.int64)
     except Exception:
         return None
@@ -383,8 +382,6 @@ def replace_claim(claims: list[dict[str, Any]], claim: dict[str, Any]) -> list[d
 
 def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any]:
     """The report's diagnostics content: oracle table, timeline, CPU table (JSON-able)."""
-    from landmark_rl.experiments import cpu_pass as cpu
-
     runs = collect_discovery_runs(spec_dir)
     measured = cpu.load(spec_dir)
     return {
@@ -542,6 +539,7 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
     horizon = (content.get("spec", {}).get("discovery") or {}).get("episodes")
     out: dict[str, list[str]] = {}
     for domain, cells in by_domain.items():
+        # matplotlib only where a figure is drawn (as canvas.py): see canvas.subplots.
         from matplotlib.ticker import MaxNLocator
 
         fig, axes = subplots(1, len(cells), figsize=(5.5 * len(cells), 3.8), squeeze=False)

@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from landmark_rl import figures as domain_plots
+from landmark_rl.domains import load_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
@@ -155,11 +157,6 @@ def curve_limits(lowest: float, highest: float) -> tuple[float, float]:
 
 def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
     """Maps with landmarks marked and observation transition graphs (landmark_rl.figures)."""
-    try:
-        from landmark_rl import figures as domain_plots
-        from landmark_rl.domains import load_domain
-    except ImportError:
-        return {}
     out: dict[str, list[str]] = {}
     directory.mkdir(parents=True, exist_ok=True)
     for domain in domains:
