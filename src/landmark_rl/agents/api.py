@@ -142,7 +142,7 @@ def _seed_as_data(seed: Any) -> Any:
     if seed is None or isinstance(seed, np.random.Generator):
         return None
     if isinstance(seed, np.random.SeedSequence):
-        entropy = seed.entropy
+        entropy: Any = seed.entropy  # numpy's stub: int | Sequence[int]; told apart below
         if isinstance(entropy, (list, tuple, np.ndarray)):
             entropy = [int(x) for x in entropy]
         elif entropy is not None:
@@ -353,7 +353,7 @@ def learn(
     discovery_stats = None
     landmark_episodes = {int(o): 0 for o in np.flatnonzero(mask)}
     success_rule = "goal_state"
-    with _progress(progress, params.episodes, f"{algorithm} on {name}") as advance_bar:
+    with _progress(progress, episodes, f"{algorithm} on {name}") as advance_bar:
 
         def advance(n: int) -> None:
             if advance_bar is not None:
@@ -382,7 +382,7 @@ def learn(
     return LearningResult(
         domain=name,
         algorithm=algorithm,
-        episodes=params.episodes,
+        episodes=episodes,
         seed=seed_data,
         params=params,
         steps=steps,

@@ -111,6 +111,8 @@ def reference_run(
     """
     ka = model.kernel_arrays
     n_actions = model.n_actions
+    goal = model.goal
+    assert goal is not None  # FinitePOMDP.__post_init__ sets it (terminal by default)
     learner = TabularSarsa(model.n_observations, n_actions, rule, params, landmark, q)
     start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
     n = len(epsilons)
@@ -138,7 +140,7 @@ def reference_run(
             a2 = 0 if done else learner.select_action(rng, o2, epsilon)
             learner.update(o, a, r, o2, a2, done)
             if done:
-                success[episode] = bool(model.goal[s2])
+                success[episode] = bool(goal[s2])
                 break
             if t >= params.max_steps:
                 break  # truncated: the update bootstrapped from Q(o2, a2)

@@ -40,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
         with atomic_open(args.out, "w", encoding="utf-8") as handle:
             handle.write(generated.text)
     truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
+    names = model.observation_names or ()  # a tuple once the model is built
     summary = {
         "name": model.name,
         "kind": args.kind,
@@ -47,8 +48,8 @@ def run(args: argparse.Namespace) -> int:
         "states": model.n_states,
         "actions": model.n_actions,
         "observations": model.n_observations,
-        "landmark_observations": [model.observation_names[o] for o in truth],
-        "goal_observations": [model.observation_names[o] for o in model.goal_observations],
+        "landmark_observations": [names[o] for o in truth],
+        "goal_observations": [names[o] for o in model.goal_observations],
         "out": args.out,
     }
     if args.json:

@@ -199,7 +199,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(_jsonable(summary)))
     else:
         print_summary(summary)
-    if args.show_landmarks:
+    if args.show_landmarks and model is not None:  # a Gym target was refused above
         print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
 

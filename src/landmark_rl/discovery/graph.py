@@ -51,7 +51,7 @@ def observation_transition_graph(model) -> np.ndarray:
     Returns:
         (O, O) bool adjacency.
     """
-    emits = (np.asarray(model.observations) > 0).any(axis=0)
+    emits = np.asarray((np.asarray(model.observations) > 0).any(axis=0))
     emits[np.asarray(model.terminal)] = False  # the agent never acts from a terminal state
     emits_t = csr_matrix(emits.T, dtype=np.int64)
     adjacency = np.zeros((model.n_observations, model.n_observations), dtype=bool)

@@ -132,11 +132,11 @@ class DiscoveryStats:
 
 def precision_recall(identified: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
     """(precision, recall) of an identified index set against a true one; NaN when undefined."""
-    identified = set(int(o) for o in identified)
-    truth = set(int(o) for o in truth)
-    hits = len(identified & truth)
-    precision = hits / len(identified) if identified else math.nan
-    recall = hits / len(truth) if truth else math.nan
+    found = {int(o) for o in identified}
+    true = {int(o) for o in truth}
+    hits = len(found & true)
+    precision = hits / len(found) if found else math.nan
+    recall = hits / len(true) if true else math.nan
     return precision, recall
 
 
@@ -338,7 +338,7 @@ class Identifier:
         self.dd.add_bag(obs, steps, success)
         self._lengths.append(steps)
         if self.params.harm_window is not None:
-            self._remove_harmful()
+            self._remove_harmful(self.params.harm_window)
         new = self._search()
         self.episodes_observed += 1
         self.cpu_seconds += time.process_time() - start
@@ -410,7 +410,7 @@ class Identifier:
             self.last_search = search
         self.rho *= params.rho_decay
         if params.min_purity > 0:
-            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(c)]
+            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(int(c))]
             for c in impure:
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
@@ -449,9 +449,8 @@ class Identifier:
             self._landmark_episodes[c] = self.episodes_observed
         return new
 
-    def _remove_harmful(self) -> None:
-        """``harm_window``: judge the landmarks identified W episodes before this one."""
-        w = self.params.harm_window
+    def _remove_harmful(self, w: int) -> None:
+        """``harm_window`` = w: judge the landmarks identified w episodes before this one."""
         k = self.episodes_observed  # index of the episode just added
         for c, e in list(self._landmark_episodes.items()):
             if e != k - w or e + 1 < w:
@@ -474,7 +473,7 @@ class Identifier:
             impure = np.zeros(self.n_observations, dtype=bool)
             candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
             for c in np.flatnonzero(candidates):
-                impure[c] = not self._pure(c)
+                impure[c] = not self._pure(int(c))
             blocked = impure if blocked is None else blocked | impure
         return blocked
 

@@ -37,7 +37,7 @@ def _where(model: FinitePOMDP, observation: int) -> str:
         cells = list(dict.fromkeys((int(r), int(c)) for r, c in positions[states]))
         labels = [f"({r},{c})" for r, c in cells]
     else:
-        labels = [model.state_names[s] for s in states]
+        labels = [(model.state_names or ())[s] for s in states]  # a tuple once built
     if len(labels) > MAX_PLACES_LISTED:
         labels = [*labels[:MAX_PLACES_LISTED], f"… {len(labels) - MAX_PLACES_LISTED} more"]
     return " ".join(labels) if labels else "-"
@@ -47,10 +47,11 @@ def _format_given(model: FinitePOMDP, landmarks: Any) -> str:
     """Listing for a run without identification (its landmarks were given)."""
     truth = set(int(o) for o in model.landmark_observations)
     given = [int(o) for o in landmarks]
+    names = model.observation_names or ()  # a tuple once the model is built
     lines = [f"landmarks given (no identification in this run): {len(given)}"]
     for o in given:
         kind = "true landmark" if o in truth else "not unique"
-        name = model.observation_names[o]
+        name = names[o]
         lines.append(f"  {o:>5}  {name:<24} {kind:<14} {_where(model, o)}")
     return "\n".join(lines)
 
@@ -76,6 +77,7 @@ def format_landmarks(model: FinitePOMDP, result: Any) -> str:
     stats = _stats_of(result)
     truth = set(int(o) for o in model.landmark_observations)
     goals = set(int(o) for o in model.goal_observations)
+    names = model.observation_names or ()  # a tuple once the model is built
     lines = [f"landmarks identified by {stats.kind.upper()}: {len(stats.landmarks)}"]
     if stats.landmarks:
         lines.append(f"  {'obs':>5}  {'name':<24} {'episode':>7}  {'kind':<14} where")
@@ -87,12 +89,12 @@ def format_landmarks(model: FinitePOMDP, result: Any) -> str:
         else:
             kind = "false"
         episode = stats.landmark_episodes.get(o, -1)
-        name = model.observation_names[o]
+        name = names[o]
         lines.append(f"  {o:>5}  {name:<24} {episode:>7}  {kind:<14} {_where(model, o)}")
     missed = sorted(truth - goals - set(stats.landmarks))
     if missed:
-        names = ", ".join(f"{o} {model.observation_names[o]}" for o in missed)
-        lines.append(f"  missed true landmarks: {names}")
+        listed = ", ".join(f"{o} {names[o]}" for o in missed)
+        lines.append(f"  missed true landmarks: {listed}")
     lines.append(
         f"precision {_fmt(stats.precision)}  recall {_fmt(stats.recall)}  (goals excluded); "
         f"with goals: precision {_fmt(stats.precision_with_goals)}  "

@@ -231,6 +231,7 @@ def run_slurm(
     folder = Path(log_dir or ".submitit") / "%j"
     parameters = {"timeout_min": 240, "cpus_per_task": 1}
     parameters.update(options or {})
+    executor: submitit.Executor
     if local:
         # LocalExecutor starts every submitted job at once; keep at most ``workers`` running.
         executor = submitit.LocalExecutor(folder=folder)

@@ -184,7 +184,8 @@ def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool
             groups.setdefault(item.address.run, []).append(item)
         for run in sorted(groups):
             group = sorted(groups[run], key=lambda item: item.address.algorithm)
-            prepared = []
+            # (stored run, its episodes, its DiscoveryParams, replay seconds, the last stats)
+            prepared: list[tuple[_Stored, list[tuple], Any, list[float], list[Any]]] = []
             for item in group:
                 episodes, stats, steps = discovery_episodes(spec, item.address, model)
                 _check_replayable(item, stats, steps)

@@ -200,8 +200,8 @@ class _Monitor:
         self.work_done = self.work_total - sum(store.spec.episodes[a.domain] for a in todo)
         self.outcome = outcome
         self.show = show and sys.stderr is not None
-        self.progress = None
-        self.bar = None
+        self.progress: Any = None  # a rich Progress while shown
+        self.bar: Any = None
         self.started = time.perf_counter()
         self.last_poll = 0.0
 

@@ -126,13 +126,13 @@ def library_versions() -> dict[str, str]:
 def write_run(path: Path, record: RunRecord) -> None:
     """Write a run file atomically: temp file in its directory, fsync, os.replace, fsync dir."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    arrays: dict[str, np.ndarray] = {}
+    arrays: dict[str, Any] = {}  # np.savez_compressed's stub types **kwds as its own flag
     for key, value in record.data.items():
         if key == _META_KEY or key == _DIGEST_KEY or key.startswith(_TIMING_PREFIX):
             raise ValueError(f"reserved result key {key!r}")
         arrays[key] = np.asarray(value)
-    for key, value in record.timing.items():
-        arrays[_TIMING_PREFIX + key] = np.asarray(float(value))
+    for key, seconds in record.timing.items():
+        arrays[_TIMING_PREFIX + key] = np.asarray(float(seconds))
     arrays[_META_KEY] = np.asarray(json.dumps(record.meta, sort_keys=True))
     arrays[_DIGEST_KEY] = np.asarray(data_digest(record.data))
     with atomic_open(path, "wb", durable=True) as handle:

@@ -67,6 +67,12 @@ def _versus_none(results: Results, domain: str, algorithm: str) -> dict[str, Any
     }
 
 
+def _mean(steps: dict[str, dict[str, Any]], algorithm: str) -> float | None:
+    """The mean of one rung's interval (``None`` when the rung or its mean is missing)."""
+    mean = steps.get(algorithm, {}).get("mean")
+    return None if mean is None else float(mean)
+
+
 def gain_table(results: Results) -> list[dict[str, Any]]:
     """One row per domain that has the ablation's runs: the ladder, the λ = 1 share, the tests.
 
@@ -84,8 +90,8 @@ def gain_table(results: Results) -> list[dict[str, Any]]:
             if results.runs(domain, algorithm)
         }
         share = None
-        sarsa, none, landmark = (steps.get(a, {}).get("mean") for a in (SARSA, NONE, LANDMARK))
-        if None not in (sarsa, none, landmark) and sarsa - landmark > 0:
+        sarsa, none, landmark = (_mean(steps, a) for a in (SARSA, NONE, LANDMARK))
+        if sarsa is not None and none is not None and landmark is not None and sarsa - landmark > 0:
             share = (sarsa - none) / (sarsa - landmark)
         rows.append(
             {

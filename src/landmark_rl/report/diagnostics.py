@@ -218,7 +218,8 @@ def identification_timeline(runs: list[DiscoveryRun], domains: list[str]) -> lis
             cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
             if not cell:
                 continue
-            true_events, false_events = [], []
+            true_events: list[list[int]] = []
+            false_events: list[list[int]] = []
             for r in cell:
                 for o, e in zip(r.landmarks.tolist(), r.landmark_episodes.tolist(), strict=False):
                     (true_events if o in truth_set else false_events).append([r.run, e, o])

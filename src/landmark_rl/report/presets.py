@@ -64,7 +64,7 @@ def difference_ci(
 
 def preset_table(results: Results) -> list[dict[str, Any]]:
     """One row per (domain, discovery algorithm of any preset) present in the results."""
-    rows = []
+    rows: list[dict[str, Any]] = []
     algorithms = [a for a in (*BASES, *PRESET_ALGORITHMS) if a in results.algorithms]
     if not any(a in PRESET_ALGORITHMS for a in algorithms):
         return rows
