@@ -111,6 +111,9 @@ observations.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any, cast
+
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
@@ -145,6 +148,11 @@ SHAFT_LAYOUT = {
 }
 
 Cell = tuple[int, int]
+
+
+def _as_cell(value: Sequence[int]) -> Cell:
+    """A cell given as any pair (a list from a caller's JSON or TOML) as a hashable tuple."""
+    return cast(Cell, tuple(value))
 
 
 def _corner_free_border(cell: Cell) -> bool:
@@ -201,14 +209,14 @@ def elevator_map(
             )
         in_shaft = {(r, c) for r in range(top, bottom + 1) for c in range(left, right + 1)}
         solid |= in_shaft
-    for cell in walls or ():
-        cell = tuple(cell)
+    for wall in walls or ():
+        cell = _as_cell(wall)
         if not inside(cell):
             raise LandmarkRLError(
                 f"wall {cell}: expected a room cell (rows and columns 1..{ROOM_SIZE})"
             )
         solid.add(cell)
-    elevators = tuple(tuple(e) for e in elevators)
+    elevators = tuple(_as_cell(e) for e in elevators)
     allowed = (
         (lambda e: e in in_shaft)
         if shaft is not None
@@ -344,7 +352,7 @@ def build_elevator_escape(
     """
     layout = {"switch": switch, "button": button, "elevators": elevators, "shaft": shaft,
               "walls": walls}  # fmt: skip
-    given = {key: value for key, value in layout.items() if value is not None}
+    given: dict[str, Any] = {key: value for key, value in layout.items() if value is not None}
     if cells is not None and given:
         raise LandmarkRLError(
             f"build_elevator_escape: give either cells or {'/'.join(given)}, not both"
@@ -383,7 +391,7 @@ def build_elevator_escape(
                     f"elevator map: row {r} column {c}: the border must be '#' (or an 'E' that "
                     "is not a corner)"
                 )
-    switch, button, elevators = marks["L"][0], marks["B"][0], marks["E"]
+    switch, button, elevators = marks["L"][0], marks["B"][0], tuple(marks["E"])
     floor = [(r, c) for r, row in enumerate(cells) for c, ch in enumerate(row) if ch in ".LB"]
     for e in elevators:
         if not any((e[0] + dr, e[1] + dc) in set(floor) for dr, dc in MOVES):
@@ -456,12 +464,12 @@ def build_elevator_escape(
                 emission.append({obs_id(f"lit {vision}"): 1.0})
             else:
                 true_dir = true_directions[h][(r, c)]
-                row: dict[int, float] = {}
+                heard: dict[int, float] = {}
                 for d, letter in enumerate(DIRECTION_LETTERS):
                     p = (1.0 - hearing_accuracy) / 4 + (hearing_accuracy if d == true_dir else 0.0)
                     if p > 0:
-                        row[obs_id(f"pressed {vision} hear {letter}")] = p
-                emission.append(row)
+                        heard[obs_id(f"pressed {vision} hear {letter}")] = p
+                emission.append(heard)
 
     goal = np.array([(r, c) in elevators for _, _, (r, c) in states])
     transitions = np.zeros((n_actions, n_states, n_states))
@@ -485,8 +493,8 @@ def build_elevator_escape(
             rewards[a, s, s2] = goal_reward if goal[s2] else step_reward
 
     observations = np.zeros((n_actions, n_states, len(obs_names)))
-    for s, row in enumerate(emission):
-        for o, p in row.items():
+    for s, emitted in enumerate(emission):
+        for o, p in emitted.items():
             observations[:, s, o] = p
 
     start = np.array([phase == DARK for _, phase, _ in states], dtype=np.float64)
@@ -502,11 +510,12 @@ def build_elevator_escape(
     )  # fmt: skip
     side: dict[Cell, str] = {}
     if len(elevators) == 2:
-        a, b = elevators
-        if a[1] != b[1]:
-            side = {min(a, b, key=lambda e: e[1]): "west", max(a, b, key=lambda e: e[1]): "east"}
+        one, other = elevators
+        if one[1] != other[1]:
+            side = {min(one, other, key=lambda e: e[1]): "west",
+                    max(one, other, key=lambda e: e[1]): "east"}  # fmt: skip
         else:
-            side = {min(a, b): "north", max(a, b): "south"}
+            side = {min(one, other): "north", max(one, other): "south"}
     state_names = tuple(
         f"({r},{c}) {PHASE_NAMES[phase]} open={side.get(elevators[h], h)}"
         for h, phase, (r, c) in states
