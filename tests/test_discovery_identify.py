@@ -152,7 +152,7 @@ def test_ddcf_concepts_come_from_its_own_graph():
         ({"p_max": 1.0}, "p_max"),
         ({"p_max": 0.0}, "p_max"),
         ({"theta": math.inf}, "theta"),
-        ({"decay": 1.5}, "decay"),
+        ({"rho_decay": 1.5}, "rho_decay"),
         ({"sigma": -1}, "sigma"),
         ({"k": 0}, "k"),
         ({"k": 1.5}, "k"),
@@ -438,12 +438,23 @@ def test_kernels_are_loaded_before_anything_is_timed():
     code = (
         "import numba\n"
         "from landmark_rl.discovery import DiscoveryParams, make_identifier\n"
-        "from landmark_rl.discovery import dd_cache, rounds, upkeep\n"
+        "from landmark_rl.discovery import bag_terms, dd_search, interaction_graph\n"
         "from landmark_rl.domains import load_domain\n"
         "make_identifier('ddcf', load_domain('four_rooms'), DiscoveryParams())\n"
-        "kernels = [upkeep.ddcf_episode, rounds.search_round, rounds.add_bag,\n"
-        "           rounds.index_range, dd_cache.mark_changed_columns]\n"
+        "kernels = [interaction_graph.ddcf_episode, dd_search.search_round, dd_search.add_bag,\n"
+        "           dd_search.index_range, bag_terms.mark_changed_columns]\n"
         "print(sum(not k.signatures for k in kernels))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "0", out.stdout + out.stderr
+
+
+def test_former_decay_keyword_and_attribute_still_work_with_a_warning():
+    with pytest.warns(FutureWarning, match="use 'rho_decay'"):
+        old = DiscoveryParams(decay=0.8)
+    assert old == DiscoveryParams(rho_decay=0.8)
+    with pytest.warns(FutureWarning, match="use 'rho_decay'"):
+        assert old.decay == 0.8
+    assert "decay" not in old.to_dict()
+    with pytest.warns(FutureWarning), pytest.raises(LandmarkRLError, match="rho_decay only"):
+        DiscoveryParams(decay=0.8, rho_decay=0.8)

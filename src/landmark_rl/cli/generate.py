@@ -11,10 +11,14 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
+from landmark_rl.domains.generator import KINDS, generate_map, room_grid_text
+from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
+from landmark_rl.files import atomic_open
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from landmark_rl.domains.generator import KINDS
-
     parser = subparsers.add_parser(
         "generate",
         help="write a generated room layout (a landmark POMDP) as a .map file",
@@ -39,15 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from landmark_rl.domains.generator import generate_map
-    from landmark_rl.files import atomic_open
-
     if args.kind == "room_grid":
-        from landmark_rl.domains.generator import room_grid_text
-        from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
-
         text = room_grid_text(args.rooms, args.room_size, args.seed)
         model = build_grid_pomdp(parse_map(text, source="<room_grid>"))
     else:
@@ -57,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
         with atomic_open(args.out, "w", encoding="utf-8") as handle:
             handle.write(text)
     truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
+    names = model.observation_names or ()  # a tuple once the model is built
     summary = {
         "name": model.name,
         "kind": args.kind,
@@ -64,8 +61,8 @@ def run(args: argparse.Namespace) -> int:
         "states": model.n_states,
         "actions": model.n_actions,
         "observations": model.n_observations,
-        "landmark_observations": [model.observation_names[o] for o in truth],
-        "goal_observations": [model.observation_names[o] for o in model.goal_observations],
+        "landmark_observations": [names[o] for o in truth],
+        "goal_observations": [names[o] for o in model.goal_observations],
         "out": args.out,
     }
     if args.json:

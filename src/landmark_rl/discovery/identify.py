@@ -8,8 +8,8 @@ each peak, mark a peak as a landmark when ρ_c > θ and it passes the static fil
 * MDD: distances from the model's true observation transition graph, computed once per run
   before learning; search set = every observation seen so far.
 * DDCF: distances from the interaction graph G built from the agent's own transitions, kept up to
-  date edge by edge (:mod:`~landmark_rl.discovery.upkeep`); search set = C_f, the concepts with a
-  peak congestion ratio among their neighbours in G (Algorithm 2).
+  date edge by edge (:mod:`~landmark_rl.discovery.interaction_graph`); search set = C_f, the
+  concepts with a peak congestion ratio among their neighbours in G (Algorithm 2).
 
 A searched concept is a DD peak (default ``peak_neighbourhood="graph"``) when no concept of C
 within ``peak_radius`` hops has a higher DD; see :class:`DiscoveryParams`.
@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.discovery.dd_search import index_range, search_round
 from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.discovery.filtering import FilterResult
 from landmark_rl.discovery.graph import (
@@ -41,6 +42,11 @@ from landmark_rl.discovery.graph import (
     local_peaks,
     observation_transition_graph,
     undirected_simple,
+)
+from landmark_rl.discovery.interaction_graph import (
+    adjacency_lists,
+    ddcf_episode,
+    insert_directed_edges,
 )
 from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DD_UPDATE_MODES,
@@ -52,8 +58,6 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     PRESETS,
     DiscoveryParams,
 )
-from landmark_rl.discovery.rounds import index_range, search_round
-from landmark_rl.discovery.upkeep import adjacency_lists, ddcf_episode, insert_directed_edges
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP, corridor
 
@@ -87,7 +91,7 @@ class DiscoveryStats:
             and structure: MDD's precomputation from the model, DDCF's upkeep of G, D_G,
             BC/CC/CR and C_f (the rest is bags, DD, peaks and running averages).
         dd_evaluations, dd_bag_terms, dd_instance_terms: machine-independent work of the DD
-            search (:data:`landmark_rl.discovery.rounds.WORK_COUNTS`): concepts whose log DD
+            search (:data:`landmark_rl.discovery.dd_search.WORK_COUNTS`): concepts whose log DD
             was computed or brought up to date, bag terms (eq. (9)) computed, and instance terms
             log(1 − Pr) added into them. The same numbers on any machine.
         graph_edges_added: directed edges added to DDCF's interaction graph G (MDD: the edges
@@ -128,11 +132,11 @@ class DiscoveryStats:
 
 def precision_recall(identified: np.ndarray, truth: np.ndarray) -> tuple[float, float]:
     """(precision, recall) of an identified index set against a true one; NaN when undefined."""
-    identified = set(int(o) for o in identified)
-    truth = set(int(o) for o in truth)
-    hits = len(identified & truth)
-    precision = hits / len(identified) if identified else math.nan
-    recall = hits / len(truth) if truth else math.nan
+    found = {int(o) for o in identified}
+    true = {int(o) for o in truth}
+    hits = len(found & true)
+    precision = hits / len(found) if found else math.nan
+    recall = hits / len(true) if true else math.nan
     return precision, recall
 
 
@@ -334,7 +338,7 @@ class Identifier:
         self.dd.add_bag(obs, steps, success)
         self._lengths.append(steps)
         if self.params.harm_window is not None:
-            self._remove_harmful()
+            self._remove_harmful(self.params.harm_window)
         new = self._search()
         self.episodes_observed += 1
         self.cpu_seconds += time.process_time() - start
@@ -404,9 +408,9 @@ class Identifier:
             else:
                 new = self._search_set_peaks(search)
             self.last_search = search
-        self.rho *= params.decay
+        self.rho *= params.rho_decay
         if params.min_purity > 0:
-            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(c)]
+            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(int(c))]
             for c in impure:
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
@@ -445,9 +449,8 @@ class Identifier:
             self._landmark_episodes[c] = self.episodes_observed
         return new
 
-    def _remove_harmful(self) -> None:
-        """``harm_window``: judge the landmarks identified W episodes before this one."""
-        w = self.params.harm_window
+    def _remove_harmful(self, w: int) -> None:
+        """``harm_window`` = w: judge the landmarks identified w episodes before this one."""
         k = self.episodes_observed  # index of the episode just added
         for c, e in list(self._landmark_episodes.items()):
             if e != k - w or e + 1 < w:
@@ -470,7 +473,7 @@ class Identifier:
             impure = np.zeros(self.n_observations, dtype=bool)
             candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
             for c in np.flatnonzero(candidates):
-                impure[c] = not self._pure(c)
+                impure[c] = not self._pure(int(c))
             blocked = impure if blocked is None else blocked | impure
         return blocked
 
@@ -538,7 +541,7 @@ class Identifier:
         raise NotImplementedError
 
     def _radius_lists(self) -> tuple[np.ndarray, np.ndarray]:
-        """Lists of the concepts 1..peak_radius hops apart (``upkeep.adjacency_lists`` layout)."""
+        """Lists of the concepts 1..peak_radius hops apart (``adjacency_lists`` layout)."""
         raise NotImplementedError
 
 
@@ -600,7 +603,7 @@ class DDCFIdentifier(Identifier):
         self._hood = adjacency_lists(np.zeros((n, n), dtype=bool))
         self._hood_version = -1
         self._within_k = np.zeros((n, n), dtype=bool)  # pairs 1..k hops apart (eq. (11))
-        # The undirected G also as adjacency lists (upkeep.py), grown in place.
+        # The undirected G also as adjacency lists (interaction_graph.py), grown in place.
         self._neighbour_lists = np.zeros((n, n), dtype=np.int32)
         self._degree = np.zeros(n, dtype=np.int64)
         # Integer counts of eq. (11) and the exact fraction of BC (eq. (10)) of every vertex:
@@ -628,10 +631,11 @@ class DDCFIdentifier(Identifier):
         )
 
     def _update_structure(self, observations: np.ndarray) -> bool:
-        # Everything is kept up to date in one compiled call (discovery.upkeep.ddcf_episode,
-        # exact): distances edge by edge in O(O) per changed row, or by one bit-set search from
-        # every vertex when an episode brings many edges; CC^(k) counts only for the vertices
-        # whose k-neighbourhood or the edges inside it changed; BC where a degree changed.
+        # Everything is kept up to date in one compiled call
+        # (discovery.interaction_graph.ddcf_episode, exact): distances edge by edge in O(O) per
+        # changed row, or by one bit-set search from every vertex when an episode brings many
+        # edges; CC^(k) counts only for the vertices whose k-neighbourhood or the edges inside
+        # it changed; BC where a degree changed.
         if len(self._pairs) < len(observations):
             self._pairs = np.empty((2 * len(observations), 2), dtype=np.int64)
         directed = self.params.distances == "directed"

@@ -2,8 +2,8 @@
 
 Every backend is a function
 ``backend(tasks, *, work, workers, poll, address, local, log_dir, options)`` that runs ``work``
-(the runner's :func:`~landmark_rl.experiments.runner.execute_task`, passed in so that this module
-does not import the runner) on every task, calls ``poll()``
+(:func:`~landmark_rl.experiments.worker.execute_task`, passed in by the sweep driver so that
+this module imports neither the driver nor the worker) on every task, calls ``poll()``
 regularly (the progress display reads the store), raises the first task failure as an error and
 lets ``KeyboardInterrupt`` through after stopping its workers. Workers write to the store; the store
 is the only channel back, so the backends differ only in how they start work.
@@ -16,6 +16,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -120,8 +121,6 @@ def _ignore_interrupts() -> None:
 
 def _exit_with_parent() -> None:
     """A worker whose driver died (SIGKILL) exits within a second instead of running on."""
-    import threading
-
     parent = os.getppid()
 
     def watch() -> None:
@@ -165,7 +164,7 @@ def run_ray(
 
     An already initialised Ray (``ray.init`` called by the caller) is used as it is.
     """
-    try:
+    try:  # an optional extra, imported only when this backend runs
         import ray
     except ImportError:
         raise LandmarkRLError("the ray backend needs ray: pip install 'landmark-rl[ray]'") from None
@@ -222,7 +221,7 @@ def run_slurm(
     testing), at most ``workers`` at a time. ``options`` go to ``update_parameters`` (e.g.
     ``slurm_partition``, ``timeout_min``).
     """
-    try:
+    try:  # an optional extra, imported only when this backend runs
         import submitit
     except ImportError:
         raise LandmarkRLError(
@@ -232,6 +231,7 @@ def run_slurm(
     folder = Path(log_dir or ".submitit") / "%j"
     parameters = {"timeout_min": 240, "cpus_per_task": 1}
     parameters.update(options or {})
+    executor: submitit.Executor
     if local:
         # LocalExecutor starts every submitted job at once; keep at most ``workers`` running.
         executor = submitit.LocalExecutor(folder=folder)

@@ -36,6 +36,8 @@ import hashlib
 import json
 import math
 import tomllib
+import warnings
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -43,6 +45,9 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl import paper
+from landmark_rl.agents.params import LearningParams
+from landmark_rl.discovery import PRESETS, DiscoveryParams
+from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import check_safe_name, is_safe_name
 from landmark_rl.paper import PAPER_EPISODES
@@ -72,6 +77,13 @@ DISCOVERY_PRESETS = paper.DISCOVERY_PRESETS
 #: ``<algorithm>_<preset>`` (appended to :data:`ALGORITHM_TABLE`, so the paper preset's runs keep
 #: their spawn keys, seeds and numbers): entry → (algorithm ``learn`` runs, preset).
 PRESET_ALGORITHMS = paper.PRESET_ENTRIES
+#: Renamed [discovery] keys: former name → current field. The former name is still read (with a
+#: ``FutureWarning``), and the spec hash keeps hashing the value under the former name
+#: (:data:`HASHED_NAMES`), so existing results directories keep their hash.
+RENAMED_DISCOVERY_KEYS = {"decay": "rho_decay"}
+#: Field → the name its value is hashed under (:attr:`ExperimentSpec.spec_hash`): the name it had
+#: when the hash of stored results was made. ``DiscoveryParams.rho_decay`` was ``decay``.
+HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
 
 
 def algorithm_preset(name: str) -> tuple[str, str]:
@@ -103,8 +115,6 @@ def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     _, preset = algorithm_preset(algorithm)
     if preset == "paper":
         return cls(**discovery)
-    from landmark_rl.discovery import PRESETS
-
     return cls(**{**discovery, **PRESETS[preset]})
 
 
@@ -116,8 +126,6 @@ def domain_index(name: str) -> int:
     """
     if name in DOMAIN_TABLE:
         return DOMAIN_TABLE.index(name)
-    import zlib
-
     return 1000 + zlib.crc32(name.encode()) % 10**6
 
 
@@ -150,15 +158,11 @@ def normalise_domain(name: Any, source: str) -> Any:
 
 def learning_params_class() -> type:
     """``landmark_rl.agents.LearningParams`` (the [learning] table's fields)."""
-    from landmark_rl.agents.params import LearningParams
-
     return LearningParams
 
 
 def discovery_params_class() -> type:
     """``landmark_rl.discovery.DiscoveryParams`` (the [discovery] table's fields)."""
-    from landmark_rl.discovery import DiscoveryParams
-
     return DiscoveryParams
 
 
@@ -209,20 +213,19 @@ class ExperimentSpec:
         """12 hex digits of SHA-256 over the normalised content, the results-schema version and
         the fingerprint of every domain's model (:attr:`landmark_rl.model.FinitePOMDP.fingerprint`).
         """
-        from landmark_rl.domains import load_domain
-
         # The domains' own content counts too: a changed map must not reuse old results.
         models = {domain: load_domain(domain).fingerprint for domain in self.domains}
-        content = {"results_schema": RESULTS_SCHEMA_VERSION, "spec": self.normalised()}
+        spec = self.normalised()
+        # Renamed fields are hashed under their former names: the same hash as before the rename.
+        spec["discovery"] = _hashed_names(spec["discovery"])
+        content = {"results_schema": RESULTS_SCHEMA_VERSION, "spec": spec}
         content["models"] = models
         # A preset's values live in code (PRESETS), not in the spec: a spec that runs a non-paper
         # preset hashes them too, so a changed preset never reuses old results. Specs without
         # one keep their hash.
         presets = sorted({algorithm_preset(a)[1] for a in self.algorithms} - {"paper"})
         if presets:
-            from landmark_rl.discovery import PRESETS
-
-            content["presets"] = {p: PRESETS[p] for p in presets}
+            content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
@@ -343,8 +346,9 @@ def spec_from_mapping(
         data.get("learning", {}), learning_params_class(), "learning", source, exclude=("episodes",)
     )
     discovery = _resolve_params(
-        data.get("discovery", {}), discovery_params_class(), "discovery", source
-    )
+        _renamed_keys(data.get("discovery", {}), source), discovery_params_class(), "discovery",
+        source,
+    )  # fmt: skip
     if "episodes" in discovery:
         # The identifier runs after each of the first N episodes; N beyond a run's length is allowed
         # (it just runs throughout) but must be a positive count.
@@ -363,6 +367,30 @@ def spec_from_mapping(
         source=source,
         text=text,
     )
+
+
+def _hashed_names(values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with renamed fields under the names the hash has always used, sorted."""
+    return dict(sorted((HASHED_NAMES.get(k, k), v) for k, v in values.items()))
+
+
+def _renamed_keys(table: Any, source: str) -> Any:
+    """A [discovery] table with former key names replaced by the current ones (one warning
+    each); giving both names is an error."""
+    if not isinstance(table, Mapping) or not any(k in table for k in RENAMED_DISCOVERY_KEYS):
+        return table
+    out = dict(table)
+    for old, new in RENAMED_DISCOVERY_KEYS.items():
+        if old in out:
+            if new in out:
+                raise LandmarkRLError(f"{source}: [discovery] gives both {new!r} and {old!r}")
+            warnings.warn(
+                f"{source}: [discovery] {old!r} is deprecated, use {new!r} (same meaning)",
+                FutureWarning,
+                stacklevel=2,
+            )
+            out[new] = out.pop(old)
+    return out
 
 
 def _check_keys(

@@ -1,4 +1,8 @@
-"""Compiled kernels of one identification round: bag insert, DD sums, peaks, ρ and landmarks.
+"""The diverse-density search, compiled: bags, DD over bags (eq. (7)–(9)), its peaks, ρ, landmarks.
+
+One call of :func:`add_bag` and one of :func:`search_round` make one identification round of
+Algorithm 1 (MDD and DDCF alike): the bag and its label, the DD of the searched concepts, their
+peaks, the running averages ρ and the landmark test.
 
 One round of Algorithm 1 costs a few microseconds of arithmetic on the paper's domains; done as
 a dozen numpy calls it cost ~100 µs of fixed overhead, the same for MDD and DDCF. These kernels
@@ -76,7 +80,7 @@ def refresh_columns(
         lt: (O, O) float64, ``lt[c, j]`` = log(1 − Pr(j ∈ c)), updated in place.
         sums, valid_upto: cached log DD sums and the number of bags each covers; a column whose
             probabilities changed is reset to (0, 0): recomputed from the first bag.
-        pending: the marks of :mod:`~landmark_rl.discovery.dd_cache`, cleared for such a column.
+        pending: the marks of :mod:`~landmark_rl.discovery.bag_terms`, cleared for such a column.
     """
     n = distances.shape[0]
     for t in range(columns.shape[0]):
@@ -94,8 +98,18 @@ def refresh_columns(
 
 
 @njit(cache=True)
-def _sorted_quantile(values, n, q):
-    """np.quantile(values[:n], q) of sorted values (numpy's "linear" method, same arithmetic)."""
+def sorted_quantile(values, n, q):
+    """``np.quantile(values[:n], q)`` of sorted values, without sorting again.
+
+    numpy's default "linear" method with its arithmetic, so thresholds are bit-identical to it.
+    The one implementation: the compiled round (:func:`add_bag`) and
+    ``DiverseDensity.threshold`` (from Python) both call it.
+
+    Args:
+        values: a sorted numeric array of at least ``n`` entries.
+        n: how many leading entries count (≥ 1).
+        q: the quantile, in [0, 1].
+    """
     virtual = (n - 1) * q
     if virtual >= n - 1:
         return float(values[n - 1])
@@ -104,7 +118,7 @@ def _sorted_quantile(values, n, q):
     a = float(values[below])
     diff = float(values[below + 1]) - a
     b = float(values[below + 1])
-    if gamma >= 0.5:
+    if gamma >= 0.5:  # numpy's _lerp: from the nearer end, monotone in q
         return b - diff * (1.0 - gamma)
     return a + diff * gamma
 
@@ -158,9 +172,9 @@ def add_bag(
         threshold = float(step_threshold)
     elif window > 0 and window < n_bags + 1:
         recent = np.sort(lengths[n_bags + 1 - window : n_bags + 1])
-        threshold = _sorted_quantile(recent, window, quantile)
+        threshold = sorted_quantile(recent, window, quantile)
     else:
-        threshold = _sorted_quantile(sorted_lengths, n_bags + 1, quantile)
+        threshold = sorted_quantile(sorted_lengths, n_bags + 1, quantile)
     positive = success and steps <= threshold
     n_taken = observations.shape[0]
     if truncate_negatives and not positive and threshold + 1.0 < n_taken:
@@ -234,7 +248,7 @@ def evaluate(
     """Bring log DD(c) up to date over all ``n_bags`` bags (eq. (8)) and return it.
 
     The sum continues from the first bag it has not seen; if instances of c changed probability
-    (``pending``, :mod:`~landmark_rl.discovery.dd_cache`), the terms of the bags holding one are
+    (``pending``, :mod:`~landmark_rl.discovery.bag_terms`), the terms of the bags holding one are
     recomputed first and all terms added again from the first bag. Either way each term is
     stored in ``terms[c, b]`` and the result equals :func:`_log_dd_from` over all bags, to the
     bit (the same numbers added in the same order).
