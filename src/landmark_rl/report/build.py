@@ -90,7 +90,11 @@ def table1(domains: Iterable[str]) -> list[dict[str, Any]]:
         for key in ("states", "actions", "observations", "landmarks"):
             row[key] = ours.get(key)
             row[f"paper_{key}"] = paper.get(key)
-        row["matches_paper"] = bool(ours) and all(ours[k] == paper.get(k) for k in ours)
+        # A domain the paper does not have (a generated map, a MiniGrid layout) has nothing to
+        # match: None, shown as "–", not "no".
+        row["matches_paper"] = (
+            (bool(ours) and all(ours[k] == paper.get(k) for k in ours)) if paper else None
+        )
         rows.append(row)
     return rows
 
@@ -390,21 +394,39 @@ def _al(algorithm: str) -> str:
 
 def render_markdown(content: dict[str, Any]) -> str:
     """report.md from the report content."""
+    spec = content.get("spec", {})
+    # A spec without any of the paper's domains (MiniGrid layouts, generated maps) judges the
+    # paper's claims on other domains: the paper's own evidence lines would only repeat its five.
+    paper_domains = any(d in PAPER_TABLE1 for d in spec.get("domains", []))
+    if paper_domains:
+        about_domains = (
+            "The paper's maps are not published, so our domains are reconstructions "
+            "(docs/semantics.md#reconstruction): numbers are ours beside the paper's, not a match "
+            "of them."
+        )
+        claims_heading = "## Claims of the paper"
+        paper_column = (
+            "*Paper's numbers*: the same rule applied to the paper's own Table 2 (means, SDs "
+            "recovered from its 95% CIs, n = 50 runs) or Table 3; *not computable* where the paper "
+            "prints no numbers (Figures 4 and 5)."
+        )
+    else:
+        about_domains = "None of these domains is one of the paper's five."
+        claims_heading = "## Claims of the paper, judged on these domains"
+        paper_column = (
+            "*Paper's numbers*: the same rule on the paper's own tables, that is on its five "
+            "domains, for comparison only (evidence lines left out)."
+        )
     lines = [
         f"# Reproduction report: {content.get('name')} [{content.get('spec_hash')}]",
         "",
         f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals: "
         f"{content.get('intervals', INTERVAL_NOTE)} (n shown); Table 2 gives the Student-t "
-        "half-width beside, the form of the paper's ±. "
-        "The paper's maps are not published, so our domains are reconstructions "
-        "(docs/semantics.md#reconstruction): numbers are ours beside the paper's, not a match of "
-        "them.",
+        "half-width beside, the form of the paper's ±. " + about_domains,
         "",
-        "## Claims of the paper",
+        claims_heading,
         "",
-        "*Our runs*: the rule applied to our runs. *Paper's numbers*: the same rule applied to "
-        "the paper's own Table 2 (means, SDs recovered from its 95% CIs, n = 50 runs) or Table 3; "
-        "*not computable* where the paper prints no numbers (Figures 4 and 5).",
+        "*Our runs*: the rule applied to our runs. " + paper_column,
         "",
         "| claim | our runs | paper's numbers | rule |",
         "|---|---|---|---|",
@@ -423,11 +445,10 @@ def render_markdown(content: dict[str, Any]) -> str:
         )
         for check in claim["checks"]:
             lines.append("  - " + _check_text(check))
-        for check in claim.get("paper_checks", []):
+        for check in claim.get("paper_checks", []) if paper_domains else []:
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
-    spec = content.get("spec", {})
     lines += [
         "",
         "## Table 1: domains",
