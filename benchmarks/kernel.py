@@ -53,13 +53,9 @@ def _floor_call(model, rule, params, q, mask, epsilons, rng):
     """:func:`kernel_floor.floor_kernel` with :func:`run_episodes`' arguments (q fixed)."""
     from kernel_floor import floor_kernel
 
-    ka = model.kernel_arrays
     empty = np.empty(0, dtype=np.int64)
     return floor_kernel(
-        rng, ka.trans_ptr, ka.trans_next, ka.trans_cum, ka.trans_reward, ka.obs_ptr, ka.obs_id,
-        ka.obs_cum, ka.reward_sao, ka.start_states, ka.start_cum, ka.init_obs_ptr,
-        ka.init_obs_id, ka.init_obs_cum, ka.terminal, ka.goal, ka.n_actions,
-        np.ascontiguousarray(mask, dtype=np.bool_), q.reshape(-1),
+        rng, model.kernel_arrays, np.ascontiguousarray(mask, dtype=np.bool_), q.reshape(-1),
         np.ascontiguousarray(epsilons, dtype=np.float64), int(rule), params.alpha,
         params.gamma, params.lam, params.max_steps, params.trace_cutoff, empty, empty,
     )[0]  # fmt: skip

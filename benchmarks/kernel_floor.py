@@ -10,31 +10,21 @@ learning run with the same seed and ε schedule, so that its episodes look like 
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
-from landmark_rl.agents.kernels import sample_row, select_action
+from landmark_rl.agents.kernels import (
+    batch_outputs,
+    env_step,
+    select_action,
+    sim_arrays,
+    start_episode,
+)
 
 
 @njit(cache=True)
 def floor_kernel(  # pragma: no cover - compiled
     rng,
-    trans_ptr,
-    trans_next,
-    trans_cum,
-    trans_reward,
-    obs_ptr,
-    obs_id,
-    obs_cum,
-    reward_sao,
-    start_states,
-    start_cum,
-    init_obs_ptr,
-    init_obs_id,
-    init_obs_cum,
-    terminal,
-    goal,
-    n_actions,
+    env,
     landmark,
     q,
     epsilons,
@@ -48,34 +38,25 @@ def floor_kernel(  # pragma: no cover - compiled
     record_act,
 ):
     """The learning kernels' episodes on the fixed Q table ``q`` (not modified)."""
-    n_episodes = epsilons.shape[0]
-    steps = np.zeros(n_episodes, dtype=np.int64)
-    returns = np.zeros(n_episodes, dtype=np.float64)
-    success = np.zeros(n_episodes, dtype=np.bool_)
-    start_ptr = np.empty(2, dtype=np.int64)
-    start_ptr[0] = 0
-    start_ptr[1] = start_states.shape[0]
-    reward_has_obs = reward_sao.shape[0] > 0
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
     t = 0
-    for episode in range(n_episodes):
+    for episode in range(epsilons.shape[0]):
         epsilon = epsilons[episode]
-        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
-        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        s, o = start_episode(rng, env, start_ptr)
         a = select_action(rng, q, o, n_actions, epsilon)
         t = 0
         total = 0.0
         while True:
-            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
-            s2 = trans_next[k]
-            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
-            if reward_has_obs:
-                r = reward_sao[a, s, s2, o2]
-            else:
-                r = trans_reward[k]
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
             total += r
             t += 1
-            if terminal[s2]:
-                success[episode] = goal[s2]
+            if is_done:
+                success[episode] = env.goal[s2]
                 break
             a2 = select_action(rng, q, o2, n_actions, epsilon)
             if t >= max_steps:

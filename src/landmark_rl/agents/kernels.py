@@ -37,11 +37,83 @@ from landmark_rl.model import sample_row as model_sample_row
 sample_row = njit(cache=True)(model_sample_row)
 
 
+# The episode loop shared by every kernel (and benchmarks/kernel_floor.py), as helpers inlined at
+# numba's IR level (``inline="always"``): no compiled call per step. ``env`` is the model's
+# :class:`~landmark_rl.model.KernelArrays`. What each form cost, measured against the written-out
+# loop (docs/incoming/kernel.md): a helper per step that takes a tuple of arrays of our own, or
+# an array chosen by a branch, ran the floor at 0.6-0.8 of its speed (reference counting and
+# spills per step); one that writes several arrays under a branch (the window's swap-remove)
+# cost the window kernel 15%. The helpers here measured neutral; the rest stays written out.
+
+
+@njit(cache=True, inline="always")
+def batch_outputs(env, n_episodes):  # pragma: no cover - compiled
+    """Per-episode outputs (steps, returns, success) and the start distribution as a CSR row."""
+    steps = np.zeros(n_episodes, dtype=np.int64)
+    returns = np.zeros(n_episodes, dtype=np.float64)
+    success = np.zeros(n_episodes, dtype=np.bool_)
+    start_ptr = np.empty(2, dtype=np.int64)
+    start_ptr[0] = 0
+    start_ptr[1] = env.start_states.shape[0]
+    return steps, returns, success, start_ptr
+
+
+@njit(cache=True, inline="always")
+def reward_table(env):  # pragma: no cover - compiled
+    """One flat reward array for :func:`env_step` and the stride of o' in it (0: R(s, a, s'))."""
+    if env.reward_sao.shape[0] > 0:
+        return env.reward_sao.reshape(-1), env.reward_sao.shape[3]
+    return env.trans_reward, 0
+
+
+@njit(cache=True, inline="always")
+def sim_arrays(env):  # pragma: no cover - compiled
+    """What :func:`env_step` reads, taken out of ``env`` at a kernel's entry: ``(n_actions,
+    n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, reward,
+    n_obs)``."""
+    reward, n_obs = reward_table(env)
+    return (
+        env.n_actions, env.n_states, env.trans_ptr, env.trans_next, env.trans_cum, env.obs_ptr,
+        env.obs_id, env.obs_cum, env.terminal, reward, n_obs,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def start_episode(rng, env, start_ptr):  # pragma: no cover - compiled
+    """Protocol step 1: the start state s_0 and the first observation o_0."""
+    s = env.start_states[sample_row(rng, start_ptr, env.start_cum, 0)]
+    o = env.init_obs_id[sample_row(rng, env.init_obs_ptr, env.init_obs_cum, s)]
+    return s, o
+
+
+@njit(cache=True, inline="always")
+def env_step(  # pragma: no cover - compiled
+    rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum,
+    terminal, reward, n_obs,
+):  # fmt: skip
+    """Protocol step 3 for action ``a`` in state ``s``: (s', o', reward, s' terminal?).
+
+    The arrays are ``env``'s, taken out of it once per batch (:func:`sim_arrays`); ``reward,
+    n_obs`` from :func:`reward_table`: R(s, a, s', o') is ``reward_sao[a, s, s', o']`` flattened,
+    R(s, a, s') is ``trans_reward`` at the transition's entry.
+    """
+    k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
+    s2 = trans_next[k]
+    o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
+    r = reward[((a * n_states + s) * n_states + s2) * n_obs + o2 if n_obs > 0 else k]
+    return s2, o2, r, terminal[s2]
+
+
+@njit(cache=True, inline="always")
+def explores(rng, epsilon):  # pragma: no cover - compiled
+    """The ε-greedy draw of :func:`select_action`: does this step explore?"""
+    return rng.random() < epsilon
+
+
 @njit(cache=True)
 def select_action(rng, q, o, n_actions, epsilon):  # pragma: no cover - compiled
     """ε-greedy action for observation ``o`` from the flat Q table, ties broken uniformly."""
-    u = rng.random()
-    if u < epsilon:
+    if explores(rng, epsilon):
         return explore_action(rng, n_actions)
     return greedy_action(rng, q, o, n_actions)
 
@@ -84,6 +156,13 @@ def greedy_action(rng, q, o, n_actions):  # pragma: no cover - compiled
     return best_a
 
 
+@njit(cache=True, inline="always")
+def trace_decay(rule, gamma, lam):  # pragma: no cover - compiled
+    """(landmark rule?, a trace's decay per step): γλ by eq. (2), γ off landmarks by eq. (5)."""
+    landmark_rule = rule == 1
+    return landmark_rule, gamma if landmark_rule else gamma * lam
+
+
 #: Scale of the exact "settled" test: |x| ≤ |q|·2^-55 (with |q| ≥ 2^-1000) is below half an ulp
 #: of q even after rounding, so fl(q + x) == q.
 _SETTLE_SCALE = 2.0**55
@@ -94,266 +173,47 @@ _SETTLE_FROM = 2.0**-30
 _MAX_FINITE = 1.7976931348623157e308
 
 
-@njit(cache=True)
-def lazy_kernel(  # pragma: no cover - compiled
-    rng,
-    trans_ptr,
-    trans_next,
-    trans_cum,
-    trans_reward,
-    obs_ptr,
-    obs_id,
-    obs_cum,
-    reward_sao,
-    start_states,
-    start_cum,
-    init_obs_ptr,
-    init_obs_id,
-    init_obs_cum,
-    terminal,
-    goal,
-    n_actions,
-    landmark,
-    q,
-    epsilons,
-    rule,
-    alpha,
-    gamma,
-    lam,
-    max_steps,
-    trace_cutoff,
-    record_obs,
-    record_act,
-):
-    """Run ``len(epsilons)`` episodes, updating the flat Q table (O*A,) in place.
+@njit(cache=True, inline="always")
+def trace_table(decay, max_steps, trace_cutoff):  # pragma: no cover - compiled
+    """The replacing trace by age: ``(table, table_settle, n_table, check_from)``.
 
-    Returns (steps, returns, success, trajectory_length). When ``record_obs`` is non-empty
-    (length ``max_steps + 1``, with ``record_act`` of length ``max_steps``) the observations
-    o_0..o_T and actions a_0..a_{T-1} of the last episode are written there.
-
-    Traces by age. A replacing trace is 1 at a visit and is then multiplied by the same
-    ``decay`` every step until the next visit (or a landmark, which zeroes it), so its value is
-    ``table[age]`` with ``table[k] = fl(table[k-1] · decay)``: the same multiplications as the
-    reference makes, hence bit-identical values. The table ends at the first value that is 0 or
-    below ``trace_cutoff`` (the reference drops the trace there) and grows on demand.
-
-    Lazy updates. Eq. (3)/(6) adds α·δ_t·η_t(p) to every pair at every step; here α·δ_t is
-    stored (``steps_of``) and a pair *catches up* — receives its pending additions
-    ``q[p] += α·δ_τ · table[τ - visit[p]]`` in time order, the reference's very operations on
-    this pair — only when its Q is about to be read: the current pair and, when the next action
-    is greedy, the next observation's row (only Q(o', a') when it explores) before δ; every live
-    pair at a landmark (before the other traces are zeroed) and at the end of the episode. Each
-    addition touches one pair, so the order across pairs does not matter: Q, steps and returns
-    equal the reference's bit for bit, and a pair that is not read costs nothing per step.
-
-    Exact skips (each addition skipped would have returned q unchanged):
-    - a trace aged past the table is 0; α·δ = 0 adds ±0 (Q is never -0.0);
-    - from the first age whose trace is below 2^-30 on, a pair's remaining additions are
-      skipped once |q[p]| ≥ max(big·table[age]·2^55, 2^-1000), where ``big`` ≥ every |α·δ_τ| of
-      the episode so far (NaN, which disables the skip, after a NaN or infinite α·δ): every
-      later increment is then below half an ulp of q[p] even after rounding (traces only
-      shrink). This also keeps the slow subnormal arithmetic away unless Q itself is tiny.
-
-    The catch-up is written out twice (before δ, at the end of the episode) rather than called:
-    a compiled call per pair passes its arrays with reference counting and made the kernel
-    2-3x slower.
+    ``table[k] = fl(table[k-1] · decay)`` from ``table[0] = 1`` (the reference's very
+    multiplications) for k < ``n_table``, which ends before the first value that is 0 or below
+    ``trace_cutoff``; ``table_settle = table · 2^55``; ``check_from``, the first age whose trace
+    is below ``_SETTLE_FROM`` (``max_steps + 1``: none).
     """
-    n_episodes = epsilons.shape[0]
-    steps = np.zeros(n_episodes, dtype=np.int64)
-    returns = np.zeros(n_episodes, dtype=np.float64)
-    success = np.zeros(n_episodes, dtype=np.bool_)
-    n_pairs = q.shape[0]
-    # visit[p]: time of p's last visit this episode (-1: no trace); done[p]: the last time
-    # whose update p has received; live: the pairs with a trace (to catch up at the end).
-    visit = np.full(n_pairs, -1, dtype=np.int64)
-    done = np.zeros(n_pairs, dtype=np.int64)
-    live = np.empty(n_pairs, dtype=np.int64)
-    n_live = 0
-    todo = np.empty(n_pairs + n_actions + 1, dtype=np.int64)  # pairs to catch up before δ
-    steps_of = np.zeros(max_steps + 1, dtype=np.float64)  # α·δ_t of step t = 1..T
-    # Trace by age: table[0..n_table-1]; table_done once the next value would be dropped.
     table = np.empty(max_steps + 1, dtype=np.float64)
     table_settle = np.empty(max_steps + 1, dtype=np.float64)
     table[0] = 1.0
     table_settle[0] = _SETTLE_SCALE
     n_table = 1
-    table_done = False
-    check_from = max_steps + 1  # first age with table < _SETTLE_FROM (none yet)
-    start_ptr = np.empty(2, dtype=np.int64)
-    start_ptr[0] = 0
-    start_ptr[1] = start_states.shape[0]
-    reward_has_obs = reward_sao.shape[0] > 0
-    recording = record_obs.shape[0] > 0
-    landmark_rule = rule == 1
-    # eq. (2): other traces decay by γλ; eq. (5): by γ away from landmarks (λ = 1).
-    decay = gamma if landmark_rule else gamma * lam
-    t = 0
-    for episode in range(n_episodes):
-        epsilon = epsilons[episode]
-        big = 0.0  # max |α·δ| of the episode so far
-        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
-        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
-        a = select_action(rng, q, o, n_actions, epsilon)
-        if recording:
-            record_obs[0] = o
-        t = 0
-        total = 0.0
-        while True:
-            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
-            s2 = trans_next[k]
-            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
-            if reward_has_obs:
-                r = reward_sao[a, s, s2, o2]
-            else:
-                r = trans_reward[k]
-            total += r
-            t += 1
-            if recording:
-                record_act[t - 1] = a
-                record_obs[t] = o2
-            # Ages now reach t - 1 at most: extend the table by one value if needed.
-            if not table_done and n_table < t:
-                e = table[n_table - 1] * decay
-                if e < trace_cutoff or e == 0.0:
-                    table_done = True
-                else:
-                    if e < _SETTLE_FROM and check_from > n_table:
-                        check_from = n_table
-                    table[n_table] = e
-                    table_settle[n_table] = e * _SETTLE_SCALE
-                    n_table += 1
-            pair = o * n_actions + a
-            is_done = terminal[s2]
-            at_landmark = landmark_rule and landmark[o]
-            # Q as the reference has it after step t - 1 for every pair read below: the current
-            # pair and the next observation's row; at a landmark every live pair, as its trace
-            # is about to be zeroed.
-            if at_landmark:
-                for i in range(n_live):
-                    todo[i] = live[i]
-                n_todo = n_live
-            else:
-                todo[0] = pair
-                n_todo = 1
-            a2 = 0
-            row = o2 * n_actions
-            greedy = False
-            if not is_done:
-                # The ε-greedy draw first (as select_action): exploring reads Q(o', a') only.
-                if rng.random() < epsilon:
-                    a2 = explore_action(rng, n_actions)
-                    if not at_landmark:
-                        todo[1] = row + a2
-                        n_todo = 2
-                else:
-                    greedy = True
-                    if not at_landmark:
-                        for b in range(n_actions):
-                            todo[1 + b] = row + b
-                        n_todo = 1 + n_actions
-            for i in range(n_todo):
-                p = todo[i]
-                v = visit[p]
-                tau = done[p] + 1
-                if v < 0 or tau > t - 1:
-                    continue
-                done[p] = t - 1
-                age = tau - v
-                last = t - 1 - v
-                if last >= n_table:
-                    last = n_table - 1  # older traces are 0: nothing to add
-                if age > last:
-                    continue
-                qp = q[p]
-                stop = last + 1 if last < check_from else check_from
-                while age < stop:
-                    qp = qp + steps_of[v + age] * table[age]
-                    age += 1
-                while age <= last:
-                    # Exact skip: see the docstring.
-                    bound = big * table_settle[age]
-                    if bound < _SETTLE_FLOOR:
-                        bound = _SETTLE_FLOOR
-                    if abs(qp) >= bound:
-                        break
-                    qp = qp + steps_of[v + age] * table[age]
-                    age += 1
-                q[p] = qp
-            if is_done:
-                # Q of a terminal observation is 0.
-                delta = r - q[pair]
-            else:
-                if greedy:
-                    a2 = greedy_action(rng, q, o2, n_actions)
-                delta = r + gamma * q[row + a2] - q[pair]
-            step = alpha * delta
-            steps_of[t] = step
-            m = abs(step)
-            if big == big and not m <= big:
-                # A larger |α·δ|; NaN (a NaN or infinite α·δ) disables the exact skip.
-                big = m if m <= _MAX_FINITE else np.nan
-            if at_landmark:
-                # eq. (5), landmark case: every other trace is set to 0.
-                for i in range(n_live):
-                    visit[live[i]] = -1
-                n_live = 0
-            # eq. (1) / (4): the replacing trace, table[0] = 1, from this step on.
-            if visit[pair] < 0:
-                live[n_live] = pair
-                n_live += 1
-            visit[pair] = t
-            done[pair] = t - 1
-            if is_done:
-                success[episode] = goal[s2]
-                break
-            if t >= max_steps:
-                # Truncated, not terminal: the update above bootstrapped from Q(o', a').
-                break
-            s = s2
-            o = o2
-            a = a2
-        # End of the episode: every pair receives its updates up to t; traces are cleared.
-        for i in range(n_live):
-            p = live[i]
-            v = visit[p]
-            tau = done[p] + 1
-            if v < 0 or tau > t:
-                continue
-            done[p] = t
-            age = tau - v
-            last = t - v
-            if last >= n_table:
-                last = n_table - 1  # older traces are 0: nothing to add
-            if age > last:
-                continue
-            qp = q[p]
-            stop = last + 1 if last < check_from else check_from
-            while age < stop:
-                qp = qp + steps_of[v + age] * table[age]
-                age += 1
-            while age <= last:
-                # Exact skip: see the docstring.
-                bound = big * table_settle[age]
-                if bound < _SETTLE_FLOOR:
-                    bound = _SETTLE_FLOOR
-                if abs(qp) >= bound:
-                    break
-                qp = qp + steps_of[v + age] * table[age]
-                age += 1
-            q[p] = qp
-        for i in range(n_live):
-            visit[live[i]] = -1
-        n_live = 0
-        steps[episode] = t
-        returns[episode] = total
-    return steps, returns, success, t
+    check_from = max_steps + 1
+    while n_table < max_steps + 1:
+        e = table[n_table - 1] * decay
+        if e < trace_cutoff or e == 0.0:
+            break
+        if e < _SETTLE_FROM and check_from > n_table:
+            check_from = n_table
+        table[n_table] = e
+        table_settle[n_table] = e * _SETTLE_SCALE
+        n_table += 1
+    return table, table_settle, n_table, check_from
+
+
+@njit(cache=True, inline="always")
+def track_big(big, step):  # pragma: no cover - compiled
+    """max(big, |α·δ|) of the episode so far; NaN (no exact skip) after a NaN or infinite α·δ."""
+    m = abs(step)
+    if big == big and not m <= big:
+        return m if m <= _MAX_FINITE else np.nan
+    return big
 
 
 @njit(cache=True, inline="always")
 def catch_up(  # pragma: no cover - compiled
     p, upto, visit, done, q, steps_of, table, table_settle, n_table, check_from, big
 ):
-    """:func:`lazy_kernel`'s catch-up of pair ``p`` through time ``upto`` (its docstring).
+    """Pair ``p`` receives its pending additions through time ``upto`` (:func:`lazy_kernel`).
 
     Inlined at numba's IR level (``inline="always"``), so no compiled call per pair.
     """
@@ -389,25 +249,185 @@ def catch_up(  # pragma: no cover - compiled
 WINDOW = 1024
 
 
+@njit(cache=True, inline="always")
+def window_arrays(n_pairs, n_table):  # pragma: no cover - compiled
+    """The eager window: ``(K, mask, ring, slot_of, slot_pair, slot_e, slot_q)``.
+
+    ``K``, the steps a trace stays young; ``ring[t & mask]``, the pair visited at step t (for
+    the last ``K`` steps); ``slot_of[p]``, p's slot (-1: none); by slot, its pair, trace and Q.
+    """
+    K = WINDOW if WINDOW < n_table else n_table
+    R = 1
+    while R < K:
+        R *= 2
+    ring = np.zeros(R, dtype=np.int64)
+    slot_of = np.full(n_pairs, -1, dtype=np.int64)
+    slot_pair = np.empty(K + 1, dtype=np.int64)
+    slot_e = np.empty(K + 1, dtype=np.float64)
+    slot_q = np.empty(K + 1, dtype=np.float64)
+    return K, R - 1, ring, slot_of, slot_pair, slot_e, slot_q
+
+
+@njit(cache=True)
+def lazy_kernel(  # pragma: no cover - compiled
+    rng,
+    env,
+    landmark,
+    q,
+    epsilons,
+    rule,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    record_obs,
+    record_act,
+):
+    """Run ``len(epsilons)`` episodes on ``env`` (``model.kernel_arrays``), updating the flat Q
+    table (O*A,) in place.
+
+    Returns (steps, returns, success, trajectory_length). When ``record_obs`` is non-empty
+    (length ``max_steps + 1``, with ``record_act`` of length ``max_steps``) the observations
+    o_0..o_T and actions a_0..a_{T-1} of the last episode are written there.
+
+    Traces by age. A replacing trace is 1 at a visit and is then multiplied by the same
+    ``decay`` every step until the next visit (or a landmark, which zeroes it), so its value is
+    ``table[age]`` with ``table[k] = fl(table[k-1] · decay)``: the same multiplications as the
+    reference makes, hence bit-identical values. The table ends at the first value that is 0 or
+    below ``trace_cutoff`` (the reference drops the trace there).
+
+    Lazy updates. Eq. (3)/(6) adds α·δ_t·η_t(p) to every pair at every step; here α·δ_t is
+    stored (``steps_of``) and a pair *catches up* (:func:`catch_up`) — receives its pending
+    additions ``q[p] += α·δ_τ · table[τ - visit[p]]`` in time order, the reference's very
+    operations on this pair — only when its Q is about to be read: the current pair and, when
+    the next action is greedy, the next observation's row (only Q(o', a') when it explores)
+    before δ; every live pair at a landmark (before the other traces are zeroed) and at the end
+    of the episode. Each addition touches one pair, so the order across pairs does not matter:
+    Q, steps and returns equal the reference's bit for bit, and a pair that is not read costs
+    nothing per step.
+
+    Exact skips (each addition skipped would have returned q unchanged):
+    - a trace aged past the table is 0; α·δ = 0 adds ±0 (Q is never -0.0);
+    - from the first age whose trace is below 2^-30 on, a pair's remaining additions are
+      skipped once |q[p]| ≥ max(big·table[age]·2^55, 2^-1000), where ``big`` ≥ every |α·δ_τ| of
+      the episode so far (NaN, which disables the skip, after a NaN or infinite α·δ): every
+      later increment is then below half an ulp of q[p] even after rounding (traces only
+      shrink). This also keeps the slow subnormal arithmetic away unless Q itself is tiny.
+    """
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
+    recording = record_obs.shape[0] > 0
+    landmark_rule, decay = trace_decay(rule, gamma, lam)
+    table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
+    n_pairs = q.shape[0]
+    # visit[p]: time of p's last visit this episode (-1: no trace); done[p]: the last time
+    # whose update p has received; live: the pairs with a trace (to catch up at the end).
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    done = np.zeros(n_pairs, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    todo = np.empty(n_pairs + n_actions + 1, dtype=np.int64)  # pairs to catch up before δ
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)  # α·δ_t of step t = 1..T
+    t = 0
+    for episode in range(epsilons.shape[0]):
+        epsilon = epsilons[episode]
+        big = 0.0  # max |α·δ| of the episode so far
+        s, o = start_episode(rng, env, start_ptr)
+        a = select_action(rng, q, o, n_actions, epsilon)
+        if recording:
+            record_obs[0] = o
+        t = 0
+        total = 0.0
+        while True:
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
+            total += r
+            t += 1
+            if recording:
+                record_act[t - 1] = a
+                record_obs[t] = o2
+            pair = o * n_actions + a
+            at_landmark = landmark_rule and landmark[o]
+            # Q as the reference has it after step t - 1 for every pair read below: the current
+            # pair and the next observation's row; at a landmark every live pair, as its trace
+            # is about to be zeroed.
+            if at_landmark:
+                for i in range(n_live):
+                    todo[i] = live[i]
+                n_todo = n_live
+            else:
+                todo[0] = pair
+                n_todo = 1
+            a2 = 0
+            row = o2 * n_actions
+            greedy = False
+            if not is_done:
+                # The ε-greedy draw first (as select_action): exploring reads Q(o', a') only.
+                if explores(rng, epsilon):
+                    a2 = explore_action(rng, n_actions)
+                    if not at_landmark:
+                        todo[1] = row + a2
+                        n_todo = 2
+                else:
+                    greedy = True
+                    if not at_landmark:
+                        for b in range(n_actions):
+                            todo[1 + b] = row + b
+                        n_todo = 1 + n_actions
+            for i in range(n_todo):
+                catch_up(
+                    todo[i], t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                    check_from, big,
+                )  # fmt: skip
+            if is_done:
+                # Q of a terminal observation is 0.
+                delta = r - q[pair]
+            else:
+                if greedy:
+                    a2 = greedy_action(rng, q, o2, n_actions)
+                delta = r + gamma * q[row + a2] - q[pair]
+            step = alpha * delta
+            steps_of[t] = step
+            big = track_big(big, step)
+            if at_landmark:
+                # eq. (5), landmark case: every other trace is set to 0.
+                for i in range(n_live):
+                    visit[live[i]] = -1
+                n_live = 0
+            # eq. (1) / (4): the replacing trace, table[0] = 1, from this step on.
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
+            visit[pair] = t
+            done[pair] = t - 1
+            if is_done:
+                success[episode] = env.goal[s2]
+                break
+            if t >= max_steps:
+                # Truncated, not terminal: the update above bootstrapped from Q(o', a').
+                break
+            s = s2
+            o = o2
+            a = a2
+        # End of the episode: every pair receives its updates up to t; traces are cleared.
+        for i in range(n_live):
+            p = live[i]
+            catch_up(p, t, visit, done, q, steps_of, table, table_settle, n_table, check_from, big)
+            visit[p] = -1
+        n_live = 0
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, t
+
+
 @njit(cache=True)
 def window_kernel(  # pragma: no cover - compiled
     rng,
-    trans_ptr,
-    trans_next,
-    trans_cum,
-    trans_reward,
-    obs_ptr,
-    obs_id,
-    obs_cum,
-    reward_sao,
-    start_states,
-    start_cum,
-    init_obs_ptr,
-    init_obs_id,
-    init_obs_cum,
-    terminal,
-    goal,
-    n_actions,
+    env,
     landmark,
     q,
     epsilons,
@@ -438,82 +458,42 @@ def window_kernel(  # pragma: no cover - compiled
     catch-up is a dependent chain with a data-dependent exit per pair read. Bits are unchanged:
     each pair still receives the reference's additions, in time order.
     """
-    n_episodes = epsilons.shape[0]
-    steps = np.zeros(n_episodes, dtype=np.int64)
-    returns = np.zeros(n_episodes, dtype=np.float64)
-    success = np.zeros(n_episodes, dtype=np.bool_)
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
+    recording = record_obs.shape[0] > 0
+    landmark_rule, decay = trace_decay(rule, gamma, lam)
+    table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
     n_pairs = q.shape[0]
-    landmark_rule = rule == 1
-    decay = gamma if landmark_rule else gamma * lam
-    # The trace by age, complete: table[0..n_table-1].
-    table = np.empty(max_steps + 1, dtype=np.float64)
-    table_settle = np.empty(max_steps + 1, dtype=np.float64)
-    table[0] = 1.0
-    table_settle[0] = _SETTLE_SCALE
-    n_table = 1
-    check_from = max_steps + 1
-    while n_table < max_steps + 1:
-        e = table[n_table - 1] * decay
-        if e < trace_cutoff or e == 0.0:
-            break
-        if e < _SETTLE_FROM and check_from > n_table:
-            check_from = n_table
-        table[n_table] = e
-        table_settle[n_table] = e * _SETTLE_SCALE
-        n_table += 1
-    K = WINDOW if WINDOW < n_table else n_table
-    R = 1
-    while R < K:
-        R *= 2
-    mask_r = R - 1
-    ring = np.zeros(R, dtype=np.int64)
+    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, n_table)
+    n_slots = 0
     visit = np.full(n_pairs, -1, dtype=np.int64)
     done = np.zeros(n_pairs, dtype=np.int64)
-    slot_of = np.full(n_pairs, -1, dtype=np.int64)
     live = np.empty(n_pairs, dtype=np.int64)
     n_live = 0
-    slot_pair = np.empty(K + 1, dtype=np.int64)
-    slot_e = np.empty(K + 1, dtype=np.float64)
-    slot_q = np.empty(K + 1, dtype=np.float64)
-    n_slots = 0
     vals = np.empty(n_actions, dtype=np.float64)
     steps_of = np.zeros(max_steps + 1, dtype=np.float64)
-    start_ptr = np.empty(2, dtype=np.int64)
-    start_ptr[0] = 0
-    start_ptr[1] = start_states.shape[0]
-    reward_has_obs = reward_sao.shape[0] > 0
-    recording = record_obs.shape[0] > 0
     t = 0
-    for episode in range(n_episodes):
+    for episode in range(epsilons.shape[0]):
         epsilon = epsilons[episode]
         big = 0.0
-        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
-        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
-        # No traces yet: q is current.
-        u = rng.random()
-        if u < epsilon:
-            a = explore_action(rng, n_actions)
-        else:
-            a = greedy_action(rng, q, o, n_actions)
+        s, o = start_episode(rng, env, start_ptr)
+        a = select_action(rng, q, o, n_actions, epsilon)  # no traces yet: q is current
         if recording:
             record_obs[0] = o
         t = 0
         total = 0.0
         while True:
-            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
-            s2 = trans_next[k]
-            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
-            if reward_has_obs:
-                r = reward_sao[a, s, s2, o2]
-            else:
-                r = trans_reward[k]
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
             total += r
             t += 1
             if recording:
                 record_act[t - 1] = a
                 record_obs[t] = o2
             pair = o * n_actions + a
-            is_done = terminal[s2]
             at_landmark = landmark_rule and landmark[o]
             # Q(pair) as of step t - 1.
             j = slot_of[pair]
@@ -521,74 +501,36 @@ def window_kernel(  # pragma: no cover - compiled
                 q_pair = slot_q[j]
             else:
                 catch_up(
-                    pair,
-                    t - 1,
-                    visit,
-                    done,
-                    q,
-                    steps_of,
-                    table,
-                    table_settle,
-                    n_table,
-                    check_from,
-                    big,
-                )
+                    pair, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                    check_from, big,
+                )  # fmt: skip
                 q_pair = q[pair]
             a2 = 0
             row = o2 * n_actions
             if is_done:
                 delta = r - q_pair
             else:
-                if rng.random() < epsilon:
+                explore = explores(rng, epsilon)
+                if explore:
                     a2 = explore_action(rng, n_actions)
-                    p2 = row + a2
+                # Q(o', ·) as of step t - 1: only Q(o', a') when exploring.
+                for b in range(a2 if explore else 0, a2 + 1 if explore else n_actions):
+                    p2 = row + b
                     j = slot_of[p2]
                     if j >= 0:
-                        q_next = slot_q[j]
+                        vals[b] = slot_q[j]
                     else:
                         catch_up(
-                            p2,
-                            t - 1,
-                            visit,
-                            done,
-                            q,
-                            steps_of,
-                            table,
-                            table_settle,
-                            n_table,
-                            check_from,
-                            big,
-                        )
-                        q_next = q[p2]
-                else:
-                    for b in range(n_actions):
-                        p2 = row + b
-                        j = slot_of[p2]
-                        if j >= 0:
-                            vals[b] = slot_q[j]
-                        else:
-                            catch_up(
-                                p2,
-                                t - 1,
-                                visit,
-                                done,
-                                q,
-                                steps_of,
-                                table,
-                                table_settle,
-                                n_table,
-                                check_from,
-                                big,
-                            )
-                            vals[b] = q[p2]
+                            p2, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                            check_from, big,
+                        )  # fmt: skip
+                        vals[b] = q[p2]
+                if not explore:
                     a2 = greedy_action(rng, vals, 0, n_actions)
-                    q_next = vals[a2]
-                delta = r + gamma * q_next - q_pair
+                delta = r + gamma * vals[a2] - q_pair
             step = alpha * delta
             steps_of[t] = step
-            m = abs(step)
-            if big == big and not m <= big:
-                big = m if m <= _MAX_FINITE else np.nan
+            big = track_big(big, step)
             if at_landmark:
                 # Every other trace is set to 0: bring every pair up to t - 1 first.
                 for i in range(n_slots):
@@ -600,18 +542,9 @@ def window_kernel(  # pragma: no cover - compiled
                 for i in range(n_live):
                     p = live[i]
                     catch_up(
-                        p,
-                        t - 1,
-                        visit,
-                        done,
-                        q,
-                        steps_of,
-                        table,
-                        table_settle,
-                        n_table,
-                        check_from,
-                        big,
-                    )
+                        p, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                        check_from, big,
+                    )  # fmt: skip
                     visit[p] = -1
                 n_live = 0
             else:
@@ -642,7 +575,6 @@ def window_kernel(  # pragma: no cover - compiled
                         slot_e[j] = slot_e[n_slots]
                         slot_q[j] = slot_q[n_slots]
                         slot_of[last_p] = j
-                # eq. (2)/(5) then (3)/(6) for every young trace.
                 for i in range(n_slots):
                     e = slot_e[i] * decay
                     slot_e[i] = e
@@ -660,7 +592,7 @@ def window_kernel(  # pragma: no cover - compiled
             n_slots += 1
             ring[t & mask_r] = pair
             if is_done:
-                success[episode] = goal[s2]
+                success[episode] = env.goal[s2]
                 break
             if t >= max_steps:
                 break
@@ -691,22 +623,7 @@ _NONE_PENDING = 1 << 62
 @njit(cache=True)
 def window_wt_kernel(  # pragma: no cover - compiled
     rng,
-    trans_ptr,
-    trans_next,
-    trans_cum,
-    trans_reward,
-    obs_ptr,
-    obs_id,
-    obs_cum,
-    reward_sao,
-    start_states,
-    start_cum,
-    init_obs_ptr,
-    init_obs_id,
-    init_obs_cum,
-    terminal,
-    goal,
-    n_actions,
+    env,
     landmark,
     q,
     epsilons,
@@ -728,137 +645,69 @@ def window_wt_kernel(  # pragma: no cover - compiled
     place. It pays the scatter per step and saves the look-ups per read: the faster kernel when
     the window holds few pairs (SarsaLandmark, whose traces die at landmarks).
     """
-    n_episodes = epsilons.shape[0]
-    steps = np.zeros(n_episodes, dtype=np.int64)
-    returns = np.zeros(n_episodes, dtype=np.float64)
-    success = np.zeros(n_episodes, dtype=np.bool_)
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
+    recording = record_obs.shape[0] > 0
+    landmark_rule, decay = trace_decay(rule, gamma, lam)
+    table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
     n_pairs = q.shape[0]
-    landmark_rule = rule == 1
-    decay = gamma if landmark_rule else gamma * lam
-    table = np.empty(max_steps + 1, dtype=np.float64)
-    table_settle = np.empty(max_steps + 1, dtype=np.float64)
-    table[0] = 1.0
-    table_settle[0] = _SETTLE_SCALE
-    n_table = 1
-    check_from = max_steps + 1
-    while n_table < max_steps + 1:
-        e = table[n_table - 1] * decay
-        if e < trace_cutoff or e == 0.0:
-            break
-        if e < _SETTLE_FROM and check_from > n_table:
-            check_from = n_table
-        table[n_table] = e
-        table_settle[n_table] = e * _SETTLE_SCALE
-        n_table += 1
-    K = WINDOW if WINDOW < n_table else n_table
-    R = 1
-    while R < K:
-        R *= 2
-    mask_r = R - 1
-    ring = np.zeros(R, dtype=np.int64)
+    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, n_table)
+    n_slots = 0
     visit = np.full(n_pairs, -1, dtype=np.int64)
     done = np.full(n_pairs, _NONE_PENDING, dtype=np.int64)
-    slot_of = np.full(n_pairs, -1, dtype=np.int64)
     live = np.empty(n_pairs, dtype=np.int64)
     n_live = 0
-    slot_pair = np.empty(K + 1, dtype=np.int64)
-    slot_e = np.empty(K + 1, dtype=np.float64)
-    slot_q = np.empty(K + 1, dtype=np.float64)
-    n_slots = 0
     steps_of = np.zeros(max_steps + 1, dtype=np.float64)
-    start_ptr = np.empty(2, dtype=np.int64)
-    start_ptr[0] = 0
-    start_ptr[1] = start_states.shape[0]
-    reward_has_obs = reward_sao.shape[0] > 0
-    recording = record_obs.shape[0] > 0
     t = 0
-    for episode in range(n_episodes):
+    for episode in range(epsilons.shape[0]):
         epsilon = epsilons[episode]
         big = 0.0
-        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
-        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        s, o = start_episode(rng, env, start_ptr)
         a = select_action(rng, q, o, n_actions, epsilon)
         if recording:
             record_obs[0] = o
         t = 0
         total = 0.0
         while True:
-            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
-            s2 = trans_next[k]
-            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
-            if reward_has_obs:
-                r = reward_sao[a, s, s2, o2]
-            else:
-                r = trans_reward[k]
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
             total += r
             t += 1
             if recording:
                 record_act[t - 1] = a
                 record_obs[t] = o2
             pair = o * n_actions + a
-            is_done = terminal[s2]
             at_landmark = landmark_rule and landmark[o]
-            if done[pair] < t - 1:
-                catch_up(
-                    pair,
-                    t - 1,
-                    visit,
-                    done,
-                    q,
-                    steps_of,
-                    table,
-                    table_settle,
-                    n_table,
-                    check_from,
-                    big,
-                )
             a2 = 0
             row = o2 * n_actions
+            explore = False
+            if not is_done:
+                explore = explores(rng, epsilon)
+                if explore:
+                    a2 = explore_action(rng, n_actions)
+            # Q as of step t - 1 of the current pair and of Q(o', ·) (only Q(o', a') when
+            # exploring); the read itself is in place.
+            n_read = 0 if is_done else 1 if explore else n_actions
+            for i in range(-1, n_read):
+                p = pair if i < 0 else row + a2 if explore else row + i
+                if done[p] < t - 1:
+                    catch_up(
+                        p, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                        check_from, big,
+                    )  # fmt: skip
             if is_done:
                 delta = r - q[pair]
             else:
-                if rng.random() < epsilon:
-                    a2 = explore_action(rng, n_actions)
-                    p2 = row + a2
-                    if done[p2] < t - 1:
-                        catch_up(
-                            p2,
-                            t - 1,
-                            visit,
-                            done,
-                            q,
-                            steps_of,
-                            table,
-                            table_settle,
-                            n_table,
-                            check_from,
-                            big,
-                        )
-                else:
-                    for b in range(n_actions):
-                        p2 = row + b
-                        if done[p2] < t - 1:
-                            catch_up(
-                                p2,
-                                t - 1,
-                                visit,
-                                done,
-                                q,
-                                steps_of,
-                                table,
-                                table_settle,
-                                n_table,
-                                check_from,
-                                big,
-                            )
+                if not explore:
                     a2 = greedy_action(rng, q, o2, n_actions)
                 delta = r + gamma * q[row + a2] - q[pair]
             q_pair = q[pair]
             step = alpha * delta
             steps_of[t] = step
-            m = abs(step)
-            if big == big and not m <= big:
-                big = m if m <= _MAX_FINITE else np.nan
+            big = track_big(big, step)
             if at_landmark:
                 for i in range(n_slots):
                     slot_of[slot_pair[i]] = -1
@@ -868,18 +717,9 @@ def window_wt_kernel(  # pragma: no cover - compiled
                     p = live[i]
                     if done[p] < t - 1:
                         catch_up(
-                            p,
-                            t - 1,
-                            visit,
-                            done,
-                            q,
-                            steps_of,
-                            table,
-                            table_settle,
-                            n_table,
-                            check_from,
-                            big,
-                        )
+                            p, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                            check_from, big,
+                        )  # fmt: skip
                     visit[p] = -1
                     done[p] = _NONE_PENDING
                 n_live = 0
@@ -920,16 +760,16 @@ def window_wt_kernel(  # pragma: no cover - compiled
                 n_live += 1
             visit[pair] = t
             done[pair] = _NONE_PENDING
+            qn = q_pair + step * 1.0
+            q[pair] = qn
             slot_of[pair] = n_slots
             slot_pair[n_slots] = pair
             slot_e[n_slots] = 1.0
-            qn = q_pair + step * 1.0
             slot_q[n_slots] = qn
-            q[pair] = qn
             n_slots += 1
             ring[t & mask_r] = pair
             if is_done:
-                success[episode] = goal[s2]
+                success[episode] = env.goal[s2]
                 break
             if t >= max_steps:
                 break
@@ -956,22 +796,7 @@ def window_wt_kernel(  # pragma: no cover - compiled
 @njit(cache=True)
 def live_list_kernel(  # pragma: no cover - compiled
     rng,
-    trans_ptr,
-    trans_next,
-    trans_cum,
-    trans_reward,
-    obs_ptr,
-    obs_id,
-    obs_cum,
-    reward_sao,
-    start_states,
-    start_cum,
-    init_obs_ptr,
-    init_obs_id,
-    init_obs_cum,
-    terminal,
-    goal,
-    n_actions,
+    env,
     landmark,
     q,
     epsilons,
@@ -993,55 +818,43 @@ def live_list_kernel(  # pragma: no cover - compiled
     list stays short; docs/decisions.md#kernels). Before issue 11 it was the only kernel, with
     a default cutoff of 1e-8.
     """
-    n_episodes = epsilons.shape[0]
-    steps = np.zeros(n_episodes, dtype=np.int64)
-    returns = np.zeros(n_episodes, dtype=np.float64)
-    success = np.zeros(n_episodes, dtype=np.bool_)
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
+    recording = record_obs.shape[0] > 0
+    landmark_rule, decay = trace_decay(rule, gamma, lam)
     n_pairs = q.shape[0]
-    live_trace = np.zeros(n_pairs, dtype=np.float64)
-    slot_of = np.full(n_pairs, -1, dtype=np.int64)
     # Live traces as a compact list: pair index and trace value by slot, and the slot of each
     # pair (-1 when its trace is 0). Dropping swaps the last slot in.
+    live_trace = np.zeros(n_pairs, dtype=np.float64)
+    slot_of = np.full(n_pairs, -1, dtype=np.int64)
     live = np.empty(n_pairs, dtype=np.int64)
     n_live = 0
-    start_ptr = np.empty(2, dtype=np.int64)
-    start_ptr[0] = 0
-    start_ptr[1] = start_states.shape[0]
-    reward_has_obs = reward_sao.shape[0] > 0
-    recording = record_obs.shape[0] > 0
-    landmark_rule = rule == 1
-    # eq. (2): other traces decay by γλ; eq. (5): by γ away from landmarks (λ = 1).
-    decay = gamma if landmark_rule else gamma * lam
     t = 0
-    for episode in range(n_episodes):
+    for episode in range(epsilons.shape[0]):
         epsilon = epsilons[episode]
         for i in range(n_live):
             slot_of[live[i]] = -1
         n_live = 0
-        s = start_states[sample_row(rng, start_ptr, start_cum, 0)]
-        o = init_obs_id[sample_row(rng, init_obs_ptr, init_obs_cum, s)]
+        s, o = start_episode(rng, env, start_ptr)
         a = select_action(rng, q, o, n_actions, epsilon)
         if recording:
             record_obs[0] = o
         t = 0
         total = 0.0
         while True:
-            k = sample_row(rng, trans_ptr, trans_cum, s * n_actions + a)
-            s2 = trans_next[k]
-            o2 = obs_id[sample_row(rng, obs_ptr, obs_cum, s2 * n_actions + a)]
-            if reward_has_obs:
-                r = reward_sao[a, s, s2, o2]
-            else:
-                r = trans_reward[k]
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
             total += r
             t += 1
             if recording:
                 record_act[t - 1] = a
                 record_obs[t] = o2
             pair = o * n_actions + a
-            done = terminal[s2]
             a2 = 0
-            if done:
+            if is_done:
                 # Q of a terminal observation is 0.
                 delta = r - q[pair]
             else:
@@ -1085,8 +898,8 @@ def live_list_kernel(  # pragma: no cover - compiled
             live_trace[n_live] = 1.0
             n_live += 1
             q[pair] += step * 1.0
-            if done:
-                success[episode] = goal[s2]
+            if is_done:
+                success[episode] = env.goal[s2]
                 break
             if t >= max_steps:
                 # Truncated, not terminal: the update above bootstrapped from Q(o', a').
@@ -1174,22 +987,7 @@ def run_episodes(
         raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
     steps, returns, success, length = KERNELS[kernel](
         rng,
-        arrays.trans_ptr,
-        arrays.trans_next,
-        arrays.trans_cum,
-        arrays.trans_reward,
-        arrays.obs_ptr,
-        arrays.obs_id,
-        arrays.obs_cum,
-        arrays.reward_sao,
-        arrays.start_states,
-        arrays.start_cum,
-        arrays.init_obs_ptr,
-        arrays.init_obs_id,
-        arrays.init_obs_cum,
-        arrays.terminal,
-        arrays.goal,
-        n_actions,
+        arrays,
         landmark_mask,
         q.reshape(-1),
         epsilons,
