@@ -948,7 +948,6 @@ def run_episodes(
     trace_cutoff: float,
     record: bool = False,
     kernel: str | None = None,
-    inline_rng: bool = False,
 ) -> BatchResult:
     """Run one compiled batch of episodes (one ε per episode), updating ``q`` (O, A) in place.
 
@@ -962,10 +961,6 @@ def run_episodes(
         record: record the trajectory of the (last) episode; use with one episode.
         kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL` of the rule. Both
             give identical results (exact with ``trace_cutoff = 0``); only speed differs.
-        inline_rng: draw through the inlined PCG64 (:mod:`landmark_rl.agents.pcg64`) when
-            ``rng``'s bit generator is PCG64: the same draws, and ``rng`` continues as if the
-            kernel had drawn from it. Off by default: it measured no faster on the paper
-            domains (docs/incoming/kernel.md).
     """
     n_obs, n_actions = arrays.n_observations, arrays.n_actions
     if q.shape != (n_obs, n_actions) or q.dtype != np.float64 or not q.flags.c_contiguous:
@@ -990,31 +985,21 @@ def run_episodes(
         kernel = DEFAULT_KERNEL[rule]
     if kernel not in KERNELS:
         raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
-    st = None
-    if inline_rng:
-        # Imported here: registering its numba type costs ≈20 ms of start-up.
-        from landmark_rl.agents.pcg64 import give_back, take_state
-
-        st = take_state(rng)
-    try:
-        steps, returns, success, length = KERNELS[kernel](
-            rng if st is None else st,
-            arrays,
-            landmark_mask,
-            q.reshape(-1),
-            epsilons,
-            int(rule),
-            float(alpha),
-            float(gamma),
-            float(lam),
-            int(max_steps),
-            float(trace_cutoff),
-            record_obs,
-            record_act,
-        )
-    finally:
-        if st is not None:
-            give_back(rng, st)
+    steps, returns, success, length = KERNELS[kernel](
+        rng,
+        arrays,
+        landmark_mask,
+        q.reshape(-1),
+        epsilons,
+        int(rule),
+        float(alpha),
+        float(gamma),
+        float(lam),
+        int(max_steps),
+        float(trace_cutoff),
+        record_obs,
+        record_act,
+    )
     if record and len(epsilons):
         return BatchResult(
             steps, returns, success, record_obs[: length + 1].copy(), record_act[:length].copy()
@@ -1023,16 +1008,7 @@ def run_episodes(
 
 
 def run_with_params(
-    model,
-    rule,
-    params,
-    q,
-    landmark_mask,
-    epsilons,
-    rng,
-    record=False,
-    kernel=None,
-    inline_rng=False,
+    model, rule, params, q, landmark_mask, epsilons, rng, record=False, kernel=None
 ):
     """:func:`run_episodes` on ``model`` with the rule's constants taken from ``params``.
 
@@ -1055,5 +1031,4 @@ def run_with_params(
         trace_cutoff=params.trace_cutoff,
         record=record,
         kernel=kernel,
-        inline_rng=inline_rng,
     )
