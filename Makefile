@@ -11,9 +11,11 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev,ray,slurm,minigrid]'
 	@touch $(STAMP)
 
+# The suite runs on every core (pytest-xdist), one test file per worker at a time: the files share
+# module-level caches (compiled layouts, built domains) that would otherwise be rebuilt per worker.
 test: $(STAMP)
 	PATH="$(abspath $(VENV))/bin:$$PATH" $(VENV)/bin/pre-commit run --all-files
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadfile
 	$(VENV)/bin/mkdocs build --strict --quiet
 
 reproduce: $(STAMP)
