@@ -102,9 +102,12 @@ def _as_names(names: Any, count: int, prefix: str, what: str) -> tuple[str, ...]
     if len(names) != count:
         raise ModelError(f"{what}: {len(names)} names given for {count} entries")
     if len(set(names)) != len(names):
+        # The first repeat in order (linear: state names can number millions).
         seen: set[str] = set()
-        dup = next(n for n in names if n in seen or seen.add(n))
-        raise ModelError(f"{what}: name {dup!r} is used twice")
+        for dup in names:
+            if dup in seen:
+                raise ModelError(f"{what}: name {dup!r} is used twice")
+            seen.add(dup)
     return names
 
 
@@ -121,7 +124,8 @@ class _Coo(NamedTuple):
     """Coordinate entries of a model array: its shape, one int64 index array per axis, values."""
 
     shape: tuple[int, ...]
-    index: tuple[np.ndarray, ...]
+    # Not ``index``: that would shadow tuple.index, which mypy rejects as an incompatible override.
+    coords: tuple[np.ndarray, ...]
     values: np.ndarray
 
 
@@ -158,7 +162,7 @@ def _as_coo(value: Any, label: str) -> _Coo:
 def _flat_keys(coo: _Coo) -> np.ndarray:
     """Row-major (C order) flat index of every entry of ``coo``."""
     key = np.zeros(len(coo.values), dtype=np.int64)
-    for size, idx in zip(coo.shape, coo.index, strict=True):
+    for size, idx in zip(coo.shape, coo.coords, strict=True):
         key = key * size + idx
     return key
 
@@ -187,7 +191,7 @@ def _unique_ints(values: np.ndarray) -> np.ndarray:
 
 
 def _check_index_range(coo: _Coo, label: str) -> None:
-    for axis, (size, idx) in enumerate(zip(coo.shape, coo.index, strict=True)):
+    for axis, (size, idx) in enumerate(zip(coo.shape, coo.coords, strict=True)):
         if len(idx) and (idx.min() < 0 or idx.max() >= size):
             bad = int(idx[(idx < 0) | (idx >= size)][0])
             raise ModelError(f"{label}: index {bad} on axis {axis} is outside 0..{size - 1}")
@@ -352,8 +356,10 @@ class FinitePOMDP:
                 f"{MAX_ABS_REWARD:g} in magnitude (sums of such rewards overflow value estimates)"
             )
         # Rows s * A + a, as the kernels read them; the flat key is row * n_cols + column.
-        t_key, t_val = _canonical((T.index[1] * A + T.index[0]) * S + T.index[2], T.values)
-        o_key, o_val = _canonical((O_.index[1] * A + O_.index[0]) * n_obs + O_.index[2], O_.values)
+        t_key, t_val = _canonical((T.coords[1] * A + T.coords[0]) * S + T.coords[2], T.values)
+        o_key, o_val = _canonical(
+            (O_.coords[1] * A + O_.coords[0]) * n_obs + O_.coords[2], O_.values
+        )
         for label, key, val, n_cols in (
             ("transitions", t_key, t_val, S),
             ("observations", o_key, o_val, n_obs),

@@ -112,7 +112,6 @@ def reference_run(
     ka = model.kernel_arrays
     n_actions = model.n_actions
     goal = model.goal
-    assert goal is not None  # FinitePOMDP.__post_init__ sets it (terminal by default)
     learner = TabularSarsa(model.n_observations, n_actions, rule, params, landmark, q)
     start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
     n = len(epsilons)

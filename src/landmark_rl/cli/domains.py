@@ -14,8 +14,6 @@ import json
 import sys
 from typing import Any
 
-import numpy as np
-
 from landmark_rl import domains
 from landmark_rl.model import FinitePOMDP
 
@@ -57,7 +55,7 @@ def table1_rows() -> list[dict[str, Any]]:
                 **ours,
                 "designer_landmark_states": designer_landmark_states(model),
                 "landmark_observations": len(model.landmark_observations),
-                "goal_states": int(np.asarray(model.goal).sum()),  # (S,) bool once built
+                "goal_states": int(model.goal.sum()),
                 "paper": paper,
                 "matches": all(ours[key] == paper[key] for key in _FIELDS),
                 "mismatched": [key for key in _FIELDS if ours[key] != paper[key]],

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         with atomic_open(args.out, "w", encoding="utf-8") as handle:
             handle.write(text)
     truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
-    names = model.observation_names or ()  # a tuple once the model is built
+    names = model.observation_names
     summary = {
         "name": model.name,
         "kind": args.kind,

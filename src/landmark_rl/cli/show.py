@@ -129,8 +129,7 @@ def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:
         f"{len(found)} landmark observations identified, {hits} of them ground truth "
         f"(precision {precision:.2f}, recall {recall:.2f} of {len(truth)})"
     )
-    obs_names = model.observation_names or ()  # always set after construction
-    names = [obs_names[o] for o in sorted(found)]
+    names = [model.observation_names[o] for o in sorted(found)]
     if names:
         shown = ", ".join(names[:12]) + (f", … ({len(names) - 12} more)" if len(names) > 12 else "")
         print(f"identified: {shown}")

@@ -37,7 +37,7 @@ def _where(model: FinitePOMDP, observation: int) -> str:
         cells = list(dict.fromkeys((int(r), int(c)) for r, c in positions[states]))
         labels = [f"({r},{c})" for r, c in cells]
     else:
-        labels = [(model.state_names or ())[s] for s in states]  # a tuple once built
+        labels = [model.state_names[s] for s in states]
     if len(labels) > MAX_PLACES_LISTED:
         labels = [*labels[:MAX_PLACES_LISTED], f"… {len(labels) - MAX_PLACES_LISTED} more"]
     return " ".join(labels) if labels else "-"
@@ -47,7 +47,7 @@ def _format_given(model: FinitePOMDP, landmarks: Any) -> str:
     """Listing for a run without identification (its landmarks were given)."""
     truth = set(int(o) for o in model.landmark_observations)
     given = [int(o) for o in landmarks]
-    names = model.observation_names or ()  # a tuple once the model is built
+    names = model.observation_names
     lines = [f"landmarks given (no identification in this run): {len(given)}"]
     for o in given:
         kind = "true landmark" if o in truth else "not unique"
@@ -77,7 +77,7 @@ def format_landmarks(model: FinitePOMDP, result: Any) -> str:
     stats = _stats_of(result)
     truth = set(int(o) for o in model.landmark_observations)
     goals = set(int(o) for o in model.goal_observations)
-    names = model.observation_names or ()  # a tuple once the model is built
+    names = model.observation_names
     lines = [f"landmarks identified by {stats.kind.upper()}: {len(stats.landmarks)}"]
     if stats.landmarks:
         lines.append(f"  {'obs':>5}  {'name':<24} {'episode':>7}  {'kind':<14} where")
