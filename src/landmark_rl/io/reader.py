@@ -113,7 +113,8 @@ class _Parser:
         self.index: dict[str, dict[str, int]] = {}
         self.start: np.ndarray | None = None
         self.start_at = -1
-        self.T: np.ndarray | None = None
+        # require_preamble allocates T, O, R3 and R4 once the declarations are complete.
+        self.have_arrays = False
         self.expansion = 0  # array entries written so far (bounded by MAX_EXPANSION)
         self.statement = 0  # token index of the statement being parsed
 
@@ -313,7 +314,7 @@ class _Parser:
         self.index[kind] = {n: j for j, n in enumerate(names or ())}
 
     def require_preamble(self, k: int, keyword: str) -> None:
-        if self.T is not None:
+        if self.have_arrays:
             return
         for kind, decl in (
             ("state", "states"),
@@ -337,6 +338,7 @@ class _Parser:
         # The statement that last wrote each row, so that a bad row sum points at a line.
         self.t_last = np.full((A, S), -1, dtype=np.int64)
         self.o_last = np.full((A, S), -1, dtype=np.int64)
+        self.have_arrays = True
 
     def parse_start(self, k: int) -> None:
         if "state" not in self.counts:
