@@ -22,7 +22,7 @@ entry point string and the domain name, so no model is built until ``gymnasium.m
 from __future__ import annotations
 
 import operator
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -60,7 +60,9 @@ class FinitePOMDPEnv(gymnasium.Env):
         last_observation: the observation last returned.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    # Declared as gymnasium.Env declares it (a plain attribute: a ClassVar here is an incompatible
+    # override for mypy); gymnasium.make reads it from the class, so it stays a class attribute.
+    metadata: dict[str, Any] = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}  # noqa: RUF012
 
     def __init__(
         self,
