@@ -648,7 +648,7 @@ def observation_graph_figure(model: FinitePOMDP, *, title: str | None = None):
     figure = _new_figure(width, height + 0.8)
     ax = figure.add_subplot()
     if len(edges):
-        ax.add_collection(LineCollection(pos[edges], colors="0.65", linewidths=0.5, zorder=1))
+        ax.add_collection(LineCollection(list(pos[edges]), colors="0.65", linewidths=0.5, zorder=1))
     marks = observation_marks(model)
     styles = [
         ("", "0.55", "observation"),
