@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, GridLayout, ModelError
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelError, corridor
 
 
 def chain(emission: np.ndarray, *, places=None, terminal_last: bool = True, **extra) -> FinitePOMDP:
@@ -184,6 +184,14 @@ def test_model_validation_errors(change, pattern):
         FinitePOMDP(**arrays)
     assert isinstance(info.value, LandmarkRLError)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("names", "repeated"), [(("a", "b", "b", "a"), "b"), (("a", "b", "c", "a"), "a")]
+)
+def test_duplicate_name_error_names_the_first_repeat(names, repeated):
+    with pytest.raises(ModelError, match=f"state_names: name '{repeated}' is used twice"):
+        corridor(4).replace(state_names=names)
 
 
 def test_valid_model_is_frozen():
