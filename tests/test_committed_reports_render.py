@@ -33,6 +33,8 @@ def test_report_of_other_domains_claims_no_paper_match() -> None:
     text = render_markdown(content)
     assert "\n  - paper: " not in text
     assert "judged on these domains" in text
+    assert "the paper's mean in parentheses" not in text  # there are no paper means to show
+    assert "The paper, on its five domains: " in text
 
 
 def test_paper_report_keeps_the_papers_evidence() -> None:

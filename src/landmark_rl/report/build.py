@@ -415,7 +415,7 @@ def render_markdown(content: dict[str, Any]) -> str:
         claims_heading = "## Claims of the paper, judged on these domains"
         paper_column = (
             "*Paper's numbers*: the same rule on the paper's own tables, that is on its five "
-            "domains, for comparison only (evidence lines left out)."
+            "domains, for comparison only (the paper's own evidence lines are left out)."
         )
     lines = [
         f"# Reproduction report: {content.get('name')} [{content.get('spec_hash')}]",
@@ -492,7 +492,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_fmt(row.get('t_ci_half_width'))} | {_est(row.get('success_rate', {}), 3)} | "
             f"{row['n']} | {paper} | {_fmt(row['paper_in_our_ci'])} |"
         )
-    lines += _table2_wide(content["table2"])
+    lines += _table2_wide(content["table2"], paper_domains)
     lines += [
         "",
         "## Table 3: concepts used by the DD search",
@@ -513,7 +513,8 @@ def render_markdown(content: dict[str, Any]) -> str:
         "",
         "## Identification: CPU time, precision, recall (Figures 4 and 5)",
         "",
-        f"Paper: {content['paper_figures']['figure4']} {content['paper_figures']['figure5']}",
+        ("Paper: " if paper_domains else "The paper, on its five domains: ")
+        + f"{content['paper_figures']['figure4']} {content['paper_figures']['figure5']}",
         "",
         "Means over runs with 95% BCa bootstrap intervals, clipped to the quantity's range "
         "(precision and recall in [0, 1], seconds and counts ≥ 0).",
@@ -538,7 +539,7 @@ def render_markdown(content: dict[str, Any]) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
-def _table2_wide(rows: list[dict[str, Any]]) -> list[str]:
+def _table2_wide(rows: list[dict[str, Any]], paper_domains: bool = True) -> list[str]:
     """Table 2 in the paper's layout (one row per domain, one column per algorithm)."""
     algorithms = list(dict.fromkeys(r["algorithm"] for r in rows))
     domains = list(dict.fromkeys(r["domain"] for r in rows))
@@ -547,7 +548,9 @@ def _table2_wide(rows: list[dict[str, Any]]) -> list[str]:
     cells = {(r["domain"], r["algorithm"]): r for r in rows}
     lines = [
         "",
-        "In the paper's layout (ours, with the paper's mean in parentheses):",
+        "In the paper's layout (ours, with the paper's mean in parentheses):"
+        if paper_domains
+        else "In the paper's layout (one row per domain):",
         "",
         "| domain | " + " | ".join(_al(a) for a in algorithms) + " |",
         "|---|" + "---:|" * len(algorithms),
