@@ -97,6 +97,37 @@ def test_model_replays_the_real_env(target: str) -> None:
     assert counts["goals"] > 0
 
 
+#: Envs whose step() tests objects it holds (``self.door.is_open``, ``carrying is obj``, BabyAI's
+#: verifier): a compiler that rebuilds the grid from its encoding gets them wrong (probe F1).
+OBJECT_REFERENCE_TARGETS = [
+    "minigrid:MiniGrid-Unlock-v0",
+    "minigrid:BabyAI-OneRoomS8-v0",
+    "minigrid:MiniGrid-KeyCorridorS3R1-v0",
+    "minigrid:MiniGrid-RedBlueDoors-6x6-v0",
+    "minigrid:BabyAI-OpenDoorsOrderN2-v0",  # seed 0: one instruction, "open the red door"
+]
+
+
+@pytest.mark.parametrize("target", OBJECT_REFERENCE_TARGETS)
+def test_envs_with_object_references_replay_the_real_env(target: str) -> None:
+    layout = mg.load_layout(target)
+    counts = replay(layout, 4000, seed=3)
+    assert counts["goals"] > 0
+
+
+def test_spec_layouts_compile_to_the_committed_models() -> None:
+    """The committed report (docs/results/minigrid/) was run on these models: fingerprints
+    computed with the compiler before object snapshots (main at bbbc4e0)."""
+    expected = {
+        "minigrid:MiniGrid-FourRooms-v0?seed=0": "2423da9962d0129d",
+        "minigrid:MiniGrid-MultiRoom-N4-S5-v1?seed=0": "f9e70d0a6fadbb87",
+        "minigrid:MiniGrid-DoorKey-6x6-v0?seed=0": "ddb5e5a1cbf4cf5e",
+        "minigrid:MiniGrid-LavaCrossingS9N1-v0?seed=0": "7928b6863ddf0815",
+    }
+    assert sorted(expected) == sorted(SPEC_TARGETS)
+    assert {t: load_target(t).fingerprint for t in SPEC_TARGETS} == expected
+
+
 def test_replay_catches_a_wrong_model() -> None:
     """The replay can fail: one transition redirected elsewhere is caught."""
     import dataclasses
@@ -184,6 +215,8 @@ def test_names_and_targets_agree() -> None:
         ("minigrid:some/Env-v0", "expected a MiniGrid id"),
         ("minigrid_MiniGrid-Empty-5x5-v0", "expected minigrid_<env-id>_seed<N>"),
         ("minigrid:MiniGrid-Dynamic-Obstacles-5x5-v0", "not deterministic"),
+        # seed 3 draws "open the purple door, then open the grey door": progress outside the grid
+        ("minigrid:BabyAI-OpenDoorsOrderN2-v0?seed=3", "sub-goals"),
     ],
 )
 def test_bad_targets_give_one_line(target: str, message: str) -> None:

@@ -14,11 +14,16 @@ per action.
 
 A state is the agent's position and direction, the carried object (type and colour) and the
 grid's contents as ``Grid.encode()`` gives them (door open/closed/locked, keys and balls where they
-lie). ``step_count`` is not state: it is set before each expansion so that MiniGrid's time-dependent
-terms vanish (see Rewards). A step with ``terminated`` leads to a terminal copy of the state it
-reaches (absorbing), so terminal status comes from ``terminated``, never from the view (the agent's
-own cell always renders empty). The search stops with an error past ``max_states`` states (default
-:data:`DEFAULT_MAX_STATES`).
+lie), and where each object the environment refers to outside its grid lies (``self.door``,
+``self.obj``, BabyAI's instruction objects). The environment's own objects are restored from a
+deep copy per object configuration, never rebuilt from the encoding, so that ``step()``'s tests
+on them (``self.door.is_open``, ``carrying is obj``) see the restored state. BabyAI missions with
+sub-goals (``… then …``, ``… after …``, ``… and …``) keep progress outside the grid and are
+refused. ``step_count`` is not state: it is set before each expansion so that MiniGrid's
+time-dependent terms vanish (see Rewards). A step with ``terminated`` leads to a terminal copy of
+the state it reaches (absorbing), so terminal status comes from ``terminated``, never from the view
+(the agent's own cell always renders empty). The search stops with an error past ``max_states``
+states (default 20 000, :data:`DEFAULT_MAX_STATES`).
 
 ## Action Space
 
@@ -308,15 +313,98 @@ def compile_layout(target: MiniGridTarget | str) -> MiniGridLayout:
         env.close()
 
 
-def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> MiniGridLayout:
-    import time
+#: Environment attributes that are not layout state: spaces, rendering, the random generator.
+#: A snapshot shares these with the live environment instead of copying them.
+_NOT_STATE = frozenset({
+    "actions", "action_space", "observation_space", "reward_range", "window", "clock",
+    "render_mode", "spec", "_np_random", "_np_random_seed", "np_random", "metadata",
+})  # fmt: skip
 
+
+def _copy_state(base: Any, state: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A deep copy of the environment's layout state (grid, carried object, ``self.door``, …),
+    or of a snapshot ``state`` taken before (stepping mutates what it is given, so each restore
+    gets a fresh copy).
+
+    One ``deepcopy`` call copies all of them at once, so references between them survive: the
+    copy's ``door`` attribute is the copy's grid cell, ``carrying is obj`` still holds. References
+    back to the environment itself (BabyAI's instruction verifier keeps ``env``) and to what is
+    not state (spaces, the random generator) stay the live environment's.
+    """
+    import copy
+
+    memo: dict[int, Any] = {id(base): base}
+    live = {}
+    for key, value in vars(base).items():
+        if key in _NOT_STATE:
+            memo[id(value)] = value
+        else:
+            live[key] = value
+    return copy.deepcopy(live if state is None else state, memo)
+
+
+def _references(base: Any) -> tuple:
+    """Where each object the environment refers to outside its grid lies: its cell index, -1
+    when carried, -2 elsewhere (in the attribute order of ``vars(base)``, depth-first).
+
+    Part of the state: two layouts with equal encodings may differ in *which* object is where
+    (two yellow balls, one of them ``self.obj``), and ``step()`` may tell them apart.
+    """
     from minigrid.core.grid import Grid
     from minigrid.core.world_object import WorldObj
+
+    cells = {id(obj): i for i, obj in enumerate(base.grid.grid) if obj is not None}
+    found: list[int] = []
+    seen: set[int] = set()
+
+    def walk(value: Any, depth: int) -> None:
+        if id(value) in seen or depth > 6 or value is base or isinstance(value, Grid):
+            return
+        seen.add(id(value))
+        if isinstance(value, WorldObj):
+            found.append(-1 if value is base.carrying else cells.get(id(value), -2))
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                walk(item, depth + 1)
+        elif isinstance(value, dict):
+            for item in value.values():
+                walk(item, depth + 1)
+        elif hasattr(value, "__dict__") and not isinstance(value, type):
+            for item in vars(value).values():
+                walk(item, depth + 1)
+
+    for key, value in vars(base).items():
+        if key not in _NOT_STATE and key not in ("grid", "carrying"):
+            walk(value, 0)
+    return tuple(found)
+
+
+def _check_instructions(base: Any, text: str) -> None:
+    """Refuse BabyAI missions whose verifier keeps progress that is not in the grid."""
+    instrs = getattr(base, "instrs", None)
+    if instrs is None:
+        return
+    from minigrid.envs.babyai.core import verifier
+
+    if isinstance(instrs, (verifier.BeforeInstr, verifier.AfterInstr, verifier.AndInstr)):
+        raise LandmarkRLError(
+            f"TARGET {text}: the mission ({base.mission!r}) has sub-goals whose progress is not "
+            "in the grid; layouts with such missions are not supported"
+        )
+    if verifier.use_done_actions:
+        raise LandmarkRLError(
+            f"TARGET {text}: BabyAI's use_done_actions keeps the last step's match outside the "
+            "grid; it is not supported"
+        )
+
+
+def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> MiniGridLayout:
+    import time
 
     base = env.unwrapped
     obs, _ = env.reset(seed=target.seed)
     env_actions = _choose_actions(_object_types(base.grid), target.actions, text)
+    _check_instructions(base, text)
     n_actions = len(env_actions)
 
     grids: list[np.ndarray] = []
@@ -330,8 +418,9 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
             grids.append(encoded)
         return grid_ids[key]
 
-    # A state: (x, y, direction, carried (type, colour) or None, grid id, end) where end is
-    # None for a live state, else the success flag of the terminal copy.
+    # A state: (x, y, direction, carried (type, colour) or None, grid id, end, references)
+    # where end is None for a live state, else the success flag of the terminal copy, and
+    # references is :func:`_references` (empty for envs that keep no object references).
     states: list[tuple] = []
     index: dict[tuple, int] = {}
     view_ids: dict[bytes, int] = {}
@@ -364,9 +453,19 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
         carried(),
         grid_id(),
         None,
+        _references(base),
     )
     add(start_state, obs)
-    current_grid = start_state[4]
+    # The environment's objects are restored from snapshots, one per object configuration
+    # (grid, carried object, references), never rebuilt from the encoding: env subclasses keep
+    # references to them (``self.door.is_open``, ``carrying is obj``) that a rebuilt grid breaks.
+    configs: dict[tuple, dict[str, Any]] = {}
+
+    def config(state: tuple) -> tuple:
+        return state[3], state[4], state[6]
+
+    current = config(start_state)
+    configs[current] = _copy_state(base)
     rows: list[int] = []
     cols: list[int] = []
     acts: list[int] = []
@@ -375,27 +474,30 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
     checks = 0
 
     def restore(state: tuple) -> None:
-        nonlocal current_grid
-        x, y, d, carry, gid, _ = state
-        if gid != current_grid:
-            base.grid = Grid.decode(grids[gid])[0]
-            current_grid = gid
+        nonlocal current
+        x, y, d = state[:3]
+        if config(state) != current:
+            vars(base).update(_copy_state(base, configs[config(state)]))
+            current = config(state)
         base.agent_pos = (x, y)
         base.agent_dir = d
-        base.carrying = None if carry is None else WorldObj.decode(carry[0], carry[1], 0)
         # step() adds 1 first: at 0 inside step() the goal reward is exactly 1.0 and MiniGrid's
         # truncation never fires (our runner caps episodes).
         base.step_count = -1
 
     def expand(state: tuple, a_env: int) -> tuple[tuple, dict, float]:
-        nonlocal current_grid
+        nonlocal current
         restore(state)
         obs, reward, terminated, _, _ = base.step(a_env)
-        gid = state[4]
+        gid, refs, carry = state[4], state[6], carried()
         if a_env in _GRID_ACTIONS:
-            gid = current_grid = grid_id()
+            gid, refs = grid_id(), _references(base)
+            current = (carry, gid, refs)
+            if current not in configs:
+                configs[current] = _copy_state(base)
         end = (float(reward) > 0) if terminated else None
-        nxt = (*(int(v) for v in base.agent_pos), int(base.agent_dir), carried(), gid, end)
+        position = (int(v) for v in base.agent_pos)
+        nxt = (*position, int(base.agent_dir), carry, gid, end, refs)
         return nxt, obs, float(reward)
 
     while queue:
@@ -459,7 +561,7 @@ def _layout(base: Any, states: list[tuple]) -> GridLayout:
 def _state_name(state: tuple, n_grids: int) -> str:
     from minigrid.core.constants import IDX_TO_COLOR, IDX_TO_OBJECT
 
-    x, y, d, carry, gid, end = state
+    x, y, d, carry, gid, end = state[:6]
     name = f"({x},{y}){_DIRECTIONS[d]}"
     if carry is not None:
         name += f" {IDX_TO_COLOR[carry[1]]}-{IDX_TO_OBJECT[carry[0]]}"
