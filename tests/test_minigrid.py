@@ -331,3 +331,58 @@ def test_cli_show_identify_draws_identified_landmarks(
     assert identified > 0
     name = load_target(target).name
     assert (tmp_path / f"domain_{name}_map_identified_ddcf.png").stat().st_size > 0
+
+
+def _spec(domain: str, episodes_key: str | None = None, count: int = 3) -> str:
+    key = domain if episodes_key is None else episodes_key
+    return (
+        'root_seed = 1\nruns = 1\nalgorithms = ["sarsa_lambda"]\n'
+        f'domains = ["{domain}"]\n[episodes]\n"{key}" = {count}\n'
+    )
+
+
+def test_spec_keeps_and_applies_max_states() -> None:
+    """A spec's cap reaches the compiler (probe F13): too small a cap is refused, naming the
+    spec; the [episodes] key may leave the cap out."""
+    target = "minigrid:MiniGrid-Empty-5x5-v0?max_states=2"
+    spec = parse_spec(_spec(target), "ms.toml")
+    assert spec.domains == ("minigrid_MiniGrid-Empty-5x5-v0_seed0_max2",)
+    with pytest.raises(LandmarkRLError, match=r"^ms\.toml: .*more than max_states=2 ") as info:
+        _ = spec.spec_hash
+    assert "\n" not in str(info.value)
+    # The workers rebuild the layout from the domain name: it carries the cap.
+    with pytest.raises(LandmarkRLError, match="more than max_states=2 "):
+        load_domain(spec.domains[0])
+    size = load_target("minigrid:MiniGrid-Empty-5x5-v0").n_states
+    roomy = parse_spec(_spec(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={size}",
+                             "minigrid:MiniGrid-Empty-5x5-v0"), "ms.toml")  # fmt: skip
+    assert load_domain(roomy.domains[0]).n_states == size
+    assert roomy.episodes[roomy.domains[0]] == 3
+
+
+def test_spec_hash_of_the_committed_minigrid_report_is_kept() -> None:
+    from landmark_rl.experiments.spec import load_spec
+
+    assert load_spec(SPEC).spec_hash == "5219051a3347"
+
+
+def test_max_states_has_an_upper_bound() -> None:
+    with pytest.raises(LandmarkRLError, match=f"more than the cap {mg.MAX_STATES_CAP}"):
+        mg.parse_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={mg.MAX_STATES_CAP + 1}")
+    with pytest.raises(LandmarkRLError, match="more than the cap"):
+        mg.parse_target(f"minigrid_MiniGrid-Empty-5x5-v0_seed0_max{mg.MAX_STATES_CAP + 1}")
+    top = mg.parse_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={mg.MAX_STATES_CAP}")
+    assert mg.parse_target(top.name) == top
+
+
+def test_spec_errors_quote_what_the_user_wrote() -> None:
+    """Probe F8: keys and domains as written, and the spec file named."""
+    written = "minigrid:MiniGrid-Empty-5x5-v0"
+    with pytest.raises(LandmarkRLError, match=f"ms.toml: \\[episodes\\] '{written}' must be"):
+        parse_spec(_spec(written, count=0), "ms.toml")
+    with pytest.raises(LandmarkRLError, match="unknown key 'minigrid:MiniGrid-Nope-v0'") as info:
+        parse_spec(_spec(written, "minigrid:MiniGrid-Nope-v0"), "ms.toml")
+    assert f"allowed: {written}" in str(info.value)
+    spec = parse_spec(_spec("minigrid:MiniGrid-Nope-v0"), "ms.toml")
+    with pytest.raises(LandmarkRLError, match=r"^ms\.toml: .*MiniGrid-Nope"):
+        _ = spec.spec_hash

@@ -78,6 +78,9 @@ PREFIX = "minigrid:"
 NAME_PREFIX = "minigrid_"
 #: States the breadth-first search may enumerate before it stops with an error.
 DEFAULT_MAX_STATES = 20_000
+#: The largest ``max_states`` a TARGET may ask for: 2^21, the map files' cap
+#: (:data:`landmark_rl.domains.mapfile.MAX_MAP_STATES`); the search keeps a Python tuple per state.
+MAX_STATES_CAP = 2**21
 #: MiniGrid's actions, in its own index order (``minigrid.core.actions.Actions``).
 MINIGRID_ACTIONS = ("left", "right", "forward", "pickup", "drop", "toggle", "done")
 #: Actions that may change the grid (only after these is the grid re-encoded).
@@ -112,12 +115,15 @@ class MiniGridTarget:
 
     @property
     def name(self) -> str:
-        """The domain name: ``minigrid_<env-id>_seed<N>`` (+ ``_dir``, ``_all``).
+        """The domain name: ``minigrid_<env-id>_seed<N>`` (+ ``_dir``, ``_all``, ``_max<N>``).
 
-        The cap is left out: it changes whether a model is built, never which one.
+        The cap appears only when it is not the default: it changes whether a model is built,
+        never which one, but a spec keeps only the name, and a sweep's workers rebuild the
+        layout from it (with the spec's cap, not the default).
         """
         name = f"{NAME_PREFIX}{self.env_id}_seed{self.seed}"
-        return name + ("_dir" if self.direction else "") + ("_all" if self.actions == "all" else "")
+        name += ("_dir" if self.direction else "") + ("_all" if self.actions == "all" else "")
+        return name + (f"_max{self.max_states}" if self.max_states != DEFAULT_MAX_STATES else "")
 
     @property
     def target(self) -> str:
@@ -137,9 +143,14 @@ def is_minigrid_name(text: object) -> bool:
     return isinstance(text, str) and (text.startswith(PREFIX) or text.startswith(NAME_PREFIX))
 
 
-def _int_option(key: str, value: str, text: str, minimum: int) -> int:
+def _int_option(key: str, value: str, text: str, minimum: int, maximum: int | None = None) -> int:
     if not re.fullmatch(r"[0-9]{1,12}", value) or int(value) < minimum:
         raise LandmarkRLError(f"TARGET {text}: {key} must be an integer ≥ {minimum}, got {value!r}")
+    if maximum is not None and int(value) > maximum:
+        raise LandmarkRLError(
+            f"TARGET {text}: {key} is {value}, more than the cap {maximum} (MAX_STATES_CAP, "
+            "the map files' state cap)"
+        )
     return int(value)
 
 
@@ -167,7 +178,7 @@ def parse_target(text: str) -> MiniGridTarget:
         if key == "seed":
             options[key] = _int_option(key, value, text, 0)
         elif key == "max_states":
-            options[key] = _int_option(key, value, text, 1)
+            options[key] = _int_option(key, value, text, 1, MAX_STATES_CAP)
         elif key == "direction":
             if value not in ("0", "1"):
                 raise LandmarkRLError(f"TARGET {text}: direction must be 0 or 1, got {value!r}")
@@ -195,6 +206,9 @@ def _check_env_id(env_id: str, text: str) -> None:
 
 def _parse_name(text: str) -> MiniGridTarget:
     parts = text[len(NAME_PREFIX) :].split("_")
+    max_states = DEFAULT_MAX_STATES
+    if parts and re.fullmatch(r"max[0-9]{1,12}", parts[-1]):
+        max_states = _int_option("max_states", parts.pop()[3:], text, 1, MAX_STATES_CAP)
     direction = actions_all = False
     while parts and parts[-1] in ("dir", "all"):
         flag = parts.pop()
@@ -202,11 +216,12 @@ def _parse_name(text: str) -> MiniGridTarget:
         actions_all |= flag == "all"
     if len(parts) != 2 or not re.fullmatch(r"seed[0-9]{1,12}", parts[1]):
         raise LandmarkRLError(
-            f"domain {text!r}: expected minigrid_<env-id>_seed<N>[_dir][_all] "
+            f"domain {text!r}: expected minigrid_<env-id>_seed<N>[_dir][_all][_max<N>] "
             "(or a TARGET minigrid:<env-id>?seed=N)"
         )
     _check_env_id(parts[0], text)
-    return MiniGridTarget(parts[0], int(parts[1][4:]), direction, "all" if actions_all else "auto")
+    actions = "all" if actions_all else "auto"
+    return MiniGridTarget(parts[0], int(parts[1][4:]), direction, actions, max_states)
 
 
 def domain_name(text: str) -> str:

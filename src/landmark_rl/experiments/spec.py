@@ -13,8 +13,10 @@ A spec is a TOML file::
 
 A domain may also be a MiniGrid layout, given as a TARGET ``"minigrid:<env-id>?seed=N"`` or as its
 domain name ``minigrid_<env-id>_seed<N>`` (:mod:`landmark_rl.domains.minigrid`); the spec keeps
-the name (a safe file name for the store and the figures), and ``[episodes]`` accepts either form
-as a key (MiniGrid layouts have no paper count, so they need one).
+the name (a safe file name for the store and the figures; a ``max_states`` other than the default
+stays in it as ``_max<N>``, so that the workers compile with the spec's cap), and ``[episodes]``
+accepts either form as a key, with or without the cap (MiniGrid layouts have no paper count, so
+they need one). Messages quote domains and keys as the spec wrote them.
 
     [learning]            # fields of landmark_rl.agents.LearningParams
     alpha = 0.01
@@ -35,6 +37,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import re
 import tomllib
 import warnings
 import zlib
@@ -214,7 +217,10 @@ class ExperimentSpec:
         the fingerprint of every domain's model (:attr:`landmark_rl.model.FinitePOMDP.fingerprint`).
         """
         # The domains' own content counts too: a changed map must not reuse old results.
-        models = {domain: load_domain(domain).fingerprint for domain in self.domains}
+        try:
+            models = {domain: load_domain(domain).fingerprint for domain in self.domains}
+        except LandmarkRLError as error:  # a MiniGrid layout that does not compile
+            raise LandmarkRLError(f"{self.source}: 'domains': {error}") from None
         spec = self.normalised()
         # Renamed fields are hashed under their former names: the same hash as before the rename.
         spec["discovery"] = _hashed_names(spec["discovery"])
@@ -329,18 +335,35 @@ def spec_from_mapping(
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):
         raise LandmarkRLError(f"{source}: 'episodes' must be a table of domain = count")
-    episodes_table = {normalise_domain(k, source): v for k, v in episodes_table.items()}
-    _check_keys(episodes_table, domains, source, "[episodes]")
+    # Keys are matched by the layout they name (a key may leave out the domain's max_states),
+    # while messages quote the key as the user wrote it.
+    written: dict[str, str] = {}
+    for key in episodes_table:
+        layout = _episodes_key(normalise_domain(key, source))
+        if layout in written:
+            raise LandmarkRLError(
+                f"{source}: [episodes] gives {written[layout]!r} and {key!r}, the same domain"
+            )
+        written[layout] = key
+    allowed = {_episodes_key(d): d for d in domains}
+    for layout, key in written.items():
+        if layout not in allowed:
+            raise LandmarkRLError(
+                f"{source}: unknown key {key!r} in [episodes]; allowed: "
+                f"{', '.join(_written_domains(data, domains))}"
+            )
     episodes: dict[str, int] = {}
     for domain in domains:
-        if domain in episodes_table:
+        key = written.get(_episodes_key(domain))
+        if key is not None:
             episodes[domain] = _get_int(
-                episodes_table, domain, source, minimum=1, section="episodes", maximum=MAX_EPISODES
+                episodes_table, key, source, minimum=1, section="episodes", maximum=MAX_EPISODES
             )
         elif domain in PAPER_EPISODES:
             episodes[domain] = PAPER_EPISODES[domain]
         else:
-            raise LandmarkRLError(f"{source}: [episodes] needs a count for domain {domain!r}")
+            shown = _written_domains(data, domains)[domains.index(domain)]
+            raise LandmarkRLError(f"{source}: [episodes] needs a count for domain {shown!r}")
 
     learning = _resolve_params(
         data.get("learning", {}), learning_params_class(), "learning", source, exclude=("episodes",)
@@ -367,6 +390,24 @@ def spec_from_mapping(
         source=source,
         text=text,
     )
+
+
+def _episodes_key(domain: str) -> str:
+    """The layout a domain names, for matching [episodes] keys: a MiniGrid name without its cap
+    (``_max<N>``), which changes whether a model is built, never which one."""
+    from landmark_rl.domains.minigrid import NAME_PREFIX
+
+    if domain.startswith(NAME_PREFIX):
+        return re.sub(r"_max[0-9]+$", "", domain)
+    return domain
+
+
+def _written_domains(data: Mapping[str, Any], domains: tuple[str, ...]) -> list[str]:
+    """The spec's domains as the user wrote them (a TARGET rather than its domain name)."""
+    raw = data.get("domains")
+    if isinstance(raw, list) and len(raw) == len(domains) and all(isinstance(d, str) for d in raw):
+        return list(raw)
+    return list(domains)
 
 
 def _hashed_names(values: Mapping[str, Any]) -> dict[str, Any]:
