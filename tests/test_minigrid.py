@@ -217,6 +217,11 @@ def test_names_and_targets_agree() -> None:
         ("minigrid:MiniGrid-Dynamic-Obstacles-5x5-v0", "not deterministic"),
         # seed 3 draws "open the purple door, then open the grey door": progress outside the grid
         ("minigrid:BabyAI-OpenDoorsOrderN2-v0?seed=3", "sub-goals"),
+        # success needs `done`: the message names the target that has it (probe F7)
+        (
+            "minigrid:MiniGrid-GoToDoor-5x5-v0",
+            r"try minigrid:MiniGrid-GoToDoor-5x5-v0\?seed=0&actions=all$",
+        ),
     ],
 )
 def test_bad_targets_give_one_line(target: str, message: str) -> None:
@@ -386,3 +391,60 @@ def test_spec_errors_quote_what_the_user_wrote() -> None:
     spec = parse_spec(_spec("minigrid:MiniGrid-Nope-v0"), "ms.toml")
     with pytest.raises(LandmarkRLError, match=r"^ms\.toml: .*MiniGrid-Nope"):
         _ = spec.spec_hash
+
+
+def test_long_compiles_print_progress(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Probe F4: a compile that takes long says so on stderr (interval 0 here: every check)."""
+    monkeypatch.setattr(mg, "PROGRESS_SECONDS", 0.0)
+    mg.compile_layout("minigrid:MiniGrid-Empty-5x5-v0?seed=1")
+    err = capsys.readouterr().err
+    assert "compiling minigrid:MiniGrid-Empty-5x5-v0?seed=1: " in err
+    assert "states so far (cap max_states=20000)" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["landmarks", "gym:FrozenLake-v1"], "TARGET gym:FrozenLake-v1: this needs a model target"),
+        (["show", "gym:FrozenLake-v1"], "TARGET gym:FrozenLake-v1: this needs a model target"),
+        (["run", "gym:MiniGrid-Empty-5x5-v0"], "use the TARGET minigrid:MiniGrid-Empty-5x5-v0"),
+    ],
+)
+def test_cli_errors_point_to_the_fix(
+    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Probe F7: one line that says what to write instead."""
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+
+
+def test_learn_on_a_raw_minigrid_env_points_to_the_target() -> None:
+    import gymnasium
+
+    from landmark_rl.agents import learn
+
+    env = gymnasium.make("MiniGrid-Empty-5x5-v0")
+    with pytest.raises(LandmarkRLError, match="use the TARGET minigrid:MiniGrid-Empty-5x5-v0 "):
+        learn(env, "sarsa_lambda", episodes=2)
+    env.close()
+
+
+def test_gym_target_of_an_unregistered_minigrid_id_points_to_minigrid(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Without ``import minigrid`` gymnasium does not know the MiniGrid ids (the CLI's case)."""
+    import gymnasium
+
+    from landmark_rl.agents.api import make_gym_env
+
+    def unknown(env_id: str, **kwargs: object) -> None:
+        raise gymnasium.error.NameNotFound("Environment `MiniGrid-Empty-5x5` doesn't exist.")
+
+    monkeypatch.setattr(gymnasium, "make", unknown)
+    with pytest.raises(
+        LandmarkRLError, match="doesn't exist; for a MiniGrid layout use the TARGET"
+    ):
+        make_gym_env("gym:MiniGrid-Empty-5x5-v0")

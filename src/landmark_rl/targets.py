@@ -44,6 +44,12 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
     """
     if domains.minigrid.is_minigrid_name(target):
         return domains.load_domain(target)
+    if target.startswith("gym:"):
+        # A live environment has no model to list landmarks of or to draw (probe F7).
+        raise LandmarkRLError(
+            f"TARGET {target}: this needs a model target (a domain name, a .map or .POMDP file, "
+            "or minigrid:<env-id>); gym:<id> targets are for run and learn() only"
+        )
     if target in domains.DOMAIN_NAMES:
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
@@ -52,5 +58,6 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
         return read_pomdp(target, **dict(pomdp_options or {}))
     raise LandmarkRLError(
         f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)}, "
-        "a .map file, a .POMDP file or minigrid:<env-id>[?seed=N]"
+        "a .map file, a .POMDP file or "
+        "minigrid:<env-id>[?seed=N&direction=0|1&actions=auto|all&max_states=N]"
     )

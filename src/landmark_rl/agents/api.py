@@ -183,6 +183,7 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
             if not isinstance(space, Discrete):
                 raise LandmarkRLError(
                     f"gym environment: the {label} space must be Discrete, got {space}"
+                    + _minigrid_hint(target)
                 )
         spec = getattr(target, "spec", None)
         name = spec.id if spec is not None else type(target.unwrapped).__name__
@@ -191,6 +192,16 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         "target: expected a FinitePOMDP, a domain name or a gymnasium.Env with Discrete spaces, "
         f"got {type(target).__name__}"
     )
+
+
+def _minigrid_hint(env: Any) -> str:
+    """A pointer to ``minigrid:<id>`` for a raw MiniGrid env (its Dict observations are not
+    tabular; the compiled layout is)."""
+    if not type(env.unwrapped).__module__.startswith("minigrid"):
+        return ""
+    spec = getattr(env, "spec", None)
+    env_id = spec.id if spec is not None else "<env-id>"
+    return f"; for a MiniGrid env use the TARGET minigrid:{env_id} (its compiled layout)"
 
 
 def make_gym_env(target: str) -> Any:
@@ -204,7 +215,11 @@ def make_gym_env(target: str) -> Any:
     try:
         return gymnasium.make(env_id)
     except gymnasium.error.Error as error:
-        raise LandmarkRLError(f"TARGET {GYM_PREFIX}{env_id}: {error}") from None
+        hint = ""
+        if env_id.startswith(("MiniGrid-", "BabyAI-")):
+            hint = f"; for a MiniGrid layout use the TARGET minigrid:{env_id}"
+        message = str(error).rstrip(".") if hint else error
+        raise LandmarkRLError(f"TARGET {GYM_PREFIX}{env_id}: {message}{hint}") from None
     except ImportError as error:  # gym:<module>:<id> names a module that does not import
         module = error.name or env_id.split(":")[0]
         detail = f"{type(error).__name__}: {error}".split("\n")[0]

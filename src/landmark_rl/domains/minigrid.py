@@ -23,7 +23,8 @@ refused. ``step_count`` is not state: it is set before each expansion so that Mi
 time-dependent terms vanish (see Rewards). A step with ``terminated`` leads to a terminal copy of
 the state it reaches (absorbing), so terminal status comes from ``terminated``, never from the view
 (the agent's own cell always renders empty). The search stops with an error past ``max_states``
-states (default 20 000, :data:`DEFAULT_MAX_STATES`).
+states (default 20 000, :data:`DEFAULT_MAX_STATES`; at most 2^21, :data:`MAX_STATES_CAP`) and
+prints a progress line on stderr every 5 s (:data:`PROGRESS_SECONDS`) while it runs.
 
 ## Action Space
 
@@ -60,7 +61,9 @@ given every ground-truth landmark.
 
 from __future__ import annotations
 
+import dataclasses
 import re
+import sys
 from collections import deque
 from dataclasses import dataclass, field
 from functools import cache
@@ -81,6 +84,9 @@ DEFAULT_MAX_STATES = 20_000
 #: The largest ``max_states`` a TARGET may ask for: 2^21, the map files' cap
 #: (:data:`landmark_rl.domains.mapfile.MAX_MAP_STATES`); the search keeps a Python tuple per state.
 MAX_STATES_CAP = 2**21
+#: Seconds between progress lines on stderr while a layout compiles (the first after this long):
+#: a large layout can search for a minute before it ends or hits its cap.
+PROGRESS_SECONDS = 5.0
 #: MiniGrid's actions, in its own index order (``minigrid.core.actions.Actions``).
 MINIGRID_ACTIONS = ("left", "right", "forward", "pickup", "drop", "toggle", "done")
 #: Actions that may change the grid (only after these is the grid re-encoded).
@@ -515,8 +521,17 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
         nxt = (*position, int(base.agent_dir), carry, gid, end, refs)
         return nxt, obs, float(reward)
 
+    next_notice = started + PROGRESS_SECONDS
     while queue:
         s = queue.popleft()
+        if s % 64 == 0 and time.perf_counter() >= next_notice:
+            next_notice = time.perf_counter() + PROGRESS_SECONDS
+            print(
+                f"compiling {text}: {len(states)} states so far (cap max_states="
+                f"{target.max_states}), {time.perf_counter() - started:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
         state = states[s]
         for a, a_env in enumerate(env_actions):
             if state[5] is not None:  # terminal: absorbing, the agent never acts here
@@ -541,7 +556,14 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
     is_end = np.array([st[5] is not None for st in states])
     goal = np.array([st[5] is True for st in states])
     if not goal.any():
-        raise LandmarkRLError(f"TARGET {text}: no reachable state ends the episode with reward")
+        hint = ""
+        if target.actions == "auto":
+            # GoTo missions succeed only on MiniGrid's `done`, which auto leaves out (probe F7).
+            every = dataclasses.replace(target, actions="all").target
+            hint = f"; if success needs MiniGrid's done action, try {every}"
+        raise LandmarkRLError(
+            f"TARGET {text}: no reachable state ends the episode with reward{hint}"
+        )
     model = _build_model(
         target, base, states, np.array(emits, dtype=np.int64), len(view_ids),
         (np.array(acts), np.array(rows), np.array(cols), np.array(rewards)),
