@@ -448,3 +448,52 @@ def test_gym_target_of_an_unregistered_minigrid_id_points_to_minigrid(
         LandmarkRLError, match="doesn't exist; for a MiniGrid layout use the TARGET"
     ):
         make_gym_env("gym:MiniGrid-Empty-5x5-v0")
+
+
+def test_cli_show_card_prints_values_not_roles(capsys: pytest.CaptureFixture[str]) -> None:
+    """Probe F11: the card is text; the cap reads 20 000, not a raw Sphinx role."""
+    assert main(["show", "minigrid:MiniGrid-Empty-5x5-v0", "--card"]) == 0
+    out = capsys.readouterr().out
+    assert "default 20 000" in out
+    assert ":data:" not in out and ":attr:" not in out
+
+
+def test_cli_show_episodes_needs_identify(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", "minigrid:MiniGrid-Empty-5x5-v0", "--episodes", "50"]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert err == "error: --episodes is an option of --identify mdd|ddcf; give both or neither"
+    assert captured.out == ""  # refused before any work
+
+
+def test_cli_show_says_nothing_identified(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Probe F11: no landmark identified gives words, not ``precision nan``."""
+    import types
+
+    import landmark_rl.agents
+
+    def learn_nothing(model: object, algorithm: str, episodes: int | None, seed: int) -> object:
+        return types.SimpleNamespace(landmarks=np.array([], dtype=np.int64), episodes=1)
+
+    monkeypatch.setattr(landmark_rl.agents, "learn", learn_nothing)
+    target = "minigrid:MiniGrid-LavaCrossingS9N1-v0"
+    assert main(["show", target, "--identify", "ddcf", "--episodes", "1"]) == 0
+    out = capsys.readouterr().out
+    truth = len(load_target(target).landmark_observations)
+    assert f"DDCF (seed 0, 1 episode): nothing identified ({truth} ground-truth landmarks" in out
+    assert "nan" not in out
+
+
+def test_cli_counts_use_singulars(capsys: pytest.CaptureFixture[str]) -> None:
+    """Probe F11: "1 goal state", never "1 goal states"."""
+    import re
+
+    from landmark_rl.cli.options import plural
+
+    assert (plural(1, "run"), plural(0, "run"), plural(2, "run")) == ("1 run", "0 runs", "2 runs")
+    assert main(["show", "four_rooms"]) == 0  # one goal state
+    header = capsys.readouterr().out.splitlines()[0]
+    assert "1 goal state" in header
+    assert re.search(r"(?<![0-9])1 [a-z ]+s\b", header) is None, header

@@ -10,7 +10,12 @@ from landmark_rl.io.reader import DEFAULT_TOLERANCE
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.targets import is_pomdp_path
 
-__all__ = ["add_pomdp_arguments", "is_pomdp_path", "load_target", "pomdp_options"]
+__all__ = ["add_pomdp_arguments", "is_pomdp_path", "load_target", "plural", "pomdp_options"]
+
+
+def plural(count: int, word: str) -> str:
+    """``1 run``, ``2 runs`` (regular English plurals only: every word the CLI counts)."""
+    return f"{count} {word}" if count == 1 else f"{count} {word}s"
 
 
 def _tolerance(text: str) -> float:

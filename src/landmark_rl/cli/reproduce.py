@@ -12,6 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from landmark_rl.cli.options import plural
 from landmark_rl.cli.signals import interrupt_status
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import is_safe_name
@@ -90,8 +91,9 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise LandmarkRLError(f"--workers must be a positive integer, got {args.workers}")
     print(
-        f"{spec.name} [{spec.spec_hash}]: {spec.total_runs} runs "
-        f"({len(spec.domains)} domains × {len(spec.algorithms)} algorithms × {spec.runs}) "
+        f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
+        f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
+        f"× {spec.runs}) "
         f"→ {Path(args.out) / spec.spec_hash}",
         file=sys.stderr,
     )

@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from landmark_rl.cli.options import add_pomdp_arguments
+from landmark_rl.cli.options import add_pomdp_arguments, plural
 from landmark_rl.cli.options import load_target as load_model
 from landmark_rl.model import FinitePOMDP
 
@@ -73,13 +73,19 @@ def load_target(target: str, args: argparse.Namespace | None = None) -> tuple[Fi
 
 def run(args: argparse.Namespace) -> int:
     from landmark_rl import figures
+    from landmark_rl.errors import LandmarkRLError
 
+    if not args.identify and (args.episodes is not None or args.seed != 0):
+        # Checked before any work: without --identify nothing runs, so they would be ignored.
+        given = "--episodes" if args.episodes is not None else "--seed"
+        raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
     model, stem = load_target(args.domain, args)
     print(
-        f"{model.name}: {model.n_states} states, {model.n_actions} actions, "
-        f"{model.n_observations} observations, {len(model.landmark_states)} landmark states "
-        f"({len(model.landmark_observations)} landmark observations), "
-        f"{int(model.goal.sum())} goal states"
+        f"{model.name}: {plural(model.n_states, 'state')}, {plural(model.n_actions, 'action')}, "
+        f"{plural(model.n_observations, 'observation')}, "
+        f"{plural(len(model.landmark_states), 'landmark state')} "
+        f"({plural(len(model.landmark_observations), 'landmark observation')}), "
+        f"{plural(int(model.goal.sum()), 'goal state')}"
     )
     print()
     print(figures.describe(model))
@@ -121,14 +127,17 @@ def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:
     found = {int(o) for o in result.landmarks}
     truth = {int(o) for o in model.landmark_observations}
     hits = len(found & truth)
-    precision = hits / len(found) if found else float("nan")
-    recall = hits / len(truth) if truth else float("nan")
+    head = f"{args.identify.upper()} (seed {args.seed}, {plural(result.episodes, 'episode')}): "
     print()
-    print(
-        f"{args.identify.upper()} (seed {args.seed}, {result.episodes} episodes): "
-        f"{len(found)} landmark observations identified, {hits} of them ground truth "
-        f"(precision {precision:.2f}, recall {recall:.2f} of {len(truth)})"
-    )
+    if not found:
+        # Precision is 0/0 then: say so rather than print nan.
+        print(f"{head}nothing identified ({plural(len(truth), 'ground-truth landmark')} missed)")
+    else:
+        recall = f"{hits / len(truth):.2f}" if truth else "n/a"
+        print(
+            f"{head}{plural(len(found), 'landmark observation')} identified, {hits} of them "
+            f"ground truth (precision {hits / len(found):.2f}, recall {recall} of {len(truth)})"
+        )
     names = [model.observation_names[o] for o in sorted(found)]
     if names:
         shown = ", ".join(names[:12]) + (f", … ({len(names) - 12} more)" if len(names) > 12 else "")

@@ -609,6 +609,12 @@ def _state_name(state: tuple, n_grids: int) -> str:
     return name
 
 
+def _card_text(doc: str) -> str:
+    """The module docstring as a model card: Sphinx roles (:data:`X`) as plain ``X``, since
+    ``show --card`` prints the card as text."""
+    return re.sub(r":[a-z]+:`~?([^`]+)`", r"``\1``", doc)
+
+
 def _build_model(
     target: MiniGridTarget,
     base: Any,
@@ -649,7 +655,7 @@ def _build_model(
         observation_names=tuple(f"view{o}" for o in range(n_obs)),
         name=target.name,
         layout=_layout(base, states),
-        card=(__doc__ or "") + f"\n\nCompiled from {target.target}.\n",
+        card=_card_text(__doc__ or "") + f"\n\nCompiled from {target.target}.\n",
     )
 
 
