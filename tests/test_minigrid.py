@@ -97,6 +97,37 @@ def test_model_replays_the_real_env(target: str) -> None:
     assert counts["goals"] > 0
 
 
+#: Envs whose step() tests objects it holds (``self.door.is_open``, ``carrying is obj``, BabyAI's
+#: verifier): a compiler that rebuilds the grid from its encoding gets them wrong (probe F1).
+OBJECT_REFERENCE_TARGETS = [
+    "minigrid:MiniGrid-Unlock-v0",
+    "minigrid:BabyAI-OneRoomS8-v0",
+    "minigrid:MiniGrid-KeyCorridorS3R1-v0",
+    "minigrid:MiniGrid-RedBlueDoors-6x6-v0",
+    "minigrid:BabyAI-OpenDoorsOrderN2-v0",  # seed 0: one instruction, "open the red door"
+]
+
+
+@pytest.mark.parametrize("target", OBJECT_REFERENCE_TARGETS)
+def test_envs_with_object_references_replay_the_real_env(target: str) -> None:
+    layout = mg.load_layout(target)
+    counts = replay(layout, 4000, seed=3)
+    assert counts["goals"] > 0
+
+
+def test_spec_layouts_compile_to_the_committed_models() -> None:
+    """The committed report (docs/results/minigrid/) was run on these models: fingerprints
+    computed with the compiler before object snapshots (main at bbbc4e0)."""
+    expected = {
+        "minigrid:MiniGrid-FourRooms-v0?seed=0": "2423da9962d0129d",
+        "minigrid:MiniGrid-MultiRoom-N4-S5-v1?seed=0": "f9e70d0a6fadbb87",
+        "minigrid:MiniGrid-DoorKey-6x6-v0?seed=0": "ddb5e5a1cbf4cf5e",
+        "minigrid:MiniGrid-LavaCrossingS9N1-v0?seed=0": "7928b6863ddf0815",
+    }
+    assert sorted(expected) == sorted(SPEC_TARGETS)
+    assert {t: load_target(t).fingerprint for t in SPEC_TARGETS} == expected
+
+
 def test_replay_catches_a_wrong_model() -> None:
     """The replay can fail: one transition redirected elsewhere is caught."""
     import dataclasses
@@ -184,6 +215,13 @@ def test_names_and_targets_agree() -> None:
         ("minigrid:some/Env-v0", "expected a MiniGrid id"),
         ("minigrid_MiniGrid-Empty-5x5-v0", "expected minigrid_<env-id>_seed<N>"),
         ("minigrid:MiniGrid-Dynamic-Obstacles-5x5-v0", "not deterministic"),
+        # seed 3 draws "open the purple door, then open the grey door": progress outside the grid
+        ("minigrid:BabyAI-OpenDoorsOrderN2-v0?seed=3", "sub-goals"),
+        # success needs `done`: the message names the target that has it (probe F7)
+        (
+            "minigrid:MiniGrid-GoToDoor-5x5-v0",
+            r"try minigrid:MiniGrid-GoToDoor-5x5-v0\?seed=0&actions=all$",
+        ),
     ],
 )
 def test_bad_targets_give_one_line(target: str, message: str) -> None:
@@ -298,3 +336,164 @@ def test_cli_show_identify_draws_identified_landmarks(
     assert identified > 0
     name = load_target(target).name
     assert (tmp_path / f"domain_{name}_map_identified_ddcf.png").stat().st_size > 0
+
+
+def _spec(domain: str, episodes_key: str | None = None, count: int = 3) -> str:
+    key = domain if episodes_key is None else episodes_key
+    return (
+        'root_seed = 1\nruns = 1\nalgorithms = ["sarsa_lambda"]\n'
+        f'domains = ["{domain}"]\n[episodes]\n"{key}" = {count}\n'
+    )
+
+
+def test_spec_keeps_and_applies_max_states() -> None:
+    """A spec's cap reaches the compiler (probe F13): too small a cap is refused, naming the
+    spec; the [episodes] key may leave the cap out."""
+    target = "minigrid:MiniGrid-Empty-5x5-v0?max_states=2"
+    spec = parse_spec(_spec(target), "ms.toml")
+    assert spec.domains == ("minigrid_MiniGrid-Empty-5x5-v0_seed0_max2",)
+    with pytest.raises(LandmarkRLError, match=r"^ms\.toml: .*more than max_states=2 ") as info:
+        _ = spec.spec_hash
+    assert "\n" not in str(info.value)
+    # The workers rebuild the layout from the domain name: it carries the cap.
+    with pytest.raises(LandmarkRLError, match="more than max_states=2 "):
+        load_domain(spec.domains[0])
+    size = load_target("minigrid:MiniGrid-Empty-5x5-v0").n_states
+    roomy = parse_spec(_spec(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={size}",
+                             "minigrid:MiniGrid-Empty-5x5-v0"), "ms.toml")  # fmt: skip
+    assert load_domain(roomy.domains[0]).n_states == size
+    assert roomy.episodes[roomy.domains[0]] == 3
+
+
+def test_spec_hash_of_the_committed_minigrid_report_is_kept() -> None:
+    from landmark_rl.experiments.spec import load_spec
+
+    assert load_spec(SPEC).spec_hash == "5219051a3347"
+
+
+def test_max_states_has_an_upper_bound() -> None:
+    with pytest.raises(LandmarkRLError, match=f"more than the cap {mg.MAX_STATES_CAP}"):
+        mg.parse_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={mg.MAX_STATES_CAP + 1}")
+    with pytest.raises(LandmarkRLError, match="more than the cap"):
+        mg.parse_target(f"minigrid_MiniGrid-Empty-5x5-v0_seed0_max{mg.MAX_STATES_CAP + 1}")
+    top = mg.parse_target(f"minigrid:MiniGrid-Empty-5x5-v0?max_states={mg.MAX_STATES_CAP}")
+    assert mg.parse_target(top.name) == top
+
+
+def test_spec_errors_quote_what_the_user_wrote() -> None:
+    """Probe F8: keys and domains as written, and the spec file named."""
+    written = "minigrid:MiniGrid-Empty-5x5-v0"
+    with pytest.raises(LandmarkRLError, match=f"ms.toml: \\[episodes\\] '{written}' must be"):
+        parse_spec(_spec(written, count=0), "ms.toml")
+    with pytest.raises(LandmarkRLError, match="unknown key 'minigrid:MiniGrid-Nope-v0'") as info:
+        parse_spec(_spec(written, "minigrid:MiniGrid-Nope-v0"), "ms.toml")
+    assert f"allowed: {written}" in str(info.value)
+    spec = parse_spec(_spec("minigrid:MiniGrid-Nope-v0"), "ms.toml")
+    with pytest.raises(LandmarkRLError, match=r"^ms\.toml: .*MiniGrid-Nope"):
+        _ = spec.spec_hash
+
+
+def test_long_compiles_print_progress(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Probe F4: a compile that takes long says so on stderr (interval 0 here: every check)."""
+    monkeypatch.setattr(mg, "PROGRESS_SECONDS", 0.0)
+    mg.compile_layout("minigrid:MiniGrid-Empty-5x5-v0?seed=1")
+    err = capsys.readouterr().err
+    assert "compiling minigrid:MiniGrid-Empty-5x5-v0?seed=1: " in err
+    assert "states so far (cap max_states=20000)" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["landmarks", "gym:FrozenLake-v1"], "TARGET gym:FrozenLake-v1: this needs a model target"),
+        (["show", "gym:FrozenLake-v1"], "TARGET gym:FrozenLake-v1: this needs a model target"),
+        (["run", "gym:MiniGrid-Empty-5x5-v0"], "use the TARGET minigrid:MiniGrid-Empty-5x5-v0"),
+    ],
+)
+def test_cli_errors_point_to_the_fix(
+    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Probe F7: one line that says what to write instead."""
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+
+
+def test_learn_on_a_raw_minigrid_env_points_to_the_target() -> None:
+    import gymnasium
+
+    from landmark_rl.agents import learn
+
+    env = gymnasium.make("MiniGrid-Empty-5x5-v0")
+    with pytest.raises(LandmarkRLError, match="use the TARGET minigrid:MiniGrid-Empty-5x5-v0 "):
+        learn(env, "sarsa_lambda", episodes=2)
+    env.close()
+
+
+def test_gym_target_of_an_unregistered_minigrid_id_points_to_minigrid(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Without ``import minigrid`` gymnasium does not know the MiniGrid ids (the CLI's case)."""
+    import gymnasium
+
+    from landmark_rl.agents.api import make_gym_env
+
+    def unknown(env_id: str, **kwargs: object) -> None:
+        raise gymnasium.error.NameNotFound("Environment `MiniGrid-Empty-5x5` doesn't exist.")
+
+    monkeypatch.setattr(gymnasium, "make", unknown)
+    with pytest.raises(
+        LandmarkRLError, match="doesn't exist; for a MiniGrid layout use the TARGET"
+    ):
+        make_gym_env("gym:MiniGrid-Empty-5x5-v0")
+
+
+def test_cli_show_card_prints_values_not_roles(capsys: pytest.CaptureFixture[str]) -> None:
+    """Probe F11: the card is text; the cap reads 20 000, not a raw Sphinx role."""
+    assert main(["show", "minigrid:MiniGrid-Empty-5x5-v0", "--card"]) == 0
+    out = capsys.readouterr().out
+    assert "default 20 000" in out
+    assert ":data:" not in out and ":attr:" not in out
+
+
+def test_cli_show_episodes_needs_identify(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", "minigrid:MiniGrid-Empty-5x5-v0", "--episodes", "50"]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert err == "error: --episodes is an option of --identify mdd|ddcf; give both or neither"
+    assert captured.out == ""  # refused before any work
+
+
+def test_cli_show_says_nothing_identified(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Probe F11: no landmark identified gives words, not ``precision nan``."""
+    import types
+
+    import landmark_rl.agents
+
+    def learn_nothing(model: object, algorithm: str, episodes: int | None, seed: int) -> object:
+        return types.SimpleNamespace(landmarks=np.array([], dtype=np.int64), episodes=1)
+
+    monkeypatch.setattr(landmark_rl.agents, "learn", learn_nothing)
+    target = "minigrid:MiniGrid-LavaCrossingS9N1-v0"
+    assert main(["show", target, "--identify", "ddcf", "--episodes", "1"]) == 0
+    out = capsys.readouterr().out
+    truth = len(load_target(target).landmark_observations)
+    assert f"DDCF (seed 0, 1 episode): nothing identified ({truth} ground-truth landmarks" in out
+    assert "nan" not in out
+
+
+def test_cli_counts_use_singulars(capsys: pytest.CaptureFixture[str]) -> None:
+    """Probe F11: "1 goal state", never "1 goal states"."""
+    import re
+
+    from landmark_rl.cli.options import plural
+
+    assert (plural(1, "run"), plural(0, "run"), plural(2, "run")) == ("1 run", "0 runs", "2 runs")
+    assert main(["show", "four_rooms"]) == 0  # one goal state
+    header = capsys.readouterr().out.splitlines()[0]
+    assert "1 goal state" in header
+    assert re.search(r"(?<![0-9])1 [a-z ]+s\b", header) is None, header

@@ -14,11 +14,17 @@ per action.
 
 A state is the agent's position and direction, the carried object (type and colour) and the
 grid's contents as ``Grid.encode()`` gives them (door open/closed/locked, keys and balls where they
-lie). ``step_count`` is not state: it is set before each expansion so that MiniGrid's time-dependent
-terms vanish (see Rewards). A step with ``terminated`` leads to a terminal copy of the state it
-reaches (absorbing), so terminal status comes from ``terminated``, never from the view (the agent's
-own cell always renders empty). The search stops with an error past ``max_states`` states (default
-:data:`DEFAULT_MAX_STATES`).
+lie), and where each object the environment refers to outside its grid lies (``self.door``,
+``self.obj``, BabyAI's instruction objects). The environment's own objects are restored from a
+deep copy per object configuration, never rebuilt from the encoding, so that ``step()``'s tests
+on them (``self.door.is_open``, ``carrying is obj``) see the restored state. BabyAI missions with
+sub-goals (``… then …``, ``… after …``, ``… and …``) keep progress outside the grid and are
+refused. ``step_count`` is not state: it is set before each expansion so that MiniGrid's
+time-dependent terms vanish (see Rewards). A step with ``terminated`` leads to a terminal copy of
+the state it reaches (absorbing), so terminal status comes from ``terminated``, never from the view
+(the agent's own cell always renders empty). The search stops with an error past ``max_states``
+states (default 20 000, :data:`DEFAULT_MAX_STATES`; at most 2^21, :data:`MAX_STATES_CAP`) and
+prints a progress line on stderr every 5 s (:data:`PROGRESS_SECONDS`) while it runs.
 
 ## Action Space
 
@@ -55,7 +61,9 @@ given every ground-truth landmark.
 
 from __future__ import annotations
 
+import dataclasses
 import re
+import sys
 from collections import deque
 from dataclasses import dataclass, field
 from functools import cache
@@ -73,6 +81,12 @@ PREFIX = "minigrid:"
 NAME_PREFIX = "minigrid_"
 #: States the breadth-first search may enumerate before it stops with an error.
 DEFAULT_MAX_STATES = 20_000
+#: The largest ``max_states`` a TARGET may ask for: 2^21, the map files' cap
+#: (:data:`landmark_rl.domains.mapfile.MAX_MAP_STATES`); the search keeps a Python tuple per state.
+MAX_STATES_CAP = 2**21
+#: Seconds between progress lines on stderr while a layout compiles (the first after this long):
+#: a large layout can search for a minute before it ends or hits its cap.
+PROGRESS_SECONDS = 5.0
 #: MiniGrid's actions, in its own index order (``minigrid.core.actions.Actions``).
 MINIGRID_ACTIONS = ("left", "right", "forward", "pickup", "drop", "toggle", "done")
 #: Actions that may change the grid (only after these is the grid re-encoded).
@@ -107,12 +121,15 @@ class MiniGridTarget:
 
     @property
     def name(self) -> str:
-        """The domain name: ``minigrid_<env-id>_seed<N>`` (+ ``_dir``, ``_all``).
+        """The domain name: ``minigrid_<env-id>_seed<N>`` (+ ``_dir``, ``_all``, ``_max<N>``).
 
-        The cap is left out: it changes whether a model is built, never which one.
+        The cap appears only when it is not the default: it changes whether a model is built,
+        never which one, but a spec keeps only the name, and a sweep's workers rebuild the
+        layout from it (with the spec's cap, not the default).
         """
         name = f"{NAME_PREFIX}{self.env_id}_seed{self.seed}"
-        return name + ("_dir" if self.direction else "") + ("_all" if self.actions == "all" else "")
+        name += ("_dir" if self.direction else "") + ("_all" if self.actions == "all" else "")
+        return name + (f"_max{self.max_states}" if self.max_states != DEFAULT_MAX_STATES else "")
 
     @property
     def target(self) -> str:
@@ -132,9 +149,14 @@ def is_minigrid_name(text: object) -> bool:
     return isinstance(text, str) and (text.startswith(PREFIX) or text.startswith(NAME_PREFIX))
 
 
-def _int_option(key: str, value: str, text: str, minimum: int) -> int:
+def _int_option(key: str, value: str, text: str, minimum: int, maximum: int | None = None) -> int:
     if not re.fullmatch(r"[0-9]{1,12}", value) or int(value) < minimum:
         raise LandmarkRLError(f"TARGET {text}: {key} must be an integer ≥ {minimum}, got {value!r}")
+    if maximum is not None and int(value) > maximum:
+        raise LandmarkRLError(
+            f"TARGET {text}: {key} is {value}, more than the cap {maximum} (MAX_STATES_CAP, "
+            "the map files' state cap)"
+        )
     return int(value)
 
 
@@ -162,7 +184,7 @@ def parse_target(text: str) -> MiniGridTarget:
         if key == "seed":
             options[key] = _int_option(key, value, text, 0)
         elif key == "max_states":
-            options[key] = _int_option(key, value, text, 1)
+            options[key] = _int_option(key, value, text, 1, MAX_STATES_CAP)
         elif key == "direction":
             if value not in ("0", "1"):
                 raise LandmarkRLError(f"TARGET {text}: direction must be 0 or 1, got {value!r}")
@@ -190,6 +212,9 @@ def _check_env_id(env_id: str, text: str) -> None:
 
 def _parse_name(text: str) -> MiniGridTarget:
     parts = text[len(NAME_PREFIX) :].split("_")
+    max_states = DEFAULT_MAX_STATES
+    if parts and re.fullmatch(r"max[0-9]{1,12}", parts[-1]):
+        max_states = _int_option("max_states", parts.pop()[3:], text, 1, MAX_STATES_CAP)
     direction = actions_all = False
     while parts and parts[-1] in ("dir", "all"):
         flag = parts.pop()
@@ -197,11 +222,12 @@ def _parse_name(text: str) -> MiniGridTarget:
         actions_all |= flag == "all"
     if len(parts) != 2 or not re.fullmatch(r"seed[0-9]{1,12}", parts[1]):
         raise LandmarkRLError(
-            f"domain {text!r}: expected minigrid_<env-id>_seed<N>[_dir][_all] "
+            f"domain {text!r}: expected minigrid_<env-id>_seed<N>[_dir][_all][_max<N>] "
             "(or a TARGET minigrid:<env-id>?seed=N)"
         )
     _check_env_id(parts[0], text)
-    return MiniGridTarget(parts[0], int(parts[1][4:]), direction, "all" if actions_all else "auto")
+    actions = "all" if actions_all else "auto"
+    return MiniGridTarget(parts[0], int(parts[1][4:]), direction, actions, max_states)
 
 
 def domain_name(text: str) -> str:
@@ -308,15 +334,98 @@ def compile_layout(target: MiniGridTarget | str) -> MiniGridLayout:
         env.close()
 
 
-def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> MiniGridLayout:
-    import time
+#: Environment attributes that are not layout state: spaces, rendering, the random generator.
+#: A snapshot shares these with the live environment instead of copying them.
+_NOT_STATE = frozenset({
+    "actions", "action_space", "observation_space", "reward_range", "window", "clock",
+    "render_mode", "spec", "_np_random", "_np_random_seed", "np_random", "metadata",
+})  # fmt: skip
 
+
+def _copy_state(base: Any, state: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A deep copy of the environment's layout state (grid, carried object, ``self.door``, …),
+    or of a snapshot ``state`` taken before (stepping mutates what it is given, so each restore
+    gets a fresh copy).
+
+    One ``deepcopy`` call copies all of them at once, so references between them survive: the
+    copy's ``door`` attribute is the copy's grid cell, ``carrying is obj`` still holds. References
+    back to the environment itself (BabyAI's instruction verifier keeps ``env``) and to what is
+    not state (spaces, the random generator) stay the live environment's.
+    """
+    import copy
+
+    memo: dict[int, Any] = {id(base): base}
+    live = {}
+    for key, value in vars(base).items():
+        if key in _NOT_STATE:
+            memo[id(value)] = value
+        else:
+            live[key] = value
+    return copy.deepcopy(live if state is None else state, memo)
+
+
+def _references(base: Any) -> tuple:
+    """Where each object the environment refers to outside its grid lies: its cell index, -1
+    when carried, -2 elsewhere (in the attribute order of ``vars(base)``, depth-first).
+
+    Part of the state: two layouts with equal encodings may differ in *which* object is where
+    (two yellow balls, one of them ``self.obj``), and ``step()`` may tell them apart.
+    """
     from minigrid.core.grid import Grid
     from minigrid.core.world_object import WorldObj
+
+    cells = {id(obj): i for i, obj in enumerate(base.grid.grid) if obj is not None}
+    found: list[int] = []
+    seen: set[int] = set()
+
+    def walk(value: Any, depth: int) -> None:
+        if id(value) in seen or depth > 6 or value is base or isinstance(value, Grid):
+            return
+        seen.add(id(value))
+        if isinstance(value, WorldObj):
+            found.append(-1 if value is base.carrying else cells.get(id(value), -2))
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                walk(item, depth + 1)
+        elif isinstance(value, dict):
+            for item in value.values():
+                walk(item, depth + 1)
+        elif hasattr(value, "__dict__") and not isinstance(value, type):
+            for item in vars(value).values():
+                walk(item, depth + 1)
+
+    for key, value in vars(base).items():
+        if key not in _NOT_STATE and key not in ("grid", "carrying"):
+            walk(value, 0)
+    return tuple(found)
+
+
+def _check_instructions(base: Any, text: str) -> None:
+    """Refuse BabyAI missions whose verifier keeps progress that is not in the grid."""
+    instrs = getattr(base, "instrs", None)
+    if instrs is None:
+        return
+    from minigrid.envs.babyai.core import verifier
+
+    if isinstance(instrs, (verifier.BeforeInstr, verifier.AfterInstr, verifier.AndInstr)):
+        raise LandmarkRLError(
+            f"TARGET {text}: the mission ({base.mission!r}) has sub-goals whose progress is not "
+            "in the grid; layouts with such missions are not supported"
+        )
+    if verifier.use_done_actions:
+        raise LandmarkRLError(
+            f"TARGET {text}: BabyAI's use_done_actions keeps the last step's match outside the "
+            "grid; it is not supported"
+        )
+
+
+def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> MiniGridLayout:
+    import time
 
     base = env.unwrapped
     obs, _ = env.reset(seed=target.seed)
     env_actions = _choose_actions(_object_types(base.grid), target.actions, text)
+    _check_instructions(base, text)
     n_actions = len(env_actions)
 
     grids: list[np.ndarray] = []
@@ -330,8 +439,9 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
             grids.append(encoded)
         return grid_ids[key]
 
-    # A state: (x, y, direction, carried (type, colour) or None, grid id, end) where end is
-    # None for a live state, else the success flag of the terminal copy.
+    # A state: (x, y, direction, carried (type, colour) or None, grid id, end, references)
+    # where end is None for a live state, else the success flag of the terminal copy, and
+    # references is :func:`_references` (empty for envs that keep no object references).
     states: list[tuple] = []
     index: dict[tuple, int] = {}
     view_ids: dict[bytes, int] = {}
@@ -364,9 +474,19 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
         carried(),
         grid_id(),
         None,
+        _references(base),
     )
     add(start_state, obs)
-    current_grid = start_state[4]
+    # The environment's objects are restored from snapshots, one per object configuration
+    # (grid, carried object, references), never rebuilt from the encoding: env subclasses keep
+    # references to them (``self.door.is_open``, ``carrying is obj``) that a rebuilt grid breaks.
+    configs: dict[tuple, dict[str, Any]] = {}
+
+    def config(state: tuple) -> tuple:
+        return state[3], state[4], state[6]
+
+    current = config(start_state)
+    configs[current] = _copy_state(base)
     rows: list[int] = []
     cols: list[int] = []
     acts: list[int] = []
@@ -375,31 +495,43 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
     checks = 0
 
     def restore(state: tuple) -> None:
-        nonlocal current_grid
-        x, y, d, carry, gid, _ = state
-        if gid != current_grid:
-            base.grid = Grid.decode(grids[gid])[0]
-            current_grid = gid
+        nonlocal current
+        x, y, d = state[:3]
+        if config(state) != current:
+            vars(base).update(_copy_state(base, configs[config(state)]))
+            current = config(state)
         base.agent_pos = (x, y)
         base.agent_dir = d
-        base.carrying = None if carry is None else WorldObj.decode(carry[0], carry[1], 0)
         # step() adds 1 first: at 0 inside step() the goal reward is exactly 1.0 and MiniGrid's
         # truncation never fires (our runner caps episodes).
         base.step_count = -1
 
     def expand(state: tuple, a_env: int) -> tuple[tuple, dict, float]:
-        nonlocal current_grid
+        nonlocal current
         restore(state)
         obs, reward, terminated, _, _ = base.step(a_env)
-        gid = state[4]
+        gid, refs, carry = state[4], state[6], carried()
         if a_env in _GRID_ACTIONS:
-            gid = current_grid = grid_id()
+            gid, refs = grid_id(), _references(base)
+            current = (carry, gid, refs)
+            if current not in configs:
+                configs[current] = _copy_state(base)
         end = (float(reward) > 0) if terminated else None
-        nxt = (*(int(v) for v in base.agent_pos), int(base.agent_dir), carried(), gid, end)
+        position = (int(v) for v in base.agent_pos)
+        nxt = (*position, int(base.agent_dir), carry, gid, end, refs)
         return nxt, obs, float(reward)
 
+    next_notice = started + PROGRESS_SECONDS
     while queue:
         s = queue.popleft()
+        if s % 64 == 0 and time.perf_counter() >= next_notice:
+            next_notice = time.perf_counter() + PROGRESS_SECONDS
+            print(
+                f"compiling {text}: {len(states)} states so far (cap max_states="
+                f"{target.max_states}), {time.perf_counter() - started:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
         state = states[s]
         for a, a_env in enumerate(env_actions):
             if state[5] is not None:  # terminal: absorbing, the agent never acts here
@@ -424,7 +556,14 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
     is_end = np.array([st[5] is not None for st in states])
     goal = np.array([st[5] is True for st in states])
     if not goal.any():
-        raise LandmarkRLError(f"TARGET {text}: no reachable state ends the episode with reward")
+        hint = ""
+        if target.actions == "auto":
+            # GoTo missions succeed only on MiniGrid's `done`, which auto leaves out (probe F7).
+            every = dataclasses.replace(target, actions="all").target
+            hint = f"; if success needs MiniGrid's done action, try {every}"
+        raise LandmarkRLError(
+            f"TARGET {text}: no reachable state ends the episode with reward{hint}"
+        )
     model = _build_model(
         target, base, states, np.array(emits, dtype=np.int64), len(view_ids),
         (np.array(acts), np.array(rows), np.array(cols), np.array(rewards)),
@@ -459,7 +598,7 @@ def _layout(base: Any, states: list[tuple]) -> GridLayout:
 def _state_name(state: tuple, n_grids: int) -> str:
     from minigrid.core.constants import IDX_TO_COLOR, IDX_TO_OBJECT
 
-    x, y, d, carry, gid, end = state
+    x, y, d, carry, gid, end = state[:6]
     name = f"({x},{y}){_DIRECTIONS[d]}"
     if carry is not None:
         name += f" {IDX_TO_COLOR[carry[1]]}-{IDX_TO_OBJECT[carry[0]]}"
@@ -468,6 +607,12 @@ def _state_name(state: tuple, n_grids: int) -> str:
     if end is not None:
         name += " goal" if end else " end"
     return name
+
+
+def _card_text(doc: str) -> str:
+    """The module docstring as a model card: Sphinx roles (:data:`X`) as plain ``X``, since
+    ``show --card`` prints the card as text."""
+    return re.sub(r":[a-z]+:`~?([^`]+)`", r"``\1``", doc)
 
 
 def _build_model(
@@ -510,7 +655,7 @@ def _build_model(
         observation_names=tuple(f"view{o}" for o in range(n_obs)),
         name=target.name,
         layout=_layout(base, states),
-        card=(__doc__ or "") + f"\n\nCompiled from {target.target}.\n",
+        card=_card_text(__doc__ or "") + f"\n\nCompiled from {target.target}.\n",
     )
 
 
