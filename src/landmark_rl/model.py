@@ -240,6 +240,92 @@ def _dense_action_rows(
     return block
 
 
+def _as_flags(value: Any, label: str) -> np.ndarray:
+    """A bool array from bools or 0/1 numbers; ``[0, 0, 0, 5]`` is refused, not read as True."""
+    arr = np.asarray(value)
+    if arr.dtype.kind != "b" and arr.size:
+        if arr.dtype.kind not in "iuf":
+            raise ModelError(f"{label} must hold booleans (or 0/1), got dtype {arr.dtype}")
+        flat = arr.reshape(-1)
+        bad = np.flatnonzero((flat != 0) & (flat != 1))
+        if len(bad):
+            value, at = flat[bad[0]].item(), int(bad[0])
+            raise ModelError(f"{label} must hold booleans (or 0/1), got {value!r} at index {at}")
+    return np.array(arr, dtype=bool).reshape(-1)
+
+
+def _as_size(value: Any, label: str) -> int:
+    """``value`` as a size >= 1: an int (Python or numpy) or an integral float, never a bool or a
+    string (``int("4")`` and ``int(4.5)`` would hide a caller's mistake)."""
+    if isinstance(value, (float, np.floating)) and np.isfinite(value) and float(value).is_integer():
+        value = int(value)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ModelError(f"{label} must be an integer >= 1, got {value!r}")
+    if value < 1:
+        raise ModelError(f"{label} must be an integer >= 1, got {value}")
+    return int(value)
+
+
+#: Names of the arrays of each kind of triples, for error messages.
+_TRIPLE_NAMES = {
+    "transitions": ("a", "s", "s2", "p"),
+    "observations": ("a", "s2", "o", "p"),
+    "rewards": ("a", "s", "s2", "r"),
+    "rewards (by observation)": ("a", "s", "s2", "o", "r"),
+}
+
+
+def _triples_coo(parts: Any, shape: tuple[int, ...], label: str) -> _Coo:
+    """The :class:`_Coo` of ``len(shape)`` 1-D index arrays and one value array.
+
+    Refuses, with one :class:`ModelError` line naming ``label`` and the array, anything that is
+    not such a sequence: strings, objects, complex values, 2-D arrays, non-integral float indices.
+    Integer arrays pass with one dtype check each (the million-state maps build through here).
+    """
+    key = "rewards (by observation)" if label == "rewards" and len(shape) == 4 else label
+    names = _TRIPLE_NAMES[key]
+    listed = ", ".join(names)
+    if not isinstance(parts, (tuple, list)):
+        raise ModelError(
+            f"{label}: expected a tuple of {len(names)} 1-D arrays ({listed}), "
+            f"got {type(parts).__name__}"
+        )
+    if len(parts) != len(names):
+        raise ModelError(f"{label}: expected {len(names)} arrays ({listed}), got {len(parts)}")
+    arrays = []
+    for name, part in zip(names, parts, strict=True):
+        try:
+            arr = np.asarray(part)
+        except (TypeError, ValueError):  # ragged nested lists and the like
+            raise ModelError(f"{label}: {name} is not a 1-D array of numbers") from None
+        if arr.ndim != 1:
+            raise ModelError(f"{label}: {name} must be a 1-D array, got shape {arr.shape}")
+        # An empty list becomes float64; only a non-empty array says what its caller meant.
+        if arr.size and arr.dtype.kind not in "iuf":
+            what = "real numbers" if name == names[-1] else "integer indices"
+            raise ModelError(f"{label}: {name} must hold {what}, got dtype {arr.dtype}")
+        arrays.append(arr)
+    if len({len(p) for p in arrays}) != 1:
+        raise ModelError(f"{label}: the coordinate arrays differ in length")
+    index = []
+    for axis, (name, arr) in enumerate(zip(names, arrays[:-1], strict=False)):
+        if arr.dtype.kind == "f":
+            # Truncating 1.9 to 1 would move the entry to another state without a word.
+            whole = np.isfinite(arr) & (arr == np.trunc(arr))
+            if not whole.all():
+                raise ModelError(
+                    f"{label}: {name} index {arr[~whole][0].item()!r} is not an integer"
+                )
+            outside = (arr < 0) | (arr >= shape[axis])
+            if outside.any():  # before the int64 cast, which would wrap 1e30
+                raise ModelError(
+                    f"{label}: index {arr[outside][0]:g} on axis {axis} is outside "
+                    f"0..{shape[axis] - 1}"
+                )
+        index.append(np.asarray(arr, dtype=np.int64))
+    return _Coo(shape, tuple(index), np.asarray(arrays[-1], dtype=np.float64))
+
+
 class FinitePOMDP:
     """A finite POMDP with episode ends, goals and, optionally, places and a grid layout.
 
@@ -392,7 +478,10 @@ class FinitePOMDP:
                 raise ModelError(
                     f"{label} row (action {a}, state {s}) sums to {sums[a, s]:.9g}, expected 1"
                 )
-        start = np.array(start, dtype=np.float64).reshape(-1)
+        start_in = np.asarray(start)
+        if start_in.size and start_in.dtype.kind not in "biuf":
+            raise ModelError(f"start must hold real numbers, got dtype {start_in.dtype}")
+        start = np.array(start_in, dtype=np.float64).reshape(-1)
         if start.shape != (S,):
             raise ModelError(f"start must have shape ({S},), got {start.shape}")
         if (start < 0).any() or not np.isfinite(start).all():
@@ -401,10 +490,10 @@ class FinitePOMDP:
             raise ModelError("start distribution has no start state")
         if abs(start.sum() - 1.0) > PROBABILITY_TOLERANCE:
             raise ModelError(f"start distribution sums to {start.sum():.9g}, expected 1")
-        terminal = np.array(terminal, dtype=bool).reshape(-1)
+        terminal = _as_flags(terminal, "terminal")
         if terminal.shape != (S,):
             raise ModelError(f"terminal must have shape ({S},), got {terminal.shape}")
-        goal = terminal.copy() if goal is None else np.array(goal, dtype=bool).reshape(-1)
+        goal = terminal.copy() if goal is None else _as_flags(goal, "goal")
         if goal.shape != (S,):
             raise ModelError(f"goal must have shape ({S},), got {goal.shape}")
         if (goal & ~terminal).any():
@@ -502,26 +591,18 @@ class FinitePOMDP:
         Raises:
             ModelError: an index is out of range or the model is invalid.
         """
-        S, A, n_obs = int(n_states), int(n_actions), int(n_observations)
-
-        def coo(parts: tuple[Any, ...], shape: tuple[int, ...], label: str) -> _Coo:
-            if len(parts) != len(shape) + 1:
-                raise ModelError(f"{label}: expected {len(shape) + 1} arrays, got {len(parts)}")
-            arrays = [np.asarray(p).reshape(-1) for p in parts]
-            if len({len(p) for p in arrays}) != 1:
-                raise ModelError(f"{label}: the coordinate arrays differ in length")
-            index = tuple(np.asarray(p, dtype=np.int64) for p in arrays[:-1])
-            return _Coo(shape, index, np.asarray(arrays[-1], dtype=np.float64))
-
+        S = _as_size(n_states, "n_states")
+        A = _as_size(n_actions, "n_actions")
+        n_obs = _as_size(n_observations, "n_observations")
         r_shape = (A, S, S, n_obs) if reward_depends_on_observation else (A, S, S)
         if rewards is None:
             empty = np.zeros(0, dtype=np.int64)
             reward_coo = _Coo(r_shape, (empty,) * len(r_shape), np.zeros(0))
         else:
-            reward_coo = coo(tuple(rewards), r_shape, "rewards")
+            reward_coo = _triples_coo(rewards, r_shape, "rewards")
         return cls(
-            coo(tuple(transitions), (A, S, S), "transitions"),
-            coo(tuple(observations), (A, S, n_obs), "observations"),
+            _triples_coo(transitions, (A, S, S), "transitions"),
+            _triples_coo(observations, (A, S, n_obs), "observations"),
             reward_coo,
             **fields,
         )

@@ -19,8 +19,9 @@ relying on "the last specification wins".
 
 Models too large for dense arrays (more than :data:`~landmark_rl.model.MAX_DENSE_ENTRIES`
 entries in T, O or R) are written from their sparse form: T and O row by row as above, rewards as
-a base of 0 and one line per nonzero reward. (The reader's own dense caps refuse such a file;
-other tools can read it.)
+a base of 0 and one line per nonzero reward. landmark-rl's reader cannot read such a file back
+(its dense caps refuse it), so :func:`write_pomdp` refuses it, before writing anything, unless it
+is asked for a file for other tools (``readable=False``); :func:`format_pomdp` always formats.
 """
 
 from __future__ import annotations
@@ -31,7 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import write_text_atomically
+from landmark_rl.io import reader
 from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP
 
 _IDENT_RE = re.compile(r"[A-Za-z][A-Za-z0-9_-]*")
@@ -237,7 +240,56 @@ def format_pomdp(model: FinitePOMDP) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_pomdp(model: FinitePOMDP, path: str | Path) -> Path:
-    """Write ``model`` to ``path`` as a ``.POMDP`` file; returns the path."""
+def check_readable(model: FinitePOMDP) -> None:
+    """Refuse, with one line naming the reader's cap, a model :func:`~landmark_rl.io.read_pomdp`
+    could not read back: a count past ``MAX_COUNT`` or an array past ``MAX_DENSE_ENTRIES``.
+
+    Cheap (sizes only): it runs before the model is formatted, which takes minutes and gigabytes
+    for the million-state maps. The file-size cap can only be checked on the text (see
+    :func:`write_pomdp`).
+
+    Raises:
+        LandmarkRLError: the model is past one of the reader's caps.
+    """
+    A, S, n_obs = model.n_actions, model.n_states, model.n_observations
+    where = f"{model.name}: {S} states, {A} actions, {n_obs} observations"
+    for kind, count in (("states", S), ("actions", A), ("observations", n_obs)):
+        if count > reader.MAX_COUNT:
+            raise LandmarkRLError(
+                f"{where}: landmark-rl could not read the .POMDP file back ({count} {kind}, more "
+                f"than the reader's cap MAX_COUNT={reader.MAX_COUNT}); not written"
+            )
+    entries = max(A * S * S, A * S * n_obs, int(np.prod(model.reward_shape, dtype=object)))
+    if entries > reader.MAX_DENSE_ENTRIES:
+        raise LandmarkRLError(
+            f"{where}: landmark-rl could not read the .POMDP file back (its arrays need "
+            f"{entries} entries, more than the reader's cap MAX_DENSE_ENTRIES="
+            f"{reader.MAX_DENSE_ENTRIES}); not written"
+        )
+
+
+def write_pomdp(model: FinitePOMDP, path: str | Path, *, readable: bool = True) -> Path:
+    """Write ``model`` to ``path`` as a ``.POMDP`` file; returns the path.
+
+    Args:
+        model: the model.
+        path: the file to write (replaced atomically).
+        readable: refuse, before anything is written, a model or a file that landmark-rl's
+            reader refuses (:func:`check_readable`, and text past ``MAX_FILE_BYTES``). ``False``
+            writes such models too, from their sparse form, for other tools.
+
+    Raises:
+        LandmarkRLError: ``readable`` and the file could not be read back.
+    """
     path = Path(path)
-    return write_text_atomically(path, format_pomdp(model))
+    if readable:
+        check_readable(model)
+    text = format_pomdp(model)
+    if readable:
+        size = len(text.encode("utf-8"))
+        if size > reader.MAX_FILE_BYTES:
+            raise LandmarkRLError(
+                f"{model.name}: the .POMDP text has {size} bytes, more than the reader's cap "
+                f"MAX_FILE_BYTES={reader.MAX_FILE_BYTES}; not written to {path}"
+            )
+    return write_text_atomically(path, text)

@@ -1,0 +1,149 @@
+"""Regressions for the hostile-user probe of session 6 (docs/incoming/probe.md, F2 F3 F5 F6 F9
+F12): every bad input gives one clear line, and no command does work it is going to refuse."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from landmark_rl.model import FinitePOMDP, ModelError
+
+# A 4-state chain with 2 actions: both move one state right, state 3 is the goal.
+_A = np.array([0, 0, 0, 0, 1, 1, 1, 1])
+_S = np.array([0, 1, 2, 3, 0, 1, 2, 3])
+_S2 = np.array([1, 2, 3, 3, 1, 2, 3, 3])
+_P = np.ones(8)
+_OBS = (_A, _S, np.zeros(8, dtype=np.int64), _P)
+_FIELDS = dict(start=[1.0, 0.0, 0.0, 0.0], terminal=[False, False, False, True])
+
+
+def _build(n=(4, 2, 3), transitions=(_A, _S, _S2, _P), **changes):
+    fields = {**_FIELDS, "observations": _OBS, **changes}
+    return FinitePOMDP.from_triples(*n, transitions=transitions, **fields)
+
+
+def _one_line(error: pytest.ExceptionInfo) -> str:
+    text = str(error.value)
+    assert "\n" not in text
+    return text
+
+
+# --------------------------------------------------------------------------------------- F3
+@pytest.mark.parametrize(
+    ("n", "match"),
+    [
+        ((4.5, 2, 3), r"n_states must be an integer >= 1, got 4\.5"),
+        (("4", 2, 3), r"n_states must be an integer >= 1, got '4'"),
+        ((-1, 2, 3), r"n_states must be an integer >= 1, got -1"),
+        ((0, 2, 3), r"n_states must be an integer >= 1, got 0"),
+        ((True, 2, 3), r"n_states must be an integer >= 1, got True"),
+        ((4, 2.5, 3), r"n_actions must be an integer >= 1, got 2\.5"),
+        ((4, 2, None), r"n_observations must be an integer >= 1, got None"),
+    ],
+)
+def test_from_triples_refuses_sizes_that_are_not_integers(n, match):
+    with pytest.raises(ModelError, match=match) as caught:
+        _build(n)
+    _one_line(caught)
+
+
+def test_from_triples_takes_integral_floats_and_gives_the_same_model():
+    floats = _build((4.0, np.float64(2), 3), transitions=(_A * 1.0, _S * 1.0, _S2 * 1.0, _P))
+    assert floats.fingerprint == _build().fingerprint
+
+
+@pytest.mark.parametrize(
+    ("transitions", "match"),
+    [
+        ((_A, _S, _S2 + 0.9, _P), r"transitions: s2 index 1\.9 is not an integer"),
+        ((_A, _S, _S2 + np.nan, _P), r"transitions: s2 index nan is not an integer"),
+        ((_A, _S, _S2 * 1e30, _P), r"transitions: index 1e\+30 on axis 2 is outside 0\.\.3"),
+        ((_A, _S.astype(str), _S2, _P), r"transitions: s must hold integer indices, got dtype <U"),
+        ((_A, ["x"] * 8, _S2, _P), r"transitions: s must hold integer indices"),
+        ((_A, _S.astype(object), _S2, _P), r"s must hold integer indices, got dtype object"),
+        ((_A, _S, _S2, _P + 0j), r"transitions: p must hold real numbers, got dtype complex128"),
+        ((_A, _S, _S2, _P.astype(str)), r"transitions: p must hold real numbers"),
+        (tuple(x.reshape(2, 4) for x in (_A, _S, _S2, _P)), r"a must be a 1-D array, got shape"),
+        ((_A, [[0], [1, 2]] * 4, _S2, _P), r"transitions: s is not a 1-D array of numbers"),
+        (None, r"transitions: expected a tuple of 4 1-D arrays \(a, s, s2, p\), got NoneType"),
+        ((_A, _S, _S2), r"transitions: expected 4 arrays \(a, s, s2, p\), got 3"),
+    ],
+)  # fmt: skip
+def test_from_triples_refuses_malformed_coordinate_arrays_with_one_line(transitions, match):
+    with pytest.raises(ModelError, match=match) as caught:
+        _build(transitions=transitions)
+    _one_line(caught)
+
+
+def test_from_triples_refuses_malformed_observation_and_reward_arrays():
+    with pytest.raises(ModelError, match=r"observations: o index 0\.5 is not an integer"):
+        _build(observations=(_A, _S, np.full(8, 0.5), _P))
+    with pytest.raises(ModelError, match=r"rewards: r must hold real numbers, got dtype complex"):
+        _build(rewards=(_A, _S, _S2, _P * 1j))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("terminal", [0, 0, 0, 5], r"terminal must hold booleans \(or 0/1\), got 5 at index 3"),
+        ("terminal", ["", "", "", "x"], r"terminal must hold booleans \(or 0/1\), got dtype <U1"),
+        ("goal", [0, 0, 0, 0.5], r"goal must hold booleans \(or 0/1\), got 0\.5 at index 3"),
+        ("start", ["1", "0", "0", "0"], r"start must hold real numbers, got dtype <U1"),
+        ("start", [1 + 0j, 0, 0, 0], r"start must hold real numbers, got dtype complex128"),
+    ],
+)
+def test_model_refuses_flags_and_start_of_the_wrong_kind(field, value, match):
+    with pytest.raises(ModelError, match=match) as caught:
+        _build(**{field: value})
+    _one_line(caught)
+
+
+def test_terminal_as_zeros_and_ones_is_the_bool_model():
+    assert _build(terminal=[0, 0, 0, 1]).fingerprint == _build().fingerprint
+
+
+# --------------------------------------------------------------------------------------- F2
+def _corridor_map(cells: int) -> str:
+    return f"name: long\nmap:\n{'#' * (cells + 2)}\n#{'.' * (cells - 1)}G#\n{'#' * (cells + 2)}\n"
+
+
+def _one_error_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("error:"), err
+    return lines[0]
+
+
+def test_export_refuses_a_model_the_reader_cannot_read_back_before_writing(tmp_path, capsys):
+    from landmark_rl.cli import main
+    from landmark_rl.io import reader
+
+    # 2100 states × 4 actions: T needs 4 · 2100² > 2²⁴ entries, the reader's dense cap.
+    source = tmp_path / "long.map"
+    source.write_text(_corridor_map(2100))
+    out = tmp_path / "long.POMDP"
+    assert main(["export", str(source), str(out)]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert f"MAX_DENSE_ENTRIES={reader.MAX_DENSE_ENTRIES}" in line
+    assert "not written" in line
+    assert not out.exists() and list(tmp_path.iterdir()) == [source]
+
+
+def test_write_pomdp_checks_every_reader_cap_and_can_write_for_other_tools(tmp_path, monkeypatch):
+    from landmark_rl.domains import load_domain
+    from landmark_rl.errors import LandmarkRLError
+    from landmark_rl.io import read_pomdp, reader, write_pomdp
+
+    model = load_domain("four_rooms")
+    path = tmp_path / "m.POMDP"
+    monkeypatch.setattr(reader, "MAX_FILE_BYTES", 1000)
+    with pytest.raises(LandmarkRLError, match=r"more than the reader's cap MAX_FILE_BYTES=1000"):
+        write_pomdp(model, path)
+    assert not path.exists()
+    monkeypatch.setattr(reader, "MAX_COUNT", 100)
+    with pytest.raises(LandmarkRLError, match=r"404 states, more than the reader's cap MAX_COUNT"):
+        write_pomdp(model, path)
+    assert not path.exists()
+    write_pomdp(model, path, readable=False)  # for other tools: written all the same
+    monkeypatch.undo()
+    assert read_pomdp(path).fingerprint == model.fingerprint
