@@ -3,6 +3,9 @@ F12): every bad input gives one clear line, and no command does work it is going
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 import numpy as np
 import pytest
 
@@ -147,3 +150,130 @@ def test_write_pomdp_checks_every_reader_cap_and_can_write_for_other_tools(tmp_p
     write_pomdp(model, path, readable=False)  # for other tools: written all the same
     monkeypatch.undo()
     assert read_pomdp(path).fingerprint == model.fingerprint
+
+
+# --------------------------------------------------------------------------------------- F5
+@pytest.mark.parametrize("extra", [[], ["--identify", "ddcf", "--episodes", "3"]])
+def test_show_refuses_a_model_past_the_figure_cap_before_any_output(
+    extra, tmp_path, capsys, monkeypatch
+):
+    from landmark_rl import agents, figures
+    from landmark_rl.cli import main
+
+    def no_run(*args, **kwargs):
+        raise AssertionError("--identify ran although the figures were going to be refused")
+
+    monkeypatch.setattr(figures, "MAX_FIGURE_STATES", 50)
+    monkeypatch.setattr(agents, "learn", no_run)
+    out = tmp_path / "figs"
+    assert main(["show", "four_rooms", "--out", str(out), *extra]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # not the map first
+    line = _one_error_line(captured.err)
+    assert "more than the figures draw (MAX_FIGURE_STATES=50)" in line
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------------------- F6
+@pytest.mark.parametrize(
+    ("rooms", "size", "match"),
+    [
+        (204, 9, r"--rooms 204 with --room-size 9 gives 3453720 states, more than the cap "
+         r"MAX_MAP_STATES=2097152; at most 158 rooms fit with --room-size 9"),
+        (159, 9, r"gives 2098005 states, .* at most 158 rooms fit"),
+        (204, 15, r"gives 3265x3265 cells, more than the cap MAX_MAP_CELLS=4194304; at most 96"),
+    ],
+)  # fmt: skip
+def test_generate_bounds_rooms_by_the_state_cap_in_its_own_terms(rooms, size, match, capsys):
+    from landmark_rl.cli import main
+
+    argv = ["generate", "--kind", "room_grid", "--rooms", str(rooms), "--room-size", str(size)]
+    assert main(argv) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert re.search(match, line), line
+    assert "<room_grid>" not in line
+
+
+def test_the_largest_room_grid_allowed_is_at_the_caps_and_one_more_is_not():
+    from landmark_rl.domains.generator import (
+        max_room_grid_rooms,
+        room_grid_excess,
+        room_grid_states,
+    )
+    from landmark_rl.domains.mapfile import MAX_MAP_STATES
+
+    for size in (3, 9, 15):
+        most = max_room_grid_rooms(size)
+        assert room_grid_excess(most, size) is None
+        assert most == 204 or room_grid_excess(most + 1, size) is not None
+    assert room_grid_states(100, 9) == 829_800  # the documented size of --rooms 100
+    assert room_grid_states(158, 9) <= MAX_MAP_STATES < room_grid_states(159, 9)
+
+
+def test_generate_help_shows_the_defaults(capsys):
+    from landmark_rl.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["generate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "default: 10, 8280 states" in text and "(default: 9)" in text
+
+
+# --------------------------------------------------------------------------------------- F12
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["generate", "--kind", "room_grid", "--rooms", "2", "--out", "{dir}/x.map"],
+        ["export", "zigzag", "{dir}/x.POMDP"],
+    ],
+)
+def test_outputs_create_missing_directories_and_a_file_in_the_way_is_one_line(
+    argv, tmp_path, capsys
+):
+    from landmark_rl.cli import main
+
+    made = tmp_path / "new" / "deeper"
+    assert main([a.format(dir=made) for a in argv]) == 0
+    assert len(list(made.iterdir())) == 1
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    capsys.readouterr()
+    assert main([a.format(dir=blocker / "sub") for a in argv]) == 1
+    line = _one_error_line(capsys.readouterr().err)
+    assert line == f"error: {blocker}: Not a directory"
+
+
+# --------------------------------------------------------------------------------------- F9
+def test_a_deprecated_spec_key_is_one_warning_line_on_stderr(tmp_path, capsys, monkeypatch):
+    from landmark_rl.cli import main
+
+    spec = tmp_path / "old_decay.toml"
+    spec.write_text(
+        'name = "old_decay"\nroot_seed = 1\nruns = 1\ndomains = ["zigzag"]\n'
+        'algorithms = ["sarsa_lambda"]\n[episodes]\nzigzag = 2\n[discovery]\ndecay = 0.8\n'
+    )
+    monkeypatch.chdir(tmp_path)
+    argv = ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "out"), "--no-progress"]
+    assert main([*argv, "--no-cpu-pass"]) == 0
+    err = capsys.readouterr().err
+    warned = [line for line in err.splitlines() if line.startswith("warning:")]
+    assert warned == [
+        f"warning: {spec}: [discovery] 'decay' is deprecated, use 'rho_decay' (same meaning)"
+    ], err
+    assert "spec.py" not in err and "_renamed_keys" not in err
+
+
+def test_replace_with_the_old_decay_name_changes_rho_decay():
+    from landmark_rl.discovery.params import DiscoveryParams
+    from landmark_rl.errors import LandmarkRLError
+
+    params = DiscoveryParams.preset("improved")
+    with pytest.warns(FutureWarning, match="'decay' is deprecated") as caught:
+        changed = dataclasses.replace(params, decay=0.3)
+    assert changed.rho_decay == 0.3 and params.rho_decay != 0.3
+    assert caught[0].filename == __file__  # pointed at the caller, not at dataclasses.py
+    assert changed == dataclasses.replace(params, rho_decay=0.3)
+    with pytest.warns(FutureWarning), pytest.raises(LandmarkRLError, match="not also decay"):
+        dataclasses.replace(params, decay=0.3, rho_decay=0.5)
+    with pytest.warns(FutureWarning), pytest.raises(LandmarkRLError, match="not also decay"):
+        DiscoveryParams(decay=0.3, rho_decay=0.5)

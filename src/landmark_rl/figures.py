@@ -337,7 +337,9 @@ def rgb_map(
 
 
 # --------------------------------------------------------------------------- figures
-def _check_figure_size(model: FinitePOMDP) -> None:
+def check_figure_size(model: FinitePOMDP) -> None:
+    """Refuse, with one line, a model past :data:`MAX_FIGURE_STATES`: callers that do other work
+    before drawing (``show`` prints the map, runs ``--identify``) call it first."""
     if model.n_states > MAX_FIGURE_STATES:
         raise LandmarkRLError(
             f"{model.name}: {model.n_states} states, more than the figures draw "
@@ -466,7 +468,7 @@ def plot_domain(model: FinitePOMDP, path: str | Path, *, title: str | None = Non
 
 def domain_figure(model: FinitePOMDP, *, title: str | None = None):
     """The map figure of :func:`plot_domain` as a ``matplotlib.figure.Figure`` (not saved)."""
-    _check_figure_size(model)
+    check_figure_size(model)
     title = title or f"{model.name}: {model.n_states} states, {model.n_observations} observations"
     if model.layout is None:
         return _tile_figure(model, title)
@@ -627,7 +629,7 @@ def plot_observation_graph(
 
 def observation_graph_figure(model: FinitePOMDP, *, title: str | None = None):
     """The figure of :func:`plot_observation_graph` as a matplotlib ``Figure`` (not saved)."""
-    _check_figure_size(model)
+    check_figure_size(model)
     from matplotlib.collections import LineCollection
 
     graph = model.observation_graph.copy()

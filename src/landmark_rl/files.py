@@ -8,6 +8,7 @@ once it is complete, so an error or Ctrl-C never leaves a half-written file behi
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
 import re
@@ -88,6 +89,11 @@ def atomic_path(path: str | Path, *, durable: bool = False) -> Iterator[Path]:
     path = Path(path)
     if path.is_dir():
         raise LandmarkRLError(f"{path}: is a directory; expected the path of a file to write")
+    for ancestor in (path.parent, *path.parent.parents):
+        if ancestor.exists() or ancestor.is_symlink():
+            if not ancestor.is_dir():  # mkdir would say "File exists", which misleads
+                raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(ancestor))
+            break
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)

@@ -16,7 +16,9 @@ import os
 import signal
 import sys
 import threading
-from typing import NoReturn
+import warnings
+from pathlib import Path
+from typing import NoReturn, TextIO
 
 from landmark_rl.cli.signals import interrupt_status, interrupted_by, terminate
 from landmark_rl.errors import LandmarkRLError
@@ -92,7 +94,36 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """Print a Python warning as one ``warning:`` line on stderr: the project's own warnings
+    (a deprecated spec key, say) as their message alone, others with their category, never with
+    a source path and code line, which mean nothing to a user of the command line."""
+    text = " ".join(str(message).split())
+    if not Path(filename).resolve().is_relative_to(_PACKAGE_DIR):
+        text = f"{category.__name__}: {text}"
+    try:
+        print(f"warning: {text}", file=sys.stderr if file is None else file)
+    except (OSError, ValueError):  # stderr closed: a warning is not worth an error
+        pass
+
+
+_PACKAGE_DIR = Path(__file__).resolve().parents[1]
+
+
 def _main(args: argparse.Namespace) -> int:
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        return _run_handler(args)
+
+
+def _run_handler(args: argparse.Namespace) -> int:
     try:
         status = int(args.handler(args) or 0)
         sys.stdout.flush()

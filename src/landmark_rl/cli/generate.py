@@ -13,8 +13,16 @@ import sys
 
 import numpy as np
 
-from landmark_rl.domains.generator import KINDS, generate_map, room_grid_text
+from landmark_rl.domains.generator import (
+    KINDS,
+    generate_map,
+    max_room_grid_rooms,
+    room_grid_excess,
+    room_grid_states,
+    room_grid_text,
+)
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open
 
 
@@ -33,9 +41,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "for size sweeps: --rooms 100 gives the 1001×1001 map of 829 800 states)",
     )
     parser.add_argument("--seed", type=int, default=0, help="layout seed ≥ 0 (default: 0)")
-    parser.add_argument("--rooms", type=int, default=10, help="room_grid: rooms per side")
-    parser.add_argument("--room-size", type=int, default=9, help="room_grid: cells per room side")
-    parser.add_argument("--out", metavar="PATH", help="write the map here (default: print it)")
+    parser.add_argument(
+        "--rooms",
+        type=int,
+        default=10,
+        help=f"room_grid: rooms per side, up to the map caps ({max_room_grid_rooms(9)} with "
+        f"--room-size 9; default: 10, {room_grid_states(10, 9)} states)",
+    )
+    parser.add_argument(
+        "--room-size",
+        type=int,
+        default=9,
+        help="room_grid: cells per room side, 3..15 (default: 9)",
+    )
+    parser.add_argument(
+        "--out",
+        metavar="PATH",
+        help="write the map here, creating missing directories as every command's output does "
+        "(default: print it)",
+    )
     parser.add_argument(
         "--json", action="store_true", help="print a JSON summary (size, ground truth) instead"
     )
@@ -44,6 +68,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     if args.kind == "room_grid":
+        if 1 <= args.rooms and 3 <= args.room_size <= 15:  # else room_grid_text says what is wrong
+            excess = room_grid_excess(args.rooms, args.room_size)
+            if excess is not None:
+                raise LandmarkRLError(
+                    f"generate: --rooms {args.rooms} with --room-size {args.room_size} gives "
+                    f"{excess}; at most {max_room_grid_rooms(args.room_size)} rooms fit with "
+                    f"--room-size {args.room_size}"
+                )
         text = room_grid_text(args.rooms, args.room_size, args.seed)
         model = build_grid_pomdp(parse_map(text, source="<room_grid>"))
     else:

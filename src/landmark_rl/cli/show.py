@@ -75,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
     from landmark_rl import figures
 
     model, stem = load_target(args.domain, args)
+    if args.out is not None:  # refuse before printing the map and before --identify's run
+        figures.check_figure_size(model)
     print(
         f"{model.name}: {model.n_states} states, {model.n_actions} actions, "
         f"{model.n_observations} observations, {len(model.landmark_states)} landmark states "

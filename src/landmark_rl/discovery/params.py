@@ -7,8 +7,10 @@ field here, with the paper's value as its default; :data:`PRESETS` names the ``p
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
+import sys
 import warnings
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -329,11 +331,34 @@ def _init_accepting_decay(self: DiscoveryParams, *args: Any, **kwargs: Any) -> N
     # ``fields()``, ``asdict()``, ``replace()`` and the spec's [discovery] keys see ``rho_decay``
     # only; functools.wraps keeps the dataclass's signature for help() and the API pages.
     if "decay" in kwargs:
-        warnings.warn(DECAY_RENAMED, FutureWarning, stacklevel=2)
-        if "rho_decay" in kwargs:
+        replace_obj = _replacing(sys._getframe(1))
+        # From replace(), rho_decay is the old object's very value, not one the caller gave.
+        by_replace = replace_obj is not None and kwargs.get("rho_decay") is replace_obj.rho_decay
+        warnings.warn(DECAY_RENAMED, FutureWarning, stacklevel=2 if replace_obj is None else 3)
+        if "rho_decay" in kwargs and not by_replace:
             raise LandmarkRLError("discovery: give rho_decay only, not also decay (its old name)")
         kwargs["rho_decay"] = kwargs.pop("decay")
     _dataclass_init(self, *args, **kwargs)
+
+
+#: The functions of :mod:`dataclasses` that build a changed copy through ``__init__`` (``_replace``
+#: behind ``copy.replace`` from Python 3.13 on).
+_REPLACE_CODES = tuple(
+    getattr(dataclasses, name).__code__
+    for name in ("replace", "_replace")
+    if callable(getattr(dataclasses, name, None))
+)
+
+
+def _replacing(frame: Any) -> DiscoveryParams | None:
+    """The object ``dataclasses.replace(obj, ...)`` copies when ``frame`` is that call, else
+    ``None``. replace() passes every field to ``__init__``, so ``rho_decay`` arrives beside the
+    ``decay`` the caller gave, and only its identity with the old value says the caller did not
+    give it."""
+    if frame is None or frame.f_code not in _REPLACE_CODES:
+        return None
+    obj = frame.f_locals.get("obj", frame.f_locals.get("self"))
+    return obj if isinstance(obj, DiscoveryParams) else None
 
 
 DiscoveryParams.__init__ = _init_accepting_decay  # type: ignore[method-assign]

@@ -42,7 +42,7 @@ import numpy as np
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 
-from .mapfile import build_grid_pomdp, parse_map
+from .mapfile import MAX_MAP_CELLS, MAX_MAP_STATES, build_grid_pomdp, parse_map
 
 #: Layout kinds of :func:`generate`.
 KINDS = ("rooms_row", "rooms_grid", "equal_rooms_row")
@@ -226,6 +226,35 @@ EVALUATION_SET_2 = tuple(("equal_rooms_row", seed) for seed in range(1000, 1030)
 MAX_ROOM_GRID = 204
 
 
+def room_grid_states(rooms: int, room_size: int) -> int:
+    """States of :func:`room_grid_text`'s map: the rooms' cells and one doorway per inner wall."""
+    return rooms * rooms * room_size * room_size + 2 * rooms * (rooms - 1)
+
+
+def room_grid_excess(rooms: int, room_size: int) -> str | None:
+    """Which map cap a ``rooms × rooms`` grid of ``room_size`` rooms passes, or ``None``.
+
+    The generator checks this before it builds anything, so that its message speaks of rooms,
+    not of a line of the map text it would have produced.
+    """
+    side = rooms * (room_size + 1) + 1
+    if side * side > MAX_MAP_CELLS:
+        return f"{side}x{side} cells, more than the cap MAX_MAP_CELLS={MAX_MAP_CELLS}"
+    states = room_grid_states(rooms, room_size)
+    if states > MAX_MAP_STATES:
+        return f"{states} states, more than the cap MAX_MAP_STATES={MAX_MAP_STATES}"
+    return None
+
+
+def max_room_grid_rooms(room_size: int) -> int:
+    """The largest ``rooms`` (at most :data:`MAX_ROOM_GRID`) whose grid of ``room_size`` rooms
+    stays within the map caps (158 for 9-cell rooms)."""
+    rooms = MAX_ROOM_GRID
+    while rooms > 1 and room_grid_excess(rooms, room_size) is not None:
+        rooms -= 1
+    return rooms
+
+
 def room_grid_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | None = None) -> str:
     """The ``.map`` text of a ``rooms × rooms`` grid of square rooms, for size sweeps.
 
@@ -235,13 +264,14 @@ def room_grid_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | No
     episodes start in the westernmost column of rooms (``start: west``).
 
     Args:
-        rooms: rooms per side, 1 to :data:`MAX_ROOM_GRID`.
+        rooms: rooms per side, 1 to :data:`MAX_ROOM_GRID` and within the map caps
+            (:func:`max_room_grid_rooms`: 158 for 9-cell rooms).
         room_size: cells per room side, 3 to 15.
         seed: seeds the doorway positions.
         name: the map's name (default ``room_grid_<rooms>x<room_size>``).
 
     Raises:
-        LandmarkRLError: a size out of range or a negative seed.
+        LandmarkRLError: a size out of range, a grid past the map caps or a negative seed.
     """
     for label, value, lo, hi in (
         ("rooms", rooms, 1, MAX_ROOM_GRID),
@@ -254,6 +284,12 @@ def room_grid_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | No
             raise LandmarkRLError(f"room grid {label} must lie in {lo}..{hi}, got {value}")
     if rooms == 1 and room_size < 3:
         raise LandmarkRLError("room grid needs at least one room of 3 cells")
+    excess = room_grid_excess(rooms, room_size)
+    if excess is not None:
+        raise LandmarkRLError(
+            f"room grid of {rooms}x{rooms} rooms of size {room_size} has {excess}; at most "
+            f"{max_room_grid_rooms(room_size)} rooms per side fit with room_size {room_size}"
+        )
     step = room_size + 1
     side = rooms * step + 1
     grid = np.full((side, side), ord("#"), dtype=np.uint8)
