@@ -580,8 +580,11 @@ class FinitePOMDP:
         Entries given twice are summed; entries that are zero are dropped.
 
         Args:
-            n_states, n_actions, n_observations: S, A and O.
-            transitions: ``(a, s, s2, p)``, four equally long arrays: T(s2 | s, a) = p.
+            n_states, n_actions, n_observations: S, A and O, integers >= 1 (an integral float
+                such as ``4.0`` is taken; ``4.5``, ``"4"`` and ``True`` are refused).
+            transitions: ``(a, s, s2, p)``, four equally long 1-D arrays: T(s2 | s, a) = p.
+                Index arrays hold integers (integral floats are taken, ``1.9`` is refused, not
+                truncated); value arrays hold real numbers.
             observations: ``(a, s2, o, p)``: O(o | a, s2) = p.
             rewards: ``(a, s, s2, r)`` for R(s, a, s2) = r, or ``(a, s, s2, o, r)`` with
                 ``reward_depends_on_observation``; ``None`` means every reward is 0.
@@ -589,7 +592,8 @@ class FinitePOMDP:
             **fields: ``start``, ``terminal`` and the optional arguments of the constructor.
 
         Raises:
-            ModelError: an index is out of range or the model is invalid.
+            ModelError: a size, an array's kind or shape, or an index is wrong, or the model is
+                invalid; one line naming the argument and what was expected.
         """
         S = _as_size(n_states, "n_states")
         A = _as_size(n_actions, "n_actions")
