@@ -80,6 +80,8 @@ def run(args: argparse.Namespace) -> int:
         given = "--episodes" if args.episodes is not None else "--seed"
         raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
     model, stem = load_target(args.domain, args)
+    if args.out is not None:  # refuse before printing the map and before --identify's run
+        figures.check_figure_size(model)
     print(
         f"{model.name}: {plural(model.n_states, 'state')}, {plural(model.n_actions, 'action')}, "
         f"{plural(model.n_observations, 'observation')}, "
