@@ -1,5 +1,6 @@
-"""Regressions for the hostile-user probe of session 6 (docs/incoming/probe.md, F2 F3 F5 F6 F9
-F12): every bad input gives one clear line, and no command does work it is going to refuse."""
+"""Regressions for the hostile-user probe of session 6 (docs/history.md#hostile-user-probe, F2 F3
+F5 F6 F9 F12): every bad input gives one clear line, and no command does work it is going to
+refuse."""
 
 from __future__ import annotations
 
