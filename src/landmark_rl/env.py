@@ -27,7 +27,10 @@ from typing import Any
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import register, registry
 
+from landmark_rl import figures
+from landmark_rl.domains import GYM_IDS, load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP, sample_row
 
@@ -74,8 +77,6 @@ class FinitePOMDPEnv(gymnasium.Env):
         if (model is None) == (domain is None):
             raise LandmarkRLError("FinitePOMDPEnv: give exactly one of model= or domain=")
         if model is None:
-            from landmark_rl.domains import load_domain
-
             model = load_domain(domain)
         if not isinstance(model, FinitePOMDP):
             raise LandmarkRLError(
@@ -161,8 +162,6 @@ class FinitePOMDPEnv(gymnasium.Env):
                 "render() called without a render_mode; pass render_mode='ansi' or 'rgb_array'"
             )
             return None
-        from landmark_rl import figures
-
         model = self.model
         phase = None
         if model.layout is not None and model.layout.phase is not None and self.state is not None:
@@ -190,13 +189,6 @@ def register_domains() -> list[str]:
     Returns:
         The ids registered by this call.
     """
-    from gymnasium.envs.registration import register, registry
-
-    try:
-        from landmark_rl.domains import GYM_IDS
-    except ImportError:  # a checkout without the domains package: nothing to register
-        return []
-
     added = []
     for name, env_id in GYM_IDS.items():
         if env_id in registry:

@@ -35,6 +35,9 @@ import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
 
+# scipy.sparse (about 0.1 s) and scipy.sparse.csgraph (another 0.1 s) are imported inside the
+# functions that use them: every CLI start imports this module, most never build a model.
+
 #: Rows of T and O (and the start distribution) must sum to 1 within this tolerance.
 PROBABILITY_TOLERANCE = 1e-6
 #: Rewards larger than this in magnitude are refused: any run's return (at most ~1e9 steps of it)
