@@ -174,8 +174,16 @@ def test_sigkill_of_the_driver_alone_leaves_no_workers_and_resumes(sweep, slow, 
 def test_a_second_sweep_on_the_same_directory_is_refused(sweep, slow, slow_reference):
     spec_path, out, cell = sweep
     first = _start(_cli(spec_path, out), cell)
+    # Stop the first sweep (driver and workers) while it holds the directory: otherwise it may
+    # finish its six short runs before the second process has even started, on a quick machine.
+    os.killpg(first.pid, signal.SIGSTOP)
     try:
-        second = subprocess.run(_cli(spec_path, out), capture_output=True, text=True, timeout=60)
+        try:
+            second = subprocess.run(
+                _cli(spec_path, out), capture_output=True, text=True, timeout=60
+            )
+        finally:
+            os.killpg(first.pid, signal.SIGCONT)
         assert second.returncode == 2, second.stderr
         errors = [line for line in second.stderr.splitlines() if line.startswith("error:")]
         assert len(errors) == 1 and "another landmark-rl process (pid" in errors[0]
