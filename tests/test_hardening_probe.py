@@ -10,6 +10,7 @@ import re
 import numpy as np
 import pytest
 
+from landmark_rl.domains import load_domain
 from landmark_rl.model import FinitePOMDP, ModelError
 
 # A 4-state chain with 2 actions: both move one state right, state 3 is the goal.
@@ -173,6 +174,17 @@ def test_show_refuses_a_model_past_the_figure_cap_before_any_output(
     line = _one_error_line(captured.err)
     assert "more than the figures draw (MAX_FIGURE_STATES=50)" in line
     assert not out.exists()
+
+
+def test_show_without_out_does_not_print_the_map_of_a_model_past_the_cap(capsys, monkeypatch):
+    from landmark_rl import figures
+    from landmark_rl.cli import main
+
+    monkeypatch.setattr(figures, "MAX_FIGURE_STATES", 50)
+    assert main(["show", "four_rooms"]) == 0
+    out = capsys.readouterr().out
+    assert "map not printed" in out and "MAX_FIGURE_STATES=50" in out
+    assert figures.text_map(load_domain("four_rooms")) not in out
 
 
 # --------------------------------------------------------------------------------------- F6

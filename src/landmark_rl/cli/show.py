@@ -90,7 +90,14 @@ def run(args: argparse.Namespace) -> int:
         f"{plural(int(model.goal.sum()), 'goal state')}"
     )
     print()
-    print(figures.describe(model))
+    if model.n_states > figures.MAX_FIGURE_STATES:
+        # A map of a million states is megabytes of text: say so instead of printing it.
+        print(
+            f"(map not printed: {model.n_states} states, more than the figures and the text map "
+            f"show, MAX_FIGURE_STATES={figures.MAX_FIGURE_STATES})"
+        )
+    else:
+        print(figures.describe(model))
     if args.card and model.card:
         print()
         print(model.card.rstrip())
