@@ -620,15 +620,18 @@ class FinitePOMDP:
         return len(self._r_shape) == 4
 
     # ------------------------------------------------------------ sparse access
+    def _row_triples(self, ptr: np.ndarray, col: np.ndarray, val: np.ndarray) -> tuple:
+        """``(a, s, column, value)`` of the stored CSR rows ``s * A + a``, in row order."""
+        rows = np.repeat(np.arange(self.n_states * self.n_actions), np.diff(ptr))
+        return rows % self.n_actions, rows // self.n_actions, col.copy(), val.copy()
+
     def transition_triples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(a, s, s2, p)`` of every positive T(s2 | s, a), in row order (s, a), s2 ascending."""
-        rows = np.repeat(np.arange(self.n_states * self.n_actions), np.diff(self._t_ptr))
-        return rows % self.n_actions, rows // self.n_actions, self._t_col.copy(), self._t_val.copy()
+        return self._row_triples(self._t_ptr, self._t_col, self._t_val)
 
     def observation_triples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(a, s2, o, p)`` of every positive O(o | a, s2), in row order (s2, a), o ascending."""
-        rows = np.repeat(np.arange(self.n_states * self.n_actions), np.diff(self._o_ptr))
-        return rows % self.n_actions, rows // self.n_actions, self._o_col.copy(), self._o_val.copy()
+        return self._row_triples(self._o_ptr, self._o_col, self._o_val)
 
     def reward_triples(self) -> tuple[np.ndarray, ...]:
         """``(a, s, s2, r)`` (or ``(a, s, s2, o, r)``) of every nonzero reward, row-major order."""
@@ -740,14 +743,20 @@ class FinitePOMDP:
         ptr, col = _csr_from_keys(key, S, n_obs)
         return csr_array((np.ones(len(col), dtype=bool), col, ptr), shape=(S, n_obs))
 
+    @cached_property
     def _emission_pairs(self) -> tuple[np.ndarray, np.ndarray]:
-        """(s, o) of every emission, s ascending then o ascending."""
+        """(s, o) of every emission, s ascending then o ascending (read by every ground-truth
+        property and by :meth:`states_emitting` once per observation: computed once)."""
         m = self.emission_matrix
-        return np.repeat(np.arange(self.n_states), np.diff(m.indptr)), np.asarray(m.indices)
+        states, observations = np.repeat(np.arange(self.n_states), np.diff(m.indptr)), m.indices
+        states.setflags(write=False)
+        observations = np.array(observations)
+        observations.setflags(write=False)
+        return states, observations
 
     def states_emitting(self, observation: int) -> np.ndarray:
         """Sorted states that emit ``observation`` under some action."""
-        s, o = self._emission_pairs()
+        s, o = self._emission_pairs
         return s[o == int(observation)]
 
     @cached_property
@@ -763,7 +772,7 @@ class FinitePOMDP:
         An observation is a landmark when exactly one place emits it with positive probability
         (docs/semantics.md#landmarks); by default every state is its own place.
         """
-        s, o = self._emission_pairs()
+        s, o = self._emission_pairs
         place_obs = _unique_ints(self.places[s] * self.n_observations + o)
         counts = np.bincount(place_obs % self.n_observations, minlength=self.n_observations)
         return np.flatnonzero(counts == 1)
@@ -778,13 +787,13 @@ class FinitePOMDP:
     @cached_property
     def landmark_states(self) -> np.ndarray:
         """Sorted indices of the states that emit a landmark observation (Table 1 counts these)."""
-        s, o = self._emission_pairs()
+        s, o = self._emission_pairs
         return _unique_ints(s[self.landmark_mask[o]])
 
     @cached_property
     def goal_observations(self) -> np.ndarray:
         """Observations emitted by goal states."""
-        s, o = self._emission_pairs()
+        s, o = self._emission_pairs
         return _unique_ints(o[self.goal[s]])
 
     @cached_property
@@ -799,7 +808,7 @@ class FinitePOMDP:
     @cached_property
     def designer_landmark_states(self) -> np.ndarray:
         """Sorted states that emit one of the observations of :attr:`designer_landmark_mask`."""
-        s, o = self._emission_pairs()
+        s, o = self._emission_pairs
         return _unique_ints(s[self.designer_landmark_mask[o]])
 
     @cached_property
