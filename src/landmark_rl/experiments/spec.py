@@ -114,11 +114,10 @@ def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     entry (``*_improved``) the preset's changes on top; ``None`` for other algorithms."""
     if algorithm not in DISCOVERY_ALGORITHMS:
         return None
-    cls = discovery_params_class()
     _, preset = algorithm_preset(algorithm)
     if preset == "paper":
-        return cls(**discovery)
-    return cls(**{**discovery, **PRESETS[preset]})
+        return DiscoveryParams(**discovery)
+    return DiscoveryParams(**{**discovery, **PRESETS[preset]})
 
 
 def domain_index(name: str) -> int:
@@ -157,16 +156,6 @@ def normalise_domain(name: Any, source: str) -> Any:
         return domain_name(name)
     except LandmarkRLError as error:
         raise LandmarkRLError(f"{source}: 'domains': {error}") from None
-
-
-def learning_params_class() -> type:
-    """``landmark_rl.agents.LearningParams`` (the [learning] table's fields)."""
-    return LearningParams
-
-
-def discovery_params_class() -> type:
-    """``landmark_rl.discovery.DiscoveryParams`` (the [discovery] table's fields)."""
-    return DiscoveryParams
 
 
 @dataclass(frozen=True)
@@ -366,10 +355,10 @@ def spec_from_mapping(
             raise LandmarkRLError(f"{source}: [episodes] needs a count for domain {shown!r}")
 
     learning = _resolve_params(
-        data.get("learning", {}), learning_params_class(), "learning", source, exclude=("episodes",)
+        data.get("learning", {}), LearningParams, "learning", source, exclude=("episodes",)
     )
     discovery = _resolve_params(
-        _renamed_keys(data.get("discovery", {}), source), discovery_params_class(), "discovery",
+        _renamed_keys(data.get("discovery", {}), source), DiscoveryParams, "discovery",
         source,
     )  # fmt: skip
     if "episodes" in discovery:

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.agents import learn
+from landmark_rl.agents.params import LearningParams
 from landmark_rl.domains import load_domain
-from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
     ExperimentSpec,
@@ -29,7 +29,6 @@ from landmark_rl.experiments.spec import (
     algorithm_preset,
     discovery_params,
     domain_index,
-    learning_params_class,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
 from landmark_rl.files import writer_lock
@@ -55,10 +54,7 @@ def _model(domain: str) -> Any:
 
 def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
     """(``LearningParams``, ``DiscoveryParams`` or ``None``) of one algorithm of the spec."""
-    learning_cls = learning_params_class()
-    if learning_cls is None:
-        raise LandmarkRLError("landmark_rl.agents.LearningParams is not available")
-    learning = learning_cls(**spec.learning)
+    learning = LearningParams(**spec.learning)
     return learning, discovery_params(spec.discovery, algorithm)
 
 
