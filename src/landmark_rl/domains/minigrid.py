@@ -428,16 +428,10 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
     _check_instructions(base, text)
     n_actions = len(env_actions)
 
-    grids: list[np.ndarray] = []
     grid_ids: dict[bytes, int] = {}
 
     def grid_id() -> int:
-        encoded = base.grid.encode()
-        key = encoded.tobytes()
-        if key not in grid_ids:
-            grid_ids[key] = len(grids)
-            grids.append(encoded)
-        return grid_ids[key]
+        return grid_ids.setdefault(base.grid.encode().tobytes(), len(grid_ids))
 
     # A state: (x, y, direction, carried (type, colour) or None, grid id, end, references)
     # where end is None for a live state, else the success flag of the terminal copy, and
@@ -567,7 +561,7 @@ def _compile(env: Any, target: MiniGridTarget, text: str, started: float) -> Min
     model = _build_model(
         target, base, states, np.array(emits, dtype=np.int64), len(view_ids),
         (np.array(acts), np.array(rows), np.array(cols), np.array(rewards)),
-        n_actions, is_end, goal, env_actions, len(grids),
+        n_actions, is_end, goal, env_actions, len(grid_ids),
     )  # fmt: skip
     return MiniGridLayout(
         target, model, env_actions, view_ids, int(base.max_steps), time.perf_counter() - started
