@@ -126,10 +126,14 @@ def _sparse_rewards(
         lines.append(f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o} {_num(entry[-1])}")
 
 
-def _fits_dense(model: FinitePOMDP) -> bool:
+def _dense_entries(model: FinitePOMDP) -> int:
+    """Entries of the model's largest dense array (T, O or R)."""
     A, S, n_obs = model.n_actions, model.n_states, model.n_observations
-    sizes = (A * S * S, A * S * n_obs, int(np.prod(model.reward_shape, dtype=object)))
-    return max(sizes) <= MAX_DENSE_ENTRIES
+    return max(A * S * S, A * S * n_obs, int(np.prod(model.reward_shape, dtype=object)))
+
+
+def _fits_dense(model: FinitePOMDP) -> bool:
+    return _dense_entries(model) <= MAX_DENSE_ENTRIES
 
 
 def _mode(values: np.ndarray) -> float:
@@ -259,7 +263,7 @@ def check_readable(model: FinitePOMDP) -> None:
                 f"{where}: landmark-rl could not read the .POMDP file back ({count} {kind}, more "
                 f"than the reader's cap MAX_COUNT={reader.MAX_COUNT}); not written"
             )
-    entries = max(A * S * S, A * S * n_obs, int(np.prod(model.reward_shape, dtype=object)))
+    entries = _dense_entries(model)
     if entries > reader.MAX_DENSE_ENTRIES:
         raise LandmarkRLError(
             f"{where}: landmark-rl could not read the .POMDP file back (its arrays need "
