@@ -5,6 +5,9 @@
 >>> model.n_states, model.n_observations, len(model.landmark_states)
 (404, 40, 4)
 
+A name ``<domain>_layout_<index>`` is a member of a pool of other layouts that match the
+domain's Table 1 row (:mod:`landmark_rl.domains.layout_pools`).
+
 A name ``minigrid_<env-id>_seed<N>`` (or a TARGET ``minigrid:<env-id>?seed=N``) is one MiniGrid
 layout compiled by :mod:`landmark_rl.domains.minigrid` (the optional extra ``minigrid``).
 
@@ -21,7 +24,15 @@ from landmark_rl import paper as _paper
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 
-from . import elevator, four_rooms, large_landmark_grid, minigrid, virtual_office, zigzag
+from . import (
+    elevator,
+    four_rooms,
+    large_landmark_grid,
+    layout_pools,
+    minigrid,
+    virtual_office,
+    zigzag,
+)
 from .mapfile import GridMap, MapError, build_grid_pomdp, load_map, parse_map, read_map
 
 __all__ = [
@@ -70,6 +81,8 @@ def load_domain(name: str) -> FinitePOMDP:
     """
     if minigrid.is_minigrid_name(name):
         return minigrid.load(name)
+    if layout_pools.is_layout_name(name):
+        return layout_pools.load_layout(name)
     try:
         builder = _BUILDERS[name]
     except (KeyError, TypeError):

@@ -24,6 +24,10 @@ they need one). Messages quote domains and keys as the spec wrote them.
     [discovery]           # fields of landmark_rl.discovery.DiscoveryParams
     theta = 8.8
 
+    [layouts]             # robustness over layouts: every algorithm also runs on
+    runs = 10             # this many runs of each of N layouts sampled from the domain's pool
+    four_rooms = 30       # (landmark_rl.domains.layout_pools); the domain must be in `domains`
+
 Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
 key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
 parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`
@@ -50,7 +54,7 @@ from typing import Any
 from landmark_rl import paper
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
-from landmark_rl.domains import load_domain
+from landmark_rl.domains import layout_pools, load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import check_safe_name, is_safe_name
 from landmark_rl.paper import PAPER_EPISODES
@@ -105,6 +109,7 @@ _TOP_LEVEL_KEYS = (
     "learning",
     "discovery",
     "discovery_presets",
+    "layouts",
 )
 _PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
@@ -120,14 +125,25 @@ def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     return DiscoveryParams(**{**discovery, **PRESETS[preset]})
 
 
+#: Seed index of pool layout ``i`` of table domain ``d``: ``LAYOUT_INDEX_BASE + d * 10**6 + i``,
+#: above every other index (table < 1000, crc32 names < 1 001 000), so a layout never shares a
+#: stream with another domain or layout.
+LAYOUT_INDEX_BASE = 10**8
+
+
 def domain_index(name: str) -> int:
     """Stable index of a domain for seeding: its place in :data:`DOMAIN_TABLE`.
 
     A registered domain outside the table (a later addition) gets ``1000 + crc32(name) % 10**6``,
-    which is stable too and cannot collide with the table.
+    which is stable too and cannot collide with the table. A pool layout
+    (:mod:`landmark_rl.domains.layout_pools`) gets its own index from (domain, layout index):
+    :data:`LAYOUT_INDEX_BASE`.
     """
     if name in DOMAIN_TABLE:
         return DOMAIN_TABLE.index(name)
+    layout = layout_pools.parse_layout_name(name)
+    if layout is not None:
+        return LAYOUT_INDEX_BASE + DOMAIN_TABLE.index(layout[0]) * 10**6 + layout[1]
     return 1000 + zlib.crc32(name.encode()) % 10**6
 
 
@@ -172,6 +188,8 @@ class ExperimentSpec:
         episodes: episodes per domain, resolved for every domain of the spec.
         learning: [learning] values, every field of ``LearningParams`` resolved.
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
+        layouts: [layouts] sample sizes, domain → number of pool layouts (empty: none).
+        layout_runs: runs per (layout, algorithm) of the [layouts] sweep (0: none).
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
     """
@@ -184,13 +202,15 @@ class ExperimentSpec:
     episodes: Mapping[str, int]
     learning: Mapping[str, Any] = field(default_factory=dict)
     discovery: Mapping[str, Any] = field(default_factory=dict)
+    layouts: Mapping[str, int] = field(default_factory=dict)
+    layout_runs: int = 0
     description: str = ""
     source: str = "<spec>"
     text: str = ""
 
     def normalised(self) -> dict[str, Any]:
         """The content that determines the results, as plain JSON-able data."""
-        return {
+        out = {
             "root_seed": self.root_seed,
             "runs": self.runs,
             "domains": list(self.domains),
@@ -199,6 +219,25 @@ class ExperimentSpec:
             "learning": dict(sorted(self.learning.items())),
             "discovery": dict(sorted(self.discovery.items())),
         }
+        if self.layouts:  # only then: a spec without [layouts] keeps its hash
+            out["layouts"] = {"runs": self.layout_runs, **self.layouts}
+        return out
+
+    @property
+    def layout_domains(self) -> tuple[str, ...]:
+        """The pool layouts of the [layouts] sweep (domain names), by domain then sample order."""
+        return tuple(
+            name
+            for domain in self.domains
+            if domain in self.layouts
+            for name in layout_pools.sample_layouts(domain, self.layouts[domain])
+        )
+
+    def run_cells(self) -> list[tuple[str, int]]:
+        """(domain, runs per algorithm) of every domain the spec runs, [layouts] ones last."""
+        return [(d, self.runs) for d in self.domains] + [
+            (d, self.layout_runs) for d in self.layout_domains
+        ]
 
     @property
     def spec_hash(self) -> str:
@@ -207,7 +246,10 @@ class ExperimentSpec:
         """
         # The domains' own content counts too: a changed map must not reuse old results.
         try:
-            models = {domain: load_domain(domain).fingerprint for domain in self.domains}
+            models = {
+                domain: load_domain(domain).fingerprint
+                for domain in self.domains + self.layout_domains
+            }
         except LandmarkRLError as error:  # a MiniGrid layout that does not compile
             raise LandmarkRLError(f"{self.source}: 'domains': {error}") from None
         spec = self.normalised()
@@ -226,7 +268,7 @@ class ExperimentSpec:
 
     @property
     def total_runs(self) -> int:
-        return self.runs * len(self.domains) * len(self.algorithms)
+        return sum(runs for _, runs in self.run_cells()) * len(self.algorithms)
 
     def to_toml(self) -> str:
         """The spec as TOML: the original text when there is one, else generated from the fields."""
@@ -366,6 +408,10 @@ def spec_from_mapping(
         # (it just runs throughout) but must be a positive count.
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
             raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
+    layouts, layout_runs = _parse_layouts(data.get("layouts", {}), domains, source)
+    for domain, count in layouts.items():
+        for layout in layout_pools.sample_layouts(domain, count):
+            episodes[layout] = episodes[domain]
     return ExperimentSpec(
         name=name,
         description=description,
@@ -376,9 +422,44 @@ def spec_from_mapping(
         episodes=episodes,
         learning=learning,
         discovery=discovery,
+        layouts=layouts,
+        layout_runs=layout_runs,
         source=source,
         text=text,
     )
+
+
+def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> tuple[dict[str, int], int]:
+    """The [layouts] table as (domain → sample size, runs per layout); ``({}, 0)`` when absent."""
+    if not isinstance(table, Mapping):
+        raise LandmarkRLError(f"{source}: [layouts] must be a table of domain = count and runs")
+    if not table:
+        return {}, 0
+    allowed = ("runs", *layout_pools.POOL_DOMAINS)
+    _check_keys(table, allowed, source, "[layouts]")
+    if "runs" not in table:
+        raise LandmarkRLError(f"{source}: [layouts] needs 'runs' (runs per layout and algorithm)")
+    runs = _get_int(table, "runs", source, minimum=1, section="layouts", maximum=MAX_RUNS)
+    counts: dict[str, int] = {}
+    for domain in layout_pools.POOL_DOMAINS:  # the paper's order, whatever the file's
+        if domain not in table:
+            continue
+        if domain not in domains:
+            raise LandmarkRLError(
+                f"{source}: [layouts] {domain!r} is not one of the spec's domains; add it to "
+                "'domains' (its committed map is what the layouts are compared with)"
+            )
+        count = _get_int(table, domain, source, minimum=1, section="layouts")
+        size = layout_pools.pool_size(domain)
+        if count > size:
+            raise LandmarkRLError(
+                f"{source}: [layouts] {domain!r} asks for {count} layouts, its pool has {size}"
+            )
+        counts[domain] = count
+    if not counts:
+        raise LandmarkRLError(f"{source}: [layouts] names no domain; pools: "
+                              f"{', '.join(layout_pools.POOL_DOMAINS)}")  # fmt: skip
+    return counts, runs
 
 
 def _episodes_key(domain: str) -> str:

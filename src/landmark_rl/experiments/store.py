@@ -5,6 +5,7 @@ Layout (see docs/results-schema.md)::
     <results>/<spec_hash>/spec.toml            the spec, as given
     <results>/<spec_hash>/manifest.json        spec hash, schema version, normalised spec
     <results>/<spec_hash>/<domain>/<algorithm>/run_0000.npz
+    <results>/<spec_hash>/layouts/<layout>/<algorithm>/run_0000.npz   the [layouts] sweep
 
 Each run file keeps the deterministic result arrays (``steps``, ``returns``, ...) apart from the
 timings and metadata; ``data_digest`` is a SHA-256 over the deterministic arrays (name, dtype,
@@ -29,6 +30,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
 from landmark_rl.files import (
@@ -39,6 +41,8 @@ from landmark_rl.files import (
 )
 
 MANIFEST = "manifest.json"
+#: Subdirectory of a spec directory holding the runs of the [layouts] sweep.
+LAYOUTS_DIR = "layouts"
 STORED_TOML = "spec.toml"
 
 #: Arrays every run file holds in its deterministic part.
@@ -63,7 +67,9 @@ class RunAddress(NamedTuple):
     run: int
 
     def relative_path(self) -> Path:
-        return Path(self.domain) / self.algorithm / f"run_{self.run:04d}.npz"
+        # Runs on a pool layout live one level down, apart from the runs every table reads.
+        parent = Path(LAYOUTS_DIR) if is_layout_name(self.domain) else Path()
+        return parent / self.domain / self.algorithm / f"run_{self.run:04d}.npz"
 
     def label(self) -> str:
         return f"{self.domain}/{self.algorithm}/run {self.run}"
@@ -227,16 +233,17 @@ class RunStore:
         Only when no live writer holds the directory's writers lock (:func:`writer_lock`), so a
         file another process is still writing is never touched.
         """
-        return remove_temporaries(self.root, "*/*/.run_*.tmp")
+        removed = remove_temporaries(self.root, "*/*/.run_*.tmp")
+        return removed + remove_temporaries(self.root, f"{LAYOUTS_DIR}/*/*/.run_*.tmp")
 
     # ---------------------------------------------------------------- runs
     def addresses(self) -> list[RunAddress]:
         """Every run of the spec, in the spec's order."""
         return [
             RunAddress(self.spec_hash, d, a, r)
-            for d in self.spec.domains
+            for d, runs in self.spec.run_cells()
             for a in self.spec.algorithms
-            for r in range(self.spec.runs)
+            for r in range(runs)
         ]
 
     def path(self, address: RunAddress) -> Path:
@@ -338,8 +345,15 @@ def find_spec_dirs(results_dir: str | Path) -> list[Path]:
     return found
 
 
-def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]:
-    """Every intact run under a spec directory, checked against the directory's spec hash."""
+def iter_records(
+    spec_dir: str | Path, layouts: bool = False
+) -> Iterator[tuple[RunAddress, RunRecord]]:
+    """Every intact run under a spec directory, checked against the directory's spec hash.
+
+    Args:
+        spec_dir: the spec directory.
+        layouts: read the runs of the [layouts] sweep (``layouts/``) instead of the others.
+    """
     spec_dir = Path(spec_dir)
     manifest = read_manifest(spec_dir)
     spec_hash = manifest["spec_hash"]
@@ -348,7 +362,8 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
             f"{spec_dir}: results schema {manifest.get('results_schema')} is not the supported "
             f"{RESULTS_SCHEMA_VERSION}"
         )
-    for path in sorted(spec_dir.glob("*/*/run_*.npz")):
+    pattern = f"{LAYOUTS_DIR}/*/*/run_*.npz" if layouts else "*/*/run_*.npz"
+    for path in sorted(spec_dir.glob(pattern)):
         try:
             record = read_run(path)
         except CorruptRunError as error:

@@ -22,6 +22,7 @@ import numpy as np
 from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.domains import load_domain
+from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
     ExperimentSpec,
@@ -76,7 +77,9 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
-    if address.algorithm in DISCOVERY_ALGORITHMS:
+    # The oracle diagnostics are read for the committed maps only; on pool layouts they would
+    # double the [layouts] sweep's cost for numbers no table shows.
+    if address.algorithm in DISCOVERY_ALGORITHMS and not is_layout_name(address.domain):
         oracle0 = time.process_time()
         record.data.update(oracle_runs(spec, address, model, learning, result.landmarks))
         record.timing["oracle_cpu_seconds"] = time.process_time() - oracle0
