@@ -101,7 +101,8 @@ def main() -> int:
         if args.check:
             same = path.read_text() == text
             print(
-                f"{domain}: {len(data['layouts'])} layouts, shipped data {'agrees' if same else 'DIFFERS'}"
+                f"{domain}: {len(data['layouts'])} layouts, shipped data "
+                + ("agrees" if same else "DIFFERS")
             )
             status |= not same
         else:
