@@ -1,4 +1,11 @@
-"""Statistics of the report: bootstrap and Student-t intervals, Welch tests, smoothed curves.
+"""Statistics of the report: paired comparisons, equivalence tests, Holm, intervals, curves.
+
+Every comparison of two entries of one spec is *paired*: runs with the same (domain, run index)
+share their random stream (common random numbers, docs/semantics.md#seeding), so
+:func:`paired_comparison` works on the per-run differences: a paired bootstrap interval of the
+mean difference and of the ratio of means, a paired t-test, an equivalence verdict (:func:`tost`)
+and a tie flag. :func:`holm` adjusts a family of p-values; :func:`tost_from_stats` is the unpaired
+form for numbers known only as summaries (the paper's Table 2).
 
 The report's tables use :func:`bootstrap_ci` (BCa bootstrap of the mean, clipped to the
 quantity's range): steps, precision, recall, success rates and CPU seconds are bounded or skewed,
@@ -11,7 +18,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import stats
@@ -165,6 +174,367 @@ def bootstrap_ci(
     low = float(np.clip(low, lo_bound, hi_bound))
     high = float(np.clip(high, lo_bound, hi_bound))
     return Interval(float(np.clip(mean, lo_bound, hi_bound)), low, high, n, method)
+
+
+# ----------------------------------------------------------------------------- paired comparisons
+
+EQUIVALENT, DIFFERENT, INCONCLUSIVE = "equivalent", "different", "inconclusive"
+#: The three outcomes of an equivalence verdict.
+EQUIVALENCE_VERDICTS = (EQUIVALENT, DIFFERENT, INCONCLUSIVE)
+#: Default equivalence margin, relative to the reference mean (±5%).
+EQUIVALENCE_MARGIN = 0.05
+#: Default relative tolerance under which two means count as tied.
+TIE_TOLERANCE = 1e-9
+
+
+def _alpha(confidence: float) -> float:
+    # 1 − 0.95 is 0.050000000000000044 in binary; the level is meant as written.
+    return round(1.0 - confidence, 12)
+
+
+def tied(a: float, b: float, tolerance: float = TIE_TOLERANCE) -> bool:
+    """Whether ``a`` and ``b`` are equal within ``tolerance`` relative to the larger magnitude.
+
+    ``tied(0.5866666666666667, 0.5866666666666666)`` is True: a floating-point tie of two
+    averages of the same values summed in another order is no difference.
+    """
+    if not (math.isfinite(a) and math.isfinite(b)):
+        return False
+    return abs(a - b) <= tolerance * max(abs(a), abs(b))
+
+
+def greater(a: float, b: float, tolerance: float = TIE_TOLERANCE) -> bool:
+    """``a > b`` and not :func:`tied` (a tie-safe "higher")."""
+    return bool(a > b and not tied(a, b, tolerance))
+
+
+def equivalence_verdict(p_equivalence: float, p_difference: float, alpha: float) -> str:
+    """The three-outcome verdict from a TOST p-value and a two-sided difference p-value.
+
+    ``equivalent`` when TOST rejects "outside the margin" (p_equivalence < alpha); otherwise
+    ``different`` when the two-sided test rejects "no difference" (p_difference < alpha);
+    otherwise ``inconclusive`` (the data can tell neither). NaN p-values give ``inconclusive``.
+    Equivalence is decided first: a difference that is significant but lies inside the margin
+    is too small to matter, by the choice of the margin.
+    """
+    if math.isfinite(p_equivalence) and p_equivalence < alpha:
+        return EQUIVALENT
+    if math.isfinite(p_difference) and p_difference < alpha:
+        return DIFFERENT
+    return INCONCLUSIVE
+
+
+@dataclass(frozen=True)
+class Tost:
+    """Result of a two one-sided tests (TOST) equivalence test of a mean difference.
+
+    The hypotheses are ``|difference| ≥ margin`` (not equivalent) against ``|difference| <
+    margin``; ``p_equivalence`` is the larger of the two one-sided p-values, ``p_difference`` the
+    two-sided p-value of "no difference" from the same t statistic. ``margin`` is absolute
+    (``relative_margin × |reference mean|``).
+    """
+
+    difference: float
+    margin: float
+    relative_margin: float
+    p_lower: float
+    p_upper: float
+    p_difference: float
+    df: float
+    test: str
+    alpha: float
+
+    @property
+    def p_equivalence(self) -> float:
+        return max(self.p_lower, self.p_upper)
+
+    @property
+    def verdict(self) -> str:
+        return equivalence_verdict(self.p_equivalence, self.p_difference, self.alpha)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "difference": _finite(self.difference),
+            "margin": _finite(self.margin),
+            "relative_margin": self.relative_margin,
+            "p_lower": _finite(self.p_lower),
+            "p_upper": _finite(self.p_upper),
+            "p_equivalence": _finite(self.p_equivalence),
+            "p_difference": _finite(self.p_difference),
+            "df": _finite(self.df),
+            "test": self.test,
+            "alpha": self.alpha,
+            "verdict": self.verdict,
+        }
+
+
+def _tost_t(
+    difference: float, se: float, df: float, margin: float, relative: float, alpha: float, test: str
+) -> Tost:
+    if not (math.isfinite(se) and math.isfinite(df) and df > 0):
+        nan = math.nan
+        return Tost(difference, margin, relative, nan, nan, nan, df, test, alpha)
+    if se == 0.0:
+        # No spread: the difference is known exactly.
+        inside = abs(difference) < margin or difference == 0.0
+        p_eq = 0.0 if inside else 1.0
+        return Tost(
+            difference, margin, relative, p_eq, p_eq, 0.0 if difference else 1.0, df, test, alpha
+        )
+    p_lower = float(stats.t.sf((difference + margin) / se, df))  # H0: difference ≤ −margin
+    p_upper = float(stats.t.cdf((difference - margin) / se, df))  # H0: difference ≥ +margin
+    p_diff = float(2 * stats.t.sf(abs(difference) / se, df))
+    return Tost(difference, margin, relative, p_lower, p_upper, min(p_diff, 1.0), df, test, alpha)
+
+
+def tost(
+    treatment: np.ndarray | list[float],
+    reference: np.ndarray | list[float],
+    *,
+    margin: float = EQUIVALENCE_MARGIN,
+    confidence: float = CONFIDENCE,
+) -> Tost:
+    """Paired TOST of the mean difference treatment − reference against ±margin × |mean ref|.
+
+    Pairs where either value is NaN are left out. Each one-sided test is a paired t-test at
+    ``alpha = 1 − confidence`` (TOST at level alpha ⇔ the (1 − 2·alpha) interval of the
+    difference lies inside the margin). All-zero differences: p_equivalence = 0, p_difference = 1.
+    """
+    t, r = _pairs(treatment, reference)
+    alpha = _alpha(confidence)
+    absolute = margin * abs(float(r.mean())) if len(r) else math.nan
+    if len(t) < 2:
+        nan = math.nan
+        d = float((t - r).mean()) if len(t) else nan
+        return Tost(d, absolute, margin, nan, nan, nan, nan, "paired t (TOST)", alpha)
+    d = t - r
+    se = float(d.std(ddof=1)) / math.sqrt(len(d))
+    return _tost_t(float(d.mean()), se, len(d) - 1.0, absolute, margin, alpha, "paired t (TOST)")
+
+
+def sd_from_ci(half_width: float, n: int, confidence: float = CONFIDENCE) -> float:
+    """Standard deviation behind a Student-t interval: ``half · √n / t_{(1+c)/2, n−1}``."""
+    if n < 2:
+        raise ValueError(f"a confidence interval needs n >= 2 runs, got {n}")
+    return float(half_width) * math.sqrt(n) / float(stats.t.ppf(0.5 + confidence / 2, n - 1))
+
+
+def tost_from_stats(
+    treatment_mean: float,
+    treatment_sd: float,
+    treatment_n: int,
+    reference_mean: float,
+    reference_sd: float,
+    reference_n: int,
+    *,
+    margin: float = EQUIVALENCE_MARGIN,
+    confidence: float = CONFIDENCE,
+) -> Tost:
+    """Unpaired (Welch) TOST from summary statistics, for numbers known only as mean ± CI.
+
+    The paper's Table 2 gives a mean and a 95% CI per cell (n = 50 runs, sd by
+    :func:`sd_from_ci`); its runs cannot be paired, so the Welch–Satterthwaite t is used.
+    """
+    alpha = _alpha(confidence)
+    difference = float(treatment_mean) - float(reference_mean)
+    absolute = margin * abs(float(reference_mean))
+    if treatment_n < 2 or reference_n < 2:
+        nan = math.nan
+        return Tost(difference, absolute, margin, nan, nan, nan, nan, "Welch t (TOST)", alpha)
+    va, vb = treatment_sd**2 / treatment_n, reference_sd**2 / reference_n
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        df = float(treatment_n + reference_n - 2)
+    else:
+        df = (va + vb) ** 2 / (va**2 / (treatment_n - 1) + vb**2 / (reference_n - 1))
+    return _tost_t(difference, se, df, absolute, margin, alpha, "Welch t (TOST)")
+
+
+@dataclass(frozen=True)
+class PairedComparison:
+    """A paired comparison of two entries over the same run indices.
+
+    Attributes:
+        n: pairs used (pairs with a NaN on either side are left out).
+        treatment_mean, reference_mean: the means over those pairs.
+        difference: mean of treatment − reference with its paired bootstrap interval.
+        ratio: mean(treatment) / mean(reference) with its paired bootstrap interval.
+        p_value: two-sided paired t-test of "no difference" (1 when every difference is 0).
+        test: the test's name.
+        equivalence: ``equivalent`` / ``different`` / ``inconclusive`` (TOST at ±margin ×
+            |reference mean|, see :func:`equivalence_verdict`).
+        tie: the two means are equal within ``tie_tolerance`` (relative).
+        identical: every pair is exactly equal (the runs took the same decisions).
+        tost: the underlying :class:`Tost`.
+    """
+
+    n: int
+    treatment_mean: float
+    reference_mean: float
+    difference: Interval
+    ratio: Interval
+    p_value: float
+    test: str
+    equivalence: str
+    tie: bool
+    identical: bool
+    margin: float
+    tie_tolerance: float
+    confidence: float
+    tost: Tost
+
+    def verdict_with(self, p_value: float, p_equivalence: float) -> str:
+        """The equivalence verdict recomputed from adjusted p-values (e.g. :func:`holm`)."""
+        return equivalence_verdict(p_equivalence, p_value, _alpha(self.confidence))
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "n": self.n,
+            "treatment_mean": _finite(self.treatment_mean),
+            "reference_mean": _finite(self.reference_mean),
+            "difference": self.difference.to_dict(),
+            "ratio": self.ratio.to_dict(),
+            "p_value": _finite(self.p_value),
+            "test": self.test,
+            "equivalence": self.equivalence,
+            "margin": self.margin,
+            "tie": self.tie,
+            "tie_tolerance": self.tie_tolerance,
+            "identical": self.identical,
+            "confidence": self.confidence,
+            "tost": self.tost.to_json(),
+        }
+
+
+def _pairs(
+    treatment: np.ndarray | list[float], reference: np.ndarray | list[float]
+) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(treatment, dtype=np.float64).ravel()
+    r = np.asarray(reference, dtype=np.float64).ravel()
+    if t.shape != r.shape:
+        raise ValueError(f"paired samples differ in length: {t.size} and {r.size}")
+    keep = np.isfinite(t) & np.isfinite(r)
+    return t[keep], r[keep]
+
+
+def paired_t_p(differences: np.ndarray) -> float:
+    """Two-sided paired t-test p-value of mean(differences) = 0; exact when there is no spread.
+
+    All-zero differences give p = 1 (no warning); a constant non-zero difference gives p = 0.
+    NaN with fewer than two differences.
+    """
+    d = np.asarray(differences, dtype=np.float64)
+    if len(d) < 2:
+        return math.nan
+    if float(d.max()) == float(d.min()):
+        return 1.0 if float(d[0]) == 0.0 else 0.0
+    se = float(d.std(ddof=1)) / math.sqrt(len(d))
+    return float(min(1.0, 2 * stats.t.sf(abs(float(d.mean())) / se, len(d) - 1)))
+
+
+def _ratio_interval(
+    t: np.ndarray, r: np.ndarray, confidence: float, n_resamples: int, seed: int
+) -> Interval:
+    n = len(t)
+    if n == 0 or float(r.mean()) == 0.0:
+        return Interval(math.nan, math.nan, math.nan, n, "none")
+    ratio = float(t.mean()) / float(r.mean())
+    if n < 2:
+        return Interval(ratio, math.nan, math.nan, 1, "none")
+    if np.array_equal(t, r) or (float(t.max()) == float(t.min()) and r.max() == r.min()):
+        return Interval(ratio, ratio, ratio, n, "degenerate")
+    low = high = math.nan
+    method = "none"
+    for scipy_method in (BOOTSTRAP_METHOD, "percentile"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = stats.bootstrap(
+                (t, r),
+                lambda a, b, axis=-1: np.mean(a, axis=axis) / np.mean(b, axis=axis),
+                paired=True,
+                vectorized=True,
+                confidence_level=confidence,
+                n_resamples=n_resamples,
+                method=scipy_method,
+                rng=np.random.default_rng(seed),
+            )
+        low = float(result.confidence_interval.low)
+        high = float(result.confidence_interval.high)
+        if math.isfinite(low) and math.isfinite(high):
+            method = f"paired {scipy_method} bootstrap"
+            break
+    return Interval(ratio, low, high, n, method)
+
+
+def paired_comparison(
+    treatment: np.ndarray | list[float],
+    reference: np.ndarray | list[float],
+    *,
+    margin: float = EQUIVALENCE_MARGIN,
+    tie_tolerance: float = TIE_TOLERANCE,
+    confidence: float = CONFIDENCE,
+    seed: int = 0,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+) -> PairedComparison:
+    """Compare two entries run by run: ``treatment[i]`` and ``reference[i]`` share run index i.
+
+    Args:
+        treatment, reference: one value per run index (e.g. mean steps per episode), same length.
+        margin: equivalence margin relative to the reference mean (±5% by default).
+        tie_tolerance: relative tolerance under which the two means count as tied.
+        confidence: level of the intervals; the tests use alpha = 1 − confidence.
+        seed: seed of the bootstrap stream (the same values always give the same interval).
+        n_resamples: bootstrap resamples.
+
+    The difference interval is the BCa bootstrap of the mean of the per-run differences (the
+    percentile bootstrap where BCa is undefined); the ratio interval resamples run indices, the
+    pairs kept together. Every difference exactly 0 gives a degenerate interval [0, 0], p = 1 and
+    ``equivalent``.
+    """
+    t, r = _pairs(treatment, reference)
+    d = t - r
+    n = len(d)
+    difference = bootstrap_ci(d, confidence=confidence, n_resamples=n_resamples, seed=seed)
+    ratio = _ratio_interval(t, r, confidence, n_resamples, seed)
+    p = paired_t_p(d)
+    equivalence_test = tost(t, r, margin=margin, confidence=confidence)
+    t_mean = float(t.mean()) if n else math.nan
+    r_mean = float(r.mean()) if n else math.nan
+    return PairedComparison(
+        n=n,
+        treatment_mean=t_mean,
+        reference_mean=r_mean,
+        difference=difference,
+        ratio=ratio,
+        p_value=p,
+        test="paired t",
+        equivalence=equivalence_verdict(equivalence_test.p_equivalence, p, _alpha(confidence)),
+        tie=tied(t_mean, r_mean, tie_tolerance) if n else False,
+        identical=bool(n > 0 and np.array_equal(t, r)),
+        margin=margin,
+        tie_tolerance=tie_tolerance,
+        confidence=confidence,
+        tost=equivalence_test,
+    )
+
+
+def holm(p_values: Iterable[float]) -> list[float]:
+    """Holm–Bonferroni adjusted p-values, in the order given.
+
+    With the m finite p-values sorted ascending p₍₁₎ ≤ … ≤ p₍ₘ₎, the adjusted value of p₍ᵢ₎ is
+    ``max_{j ≤ i} min(1, (m − j + 1) · p₍ⱼ₎)`` (Holm 1979): monotone in the raw order and capped
+    at 1. NaN entries (tests that could not be computed) stay NaN and do not count in m.
+    """
+    raw = [float(p) for p in p_values]
+    finite = [i for i, p in enumerate(raw) if math.isfinite(p)]
+    order = sorted(finite, key=lambda i: raw[i])
+    m = len(order)
+    out = [math.nan] * len(raw)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * raw[i]))
+        out[i] = running
+    return out
 
 
 def welch_less(a: np.ndarray | list[float], b: np.ndarray | list[float]) -> float:
