@@ -24,6 +24,9 @@ they need one). Messages quote domains and keys as the spec wrote them.
     [discovery]           # fields of landmark_rl.discovery.DiscoveryParams
     theta = 8.8
 
+    seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
+    oracles = true        # MDD/DDCF runs also run their oracle diagnostics
+
 Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
 key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
 parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`
@@ -89,6 +92,18 @@ RENAMED_DISCOVERY_KEYS = {"decay": "rho_decay"}
 HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
 
 
+#: How a run's seed is formed (docs/semantics.md#seeding): ``common`` — spawn key (domain, run):
+#: runs of different entries with the same (domain, run) share their random stream (common random
+#: numbers, paired comparisons); ``per_algorithm`` — spawn key (domain, algorithm, run): the
+#: former design, independent streams per entry. A spec without the key gets ``common``; a store
+#: whose manifest has no ``seeding`` was made under ``per_algorithm`` (specs of that design hash
+#: without the key, so their stores keep their hash).
+SEEDING_DESIGNS = ("common", "per_algorithm")
+DEFAULT_SEEDING = "common"
+#: The seeding of a store whose manifest does not name one (made before the key existed).
+LEGACY_SEEDING = "per_algorithm"
+
+
 def algorithm_preset(name: str) -> tuple[str, str]:
     """(algorithm ``learn`` runs, discovery preset) of a table entry; ``paper`` for plain ones."""
     return PRESET_ALGORITHMS.get(name, (name, "paper"))
@@ -105,6 +120,8 @@ _TOP_LEVEL_KEYS = (
     "learning",
     "discovery",
     "discovery_presets",
+    "seeding",
+    "oracles",
 )
 _PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
@@ -172,6 +189,8 @@ class ExperimentSpec:
         episodes: episodes per domain, resolved for every domain of the spec.
         learning: [learning] values, every field of ``LearningParams`` resolved.
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
+        seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
+        oracles: whether MDD/DDCF runs also run their oracle diagnostics.
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
     """
@@ -185,12 +204,18 @@ class ExperimentSpec:
     learning: Mapping[str, Any] = field(default_factory=dict)
     discovery: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+    seeding: str = DEFAULT_SEEDING
+    oracles: bool = True
     source: str = "<spec>"
     text: str = ""
 
     def normalised(self) -> dict[str, Any]:
-        """The content that determines the results, as plain JSON-able data."""
-        return {
+        """The content that determines the results, as plain JSON-able data.
+
+        ``seeding`` appears unless it is ``per_algorithm`` and ``oracles`` only when false: the
+        former design's specs normalise (and hash) as they always did.
+        """
+        out: dict[str, Any] = {
             "root_seed": self.root_seed,
             "runs": self.runs,
             "domains": list(self.domains),
@@ -199,6 +224,11 @@ class ExperimentSpec:
             "learning": dict(sorted(self.learning.items())),
             "discovery": dict(sorted(self.discovery.items())),
         }
+        if self.seeding != LEGACY_SEEDING:
+            out["seeding"] = self.seeding
+        if not self.oracles:
+            out["oracles"] = False
+        return out
 
     @property
     def spec_hash(self) -> str:
@@ -296,6 +326,14 @@ def spec_from_mapping(
     check_safe_name(name, f"{source}: 'name'")  # it becomes the link <out>/<name>
     description = _get_str(data, "description", source, default="")
     root_seed = _get_int(data, "root_seed", source, minimum=0)
+    seeding = _get_str(data, "seeding", source, default=DEFAULT_SEEDING)
+    if seeding not in SEEDING_DESIGNS:
+        raise LandmarkRLError(
+            f"{source}: 'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}"
+        )
+    oracles = data.get("oracles", True)
+    if not isinstance(oracles, bool):
+        raise LandmarkRLError(f"{source}: 'oracles' must be true or false, got {oracles!r}")
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
     minigrid_domains: tuple[str, ...] = ()
@@ -376,6 +414,8 @@ def spec_from_mapping(
         episodes=episodes,
         learning=learning,
         discovery=discovery,
+        seeding=seeding,
+        oracles=oracles,
         source=source,
         text=text,
     )

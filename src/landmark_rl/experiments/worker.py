@@ -34,10 +34,27 @@ from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, libra
 from landmark_rl.files import writer_lock
 
 
+def seed_key(spec: ExperimentSpec, address: RunAddress) -> tuple[int, ...]:
+    """The spawn key of a run under the spec's seeding design (docs/semantics.md#seeding).
+
+    ``common``: (domain index, run index) — every entry of a (domain, run) shares the stream.
+    ``per_algorithm`` (the former design): (domain index, algorithm index, run index). A further
+    component of the address (e.g. a layout) is appended before the run index.
+    """
+    components = [domain_index(address.domain)]
+    if spec.seeding == "per_algorithm":
+        components.append(algorithm_index(address.algorithm))
+    components.append(address.run)
+    return tuple(components)
+
+
 def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequence:
-    """The run's seed sequence: root seed, spawn key from the fixed name tables."""
-    key = (domain_index(address.domain), algorithm_index(address.algorithm), address.run)
-    return np.random.SeedSequence(spec.root_seed, spawn_key=key)
+    """The run's seed sequence: root seed, spawn key :func:`seed_key` (the one place seeds are made).
+
+    The identifiers draw no random numbers (their choices are functions of the episodes), so an
+    entry that takes the same decisions as another consumes the stream the same way.
+    """
+    return np.random.SeedSequence(spec.root_seed, spawn_key=seed_key(spec, address))
 
 
 # ----------------------------------------------------------------------------- one run
@@ -76,11 +93,49 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
-    if address.algorithm in DISCOVERY_ALGORITHMS:
+    if address.algorithm in oracle_entries(spec):
         oracle0 = time.process_time()
-        record.data.update(oracle_runs(spec, address, model, learning, result.landmarks))
+        arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)
+        record.data.update(arrays)
+        if sources:
+            record.meta["oracle_sources"] = sources
         record.timing["oracle_cpu_seconds"] = time.process_time() - oracle0
     return record
+
+
+def oracle_entries(spec: ExperimentSpec) -> tuple[str, ...]:
+    """The entries of the spec whose runs also run their oracle diagnostics.
+
+    None when the spec says ``oracles = false``. Under common seeding only the paper preset's
+    MDD/DDCF (the entries the report's oracle table reads); under the former per-algorithm design
+    every discovery entry, as that design always did.
+    """
+    if not spec.oracles:
+        return ()
+    if spec.seeding == "per_algorithm":
+        return tuple(a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS)
+    return tuple(
+        a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
+    )
+
+
+def shared_oracle_entries(spec: ExperimentSpec, model: Any) -> dict[bytes, str]:
+    """Landmark masks whose oracle *is* a run of another entry of the spec: mask bytes → entry.
+
+    Under common seeding the oracle ``learn(model, "sarsa_landmark", landmarks=mask)`` on the
+    run's seed is, call for call, the ``sarsa_landmark`` run of the same (domain, run) when the
+    mask is the one that entry is given (``model.designer_landmark_mask``), and the
+    ``sarsa_landmark_none`` run when the mask is empty (the same rule, the same empty mask, the
+    same stream). Under per-algorithm seeding the streams differ, so nothing is shared.
+    """
+    if spec.seeding == "per_algorithm":
+        return {}
+    shared: dict[bytes, str] = {}
+    if "sarsa_landmark_none" in spec.algorithms:
+        shared[np.zeros(model.n_observations, dtype=bool).tobytes()] = "sarsa_landmark_none"
+    if "sarsa_landmark" in spec.algorithms:
+        shared[np.asarray(model.designer_landmark_mask, dtype=bool).tobytes()] = "sarsa_landmark"
+    return shared
 
 
 #: The oracle runs of a discovery run (SarsaLandmark given a fixed landmark set from episode 0),
@@ -98,20 +153,23 @@ def oracle_runs(
     model: Any,
     learning: Any,
     identified: np.ndarray,
-) -> dict[str, np.ndarray]:
+) -> tuple[dict[str, np.ndarray], dict[str, str]]:
     """Oracle diagnostics of one MDD/DDCF run: SarsaLandmark given fixed landmark sets.
 
     Each oracle is ``learn(model, "sarsa_landmark", landmarks=mask)`` with the landmark set
     given before the first episode and kept, the run's own episode count and learning
     parameters, and the run's own seed (``run_seed(spec, address)``: the same random stream as
-    the identified run, common random numbers for the paired differences of the report). The
-    sets: the run's final identified set (``identified``); that set intersected with the ground
-    truth (its false landmarks removed: ``oracle_clean_landmarks``); every ground-truth landmark
-    observation. Two equal sets give the same run, which is then run once.
+    the identified run). The sets: the run's final identified set (``identified``); that set
+    intersected with the ground truth (its false landmarks removed: ``oracle_clean_landmarks``);
+    every ground-truth landmark observation. Two equal sets give the same run, which is then run
+    once; a set whose oracle is a run of another entry of the spec
+    (:func:`shared_oracle_entries`) is not run at all: its steps are that entry's run of the same
+    (domain, run index), which the report reads.
 
     Returns:
-        The arrays to store with the run: ``oracle_*_steps`` (int64 per episode, see
-        :data:`ORACLE_RUNS`) and ``oracle_clean_landmarks``.
+        The arrays to store with the run (``oracle_*_steps``, int64 per episode, see
+        :data:`ORACLE_RUNS`, and ``oracle_clean_landmarks``), and for each oracle read from
+        another entry, its key → that entry (stored as the run's ``oracle_sources``).
     """
     truth = np.asarray(model.landmark_observations, dtype=np.int64)
     identified = np.asarray(sorted(int(o) for o in np.asarray(identified).ravel()), dtype=np.int64)
@@ -122,11 +180,16 @@ def oracle_runs(
         "oracle_clean_steps": clean,
         "oracle_truth_steps": np.unique(truth),
     }
+    shared = shared_oracle_entries(spec, model)
     done: dict[bytes, np.ndarray] = {}
     out: dict[str, np.ndarray] = {"oracle_clean_landmarks": clean}
+    sources: dict[str, str] = {}
     for key, landmarks in sets.items():
         mask = np.zeros(model.n_observations, dtype=bool)
         mask[landmarks] = True
+        if mask.tobytes() in shared:
+            sources[key] = shared[mask.tobytes()]
+            continue
         if mask.tobytes() not in done:
             result = learn(
                 model,
@@ -139,7 +202,7 @@ def oracle_runs(
             )
             done[mask.tobytes()] = np.asarray(result.steps, dtype=np.int64)
         out[key] = done[mask.tobytes()]
-    return out
+    return out, sources
 
 
 def record_from_result(
@@ -191,6 +254,7 @@ def record_from_result(
     meta = {
         "root_seed": spec.root_seed,
         "spawn_key": list(seed.spawn_key),
+        "seeding": spec.seeding,
         "episodes": int(spec.episodes[address.domain]),
         "learning": dict(spec.learning),
         "discovery": (

@@ -268,23 +268,106 @@ class Tost:
         }
 
 
-def _tost_t(
-    difference: float, se: float, df: float, margin: float, relative: float, alpha: float, test: str
-) -> Tost:
-    if not (math.isfinite(se) and math.isfinite(df) and df > 0):
-        nan = math.nan
-        return Tost(difference, margin, relative, nan, nan, nan, df, test, alpha)
-    if se == 0.0:
-        # No spread: the difference is known exactly.
-        inside = abs(difference) < margin or difference == 0.0
-        p_eq = 0.0 if inside else 1.0
+@dataclass(frozen=True)
+class MeanDifference:
+    """A mean difference with its standard error and degrees of freedom: what every t-based test
+    of the report needs (paired: the per-run differences; Welch: two summaries).
+
+    ``se == 0`` means the difference is known exactly (no spread): the tests then give p = 0 or 1.
+    ``df`` is NaN when there are too few values for a test.
+    """
+
+    mean: float
+    se: float
+    df: float
+    test: str
+
+    @property
+    def testable(self) -> bool:
+        return bool(math.isfinite(self.se) and math.isfinite(self.df) and self.df > 0)
+
+    def p_below(self, bound: float = 0.0) -> float:
+        """One-sided p of H0 "difference ≥ bound" (small when the difference is below bound)."""
+        if not self.testable:
+            return math.nan
+        if self.se == 0.0:
+            return 0.0 if self.mean < bound else 1.0
+        return float(stats.t.cdf((self.mean - bound) / self.se, self.df))
+
+    def p_above(self, bound: float = 0.0) -> float:
+        """One-sided p of H0 "difference ≤ bound" (small when the difference is above bound)."""
+        if not self.testable:
+            return math.nan
+        if self.se == 0.0:
+            return 0.0 if self.mean > bound else 1.0
+        return float(stats.t.sf((self.mean - bound) / self.se, self.df))
+
+    def p_two_sided(self) -> float:
+        """Two-sided p of H0 "difference = 0"."""
+        if not self.testable:
+            return math.nan
+        if self.se == 0.0:
+            return 0.0 if self.mean != 0.0 else 1.0
+        return float(min(1.0, 2 * stats.t.sf(abs(self.mean) / self.se, self.df)))
+
+    def tost(self, margin: float, relative_margin: float, alpha: float) -> Tost:
+        """TOST of ``|difference| < margin`` (absolute margin)."""
+        if self.se == 0.0 and self.testable:
+            inside = abs(self.mean) < margin or self.mean == 0.0
+            p_eq = 0.0 if inside else 1.0
+            return Tost(
+                self.mean, margin, relative_margin, p_eq, p_eq, self.p_two_sided(), self.df,
+                f"{self.test} (TOST)", alpha,
+            )  # fmt: skip
         return Tost(
-            difference, margin, relative, p_eq, p_eq, 0.0 if difference else 1.0, df, test, alpha
+            self.mean,
+            margin,
+            relative_margin,
+            self.p_above(-margin),  # H0: difference ≤ −margin
+            self.p_below(margin),  # H0: difference ≥ +margin
+            self.p_two_sided(),
+            self.df,
+            f"{self.test} (TOST)",
+            alpha,
         )
-    p_lower = float(stats.t.sf((difference + margin) / se, df))  # H0: difference ≤ −margin
-    p_upper = float(stats.t.cdf((difference - margin) / se, df))  # H0: difference ≥ +margin
-    p_diff = float(2 * stats.t.sf(abs(difference) / se, df))
-    return Tost(difference, margin, relative, p_lower, p_upper, min(p_diff, 1.0), df, test, alpha)
+
+
+def paired_difference(
+    treatment: np.ndarray | list[float], reference: np.ndarray | list[float]
+) -> MeanDifference:
+    """The paired mean difference treatment − reference (pairs with a NaN left out)."""
+    t, r = _pairs(treatment, reference)
+    d = t - r
+    if len(d) < 2:
+        return MeanDifference(
+            float(d.mean()) if len(d) else math.nan, math.nan, math.nan, "paired t"
+        )
+    se = 0.0 if float(d.max()) == float(d.min()) else float(d.std(ddof=1)) / math.sqrt(len(d))
+    return MeanDifference(float(d.mean()), se, len(d) - 1.0, "paired t")
+
+
+def welch_difference(
+    treatment_mean: float,
+    treatment_sd: float,
+    treatment_n: int,
+    reference_mean: float,
+    reference_sd: float,
+    reference_n: int,
+) -> MeanDifference:
+    """The unpaired mean difference of two summaries, Welch–Satterthwaite degrees of freedom."""
+    difference = float(treatment_mean) - float(reference_mean)
+    if (
+        treatment_n < 2
+        or reference_n < 2
+        or not (math.isfinite(treatment_sd) and math.isfinite(reference_sd))
+    ):
+        return MeanDifference(difference, math.nan, math.nan, "Welch t")
+    va, vb = treatment_sd**2 / treatment_n, reference_sd**2 / reference_n
+    se = math.sqrt(va + vb)
+    if se == 0.0:
+        return MeanDifference(difference, 0.0, float(treatment_n + reference_n - 2), "Welch t")
+    df = (va + vb) ** 2 / (va**2 / (treatment_n - 1) + vb**2 / (reference_n - 1))
+    return MeanDifference(difference, se, df, "Welch t")
 
 
 def tost(
@@ -293,23 +376,22 @@ def tost(
     *,
     margin: float = EQUIVALENCE_MARGIN,
     confidence: float = CONFIDENCE,
+    absolute_margin: float | None = None,
 ) -> Tost:
     """Paired TOST of the mean difference treatment − reference against ±margin × |mean ref|.
 
     Pairs where either value is NaN are left out. Each one-sided test is a paired t-test at
     ``alpha = 1 − confidence`` (TOST at level alpha ⇔ the (1 − 2·alpha) interval of the
     difference lies inside the margin). All-zero differences: p_equivalence = 0, p_difference = 1.
+    ``absolute_margin`` replaces the relative margin when given.
     """
     t, r = _pairs(treatment, reference)
-    alpha = _alpha(confidence)
-    absolute = margin * abs(float(r.mean())) if len(r) else math.nan
-    if len(t) < 2:
-        nan = math.nan
-        d = float((t - r).mean()) if len(t) else nan
-        return Tost(d, absolute, margin, nan, nan, nan, nan, "paired t (TOST)", alpha)
-    d = t - r
-    se = float(d.std(ddof=1)) / math.sqrt(len(d))
-    return _tost_t(float(d.mean()), se, len(d) - 1.0, absolute, margin, alpha, "paired t (TOST)")
+    absolute = (
+        absolute_margin
+        if absolute_margin is not None
+        else (margin * abs(float(r.mean())) if len(r) else math.nan)
+    )
+    return paired_difference(t, r).tost(absolute, margin, _alpha(confidence))
 
 
 def sd_from_ci(half_width: float, n: int, confidence: float = CONFIDENCE) -> float:
@@ -329,25 +411,18 @@ def tost_from_stats(
     *,
     margin: float = EQUIVALENCE_MARGIN,
     confidence: float = CONFIDENCE,
+    absolute_margin: float | None = None,
 ) -> Tost:
     """Unpaired (Welch) TOST from summary statistics, for numbers known only as mean ± CI.
 
     The paper's Table 2 gives a mean and a 95% CI per cell (n = 50 runs, sd by
     :func:`sd_from_ci`); its runs cannot be paired, so the Welch–Satterthwaite t is used.
     """
-    alpha = _alpha(confidence)
-    difference = float(treatment_mean) - float(reference_mean)
-    absolute = margin * abs(float(reference_mean))
-    if treatment_n < 2 or reference_n < 2:
-        nan = math.nan
-        return Tost(difference, absolute, margin, nan, nan, nan, nan, "Welch t (TOST)", alpha)
-    va, vb = treatment_sd**2 / treatment_n, reference_sd**2 / reference_n
-    se = math.sqrt(va + vb)
-    if se == 0.0:
-        df = float(treatment_n + reference_n - 2)
-    else:
-        df = (va + vb) ** 2 / (va**2 / (treatment_n - 1) + vb**2 / (reference_n - 1))
-    return _tost_t(difference, se, df, absolute, margin, alpha, "Welch t (TOST)")
+    absolute = absolute_margin if absolute_margin is not None else margin * abs(reference_mean)
+    difference = welch_difference(
+        treatment_mean, treatment_sd, treatment_n, reference_mean, reference_sd, reference_n
+    )
+    return difference.tost(absolute, margin, _alpha(confidence))
 
 
 @dataclass(frozen=True)
@@ -382,6 +457,7 @@ class PairedComparison:
     tie_tolerance: float
     confidence: float
     tost: Tost
+    estimate: MeanDifference
 
     def verdict_with(self, p_value: float, p_equivalence: float) -> str:
         """The equivalence verdict recomputed from adjusted p-values (e.g. :func:`holm`)."""
@@ -424,12 +500,7 @@ def paired_t_p(differences: np.ndarray) -> float:
     NaN with fewer than two differences.
     """
     d = np.asarray(differences, dtype=np.float64)
-    if len(d) < 2:
-        return math.nan
-    if float(d.max()) == float(d.min()):
-        return 1.0 if float(d[0]) == 0.0 else 0.0
-    se = float(d.std(ddof=1)) / math.sqrt(len(d))
-    return float(min(1.0, 2 * stats.t.sf(abs(float(d.mean())) / se, len(d) - 1)))
+    return paired_difference(d, np.zeros_like(d)).p_two_sided()
 
 
 def _ratio_interval(
@@ -496,8 +567,10 @@ def paired_comparison(
     n = len(d)
     difference = bootstrap_ci(d, confidence=confidence, n_resamples=n_resamples, seed=seed)
     ratio = _ratio_interval(t, r, confidence, n_resamples, seed)
-    p = paired_t_p(d)
-    equivalence_test = tost(t, r, margin=margin, confidence=confidence)
+    estimate = paired_difference(t, r)
+    p = estimate.p_two_sided()
+    absolute = margin * abs(float(r.mean())) if n else math.nan
+    equivalence_test = estimate.tost(absolute, margin, _alpha(confidence))
     t_mean = float(t.mean()) if n else math.nan
     r_mean = float(r.mean()) if n else math.nan
     return PairedComparison(
@@ -515,6 +588,7 @@ def paired_comparison(
         tie_tolerance=tie_tolerance,
         confidence=confidence,
         tost=equivalence_test,
+        estimate=estimate,
     )
 
 
