@@ -27,6 +27,8 @@ they need one). Messages quote domains and keys as the spec wrote them.
     [layouts]             # robustness over layouts: every algorithm also runs on
     runs = 10             # this many runs of each of N layouts sampled from the domain's pool
     four_rooms = 30       # (landmark_rl.domains.layout_pools); the domain must be in `domains`
+    seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
+    oracles = true        # MDD/DDCF runs also run their oracle diagnostics
 
 Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
 key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
@@ -93,6 +95,18 @@ RENAMED_DISCOVERY_KEYS = {"decay": "rho_decay"}
 HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
 
 
+#: How a run's seed is formed (docs/semantics.md#seeding): ``common`` — spawn key (domain, run):
+#: runs of different entries with the same (domain, run) share their random stream (common random
+#: numbers, paired comparisons); ``per_algorithm`` — spawn key (domain, algorithm, run): the
+#: former design, independent streams per entry. A spec without the key gets ``common``; a store
+#: whose manifest has no ``seeding`` was made under ``per_algorithm`` (specs of that design hash
+#: without the key, so their stores keep their hash).
+SEEDING_DESIGNS = ("common", "per_algorithm")
+DEFAULT_SEEDING = "common"
+#: The seeding of a store whose manifest does not name one (made before the key existed).
+LEGACY_SEEDING = "per_algorithm"
+
+
 def algorithm_preset(name: str) -> tuple[str, str]:
     """(algorithm ``learn`` runs, discovery preset) of a table entry; ``paper`` for plain ones."""
     return PRESET_ALGORITHMS.get(name, (name, "paper"))
@@ -110,6 +124,8 @@ _TOP_LEVEL_KEYS = (
     "discovery",
     "discovery_presets",
     "layouts",
+    "seeding",
+    "oracles",
 )
 _PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
@@ -190,6 +206,8 @@ class ExperimentSpec:
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
         layouts: [layouts] sample sizes, domain → number of pool layouts (empty: none).
         layout_runs: runs per (layout, algorithm) of the [layouts] sweep (0: none).
+        seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
+        oracles: whether MDD/DDCF runs also run their oracle diagnostics.
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
     """
@@ -205,12 +223,18 @@ class ExperimentSpec:
     layouts: Mapping[str, int] = field(default_factory=dict)
     layout_runs: int = 0
     description: str = ""
+    seeding: str = DEFAULT_SEEDING
+    oracles: bool = True
     source: str = "<spec>"
     text: str = ""
 
     def normalised(self) -> dict[str, Any]:
-        """The content that determines the results, as plain JSON-able data."""
-        out = {
+        """The content that determines the results, as plain JSON-able data.
+
+        ``seeding`` appears unless it is ``per_algorithm`` and ``oracles`` only when false: the
+        former design's specs normalise (and hash) as they always did.
+        """
+        out: dict[str, Any] = {
             "root_seed": self.root_seed,
             "runs": self.runs,
             "domains": list(self.domains),
@@ -219,6 +243,10 @@ class ExperimentSpec:
             "learning": dict(sorted(self.learning.items())),
             "discovery": dict(sorted(self.discovery.items())),
         }
+        if self.seeding != LEGACY_SEEDING:
+            out["seeding"] = self.seeding
+        if not self.oracles:
+            out["oracles"] = False
         if self.layouts:  # only then: a spec without [layouts] keeps its hash
             out["layouts"] = {"runs": self.layout_runs, **self.layouts}
         return out
@@ -338,6 +366,14 @@ def spec_from_mapping(
     check_safe_name(name, f"{source}: 'name'")  # it becomes the link <out>/<name>
     description = _get_str(data, "description", source, default="")
     root_seed = _get_int(data, "root_seed", source, minimum=0)
+    seeding = _get_str(data, "seeding", source, default=DEFAULT_SEEDING)
+    if seeding not in SEEDING_DESIGNS:
+        raise LandmarkRLError(
+            f"{source}: 'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}"
+        )
+    oracles = data.get("oracles", True)
+    if not isinstance(oracles, bool):
+        raise LandmarkRLError(f"{source}: 'oracles' must be true or false, got {oracles!r}")
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
     minigrid_domains: tuple[str, ...] = ()
@@ -424,6 +460,8 @@ def spec_from_mapping(
         discovery=discovery,
         layouts=layouts,
         layout_runs=layout_runs,
+        seeding=seeding,
+        oracles=oracles,
         source=source,
         text=text,
     )
