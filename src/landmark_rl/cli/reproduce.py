@@ -93,8 +93,13 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
-        f"× {spec.runs}) "
-        f"→ {Path(args.out) / spec.spec_hash}",
+        f"× {spec.runs}"
+        + (
+            f" + {plural(len(spec.layout_domains), 'layout')} × {spec.layout_runs}"
+            if spec.layout_domains
+            else ""
+        )
+        + f") → {Path(args.out) / spec.spec_hash}",
         file=sys.stderr,
     )
     outcome = run_sweep(

@@ -27,7 +27,7 @@ from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
 from landmark_rl.experiments.spec import algorithm_preset
 from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
-from landmark_rl.report import claim_rules
+from landmark_rl.report import claim_rules, robustness
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
@@ -316,6 +316,7 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "claims": replace_claim(claims(results), cpu),
         **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
+        "robustness": robustness.build(spec_dir, results, spec),
         "_results": results,
     }
 
@@ -341,6 +342,7 @@ def _write_report_locked(spec_dir: Path, out: Path, figures: bool) -> Path:
     figure_files: dict[str, list[str]] = {}
     if figures:
         figure_files = write_figures(results, content, out / "figures")
+        figure_files.update(robustness.write_figures(content["robustness"], out / "figures"))
     content["figures"] = figure_files
     write_text_atomically(out / "report.json", json.dumps(_json_safe(content), indent=2) + "\n")
     md_path = out / "report.md"
@@ -529,6 +531,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
         )
     lines += render_diagnostics(content)
+    lines += ["", *robustness.render(content.get("robustness"))]
     figures = content.get("figures", {})
     if figures:
         lines += ["", "## Figures", ""]

@@ -54,10 +54,11 @@ def _scalar(data: dict[str, np.ndarray], key: str) -> float:
     return float(data[key]) if key in data else math.nan
 
 
-def collect(spec_dir: str | Path) -> list[RunSummary]:
-    """Summaries of every intact run under a spec directory."""
+def collect(spec_dir: str | Path, layouts: bool = False) -> list[RunSummary]:
+    """Summaries of every intact run under a spec directory (``layouts``: those of its
+    [layouts] sweep instead, see :func:`~landmark_rl.experiments.store.iter_records`)."""
     summaries = []
-    for address, record in iter_records(spec_dir):
+    for address, record in iter_records(spec_dir, layouts=layouts):
         data, timing = record.data, record.timing
         steps = np.asarray(data["steps"])
         success = np.asarray(data.get("success", ()), dtype=bool)

@@ -1,0 +1,340 @@
+"""Robustness over layouts: each effect's distribution over a sample of Table-1-exact layouts.
+
+A spec's ``[layouts]`` section runs every algorithm on layouts drawn from each domain's pool
+(:mod:`landmark_rl.domains.layout_pools`), fewer runs per layout than on the committed map. For
+each domain this module gives, over those layouts:
+
+* the paired effects (per layout: the mean of the per-run differences treatment − reference
+  with its paired bootstrap interval, and the ratio of the means with its interval; runs of one
+  layout share their seeds across algorithms, so the pairs are common random numbers):
+  SarsaLandmark − Sarsa(λ), SarsaLandmark − no landmarks, every automatic entry (MDD, DDCF, both
+  presets) − no landmarks and − SarsaLandmark;
+* the fraction of layouts on which each of the paper's claims on steps holds, by the headline's
+  own rules (:data:`landmark_rl.report.claim_rules.STEP_CLAIMS`, judged with the layout in its
+  domain's place);
+* the committed map's value and verdict on its first ``runs`` runs (as many as each layout has,
+  so both are judged on the same n), and where that value falls among the layouts' (the fraction
+  of layouts with a smaller effect): is the committed map's verdict typical?
+
+The figure per domain shows the ratio (one dot per layout, its interval as a bar, the committed
+map marked): the layouts' step counts differ by several times, and a ratio compares them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from landmark_rl import paper
+from landmark_rl.domains.layout_pools import base_domain, parse_layout_name
+from landmark_rl.report import claim_rules
+from landmark_rl.report.canvas import COLOURS, save, subplots
+from landmark_rl.report.results import (
+    DDCF,
+    LANDMARK,
+    MDD,
+    NO_LANDMARKS,
+    SARSA,
+    Results,
+    collect,
+)
+from landmark_rl.report.stats import paired_comparison
+
+#: Automatic entries, both presets, in the order the tables list them.
+AUTOMATIC_ENTRIES = (MDD, DDCF, f"{MDD}_improved", f"{DDCF}_improved")
+#: Bootstrap resamples per layout comparison (n is a handful of runs; 2000 keep a 95% interval's
+#: ends stable to about 1% of its width while the whole section stays a few seconds).
+RESAMPLES = 2000
+
+
+def comparisons(algorithms: list[str]) -> list[tuple[str, str, str]]:
+    """(id, treatment, reference) of every paired effect the algorithms present allow."""
+    out = [
+        ("landmark_minus_sarsa", LANDMARK, SARSA),
+        ("landmark_minus_none", LANDMARK, NO_LANDMARKS),
+    ]
+    for auto in AUTOMATIC_ENTRIES:
+        out.append((f"{auto}_minus_none", auto, NO_LANDMARKS))
+    for auto in AUTOMATIC_ENTRIES:
+        out.append((f"{auto}_minus_landmark", auto, LANDMARK))
+    return [c for c in out if c[1] in algorithms and c[2] in algorithms]
+
+
+def build(
+    spec_dir: str | Path, headline: Results, spec: Mapping[str, Any]
+) -> dict[str, Any] | None:
+    """The section's content for report.json; ``None`` when the spec has no [layouts] runs.
+
+    Args:
+        spec_dir: the spec directory (its ``layouts/`` runs are read).
+        headline: the committed maps' runs (the report's :class:`Results`).
+        spec: the normalised spec of the manifest (``layouts`` gives the runs per layout).
+    """
+    summaries = collect(spec_dir, layouts=True)
+    if not summaries:
+        return None
+    layouts = Results(summaries)
+    runs = int((spec.get("layouts") or {}).get("runs", 0)) or max(s.run for s in summaries) + 1
+    by_domain: dict[str, list[str]] = {}
+    for name in layouts.domains:
+        by_domain.setdefault(base_domain(name), []).append(name)
+    domains = [d for d in paper.DOMAIN_NAMES if d in by_domain]
+    out = []
+    for domain in domains:
+        names = sorted(by_domain[domain], key=lambda n: (parse_layout_name(n) or ("", 0))[1])
+        out.append(_domain_section(domain, names, layouts, headline, runs))
+    return {
+        "runs_per_layout": runs,
+        "rule": (
+            "per layout, paired comparison over run indices (mean of treatment − reference "
+            "with its BCa bootstrap interval, ratio of the means with its paired bootstrap "
+            "interval, paired t-test); claims by the headline's rules with the layout in its "
+            "domain's place; the committed map judged on its first runs_per_layout runs"
+        ),
+        "domains": out,
+    }
+
+
+def _values(results: Results, domain: str, algorithm: str, runs: int | None) -> np.ndarray:
+    cell = results.runs(domain, algorithm)
+    if runs is not None:
+        cell = [s for s in cell if s.run < runs]
+    return np.asarray([s.mean_steps for s in cell], dtype=np.float64)
+
+
+def _compare(
+    results: Results, domain: str, treatment: str, reference: str, runs: int | None
+) -> dict[str, Any] | None:
+    t = _values(results, domain, treatment, runs)
+    r = _values(results, domain, reference, runs)
+    if len(t) < 2 or len(t) != len(r):
+        return None
+    c = paired_comparison(t, r, n_resamples=RESAMPLES)
+    return {
+        "n": c.n,
+        "difference": c.difference.mean,
+        "difference_low": c.difference.low,
+        "difference_high": c.difference.high,
+        "ratio": c.ratio.mean,
+        "ratio_low": c.ratio.low,
+        "ratio_high": c.ratio.high,
+        "p_value": c.p_value,
+        "sign": _sign(c.difference.low, c.difference.high),
+    }
+
+
+def _sign(low: float, high: float) -> str:
+    """Where the interval of the difference lies: ``below 0``, ``above 0`` or ``contains 0``."""
+    if high < 0:
+        return "below 0"
+    if low > 0:
+        return "above 0"
+    return "contains 0"
+
+
+def _claims(results: Results, domain: str, name: str, runs: int | None) -> dict[str, str]:
+    """Verdict of every step claim that applies to ``domain``, judged on the runs of ``name``
+    (a layout, or the committed map itself) as if they were the domain's."""
+    table = claim_rules.run_table(
+        {(domain, a): _values(results, name, a, runs) for a in results.algorithms}
+    )
+    out = {}
+    for claim in claim_rules.STEP_CLAIMS:
+        if not claim.domains([domain]):
+            continue
+        verdict, _ = claim.judge(table, [domain])
+        out[claim.id] = verdict
+    return out
+
+
+def _domain_section(
+    domain: str, names: list[str], layouts: Results, headline: Results, runs: int
+) -> dict[str, Any]:
+    algorithms = list(layouts.algorithms)
+    effects = []
+    for cid, treatment, reference in comparisons(algorithms):
+        per_layout = {n: _compare(layouts, n, treatment, reference, None) for n in names}
+        measured = {n: v for n, v in per_layout.items() if v is not None}
+        committed = _compare(headline, domain, treatment, reference, runs)
+        diffs = np.asarray([v["difference"] for v in measured.values()], dtype=np.float64)
+        ratios = np.asarray([v["ratio"] for v in measured.values()], dtype=np.float64)
+        effects.append(
+            {
+                "id": cid,
+                "treatment": treatment,
+                "reference": reference,
+                "layouts": len(measured),
+                "layout_values": [{"layout": n, **v} for n, v in measured.items()],
+                "difference_quartiles": _quartiles(diffs),
+                "ratio_quartiles": _quartiles(ratios),
+                "fraction_below_0": _fraction(measured, "below 0"),
+                "fraction_above_0": _fraction(measured, "above 0"),
+                "fraction_contains_0": _fraction(measured, "contains 0"),
+                "committed": committed,
+                # Where the committed map falls: the share of layouts with a smaller effect.
+                "committed_rank": (
+                    float(np.mean(diffs < committed["difference"]))
+                    if committed is not None and len(diffs)
+                    else None
+                ),
+            }
+        )
+    verdicts = {n: _claims(layouts, domain, n, None) for n in names}
+    committed_verdicts = _claims(headline, domain, domain, runs)
+    claims = []
+    for cid in dict.fromkeys(k for v in verdicts.values() for k in v):
+        judged = [v[cid] for v in verdicts.values() if v.get(cid) in _JUDGED]
+        holds = sum(v == claim_rules.HOLDS for v in judged)
+        committed = committed_verdicts.get(cid)
+        if not judged and committed not in _JUDGED:
+            continue  # the spec lacks an entry the claim needs
+        claims.append(
+            {
+                "id": cid,
+                "layouts_judged": len(judged),
+                "layouts_holding": holds,
+                "fraction_holding": holds / len(judged) if judged else None,
+                "committed_verdict": committed,
+                "committed_typical": _typical(committed, holds, len(judged)),
+                "verdicts": {n: v.get(cid) for n, v in verdicts.items()},
+            }
+        )
+    return {"domain": domain, "layouts": names, "effects": effects, "claims": claims}
+
+
+_JUDGED = (claim_rules.HOLDS, claim_rules.FAILS)
+
+
+def _typical(committed: str | None, holds: int, judged: int) -> bool | None:
+    """Whether the committed map's verdict is the one most layouts give (``None``: no basis)."""
+    if committed not in (claim_rules.HOLDS, claim_rules.FAILS) or not judged:
+        return None
+    majority_holds = holds * 2 > judged
+    if holds * 2 == judged:
+        return None
+    return (committed == claim_rules.HOLDS) == majority_holds
+
+
+def _quartiles(values: np.ndarray) -> dict[str, float] | None:
+    values = values[np.isfinite(values)]
+    if not len(values):
+        return None
+    q = np.quantile(values, [0.0, 0.25, 0.5, 0.75, 1.0])
+    return dict(zip(("min", "q1", "median", "q3", "max"), (float(x) for x in q), strict=True))
+
+
+def _fraction(measured: Mapping[str, Mapping[str, Any]], sign: str) -> float | None:
+    if not measured:
+        return None
+    return sum(v["sign"] == sign for v in measured.values()) / len(measured)
+
+
+# ----------------------------------------------------------------------------- markdown
+
+
+def _f(x: Any, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "–"
+    return f"{x:.{digits}f}"
+
+
+def _pct(x: Any) -> str:
+    return "–" if x is None else f"{100 * x:.0f}%"
+
+
+def render(section: Mapping[str, Any] | None) -> list[str]:
+    """The report.md lines of the section (none when the spec has no [layouts] runs)."""
+    if not section:
+        return []
+    runs = section["runs_per_layout"]
+    lines = [
+        "## Robustness over layouts",
+        "",
+        f"Every algorithm also ran {runs} runs on each of a sample of other layouts that match the "
+        "domain's Table 1 row exactly (the committed map excluded; "
+        "`landmark_rl.domains.layout_pools`). Per layout: the paired mean difference of steps "
+        "per episode (treatment − reference) with its 95% interval. *below 0* = the interval "
+        "lies below 0 (the treatment is faster). The committed map is judged on its first "
+        f"{runs} runs, like a layout; *rank* = share of layouts with a smaller difference.",
+        "",
+    ]
+    for dom in section["domains"]:
+        domain = dom["domain"]
+        lines += [f"### {domain}: {len(dom['layouts'])} layouts", ""]
+        lines += [
+            "| effect | layouts | median diff [q1, q3] | median ratio | below 0 | contains 0 | "
+            "above 0 | committed map diff [95%] | rank |",
+            "|---|---:|---|---:|---:|---:|---:|---|---:|",
+        ]
+        for e in dom["effects"]:
+            q, qr, c = e["difference_quartiles"], e["ratio_quartiles"], e["committed"]
+            committed = (
+                f"{_f(c['difference'], 1)} [{_f(c['difference_low'], 1)}, "
+                f"{_f(c['difference_high'], 1)}]"
+                if c
+                else "–"
+            )
+            lines.append(
+                f"| {e['treatment']} − {e['reference']} | {e['layouts']} | "
+                + (f"{_f(q['median'], 1)} [{_f(q['q1'], 1)}, {_f(q['q3'], 1)}]" if q else "–")
+                + f" | {_f(qr['median'] if qr else None)} | {_pct(e['fraction_below_0'])} | "
+                f"{_pct(e['fraction_contains_0'])} | {_pct(e['fraction_above_0'])} | "
+                f"{committed} | {_pct(e['committed_rank'])} |"
+            )
+        if dom["claims"]:
+            lines += ["", "| claim | holds on layouts | committed map | typical? |"]
+            lines.append("|---|---:|---|---|")
+        for c in dom["claims"]:
+            typical = {True: "yes", False: "**no**", None: "–"}[c["committed_typical"]]
+            lines.append(
+                f"| {c['id']} | {c['layouts_holding']}/{c['layouts_judged']} "
+                f"({_pct(c['fraction_holding'])}) | {c['committed_verdict'] or '–'} | {typical} |"
+            )
+        lines.append("")
+    return lines
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def write_figures(section: Mapping[str, Any] | None, directory: Path) -> dict[str, list[str]]:
+    """One figure per domain: per effect, the ratio of each layout with its interval bar, the
+    committed map marked; returns figure name → files."""
+    if not section:
+        return {}
+    files = {}
+    for dom in section["domains"]:
+        effects = [e for e in dom["effects"] if e["layouts"]]
+        if not effects:
+            continue
+        figure, axes = subplots(
+            1, len(effects), figsize=(2.2 * len(effects) + 1, 3.6), squeeze=False
+        )
+        for ax, e in zip(axes[0], effects, strict=True):
+            values = sorted(e["layout_values"], key=lambda v: v["ratio"])
+            x = np.arange(len(values))
+            mid = np.asarray([v["ratio"] for v in values], dtype=float)
+            low = np.asarray([v["ratio_low"] for v in values], dtype=float)
+            high = np.asarray([v["ratio_high"] for v in values], dtype=float)
+            colour = COLOURS.get(e["treatment"].removesuffix("_improved"), "#333333")
+            ax.errorbar(x, mid, yerr=[mid - low, high - mid], fmt="o", ms=3, lw=0.8,
+                        color=colour, label="layouts")  # fmt: skip
+            c = e["committed"]
+            if c is not None:
+                ax.errorbar([len(values) + 1], [c["ratio"]],
+                            yerr=[[c["ratio"] - c["ratio_low"]], [c["ratio_high"] - c["ratio"]]],
+                            fmt="*", ms=9, color="black", label="committed map")  # fmt: skip
+            ax.axhline(1.0, color="#999999", lw=0.8, ls="--")
+            ax.set_yscale("log")
+            ax.set_xticks([])
+            ax.set_title(f"{e['treatment']}\n÷ {e['reference']}", fontsize=7)
+        axes[0][0].set_ylabel("ratio of mean steps (per layout)")
+        axes[0][0].legend(fontsize=6, loc="best")
+        figure.suptitle(f"{dom['domain']}: {len(dom['layouts'])} layouts", fontsize=9, y=1.04)
+        stem = f"robustness_{dom['domain']}"
+        files[f"Robustness over layouts: {dom['domain']}"] = save(figure, directory, stem)
+    return files
