@@ -6,6 +6,8 @@ searches and writes (or, with ``--check``, compares) them:
 
 * four_rooms: ``search_four_rooms_layouts.sample`` with ``random.Random(1)``, 200 000 draws, the
   vertical wall at column 11; every distinct exact match the builder accepts, in the order found.
+* elevator_escape (about 3 minutes): ``search_elevator_layouts.py --sensing dark_open``'s
+  annealing and closure; every exact (layout, switch, button), grouped by layout.
 * large_landmark_grid: ``search_large_grid_layouts.py anneal --iterations 30000 --gap 100
   --seed 1`` (no cap on the pool); every kept layout the builder accepts with Table 1's counts
   once ``L`` is placed (``layout_pools.large_grid_rows``).
@@ -88,14 +90,64 @@ def large_landmark_grid(iterations: int = 30_000, gap: int = 100, seed: int = 1)
     }
 
 
+def elevator_escape(restarts: int = 10, iters: int = 300_000, closure_budget: float = 600.0,
+                    anneal: bool = True) -> dict:  # fmt: skip
+    """The exact (layout, switch, button) matches of ``search_elevator_layouts.py --sensing
+    dark_open`` (its annealing restarts 0..restarts−1, then the closure under single moves),
+    grouped by layout; the committed layout seeds the closure first, so its class keeps the
+    committed orientation and the committed placement can be left out by equality."""
+    import numpy as np
+    import search_elevator_layouts as search
+
+    from landmark_rl.domains import elevator
+
+    mode = search.SENSING_CODE["dark_open"]
+    # The tool's grid has the outside at 0: map cell (r, c) is its (r + 1, c + 1).
+    inside = [(r + 1, c + 1) for r, c in elevator.DEFAULT_WALLS]
+    seeds = [(inside, [(r + 1, c + 1) for r, c in elevator.DEFAULT_ELEVATORS])]
+    found = np.zeros((100_000, 22), np.int64)
+    for restart in range(restarts if anneal else 0):
+        n, _ = search.anneal(restart, iters, mode, 0.5, 2.0, 0.05, found)
+        seeds += [
+            ([tuple(r[2 * j : 2 * j + 2]) for j in range(9)], [tuple(r[18:20]), tuple(r[20:22])])
+            for r in found[:n]
+        ]
+    layouts, complete = search.closure(seeds, mode, closure_budget)
+    out = []
+    for xs, es in layouts:
+        placements = search.candidates([(xs, es)], mode)
+        if not placements:
+            continue
+        out.append(
+            {
+                "walls": [list(map(int, c)) for c in placements[0]["walls"]],
+                "elevators": [list(map(int, c)) for c in placements[0]["elevators"]],
+                "placements": [[int(x) for x in (*p["switch"], *p["button"])] for p in placements],
+            }
+        )
+    return {
+        "search": f"tools/search_elevator_layouts.py --sensing dark_open, annealing restarts "
+        f"0..{restarts - 1} x {iters} steps, closure under single moves "
+        f"({'complete' if complete else 'cut by its budget'}), the committed layout first",
+        "sensing": "dark_open",
+        "layouts": out,
+    }
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("domains", nargs="*", default=["four_rooms", "large_landmark_grid"])
+    parser.add_argument(
+        "domains", nargs="*", default=["four_rooms", "large_landmark_grid", "elevator_escape"]
+    )
     parser.add_argument("--check", action="store_true", help="compare with the shipped data")
     args = parser.parse_args()
     status = 0
     for domain in args.domains:
-        data = {"four_rooms": four_rooms, "large_landmark_grid": large_landmark_grid}[domain]()
+        data = {
+            "four_rooms": four_rooms,
+            "large_landmark_grid": large_landmark_grid,
+            "elevator_escape": elevator_escape,
+        }[domain]()
         path = layout_pools.POOL_DATA / f"{domain}.json"
         text = json.dumps(data, separators=(",", ":")) + "\n"
         if args.check:

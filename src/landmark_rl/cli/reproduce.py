@@ -95,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
         f"× {spec.runs}"
         + (
-            f" + {plural(len(spec.layout_domains), 'layout')} × {spec.layout_runs}"
+            f" + {plural(len(spec.layout_domains), 'pool layout')} × "
+            + "/".join(str(runs) for _, runs in spec.layouts.values())
             if spec.layout_domains
             else ""
         )

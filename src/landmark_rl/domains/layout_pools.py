@@ -48,10 +48,17 @@ from landmark_rl import paper
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 
+from . import elevator
 from .mapfile import _category_codes, build_grid_pomdp, parse_map, wall_distance_grid
 
 #: Domains with a pool, in the paper's order.
-POOL_DOMAINS: tuple[str, ...] = ("four_rooms", "zigzag", "virtual_office", "large_landmark_grid")
+POOL_DOMAINS: tuple[str, ...] = (
+    "four_rooms",
+    "zigzag",
+    "virtual_office",
+    "large_landmark_grid",
+    "elevator_escape",
+)
 #: Seed of the permutation :func:`sample_layouts` takes its prefixes from.
 SAMPLE_SEED = 20190101
 MAPS = Path(__file__).with_name("maps")
@@ -66,6 +73,8 @@ class PoolLayout:
     domain: str
     index: int
     draw: Callable[[], tuple[str, ...]] = field(repr=False, compare=False)
+    #: What tells it apart from the other layouts of its search (walls, doorways, goals).
+    marks: tuple = field(default=(), repr=False, compare=False)
 
     @property
     def name(self) -> str:
@@ -73,16 +82,22 @@ class PoolLayout:
 
     @property
     def rows(self) -> tuple[str, ...]:
+        """The layout's map rows."""
+        if self.domain == "elevator_escape":
+            return elevator.elevator_map(**self.draw())
         return self.draw()
 
     @property
     def text(self) -> str:
-        """The map file text (the committed map's keys, the layout's name, its rows)."""
+        """The map file text of a grid layout (the committed map's keys, its name, its rows)."""
         header = _header(self.domain).replace(f"name: {self.domain}", f"name: {self.name}")
         return header + "\n".join(self.rows) + "\n"
 
     def build(self) -> FinitePOMDP:
-        """The layout's model, built by the map builder."""
+        """The layout's model, built by the domain's own builder (the map builder, or
+        :func:`~landmark_rl.domains.elevator.build_elevator_escape` with its default reading)."""
+        if self.domain == "elevator_escape":
+            return elevator.build_elevator_escape(**self.draw())
         return build_grid_pomdp(parse_map(self.text, source=self.name))
 
 
@@ -155,10 +170,10 @@ def pool(domain: str) -> tuple[PoolLayout, ...]:
     """Every layout of ``domain``'s pool, in pool order (see the module docstring)."""
     if domain not in POOL_DOMAINS:
         raise LandmarkRLError(f"no layout pool for {domain!r}; pools: {', '.join(POOL_DOMAINS)}")
-    committed = _marks(committed_grid(domain))
+    committed = committed_marks(domain)
     generate = _GENERATED.get(domain, lambda: _shipped(domain))
     kept = [(marks, draw) for marks, draw in generate() if marks != committed]
-    return tuple(PoolLayout(domain, i, draw) for i, (_, draw) in enumerate(kept))
+    return tuple(PoolLayout(domain, i, draw, marks) for i, (marks, draw) in enumerate(kept))
 
 
 # ----------------------------------------------------------------------------- shared pieces
@@ -175,6 +190,18 @@ def _header(domain: str) -> str:
     return (
         "".join(ln + "\n" for ln in head.splitlines() if ln and not ln.startswith(";")) + "map:\n"
     )
+
+
+def committed_marks(domain: str) -> tuple:
+    """The marks (:func:`_marks`) of the committed map of ``domain``."""
+    if domain == "elevator_escape":
+        return _elevator_marks(
+            elevator.DEFAULT_WALLS,
+            elevator.DEFAULT_ELEVATORS,
+            elevator.DEFAULT_SWITCH,
+            elevator.DEFAULT_BUTTON,
+        )
+    return _marks(committed_grid(domain))
 
 
 def committed_grid(domain: str) -> tuple[str, ...]:
@@ -321,6 +348,27 @@ def virtual_office_layouts() -> Iterator[Marked]:
 # ----------------------------------------------------------------------------- shipped pools
 
 
+def _elevator_marks(walls, elevators, switch, button) -> tuple:
+    cells = lambda xs: tuple(sorted(tuple(int(v) for v in x) for x in xs))  # noqa: E731
+    # The switch and the button are told apart: swapping them is another layout.
+    return cells(walls), cells(elevators), (tuple(map(int, switch)), tuple(map(int, button)))
+
+
+def _elevator_keywords(walls, elevators, switch, button) -> dict:
+    return {"walls": walls, "elevators": elevators, "switch": switch, "button": button}
+
+
+def _shipped_elevator() -> Iterator[Marked]:
+    """Every (layout, switch, button) of the shipped elevator search, layout by layout."""
+    data = json.loads((POOL_DATA / "elevator_escape.json").read_text(encoding="utf-8"))
+    for entry in data["layouts"]:
+        walls = tuple(tuple(c) for c in entry["walls"])
+        elevators = tuple(tuple(c) for c in entry["elevators"])
+        for sr, sc, br, bc in entry["placements"]:
+            marks = _elevator_marks(walls, elevators, (sr, sc), (br, bc))
+            yield marks, partial(_elevator_keywords, walls, elevators, (sr, sc), (br, bc))
+
+
 def _shipped(domain: str) -> Iterator[Marked]:
     """Rows of a pool shipped as data (``maps/pools/<domain>.json``, written by its tool)."""
     data = json.loads((POOL_DATA / f"{domain}.json").read_text(encoding="utf-8"))
@@ -372,4 +420,8 @@ def large_grid_rows(entry: dict, index: int) -> tuple[str, ...]:
     return tuple("".join(r) for r in grid)
 
 
-_GENERATED = {"zigzag": zigzag_layouts, "virtual_office": virtual_office_layouts}
+_GENERATED = {
+    "zigzag": zigzag_layouts,
+    "virtual_office": virtual_office_layouts,
+    "elevator_escape": _shipped_elevator,
+}

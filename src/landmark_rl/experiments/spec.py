@@ -24,9 +24,10 @@ they need one). Messages quote domains and keys as the spec wrote them.
     [discovery]           # fields of landmark_rl.discovery.DiscoveryParams
     theta = 8.8
 
-    [layouts]             # robustness over layouts: every algorithm also runs on
-    runs = 10             # this many runs of each of N layouts sampled from the domain's pool
+    [layouts]             # robustness over layouts: every algorithm also runs `runs` runs on
+    runs = 10             # each of N layouts sampled from the domain's pool
     four_rooms = 30       # (landmark_rl.domains.layout_pools); the domain must be in `domains`
+    zigzag = [10, 3]      # [layouts, runs]: this domain's own runs per layout
     seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
     oracles = true        # MDD/DDCF runs also run their oracle diagnostics
 
@@ -204,8 +205,8 @@ class ExperimentSpec:
         episodes: episodes per domain, resolved for every domain of the spec.
         learning: [learning] values, every field of ``LearningParams`` resolved.
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
-        layouts: [layouts] sample sizes, domain → number of pool layouts (empty: none).
-        layout_runs: runs per (layout, algorithm) of the [layouts] sweep (0: none).
+        layouts: the [layouts] sweep, domain → (pool layouts sampled, runs per layout and
+            algorithm); empty: none.
         seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
         oracles: whether MDD/DDCF runs also run their oracle diagnostics.
         source: where the spec was read from (for messages).
@@ -220,8 +221,7 @@ class ExperimentSpec:
     episodes: Mapping[str, int]
     learning: Mapping[str, Any] = field(default_factory=dict)
     discovery: Mapping[str, Any] = field(default_factory=dict)
-    layouts: Mapping[str, int] = field(default_factory=dict)
-    layout_runs: int = 0
+    layouts: Mapping[str, tuple[int, int]] = field(default_factory=dict)
     description: str = ""
     seeding: str = DEFAULT_SEEDING
     oracles: bool = True
@@ -248,7 +248,7 @@ class ExperimentSpec:
         if not self.oracles:
             out["oracles"] = False
         if self.layouts:  # only then: a spec without [layouts] keeps its hash
-            out["layouts"] = {"runs": self.layout_runs, **self.layouts}
+            out["layouts"] = {d: list(v) for d, v in self.layouts.items()}
         return out
 
     @property
@@ -258,13 +258,13 @@ class ExperimentSpec:
             name
             for domain in self.domains
             if domain in self.layouts
-            for name in layout_pools.sample_layouts(domain, self.layouts[domain])
+            for name in layout_pools.sample_layouts(domain, self.layouts[domain][0])
         )
 
     def run_cells(self) -> list[tuple[str, int]]:
         """(domain, runs per algorithm) of every domain the spec runs, [layouts] ones last."""
         return [(d, self.runs) for d in self.domains] + [
-            (d, self.layout_runs) for d in self.layout_domains
+            (d, self.layouts[layout_pools.base_domain(d)][1]) for d in self.layout_domains
         ]
 
     @property
@@ -444,8 +444,8 @@ def spec_from_mapping(
         # (it just runs throughout) but must be a positive count.
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
             raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
-    layouts, layout_runs = _parse_layouts(data.get("layouts", {}), domains, source)
-    for domain, count in layouts.items():
+    layouts = _parse_layouts(data.get("layouts", {}), domains, source)
+    for domain, (count, _) in layouts.items():
         for layout in layout_pools.sample_layouts(domain, count):
             episodes[layout] = episodes[domain]
     return ExperimentSpec(
@@ -459,7 +459,6 @@ def spec_from_mapping(
         learning=learning,
         discovery=discovery,
         layouts=layouts,
-        layout_runs=layout_runs,
         seeding=seeding,
         oracles=oracles,
         source=source,
@@ -467,18 +466,20 @@ def spec_from_mapping(
     )
 
 
-def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> tuple[dict[str, int], int]:
-    """The [layouts] table as (domain → sample size, runs per layout); ``({}, 0)`` when absent."""
+def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> dict[str, tuple[int, int]]:
+    """The [layouts] table as domain → (layouts sampled, runs per layout); ``{}`` when absent.
+
+    A domain's value is a count of layouts (run ``runs`` times each) or ``[layouts, runs]``.
+    """
     if not isinstance(table, Mapping):
         raise LandmarkRLError(f"{source}: [layouts] must be a table of domain = count and runs")
     if not table:
-        return {}, 0
-    allowed = ("runs", *layout_pools.POOL_DOMAINS)
-    _check_keys(table, allowed, source, "[layouts]")
-    if "runs" not in table:
-        raise LandmarkRLError(f"{source}: [layouts] needs 'runs' (runs per layout and algorithm)")
-    runs = _get_int(table, "runs", source, minimum=1, section="layouts", maximum=MAX_RUNS)
-    counts: dict[str, int] = {}
+        return {}
+    _check_keys(table, ("runs", *layout_pools.POOL_DOMAINS), source, "[layouts]")
+    runs = None
+    if "runs" in table:
+        runs = _get_int(table, "runs", source, minimum=1, section="layouts", maximum=MAX_RUNS)
+    out: dict[str, tuple[int, int]] = {}
     for domain in layout_pools.POOL_DOMAINS:  # the paper's order, whatever the file's
         if domain not in table:
             continue
@@ -487,17 +488,37 @@ def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> tuple[d
                 f"{source}: [layouts] {domain!r} is not one of the spec's domains; add it to "
                 "'domains' (its committed map is what the layouts are compared with)"
             )
-        count = _get_int(table, domain, source, minimum=1, section="layouts")
+        value = table[domain]
+        if isinstance(value, list):
+            if len(value) != 2:
+                raise LandmarkRLError(
+                    f"{source}: [layouts] {domain!r} must be a count or [layouts, runs], "
+                    f"got {value!r}"
+                )
+            pair = {"layouts": value[0], "runs": value[1]}
+            count = _get_int(pair, "layouts", source, minimum=1, section=f"layouts] [{domain}")
+            domain_runs = _get_int(
+                pair, "runs", source, minimum=1, section=f"layouts] [{domain}", maximum=MAX_RUNS
+            )
+        else:
+            count = _get_int(table, domain, source, minimum=1, section="layouts")
+            if runs is None:
+                raise LandmarkRLError(
+                    f"{source}: [layouts] needs 'runs' (runs per layout and algorithm) or "
+                    f"{domain} = [layouts, runs]"
+                )
+            domain_runs = runs
         size = layout_pools.pool_size(domain)
         if count > size:
             raise LandmarkRLError(
                 f"{source}: [layouts] {domain!r} asks for {count} layouts, its pool has {size}"
             )
-        counts[domain] = count
-    if not counts:
-        raise LandmarkRLError(f"{source}: [layouts] names no domain; pools: "
-                              f"{', '.join(layout_pools.POOL_DOMAINS)}")  # fmt: skip
-    return counts, runs
+        out[domain] = (count, domain_runs)
+    if not out:
+        raise LandmarkRLError(
+            f"{source}: [layouts] names no domain; pools: {', '.join(layout_pools.POOL_DOMAINS)}"
+        )
+    return out
 
 
 def _episodes_key(domain: str) -> str:

@@ -78,7 +78,7 @@ def build(
     if not summaries:
         return None
     layouts = Results(summaries)
-    runs = int((spec.get("layouts") or {}).get("runs", 0)) or max(s.run for s in summaries) + 1
+    sections = spec.get("layouts") or {}
     by_domain: dict[str, list[str]] = {}
     for name in layouts.domains:
         by_domain.setdefault(base_domain(name), []).append(name)
@@ -86,14 +86,17 @@ def build(
     out = []
     for domain in domains:
         names = sorted(by_domain[domain], key=lambda n: (parse_layout_name(n) or ("", 0))[1])
+        found = max(s.run for s in summaries if base_domain(s.domain) == domain) + 1
+        runs = int(sections[domain][1]) if domain in sections else found
         out.append(_domain_section(domain, names, layouts, headline, runs))
     return {
-        "runs_per_layout": runs,
         "rule": (
             "per layout, paired comparison over run indices (mean of treatment − reference "
             "with its BCa bootstrap interval, ratio of the means with its paired bootstrap "
             "interval, paired t-test); claims by the headline's rules with the layout in its "
-            "domain's place; the committed map judged on its first runs_per_layout runs"
+            "domain's place; the committed map judged on its first runs_per_layout runs (as "
+            "many as "
+            "a layout has)"
         ),
         "domains": out,
     }
@@ -203,7 +206,13 @@ def _domain_section(
                 "verdicts": {n: v.get(cid) for n, v in verdicts.items()},
             }
         )
-    return {"domain": domain, "layouts": names, "effects": effects, "claims": claims}
+    return {
+        "domain": domain,
+        "layouts": names,
+        "runs_per_layout": runs,
+        "effects": effects,
+        "claims": claims,
+    }
 
 
 _JUDGED = (claim_rules.HOLDS, claim_rules.FAILS)
@@ -250,21 +259,24 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
     """The report.md lines of the section (none when the spec has no [layouts] runs)."""
     if not section:
         return []
-    runs = section["runs_per_layout"]
     lines = [
         "## Robustness over layouts",
         "",
-        f"Every algorithm also ran {runs} runs on each of a sample of other layouts that match the "
+        "Every algorithm also ran on each of a sample of other layouts that match the "
         "domain's Table 1 row exactly (the committed map excluded; "
         "`landmark_rl.domains.layout_pools`). Per layout: the paired mean difference of steps "
         "per episode (treatment − reference) with its 95% interval. *below 0* = the interval "
-        "lies below 0 (the treatment is faster). The committed map is judged on its first "
-        f"{runs} runs, like a layout; *rank* = share of layouts with a smaller difference.",
+        "lies below 0 (the treatment is faster). The committed map is judged like a layout, on "
+        "its first runs (as many as each layout has); *rank* = share of layouts with a smaller "
+        "difference.",
         "",
     ]
     for dom in section["domains"]:
         domain = dom["domain"]
-        lines += [f"### {domain}: {len(dom['layouts'])} layouts", ""]
+        lines += [
+            f"### {domain}: {len(dom['layouts'])} layouts × {dom['runs_per_layout']} runs",
+            "",
+        ]
         lines += [
             "| effect | layouts | median diff [q1, q3] | median ratio | below 0 | contains 0 | "
             "above 0 | committed map diff [95%] | rank |",
