@@ -6,8 +6,8 @@ on one map says little about the next, so a sweep may also run a sample of the o
 A domain's **pool** is the deterministic list of every exact match its documented search
 produces, the committed map left out; member ``i`` is the domain name
 ``<domain>_layout_<i:03d>`` (:func:`layout_name`), a ``FinitePOMDP`` built by the project's own
-map builder (:func:`landmark_rl.domains.mapfile.build_grid_pomdp`) and loaded like any other
-domain through :func:`landmark_rl.domains.load_domain`.
+map builder (:func:`landmark_rl.domains.mapfile.build_grid_pomdp`; elevator_escape: its own
+builder) and loaded like any other domain through :func:`landmark_rl.domains.load_domain`.
 
 The searches (their search spaces are those of ``docs/decisions.md#grid-maps``):
 
@@ -25,6 +25,14 @@ The searches (their search spaces are those of ``docs/decisions.md#grid-maps``):
   builder accepts with Table 1's counts; ``L`` (the designer landmarks and starts) = 4 of the
   layout's landmark doorways (all when there are 4, else ``random.Random(index).sample``).
   Shipped as data.
+* ``elevator_escape``: the reading of the committed map (``elevator_sensing="dark_open"``,
+  ``hearing="dominant"``); every exact (layout, switch, button) of
+  ``tools/search_elevator_layouts.py --sensing dark_open`` (annealing restarts 0–9 × 300 000
+  steps, then the closure of the exact layouts under single moves, up to the square's symmetries:
+  11 layouts, 5169 placements), built by
+  :func:`~landmark_rl.domains.elevator.build_elevator_escape`. Shipped as data (~3 minutes).
+
+The shipped pools are written, and checked, by ``tools/make_layout_pools.py``.
 
 Pools never look at learning results: membership is Table 1 and the search space only.
 :func:`sample_layouts` draws a sweep's layouts: the first ``n`` of one fixed permutation of the
