@@ -272,7 +272,8 @@ def test_cli_rejects_a_spec_with_a_typo(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
         f"error: {spec_path}: unknown key 'rusn' in top level; allowed: name, description, "
-        "root_seed, runs, domains, algorithms, episodes, learning, discovery, discovery_presets"
+        "root_seed, runs, domains, algorithms, episodes, learning, discovery, discovery_presets, "
+        "layouts, seeding, oracles"
     ]
     assert not (tmp_path / "out").exists()
 

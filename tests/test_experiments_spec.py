@@ -51,9 +51,11 @@ def test_paper_spec_is_the_papers_protocol():
     spec = load_packaged_spec("paper")
     assert spec.runs == 50
     assert spec.domains == DOMAIN_TABLE and spec.algorithms == ALGORITHM_TABLE
-    # 5 domains x (4 + the ablation + MDD and DDCF with the improved preset) x 50
-    assert spec.total_runs == 1750
-    assert dict(spec.episodes) == {
+    # 5 domains x (4 + the ablation + MDD and DDCF with the improved preset) x 50, then the
+    # [layouts] sweep: 142 pool layouts x their runs
+    layout_runs = 40 * 10 + 12 * 3 + 30 * 10 + 30 * 4 + 30 * 5
+    assert spec.total_runs == 1750 + 7 * layout_runs
+    assert {d: spec.episodes[d] for d in spec.domains} == {
         "four_rooms": 2000,
         "zigzag": 10_000,
         "virtual_office": 2000,

@@ -40,7 +40,8 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
     ``pomdp_options`` (its keyword arguments). Anything else is looked up as a domain name, so a
     typo gives the list of known domains. ``minigrid:<env-id>[?seed=N&...]`` (and its domain name
     ``minigrid_<env-id>_seed<N>``) is one MiniGrid layout compiled by
-    :mod:`landmark_rl.domains.minigrid`.
+    :mod:`landmark_rl.domains.minigrid`. ``<domain>_layout_<index>`` is a member of a domain's
+    pool of Table-1-exact layouts (:mod:`landmark_rl.domains.layout_pools`).
     """
     if domains.minigrid.is_minigrid_name(target):
         return domains.load_domain(target)
@@ -50,7 +51,7 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
             f"TARGET {target}: this needs a model target (a domain name, a .map or .POMDP file, "
             "or minigrid:<env-id>); gym:<id> targets are for run and learn() only"
         )
-    if target in domains.DOMAIN_NAMES:
+    if target in domains.DOMAIN_NAMES or domains.layout_pools.is_layout_name(target):
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
         return domains.load_map(target)
