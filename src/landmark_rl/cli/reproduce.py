@@ -138,7 +138,8 @@ def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
         type=int,
         metavar="K",
         default=None,
-        help="CPU pass: replays of each MDD/DDCF run's identification, median kept (default 5)",
+        help="CPU pass: replays of each MDD/DDCF run's identification in each of its two passes, "
+        "median kept (default 3)",
     )
     parser.add_argument(
         "--no-cpu-pass",

@@ -15,9 +15,12 @@ numba) on one thread:
    MDD's precomputation included, and every ``observe_episode``), with the garbage collector
    off. Repeats are interleaved across the runs of a domain (repeat 1 of every run, then repeat
    2, ...) and MDD and DDCF alternate, so a slow drift of the machine's load hits both alike.
-3. Per run: the median of the repeats (and min, max), the in-sweep seconds for comparison, and
-   the identifier's machine-independent work counts (:data:`WORK_FIELDS`), the same on every
-   machine and every repeat.
+3. Steps 1–2 run twice over every domain (:data:`PASSES` independent passes, minutes apart),
+   so the report can tell a verdict that two measurements share from one that flips between
+   them ("not stable between runs").
+4. Per run: the median of all repeats (and min, max), the median of each pass, the in-sweep
+   seconds for comparison, and the identifier's machine-independent work counts
+   (:data:`WORK_FIELDS`), the same on every machine and every repeat.
 
 The result is ``<spec_dir>/cpu_pass.json``; :func:`load_or_measure` reuses it while every run's
 digest, the spec hash and the repeat count still match. ``python -m landmark_rl.experiments.
@@ -63,12 +66,14 @@ from landmark_rl.experiments.store import (
 from landmark_rl.experiments.worker import run_params, run_seed
 from landmark_rl.files import write_text_atomically
 
-#: Replays per run; the pass keeps their median.
-DEFAULT_REPEATS = 5
+#: Replays per run in each pass; the pass keeps their median.
+DEFAULT_REPEATS = 3
+#: Independent passes over every run (each regenerates the episodes and replays them).
+PASSES = 2
 #: Name of the pass's output in the spec directory.
 CPU_PASS_FILE = "cpu_pass.json"
 #: Bump when the measurement changes (an older file is then measured again).
-CPU_PASS_VERSION = 1
+CPU_PASS_VERSION = 2
 #: Work counts of ``DiscoveryStats`` reported beside the seconds (machine-independent).
 WORK_FIELDS = (
     "dd_evaluations",
@@ -173,56 +178,65 @@ def measure(spec_dir: str | Path, repeats: int = DEFAULT_REPEATS, progress: bool
     by_domain: dict[str, list[_Stored]] = {}
     for item in _discovery_records(spec_dir):
         by_domain.setdefault(item.address.domain, []).append(item)
-    rows = []
     started = time.perf_counter()
-    for domain, items in by_domain.items():
-        model = load_domain(domain)
-        # Runs with the same index (MDD's and DDCF's) are measured together, their replays
-        # alternating; only their episodes are held in memory at a time.
-        groups: dict[int, list[_Stored]] = {}
-        for item in items:
-            groups.setdefault(item.address.run, []).append(item)
-        for run in sorted(groups):
-            group = sorted(groups[run], key=lambda item: item.address.algorithm)
-            # (stored run, its episodes, its DiscoveryParams, replay seconds, the last stats)
-            prepared: list[tuple[_Stored, list[tuple], Any, list[float], list[Any]]] = []
-            for item in group:
-                episodes, stats, steps = discovery_episodes(spec, item.address, model)
-                _check_replayable(item, stats, steps)
-                prepared.append((item, episodes, _params_of(spec, item.address), [], []))
-            for _ in range(repeats):
-                for item, episodes, discovery, seconds, last in prepared:
-                    kind = DISCOVERY_ALGORITHMS[item.address.algorithm]
-                    stats = replay(kind, model, discovery, episodes)
-                    _check_replayable(item, stats, np.array([e[2] for e in episodes]))
-                    seconds.append(float(stats.identification_cpu_seconds))
-                    last[:] = [stats]
-            for item, episodes, _discovery, seconds, last in prepared:
-                rows.append(
-                    {
-                        "domain": item.address.domain,
-                        "algorithm": item.address.algorithm,
-                        "run": item.address.run,
-                        "digest": item.digest,
-                        "seconds": seconds,
-                        "median_seconds": float(np.median(seconds)),
-                        "min_seconds": float(np.min(seconds)),
-                        "max_seconds": float(np.max(seconds)),
-                        "in_sweep_seconds": item.in_sweep_seconds,
-                        "episodes": len(episodes),
-                        "work": {name: int(getattr(last[0], name)) for name in WORK_FIELDS},
-                    }
+    # (domain, algorithm, run) → (stored run, seconds per pass, last stats, episodes count)
+    measured: dict[tuple[str, str, int], tuple[_Stored, list[list[float]], Any, int]] = {}
+    for pass_index in range(PASSES):
+        for domain, items in by_domain.items():
+            model = load_domain(domain)
+            # Runs with the same index (MDD's and DDCF's) are measured together, their replays
+            # alternating; only their episodes are held in memory at a time.
+            groups: dict[int, list[_Stored]] = {}
+            for item in items:
+                groups.setdefault(item.address.run, []).append(item)
+            for run in sorted(groups):
+                group = sorted(groups[run], key=lambda item: item.address.algorithm)
+                prepared: list[tuple[_Stored, list[tuple], Any, list[float], list[Any]]] = []
+                for item in group:
+                    episodes, stats, steps = discovery_episodes(spec, item.address, model)
+                    _check_replayable(item, stats, steps)
+                    prepared.append((item, episodes, _params_of(spec, item.address), [], []))
+                for _ in range(repeats):
+                    for item, episodes, discovery, seconds, last in prepared:
+                        kind = DISCOVERY_ALGORITHMS[item.address.algorithm]
+                        stats = replay(kind, model, discovery, episodes)
+                        _check_replayable(item, stats, np.array([e[2] for e in episodes]))
+                        seconds.append(float(stats.identification_cpu_seconds))
+                        last[:] = [stats]
+                for item, episodes, _discovery, seconds, last in prepared:
+                    key = (item.address.domain, item.address.algorithm, item.address.run)
+                    entry = measured.setdefault(key, (item, [], last[0], len(episodes)))
+                    entry[1].append(seconds)
+            if progress:
+                print(
+                    f"cpu pass {pass_index + 1}/{PASSES}: {domain}: {len(items)} runs × "
+                    f"{repeats} ({time.perf_counter() - started:.0f} s)",
+                    file=sys.stderr,
                 )
-        if progress:
-            print(
-                f"cpu pass: {domain}: {len(items)} runs × {repeats} "
-                f"({time.perf_counter() - started:.0f} s)",
-                file=sys.stderr,
-            )
+    rows = []
+    for (domain, algorithm, run), (item, passes, last, n_episodes) in measured.items():
+        seconds = [x for one in passes for x in one]
+        rows.append(
+            {
+                "domain": domain,
+                "algorithm": algorithm,
+                "run": run,
+                "digest": item.digest,
+                "seconds": seconds,
+                "pass_medians": [float(np.median(one)) for one in passes],
+                "median_seconds": float(np.median(seconds)),
+                "min_seconds": float(np.min(seconds)),
+                "max_seconds": float(np.max(seconds)),
+                "in_sweep_seconds": item.in_sweep_seconds,
+                "episodes": n_episodes,
+                "work": {name: int(getattr(last, name)) for name in WORK_FIELDS},
+            }
+        )
     return {
         "version": CPU_PASS_VERSION,
         "spec_hash": manifest.get("spec_hash"),
         "repeats": repeats,
+        "passes": PASSES,
         "threads": {name: os.environ.get(name) for name in THREAD_VARIABLES},
         "versions": library_versions(),
         "seconds": time.perf_counter() - started,

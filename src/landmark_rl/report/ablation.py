@@ -7,9 +7,10 @@ landmark set) has the first without the second, so the ladder of mean steps per 
     Sarsa(λ)  →  no landmarks (λ = 1)  →  landmarks given  →  landmarks identified (MDD, DDCF)
 
 separates the two effects. For each domain the report gives the rungs with their intervals, the
-share of SarsaLandmark's gain over Sarsa(λ) already reached with λ = 1 alone, and a two-sided
-Welch test of each landmark variant against no landmarks (faster / slower / no significant
-difference at p < 0.05).
+share of SarsaLandmark's gain over Sarsa(λ) already reached with λ = 1 alone, and a paired
+comparison of each landmark variant with no landmarks (runs paired by index; difference and
+ratio with paired bootstrap intervals, paired t p Holm-adjusted over the domain's three
+comparisons, TOST equivalence): faster / slower / equivalent / inconclusive.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from landmark_rl.report.canvas import COLOURS, save, subplots
-from landmark_rl.report.claim_rules import ALPHA, Sample, welch_p
+from landmark_rl.report.claim_rules import ALPHA
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS, PAPER_TABLE2
+from landmark_rl.report.stats import EQUIVALENCE_MARGIN, holm, paired_comparison
 
 if TYPE_CHECKING:
     from landmark_rl.report.results import Results
@@ -45,26 +47,50 @@ RUNG_LABELS = {
 }
 
 
-def _versus_none(results: Results, domain: str, algorithm: str) -> dict[str, Any] | None:
-    a = Sample.of(results.values(domain, algorithm, "mean_steps"))
-    b = Sample.of(results.values(domain, NONE, "mean_steps"))
-    if a is None or b is None:
+def _paired(results: Results, domain: str, a: str, b: str) -> tuple[np.ndarray, np.ndarray]:
+    ra = {r.run: r.mean_steps for r in results.runs(domain, a)}
+    rb = {r.run: r.mean_steps for r in results.runs(domain, b)}
+    common = sorted(set(ra) & set(rb))
+    return np.array([ra[i] for i in common]), np.array([rb[i] for i in common])
+
+
+def _versus_none(
+    results: Results, domain: str, algorithm: str, margin: float = EQUIVALENCE_MARGIN
+) -> dict[str, Any] | None:
+    if not results.runs(domain, algorithm) or not results.runs(domain, NONE):
         return None
-    p = welch_p(a, b, "two-sided")
-    if math.isnan(p):
-        outcome = "not measured"
-    elif p >= ALPHA:
-        outcome = "no significant difference"
-    else:
-        outcome = "faster" if a.mean < b.mean else "slower"
+    x, y = _paired(results, domain, algorithm, NONE)
+    if not len(x):
+        return None
+    comparison = paired_comparison(x, y, margin=margin)
     return {
         "algorithm": algorithm,
-        "mean": a.mean,
-        "mean_no_landmarks": b.mean,
-        "difference": a.mean - b.mean,
-        "p_value_two_sided": None if math.isnan(p) else p,
-        "outcome": outcome,
+        "mean": comparison.treatment_mean,
+        "mean_no_landmarks": comparison.reference_mean,
+        "difference": comparison.difference.mean,
+        "comparison": comparison.to_json(),
+        "p_value_two_sided": None if math.isnan(comparison.p_value) else comparison.p_value,
+        "p_equivalence": comparison.tost.p_equivalence,
+        "n": comparison.n,
     }
+
+
+def _outcomes(tests: list[dict[str, Any]]) -> None:
+    """Holm-adjust a domain's comparisons with no landmarks and name each outcome, in place."""
+    adjusted = holm([math.nan if t["p_value_two_sided"] is None else t["p_value_two_sided"]
+                     for t in tests])  # fmt: skip
+    adjusted_eq = holm([t["p_equivalence"] for t in tests])
+    for test, p, p_eq in zip(tests, adjusted, adjusted_eq, strict=True):
+        test["p_value_adjusted"] = None if math.isnan(p) else p
+        test["p_equivalence_adjusted"] = None if math.isnan(p_eq) else p_eq
+        if math.isfinite(p_eq) and p_eq < ALPHA:
+            test["outcome"] = "equivalent"
+        elif math.isfinite(p) and p < ALPHA:
+            test["outcome"] = "faster" if test["difference"] < 0 else "slower"
+        elif not math.isfinite(p):
+            test["outcome"] = "not measured"
+        else:
+            test["outcome"] = "inconclusive"
 
 
 def _mean(steps: dict[str, dict[str, Any]], algorithm: str) -> float | None:
@@ -89,6 +115,12 @@ def gain_table(results: Results) -> list[dict[str, Any]]:
             for algorithm in LADDER
             if results.runs(domain, algorithm)
         }
+        tests = [
+            c
+            for c in (_versus_none(results, domain, a) for a in (LANDMARK, MDD, DDCF))
+            if c is not None
+        ]
+        _outcomes(tests)
         share = None
         sarsa, none, landmark = (_mean(steps, a) for a in (SARSA, NONE, LANDMARK))
         if sarsa is not None and none is not None and landmark is not None and sarsa - landmark > 0:
@@ -98,11 +130,7 @@ def gain_table(results: Results) -> list[dict[str, Any]]:
                 "domain": domain,
                 "steps": steps,
                 "lambda_one_share": share,
-                "versus_no_landmarks": [
-                    c
-                    for c in (_versus_none(results, domain, a) for a in (LANDMARK, MDD, DDCF))
-                    if c is not None
-                ],
+                "versus_no_landmarks": tests,
             }
         )
     return rows
@@ -130,7 +158,10 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
         "λ = 1 → landmarks given → landmarks identified; "
         f"intervals: {interval_note}. *Share from λ = 1* = (Sarsa(λ) − no landmarks) / "
         "(Sarsa(λ) − SarsaLandmark). The last three columns compare each landmark variant with "
-        f"no landmarks (difference in mean steps, two-sided Welch p; significant at p < {ALPHA}).",
+        "no landmarks, runs paired by index: difference in mean steps [paired bootstrap "
+        "interval], ratio of means [interval], two-sided paired t p and its Holm-adjusted value "
+        "(over the row's three comparisons); *equivalent* when TOST at ±5% of the no-landmarks "
+        f"mean holds, faster/slower when the adjusted p < {ALPHA}, else inconclusive.",
         "",
         "| domain | "
         + " | ".join(RUNG_LABELS[a] for a in LADDER)
@@ -147,9 +178,23 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
             if c is None:
                 tests.append("–")
                 continue
-            p = c["p_value_two_sided"]
-            p_text = "–" if p is None else (f"{p:.3f}" if p >= 0.001 else "< 0.001")
-            tests.append(f"{c['difference']:+.1f} (p {p_text}): {c['outcome']}")
+            diff = c["comparison"]["difference"]
+            ratio = c["comparison"]["ratio"]
+            interval = (
+                f" [{diff['ci_low']:+.1f}, {diff['ci_high']:+.1f}]"
+                if diff.get("ci_low") is not None
+                else ""
+            )
+            ratio_text = (
+                f"{ratio['mean']:.2f} [{ratio['ci_low']:.2f}, {ratio['ci_high']:.2f}]"
+                if ratio.get("ci_low") is not None
+                else ("–" if ratio.get("mean") is None else f"{ratio['mean']:.2f}")
+            )
+            tests.append(
+                f"{c['difference']:+.1f}{interval}, ×{ratio_text} (p "
+                f"{_p_text(c['p_value_two_sided'])}, Holm {_p_text(c['p_value_adjusted'])}): "
+                f"{c['outcome']}"
+            )
         lines.append(
             f"| {DOMAIN_LABELS.get(row['domain'], row['domain'])} | "
             + " | ".join(cells)
@@ -158,6 +203,12 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
             + " |"
         )
     return lines
+
+
+def _p_text(p: float | None) -> str:
+    if p is None:
+        return "–"
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
 
 
 def figure(rows: list[dict[str, Any]], directory: Path) -> list[str]:

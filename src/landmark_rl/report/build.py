@@ -24,7 +24,7 @@ import numpy as np
 
 from landmark_rl.domains import load_domain
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.spec import algorithm_preset
+from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset
 from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules
@@ -33,9 +33,11 @@ from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
+from landmark_rl.report.findings import findings
 from landmark_rl.report.paper import (
     ALGORITHM_LABELS,
     DOMAIN_LABELS,
+    PAPER_EPISODES,
     PAPER_FIGURE_CLAIMS,
     PAPER_TABLE1,
     PAPER_TABLE2,
@@ -58,7 +60,9 @@ from landmark_rl.report.results import (  # noqa: F401 (re-exported)
 )
 from landmark_rl.report.stats import (
     CONFIDENCE,
-    welch_less,
+    EQUIVALENCE_MARGIN,
+    TIE_TOLERANCE,
+    paired_comparison,
 )
 
 #: What the report says about its intervals (every table's intervals are these).
@@ -153,6 +157,14 @@ def table3(results: Results) -> list[dict[str, Any]]:
             row[f"{kind}_concepts"] = c.to_dict()
             row[f"{kind}_searched_concepts"] = cf.to_dict()
             row[f"paper_{kind}"] = PAPER_TABLE3.get(domain, {}).get(kind)
+        # DDCF searches a filtered subset C_f of its concepts C (Algorithm 2), so |C_f| ≤ |C| by
+        # construction: the report measures the size of the reduction, it does not test it.
+        searched = results.values(domain, DDCF, "filtered_concepts")
+        seen = results.values(domain, DDCF, "concepts")
+        if len(searched) and len(searched) == len(seen):
+            row["ddcf_searched_fraction"] = paired_comparison(searched, seen).ratio.to_dict()
+        paper = PAPER_TABLE3.get(domain)
+        row["paper_ddcf_over_mdd"] = paper["ddcf"] / paper["mdd"] if paper else None
         if found:
             rows.append(row)
     return rows
@@ -183,105 +195,113 @@ def discovery_table(results: Results) -> list[dict[str, Any]]:
 # ----------------------------------------------------------------------------- claims
 
 
-def _verdict(checks: list[dict[str, Any]], expected_domains: int | None = None) -> str:
-    if not checks or any(c["holds"] is None for c in checks):
-        return "not measured"
-    return "holds" if all(c["holds"] for c in checks) else "does not hold"
+def paired_runs(
+    results: Results,
+    attr: str,
+    seeding: str = "common",
+    margin: float = EQUIVALENCE_MARGIN,
+    tie_tolerance: float = TIE_TOLERANCE,
+) -> claim_rules.PairedRuns:
+    """One quantity of every (domain, entry) of the results, by run index, for paired checks."""
+    return claim_rules.PairedRuns(
+        {
+            (d, a): {s.run: float(getattr(s, attr)) for s in results.runs(d, a)}
+            for d in results.domains
+            for a in results.algorithms
+        },
+        margin=margin,
+        tie_tolerance=tie_tolerance,
+        seeding=seeding,
+    )
 
 
-def _compare(
-    results: Results, domain: str, attr: str, first: str, second: str, relation: str
-) -> dict[str, Any] | None:
-    """Compare the mean ``attr`` of two algorithms: relation '<', '<=' or '>' (first vs second)."""
-    a = results.values(domain, first, attr)
-    b = results.values(domain, second, attr)
-    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
-    if len(a) == 0 or len(b) == 0:
-        return None
-    ma, mb = float(a.mean()), float(b.mean())
-    holds = {"<": ma < mb, "<=": ma <= mb, ">": ma > mb}[relation]
-    p = welch_less(a, b) if relation in ("<", "<=") else welch_less(b, a)
+def _attribute_claim(
+    source: claim_rules.PairedRuns,
+    domains: list[str],
+    cid: str,
+    text: str,
+    rule: str,
+    attr: str,
+    relation: str,
+    majority: bool = False,
+) -> dict[str, Any]:
+    checks = [
+        claim_rules.compare_check(source, d, DDCF, MDD, relation, attribute=attr) for d in domains
+    ]
+    claim_rules.judge_family(checks, source.tie_tolerance)
+    judge = claim_rules.majority_verdict if majority else claim_rules.verdict
     return {
-        "domain": domain,
-        "first": first,
-        "second": second,
-        "attribute": attr,
-        "relation": relation,
-        f"mean_{first}": ma,
-        f"mean_{second}": mb,
-        "n": [len(a), len(b)],
-        "p_value": None if math.isnan(p) else p,
-        "holds": bool(holds),
+        "id": cid,
+        "claim": text,
+        "rule": rule,
+        "scope": f"{len(domains)} domain(s) with results",
+        "verdict": judge(checks),
+        "missing_entries": claim_rules.missing_entries(checks),
+        "test": source.test,
+        "checks": checks,
     }
 
 
-def claims(results: Results) -> list[dict[str, Any]]:
-    """The paper's qualitative claims (docs/semantics.md#claims), each with verdict and evidence."""
-    domains = results.domains
-    out = []
+def claims(
+    results: Results,
+    seeding: str = "common",
+    margin: float = EQUIVALENCE_MARGIN,
+    tie_tolerance: float = TIE_TOLERANCE,
+) -> list[dict[str, Any]]:
+    """The paper's qualitative claims (docs/semantics.md#claims), each with verdict and evidence.
 
-    def add(
-        cid: str, text: str, rule: str, checks: list[dict[str, Any] | None], scope: str
-    ) -> None:
-        present = [c for c in checks if c is not None]
-        out.append(
-            {
-                "id": cid,
-                "claim": text,
-                "rule": rule,
-                "scope": scope,
-                "verdict": _verdict(present),
-                "checks": present,
-            }
-        )
+    Every check is paired by run index, Holm-adjusted within its claim and tie-safe
+    (:mod:`landmark_rl.report.claim_rules`). Concept counts are not a claim: DDCF's searched set
+    is a subset of its concept set by construction (Algorithm 2), so "fewer" could not fail;
+    Table 3 measures the reduction instead (:func:`table3`).
+    """
+    domains = list(results.domains)
 
-    # The claims on mean steps, with their paper verdicts: landmark_rl.report.claim_rules.
-    out += claim_rules.step_claims(
-        claim_rules.run_table(
-            {
-                (d, a): results.values(d, a, "mean_steps")
-                for d in domains
-                for a in results.algorithms
-            }
-        ),
-        domains,
+    def source(attr: str) -> claim_rules.PairedRuns:
+        return paired_runs(results, attr, seeding, margin, tie_tolerance)
+
+    out = claim_rules.step_claims(source("mean_steps"), domains)
+    higher = (
+        f"higher for DDCF and the one-sided paired test rejects 'not higher' (p < {ALPHA}, "
+        "Holm-adjusted); fails when equal (tie-safe), equivalent (TOST ±margin) or significantly "
+        "lower; otherwise inconclusive"
     )
-    every = f"{len(domains)} domain(s) with results"
-    add(
-        "ddcf_fewer_concepts",
-        "DDCF uses fewer concepts than MDD on every domain (Table 3).",
-        "mean size of the searched concept set (|C_f| for DDCF, |C| for MDD) lower for DDCF",
-        [_compare(results, d, "filtered_concepts", DDCF, MDD, "<") for d in domains],
-        every,
-    )
-    add(
-        "ddcf_less_cpu",
-        "DDCF needs less identification CPU time than MDD on every domain (Figure 4).",
-        "mean identification CPU seconds lower for DDCF",
-        [_compare(results, d, "identification_cpu_seconds", DDCF, MDD, "<") for d in domains],
-        every,
-    )
-    add(
-        "ddcf_more_precise",
-        "DDCF is more precise than MDD on every domain (Figure 5a).",
-        "mean precision (runs that identified nothing left out) higher for DDCF",
-        [_compare(results, d, "precision", DDCF, MDD, ">") for d in domains],
-        every,
-    )
-    recall = [_compare(results, d, "recall", DDCF, MDD, ">") for d in domains]
-    present = [c for c in recall if c is not None]
-    majority = sum(bool(c["holds"]) for c in present) > len(present) / 2 if present else None
     out.append(
-        {
-            "id": "ddcf_recall_generally_higher",
-            "claim": "DDCF's recall is generally higher than MDD's (Figure 5b).",
-            "rule": "mean recall higher for DDCF on more than half of the domains",
-            "scope": every,
-            "verdict": "not measured"
-            if majority is None
-            else ("holds" if majority else "does not hold"),
-            "checks": present,
-        }
+        _attribute_claim(
+            source("identification_cpu_seconds"),
+            domains,
+            "ddcf_less_cpu",
+            "DDCF needs less identification CPU time than MDD on every domain (Figure 4).",
+            "mean identification CPU seconds (in-sweep) lower for DDCF, one-sided paired test "
+            f"p < {ALPHA} (Holm-adjusted)",
+            "identification_cpu_seconds",
+            "lower",
+        )
+    )
+    out.append(
+        _attribute_claim(
+            source("precision"),
+            domains,
+            "ddcf_more_precise",
+            "DDCF is more precise than MDD on every domain (Figure 5a).",
+            "mean precision (runs that identified nothing left out, pairs with one left out "
+            "dropped) " + higher,
+            "precision",
+            "higher",
+        )
+    )
+    out.append(
+        _attribute_claim(
+            source("recall"),
+            domains,
+            "ddcf_recall_generally_higher",
+            "DDCF's recall is generally higher than MDD's (Figure 5b).",
+            "mean recall " + higher + "; the claim holds on more than half of the domains and "
+            "fails when at least half fail",
+            "recall",
+            "higher",
+            majority=True,
+        )
     )
     return claim_rules.add_paper_verdicts(out, domains)
 
@@ -289,20 +309,87 @@ def claims(results: Results) -> list[dict[str, Any]]:
 # ----------------------------------------------------------------------------- writing
 
 
-def build_report(spec_dir: str | Path) -> dict[str, Any]:
-    """The report's content as plain data (what ``report.json`` holds)."""
+#: What the report says about its comparisons, by the store's seeding design.
+COMPARISON_NOTES = {
+    "common": (
+        "Seeding: common random numbers (runs of different entries with the same domain and run "
+        "index share their random stream), so every comparison between two entries is paired "
+        "run by run: paired bootstrap intervals of the difference and of the ratio of means, "
+        "paired t-tests, Holm-adjusted within each claim (docs/semantics.md#statistics)."
+    ),
+    "per_algorithm": (
+        "Seeding: per algorithm (results made under the former design: every entry has its own "
+        "random stream, so runs of different entries are independent). Comparisons still pair "
+        "runs by index, which is valid for independent runs but gains nothing from shared "
+        "streams; two entries that take the same decisions still differ by seed noise here."
+    ),
+}
+
+
+def episode_differences(spec: dict[str, Any]) -> dict[str, dict[str, int]]:
+    """Domains whose episode count per run differs from the paper's: domain → ours and paper's."""
+    out = {}
+    for domain in spec.get("domains", []):
+        ours, paper = spec.get("episodes", {}).get(domain), PAPER_EPISODES.get(domain)
+        if paper is not None and ours is not None and int(ours) != int(paper):
+            out[domain] = {"episodes": int(ours), "paper_episodes": int(paper)}
+    return out
+
+
+def episodes_note(differences: dict[str, dict[str, int]]) -> str | None:
+    """The words put beside every comparison with the paper's numbers when episodes differ."""
+    if not differences:
+        return None
+    parts = [
+        f"{_dl(d)} {v['episodes']} (paper {v['paper_episodes']})" for d, v in differences.items()
+    ]
+    return "episodes per run differ from the paper's: " + ", ".join(parts)
+
+
+def build_report(
+    spec_dir: str | Path,
+    *,
+    margin: float = EQUIVALENCE_MARGIN,
+    tie_tolerance: float = TIE_TOLERANCE,
+) -> dict[str, Any]:
+    """The report's content as plain data (what ``report.json`` holds).
+
+    Args:
+        spec_dir: a spec directory of a results root.
+        margin: equivalence margin of every TOST, relative to the reference mean.
+        tie_tolerance: relative tolerance under which two means count as equal.
+    """
     spec_dir = Path(spec_dir)
     manifest = read_manifest(spec_dir)
     spec = manifest.get("spec", {})
+    # A store made before the seeding key existed used independent streams per entry.
+    seeding = spec.get("seeding", LEGACY_SEEDING)
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
     expected = spec.get("runs", 0) * len(spec.get("domains", ())) * len(spec.get("algorithms", ()))
     diagnostics = build_diagnostics(spec_dir, list(results.domains))
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
     cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
-    return {
+    differences = episode_differences(spec)
+    note = episodes_note(differences)
+    judged = replace_claim(claims(results, seeding, margin, tie_tolerance), cpu)
+    for claim in judged:
+        if note and claim.get("paper_verdict") != claim_rules.NOT_COMPUTABLE:
+            claim["paper_episodes_note"] = note
+    content = {
         "spec_hash": manifest.get("spec_hash"),
         "name": manifest.get("name"),
         "spec": spec,
+        "seeding": seeding,
+        "comparisons": COMPARISON_NOTES.get(seeding, COMPARISON_NOTES["per_algorithm"]),
+        "statistics": {
+            "alpha": ALPHA,
+            "equivalence_margin": margin,
+            "tie_tolerance": tie_tolerance,
+            "test": "paired t (two-sided for differences, one-sided for 'lower'/'higher'), TOST "
+            "for equivalence, Holm–Bonferroni within each claim",
+            "paper_test": "Welch t on the paper's Table 2 summaries (unpaired)",
+        },
+        "episodes_differ_from_paper": differences,
         "runs_found": results.n_runs,
         "runs_expected": expected,
         "confidence": CONFIDENCE,
@@ -313,11 +400,13 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "what_drives_the_gain": gain_table(results),
         "discovery_presets": preset_table(results),
         "intervals": INTERVAL_NOTE,
-        "claims": replace_claim(claims(results), cpu),
+        "claims": judged,
         **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
         "_results": results,
     }
+    content["findings"] = findings(content)
+    return content
 
 
 def write_report(
@@ -417,31 +506,51 @@ def render_markdown(content: dict[str, Any]) -> str:
             "*Paper's numbers*: the same rule on the paper's own tables, that is on its five "
             "domains, for comparison only (the paper's own evidence lines are left out)."
         )
+    statistics = content.get("statistics", {})
+    margin = statistics.get("equivalence_margin", EQUIVALENCE_MARGIN)
     lines = [
         f"# Reproduction report: {content.get('name')} [{content.get('spec_hash')}]",
         "",
+    ]
+    if content.get("findings"):
+        lines += ["## Findings", ""]
+        lines += [" ".join(f["text"] for f in content["findings"]), ""]
+    lines += [
         f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals: "
         f"{content.get('intervals', INTERVAL_NOTE)} (n shown); Table 2 gives the Student-t "
         "half-width beside, the form of the paper's ±. " + about_domains,
         "",
+        content.get("comparisons", COMPARISON_NOTES["per_algorithm"]),
+        "",
         claims_heading,
         "",
-        "*Our runs*: the rule applied to our runs. " + paper_column,
+        "*Our runs*: the rule applied to our runs, paired by run index. " + paper_column,
+        "",
+        f"Every test is at α = {ALPHA}; p-values are Holm-adjusted within each claim (raw p, "
+        f"then the adjusted one); equivalence margin ±{margin:g} × the reference mean. A check "
+        "is *inconclusive* when the runs can decide neither way (too few or too noisy): two "
+        "reports of one protocol disagree only when one says *holds* and the other *does not "
+        "hold*. A claim whose entries the spec did not run is *not computable*.",
         "",
         "| claim | our runs | paper's numbers | rule |",
         "|---|---|---|---|",
     ]
     for claim in content["claims"]:
-        lines.append(
-            f"| {claim['claim']} | **{claim['verdict']}** | "
-            f"{claim.get('paper_verdict', claim_rules.NOT_COMPUTABLE)} | {claim['rule']} |"
-        )
+        paper_text = claim.get("paper_verdict", claim_rules.NOT_COMPUTABLE)
+        if claim.get("paper_episodes_note"):
+            paper_text += f" ({claim['paper_episodes_note']})"
+        ours_text = f"**{claim['verdict']}**"
+        if claim.get("missing_entries"):
+            ours_text += " (not run: " + ", ".join(claim["missing_entries"]) + ")"
+        lines.append(f"| {claim['claim']} | {ours_text} | {paper_text} | {claim['rule']} |")
     lines += ["", "Evidence per domain:", ""]
     for claim in content["claims"]:
         lines.append(
             f"- **{claim['claim']}** — ours: {claim['verdict']}; paper's numbers: "
             f"{claim.get('paper_verdict', claim_rules.NOT_COMPUTABLE)}"
             + (f" ({claim['paper_note']})" if claim.get("paper_note") else "")
+            + (f" ({claim['paper_test']})" if claim.get("paper_test") else "")
+            + (f"; {claim['paper_episodes_note']}" if claim.get("paper_episodes_note") else "")
         )
         for check in claim["checks"]:
             lines.append("  - " + _check_text(check))
@@ -475,7 +584,12 @@ def render_markdown(content: dict[str, Any]) -> str:
         "of the paper's own ± 95% CI). *Paper value in our CI* uses the bootstrap interval. "
         "Success: fraction of episodes that reached a goal (bootstrap interval, clipped to "
         "[0, 1]). SarsaLandmark with no landmarks is the ablation (not in the paper). "
-        f"Episodes per run: {', '.join(f'{_dl(d)} {n}' for d, n in episodes.items())}.",
+        f"Episodes per run: {', '.join(f'{_dl(d)} {n}' for d, n in episodes.items())}."
+        + (
+            f" Beside the paper's values: {episodes_note(content['episodes_differ_from_paper'])}."
+            if content.get("episodes_differ_from_paper")
+            else ""
+        ),
         "",
         "| domain | algorithm | ours [95% bootstrap] | ± t | success | n | paper | "
         "paper value in our CI |",
@@ -500,15 +614,25 @@ def render_markdown(content: dict[str, Any]) -> str:
         "|C|: concepts seen (MDD searches all of them); |C_f|: the filtered set DDCF searches. "
         "Means over the DD searches of a run, then over runs, with 95% BCa bootstrap intervals.",
         "",
-        "| domain | MDD \\|C\\| | paper MDD | DDCF \\|C_f\\| | paper DDCF | DDCF \\|C\\| |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| domain | MDD \\|C\\| | paper MDD | DDCF \\|C_f\\| | paper DDCF | DDCF \\|C\\| | "
+        "DDCF \\|C_f\\| / \\|C\\| [paired] | paper DDCF / MDD |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for row in content["table3"]:
         lines.append(
             f"| {_dl(row['domain'])} | {_est(row['mdd_searched_concepts'], 1)} | "
             f"{_fmt(row['paper_mdd'])} | {_est(row['ddcf_searched_concepts'], 1)} | "
-            f"{_fmt(row['paper_ddcf'])} | {_est(row['ddcf_concepts'], 1)} |"
+            f"{_fmt(row['paper_ddcf'])} | {_est(row['ddcf_concepts'], 1)} | "
+            f"{_interval_text(row.get('ddcf_searched_fraction'), 2)} | "
+            f"{_fmt(row.get('paper_ddcf_over_mdd'))} |"
         )
+    lines += [
+        "",
+        "DDCF searches a filtered subset C_f of the concepts C it has seen (Algorithm 2), so "
+        "|C_f| ≤ |C| by construction: \"DDCF uses fewer concepts\" cannot fail and is not "
+        "judged as a claim; the table measures the size of the reduction instead (the paper's "
+        "own DDCF |C_f| / MDD |C| beside).",
+    ]
     lines += [
         "",
         "## Identification: CPU time, precision, recall (Figures 4 and 5)",
@@ -608,29 +732,62 @@ def _p_text(p: float | None) -> str:
     return "< 0.001" if p < 0.001 else f"= {p:.3f}"
 
 
+def _interval_text(d: dict[str, Any] | None, digits: int = 2, signed: bool = False) -> str:
+    if not d or d.get("mean") is None:
+        return "–"
+    f = f"{{:{'+' if signed else ''}.{digits}f}}"
+    text = f.format(d["mean"])
+    if d.get("ci_low") is not None and d.get("ci_high") is not None:
+        text += f" [{f.format(d['ci_low'])}, {f.format(d['ci_high'])}]"
+    return text
+
+
 def _check_text(check: dict[str, Any]) -> str:
+    """One line of evidence: the two means, the effect (difference and ratio with intervals),
+    the raw and Holm-adjusted p, and the outcome."""
     domain = _dl(check["domain"])
-    verdict = {True: "yes", False: "no", None: "n/a"}[check.get("holds")]
-    if "better" in check:
-        return (
-            f"{domain}: {_al(check['better'])} {check['mean_better']:.2f} vs {_al(check['worse'])} "
-            f"{check['mean_worse']:.2f} (one-sided p {_p_text(check['p_value'])}): {verdict}"
-        )
-    if "p_value_two_sided" in check:
-        return (
-            f"{domain}: {_al(check['algorithm'])} {check['mean_automatic']:.2f} vs SarsaLandmark "
-            f"{check['mean_sarsa_landmark']:.2f} (two-sided p "
-            f"{_p_text(check['p_value_two_sided'])}): {verdict}"
-        )
-    if "gap_closed" in check:
-        gap = check["gap_closed"]
-        return (
-            f"{domain}: {_al(check['algorithm'])} {check['mean_automatic']:.2f}, Sarsa(λ) "
-            f"{check['mean_sarsa_lambda']:.2f}, SarsaLandmark {check['mean_sarsa_landmark']:.2f}, "
-            f"gap closed {_fmt(gap)}: {verdict}"
-        )
+    if "missing" in check:
+        return f"{domain}: not computable (not run: {', '.join(check['missing'])})"
+    if "ratio_ci_low" in check:  # the CPU claim (diagnostics.cpu_claim)
+        return _cpu_check_text(check)
     first, second = check["first"], check["second"]
-    return (
-        f"{domain}: {check['attribute']} DDCF {check[f'mean_{first}']:.3g} {check['relation']} "
-        f"MDD {check[f'mean_{second}']:.3g}? {verdict}"
+    what = check.get("attribute", "mean steps")
+    effect = check.get("effect") or {}
+    parts = [
+        f"{domain}: {what} {_al(first)} {check['mean_first']:.4g} vs {_al(second)} "
+        f"{check['mean_second']:.4g}",
+        f"difference {_interval_text(effect.get('difference'), 2, signed=True)}",
+        f"ratio {_interval_text(effect.get('ratio'), 3)}",
+    ]
+    if check.get("relation") == "close":
+        parts.append(
+            f"margin {check['margin']:.2f} (gap closed {_fmt(check.get('gap_closed'))})"
+        )
+    elif check.get("relation") == "equivalent":
+        parts.append(f"margin ±{check['margin']:.2f}")
+    key = "p_equivalence" if check.get("relation") == "equivalent" else "p_value"
+    label = "TOST p" if key == "p_equivalence" else "p"
+    parts.append(
+        f"{label} {_p_text(check.get(key))} (Holm {_p_text(check.get(f'{key}_adjusted'))})"
     )
+    if check.get("relation") == "equivalent":
+        parts.append(
+            f"difference p {_p_text(check.get('p_value'))} "
+            f"(Holm {_p_text(check.get('p_value_adjusted'))})"
+        )
+    return "; ".join(parts) + f": {check.get('outcome', 'n/a')}"
+
+
+def _cpu_check_text(check: dict[str, Any]) -> str:
+    ratio = {
+        "mean": check.get("ratio"),
+        "ci_low": check.get("ratio_ci_low"),
+        "ci_high": check.get("ratio_ci_high"),
+    }
+    text = (
+        f"{_dl(check['domain'])}: identification CPU DDCF / MDD {_interval_text(ratio, 2)} "
+        f"({check.get('source', '')})"
+    )
+    for i, outcome in enumerate(check.get("pass_outcomes") or [], start=1):
+        text += f"; pass {i}: {outcome}"
+    return text + f": {check.get('outcome')}"

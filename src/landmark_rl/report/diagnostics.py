@@ -37,6 +37,7 @@ from landmark_rl.experiments import cpu_pass as cpu
 from landmark_rl.experiments.store import iter_records
 from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.stats import paired_comparison
 
 MDD, DDCF = "sarsa_landmark_mdd", "sarsa_landmark_ddcf"
 AUTOMATIC = (MDD, DDCF)
@@ -46,6 +47,8 @@ BOOTSTRAP_SEED = 20190101
 #: Work counts shown beside the seconds (``experiments.cpu_pass.WORK_FIELDS``).
 WORK_SHOWN = ("dd_instance_terms", "dd_bag_terms", "distance_entries_changed")
 NOT_DISTINGUISHABLE = "not distinguishable"
+#: A domain's CPU outcome when the CPU pass's two independent passes give different outcomes.
+NOT_STABLE = "not stable between runs"
 
 
 # ----------------------------------------------------------------------------- statistics
@@ -121,14 +124,44 @@ ORACLE_KEYS = {
 }
 
 
+#: The CPU split of a sweep: timing keys of the stored runs summed, by what they measure.
+CPU_PARTS = {
+    "learning": "learning_cpu_seconds",
+    "identification": "identification_cpu_seconds",
+    "oracles": "oracle_cpu_seconds",
+}
+
+
 def collect_discovery_runs(spec_dir: str | Path) -> list[DiscoveryRun]:
     """Every intact MDD/DDCF run of a spec directory."""
+    return collect_store(spec_dir)[0]
+
+
+def collect_store(spec_dir: str | Path) -> tuple[list[DiscoveryRun], dict[str, Any]]:
+    """One pass over the stored runs: the MDD/DDCF runs and the sweep's CPU split.
+
+    An oracle a run did not compute because it *is* the run of another entry of the same
+    (domain, run index) under common random numbers (``oracle_sources`` in the run's metadata,
+    ``experiments.worker.shared_oracle_entries``) is read from that entry's stored run.
+    """
     out = []
+    sources: list[tuple[DiscoveryRun, dict[str, str]]] = []
+    mean_steps: dict[tuple[str, str, int], float] = {}
+    totals = dict.fromkeys((*CPU_PARTS, "other", "total"), 0.0)
     for address, record in iter_records(spec_dir):
+        data, timing = record.data, record.timing
+        steps = np.asarray(data["steps"])
+        mean = float(steps.mean()) if len(steps) else math.nan
+        mean_steps[(address.domain, address.algorithm, address.run)] = mean
+        parts = {k: float(timing.get(key, 0.0) or 0.0) for k, key in CPU_PARTS.items()}
+        run_cpu = float(timing.get("run_cpu_seconds", 0.0) or 0.0)
+        for k, v in parts.items():
+            totals[k] += v
+        # The run's process CPU beyond learning and identification (warm-up, records).
+        totals["other"] += max(0.0, run_cpu - parts["learning"] - parts["identification"])
+        totals["total"] += run_cpu + parts["oracles"]
         if address.algorithm not in AUTOMATIC:
             continue
-        data = record.data
-        steps = np.asarray(data["steps"])
         oracle = {
             name: float(np.asarray(data[key]).mean())
             for name, key in ORACLE_KEYS.items()
@@ -139,21 +172,37 @@ def collect_discovery_runs(spec_dir: str | Path) -> list[DiscoveryRun]:
             for name in WORK_SHOWN
             if f"discovery_{name}" in data
         }
-        out.append(
-            DiscoveryRun(
-                domain=address.domain,
-                algorithm=address.algorithm,
-                run=address.run,
-                mean_steps=float(steps.mean()) if len(steps) else math.nan,
-                oracle=oracle,
-                landmarks=np.asarray(data.get("landmarks", ()), dtype=np.int64),
-                landmark_episodes=np.asarray(data.get("landmark_episodes", ()), dtype=np.int64),
-                in_sweep_seconds=float(record.timing.get("identification_cpu_seconds", math.nan)),
-                work=work,
-            )
+        run = DiscoveryRun(
+            domain=address.domain,
+            algorithm=address.algorithm,
+            run=address.run,
+            mean_steps=mean,
+            oracle=oracle,
+            landmarks=np.asarray(data.get("landmarks", ()), dtype=np.int64),
+            landmark_episodes=np.asarray(data.get("landmark_episodes", ()), dtype=np.int64),
+            in_sweep_seconds=float(timing.get("identification_cpu_seconds", math.nan)),
+            work=work,
         )
+        meta_sources = record.meta.get("oracle_sources") if isinstance(record.meta, dict) else None
+        if isinstance(meta_sources, dict):
+            sources.append((run, meta_sources))
+        out.append(run)
+    names = {key: name for name, key in ORACLE_KEYS.items()}
+    for run, shared in sources:
+        for key, entry in shared.items():
+            value = mean_steps.get((run.domain, str(entry), run.run))
+            if key in names and value is not None:
+                run.oracle[names[key]] = value
     out.sort(key=lambda r: (r.domain, r.algorithm, r.run))
-    return out
+    total = totals["total"]
+    split = {
+        "seconds": totals,
+        "fractions": {k: (v / total if total > 0 else None) for k, v in totals.items()},
+        "note": "process CPU seconds summed over the stored runs (sweep only: the CPU pass and "
+        "the report are not included); other = a run's CPU beyond learning and identification "
+        "(kernel warm-up, building the record)",
+    }
+    return out, split
 
 
 def _truth(domain: str) -> np.ndarray | None:
@@ -262,37 +311,81 @@ def cpu_table(
         cells = {a: [r for r in runs if r.domain == domain and r.algorithm == a] for a in AUTOMATIC}
         if not all(cells.values()):
             continue  # a domain without both methods is not compared
+        common = sorted({r.run for r in cells[MDD]} & {r.run for r in cells[DDCF]})
+        if measured:
+            common = [i for i in common if all((domain, a, i) in measured for a in (MDD, DDCF))]
+        by_pass: dict[str, list[np.ndarray]] = {}
         for algorithm, kind in ((MDD, "mdd"), (DDCF, "ddcf")):
-            cell = cells[algorithm]
+            cell = {r.run: r for r in cells[algorithm]}
             if measured:
-                values = [
-                    measured[(domain, algorithm, r.run)]["median_seconds"]
-                    for r in cell
-                    if (domain, algorithm, r.run) in measured
-                ]
+                values = [measured[(domain, algorithm, i)]["median_seconds"] for i in common]
                 spread = [
                     (m["max_seconds"] - m["min_seconds"]) / m["median_seconds"]
-                    for r in cell
-                    if (m := measured.get((domain, algorithm, r.run))) and m["median_seconds"] > 0
+                    for i in common
+                    if (m := measured[(domain, algorithm, i)])["median_seconds"] > 0
                 ]
                 row[f"{kind}_repeat_spread"] = _median(spread)
+                passes = (
+                    min(
+                        len(measured[(domain, algorithm, i)].get("pass_medians", []))
+                        for i in common
+                    )
+                    if common
+                    else 0
+                )
+                by_pass[kind] = [
+                    np.asarray(
+                        [measured[(domain, algorithm, i)]["pass_medians"][k] for i in common]
+                    )
+                    for k in range(passes)
+                ]
             else:
-                values = [r.in_sweep_seconds for r in cell]
+                values = [cell[i].in_sweep_seconds for i in common]
             seconds[kind] = np.asarray(values, dtype=np.float64)
             row[f"{kind}_seconds"] = bootstrap_mean(values)
-            row[f"{kind}_in_sweep_seconds"] = bootstrap_mean([r.in_sweep_seconds for r in cell])
+            row[f"{kind}_in_sweep_seconds"] = bootstrap_mean(
+                [cell[i].in_sweep_seconds for i in common]
+            )
             row[f"{kind}_work"] = {
-                name: bootstrap_mean([r.work.get(name, math.nan) for r in cell])
+                name: bootstrap_mean([cell[i].work.get(name, math.nan) for i in common])
                 for name in WORK_SHOWN
             }
-        row["ratio"] = bootstrap_ratio(seconds["ddcf"], seconds["mdd"])
+        row["ratio"] = paired_ratio(seconds["ddcf"], seconds["mdd"])
         row["work_ratio"] = {
             name: _ratio_of_means(row["ddcf_work"][name], row["mdd_work"][name])
             for name in WORK_SHOWN
         }
         row["outcome"] = cpu_outcome(row["ratio"])
+        n_passes = min(len(by_pass.get("mdd", [])), len(by_pass.get("ddcf", [])))
+        if n_passes >= 2:
+            row["pass_ratios"] = [
+                paired_ratio(by_pass["ddcf"][k], by_pass["mdd"][k]) for k in range(n_passes)
+            ]
+            row["pass_outcomes"] = [cpu_outcome(r) for r in row["pass_ratios"]]
+            if len(set(row["pass_outcomes"])) > 1:
+                row["outcome"] = NOT_STABLE
         rows.append(row)
     return rows
+
+
+def paired_ratio(numerator: np.ndarray, denominator: np.ndarray) -> dict[str, Any]:
+    """mean(numerator) / mean(denominator) over paired runs, with its paired bootstrap interval."""
+    a = np.asarray(numerator, dtype=np.float64)
+    b = np.asarray(denominator, dtype=np.float64)
+    if len(a) == 0 or len(b) == 0 or not np.nansum(b) > 0:
+        return {"mean": None, "ci_low": None, "ci_high": None, "n": min(len(a), len(b))}
+    interval = paired_comparison(a, b).ratio
+    return {
+        "mean": _finite(interval.mean),
+        "ci_low": _finite(interval.low),
+        "ci_high": _finite(interval.high),
+        "ci_method": interval.method,
+        "n": interval.n,
+    }
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 def _ratio_of_means(a: dict, b: dict) -> float | None:
@@ -318,13 +411,17 @@ def cpu_outcome(ratio: dict[str, Any]) -> str:
 
 
 def combine_outcomes(outcomes: list[str]) -> str:
-    """The claim's verdict over domains: any failure → "does not hold"; all hold → "holds"."""
+    """The claim's verdict over domains: any failure → "does not hold"; all hold → "holds";
+    otherwise "not stable between runs" when a domain's two passes disagree, else "not
+    distinguishable"."""
     if not outcomes or "not measured" in outcomes:
         return "not measured"
     if "does not hold" in outcomes:
         return "does not hold"
     if all(o == "holds" for o in outcomes):
         return "holds"
+    if NOT_STABLE in outcomes:
+        return NOT_STABLE
     return NOT_DISTINGUISHABLE
 
 
@@ -346,6 +443,8 @@ def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]
                 "ratio_ci_low": row["ratio"]["ci_low"],
                 "ratio_ci_high": row["ratio"]["ci_high"],
                 "source": row["source"],
+                "pass_outcomes": row.get("pass_outcomes"),
+                "pass_ratios": row.get("pass_ratios"),
                 "outcome": outcome,
                 "holds": {"holds": True, "does not hold": False}.get(outcome),
             }
@@ -360,8 +459,10 @@ def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]
         "claim": "DDCF needs less identification CPU time than MDD on every domain (Figure 4).",
         "rule": (
             "per domain, the 95% bootstrap interval of mean DDCF / mean MDD identification CPU "
-            f"seconds, from {source}: below 1 → holds, above 1 → does not hold, containing 1 → "
-            "not distinguishable; the claim holds when every domain holds"
+            f"seconds (paired by run), from {source}: below 1 → holds, above 1 → does not hold, "
+            "containing 1 → not distinguishable; when the CPU pass's two independent passes "
+            "give different outcomes on a domain, it is not stable between runs; the claim "
+            "holds when every domain holds"
         ),
         "scope": f"{len(rows)} domain(s) with results",
         "verdict": combine_outcomes([c["outcome"] for c in checks]),
@@ -383,9 +484,10 @@ def replace_claim(claims: list[dict[str, Any]], claim: dict[str, Any]) -> list[d
 
 def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any]:
     """The report's diagnostics content: oracle table, timeline, CPU table (JSON-able)."""
-    runs = collect_discovery_runs(spec_dir)
+    runs, split = collect_store(spec_dir)
     measured = cpu.load(spec_dir)
     return {
+        "cpu_split": split,
         "oracle": oracle_table(runs, domains),
         "identification_timeline": identification_timeline(runs, domains),
         "identification_cpu": cpu_table(runs, domains, measured),
@@ -393,6 +495,7 @@ def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any
         if measured is None
         else {
             "repeats": measured.get("repeats"),
+            "passes": measured.get("passes"),
             "threads": measured.get("threads"),
             "seconds": measured.get("seconds"),
             "versions": measured.get("versions"),
@@ -484,7 +587,8 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
             how = (
                 f"measured by the CPU pass after the sweep: one process, BLAS and numba on one "
                 f"thread, each run's discovery episodes replayed {meta.get('repeats')} times "
-                "through a fresh identifier, the median per run"
+                f"in each of {meta.get('passes') or 1} independent passes through a fresh "
+                "identifier, the median per run"
             )
         else:
             how = "the in-sweep timings (the CPU pass has not run on these results)"
@@ -493,15 +597,17 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
             "## Identification CPU time, measured apart (Figure 4)",
             "",
             f"Seconds per run, {how}; mean over runs [95% bootstrap interval]. DDCF / MDD: "
-            "ratio of the means with its bootstrap interval; below 1 on the whole interval → "
-            "DDCF is faster, containing 1 → not distinguishable. In-sweep: the seconds recorded "
+            "ratio of the means with its paired bootstrap interval; below 1 on the whole interval "
+            "→ DDCF is faster, containing 1 → not distinguishable; *passes*: the outcome of each "
+            "independent pass on its own — where they differ the domain is **not stable between "
+            "runs**. In-sweep: the seconds recorded "
             "during the sweep (other workers running). Work: machine-independent counts of "
             "the identifiers, DDCF / MDD — instance terms added into DD (`dd_instance_terms`), "
             "DD bag terms, distance entries computed or changed.",
             "",
-            "| domain | MDD s | DDCF s | DDCF / MDD | outcome | in-sweep MDD / DDCF s | "
+            "| domain | MDD s | DDCF s | DDCF / MDD | outcome | passes | in-sweep MDD / DDCF s | "
             "repeat spread MDD / DDCF | work DDCF / MDD: DD instances, bag terms, distances |",
-            "|---|---:|---:|---:|---|---:|---:|---|",
+            "|---|---:|---:|---:|---|---|---:|---:|---|",
         ]
         for row in cpu:
             work = ", ".join(_fmt(row["work_ratio"][name]) for name in WORK_SHOWN)
@@ -509,9 +615,38 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
             lines.append(
                 f"| {_dl(row['domain'])} | {_interval(row['mdd_seconds'], 4)} | "
                 f"{_interval(row['ddcf_seconds'], 4)} | {_interval(row['ratio'], 2)} | "
-                f"**{row['outcome']}** | {_fmt(row['mdd_in_sweep_seconds']['mean'], 4)} / "
+                f"**{row['outcome']}** | "
+                + (
+                    "; ".join(
+                        f"{_interval(r, 2)}: {o}"
+                        for r, o in zip(row["pass_ratios"], row["pass_outcomes"], strict=True)
+                    )
+                    if row.get("pass_outcomes")
+                    else "–"
+                )
+                + f" | {_fmt(row['mdd_in_sweep_seconds']['mean'], 4)} / "
                 f"{_fmt(row['ddcf_in_sweep_seconds']['mean'], 4)} | {spread} | {work} |"
             )
+    lines += render_cpu_split(content.get("cpu_split"))
+    return lines
+
+
+def render_cpu_split(split: dict[str, Any] | None) -> list[str]:
+    """The section "Where the sweep's CPU went" (learning, identification, oracles, other)."""
+    if not split or not split.get("seconds", {}).get("total"):
+        return []
+    seconds, fractions = split["seconds"], split["fractions"]
+    lines = [
+        "",
+        "## Where the sweep's CPU went",
+        "",
+        f"{split['note'][0].upper()}{split['note'][1:]}.",
+        "",
+        "| part | CPU seconds | share |",
+        "|---|---:|---:|",
+    ]
+    for part in (*CPU_PARTS, "other", "total"):
+        lines.append(f"| {part} | {seconds[part]:.1f} | {_pct(fractions[part])} |")
     return lines
 
 

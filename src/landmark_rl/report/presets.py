@@ -3,8 +3,10 @@
 The paper's claims are judged on the ``paper`` preset only (``claim_rules``, ``build.claims``
 look at the plain algorithm names). This section shows, per domain, each preset's mean steps,
 precision, recall and concept counts, and the ``improved`` variants against
-``sarsa_landmark_none`` and SarsaLandmark: the difference in mean steps per episode with a 95%
-bootstrap interval (independent runs: each sample resampled on its own), whatever the outcome.
+``sarsa_landmark_none`` and SarsaLandmark: the paired comparison in mean steps per episode
+(runs paired by index: difference and ratio with paired bootstrap intervals, paired t p, TOST
+equivalence), whatever the outcome; and per domain and method the ratio of the ``improved``
+preset's identification CPU seconds (in-sweep) to the ``paper`` preset's.
 """
 
 from __future__ import annotations
@@ -18,7 +20,13 @@ from scipy import stats
 
 from landmark_rl.experiments.spec import PRESET_ALGORITHMS, algorithm_preset
 from landmark_rl.report.paper import DOMAIN_LABELS
-from landmark_rl.report.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE
+from landmark_rl.report.stats import (
+    BOOTSTRAP_RESAMPLES,
+    BOOTSTRAP_SEED,
+    CONFIDENCE,
+    EQUIVALENCE_MARGIN,
+    paired_comparison,
+)
 
 if TYPE_CHECKING:
     from landmark_rl.report.results import Results
@@ -62,6 +70,35 @@ def difference_ci(
     return out
 
 
+def _by_run(results: Results, domain: str, algorithm: str, attr: str) -> dict[int, float]:
+    return {r.run: float(getattr(r, attr)) for r in results.runs(domain, algorithm)}
+
+
+def paired_difference_row(
+    results: Results,
+    domain: str,
+    treatment: str,
+    reference: str,
+    attr: str = "mean_steps",
+    margin: float = EQUIVALENCE_MARGIN,
+) -> dict[str, Any]:
+    """treatment − reference on their common run indices: the paired comparison as JSON, with
+    the keys of :func:`difference_ci` (``difference``, ``ci_low``, ``ci_high``) on top."""
+    a = _by_run(results, domain, treatment, attr)
+    b = _by_run(results, domain, reference, attr)
+    common = sorted(set(a) & set(b))
+    comparison = paired_comparison([a[i] for i in common], [b[i] for i in common], margin=margin)
+    out = comparison.to_json()
+    diff = comparison.difference
+    out.update(
+        difference=None if not common else diff.mean,
+        ci_low=None if not math.isfinite(diff.low) else diff.low,
+        ci_high=None if not math.isfinite(diff.high) else diff.high,
+        ci_method=diff.method,
+    )
+    return out
+
+
 def preset_table(results: Results) -> list[dict[str, Any]]:
     """One row per (domain, discovery algorithm of any preset) present in the results."""
     rows: list[dict[str, Any]] = []
@@ -73,7 +110,6 @@ def preset_table(results: Results) -> list[dict[str, Any]]:
             if not results.runs(domain, algorithm):
                 continue
             base, preset = algorithm_preset(algorithm)
-            steps = results.values(domain, algorithm, "mean_steps")
             row = {
                 "domain": domain,
                 "algorithm": algorithm,
@@ -90,9 +126,23 @@ def preset_table(results: Results) -> list[dict[str, Any]]:
             }
             for other, key in ((NONE, "versus_no_landmarks"), (LANDMARK, "versus_landmark")):
                 if results.runs(domain, other):
-                    row[key] = difference_ci(steps, results.values(domain, other, "mean_steps"))
+                    row[key] = paired_difference_row(results, domain, algorithm, other)
+            if preset != "paper" and results.runs(domain, base):
+                # The improved preset's identification against the paper preset's, same runs.
+                ratio = paired_comparison(
+                    *_common(results, domain, algorithm, base, "identification_cpu_seconds")
+                ).ratio
+                row["identification_cpu_ratio_to_paper"] = ratio.to_dict()
             rows.append(row)
     return rows
+
+
+def _common(
+    results: Results, domain: str, a: str, b: str, attr: str
+) -> tuple[list[float], list[float]]:
+    x, y = _by_run(results, domain, a, attr), _by_run(results, domain, b, attr)
+    common = sorted(set(x) & set(y))
+    return [x[i] for i in common], [y[i] for i in common]
 
 
 def _num(d: dict[str, Any] | None, digits: int) -> str:
@@ -104,9 +154,18 @@ def _num(d: dict[str, Any] | None, digits: int) -> str:
 def _diff(d: dict[str, Any] | None) -> str:
     if not d or d.get("difference") is None:
         return "–"
+    verdict = f" {d['equivalence']}" if d.get("equivalence") else ""
     if d.get("ci_low") is None:
-        return f"{d['difference']:+.1f}"
-    return f"{d['difference']:+.1f} [{d['ci_low']:+.1f}, {d['ci_high']:+.1f}]"
+        return f"{d['difference']:+.1f}{verdict}"
+    return f"{d['difference']:+.1f} [{d['ci_low']:+.1f}, {d['ci_high']:+.1f}]{verdict}"
+
+
+def _ratio(d: dict[str, Any] | None) -> str:
+    if not d or d.get("mean") is None:
+        return "–"
+    if d.get("ci_low") is None:
+        return f"{d['mean']:.1f}"
+    return f"{d['mean']:.1f} [{d['ci_low']:.1f}, {d['ci_high']:.1f}]"
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -121,12 +180,14 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "maps only (`landmark_rl.domains.generator`), never on these domains; the paper's claims "
         "above are judged on the `paper` preset. Mean steps per episode, precision, recall, |C| "
         "and the searched set; the last two columns give the difference in mean steps against "
-        "SarsaLandmark without landmarks and against SarsaLandmark (negative: faster), with its "
-        "95% bootstrap interval.",
+        "SarsaLandmark without landmarks and against SarsaLandmark (negative: faster), runs "
+        "paired by index, with its 95% paired bootstrap interval and the TOST outcome (±5% of "
+        "the reference); *CPU × paper*: the improved preset's mean identification CPU seconds "
+        "(in-sweep) over the paper preset's, same runs, with its paired bootstrap interval.",
         "",
         "| domain | method | preset | mean steps | precision | recall | concepts | searched | "
-        "vs no landmarks | vs SarsaLandmark |",
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "vs no landmarks | vs SarsaLandmark | CPU × paper |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for row in rows:
         lines.append(
@@ -134,6 +195,7 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
             f"{row['discovery_preset']} | {_num(row['mean_steps'], 1)} | "
             f"{_num(row['precision'], 2)} | {_num(row['recall'], 2)} | "
             f"{_num(row['concepts'], 1)} | {_num(row['searched_concepts'], 1)} | "
-            f"{_diff(row.get('versus_no_landmarks'))} | {_diff(row.get('versus_landmark'))} |"
+            f"{_diff(row.get('versus_no_landmarks'))} | {_diff(row.get('versus_landmark'))} | "
+            f"{_ratio(row.get('identification_cpu_ratio_to_paper'))} |"
         )
     return lines
