@@ -149,7 +149,9 @@ def test_cpu_pass_replays_every_discovery_run(stored):
     content = cpu_pass.measure(store.root, repeats=2)
     assert len(content["runs"]) == 8
     for row in content["runs"]:
-        assert len(row["seconds"]) == 2 and row["min_seconds"] <= row["median_seconds"]
+        assert len(row["seconds"]) == 2 * cpu_pass.PASSES
+        assert row["min_seconds"] <= row["median_seconds"]
+        assert len(row["pass_medians"]) == cpu_pass.PASSES
         data = store.read(
             next(
                 a

@@ -14,6 +14,7 @@ from landmark_rl.discovery import PRESET_NAMES, PRESETS, DiscoveryParams
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import (
     ALGORITHM_TABLE,
+    DOMAIN_TABLE,
     algorithm_index,
     algorithm_preset,
     discovery_params,
@@ -92,7 +93,8 @@ def test_improved_entries_run_the_same_learner_with_the_preset(tmp_path):
     )
     record = execute_run(spec, RunAddress("x", "four_rooms", "sarsa_landmark_ddcf_improved", 0))
     assert record.meta["discovery"] == DiscoveryParams.preset("improved").to_dict()
-    assert record.meta["spawn_key"][1] == algorithm_index("sarsa_landmark_ddcf_improved")
+    # Common random numbers: the improved entry shares the paper entry's stream (domain, run).
+    assert record.meta["spawn_key"] == [DOMAIN_TABLE.index("four_rooms"), 0]
     paper = execute_run(spec, RunAddress("x", "four_rooms", "sarsa_landmark_ddcf", 0))
     assert paper.meta["discovery"] == DiscoveryParams().to_dict()
 
@@ -209,6 +211,10 @@ def test_report_sets_the_presets_side_by_side_and_judges_claims_on_paper(tmp_pat
     improved = rows["sarsa_landmark_ddcf_improved"]
     assert improved["precision"]["mean"] == pytest.approx(0.95)
     versus = improved["versus_no_landmarks"]
-    assert versus["ci_low"] < -5.0 < versus["ci_high"] < 0  # 95 against 100 steps
+    # 95 against 100 steps, the same noise per run index (as under common random numbers):
+    # paired, the difference is about -5 with a tight interval.
+    assert versus["ci_low"] <= versus["difference"] <= versus["ci_high"] < 0
+    assert versus["difference"] == pytest.approx(-5.0, abs=1.0)
+    assert versus["n"] == 2 and versus["equivalence"] in ("different", "equivalent")
     text = render_markdown(both)
     assert "## Discovery presets: paper and improved" in text and "improved" in text

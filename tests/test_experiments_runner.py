@@ -84,16 +84,17 @@ def _assert_identical(got, expected) -> None:
 def test_run_seed_uses_the_fixed_tables(tiny):
     address = RunAddress(tiny.spec_hash, "zigzag", "sarsa_landmark_ddcf", 1)
     seed = run_seed(tiny, address)
-    assert seed.entropy == 11 and seed.spawn_key == (1, 3, 1)
+    # Common random numbers (the default): (domain index, run index), the algorithm left out.
+    assert tiny.seeding == "common"
+    assert seed.entropy == 11 and seed.spawn_key == (1, 1)
     # A spec listing the same cell in another order gives the same seed.
     reordered = parse_spec(
         TINY.replace('["four_rooms", "zigzag"]', '["zigzag", "four_rooms"]'), source="r.toml"
     )
-    assert run_seed(reordered, address._replace(spec_hash=reordered.spec_hash)).spawn_key == (
-        1,
-        3,
-        1,
-    )
+    assert run_seed(reordered, address._replace(spec_hash=reordered.spec_hash)).spawn_key == (1, 1)
+    # The former design keeps the algorithm's place in the table.
+    legacy = parse_spec('seeding = "per_algorithm"\n' + TINY, source="legacy.toml")
+    assert run_seed(legacy, address).spawn_key == (1, 3, 1)
 
 
 def test_run_results_do_not_depend_on_the_spec_order(tiny, tiny_reference):
@@ -105,11 +106,18 @@ def test_run_results_do_not_depend_on_the_spec_order(tiny, tiny_reference):
     assert all(data[k].tobytes() == expected[k].tobytes() for k in expected)
 
 
-def test_runs_differ_between_addresses(tiny_reference):
-    digests = {
-        tuple(d["steps"].tolist()) + tuple(d["returns"].tolist()) for d in tiny_reference.values()
-    }
-    assert len(digests) == len(tiny_reference)
+def test_runs_differ_between_addresses(tiny, tiny_reference):
+    # Under common random numbers runs differ between (domain, run) cells; entries of one cell
+    # may coincide (two identifiers that never identify anything take the same decisions).
+    for algorithm in tiny.algorithms:
+        cells = [d for a, d in tiny_reference.items() if a.algorithm == algorithm]
+        digests = {tuple(d["steps"].tolist()) + tuple(d["returns"].tolist()) for d in cells}
+        assert len(digests) == len(cells), algorithm
+    # Under the former design every address has its own stream.
+    legacy = parse_spec('seeding = "per_algorithm"\n' + TINY, source="legacy.toml")
+    runs = _reference(legacy)
+    digests = {tuple(d["steps"].tolist()) + tuple(d["returns"].tolist()) for d in runs.values()}
+    assert len(digests) == len(runs)
 
 
 @pytest.mark.parametrize("workers", [1, 2, 7])
@@ -272,7 +280,8 @@ def test_cli_rejects_a_spec_with_a_typo(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
         f"error: {spec_path}: unknown key 'rusn' in top level; allowed: name, description, "
-        "root_seed, runs, domains, algorithms, episodes, learning, discovery, discovery_presets"
+        "root_seed, runs, domains, algorithms, episodes, learning, discovery, discovery_presets, "
+        "seeding, oracles"
     ]
     assert not (tmp_path / "out").exists()
 

@@ -183,7 +183,6 @@ def test_claims_hold_when_the_data_say_so(filled):
         "automatic_no_significant_difference": "does not hold",
         "automatic_beat_landmark_large": "not measured",  # neither large domain is in the spec
         "ddcf_steps_le_mdd": "holds",
-        "ddcf_fewer_concepts": "holds",
         "ddcf_less_cpu": "holds",
         "ddcf_more_precise": "holds",
         "ddcf_recall_generally_higher": "holds",
@@ -248,7 +247,7 @@ def test_claims_fail_when_the_data_say_so(tmp_path):
     assert claims["automatic_beat_sarsa"]["verdict"] == "does not hold"  # DDCF is worse
     assert claims["ddcf_steps_le_mdd"]["verdict"] == "does not hold"
     ddcf_checks = [
-        c for c in claims["automatic_beat_sarsa"]["checks"] if c["better"].endswith("ddcf")
+        c for c in claims["automatic_beat_sarsa"]["checks"] if c["first"].endswith("ddcf")
     ]
     assert all(c["p_value"] is not None for c in ddcf_checks)
 
@@ -275,6 +274,9 @@ def test_partial_results_are_reported_as_far_as_they_go(tmp_path):
     assert all(r["ci_method"] == "none" and r["t_ci_half_width"] is None for r in content["table2"])
     verdicts = {c["id"]: c["verdict"] for c in content["claims"]}
     assert verdicts["landmark_beats_sarsa"] == "not measured"  # one run: no test possible
+    # DDCF was not run on zigzag: every claim that needs it is not computable, never "holds".
+    for cid in ("automatic_beat_sarsa", "ddcf_steps_le_mdd", "ddcf_more_precise"):
+        assert verdicts[cid] == "not computable"
 
 
 # ----------------------------------------------------------------------------- files
@@ -299,10 +301,11 @@ def test_write_report_writes_markdown_json_and_figures(filled):
     ids = {c["id"] for c in content["claims"]}
     assert {"automatic_no_significant_difference", "automatic_beat_landmark_large"} <= ids
     for claim in content["claims"]:
-        assert claim["verdict"] in ("holds", "does not hold", "not measured")
+        assert claim["verdict"] in ("holds", "does not hold", "not measured", "inconclusive")
         assert claim["paper_verdict"] in (
             "holds",
             "does not hold",
+            "inconclusive",
             "not measured",
             "not computable",
         )

@@ -383,7 +383,9 @@ def judge_family(checks: list[dict[str, Any]], tie_tolerance: float = TIE_TOLERA
 
         same = tied(c["mean_first"], c["mean_second"], tie_tolerance)
         equivalent = significant("p_equivalence")
-        if relation in ("lower", "higher"):
+        if c.get("p_value") is None:  # too few runs for a test
+            c["holds"], c["outcome"] = None, NOT_MEASURED
+        elif relation in ("lower", "higher"):
             if significant("p_value") and not same:
                 c["holds"], c["outcome"] = True, "yes"
             elif same or equivalent or significant("p_other"):
@@ -417,12 +419,12 @@ def verdict(checks: list[dict[str, Any]]) -> str:
     """The claim's verdict from its judged checks.
 
     ``not computable`` when an entry it needs was not run; ``not measured`` when there is no
-    check; ``does not hold`` when a check fails; ``holds`` when every check holds; otherwise
+    check or a check has too few runs for a test; ``does not hold`` when a check fails; ``holds`` when every check holds; otherwise
     ``inconclusive``.
     """
     if any("missing" in c for c in checks):
         return NOT_COMPUTABLE
-    if not checks:
+    if not checks or any(c.get("outcome") == NOT_MEASURED for c in checks):
         return NOT_MEASURED
     if any(c.get("holds") is False for c in checks):
         return FAILS
@@ -435,7 +437,7 @@ def majority_verdict(checks: list[dict[str, Any]]) -> str:
     """"Generally": holds on more than half of the checks; fails when at least half fail."""
     if any("missing" in c for c in checks):
         return NOT_COMPUTABLE
-    if not checks:
+    if not checks or any(c.get("outcome") == NOT_MEASURED for c in checks):
         return NOT_MEASURED
     yes = sum(c.get("holds") is True for c in checks)
     no = sum(c.get("holds") is False for c in checks)
