@@ -25,7 +25,8 @@ they need one). Messages quote domains and keys as the spec wrote them.
     theta = 8.8
 
     seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
-    oracles = true        # MDD/DDCF runs also run their oracle diagnostics
+    oracles = true        # MDD/DDCF runs also run their oracle diagnostics (false: none;
+                          # an integer N: only the runs with index < N)
 
 Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
 key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
@@ -190,7 +191,9 @@ class ExperimentSpec:
         learning: [learning] values, every field of ``LearningParams`` resolved.
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
         seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
-        oracles: whether MDD/DDCF runs also run their oracle diagnostics.
+        oracles: whether MDD/DDCF runs also run their oracle diagnostics: ``True`` (every run),
+            ``False`` (none) or N (the runs with index < N; oracles cost a full learning run
+            each, so a sample of runs keeps their CPU small).
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
     """
@@ -205,14 +208,14 @@ class ExperimentSpec:
     discovery: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
     seeding: str = DEFAULT_SEEDING
-    oracles: bool = True
+    oracles: bool | int = True
     source: str = "<spec>"
     text: str = ""
 
     def normalised(self) -> dict[str, Any]:
         """The content that determines the results, as plain JSON-able data.
 
-        ``seeding`` appears unless it is ``per_algorithm`` and ``oracles`` only when false: the
+        ``seeding`` appears unless it is ``per_algorithm`` and ``oracles`` unless it is true: the
         former design's specs normalise (and hash) as they always did.
         """
         out: dict[str, Any] = {
@@ -226,8 +229,8 @@ class ExperimentSpec:
         }
         if self.seeding != LEGACY_SEEDING:
             out["seeding"] = self.seeding
-        if not self.oracles:
-            out["oracles"] = False
+        if self.oracles is not True:
+            out["oracles"] = self.oracles
         return out
 
     @property
@@ -332,8 +335,10 @@ def spec_from_mapping(
             f"{source}: 'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}"
         )
     oracles = data.get("oracles", True)
-    if not isinstance(oracles, bool):
-        raise LandmarkRLError(f"{source}: 'oracles' must be true or false, got {oracles!r}")
+    if not isinstance(oracles, bool) and not (isinstance(oracles, int) and oracles >= 1):
+        raise LandmarkRLError(
+            f"{source}: 'oracles' must be true, false or a positive number of runs, got {oracles!r}"
+        )
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
     minigrid_domains: tuple[str, ...] = ()

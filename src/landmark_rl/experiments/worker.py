@@ -93,7 +93,7 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
-    if address.algorithm in oracle_entries(spec):
+    if address.algorithm in oracle_entries(spec) and has_oracles(spec, address.run):
         oracle0 = time.process_time()
         arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)
         record.data.update(arrays)
@@ -117,6 +117,13 @@ def oracle_entries(spec: ExperimentSpec) -> tuple[str, ...]:
     return tuple(
         a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
     )
+
+
+def has_oracles(spec: ExperimentSpec, run: int) -> bool:
+    """Whether run index ``run`` gets oracles (``oracles = N``: the runs with index < N)."""
+    if spec.oracles is True or spec.oracles is False:
+        return bool(spec.oracles)
+    return run < int(spec.oracles)
 
 
 def shared_oracle_entries(spec: ExperimentSpec, model: Any) -> dict[bytes, str]:

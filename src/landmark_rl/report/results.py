@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from landmark_rl.experiments.spec import ALGORITHM_TABLE, DOMAIN_TABLE
+from landmark_rl.experiments.spec import ALGORITHM_TABLE, DISCOVERY_ALGORITHMS, DOMAIN_TABLE
 from landmark_rl.experiments.store import iter_records
 from landmark_rl.report.stats import Estimate, Interval, bootstrap_ci, mean_ci
 
@@ -61,7 +61,8 @@ def collect(spec_dir: str | Path) -> list[RunSummary]:
         data, timing = record.data, record.timing
         steps = np.asarray(data["steps"])
         success = np.asarray(data.get("success", ()), dtype=bool)
-        is_discovery = address.algorithm in AUTOMATIC
+        # Every identifier's entry (both presets): the presets' CPU ratio reads them.
+        is_discovery = address.algorithm in DISCOVERY_ALGORITHMS
         summaries.append(
             RunSummary(
                 domain=address.domain,
