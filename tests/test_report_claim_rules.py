@@ -20,10 +20,8 @@ from landmark_rl.report.claim_rules import (
     NOT_MEASURED,
     SARSA,
     PairedRuns,
-    Sample,
     judge_family,
     step_claims,
-    welch_p,
 )
 from landmark_rl.report.paper import PAPER_TABLE2
 from landmark_rl.report.plots import curve_limits

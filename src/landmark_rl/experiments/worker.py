@@ -49,7 +49,7 @@ def seed_key(spec: ExperimentSpec, address: RunAddress) -> tuple[int, ...]:
 
 
 def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequence:
-    """The run's seed sequence: root seed, spawn key :func:`seed_key` (the one place seeds are made).
+    """The run's seed sequence: root seed and spawn key :func:`seed_key` (the one seed maker).
 
     The identifiers draw no random numbers (their choices are functions of the episodes), so an
     entry that takes the same decisions as another consumes the stream the same way.
@@ -115,7 +115,9 @@ def oracle_entries(spec: ExperimentSpec) -> tuple[str, ...]:
     if spec.seeding == "per_algorithm":
         return tuple(a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS)
     return tuple(
-        a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
+        a
+        for a in spec.algorithms
+        if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
     )
 
 

@@ -629,7 +629,7 @@ def render_markdown(content: dict[str, Any]) -> str:
     lines += [
         "",
         "DDCF searches a filtered subset C_f of the concepts C it has seen (Algorithm 2), so "
-        "|C_f| ≤ |C| by construction: \"DDCF uses fewer concepts\" cannot fail and is not "
+        '|C_f| ≤ |C| by construction: "DDCF uses fewer concepts" cannot fail and is not '
         "judged as a claim; the table measures the size of the reduction instead (the paper's "
         "own DDCF |C_f| / MDD |C| beside).",
     ]
@@ -760,9 +760,7 @@ def _check_text(check: dict[str, Any]) -> str:
         f"ratio {_interval_text(effect.get('ratio'), 3)}",
     ]
     if check.get("relation") == "close":
-        parts.append(
-            f"margin {check['margin']:.2f} (gap closed {_fmt(check.get('gap_closed'))})"
-        )
+        parts.append(f"margin {check['margin']:.2f} (gap closed {_fmt(check.get('gap_closed'))})")
     elif check.get("relation") == "equivalent":
         parts.append(f"margin ±{check['margin']:.2f}")
     key = "p_equivalence" if check.get("relation") == "equivalent" else "p_value"

@@ -419,8 +419,8 @@ def verdict(checks: list[dict[str, Any]]) -> str:
     """The claim's verdict from its judged checks.
 
     ``not computable`` when an entry it needs was not run; ``not measured`` when there is no
-    check or a check has too few runs for a test; ``does not hold`` when a check fails; ``holds`` when every check holds; otherwise
-    ``inconclusive``.
+    check or a check has too few runs for a test; ``does not hold`` when a check fails;
+    ``holds`` when every check holds; otherwise ``inconclusive``.
     """
     if any("missing" in c for c in checks):
         return NOT_COMPUTABLE
@@ -434,7 +434,7 @@ def verdict(checks: list[dict[str, Any]]) -> str:
 
 
 def majority_verdict(checks: list[dict[str, Any]]) -> str:
-    """"Generally": holds on more than half of the checks; fails when at least half fail."""
+    """Holds ("generally") on more than half of the checks; fails when at least half fail."""
     if any("missing" in c for c in checks):
         return NOT_COMPUTABLE
     if not checks or any(c.get("outcome") == NOT_MEASURED for c in checks):
