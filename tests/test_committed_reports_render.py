@@ -22,6 +22,11 @@ REPORTS = [ROOT / "docs" / "results", ROOT / "docs" / "results" / "minigrid"]
 @pytest.mark.parametrize("folder", REPORTS, ids=lambda p: p.name)
 def test_committed_markdown_is_rendered_from_its_json(folder: Path) -> None:
     content = json.loads((folder / "report.json").read_text(encoding="utf-8"))
+    if "seeding" not in content:
+        pytest.fail(
+            f"{folder}/report.json predates the paired statistics (no 'seeding'): rerun the "
+            "reproduction (and the MiniGrid sweep) and commit the reports"
+        )
     assert render_markdown(content) == (folder / "report.md").read_text(encoding="utf-8")
 
 

@@ -114,6 +114,9 @@ def test_hash_ignores_formatting_name_and_redundant_defaults():
         ("alpha = 0.01", "alpha = 0.02"),
         ("theta = 8.8", "theta = 9.0"),
         ('"sarsa_lambda", "sarsa_landmark"', '"sarsa_lambda"'),
+        ("runs = 2", 'runs = 2\nseeding = "per_algorithm"'),
+        ("runs = 2", "runs = 2\noracles = false"),
+        ("runs = 2", "runs = 2\noracles = 1"),
     ],
 )
 def test_hash_changes_with_content(old, new):
@@ -143,6 +146,9 @@ def test_int_and_float_spellings_hash_the_same():
         ("alpha = 0.01", "episodes = 5", r"\[learning\] 'episodes' is not allowed here"),
         ("runs = 2", "", r"missing key 'runs'"),
         ("runs = 2", "runs = [", r"spec\.toml: invalid TOML: .*line"),
+        ("runs = 2", 'runs = 2\nseeding = "crn"', r"'seeding' must be one of common, per_algorithm"),
+        ("runs = 2", 'runs = 2\noracles = "yes"', r"'oracles' must be true, false or a positive"),
+        ("runs = 2", "runs = 2\noracles = 0", r"'oracles' must be true, false or a positive"),
     ],
 )
 def test_bad_specs_are_rejected_with_one_clear_line(tmp_path, old, new, expected):
@@ -239,3 +245,13 @@ def test_rho_decay_is_hashed_under_its_former_name():
 def test_both_names_of_rho_decay_is_an_error():
     with pytest.raises(LandmarkRLError, match="both 'rho_decay' and 'decay'"):
         parse_spec(BASE + "rho_decay = 0.8\ndecay = 0.8\n")
+
+
+def test_seeding_defaults_to_common_and_explicit_defaults_hash_the_same():
+    plain = parse_spec(BASE)
+    assert plain.seeding == "common" and plain.oracles is True
+    explicit = parse_spec(BASE.replace("runs = 2", 'runs = 2\nseeding = "common"\noracles = true'))
+    assert explicit.spec_hash == plain.spec_hash
+    legacy = parse_spec(BASE.replace("runs = 2", 'runs = 2\nseeding = "per_algorithm"'))
+    assert "seeding" not in legacy.normalised()  # hashed as before the key existed
+    assert parse_spec(legacy.to_toml()).spec_hash == legacy.spec_hash

@@ -178,8 +178,10 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
             if c is None:
                 tests.append("–")
                 continue
-            diff = c["comparison"]["difference"]
-            ratio = c["comparison"]["ratio"]
+            # A report.json written before paired comparisons has no "comparison".
+            comparison = c.get("comparison") or {"difference": {}, "ratio": {}}
+            diff = comparison["difference"]
+            ratio = comparison["ratio"]
             interval = (
                 f" [{diff['ci_low']:+.1f}, {diff['ci_high']:+.1f}]"
                 if diff.get("ci_low") is not None
@@ -192,7 +194,7 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
             )
             tests.append(
                 f"{c['difference']:+.1f}{interval}, ×{ratio_text} (p "
-                f"{_p_text(c['p_value_two_sided'])}, Holm {_p_text(c['p_value_adjusted'])}): "
+                f"{_p_text(c['p_value_two_sided'])}, Holm {_p_text(c.get('p_value_adjusted'))}): "
                 f"{c['outcome']}"
             )
         lines.append(

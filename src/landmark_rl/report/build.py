@@ -750,19 +750,25 @@ def _check_text(check: dict[str, Any]) -> str:
         return f"{domain}: not computable (not run: {', '.join(check['missing'])})"
     if "ratio_ci_low" in check:  # the CPU claim (diagnostics.cpu_claim)
         return _cpu_check_text(check)
-    first, second = check["first"], check["second"]
+    # A report.json written before paired checks names the sides differently.
+    first = check.get("first") or check.get("better") or check.get("algorithm", "?")
+    second = check.get("second") or check.get("worse") or check.get("versus", LANDMARK)
+    mean_first = _first_present(check, "mean_first", "mean_better", "mean_automatic")
+    mean_second = _first_present(check, "mean_second", "mean_worse", "mean_sarsa_landmark")
     what = check.get("attribute", "mean steps")
     effect = check.get("effect") or {}
     parts = [
-        f"{domain}: {what} {_al(first)} {check['mean_first']:.4g} vs {_al(second)} "
-        f"{check['mean_second']:.4g}",
+        f"{domain}: {what} {_al(first)} {_g(mean_first)} vs {_al(second)} "
+        f"{_g(mean_second)}",
         f"difference {_interval_text(effect.get('difference'), 2, signed=True)}",
         f"ratio {_interval_text(effect.get('ratio'), 3)}",
     ]
     if check.get("relation") == "close":
-        parts.append(f"margin {check['margin']:.2f} (gap closed {_fmt(check.get('gap_closed'))})")
+        parts.append(
+            f"margin {_fmt(check.get('margin'))} (gap closed {_fmt(check.get('gap_closed'))})"
+        )
     elif check.get("relation") == "equivalent":
-        parts.append(f"margin ±{check['margin']:.2f}")
+        parts.append(f"margin ±{_fmt(check.get('margin'))}")
     key = "p_equivalence" if check.get("relation") == "equivalent" else "p_value"
     label = "TOST p" if key == "p_equivalence" else "p"
     parts.append(
@@ -774,6 +780,14 @@ def _check_text(check: dict[str, Any]) -> str:
             f"(Holm {_p_text(check.get('p_value_adjusted'))})"
         )
     return "; ".join(parts) + f": {check.get('outcome', 'n/a')}"
+
+
+def _g(value: Any) -> str:
+    return "–" if not isinstance(value, (int, float)) else f"{value:.4g}"
+
+
+def _first_present(check: dict[str, Any], *keys: str) -> Any:
+    return next((check[k] for k in keys if check.get(k) is not None), None)
 
 
 def _cpu_check_text(check: dict[str, Any]) -> str:
