@@ -1,9 +1,10 @@
 """The sweep driver: every missing (domain, algorithm, run) of a spec, grouped into tasks, on a
 backend.
 
-Every run is addressed by (spec hash, domain, algorithm, run index) and seeded with
-``np.random.SeedSequence(root_seed, spawn_key=(domain_index, algorithm_index, run_index))``, the
-indices coming from the fixed tables of :mod:`landmark_rl.experiments.spec`. A run's result
+Every run is addressed by (spec hash, domain, algorithm, run index) and seeded by
+:func:`landmark_rl.experiments.worker.run_seed` (``np.random.SeedSequence(root_seed,
+spawn_key=(domain_index, run_index))`` under common random numbers), the indices coming from the
+fixed tables of :mod:`landmark_rl.experiments.spec`. A run's result
 therefore depends only on its address and the spec, never on which worker ran it, in which order,
 or on which backend. The runs themselves are done by :mod:`landmark_rl.experiments.worker`
 (the driver gives the backend its :func:`~landmark_rl.experiments.worker.execute_task`); workers
