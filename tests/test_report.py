@@ -359,3 +359,25 @@ def test_report_cli_rejects_a_directory_without_results(tmp_path):
     )
     assert result.returncode == 2
     assert result.stderr.strip() == f"error: {tmp_path}: no results found (no */manifest.json)"
+
+
+def test_episode_counts_that_differ_from_the_papers_are_said_beside_every_paper_comparison(filled):
+    content = build_report(filled.root)
+    # The synthetic spec runs 50 and 60 episodes where the paper runs 2000 and 10000.
+    assert content["episodes_differ_from_paper"] == {
+        "four_rooms": {"episodes": 50, "paper_episodes": 2000},
+        "zigzag": {"episodes": 60, "paper_episodes": 10000},
+    }
+    judged = [c for c in content["claims"] if c["paper_verdict"] != "not computable"]
+    assert judged and all("4 rooms 50 (paper 2000)" in c["paper_episodes_note"] for c in judged)
+    from landmark_rl.report.build import render_markdown
+
+    text = render_markdown(content)
+    rows = {c["claim"]: c for c in content["claims"]}
+    claims_table = [line for line in text.splitlines() if line[2:].split(" | ")[0] in rows]
+    assert len(claims_table) == len(rows)
+    for line in claims_table:
+        claim = rows[line[2:].split(" | ")[0]]
+        noted = "episodes per run differ from the paper's" in line
+        assert noted == (claim["paper_verdict"] != "not computable"), line
+    assert "Beside the paper's values: episodes per run differ" in text
