@@ -183,7 +183,6 @@ def test_claims_hold_when_the_data_say_so(filled):
         "automatic_no_significant_difference": "does not hold",
         "automatic_beat_landmark_large": "not measured",  # neither large domain is in the spec
         "ddcf_steps_le_mdd": "holds",
-        "ddcf_fewer_concepts": "holds",
         "ddcf_less_cpu": "holds",
         "ddcf_more_precise": "holds",
         "ddcf_recall_generally_higher": "holds",
@@ -248,7 +247,7 @@ def test_claims_fail_when_the_data_say_so(tmp_path):
     assert claims["automatic_beat_sarsa"]["verdict"] == "does not hold"  # DDCF is worse
     assert claims["ddcf_steps_le_mdd"]["verdict"] == "does not hold"
     ddcf_checks = [
-        c for c in claims["automatic_beat_sarsa"]["checks"] if c["better"].endswith("ddcf")
+        c for c in claims["automatic_beat_sarsa"]["checks"] if c["first"].endswith("ddcf")
     ]
     assert all(c["p_value"] is not None for c in ddcf_checks)
 
@@ -275,6 +274,9 @@ def test_partial_results_are_reported_as_far_as_they_go(tmp_path):
     assert all(r["ci_method"] == "none" and r["t_ci_half_width"] is None for r in content["table2"])
     verdicts = {c["id"]: c["verdict"] for c in content["claims"]}
     assert verdicts["landmark_beats_sarsa"] == "not measured"  # one run: no test possible
+    # DDCF was not run on zigzag: every claim that needs it is not computable, never "holds".
+    for cid in ("automatic_beat_sarsa", "ddcf_steps_le_mdd", "ddcf_more_precise"):
+        assert verdicts[cid] == "not computable"
 
 
 # ----------------------------------------------------------------------------- files
@@ -299,10 +301,11 @@ def test_write_report_writes_markdown_json_and_figures(filled):
     ids = {c["id"] for c in content["claims"]}
     assert {"automatic_no_significant_difference", "automatic_beat_landmark_large"} <= ids
     for claim in content["claims"]:
-        assert claim["verdict"] in ("holds", "does not hold", "not measured")
+        assert claim["verdict"] in ("holds", "does not hold", "not measured", "inconclusive")
         assert claim["paper_verdict"] in (
             "holds",
             "does not hold",
+            "inconclusive",
             "not measured",
             "not computable",
         )
@@ -356,3 +359,25 @@ def test_report_cli_rejects_a_directory_without_results(tmp_path):
     )
     assert result.returncode == 2
     assert result.stderr.strip() == f"error: {tmp_path}: no results found (no */manifest.json)"
+
+
+def test_episode_counts_that_differ_from_the_papers_are_said_beside_every_paper_comparison(filled):
+    content = build_report(filled.root)
+    # The synthetic spec runs 50 and 60 episodes where the paper runs 2000 and 10000.
+    assert content["episodes_differ_from_paper"] == {
+        "four_rooms": {"episodes": 50, "paper_episodes": 2000},
+        "zigzag": {"episodes": 60, "paper_episodes": 10000},
+    }
+    judged = [c for c in content["claims"] if c["paper_verdict"] != "not computable"]
+    assert judged and all("4 rooms 50 (paper 2000)" in c["paper_episodes_note"] for c in judged)
+    from landmark_rl.report.build import render_markdown
+
+    text = render_markdown(content)
+    rows = {c["claim"]: c for c in content["claims"]}
+    claims_table = [line for line in text.splitlines() if line[2:].split(" | ")[0] in rows]
+    assert len(claims_table) == len(rows)
+    for line in claims_table:
+        claim = rows[line[2:].split(" | ")[0]]
+        noted = "episodes per run differ from the paper's" in line
+        assert noted == (claim["paper_verdict"] != "not computable"), line
+    assert "Beside the paper's values: episodes per run differ" in text

@@ -50,7 +50,7 @@ def seed_key(spec: ExperimentSpec, address: RunAddress) -> tuple[int, ...]:
 
 
 def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequence:
-    """The run's seed sequence: root seed, spawn key :func:`seed_key` (the one place seeds are made).
+    """The run's seed sequence: root seed and spawn key :func:`seed_key` (the one seed maker).
 
     The identifiers draw no random numbers (their choices are functions of the episodes), so an
     entry that takes the same decisions as another consumes the stream the same way.
@@ -96,7 +96,11 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
     # The oracle diagnostics are read for the committed maps only; on pool layouts they would
     # double the [layouts] sweep's cost for numbers no table shows.
-    if address.algorithm in oracle_entries(spec) and not is_layout_name(address.domain):
+    if (
+        address.algorithm in oracle_entries(spec)
+        and has_oracles(spec, address.run)
+        and not is_layout_name(address.domain)
+    ):
         oracle0 = time.process_time()
         arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)
         record.data.update(arrays)
@@ -118,8 +122,17 @@ def oracle_entries(spec: ExperimentSpec) -> tuple[str, ...]:
     if spec.seeding == "per_algorithm":
         return tuple(a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS)
     return tuple(
-        a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
+        a
+        for a in spec.algorithms
+        if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
     )
+
+
+def has_oracles(spec: ExperimentSpec, run: int) -> bool:
+    """Whether run index ``run`` gets oracles (``oracles = N``: the runs with index < N)."""
+    if spec.oracles is True or spec.oracles is False:
+        return bool(spec.oracles)
+    return run < int(spec.oracles)
 
 
 def shared_oracle_entries(spec: ExperimentSpec, model: Any) -> dict[bytes, str]:
