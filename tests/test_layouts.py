@@ -291,10 +291,12 @@ def test_the_robustness_section_is_computed_from_the_layout_runs(swept):
         assert value["difference"] == pytest.approx(np.mean(per_run))
         assert value["difference_low"] <= value["difference"] <= value["difference_high"]
     claim = next(c for c in dom["claims"] if c["id"] == "landmark_beats_sarsa")
-    holding = sum(v == "holds" for v in claim["verdicts"].values())
-    assert claim["layouts_holding"] == holding
+    verdicts = list(claim["verdicts"].values())
+    assert claim["layouts_holding"] == verdicts.count("holds")
+    assert claim["layouts_failing"] == verdicts.count("does not hold")
+    assert claim["layouts_inconclusive"] == verdicts.count("inconclusive")
     assert claim["layouts_judged"] == 2
-    assert claim["committed_verdict"] in ("holds", "does not hold")
+    assert claim["committed_verdict"] in ("holds", "does not hold", "inconclusive")
 
 
 def test_the_report_renders_the_section_and_its_figure(swept, tmp_path):
@@ -319,3 +321,41 @@ def test_a_spec_without_layouts_has_no_section(tmp_path):
     run_sweep(spec, tmp_path, workers=1, progress=False, executor=constant_runs)
     content = build_report(tmp_path / spec.spec_hash)
     assert content["robustness"] is None
+
+
+#: Synthetic steps per episode: on the first sampled layout SarsaLandmark is much faster than
+#: Sarsa(λ), on the second much slower, on the third and on the committed map faster again.
+SYNTHETIC = {"sarsa_lambda": 200.0, "sarsa_landmark_none": 150.0}
+LANDMARK_LEVELS = {0: 100.0, 1: 300.0, 2: 100.0}
+
+
+def synthetic_runs(spec, address):
+    """Steps from the table above with a little noise seeded by the address."""
+    layouts = layout_pools.sample_layouts("four_rooms", 3)
+    if address.algorithm == "sarsa_landmark":
+        level = (
+            LANDMARK_LEVELS.get(layouts.index(address.domain), 0)
+            if address.domain in layouts
+            else 100.0
+        )
+    else:
+        level = SYNTHETIC[address.algorithm]
+    rng = np.random.default_rng([address.run, len(address.domain), len(address.algorithm)])
+    steps = np.maximum(1, rng.normal(level, 2.0, spec.episodes[address.domain])).astype(np.int64)
+    return RunRecord(data={"steps": steps, "returns": -steps.astype(float)})
+
+
+def test_fractions_and_the_committed_map_follow_the_layouts(tmp_path):
+    spec = parse_spec(SWEEP.replace("four_rooms = 2\n", "four_rooms = 3\n").replace(
+        "runs = 3\ndomains", "runs = 5\ndomains"))  # fmt: skip
+    run_sweep(spec, tmp_path, workers=1, progress=False, executor=synthetic_runs)
+    (dom,) = build_report(tmp_path / spec.spec_hash)["robustness"]["domains"]
+    effect = next(e for e in dom["effects"] if e["id"] == "landmark_minus_sarsa")
+    assert effect["fraction_below_0"] == pytest.approx(2 / 3)
+    assert effect["fraction_above_0"] == pytest.approx(1 / 3)
+    assert effect["difference_quartiles"]["max"] == pytest.approx(100.0, abs=3)
+    assert effect["committed"]["difference"] == pytest.approx(-100.0, abs=3)
+    assert effect["committed"]["n"] == 3  # the committed map judged on as many runs as a layout
+    claim = next(c for c in dom["claims"] if c["id"] == "landmark_beats_sarsa")
+    assert (claim["layouts_holding"], claim["layouts_failing"]) == (2, 1)
+    assert claim["committed_verdict"] == "holds" and claim["committed_typical"] is True

@@ -39,8 +39,10 @@ def seed_key(spec: ExperimentSpec, address: RunAddress) -> tuple[int, ...]:
     """The spawn key of a run under the spec's seeding design (docs/semantics.md#seeding).
 
     ``common``: (domain index, run index) — every entry of a (domain, run) shares the stream.
-    ``per_algorithm`` (the former design): (domain index, algorithm index, run index). A further
-    component of the address (e.g. a layout) is appended before the run index.
+    ``per_algorithm`` (the former design): (domain index, algorithm index, run index). A pool
+    layout (``[layouts]``) has a domain index of its own, made of (domain, layout index)
+    (:func:`~landmark_rl.experiments.spec.domain_index`): its seed depends on (domain, layout,
+    run index) only.
     """
     components = [domain_index(address.domain)]
     if spec.seeding == "per_algorithm":

@@ -403,7 +403,9 @@ def build_report(
         "claims": judged,
         **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
-        "robustness": robustness.build(spec_dir, results, spec),
+        "robustness": robustness.build(
+            spec_dir, results, spec, seeding=seeding, margin=margin, tie_tolerance=tie_tolerance
+        ),
         "_results": results,
     }
     content["findings"] = findings(content)

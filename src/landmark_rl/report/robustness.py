@@ -9,12 +9,15 @@ each domain this module gives, over those layouts:
   layout share their seeds across algorithms, so the pairs are common random numbers):
   SarsaLandmark − Sarsa(λ), SarsaLandmark − no landmarks, every automatic entry (MDD, DDCF, both
   presets) − no landmarks and − SarsaLandmark;
-* the fraction of layouts on which each of the paper's claims on steps holds, by the headline's
-  own rules (:data:`landmark_rl.report.claim_rules.STEP_CLAIMS`, judged with the layout in its
-  domain's place);
+* the fraction of layouts on which each of the paper's claims on steps holds (and on which it
+  does not hold, or is inconclusive), by the headline's own rules
+  (:data:`landmark_rl.report.claim_rules.STEP_CLAIMS`: paired tests, Holm within the claim, TOST
+  for equivalence; judged with the layout in its domain's place);
 * the committed map's value and verdict on its first ``runs`` runs (as many as each layout has,
   so both are judged on the same n), and where that value falls among the layouts' (the fraction
-  of layouts with a smaller effect): is the committed map's verdict typical?
+  of layouts with a smaller effect): is the committed map's verdict typical (the verdict most
+  layouts give)? Fewer runs per layout mean fewer significant verdicts: read the fractions
+  together with the distribution of the effects, which does not depend on n.
 
 The figure per domain shows the ratio (one dot per layout, its interval as a bar, the committed
 map marked): the layouts' step counts differ by several times, and a ratio compares them.
@@ -42,7 +45,7 @@ from landmark_rl.report.results import (
     Results,
     collect,
 )
-from landmark_rl.report.stats import paired_comparison
+from landmark_rl.report.stats import EQUIVALENCE_MARGIN, TIE_TOLERANCE, paired_comparison
 
 #: Automatic entries, both presets, in the order the tables list them.
 AUTOMATIC_ENTRIES = (MDD, DDCF, f"{MDD}_improved", f"{DDCF}_improved")
@@ -65,7 +68,13 @@ def comparisons(algorithms: list[str]) -> list[tuple[str, str, str]]:
 
 
 def build(
-    spec_dir: str | Path, headline: Results, spec: Mapping[str, Any]
+    spec_dir: str | Path,
+    headline: Results,
+    spec: Mapping[str, Any],
+    *,
+    seeding: str = "common",
+    margin: float = EQUIVALENCE_MARGIN,
+    tie_tolerance: float = TIE_TOLERANCE,
 ) -> dict[str, Any] | None:
     """The section's content for report.json; ``None`` when the spec has no [layouts] runs.
 
@@ -73,7 +82,9 @@ def build(
         spec_dir: the spec directory (its ``layouts/`` runs are read).
         headline: the committed maps' runs (the report's :class:`Results`).
         spec: the normalised spec of the manifest (``layouts`` gives the runs per layout).
+        seeding, margin, tie_tolerance: as for the headline's claims (``build_report``).
     """
+    rules = {"seeding": seeding, "margin": margin, "tie_tolerance": tie_tolerance}
     summaries = collect(spec_dir, layouts=True)
     if not summaries:
         return None
@@ -88,7 +99,7 @@ def build(
         names = sorted(by_domain[domain], key=lambda n: (parse_layout_name(n) or ("", 0))[1])
         found = max(s.run for s in summaries if base_domain(s.domain) == domain) + 1
         runs = int(sections[domain][1]) if domain in sections else found
-        out.append(_domain_section(domain, names, layouts, headline, runs))
+        out.append(_domain_section(domain, names, layouts, headline, runs, rules))
     return {
         "rule": (
             "per layout, paired comparison over run indices (mean of treatment − reference "
@@ -139,23 +150,36 @@ def _sign(low: float, high: float) -> str:
     return "contains 0"
 
 
-def _claims(results: Results, domain: str, name: str, runs: int | None) -> dict[str, str]:
+def _claims(
+    results: Results, domain: str, name: str, runs: int | None, rules: Mapping[str, Any]
+) -> dict[str, str]:
     """Verdict of every step claim that applies to ``domain``, judged on the runs of ``name``
     (a layout, or the committed map itself) as if they were the domain's."""
-    table = claim_rules.run_table(
-        {(domain, a): _values(results, name, a, runs) for a in results.algorithms}
+    source = claim_rules.PairedRuns(
+        {
+            (domain, a): {
+                s.run: s.mean_steps for s in results.runs(name, a) if runs is None or s.run < runs
+            }
+            for a in results.algorithms
+        },
+        **rules,
     )
     out = {}
     for claim in claim_rules.STEP_CLAIMS:
         if not claim.domains([domain]):
             continue
-        verdict, _ = claim.judge(table, [domain])
+        verdict, _ = claim.judge(source, [domain])
         out[claim.id] = verdict
     return out
 
 
 def _domain_section(
-    domain: str, names: list[str], layouts: Results, headline: Results, runs: int
+    domain: str,
+    names: list[str],
+    layouts: Results,
+    headline: Results,
+    runs: int,
+    rules: Mapping[str, Any],
 ) -> dict[str, Any]:
     algorithms = list(layouts.algorithms)
     effects = []
@@ -186,23 +210,26 @@ def _domain_section(
                 ),
             }
         )
-    verdicts = {n: _claims(layouts, domain, n, None) for n in names}
-    committed_verdicts = _claims(headline, domain, domain, runs)
+    verdicts = {n: _claims(layouts, domain, n, None, rules) for n in names}
+    committed_verdicts = _claims(headline, domain, domain, runs, rules)
     claims = []
     for cid in dict.fromkeys(k for v in verdicts.values() for k in v):
         judged = [v[cid] for v in verdicts.values() if v.get(cid) in _JUDGED]
-        holds = sum(v == claim_rules.HOLDS for v in judged)
         committed = committed_verdicts.get(cid)
         if not judged and committed not in _JUDGED:
             continue  # the spec lacks an entry the claim needs
+        counts = {verdict: judged.count(verdict) for verdict in _JUDGED}
+        holds = counts[claim_rules.HOLDS]
         claims.append(
             {
                 "id": cid,
                 "layouts_judged": len(judged),
                 "layouts_holding": holds,
+                "layouts_failing": counts[claim_rules.FAILS],
+                "layouts_inconclusive": counts[claim_rules.INCONCLUSIVE],
                 "fraction_holding": holds / len(judged) if judged else None,
                 "committed_verdict": committed,
-                "committed_typical": _typical(committed, holds, len(judged)),
+                "committed_typical": _typical(committed, counts),
                 "verdicts": {n: v.get(cid) for n, v in verdicts.items()},
             }
         )
@@ -215,17 +242,20 @@ def _domain_section(
     }
 
 
-_JUDGED = (claim_rules.HOLDS, claim_rules.FAILS)
+#: The verdicts a layout can get on a claim it can be judged on.
+_JUDGED = (claim_rules.HOLDS, claim_rules.FAILS, claim_rules.INCONCLUSIVE)
 
 
-def _typical(committed: str | None, holds: int, judged: int) -> bool | None:
-    """Whether the committed map's verdict is the one most layouts give (``None``: no basis)."""
-    if committed not in (claim_rules.HOLDS, claim_rules.FAILS) or not judged:
+def _typical(committed: str | None, counts: Mapping[str, int]) -> bool | None:
+    """Whether the committed map's verdict is the one most layouts give (``None``: the committed
+    map is not judged, or two verdicts tie for the most layouts)."""
+    if committed not in _JUDGED or not any(counts.values()):
         return None
-    majority_holds = holds * 2 > judged
-    if holds * 2 == judged:
+    most = max(counts.values())
+    modes = [v for v, n in counts.items() if n == most]
+    if len(modes) > 1:
         return None
-    return (committed == claim_rules.HOLDS) == majority_holds
+    return committed == modes[0]
 
 
 def _quartiles(values: np.ndarray) -> dict[str, float] | None:
@@ -298,13 +328,18 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
                 f"{committed} | {_pct(e['committed_rank'])} |"
             )
         if dom["claims"]:
-            lines += ["", "| claim | holds on layouts | committed map | typical? |"]
-            lines.append("|---|---:|---|---|")
+            lines += [
+                "",
+                "| claim | holds on layouts | does not hold | inconclusive | committed map "
+                "| typical? |",
+                "|---|---:|---:|---:|---|---|",
+            ]
         for c in dom["claims"]:
             typical = {True: "yes", False: "**no**", None: "–"}[c["committed_typical"]]
             lines.append(
                 f"| {c['id']} | {c['layouts_holding']}/{c['layouts_judged']} "
-                f"({_pct(c['fraction_holding'])}) | {c['committed_verdict'] or '–'} | {typical} |"
+                f"({_pct(c['fraction_holding'])}) | {c['layouts_failing']} | "
+                f"{c['layouts_inconclusive']} | {c['committed_verdict'] or '–'} | {typical} |"
             )
         lines.append("")
     return lines
