@@ -36,6 +36,7 @@ import time
 
 import numpy as np
 
+from landmark_rl.domains.layout_pools import observation_code_grid
 from landmark_rl.domains.mapfile import MapError, build_grid_pomdp, parse_map
 
 TARGET_STATES, TARGET_OBS, TARGET_LANDMARKS = 403, 40, 4
@@ -43,29 +44,10 @@ PAPER = {"sarsa_lambda": 3006.68, "sarsa_landmark": 335.79}
 HEADER = "name: zigzag\nrewards: goal=1.0 step=-0.01\nstart: west\ndiscount: 0.9\nmap:\n"
 
 
-def wall_distances_array(wall: np.ndarray) -> np.ndarray:
-    """(4, H, W) steps to the nearest wall N, E, S, W for every cell (valid on free cells)."""
-    height, width = wall.shape
-    k = np.zeros((4, height, width), dtype=np.int64)
-    for r in range(1, height):
-        k[0, r] = np.where(wall[r - 1], 1, k[0, r - 1] + 1)
-    for r in range(height - 2, -1, -1):
-        k[2, r] = np.where(wall[r + 1], 1, k[2, r + 1] + 1)
-    for c in range(1, width):
-        k[3, :, c] = np.where(wall[:, c - 1], 1, k[3, :, c - 1] + 1)
-    for c in range(width - 2, -1, -1):
-        k[1, :, c] = np.where(wall[:, c + 1], 1, k[1, :, c + 1] + 1)
-    return k
-
-
 def observation_codes(wall: np.ndarray) -> np.ndarray:
-    """(H, W) integer code of each cell's category tuple (0..624); -1 on walls."""
-    k = wall_distances_array(wall)
-    opposite = k[[2, 3, 0, 1]]
-    cats = np.where(k == 1, 0, np.where(k == 2, 1, np.where(k < opposite, 2,
-                    np.where(k > opposite, 3, 4))))  # fmt: skip
-    codes = cats[0] + 5 * cats[1] + 25 * cats[2] + 125 * cats[3]
-    return np.where(wall, -1, codes)
+    """(H, W) integer code of each cell's category tuple; -1 on walls (the map builder's own
+    rule, through :func:`landmark_rl.domains.layout_pools.observation_code_grid`)."""
+    return observation_code_grid(wall)
 
 
 def zigzag_grid(height: int, widths: tuple[int, ...], door_rows: tuple[int, ...]) -> list[str]:
