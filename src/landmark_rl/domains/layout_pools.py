@@ -45,10 +45,11 @@ import itertools
 import json
 import random
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cache, partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -80,7 +81,8 @@ class PoolLayout:
 
     domain: str
     index: int
-    draw: Callable[[], tuple[str, ...]] = field(repr=False, compare=False)
+    #: The rows of a grid layout, or the builder keywords of an elevator_escape one.
+    draw: Callable[[], Any] = field(repr=False, compare=False)
     #: What tells it apart from the other layouts of its search (walls, doorways, goals).
     marks: tuple = field(default=(), repr=False, compare=False)
 
@@ -231,7 +233,8 @@ def _marks(rows: tuple[str, ...]) -> tuple[tuple[str, ...], tuple, tuple]:
     )
 
 
-Marked = tuple[tuple[tuple[str, ...], tuple, tuple], Callable[[], tuple[str, ...]]]
+#: (the layout's marks, a function drawing its rows or builder keywords).
+Marked = tuple[tuple, Callable[[], Any]]
 
 
 def observation_code_grid(wall: np.ndarray) -> np.ndarray:
@@ -283,7 +286,7 @@ def _office_rows(
 
 def _goal_matches(
     base: tuple[str, ...],
-    goal_sets: list[tuple[tuple[int, int], ...]],
+    goal_sets: Sequence[tuple[tuple[int, int], ...]],
     target: tuple[int, int, int],
 ) -> Iterator[tuple[tuple[int, int], ...]]:
     """The goal sets that, placed on ``base`` (no goal yet), give Table 1's counts with every

@@ -215,8 +215,8 @@ def _domain_section(
     claims = []
     for cid in dict.fromkeys(k for v in verdicts.values() for k in v):
         judged = [v[cid] for v in verdicts.values() if v.get(cid) in _JUDGED]
-        committed = committed_verdicts.get(cid)
-        if not judged and committed not in _JUDGED:
+        committed_verdict = committed_verdicts.get(cid)
+        if not judged and committed_verdict not in _JUDGED:
             continue  # the spec lacks an entry the claim needs
         counts = {verdict: judged.count(verdict) for verdict in _JUDGED}
         holds = counts[claim_rules.HOLDS]
@@ -228,8 +228,8 @@ def _domain_section(
                 "layouts_failing": counts[claim_rules.FAILS],
                 "layouts_inconclusive": counts[claim_rules.INCONCLUSIVE],
                 "fraction_holding": holds / len(judged) if judged else None,
-                "committed_verdict": committed,
-                "committed_typical": _typical(committed, counts),
+                "committed_verdict": committed_verdict,
+                "committed_typical": _typical(committed_verdict, counts),
                 "verdicts": {n: v.get(cid) for n, v in verdicts.items()},
             }
         )
