@@ -657,7 +657,9 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
         )
     lines += render_diagnostics(content)
-    lines += ["", *robustness.render(content.get("robustness"))]
+    robustness_lines = robustness.render(content.get("robustness"))
+    if robustness_lines:
+        lines += ["", *robustness_lines]
     figures = content.get("figures", {})
     if figures:
         lines += ["", "## Figures", ""]
