@@ -142,6 +142,7 @@ def test_layout_names_load_as_domains():
     assert layout_pools.parse_layout_name("elevator_escape_layout_001") == ("elevator_escape", 1)
     assert layout_pools.parse_layout_name("maze_layout_001") is None  # no pool
     assert layout_pools.parse_layout_name("four_rooms") is None
+    assert layout_pools.parse_layout_name("four_rooms_layout_0017") is None  # one name each
     size = layout_pools.pool_size("four_rooms")
     with pytest.raises(LandmarkRLError, match=f"pool has {size} layouts"):
         load_domain(layout_pools.layout_name("four_rooms", size))

@@ -77,7 +77,7 @@ _NAME = re.compile(r"^(?P<domain>[a-z_]+?)_layout_(?P<index>[0-9]{3,})$")
 
 @dataclass(frozen=True)
 class PoolLayout:
-    """One member of a pool: its domain, index and grid rows (drawn on demand)."""
+    """One member of a pool: its domain, its index and how to draw it (on demand)."""
 
     domain: str
     index: int
@@ -123,7 +123,9 @@ def parse_layout_name(name: object) -> tuple[str, int] | None:
     match = _NAME.match(name)
     if match is None or match["domain"] not in POOL_DOMAINS:
         return None
-    return match["domain"], int(match["index"])
+    domain, index = match["domain"], int(match["index"])
+    # One name per layout (``_017``, not ``_0017``): the name is its store directory and seed.
+    return (domain, index) if layout_name(domain, index) == name else None
 
 
 def is_layout_name(name: object) -> bool:
@@ -171,7 +173,7 @@ def sample_layouts(domain: str, n: int, seed: int = SAMPLE_SEED) -> tuple[str, .
     size = pool_size(domain)
     if not 0 <= n <= size:
         raise LandmarkRLError(f"{domain}: {n} layouts asked for, the pool has {size}")
-    order = np.random.default_rng([seed, POOL_DOMAINS.index(domain)]).permutation(size)
+    order = np.random.default_rng([seed, paper.DOMAIN_NAMES.index(domain)]).permutation(size)
     return tuple(layout_name(domain, int(i)) for i in order[:n])
 
 
