@@ -348,20 +348,29 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
 # ----------------------------------------------------------------------------- figures
 
 
+#: Panels per row of a robustness figure.
+PANELS_PER_ROW = 5
+
+
 def write_figures(section: Mapping[str, Any] | None, directory: Path) -> dict[str, list[str]]:
-    """One figure per domain: per effect, the ratio of each layout with its interval bar, the
-    committed map marked; returns figure name → files."""
+    """One figure per domain: per effect, the ratio of each layout (sorted) with its interval
+    bar and the committed map as a star, on one shared log axis; returns figure name → files."""
     if not section:
         return {}
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
     files = {}
     for dom in section["domains"]:
         effects = [e for e in dom["effects"] if e["layouts"]]
         if not effects:
             continue
+        ncols = min(PANELS_PER_ROW, len(effects))
+        nrows = -(-len(effects) // ncols)
         figure, axes = subplots(
-            1, len(effects), figsize=(2.2 * len(effects) + 1, 3.6), squeeze=False
+            nrows, ncols, figsize=(2.6 * ncols + 0.8, 2.9 * nrows), squeeze=False, sharey=True
         )
-        for ax, e in zip(axes[0], effects, strict=True):
+        panels = list(axes.ravel())
+        for ax, e in zip(panels, effects, strict=False):
             values = sorted(e["layout_values"], key=lambda v: v["ratio"])
             x = np.arange(len(values))
             mid = np.asarray([v["ratio"] for v in values], dtype=float)
@@ -377,11 +386,21 @@ def write_figures(section: Mapping[str, Any] | None, directory: Path) -> dict[st
                             fmt="*", ms=9, color="black", label="committed map")  # fmt: skip
             ax.axhline(1.0, color="#999999", lw=0.8, ls="--")
             ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+            ax.yaxis.set_minor_formatter(NullFormatter())
             ax.set_xticks([])
             ax.set_title(f"{e['treatment']}\n÷ {e['reference']}", fontsize=7)
-        axes[0][0].set_ylabel("ratio of mean steps (per layout)")
-        axes[0][0].legend(fontsize=6, loc="best")
-        figure.suptitle(f"{dom['domain']}: {len(dom['layouts'])} layouts", fontsize=9, y=1.04)
+        for ax in panels[len(effects) :]:
+            ax.set_visible(False)
+        for row in axes:
+            row[0].set_ylabel("ratio of mean steps")
+        panels[0].legend(fontsize=6, loc="best")
+        figure.suptitle(
+            f"{dom['domain']}: {len(dom['layouts'])} layouts × {dom['runs_per_layout']} runs "
+            "(one dot per layout, sorted; 95% intervals)",
+            fontsize=9,
+        )
+        figure.tight_layout()
         stem = f"robustness_{dom['domain']}"
         files[f"Robustness over layouts: {dom['domain']}"] = save(figure, directory, stem)
     return files
