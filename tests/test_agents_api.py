@@ -205,9 +205,8 @@ def test_identification_cpu_is_not_learning_cpu(monkeypatch):
 
 
 def test_real_discovery_smoke():
-    discovery = pytest.importorskip("landmark_rl.discovery")
-    if not hasattr(discovery, "make_identifier"):
-        pytest.skip("landmark_rl.discovery.make_identifier is not there yet")
+    from landmark_rl import discovery
+
     model = four_rooms()
     result = learn(
         model, "sarsa_landmark_ddcf", episodes=60, seed=0, discovery=discovery.DiscoveryParams()
@@ -235,10 +234,8 @@ def test_gym_cliff_walking_one_step_sarsa():
 def test_gym_path_on_our_env_matches_the_model_kernel_statistically():
     # Same model through env.step: the learning rules are the same code as the reference.
     model = random_pomdp(6)
-    try:
-        from landmark_rl.env import FinitePOMDPEnv
-    except ImportError:
-        pytest.skip("landmark_rl.env.FinitePOMDPEnv is not there yet")
+    from landmark_rl.env import FinitePOMDPEnv
+
     env = FinitePOMDPEnv(model)
     via_gym = [learn(env, "sarsa_lambda", episodes=150, seed=s).steps.mean() for s in range(6)]
     via_kernel = [learn(model, "sarsa_lambda", episodes=150, seed=s).steps.mean() for s in range(6)]
@@ -290,7 +287,8 @@ def test_sarsa_landmark_beats_sarsa_lambda_on_four_rooms():
 
 
 def test_learn_on_a_pomdp_file(tmp_path):
-    io = pytest.importorskip("landmark_rl.io")
+    from landmark_rl import io
+
     model = random_pomdp(2, obs_reward=False)
     path = tmp_path / "tiny.POMDP"
     io.write_pomdp(model, path)

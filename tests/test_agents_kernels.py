@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -41,18 +39,10 @@ def random_pomdp(seed: int, n_states=6, n_actions=3, n_obs=4, obs_reward=True) -
 
 
 def four_rooms() -> FinitePOMDP:
-    """The domains package's four_rooms, or the shipped map if the registry is not there yet."""
-    try:
-        from landmark_rl.domains import load_domain
+    """The domains package's four_rooms."""
+    from landmark_rl.domains import load_domain
 
-        return load_domain("four_rooms")
-    except ImportError:
-        from landmark_rl.domains.mapfile import load_map
-
-        path = Path(__file__).resolve().parents[1] / "src/landmark_rl/domains/maps/four_rooms.map"
-        if not path.exists():
-            pytest.skip("four_rooms is not available yet")
-        return load_map(path)
+    return load_domain("four_rooms")
 
 
 def kernel_run(model, rule, params, landmark, epsilons, seed):

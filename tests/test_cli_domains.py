@@ -8,13 +8,8 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
+from landmark_rl import domains, figures
 from landmark_rl.cli import main
-
-domains = pytest.importorskip("landmark_rl.domains")
-if not hasattr(domains, "load_domain"):
-    pytest.skip("landmark_rl.domains is not there yet", allow_module_level=True)
-
-from landmark_rl import figures  # noqa: E402
 
 KEYS = ("states", "actions", "observations", "landmarks")
 
@@ -76,8 +71,6 @@ def test_show_writes_map_and_graph_figures(tmp_path, capsys):
 
 def test_show_svg_and_a_map_file(tmp_path, capsys):
     map_file = Path(domains.__file__).parent / "maps" / "zigzag.map"
-    if not map_file.exists():
-        pytest.skip("no zigzag.map shipped")
     assert main(["show", str(map_file), "--out", str(tmp_path), "--svg"]) == 0
     out = capsys.readouterr().out
     assert figures.text_map(domains.load_domain("zigzag")) in out

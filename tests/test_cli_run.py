@@ -84,7 +84,7 @@ def test_run_given_landmarks(capsys):
 
 
 def test_run_pomdp_file(tmp_path, capsys):
-    io = pytest.importorskip("landmark_rl.io")
+    from landmark_rl import io
     from test_agents_kernels import random_pomdp
 
     path = tmp_path / "tiny.POMDP"

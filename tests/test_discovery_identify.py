@@ -245,7 +245,8 @@ def two_rooms() -> FinitePOMDP:
     (its only twin would be the goal), so the goal sits on the bottom row two cells from the east
     wall; the doorway is on row 3.
     """
-    mapfile = pytest.importorskip("landmark_rl.domains.mapfile")
+    from landmark_rl.domains import mapfile
+
     rows = ["#" * 23]
     for r in range(1, 11):
         row = ["#", *"." * 10, "#", *"." * 10, "#"]
@@ -261,7 +262,8 @@ def two_rooms() -> FinitePOMDP:
 
 def _two_room_runs(discovery=None):
     """The two-room model and, for MDD and DDCF, the DiscoveryStats of seeds 0-9."""
-    agents = pytest.importorskip("landmark_rl.agents")
+    from landmark_rl import agents
+
     model = two_rooms()
     runs = {
         kind: [
@@ -358,7 +360,8 @@ def test_two_rooms_wide_peaks_with_support_find_only_the_doorway(kind):
     """The documented stricter reading (peaks over 3 hops, observed in half the positive bags)
     meets the issue's two-room check (measured: doorway 9/10 both, clean 8/10 MDD, 9/10 DDCF)
     but is not the default: on the paper's domains it finds almost nothing."""
-    agents = pytest.importorskip("landmark_rl.agents")
+    from landmark_rl import agents
+
     model = two_rooms()
     doorway = doorway_of(model)
     params = DiscoveryParams(peak_radius=3, min_support=0.5)
@@ -372,7 +375,8 @@ def test_two_rooms_wide_peaks_with_support_find_only_the_doorway(kind):
 
 def test_two_rooms_contracted_peaks_make_ddcf_more_selective():
     """A documented alternative: DD peaks among C_f compared through unsearched concepts."""
-    agents = pytest.importorskip("landmark_rl.agents")
+    from landmark_rl import agents
+
     model = two_rooms()
     doorway = doorway_of(model)
     params = DiscoveryParams(peak_neighbourhood="contracted")
@@ -396,7 +400,8 @@ def test_two_rooms_ddcf_searches_fewer_concepts(two_room_runs):
 def test_two_rooms_first_reading_of_peaks_adds_false_landmarks(kind):
     """The first reading (peaks against searched neighbours only, no support rule) is kept as
     an option; it finds the doorway but adds false landmarks (measured 4-12 per seed)."""
-    agents = pytest.importorskip("landmark_rl.agents")
+    from landmark_rl import agents
+
     model = two_rooms()
     doorway = doorway_of(model)
     params = DiscoveryParams(peak_neighbourhood="adjacent", min_support=0.0)
@@ -412,8 +417,8 @@ def test_two_rooms_first_reading_of_peaks_adds_false_landmarks(kind):
 def test_ddcf_beats_sarsa_lambda_on_zigzag():
     """Issue 4: SarsaLandmark+DDCF takes fewer mean steps per episode than Sarsa(λ) on zigzag,
     paired over 10 seeds at the paper's episode count, 95 % t interval on the difference."""
-    agents = pytest.importorskip("landmark_rl.agents")
-    domains = pytest.importorskip("landmark_rl.domains")
+    from landmark_rl import agents, domains
+
     model = domains.load_domain("zigzag")
     episodes = domains.DEFAULT_EPISODES["zigzag"]
 
@@ -426,7 +431,8 @@ def test_ddcf_beats_sarsa_lambda_on_zigzag():
         )
 
     diff = mean_steps("sarsa_lambda") - mean_steps("sarsa_landmark_ddcf")
-    stats = pytest.importorskip("scipy.stats")
+    from scipy import stats
+
     half = stats.t.ppf(0.975, len(diff) - 1) * diff.std(ddof=1) / np.sqrt(len(diff))
     assert diff.mean() - half > 0, (diff.mean(), half)
 

@@ -179,7 +179,8 @@ def test_positive_support_counts_own_occurrences():
 
 def test_fresh_observation_graph_equals_the_models():
     np.testing.assert_array_equal(observation_transition_graph(grid()), grid().observation_graph)
-    domains = pytest.importorskip("landmark_rl.domains")
+    from landmark_rl import domains
+
     for name in ("four_rooms", "elevator_escape"):
         model = domains.load_domain(name)
         np.testing.assert_array_equal(observation_transition_graph(model), model.observation_graph)

@@ -20,9 +20,8 @@ NORTH, EAST, SOUTH, WEST = range(4)
 
 
 def _domains():
-    domains = pytest.importorskip("landmark_rl.domains")
-    if not hasattr(domains, "GYM_IDS"):
-        pytest.skip("landmark_rl.domains has no GYM_IDS yet")
+    from landmark_rl import domains
+
     return domains
 
 

@@ -161,9 +161,8 @@ def test_phases_are_drawn_side_by_side(tmp_path):
 
 
 def _domains():
-    domains = pytest.importorskip("landmark_rl.domains")
-    if not hasattr(domains, "load_domain"):
-        pytest.skip("landmark_rl.domains is not there yet")
+    from landmark_rl import domains
+
     return domains
 
 

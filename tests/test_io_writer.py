@@ -48,7 +48,8 @@ def test_corpus_round_trip_is_exact(name):
 
 
 def _domain(name: str) -> FinitePOMDP:
-    domains = pytest.importorskip("landmark_rl.domains")
+    from landmark_rl import domains
+
     return domains.load_domain(name)
 
 
@@ -156,9 +157,8 @@ def test_argparse_options_feed_read_pomdp(tmp_path):
 
 
 def test_sarsa_lambda_identical_on_reimported_four_rooms(tmp_path):
-    agents = pytest.importorskip("landmark_rl.agents")
-    if not hasattr(agents, "learn"):
-        pytest.skip("agents.learn is not available yet")
+    from landmark_rl import agents
+
     model = _domain("four_rooms")
     again = read_pomdp(write_pomdp(model, tmp_path / "four_rooms.POMDP"))
     native = agents.learn(model, "sarsa_lambda", episodes=30, seed=7)

@@ -8,18 +8,24 @@ A block may be preceded by one marker line:
 * ``<!-- readme-test: skip (why) -->``: not run (the reason must be given);
 * ``<!-- readme-test: ci -->``: run only when ``LANDMARK_RL_CI=1`` (``.ci/run`` sets it), for
   blocks too slow for ``make test`` on a laptop.
+
+A block that uses an optional extra (a ``minigrid:`` TARGET) is skipped, with the reason, when
+the extra's module is not installed.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shutil
 import subprocess
 import sys
 import textwrap
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -31,6 +37,8 @@ MARKER = re.compile(r"<!--\s*readme-test:\s*(\w+)\s*(.*?)\s*-->")
 FENCE = re.compile(r"^\s*```(\w*)\s*$")  # also indented, inside a list item
 #: Directories of the clone the README's commands read.
 CLONE_DIRS = ("examples", "experiments")
+#: Optional extras a block can need: a string its text contains → the extra's module.
+EXTRAS = {"minigrid:": "minigrid"}
 
 
 @dataclass(frozen=True)
@@ -74,6 +82,16 @@ def readme_blocks(text: str, file: str = "README.md") -> list[Block]:
     return blocks
 
 
+def missing_extra(
+    block: Block, find_spec: Callable[[str], Any] = importlib.util.find_spec
+) -> str | None:
+    """The optional extra ``block`` needs that is not installed, or None."""
+    for needle, module in EXTRAS.items():
+        if needle in block.text and find_spec(module) is None:
+            return module
+    return None
+
+
 BLOCKS = [
     block
     for name in READMES
@@ -82,10 +100,20 @@ BLOCKS = [
 ]
 
 
-def _params():
-    for block in BLOCKS:
+def _params(
+    blocks: Iterable[Block] = BLOCKS,
+    find_spec: Callable[[str], Any] = importlib.util.find_spec,
+):
+    for block in blocks:
         marks = []
-        if block.marker == "skip":
+        extra = missing_extra(block, find_spec)
+        if extra:
+            marks.append(
+                pytest.mark.skip(
+                    reason=f"needs the {extra} extra: pip install 'landmark-rl[{extra}]'"
+                )
+            )
+        elif block.marker == "skip":
             marks.append(pytest.mark.skip(reason=f"README marks it: {block.reason}"))
         elif block.marker == "ci":
             marks += [
@@ -139,6 +167,24 @@ def test_marker_parsing_sees_the_line_before_a_fence():
         3,
     )
     assert (second.marker, second.language, second.text) == ("", "python", "x = 1\n")
+
+
+def test_a_minigrid_block_is_skipped_when_the_extra_is_absent():
+    minigrid, plain = readme_blocks(
+        "```sh\nlandmark-rl show minigrid:MiniGrid-Empty-5x5-v0\n```\n"
+        "```sh\nlandmark-rl domains\n```\n"
+    )
+    absent, installed = (lambda name: None), (lambda name: object())
+    assert missing_extra(minigrid, absent) == "minigrid"
+    assert missing_extra(minigrid, installed) is None
+    assert missing_extra(plain, absent) is None
+    # The README's own MiniGrid block is seen, and its parameter carries the skip and its reason.
+    needing = [b for b in BLOCKS if b.file == "README.md" and missing_extra(b, absent)]
+    assert needing
+    for param in _params(needing, absent):
+        (mark,) = param.marks
+        assert mark.name == "skip" and "minigrid extra" in mark.kwargs["reason"]
+    assert all(not param.marks for param in _params(needing, installed))
 
 
 @pytest.mark.parametrize("block", list(_params()))

@@ -226,10 +226,6 @@ def test_intervals_of_bounded_quantities_stay_in_range(tmp_path):
 REPORT_JSON = Path(__file__).resolve().parents[1] / "docs" / "results" / "report.json"
 
 
-@pytest.mark.skipif(
-    not REPORT_JSON.exists() or '"ci_method"' not in REPORT_JSON.read_text(),
-    reason="docs/results/report.json predates bootstrap intervals (rebuilt by the reproduction)",
-)
 def test_the_committed_report_has_every_claim_and_intervals_in_range():
     content = json.loads(REPORT_JSON.read_text())
     assert out_of_range(content) == []
