@@ -25,7 +25,6 @@ nav:
   - Semantics: semantics.md
   - Paper map: paper-map.md
   - Decisions: decisions.md
-  - History: history.md
   - Full reproduction report: results/report.md
   - API reference:
       - Overview: api/index.md
