@@ -27,6 +27,7 @@ import gymnasium
 import numpy as np
 from gymnasium.spaces import Discrete
 
+from landmark_rl.agents.continuous import learn_continuous
 from landmark_rl.agents.kernels import run_with_params
 from landmark_rl.agents.params import (
     DISCOVERY_ALGORITHMS,
@@ -36,6 +37,7 @@ from landmark_rl.agents.params import (
     rule_of,
 )
 from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.continuous.target import ContinuousTarget, continuous_target, is_continuous
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
@@ -171,11 +173,18 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         return target, None, target.name
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
         target = make_gym_env(target)
+    elif isinstance(target, ContinuousTarget):
+        return None, target, target.name
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
         model = load_target(target)
         return model, None, target if target in DOMAIN_NAMES else model.name
+    if isinstance(target, ContinuousTarget):
+        return None, target, target.name
     if isinstance(target, gymnasium.Env):
+        spec = getattr(target, "spec", None)
+        if spec is not None and is_continuous(spec.id, target):
+            return None, continuous_target(GYM_PREFIX + spec.id, target), GYM_PREFIX + spec.id
         for label, space in (
             ("observation", target.observation_space),
             ("action", target.action_space),
@@ -205,15 +214,19 @@ def _minigrid_hint(env: Any) -> str:
 
 
 def make_gym_env(target: str) -> Any:
-    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included).
+    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included);
+    a :class:`~landmark_rl.continuous.target.ContinuousTarget` for a Box observation space or a
+    ``gym:<id>?options`` target (docs/continuous.md).
 
     Raises:
-        LandmarkRLError: the id is not registered or cannot be made.
+        LandmarkRLError: the id is not registered or cannot be made; bad discretisation options.
     """
-    env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
+    full = target if target.startswith(GYM_PREFIX) else GYM_PREFIX + target
+    env_id = full[len(GYM_PREFIX) :].partition("?")[0]
     register_domains()  # the landmark_rl/* ids (idempotent)
     try:
-        return gymnasium.make(env_id)
+        env = gymnasium.make(env_id)
+        return continuous_target(full, env) if is_continuous(full, env) else env
     except gymnasium.error.Error as error:
         hint = ""
         if env_id.startswith(("MiniGrid-", "BabyAI-")):
@@ -356,6 +369,10 @@ def learn(
     seed_data = _seed_as_data(seed)
     rng = _make_rng(seed)
     rule = rule_of(algorithm)
+    if isinstance(env, ContinuousTarget):
+        return _learn_continuous_target(
+            env, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
+        )
     n_observations = model.n_observations if model is not None else int(env.observation_space.n)
     n_actions = model.n_actions if model is not None else int(env.action_space.n)
     env_model = getattr(getattr(env, "unwrapped", None), "model", None)
@@ -411,6 +428,38 @@ def learn(
         learning_cpu_seconds=cpu,
         success=success,
         success_rule=success_rule,
+    )
+
+
+def _learn_continuous_target(
+    target, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
+):
+    """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
+    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
+        parts = learn_continuous(
+            target, algorithm, params, mask, params.epsilons(params.episodes), rng, discovery,
+            bar if bar is not None else (lambda n: None),
+        )  # fmt: skip
+    q = parts["q"]
+    _check_divergence(q, parts["returns"], None, params, target.name)
+    return LearningResult(
+        domain=target.name,
+        algorithm=algorithm,
+        episodes=params.episodes,
+        seed=seed_data,
+        params=params,
+        steps=parts["steps"],
+        returns=parts["returns"],
+        q=q,
+        greedy_policy=np.argmax(q, axis=1).astype(np.int64),
+        landmarks=np.flatnonzero(parts["mask"]).astype(np.int64),
+        landmark_episodes=parts["landmark_episodes"],
+        discovery=parts["discovery"],
+        wall_seconds=time.perf_counter() - wall_start,
+        learning_cpu_seconds=parts["cpu"],
+        success=parts["success"],
+        success_rule=parts["success_rule"],
     )
 
 
