@@ -20,6 +20,7 @@ nav:
   - Home: index.md
   - Architecture: architecture.md
   - Map format: map-format.md
+  - Continuous spaces: continuous.md
   - Experiments: experiments.md
   - Results schema: results-schema.md
   - Semantics: semantics.md
@@ -27,6 +28,7 @@ nav:
   - Decisions: decisions.md
   - History: history.md
   - Full reproduction report: results/report.md
+  - Continuous spaces report: results/continuous/report.md
   - API reference:
       - Overview: api/index.md
       - Learning (agents): api/agents.md

@@ -17,6 +17,7 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -37,7 +38,13 @@ from landmark_rl.agents.params import (
     rule_of,
 )
 from landmark_rl.agents.reference import TabularSarsa
-from landmark_rl.continuous.target import ContinuousTarget, continuous_target, is_continuous
+from landmark_rl.continuous.target import (
+    ContinuousTarget,
+    continuous_target,
+    is_continuous,
+    is_domain_name,
+    target_of_domain,
+)
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
@@ -171,6 +178,10 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     """(model, env, name) for a target; exactly one of model and env is set."""
     if isinstance(target, FinitePOMDP):
         return target, None, target.name
+    if isinstance(target, str) and is_domain_name(target):
+        # A spec's name of a continuous target (gym_<id>+...): the same target, that name kept.
+        resolved = make_gym_env(target_of_domain(target))
+        return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
         target = make_gym_env(target)
     elif isinstance(target, ContinuousTarget):

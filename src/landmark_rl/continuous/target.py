@@ -18,7 +18,9 @@ one discretisation name the same task.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import json
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,6 +112,16 @@ class ContinuousTarget:
     @property
     def n_observations(self) -> int:
         return self.discretiser.n_observations
+
+    @property
+    def fingerprint(self) -> str:
+        """16 hex digits over what decides its runs: the canonical discretisation, the action
+        values, whether the dynamics are compiled, and the Gymnasium version."""
+        import gymnasium
+
+        actions = None if self.action_values is None else self.action_values.tolist()
+        content = [self.canonical, actions, self.kind, self.time_limit, gymnasium.__version__]
+        return hashlib.sha256(json.dumps(content).encode()).hexdigest()[:16]
 
     @property
     def compiled(self) -> bool:
@@ -262,3 +274,35 @@ def continuous_target(target: str, env: Any) -> ContinuousTarget:
         time_limit=int(limit) if limit is not None else None,
         env=env,
     )
+
+
+#: Prefix of the domain name of a continuous target (a safe file-name component, for specs and
+#: result stores): ``gym:CartPole-v1?observe=0,2&bins=10`` is
+#: ``gym_CartPole-v1+observe_0_2+bins_10``.
+DOMAIN_PREFIX = "gym_"
+
+
+def domain_name(target: str) -> str:
+    """The domain name of a ``gym:`` TARGET: options joined by ``+``, values by ``_`` (in the
+    order written); :func:`target_of_domain` reads it back."""
+    env_id, options = split_target(target)
+    parts = [env_id]
+    for key, value in options.items():
+        values = [v.strip().replace("e+", "e") for v in value.split(",")]
+        parts.append("_".join([key, *values]))
+    return DOMAIN_PREFIX + "+".join(parts)
+
+
+def is_domain_name(name: object) -> bool:
+    """Whether ``name`` is a domain name of :func:`domain_name`."""
+    return isinstance(name, str) and name.startswith(DOMAIN_PREFIX)
+
+
+def target_of_domain(name: str) -> str:
+    """The ``gym:`` TARGET of a domain name of :func:`domain_name`."""
+    env_id, *parts = name[len(DOMAIN_PREFIX) :].split("+")
+    options = []
+    for part in parts:
+        key, _, values = part.partition("_")
+        options.append(f"{key}={values.replace('_', ',')}")
+    return GYM_PREFIX + env_id + ("?" + "&".join(options) if options else "")

@@ -55,6 +55,11 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import check_safe_name, is_safe_name
 from landmark_rl.paper import PAPER_EPISODES
 
+#: Prefix of a continuous Gymnasium TARGET in a spec's domains, and of its domain name
+#: (docs/continuous.md).
+GYM_PREFIX = "gym:"
+GYM_DOMAIN_PREFIX = "gym_"
+
 #: Bump when the layout or meaning of the stored per-run files changes. 2: version 1 stored
 #: DiscoveryStats.structure_cpu_seconds (a part of it) as timing__identification_cpu_seconds.
 #: 3: MDD/DDCF runs store their oracle runs (``oracle_*``) and the identifiers' work counts
@@ -142,14 +147,46 @@ def known_domains() -> tuple[str, ...]:
     return DOMAIN_TABLE
 
 
+def _gym_target(name: str) -> Any:
+    """The :class:`~landmark_rl.continuous.target.ContinuousTarget` of a ``gym_`` domain name
+    (a Gymnasium env with Discrete observations has no discretisation and is refused)."""
+    from landmark_rl.agents.api import make_gym_env
+    from landmark_rl.continuous.target import ContinuousTarget, target_of_domain
+
+    target = make_gym_env(target_of_domain(name))
+    if not isinstance(target, ContinuousTarget):
+        raise LandmarkRLError(f"{name}: a spec's gym: domain must have a Box observation space")
+    return target
+
+
+def domain_fingerprint(domain: str) -> str:
+    """The fingerprint of a domain's content: its model's, or for a continuous ``gym:`` target
+    its discretisation and dynamics (:attr:`ContinuousTarget.fingerprint`)."""
+    if domain.startswith(GYM_DOMAIN_PREFIX):
+        return str(_gym_target(domain).fingerprint)
+    return str(load_domain(domain).fingerprint)
+
+
 def normalise_domain(name: Any, source: str) -> Any:
     """A spec's domain entry as the domain name it stands for.
 
     A MiniGrid TARGET ``minigrid:<env-id>?seed=N`` becomes its name ``minigrid_<env-id>_seed<N>``
-    (checked); anything else is returned unchanged for the usual checks.
+    (checked); a continuous Gymnasium TARGET ``gym:<id>[?observe=...&bins=...]``
+    (docs/continuous.md) becomes its name ``gym_<id>+<option>_<values>...`` (checked); anything
+    else is returned unchanged for the usual checks.
     """
+    from landmark_rl.continuous import target as continuous
     from landmark_rl.domains.minigrid import domain_name, is_minigrid_name
 
+    if isinstance(name, str) and name.startswith((GYM_PREFIX, continuous.DOMAIN_PREFIX)):
+        try:
+            if name.startswith(GYM_PREFIX):
+                name = continuous.domain_name(name)
+            check_safe_name(name, "gym domain name")
+            _gym_target(name)
+        except LandmarkRLError as error:
+            raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+        return name
     if not is_minigrid_name(name):
         return name
     try:
@@ -207,7 +244,7 @@ class ExperimentSpec:
         """
         # The domains' own content counts too: a changed map must not reuse old results.
         try:
-            models = {domain: load_domain(domain).fingerprint for domain in self.domains}
+            models = {domain: domain_fingerprint(domain) for domain in self.domains}
         except LandmarkRLError as error:  # a MiniGrid layout that does not compile
             raise LandmarkRLError(f"{self.source}: 'domains': {error}") from None
         spec = self.normalised()
@@ -303,7 +340,9 @@ def spec_from_mapping(
         # MiniGrid entries are checked (and renamed) here; they are allowed names from then on.
         raw_domains = [normalise_domain(d, source) for d in raw_domains]
         minigrid_domains = tuple(
-            d for d in raw_domains if isinstance(d, str) and d.startswith("minigrid_")
+            d
+            for d in raw_domains
+            if isinstance(d, str) and d.startswith(("minigrid_", GYM_DOMAIN_PREFIX))
         )
     domains = _get_names(
         {"domains": raw_domains}, "domains", known_domains() + minigrid_domains, source
