@@ -101,8 +101,9 @@ def test_learn_rejects_bad_input(kwargs, message):
 def test_learn_rejects_bad_targets():
     with pytest.raises(LandmarkRLError, match="target: expected"):
         learn(42)
-    with pytest.raises(LandmarkRLError, match="observation space must be Discrete"):
-        learn(gym.make("CartPole-v1"), "sarsa_lambda", episodes=1)
+    # A Box observation space is discretised (docs/continuous.md); Box actions need actions=N.
+    with pytest.raises(LandmarkRLError, match="is continuous; add actions=N"):
+        learn(gym.make("Pendulum-v1"), "sarsa_lambda", episodes=1)
     with pytest.raises(LandmarkRLError, match="needs a FinitePOMDP"):
         learn(gym.make("CliffWalking-v1"), "sarsa_landmark_ddcf", episodes=1)
 

@@ -102,7 +102,7 @@ def test_run_pomdp_file(tmp_path, capsys):
         (["four_rooms", "--episodes", "0"], "episodes must be a positive integer"),
         (["four_rooms", "--episodes", "-4"], "episodes must be a positive integer"),
         (["four_rooms", "--landmarks", "999"], "out of range"),
-        (["gym:CartPole-v1", "--algorithm", "sarsa_lambda"], "must be Discrete"),
+        (["gym:Pendulum-v1", "--algorithm", "sarsa_lambda"], "add actions=N"),
         (["gym:NoSuchEnv-v0"], "gym:NoSuchEnv-v0"),
         (["no_such_domain"], "no_such_domain"),
         (["four_rooms", "--epsilon-schedule", "cosine"], "unknown schedule 'cosine'"),

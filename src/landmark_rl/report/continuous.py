@@ -114,6 +114,14 @@ def collect(spec: ExperimentSpec, spec_dir: Path) -> dict[str, Any]:
                     }
                     for o, k in sorted(counts.items(), key=lambda item: (-item[1], item[0]))
                 ]
+                # DD's positive bags are successful episodes: none among them, no landmark.
+                row["discovery_episodes"] = int(records[0].meta["discovery"]["episodes"])
+                row["successful_discovery_episodes"] = int(
+                    sum(
+                        r.data["success"][: int(r.meta["discovery"]["episodes"])].sum()
+                        for r in records
+                    )
+                )
                 row["identification_cpu_seconds"] = round(
                     float(sum(r.timing["identification_cpu_seconds"] for r in records)), 3
                 )
@@ -255,7 +263,8 @@ def markdown(report: dict[str, Any], figures: list[str]) -> str:
             where = "; ".join(cell(b) for b in top)
             lines.append(
                 f"- `{entry['target']}`, {ALGORITHM_LABELS[algorithm]}: "
-                f"{len(row['identified_bins'])} distinct bins"
+                f"{row['successful_discovery_episodes']} successful discovery episodes over all "
+                f"runs, {len(row['identified_bins'])} distinct bins"
                 + (f"; most often {where}" if top else "")
             )
     lines += ["", "## Figures", ""]
