@@ -36,6 +36,7 @@ nav:
       - Domains: api/domains.md
       - Gymnasium (env): api/env.md
       - Discovery: api/discovery.md
+      - Continuous spaces: api/continuous.md
       - .POMDP files (io): api/io.md
       - Experiments: api/experiments.md
       - Report: api/report.md

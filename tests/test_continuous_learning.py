@@ -79,7 +79,8 @@ def test_mdd_refused_with_one_line():
     assert "\n" not in str(info.value)
 
 
-def test_python_loop_for_other_box_envs(capsys):
+def test_python_loop_for_other_box_envs(capsys, monkeypatch):
+    monkeypatch.setattr("landmark_rl.agents.continuous._said_slow", set())
     result = learn("gym:Pendulum-v1?actions=3&bins=4", "sarsa_lambda", episodes=2, seed=0)
     assert result.steps.tolist() == [200, 200]
     err = capsys.readouterr().err
