@@ -72,3 +72,10 @@ def test_readme_numbers_are_the_reports():
                     assert row["successful_discovery_episodes"] == 0
                     assert f"none of its {row['discovery_episodes']} discovery episodes" in text
     assert report["runs"] == 20 and "20 runs per cell" in text
+
+
+def test_committed_report_is_of_the_current_spec():
+    from landmark_rl.experiments.spec import load_spec
+
+    report = json.loads(REPORT.read_text(encoding="utf-8"))
+    assert load_spec(ROOT / "experiments" / "continuous.toml").spec_hash == report["spec_hash"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import gymnasium
 import numpy as np
 import pytest
 
@@ -114,3 +115,56 @@ def test_bad_target_options_refused_with_one_line(target, message):
     with pytest.raises(LandmarkRLError, match=message) as info:
         make_gym_env(target)
     assert "\n" not in str(info.value)
+
+
+class _Drift(gymnasium.Env):
+    """A 2-D Box env with unbounded observations; observation NaN from step ``nan_at`` on."""
+
+    observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)
+    action_space = gymnasium.spaces.Discrete(2)
+
+    def __init__(self, nan_at: int = 10**9) -> None:
+        self.nan_at = nan_at
+        self.t = 0
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(2), {}
+
+    def step(self, action):
+        self.t += 1
+        value = math.nan if self.t >= self.nan_at else 0.1 * self.t
+        return np.array([value, -value]), 0.0, self.t >= 5, False, {}
+
+
+def test_unbounded_space_without_default_needs_given_bounds():
+    from landmark_rl.agents import learn
+    from landmark_rl.continuous.target import continuous_target
+
+    with pytest.raises(LandmarkRLError, match="dimension 0: its bounds") as info:
+        continuous_target("gym:Drift-v0", _Drift())
+    assert "\n" not in str(info.value)
+    target = continuous_target("gym:Drift-v0?bins=4&low=0,-1&high=1,0", _Drift())
+    result = learn(target, "sarsa_lambda", episodes=3, seed=0)
+    assert result.steps.tolist() == [5, 5, 5]
+
+
+def test_nan_observation_from_an_env_is_refused_with_one_line():
+    from landmark_rl.agents import learn
+    from landmark_rl.continuous.target import continuous_target
+
+    target = continuous_target("gym:Drift-v0?low=0,-1&high=1,0", _Drift(nan_at=3))
+    with pytest.raises(LandmarkRLError, match="dimension 0 is NaN") as info:
+        learn(target, "sarsa_lambda", episodes=2, seed=0)
+    assert "\n" not in str(info.value)
+
+
+def test_an_env_made_with_other_arguments_is_not_compiled():
+    from landmark_rl.continuous.target import continuous_target
+
+    assert continuous_target("gym:CartPole-v1", gymnasium.make("CartPole-v1")).compiled
+    changed = gymnasium.make("CartPole-v1", sutton_barto_reward=True)
+    assert not continuous_target("gym:CartPole-v1", changed).compiled
+    shorter = gymnasium.make("CartPole-v1", max_episode_steps=100)
+    assert not continuous_target("gym:CartPole-v1", shorter).compiled

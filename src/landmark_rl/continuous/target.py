@@ -251,8 +251,11 @@ def continuous_target(target: str, env: Any) -> ContinuousTarget:
     spec = getattr(env, "spec", None)
     limit = getattr(spec, "max_episode_steps", None)
     kind = dynamics.COMPILED_ENVS.get(env_id)
-    if kind is not None and limit != dynamics.TIME_LIMIT[kind]:
-        kind = None  # another time limit than the registered env's: not the compiled one
+    made_with = dict(getattr(spec, "kwargs", None) or {})
+    made_with.pop("render_mode", None)
+    if kind is not None and (limit != dynamics.TIME_LIMIT[kind] or made_with):
+        # Made with another time limit or other arguments: not the env the kernel compiles.
+        kind = None
     query = "&".join(
         [
             "observe=" + ",".join(map(str, observe)),
