@@ -3,7 +3,10 @@
 A target is a :class:`~landmark_rl.model.FinitePOMDP`, a string the command line accepts as
 TARGET (a domain name, a ``.map`` or ``.POMDP`` path, ``gym:<id>``), or a ``gymnasium.Env`` with
 Discrete observation and action spaces. Models run in compiled kernels; Gymnasium environments
-run in a plain-Python loop through ``env.step`` with the reference learner.
+run in a plain-Python loop through ``env.step`` with the reference learner. A ``Box``
+observation space (``gym:CartPole-v1``, ``gym:<id>?observe=0,2&bins=10``) is discretised and
+runs in :mod:`landmark_rl.agents.continuous` (compiled for CartPole, MountainCar and Acrobot;
+docs/continuous.md).
 
 Success of a Gymnasium episode (:data:`GYM_SUCCESS_RULES`): ``info["is_success"]`` at the
 episode's last step when the environment gives it (``info["success"]`` for this project's own
@@ -350,7 +353,9 @@ def learn(
         target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
             ``.map`` file (``landmark_rl.domains.load_map``) or a ``.POMDP`` file
             (``landmark_rl.io.read_pomdp`` with its defaults), ``gym:<id>`` (``gymnasium.make``)
-            or a ``gymnasium.Env`` with Discrete observation and action spaces.
+            or a ``gymnasium.Env`` with Discrete observation and action spaces; a Box
+            observation space discretised (``gym:<id>?observe=...&bins=...``, a
+            :class:`~landmark_rl.continuous.target.ContinuousTarget`, docs/continuous.md).
         algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
             ``sarsa_landmark_ddcf`` or ``sarsa_landmark_none`` (SarsaLandmark with an empty
             landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks).
