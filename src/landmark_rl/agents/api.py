@@ -186,9 +186,7 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         resolved = make_gym_env(target_of_domain(target))
         return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
-        target = make_gym_env(target)
-    elif isinstance(target, ContinuousTarget):
-        return None, target, target.name
+        target = make_gym_env(target)  # a ContinuousTarget for a Box observation space
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
         model = load_target(target)
