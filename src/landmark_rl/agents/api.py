@@ -3,7 +3,10 @@
 A target is a :class:`~landmark_rl.model.FinitePOMDP`, a string the command line accepts as
 TARGET (a domain name, a ``.map`` or ``.POMDP`` path, ``gym:<id>``), or a ``gymnasium.Env`` with
 Discrete observation and action spaces. Models run in compiled kernels; Gymnasium environments
-run in a plain-Python loop through ``env.step`` with the reference learner.
+run in a plain-Python loop through ``env.step`` with the reference learner. A ``Box``
+observation space (``gym:CartPole-v1``, ``gym:<id>?observe=0,2&bins=10``) is discretised and
+runs in :mod:`landmark_rl.agents.continuous` (compiled for CartPole, MountainCar and Acrobot;
+docs/continuous.md).
 
 Success of a Gymnasium episode (:data:`GYM_SUCCESS_RULES`): ``info["is_success"]`` at the
 episode's last step when the environment gives it (``info["success"]`` for this project's own
@@ -17,6 +20,7 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -27,6 +31,7 @@ import gymnasium
 import numpy as np
 from gymnasium.spaces import Discrete
 
+from landmark_rl.agents.continuous import learn_continuous
 from landmark_rl.agents.kernels import run_with_params
 from landmark_rl.agents.params import (
     DISCOVERY_ALGORITHMS,
@@ -36,6 +41,13 @@ from landmark_rl.agents.params import (
     rule_of,
 )
 from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.continuous.target import (
+    ContinuousTarget,
+    continuous_target,
+    is_continuous,
+    is_domain_name,
+    target_of_domain,
+)
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
@@ -169,13 +181,22 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     """(model, env, name) for a target; exactly one of model and env is set."""
     if isinstance(target, FinitePOMDP):
         return target, None, target.name
+    if isinstance(target, str) and is_domain_name(target):
+        # A spec's name of a continuous target (gym_<id>+...): the same target, that name kept.
+        resolved = make_gym_env(target_of_domain(target))
+        return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
-        target = make_gym_env(target)
+        target = make_gym_env(target)  # a ContinuousTarget for a Box observation space
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
         model = load_target(target)
         return model, None, target if target in DOMAIN_NAMES else model.name
+    if isinstance(target, ContinuousTarget):
+        return None, target, target.name
     if isinstance(target, gymnasium.Env):
+        spec = getattr(target, "spec", None)
+        if spec is not None and is_continuous(spec.id, target):
+            return None, continuous_target(GYM_PREFIX + spec.id, target), GYM_PREFIX + spec.id
         for label, space in (
             ("observation", target.observation_space),
             ("action", target.action_space),
@@ -205,15 +226,19 @@ def _minigrid_hint(env: Any) -> str:
 
 
 def make_gym_env(target: str) -> Any:
-    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included).
+    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included);
+    a :class:`~landmark_rl.continuous.target.ContinuousTarget` for a Box observation space or a
+    ``gym:<id>?options`` target (docs/continuous.md).
 
     Raises:
-        LandmarkRLError: the id is not registered or cannot be made.
+        LandmarkRLError: the id is not registered or cannot be made; bad discretisation options.
     """
-    env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
+    full = target if target.startswith(GYM_PREFIX) else GYM_PREFIX + target
+    env_id = full[len(GYM_PREFIX) :].partition("?")[0]
     register_domains()  # the landmark_rl/* ids (idempotent)
     try:
-        return gymnasium.make(env_id)
+        env = gymnasium.make(env_id)
+        return continuous_target(full, env) if is_continuous(full, env) else env
     except gymnasium.error.Error as error:
         hint = ""
         if env_id.startswith(("MiniGrid-", "BabyAI-")):
@@ -326,7 +351,9 @@ def learn(
         target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
             ``.map`` file (``landmark_rl.domains.load_map``) or a ``.POMDP`` file
             (``landmark_rl.io.read_pomdp`` with its defaults), ``gym:<id>`` (``gymnasium.make``)
-            or a ``gymnasium.Env`` with Discrete observation and action spaces.
+            or a ``gymnasium.Env`` with Discrete observation and action spaces; a Box
+            observation space discretised (``gym:<id>?observe=...&bins=...``, a
+            :class:`~landmark_rl.continuous.target.ContinuousTarget`, docs/continuous.md).
         algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
             ``sarsa_landmark_ddcf`` or ``sarsa_landmark_none`` (SarsaLandmark with an empty
             landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks).
@@ -356,6 +383,10 @@ def learn(
     seed_data = _seed_as_data(seed)
     rng = _make_rng(seed)
     rule = rule_of(algorithm)
+    if isinstance(env, ContinuousTarget):
+        return _learn_continuous_target(
+            env, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
+        )
     n_observations = model.n_observations if model is not None else int(env.observation_space.n)
     n_actions = model.n_actions if model is not None else int(env.action_space.n)
     env_model = getattr(getattr(env, "unwrapped", None), "model", None)
@@ -411,6 +442,38 @@ def learn(
         learning_cpu_seconds=cpu,
         success=success,
         success_rule=success_rule,
+    )
+
+
+def _learn_continuous_target(
+    target, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
+):
+    """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
+    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
+        parts = learn_continuous(
+            target, algorithm, params, mask, params.epsilons(params.episodes), rng, discovery,
+            bar if bar is not None else (lambda n: None),
+        )  # fmt: skip
+    q = parts["q"]
+    _check_divergence(q, parts["returns"], None, params, target.name)
+    return LearningResult(
+        domain=target.name,
+        algorithm=algorithm,
+        episodes=params.episodes,
+        seed=seed_data,
+        params=params,
+        steps=parts["steps"],
+        returns=parts["returns"],
+        q=q,
+        greedy_policy=np.argmax(q, axis=1).astype(np.int64),
+        landmarks=np.flatnonzero(parts["mask"]).astype(np.int64),
+        landmark_episodes=parts["landmark_episodes"],
+        discovery=parts["discovery"],
+        wall_seconds=time.perf_counter() - wall_start,
+        learning_cpu_seconds=parts["cpu"],
+        success=parts["success"],
+        success_rule=parts["success_rule"],
     )
 
 
