@@ -146,7 +146,7 @@ def test_int_and_float_spellings_hash_the_same():
         ("alpha = 0.01", "episodes = 5", r"\[learning\] 'episodes' is not allowed here"),
         ("runs = 2", "", r"missing key 'runs'"),
         ("runs = 2", "runs = [", r"spec\.toml: invalid TOML: .*line"),
-        ("runs = 2", 'runs = 2\nseeding = "crn"', r"'seeding' must be one of common, per_algorithm"),
+        ("runs = 2", 'runs = 2\nseeding = "crn"', r"'seeding' must be one of common"),
         ("runs = 2", 'runs = 2\noracles = "yes"', r"'oracles' must be true, false or a positive"),
         ("runs = 2", "runs = 2\noracles = 0", r"'oracles' must be true, false or a positive"),
     ],

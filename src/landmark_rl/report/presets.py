@@ -155,17 +155,20 @@ def _diff(d: dict[str, Any] | None) -> str:
     if not d or d.get("difference") is None:
         return "–"
     verdict = f" {d['equivalence']}" if d.get("equivalence") else ""
+    ratio = d.get("ratio") or {}
+    if ratio.get("mean") is not None:
+        verdict = f", ×{_ratio(ratio, 2)}" + verdict
     if d.get("ci_low") is None:
         return f"{d['difference']:+.1f}{verdict}"
     return f"{d['difference']:+.1f} [{d['ci_low']:+.1f}, {d['ci_high']:+.1f}]{verdict}"
 
 
-def _ratio(d: dict[str, Any] | None) -> str:
+def _ratio(d: dict[str, Any] | None, digits: int = 1) -> str:
     if not d or d.get("mean") is None:
         return "–"
     if d.get("ci_low") is None:
-        return f"{d['mean']:.1f}"
-    return f"{d['mean']:.1f} [{d['ci_low']:.1f}, {d['ci_high']:.1f}]"
+        return f"{d['mean']:.{digits}f}"
+    return f"{d['mean']:.{digits}f} [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -181,9 +184,10 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "above are judged on the `paper` preset. Mean steps per episode, precision, recall, |C| "
         "and the searched set; the last two columns give the difference in mean steps against "
         "SarsaLandmark without landmarks and against SarsaLandmark (negative: faster), runs "
-        "paired by index, with its 95% paired bootstrap interval and the TOST outcome (±5% of "
-        "the reference); *CPU × paper*: the improved preset's mean identification CPU seconds "
-        "(in-sweep) over the paper preset's, same runs, with its paired bootstrap interval.",
+        "paired by index, with its 95% paired bootstrap interval, the ratio of means (×) with "
+        "its interval and the TOST outcome (±5% of the reference); *CPU × paper*: the improved "
+        "preset's mean identification CPU seconds (in-sweep) over the paper preset's, same "
+        "runs, with its paired bootstrap interval.",
         "",
         "| domain | method | preset | mean steps | precision | recall | concepts | searched | "
         "vs no landmarks | vs SarsaLandmark | CPU × paper |",
