@@ -758,8 +758,7 @@ def _check_text(check: dict[str, Any]) -> str:
     what = check.get("attribute", "mean steps")
     effect = check.get("effect") or {}
     parts = [
-        f"{domain}: {what} {_al(first)} {_g(mean_first)} vs {_al(second)} "
-        f"{_g(mean_second)}",
+        f"{domain}: {what} {_al(first)} {_g(mean_first)} vs {_al(second)} {_g(mean_second)}",
         f"difference {_interval_text(effect.get('difference'), 2, signed=True)}",
         f"ratio {_interval_text(effect.get('ratio'), 3)}",
     ]
