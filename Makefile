@@ -40,6 +40,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/run.py
 	$(PY) benchmarks/size_sweep.py --max-states $(BENCH_MAX_STATES)
 	$(PY) benchmarks/minigrid_speed.py
+	$(PY) benchmarks/continuous_speed.py
 
 # The sparse model's size sweep (grids of 9×9 rooms) goes up to this many states in `make bench`;
 # `make bench BENCH_MAX_STATES=1100000` runs it to the 1001×1001 map and beyond (~2 min).

@@ -6,6 +6,8 @@ import json
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 REPORT = ROOT / "docs" / "results" / "continuous" / "report.json"
 
@@ -75,7 +77,25 @@ def test_readme_numbers_are_the_reports():
 
 
 def test_committed_report_is_of_the_current_spec():
+    """The spec hash covers what is ours (the spec, the discretisations, the compiled dynamics'
+    identity and time limits), not the Gymnasium release: every domain of the spec is compiled."""
     from landmark_rl.experiments.spec import load_spec
 
     report = json.loads(REPORT.read_text(encoding="utf-8"))
+    assert all(entry["compiled"] for entry in report["domains"].values())
     assert load_spec(ROOT / "experiments" / "continuous.toml").spec_hash == report["spec_hash"]
+
+
+def test_committed_report_was_made_with_the_installed_gymnasium():
+    """Said, not failed, when Gymnasium differs: tests/test_continuous_dynamics.py replays the
+    compiled dynamics against the installed Gymnasium, which is what could break the report."""
+    import gymnasium
+
+    made_with = json.loads(REPORT.read_text(encoding="utf-8"))["gymnasium_versions"]
+    assert made_with and "unknown" not in made_with
+    if made_with != [gymnasium.__version__]:
+        pytest.skip(
+            f"the committed continuous report was made with Gymnasium {', '.join(made_with)}, "
+            f"{gymnasium.__version__} is installed; its compiled dynamics are replayed against "
+            "the installed one by tests/test_continuous_dynamics.py"
+        )

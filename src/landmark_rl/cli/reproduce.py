@@ -120,15 +120,27 @@ def run(args: argparse.Namespace) -> int:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
         return interrupt_status()
     if not args.no_report:
-        from landmark_rl.report import write_report
-
-        cpu_pass(outcome.spec_dir, args)
-        path = write_report(outcome.spec_dir)
+        path = write_any_report(Path(outcome.spec_dir), None, True, args)
         print(f"report: {path}", file=sys.stderr)
         alias = _link_by_name(Path(args.out), spec.name, Path(outcome.spec_dir))
         if alias is not None:
             print(f"        {alias / path.name}", file=sys.stderr)
     return 0
+
+
+def write_any_report(
+    spec_dir: Path, out: Path | None, figures: bool, args: argparse.Namespace
+) -> Path:
+    """Write the report of a spec directory: the paper's (after its CPU pass), or for a spec of
+    continuous ``gym_`` domains the continuous report (no CPU pass: it has no Figure 4)."""
+    # Loaded when a report is written, not when the CLI starts (as in run()).
+    from landmark_rl.report import write_report
+    from landmark_rl.report.continuous import is_continuous_spec, write_continuous_report
+
+    if is_continuous_spec(spec_dir):
+        return write_continuous_report(spec_dir, out, figures=figures)
+    cpu_pass(spec_dir, args)
+    return write_report(spec_dir, out, figures=figures)
 
 
 def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:

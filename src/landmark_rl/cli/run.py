@@ -26,6 +26,7 @@ from landmark_rl.agents.params import (
     check_algorithm,
 )
 from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.continuous.target import ContinuousTarget
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
 from landmark_rl.discovery.report import format_landmarks
 from landmark_rl.errors import LandmarkRLError
@@ -188,8 +189,11 @@ def run(args: argparse.Namespace) -> int:
         summary["recall"] = result.discovery.recall
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
+    reasons = UNDEFINED_REASONS
+    if isinstance(target, ContinuousTarget):
+        reasons = {**UNDEFINED_REASONS, **CONTINUOUS_UNDEFINED_REASONS}
     undefined = {
-        key: UNDEFINED_REASONS.get(key, "undefined")
+        key: reasons.get(key, "undefined")
         for key, value in summary.items()
         if isinstance(value, (float, np.floating)) and not np.isfinite(value)
     }
@@ -210,6 +214,12 @@ UNDEFINED_REASONS = {
     "recall": "the model has no landmark observation besides goals (recall is 0/0)",
     "success_rate": "no episode ran",
     "steps_per_second": "no learning CPU time was measured",
+}
+
+#: Where a continuous (discretised) target differs: it has no ground-truth landmarks at all.
+CONTINUOUS_UNDEFINED_REASONS = {
+    "precision": "not computable: no ground truth on a continuous target",
+    "recall": "not computable: no ground truth on a continuous target",
 }
 
 

@@ -116,11 +116,19 @@ class ContinuousTarget:
     @property
     def fingerprint(self) -> str:
         """16 hex digits over what decides its runs: the canonical discretisation, the action
-        values, whether the dynamics are compiled, and the Gymnasium version."""
-        import gymnasium
+        values, which compiled dynamics run it (if any), the time limit, and for an env run in
+        the Python loop the Gymnasium version.
 
+        Compiled dynamics are this package's code (replayed bit for bit against the installed
+        Gymnasium by the tests), so a new Gymnasium release does not change their hash; the
+        runs record the Gymnasium they were made with all the same.
+        """
         actions = None if self.action_values is None else self.action_values.tolist()
-        content = [self.canonical, actions, self.kind, self.time_limit, gymnasium.__version__]
+        content: list[Any] = [self.canonical, actions, self.kind, self.time_limit]
+        if self.kind is None:
+            import gymnasium
+
+            content.append(gymnasium.__version__)
         return hashlib.sha256(json.dumps(content).encode()).hexdigest()[:16]
 
     @property

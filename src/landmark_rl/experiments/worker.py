@@ -21,6 +21,7 @@ import numpy as np
 
 from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
+from landmark_rl.continuous.target import is_domain_name
 from landmark_rl.domains import load_domain
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
@@ -77,6 +78,8 @@ def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
 
 def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     """Run one address with ``landmark_rl.agents.learn`` and turn the result into a record."""
+    if is_domain_name(address.domain):
+        return execute_continuous_run(spec, address)
     model = _model(address.domain)
     learning, discovery = run_params(spec, address.algorithm)
     seed = run_seed(spec, address)
@@ -212,6 +215,33 @@ def oracle_runs(
             done[mask.tobytes()] = np.asarray(result.steps, dtype=np.int64)
         out[key] = done[mask.tobytes()]
     return out, sources
+
+
+def execute_continuous_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
+    """Run one address of a continuous ``gym_`` domain (docs/continuous.md).
+
+    As :func:`execute_run`, with no oracle runs: they need ground-truth landmarks, which a
+    discretised env does not have. The Gymnasium version is kept in the record's metadata (the
+    Python-loop envs depend on it; the compiled ones are checked against it by the replay tests).
+    """
+    import gymnasium
+
+    learning, discovery = run_params(spec, address.algorithm)
+    seed = run_seed(spec, address)
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    result = learn(
+        address.domain,  # learn() builds the discretised target from its domain name
+        algorithm_preset(address.algorithm)[0],
+        episodes=int(spec.episodes[address.domain]),
+        seed=seed,
+        params=learning,
+        discovery=discovery,
+        progress=False,
+    )
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    record.meta["versions"]["gymnasium"] = gymnasium.__version__
+    return record
 
 
 def record_from_result(

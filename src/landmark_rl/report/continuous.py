@@ -1,20 +1,18 @@
 """The report of a continuous spec (docs/continuous.md): learning, and the bins DDCF identified.
 
-``python -m landmark_rl.report.continuous SPEC [--results DIR] [--out DIR] [--workers N]`` runs
-the spec's missing runs (:func:`~landmark_rl.experiments.continuous.execute_continuous_run`) and
-writes ``report.md``, ``report.json`` and ``figures/`` to ``--out``. Per (domain, algorithm):
-mean steps per episode over the whole run and over its last 100 episodes, the success rate of
-the last 100 episodes (mean and Student-t 95% interval over runs), and for DDCF the identified
-observation bins (how many runs identified each, where its cell lies on the observed
+``landmark-rl reproduce --spec SPEC`` and ``landmark-rl report DIR`` write it (instead of the
+paper's report) for a spec whose domains are discretised continuous envs
+(:func:`is_continuous_spec`): ``report.md``, ``report.json`` and ``figures/``. Per (domain,
+algorithm): mean steps per episode over the whole run and over its last 100 episodes, the success
+rate of the last 100 episodes (mean and Student-t 95% interval over runs), and for DDCF the
+identified observation bins (how many runs identified each, where its cell lies on the observed
 dimensions). A discretised env has no ground-truth landmarks: precision and recall are "not
 computable".
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any
@@ -22,13 +20,11 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.agents.api import make_gym_env
-from landmark_rl.continuous.target import ContinuousTarget, target_of_domain
+from landmark_rl.continuous.target import ContinuousTarget, is_domain_name, target_of_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.experiments.continuous import execute_continuous_run
-from landmark_rl.experiments.runner import run_sweep
 from landmark_rl.experiments.spec import ExperimentSpec, load_spec
-from landmark_rl.experiments.store import RunStore, iter_records
-from landmark_rl.files import write_text_atomically
+from landmark_rl.experiments.store import STORED_TOML, iter_records, read_manifest
+from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report.canvas import COLOURS, save, subplots
 from landmark_rl.report.stats import mean_ci, smooth
 
@@ -66,8 +62,10 @@ def _target(domain: str) -> ContinuousTarget:
 def collect(spec: ExperimentSpec, spec_dir: Path) -> dict[str, Any]:
     """The report's numbers (report.json) from the stored runs of ``spec``."""
     cells: dict[tuple[str, str], list[Any]] = defaultdict(list)
+    gymnasium_versions: set[str] = set()
     for address, record in iter_records(spec_dir):
         cells[(address.domain, address.algorithm)].append(record)
+        gymnasium_versions.add(str(record.meta["versions"].get("gymnasium", "unknown")))
     domains: dict[str, Any] = {}
     for domain in spec.domains:
         target = _target(domain)
@@ -132,10 +130,14 @@ def collect(spec: ExperimentSpec, spec_dir: Path) -> dict[str, Any]:
     return {
         "spec": spec.name,
         "description": spec.description,
-        "spec_hash": spec.spec_hash,
+        # The directory's: a Python-loop env under another Gymnasium would re-hash the spec.
+        "spec_hash": read_manifest(spec_dir)["spec_hash"],
         "runs": spec.runs,
         "last_episodes": LAST,
         "learning": dict(spec.learning),
+        # The runs' Gymnasium (not in the spec hash for the compiled envs: their dynamics are
+        # ours, replayed against the installed Gymnasium by tests/test_continuous_dynamics.py).
+        "gymnasium_versions": sorted(gymnasium_versions),
         "domains": domains,
     }
 
@@ -272,40 +274,29 @@ def markdown(report: dict[str, Any], figures: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build_report(spec: ExperimentSpec, results_dir: Path, out: Path) -> dict[str, Any]:
-    """Write report.json, report.md and figures/ for ``spec``'s stored runs."""
-    spec_dir = RunStore(results_dir, spec).root
-    report = collect(spec, spec_dir)
-    figures_dir = out / "figures"
-    figures = _curve_figure(spec_dir, report, figures_dir) + _landmark_figure(report, figures_dir)
+def is_continuous_spec(spec_dir: str | Path) -> bool:
+    """Whether a spec directory's domains are all continuous ``gym_`` domains."""
+    domains = read_manifest(Path(spec_dir)).get("spec", {}).get("domains") or ()
+    return bool(domains) and all(is_domain_name(d) for d in domains)
+
+
+def write_continuous_report(
+    spec_dir: str | Path, out_dir: str | Path | None = None, figures: bool = True
+) -> Path:
+    """Write report.json, report.md and figures/ of a continuous spec directory (or into
+    ``out_dir``); returns report.md."""
+    spec_dir = Path(spec_dir)
+    out = Path(out_dir) if out_dir is not None else spec_dir
+    spec = load_spec(spec_dir / STORED_TOML)
     out.mkdir(parents=True, exist_ok=True)
-    write_text_atomically(out / "report.json", json.dumps(report, indent=2) + "\n")
-    write_text_atomically(out / "report.md", markdown(report, figures))
-    return report
-
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("spec")
-    parser.add_argument("--results", default="results")
-    parser.add_argument("--out", default="docs/results/continuous")
-    parser.add_argument("--workers", type=int, default=None)
-    args = parser.parse_args(argv)
-    try:
-        spec = load_spec(args.spec)
-        outcome = run_sweep(
-            spec, args.results, workers=args.workers, executor=execute_continuous_run,
-            progress=sys.stderr.isatty(),
-        )  # fmt: skip
-        if outcome.interrupted:
-            return 130
-        build_report(spec, Path(args.results), Path(args.out))
-    except LandmarkRLError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
-    print(f"wrote {args.out}/report.md")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    with directory_lock(spec_dir), directory_lock(out):
+        remove_temporaries(out, ".*.tmp")
+        remove_temporaries(out / "figures", ".*.tmp")
+        report = collect(spec, spec_dir)
+        files: list[str] = []
+        if figures:
+            files = _curve_figure(spec_dir, report, out / "figures")
+            files += _landmark_figure(report, out / "figures")
+        write_text_atomically(out / "report.json", json.dumps(report, indent=2) + "\n")
+        write_text_atomically(out / "report.md", markdown(report, files))
+    return out / "report.md"
