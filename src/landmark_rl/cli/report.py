@@ -2,8 +2,7 @@
 
 ``RESULTS_DIR`` is a spec directory (``results/<spec hash>``) or a results root; a root holding
 several specs gets one report per spec. Each report is ``report.md``, ``report.json`` and
-``figures/`` (PNG and SVG) in the spec directory, or under ``--out``; a spec of continuous
-``gym_`` domains gets the continuous report (docs/continuous.md) instead of the paper's.
+``figures/`` (PNG and SVG) in the spec directory, or under ``--out``.
 """
 
 from __future__ import annotations
@@ -12,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from landmark_rl.cli.reproduce import add_cpu_pass_options, write_any_report
+from landmark_rl.cli.reproduce import add_cpu_pass_options, cpu_pass
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -34,12 +33,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     # experiments and report (matplotlib, scipy.stats) load here, not when the CLI starts.
     from landmark_rl.experiments.store import find_spec_dirs
+    from landmark_rl.report import write_report
 
     spec_dirs = find_spec_dirs(args.results_dir)
     for spec_dir in spec_dirs:
+        cpu_pass(spec_dir, args)
         out = None
         if args.out:
             out = Path(args.out) if len(spec_dirs) == 1 else Path(args.out) / spec_dir.name
-        path = write_any_report(spec_dir, out, not args.no_figures, args)
+        path = write_report(spec_dir, out, figures=not args.no_figures)
         print(f"report: {path}", file=sys.stderr)
     return 0

@@ -120,27 +120,15 @@ def run(args: argparse.Namespace) -> int:
         print("interrupted: rerun the same command to resume", file=sys.stderr)
         return interrupt_status()
     if not args.no_report:
-        path = write_any_report(Path(outcome.spec_dir), None, True, args)
+        from landmark_rl.report import write_report
+
+        cpu_pass(outcome.spec_dir, args)
+        path = write_report(outcome.spec_dir)
         print(f"report: {path}", file=sys.stderr)
         alias = _link_by_name(Path(args.out), spec.name, Path(outcome.spec_dir))
         if alias is not None:
             print(f"        {alias / path.name}", file=sys.stderr)
     return 0
-
-
-def write_any_report(
-    spec_dir: Path, out: Path | None, figures: bool, args: argparse.Namespace
-) -> Path:
-    """Write the report of a spec directory: the paper's (after its CPU pass), or for a spec of
-    continuous ``gym_`` domains the continuous report (no CPU pass: it has no Figure 4)."""
-    # Loaded when a report is written, not when the CLI starts (as in run()).
-    from landmark_rl.report import write_report
-    from landmark_rl.report.continuous import is_continuous_spec, write_continuous_report
-
-    if is_continuous_spec(spec_dir):
-        return write_continuous_report(spec_dir, out, figures=figures)
-    cpu_pass(spec_dir, args)
-    return write_report(spec_dir, out, figures=figures)
 
 
 def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
@@ -164,17 +152,21 @@ def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:
     """Run (or reuse) the CPU pass of a spec directory unless ``--no-cpu-pass``.
 
     A pass that cannot replay the runs is reported as a warning: the report is still written,
-    its Figure 4 claim on the in-sweep timings.
+    its Figure 4 claim on the in-sweep timings. A spec of continuous ``gym_`` domains has none:
+    its report (docs/continuous.md) has no Figure 4.
     """
     if getattr(args, "no_cpu_pass", False):
         return
     # Loaded when the pass runs, not when the CLI starts (as in run()).
     from landmark_rl.experiments.cpu_pass import DEFAULT_REPEATS, run_cpu_pass
+    from landmark_rl.report.continuous import is_continuous_spec
 
     repeats = DEFAULT_REPEATS if args.cpu_repeats is None else args.cpu_repeats
     if repeats < 1:
         raise LandmarkRLError(f"--cpu-repeats must be a positive integer, got {repeats}")
     try:
+        if is_continuous_spec(spec_dir):
+            return
         run_cpu_pass(spec_dir, repeats, progress=not getattr(args, "no_progress", False))
     except LandmarkRLError as error:
         print(f"warning: {error}; Figure 4 uses the in-sweep timings", file=sys.stderr)

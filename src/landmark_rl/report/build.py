@@ -31,6 +31,7 @@ from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
+from landmark_rl.report.continuous import is_continuous_spec, write_continuous_report
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.findings import findings
@@ -412,8 +413,15 @@ def build_report(
 def write_report(
     spec_dir: str | Path, out_dir: str | Path | None = None, figures: bool = True
 ) -> Path:
-    """Write report.md, report.json and figures/ of one spec directory; returns report.md."""
+    """Write report.md, report.json and figures/ of one spec directory; returns report.md.
+
+    A spec of continuous ``gym_`` domains gets its own report
+    (:func:`~landmark_rl.report.continuous.write_continuous_report`): there is no ground truth,
+    no paper number and no MDD to compare there.
+    """
     spec_dir = Path(spec_dir)
+    if is_continuous_spec(spec_dir):
+        return write_continuous_report(spec_dir, out_dir, figures=figures)
     out = Path(out_dir) if out_dir is not None else spec_dir
     out.mkdir(parents=True, exist_ok=True)
     # One writer per directory: a sweep or another report there is refused, not raced; then the

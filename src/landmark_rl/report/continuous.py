@@ -1,8 +1,9 @@
 """The report of a continuous spec (docs/continuous.md): learning, and the bins DDCF identified.
 
-``landmark-rl reproduce --spec SPEC`` and ``landmark-rl report DIR`` write it (instead of the
-paper's report) for a spec whose domains are discretised continuous envs
-(:func:`is_continuous_spec`): ``report.md``, ``report.json`` and ``figures/``. Per (domain,
+``landmark-rl reproduce --spec SPEC`` and ``landmark-rl report DIR`` (through
+:func:`landmark_rl.report.write_report`) write it instead of the paper's report for a spec whose
+domains are discretised continuous envs (:func:`is_continuous_spec`): ``report.md``,
+``report.json`` and ``figures/``. Per (domain,
 algorithm): mean steps per episode over the whole run and over its last 100 episodes, the success
 rate of the last 100 episodes (mean and Student-t 95% interval over runs), and for DDCF the
 identified observation bins (how many runs identified each, where its cell lies on the observed
