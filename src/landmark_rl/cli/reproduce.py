@@ -152,17 +152,21 @@ def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:
     """Run (or reuse) the CPU pass of a spec directory unless ``--no-cpu-pass``.
 
     A pass that cannot replay the runs is reported as a warning: the report is still written,
-    its Figure 4 claim on the in-sweep timings.
+    its Figure 4 claim on the in-sweep timings. A spec of continuous ``gym_`` domains has none:
+    its report (docs/continuous.md) has no Figure 4.
     """
     if getattr(args, "no_cpu_pass", False):
         return
     # Loaded when the pass runs, not when the CLI starts (as in run()).
     from landmark_rl.experiments.cpu_pass import DEFAULT_REPEATS, run_cpu_pass
+    from landmark_rl.report.continuous import is_continuous_spec
 
     repeats = DEFAULT_REPEATS if args.cpu_repeats is None else args.cpu_repeats
     if repeats < 1:
         raise LandmarkRLError(f"--cpu-repeats must be a positive integer, got {repeats}")
     try:
+        if is_continuous_spec(spec_dir):
+            return
         run_cpu_pass(spec_dir, repeats, progress=not getattr(args, "no_progress", False))
     except LandmarkRLError as error:
         print(f"warning: {error}; Figure 4 uses the in-sweep timings", file=sys.stderr)
