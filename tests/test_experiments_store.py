@@ -218,8 +218,11 @@ def test_find_spec_dirs_reports_empty_roots(tmp_path):
 def test_write_is_atomic_via_replace(store, monkeypatch):
     calls = []
     real = os.replace
-    monkeypatch.setattr(os, "replace", lambda a, b: (calls.append((a, b)), real(a, b)))
+    monkeypatch.setattr(
+        os, "replace", lambda a, b, **kw: (calls.append((a, b, kw)), real(a, b, **kw))
+    )
     address = RunAddress(store.spec_hash, "four_rooms", "sarsa_lambda", 0)
     store.write(address, _record())
-    src, dst = calls[-1]
-    assert Path(dst) == store.path(address) and Path(src).parent == store.path(address).parent
+    src, dst, kw = calls[-1]  # names inside the one directory descriptor, which is checked
+    assert dst == store.path(address).name and kw["src_dir_fd"] == kw["dst_dir_fd"]
+    assert src.startswith(".run_0000.npz.") and src.endswith(".tmp")

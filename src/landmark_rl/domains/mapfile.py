@@ -64,6 +64,7 @@ from pathlib import Path
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import read_input_text
 from landmark_rl.model import FinitePOMDP, GridLayout
 
 WALL = "#"
@@ -145,10 +146,9 @@ def read_map(path: str | Path) -> GridMap:
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_MAP_BYTES:
-            raise MapError(f"{path}: {size} bytes, more than the cap MAX_MAP_BYTES={MAX_MAP_BYTES}")
-        text = path.read_text(encoding="utf-8")
+        text = read_input_text(path, MAX_MAP_BYTES, "a map file", "MAX_MAP_BYTES")
+    except LandmarkRLError as error:
+        raise MapError(str(error)) from None
     except OSError as error:
         raise MapError(f"{path}: cannot read map file ({error.strerror or error})") from None
     except UnicodeDecodeError:

@@ -120,12 +120,12 @@ def _ignore_interrupts() -> None:
 
 
 def _exit_with_parent() -> None:
-    """A worker whose driver died (SIGKILL) exits within a second instead of running on."""
+    """A worker whose driver died (SIGKILL) exits within 0.1 s instead of running on."""
     parent = os.getppid()
 
     def watch() -> None:
         while True:
-            time.sleep(1.0)
+            time.sleep(0.1)
             if os.getppid() != parent:
                 os._exit(1)
 

@@ -61,7 +61,7 @@ from landmark_rl.experiments.store import (
     read_manifest,
 )
 from landmark_rl.experiments.worker import run_params, run_seed
-from landmark_rl.files import write_text_atomically
+from landmark_rl.files import read_input_bytes, write_text_atomically
 
 #: Replays per run; the pass keeps their median.
 DEFAULT_REPEATS = 5
@@ -296,8 +296,8 @@ def load(spec_dir: str | Path, repeats: int | None = None) -> dict | None:
     ``repeats`` is ``None``, the same number of repeats."""
     path = Path(spec_dir) / CPU_PASS_FILE
     try:
-        content = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
+        content = json.loads(read_input_bytes(path, 64 * 2**20, "a CPU pass file"))
+    except (OSError, ValueError, RecursionError, LandmarkRLError):
         return None
     return content if _is_current(content, Path(spec_dir), repeats) else None
 

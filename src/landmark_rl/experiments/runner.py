@@ -141,7 +141,7 @@ def run_sweep(
     if executor is None:
         run_params(spec, spec.algorithms[0])  # fail early, in the parent, if the agents are missing
     store = RunStore(results_dir, spec)
-    with directory_lock(store.root):
+    with directory_lock(store.root, root=results_dir):
         return _sweep_locked(
             store, spec, results_dir, run_backend, workers, address, local, runs_per_task,
             progress, executor, backend_options,

@@ -52,7 +52,7 @@ from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import check_safe_name, is_safe_name
+from landmark_rl.files import check_safe_name, is_safe_name, read_input_text
 from landmark_rl.paper import PAPER_EPISODES
 
 #: Bump when the layout or meaning of the stored per-run files changes. 2: version 1 stored
@@ -242,9 +242,7 @@ def load_spec(path: str | Path) -> ExperimentSpec:
     """Read and validate a spec file. Raises LandmarkRLError (one line) on any problem."""
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_TOML_BYTES:
-            raise LandmarkRLError(f"{path}: more than {MAX_TOML_BYTES} bytes; not a spec")
-        text = path.read_text(encoding="utf-8")
+        text = read_input_text(path, MAX_TOML_BYTES, "a spec", "MAX_TOML_BYTES")
     except OSError as error:
         raise LandmarkRLError(f"{path}: cannot read spec ({error.strerror or error})") from None
     except UnicodeDecodeError as error:

@@ -10,6 +10,12 @@ Each run file keeps the deterministic result arrays (``steps``, ``returns``, ...
 timings and metadata; ``data_digest`` is a SHA-256 over the deterministic arrays (name, dtype,
 shape, bytes), so two runs can be compared byte for byte through it, and a damaged file is
 recognised (it fails to load, lacks a key or its arrays no longer match the digest) and redone.
+``record_digest`` is a second SHA-256, over the data digest, the timings and the metadata
+together, so an edited timing or metadata field is recognised too; and a run is used only at
+the path its metadata names (spec hash, domain, algorithm, run index), so a file copied to
+another run or algorithm is refused. Both digests check integrity, not authorship: they are not
+signatures. A run file written before the record digest is read with one warning per spec
+directory (its timings and metadata are not verified).
 """
 
 from __future__ import annotations
@@ -33,7 +39,9 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
 from landmark_rl.files import (
     atomic_open,
+    check_writing_allowed,
     is_safe_name,
+    read_input_bytes,
     remove_temporaries,
     write_text_atomically,
 )
@@ -48,6 +56,13 @@ TIMING_FIELDS = ("wall_seconds", "learning_cpu_seconds", "identification_cpu_sec
 _TIMING_PREFIX = "timing__"
 _META_KEY = "meta_json"
 _DIGEST_KEY = "data_digest"
+_RECORD_DIGEST_KEY = "record_digest"
+#: Caps on the bytes read from a run file and a manifest (far above what the project writes).
+MAX_RUN_BYTES = 256 * 2**20
+MAX_MANIFEST_BYTES = 16 * 2**20
+_RUN_NAME_RE = re.compile(r"run_([0-9]{4,9})\.npz")
+#: Spec directories already warned about run files without a record digest (one line each).
+_WARNED_LEGACY: set[str] = set()
 
 
 class CorruptRunError(LandmarkRLError):
@@ -82,6 +97,8 @@ class RunRecord:
     data: dict[str, np.ndarray]
     timing: dict[str, float] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
+    #: False for a file written before the record digest (timings and meta unverified).
+    record_verified: bool = True
 
     @property
     def digest(self) -> str:
@@ -98,6 +115,17 @@ def data_digest(data: Mapping[str, np.ndarray]) -> str:
         h.update(arr.dtype.str.encode())
         h.update(repr(arr.shape).encode())
         h.update(arr.tobytes())
+    return h.hexdigest()
+
+
+def record_digest(data_digest_hex: str, timing: Mapping[str, float], meta_json: str) -> str:
+    """SHA-256 hex digest binding the data digest, the timings and the metadata JSON together."""
+    h = hashlib.sha256()
+    h.update(data_digest_hex.encode())
+    h.update(b"\0")
+    h.update(json.dumps({k: float(v) for k, v in timing.items()}, sort_keys=True).encode())
+    h.update(b"\0")
+    h.update(meta_json.encode())
     return h.hexdigest()
 
 
@@ -125,16 +153,18 @@ def library_versions() -> dict[str, str]:
 
 def write_run(path: Path, record: RunRecord) -> None:
     """Write a run file atomically: temp file in its directory, fsync, os.replace, fsync dir."""
-    path.parent.mkdir(parents=True, exist_ok=True)
     arrays: dict[str, Any] = {}  # np.savez_compressed's stub types **kwds as its own flag
     for key, value in record.data.items():
-        if key == _META_KEY or key == _DIGEST_KEY or key.startswith(_TIMING_PREFIX):
+        if key in (_META_KEY, _DIGEST_KEY, _RECORD_DIGEST_KEY) or key.startswith(_TIMING_PREFIX):
             raise ValueError(f"reserved result key {key!r}")
         arrays[key] = np.asarray(value)
     for key, seconds in record.timing.items():
         arrays[_TIMING_PREFIX + key] = np.asarray(float(seconds))
-    arrays[_META_KEY] = np.asarray(json.dumps(record.meta, sort_keys=True))
-    arrays[_DIGEST_KEY] = np.asarray(data_digest(record.data))
+    meta_json = json.dumps(record.meta, sort_keys=True)
+    digest = data_digest(record.data)
+    arrays[_META_KEY] = np.asarray(meta_json)
+    arrays[_DIGEST_KEY] = np.asarray(digest)
+    arrays[_RECORD_DIGEST_KEY] = np.asarray(record_digest(digest, record.timing, meta_json))
     with atomic_open(path, "wb", durable=True) as handle:
         np.savez_compressed(handle, **arrays)
 
@@ -142,7 +172,7 @@ def write_run(path: Path, record: RunRecord) -> None:
 def read_run(path: Path) -> RunRecord:
     """Load and verify a run file; raises :class:`CorruptRunError` when it cannot be trusted."""
     try:
-        raw = path.read_bytes()
+        raw = read_input_bytes(path, MAX_RUN_BYTES, "a run file")
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             contents = {key: npz[key] for key in npz.files}
     except Exception as error:
@@ -151,23 +181,53 @@ def read_run(path: Path) -> RunRecord:
         ) from None
     if _META_KEY not in contents or _DIGEST_KEY not in contents:
         raise CorruptRunError(f"{path}: run file lacks its metadata or digest")
+    meta_json = str(contents.pop(_META_KEY))
     try:
-        meta = json.loads(str(contents.pop(_META_KEY)))
-    except json.JSONDecodeError:
+        meta = json.loads(meta_json)
+    except (json.JSONDecodeError, RecursionError):
         raise CorruptRunError(f"{path}: run metadata is not valid JSON") from None
     stored_digest = str(contents.pop(_DIGEST_KEY))
-    timing = {
-        key.removeprefix(_TIMING_PREFIX): float(value)
-        for key, value in contents.items()
-        if key.startswith(_TIMING_PREFIX)
-    }
+    stored_record_digest = contents.pop(_RECORD_DIGEST_KEY, None)
+    try:
+        timing = {
+            key.removeprefix(_TIMING_PREFIX): float(value)
+            for key, value in contents.items()
+            if key.startswith(_TIMING_PREFIX)
+        }
+    except (TypeError, ValueError):
+        raise CorruptRunError(f"{path}: a timing is not one number") from None
     data = {key: value for key, value in contents.items() if not key.startswith(_TIMING_PREFIX)}
     missing = [key for key in REQUIRED_DATA if key not in data]
     if missing:
         raise CorruptRunError(f"{path}: run file lacks {', '.join(missing)}")
-    if data_digest(data) != stored_digest:
+    digest = data_digest(data)
+    if digest != stored_digest:
         raise CorruptRunError(f"{path}: data digest does not match the stored arrays")
-    return RunRecord(data=data, timing=timing, meta=meta)
+    if stored_record_digest is not None and str(stored_record_digest) != record_digest(
+        digest, timing, meta_json
+    ):
+        raise CorruptRunError(
+            f"{path}: record digest does not match its timings and metadata (edited?)"
+        )
+    return RunRecord(
+        data=data, timing=timing, meta=meta, record_verified=stored_record_digest is not None
+    )
+
+
+def path_problem(path: Path, spec_dir: Path, meta: Any) -> str | None:
+    """Why a run file's metadata does not match where it lies (``<domain>/<algorithm>/run_N``)."""
+    match = _RUN_NAME_RE.fullmatch(path.name)
+    relative = path.relative_to(spec_dir).parts
+    if match is None or len(relative) != 3:
+        return "not at <domain>/<algorithm>/run_NNNN.npz"
+    where = {"domain": relative[0], "algorithm": relative[1], "run": int(match.group(1))}
+    for key, value in where.items():
+        if meta.get(key) != value:
+            return (
+                f"its metadata says {key} {meta.get(key)!r} but it lies at {key} {value!r} "
+                "(copied or moved?)"
+            )
+    return None
 
 
 # ----------------------------------------------------------------------------- the store
@@ -256,6 +316,7 @@ class RunStore:
             }
         )
         path = self.path(address)
+        check_writing_allowed(self.root)
         write_run(path, record)
         return path
 
@@ -270,6 +331,8 @@ class RunStore:
             "run": address.run,
             "results_schema": RESULTS_SCHEMA_VERSION,
         }
+        if not isinstance(record.meta, dict):
+            raise CorruptRunError(f"{path}: run metadata is not a JSON object")
         for key, value in expected.items():
             if record.meta.get(key) != value:
                 raise CorruptRunError(
@@ -306,7 +369,7 @@ def read_manifest(spec_dir: Path) -> dict[str, Any]:
     """The manifest of a spec directory; LandmarkRLError when it is missing or malformed."""
     path = Path(spec_dir) / MANIFEST
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
+        manifest = json.loads(read_input_bytes(path, MAX_MANIFEST_BYTES, "a manifest"))
     except FileNotFoundError:
         raise LandmarkRLError(f"{spec_dir}: not a results directory (no {MANIFEST})") from None
     except (OSError, ValueError, RecursionError) as error:  # ValueError: bad JSON or UTF-8
@@ -349,6 +412,9 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
             f"{RESULTS_SCHEMA_VERSION}"
         )
     for path in sorted(spec_dir.glob("*/*/run_*.npz")):
+        if any(p.is_symlink() for p in (path, path.parent, path.parent.parent)):
+            print(f"warning: skipping {path}: a link inside the results folder", file=sys.stderr)
+            continue
         try:
             record = read_run(path)
         except CorruptRunError as error:
@@ -364,10 +430,20 @@ def iter_records(spec_dir: str | Path) -> Iterator[tuple[RunAddress, RunRecord]]
                 file=sys.stderr,
             )
             continue
-        problem = _meta_problem(meta)
+        problem = _meta_problem(meta) or path_problem(path, spec_dir, meta)
         if problem:
             print(f"warning: skipping {path}: {problem}", file=sys.stderr)
             continue
+        if not record.record_verified:
+            key = os.path.abspath(spec_dir)
+            if key not in _WARNED_LEGACY:
+                _WARNED_LEGACY.add(key)
+                print(
+                    f"warning: {spec_dir}: run files written before the record digest; their "
+                    "timings and metadata are used unverified (rerun the sweep in a new --out "
+                    "to verify them)",
+                    file=sys.stderr,
+                )
         yield RunAddress(spec_hash, meta["domain"], meta["algorithm"], int(meta["run"])), record
 
 

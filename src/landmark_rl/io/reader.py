@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.errors import PomdpFileError
+from landmark_rl.errors import LandmarkRLError, PomdpFileError
+from landmark_rl.files import read_input_text
 from landmark_rl.io.episodes import apply_episode_options
 from landmark_rl.model import (
     MAX_DENSE_ENTRIES,
@@ -860,12 +861,11 @@ def read_pomdp(
     """
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            raise PomdpFileError(
-                f"{path}: {path.stat().st_size} bytes, more than the cap "
-                f"MAX_FILE_BYTES={MAX_FILE_BYTES}"
-            )
-        text = path.read_text(encoding="utf-8", errors="replace")
+        text = read_input_text(
+            path, MAX_FILE_BYTES, "a .POMDP file", "MAX_FILE_BYTES", errors="replace"
+        )
+    except LandmarkRLError as error:
+        raise PomdpFileError(str(error)) from None
     except OSError as error:
         raise PomdpFileError(f"{path}: cannot read ({error.strerror or error})") from None
     return parse_pomdp(
