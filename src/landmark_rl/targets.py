@@ -9,7 +9,9 @@ files are in :mod:`landmark_rl.cli.options`.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +22,42 @@ from landmark_rl.model import FinitePOMDP
 
 #: Suffix of the grid-map files of :func:`landmark_rl.domains.load_map` (docs/map-format.md).
 MAP_SUFFIX = ".map"
+
+
+#: Gymnasium's environment id: ``[namespace/]name[-vN]`` (gymnasium.envs.registration).
+_GYM_ID_RE = re.compile(r"(?:[\w:.-]+/)?[\w.-]+?(?:-v\d+)?")
+_MODULE_RE = re.compile(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*")
+
+
+@lru_cache(maxsize=1)
+def _distribution_packages() -> frozenset[str]:
+    from importlib.metadata import packages_distributions
+
+    return frozenset(packages_distributions())
+
+
+def check_gym_id(env_id: str) -> str:
+    """``env_id`` unchanged when ``gymnasium.make`` may be given it, else LandmarkRLError.
+
+    ``module:EnvId`` makes gymnasium import ``module`` first (to register its environments):
+    that import runs the module's code, so it is allowed only for a module of an installed
+    distribution (not the standard library, not a file of the current folder) and only when the
+    rest is a well-formed id; nothing is imported before the id has been checked.
+    """
+    module, sep, name = env_id.rpartition(":")
+    if not _GYM_ID_RE.fullmatch(name) or not name:
+        raise LandmarkRLError(
+            f"TARGET gym:{env_id}: expected gym:[module:][namespace/]Name[-vN], e.g. "
+            "gym:CliffWalking-v1"
+        )
+    if sep:
+        top = module.split(".")[0]
+        if not _MODULE_RE.fullmatch(module) or top not in _distribution_packages():
+            raise LandmarkRLError(
+                f"TARGET gym:{env_id}: {module!r} is not a module of an installed distribution; "
+                "gym:module:Id imports only such modules (to register their environments)"
+            )
+    return env_id
 
 
 def is_pomdp_path(target: str) -> bool:
@@ -43,7 +81,15 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
     :mod:`landmark_rl.domains.minigrid`.
     """
     if domains.minigrid.is_minigrid_name(target):
-        return domains.load_domain(target)
+        try:
+            return domains.load_domain(target)
+        except LandmarkRLError:
+            raise
+        except Exception as error:  # an optional dependency of one MiniGrid env
+            if isinstance(error, ImportError) or type(error).__name__ == "DependencyNotInstalled":
+                message = (str(error).splitlines() or [type(error).__name__])[0]
+                raise LandmarkRLError(f"TARGET {target}: {message}") from None
+            raise
     if target.startswith("gym:"):
         # A live environment has no model to list landmarks of or to draw (probe F7).
         raise LandmarkRLError(

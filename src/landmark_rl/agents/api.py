@@ -42,7 +42,7 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import load_target
+from landmark_rl.targets import check_gym_id, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -211,6 +211,7 @@ def make_gym_env(target: str) -> Any:
         LandmarkRLError: the id is not registered or cannot be made.
     """
     env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
+    check_gym_id(env_id)  # before gymnasium imports the module part of module:Id
     register_domains()  # the landmark_rl/* ids (idempotent)
     try:
         return gymnasium.make(env_id)

@@ -81,7 +81,17 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
+def _reopen_closed_streams() -> None:
+    # Started with stdout or stderr closed (``>&-``), Python sets them to None: print() would
+    # raise AttributeError. Output to a closed stream is discarded, as a shell's would be.
+    if sys.stdout is None:
+        sys.stdout = open(os.devnull, "w", encoding="utf-8")
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w", encoding="utf-8")
+
+
 def main(argv: list[str] | None = None) -> int:
+    _reopen_closed_streams()
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = None

@@ -13,6 +13,7 @@ import sys
 
 import numpy as np
 
+from landmark_rl.cli.options import nonempty
 from landmark_rl.domains.generator import (
     KINDS,
     generate_map,
@@ -24,6 +25,10 @@ from landmark_rl.domains.generator import (
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open
+
+#: ``--rooms`` and ``--room-size`` when not given (room_grid only).
+DEFAULT_ROOMS = 10
+DEFAULT_ROOM_SIZE = 9
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -44,19 +49,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--rooms",
         type=int,
-        default=10,
+        default=None,
         help=f"room_grid: rooms per side, up to the map caps ({max_room_grid_rooms(9)} with "
         f"--room-size 9; default: 10, {room_grid_states(10, 9)} states)",
     )
     parser.add_argument(
         "--room-size",
         type=int,
-        default=9,
+        default=None,
         help="room_grid: cells per room side, 3..15 (default: 9)",
     )
     parser.add_argument(
         "--out",
         metavar="PATH",
+        type=nonempty,
         help="write the map here, creating missing directories as every command's output does "
         "(default: print it)",
     )
@@ -67,6 +73,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.kind != "room_grid":
+        for flag, value in (("--rooms", args.rooms), ("--room-size", args.room_size)):
+            if value is not None:
+                raise LandmarkRLError(
+                    f"generate: {flag} applies to --kind room_grid only, not {args.kind!r}"
+                )
+    if args.rooms is None:
+        args.rooms = DEFAULT_ROOMS
+    if args.room_size is None:
+        args.room_size = DEFAULT_ROOM_SIZE
     if args.kind == "room_grid":
         if 1 <= args.rooms and 3 <= args.room_size <= 15:  # else room_grid_text says what is wrong
             excess = room_grid_excess(args.rooms, args.room_size)

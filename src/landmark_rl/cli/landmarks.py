@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.cli.options import add_pomdp_arguments, load_target, nonempty
 from landmark_rl.io import write_pomdp
 from landmark_rl.model import FinitePOMDP
 
@@ -92,6 +92,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "layout and names the format cannot hold travel in '# landmark-rl' comments.",
     )
     parser.add_argument("target", metavar="DOMAIN", help="a domain name or a .POMDP file")
-    parser.add_argument("path", metavar="PATH", help="the .POMDP file to write")
+    parser.add_argument("path", metavar="PATH", type=nonempty, help="the .POMDP file to write")
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=_export)

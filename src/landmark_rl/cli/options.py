@@ -5,12 +5,55 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from landmark_rl import targets
+from landmark_rl import domains, targets
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.io.reader import DEFAULT_TOLERANCE
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.targets import is_pomdp_path
 
-__all__ = ["add_pomdp_arguments", "is_pomdp_path", "load_target", "plural", "pomdp_options"]
+__all__ = [
+    "add_pomdp_arguments",
+    "bounded_int",
+    "check_pomdp_options_apply",
+    "is_pomdp_path",
+    "load_target",
+    "nonempty",
+    "plural",
+    "pomdp_options",
+]
+
+#: The ``.POMDP`` options and their flags (see :func:`check_pomdp_options_apply`).
+POMDP_FLAGS = {
+    "terminal_states": "--terminal-states",
+    "goal_states": "--goal-states",
+    "success_reward": "--success-reward",
+    "tolerance": "--tolerance",
+}
+
+
+def nonempty(text: str) -> str:
+    """An argparse type: the text unchanged, but never empty or blank (it would mean 'here')."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a value, got an empty string")
+    return text
+
+
+def bounded_int(low: int, high: int):
+    """An argparse type: an integer in ``[low, high]`` (checked when the options are parsed,
+    before any work)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not low <= value <= high:
+            shown = text if len(text) < 30 else text[:30] + "…"
+            raise argparse.ArgumentTypeError(f"expected an integer in {low}..{high}, got {shown}")
+        return value
+
+    parse.__name__ = "integer"  # argparse names the type in its messages
+    return parse
 
 
 def plural(count: int, word: str) -> str:
@@ -65,7 +108,7 @@ def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
         "--tolerance",
         metavar="EPS",
         type=_tolerance,
-        default=DEFAULT_TOLERANCE,
+        default=None,
         help=f"rows of T and O may sum to 1 ± EPS (default {DEFAULT_TOLERANCE:g}, pomdp-solve's)",
     )
 
@@ -76,10 +119,39 @@ def pomdp_options(args: argparse.Namespace) -> dict[str, Any]:
         "terminal_states": getattr(args, "terminal_states", None),
         "goal_states": getattr(args, "goal_states", None),
         "success_reward": getattr(args, "success_reward", None),
-        "tolerance": getattr(args, "tolerance", DEFAULT_TOLERANCE),
+        "tolerance": DEFAULT_TOLERANCE
+        if getattr(args, "tolerance", None) is None
+        else args.tolerance,
     }
+
+
+def target_kind(target: str) -> str:
+    """What a TARGET string names, in words, for messages."""
+    if target.startswith("gym:"):
+        return "a Gymnasium environment"
+    if domains.minigrid.is_minigrid_name(target):
+        return "a MiniGrid layout"
+    if target in domains.DOMAIN_NAMES:
+        return "a domain"
+    if target.lower().endswith(targets.MAP_SUFFIX):
+        return "a map file"
+    return "a .POMDP file" if is_pomdp_path(target) else "not a known target"
+
+
+def check_pomdp_options_apply(target: str, args: argparse.Namespace | None) -> None:
+    """LandmarkRLError when a ``.POMDP`` option is given for a target that is no ``.POMDP`` file
+    (it would be silently ignored: a domain, map or environment says its own episode ends)."""
+    if args is None or target_kind(target) == "a .POMDP file":
+        return
+    for key, flag in POMDP_FLAGS.items():
+        if getattr(args, key, None) is not None:
+            raise LandmarkRLError(
+                f"{flag} applies to .POMDP files only; {target} is {target_kind(target)}, "
+                "which defines its own episode ends and rows"
+            )
 
 
 def load_target(target: str, args: argparse.Namespace | None = None) -> FinitePOMDP:
     """:func:`landmark_rl.targets.load_target` with the ``.POMDP`` options of parsed ``args``."""
+    check_pomdp_options_apply(target, args)
     return targets.load_target(target, pomdp_options(args) if args is not None else None)

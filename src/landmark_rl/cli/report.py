@@ -11,7 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from landmark_rl.cli.reproduce import add_cpu_pass_options, cpu_pass
+from landmark_rl.cli.options import nonempty
+from landmark_rl.cli.reproduce import add_cpu_pass_options, check_cpu_pass_options, cpu_pass
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -21,9 +22,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Tables 1-3, Figures 4-5, learning curves, domain figures and the paper's "
         "claims (holds / does not hold) from the runs stored under RESULTS_DIR.",
     )
-    parser.add_argument("results_dir", metavar="RESULTS_DIR", help="results root or spec directory")
     parser.add_argument(
-        "--out", metavar="DIR", help="write the report here (default: the spec directory)"
+        "results_dir", metavar="RESULTS_DIR", type=nonempty, help="results root or spec directory"
+    )
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        type=nonempty,
+        help="write the report here (default: the spec directory)",
     )
     parser.add_argument("--no-figures", action="store_true", help="tables and claims only")
     add_cpu_pass_options(parser)
@@ -35,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from landmark_rl.experiments.store import find_spec_dirs
     from landmark_rl.report import write_report
 
+    check_cpu_pass_options(args)
     spec_dirs = find_spec_dirs(args.results_dir)
     for spec_dir in spec_dirs:
         cpu_pass(spec_dir, args)

@@ -12,10 +12,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from landmark_rl.cli.options import plural
+from landmark_rl.cli.options import bounded_int, nonempty, plural
 from landmark_rl.cli.signals import interrupt_status
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import is_safe_name
+
+#: Bounds of the integer options (checked when the options are parsed, before any work).
+MAX_WORKERS = 10_000
+MAX_RUNS_PER_TASK = 10**9
+MAX_CPU_REPEATS = 1000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -31,9 +36,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="the paper's protocol (packaged paper.toml: 5 domains × 7 entries × 50 runs = 1750)",
     )
-    which.add_argument("--spec", metavar="FILE", help="an experiment spec (TOML) of your own")
+    which.add_argument(
+        "--spec", metavar="FILE", type=nonempty, help="an experiment spec (TOML) of your own"
+    )
     parser.add_argument(
-        "--out", metavar="DIR", default="results", help="results root (default: results/)"
+        "--out",
+        metavar="DIR",
+        type=nonempty,
+        default="results",
+        help="results root (default: results/)",
     )
     parser.add_argument(
         "--backend",
@@ -48,10 +59,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="slurm backend: run the jobs with submitit's LocalExecutor (for testing)",
     )
     parser.add_argument(
-        "--workers", type=int, metavar="N", help="parallel workers (default: all cores)"
+        "--workers",
+        type=bounded_int(1, MAX_WORKERS),
+        metavar="N",
+        help="parallel workers (default: all cores)",
     )
     parser.add_argument(
-        "--runs-per-task", type=int, metavar="N", help="runs grouped per task (default: automatic)"
+        "--runs-per-task",
+        type=bounded_int(1, MAX_RUNS_PER_TASK),
+        metavar="N",
+        help="runs grouped per task (default: automatic)",
     )
     parser.add_argument(
         "--slurm-option",
@@ -83,6 +100,9 @@ def run(args: argparse.Namespace) -> int:
     from landmark_rl.experiments.backends import check_options
 
     check_options(args.backend, args.address, args.local)
+    check_cpu_pass_options(args)
+    if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
+        raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
 
     if args.spec:
         spec = load_spec(args.spec)
@@ -135,7 +155,7 @@ def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
     """Options of the CPU pass run before a report (shared by ``reproduce`` and ``report``)."""
     parser.add_argument(
         "--cpu-repeats",
-        type=int,
+        type=bounded_int(1, MAX_CPU_REPEATS),
         metavar="K",
         default=None,
         help="CPU pass: replays of each MDD/DDCF run's identification, median kept (default 5)",
@@ -145,6 +165,12 @@ def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="skip the CPU pass (the Figure 4 claim then uses the in-sweep timings)",
     )
+
+
+def check_cpu_pass_options(args: argparse.Namespace) -> None:
+    """Refuse ``--cpu-repeats`` together with ``--no-cpu-pass`` (it would be ignored)."""
+    if getattr(args, "no_cpu_pass", False) and getattr(args, "cpu_repeats", None) is not None:
+        raise LandmarkRLError("--cpu-repeats has no effect with --no-cpu-pass")
 
 
 def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:

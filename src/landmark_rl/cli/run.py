@@ -25,7 +25,12 @@ from landmark_rl.agents.params import (
     LearningParams,
     check_algorithm,
 )
-from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.cli.options import (
+    add_pomdp_arguments,
+    check_pomdp_options_apply,
+    load_target,
+    nonempty,
+)
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
 from landmark_rl.discovery.report import format_landmarks
 from landmark_rl.errors import LandmarkRLError
@@ -101,13 +106,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--discovery-preset",
-        default="paper",
+        default=None,
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
         "default) or improved (designed on generated maps)",
     )
     parser.add_argument(
-        "--curve-out", metavar="PREFIX", help="write the learning curve to PREFIX.csv, PREFIX.png"
+        "--curve-out",
+        metavar="PREFIX",
+        type=nonempty,
+        help="write the learning curve to PREFIX.csv, PREFIX.png (a directory: curve.csv and "
+        "curve.png inside it)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
@@ -123,6 +132,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
     """The object ``learn()`` takes for a TARGET string (model or Gymnasium env)."""
     if target.startswith(GYM_PREFIX):
+        check_pomdp_options_apply(target, args)
         return make_gym_env(target)
     return load_target(target, args)
 
@@ -130,8 +140,32 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
 def _landmark_list(text: str | None) -> list[int | str] | None:
     if text is None:
         return None
-    items = [item.strip() for item in text.split(",") if item.strip()]
+    items = [item.strip() for item in text.split(",")]
+    if not all(items):
+        raise LandmarkRLError(
+            f"--landmarks {text!r}: expected comma-separated observation names or indices, "
+            "none of them empty"
+        )
     return [int(item) if item.isdigit() else item for item in items]
+
+
+def check_run_options(args: argparse.Namespace) -> None:
+    """Refuse, before any work, options that would be ignored for the given algorithm."""
+    if args.landmarks is not None and args.algorithm != "sarsa_landmark":
+        raise LandmarkRLError(
+            f"--landmarks applies to sarsa_landmark only; {args.algorithm} "
+            + (
+                "identifies its own landmarks"
+                if args.algorithm in DISCOVERY_ALGORITHMS
+                else "uses no landmarks"
+            )
+        )
+    if args.discovery_preset is not None and args.algorithm not in DISCOVERY_ALGORITHMS:
+        raise LandmarkRLError(
+            f"--discovery-preset applies to {', '.join(DISCOVERY_ALGORITHMS)} only, "
+            f"not {args.algorithm} (it identifies no landmarks)"
+        )
+    _landmark_list(args.landmarks)
 
 
 def _observation_name(target: Any, o: int) -> str:
@@ -141,6 +175,7 @@ def _observation_name(target: Any, o: int) -> str:
 
 def run(args: argparse.Namespace) -> int:
     check_algorithm(args.algorithm)
+    check_run_options(args)
     params = LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
@@ -159,7 +194,7 @@ def run(args: argparse.Namespace) -> int:
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     discovery = None
     if args.algorithm in DISCOVERY_ALGORITHMS:
-        discovery = DiscoveryParams.preset(args.discovery_preset)
+        discovery = DiscoveryParams.preset(args.discovery_preset or "paper")
     if isinstance(target, FinitePOMDP):
         warn_if_no_terminal_state(target, args.target, params.max_steps)
         modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
@@ -183,7 +218,7 @@ def run(args: argparse.Namespace) -> int:
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
     if result.discovery is not None:
-        summary["discovery_preset"] = args.discovery_preset
+        summary["discovery_preset"] = args.discovery_preset or "paper"
         summary["precision"] = result.discovery.precision
         summary["recall"] = result.discovery.recall
     if args.curve_out:
@@ -296,9 +331,15 @@ def print_summary(summary: dict[str, Any]) -> None:
         print(f"wrote {path}")
 
 
+#: File stem of the curve when ``--curve-out`` names a directory.
+CURVE_STEM = "curve"
+
+
 def write_curve(prefix: str, result: Any) -> list[str]:
     """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
     base = Path(prefix)
+    if prefix.endswith(("/", "\\")) or base.is_dir():
+        base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
     if base.parent and not base.parent.exists():
         raise LandmarkRLError(f"--curve-out: directory {base.parent} does not exist")
     csv_path = base.with_name(base.name + ".csv")

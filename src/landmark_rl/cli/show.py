@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from landmark_rl.cli.options import add_pomdp_arguments, plural
+from landmark_rl.cli.options import add_pomdp_arguments, nonempty, plural
 from landmark_rl.cli.options import load_target as load_model
 from landmark_rl.model import FinitePOMDP
 
@@ -37,7 +37,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--out",
         metavar="DIR",
-        type=Path,
+        type=lambda text: Path(nonempty(text)),
         help="write domain_<domain>_map.png and domain_<domain>_observation_graph.png here",
     )
     parser.add_argument("--svg", action="store_true", help="with --out, also write SVG files")
@@ -79,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
         # Checked before any work: without --identify nothing runs, so they would be ignored.
         given = "--episodes" if args.episodes is not None else "--seed"
         raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
+    if args.svg and args.out is None:
+        raise LandmarkRLError("--svg has no effect without --out DIR (no figure is written)")
     model, stem = load_target(args.domain, args)
     if args.out is not None:  # refuse before printing the map and before --identify's run
         figures.check_figure_size(model)
