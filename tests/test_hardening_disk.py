@@ -220,7 +220,9 @@ def test_a_second_sweep_after_the_lock_file_is_deleted_is_refused(tmp_path, caps
     try:
         assert holder.stdout.readline().strip() == "held"
         (tmp_path / "out" / H / files.LOCK_FILE).unlink()
-        line = _error_line(capsys, ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "out")])
+        line = _error_line(
+            capsys, ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "out")]
+        )
         assert "another landmark-rl process" in line
     finally:
         holder.kill()

@@ -44,8 +44,10 @@ def check_gym_id(env_id: str) -> str:
     distribution (not the standard library, not a file of the current folder) and only when the
     rest is a well-formed id; nothing is imported before the id has been checked.
     """
-    module, sep, name = env_id.rpartition(":")
-    if not _GYM_ID_RE.fullmatch(name) or not name:
+    module, sep, name = env_id.partition(":")
+    if not sep:
+        module, name = "", env_id
+    if not name or ":" in name or not _GYM_ID_RE.fullmatch(name):
         raise LandmarkRLError(
             f"TARGET gym:{env_id}: expected gym:[module:][namespace/]Name[-vN], e.g. "
             "gym:CliffWalking-v1"
