@@ -58,6 +58,7 @@ numbered in order of first appearance, row by row.
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,7 +168,11 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     Raises:
         MapError: with file, line and column of the first problem.
     """
-    lines = [line.rstrip("\r\n") for line in text.splitlines()]
+    # Lines end at "\n" (or "\r\n") only: str.splitlines would also split at a form feed,
+    # U+2028 and others, which would shift every line number and could start a grid row.
+    lines = [line.removesuffix("\r") for line in text.split("\n")]
+    if lines and lines[-1] == "":  # the final newline ends the last line, it starts none
+        lines.pop()
     header: dict[str, tuple[str, int, int]] = {}
     first_grid_line = len(lines)
     for i, line in enumerate(lines):
@@ -280,7 +285,12 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
         raise MapError(f"{mode_where}: no start cell for 'start: {mode}'; expected {wanted}")
 
     _check_reachable(grid, start_cells, where)
+    _warn_regions_without_goal(grid, start_cells, where)
     return GridMap(name, cells, tuple(start_cells), goal_reward, step_reward, discount, source)
+
+
+#: A reward: a plain decimal number (no ``_`` separators, no ``nan`` or ``inf``).
+_NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 
 def _parse_rewards(entry: tuple[str, int, int] | None, source: str) -> tuple[float, float]:
@@ -288,10 +298,17 @@ def _parse_rewards(entry: tuple[str, int, int] | None, source: str) -> tuple[flo
     if entry is None:
         return values["goal"], values["step"]
     text, ln, col = entry
+    given: set[str] = set()
     for token in text.replace(",", " ").split():
         key, sep, number = token.partition("=")
+        if key in given:
+            raise MapError(
+                f"{source}:{ln}:{col}: rewards entry {key!r} is given twice; expected each of "
+                "goal= and step= at most once"
+            )
+        given.add(key)
         try:
-            if not sep or key not in values:
+            if not sep or key not in values or not _NUMBER_RE.fullmatch(number):
                 raise ValueError
             values[key] = float(number)
             if not np.isfinite(values[key]):
@@ -427,6 +444,28 @@ def _check_reachable(grid: np.ndarray, start_cells, where) -> None:
             f"{where(r, c)}: free cell cannot be reached from any start cell; expected "
             "every free cell to be reachable (wall it in with '#' or connect it)"
         )
+
+
+def _warn_regions_without_goal(grid: np.ndarray, start_cells, where) -> None:
+    """Warn (once per map) about a region holding start cells from which no goal is reachable:
+    an episode started there can never succeed (``start: free`` starts in every region)."""
+    walkable = ~np.isin(grid, [ord(WALL), ord(GOAL)])
+    components = _components(walkable)
+    goal = grid == ord(GOAL)
+    touches = np.zeros(int(components.max()) + 2, dtype=bool)
+    for dr, dc in MOVES:
+        near_goal = _shifted(goal.view(np.uint8), dr, dc, 0).astype(bool)
+        touches[components[near_goal & walkable] + 1] = True
+    for r, c in start_cells:  # row-major: the first such cell is named
+        if walkable[r, c] and not touches[components[r, c] + 1]:
+            warnings.warn(
+                f"{where(r, c)}: no goal can be reached from the region of this start cell; "
+                "episodes starting there never succeed (connect it, wall it in, or choose "
+                "another 'start:')",
+                UserWarning,
+                stacklevel=4,
+            )
+            return
 
 
 # --------------------------------------------------------------------------- observations

@@ -804,6 +804,11 @@ def parse_pomdp(
     _metadata(fields, pragmas, source)
     S = fields["transitions"].shape[1]
     names = fields["state_names"] or [f"s{j}" for j in range(S)]
+    if "goal" in pragmas and "terminal" not in pragmas:
+        raise PomdpFileError(
+            f"{source}:{pragmas['goal'][0]}:1: 'landmark-rl goal:' without 'landmark-rl "
+            "terminal:'; expected both (goal states are terminal states that count as successes)"
+        )
     if terminal_states is None and "terminal" in pragmas:
         terminal_states = _pragma_ints(pragmas, "terminal", source, below=S)
         if goal_states is None and "goal" in pragmas:
