@@ -59,7 +59,10 @@ def test_a_start_region_without_a_goal_is_warned_with_a_cell():
         parse_map("start: free\nmap:\n#######\n#.G...#\n#######\n", source="m.map")
 
 
-POMDP = "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\nT: 0\nidentity\nO: 0\nuniform\n"
+POMDP = (
+    "discount: 0.9\nvalues: reward\nstates: 2\nactions: 1\nobservations: 1\n"
+    "T: 0\nidentity\nO: 0\nuniform\n"
+)
 
 
 def test_a_goal_pragma_without_terminal_is_refused_with_its_line():

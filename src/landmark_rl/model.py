@@ -759,6 +759,18 @@ class FinitePOMDP:
         s, o = self._emission_pairs
         return s[o == int(observation)]
 
+    def landmark_emitters(self) -> dict[int, np.ndarray]:
+        """Each landmark observation (ascending) with its sorted emitting states, in one pass
+        over the emissions (:meth:`states_emitting` per landmark would scan them once each)."""
+        s, o = self._emission_pairs
+        keep = self.landmark_mask[o]
+        s, o = s[keep], o[keep]
+        order = np.argsort(o, kind="stable")  # s stays ascending within each observation
+        s, o = s[order], o[order]
+        observations, starts = np.unique(o, return_index=True)
+        groups = np.split(s, starts[1:]) if len(s) else []
+        return {int(obs): group for obs, group in zip(observations, groups, strict=True)}
+
     @cached_property
     def emission(self) -> np.ndarray:
         """Dense (S, O) bool :attr:`emission_matrix`; :class:`ModelError` past the cap."""

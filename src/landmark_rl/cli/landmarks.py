@@ -18,9 +18,10 @@ from landmark_rl.model import FinitePOMDP
 
 def landmark_listing(model: FinitePOMDP) -> dict:
     """Sizes, discount and the landmark observations with their emitting states, as plain data."""
+    names = model.state_names
     emitters = {
-        model.observation_names[o]: [model.state_names[s] for s in model.states_emitting(o)]
-        for o in model.landmark_observations
+        model.observation_names[o]: [names[s] for s in states.tolist()]
+        for o, states in model.landmark_emitters().items()
     }
     return {
         "name": model.name,

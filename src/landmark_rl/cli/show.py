@@ -22,6 +22,12 @@ from landmark_rl.cli.options import add_pomdp_arguments, nonempty, plural
 from landmark_rl.cli.options import load_target as load_model
 from landmark_rl.model import FinitePOMDP
 
+#: ``show --out`` refuses, before any work, a model whose observation graph needs more sparse
+#: products than this to compute (a 2048-state model with uniform T and O needs ~10^10) ...
+MAX_GRAPH_WORK = 5 * 10**8
+#: ... or could have more edges than this to draw (one line each).
+MAX_GRAPH_EDGES = 10**6
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -71,6 +77,38 @@ def load_target(target: str, args: argparse.Namespace | None = None) -> tuple[Fi
     return model, target if target in domains.DOMAIN_NAMES else Path(target).stem
 
 
+def observation_graph_cost(model: FinitePOMDP) -> tuple[float, float]:
+    """Upper bounds (products, edges) of computing and drawing the observation graph, from the
+    stored rows in one pass (see :func:`landmark_rl.model.observation_adjacency`)."""
+    import numpy as np
+
+    a, s, s2, _ = model.transition_triples()
+    acting = ~model.terminal[s]
+    a, s, s2 = a[acting], s[acting], s2[acting]
+    seen_next = np.diff(model.sparse_observations.indptr).astype(np.float64)  # per s2·A + a
+    per_state = np.bincount(
+        s, weights=seen_next[s2 * model.n_actions + a], minlength=model.n_states
+    )
+    emitted = np.diff(model.emission_matrix.indptr).astype(np.float64)
+    edges = float(np.sum(emitted * np.minimum(per_state, model.n_observations)))
+    work = float(per_state.sum()) + edges
+    return work, min(edges, float(model.n_observations) ** 2 / 2)
+
+
+def check_graph_cost(model: FinitePOMDP) -> None:
+    """LandmarkRLError when the observation graph figure would take too long (see the caps)."""
+    from landmark_rl.errors import LandmarkRLError
+
+    work, edges = observation_graph_cost(model)
+    if work > MAX_GRAPH_WORK or edges > MAX_GRAPH_EDGES:
+        raise LandmarkRLError(
+            f"show --out: the observation graph of {model.name} needs about {work:.2g} sparse "
+            f"products and may have {edges:.2g} edges, more than MAX_GRAPH_WORK="
+            f"{MAX_GRAPH_WORK:.0e} or MAX_GRAPH_EDGES={MAX_GRAPH_EDGES:.0e}; no figure drawn "
+            "(show without --out prints the map)"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     from landmark_rl import figures
     from landmark_rl.errors import LandmarkRLError
@@ -84,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
     model, stem = load_target(args.domain, args)
     if args.out is not None:  # refuse before printing the map and before --identify's run
         figures.check_figure_size(model)
+        check_graph_cost(model)
     print(
         f"{model.name}: {plural(model.n_states, 'state')}, {plural(model.n_actions, 'action')}, "
         f"{plural(model.n_observations, 'observation')}, "
