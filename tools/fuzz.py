@@ -8,8 +8,17 @@ integers, ``nan``, ``1e308``, ``*`` wildcards, huge counts, deep JSON, ``# landm
 
 Each input goes to its reader (``parse_pomdp``, ``parse_map`` + ``build_grid_pomdp``,
 ``parse_spec``, ``read_manifest`` + ``iter_records``). The only acceptable failure is a
-:class:`landmark_rl.errors.LandmarkRLError`. Cases run in worker processes whose address space is
-capped by ``resource.setrlimit(RLIMIT_AS)`` (default 4 GiB): a case that needs more dies with
+:class:`landmark_rl.errors.LandmarkRLError`.
+
+The hostile-filesystem mode (kind ``disk``, about one case in ten) plants, in a fresh results
+folder, a symbolic link (to a folder or file outside, to ``/dev/null``, ``/dev/zero``, a FIFO), a
+FIFO or a copied or edited run file at a random place, then reads inputs through it and writes a
+sweep's files (manifest, lock, run files, report-like files) around it. A byte written (or a file
+removed) outside the results folder, a replaced FIFO or link to a device, or a damaged run file
+the store still yields is a failure like an exception; a blocked read is a timeout.
+
+Cases run in worker processes whose address space is capped by
+``resource.setrlimit(RLIMIT_AS)`` (default 4 GiB): a case that needs more dies with
 ``MemoryError`` and is counted as over the cap; a case running longer than the time limit
 (default 10 s) is killed and counted as a timeout.
 
@@ -96,6 +105,7 @@ def seed_files() -> list[tuple[str, str, str]]:
         "spec": {"root_seed": 1, "runs": 1, "domains": ["zigzag"], "algorithms": ["sarsa_lambda"]},
     }
     seeds.append(("manifest", "manifest.json", json.dumps(manifest, indent=2)))
+    seeds.append(("disk", "hostile-filesystem", ""))
     return seeds
 
 
@@ -151,8 +161,272 @@ def make_case(seed: int, i: int, seeds: list[tuple[str, str, str]]) -> tuple[str
     wanted = "pomdp" if rng.random() < 0.5 else rng.choice(kinds)
     of_kind = [s for s in seeds if s[0] == wanted]
     kind, name, text = of_kind[rng.randrange(len(of_kind))]
+    if kind == "disk":
+        return kind, name, json.dumps(disk_attack(rng))
     others = [t for k, _, t in of_kind]
     return kind, name, mutate(text, rng, others)
+
+
+# ----------------------------------------------------------------------------- hostile disk
+#: Where a link or FIFO is planted, relative to the spec directory ``H``.
+DISK_PLACES = [
+    "H", "H/four_rooms", "H/four_rooms/sarsa_lambda", "H/figures", "H/.lock", "H/.writers",
+    "H/manifest.json", "H/spec.toml", "H/four_rooms/sarsa_lambda/run_0000.npz", "H/report.md",
+    "H/figures/f.png", "H/four_rooms/sarsa_lambda/run_0001.npz",
+]  # fmt: skip
+#: What a planted entry is.
+DISK_PLANTS = ["link-outside-dir", "link-outside-file", "link-missing-outside", "link-devnull",
+               "link-devzero", "link-fifo", "fifo", "none"]  # fmt: skip
+#: What is done with the run files before the store reads them.
+DISK_EDITS = ["none", "copy-run", "copy-algorithm", "edit-timing", "edit-meta", "flip-byte",
+              "truncate", "drop-record-digest"]  # fmt: skip
+#: Inputs read through a planted entry.
+DISK_INPUTS = ["none", "pomdp", "map", "spec", "manifest"]
+
+
+def disk_attack(rng: random.Random) -> dict:
+    """One hostile-filesystem case: where to plant what, which run-file edit, which input."""
+    return {
+        "place": rng.choice(DISK_PLACES),
+        "plant": rng.choice(DISK_PLANTS),
+        "edit": rng.choice(DISK_EDITS),
+        "input": rng.choice(DISK_INPUTS),
+        "runs_written": rng.randint(0, 3),
+    }
+
+
+_DISK_SPEC = """
+name = "disk"
+root_seed = 1
+runs = 3
+domains = ["four_rooms"]
+algorithms = ["sarsa_lambda", "sarsa_landmark"]
+[episodes]
+four_rooms = 5
+"""
+
+
+def _snapshot(directory: Path) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for path in sorted(directory.rglob("*")):
+        key = str(path.relative_to(directory))
+        if path.is_symlink():
+            out[key] = ("link", os.readlink(path))
+        elif path.is_file():
+            out[key] = path.read_bytes()
+        else:
+            out[key] = "dir" if path.is_dir() else "other"
+    return out
+
+
+class HostileDiskFailure(Exception):
+    """A promise of the hostile-filesystem mode broke (a write outside, a trusted damaged run)."""
+
+
+def _plant(path: Path, plant: str, outside: Path, fifo: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir() and not path.is_symlink():
+        import shutil
+
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+    target = {
+        "link-outside-dir": outside,
+        "link-outside-file": outside / "victim",
+        "link-missing-outside": outside / "created-by-link",
+        "link-devnull": Path(os.devnull),
+        "link-devzero": Path("/dev/zero"),
+        "link-fifo": fifo,
+    }.get(plant)
+    if target is not None:
+        path.symlink_to(target)
+    elif plant == "fifo":
+        os.mkfifo(path)
+
+
+def _edit_runs(spec_dir: Path, edit: str) -> Path | None:
+    """Damage one stored run file; returns the path the store must no longer trust."""
+    import shutil
+
+    import numpy as np
+
+    runs = sorted(p for p in spec_dir.glob("four_rooms/sarsa_lambda/run_*.npz") if p.is_file())
+    if not runs or edit == "none" or runs[0].is_symlink():
+        return None
+    source = runs[0]
+    if edit == "copy-run":
+        target = source.with_name("run_0002.npz")
+        if target.exists() or target.is_symlink():
+            return None
+        shutil.copy(source, target)
+        return target
+    if edit == "copy-algorithm":
+        target = spec_dir / "four_rooms" / "sarsa_landmark" / "run_0002.npz"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(source, target)
+        return target
+    raw = source.read_bytes()
+    if edit == "flip-byte":
+        at = len(raw) // 2
+        source.write_bytes(raw[:at] + bytes([raw[at] ^ 0xFF]) + raw[at + 1 :])
+        # A flip in a zip header field numpy never reads (a time stamp) leaves the contents
+        # as they were: then the file is not damaged, and trusting it is right.
+        return source if _contents(source) != _contents_of(raw) else None
+    if edit == "truncate":
+        source.write_bytes(raw[: len(raw) // 2])
+        return source
+    with np.load(source) as npz:
+        contents = {key: npz[key] for key in npz.files}
+    if edit == "edit-timing":
+        contents["timing__wall_seconds"] = np.asarray(12345.0)
+    elif edit == "edit-meta":
+        meta = json.loads(str(contents["meta_json"]))
+        meta["root_seed"] = 999
+        contents["meta_json"] = np.asarray(json.dumps(meta, sort_keys=True))
+    elif edit == "drop-record-digest":  # an older store: still trusted (with a warning)
+        contents.pop("record_digest", None)
+        source.write_bytes(b"")
+        with open(source, "wb") as handle:
+            np.savez_compressed(handle, **contents)
+        return None
+    with open(source, "wb") as handle:
+        np.savez_compressed(handle, **contents)
+    return source
+
+
+def _contents_of(raw: bytes) -> object:
+    import io
+
+    import numpy as np
+
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
+            return {key: npz[key].tobytes() for key in npz.files}
+    except Exception as error:
+        return type(error).__name__
+
+
+def _contents(path: Path) -> object:
+    return _contents_of(path.read_bytes())
+
+
+def run_disk_case(attack: dict, workdir: Path) -> str:
+    """:func:`_run_disk_case` with the store's warnings (one per skipped file) silenced."""
+    import contextlib
+    import io
+
+    with contextlib.redirect_stderr(io.StringIO()):
+        return _run_disk_case(attack, workdir)
+
+
+def _run_disk_case(attack: dict, workdir: Path) -> str:
+    """One hostile-filesystem case (see the module docstring): ``"ok"``, ``"package"`` or raise."""
+    import shutil
+
+    import numpy as np
+
+    from landmark_rl import files
+    from landmark_rl.errors import LandmarkRLError
+    from landmark_rl.experiments.spec import parse_spec
+    from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, iter_records
+
+    case = workdir / "disk"
+    if case.exists():
+        shutil.rmtree(case)
+    case.mkdir(parents=True)
+    outside = case / "outside"
+    outside.mkdir()
+    (outside / "victim").write_text("keep\n")
+    (outside / ".old.tmp").write_text("not a temporary of ours\n")
+    fifo = case / "pipe"
+    os.mkfifo(fifo)
+    spec = parse_spec(_DISK_SPEC, source="disk.toml")
+    results = case / "out"
+    spec_dir = results / spec.spec_hash
+    place = results / attack["place"].replace("H", spec.spec_hash, 1)
+    store = RunStore(results, spec)
+    before = _snapshot(outside)
+    outcome = "ok"
+    damaged: Path | None = None
+    try:
+        with files.directory_lock(spec_dir, root=results):  # a clean store first
+            store.prepare()
+            for r in range(attack["runs_written"]):
+                rng = np.random.default_rng(r)
+                record = RunRecord(
+                    data={"steps": rng.integers(1, 9, 5), "returns": rng.random(5)},
+                    timing={"wall_seconds": 1.0},
+                )
+                store.write(RunAddress(spec.spec_hash, "four_rooms", "sarsa_lambda", r), record)
+        damaged = _edit_runs(spec_dir, attack["edit"])
+        if attack["plant"] != "none":
+            _plant(place, attack["plant"], outside, fifo)
+        try:
+            _disk_input(attack["input"], place)
+        except LandmarkRLError:
+            outcome = "package"
+        try:
+            trusted = {path for path in _trusted_paths(spec_dir, iter_records)}
+            if damaged is not None and damaged in trusted:
+                raise HostileDiskFailure(f"damaged run file {damaged.name} trusted")
+        except LandmarkRLError:
+            outcome = "package"
+        with files.directory_lock(spec_dir, root=results):
+            store.prepare()
+            todo = store.missing()
+            with files.writer_lock(store.root):
+                for address in todo:
+                    store.write(
+                        address, RunRecord(data={"steps": np.ones(5), "returns": np.ones(5)})
+                    )
+            files.write_text_atomically(spec_dir / "report.md", "report\n")
+            files.write_text_atomically(spec_dir / "figures" / "f.png", "png\n")
+            files.remove_temporaries(spec_dir / "figures")
+            store.remove_stale_temporaries()
+    except LandmarkRLError:
+        outcome = "package"
+    except OSError as error:
+        # Any OS error here is a planted entry the project did not word: count it as found.
+        raise HostileDiskFailure(f"unworded OSError: {error}") from None
+    after = _snapshot(outside)
+    if after != before:
+        changed = sorted(
+            set(after) ^ set(before) | {k for k in after if after.get(k) != before.get(k)}
+        )
+        raise HostileDiskFailure(f"outside changed: {changed[:3]}")
+    if not fifo.is_fifo():
+        raise HostileDiskFailure("the FIFO was replaced")
+    for device in ("/dev/null", "/dev/zero"):
+        if not Path(device).is_char_device():
+            raise HostileDiskFailure(f"{device} is no longer a device")
+    return outcome
+
+
+def _trusted_paths(spec_dir: Path, iter_records) -> list[Path]:
+    return [spec_dir / a.relative_path() for a, _ in iter_records(spec_dir)]
+
+
+def _disk_input(kind: str, place: Path) -> None:
+    """Read a planted entry as an input of ``kind`` (a link or FIFO must give one error line)."""
+    if kind == "none" or not (place.exists() or place.is_symlink()):
+        return
+    if kind == "pomdp":
+        from landmark_rl.io import read_pomdp
+
+        read_pomdp(place)
+    elif kind == "map":
+        from landmark_rl.domains import load_map
+
+        load_map(place)
+    elif kind == "spec":
+        from landmark_rl.experiments.spec import load_spec
+
+        load_spec(place)
+    elif kind == "manifest":
+        from landmark_rl.experiments.store import read_manifest
+
+        read_manifest(place if place.is_dir() else place.parent)
 
 
 # ----------------------------------------------------------------------------- targets
@@ -161,6 +435,8 @@ def run_case(kind: str, text: str, workdir: Path) -> str:
     from landmark_rl.errors import LandmarkRLError
 
     try:
+        if kind == "disk":
+            return run_disk_case(json.loads(text), workdir)
         if kind == "pomdp":
             from landmark_rl.io import parse_pomdp
 

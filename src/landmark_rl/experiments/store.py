@@ -323,6 +323,8 @@ class RunStore:
     def read(self, address: RunAddress) -> RunRecord:
         """Load a run, checking that it is intact and belongs to this address."""
         path = self.path(address)
+        if any(p.is_symlink() for p in (path, path.parent, path.parent.parent)):
+            raise CorruptRunError(f"{path}: a link inside the results folder, not a run file")
         record = read_run(path)
         expected = {
             "spec_hash": address.spec_hash,
