@@ -228,3 +228,69 @@ def test_a_second_sweep_after_the_lock_file_is_deleted_is_refused(tmp_path, caps
         holder.kill()
         holder.wait()
     assert not list((tmp_path / "out" / H).glob("four_rooms/*/run_*.npz"))
+
+
+# ----------------------------------------------------------------------------- workers
+
+SLOW = """
+name = "slow"
+root_seed = 5
+runs = 4
+domains = ["zigzag"]
+algorithms = ["sarsa_lambda"]
+[episodes]
+zigzag = 20000
+"""
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.append(int(entry.name))
+    return found
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_workers_exit_with_a_killed_driver_without_leak_warnings(tmp_path):
+    spec = tmp_path / "slow.toml"
+    spec.write_text(SLOW)
+    log = (tmp_path / "err.log").open("w")
+    driver = subprocess.Popen(
+        [sys.executable, "-m", "landmark_rl", "reproduce", "--spec", str(spec), "--out",
+         str(tmp_path / "out"), "--workers", "2", "--no-progress", "--no-report"],
+        stdout=subprocess.DEVNULL, stderr=log, start_new_session=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 90
+        while len(_children(driver.pid)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.1)  # the resource tracker and two workers
+        children = _children(driver.pid)
+        assert len(children) >= 3
+        time.sleep(2.0)  # the workers are inside their first run
+        driver.kill()
+        driver.wait()
+        killed = time.monotonic()
+        while any(_running(p) for p in children) and time.monotonic() - killed < 5:
+            time.sleep(0.02)
+        assert not any(_running(p) for p in children)
+        assert time.monotonic() - killed < 0.9
+    finally:
+        for pid in _children(driver.pid):
+            os.kill(pid, 9)
+        log.close()
+    time.sleep(0.5)
+    assert "leaked" not in (tmp_path / "err.log").read_text()

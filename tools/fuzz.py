@@ -571,6 +571,8 @@ def report(tallies: dict, cases: int, timeout: float, cap: int, seed: int) -> in
         print(f"{label:<36}{count:>8}")
     print()
     print(f"{'exceptions other than the package errors':<44}{len(bad) - len(over) - len(slow):>6}")
+    broken = sum(1 for r in results.values() if r["outcome"] == "HostileDiskFailure")
+    print(f"{'hostile disk: writes outside, trusted damage':<44}{broken:>6}")
     print(f"{f'cases over {timeout:g} s':<44}{len(slow):>6}")
     print(f"{f'cases over the {cap / GIB:g} GiB address-space cap':<44}{len(over):>6}")
     slowest = max(results, key=lambda i: results[i]["seconds"], default=None)

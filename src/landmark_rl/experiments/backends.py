@@ -16,6 +16,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -82,6 +83,7 @@ def run_local(
     check_options("local", address, local)
     for key, value in _THREAD_ENV.items():
         os.environ.setdefault(key, value)
+    _quiet_resource_tracker()
     context = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(
         max_workers=min(workers, len(tasks)) or 1,
@@ -119,9 +121,47 @@ def _ignore_interrupts() -> None:
     _exit_with_parent()
 
 
+#: The resource tracker's warning after a driver killed outright: the tracker then removes the
+#: pool's semaphores itself, as it should; the warning says only that the driver could not.
+_TRACKER_WARNING = "ignore:resource_tracker:UserWarning"
+
+
+def _quiet_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker (if not running) without its leak warning.
+
+    The tracker is a separate process started with this interpreter's ``-W`` options; after a
+    SIGKILLed driver it cleans up the pool's semaphores and would print "There appear to be N
+    leaked semaphore objects", which is noise: nothing is left behind.
+    """
+    if _TRACKER_WARNING not in sys.warnoptions:
+        sys.warnoptions.append(_TRACKER_WARNING)
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+
+
+def _die_with_parent() -> None:
+    """Linux: have the kernel send SIGTERM to this worker when its driver dies (immediately,
+    even while a compiled kernel holds the GIL and no Python thread can run)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, int(signal.SIGTERM), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
 def _exit_with_parent() -> None:
-    """A worker whose driver died (SIGKILL) exits within 0.1 s instead of running on."""
+    """A worker whose driver died (SIGKILL) exits at once (Linux) or within 0.1 s, instead of
+    running on."""
     parent = os.getppid()
+    _die_with_parent()
+    if os.getppid() != parent:  # the driver died before the request was made
+        os._exit(1)
 
     def watch() -> None:
         while True:
