@@ -280,13 +280,14 @@ def test_workers_exit_with_a_killed_driver_without_leak_warnings(tmp_path):
             time.sleep(0.1)  # the resource tracker and two workers
         children = _children(driver.pid)
         assert len(children) >= 3
-        time.sleep(2.0)  # the workers are inside their first run
+        time.sleep(4.0)  # the workers are inside their first run (or still starting)
         driver.kill()
         driver.wait()
         killed = time.monotonic()
         while any(_running(p) for p in children) and time.monotonic() - killed < 5:
             time.sleep(0.02)
-        assert not any(_running(p) for p in children)
+        survivors = [Path(f"/proc/{p}/cmdline").read_bytes() for p in children if _running(p)]
+        assert not survivors, survivors
         assert time.monotonic() - killed < 0.9
     finally:
         for pid in _children(driver.pid):

@@ -339,6 +339,7 @@ def _run_disk_case(attack: dict, workdir: Path) -> str:
     outside.mkdir()
     (outside / "victim").write_text("keep\n")
     (outside / ".old.tmp").write_text("not a temporary of ours\n")
+    (outside / "run_0000.npz").write_text("not a run file of this folder\n")
     fifo = case / "pipe"
     os.mkfifo(fifo)
     spec = parse_spec(_DISK_SPEC, source="disk.toml")

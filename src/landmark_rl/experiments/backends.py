@@ -158,7 +158,8 @@ def _die_with_parent() -> None:
 def _exit_with_parent() -> None:
     """A worker whose driver died (SIGKILL) exits at once (Linux) or within 0.1 s, instead of
     running on."""
-    parent = os.getppid()
+    driver = multiprocessing.parent_process()
+    parent = driver.pid if driver is not None and driver.pid is not None else os.getppid()
     _die_with_parent()
     if os.getppid() != parent:  # the driver died before the request was made
         os._exit(1)

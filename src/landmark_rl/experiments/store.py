@@ -362,7 +362,9 @@ class RunStore:
                 self.read(address)
             except CorruptRunError as error:
                 print(f"warning: {error}; the run will be redone", file=sys.stderr)
-                os.replace(path, path.with_suffix(".npz.corrupt"))
+                if not (path.parent.is_symlink() or path.parent.parent.is_symlink()):
+                    # Moved aside inside the results folder only: never rename through a link.
+                    os.replace(path, path.with_suffix(".npz.corrupt"))
                 todo.append(address)
         return todo
 
