@@ -49,7 +49,7 @@ def test_bad_flags_give_one_error_line(argv, capsys):
 def test_output_path_that_is_a_file_is_one_error_line(tmp_path, capsys):
     blocker = tmp_path / "not_a_dir"
     blocker.write_text("x")
-    assert main(["show", "four_rooms", "--out", str(blocker)]) == 1
+    assert main(["show", "four_rooms", "--out", str(blocker)]) == 2  # refused before any work
     line = _one_error_line(capsys.readouterr().err)
     assert str(blocker) in line
 

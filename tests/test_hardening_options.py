@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -155,3 +156,35 @@ def test_a_minigrid_env_with_a_missing_dependency_is_one_line(capsys):
         pytest.skip("imageio is installed: the WFC env builds")
     line = _refused(capsys, ["run", "minigrid:MiniGrid-WFC-MazeSimple-v0", "--episodes", "1"])
     assert "imageio" in line
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["reproduce", "--spec", "{spec}", "--out", "{fifo}"],
+        ["show", "four_rooms", "--out", "{fifo}"],
+        ["report", "{tmp}", "--out", "{fifo}"],
+        ["run", "zigzag", "--episodes", "2", "--curve-out", "{fifo_prefix}"],
+        ["run", "zigzag", "--episodes", "2", "--curve-out", "{fifo}/"],
+        ["run", "zigzag", "--episodes", "2", "--curve-out", "{tmp}/no/such/x"],
+        ["export", "zigzag", "{fifo}"],
+        ["generate", "--kind", "rooms_row", "--out", "{fifo}"],
+    ],
+)
+def test_a_fifo_or_missing_folder_as_output_is_refused_before_any_work(tmp_path, capsys, argv):
+    import os
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    os.mkfifo(tmp_path / "curve.csv")
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    values = {"{spec}": str(spec), "{fifo}": str(fifo), "{tmp}": str(tmp_path),
+              "{fifo_prefix}": str(tmp_path / "curve")}  # fmt: skip
+    argv = [
+        values.get(a, a.replace("{fifo}", str(fifo)).replace("{tmp}", str(tmp_path))) for a in argv
+    ]
+    start = time.monotonic()
+    _refused(capsys, argv)
+    assert time.monotonic() - start < 10  # refused before learning or sweeping
+    assert fifo.is_fifo() and (tmp_path / "curve.csv").is_fifo()

@@ -236,6 +236,46 @@ def _check_target(dir_fd: int, name: str, path: Path) -> None:
         )
 
 
+def check_output_file(path: str | Path, what: str = "output") -> Path:
+    """``path`` unchanged when a file may be written there (see :func:`atomic_open`), else one
+    LandmarkRLError line; for checking options before any work. Nothing is created."""
+    path = Path(path)
+    try:
+        mode = os.lstat(path).st_mode
+    except OSError:  # absent, or a folder in the way: the write itself says which
+        return path
+    if stat.S_ISLNK(mode):
+        try:
+            mode = os.stat(path).st_mode
+        except OSError:
+            return path  # a dangling link: replaced, not followed
+    if not stat.S_ISREG(mode):
+        raise LandmarkRLError(
+            f"{what} {path}: is {file_kind(mode)}; expected the path of a regular file to write; "
+            "not written"
+        )
+    return path
+
+
+def check_output_directory(path: str | Path, what: str = "--out") -> Path:
+    """``path`` unchanged when it is a directory or absent (it is created later), else one
+    LandmarkRLError line; for checking options before any work."""
+    path = Path(path)
+    for ancestor in (path, *path.parents):
+        try:
+            mode = os.stat(ancestor).st_mode
+        except FileNotFoundError:
+            continue
+        except OSError as error:
+            raise LandmarkRLError(f"{what} {path}: {error.strerror}") from None
+        if not stat.S_ISDIR(mode):
+            raise LandmarkRLError(
+                f"{what} {path}: {ancestor} is {file_kind(mode)}; expected a directory"
+            )
+        break
+    return path
+
+
 @contextmanager
 def _atomic_fd(
     path: str | Path, durable: bool, root: str | Path | None

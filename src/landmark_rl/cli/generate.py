@@ -24,7 +24,7 @@ from landmark_rl.domains.generator import (
 )
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import atomic_open
+from landmark_rl.files import atomic_open, check_output_file
 
 #: ``--rooms`` and ``--room-size`` when not given (room_grid only).
 DEFAULT_ROOMS = 10
@@ -79,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
                 raise LandmarkRLError(
                     f"generate: {flag} applies to --kind room_grid only, not {args.kind!r}"
                 )
+    if args.out:
+        check_output_file(args.out, "--out")
     if args.rooms is None:
         args.rooms = DEFAULT_ROOMS
     if args.room_size is None:

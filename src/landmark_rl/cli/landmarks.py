@@ -61,6 +61,9 @@ def _landmarks(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
+    from landmark_rl.files import check_output_file
+
+    check_output_file(args.path, "PATH")
     model = load_target(args.target, args)
     path = write_pomdp(model, args.path)
     print(

@@ -39,9 +39,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     # experiments and report (matplotlib, scipy.stats) load here, not when the CLI starts.
     from landmark_rl.experiments.store import find_spec_dirs
+    from landmark_rl.files import check_output_directory
     from landmark_rl.report import write_report
 
     check_cpu_pass_options(args)
+    if args.out:
+        check_output_directory(args.out)
     spec_dirs = find_spec_dirs(args.results_dir)
     for spec_dir in spec_dirs:
         cpu_pass(spec_dir, args)

@@ -15,7 +15,7 @@ from pathlib import Path
 from landmark_rl.cli.options import bounded_int, nonempty, plural
 from landmark_rl.cli.signals import interrupt_status
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import is_safe_name
+from landmark_rl.files import check_output_directory, is_safe_name
 
 #: Bounds of the integer options (checked when the options are parsed, before any work).
 MAX_WORKERS = 10_000
@@ -101,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_options(args.backend, args.address, args.local)
     check_cpu_pass_options(args)
+    check_output_directory(args.out)
     if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
         raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
 

@@ -34,7 +34,12 @@ from landmark_rl.cli.options import (
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
 from landmark_rl.discovery.report import format_landmarks
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import atomic_open, save_figure_atomically
+from landmark_rl.files import (
+    atomic_open,
+    check_output_directory,
+    check_output_file,
+    save_figure_atomically,
+)
 from landmark_rl.model import FinitePOMDP
 
 
@@ -166,6 +171,13 @@ def check_run_options(args: argparse.Namespace) -> None:
             f"not {args.algorithm} (it identifies no landmarks)"
         )
     _landmark_list(args.landmarks)
+    if args.curve_out:
+        csv_path, png_path = curve_paths(args.curve_out)
+        check_output_directory(csv_path.parent, "--curve-out")
+        if not csv_path.parent.exists():  # said before the run, not after it
+            raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
+        for path in (csv_path, png_path):
+            check_output_file(path, "--curve-out")
 
 
 def _observation_name(target: Any, o: int) -> str:
@@ -335,15 +347,20 @@ def print_summary(summary: dict[str, Any]) -> None:
 CURVE_STEM = "curve"
 
 
-def write_curve(prefix: str, result: Any) -> list[str]:
-    """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
+def curve_paths(prefix: str) -> tuple[Path, Path]:
+    """PREFIX.csv and PREFIX.png, or curve.csv and curve.png inside PREFIX when it names a
+    directory (ends with a separator or is one)."""
     base = Path(prefix)
     if prefix.endswith(("/", "\\")) or base.is_dir():
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
-    if base.parent and not base.parent.exists():
-        raise LandmarkRLError(f"--curve-out: directory {base.parent} does not exist")
-    csv_path = base.with_name(base.name + ".csv")
-    png_path = base.with_name(base.name + ".png")
+    return base.with_name(base.name + ".csv"), base.with_name(base.name + ".png")
+
+
+def write_curve(prefix: str, result: Any) -> list[str]:
+    """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
+    csv_path, png_path = curve_paths(prefix)
+    if csv_path.parent and not csv_path.parent.exists():
+        raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
     epsilons = result.params.epsilons(result.episodes)
     with atomic_open(csv_path, "w", newline="") as handle:
         writer = csv.writer(handle)

@@ -119,6 +119,10 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
     if args.svg and args.out is None:
         raise LandmarkRLError("--svg has no effect without --out DIR (no figure is written)")
+    if args.out is not None:
+        from landmark_rl.files import check_output_directory
+
+        check_output_directory(args.out)
     model, stem = load_target(args.domain, args)
     if args.out is not None:  # refuse before printing the map and before --identify's run
         figures.check_figure_size(model)
