@@ -188,3 +188,21 @@ def test_a_fifo_or_missing_folder_as_output_is_refused_before_any_work(tmp_path,
     _refused(capsys, argv)
     assert time.monotonic() - start < 10  # refused before learning or sweeping
     assert fifo.is_fifo() and (tmp_path / "curve.csv").is_fifo()
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["reproduce", "--spec", "{spec}", "--out", "{out}", "--slurm-option", "a=b"], "slurm"),
+        (["show", "four_rooms", "--identify", "mdd", "--seed", "-1"], "--seed"),
+        (["show", "four_rooms", "--identify", "mdd", "--episodes", "0"], "--episodes"),
+    ],
+)
+def test_more_options_refused_before_any_output(tmp_path, capsys, argv, words):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    argv = [a.replace("{spec}", str(spec)).replace("{out}", str(tmp_path / "o")) for a in argv]
+    status = main(argv)
+    captured = capsys.readouterr()
+    assert status == 2 and words in captured.err and captured.out == ""
+    assert not (tmp_path / "o").exists()

@@ -102,6 +102,10 @@ def run(args: argparse.Namespace) -> int:
     check_options(args.backend, args.address, args.local)
     check_cpu_pass_options(args)
     check_output_directory(args.out)
+    if args.slurm_option and args.backend != "slurm":
+        raise LandmarkRLError(
+            f"--slurm-option is for the slurm backend; the {args.backend} backend takes none"
+        )
     if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
         raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
 

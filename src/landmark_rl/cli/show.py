@@ -117,6 +117,10 @@ def run(args: argparse.Namespace) -> int:
         # Checked before any work: without --identify nothing runs, so they would be ignored.
         given = "--episodes" if args.episodes is not None else "--seed"
         raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
+    if args.seed < 0:  # checked before the map is printed and before --identify's run
+        raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.episodes is not None and args.episodes < 1:
+        raise LandmarkRLError(f"--episodes must be a positive integer, got {args.episodes}")
     if args.svg and args.out is None:
         raise LandmarkRLError("--svg has no effect without --out DIR (no figure is written)")
     if args.out is not None:
