@@ -54,7 +54,7 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import load_target
+from landmark_rl.targets import check_gym_id, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -235,6 +235,7 @@ def make_gym_env(target: str) -> Any:
     """
     full = target if target.startswith(GYM_PREFIX) else GYM_PREFIX + target
     env_id = full[len(GYM_PREFIX) :].partition("?")[0]
+    check_gym_id(env_id)  # before gymnasium imports the module part of module:Id
     register_domains()  # the landmark_rl/* ids (idempotent)
     try:
         env = gymnasium.make(env_id)

@@ -11,16 +11,17 @@ from __future__ import annotations
 import argparse
 import json
 
-from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.cli.options import add_pomdp_arguments, load_target, nonempty
 from landmark_rl.io import write_pomdp
 from landmark_rl.model import FinitePOMDP
 
 
 def landmark_listing(model: FinitePOMDP) -> dict:
     """Sizes, discount and the landmark observations with their emitting states, as plain data."""
+    names = model.state_names
     emitters = {
-        model.observation_names[o]: [model.state_names[s] for s in model.states_emitting(o)]
-        for o in model.landmark_observations
+        model.observation_names[o]: [names[s] for s in states.tolist()]
+        for o, states in model.landmark_emitters().items()
     }
     return {
         "name": model.name,
@@ -60,6 +61,9 @@ def _landmarks(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
+    from landmark_rl.files import check_output_file
+
+    check_output_file(args.path, "PATH")
     model = load_target(args.target, args)
     path = write_pomdp(model, args.path)
     print(
@@ -92,6 +96,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "layout and names the format cannot hold travel in '# landmark-rl' comments.",
     )
     parser.add_argument("target", metavar="DOMAIN", help="a domain name or a .POMDP file")
-    parser.add_argument("path", metavar="PATH", help="the .POMDP file to write")
+    parser.add_argument("path", metavar="PATH", type=nonempty, help="the .POMDP file to write")
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=_export)

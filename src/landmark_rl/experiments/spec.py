@@ -56,7 +56,7 @@ from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import check_safe_name, is_safe_name
+from landmark_rl.files import check_safe_name, is_safe_name, read_input_text
 from landmark_rl.paper import PAPER_EPISODES
 
 #: Prefix of a continuous Gymnasium TARGET in a spec's domains, and of its domain name
@@ -312,9 +312,7 @@ def load_spec(path: str | Path) -> ExperimentSpec:
     """Read and validate a spec file. Raises LandmarkRLError (one line) on any problem."""
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_TOML_BYTES:
-            raise LandmarkRLError(f"{path}: more than {MAX_TOML_BYTES} bytes; not a spec")
-        text = path.read_text(encoding="utf-8")
+        text = read_input_text(path, MAX_TOML_BYTES, "a spec", "MAX_TOML_BYTES")
     except OSError as error:
         raise LandmarkRLError(f"{path}: cannot read spec ({error.strerror or error})") from None
     except UnicodeDecodeError as error:

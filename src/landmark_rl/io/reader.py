@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.errors import PomdpFileError
+from landmark_rl.errors import LandmarkRLError, PomdpFileError
+from landmark_rl.files import read_input_text
 from landmark_rl.io.episodes import apply_episode_options
 from landmark_rl.model import (
     MAX_DENSE_ENTRIES,
@@ -803,6 +804,11 @@ def parse_pomdp(
     _metadata(fields, pragmas, source)
     S = fields["transitions"].shape[1]
     names = fields["state_names"] or [f"s{j}" for j in range(S)]
+    if "goal" in pragmas and "terminal" not in pragmas:
+        raise PomdpFileError(
+            f"{source}:{pragmas['goal'][0]}:1: 'landmark-rl goal:' without 'landmark-rl "
+            "terminal:'; expected both (goal states are terminal states that count as successes)"
+        )
     if terminal_states is None and "terminal" in pragmas:
         terminal_states = _pragma_ints(pragmas, "terminal", source, below=S)
         if goal_states is None and "goal" in pragmas:
@@ -860,12 +866,11 @@ def read_pomdp(
     """
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_FILE_BYTES:
-            raise PomdpFileError(
-                f"{path}: {path.stat().st_size} bytes, more than the cap "
-                f"MAX_FILE_BYTES={MAX_FILE_BYTES}"
-            )
-        text = path.read_text(encoding="utf-8", errors="replace")
+        text = read_input_text(
+            path, MAX_FILE_BYTES, "a .POMDP file", "MAX_FILE_BYTES", errors="replace"
+        )
+    except LandmarkRLError as error:
+        raise PomdpFileError(str(error)) from None
     except OSError as error:
         raise PomdpFileError(f"{path}: cannot read ({error.strerror or error})") from None
     return parse_pomdp(
