@@ -87,6 +87,12 @@ def _check_range(name: str, value: Any, lo: float, hi: float, lo_open: bool = Fa
 #: allocated at these lengths; past them a run would end in a MemoryError).
 MAX_EPISODES = 10_000_000
 MAX_STEPS = 10_000_000
+#: Caps on ``window`` and ``window_cap`` (``sarsa_window``'s table holds window_cap · A values).
+MAX_WINDOW = 64
+MAX_WINDOW_ROWS = 100_000_000
+
+#: Fields added after results were stored: the spec hash leaves them out at their defaults.
+NEW_FIELDS = ("window", "window_actions", "window_cap")
 
 
 def _check_positive_int(name: str, value: Any, cap: int | None = None) -> int:
@@ -113,6 +119,10 @@ class LearningParams:
         max_steps: actions per episode before it is truncated, > 0.
         trace_cutoff: traces below this are set to 0, in [0, 1); 0 (default) is exact, a
             positive value an approximation (see docs/decisions.md#exact-learner).
+        window: observations in the table key of ``sarsa_window`` (k ≥ 1; k = 1 is Sarsa(λ)).
+        window_actions: ``sarsa_window``'s key also holds the k - 1 actions between them.
+        window_cap: most distinct windows (table rows) ``sarsa_window`` may see before it
+            stops with an error.
     """
 
     alpha: float = 0.01
@@ -124,6 +134,9 @@ class LearningParams:
     episodes: int | None = None
     max_steps: int = 5000
     trace_cutoff: float = DEFAULT_TRACE_CUTOFF
+    window: int = 2
+    window_actions: bool = True
+    window_cap: int = 1_000_000
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -145,6 +158,11 @@ class LearningParams:
         if cutoff >= 1.0:
             raise LandmarkRLError(f"trace_cutoff must lie in [0, 1), got {self.trace_cutoff!r}")
         set_(self, "trace_cutoff", cutoff)
+        set_(self, "window", _check_positive_int("window", self.window, MAX_WINDOW))
+        if not isinstance(self.window_actions, (bool, np.bool_)):
+            raise LandmarkRLError(f"window_actions must be true or false, got {self.window_actions!r}")
+        set_(self, "window_actions", bool(self.window_actions))
+        set_(self, "window_cap", _check_positive_int("window_cap", self.window_cap, MAX_WINDOW_ROWS))
 
     def epsilons(self, n_episodes: int | None = None) -> np.ndarray:
         """ε of every episode 0..n-1 (float64 array), from the schedule."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from landmark_rl.agents.params import RULE_SARSA_LANDMARK, LearningParams
+from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK, LearningParams
 from landmark_rl.model import FinitePOMDP, sample_row
 
 
@@ -147,3 +147,159 @@ def reference_run(
         steps[episode] = t
         returns[episode] = total
     return steps, returns, success, learner.q_table()
+
+
+class WindowSarsa(TabularSarsa):
+    """Sarsa(λ) keyed by the window of the last k observations (and the actions between them).
+
+    The rows are the windows in the order first seen (a dict from the window's tuple to its
+    row); a new row starts at Q = 0 with no trace. ``update``/``select_action`` take row indices.
+    """
+
+    def __init__(self, n_actions: int, params: LearningParams) -> None:
+        super().__init__(0, n_actions, RULE_SARSA_LAMBDA, params, np.zeros(0, dtype=bool))
+        self.window = params.window
+        self.with_actions = params.window_actions
+        self.rows: dict[tuple[int, ...], int] = {}
+
+    def row(self, observations: list[int], actions: list[int]) -> int:
+        """The row of the window ending with the last observation (added when new); the history
+        before the episode's start is padded with -1."""
+        k = self.window
+        obs = ([-1] * k + observations)[-k:]
+        key: tuple[int, ...] = tuple(obs)
+        if self.with_actions and k > 1:
+            key += tuple(([-1] * k + actions)[-(k - 1) :])
+        if key not in self.rows:
+            self.rows[key] = len(self.rows)
+            self.n_observations += 1
+            self.q += [0.0] * self.n_actions
+            self.trace += [0.0] * self.n_actions
+        return self.rows[key]
+
+
+def reference_window_run(
+    model: FinitePOMDP,
+    params: LearningParams,
+    epsilons: np.ndarray,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[tuple[int, ...]]]:
+    """``sarsa_window`` in plain Python: :func:`reference_run` with the window's row as the key.
+
+    Returns (steps, returns, success, q, windows): q is (rows, A) with rows in first-seen order,
+    ``windows[row]`` the window's observations (then actions), -1 for the padding.
+    """
+    ka = model.kernel_arrays
+    n_actions = model.n_actions
+    learner = WindowSarsa(n_actions, params)
+    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
+    n = len(epsilons)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = np.zeros(n, dtype=np.float64)
+    success = np.zeros(n, dtype=bool)
+    for episode in range(n):
+        epsilon = float(epsilons[episode])
+        learner.start_episode()
+        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
+        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        seen_o, seen_a = [o], []
+        h = learner.row(seen_o, seen_a)
+        a = learner.select_action(rng, h, epsilon)
+        t, total = 0, 0.0
+        while True:
+            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_actions + a)
+            s2 = int(ka.trans_next[k])
+            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_actions + a)])
+            if ka.reward_sao.size:
+                r = float(ka.reward_sao[a, s, s2, o2])
+            else:
+                r = float(ka.trans_reward[k])
+            total += r
+            t += 1
+            done = bool(model.terminal[s2])
+            h2 = 0
+            if not done:
+                seen_o.append(o2)
+                seen_a.append(a)
+                h2 = learner.row(seen_o, seen_a)
+            a2 = 0 if done else learner.select_action(rng, h2, epsilon)
+            learner.update(h, a, r, h2, a2, done)
+            if done:
+                success[episode] = bool(model.goal[s2])
+                break
+            if t >= params.max_steps:
+                break
+            s, h, a = s2, h2, a2
+        steps[episode] = t
+        returns[episode] = total
+    windows = sorted(learner.rows, key=learner.rows.__getitem__)
+    return steps, returns, success, learner.q_table(), windows
+
+
+def reference_qmdp_run(
+    model: FinitePOMDP,
+    q_star: np.ndarray,
+    epsilons: np.ndarray,
+    max_steps: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """QMDP episodes in plain Python (:mod:`landmark_rl.agents.qmdp`): the Bayes filter over
+    dicts of the model's transition and observation triples. Returns (steps, returns, success).
+    """
+    ka = model.kernel_arrays
+    S, A = model.n_states, model.n_actions
+    succ: dict[int, list[tuple[int, float]]] = {}
+    for a, s, s2, p in zip(*model.transition_triples(), strict=True):
+        succ.setdefault(int(s) * A + int(a), []).append((int(s2), float(p)))
+    emit: dict[tuple[int, int], float] = {}
+    for a, s2, o, p in zip(*model.observation_triples(), strict=True):
+        emit[(int(s2) * A + int(a), int(o))] = float(p)
+    q = [[float(x) for x in row] for row in np.asarray(q_star)]
+    start = [float(x) for x in model.start]
+    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
+    n = len(epsilons)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = np.zeros(n, dtype=np.float64)
+    success = np.zeros(n, dtype=bool)
+    chooser = TabularSarsa(1, A, RULE_SARSA_LAMBDA, LearningParams(), np.zeros(1, dtype=bool))
+    for episode in range(n):
+        epsilon = float(epsilons[episode])
+        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
+        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        belief = [start[x] * emit.get((x * A, o), 0.0) for x in range(S)]
+        total = sum(belief)
+        belief = [b / total for b in belief]
+        t, ret = 0, 0.0
+        while True:
+            values = [0.0] * A
+            for x in range(S):
+                if belief[x] > 0.0:
+                    for a in range(A):
+                        values[a] += belief[x] * q[x][a]
+            chooser.q = values  # ε-greedy with the kernels' draws, on the QMDP values
+            a = chooser.select_action(rng, 0, epsilon)
+            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * A + a)
+            s2 = int(ka.trans_next[k])
+            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * A + a)])
+            r = float(ka.reward_sao[a, s, s2, o2]) if ka.reward_sao.size else float(ka.trans_reward[k])
+            ret += r
+            t += 1
+            if model.terminal[s2]:
+                success[episode] = bool(model.goal[s2])
+                break
+            if t >= max_steps:
+                break
+            predicted = [0.0] * S
+            for x in range(S):
+                if belief[x] > 0.0:
+                    for x2, p in succ[x * A + a]:
+                        predicted[x2] += belief[x] * p
+            for x2 in range(S):
+                if predicted[x2] > 0.0:
+                    predicted[x2] = predicted[x2] * emit.get((x2 * A + a, o2), 0.0)
+            total = sum(predicted)
+            belief = [b / total for b in predicted]
+            s = s2
+        steps[episode] = t
+        returns[episode] = ret
+    return steps, returns, success

@@ -48,6 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl import paper
+from landmark_rl.agents.params import NEW_FIELDS as LEARNING_NEW_FIELDS
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
 from landmark_rl.domains import load_domain
@@ -213,6 +214,13 @@ class ExperimentSpec:
         spec = self.normalised()
         # Renamed fields are hashed under their former names: the same hash as before the rename.
         spec["discovery"] = _hashed_names(spec["discovery"])
+        # LearningParams fields added later are hashed only when set: older hashes stay valid.
+        defaults = LearningParams()
+        spec["learning"] = {
+            k: v
+            for k, v in spec["learning"].items()
+            if k not in LEARNING_NEW_FIELDS or v != getattr(defaults, k)
+        }
         content = {"results_schema": RESULTS_SCHEMA_VERSION, "spec": spec}
         content["models"] = models
         # A preset's values live in code (PRESETS), not in the spec: a spec that runs a non-paper

@@ -1,0 +1,404 @@
+"""Sarsa(λ) over a window of the last k observations (and actions): the compiled kernel.
+
+The table key of ``sarsa_window`` is the history window h_t = (o_{t-k+1}, a_{t-k+1}, …,
+a_{t-1}, o_t) (actions only with ``window_actions``; before the episode's start the window is
+padded with a symbol no observation or action uses). The Q table grows only with the windows
+seen: a window gets a row, in the order first seen, through an open-addressing hash map of its
+code (a mixed-radix integer) to the row index; the arrays double when full; past
+``window_cap`` rows the kernel stops and :func:`run_window_episodes` refuses with one line.
+
+The learning rule, the random stream and every floating-point operation are those of
+:func:`landmark_rl.agents.kernels.window_kernel` (Sarsa(λ)'s default kernel) with the
+observation's row replaced by the window's row, so with k = 1 the run is bit-identical to
+``sarsa_lambda`` (rows permuted to first-seen order) and, for any k, to the plain-Python
+reference :func:`landmark_rl.agents.reference.reference_window_run`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from landmark_rl.agents.kernels import (
+    batch_outputs,
+    catch_up,
+    env_step,
+    explore_action,
+    explores,
+    greedy_action,
+    select_action,
+    sim_arrays,
+    start_episode,
+    trace_decay,
+    trace_table,
+    track_big,
+    window_arrays,
+)
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.model import KernelArrays
+
+#: Rows the table starts with (it doubles when full).
+INITIAL_ROWS = 256
+#: 2^64 / golden ratio as a wrapping int64 (Fibonacci hashing: the top bits of code · this).
+_HASH_MULTIPLIER = np.int64(11400714819323198485 - 2**64)
+
+
+def window_code_radix(n_observations: int, n_actions: int, window: int, with_actions: bool) -> int:
+    """The number of distinct window codes, (O+1)^k · (A+1)^(k-1) (or (O+1)^k)."""
+    n = (n_observations + 1) ** window
+    if with_actions:
+        n *= (n_actions + 1) ** (window - 1)
+    return n
+
+
+@njit(cache=True, inline="always")
+def window_code(hist_o, hist_a, window, with_actions, obs_base, act_base):  # pragma: no cover
+    """The mixed-radix code of the window o_{t-k+1}, a_{t-k+1}, …, a_{t-1}, o_t."""
+    c = 0
+    for i in range(window):
+        c = c * obs_base + hist_o[i]
+        if with_actions and i < window - 1:
+            c = c * act_base + hist_a[i]
+    return c
+
+
+@njit(cache=True, inline="always")
+def find_slot(code, slots, keys, bits):  # pragma: no cover - compiled
+    """(row of ``code`` or -1, its slot in the hash map): linear probing."""
+    mask = slots.shape[0] - 1
+    i = ((code * _HASH_MULTIPLIER) >> (64 - bits)) & mask
+    while True:
+        r = slots[i]
+        if r < 0:
+            return -1, i
+        if keys[r] == code:
+            return r, i
+        i = (i + 1) & mask
+
+
+@njit(cache=True)
+def grow(q, keys, visit, done, live, slot_of, n_rows, n_actions):  # pragma: no cover
+    """Every per-row array doubled (new rows: Q 0, no trace) and the hash map rebuilt."""
+    cap = keys.shape[0] * 2
+    q2 = np.zeros(cap * n_actions, dtype=np.float64)
+    q2[: q.shape[0]] = q
+    keys2 = np.zeros(cap, dtype=np.int64)
+    keys2[:n_rows] = keys[:n_rows]
+    visit2 = np.full(cap * n_actions, -1, dtype=np.int64)
+    visit2[: visit.shape[0]] = visit
+    done2 = np.zeros(cap * n_actions, dtype=np.int64)
+    done2[: done.shape[0]] = done
+    live2 = np.empty(cap * n_actions, dtype=np.int64)
+    live2[: live.shape[0]] = live
+    slot_of2 = np.full(cap * n_actions, -1, dtype=np.int64)
+    slot_of2[: slot_of.shape[0]] = slot_of
+    slots, bits = rehash(keys2, n_rows, cap)
+    return q2, keys2, visit2, done2, live2, slot_of2, slots, bits
+
+
+@njit(cache=True)
+def rehash(keys, n_rows, cap):  # pragma: no cover - compiled
+    """A hash map of twice ``cap`` slots holding rows 0..n_rows-1."""
+    bits = 1
+    while (1 << bits) < 2 * cap:
+        bits += 1
+    slots = np.full(1 << bits, -1, dtype=np.int64)
+    for r in range(n_rows):
+        _, i = find_slot(keys[r], slots, keys, bits)
+        slots[i] = r
+    return slots, bits
+
+
+@njit(cache=True)
+def history_window_kernel(  # pragma: no cover - compiled
+    rng,
+    env,
+    q,
+    keys,
+    n_rows,
+    epsilons,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    window,
+    with_actions,
+    max_rows,
+):
+    """Sarsa(λ) keyed by the history window: :func:`~landmark_rl.agents.kernels.window_kernel`
+    (rule 0) with row ``h`` of the window instead of row ``o``.
+
+    Args: ``q`` flat (capacity · A,), ``keys`` (capacity,) the code of each row, ``n_rows``
+    rows in use; the rest as the window kernel. Returns ``(steps, returns, success, q, keys,
+    n_rows, status)`` (the arrays may be new, grown ones); ``status`` 1: the cap was reached and
+    the batch stopped early (its results are not to be used).
+    """
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
+    obs_base = env.n_observations + 1
+    act_base = n_actions + 1
+    _, decay = trace_decay(0, gamma, lam)
+    table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
+    cap = keys.shape[0]
+    n_pairs = cap * n_actions
+    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, n_table)
+    slots, bits = rehash(keys, n_rows, cap)
+    n_slots = 0
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    done = np.zeros(n_pairs, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    vals = np.empty(n_actions, dtype=np.float64)
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)
+    hist_o = np.empty(window, dtype=np.int64)
+    hist_a = np.empty(window, dtype=np.int64)
+    t = 0
+    for episode in range(epsilons.shape[0]):
+        epsilon = epsilons[episode]
+        big = 0.0
+        s, o = start_episode(rng, env, start_ptr)
+        hist_o[:] = obs_base - 1
+        hist_a[:] = act_base - 1
+        hist_o[window - 1] = o
+        code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
+        h, i_slot = find_slot(code, slots, keys, bits)
+        if h < 0:
+            if n_rows == max_rows:
+                return steps, returns, success, q, keys, n_rows, 1
+            if n_rows == keys.shape[0]:
+                q, keys, visit, done, live, slot_of, slots, bits = grow(
+                    q, keys, visit, done, live, slot_of, n_rows, n_actions
+                )
+                _, i_slot = find_slot(code, slots, keys, bits)
+            keys[n_rows] = code
+            slots[i_slot] = n_rows
+            h = n_rows
+            n_rows += 1
+        a = select_action(rng, q, h, n_actions, epsilon)  # no traces yet: q is current
+        t = 0
+        total = 0.0
+        while True:
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
+            total += r
+            t += 1
+            pair = h * n_actions + a
+            h2 = 0
+            if not is_done:
+                # The window moves on by (a, o'); its row is looked up or added.
+                for i in range(window - 1):
+                    hist_o[i] = hist_o[i + 1]
+                    hist_a[i] = hist_a[i + 1]
+                hist_o[window - 1] = o2
+                if window > 1:
+                    hist_a[window - 2] = a
+                code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
+                h2, i_slot = find_slot(code, slots, keys, bits)
+                if h2 < 0:
+                    if n_rows == max_rows:
+                        return steps, returns, success, q, keys, n_rows, 1
+                    if n_rows == keys.shape[0]:
+                        q, keys, visit, done, live, slot_of, slots, bits = grow(
+                            q, keys, visit, done, live, slot_of, n_rows, n_actions
+                        )
+                        _, i_slot = find_slot(code, slots, keys, bits)
+                    keys[n_rows] = code
+                    slots[i_slot] = n_rows
+                    h2 = n_rows
+                    n_rows += 1
+            # Q(pair) as of step t - 1.
+            j = slot_of[pair]
+            if j >= 0:
+                q_pair = slot_q[j]
+            else:
+                catch_up(
+                    pair, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                    check_from, big,
+                )  # fmt: skip
+                q_pair = q[pair]
+            a2 = 0
+            row = h2 * n_actions
+            if is_done:
+                delta = r - q_pair
+            else:
+                explore = explores(rng, epsilon)
+                if explore:
+                    a2 = explore_action(rng, n_actions)
+                for b in range(a2 if explore else 0, a2 + 1 if explore else n_actions):
+                    p2 = row + b
+                    j = slot_of[p2]
+                    if j >= 0:
+                        vals[b] = slot_q[j]
+                    else:
+                        catch_up(
+                            p2, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                            check_from, big,
+                        )  # fmt: skip
+                        vals[b] = q[p2]
+                if not explore:
+                    a2 = greedy_action(rng, vals, 0, n_actions)
+                delta = r + gamma * vals[a2] - q_pair
+            step = alpha * delta
+            steps_of[t] = step
+            big = track_big(big, step)
+            if t > K:
+                p = ring[(t - K) & mask_r]
+                if visit[p] == t - K:
+                    j = slot_of[p]
+                    if j >= 0:
+                        q[p] = slot_q[j]
+                        done[p] = t - 1
+                        slot_of[p] = -1
+                        n_slots -= 1
+                        if j < n_slots:
+                            last_p = slot_pair[n_slots]
+                            slot_pair[j] = last_p
+                            slot_e[j] = slot_e[n_slots]
+                            slot_q[j] = slot_q[n_slots]
+                            slot_of[last_p] = j
+            j = slot_of[pair]
+            if j >= 0:
+                slot_of[pair] = -1
+                n_slots -= 1
+                if j < n_slots:
+                    last_p = slot_pair[n_slots]
+                    slot_pair[j] = last_p
+                    slot_e[j] = slot_e[n_slots]
+                    slot_q[j] = slot_q[n_slots]
+                    slot_of[last_p] = j
+            for i in range(n_slots):
+                e = slot_e[i] * decay
+                slot_e[i] = e
+                slot_q[i] = slot_q[i] + step * e
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
+            visit[pair] = t
+            done[pair] = t
+            slot_of[pair] = n_slots
+            slot_pair[n_slots] = pair
+            slot_e[n_slots] = 1.0
+            slot_q[n_slots] = q_pair + step * 1.0
+            n_slots += 1
+            ring[t & mask_r] = pair
+            if is_done:
+                success[episode] = env.goal[s2]
+                break
+            if t >= max_steps:
+                break
+            s = s2
+            h = h2
+            a = a2
+        for i in range(n_slots):
+            p = slot_pair[i]
+            q[p] = slot_q[i]
+            done[p] = t
+            slot_of[p] = -1
+        n_slots = 0
+        for i in range(n_live):
+            p = live[i]
+            catch_up(p, t, visit, done, q, steps_of, table, table_settle, n_table, check_from, big)
+            visit[p] = -1
+        n_live = 0
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, q, keys, n_rows, 0
+
+
+@dataclass
+class HistoryTable:
+    """The growing Q table of ``sarsa_window``: rows are windows in the order first seen.
+
+    Attributes:
+        q_flat: float64 (capacity · A,), the rows in use first.
+        keys: int64 (capacity,), the window code of each row.
+        n_rows: rows in use.
+        n_actions: A.
+    """
+
+    q_flat: np.ndarray
+    keys: np.ndarray
+    n_rows: int
+    n_actions: int
+
+    @classmethod
+    def empty(cls, n_actions: int, rows: int = INITIAL_ROWS) -> HistoryTable:
+        return cls(
+            np.zeros(rows * n_actions), np.zeros(rows, dtype=np.int64), 0, int(n_actions)
+        )
+
+    @property
+    def q(self) -> np.ndarray:
+        """(rows in use, A) view of the table."""
+        return self.q_flat[: self.n_rows * self.n_actions].reshape(self.n_rows, self.n_actions)
+
+    def copy(self) -> HistoryTable:
+        return HistoryTable(self.q_flat.copy(), self.keys.copy(), self.n_rows, self.n_actions)
+
+
+def decode_window(
+    code: int, n_observations: int, n_actions: int, window: int, with_actions: bool
+) -> tuple[list[int], list[int]]:
+    """(observations, actions) of a window code, oldest first; the padding is -1."""
+    obs: list[int] = []
+    acts: list[int] = []
+    c = int(code)
+    for i in range(window - 1, -1, -1):
+        o = c % (n_observations + 1)
+        c //= n_observations + 1
+        obs.append(-1 if o == n_observations else o)
+        if with_actions and i > 0:
+            a = c % (n_actions + 1)
+            c //= n_actions + 1
+            acts.append(-1 if a == n_actions else a)
+    return obs[::-1], acts[::-1]
+
+
+def run_window_episodes(
+    rng: np.random.Generator,
+    arrays: KernelArrays,
+    table: HistoryTable,
+    epsilons: np.ndarray,
+    *,
+    alpha: float,
+    gamma: float,
+    lam: float,
+    max_steps: int,
+    trace_cutoff: float,
+    window: int,
+    with_actions: bool,
+    max_rows: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run one compiled batch of ``sarsa_window`` episodes, updating ``table`` in place.
+
+    Returns (steps, returns, success).
+
+    Raises:
+        LandmarkRLError: the window codes do not fit in int64, or more than ``max_rows``
+            distinct windows were seen.
+    """
+    radix = window_code_radix(arrays.n_observations, arrays.n_actions, window, with_actions)
+    if radix >= 2**63:
+        raise LandmarkRLError(
+            f"window: {window} observations{' and actions' if with_actions else ''} of this "
+            f"model have {radix:.3g} codes, more than int64 holds; use a shorter window"
+        )
+    epsilons = np.ascontiguousarray(epsilons, dtype=np.float64).reshape(-1)
+    steps, returns, success, q, keys, n_rows, status = history_window_kernel(
+        rng, arrays, table.q_flat, table.keys, int(table.n_rows), epsilons, float(alpha),
+        float(gamma), float(lam), int(max_steps), float(trace_cutoff), int(window),
+        bool(with_actions), int(max_rows),
+    )  # fmt: skip
+    if status:
+        raise LandmarkRLError(
+            f"sarsa_window: more than window_cap={max_rows} distinct windows of {window} "
+            "observations were seen; raise window_cap or shorten the window"
+        )
+    table.q_flat, table.keys, table.n_rows = q, keys, int(n_rows)
+    return steps, returns, success
