@@ -192,7 +192,7 @@ def fully_observable(model: FinitePOMDP) -> FinitePOMDP:
         a, s, s2, o, r = model.reward_triples()
         obs = model.sparse_observations
         r = r * np.asarray(obs[s2 * A + a, o]).reshape(-1)
-        rewards = (a, s, s2, r)
+        rewards: tuple[np.ndarray, ...] = (a, s, s2, r)
     else:
         rewards = model.reward_triples()
     return FinitePOMDP.from_triples(

@@ -18,6 +18,7 @@ aliases of these.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,8 @@ class AlgorithmEntry:
     preset: str | None = None
     #: A column of the paper's Table 2.
     in_paper: bool = False
+    #: ``LearningParams`` fields this entry sets over the spec's [learning] (name, value).
+    learning: tuple[tuple[str, Any], ...] = ()
 
 
 DOMAINS: tuple[DomainEntry, ...] = (
@@ -120,6 +123,13 @@ ALGORITHMS: tuple[AlgorithmEntry, ...] = (
         "ddcf",
         "improved",
     ),
+    # Not in the paper: baselines that put the others in context (docs/semantics.md#baselines).
+    AlgorithmEntry("sarsa_state", "Sarsa(λ) on the true state", "sarsa_state"),
+    AlgorithmEntry("sarsa_window", "Sarsa(λ), window k = 2", "sarsa_window"),
+    AlgorithmEntry(
+        "sarsa_window_3", "Sarsa(λ), window k = 3", "sarsa_window", learning=(("window", 3),)
+    ),
+    AlgorithmEntry("qmdp", "QMDP (known model)", "qmdp"),
 )
 
 #: Domain names in the paper's (and the seeding) order.

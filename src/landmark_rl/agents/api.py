@@ -27,15 +27,20 @@ import gymnasium
 import numpy as np
 from gymnasium.spaces import Discrete
 
-from landmark_rl.agents.kernels import run_with_params
+from landmark_rl.agents.history import HistoryTable, decode_window, run_window_episodes
+from landmark_rl.agents.kernels import run_episodes, run_with_params
 from landmark_rl.agents.params import (
+    BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     NO_LANDMARKS_ALGORITHM,
+    RULE_SARSA_LAMBDA,
     LearningParams,
     check_algorithm,
     rule_of,
 )
+from landmark_rl.agents.qmdp import run_qmdp_episodes
 from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.baselines import fully_observable, optimal_steps
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
@@ -67,6 +72,40 @@ PROGRESS_CHUNKS = 100
 
 
 @dataclass(frozen=True, eq=False)
+class GreedyEvaluation:
+    """What :meth:`LearningResult.evaluate` measured: the final policy run with ε = 0.
+
+    Attributes:
+        episodes: episodes run.
+        max_steps: the step cap of an episode.
+        steps: int64 (episodes,), steps of each episode (the cap when it was truncated).
+        success: bool (episodes,), whether each episode reached a goal state.
+    """
+
+    episodes: int
+    max_steps: int
+    steps: np.ndarray
+    success: np.ndarray
+
+    @property
+    def mean_steps(self) -> float:
+        return float(self.steps.mean())
+
+    @property
+    def success_rate(self) -> float:
+        return float(self.success.mean())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Headline numbers as plain data."""
+        return {
+            "episodes": int(self.episodes),
+            "max_steps": int(self.max_steps),
+            "mean_steps": self.mean_steps,
+            "success_rate": self.success_rate,
+        }
+
+
+@dataclass(frozen=True, eq=False)
 class LearningResult:
     """Everything one learning run produced.
 
@@ -90,6 +129,11 @@ class LearningResult:
             state (models) or met the Gymnasium rule of :data:`GYM_SUCCESS_RULES`.
         success_rule: the key of :data:`GYM_SUCCESS_RULES` that decided ``success`` (several
             joined by ``+`` when the environment gave ``info`` for some episodes only).
+        rows: what the rows of ``q`` are: ``"observations"``; ``"states"`` (``sarsa_state``,
+            and ``qmdp``, whose ``q`` is the MDP's Q*); ``"windows"`` (``sarsa_window``).
+        windows: for ``sarsa_window``, (rows, k) observations of each row's window, oldest
+            first (-1: before the episode's start), then its k - 1 actions when the window
+            holds actions; else ``None``.
     """
 
     domain: str
@@ -108,6 +152,49 @@ class LearningResult:
     learning_cpu_seconds: float
     success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     success_rule: str = "goal_state"
+    rows: str = "observations"
+    windows: np.ndarray | None = None
+    #: Runs the final policy greedily: (episodes, rng, max_steps) → (steps, success); ``None``
+    #: for Gymnasium targets.
+    evaluator: Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]] | None = (
+        field(default=None, repr=False)
+    )
+
+    def evaluate(
+        self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
+    ) -> GreedyEvaluation:
+        """Run the final policy with ε = 0 (no learning) and report its steps and success.
+
+        Ties between maximising actions are broken uniformly at random, as during learning.
+        An episode that does not reach a goal within ``max_steps`` (default: the run's
+        ``params.max_steps``) counts with the steps it took (the cap when truncated) and as a
+        failure.
+
+        Args:
+            episodes: episodes to run, > 0.
+            seed: an int, a ``np.random.SeedSequence`` or a ``np.random.Generator``.
+            max_steps: the step cap of an evaluation episode.
+
+        Raises:
+            LandmarkRLError: a Gymnasium target (no model to run on), or a bad argument.
+        """
+        if self.evaluator is None:
+            raise LandmarkRLError(
+                f"{self.domain}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
+            )
+        n = int(LearningParams(episodes=episodes).episodes or 0)
+        cap = (
+            self.params.max_steps
+            if max_steps is None
+            else LearningParams(max_steps=max_steps).max_steps
+        )
+        steps, success = self.evaluator(n, _make_rng(seed), cap)
+        return GreedyEvaluation(
+            episodes=n,
+            max_steps=int(cap),
+            steps=np.asarray(steps, dtype=np.int64),
+            success=np.asarray(success, dtype=bool),
+        )
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers as plain JSON-able data.
@@ -240,8 +327,8 @@ def _landmark_mask(
 ) -> np.ndarray:
     """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
     mask = np.zeros(n_observations, dtype=bool)
-    if algorithm == "sarsa_lambda":
-        return mask  # Sarsa(λ) has no landmarks; any given ones are ignored
+    if algorithm == "sarsa_lambda" or algorithm in BASELINE_ALGORITHMS:
+        return mask  # no landmarks; any given ones are ignored
     if algorithm in DISCOVERY_ALGORITHMS:
         if landmarks is not None:
             raise LandmarkRLError(
@@ -375,6 +462,11 @@ def learn(
                 advance_bar(n)
 
         if env is not None:
+            if algorithm in BASELINE_ALGORITHMS:
+                raise LandmarkRLError(
+                    f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
+                    "a .POMDP file), not a gymnasium.Env"
+                )
             if algorithm in DISCOVERY_ALGORITHMS:
                 raise LandmarkRLError(
                     f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
@@ -389,10 +481,20 @@ def learn(
                     model, algorithm, params, q, epsilons, rng, discovery, advance
                 )
             )
+        elif algorithm in BASELINE_ALGORITHMS:
+            steps, returns, success, cpu, q, extra = _learn_baseline(
+                model, algorithm, params, epsilons, rng, advance, advance_bar is not None
+            )
+            mask = np.zeros(0, dtype=bool)
+            landmark_episodes = {}
         else:
             steps, returns, success, cpu = _learn_batch(
                 model, rule, params, q, mask, epsilons, rng, advance, advance_bar is not None
             )
+    if model is not None and algorithm not in BASELINE_ALGORITHMS:
+        extra = {"evaluator": _kernel_evaluator(model, q.copy(), params)}
+    elif model is None:
+        extra = {}
     _check_divergence(q, returns, model, params, name)
     return LearningResult(
         domain=name,
@@ -411,6 +513,7 @@ def learn(
         learning_cpu_seconds=cpu,
         success=success,
         success_rule=success_rule,
+        **extra,
     )
 
 
@@ -471,6 +574,100 @@ def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked):
         np.concatenate([p.steps for p in parts]),
         np.concatenate([p.returns for p in parts]),
         np.concatenate([p.success for p in parts]),
+        cpu,
+    )
+
+
+def _kernel_evaluator(model, q, params):
+    """The greedy evaluation of a (observation or state) Q table: the kernel with α = 0 and
+    ε = 0 on a copy of ``q``, so nothing changes."""
+
+    def evaluate(n, rng, max_steps):
+        batch = run_episodes(
+            rng, model.kernel_arrays, q.copy(), np.zeros(model.n_observations, dtype=bool),
+            np.zeros(n), rule=RULE_SARSA_LAMBDA, alpha=0.0, gamma=params.gamma, lam=params.lam,
+            max_steps=max_steps, trace_cutoff=params.trace_cutoff,
+        )  # fmt: skip
+        return batch.steps, batch.success
+
+    return evaluate
+
+
+def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
+    """``sarsa_state``, ``sarsa_window`` or ``qmdp`` on ``model``.
+
+    Returns (steps, returns, success, cpu, q, extra fields of the result).
+    """
+    if algorithm == "sarsa_state":
+        state_model = fully_observable(model)
+        q = np.zeros((model.n_states, model.n_actions), dtype=np.float64)
+        mask = np.zeros(model.n_states, dtype=bool)
+        steps, returns, success, cpu = _learn_batch(
+            state_model, RULE_SARSA_LAMBDA, params, q, mask, epsilons, rng, advance, chunked
+        )
+        extra = {"rows": "states", "evaluator": _kernel_evaluator(state_model, q.copy(), params)}
+        return steps, returns, success, cpu, q, extra
+    if algorithm == "qmdp":
+        q = optimal_steps(model, gamma=params.gamma).q_values
+        run_qmdp_episodes(rng, model, q, np.empty(0), params.max_steps)  # compile outside timing
+        eps = np.full(len(epsilons), params.qmdp_epsilon)
+        t0 = time.process_time()
+        steps, returns, success = run_qmdp_episodes(rng, model, q, eps, params.max_steps)
+        cpu = time.process_time() - t0
+        advance(len(steps))
+
+        def evaluate_qmdp(n, eval_rng, max_steps):
+            out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
+            return out[0], out[2]
+
+        return steps, returns, success, cpu, q, {"rows": "states", "evaluator": evaluate_qmdp}
+    table = HistoryTable.empty(model.n_actions)
+    steps, returns, success, cpu = _learn_window(
+        model, params, table, epsilons, rng, advance, chunked
+    )
+    codes = table.keys[: table.n_rows]
+    k, with_actions = params.window, params.window_actions
+    decoded = [
+        decode_window(c, model.n_observations, model.n_actions, k, with_actions) for c in codes
+    ]
+    windows = np.array([obs + acts for obs, acts in decoded], dtype=np.int64).reshape(
+        table.n_rows, -1
+    )
+    frozen = table.copy()
+
+    def evaluate_window(n, eval_rng, max_steps):
+        out = _run_window(model, params, frozen.copy(), np.zeros(n), eval_rng, 0.0, max_steps)
+        return out[0], out[2]
+
+    extra = {"rows": "windows", "windows": windows, "evaluator": evaluate_window}
+    return steps, returns, success, cpu, table.q.copy(), extra
+
+
+def _run_window(model, params, table, epsilons, rng, alpha, max_steps):
+    return run_window_episodes(
+        rng, model.kernel_arrays, table, epsilons, alpha=alpha, gamma=params.gamma,
+        lam=params.lam, max_steps=max_steps, trace_cutoff=params.trace_cutoff,
+        window=params.window, with_actions=params.window_actions, max_rows=params.window_cap,
+    )  # fmt: skip
+
+
+def _learn_window(model, params, table, epsilons, rng, advance, chunked):
+    """All ``sarsa_window`` episodes in compiled code (chunked only for a progress bar)."""
+    n = len(epsilons)
+    _run_window(model, params, table, np.empty(0), rng, params.alpha, params.max_steps)
+    chunk = max(1, -(-n // PROGRESS_CHUNKS)) if chunked else max(n, 1)
+    parts = []
+    cpu = 0.0
+    for lo in range(0, n, chunk):
+        t0 = time.process_time()
+        eps = epsilons[lo : lo + chunk]
+        parts.append(_run_window(model, params, table, eps, rng, params.alpha, params.max_steps))
+        cpu += time.process_time() - t0
+        advance(len(parts[-1][0]))
+    return (
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
         cpu,
     )
 

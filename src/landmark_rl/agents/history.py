@@ -329,9 +329,7 @@ class HistoryTable:
 
     @classmethod
     def empty(cls, n_actions: int, rows: int = INITIAL_ROWS) -> HistoryTable:
-        return cls(
-            np.zeros(rows * n_actions), np.zeros(rows, dtype=np.int64), 0, int(n_actions)
-        )
+        return cls(np.zeros(rows * n_actions), np.zeros(rows, dtype=np.int64), 0, int(n_actions))
 
     @property
     def q(self) -> np.ndarray:

@@ -26,6 +26,8 @@ import landmark_rl.model  # noqa: F401
 
 #: Modules whose compiled functions every learning run uses.
 LEARNING_MODULES = ("landmark_rl.model", "landmark_rl.agents.kernels")
+#: Modules the baselines add (``sarsa_window``, ``qmdp``).
+BASELINE_MODULES = ("landmark_rl.agents.history", "landmark_rl.agents.qmdp")
 #: Modules the discovery algorithms add.
 DISCOVERY_MODULES = (
     "landmark_rl.discovery.dd_search",

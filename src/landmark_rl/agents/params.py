@@ -34,10 +34,16 @@ RULE_SARSA_LANDMARK = 1  # eq. (4)–(6)
 DEFAULT_TRACE_CUTOFF = 0.0
 
 
+#: The baselines (docs/semantics.md#baselines): Sarsa(λ) on the true state and on a window of
+#: observations, and QMDP, which learns nothing (it uses the model).
+BASELINE_ALGORITHMS = ("sarsa_state", "sarsa_window", "qmdp")
+
+
 def rule_of(algorithm: str) -> int:
     """Trace rule code of an algorithm name (raises LandmarkRLError for unknown names)."""
     check_algorithm(algorithm)
-    return RULE_SARSA_LAMBDA if algorithm == "sarsa_lambda" else RULE_SARSA_LANDMARK
+    sarsa = algorithm == "sarsa_lambda" or algorithm in BASELINE_ALGORITHMS
+    return RULE_SARSA_LAMBDA if sarsa else RULE_SARSA_LANDMARK
 
 
 def check_algorithm(algorithm: str) -> str:
@@ -92,7 +98,7 @@ MAX_WINDOW = 64
 MAX_WINDOW_ROWS = 100_000_000
 
 #: Fields added after results were stored: the spec hash leaves them out at their defaults.
-NEW_FIELDS = ("window", "window_actions", "window_cap")
+NEW_FIELDS = ("window", "window_actions", "window_cap", "qmdp_epsilon")
 
 
 def _check_positive_int(name: str, value: Any, cap: int | None = None) -> int:
@@ -123,6 +129,8 @@ class LearningParams:
         window_actions: ``sarsa_window``'s key also holds the k - 1 actions between them.
         window_cap: most distinct windows (table rows) ``sarsa_window`` may see before it
             stops with an error.
+        qmdp_epsilon: ε of every ``qmdp`` episode, in [0, 1] (QMDP does not learn, so it has
+            no schedule).
     """
 
     alpha: float = 0.01
@@ -137,6 +145,7 @@ class LearningParams:
     window: int = 2
     window_actions: bool = True
     window_cap: int = 1_000_000
+    qmdp_epsilon: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -160,9 +169,14 @@ class LearningParams:
         set_(self, "trace_cutoff", cutoff)
         set_(self, "window", _check_positive_int("window", self.window, MAX_WINDOW))
         if not isinstance(self.window_actions, (bool, np.bool_)):
-            raise LandmarkRLError(f"window_actions must be true or false, got {self.window_actions!r}")
+            raise LandmarkRLError(
+                f"window_actions must be true or false, got {self.window_actions!r}"
+            )
         set_(self, "window_actions", bool(self.window_actions))
-        set_(self, "window_cap", _check_positive_int("window_cap", self.window_cap, MAX_WINDOW_ROWS))
+        set_(
+            self, "window_cap", _check_positive_int("window_cap", self.window_cap, MAX_WINDOW_ROWS)
+        )
+        set_(self, "qmdp_epsilon", _check_range("qmdp_epsilon", self.qmdp_epsilon, 0.0, 1.0))
 
     def epsilons(self, n_episodes: int | None = None) -> np.ndarray:
         """ε of every episode 0..n-1 (float64 array), from the schedule."""

@@ -202,7 +202,8 @@ def reference_window_run(
         learner.start_episode()
         s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
         o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
-        seen_o, seen_a = [o], []
+        seen_o: list[int] = [o]
+        seen_a: list[int] = []
         h = learner.row(seen_o, seen_a)
         a = learner.select_action(rng, h, epsilon)
         t, total = 0, 0.0
@@ -281,7 +282,11 @@ def reference_qmdp_run(
             k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * A + a)
             s2 = int(ka.trans_next[k])
             o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * A + a)])
-            r = float(ka.reward_sao[a, s, s2, o2]) if ka.reward_sao.size else float(ka.trans_reward[k])
+            r = (
+                float(ka.reward_sao[a, s, s2, o2])
+                if ka.reward_sao.size
+                else float(ka.trans_reward[k])
+            )
             ret += r
             t += 1
             if model.terminal[s2]:

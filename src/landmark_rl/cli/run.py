@@ -20,6 +20,7 @@ from landmark_rl.agents import jit_cache, learn
 from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
 from landmark_rl.agents.params import (
     ALGORITHMS,
+    BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     EPSILON_SCHEDULES,
     LearningParams,
@@ -39,8 +40,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run",
         help="learn on a domain, a Gymnasium env, a map or a .POMDP file and summarise the run",
         description="Run Sarsa(λ), SarsaLandmark, SarsaLandmark with automatic landmark "
-        "discovery (MDD, DDCF) or SarsaLandmark without landmarks (sarsa_landmark_none, the "
-        "λ = 1 ablation) on one target. TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
+        "discovery (MDD, DDCF), SarsaLandmark without landmarks (sarsa_landmark_none, the "
+        "λ = 1 ablation) or a baseline (sarsa_state, sarsa_window, qmdp) on one target. "
+        "TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
     )
     parser.add_argument(
         "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"
@@ -92,6 +94,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=defaults.trace_cutoff,
         help="traces below this are set to 0 (default 0: the exact algorithm; > 0 approximates)",
+    )
+    parser.add_argument(
+        "--window",
+        type=int,
+        default=defaults.window,
+        metavar="K",
+        help="sarsa_window: observations in the table key (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--window-without-actions",
+        action="store_true",
+        help="sarsa_window: key on the observations only, not the actions between them",
+    )
+    parser.add_argument(
+        "--qmdp-epsilon",
+        type=float,
+        default=defaults.qmdp_epsilon,
+        help="qmdp: ε of every episode (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--evaluate",
+        type=int,
+        default=0,
+        metavar="N",
+        help="after learning, run the final policy greedily (ε = 0) for N episodes and report "
+        "its mean steps and success (default: 0, none)",
     )
     parser.add_argument(
         "--landmarks",
@@ -151,7 +179,12 @@ def run(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         max_steps=args.max_steps,
         trace_cutoff=args.trace_cutoff,
+        window=args.window,
+        window_actions=not args.window_without_actions,
+        qmdp_epsilon=args.qmdp_epsilon,
     )
+    if args.evaluate < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
     target = load_run_target(args.target, args)
     if args.show_landmarks and not isinstance(target, FinitePOMDP):
         # Said before learning, not after a run whose listing cannot be printed.
@@ -165,6 +198,8 @@ def run(args: argparse.Namespace) -> int:
         modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
         if args.algorithm in DISCOVERY_ALGORITHMS:
             modules += jit_cache.DISCOVERY_MODULES
+        if args.algorithm in BASELINE_ALGORITHMS:
+            modules += jit_cache.BASELINE_MODULES
         jit_cache.notify_if_cold(modules)
     result = learn(
         target,
@@ -182,6 +217,10 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary()
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
+    if args.evaluate:
+        greedy = result.evaluate(episodes=args.evaluate, seed=args.seed)
+        summary["greedy_mean_steps"] = greedy.mean_steps
+        summary["greedy_success_rate"] = greedy.success_rate
     if result.discovery is not None:
         summary["discovery_preset"] = args.discovery_preset
         summary["precision"] = result.discovery.precision
