@@ -4,7 +4,7 @@ The table key of ``sarsa_window`` is the history window h_t = (o_{t-k+1}, a_{t-k
 a_{t-1}, o_t) (actions only with ``window_actions``; before the episode's start the window is
 padded with a symbol no observation or action uses). The Q table grows only with the windows
 seen: a window gets a row, in the order first seen, through an open-addressing hash map of its
-code (a mixed-radix integer) to the row index; the arrays double when full; past
+code (a mixed-radix integer) to the row index, grown between episodes; past
 ``window_cap`` rows the kernel stops and :func:`run_window_episodes` refuses with one line.
 
 The learning rule, the random stream and every floating-point operation are those of
@@ -79,26 +79,6 @@ def find_slot(code, slots, keys, bits):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def grow(q, keys, visit, done, live, slot_of, n_rows, n_actions):  # pragma: no cover
-    """Every per-row array doubled (new rows: Q 0, no trace) and the hash map rebuilt."""
-    cap = keys.shape[0] * 2
-    q2 = np.zeros(cap * n_actions, dtype=np.float64)
-    q2[: q.shape[0]] = q
-    keys2 = np.zeros(cap, dtype=np.int64)
-    keys2[:n_rows] = keys[:n_rows]
-    visit2 = np.full(cap * n_actions, -1, dtype=np.int64)
-    visit2[: visit.shape[0]] = visit
-    done2 = np.zeros(cap * n_actions, dtype=np.int64)
-    done2[: done.shape[0]] = done
-    live2 = np.empty(cap * n_actions, dtype=np.int64)
-    live2[: live.shape[0]] = live
-    slot_of2 = np.full(cap * n_actions, -1, dtype=np.int64)
-    slot_of2[: slot_of.shape[0]] = slot_of
-    slots, bits = rehash(keys2, n_rows, cap)
-    return q2, keys2, visit2, done2, live2, slot_of2, slots, bits
-
-
-@njit(cache=True)
 def rehash(keys, n_rows, cap):  # pragma: no cover - compiled
     """A hash map of twice ``cap`` slots holding rows 0..n_rows-1."""
     bits = 1
@@ -132,9 +112,12 @@ def history_window_kernel(  # pragma: no cover - compiled
     (rule 0) with row ``h`` of the window instead of row ``o``.
 
     Args: ``q`` flat (capacity · A,), ``keys`` (capacity,) the code of each row, ``n_rows``
-    rows in use; the rest as the window kernel. Returns ``(steps, returns, success, q, keys,
-    n_rows, status)`` (the arrays may be new, grown ones); ``status`` 1: the cap was reached and
-    the batch stopped early (its results are not to be used).
+    rows in use; the rest as the window kernel. Returns ``(steps, returns, success, n_rows,
+    status, episodes_run)``. ``status`` 1: ``max_rows`` windows were exceeded (the results are
+    not to be used); 2: before episode ``episodes_run`` the table had less room than one episode
+    can fill (``max_steps + 1`` rows): the caller grows it and runs the remaining episodes, which
+    continue the same stream bit for bit (no state but Q, the table and the generator outlives
+    an episode). The table never grows inside the loop, so its arrays stay fixed there.
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
     n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
@@ -157,7 +140,10 @@ def history_window_kernel(  # pragma: no cover - compiled
     hist_o = np.empty(window, dtype=np.int64)
     hist_a = np.empty(window, dtype=np.int64)
     t = 0
+    room = max_steps + 1
     for episode in range(epsilons.shape[0]):
+        if cap < n_rows + room and cap < max_rows:
+            return steps, returns, success, n_rows, 2, episode
         epsilon = epsilons[episode]
         big = 0.0
         s, o = start_episode(rng, env, start_ptr)
@@ -167,13 +153,8 @@ def history_window_kernel(  # pragma: no cover - compiled
         code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
         h, i_slot = find_slot(code, slots, keys, bits)
         if h < 0:
-            if n_rows == max_rows:
-                return steps, returns, success, q, keys, n_rows, 1
-            if n_rows == keys.shape[0]:
-                q, keys, visit, done, live, slot_of, slots, bits = grow(
-                    q, keys, visit, done, live, slot_of, n_rows, n_actions
-                )
-                _, i_slot = find_slot(code, slots, keys, bits)
+            if n_rows == max_rows or n_rows == cap:
+                return steps, returns, success, n_rows, 1, episode
             keys[n_rows] = code
             slots[i_slot] = n_rows
             h = n_rows
@@ -201,13 +182,8 @@ def history_window_kernel(  # pragma: no cover - compiled
                 code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
                 h2, i_slot = find_slot(code, slots, keys, bits)
                 if h2 < 0:
-                    if n_rows == max_rows:
-                        return steps, returns, success, q, keys, n_rows, 1
-                    if n_rows == keys.shape[0]:
-                        q, keys, visit, done, live, slot_of, slots, bits = grow(
-                            q, keys, visit, done, live, slot_of, n_rows, n_actions
-                        )
-                        _, i_slot = find_slot(code, slots, keys, bits)
+                    if n_rows == max_rows or n_rows == cap:
+                        return steps, returns, success, n_rows, 1, episode
                     keys[n_rows] = code
                     slots[i_slot] = n_rows
                     h2 = n_rows
@@ -308,7 +284,7 @@ def history_window_kernel(  # pragma: no cover - compiled
         n_live = 0
         steps[episode] = t
         returns[episode] = total
-    return steps, returns, success, q, keys, n_rows, 0
+    return steps, returns, success, n_rows, 0, epsilons.shape[0]
 
 
 @dataclass
@@ -335,6 +311,16 @@ class HistoryTable:
     def q(self) -> np.ndarray:
         """(rows in use, A) view of the table."""
         return self.q_flat[: self.n_rows * self.n_actions].reshape(self.n_rows, self.n_actions)
+
+    def grow(self, rows: int) -> None:
+        """Room for ``rows`` rows (new ones: Q = 0)."""
+        if rows <= len(self.keys):
+            return
+        q = np.zeros(rows * self.n_actions)
+        q[: len(self.q_flat)] = self.q_flat
+        keys = np.zeros(rows, dtype=np.int64)
+        keys[: len(self.keys)] = self.keys
+        self.q_flat, self.keys = q, keys
 
     def copy(self) -> HistoryTable:
         return HistoryTable(self.q_flat.copy(), self.keys.copy(), self.n_rows, self.n_actions)
@@ -388,15 +374,23 @@ def run_window_episodes(
             f"model have {radix:.3g} codes, more than int64 holds; use a shorter window"
         )
     epsilons = np.ascontiguousarray(epsilons, dtype=np.float64).reshape(-1)
-    steps, returns, success, q, keys, n_rows, status = history_window_kernel(
-        rng, arrays, table.q_flat, table.keys, int(table.n_rows), epsilons, float(alpha),
-        float(gamma), float(lam), int(max_steps), float(trace_cutoff), int(window),
-        bool(with_actions), int(max_rows),
-    )  # fmt: skip
-    if status:
-        raise LandmarkRLError(
-            f"sarsa_window: more than window_cap={max_rows} distinct windows of {window} "
-            "observations were seen; raise window_cap or shorten the window"
-        )
-    table.q_flat, table.keys, table.n_rows = q, keys, int(n_rows)
-    return steps, returns, success
+    parts = []
+    first = 0
+    while True:
+        steps, returns, success, n_rows, status, ran = history_window_kernel(
+            rng, arrays, table.q_flat, table.keys, int(table.n_rows), epsilons[first:],
+            float(alpha), float(gamma), float(lam), int(max_steps), float(trace_cutoff),
+            int(window), bool(with_actions), int(max_rows),
+        )  # fmt: skip
+        if status == 1:
+            raise LandmarkRLError(
+                f"sarsa_window: more than window_cap={max_rows} distinct windows of {window} "
+                "observations were seen; raise window_cap or shorten the window"
+            )
+        table.n_rows = int(n_rows)
+        parts.append((steps[:ran], returns[:ran], success[:ran]))
+        first += int(ran)
+        if status == 0:
+            break
+        table.grow(min(int(max_rows), 2 * (table.n_rows + int(max_steps) + 1)))
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))  # type: ignore[return-value]

@@ -27,6 +27,11 @@ they need one). Messages quote domains and keys as the spec wrote them.
     seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
     oracles = true        # MDD/DDCF runs also run their oracle diagnostics
 
+    [sweep]               # optional: one entry per value of a learning parameter
+    algorithm = "sarsa_lambda"
+    runs = 20             # runs of each sweep entry (default: the spec's runs)
+    lam = [0, 0.5, 0.9, 0.95, 0.99, 1.0]
+
 Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
 key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
 parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`
@@ -105,8 +110,47 @@ DEFAULT_SEEDING = "common"
 LEGACY_SEEDING = "per_algorithm"
 
 
+#: Algorithms a [sweep] may sweep (no discovery entry: its oracles and presets stay as they are).
+SWEEP_ALGORITHMS = ("sarsa_lambda", "sarsa_landmark", "sarsa_landmark_none", "sarsa_state",
+                    "sarsa_window")  # fmt: skip
+#: Separates a sweep entry's algorithm from its value: ``sarsa_lambda@lam=0.5``.
+SWEEP_MARK = "@"
+#: Registry entries that set learning parameters (``sarsa_window_3``): entry → (learner, fields).
+ENTRY_LEARNING = {a.name: (a.learner, dict(a.learning)) for a in paper.ALGORITHMS if a.learning}
+
+
+def sweep_entry_name(algorithm: str, key: str, value: Any) -> str:
+    """The stable name of one sweep value's entry, e.g. ``sarsa_lambda@lam=0.5``."""
+    text = json.dumps(value) if isinstance(value, (bool, int, float)) else str(value)
+    return f"{algorithm}{SWEEP_MARK}{key}={text}"
+
+
+def parse_sweep_entry(name: str) -> tuple[str, dict[str, Any]] | None:
+    """(algorithm, {field: value}) of a sweep entry name; ``None`` for any other name."""
+    if SWEEP_MARK not in name:
+        return None
+    algorithm, setting = name.split(SWEEP_MARK, 1)
+    key, text = setting.split("=", 1)
+    default = getattr(LearningParams(), key)
+    value = text if isinstance(default, str) else json.loads(text)
+    return algorithm, {key: float(value) if isinstance(default, float) else value}
+
+
+def entry_learning(name: str) -> dict[str, Any]:
+    """The learning parameters an entry sets over the spec's [learning] (none for most)."""
+    sweep = parse_sweep_entry(name)
+    if sweep is not None:
+        return sweep[1]
+    return dict(ENTRY_LEARNING.get(name, ("", {}))[1])
+
+
 def algorithm_preset(name: str) -> tuple[str, str]:
     """(algorithm ``learn`` runs, discovery preset) of a table entry; ``paper`` for plain ones."""
+    sweep = parse_sweep_entry(name)
+    if sweep is not None:
+        return sweep[0], "paper"
+    if name in ENTRY_LEARNING:
+        return ENTRY_LEARNING[name][0], "paper"
     return PRESET_ALGORITHMS.get(name, (name, "paper"))
 
 
@@ -123,6 +167,7 @@ _TOP_LEVEL_KEYS = (
     "discovery_presets",
     "seeding",
     "oracles",
+    "sweep",
 )
 _PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
@@ -150,8 +195,15 @@ def domain_index(name: str) -> int:
 
 
 def algorithm_index(name: str) -> int:
-    """Stable index of an algorithm for seeding: its place in :data:`ALGORITHM_TABLE`."""
+    """Stable index of an algorithm for seeding: its place in :data:`ALGORITHM_TABLE`; a [sweep]
+    entry's is fixed by its name (``SWEEP_INDEX_BASE`` + CRC-32 of the name)."""
+    if SWEEP_MARK in name:
+        return SWEEP_INDEX_BASE + zlib.crc32(name.encode())
     return ALGORITHM_TABLE.index(name)
+
+
+#: Seeding index of the [sweep] entries: far past the table, so they never meet its entries.
+SWEEP_INDEX_BASE = 1 << 40
 
 
 def known_domains() -> tuple[str, ...]:
@@ -192,6 +244,8 @@ class ExperimentSpec:
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
         seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
         oracles: whether MDD/DDCF runs also run their oracle diagnostics.
+        sweep_runs: runs of each [sweep] entry (its entries are in ``algorithms``); ``None``
+            without a [sweep].
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
     """
@@ -207,6 +261,7 @@ class ExperimentSpec:
     description: str = ""
     seeding: str = DEFAULT_SEEDING
     oracles: bool = True
+    sweep_runs: int | None = None
     source: str = "<spec>"
     text: str = ""
 
@@ -229,7 +284,15 @@ class ExperimentSpec:
             out["seeding"] = self.seeding
         if not self.oracles:
             out["oracles"] = False
+        if self.sweep_runs is not None:
+            out["sweep_runs"] = self.sweep_runs
         return out
+
+    def runs_of(self, algorithm: str) -> int:
+        """Runs of one entry: ``sweep_runs`` for a [sweep] entry, else ``runs``."""
+        if self.sweep_runs is not None and SWEEP_MARK in algorithm:
+            return self.sweep_runs
+        return self.runs
 
     @property
     def spec_hash(self) -> str:
@@ -264,7 +327,7 @@ class ExperimentSpec:
 
     @property
     def total_runs(self) -> int:
-        return self.runs * len(self.domains) * len(self.algorithms)
+        return len(self.domains) * sum(self.runs_of(a) for a in self.algorithms)
 
     def to_toml(self) -> str:
         """The spec as TOML: the original text when there is one, else generated from the fields."""
@@ -366,6 +429,10 @@ def spec_from_mapping(
             if f"{algorithm}_{preset}" in PRESET_ALGORITHMS
         )
         algorithms += tuple(a for a in extra if a not in algorithms)
+    sweep_runs: int | None = None
+    if "sweep" in data:
+        sweep_names, sweep_runs = _sweep_entries(data, runs, source)
+        algorithms += tuple(a for a in sweep_names if a not in algorithms)
 
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):
@@ -424,9 +491,55 @@ def spec_from_mapping(
         discovery=discovery,
         seeding=seeding,
         oracles=oracles,
+        sweep_runs=sweep_runs,
         source=source,
         text=text,
     )
+
+
+def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tuple[str, ...], int]:
+    """The [sweep] table's entries (one per value of each listed learning parameter, the others
+    at their [learning] values: one parameter at a time, not a grid) and their runs."""
+    table = data["sweep"]
+    if not isinstance(table, Mapping):
+        raise LandmarkRLError(f"{source}: [sweep] must be a table")
+    algorithm = _get_str(table, "algorithm", source, default="sarsa_lambda")
+    if algorithm not in SWEEP_ALGORITHMS:
+        raise LandmarkRLError(
+            f"{source}: [sweep] algorithm must be one of {', '.join(SWEEP_ALGORITHMS)}, got "
+            f"{algorithm!r}"
+        )
+    sweep_runs = runs
+    if "runs" in table:
+        sweep_runs = _get_int(table, "runs", source, minimum=1, maximum=MAX_RUNS, section="sweep")
+    fields = [f.name for f in dataclasses.fields(LearningParams) if f.name != "episodes"]
+    keys = [k for k in table if k not in ("algorithm", "runs")]
+    if not keys:
+        raise LandmarkRLError(f"{source}: [sweep] needs a parameter to sweep, one of {fields}")
+    base = _resolve_params(
+        data.get("learning", {}), LearningParams, "learning", source, ("episodes",)
+    )
+    names: list[str] = []
+    for key in keys:
+        values = table[key]
+        if key not in fields:
+            raise LandmarkRLError(
+                f"{source}: [sweep] unknown key {key!r}; allowed: algorithm, runs, "
+                f"{', '.join(fields)}"
+            )
+        if not isinstance(values, list) or not values:
+            raise LandmarkRLError(f"{source}: [sweep] {key} must be a non-empty list of values")
+        for value in values:
+            coerced = _coerce(value, getattr(LearningParams(), key), "sweep", key, source)
+            try:
+                LearningParams(**{**base, key: coerced})
+            except LandmarkRLError as error:
+                raise LandmarkRLError(f"{source}: [sweep] {error}") from None
+            name = sweep_entry_name(algorithm, key, coerced)
+            if name in names:
+                raise LandmarkRLError(f"{source}: [sweep] {key} lists {value!r} twice")
+            names.append(name)
+    return tuple(names), sweep_runs
 
 
 def _episodes_key(domain: str) -> str:

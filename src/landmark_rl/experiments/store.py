@@ -236,7 +236,7 @@ class RunStore:
             RunAddress(self.spec_hash, d, a, r)
             for d in self.spec.domains
             for a in self.spec.algorithms
-            for r in range(self.spec.runs)
+            for r in range(self.spec.runs_of(a))
         ]
 
     def path(self, address: RunAddress) -> Path:

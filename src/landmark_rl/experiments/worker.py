@@ -28,6 +28,7 @@ from landmark_rl.experiments.spec import (
     algorithm_index,
     algorithm_preset,
     discovery_params,
+    entry_learning,
     domain_index,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
@@ -59,6 +60,12 @@ def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequenc
 
 # ----------------------------------------------------------------------------- one run
 
+#: Every run ends with a greedy evaluation of its final policy (``LearningResult.evaluate``):
+#: this many episodes, on the run's seed extended by ``GREEDY_STREAM`` (an own stream, common to
+#: the entries of a (domain, run) under common seeding), stored as ``greedy_steps``/``_success``.
+GREEDY_EPISODES = 100
+GREEDY_STREAM = 1 << 30
+
 _MODELS: dict[str, Any] = {}
 
 
@@ -71,7 +78,7 @@ def _model(domain: str) -> Any:
 
 def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
     """(``LearningParams``, ``DiscoveryParams`` or ``None``) of one algorithm of the spec."""
-    learning = LearningParams(**spec.learning)
+    learning = LearningParams(**{**spec.learning, **entry_learning(algorithm)})
     return learning, discovery_params(spec.discovery, algorithm)
 
 
@@ -93,6 +100,14 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    record.meta["learning"].update(entry_learning(address.algorithm))
+    greedy0 = time.process_time()
+    greedy = result.evaluate(
+        GREEDY_EPISODES,
+        np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, GREEDY_STREAM)),
+    )
+    record.data.update(greedy_steps=greedy.steps, greedy_success=greedy.success)
+    record.timing["greedy_cpu_seconds"] = time.process_time() - greedy0
     if address.algorithm in oracle_entries(spec):
         oracle0 = time.process_time()
         arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)
@@ -115,7 +130,9 @@ def oracle_entries(spec: ExperimentSpec) -> tuple[str, ...]:
     if spec.seeding == "per_algorithm":
         return tuple(a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS)
     return tuple(
-        a for a in spec.algorithms if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
+        a
+        for a in spec.algorithms
+        if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
     )
 
 
