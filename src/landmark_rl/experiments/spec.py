@@ -27,6 +27,8 @@ they need one). Messages quote domains and keys as the spec wrote them.
     seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
     oracles = true        # MDD/DDCF runs also run their oracle diagnostics
 
+    entry_runs = { qmdp = 20 }  # optional: fewer (or more) runs for some entries
+
     [sweep]               # optional: one entry per value of a learning parameter
     algorithm = "sarsa_lambda"
     runs = 20             # runs of each sweep entry (default: the spec's runs)
@@ -113,24 +115,24 @@ LEGACY_SEEDING = "per_algorithm"
 #: Algorithms a [sweep] may sweep (no discovery entry: its oracles and presets stay as they are).
 SWEEP_ALGORITHMS = ("sarsa_lambda", "sarsa_landmark", "sarsa_landmark_none", "sarsa_state",
                     "sarsa_window")  # fmt: skip
-#: Separates a sweep entry's algorithm from its value: ``sarsa_lambda@lam=0.5``.
-SWEEP_MARK = "@"
+#: Separates a sweep entry's algorithm, parameter and value: ``sarsa_lambda+lam+0.5`` (a safe
+#: path component, :func:`landmark_rl.files.is_safe_name`; no field name holds a ``+``).
+SWEEP_MARK = "+"
 #: Registry entries that set learning parameters (``sarsa_window_3``): entry → (learner, fields).
 ENTRY_LEARNING = {a.name: (a.learner, dict(a.learning)) for a in paper.ALGORITHMS if a.learning}
 
 
 def sweep_entry_name(algorithm: str, key: str, value: Any) -> str:
-    """The stable name of one sweep value's entry, e.g. ``sarsa_lambda@lam=0.5``."""
+    """The stable name of one sweep value's entry, e.g. ``sarsa_lambda+lam+0.5``."""
     text = json.dumps(value) if isinstance(value, (bool, int, float)) else str(value)
-    return f"{algorithm}{SWEEP_MARK}{key}={text}"
+    return f"{algorithm}{SWEEP_MARK}{key}{SWEEP_MARK}{text}"
 
 
 def parse_sweep_entry(name: str) -> tuple[str, dict[str, Any]] | None:
     """(algorithm, {field: value}) of a sweep entry name; ``None`` for any other name."""
     if SWEEP_MARK not in name:
         return None
-    algorithm, setting = name.split(SWEEP_MARK, 1)
-    key, text = setting.split("=", 1)
+    algorithm, key, text = name.split(SWEEP_MARK, 2)
     default = getattr(LearningParams(), key)
     value = text if isinstance(default, str) else json.loads(text)
     return algorithm, {key: float(value) if isinstance(default, float) else value}
@@ -168,6 +170,7 @@ _TOP_LEVEL_KEYS = (
     "seeding",
     "oracles",
     "sweep",
+    "entry_runs",
 )
 _PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
@@ -244,8 +247,8 @@ class ExperimentSpec:
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
         seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
         oracles: whether MDD/DDCF runs also run their oracle diagnostics.
-        sweep_runs: runs of each [sweep] entry (its entries are in ``algorithms``); ``None``
-            without a [sweep].
+        entry_runs: entries that run another number of runs than ``runs`` (the [sweep]
+            entries, whose names are in ``algorithms``, included) → their runs.
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
     """
@@ -261,7 +264,7 @@ class ExperimentSpec:
     description: str = ""
     seeding: str = DEFAULT_SEEDING
     oracles: bool = True
-    sweep_runs: int | None = None
+    entry_runs: Mapping[str, int] = field(default_factory=dict)
     source: str = "<spec>"
     text: str = ""
 
@@ -284,15 +287,13 @@ class ExperimentSpec:
             out["seeding"] = self.seeding
         if not self.oracles:
             out["oracles"] = False
-        if self.sweep_runs is not None:
-            out["sweep_runs"] = self.sweep_runs
+        if self.entry_runs:
+            out["entry_runs"] = dict(sorted(self.entry_runs.items()))
         return out
 
     def runs_of(self, algorithm: str) -> int:
-        """Runs of one entry: ``sweep_runs`` for a [sweep] entry, else ``runs``."""
-        if self.sweep_runs is not None and SWEEP_MARK in algorithm:
-            return self.sweep_runs
-        return self.runs
+        """Runs of one entry: its ``entry_runs`` value, else ``runs``."""
+        return int(self.entry_runs.get(algorithm, self.runs))
 
     @property
     def spec_hash(self) -> str:
@@ -429,10 +430,24 @@ def spec_from_mapping(
             if f"{algorithm}_{preset}" in PRESET_ALGORITHMS
         )
         algorithms += tuple(a for a in extra if a not in algorithms)
-    sweep_runs: int | None = None
+    entry_runs: dict[str, int] = {}
     if "sweep" in data:
         sweep_names, sweep_runs = _sweep_entries(data, runs, source)
         algorithms += tuple(a for a in sweep_names if a not in algorithms)
+        entry_runs.update({a: sweep_runs for a in sweep_names if sweep_runs != runs})
+    if "entry_runs" in data:
+        table = data["entry_runs"]
+        if not isinstance(table, Mapping):
+            raise LandmarkRLError(f"{source}: 'entry_runs' must be a table of entry = runs")
+        for key in table:
+            if key not in algorithms:
+                raise LandmarkRLError(
+                    f"{source}: 'entry_runs' names {key!r}, not an entry of the spec; entries: "
+                    f"{', '.join(algorithms)}"
+                )
+            entry_runs[key] = _get_int(
+                table, key, source, minimum=1, maximum=MAX_RUNS, section="entry_runs"
+            )
 
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):
@@ -491,7 +506,7 @@ def spec_from_mapping(
         discovery=discovery,
         seeding=seeding,
         oracles=oracles,
-        sweep_runs=sweep_runs,
+        entry_runs=entry_runs,
         source=source,
         text=text,
     )
@@ -536,6 +551,7 @@ def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tup
             except LandmarkRLError as error:
                 raise LandmarkRLError(f"{source}: [sweep] {error}") from None
             name = sweep_entry_name(algorithm, key, coerced)
+            check_safe_name(name, f"{source}: [sweep] {key} value")
             if name in names:
                 raise LandmarkRLError(f"{source}: [sweep] {key} lists {value!r} twice")
             names.append(name)
