@@ -29,6 +29,8 @@ from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
+from landmark_rl.report.context import context_table
+from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
@@ -295,7 +297,10 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
     manifest = read_manifest(spec_dir)
     spec = manifest.get("spec", {})
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
-    expected = spec.get("runs", 0) * len(spec.get("domains", ())) * len(spec.get("algorithms", ()))
+    entry_runs = spec.get("entry_runs", {})
+    expected = len(spec.get("domains", ())) * sum(
+        entry_runs.get(a, spec.get("runs", 0)) for a in spec.get("algorithms", ())
+    )
     diagnostics = build_diagnostics(spec_dir, list(results.domains))
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
     cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
@@ -312,6 +317,7 @@ def build_report(spec_dir: str | Path) -> dict[str, Any]:
         "identification": discovery_table(results),
         "what_drives_the_gain": gain_table(results),
         "discovery_presets": preset_table(results),
+        "in_context": context_table(results),
         "intervals": INTERVAL_NOTE,
         "claims": replace_claim(claims(results), cpu),
         **diagnostics,
@@ -449,6 +455,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
+    lines += render_context(content.get("in_context", []))
     lines += [
         "",
         "## Table 1: domains",

@@ -14,6 +14,7 @@ from landmark_rl.domains import load_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
+from landmark_rl.report.context import figures as context_figures
 from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import positive_curve_band, smooth
@@ -41,6 +42,7 @@ def write_figures(
         figures["What drives the gain"] = gain_figure(gain, directory)
 
     figures.update(timeline_figures(content, directory))
+    figures.update(context_figures(content.get("in_context", []), directory))
     for domain in results.domains:
         max_steps = content.get("spec", {}).get("learning", {}).get("max_steps")
         files = learning_curves(results, domain, directory, max_steps=max_steps)

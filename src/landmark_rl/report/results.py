@@ -25,6 +25,8 @@ RANGES: dict[str, tuple[float, float]] = {
     "concepts": (0.0, math.inf),
     "filtered_concepts": (0.0, math.inf),
     "landmarks": (0.0, math.inf),
+    "greedy_steps": (1.0, math.inf),
+    "greedy_success_rate": (0.0, 1.0),
 }
 SARSA, LANDMARK, MDD, DDCF, NO_LANDMARKS = ALGORITHM_TABLE[:5]
 AUTOMATIC = (MDD, DDCF)
@@ -48,10 +50,18 @@ class RunSummary:
     landmarks: int = 0
     wall_seconds: float = math.nan
     success_rate: float = math.nan
+    #: The greedy evaluation stored with the run (mean steps, success rate; NaN without one).
+    greedy_steps: float = math.nan
+    greedy_success_rate: float = math.nan
 
 
 def _scalar(data: dict[str, np.ndarray], key: str) -> float:
     return float(data[key]) if key in data else math.nan
+
+
+def _mean_of(data: dict[str, np.ndarray], key: str) -> float:
+    values = np.asarray(data.get(key, ()), dtype=np.float64)
+    return float(values.mean()) if values.size else math.nan
 
 
 def collect(spec_dir: str | Path) -> list[RunSummary]:
@@ -80,6 +90,8 @@ def collect(spec_dir: str | Path) -> list[RunSummary]:
                 landmarks=len(data.get("landmarks", ())),
                 wall_seconds=timing.get("wall_seconds", math.nan),
                 success_rate=float(success.mean()) if len(success) else math.nan,
+                greedy_steps=_mean_of(data, "greedy_steps"),
+                greedy_success_rate=_mean_of(data, "greedy_success"),
             )
         )
     return summaries
