@@ -50,9 +50,13 @@ theta = 8.8
 def test_paper_spec_is_the_papers_protocol():
     spec = load_packaged_spec("paper")
     assert spec.runs == 50
-    assert spec.domains == DOMAIN_TABLE and spec.algorithms == ALGORITHM_TABLE
-    # 5 domains x (4 + the ablation + MDD and DDCF with the improved preset) x 50
-    assert spec.total_runs == 1750
+    n_table = len(ALGORITHM_TABLE)
+    assert spec.domains == DOMAIN_TABLE and set(spec.algorithms[:n_table]) == set(ALGORITHM_TABLE)
+    sweep = [f"sarsa_lambda+lam+{lam}" for lam in (0.0, 0.5, 0.9, 0.95, 0.99, 1.0)]
+    assert list(spec.algorithms[n_table:]) == sweep
+    # 5 domains x [(4 + the ablation + MDD and DDCF with the improved preset + sarsa_state) x 50
+    # + (sarsa_window, sarsa_window_3, qmdp) x 20 + the λ sweep 6 x 10]
+    assert spec.total_runs == 5 * (8 * 50 + 3 * 20 + 6 * 10)
     assert dict(spec.episodes) == {
         "four_rooms": 2000,
         "zigzag": 10_000,
@@ -71,7 +75,9 @@ def test_paper_spec_is_the_papers_protocol():
 def test_quick_spec_is_a_smaller_paper_sweep():
     quick, paper = load_packaged_spec("quick"), load_packaged_spec("paper")
     assert quick.runs < paper.runs
-    assert quick.domains == paper.domains and quick.algorithms == paper.algorithms
+    assert quick.domains == paper.domains
+    assert set(quick.algorithms) <= set(paper.algorithms)
+    assert quick.total_runs < paper.total_runs
     assert quick.learning == paper.learning and quick.discovery == paper.discovery
     assert quick.spec_hash != paper.spec_hash
 
@@ -174,14 +180,26 @@ def test_to_toml_round_trips():
 
 def test_seed_indices_come_from_fixed_tables():
     assert [domain_index(d) for d in DOMAIN_TABLE] == list(range(len(DOMAIN_TABLE)))
-    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(7))
-    # Appended, never inserted: the paper's four keep the indices (and seeds) they always had.
+    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(11))
+    # Appended, never inserted: earlier entries keep the indices (and seeds) they always had.
     assert ALGORITHM_TABLE[:4] == (
         "sarsa_lambda",
         "sarsa_landmark",
         "sarsa_landmark_mdd",
         "sarsa_landmark_ddcf",
     )
+    assert ALGORITHM_TABLE[4:] == (
+        "sarsa_landmark_none",
+        "sarsa_landmark_mdd_improved",
+        "sarsa_landmark_ddcf_improved",
+        "sarsa_state",
+        "sarsa_window",
+        "sarsa_window_3",
+        "qmdp",
+    )
+    # A sweep entry's index is fixed by its name, far past the table.
+    assert algorithm_index("sarsa_lambda+lam+0.5") == algorithm_index("sarsa_lambda+lam+0.5")
+    assert algorithm_index("sarsa_lambda+lam+0.5") > 10**12
     assert domain_index("some_new_domain") >= 1000
     assert domain_index("some_new_domain") == domain_index("some_new_domain")
 
@@ -239,3 +257,85 @@ def test_rho_decay_is_hashed_under_its_former_name():
 def test_both_names_of_rho_decay_is_an_error():
     with pytest.raises(LandmarkRLError, match="both 'rho_decay' and 'decay'"):
         parse_spec(BASE + "rho_decay = 0.8\ndecay = 0.8\n")
+
+
+SWEEP_SPEC = """
+root_seed = 3
+runs = 4
+domains = ["four_rooms"]
+algorithms = ["sarsa_lambda", "qmdp", "sarsa_window_3"]
+entry_runs = { qmdp = 2 }
+
+[episodes]
+four_rooms = 30
+
+[sweep]
+runs = 3
+lam = [0, 0.5, 1]
+epsilon_schedule = ["constant"]
+"""
+
+
+def test_sweep_entries_have_stable_names_runs_and_parameters():
+    from landmark_rl.experiments.spec import algorithm_preset, entry_learning, parse_spec
+    from landmark_rl.experiments.worker import run_params
+
+    spec = parse_spec(SWEEP_SPEC)
+    sweep = (
+        "sarsa_lambda+lam+0.0",
+        "sarsa_lambda+lam+0.5",
+        "sarsa_lambda+lam+1.0",
+        "sarsa_lambda+epsilon_schedule+constant",
+    )
+    assert spec.algorithms == ("sarsa_lambda", "qmdp", "sarsa_window_3", *sweep)
+    assert [spec.runs_of(a) for a in spec.algorithms] == [4, 2, 4, 3, 3, 3, 3]
+    assert spec.total_runs == 22
+    assert entry_learning("sarsa_lambda+lam+0.5") == {"lam": 0.5}
+    assert algorithm_preset("sarsa_lambda+lam+0.5") == ("sarsa_lambda", "paper")
+    assert algorithm_preset("sarsa_window_3") == ("sarsa_window", "paper")
+    assert run_params(spec, "sarsa_window_3")[0].window == 3
+    assert run_params(spec, "sarsa_lambda+epsilon_schedule+constant")[0].epsilon_schedule == (
+        "constant"
+    )
+    # The sweep is part of the hash: another value is another spec.
+    other = parse_spec(SWEEP_SPEC.replace("lam = [0, 0.5, 1]", "lam = [0, 0.5, 0.9]"))
+    assert other.spec_hash != spec.spec_hash
+    fewer = parse_spec(SWEEP_SPEC.replace("runs = 3", "runs = 2"))
+    assert fewer.spec_hash != spec.spec_hash
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("lam = [2.0]", "lam must lie"),
+        ("bogus = [1]", "unknown key 'bogus'"),
+        ("lam = []", "non-empty list"),
+        ("lam = [0.5, 0.5]", "twice"),
+        ('algorithm = "sarsa_landmark_mdd"\nlam = [0.5]', "algorithm must be one of"),
+        ("runs = 0\nlam = [0.5]", "must be an integer >= 1"),
+    ],
+)
+def test_bad_sweep_is_one_line_error(table, message):
+    from landmark_rl.experiments.spec import parse_spec
+
+    text = SWEEP_SPEC.split("[sweep]")[0] + "[sweep]\n" + table + "\n"
+    with pytest.raises(LandmarkRLError, match=message) as error:
+        parse_spec(text)
+    assert "\n" not in str(error.value)
+
+
+def test_entry_runs_must_name_an_entry():
+    from landmark_rl.experiments.spec import parse_spec
+
+    with pytest.raises(LandmarkRLError, match="not an entry of the spec"):
+        parse_spec(SWEEP_SPEC.replace("qmdp = 2", "sarsa_state = 2"))
+
+
+def test_new_learning_fields_at_their_defaults_keep_old_hashes():
+    from landmark_rl.experiments.spec import parse_spec
+
+    base = SWEEP_SPEC.split("[sweep]")[0]
+    explicit = base.replace("[episodes]", "[learning]\nwindow = 2\n\n[episodes]")
+    changed = base.replace("[episodes]", "[learning]\nwindow = 3\n\n[episodes]")
+    assert parse_spec(explicit).spec_hash == parse_spec(base).spec_hash
+    assert parse_spec(changed).spec_hash != parse_spec(base).spec_hash

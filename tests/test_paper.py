@@ -27,6 +27,10 @@ def test_seeding_order_is_the_published_one():
         "sarsa_landmark_none",
         "sarsa_landmark_mdd_improved",
         "sarsa_landmark_ddcf_improved",
+        "sarsa_state",
+        "sarsa_window",
+        "sarsa_window_3",
+        "qmdp",
     )
 
 

@@ -28,8 +28,8 @@ from landmark_rl.experiments.spec import (
     algorithm_index,
     algorithm_preset,
     discovery_params,
-    entry_learning,
     domain_index,
+    entry_learning,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
 from landmark_rl.files import writer_lock

@@ -29,10 +29,10 @@ from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
-from landmark_rl.report.context import context_table
-from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
+from landmark_rl.report.context import context_table
+from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.paper import (
