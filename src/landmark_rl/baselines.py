@@ -184,6 +184,11 @@ def fully_observable(model: FinitePOMDP) -> FinitePOMDP:
     landing in ``s'`` (deterministic, so simulating it draws no observation). Rewards R(s, a, s');
     a model whose rewards depend on the observation gets R̄(s, a, s') = Σ_o O(o | a, s')
     R(s, a, s', o), which keeps every expected return.
+
+    It is what ``sarsa_state`` learns on. Gymnasium-style: observation space ``Discrete(S)``
+    (the state), action space the model's ``Discrete(A)``, rewards R̄(s, a, s'), the model's
+    start distribution and terminal states; episodes end at a terminal state or after
+    ``max_steps`` actions.
     """
     S, A = model.n_states, model.n_actions
     states = np.tile(np.arange(S), A)

@@ -553,21 +553,27 @@ def _check_divergence(q, returns, model, params, name) -> None:
         )
 
 
-def _warm_up(model, rule, params, q, mask, rng, record=False):
+def _warm_up(model, rule, params, q, mask, rng, record=False, kernel=None):
     """A zero-episode call: compiles or loads the kernel outside the timed learning CPU."""
-    run_with_params(model, rule, params, q, mask, np.empty(0), rng, record=record)
+    run_with_params(model, rule, params, q, mask, np.empty(0), rng, record=record, kernel=kernel)
 
 
-def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked):
+#: ``sarsa_state``'s kernel: with S·A pairs (not O·A) many more traces are young at once, where
+#: the write-through window measured 2× faster than Sarsa(λ)'s default (docs/incoming/baselines.md).
+STATE_KERNEL = "window_wt"
+
+
+def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked, kernel=None):
     """All episodes in compiled code; chunked only to drive a progress bar (same results)."""
     n = len(epsilons)
-    _warm_up(model, rule, params, q, mask, rng)
+    _warm_up(model, rule, params, q, mask, rng, kernel=kernel)
     chunk = max(1, -(-n // PROGRESS_CHUNKS)) if chunked else max(n, 1)
     parts = []
     cpu = 0.0
     for lo in range(0, n, chunk):
         t0 = time.process_time()
-        parts.append(run_with_params(model, rule, params, q, mask, epsilons[lo : lo + chunk], rng))
+        eps = epsilons[lo : lo + chunk]
+        parts.append(run_with_params(model, rule, params, q, mask, eps, rng, kernel=kernel))
         cpu += time.process_time() - t0
         advance(len(parts[-1].steps))
     return (
@@ -603,8 +609,9 @@ def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
         q = np.zeros((model.n_states, model.n_actions), dtype=np.float64)
         mask = np.zeros(model.n_states, dtype=bool)
         steps, returns, success, cpu = _learn_batch(
-            state_model, RULE_SARSA_LAMBDA, params, q, mask, epsilons, rng, advance, chunked
-        )
+            state_model, RULE_SARSA_LAMBDA, params, q, mask, epsilons, rng, advance, chunked,
+            STATE_KERNEL,
+        )  # fmt: skip
         extra = {"rows": "states", "evaluator": _kernel_evaluator(state_model, q.copy(), params)}
         return steps, returns, success, cpu, q, extra
     if algorithm == "qmdp":

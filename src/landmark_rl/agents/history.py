@@ -12,6 +12,24 @@ The learning rule, the random stream and every floating-point operation are thos
 observation's row replaced by the window's row, so with k = 1 the run is bit-identical to
 ``sarsa_lambda`` (rows permuted to first-seen order) and, for any k, to the plain-Python
 reference :func:`landmark_rl.agents.reference.reference_window_run`.
+
+## Description
+The agent sees the POMDP's observations and keys its Q table on the last k of them (and the
+actions between): a fixed-memory agent, between Sarsa(λ) (k = 1) and the fully observable one.
+
+## Observation space (of the learner)
+``Discrete(rows seen)``: window codes (O+1)^k (A+1)^(k-1) at most, only those seen get a row.
+
+## Action space
+The model's ``Discrete(A)``.
+
+## Rewards, starting state, episode end
+The model's: R(s, a, s'[, o']); s_0 from the start distribution; a terminal state or
+``max_steps`` actions (truncation, bootstrapped).
+
+## Arguments
+``LearningParams``: ``window`` (k), ``window_actions``, ``window_cap``, and α, γ, λ, ε as for
+Sarsa(λ).
 """
 
 from __future__ import annotations

@@ -10,6 +10,21 @@ fully observable optimum is.
 Per episode (the random protocol of :mod:`landmark_rl.agents.kernels`):
 b_0(s) ∝ start(s) · O(o_0 | a_0 = 0, s); each step ε-greedy on the QMDP values (ties uniform),
 then s', o' are sampled and b'(s') ∝ O(o' | a, s') Σ_s T(s' | s, a) b(s).
+
+## Description
+A planner with the model, not a learner: belief tracking plus the QMDP rule.
+
+## Observation space (of the agent)
+The belief over the model's states, from the observations ``Discrete(O)``.
+
+## Action space
+The model's ``Discrete(A)``.
+
+## Rewards, starting state, episode end
+The model's; s_0 from the start distribution; a terminal state or ``max_steps`` actions.
+
+## Arguments
+``LearningParams.qmdp_epsilon`` (ε, default 0), ``gamma`` (of Q*), ``max_steps``.
 """
 
 from __future__ import annotations
