@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from landmark_rl.agents import LearningParams, learn
-from landmark_rl.agents.history import HistoryTable, run_window_episodes
+from landmark_rl.agents.history import HISTORY_KERNELS, HistoryTable, run_window_episodes
 from landmark_rl.agents.kernels import WINDOW
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA
 from landmark_rl.agents.qmdp import run_qmdp_episodes
@@ -41,13 +41,13 @@ def slow_goal_pomdp(seed: int, n_states=7, n_actions=3, n_obs=4) -> FinitePOMDP:
     return FinitePOMDP(T, Ob, R, start / start.sum(), terminal, name=f"slow{seed}")
 
 
-def window_kernel_run(model, params, epsilons, seed, rows=2):
+def window_kernel_run(model, params, epsilons, seed, rows=2, kernel=None):
     table = HistoryTable.empty(model.n_actions, rows=rows)  # small: the table must grow
     out = run_window_episodes(
         np.random.default_rng(seed), model.kernel_arrays, table, epsilons, alpha=params.alpha,
         gamma=params.gamma, lam=params.lam, max_steps=params.max_steps,
         trace_cutoff=params.trace_cutoff, window=params.window,
-        with_actions=params.window_actions, max_rows=params.window_cap,
+        with_actions=params.window_actions, max_rows=params.window_cap, kernel=kernel,
     )  # fmt: skip
     return out, table
 
@@ -57,15 +57,16 @@ def assert_same_bits(a, b):
     np.testing.assert_array_equal(a.view(np.int64), b.view(np.int64))
 
 
+@pytest.mark.parametrize("kernel", list(HISTORY_KERNELS))
 @pytest.mark.parametrize(
     ("window", "actions", "max_steps"),
     [(1, True, 3 * WINDOW), (2, True, 3 * WINDOW), (2, False, 3 * WINDOW), (3, True, 400)],
 )
-def test_window_kernel_is_bit_identical_to_the_reference(window, actions, max_steps):
+def test_window_kernel_is_bit_identical_to_the_reference(window, actions, max_steps, kernel):
     model = slow_goal_pomdp(3)
     params = LearningParams(alpha=0.3, window=window, window_actions=actions, max_steps=max_steps)
     epsilons = params.epsilons(6)
-    (steps, returns, success), table = window_kernel_run(model, params, epsilons, 11)
+    (steps, returns, success), table = window_kernel_run(model, params, epsilons, 11, kernel=kernel)
     ref_steps, ref_returns, ref_success, ref_q, windows = reference_window_run(
         model, params, epsilons, np.random.default_rng(11)
     )
@@ -226,3 +227,9 @@ def test_cli_runs_a_baseline_with_a_window_and_an_evaluation(capsys):
     assert data["params"]["window"] == 3
     assert 0.0 <= data["greedy_success_rate"] <= 1.0
     assert data["greedy_mean_steps"] > 0
+
+
+def test_unknown_history_kernel_is_an_error():
+    model = slow_goal_pomdp(1)
+    with pytest.raises(LandmarkRLError, match="kernel must be one of"):
+        window_kernel_run(model, LearningParams(), np.zeros(1), 0, kernel="nope")

@@ -96,6 +96,39 @@ def find_slot(code, slots, keys, bits):  # pragma: no cover - compiled
         i = (i + 1) & mask
 
 
+@njit(cache=True, inline="always")
+def window_row(code, slots, keys, bits, n_rows, max_rows):  # pragma: no cover - compiled
+    """(row of the window ``code``, rows in use): a new window gets the next row; row -1 when
+    ``max_rows`` rows (or the table's capacity) are in use already."""
+    h, i = find_slot(code, slots, keys, bits)
+    if h >= 0:
+        return h, n_rows
+    if n_rows == max_rows or n_rows == keys.shape[0]:
+        return -1, n_rows
+    keys[n_rows] = code
+    slots[i] = n_rows
+    return n_rows, n_rows + 1
+
+
+@njit(cache=True, inline="always")
+def start_window(hist_o, hist_a, window, o, obs_base, act_base):  # pragma: no cover - compiled
+    """The window at an episode's start: padding, then o_0."""
+    hist_o[:] = obs_base - 1
+    hist_a[:] = act_base - 1
+    hist_o[window - 1] = o
+
+
+@njit(cache=True, inline="always")
+def move_window(hist_o, hist_a, window, a, o2):  # pragma: no cover - compiled
+    """The window after action a and observation o'."""
+    for i in range(window - 1):
+        hist_o[i] = hist_o[i + 1]
+        hist_a[i] = hist_a[i + 1]
+    hist_o[window - 1] = o2
+    if window > 1:
+        hist_a[window - 2] = a
+
+
 @njit(cache=True)
 def rehash(keys, n_rows, cap):  # pragma: no cover - compiled
     """A hash map of twice ``cap`` slots holding rows 0..n_rows-1."""
@@ -165,18 +198,11 @@ def history_window_kernel(  # pragma: no cover - compiled
         epsilon = epsilons[episode]
         big = 0.0
         s, o = start_episode(rng, env, start_ptr)
-        hist_o[:] = obs_base - 1
-        hist_a[:] = act_base - 1
-        hist_o[window - 1] = o
+        start_window(hist_o, hist_a, window, o, obs_base, act_base)
         code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
-        h, i_slot = find_slot(code, slots, keys, bits)
+        h, n_rows = window_row(code, slots, keys, bits, n_rows, max_rows)
         if h < 0:
-            if n_rows == max_rows or n_rows == cap:
-                return steps, returns, success, n_rows, 1, episode
-            keys[n_rows] = code
-            slots[i_slot] = n_rows
-            h = n_rows
-            n_rows += 1
+            return steps, returns, success, n_rows, 1, episode
         a = select_action(rng, q, h, n_actions, epsilon)  # no traces yet: q is current
         t = 0
         total = 0.0
@@ -191,21 +217,11 @@ def history_window_kernel(  # pragma: no cover - compiled
             h2 = 0
             if not is_done:
                 # The window moves on by (a, o'); its row is looked up or added.
-                for i in range(window - 1):
-                    hist_o[i] = hist_o[i + 1]
-                    hist_a[i] = hist_a[i + 1]
-                hist_o[window - 1] = o2
-                if window > 1:
-                    hist_a[window - 2] = a
+                move_window(hist_o, hist_a, window, a, o2)
                 code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
-                h2, i_slot = find_slot(code, slots, keys, bits)
+                h2, n_rows = window_row(code, slots, keys, bits, n_rows, max_rows)
                 if h2 < 0:
-                    if n_rows == max_rows or n_rows == cap:
-                        return steps, returns, success, n_rows, 1, episode
-                    keys[n_rows] = code
-                    slots[i_slot] = n_rows
-                    h2 = n_rows
-                    n_rows += 1
+                    return steps, returns, success, n_rows, 1, episode
             # Q(pair) as of step t - 1.
             j = slot_of[pair]
             if j >= 0:
@@ -305,6 +321,178 @@ def history_window_kernel(  # pragma: no cover - compiled
     return steps, returns, success, n_rows, 0, epsilons.shape[0]
 
 
+#: ``done`` of a pair with nothing pending in :func:`history_window_wt_kernel`.
+_NONE_PENDING = 1 << 62
+
+
+@njit(cache=True)
+def history_window_wt_kernel(  # pragma: no cover - compiled
+    rng,
+    env,
+    q,
+    keys,
+    n_rows,
+    epsilons,
+    alpha,
+    gamma,
+    lam,
+    max_steps,
+    trace_cutoff,
+    window,
+    with_actions,
+    max_rows,
+):
+    """:func:`history_window_kernel`'s contract on the write-through window of
+    :func:`~landmark_rl.agents.kernels.window_wt_kernel` (rule 0): the same bits, another cost."""
+    steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
+    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
+        reward, n_obs = sim_arrays(env)  # fmt: skip
+    obs_base = env.n_observations + 1
+    act_base = n_actions + 1
+    _, decay = trace_decay(0, gamma, lam)
+    table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
+    cap = keys.shape[0]
+    n_pairs = cap * n_actions
+    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, n_table)
+    slots, bits = rehash(keys, n_rows, cap)
+    n_slots = 0
+    visit = np.full(n_pairs, -1, dtype=np.int64)
+    done = np.full(n_pairs, _NONE_PENDING, dtype=np.int64)
+    live = np.empty(n_pairs, dtype=np.int64)
+    n_live = 0
+    steps_of = np.zeros(max_steps + 1, dtype=np.float64)
+    hist_o = np.empty(window, dtype=np.int64)
+    hist_a = np.empty(window, dtype=np.int64)
+    t = 0
+    room = max_steps + 1
+    for episode in range(epsilons.shape[0]):
+        if cap < n_rows + room and cap < max_rows:
+            return steps, returns, success, n_rows, 2, episode
+        epsilon = epsilons[episode]
+        big = 0.0
+        s, o = start_episode(rng, env, start_ptr)
+        start_window(hist_o, hist_a, window, o, obs_base, act_base)
+        code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
+        h, n_rows = window_row(code, slots, keys, bits, n_rows, max_rows)
+        if h < 0:
+            return steps, returns, success, n_rows, 1, episode
+        a = select_action(rng, q, h, n_actions, epsilon)
+        t = 0
+        total = 0.0
+        while True:
+            s2, o2, r, is_done = env_step(
+                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
+                obs_cum, terminal, reward, n_obs,
+            )  # fmt: skip
+            total += r
+            t += 1
+            pair = h * n_actions + a
+            h2 = 0
+            if not is_done:
+                move_window(hist_o, hist_a, window, a, o2)
+                code = window_code(hist_o, hist_a, window, with_actions, obs_base, act_base)
+                h2, n_rows = window_row(code, slots, keys, bits, n_rows, max_rows)
+                if h2 < 0:
+                    return steps, returns, success, n_rows, 1, episode
+            a2 = 0
+            row = h2 * n_actions
+            explore = False
+            if not is_done:
+                explore = explores(rng, epsilon)
+                if explore:
+                    a2 = explore_action(rng, n_actions)
+            n_read = 0 if is_done else 1 if explore else n_actions
+            for i in range(-1, n_read):
+                p = pair if i < 0 else row + a2 if explore else row + i
+                if done[p] < t - 1:
+                    catch_up(
+                        p, t - 1, visit, done, q, steps_of, table, table_settle, n_table,
+                        check_from, big,
+                    )  # fmt: skip
+            if is_done:
+                delta = r - q[pair]
+            else:
+                if not explore:
+                    a2 = greedy_action(rng, q, h2, n_actions)
+                delta = r + gamma * q[row + a2] - q[pair]
+            q_pair = q[pair]
+            step = alpha * delta
+            steps_of[t] = step
+            big = track_big(big, step)
+            if t > K:
+                p = ring[(t - K) & mask_r]
+                if visit[p] == t - K:
+                    j = slot_of[p]
+                    if j >= 0:
+                        done[p] = t - 1
+                        slot_of[p] = -1
+                        n_slots -= 1
+                        if j < n_slots:
+                            last_p = slot_pair[n_slots]
+                            slot_pair[j] = last_p
+                            slot_e[j] = slot_e[n_slots]
+                            slot_q[j] = slot_q[n_slots]
+                            slot_of[last_p] = j
+            j = slot_of[pair]
+            if j >= 0:
+                slot_of[pair] = -1
+                n_slots -= 1
+                if j < n_slots:
+                    last_p = slot_pair[n_slots]
+                    slot_pair[j] = last_p
+                    slot_e[j] = slot_e[n_slots]
+                    slot_q[j] = slot_q[n_slots]
+                    slot_of[last_p] = j
+            for i in range(n_slots):
+                e = slot_e[i] * decay
+                slot_e[i] = e
+                slot_q[i] = slot_q[i] + step * e
+            for i in range(n_slots):
+                q[slot_pair[i]] = slot_q[i]
+            if visit[pair] < 0:
+                live[n_live] = pair
+                n_live += 1
+            visit[pair] = t
+            done[pair] = _NONE_PENDING
+            qn = q_pair + step * 1.0
+            q[pair] = qn
+            slot_of[pair] = n_slots
+            slot_pair[n_slots] = pair
+            slot_e[n_slots] = 1.0
+            slot_q[n_slots] = qn
+            n_slots += 1
+            ring[t & mask_r] = pair
+            if is_done:
+                success[episode] = env.goal[s2]
+                break
+            if t >= max_steps:
+                break
+            s = s2
+            h = h2
+            a = a2
+        for i in range(n_slots):
+            slot_of[slot_pair[i]] = -1
+        n_slots = 0
+        for i in range(n_live):
+            p = live[i]
+            if done[p] < t:
+                catch_up(
+                    p, t, visit, done, q, steps_of, table, table_settle, n_table, check_from, big
+                )
+            visit[p] = -1
+            done[p] = _NONE_PENDING
+        n_live = 0
+        steps[episode] = t
+        returns[episode] = total
+    return steps, returns, success, n_rows, 0, epsilons.shape[0]
+
+
+#: The history kernels, interchangeable bit for bit.
+HISTORY_KERNELS = {"window": history_window_kernel, "window_wt": history_window_wt_kernel}
+#: The faster one on the paper domains (benchmarks/baselines_speed.py).
+DEFAULT_HISTORY_KERNEL = "window"
+
+
 @dataclass
 class HistoryTable:
     """The growing Q table of ``sarsa_window``: rows are windows in the order first seen.
@@ -376,6 +564,7 @@ def run_window_episodes(
     window: int,
     with_actions: bool,
     max_rows: int,
+    kernel: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run one compiled batch of ``sarsa_window`` episodes, updating ``table`` in place.
 
@@ -392,10 +581,14 @@ def run_window_episodes(
             f"model have {radix:.3g} codes, more than int64 holds; use a shorter window"
         )
     epsilons = np.ascontiguousarray(epsilons, dtype=np.float64).reshape(-1)
+    name = DEFAULT_HISTORY_KERNEL if kernel is None else kernel
+    if name not in HISTORY_KERNELS:
+        raise LandmarkRLError(f"kernel must be one of {', '.join(HISTORY_KERNELS)}, got {kernel!r}")
+    run_kernel = HISTORY_KERNELS[name]
     parts = []
     first = 0
     while True:
-        steps, returns, success, n_rows, status, ran = history_window_kernel(
+        steps, returns, success, n_rows, status, ran = run_kernel(
             rng, arrays, table.q_flat, table.keys, int(table.n_rows), epsilons[first:],
             float(alpha), float(gamma), float(lam), int(max_steps), float(trace_cutoff),
             int(window), bool(with_actions), int(max_rows),
