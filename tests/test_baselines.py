@@ -122,3 +122,24 @@ def test_fully_observable_sees_the_state():
     assert (mdp.emission_matrix.toarray() == np.eye(model.n_states, dtype=bool)).all()
     assert optimal_steps(mdp).steps == pytest.approx(optimal_steps(model).steps, abs=1e-12)
     assert mdp.transition_triples()[3].tolist() == model.transition_triples()[3].tolist()
+
+
+def lava_model() -> FinitePOMDP:
+    """Start 0; action 0 steps into lava (state 1, terminal, not a goal), action 1 walks
+    0 → 2 → 3 (the goal)."""
+    return FinitePOMDP.from_triples(
+        4, 2, 1,
+        transitions=([0, 1, 0, 1, 0, 1, 0, 1], [0, 0, 1, 1, 2, 2, 3, 3],
+                     [1, 2, 1, 1, 1, 3, 3, 3], [1.0] * 8),
+        observations=([0] * 4 + [1] * 4, [0, 1, 2, 3] * 2, [0] * 8, [1.0] * 8),
+        start=[1.0, 0, 0, 0], terminal=[False, True, False, True], goal=[False, False, False, True],
+    )  # fmt: skip
+
+
+def test_steps_count_to_a_goal_unless_asked_for_any_terminal():
+    model = lava_model()
+    assert optimal_steps(model).steps == pytest.approx(2.0)  # around the lava to the goal
+    assert optimal_steps(model, to="terminal").steps == pytest.approx(1.0)  # into the lava
+    assert math.isinf(optimal_steps(model).state_steps[1])  # the lava is a dead end
+    with pytest.raises(LandmarkRLError, match="to must be one of"):
+        optimal_steps(model, to="anywhere")

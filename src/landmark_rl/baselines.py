@@ -30,12 +30,12 @@ class Optimum:
     """The fully observable optimum of a model.
 
     Attributes:
-        steps: expected steps to a terminal state from the start distribution under the
-            min-steps policy (``inf`` when some start state cannot reach a terminal).
+        steps: expected steps to a goal (or terminal) state from the start distribution under
+            the min-steps policy (``inf`` when some start state cannot reach one).
         discounted_return: optimal expected discounted return from the start distribution,
             Σ_s start(s) V*(s).
         gamma: the discount used for ``discounted_return``.
-        state_steps: (S,) expected steps to a terminal of each state (0 at terminals).
+        state_steps: (S,) expected steps of each state (0 at the target states).
         q_steps: (S, A) expected steps after taking a in s, then acting min-steps.
         state_values: (S,) V*(s) of the discounted return (0 at terminals).
         q_values: (S, A) Q*(s, a) of the discounted return.
@@ -80,14 +80,22 @@ def expected_rewards(model: FinitePOMDP) -> np.ndarray:
     return out
 
 
-def _can_reach_terminal(model: FinitePOMDP) -> np.ndarray:
-    """(S,) bool: some policy reaches a terminal state from s with positive probability."""
+#: What :func:`optimal_steps` counts the steps to: a goal state (a terminal that is not a goal
+#: ends the episode without reaching it: a dead end), or any terminal state.
+STEP_TARGETS = ("goal", "terminal")
+
+
+def _can_reach(model: FinitePOMDP, target: np.ndarray) -> np.ndarray:
+    """(S,) bool: some policy reaches a ``target`` state from s with positive probability
+    (no path continues through a terminal state: the episode ends there)."""
     S = model.n_states
     _, s, s2, _ = model.transition_triples()
-    # Edges reversed (s' → s) from a virtual root S linked to every terminal.
-    terminals = np.flatnonzero(model.terminal)
-    rows = np.concatenate([s2, np.full(len(terminals), S)])
-    cols = np.concatenate([s, terminals])
+    acting = ~np.asarray(model.terminal, dtype=bool)[s]
+    s, s2 = s[acting], s2[acting]
+    # Edges reversed (s' → s) from a virtual root S linked to every target state.
+    targets = np.flatnonzero(target)
+    rows = np.concatenate([s2, np.full(len(targets), S)])
+    cols = np.concatenate([s, targets])
     graph = csr_array((np.ones(len(rows)), (rows, cols)), shape=(S + 1, S + 1))
     order = breadth_first_order(graph, S, directed=True, return_predecessors=False)
     reach = np.zeros(S + 1, dtype=bool)
@@ -95,17 +103,17 @@ def _can_reach_terminal(model: FinitePOMDP) -> np.ndarray:
     return reach[:S]
 
 
-def _min_steps(model: FinitePOMDP) -> tuple[np.ndarray, np.ndarray]:
-    """(V, Q) of expected steps to a terminal under the min-steps policy (value iteration)."""
+def _min_steps(model: FinitePOMDP, to: str) -> tuple[np.ndarray, np.ndarray]:
+    """(V, Q) of expected steps to a target state under the min-steps policy (value iteration)."""
     S, A = model.n_states, model.n_actions
     trans = model.sparse_transitions
-    terminal = np.asarray(model.terminal, dtype=bool)
-    reach = _can_reach_terminal(model)
+    target = np.asarray(model.goal if to == "goal" else model.terminal, dtype=bool)
+    reach = _can_reach(model, target)
     # A row that may enter a state that can never reach a terminal costs infinitely many steps.
     bad_row = (trans @ (~reach).astype(np.float64)) > 0
     v = np.zeros(S)
     v[~reach] = np.inf
-    finite = reach & ~terminal
+    finite = reach & ~target
     for _ in range(VI_MAX_SWEEPS):
         vv = np.where(np.isfinite(v), v, 0.0)
         q = 1.0 + trans @ vv
@@ -113,13 +121,13 @@ def _min_steps(model: FinitePOMDP) -> tuple[np.ndarray, np.ndarray]:
         q = q.reshape(S, A)
         new = v.copy()
         new[finite] = q[finite].min(axis=1)
-        new[terminal] = 0.0
+        new[target] = 0.0
         both = np.isfinite(new) & np.isfinite(v)
         change = np.abs(new[both] - v[both]) / (1.0 + np.abs(new[both]))
         moved = (np.isfinite(new) != np.isfinite(v)).any()
         v = new
         if not moved and (change.size == 0 or change.max() <= VI_TOLERANCE):
-            q[terminal] = 0.0
+            q[target] = 0.0
             return v, q
     raise LandmarkRLError(
         f"{model.name}: value iteration of the expected steps did not converge in "
@@ -151,13 +159,16 @@ def _discounted(model: FinitePOMDP, gamma: float) -> tuple[np.ndarray, np.ndarra
     )
 
 
-def optimal_steps(model: FinitePOMDP, *, gamma: float | None = None) -> Optimum:
+def optimal_steps(model: FinitePOMDP, *, gamma: float | None = None, to: str = "goal") -> Optimum:
     """The fully observable optimum of ``model`` (value iteration on its sparse MDP).
 
     Args:
         model: any FinitePOMDP; only its states, transitions, rewards, start and terminals are
             used (the observations are ignored: the agent is assumed to see the state).
         gamma: discount of the returned discounted return; ``None`` → ``model.discount``.
+        to: ``"goal"`` (default): steps to a goal state, a terminal that is not a goal being a
+            dead end (infinitely many steps); ``"terminal"``: steps to any terminal state. The
+            paper's domains have no other terminal than their goals, so both agree there.
 
     Returns:
         An :class:`Optimum`; ``steps`` is Σ_s start(s) · (expected steps from s).
@@ -168,7 +179,9 @@ def optimal_steps(model: FinitePOMDP, *, gamma: float | None = None) -> Optimum:
     g = float(model.discount if gamma is None else gamma)
     if not 0.0 <= g <= 1.0:
         raise LandmarkRLError(f"gamma must lie in [0, 1], got {gamma!r}")
-    v_steps, q_steps = _min_steps(model)
+    if to not in STEP_TARGETS:
+        raise LandmarkRLError(f"to must be one of {', '.join(STEP_TARGETS)}, got {to!r}")
+    v_steps, q_steps = _min_steps(model, to)
     v_ret, q_ret = _discounted(model, g)
     start = np.asarray(model.start, dtype=np.float64)
     on = start > 0

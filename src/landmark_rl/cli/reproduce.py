@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
-        f"× {spec.runs}) "
+        f"× {_runs_text(spec)}) "
         f"→ {Path(args.out) / spec.spec_hash}",
         file=sys.stderr,
     )
@@ -188,3 +188,10 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     except OSError:
         return None
     return alias
+
+
+def _runs_text(spec) -> str:
+    """The runs per entry: one number, or the range when some entries run more or fewer."""
+    counts = {spec.runs_of(a) for a in spec.algorithms}
+    low, high = min(counts), max(counts)
+    return str(low) if low == high else f"{low}–{high}"
