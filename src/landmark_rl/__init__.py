@@ -18,7 +18,18 @@ _LAZY_EXPORTS = {
 
 #: Subpackages reachable as attributes (``lrl.io.read_pomdp``) without importing them up front.
 _LAZY_SUBMODULES = frozenset(
-    {"agents", "discovery", "domains", "env", "experiments", "figures", "io", "model", "report"}
+    {
+        "agents",
+        "baselines",
+        "discovery",
+        "domains",
+        "env",
+        "experiments",
+        "figures",
+        "io",
+        "model",
+        "report",
+    }
 )
 
 

@@ -31,7 +31,7 @@ from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
-from landmark_rl.report.context import context_table
+from landmark_rl.report.context import SWEEP_MARK, context_table
 from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
@@ -115,6 +115,8 @@ def table2(results: Results) -> list[dict[str, Any]]:
     rows = []
     for domain in results.domains:
         for algorithm in results.algorithms:
+            if SWEEP_MARK in algorithm:
+                continue  # the [sweep] entries are in the section "In context"
             est = results.interval(domain, algorithm, "mean_steps")
             if est.n == 0:
                 continue

@@ -14,6 +14,7 @@ from landmark_rl.domains import load_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
+from landmark_rl.report.context import SWEEP_MARK
 from landmark_rl.report.context import figures as context_figures
 from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
@@ -124,7 +125,7 @@ def learning_curves(
     lowest, highest = math.inf, 0.0
     for algorithm in results.algorithms:
         runs = results.runs(domain, algorithm)
-        if not runs:
+        if not runs or SWEEP_MARK in algorithm:  # the sweep is drawn in "In context"
             continue
         length = min(len(r.steps) for r in runs)
         if length == 0:
