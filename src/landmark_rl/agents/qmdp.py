@@ -146,7 +146,7 @@ def qmdp_kernel(  # pragma: no cover - compiled
                         n_candidates += 1
                     nb[y] += b * t_val[k]
             ordered = candidates[:n_candidates]
-            # Insertion sort: the candidates are few and nearly sorted (successors of sorted states).
+            # Insertion sort: few candidates, nearly sorted (successors of sorted states).
             for i in range(1, n_candidates):
                 y = ordered[i]
                 j = i - 1
