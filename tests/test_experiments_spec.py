@@ -8,6 +8,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -355,3 +356,26 @@ def test_new_learning_fields_at_their_defaults_keep_old_hashes():
     changed = base.replace("[episodes]", "[learning]\nwindow = 3\n\n[episodes]")
     assert parse_spec(explicit).spec_hash == parse_spec(base).spec_hash
     assert parse_spec(changed).spec_hash != parse_spec(base).spec_hash
+
+
+def test_every_run_stores_its_greedy_evaluation_and_its_entry_parameters():
+    from landmark_rl.experiments.spec import parse_spec
+    from landmark_rl.experiments.store import RunAddress
+    from landmark_rl.experiments.worker import GREEDY_EPISODES, execute_run
+
+    spec = parse_spec(SWEEP_SPEC)
+    records = {
+        name: execute_run(spec, RunAddress(spec.spec_hash, "four_rooms", name, 0))
+        for name in ("sarsa_lambda", "sarsa_lambda+lam+0.0", "qmdp")
+    }
+    for record in records.values():
+        assert record.data["greedy_steps"].shape == (GREEDY_EPISODES,)
+        assert record.data["greedy_success"].dtype == bool
+        assert record.timing["greedy_cpu_seconds"] >= 0.0
+    assert records["sarsa_lambda+lam+0.0"].meta["learning"]["lam"] == 0.0
+    assert records["sarsa_lambda"].meta["learning"]["lam"] == 0.9
+    # Common seeding: λ changes the learning, so the two runs differ from the first update on.
+    assert not np.array_equal(
+        records["sarsa_lambda"].data["q"], records["sarsa_lambda+lam+0.0"].data["q"]
+    )
+    assert records["qmdp"].data["greedy_success"].mean() >= 0.95
