@@ -34,7 +34,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     which.add_argument(
         "--full",
         action="store_true",
-        help="the paper's protocol (packaged paper.toml: 5 domains × 7 entries × 50 runs = 1750)",
+        help="the paper's protocol (packaged paper.toml: 5 domains, 2600 runs with the baselines)",
     )
     which.add_argument(
         "--spec", metavar="FILE", type=nonempty, help="an experiment spec (TOML) of your own"
@@ -118,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
-        f"× {spec.runs}) "
+        f"× {_runs_text(spec)}) "
         f"→ {Path(args.out) / spec.spec_hash}",
         file=sys.stderr,
     )
@@ -223,3 +223,10 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     except OSError:
         return None
     return alias
+
+
+def _runs_text(spec) -> str:
+    """The runs per entry: one number, or the range when some entries run more or fewer."""
+    counts = {spec.runs_of(a) for a in spec.algorithms}
+    low, high = min(counts), max(counts)
+    return str(low) if low == high else f"{low}–{high}"

@@ -30,6 +30,7 @@ from landmark_rl.experiments.spec import (
     algorithm_preset,
     discovery_params,
     domain_index,
+    entry_learning,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
 from landmark_rl.files import writer_lock
@@ -60,6 +61,12 @@ def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequenc
 
 # ----------------------------------------------------------------------------- one run
 
+#: Every run ends with a greedy evaluation of its final policy (``LearningResult.evaluate``):
+#: this many episodes, on the run's seed extended by ``GREEDY_STREAM`` (an own stream, common to
+#: the entries of a (domain, run) under common seeding), stored as ``greedy_steps``/``_success``.
+GREEDY_EPISODES = 100
+GREEDY_STREAM = 1 << 30
+
 _MODELS: dict[str, Any] = {}
 
 
@@ -72,7 +79,7 @@ def _model(domain: str) -> Any:
 
 def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
     """(``LearningParams``, ``DiscoveryParams`` or ``None``) of one algorithm of the spec."""
-    learning = LearningParams(**spec.learning)
+    learning = LearningParams(**{**spec.learning, **entry_learning(algorithm)})
     return learning, discovery_params(spec.discovery, algorithm)
 
 
@@ -96,6 +103,14 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    record.meta["learning"].update(entry_learning(address.algorithm))
+    greedy0 = time.process_time()
+    greedy = result.evaluate(
+        GREEDY_EPISODES,
+        np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, GREEDY_STREAM)),
+    )
+    record.data.update(greedy_steps=greedy.steps, greedy_success=greedy.success)
+    record.timing["greedy_cpu_seconds"] = time.process_time() - greedy0
     if address.algorithm in oracle_entries(spec) and has_oracles(spec, address.run):
         oracle0 = time.process_time()
         arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)

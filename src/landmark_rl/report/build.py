@@ -32,6 +32,8 @@ from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.continuous import is_continuous_spec, write_continuous_report
+from landmark_rl.report.context import SWEEP_MARK, context_table
+from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.findings import findings
@@ -114,6 +116,8 @@ def table2(results: Results) -> list[dict[str, Any]]:
     rows = []
     for domain in results.domains:
         for algorithm in results.algorithms:
+            if SWEEP_MARK in algorithm:
+                continue  # the [sweep] entries are in the section "In context"
             est = results.interval(domain, algorithm, "mean_steps")
             if est.n == 0:
                 continue
@@ -366,7 +370,10 @@ def build_report(
     # A store made before the seeding key existed used independent streams per entry.
     seeding = spec.get("seeding", LEGACY_SEEDING)
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
-    expected = spec.get("runs", 0) * len(spec.get("domains", ())) * len(spec.get("algorithms", ()))
+    entry_runs = spec.get("entry_runs", {})
+    expected = len(spec.get("domains", ())) * sum(
+        entry_runs.get(a, spec.get("runs", 0)) for a in spec.get("algorithms", ())
+    )
     diagnostics = build_diagnostics(spec_dir, list(results.domains))
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
     cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
@@ -400,6 +407,7 @@ def build_report(
         "identification": discovery_table(results),
         "what_drives_the_gain": gain_table(results),
         "discovery_presets": preset_table(results),
+        "in_context": context_table(results),
         "intervals": INTERVAL_NOTE,
         "claims": judged,
         **diagnostics,
@@ -566,6 +574,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
+    lines += render_context(content.get("in_context", []))
     lines += [
         "",
         "## Table 1: domains",
