@@ -130,6 +130,36 @@ ALGORITHMS: tuple[AlgorithmEntry, ...] = (
         "sarsa_window_3", "Sarsa(λ), window k = 3", "sarsa_window", learning=(("window", 3),)
     ),
     AlgorithmEntry("qmdp", "QMDP (known model)", "qmdp"),
+    # Not in the paper: beyond trace cutting (docs/semantics.md#beyond-trace-cutting), the
+    # paper's future work. The *_mdd/*_ddcf entries identify landmarks online themselves.
+    *(
+        AlgorithmEntry(name, label, name)
+        for name, label in (
+            ("q_lambda", "Watkins's Q(λ)"),
+            ("q_landmark", "Q(λ) with landmarks"),
+            ("q_landmark_mdd", "Q(λ) with landmarks + MDD"),
+            ("q_landmark_ddcf", "Q(λ) with landmarks + DDCF"),
+            ("q_landmark_mdd_improved", "Q(λ) with landmarks + MDD (improved)"),
+            ("q_landmark_ddcf_improved", "Q(λ) with landmarks + DDCF (improved)"),
+            ("sarsa_landmark_memory", "Landmark memory"),
+            ("sarsa_landmark_memory_mdd", "Landmark memory + MDD"),
+            ("sarsa_landmark_memory_ddcf", "Landmark memory + DDCF"),
+            ("sarsa_landmark_memory_mdd_improved", "Landmark memory + MDD (improved)"),
+            ("sarsa_landmark_memory_ddcf_improved", "Landmark memory + DDCF (improved)"),
+        )
+    ),
+    AlgorithmEntry(
+        "sarsa_landmark_shaped",
+        "SarsaLandmark, order shaping",
+        "sarsa_landmark",
+        learning=(("shaping", True),),
+    ),
+    AlgorithmEntry(
+        "sarsa_landmark_memory_shaped",
+        "Landmark memory, order shaping",
+        "sarsa_landmark_memory",
+        learning=(("shaping", True),),
+    ),
 )
 
 #: Domain names in the paper's (and the seeding) order.

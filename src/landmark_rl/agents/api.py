@@ -27,6 +27,7 @@ import gymnasium
 import numpy as np
 from gymnasium.spaces import Discrete
 
+from landmark_rl.agents.beyond import beyond_config, learn_beyond
 from landmark_rl.agents.history import HistoryTable, decode_window, run_window_episodes
 from landmark_rl.agents.kernels import run_episodes, run_with_params
 from landmark_rl.agents.params import (
@@ -154,6 +155,11 @@ class LearningResult:
     success_rule: str = "goal_state"
     rows: str = "observations"
     windows: np.ndarray | None = None
+    #: Landmark memory (``rows == "landmark_memory"``): the landmark observation of each memory
+    #: slot (slot 0, -1: none yet); row ``slot · O + o`` of ``q`` is (o, that landmark).
+    landmark_slots: np.ndarray | None = None
+    #: With ``shaping``: the :class:`~landmark_rl.agents.shaping.LandmarkOrder` counts.
+    landmark_order: Any = None
     #: Runs the final policy greedily: (episodes, rng, max_steps) → (steps, success); ``None``
     #: for Gymnasium targets.
     evaluator: Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]] | None = (
@@ -461,7 +467,23 @@ def learn(
             if advance_bar is not None:
                 advance_bar(n)
 
-        if env is not None:
+        beyond = beyond_config(algorithm, params) if model is not None else None
+        if beyond is not None:
+            out = learn_beyond(
+                model, algorithm, beyond, params, mask, landmarks is not None, epsilons, rng,
+                discovery, advance,
+            )  # fmt: skip
+            steps, returns, success, q, mask = (
+                out.pop(k) for k in ("steps", "returns", "success", "q", "mask")
+            )
+            landmark_episodes, discovery_stats = out.pop("landmark_episodes"), out.pop("discovery")
+            cpu, extra = out.pop("cpu"), out
+        elif env is not None:
+            if beyond_config(algorithm, params.replace(shaping=False)) or params.shaping:
+                raise LandmarkRLError(
+                    f"algorithm: {algorithm} (or shaping) needs a FinitePOMDP target, not a "
+                    "gymnasium.Env"
+                )
             if algorithm in BASELINE_ALGORITHMS:
                 raise LandmarkRLError(
                     f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
@@ -491,7 +513,7 @@ def learn(
             steps, returns, success, cpu = _learn_batch(
                 model, rule, params, q, mask, epsilons, rng, advance, advance_bar is not None
             )
-    if model is not None and algorithm not in BASELINE_ALGORITHMS:
+    if model is not None and algorithm not in BASELINE_ALGORITHMS and beyond is None:
         extra = {"evaluator": _kernel_evaluator(model, q.copy(), params)}
     elif model is None:
         extra = {}

@@ -98,7 +98,12 @@ MAX_WINDOW = 64
 MAX_WINDOW_ROWS = 100_000_000
 
 #: Fields added after results were stored: the spec hash leaves them out at their defaults.
-NEW_FIELDS = ("window", "window_actions", "window_cap", "qmdp_epsilon")
+NEW_FIELDS: tuple[str, ...] = ("window", "window_actions", "window_cap", "qmdp_epsilon")
+NEW_FIELDS += ("shaping", "shaping_scale", "memory_split", "memory_cap")
+#: How the rows of a newly identified landmark start in ``sarsa_landmark_memory``.
+MEMORY_SPLITS = ("copy", "zero")
+#: Cap on ``memory_cap`` (the landmark memory holds memory_cap · A values).
+MAX_MEMORY_ROWS = 100_000_000
 
 
 def _check_positive_int(name: str, value: Any, cap: int | None = None) -> int:
@@ -131,6 +136,13 @@ class LearningParams:
             stops with an error.
         qmdp_epsilon: ε of every ``qmdp`` episode, in [0, 1] (QMDP does not learn, so it has
             no schedule).
+        shaping: landmark-order shaping for SarsaLandmark and the landmark memory
+            (docs/semantics.md#beyond-trace-cutting); off by default.
+        shaping_scale: Φ of the last landmark is shaping_scale · max|reward| · its mean
+            position in successful episodes, ≥ 0.
+        memory_split: rows of a landmark identified online start as a copy of the
+            "no landmark yet" rows (``"copy"``) or at 0 (``"zero"``).
+        memory_cap: most table rows (slots × observations) the landmark memory may hold.
     """
 
     alpha: float = 0.01
@@ -146,6 +158,10 @@ class LearningParams:
     window_actions: bool = True
     window_cap: int = 1_000_000
     qmdp_epsilon: float = 0.0
+    shaping: bool = False
+    shaping_scale: float = 1.0
+    memory_split: str = "copy"
+    memory_cap: int = 2_000_000
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -177,6 +193,18 @@ class LearningParams:
             self, "window_cap", _check_positive_int("window_cap", self.window_cap, MAX_WINDOW_ROWS)
         )
         set_(self, "qmdp_epsilon", _check_range("qmdp_epsilon", self.qmdp_epsilon, 0.0, 1.0))
+        if not isinstance(self.shaping, (bool, np.bool_)):
+            raise LandmarkRLError(f"shaping must be true or false, got {self.shaping!r}")
+        set_(self, "shaping", bool(self.shaping))
+        set_(self, "shaping_scale", _check_range("shaping_scale", self.shaping_scale, 0.0, 1e6))
+        if self.memory_split not in MEMORY_SPLITS:
+            raise LandmarkRLError(
+                f"memory_split: expected one of {', '.join(MEMORY_SPLITS)}, got "
+                f"{self.memory_split!r}"
+            )
+        set_(
+            self, "memory_cap", _check_positive_int("memory_cap", self.memory_cap, MAX_MEMORY_ROWS)
+        )
 
     def epsilons(self, n_episodes: int | None = None) -> np.ndarray:
         """ε of every episode 0..n-1 (float64 array), from the schedule."""

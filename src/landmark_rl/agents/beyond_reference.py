@@ -1,0 +1,129 @@
+"""Plain-Python reference of the learners beyond trace cutting.
+
+Written from the rules of docs/semantics.md#beyond-trace-cutting, step by step, with the traces
+in a dict from pair to value; :mod:`landmark_rl.agents.beyond_kernel` must give identical
+episodes, returns and Q bits for the same seed (tests/test_agents_qlambda.py,
+tests/test_agents_landmark_memory.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from landmark_rl.model import FinitePOMDP, sample_row
+
+
+def _select(rng: np.random.Generator, row: list[float], epsilon: float) -> int:
+    """ε-greedy with uniform tie-breaking, drawing as the kernels do."""
+    n_actions = len(row)
+    if rng.random() < epsilon:
+        return min(int(rng.random() * n_actions), n_actions - 1)
+    best = max(row)
+    ties = [a for a, v in enumerate(row) if v == best]
+    if len(ties) == 1:
+        return ties[0]
+    return ties[min(int(rng.random() * len(ties)), len(ties) - 1)]
+
+
+def reference_beyond_run(
+    model: FinitePOMDP,
+    landmark: np.ndarray,
+    slot_of: np.ndarray,
+    phi: np.ndarray,
+    q: np.ndarray,
+    epsilons: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    q_learning: bool,
+    landmark_cut: bool,
+    memory: bool,
+    alpha: float,
+    gamma: float,
+    decay: float,
+    max_steps: int,
+    trace_cutoff: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """Episodes of the kernel's contract in plain Python.
+
+    ``q`` is the (keys, A) table to start from (not changed). Returns (steps, returns, success,
+    q, observations of the last episode).
+    """
+    ka = model.kernel_arrays
+    n_o, n_a = model.n_observations, model.n_actions
+    is_landmark = [bool(x) for x in landmark]
+    slots = [int(x) for x in slot_of]
+    potential = [float(x) for x in phi]
+    table = [[float(x) for x in row] for row in np.asarray(q)]
+    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
+    n = len(epsilons)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = np.zeros(n, dtype=np.float64)
+    success = np.zeros(n, dtype=bool)
+    seen: list[int] = []
+
+    def key_of(o: int, m: int) -> int:
+        return m * n_o + o if memory else o
+
+    for episode in range(n):
+        epsilon = float(epsilons[episode])
+        trace: dict[tuple[int, int], float] = {}
+        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
+        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        m = slots[o] if is_landmark[o] else 0  # slot of the last landmark seen (0: none)
+        key = key_of(o, m)
+        a = _select(rng, table[key], epsilon)
+        a_was_greedy = table[key][a] == max(table[key])
+        seen = [o]
+        t, total = 0, 0.0
+        while True:
+            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_a + a)
+            s2 = int(ka.trans_next[k])
+            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_a + a)])
+            r = (
+                float(ka.reward_sao[a, s, s2, o2])
+                if ka.reward_sao.size
+                else float(ka.trans_reward[k])
+            )
+            total += r
+            t += 1
+            seen.append(o2)
+            done = bool(model.terminal[s2])
+            if done:
+                # The terminal's value and potential are 0: F = 0 - Φ(current).
+                delta = r - potential[m] - table[key][a]
+                a2, m2, key2, a2_greedy = 0, m, 0, True
+            else:
+                m2 = slots[o2] if is_landmark[o2] else m
+                key2 = key_of(o2, m2)
+                a2 = _select(rng, table[key2], epsilon)
+                best = max(table[key2])
+                a2_greedy = table[key2][a2] == best
+                shaped = r + (gamma * potential[m2] - potential[m])
+                target = best if q_learning else table[key2][a2]
+                delta = shaped + gamma * target - table[key][a]
+            step = alpha * delta
+            cut = (landmark_cut and is_landmark[o]) or (q_learning and not a_was_greedy)
+            if cut:
+                trace = {}
+            else:
+                for p in list(trace):
+                    if p == (key, a):
+                        continue
+                    e = trace[p] * decay
+                    if e < trace_cutoff or e == 0.0:
+                        del trace[p]
+                    else:
+                        trace[p] = e
+            trace[(key, a)] = 1.0  # replacing trace
+            for (kk, aa), e in trace.items():
+                table[kk][aa] += step * e
+            if done:
+                success[episode] = bool(model.goal[s2])
+                break
+            if t >= max_steps:
+                break
+            s, o, a, m, key, a_was_greedy = s2, o2, a2, m2, key2, a2_greedy
+        steps[episode] = t
+        returns[episode] = total
+    q_out = np.array(table, dtype=np.float64).reshape(np.asarray(q).shape)
+    return steps, returns, success, q_out, seen
