@@ -1,0 +1,113 @@
+"""Landmark memory: kernel ≡ reference, key splitting on online identification, the cap."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from landmark_rl.agents import LearningParams, learn
+from landmark_rl.agents.beyond import _Memory
+from landmark_rl.domains import load_domain
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.paper import DOMAIN_NAMES
+from test_agents_qlambda import SHORT, _compare
+
+
+@pytest.mark.parametrize("domain", DOMAIN_NAMES)
+def test_kernel_equals_reference_on_paper_domains(domain):
+    model = load_domain(domain)
+    mask = np.asarray(model.designer_landmark_mask, dtype=bool)
+    kern, q = _compare(model, "sarsa_landmark_memory", mask, seed=4, q_start=9)
+    assert q.shape == ((mask.sum() + 1) * model.n_observations, model.n_actions)
+    assert np.any(q != np.random.default_rng(9).normal(size=q.shape))
+
+
+def test_without_landmarks_it_is_sarsa_landmark_none():
+    """No landmark: one slot, the key is the observation, the rule SarsaLandmark's with λ = 1."""
+    model = load_domain("four_rooms")
+    params = LearningParams(max_steps=500)
+    memory = learn(model, "sarsa_landmark_memory", episodes=60, seed=2, params=params,
+                   landmarks=[])  # fmt: skip
+    none = learn(model, "sarsa_landmark_none", episodes=60, seed=2, params=params)
+    np.testing.assert_array_equal(memory.steps, none.steps)
+    assert memory.q.tobytes() == none.q.tobytes()
+
+
+def test_memory_keys_by_last_landmark():
+    """Rows of a landmark's slot are learned only after that landmark was seen: a goal ends the
+    episode, so its slot's rows stay at 0; the other landmarks' rows learn."""
+    model = load_domain("four_rooms")
+    result = learn(model, "sarsa_landmark_memory", episodes=200, seed=1)
+    n_o = model.n_observations
+    slots = result.landmark_slots
+    assert slots[0] == -1 and sorted(slots[1:]) == sorted(np.flatnonzero(
+        model.designer_landmark_mask))  # fmt: skip
+    q = result.q.reshape(len(slots), n_o, model.n_actions)
+    goals = set(np.asarray(model.goal_observations).tolist())
+    for slot, o in enumerate(slots[1:], start=1):
+        if int(o) in goals:
+            assert np.all(q[slot] == 0.0)
+        else:
+            assert np.any(q[slot] != 0.0)
+
+
+def test_split_copies_the_unsplit_rows():
+    model = load_domain("four_rooms")
+    mask = np.zeros(model.n_observations, dtype=bool)
+    for split in ("copy", "zero"):
+        memory = _Memory("m", model, LearningParams(memory_split=split), True)
+        memory.q[:] = np.arange(memory.q.size, dtype=np.float64).reshape(memory.q.shape)
+        base = memory.q.copy()
+        mask[[3, 7]] = True
+        memory.add_landmarks(mask)
+        assert memory.slot_obs == [-1, 3, 7] and memory.slot_of[3] == 1 and memory.slot_of[7] == 2
+        blocks = memory.q.reshape(3, model.n_observations, model.n_actions)
+        np.testing.assert_array_equal(blocks[0], base)
+        expected = base if split == "copy" else np.zeros_like(base)
+        np.testing.assert_array_equal(blocks[1], expected)
+        np.testing.assert_array_equal(blocks[2], expected)
+        memory.add_landmarks(mask)  # nothing new: nothing changes
+        assert memory.q.shape[0] == 3 * model.n_observations
+        mask[:] = False
+
+
+def test_online_identification_splits_keys():
+    model = load_domain("virtual_office")
+    params = LearningParams(max_steps=2000)
+    runs = {
+        split: learn(
+            model,
+            "sarsa_landmark_memory_ddcf_improved",
+            episodes=250,
+            seed=3,
+            params=params.replace(memory_split=split),
+        )  # fmt: skip
+        for split in ("copy", "zero")
+    }
+    copy = runs["copy"]
+    assert len(copy.landmarks) > 0 and copy.discovery is not None
+    assert copy.q.shape[0] == len(copy.landmark_slots) * model.n_observations
+    assert set(copy.landmark_slots[1:]) >= set(copy.landmarks.tolist())
+    first = min(copy.landmark_episodes.values())
+    # Up to the first identification the two runs are the same run.
+    np.testing.assert_array_equal(copy.steps[: first + 1], runs["zero"].steps[: first + 1])
+    assert not np.array_equal(copy.steps, runs["zero"].steps)
+
+
+def test_cap_refuses_in_one_line():
+    model = load_domain("four_rooms")
+    with pytest.raises(LandmarkRLError, match="memory_cap") as info:
+        learn(model, "sarsa_landmark_memory", episodes=2, params=LearningParams(memory_cap=50))
+    assert "\n" not in str(info.value)
+
+
+def test_given_landmarks_refused_for_online_entries():
+    with pytest.raises(LandmarkRLError, match="identifies its own"):
+        learn("four_rooms", "sarsa_landmark_memory_mdd", episodes=2, landmarks=[1])
+
+
+def test_greedy_evaluation_uses_the_memory():
+    result = learn("four_rooms", "sarsa_landmark_memory", episodes=400, seed=0, params=SHORT)
+    greedy = result.evaluate(20, seed=1)
+    assert greedy.success_rate > 0.5
+    assert result.rows == "landmark_memory"
