@@ -28,6 +28,8 @@ import landmark_rl.model  # noqa: F401
 LEARNING_MODULES = ("landmark_rl.model", "landmark_rl.agents.kernels")
 #: Modules the baselines add (``sarsa_window``, ``qmdp``).
 BASELINE_MODULES = ("landmark_rl.agents.history", "landmark_rl.agents.qmdp")
+#: Module the learners beyond trace cutting add (Q(λ), landmark memory, shaping).
+BEYOND_MODULES = ("landmark_rl.agents.beyond_kernel",)
 #: Modules the discovery algorithms add.
 DISCOVERY_MODULES = (
     "landmark_rl.discovery.dd_search",

@@ -18,11 +18,13 @@ import numpy as np
 
 from landmark_rl.agents import jit_cache, learn
 from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
+from landmark_rl.agents.beyond import beyond_config
 from landmark_rl.agents.params import (
     ALGORITHMS,
     BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     EPSILON_SCHEDULES,
+    MEMORY_SPLITS,
     LearningParams,
     check_algorithm,
 )
@@ -41,7 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="learn on a domain, a Gymnasium env, a map or a .POMDP file and summarise the run",
         description="Run Sarsa(λ), SarsaLandmark, SarsaLandmark with automatic landmark "
         "discovery (MDD, DDCF), SarsaLandmark without landmarks (sarsa_landmark_none, the "
-        "λ = 1 ablation) or a baseline (sarsa_state, sarsa_window, qmdp) on one target. "
+        "λ = 1 ablation), a baseline (sarsa_state, sarsa_window, qmdp) or a learner beyond trace "
+        "cutting (q_lambda, q_landmark*, sarsa_landmark_memory*) on one target. "
         "TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
     )
     parser.add_argument(
@@ -114,6 +117,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="qmdp: ε of every episode (default: %(default)s)",
     )
     parser.add_argument(
+        "--shaping",
+        action="store_true",
+        help="sarsa_landmark*, sarsa_landmark_memory*: landmark-order shaping of the reward the "
+        "learner sees (reported returns stay the environment's)",
+    )
+    parser.add_argument(
+        "--shaping-scale",
+        type=float,
+        default=defaults.shaping_scale,
+        help="with --shaping: Φ = scale · max|reward| · mean position (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--memory-split",
+        default=defaults.memory_split,
+        choices=MEMORY_SPLITS,
+        help="sarsa_landmark_memory_*: rows of a landmark identified online start as a copy of "
+        "the no-landmark rows or at 0 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--memory-cap",
+        type=int,
+        default=defaults.memory_cap,
+        help="sarsa_landmark_memory*: most table rows (default: %(default)s)",
+    )
+    parser.add_argument(
         "--evaluate",
         type=int,
         default=0,
@@ -182,6 +210,10 @@ def run(args: argparse.Namespace) -> int:
         window=args.window,
         window_actions=not args.window_without_actions,
         qmdp_epsilon=args.qmdp_epsilon,
+        shaping=args.shaping,
+        shaping_scale=args.shaping_scale,
+        memory_split=args.memory_split,
+        memory_cap=args.memory_cap,
     )
     if args.evaluate < 0:
         raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
@@ -200,6 +232,8 @@ def run(args: argparse.Namespace) -> int:
             modules += jit_cache.DISCOVERY_MODULES
         if args.algorithm in BASELINE_ALGORITHMS:
             modules += jit_cache.BASELINE_MODULES
+        if beyond_config(args.algorithm, params) is not None:
+            modules += jit_cache.BEYOND_MODULES
         jit_cache.notify_if_cold(modules)
     result = learn(
         target,

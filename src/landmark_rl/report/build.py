@@ -29,10 +29,12 @@ from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules
 from landmark_rl.report.ablation import gain_table
+from landmark_rl.report.ablation import render_markdown as render_gain
+from landmark_rl.report.beyond import beyond_table
+from landmark_rl.report.beyond import render_markdown as render_beyond
+from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.context import context_table
 from landmark_rl.report.context import render_markdown as render_context
-from landmark_rl.report.ablation import render_markdown as render_gain
-from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.findings import findings
@@ -405,6 +407,7 @@ def build_report(
         "what_drives_the_gain": gain_table(results),
         "discovery_presets": preset_table(results),
         "in_context": context_table(results),
+        "beyond_trace_cutting": beyond_table(results),
         "intervals": INTERVAL_NOTE,
         "claims": judged,
         **diagnostics,
@@ -565,6 +568,7 @@ def render_markdown(content: dict[str, Any]) -> str:
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
     lines += render_context(content.get("in_context", []))
+    lines += render_beyond(content.get("beyond_trace_cutting", []))
     lines += [
         "",
         "## Table 1: domains",

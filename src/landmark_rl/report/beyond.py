@@ -1,0 +1,151 @@
+"""Beyond trace cutting: each new learner against those it builds on, paired, Holm-adjusted.
+
+Per domain, every new entry present (:data:`NEW_ENTRIES`) is compared run by run with each
+reference present (:data:`REFERENCES`: Sarsa(λ), SarsaLandmark given / none / automatic, the
+best memory baseline) on the mean steps per episode: the paired ratio of the means with its
+bootstrap interval and a paired t-test (:func:`landmark_rl.report.stats.paired_comparison`).
+The p-values of the whole section are Holm-adjusted together (:func:`~landmark_rl.report.stats.
+holm`); a comparison is *faster* or *slower* when its adjusted p is below ``ALPHA``, else *no
+difference shown*. The section says plainly, per new entry, where it helps and where it does not.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+from landmark_rl.report.claim_rules import ALPHA
+from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.stats import holm, paired_comparison
+
+if TYPE_CHECKING:
+    from landmark_rl.report.results import Results
+
+#: The learners beyond trace cutting, in the order the section lists them.
+NEW_ENTRIES = (
+    "q_lambda",
+    "q_landmark",
+    "q_landmark_mdd",
+    "q_landmark_ddcf",
+    "q_landmark_mdd_improved",
+    "q_landmark_ddcf_improved",
+    "sarsa_landmark_memory",
+    "sarsa_landmark_memory_mdd",
+    "sarsa_landmark_memory_ddcf",
+    "sarsa_landmark_memory_mdd_improved",
+    "sarsa_landmark_memory_ddcf_improved",
+    "sarsa_landmark_shaped",
+    "sarsa_landmark_memory_shaped",
+)
+#: What each is compared with (those present); the automatic SarsaLandmark is DDCF (improved)
+#: where it ran, else DDCF (paper); the memory baseline the window k = 2 of observations.
+REFERENCES = (
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_none",
+    "sarsa_landmark_ddcf_improved",
+    "sarsa_window",
+)
+
+
+def _by_run(results: Results, domain: str, entry: str) -> dict[int, float]:
+    return {s.run: float(s.mean_steps) for s in results.runs(domain, entry)}
+
+
+def beyond_table(results: Results) -> list[dict[str, Any]]:
+    """One row per (domain, new entry, reference) with both present; Holm over all rows."""
+    rows: list[dict[str, Any]] = []
+    for domain in results.domains:
+        for entry in NEW_ENTRIES:
+            mine = _by_run(results, domain, entry)
+            if not mine:
+                continue
+            for ref in REFERENCES:
+                theirs = _by_run(results, domain, ref)
+                runs = sorted(set(mine) & set(theirs))
+                if len(runs) < 2:
+                    continue
+                c = paired_comparison([mine[r] for r in runs], [theirs[r] for r in runs])
+                rows.append(
+                    {
+                        "domain": domain,
+                        "entry": entry,
+                        "reference": ref,
+                        "n": c.n,
+                        "entry_mean": c.treatment_mean,
+                        "reference_mean": c.reference_mean,
+                        "ratio": c.ratio.to_dict(),
+                        "p_value": c.p_value,
+                    }
+                )
+    adjusted = holm([r["p_value"] for r in rows])
+    for row, p in zip(rows, adjusted, strict=True):
+        row["p_holm"] = None if math.isnan(p) else p
+        row["p_value"] = None if math.isnan(row["p_value"]) else row["p_value"]
+        if row["p_holm"] is None or row["p_holm"] >= ALPHA:
+            row["verdict"] = "no difference shown"
+        else:
+            row["verdict"] = "faster" if row["entry_mean"] < row["reference_mean"] else "slower"
+    return rows
+
+
+def _label(entry: str) -> str:
+    return ALGORITHM_LABELS.get(entry, entry)
+
+
+def _ratio_text(row: dict[str, Any]) -> str:
+    r = row["ratio"]
+    mark = {"faster": " ✓", "slower": " ✗"}.get(row["verdict"], "")
+
+    def num(x: float | None) -> str:
+        return "–" if x is None else f"{x:.2f}"
+
+    return f"{num(r['mean'])} [{num(r['ci_low'])}, {num(r['ci_high'])}]{mark}"
+
+
+def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
+    """The section "Beyond trace cutting" (empty when no new entry ran)."""
+    if not rows:
+        return []
+    refs = [r for r in REFERENCES if any(row["reference"] == r for row in rows)]
+    lines = [
+        "",
+        "## Beyond trace cutting",
+        "",
+        "The paper's future work, built (docs/semantics.md#beyond-trace-cutting): Watkins's Q(λ) "
+        "with and without the landmark rule, the landmark memory (table key: observation and "
+        "last landmark of the episode) and landmark-order shaping. Each cell: mean steps per "
+        "episode of the row's entry / the column's, ratio of the means paired run by run (common "
+        "random numbers) with its 95% paired bootstrap interval; ✓ faster, ✗ slower (paired t, "
+        f"Holm-adjusted over the whole section, α = {ALPHA}); no mark: no difference shown.",
+    ]
+    for domain in dict.fromkeys(row["domain"] for row in rows):
+        cells = {(r["entry"], r["reference"]): r for r in rows if r["domain"] == domain}
+        entries = [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
+        lines += [
+            "",
+            f"### {DOMAIN_LABELS.get(domain, domain)}",
+            "",
+            "| entry | n | " + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
+            "|---|---:|" + "---:|" * len(refs),
+        ]
+        for e in entries:
+            n = max(cells[(e, r)]["n"] for r in refs if (e, r) in cells)
+            row_cells = [_ratio_text(cells[(e, r)]) if (e, r) in cells else "–" for r in refs]
+            lines.append(f"| {_label(e)} | {n} | " + " | ".join(row_cells) + " |")
+    lines += ["", "Where each new entry helps and where it does not:", ""]
+    for e in NEW_ENTRIES:
+        mine = [r for r in rows if r["entry"] == e]
+        if not mine:
+            continue
+        parts = []
+        for verdict in ("faster", "slower", "no difference shown"):
+            which = [
+                f"{_label(r['reference'])} on {DOMAIN_LABELS.get(r['domain'], r['domain'])}"
+                for r in mine
+                if r["verdict"] == verdict
+            ]
+            if which:
+                parts.append(f"{verdict} than " + ", ".join(which))
+        lines.append(f"- **{_label(e)}**: " + "; ".join(parts) + ".")
+    return lines
