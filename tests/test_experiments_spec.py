@@ -50,13 +50,17 @@ theta = 8.8
 def test_paper_spec_is_the_papers_protocol():
     spec = load_packaged_spec("paper")
     assert spec.runs == 50
-    n_table = len(ALGORITHM_TABLE)
-    assert spec.domains == DOMAIN_TABLE and set(spec.algorithms[:n_table]) == set(ALGORITHM_TABLE)
+    # The registry's entries beyond trace cutting that the full sweep leaves out (their cost).
+    left_out = {"q_landmark_mdd", "q_landmark_ddcf", "q_landmark_mdd_improved",
+                "sarsa_landmark_memory_mdd", "sarsa_landmark_memory_mdd_improved"}  # fmt: skip
+    listed = [a for a in spec.algorithms if "+" not in a]
+    assert spec.domains == DOMAIN_TABLE and set(listed) == set(ALGORITHM_TABLE) - left_out
     sweep = [f"sarsa_lambda+lam+{lam}" for lam in (0.0, 0.5, 0.9, 0.95, 0.99, 1.0)]
-    assert list(spec.algorithms[n_table:]) == sweep
+    assert [a for a in spec.algorithms if "+" in a] == sweep
     # 5 domains x [(4 + the ablation + MDD and DDCF with the improved preset + sarsa_state) x 50
-    # + (sarsa_window, sarsa_window_3, qmdp) x 20 + the λ sweep 6 x 10]
-    assert spec.total_runs == 5 * (8 * 50 + 3 * 20 + 6 * 10)
+    # + (sarsa_window, sarsa_window_3, qmdp) x 20 + the λ sweep 6 x 10
+    # + 7 entries beyond trace cutting x 50 + sarsa_landmark_shaped x 10]
+    assert spec.total_runs == 5 * (8 * 50 + 3 * 20 + 6 * 10 + 7 * 50 + 10)
     assert dict(spec.episodes) == {
         "four_rooms": 2000,
         "zigzag": 10_000,
@@ -180,7 +184,8 @@ def test_to_toml_round_trips():
 
 def test_seed_indices_come_from_fixed_tables():
     assert [domain_index(d) for d in DOMAIN_TABLE] == list(range(len(DOMAIN_TABLE)))
-    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(11))
+    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(11 + 13))
+    assert ALGORITHM_TABLE[11:13] == ("q_lambda", "q_landmark")
     # Appended, never inserted: earlier entries keep the indices (and seeds) they always had.
     assert ALGORITHM_TABLE[:4] == (
         "sarsa_lambda",
@@ -188,7 +193,7 @@ def test_seed_indices_come_from_fixed_tables():
         "sarsa_landmark_mdd",
         "sarsa_landmark_ddcf",
     )
-    assert ALGORITHM_TABLE[4:] == (
+    assert ALGORITHM_TABLE[4:11] == (
         "sarsa_landmark_none",
         "sarsa_landmark_mdd_improved",
         "sarsa_landmark_ddcf_improved",

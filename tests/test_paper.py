@@ -31,6 +31,19 @@ def test_seeding_order_is_the_published_one():
         "sarsa_window",
         "sarsa_window_3",
         "qmdp",
+        "q_lambda",
+        "q_landmark",
+        "q_landmark_mdd",
+        "q_landmark_ddcf",
+        "q_landmark_mdd_improved",
+        "q_landmark_ddcf_improved",
+        "sarsa_landmark_memory",
+        "sarsa_landmark_memory_mdd",
+        "sarsa_landmark_memory_ddcf",
+        "sarsa_landmark_memory_mdd_improved",
+        "sarsa_landmark_memory_ddcf_improved",
+        "sarsa_landmark_shaped",
+        "sarsa_landmark_memory_shaped",
     )
 
 
