@@ -29,7 +29,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     which.add_argument(
         "--full",
         action="store_true",
-        help="the paper's protocol (packaged paper.toml: 5 domains, 2600 runs with the baselines)",
+        help="the paper's protocol (packaged paper.toml: 5 domains, 4400 runs with the baselines "
+        "and the learners beyond trace cutting)",
     )
     which.add_argument("--spec", metavar="FILE", help="an experiment spec (TOML) of your own")
     parser.add_argument(

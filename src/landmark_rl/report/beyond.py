@@ -139,13 +139,19 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         if not mine:
             continue
         parts = []
-        for verdict in ("faster", "slower", "no difference shown"):
-            which = [
-                f"{_label(r['reference'])} on {DOMAIN_LABELS.get(r['domain'], r['domain'])}"
-                for r in mine
-                if r["verdict"] == verdict
-            ]
-            if which:
-                parts.append(f"{verdict} than " + ", ".join(which))
+        for verdict in ("faster", "slower"):
+            by_ref = {}
+            for r in mine:
+                if r["verdict"] == verdict:
+                    by_ref.setdefault(r["reference"], []).append(
+                        DOMAIN_LABELS.get(r["domain"], r["domain"])
+                    )
+            for ref, domains in by_ref.items():
+                parts.append(f"{verdict} than {_label(ref)} on {', '.join(domains)}")
+        rest = sum(r["verdict"] == "no difference shown" for r in mine)
+        if not parts:
+            parts.append(f"no difference shown in any of its {len(mine)} comparisons")
+        elif rest:
+            parts.append(f"no difference shown in the other {rest} of {len(mine)}")
         lines.append(f"- **{_label(e)}**: " + "; ".join(parts) + ".")
     return lines
