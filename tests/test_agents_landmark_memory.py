@@ -17,7 +17,7 @@ from test_agents_qlambda import SHORT, _compare
 def test_kernel_equals_reference_on_paper_domains(domain):
     model = load_domain(domain)
     mask = np.asarray(model.designer_landmark_mask, dtype=bool)
-    kern, q = _compare(model, "sarsa_landmark_memory", mask, seed=4, q_start=9)
+    _, q = _compare(model, "sarsa_landmark_memory", mask, seed=4, q_start=9)
     assert q.shape == ((mask.sum() + 1) * model.n_observations, model.n_actions)
     assert np.any(q != np.random.default_rng(9).normal(size=q.shape))
 
@@ -81,7 +81,7 @@ def test_online_identification_splits_keys():
             episodes=250,
             seed=3,
             params=params.replace(memory_split=split),
-        )  # fmt: skip
+        )
         for split in ("copy", "zero")
     }
     copy = runs["copy"]

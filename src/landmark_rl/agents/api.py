@@ -468,7 +468,7 @@ def learn(
                 advance_bar(n)
 
         beyond = beyond_config(algorithm, params) if model is not None else None
-        if beyond is not None:
+        if beyond is not None and model is not None:
             out = learn_beyond(
                 model, algorithm, beyond, params, mask, landmarks is not None, epsilons, rng,
                 discovery, advance,

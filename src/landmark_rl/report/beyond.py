@@ -140,7 +140,7 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
             continue
         parts = []
         for verdict in ("faster", "slower"):
-            by_ref = {}
+            by_ref: dict[str, list[str]] = {}
             for r in mine:
                 if r["verdict"] == verdict:
                     by_ref.setdefault(r["reference"], []).append(
