@@ -25,7 +25,8 @@ they need one). Messages quote domains and keys as the spec wrote them.
     theta = 8.8
 
     seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
-    oracles = true        # MDD/DDCF runs also run their oracle diagnostics
+    oracles = true        # MDD/DDCF runs also run their oracle diagnostics (false: none;
+                          # an integer N: only the runs with index < N)
 
     entry_runs = { qmdp = 20 }  # optional: fewer (or more) runs for some entries
 
@@ -246,7 +247,9 @@ class ExperimentSpec:
         learning: [learning] values, every field of ``LearningParams`` resolved.
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
         seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
-        oracles: whether MDD/DDCF runs also run their oracle diagnostics.
+        oracles: whether MDD/DDCF runs also run their oracle diagnostics: ``True`` (every run),
+            ``False`` (none) or N (the runs with index < N; oracles cost a full learning run
+            each, so a sample of runs keeps their CPU small).
         entry_runs: entries that run another number of runs than ``runs`` (the [sweep]
             entries, whose names are in ``algorithms``, included) → their runs.
         source: where the spec was read from (for messages).
@@ -263,7 +266,7 @@ class ExperimentSpec:
     discovery: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
     seeding: str = DEFAULT_SEEDING
-    oracles: bool = True
+    oracles: bool | int = True
     entry_runs: Mapping[str, int] = field(default_factory=dict)
     source: str = "<spec>"
     text: str = ""
@@ -271,7 +274,7 @@ class ExperimentSpec:
     def normalised(self) -> dict[str, Any]:
         """The content that determines the results, as plain JSON-able data.
 
-        ``seeding`` appears unless it is ``per_algorithm`` and ``oracles`` only when false: the
+        ``seeding`` appears unless it is ``per_algorithm`` and ``oracles`` unless it is true: the
         former design's specs normalise (and hash) as they always did.
         """
         out: dict[str, Any] = {
@@ -285,8 +288,8 @@ class ExperimentSpec:
         }
         if self.seeding != LEGACY_SEEDING:
             out["seeding"] = self.seeding
-        if not self.oracles:
-            out["oracles"] = False
+        if self.oracles is not True:
+            out["oracles"] = self.oracles
         if self.entry_runs:
             out["entry_runs"] = dict(sorted(self.entry_runs.items()))
         return out
@@ -404,8 +407,10 @@ def spec_from_mapping(
             f"{source}: 'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}"
         )
     oracles = data.get("oracles", True)
-    if not isinstance(oracles, bool):
-        raise LandmarkRLError(f"{source}: 'oracles' must be true or false, got {oracles!r}")
+    if not isinstance(oracles, bool) and not (isinstance(oracles, int) and oracles >= 1):
+        raise LandmarkRLError(
+            f"{source}: 'oracles' must be true, false or a positive number of runs, got {oracles!r}"
+        )
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
     minigrid_domains: tuple[str, ...] = ()

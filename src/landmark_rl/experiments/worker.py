@@ -50,7 +50,7 @@ def seed_key(spec: ExperimentSpec, address: RunAddress) -> tuple[int, ...]:
 
 
 def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequence:
-    """The run's seed sequence: root seed, spawn key :func:`seed_key` (the one place seeds are made).
+    """The run's seed sequence: root seed and spawn key :func:`seed_key` (the one seed maker).
 
     The identifiers draw no random numbers (their choices are functions of the episodes), so an
     entry that takes the same decisions as another consumes the stream the same way.
@@ -108,7 +108,7 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     record.data.update(greedy_steps=greedy.steps, greedy_success=greedy.success)
     record.timing["greedy_cpu_seconds"] = time.process_time() - greedy0
-    if address.algorithm in oracle_entries(spec):
+    if address.algorithm in oracle_entries(spec) and has_oracles(spec, address.run):
         oracle0 = time.process_time()
         arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)
         record.data.update(arrays)
@@ -134,6 +134,13 @@ def oracle_entries(spec: ExperimentSpec) -> tuple[str, ...]:
         for a in spec.algorithms
         if a in DISCOVERY_ALGORITHMS and algorithm_preset(a)[1] == "paper"
     )
+
+
+def has_oracles(spec: ExperimentSpec, run: int) -> bool:
+    """Whether run index ``run`` gets oracles (``oracles = N``: the runs with index < N)."""
+    if spec.oracles is True or spec.oracles is False:
+        return bool(spec.oracles)
+    return run < int(spec.oracles)
 
 
 def shared_oracle_entries(spec: ExperimentSpec, model: Any) -> dict[bytes, str]:
