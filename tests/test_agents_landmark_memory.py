@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -111,3 +113,15 @@ def test_greedy_evaluation_uses_the_memory():
     greedy = result.evaluate(20, seed=1)
     assert greedy.success_rate > 0.5
     assert result.rows == "landmark_memory"
+
+
+def test_cli_run_matches_learn(capsys):
+    from landmark_rl.cli import main
+
+    argv = ["four_rooms", "--algorithm", "sarsa_landmark_memory", "--episodes", "40"]
+    assert main(["run", *argv, "--shaping", "--seed", "4", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    result = learn("four_rooms", "sarsa_landmark_memory", episodes=40, seed=4,
+                   params=LearningParams(shaping=True))  # fmt: skip
+    assert summary["mean_steps"] == pytest.approx(float(result.steps.mean()), rel=0, abs=0)
+    assert summary["params"]["shaping"] is True

@@ -65,3 +65,14 @@ def test_shaping_off_by_default_and_on_changes_learning():
     goal_slots = [i for i, o in enumerate(shaped.landmark_slots) if o in set(
         np.asarray(model.goal_observations).tolist())]  # fmt: skip
     assert goal_slots and all(order.potential(1.0)[s] == 1.0 for s in goal_slots)
+
+
+def test_shaping_with_online_identification():
+    model = load_domain("virtual_office")
+    params = LearningParams(max_steps=2000, shaping=True)
+    result = learn(model, "sarsa_landmark_memory_ddcf_improved", episodes=250, seed=3,
+                   params=params)  # fmt: skip
+    order = result.landmark_order
+    assert order.n_slots == len(result.landmark_slots) > 1
+    assert order.episodes == int(result.success.sum())
+    assert order.precedence.sum() > 0

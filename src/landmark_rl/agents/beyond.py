@@ -196,14 +196,15 @@ def learn_beyond(
             cpu += time.process_time() - t0
             steps[episode], returns[episode], success[episode] = st[0], rt[0], sc[0]
             assert obs is not None
+            if params.shaping and sc[0]:
+                # The landmarks this episode ran with, before the identifier adds any.
+                order.observe([int(memory.slot_of[o]) for o in obs if mask[o]])
             if identifier is not None and episode < n_online:
                 identifier.observe_episode(obs, acts, int(st[0]), bool(sc[0]))
                 current = identifier.landmark_mask
                 mask = np.array(current() if callable(current) else current, dtype=bool)
                 memory.add_landmarks(mask)
                 order.grow(memory.n_slots)
-            if params.shaping and sc[0]:
-                order.observe([int(memory.slot_of[o]) for o in obs if mask[o]])
             advance(1)
             episode += 1
             continue
