@@ -20,13 +20,14 @@ nav:
   - Home: index.md
   - Architecture: architecture.md
   - Map format: map-format.md
+  - Continuous spaces: continuous.md
   - Experiments: experiments.md
   - Results schema: results-schema.md
   - Semantics: semantics.md
   - Paper map: paper-map.md
   - Decisions: decisions.md
-  - History: history.md
   - Full reproduction report: results/report.md
+  - Continuous spaces report: results/continuous/report.md
   - API reference:
       - Overview: api/index.md
       - Learning (agents): api/agents.md
@@ -34,6 +35,7 @@ nav:
       - Domains: api/domains.md
       - Gymnasium (env): api/env.md
       - Discovery: api/discovery.md
+      - Continuous spaces: api/continuous.md
       - .POMDP files (io): api/io.md
       - Experiments: api/experiments.md
       - Report: api/report.md

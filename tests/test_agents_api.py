@@ -101,8 +101,9 @@ def test_learn_rejects_bad_input(kwargs, message):
 def test_learn_rejects_bad_targets():
     with pytest.raises(LandmarkRLError, match="target: expected"):
         learn(42)
-    with pytest.raises(LandmarkRLError, match="observation space must be Discrete"):
-        learn(gym.make("CartPole-v1"), "sarsa_lambda", episodes=1)
+    # A Box observation space is discretised (docs/continuous.md); Box actions need actions=N.
+    with pytest.raises(LandmarkRLError, match="is continuous; add actions=N"):
+        learn(gym.make("Pendulum-v1"), "sarsa_lambda", episodes=1)
     with pytest.raises(LandmarkRLError, match="needs a FinitePOMDP"):
         learn(gym.make("CliffWalking-v1"), "sarsa_landmark_ddcf", episodes=1)
 
@@ -205,9 +206,8 @@ def test_identification_cpu_is_not_learning_cpu(monkeypatch):
 
 
 def test_real_discovery_smoke():
-    discovery = pytest.importorskip("landmark_rl.discovery")
-    if not hasattr(discovery, "make_identifier"):
-        pytest.skip("landmark_rl.discovery.make_identifier is not there yet")
+    from landmark_rl import discovery
+
     model = four_rooms()
     result = learn(
         model, "sarsa_landmark_ddcf", episodes=60, seed=0, discovery=discovery.DiscoveryParams()
@@ -235,10 +235,8 @@ def test_gym_cliff_walking_one_step_sarsa():
 def test_gym_path_on_our_env_matches_the_model_kernel_statistically():
     # Same model through env.step: the learning rules are the same code as the reference.
     model = random_pomdp(6)
-    try:
-        from landmark_rl.env import FinitePOMDPEnv
-    except ImportError:
-        pytest.skip("landmark_rl.env.FinitePOMDPEnv is not there yet")
+    from landmark_rl.env import FinitePOMDPEnv
+
     env = FinitePOMDPEnv(model)
     via_gym = [learn(env, "sarsa_lambda", episodes=150, seed=s).steps.mean() for s in range(6)]
     via_kernel = [learn(model, "sarsa_lambda", episodes=150, seed=s).steps.mean() for s in range(6)]
@@ -290,7 +288,8 @@ def test_sarsa_landmark_beats_sarsa_lambda_on_four_rooms():
 
 
 def test_learn_on_a_pomdp_file(tmp_path):
-    io = pytest.importorskip("landmark_rl.io")
+    from landmark_rl import io
+
     model = random_pomdp(2, obs_reward=False)
     path = tmp_path / "tiny.POMDP"
     io.write_pomdp(model, path)

@@ -8,6 +8,7 @@ import sys
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -50,11 +51,20 @@ theta = 8.8
 def test_paper_spec_is_the_papers_protocol():
     spec = load_packaged_spec("paper")
     assert spec.runs == 50
-    assert spec.domains == DOMAIN_TABLE and spec.algorithms == ALGORITHM_TABLE
-    # 5 domains x (4 + the ablation + MDD and DDCF with the improved preset) x 50, then the
-    # [layouts] sweep: 142 pool layouts x their runs
+    # The registry's entries beyond trace cutting that the full sweep leaves out (their cost).
+    left_out = {"q_landmark_mdd", "q_landmark_ddcf", "q_landmark_mdd_improved",
+                "sarsa_landmark_memory_mdd", "sarsa_landmark_memory_mdd_improved"}  # fmt: skip
+    listed = [a for a in spec.algorithms if "+" not in a]
+    assert spec.domains == DOMAIN_TABLE and set(listed) == set(ALGORITHM_TABLE) - left_out
+    sweep = [f"sarsa_lambda+lam+{lam}" for lam in (0.0, 0.5, 0.9, 0.95, 0.99, 1.0)]
+    assert [a for a in spec.algorithms if "+" in a] == sweep
+    # 5 domains x [(4 + the ablation + MDD and DDCF with the improved preset + sarsa_state) x 50
+    # + (sarsa_window, sarsa_window_3, qmdp) x 20 + the λ sweep 6 x 10
+    # + 7 entries beyond trace cutting x 50 + sarsa_landmark_shaped x 10]
+    headline = 5 * (8 * 50 + 3 * 20 + 6 * 10 + 7 * 50 + 10)
+    # then the [layouts] sweep: 142 pool layouts x their runs x the 7 entries of LAYOUT_ENTRIES
     layout_runs = 40 * 10 + 12 * 3 + 30 * 10 + 30 * 4 + 30 * 5
-    assert spec.total_runs == 1750 + 7 * layout_runs
+    assert spec.total_runs == headline + 7 * layout_runs
     assert {d: spec.episodes[d] for d in spec.domains} == {
         "four_rooms": 2000,
         "zigzag": 10_000,
@@ -73,7 +83,9 @@ def test_paper_spec_is_the_papers_protocol():
 def test_quick_spec_is_a_smaller_paper_sweep():
     quick, paper = load_packaged_spec("quick"), load_packaged_spec("paper")
     assert quick.runs < paper.runs
-    assert quick.domains == paper.domains and quick.algorithms == paper.algorithms
+    assert quick.domains == paper.domains
+    assert set(quick.algorithms) <= set(paper.algorithms)
+    assert quick.total_runs < paper.total_runs
     assert quick.learning == paper.learning and quick.discovery == paper.discovery
     assert quick.spec_hash != paper.spec_hash
 
@@ -148,11 +160,7 @@ def test_int_and_float_spellings_hash_the_same():
         ("alpha = 0.01", "episodes = 5", r"\[learning\] 'episodes' is not allowed here"),
         ("runs = 2", "", r"missing key 'runs'"),
         ("runs = 2", "runs = [", r"spec\.toml: invalid TOML: .*line"),
-        (
-            "runs = 2",
-            'runs = 2\nseeding = "crn"',
-            r"'seeding' must be one of common, per_algorithm",
-        ),
+        ("runs = 2", 'runs = 2\nseeding = "crn"', r"'seeding' must be one of common"),
         ("runs = 2", 'runs = 2\noracles = "yes"', r"'oracles' must be true, false or a positive"),
         ("runs = 2", "runs = 2\noracles = 0", r"'oracles' must be true, false or a positive"),
     ],
@@ -186,14 +194,27 @@ def test_to_toml_round_trips():
 
 def test_seed_indices_come_from_fixed_tables():
     assert [domain_index(d) for d in DOMAIN_TABLE] == list(range(len(DOMAIN_TABLE)))
-    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(7))
-    # Appended, never inserted: the paper's four keep the indices (and seeds) they always had.
+    assert [algorithm_index(a) for a in ALGORITHM_TABLE] == list(range(11 + 13))
+    assert ALGORITHM_TABLE[11:13] == ("q_lambda", "q_landmark")
+    # Appended, never inserted: earlier entries keep the indices (and seeds) they always had.
     assert ALGORITHM_TABLE[:4] == (
         "sarsa_lambda",
         "sarsa_landmark",
         "sarsa_landmark_mdd",
         "sarsa_landmark_ddcf",
     )
+    assert ALGORITHM_TABLE[4:11] == (
+        "sarsa_landmark_none",
+        "sarsa_landmark_mdd_improved",
+        "sarsa_landmark_ddcf_improved",
+        "sarsa_state",
+        "sarsa_window",
+        "sarsa_window_3",
+        "qmdp",
+    )
+    # A sweep entry's index is fixed by its name, far past the table.
+    assert algorithm_index("sarsa_lambda+lam+0.5") == algorithm_index("sarsa_lambda+lam+0.5")
+    assert algorithm_index("sarsa_lambda+lam+0.5") > 10**12
     assert domain_index("some_new_domain") >= 1000
     assert domain_index("some_new_domain") == domain_index("some_new_domain")
 
@@ -261,3 +282,108 @@ def test_seeding_defaults_to_common_and_explicit_defaults_hash_the_same():
     legacy = parse_spec(BASE.replace("runs = 2", 'runs = 2\nseeding = "per_algorithm"'))
     assert "seeding" not in legacy.normalised()  # hashed as before the key existed
     assert parse_spec(legacy.to_toml()).spec_hash == legacy.spec_hash
+
+
+SWEEP_SPEC = """
+root_seed = 3
+runs = 4
+domains = ["four_rooms"]
+algorithms = ["sarsa_lambda", "qmdp", "sarsa_window_3"]
+entry_runs = { qmdp = 2 }
+
+[episodes]
+four_rooms = 30
+
+[sweep]
+runs = 3
+lam = [0, 0.5, 1]
+epsilon_schedule = ["constant"]
+"""
+
+
+def test_sweep_entries_have_stable_names_runs_and_parameters():
+    from landmark_rl.experiments.spec import algorithm_preset, entry_learning, parse_spec
+    from landmark_rl.experiments.worker import run_params
+
+    spec = parse_spec(SWEEP_SPEC)
+    sweep = (
+        "sarsa_lambda+lam+0.0",
+        "sarsa_lambda+lam+0.5",
+        "sarsa_lambda+lam+1.0",
+        "sarsa_lambda+epsilon_schedule+constant",
+    )
+    assert spec.algorithms == ("sarsa_lambda", "qmdp", "sarsa_window_3", *sweep)
+    assert [spec.runs_of(a) for a in spec.algorithms] == [4, 2, 4, 3, 3, 3, 3]
+    assert spec.total_runs == 22
+    assert entry_learning("sarsa_lambda+lam+0.5") == {"lam": 0.5}
+    assert algorithm_preset("sarsa_lambda+lam+0.5") == ("sarsa_lambda", "paper")
+    assert algorithm_preset("sarsa_window_3") == ("sarsa_window", "paper")
+    assert run_params(spec, "sarsa_window_3")[0].window == 3
+    assert run_params(spec, "sarsa_lambda+epsilon_schedule+constant")[0].epsilon_schedule == (
+        "constant"
+    )
+    # The sweep is part of the hash: another value is another spec.
+    other = parse_spec(SWEEP_SPEC.replace("lam = [0, 0.5, 1]", "lam = [0, 0.5, 0.9]"))
+    assert other.spec_hash != spec.spec_hash
+    fewer = parse_spec(SWEEP_SPEC.replace("runs = 3", "runs = 2"))
+    assert fewer.spec_hash != spec.spec_hash
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("lam = [2.0]", "lam must lie"),
+        ("bogus = [1]", "unknown key 'bogus'"),
+        ("lam = []", "non-empty list"),
+        ("lam = [0.5, 0.5]", "twice"),
+        ('algorithm = "sarsa_landmark_mdd"\nlam = [0.5]', "algorithm must be one of"),
+        ("runs = 0\nlam = [0.5]", "must be an integer >= 1"),
+    ],
+)
+def test_bad_sweep_is_one_line_error(table, message):
+    from landmark_rl.experiments.spec import parse_spec
+
+    text = SWEEP_SPEC.split("[sweep]")[0] + "[sweep]\n" + table + "\n"
+    with pytest.raises(LandmarkRLError, match=message) as error:
+        parse_spec(text)
+    assert "\n" not in str(error.value)
+
+
+def test_entry_runs_must_name_an_entry():
+    from landmark_rl.experiments.spec import parse_spec
+
+    with pytest.raises(LandmarkRLError, match="not an entry of the spec"):
+        parse_spec(SWEEP_SPEC.replace("qmdp = 2", "sarsa_state = 2"))
+
+
+def test_new_learning_fields_at_their_defaults_keep_old_hashes():
+    from landmark_rl.experiments.spec import parse_spec
+
+    base = SWEEP_SPEC.split("[sweep]")[0]
+    explicit = base.replace("[episodes]", "[learning]\nwindow = 2\n\n[episodes]")
+    changed = base.replace("[episodes]", "[learning]\nwindow = 3\n\n[episodes]")
+    assert parse_spec(explicit).spec_hash == parse_spec(base).spec_hash
+    assert parse_spec(changed).spec_hash != parse_spec(base).spec_hash
+
+
+def test_every_run_stores_its_greedy_evaluation_and_its_entry_parameters():
+    from landmark_rl.experiments.spec import parse_spec
+    from landmark_rl.experiments.store import RunAddress
+    from landmark_rl.experiments.worker import GREEDY_EPISODES, execute_run
+
+    spec = parse_spec(SWEEP_SPEC)
+    records = {
+        name: execute_run(spec, RunAddress(spec.spec_hash, "four_rooms", name, 0))
+        for name in ("sarsa_lambda", "sarsa_lambda+lam+0.0", "qmdp")
+    }
+    for record in records.values():
+        assert record.data["greedy_steps"].shape == (GREEDY_EPISODES,)
+        assert record.data["greedy_success"].dtype == bool
+        assert record.timing["greedy_cpu_seconds"] >= 0.0
+    assert records["sarsa_lambda+lam+0.0"].meta["learning"]["lam"] == 0.0
+    assert records["sarsa_lambda"].meta["learning"]["lam"] == 0.9
+    # Common seeding: λ changes the learning, so the two runs differ from the first update on.
+    assert not np.array_equal(
+        records["sarsa_lambda"].data["q"], records["sarsa_lambda+lam+0.0"].data["q"]
+    )
+    assert records["qmdp"].data["greedy_success"].mean() >= 0.95

@@ -18,6 +18,7 @@ aliases of these.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,8 @@ class AlgorithmEntry:
     preset: str | None = None
     #: A column of the paper's Table 2.
     in_paper: bool = False
+    #: ``LearningParams`` fields this entry sets over the spec's [learning] (name, value).
+    learning: tuple[tuple[str, Any], ...] = ()
 
 
 DOMAINS: tuple[DomainEntry, ...] = (
@@ -119,6 +122,43 @@ ALGORITHMS: tuple[AlgorithmEntry, ...] = (
         "sarsa_landmark_ddcf",
         "ddcf",
         "improved",
+    ),
+    # Not in the paper: baselines that put the others in context (docs/semantics.md#baselines).
+    AlgorithmEntry("sarsa_state", "Sarsa(λ) on the true state", "sarsa_state"),
+    AlgorithmEntry("sarsa_window", "Sarsa(λ), window k = 2", "sarsa_window"),
+    AlgorithmEntry(
+        "sarsa_window_3", "Sarsa(λ), window k = 3", "sarsa_window", learning=(("window", 3),)
+    ),
+    AlgorithmEntry("qmdp", "QMDP (known model)", "qmdp"),
+    # Not in the paper: beyond trace cutting (docs/semantics.md#beyond-trace-cutting), the
+    # paper's future work. The *_mdd/*_ddcf entries identify landmarks online themselves.
+    *(
+        AlgorithmEntry(name, label, name)
+        for name, label in (
+            ("q_lambda", "Watkins's Q(λ)"),
+            ("q_landmark", "Q(λ) with landmarks"),
+            ("q_landmark_mdd", "Q(λ) with landmarks + MDD"),
+            ("q_landmark_ddcf", "Q(λ) with landmarks + DDCF"),
+            ("q_landmark_mdd_improved", "Q(λ) with landmarks + MDD (improved)"),
+            ("q_landmark_ddcf_improved", "Q(λ) with landmarks + DDCF (improved)"),
+            ("sarsa_landmark_memory", "Landmark memory"),
+            ("sarsa_landmark_memory_mdd", "Landmark memory + MDD"),
+            ("sarsa_landmark_memory_ddcf", "Landmark memory + DDCF"),
+            ("sarsa_landmark_memory_mdd_improved", "Landmark memory + MDD (improved)"),
+            ("sarsa_landmark_memory_ddcf_improved", "Landmark memory + DDCF (improved)"),
+        )
+    ),
+    AlgorithmEntry(
+        "sarsa_landmark_shaped",
+        "SarsaLandmark, order shaping",
+        "sarsa_landmark",
+        learning=(("shaping", True),),
+    ),
+    AlgorithmEntry(
+        "sarsa_landmark_memory_shaped",
+        "Landmark memory, order shaping",
+        "sarsa_landmark_memory",
+        learning=(("shaping", True),),
     ),
 )
 

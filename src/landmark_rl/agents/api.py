@@ -3,7 +3,10 @@
 A target is a :class:`~landmark_rl.model.FinitePOMDP`, a string the command line accepts as
 TARGET (a domain name, a ``.map`` or ``.POMDP`` path, ``gym:<id>``), or a ``gymnasium.Env`` with
 Discrete observation and action spaces. Models run in compiled kernels; Gymnasium environments
-run in a plain-Python loop through ``env.step`` with the reference learner.
+run in a plain-Python loop through ``env.step`` with the reference learner. A ``Box``
+observation space (``gym:CartPole-v1``, ``gym:<id>?observe=0,2&bins=10``) is discretised and
+runs in :mod:`landmark_rl.agents.continuous` (compiled for CartPole, MountainCar and Acrobot;
+docs/continuous.md).
 
 Success of a Gymnasium episode (:data:`GYM_SUCCESS_RULES`): ``info["is_success"]`` at the
 episode's last step when the environment gives it (``info["success"]`` for this project's own
@@ -17,6 +20,7 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -27,22 +31,36 @@ import gymnasium
 import numpy as np
 from gymnasium.spaces import Discrete
 
-from landmark_rl.agents.kernels import run_with_params
+from landmark_rl.agents.beyond import beyond_config, learn_beyond
+from landmark_rl.agents.continuous import learn_continuous
+from landmark_rl.agents.history import HistoryTable, decode_window, run_window_episodes
+from landmark_rl.agents.kernels import run_episodes, run_with_params
 from landmark_rl.agents.params import (
+    BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     NO_LANDMARKS_ALGORITHM,
+    RULE_SARSA_LAMBDA,
     LearningParams,
     check_algorithm,
     rule_of,
 )
+from landmark_rl.agents.qmdp import run_qmdp_episodes
 from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.baselines import fully_observable, optimal_steps
+from landmark_rl.continuous.target import (
+    ContinuousTarget,
+    continuous_target,
+    is_continuous,
+    is_domain_name,
+    target_of_domain,
+)
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import load_target
+from landmark_rl.targets import check_gym_id, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -64,6 +82,40 @@ Advance = Callable[[int], None]
 
 #: A batch is split into about this many kernel calls when a progress bar is shown.
 PROGRESS_CHUNKS = 100
+
+
+@dataclass(frozen=True, eq=False)
+class GreedyEvaluation:
+    """What :meth:`LearningResult.evaluate` measured: the final policy run with ε = 0.
+
+    Attributes:
+        episodes: episodes run.
+        max_steps: the step cap of an episode.
+        steps: int64 (episodes,), steps of each episode (the cap when it was truncated).
+        success: bool (episodes,), whether each episode reached a goal state.
+    """
+
+    episodes: int
+    max_steps: int
+    steps: np.ndarray
+    success: np.ndarray
+
+    @property
+    def mean_steps(self) -> float:
+        return float(self.steps.mean())
+
+    @property
+    def success_rate(self) -> float:
+        return float(self.success.mean())
+
+    def to_dict(self) -> dict[str, Any]:
+        """Headline numbers as plain data."""
+        return {
+            "episodes": int(self.episodes),
+            "max_steps": int(self.max_steps),
+            "mean_steps": self.mean_steps,
+            "success_rate": self.success_rate,
+        }
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +142,11 @@ class LearningResult:
             state (models) or met the Gymnasium rule of :data:`GYM_SUCCESS_RULES`.
         success_rule: the key of :data:`GYM_SUCCESS_RULES` that decided ``success`` (several
             joined by ``+`` when the environment gave ``info`` for some episodes only).
+        rows: what the rows of ``q`` are: ``"observations"``; ``"states"`` (``sarsa_state``,
+            and ``qmdp``, whose ``q`` is the MDP's Q*); ``"windows"`` (``sarsa_window``).
+        windows: for ``sarsa_window``, (rows, k) observations of each row's window, oldest
+            first (-1: before the episode's start), then its k - 1 actions when the window
+            holds actions; else ``None``.
     """
 
     domain: str
@@ -108,6 +165,54 @@ class LearningResult:
     learning_cpu_seconds: float
     success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     success_rule: str = "goal_state"
+    rows: str = "observations"
+    windows: np.ndarray | None = None
+    #: Landmark memory (``rows == "landmark_memory"``): the landmark observation of each memory
+    #: slot (slot 0, -1: none yet); row ``slot · O + o`` of ``q`` is (o, that landmark).
+    landmark_slots: np.ndarray | None = None
+    #: With ``shaping``: the :class:`~landmark_rl.agents.shaping.LandmarkOrder` counts.
+    landmark_order: Any = None
+    #: Runs the final policy greedily: (episodes, rng, max_steps) → (steps, success); ``None``
+    #: for Gymnasium targets.
+    evaluator: Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]] | None = (
+        field(default=None, repr=False)
+    )
+
+    def evaluate(
+        self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
+    ) -> GreedyEvaluation:
+        """Run the final policy with ε = 0 (no learning) and report its steps and success.
+
+        Ties between maximising actions are broken uniformly at random, as during learning.
+        An episode that does not reach a goal within ``max_steps`` (default: the run's
+        ``params.max_steps``) counts with the steps it took (the cap when truncated) and as a
+        failure.
+
+        Args:
+            episodes: episodes to run, > 0.
+            seed: an int, a ``np.random.SeedSequence`` or a ``np.random.Generator``.
+            max_steps: the step cap of an evaluation episode.
+
+        Raises:
+            LandmarkRLError: a Gymnasium target (no model to run on), or a bad argument.
+        """
+        if self.evaluator is None:
+            raise LandmarkRLError(
+                f"{self.domain}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
+            )
+        n = int(LearningParams(episodes=episodes).episodes or 0)
+        cap = (
+            self.params.max_steps
+            if max_steps is None
+            else LearningParams(max_steps=max_steps).max_steps
+        )
+        steps, success = self.evaluator(n, _make_rng(seed), cap)
+        return GreedyEvaluation(
+            episodes=n,
+            max_steps=int(cap),
+            steps=np.asarray(steps, dtype=np.int64),
+            success=np.asarray(success, dtype=bool),
+        )
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers as plain JSON-able data.
@@ -169,13 +274,22 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     """(model, env, name) for a target; exactly one of model and env is set."""
     if isinstance(target, FinitePOMDP):
         return target, None, target.name
+    if isinstance(target, str) and is_domain_name(target):
+        # A spec's name of a continuous target (gym_<id>+...): the same target, that name kept.
+        resolved = make_gym_env(target_of_domain(target))
+        return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
-        target = make_gym_env(target)
+        target = make_gym_env(target)  # a ContinuousTarget for a Box observation space
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
         model = load_target(target)
         return model, None, target if target in DOMAIN_NAMES else model.name
+    if isinstance(target, ContinuousTarget):
+        return None, target, target.name
     if isinstance(target, gymnasium.Env):
+        spec = getattr(target, "spec", None)
+        if spec is not None and is_continuous(spec.id, target):
+            return None, continuous_target(GYM_PREFIX + spec.id, target), GYM_PREFIX + spec.id
         for label, space in (
             ("observation", target.observation_space),
             ("action", target.action_space),
@@ -205,15 +319,20 @@ def _minigrid_hint(env: Any) -> str:
 
 
 def make_gym_env(target: str) -> Any:
-    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included).
+    """``gymnasium.make(id)`` for a TARGET string ``gym:<id>`` (the landmark_rl ids included);
+    a :class:`~landmark_rl.continuous.target.ContinuousTarget` for a Box observation space or a
+    ``gym:<id>?options`` target (docs/continuous.md).
 
     Raises:
-        LandmarkRLError: the id is not registered or cannot be made.
+        LandmarkRLError: the id is not registered or cannot be made; bad discretisation options.
     """
-    env_id = target[len(GYM_PREFIX) :] if target.startswith(GYM_PREFIX) else target
+    full = target if target.startswith(GYM_PREFIX) else GYM_PREFIX + target
+    env_id = full[len(GYM_PREFIX) :].partition("?")[0]
+    check_gym_id(env_id)  # before gymnasium imports the module part of module:Id
     register_domains()  # the landmark_rl/* ids (idempotent)
     try:
-        return gymnasium.make(env_id)
+        env = gymnasium.make(env_id)
+        return continuous_target(full, env) if is_continuous(full, env) else env
     except gymnasium.error.Error as error:
         hint = ""
         if env_id.startswith(("MiniGrid-", "BabyAI-")):
@@ -240,8 +359,8 @@ def _landmark_mask(
 ) -> np.ndarray:
     """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
     mask = np.zeros(n_observations, dtype=bool)
-    if algorithm == "sarsa_lambda":
-        return mask  # Sarsa(λ) has no landmarks; any given ones are ignored
+    if algorithm == "sarsa_lambda" or algorithm in BASELINE_ALGORITHMS:
+        return mask  # no landmarks; any given ones are ignored
     if algorithm in DISCOVERY_ALGORITHMS:
         if landmarks is not None:
             raise LandmarkRLError(
@@ -326,7 +445,9 @@ def learn(
         target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
             ``.map`` file (``landmark_rl.domains.load_map``) or a ``.POMDP`` file
             (``landmark_rl.io.read_pomdp`` with its defaults), ``gym:<id>`` (``gymnasium.make``)
-            or a ``gymnasium.Env`` with Discrete observation and action spaces.
+            or a ``gymnasium.Env`` with Discrete observation and action spaces; a Box
+            observation space discretised (``gym:<id>?observe=...&bins=...``, a
+            :class:`~landmark_rl.continuous.target.ContinuousTarget`, docs/continuous.md).
         algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
             ``sarsa_landmark_ddcf`` or ``sarsa_landmark_none`` (SarsaLandmark with an empty
             landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks).
@@ -356,6 +477,10 @@ def learn(
     seed_data = _seed_as_data(seed)
     rng = _make_rng(seed)
     rule = rule_of(algorithm)
+    if isinstance(env, ContinuousTarget):
+        return _learn_continuous_target(
+            env, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
+        )
     n_observations = model.n_observations if model is not None else int(env.observation_space.n)
     n_actions = model.n_actions if model is not None else int(env.action_space.n)
     env_model = getattr(getattr(env, "unwrapped", None), "model", None)
@@ -374,7 +499,28 @@ def learn(
             if advance_bar is not None:
                 advance_bar(n)
 
-        if env is not None:
+        beyond = beyond_config(algorithm, params) if model is not None else None
+        if beyond is not None and model is not None:
+            out = learn_beyond(
+                model, algorithm, beyond, params, mask, landmarks is not None, epsilons, rng,
+                discovery, advance,
+            )  # fmt: skip
+            steps, returns, success, q, mask = (
+                out.pop(k) for k in ("steps", "returns", "success", "q", "mask")
+            )
+            landmark_episodes, discovery_stats = out.pop("landmark_episodes"), out.pop("discovery")
+            cpu, extra = out.pop("cpu"), out
+        elif env is not None:
+            if beyond_config(algorithm, params.replace(shaping=False)) or params.shaping:
+                raise LandmarkRLError(
+                    f"algorithm: {algorithm} (or shaping) needs a FinitePOMDP target, not a "
+                    "gymnasium.Env"
+                )
+            if algorithm in BASELINE_ALGORITHMS:
+                raise LandmarkRLError(
+                    f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
+                    "a .POMDP file), not a gymnasium.Env"
+                )
             if algorithm in DISCOVERY_ALGORITHMS:
                 raise LandmarkRLError(
                     f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
@@ -389,10 +535,20 @@ def learn(
                     model, algorithm, params, q, epsilons, rng, discovery, advance
                 )
             )
+        elif algorithm in BASELINE_ALGORITHMS:
+            steps, returns, success, cpu, q, extra = _learn_baseline(
+                model, algorithm, params, epsilons, rng, advance, advance_bar is not None
+            )
+            mask = np.zeros(0, dtype=bool)
+            landmark_episodes = {}
         else:
             steps, returns, success, cpu = _learn_batch(
                 model, rule, params, q, mask, epsilons, rng, advance, advance_bar is not None
             )
+    if model is not None and algorithm not in BASELINE_ALGORITHMS and beyond is None:
+        extra = {"evaluator": _kernel_evaluator(model, q.copy(), params)}
+    elif model is None:
+        extra = {}
     _check_divergence(q, returns, model, params, name)
     return LearningResult(
         domain=name,
@@ -411,6 +567,39 @@ def learn(
         learning_cpu_seconds=cpu,
         success=success,
         success_rule=success_rule,
+        **extra,
+    )
+
+
+def _learn_continuous_target(
+    target, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
+):
+    """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
+    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
+        parts = learn_continuous(
+            target, algorithm, params, mask, params.epsilons(params.episodes), rng, discovery,
+            bar if bar is not None else (lambda n: None),
+        )  # fmt: skip
+    q = parts["q"]
+    _check_divergence(q, parts["returns"], None, params, target.name)
+    return LearningResult(
+        domain=target.name,
+        algorithm=algorithm,
+        episodes=params.episodes,
+        seed=seed_data,
+        params=params,
+        steps=parts["steps"],
+        returns=parts["returns"],
+        q=q,
+        greedy_policy=np.argmax(q, axis=1).astype(np.int64),
+        landmarks=np.flatnonzero(parts["mask"]).astype(np.int64),
+        landmark_episodes=parts["landmark_episodes"],
+        discovery=parts["discovery"],
+        wall_seconds=time.perf_counter() - wall_start,
+        learning_cpu_seconds=parts["cpu"],
+        success=parts["success"],
+        success_rule=parts["success_rule"],
     )
 
 
@@ -450,27 +639,128 @@ def _check_divergence(q, returns, model, params, name) -> None:
         )
 
 
-def _warm_up(model, rule, params, q, mask, rng, record=False):
+def _warm_up(model, rule, params, q, mask, rng, record=False, kernel=None):
     """A zero-episode call: compiles or loads the kernel outside the timed learning CPU."""
-    run_with_params(model, rule, params, q, mask, np.empty(0), rng, record=record)
+    run_with_params(model, rule, params, q, mask, np.empty(0), rng, record=record, kernel=kernel)
 
 
-def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked):
+#: ``sarsa_state``'s kernel: with S·A pairs (not O·A) many more traces are young at once, where
+#: the write-through window measured 2× faster than Sarsa(λ)'s default (docs/incoming/baselines.md).
+STATE_KERNEL = "window_wt"
+
+
+def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked, kernel=None):
     """All episodes in compiled code; chunked only to drive a progress bar (same results)."""
     n = len(epsilons)
-    _warm_up(model, rule, params, q, mask, rng)
+    _warm_up(model, rule, params, q, mask, rng, kernel=kernel)
     chunk = max(1, -(-n // PROGRESS_CHUNKS)) if chunked else max(n, 1)
     parts = []
     cpu = 0.0
     for lo in range(0, n, chunk):
         t0 = time.process_time()
-        parts.append(run_with_params(model, rule, params, q, mask, epsilons[lo : lo + chunk], rng))
+        eps = epsilons[lo : lo + chunk]
+        parts.append(run_with_params(model, rule, params, q, mask, eps, rng, kernel=kernel))
         cpu += time.process_time() - t0
         advance(len(parts[-1].steps))
     return (
         np.concatenate([p.steps for p in parts]),
         np.concatenate([p.returns for p in parts]),
         np.concatenate([p.success for p in parts]),
+        cpu,
+    )
+
+
+def _kernel_evaluator(model, q, params):
+    """The greedy evaluation of a (observation or state) Q table: the kernel with α = 0 and
+    ε = 0 on a copy of ``q``, so nothing changes."""
+
+    def evaluate(n, rng, max_steps):
+        batch = run_episodes(
+            rng, model.kernel_arrays, q.copy(), np.zeros(model.n_observations, dtype=bool),
+            np.zeros(n), rule=RULE_SARSA_LAMBDA, alpha=0.0, gamma=params.gamma, lam=params.lam,
+            max_steps=max_steps, trace_cutoff=params.trace_cutoff,
+        )  # fmt: skip
+        return batch.steps, batch.success
+
+    return evaluate
+
+
+def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
+    """``sarsa_state``, ``sarsa_window`` or ``qmdp`` on ``model``.
+
+    Returns (steps, returns, success, cpu, q, extra fields of the result).
+    """
+    if algorithm == "sarsa_state":
+        state_model = fully_observable(model)
+        q = np.zeros((model.n_states, model.n_actions), dtype=np.float64)
+        mask = np.zeros(model.n_states, dtype=bool)
+        steps, returns, success, cpu = _learn_batch(
+            state_model, RULE_SARSA_LAMBDA, params, q, mask, epsilons, rng, advance, chunked,
+            STATE_KERNEL,
+        )  # fmt: skip
+        extra = {"rows": "states", "evaluator": _kernel_evaluator(state_model, q.copy(), params)}
+        return steps, returns, success, cpu, q, extra
+    if algorithm == "qmdp":
+        q = optimal_steps(model, gamma=params.gamma).q_values
+        run_qmdp_episodes(rng, model, q, np.empty(0), params.max_steps)  # compile outside timing
+        eps = np.full(len(epsilons), params.qmdp_epsilon)
+        t0 = time.process_time()
+        steps, returns, success = run_qmdp_episodes(rng, model, q, eps, params.max_steps)
+        cpu = time.process_time() - t0
+        advance(len(steps))
+
+        def evaluate_qmdp(n, eval_rng, max_steps):
+            out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
+            return out[0], out[2]
+
+        return steps, returns, success, cpu, q, {"rows": "states", "evaluator": evaluate_qmdp}
+    table = HistoryTable.empty(model.n_actions)
+    steps, returns, success, cpu = _learn_window(
+        model, params, table, epsilons, rng, advance, chunked
+    )
+    codes = table.keys[: table.n_rows]
+    k, with_actions = params.window, params.window_actions
+    decoded = [
+        decode_window(c, model.n_observations, model.n_actions, k, with_actions) for c in codes
+    ]
+    windows = np.array([obs + acts for obs, acts in decoded], dtype=np.int64).reshape(
+        table.n_rows, -1
+    )
+    frozen = table.copy()
+
+    def evaluate_window(n, eval_rng, max_steps):
+        out = _run_window(model, params, frozen.copy(), np.zeros(n), eval_rng, 0.0, max_steps)
+        return out[0], out[2]
+
+    extra = {"rows": "windows", "windows": windows, "evaluator": evaluate_window}
+    return steps, returns, success, cpu, table.q.copy(), extra
+
+
+def _run_window(model, params, table, epsilons, rng, alpha, max_steps):
+    return run_window_episodes(
+        rng, model.kernel_arrays, table, epsilons, alpha=alpha, gamma=params.gamma,
+        lam=params.lam, max_steps=max_steps, trace_cutoff=params.trace_cutoff,
+        window=params.window, with_actions=params.window_actions, max_rows=params.window_cap,
+    )  # fmt: skip
+
+
+def _learn_window(model, params, table, epsilons, rng, advance, chunked):
+    """All ``sarsa_window`` episodes in compiled code (chunked only for a progress bar)."""
+    n = len(epsilons)
+    _run_window(model, params, table, np.empty(0), rng, params.alpha, params.max_steps)
+    chunk = max(1, -(-n // PROGRESS_CHUNKS)) if chunked else max(n, 1)
+    parts = []
+    cpu = 0.0
+    for lo in range(0, n, chunk):
+        t0 = time.process_time()
+        eps = epsilons[lo : lo + chunk]
+        parts.append(_run_window(model, params, table, eps, rng, params.alpha, params.max_steps))
+        cpu += time.process_time() - t0
+        advance(len(parts[-1][0]))
+    return (
+        np.concatenate([p[0] for p in parts]),
+        np.concatenate([p[1] for p in parts]),
+        np.concatenate([p[2] for p in parts]),
         cpu,
     )
 

@@ -12,10 +12,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from landmark_rl.cli.options import plural
+from landmark_rl.cli.options import bounded_int, nonempty, plural
 from landmark_rl.cli.signals import interrupt_status
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import is_safe_name
+from landmark_rl.files import check_output_directory, is_safe_name
+
+#: Bounds of the integer options (checked when the options are parsed, before any work).
+MAX_WORKERS = 10_000
+MAX_RUNS_PER_TASK = 10**9
+MAX_CPU_REPEATS = 1000
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -29,12 +34,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     which.add_argument(
         "--full",
         action="store_true",
-        help="the paper's protocol (packaged paper.toml: 5 domains × 7 entries × 50 runs = 1750, "
-        "and its [layouts] sweep: 142 pool layouts × 3-10 runs × 7 entries = 7322)",
+        help="the paper's protocol (packaged paper.toml: 5 domains, 4400 runs with the baselines "
+        "and the learners beyond trace cutting, and 7322 runs on 142 pool layouts)",
     )
-    which.add_argument("--spec", metavar="FILE", help="an experiment spec (TOML) of your own")
+    which.add_argument(
+        "--spec", metavar="FILE", type=nonempty, help="an experiment spec (TOML) of your own"
+    )
     parser.add_argument(
-        "--out", metavar="DIR", default="results", help="results root (default: results/)"
+        "--out",
+        metavar="DIR",
+        type=nonempty,
+        default="results",
+        help="results root (default: results/)",
     )
     parser.add_argument(
         "--backend",
@@ -49,10 +60,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="slurm backend: run the jobs with submitit's LocalExecutor (for testing)",
     )
     parser.add_argument(
-        "--workers", type=int, metavar="N", help="parallel workers (default: all cores)"
+        "--workers",
+        type=bounded_int(1, MAX_WORKERS),
+        metavar="N",
+        help="parallel workers (default: all cores)",
     )
     parser.add_argument(
-        "--runs-per-task", type=int, metavar="N", help="runs grouped per task (default: automatic)"
+        "--runs-per-task",
+        type=bounded_int(1, MAX_RUNS_PER_TASK),
+        metavar="N",
+        help="runs grouped per task (default: automatic)",
     )
     parser.add_argument(
         "--slurm-option",
@@ -84,6 +101,14 @@ def run(args: argparse.Namespace) -> int:
     from landmark_rl.experiments.backends import check_options
 
     check_options(args.backend, args.address, args.local)
+    check_cpu_pass_options(args)
+    check_output_directory(args.out)
+    if args.slurm_option and args.backend != "slurm":
+        raise LandmarkRLError(
+            f"--slurm-option is for the slurm backend; the {args.backend} backend takes none"
+        )
+    if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
+        raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
 
     if args.spec:
         spec = load_spec(args.spec)
@@ -94,9 +119,10 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
-        f"× {spec.runs}"
+        f"× {_runs_text(spec)}"
         + (
             f" + {plural(len(spec.layout_domains), 'pool layout')} × "
+            f"{len(spec.layout_algorithms)} entries × "
             + "/".join(str(runs) for _, runs in spec.layouts.values())
             if spec.layout_domains
             else ""
@@ -142,7 +168,7 @@ def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
     """Options of the CPU pass run before a report (shared by ``reproduce`` and ``report``)."""
     parser.add_argument(
         "--cpu-repeats",
-        type=int,
+        type=bounded_int(1, MAX_CPU_REPEATS),
         metavar="K",
         default=None,
         help="CPU pass: replays of each MDD/DDCF run's identification in each of its two passes, "
@@ -155,21 +181,31 @@ def add_cpu_pass_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_cpu_pass_options(args: argparse.Namespace) -> None:
+    """Refuse ``--cpu-repeats`` together with ``--no-cpu-pass`` (it would be ignored)."""
+    if getattr(args, "no_cpu_pass", False) and getattr(args, "cpu_repeats", None) is not None:
+        raise LandmarkRLError("--cpu-repeats has no effect with --no-cpu-pass")
+
+
 def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:
     """Run (or reuse) the CPU pass of a spec directory unless ``--no-cpu-pass``.
 
     A pass that cannot replay the runs is reported as a warning: the report is still written,
-    its Figure 4 claim on the in-sweep timings.
+    its Figure 4 claim on the in-sweep timings. A spec of continuous ``gym_`` domains has none:
+    its report (docs/continuous.md) has no Figure 4.
     """
     if getattr(args, "no_cpu_pass", False):
         return
     # Loaded when the pass runs, not when the CLI starts (as in run()).
     from landmark_rl.experiments.cpu_pass import DEFAULT_REPEATS, run_cpu_pass
+    from landmark_rl.report.continuous import is_continuous_spec
 
     repeats = DEFAULT_REPEATS if args.cpu_repeats is None else args.cpu_repeats
     if repeats < 1:
         raise LandmarkRLError(f"--cpu-repeats must be a positive integer, got {repeats}")
     try:
+        if is_continuous_spec(spec_dir):
+            return
         run_cpu_pass(spec_dir, repeats, progress=not getattr(args, "no_progress", False))
     except LandmarkRLError as error:
         print(f"warning: {error}; Figure 4 uses the in-sweep timings", file=sys.stderr)
@@ -195,3 +231,10 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     except OSError:
         return None
     return alias
+
+
+def _runs_text(spec) -> str:
+    """The runs per entry: one number, or the range when some entries run more or fewer."""
+    counts = {spec.runs_of(a) for a in spec.algorithms}
+    low, high = min(counts), max(counts)
+    return str(low) if low == high else f"{low}–{high}"

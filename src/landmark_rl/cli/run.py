@@ -18,18 +18,32 @@ import numpy as np
 
 from landmark_rl.agents import jit_cache, learn
 from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
+from landmark_rl.agents.beyond import beyond_config
 from landmark_rl.agents.params import (
     ALGORITHMS,
+    BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     EPSILON_SCHEDULES,
+    MEMORY_SPLITS,
     LearningParams,
     check_algorithm,
 )
-from landmark_rl.cli.options import add_pomdp_arguments, load_target
+from landmark_rl.cli.options import (
+    add_pomdp_arguments,
+    check_pomdp_options_apply,
+    load_target,
+    nonempty,
+)
+from landmark_rl.continuous.target import ContinuousTarget
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
 from landmark_rl.discovery.report import format_landmarks
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import atomic_open, save_figure_atomically
+from landmark_rl.files import (
+    atomic_open,
+    check_output_directory,
+    check_output_file,
+    save_figure_atomically,
+)
 from landmark_rl.model import FinitePOMDP
 
 
@@ -39,8 +53,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run",
         help="learn on a domain, a Gymnasium env, a map or a .POMDP file and summarise the run",
         description="Run Sarsa(λ), SarsaLandmark, SarsaLandmark with automatic landmark "
-        "discovery (MDD, DDCF) or SarsaLandmark without landmarks (sarsa_landmark_none, the "
-        "λ = 1 ablation) on one target. TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
+        "discovery (MDD, DDCF), SarsaLandmark without landmarks (sarsa_landmark_none, the "
+        "λ = 1 ablation), a baseline (sarsa_state, sarsa_window, qmdp) or a learner beyond trace "
+        "cutting (q_lambda, q_landmark*, sarsa_landmark_memory*) on one target. "
+        "TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
     )
     parser.add_argument(
         "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"
@@ -94,6 +110,57 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="traces below this are set to 0 (default 0: the exact algorithm; > 0 approximates)",
     )
     parser.add_argument(
+        "--window",
+        type=int,
+        default=defaults.window,
+        metavar="K",
+        help="sarsa_window: observations in the table key (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--window-without-actions",
+        action="store_true",
+        help="sarsa_window: key on the observations only, not the actions between them",
+    )
+    parser.add_argument(
+        "--qmdp-epsilon",
+        type=float,
+        default=defaults.qmdp_epsilon,
+        help="qmdp: ε of every episode (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--shaping",
+        action="store_true",
+        help="sarsa_landmark*, sarsa_landmark_memory*: landmark-order shaping of the reward the "
+        "learner sees (reported returns stay the environment's)",
+    )
+    parser.add_argument(
+        "--shaping-scale",
+        type=float,
+        default=defaults.shaping_scale,
+        help="with --shaping: Φ = scale · max|reward| · mean position (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--memory-split",
+        default=defaults.memory_split,
+        choices=MEMORY_SPLITS,
+        help="sarsa_landmark_memory_*: rows of a landmark identified online start as a copy of "
+        "the no-landmark rows or at 0 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--memory-cap",
+        type=int,
+        default=defaults.memory_cap,
+        help="sarsa_landmark_memory*: most table rows (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--evaluate",
+        type=int,
+        default=0,
+        metavar="N",
+        help="after learning, run the final policy greedily (ε = 0) for N episodes and report "
+        "its mean steps and success (default: 0, none)",
+    )
+    parser.add_argument(
         "--landmarks",
         metavar="OBS",
         help="comma-separated observation names or indices for sarsa_landmark "
@@ -101,13 +168,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--discovery-preset",
-        default="paper",
+        default=None,
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
         "default) or improved (designed on generated maps)",
     )
     parser.add_argument(
-        "--curve-out", metavar="PREFIX", help="write the learning curve to PREFIX.csv, PREFIX.png"
+        "--curve-out",
+        metavar="PREFIX",
+        type=nonempty,
+        help="write the learning curve to PREFIX.csv, PREFIX.png (a directory: curve.csv and "
+        "curve.png inside it)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
@@ -123,6 +194,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
     """The object ``learn()`` takes for a TARGET string (model or Gymnasium env)."""
     if target.startswith(GYM_PREFIX):
+        check_pomdp_options_apply(target, args)
         return make_gym_env(target)
     return load_target(target, args)
 
@@ -130,8 +202,39 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
 def _landmark_list(text: str | None) -> list[int | str] | None:
     if text is None:
         return None
-    items = [item.strip() for item in text.split(",") if item.strip()]
+    items = [item.strip() for item in text.split(",")]
+    if not all(items):
+        raise LandmarkRLError(
+            f"--landmarks {text!r}: expected comma-separated observation names or indices, "
+            "none of them empty"
+        )
     return [int(item) if item.isdigit() else item for item in items]
+
+
+def check_run_options(args: argparse.Namespace) -> None:
+    """Refuse, before any work, options that would be ignored for the given algorithm."""
+    if args.landmarks is not None and args.algorithm != "sarsa_landmark":
+        raise LandmarkRLError(
+            f"--landmarks applies to sarsa_landmark only; {args.algorithm} "
+            + (
+                "identifies its own landmarks"
+                if args.algorithm in DISCOVERY_ALGORITHMS
+                else "uses no landmarks"
+            )
+        )
+    if args.discovery_preset is not None and args.algorithm not in DISCOVERY_ALGORITHMS:
+        raise LandmarkRLError(
+            f"--discovery-preset applies to {', '.join(DISCOVERY_ALGORITHMS)} only, "
+            f"not {args.algorithm} (it identifies no landmarks)"
+        )
+    _landmark_list(args.landmarks)
+    if args.curve_out:
+        csv_path, png_path = curve_paths(args.curve_out)
+        check_output_directory(csv_path.parent, "--curve-out")
+        if not csv_path.parent.exists():  # said before the run, not after it
+            raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
+        for path in (csv_path, png_path):
+            check_output_file(path, "--curve-out")
 
 
 def _observation_name(target: Any, o: int) -> str:
@@ -141,6 +244,7 @@ def _observation_name(target: Any, o: int) -> str:
 
 def run(args: argparse.Namespace) -> int:
     check_algorithm(args.algorithm)
+    check_run_options(args)
     params = LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
@@ -151,7 +255,16 @@ def run(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         max_steps=args.max_steps,
         trace_cutoff=args.trace_cutoff,
+        window=args.window,
+        window_actions=not args.window_without_actions,
+        qmdp_epsilon=args.qmdp_epsilon,
+        shaping=args.shaping,
+        shaping_scale=args.shaping_scale,
+        memory_split=args.memory_split,
+        memory_cap=args.memory_cap,
     )
+    if args.evaluate < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
     target = load_run_target(args.target, args)
     if args.show_landmarks and not isinstance(target, FinitePOMDP):
         # Said before learning, not after a run whose listing cannot be printed.
@@ -159,12 +272,16 @@ def run(args: argparse.Namespace) -> int:
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     discovery = None
     if args.algorithm in DISCOVERY_ALGORITHMS:
-        discovery = DiscoveryParams.preset(args.discovery_preset)
+        discovery = DiscoveryParams.preset(args.discovery_preset or "paper")
     if isinstance(target, FinitePOMDP):
         warn_if_no_terminal_state(target, args.target, params.max_steps)
         modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
         if args.algorithm in DISCOVERY_ALGORITHMS:
             modules += jit_cache.DISCOVERY_MODULES
+        if args.algorithm in BASELINE_ALGORITHMS:
+            modules += jit_cache.BASELINE_MODULES
+        if beyond_config(args.algorithm, params) is not None:
+            modules += jit_cache.BEYOND_MODULES
         jit_cache.notify_if_cold(modules)
     result = learn(
         target,
@@ -182,14 +299,21 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary()
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
+    if args.evaluate:
+        greedy = result.evaluate(episodes=args.evaluate, seed=args.seed)
+        summary["greedy_mean_steps"] = greedy.mean_steps
+        summary["greedy_success_rate"] = greedy.success_rate
     if result.discovery is not None:
-        summary["discovery_preset"] = args.discovery_preset
+        summary["discovery_preset"] = args.discovery_preset or "paper"
         summary["precision"] = result.discovery.precision
         summary["recall"] = result.discovery.recall
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
+    reasons = UNDEFINED_REASONS
+    if isinstance(target, ContinuousTarget):
+        reasons = {**UNDEFINED_REASONS, **CONTINUOUS_UNDEFINED_REASONS}
     undefined = {
-        key: UNDEFINED_REASONS.get(key, "undefined")
+        key: reasons.get(key, "undefined")
         for key, value in summary.items()
         if isinstance(value, (float, np.floating)) and not np.isfinite(value)
     }
@@ -210,6 +334,12 @@ UNDEFINED_REASONS = {
     "recall": "the model has no landmark observation besides goals (recall is 0/0)",
     "success_rate": "no episode ran",
     "steps_per_second": "no learning CPU time was measured",
+}
+
+#: Where a continuous (discretised) target differs: it has no ground-truth landmarks at all.
+CONTINUOUS_UNDEFINED_REASONS = {
+    "precision": "not computable: no ground truth on a continuous target",
+    "recall": "not computable: no ground truth on a continuous target",
 }
 
 
@@ -296,13 +426,24 @@ def print_summary(summary: dict[str, Any]) -> None:
         print(f"wrote {path}")
 
 
+#: File stem of the curve when ``--curve-out`` names a directory.
+CURVE_STEM = "curve"
+
+
+def curve_paths(prefix: str) -> tuple[Path, Path]:
+    """PREFIX.csv and PREFIX.png, or curve.csv and curve.png inside PREFIX when it names a
+    directory (ends with a separator or is one)."""
+    base = Path(prefix)
+    if prefix.endswith(("/", "\\")) or base.is_dir():
+        base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
+    return base.with_name(base.name + ".csv"), base.with_name(base.name + ".png")
+
+
 def write_curve(prefix: str, result: Any) -> list[str]:
     """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
-    base = Path(prefix)
-    if base.parent and not base.parent.exists():
-        raise LandmarkRLError(f"--curve-out: directory {base.parent} does not exist")
-    csv_path = base.with_name(base.name + ".csv")
-    png_path = base.with_name(base.name + ".png")
+    csv_path, png_path = curve_paths(prefix)
+    if csv_path.parent and not csv_path.parent.exists():
+        raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
     epsilons = result.params.epsilons(result.episodes)
     with atomic_open(csv_path, "w", newline="") as handle:
         writer = csv.writer(handle)

@@ -21,6 +21,7 @@ import numpy as np
 
 from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
+from landmark_rl.continuous.target import is_domain_name
 from landmark_rl.domains import load_domain
 from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.experiments.spec import (
@@ -30,6 +31,7 @@ from landmark_rl.experiments.spec import (
     algorithm_preset,
     discovery_params,
     domain_index,
+    entry_learning,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
 from landmark_rl.files import writer_lock
@@ -62,6 +64,12 @@ def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequenc
 
 # ----------------------------------------------------------------------------- one run
 
+#: Every run ends with a greedy evaluation of its final policy (``LearningResult.evaluate``):
+#: this many episodes, on the run's seed extended by ``GREEDY_STREAM`` (an own stream, common to
+#: the entries of a (domain, run) under common seeding), stored as ``greedy_steps``/``_success``.
+GREEDY_EPISODES = 100
+GREEDY_STREAM = 1 << 30
+
 _MODELS: dict[str, Any] = {}
 
 
@@ -74,12 +82,14 @@ def _model(domain: str) -> Any:
 
 def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
     """(``LearningParams``, ``DiscoveryParams`` or ``None``) of one algorithm of the spec."""
-    learning = LearningParams(**spec.learning)
+    learning = LearningParams(**{**spec.learning, **entry_learning(algorithm)})
     return learning, discovery_params(spec.discovery, algorithm)
 
 
 def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     """Run one address with ``landmark_rl.agents.learn`` and turn the result into a record."""
+    if is_domain_name(address.domain):
+        return execute_continuous_run(spec, address)
     model = _model(address.domain)
     learning, discovery = run_params(spec, address.algorithm)
     seed = run_seed(spec, address)
@@ -96,6 +106,14 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    record.meta["learning"].update(entry_learning(address.algorithm))
+    greedy0 = time.process_time()
+    greedy = result.evaluate(
+        GREEDY_EPISODES,
+        np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, GREEDY_STREAM)),
+    )
+    record.data.update(greedy_steps=greedy.steps, greedy_success=greedy.success)
+    record.timing["greedy_cpu_seconds"] = time.process_time() - greedy0
     # The oracle diagnostics are read for the committed maps only; on pool layouts they would
     # double the [layouts] sweep's cost for numbers no table shows.
     if (
@@ -221,6 +239,33 @@ def oracle_runs(
             done[mask.tobytes()] = np.asarray(result.steps, dtype=np.int64)
         out[key] = done[mask.tobytes()]
     return out, sources
+
+
+def execute_continuous_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
+    """Run one address of a continuous ``gym_`` domain (docs/continuous.md).
+
+    As :func:`execute_run`, with no oracle runs: they need ground-truth landmarks, which a
+    discretised env does not have. The Gymnasium version is kept in the record's metadata (the
+    Python-loop envs depend on it; the compiled ones are checked against it by the replay tests).
+    """
+    import gymnasium
+
+    learning, discovery = run_params(spec, address.algorithm)
+    seed = run_seed(spec, address)
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    result = learn(
+        address.domain,  # learn() builds the discretised target from its domain name
+        algorithm_preset(address.algorithm)[0],
+        episodes=int(spec.episodes[address.domain]),
+        seed=seed,
+        params=learning,
+        discovery=discovery,
+        progress=False,
+    )
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
+    record.meta["versions"]["gymnasium"] = gymnasium.__version__
+    return record
 
 
 def record_from_result(
