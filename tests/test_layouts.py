@@ -271,6 +271,20 @@ def test_layout_runs_are_stored_apart_from_the_committed_maps(swept):
     assert all(p.parts[-4] == "layouts" for p in spec_dir.glob("layouts/*/*/run_*.npz"))
 
 
+def test_a_layout_run_moved_out_of_its_area_is_refused(swept, tmp_path, capsys):
+    import shutil
+
+    spec, spec_dir = swept
+    copy = tmp_path / spec.spec_hash
+    shutil.copytree(spec_dir, copy)
+    source = next(copy.glob("layouts/*/sarsa_lambda/run_0000.npz"))
+    moved = copy / source.parts[-3] / "sarsa_lambda" / "run_0000.npz"
+    moved.parent.mkdir(parents=True)
+    shutil.move(source, moved)
+    assert {a.domain for a, _ in iter_records(copy)} == {"four_rooms"}
+    assert "lies under layouts/" in capsys.readouterr().err
+
+
 def test_the_robustness_section_is_computed_from_the_layout_runs(swept):
     spec, spec_dir = swept
     content = build_report(spec_dir)

@@ -221,9 +221,15 @@ def read_run(path: Path) -> RunRecord:
 
 
 def path_problem(path: Path, spec_dir: Path, meta: Any) -> str | None:
-    """Why a run file's metadata does not match where it lies (``<domain>/<algorithm>/run_N``)."""
+    """Why a run file's metadata does not match where it lies (``<domain>/<algorithm>/run_N``,
+    ``layouts/<layout>/<algorithm>/run_N`` for a pool layout)."""
     match = _RUN_NAME_RE.fullmatch(path.name)
     relative = path.relative_to(spec_dir).parts
+    layout = is_layout_name(meta.get("domain"))
+    if layout != (relative[:1] == (LAYOUTS_DIR,)):
+        return f"a pool layout's run lies under {LAYOUTS_DIR}/, no other run does"
+    if layout:
+        relative = relative[1:]
     if match is None or len(relative) != 3:
         return "not at <domain>/<algorithm>/run_NNNN.npz"
     where = {"domain": relative[0], "algorithm": relative[1], "run": int(match.group(1))}
