@@ -292,8 +292,8 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
     lines = [
         "## Robustness over layouts",
         "",
-        "Every algorithm also ran on each of a sample of other layouts that match the "
-        "domain's Table 1 row exactly (the committed map excluded; "
+        "The paper's entries, the ablation and both presets also ran on a sample of other "
+        "layouts that match the domain's Table 1 row exactly (the committed map excluded; "
         "`landmark_rl.domains.layout_pools`). Per layout: the paired mean difference of steps "
         "per episode (treatment − reference) with its 95% interval. *below 0* = the interval "
         "lies below 0 (the treatment is faster). The committed map is judged like a layout, on "
