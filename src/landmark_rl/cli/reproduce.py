@@ -35,7 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--full",
         action="store_true",
         help="the paper's protocol (packaged paper.toml: 5 domains, 4400 runs with the baselines "
-        "and the learners beyond trace cutting, and 7322 runs on 142 pool layouts)",
+        "and the learners beyond trace cutting, and 7042 runs on 142 pool layouts)",
     )
     which.add_argument(
         "--spec", metavar="FILE", type=nonempty, help="an experiment spec (TOML) of your own"
