@@ -61,8 +61,11 @@ def test_paper_spec_is_the_papers_protocol():
     # 5 domains x [(4 + the ablation + MDD and DDCF with the improved preset + sarsa_state) x 50
     # + (sarsa_window, sarsa_window_3, qmdp) x 20 + the λ sweep 6 x 10
     # + 7 entries beyond trace cutting x 50 + sarsa_landmark_shaped x 10]
-    assert spec.total_runs == 5 * (8 * 50 + 3 * 20 + 6 * 10 + 7 * 50 + 10)
-    assert dict(spec.episodes) == {
+    headline = 5 * (8 * 50 + 3 * 20 + 6 * 10 + 7 * 50 + 10)
+    # then the [layouts] sweep: 142 pool layouts x their runs x the 7 entries of LAYOUT_ENTRIES
+    layout_runs = 40 * 10 + 12 * 3 + 30 * 10 + 30 * 4 + 30 * 5
+    assert spec.total_runs == headline + 7 * layout_runs
+    assert {d: spec.episodes[d] for d in spec.domains} == {
         "four_rooms": 2000,
         "zigzag": 10_000,
         "virtual_office": 2000,

@@ -35,7 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--full",
         action="store_true",
         help="the paper's protocol (packaged paper.toml: 5 domains, 4400 runs with the baselines "
-        "and the learners beyond trace cutting)",
+        "and the learners beyond trace cutting, and 7042 runs on 142 pool layouts)",
     )
     which.add_argument(
         "--spec", metavar="FILE", type=nonempty, help="an experiment spec (TOML) of your own"
@@ -119,8 +119,15 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
-        f"× {_runs_text(spec)}) "
-        f"→ {Path(args.out) / spec.spec_hash}",
+        f"× {_runs_text(spec)}"
+        + (
+            f" + {plural(len(spec.layout_domains), 'pool layout')} × "
+            f"{len(spec.layout_algorithms)} entries × "
+            + "/".join(str(runs) for _, runs in spec.layouts.values())
+            if spec.layout_domains
+            else ""
+        )
+        + f") → {Path(args.out) / spec.spec_hash}",
         file=sys.stderr,
     )
     outcome = run_sweep(

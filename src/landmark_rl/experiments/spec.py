@@ -24,6 +24,10 @@ they need one). Messages quote domains and keys as the spec wrote them.
     [discovery]           # fields of landmark_rl.discovery.DiscoveryParams
     theta = 8.8
 
+    [layouts]             # robustness over layouts: every algorithm also runs `runs` runs on
+    runs = 10             # each of N layouts sampled from the domain's pool
+    four_rooms = 30       # (landmark_rl.domains.layout_pools); the domain must be in `domains`
+    zigzag = [10, 3]      # [layouts, runs]: this domain's own runs per layout
     seeding = "common"    # or "per_algorithm" (the former design); see SEEDING_DESIGNS
     oracles = true        # MDD/DDCF runs also run their oracle diagnostics (false: none;
                           # an integer N: only the runs with index < N)
@@ -62,7 +66,7 @@ from landmark_rl import paper
 from landmark_rl.agents.params import NEW_FIELDS as LEARNING_NEW_FIELDS
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
-from landmark_rl.domains import load_domain
+from landmark_rl.domains import layout_pools, load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import check_safe_name, is_safe_name, read_input_text
 from landmark_rl.paper import PAPER_EPISODES
@@ -89,6 +93,17 @@ MAX_TOML_BYTES = 2**20
 DOMAIN_TABLE: tuple[str, ...] = paper.DOMAIN_NAMES
 #: New algorithms are appended (never inserted), so existing runs keep their seeds.
 ALGORITHM_TABLE: tuple[str, ...] = paper.ALGORITHM_NAMES
+#: The entries the [layouts] sweep runs on pool layouts (the robustness section compares these;
+#: the context baselines and the λ sweep would multiply its cost for no comparison of it).
+LAYOUT_ENTRIES: tuple[str, ...] = (
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+    "sarsa_landmark_none",
+    "sarsa_landmark_mdd_improved",
+    "sarsa_landmark_ddcf_improved",
+)
 #: Algorithms that run a landmark identifier (and so use the [discovery] table).
 DISCOVERY_ALGORITHMS = paper.DISCOVERY_ENTRIES
 #: Discovery presets a spec may run (``discovery_presets``); ``paper`` is always run.
@@ -173,6 +188,7 @@ _TOP_LEVEL_KEYS = (
     "learning",
     "discovery",
     "discovery_presets",
+    "layouts",
     "seeding",
     "oracles",
     "sweep",
@@ -192,14 +208,25 @@ def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     return DiscoveryParams(**{**discovery, **PRESETS[preset]})
 
 
+#: Seed index of pool layout ``i`` of table domain ``d``: ``LAYOUT_INDEX_BASE + d * 10**6 + i``,
+#: above every other index (table < 1000, crc32 names < 1 001 000), so a layout never shares a
+#: stream with another domain or layout.
+LAYOUT_INDEX_BASE = 10**8
+
+
 def domain_index(name: str) -> int:
     """Stable index of a domain for seeding: its place in :data:`DOMAIN_TABLE`.
 
     A registered domain outside the table (a later addition) gets ``1000 + crc32(name) % 10**6``,
-    which is stable too and cannot collide with the table.
+    which is stable too and cannot collide with the table. A pool layout
+    (:mod:`landmark_rl.domains.layout_pools`) gets its own index from (domain, layout index):
+    :data:`LAYOUT_INDEX_BASE`.
     """
     if name in DOMAIN_TABLE:
         return DOMAIN_TABLE.index(name)
+    layout = layout_pools.parse_layout_name(name)
+    if layout is not None:
+        return LAYOUT_INDEX_BASE + DOMAIN_TABLE.index(layout[0]) * 10**6 + layout[1]
     return 1000 + zlib.crc32(name.encode()) % 10**6
 
 
@@ -283,6 +310,8 @@ class ExperimentSpec:
         episodes: episodes per domain, resolved for every domain of the spec.
         learning: [learning] values, every field of ``LearningParams`` resolved.
         discovery: [discovery] values, every field of ``DiscoveryParams`` resolved.
+        layouts: the [layouts] sweep, domain → (pool layouts sampled, runs per layout and
+            algorithm); empty: none.
         seeding: ``common`` or ``per_algorithm`` (:data:`SEEDING_DESIGNS`).
         oracles: whether MDD/DDCF runs also run their oracle diagnostics: ``True`` (every run),
             ``False`` (none) or N (the runs with index < N; oracles cost a full learning run
@@ -301,6 +330,7 @@ class ExperimentSpec:
     episodes: Mapping[str, int]
     learning: Mapping[str, Any] = field(default_factory=dict)
     discovery: Mapping[str, Any] = field(default_factory=dict)
+    layouts: Mapping[str, tuple[int, int]] = field(default_factory=dict)
     description: str = ""
     seeding: str = DEFAULT_SEEDING
     oracles: bool | int = True
@@ -329,11 +359,36 @@ class ExperimentSpec:
             out["oracles"] = self.oracles
         if self.entry_runs:
             out["entry_runs"] = dict(sorted(self.entry_runs.items()))
+        if self.layouts:  # only then: a spec without [layouts] keeps its hash
+            out["layouts"] = {d: list(v) for d, v in self.layouts.items()}
         return out
 
     def runs_of(self, algorithm: str) -> int:
         """Runs of one entry: its ``entry_runs`` value, else ``runs``."""
         return int(self.entry_runs.get(algorithm, self.runs))
+
+    @property
+    def layout_domains(self) -> tuple[str, ...]:
+        """The pool layouts of the [layouts] sweep (domain names), by domain then sample order."""
+        return tuple(
+            name
+            for domain in self.domains
+            if domain in self.layouts
+            for name in layout_pools.sample_layouts(domain, self.layouts[domain][0])
+        )
+
+    @property
+    def layout_algorithms(self) -> tuple[str, ...]:
+        """The entries the [layouts] sweep runs: those of :data:`LAYOUT_ENTRIES` in the spec."""
+        return tuple(a for a in self.algorithms if a in LAYOUT_ENTRIES)
+
+    def run_cells(self) -> list[tuple[str, str, int]]:
+        """(domain, entry, runs) of every cell the spec runs, [layouts] ones last."""
+        cells = [(d, a, self.runs_of(a)) for d in self.domains for a in self.algorithms]
+        for d in self.layout_domains:
+            runs = self.layouts[layout_pools.base_domain(d)][1]
+            cells += [(d, a, runs) for a in self.layout_algorithms]
+        return cells
 
     @property
     def spec_hash(self) -> str:
@@ -342,7 +397,9 @@ class ExperimentSpec:
         """
         # The domains' own content counts too: a changed map must not reuse old results.
         try:
-            models = {domain: domain_fingerprint(domain) for domain in self.domains}
+            models = {
+                domain: domain_fingerprint(domain) for domain in self.domains + self.layout_domains
+            }
         except LandmarkRLError as error:  # a MiniGrid layout that does not compile
             raise LandmarkRLError(f"{self.source}: 'domains': {error}") from None
         spec = self.normalised()
@@ -368,7 +425,7 @@ class ExperimentSpec:
 
     @property
     def total_runs(self) -> int:
-        return len(self.domains) * sum(self.runs_of(a) for a in self.algorithms)
+        return sum(runs for _, _, runs in self.run_cells())
 
     def to_toml(self) -> str:
         """The spec as TOML: the original text when there is one, else generated from the fields."""
@@ -536,6 +593,10 @@ def spec_from_mapping(
         # (it just runs throughout) but must be a positive count.
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
             raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
+    layouts = _parse_layouts(data.get("layouts", {}), domains, source)
+    for domain, (count, _) in layouts.items():
+        for layout in layout_pools.sample_layouts(domain, count):
+            episodes[layout] = episodes[domain]
     return ExperimentSpec(
         name=name,
         description=description,
@@ -546,12 +607,68 @@ def spec_from_mapping(
         episodes=episodes,
         learning=learning,
         discovery=discovery,
+        layouts=layouts,
         seeding=seeding,
         oracles=oracles,
         entry_runs=entry_runs,
         source=source,
         text=text,
     )
+
+
+def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> dict[str, tuple[int, int]]:
+    """The [layouts] table as domain → (layouts sampled, runs per layout); ``{}`` when absent.
+
+    A domain's value is a count of layouts (run ``runs`` times each) or ``[layouts, runs]``.
+    """
+    if not isinstance(table, Mapping):
+        raise LandmarkRLError(f"{source}: [layouts] must be a table of domain = count and runs")
+    if not table:
+        return {}
+    _check_keys(table, ("runs", *layout_pools.POOL_DOMAINS), source, "[layouts]")
+    runs = None
+    if "runs" in table:
+        runs = _get_int(table, "runs", source, minimum=1, section="layouts", maximum=MAX_RUNS)
+    out: dict[str, tuple[int, int]] = {}
+    for domain in layout_pools.POOL_DOMAINS:  # the paper's order, whatever the file's
+        if domain not in table:
+            continue
+        if domain not in domains:
+            raise LandmarkRLError(
+                f"{source}: [layouts] {domain!r} is not one of the spec's domains; add it to "
+                "'domains' (its committed map is what the layouts are compared with)"
+            )
+        value = table[domain]
+        if isinstance(value, list):
+            if len(value) != 2:
+                raise LandmarkRLError(
+                    f"{source}: [layouts] {domain!r} must be a count or [layouts, runs], "
+                    f"got {value!r}"
+                )
+            pair = {"layouts": value[0], "runs": value[1]}
+            count = _get_int(pair, "layouts", source, minimum=1, section=f"layouts] [{domain}")
+            domain_runs = _get_int(
+                pair, "runs", source, minimum=1, section=f"layouts] [{domain}", maximum=MAX_RUNS
+            )
+        else:
+            count = _get_int(table, domain, source, minimum=1, section="layouts")
+            if runs is None:
+                raise LandmarkRLError(
+                    f"{source}: [layouts] needs 'runs' (runs per layout and algorithm) or "
+                    f"{domain} = [layouts, runs]"
+                )
+            domain_runs = runs
+        size = layout_pools.pool_size(domain)
+        if count > size:
+            raise LandmarkRLError(
+                f"{source}: [layouts] {domain!r} asks for {count} layouts, its pool has {size}"
+            )
+        out[domain] = (count, domain_runs)
+    if not out:
+        raise LandmarkRLError(
+            f"{source}: [layouts] names no domain; pools: {', '.join(layout_pools.POOL_DOMAINS)}"
+        )
+    return out
 
 
 def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tuple[str, ...], int]:

@@ -23,6 +23,7 @@ from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.continuous.target import is_domain_name
 from landmark_rl.domains import load_domain
+from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
     ExperimentSpec,
@@ -40,8 +41,10 @@ def seed_key(spec: ExperimentSpec, address: RunAddress) -> tuple[int, ...]:
     """The spawn key of a run under the spec's seeding design (docs/semantics.md#seeding).
 
     ``common``: (domain index, run index) — every entry of a (domain, run) shares the stream.
-    ``per_algorithm`` (the former design): (domain index, algorithm index, run index). A further
-    component of the address (e.g. a layout) is appended before the run index.
+    ``per_algorithm`` (the former design): (domain index, algorithm index, run index). A pool
+    layout (``[layouts]``) has a domain index of its own, made of (domain, layout index)
+    (:func:`~landmark_rl.experiments.spec.domain_index`): its seed depends on (domain, layout,
+    run index) only.
     """
     components = [domain_index(address.domain)]
     if spec.seeding == "per_algorithm":
@@ -111,7 +114,13 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     )
     record.data.update(greedy_steps=greedy.steps, greedy_success=greedy.success)
     record.timing["greedy_cpu_seconds"] = time.process_time() - greedy0
-    if address.algorithm in oracle_entries(spec) and has_oracles(spec, address.run):
+    # The oracle diagnostics are read for the committed maps only; on pool layouts they would
+    # double the [layouts] sweep's cost for numbers no table shows.
+    if (
+        address.algorithm in oracle_entries(spec)
+        and has_oracles(spec, address.run)
+        and not is_layout_name(address.domain)
+    ):
         oracle0 = time.process_time()
         arrays, sources = oracle_runs(spec, address, model, learning, result.landmarks)
         record.data.update(arrays)

@@ -27,7 +27,7 @@ from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
 from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset
 from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
-from landmark_rl.report import claim_rules
+from landmark_rl.report import claim_rules, robustness
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.beyond import beyond_table
@@ -415,6 +415,9 @@ def build_report(
         "claims": judged,
         **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
+        "robustness": robustness.build(
+            spec_dir, results, spec, seeding=seeding, margin=margin, tie_tolerance=tie_tolerance
+        ),
         "_results": results,
     }
     content["findings"] = findings(content)
@@ -449,6 +452,7 @@ def _write_report_locked(spec_dir: Path, out: Path, figures: bool) -> Path:
     figure_files: dict[str, list[str]] = {}
     if figures:
         figure_files = write_figures(results, content, out / "figures")
+        figure_files.update(robustness.write_figures(content["robustness"], out / "figures"))
     content["figures"] = figure_files
     write_text_atomically(out / "report.json", json.dumps(_json_safe(content), indent=2) + "\n")
     md_path = out / "report.md"
@@ -674,6 +678,9 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
         )
     lines += render_diagnostics(content)
+    robustness_lines = robustness.render(content.get("robustness"))
+    if robustness_lines:
+        lines += ["", *robustness_lines]
     figures = content.get("figures", {})
     if figures:
         lines += ["", "## Figures", ""]
