@@ -12,20 +12,14 @@ from pathlib import Path
 
 import pytest
 
+from landmark_rl.report import readme
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 REPORT_JSON = ROOT / "docs" / "results" / "report.json"
 
 # README column header -> (algorithm, discovery preset) of report.json's table2 rows.
-TABLE2_COLUMNS = {
-    "Sarsa(λ)": ("sarsa_lambda", None),
-    "SarsaLandmark": ("sarsa_landmark", None),
-    "none (λ = 1)": ("sarsa_landmark_none", None),
-    "+MDD": ("sarsa_landmark_mdd", "paper"),
-    "+DDCF": ("sarsa_landmark_ddcf", "paper"),
-    "+MDD improved": ("sarsa_landmark_mdd_improved", "improved"),
-    "+DDCF improved": ("sarsa_landmark_ddcf_improved", "improved"),
-}
+TABLE2_COLUMNS = readme.TABLE2_COLUMNS
 
 
 def _tables(text: str) -> list[list[list[str]]]:

@@ -86,6 +86,15 @@ def _lambda_share(content: dict[str, Any]) -> dict[str, Any] | None:
     s = _Sentence(content, "lambda_one_share")
     low = min(shares, key=lambda x: x[1])[0]
     high = max(shares, key=lambda x: x[1])[0]
+    if low == high:  # one domain has a gain to share (or all shares are equal)
+        share = s.number(f"what_drives_the_gain/{low}/lambda_one_share", percent=True)
+        where = (
+            _label(rows[low]["domain"]) if len(shares) == 1 else f"each of {len(shares)} domains"
+        )
+        return s.done(
+            f"λ = 1 alone (SarsaLandmark with no landmarks) already brings {share} of "
+            f"SarsaLandmark's gain over Sarsa(λ) ({where})."
+        )
     text = (
         "λ = 1 alone (SarsaLandmark with no landmarks) already brings "
         f"{s.number(f'what_drives_the_gain/{low}/lambda_one_share', percent=True)} "

@@ -1,0 +1,281 @@
+"""The README's results blocks, generated from a committed report.json.
+
+Every number the README quotes from a reproduction comes from a block between two markers that
+this module writes; ``tests/test_readme_results.py`` regenerates each block from its report.json
+and fails when the README differs. To refresh the README after a new reproduction::
+
+    python -m landmark_rl.report.readme            # rewrite the blocks in place
+    python -m landmark_rl.report.readme --check    # exit 1 when a block is stale
+
+A block is named by its marker, ``<!-- results:NAME:begin ... -->`` … ``<!-- results:NAME:end -->``;
+:data:`BLOCKS` says which report each block is made from and by which function.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from landmark_rl.files import write_text_atomically
+
+ROOT = Path(__file__).resolve().parents[3]
+
+#: Table 2's columns in the README: header → (table entry, discovery preset in report.json).
+TABLE2_COLUMNS: dict[str, tuple[str, str | None]] = {
+    "Sarsa(λ)": ("sarsa_lambda", None),
+    "SarsaLandmark": ("sarsa_landmark", None),
+    "none (λ = 1)": ("sarsa_landmark_none", None),
+    "+MDD": ("sarsa_landmark_mdd", "paper"),
+    "+DDCF": ("sarsa_landmark_ddcf", "paper"),
+    "+MDD improved": ("sarsa_landmark_mdd_improved", "improved"),
+    "+DDCF improved": ("sarsa_landmark_ddcf_improved", "improved"),
+}
+
+#: In-context columns: header → table entry (the λ sweep's best value is a column of its own).
+CONTEXT_COLUMNS: dict[str, str] = {
+    "true state": "sarsa_state",
+    "QMDP": "qmdp",
+    "window k = 2": "sarsa_window",
+    "window k = 3": "sarsa_window_3",
+    "Sarsa(λ)": "sarsa_lambda",
+    "SarsaLandmark": "sarsa_landmark",
+    "none (λ = 1)": "sarsa_landmark_none",
+    "+DDCF improved": "sarsa_landmark_ddcf_improved",
+}
+
+#: Robustness columns: header → effect id of report.json's robustness section.
+ROBUSTNESS_COLUMNS: dict[str, str] = {
+    "SarsaLandmark − Sarsa(λ)": "landmark_minus_sarsa",
+    "SarsaLandmark − none": "landmark_minus_none",
+    "MDD − none": "sarsa_landmark_mdd_minus_none",
+    "DDCF − none": "sarsa_landmark_ddcf_minus_none",
+    "MDD improved − none": "sarsa_landmark_mdd_improved_minus_none",
+    "DDCF improved − none": "sarsa_landmark_ddcf_improved_minus_none",
+}
+
+#: Beyond-trace-cutting columns: header → (entry, reference).
+BEYOND_COLUMNS: dict[str, tuple[str, str]] = {
+    "memory / none": ("sarsa_landmark_memory", "sarsa_landmark_none"),
+    "memory / SarsaLandmark": ("sarsa_landmark_memory", "sarsa_landmark"),
+    "memory + DDCF improved / none": ("sarsa_landmark_memory_ddcf_improved", "sarsa_landmark_none"),
+    "Q(λ) / Sarsa(λ)": ("q_lambda", "sarsa_lambda"),
+    "Q(λ) + landmarks / SarsaLandmark": ("q_landmark", "sarsa_landmark"),
+    "shaped / SarsaLandmark": ("sarsa_landmark_shaped", "sarsa_landmark"),
+}
+
+
+def _f(value: float | None, digits: int = 1) -> str:
+    if value is None or not math.isfinite(value):
+        return "–"
+    return f"{value:.{digits}f}"
+
+
+def _interval(d: dict[str, Any] | None, digits: int = 1) -> str:
+    if not d or d.get("mean") is None:
+        return "–"
+    return (
+        f"{_f(d['mean'], digits)} [{_f(d.get('ci_low'), digits)}, {_f(d.get('ci_high'), digits)}]"
+    )
+
+
+def _pct(value: float | None) -> str:
+    return "–" if value is None else f"{100 * value:.0f}%"
+
+
+def _table(header: list[str], rows: Iterable[list[str]], align: str = "---") -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join(align for _ in header) + "|"]
+    out += ["| " + " | ".join(row) + " |" for row in rows]
+    return out
+
+
+def _domains(rows: Iterable[dict[str, Any]]) -> list[str]:
+    seen: list[str] = []
+    for row in rows:
+        if row["domain"] not in seen:
+            seen.append(row["domain"])
+    return seen
+
+
+# ----------------------------------------------------------------------------- the blocks
+
+
+def findings_block(content: dict[str, Any]) -> list[str]:
+    """The report's findings, one bullet each (the sentences report.md opens with)."""
+    return [f"- {sentence['text']}" for sentence in content.get("findings") or []]
+
+
+def table2_block(content: dict[str, Any]) -> list[str]:
+    """Table 2: mean steps with the 95% interval, the paper's mean in parentheses."""
+    cells = {(r["domain"], r["algorithm"], r["discovery_preset"]): r for r in content["table2"]}
+    rows = []
+    for domain in _domains(content["table2"]):
+        row = [domain]
+        for algorithm, preset in TABLE2_COLUMNS.values():
+            cell = cells.get((domain, algorithm, preset))
+            text = _interval(cell)
+            if cell and cell.get("paper_mean") is not None:
+                text += f" ({cell['paper_mean']:.2f})"
+            row.append(text)
+        rows.append(row)
+    return _table(["domain", *TABLE2_COLUMNS], rows)
+
+
+def claims_block(content: dict[str, Any]) -> list[str]:
+    """The paper's claims: our verdict and the paper's own numbers' verdict."""
+    rows = []
+    for claim in content.get("claims") or []:
+        claim_text = claim["claim"].rstrip(".")
+        rows.append([claim_text, claim["verdict"], claim.get("paper_verdict") or "–"])
+    return _table(["claim", "our runs", "paper's numbers"], rows)
+
+
+def _best_sweep(entries: list[dict[str, Any]]) -> dict[str, Any] | None:
+    sweep = [
+        e for e in entries if e.get("sweep") and (e.get("steps") or {}).get("mean") is not None
+    ]
+    return min(sweep, key=lambda e: e["steps"]["mean"]) if sweep else None
+
+
+def _context_cell(entry: dict[str, Any] | None) -> str:
+    if entry is None or (entry.get("steps") or {}).get("mean") is None:
+        return "–"
+    text = _f(entry["steps"]["mean"])
+    greedy = (entry.get("greedy") or {}).get("mean")
+    if greedy is not None:
+        text += f" ({_f(greedy)})"
+    return text
+
+
+def context_block(content: dict[str, Any]) -> list[str]:
+    """In context: optimum, baselines and the paper's learners, learning (greedy) mean steps."""
+    rows = []
+    for row in content.get("in_context") or []:
+        entries = {e["entry"]: e for e in row["entries"]}
+        best = _best_sweep(row["entries"])
+        best_text = "–"
+        if best is not None:
+            values = ", ".join(f"{k} = {v:g}" for k, v in best["sweep"].items() if k != "algorithm")
+            best_text = f"{_context_cell(best)}, {values}"
+        cells = [_context_cell(entries.get(name)) for name in CONTEXT_COLUMNS.values()]
+        rows.append(
+            [row["domain"], _f(row.get("optimum_steps")), *cells[:4], best_text, *cells[4:]]
+        )
+    header = ["domain", "optimum", *list(CONTEXT_COLUMNS)[:4], "best λ of the sweep"]
+    return _table(header + list(CONTEXT_COLUMNS)[4:], rows)
+
+
+def robustness_block(content: dict[str, Any]) -> list[str]:
+    """Robustness: per domain and effect, the median ratio over layouts and the shares of
+    layouts whose paired interval lies below / above 0."""
+    rows = []
+    for domain in (content.get("robustness") or {}).get("domains") or []:
+        effects = {e["id"]: e for e in domain["effects"]}
+        row = [domain["domain"], f"{len(domain['layouts'])} × {domain['runs_per_layout']}"]
+        for effect_id in ROBUSTNESS_COLUMNS.values():
+            effect = effects.get(effect_id)
+            if effect is None:
+                row.append("–")
+                continue
+            median = (effect.get("ratio_quartiles") or {}).get("median")
+            row.append(
+                f"{_f(median, 2)} ({_pct(effect.get('fraction_below_0'))} / "
+                f"{_pct(effect.get('fraction_above_0'))})"
+            )
+        rows.append(row)
+    return _table(["domain", "layouts × runs", *ROBUSTNESS_COLUMNS], rows)
+
+
+def beyond_block(content: dict[str, Any]) -> list[str]:
+    """Beyond trace cutting: ratios of mean steps with their paired interval and verdict."""
+    comparisons = {
+        (r["domain"], r["entry"], r["reference"]): r
+        for r in content.get("beyond_trace_cutting") or []
+    }
+    mark = {"faster": " ✓", "slower": " ✗"}
+    rows = []
+    for domain in _domains(content.get("beyond_trace_cutting") or []):
+        row = [domain]
+        for entry, reference in BEYOND_COLUMNS.values():
+            r = comparisons.get((domain, entry, reference))
+            row.append("–" if r is None else _interval(r["ratio"], 2) + mark.get(r["verdict"], ""))
+        rows.append(row)
+    return _table(["domain", *BEYOND_COLUMNS], rows)
+
+
+def minigrid_block(content: dict[str, Any]) -> list[str]:
+    """The MiniGrid layouts: mean steps of the paper's entries and the baselines."""
+    columns = {**{k: v[0] for k, v in TABLE2_COLUMNS.items()}, "true state": "sarsa_state"}
+    columns.update({"window k = 2": "sarsa_window", "QMDP": "qmdp"})
+    cells = {(r["domain"], r["algorithm"]): r for r in content["table2"]}
+    rows = []
+    for domain in _domains(content["table2"]):
+        label = domain.removeprefix("minigrid_")
+        rows.append(
+            [label] + [_f((cells.get((domain, a)) or {}).get("mean")) for a in columns.values()]
+        )
+    return _table(["layout", *columns], rows)
+
+
+#: Block name → (report.json relative to the repository, the function that renders it).
+BLOCKS: dict[str, tuple[str, Callable[[dict[str, Any]], list[str]]]] = {
+    "findings": ("docs/results/report.json", findings_block),
+    "table2": ("docs/results/report.json", table2_block),
+    "claims": ("docs/results/report.json", claims_block),
+    "context": ("docs/results/report.json", context_block),
+    "robustness": ("docs/results/report.json", robustness_block),
+    "beyond": ("docs/results/report.json", beyond_block),
+    "minigrid": ("docs/results/minigrid/report.json", minigrid_block),
+}
+
+
+def _pattern(name: str) -> re.Pattern[str]:
+    return re.compile(
+        rf"(<!-- results:{name}:begin[^>]*-->\n)(.*?)(<!-- results:{name}:end -->)", re.S
+    )
+
+
+def render(text: str, root: Path = ROOT) -> str:
+    """``text`` (a README) with every results block present in it regenerated."""
+    reports: dict[str, dict[str, Any]] = {}
+    for name, (report, build) in BLOCKS.items():
+        pattern = _pattern(name)
+        if not pattern.search(text):
+            continue
+        if report not in reports:
+            reports[report] = json.loads((root / report).read_text(encoding="utf-8"))
+        body = "\n".join(build(reports[report])) + "\n"
+        text = pattern.sub(lambda m, body=body: m.group(1) + body + m.group(3), text)
+    return text
+
+
+def block_names(text: str) -> list[str]:
+    """Names of the results blocks a text has."""
+    return [name for name in BLOCKS if _pattern(name).search(text)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Rewrite README.md's results blocks (``--check``: only say whether they are current)."""
+    parser = argparse.ArgumentParser(prog="python -m landmark_rl.report.readme")
+    parser.add_argument("--readme", type=Path, default=ROOT / "README.md")
+    parser.add_argument("--check", action="store_true", help="exit 1 when a block is stale")
+    args = parser.parse_args(argv)
+    text = args.readme.read_text(encoding="utf-8")
+    new = render(text, args.readme.resolve().parent)
+    if args.check:
+        stale = new != text
+        print(f"{args.readme}: {'stale' if stale else 'current'}")
+        return int(stale)
+    if new != text:
+        write_text_atomically(args.readme, new)
+    print(f"{args.readme}: {len(block_names(new))} blocks")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
