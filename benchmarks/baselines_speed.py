@@ -4,8 +4,10 @@ Runs ``sarsa_lambda``, ``sarsa_state``, ``sarsa_window`` (k = 2 and 3) and ``qmd
 (default four_rooms, the paper protocol's episodes), interleaved round by round so that a change
 of machine load hits every learner alike, and prints each learner's steps per second of learning
 CPU (``LearningResult.summary()['steps_per_second']``: compilation excluded) and its ratio to
-Sarsa(λ)'s, median over the rounds. The learners take different numbers of steps (their episodes
-have different lengths), so steps/s also reflects the per-episode overhead.
+Sarsa(λ)'s, median over the rounds, and whether it is within 2× of Sarsa(λ)'s (ratio ≥ 0.5).
+``sarsa_window`` runs on each of its two bit-identical kernels (the default marked ``*``). The
+learners take different numbers of steps (their episodes have different lengths), so steps/s
+also reflects the per-episode overhead.
 
 Usage::
 
@@ -18,16 +20,31 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from landmark_rl.agents import LearningParams, learn
+from landmark_rl.agents import LearningParams, history, learn
 from landmark_rl.domains import DEFAULT_EPISODES
 
+#: name → (algorithm, parameters, sarsa_window's kernel or None).
 LEARNERS = {
-    "sarsa_lambda": LearningParams(),
-    "sarsa_state": LearningParams(),
-    "sarsa_window k=2": LearningParams(window=2),
-    "sarsa_window k=3": LearningParams(window=3),
-    "qmdp": LearningParams(),
+    "sarsa_lambda": ("sarsa_lambda", LearningParams(), None),
+    "sarsa_state": ("sarsa_state", LearningParams(), None),
+    **{
+        f"sarsa_window k={k} {kernel}": ("sarsa_window", LearningParams(window=k), kernel)
+        for k in (2, 3)
+        for kernel in history.HISTORY_KERNELS
+    },
+    "qmdp": ("qmdp", LearningParams(), None),
 }
+
+
+def run(domain: str, learner: str, episodes: int, seed: int):
+    """``learn`` for one learner; sarsa_window on the learner's kernel (the default swapped)."""
+    algorithm, params, kernel = LEARNERS[learner]
+    default = history.DEFAULT_HISTORY_KERNEL
+    history.DEFAULT_HISTORY_KERNEL = kernel or default
+    try:
+        return learn(domain, algorithm, episodes=episodes, seed=seed, params=params)
+    finally:
+        history.DEFAULT_HISTORY_KERNEL = default
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,20 +55,22 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     episodes = args.episodes or DEFAULT_EPISODES.get(args.domain, 2000)
     speeds: dict[str, list[float]] = {name: [] for name in LEARNERS}
-    for name, params in LEARNERS.items():  # compile (or load) every kernel first
-        learn(args.domain, name.split()[0], episodes=2, seed=0, params=params)
+    for name in LEARNERS:  # compile (or load) every kernel first
+        run(args.domain, name, 2, 0)
     for round_ in range(args.rounds):
-        for name, params in LEARNERS.items():
-            result = learn(
-                args.domain, name.split()[0], episodes=episodes, seed=round_, params=params
+        for name in LEARNERS:
+            speeds[name].append(
+                run(args.domain, name, episodes, round_).summary()["steps_per_second"]
             )
-            speeds[name].append(result.summary()["steps_per_second"])
     base = statistics.median(speeds["sarsa_lambda"])
     print(f"{args.domain}, {episodes} episodes, {args.rounds} interleaved rounds (median)")
-    print(f"{'learner':<18} {'M steps/s':>10} {'/ Sarsa(λ)':>11}")
+    print(f"{'learner':<27} {'M steps/s':>10} {'/ Sarsa(λ)':>11} {'within 2×':>10}")
     for name, values in speeds.items():
         median = statistics.median(values)
-        print(f"{name:<18} {median / 1e6:>10.2f} {median / base:>11.2f}")
+        kernel = LEARNERS[name][2]
+        label = name + (" *" if kernel == history.DEFAULT_HISTORY_KERNEL else "")
+        within = "yes" if median / base >= 0.5 else "no"
+        print(f"{label:<27} {median / 1e6:>10.2f} {median / base:>11.3f} {within:>10}")
     return 0
 
 

@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 from landmark_rl.agents import LearningParams, learn
-from landmark_rl.agents.history import HISTORY_KERNELS, HistoryTable, run_window_episodes
+from landmark_rl.agents.history import (
+    HISTORY_KERNELS,
+    WT_WINDOW,
+    HistoryTable,
+    run_window_episodes,
+)
 from landmark_rl.agents.kernels import WINDOW
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA
 from landmark_rl.agents.qmdp import run_qmdp_episodes
@@ -75,8 +80,9 @@ def test_window_kernel_is_bit_identical_to_the_reference(window, actions, max_st
     np.testing.assert_array_equal(success, ref_success)
     assert_same_bits(table.q, ref_q)
     assert table.n_rows == len(windows) > 2  # the table grew past its first rows
-    if max_steps > WINDOW:
-        assert steps.max() > WINDOW  # traces left the eager window: the lazy path ran
+    young = WINDOW if kernel == "window" else WT_WINDOW
+    if max_steps > young:
+        assert steps.max() > young  # traces left the eager window: the lazy path ran
 
 
 def test_window_of_one_is_sarsa_lambda_bit_for_bit():

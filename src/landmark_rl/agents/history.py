@@ -323,6 +323,12 @@ def history_window_kernel(  # pragma: no cover - compiled
 
 #: ``done`` of a pair with nothing pending in :func:`history_window_wt_kernel`.
 _NONE_PENDING = 1 << 62
+#: Steps a trace stays young in :func:`history_window_wt_kernel` (Sarsa(λ)'s kernels: ``WINDOW``
+#: = 1024). The write-through scatter costs a store per young trace per step, and a history
+#: table has many more distinct pairs in its last 1024 steps than Sarsa(λ)'s (four_rooms, k = 3:
+#: 416 young traces per step against 49); past 256 steps (trace 0.81^256 ≈ 1e-23) a pair's lazy
+#: catch-up is mostly one exact "settled" test (docs/incoming/window.md).
+WT_WINDOW = 256
 
 
 @njit(cache=True)
@@ -343,7 +349,12 @@ def history_window_wt_kernel(  # pragma: no cover - compiled
     max_rows,
 ):
     """:func:`history_window_kernel`'s contract on the write-through window of
-    :func:`~landmark_rl.agents.kernels.window_wt_kernel` (rule 0): the same bits, another cost."""
+    :func:`~landmark_rl.agents.kernels.window_wt_kernel` (rule 0): the same bits, another cost.
+
+    Traces are young for :data:`WT_WINDOW` steps, not ``WINDOW``: how long a trace stays in the
+    eager window does not change any bit (a pair leaving it gets its later additions from
+    :func:`~landmark_rl.agents.kernels.catch_up`, in time order), only what a step costs.
+    """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
     n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
         reward, n_obs = sim_arrays(env)  # fmt: skip
@@ -353,7 +364,8 @@ def history_window_wt_kernel(  # pragma: no cover - compiled
     table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
     cap = keys.shape[0]
     n_pairs = cap * n_actions
-    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, n_table)
+    young = n_table if n_table < WT_WINDOW else WT_WINDOW  # any length ≤ n_table is exact
+    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, young)
     slots, bits = rehash(keys, n_rows, cap)
     n_slots = 0
     visit = np.full(n_pairs, -1, dtype=np.int64)
@@ -489,8 +501,10 @@ def history_window_wt_kernel(  # pragma: no cover - compiled
 
 #: The history kernels, interchangeable bit for bit.
 HISTORY_KERNELS = {"window": history_window_kernel, "window_wt": history_window_wt_kernel}
-#: The faster one on the paper domains (benchmarks/baselines_speed.py).
-DEFAULT_HISTORY_KERNEL = "window"
+#: The faster one on the paper domains but zigzag with k = 2 (benchmarks/baselines_speed.py,
+#: docs/incoming/window.md). A shorter window does not speed up the eager kernel: its slot loop
+#: is not where its time goes.
+DEFAULT_HISTORY_KERNEL = "window_wt"
 
 
 @dataclass
