@@ -326,9 +326,10 @@ _NONE_PENDING = 1 << 62
 #: Steps a trace stays young in :func:`history_window_wt_kernel` (Sarsa(λ)'s kernels: ``WINDOW``
 #: = 1024). The write-through scatter costs a store per young trace per step, and a history
 #: table has many more distinct pairs in its last 1024 steps than Sarsa(λ)'s (four_rooms, k = 3:
-#: 416 young traces per step against 49); past 256 steps (trace 0.81^256 ≈ 1e-23) a pair's lazy
-#: catch-up is mostly one exact "settled" test (docs/incoming/window.md).
-WT_WINDOW = 256
+#: 416 young traces per step against 49). Past ~170 steps (γλ = 0.81) a pair's additions rarely
+#: change its Q, so its lazy catch-up is mostly one exact "settled" test; 160-256 measured
+#: alike, 192 a little faster for k = 3 (docs/incoming/window.md).
+WT_WINDOW = 192
 
 
 @njit(cache=True)
