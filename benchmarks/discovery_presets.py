@@ -10,7 +10,7 @@ mean). The reference rows ``sarsa_landmark`` (given the ground-truth landmarks) 
 ``--set evaluation`` (default) is the fixed evaluation set of the first two kinds; ``--set
 design`` the maps the ``improved`` preset was first designed on; ``--set evaluation2`` /
 ``design2`` the second sets (with ``equal_rooms_row``, where the ground-truth landmarks pay off;
-docs/incoming/improved.md). ``--param key=value`` overrides preset parameters of the
+docs/history.md, session 5, improved). ``--param key=value`` overrides preset parameters of the
 ``improved`` column (design experiments: one change at a time). One process, one run at a time.
 
 Usage::

@@ -366,9 +366,14 @@ def test_spec_keeps_and_applies_max_states() -> None:
 
 
 def test_spec_hash_of_the_committed_minigrid_report_is_kept() -> None:
+    """The committed MiniGrid report is of the spec as it is now (a spec change needs a rerun)."""
+    import json
+
     from landmark_rl.experiments.spec import load_spec
 
-    assert load_spec(SPEC).spec_hash == "5219051a3347"
+    committed = SPEC.parents[1] / "docs" / "results" / "minigrid" / "report.json"
+    report = json.loads(committed.read_text(encoding="utf-8"))
+    assert load_spec(SPEC).spec_hash == report["spec_hash"]
 
 
 def test_max_states_has_an_upper_bound() -> None:

@@ -645,7 +645,8 @@ def _warm_up(model, rule, params, q, mask, rng, record=False, kernel=None):
 
 
 #: ``sarsa_state``'s kernel: with S·A pairs (not O·A) many more traces are young at once, where
-#: the write-through window measured 2× faster than Sarsa(λ)'s default (docs/incoming/baselines.md).
+#: the write-through window measured 2× faster than Sarsa(λ)'s default (docs/history.md,
+#: session 7, baselines).
 STATE_KERNEL = "window_wt"
 
 

@@ -328,7 +328,7 @@ _NONE_PENDING = 1 << 62
 #: table has many more distinct pairs in its last 1024 steps than Sarsa(λ)'s (four_rooms, k = 3:
 #: 416 young traces per step against 49). Past ~170 steps (γλ = 0.81) a pair's additions rarely
 #: change its Q, so its lazy catch-up is mostly one exact "settled" test; 160-256 measured
-#: alike, 192 a little faster for k = 3 (docs/incoming/window.md).
+#: alike, 192 a little faster for k = 3 (docs/history.md, "sarsa_window kernel speed").
 WT_WINDOW = 192
 
 
@@ -503,8 +503,8 @@ def history_window_wt_kernel(  # pragma: no cover - compiled
 #: The history kernels, interchangeable bit for bit.
 HISTORY_KERNELS = {"window": history_window_kernel, "window_wt": history_window_wt_kernel}
 #: The faster one on the paper domains but zigzag with k = 2 (benchmarks/baselines_speed.py,
-#: docs/incoming/window.md). A shorter window does not speed up the eager kernel: its slot loop
-#: is not where its time goes.
+#: docs/history.md, "sarsa_window kernel speed"). A shorter window does not speed up the eager
+#: kernel: its slot loop is not where its time goes.
 DEFAULT_HISTORY_KERNEL = "window_wt"
 
 

@@ -40,7 +40,7 @@ sample_row = njit(cache=True)(model_sample_row)
 # The episode loop shared by every kernel (and benchmarks/kernel_floor.py), as helpers inlined at
 # numba's IR level (``inline="always"``): no compiled call per step. ``env`` is the model's
 # :class:`~landmark_rl.model.KernelArrays`. What each form cost, measured against the written-out
-# loop (docs/incoming/kernel.md): a helper per step that takes a tuple of arrays of our own, or
+# loop (docs/history.md, session 6): a helper per step that takes a tuple of arrays of our own, or
 # an array chosen by a branch, ran the floor at 0.6-0.8 of its speed (reference counting and
 # spills per step); one that writes several arrays under a branch (the window's swap-remove)
 # cost the window kernel 15%. The helpers here measured neutral; the rest stays written out.

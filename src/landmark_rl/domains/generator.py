@@ -21,7 +21,7 @@ Kinds (:data:`KINDS`):
   same cell of the other rooms unless a doorway is in its row or column of sight, so the aliased
   stretches are long; added after measuring where the ground-truth landmarks pay off against
   ``sarsa_landmark_none`` (the only family of those tried where they do on most maps;
-  docs/incoming/improved.md). Goal(s) in the easternmost room.
+  docs/history.md, session 5, improved). Goal(s) in the easternmost room.
 
 One goal, or two (probability 1/4) in the same room, never in a room corner (a corner goal makes
 the mirror corner of another room unique) nor beside a doorway. A layout whose ground truth has
@@ -210,9 +210,9 @@ EVALUATION_SET = tuple(
 EVALUATION_RUN_SEEDS = (0, 1, 2)
 
 #: The second design set (``equal_rooms_row``, where the ground-truth landmarks pay off against
-#: ``sarsa_landmark_none``; docs/incoming/improved.md): the old design set plus 16 maps of the new
-#: kind. The improved preset's second design was measured on these maps (never on the evaluation
-#: sets nor on the paper's domains).
+#: ``sarsa_landmark_none``; docs/history.md, session 5, improved): the old design set plus 16
+#: maps of the new kind. The improved preset's second design was measured on these maps (never
+#: on the evaluation sets nor on the paper's domains).
 DESIGN_SET_2 = DESIGN_SET + tuple(("equal_rooms_row", seed) for seed in range(16))
 
 #: The second evaluation set, disjoint from both design sets, never used while designing: 30

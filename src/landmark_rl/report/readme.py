@@ -167,7 +167,44 @@ def context_block(content: dict[str, Any]) -> list[str]:
             [row["domain"], _f(row.get("optimum_steps")), *cells[:4], best_text, *cells[4:]]
         )
     header = ["domain", "optimum", *list(CONTEXT_COLUMNS)[:4], "best λ of the sweep"]
-    return _table(header + list(CONTEXT_COLUMNS)[4:], rows)
+    return [*_table(header + list(CONTEXT_COLUMNS)[4:], rows), "", *_context_summary(content)]
+
+
+def _steps(entry: dict[str, Any] | None, key: str = "steps") -> float | None:
+    return None if entry is None else (entry.get(key) or {}).get("mean")
+
+
+def _listed(names: list[str]) -> str:
+    return ", ".join(names) if names else "none"
+
+
+def _context_summary(content: dict[str, Any]) -> list[str]:
+    """Sentences computed from the in-context rows (each states its rule)."""
+    near: list[str] = []
+    far: list[str] = []
+    faster: list[str] = []
+    slower: list[str] = []
+    loops: list[str] = []
+    for row in content.get("in_context") or []:
+        domain, optimum = row["domain"], row.get("optimum_steps")
+        entries = {e["entry"]: e for e in row["entries"]}
+        qmdp = _steps(entries.get("qmdp"))
+        if qmdp is not None and optimum:
+            (near if qmdp <= 1.05 * optimum else far).append(domain)
+        best, landmark = _best_sweep(row["entries"]), _steps(entries.get("sarsa_landmark"))
+        if best is not None and landmark is not None:
+            (faster if best["steps"]["mean"] < landmark else slower).append(domain)
+        sarsa = entries.get("sarsa_lambda")
+        greedy, learning = _steps(sarsa, "greedy"), _steps(sarsa)
+        if greedy is not None and learning is not None and greedy > learning:
+            loops.append(domain)
+    return [
+        f"QMDP's mean steps are within 5% of the optimum on {_listed(near)}; not on "
+        f"{_listed(far)}. The best λ of the sweep has fewer mean steps during learning than "
+        f"SarsaLandmark with the true landmarks on {_listed(faster)}; more on {_listed(slower)}. "
+        f"Sarsa(λ)'s greedy policy after learning takes more steps than its learning average on "
+        f"{_listed(loops)}."
+    ]
 
 
 def robustness_block(content: dict[str, Any]) -> list[str]:
@@ -188,7 +225,28 @@ def robustness_block(content: dict[str, Any]) -> list[str]:
                 f"{_pct(effect.get('fraction_above_0'))})"
             )
         rows.append(row)
-    return _table(["domain", "layouts × runs", *ROBUSTNESS_COLUMNS], rows)
+    table = _table(["domain", "layouts × runs", *ROBUSTNESS_COLUMNS], rows)
+    return [*table, "", *_robustness_summary(content)]
+
+
+def _robustness_summary(content: dict[str, Any]) -> list[str]:
+    """Which effects are significant on a majority of a domain's layouts, and which way."""
+    out = []
+    for header, effect_id in ROBUSTNESS_COLUMNS.items():
+        lower, higher = [], []
+        for domain in (content.get("robustness") or {}).get("domains") or []:
+            effect = next((e for e in domain["effects"] if e["id"] == effect_id), None)
+            if effect is None:
+                continue
+            if (effect.get("fraction_below_0") or 0) > 0.5:
+                lower.append(domain["domain"])
+            elif (effect.get("fraction_above_0") or 0) > 0.5:
+                higher.append(domain["domain"])
+        out.append(
+            f"{header}: significantly below 0 (fewer steps) on most layouts of "
+            f"{_listed(lower)}; above 0 on most layouts of {_listed(higher)}."
+        )
+    return [" ".join(out)]
 
 
 def beyond_block(content: dict[str, Any]) -> list[str]:
@@ -205,7 +263,22 @@ def beyond_block(content: dict[str, Any]) -> list[str]:
             r = comparisons.get((domain, entry, reference))
             row.append("–" if r is None else _interval(r["ratio"], 2) + mark.get(r["verdict"], ""))
         rows.append(row)
-    return _table(["domain", *BEYOND_COLUMNS], rows)
+    return [*_table(["domain", *BEYOND_COLUMNS], rows), "", *_beyond_summary(comparisons)]
+
+
+def _beyond_summary(comparisons: dict[tuple[str, str, str], dict[str, Any]]) -> list[str]:
+    """The landmark memory (true landmarks) against no landmarks, by verdict."""
+    verdicts: dict[str, list[str]] = {"faster": [], "slower": [], "no difference shown": []}
+    for (domain, entry, reference), row in comparisons.items():
+        if (entry, reference) == ("sarsa_landmark_memory", "sarsa_landmark_none"):
+            verdicts.setdefault(row["verdict"], []).append(domain)
+    if not any(verdicts.values()):
+        return []
+    return [
+        "With the true landmarks the landmark memory is significantly faster than no landmarks "
+        f"on {_listed(verdicts['faster'])}; slower on {_listed(verdicts['slower'])}; no "
+        f"difference shown on {_listed(verdicts['no difference shown'])}."
+    ]
 
 
 def minigrid_block(content: dict[str, Any]) -> list[str]:
@@ -213,13 +286,13 @@ def minigrid_block(content: dict[str, Any]) -> list[str]:
     columns = {**{k: v[0] for k, v in TABLE2_COLUMNS.items()}, "true state": "sarsa_state"}
     columns.update({"window k = 2": "sarsa_window", "QMDP": "qmdp"})
     cells = {(r["domain"], r["algorithm"]): r for r in content["table2"]}
+    optimum = {r["domain"]: r.get("optimum_steps") for r in content.get("in_context") or []}
     rows = []
     for domain in _domains(content["table2"]):
         label = domain.removeprefix("minigrid_")
-        rows.append(
-            [label] + [_f((cells.get((domain, a)) or {}).get("mean")) for a in columns.values()]
-        )
-    return _table(["layout", *columns], rows)
+        means = [_f((cells.get((domain, a)) or {}).get("mean")) for a in columns.values()]
+        rows.append([label, _f(optimum.get(domain)), *means])
+    return _table(["layout", "optimum", *columns], rows)
 
 
 #: Block name → (report.json relative to the repository, the function that renders it).
@@ -250,8 +323,17 @@ def render(text: str, root: Path = ROOT) -> str:
         if report not in reports:
             reports[report] = json.loads((root / report).read_text(encoding="utf-8"))
         body = "\n".join(build(reports[report])) + "\n"
-        text = pattern.sub(lambda m, body=body: m.group(1) + body + m.group(3), text)
+        text = pattern.sub(_replacement(body), text)
     return text
+
+
+def _replacement(body: str) -> Callable[[re.Match[str]], str]:
+    """A ``re.sub`` replacement that keeps a block's markers and puts ``body`` between them."""
+
+    def replace(match: re.Match[str]) -> str:
+        return match.group(1) + body + match.group(3)
+
+    return replace
 
 
 def block_names(text: str) -> list[str]:
