@@ -33,6 +33,7 @@ from gymnasium.spaces import Discrete
 
 from landmark_rl.agents.beyond import beyond_config, learn_beyond
 from landmark_rl.agents.continuous import learn_continuous
+from landmark_rl.agents.continuous_window import learn_continuous_window
 from landmark_rl.agents.history import HistoryTable, decode_window, run_window_episodes
 from landmark_rl.agents.kernels import run_episodes, run_with_params
 from landmark_rl.agents.params import (
@@ -576,11 +577,17 @@ def _learn_continuous_target(
 ):
     """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
     mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    extra = {}
     with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
-        parts = learn_continuous(
-            target, algorithm, params, mask, params.epsilons(params.episodes), rng, discovery,
-            bar if bar is not None else (lambda n: None),
-        )  # fmt: skip
+        advance = bar if bar is not None else (lambda n: None)
+        epsilons = params.epsilons(params.episodes)
+        if algorithm == "sarsa_window":
+            parts = learn_continuous_window(target, params, epsilons, rng, advance)
+            extra = {"rows": "windows", "windows": parts["windows"]}
+        else:
+            parts = learn_continuous(
+                target, algorithm, params, mask, epsilons, rng, discovery, advance
+            )
     q = parts["q"]
     _check_divergence(q, parts["returns"], None, params, target.name)
     return LearningResult(
@@ -600,6 +607,7 @@ def _learn_continuous_target(
         learning_cpu_seconds=parts["cpu"],
         success=parts["success"],
         success_rule=parts["success_rule"],
+        **extra,
     )
 
 

@@ -36,6 +36,8 @@ ALGORITHM_LABELS = {
     "sarsa_landmark_none": "SarsaLandmark, no landmarks",
     "sarsa_landmark_ddcf": "SarsaLandmark + DDCF (paper preset)",
     "sarsa_landmark_ddcf_improved": "SarsaLandmark + DDCF (improved preset)",
+    "sarsa_window": "Sarsa(λ), window k = 2",
+    "sarsa_window_3": "Sarsa(λ), window k = 3",
 }
 DIMENSION_NAMES = {
     "CartPole-v1": ("x", "x_dot", "theta", "theta_dot"),
