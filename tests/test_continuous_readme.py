@@ -52,7 +52,12 @@ def test_readme_numbers_are_the_reports():
         f"improved preset ({marks(ACROBOT, ORDER[3])} landmarks per run)"
     ) in text
     hidden = [rate(ACROBOT_HIDDEN, a) for a in ORDER]
-    assert f"hidden, {hidden[0]}, {hidden[1]}, {hidden[2]} and {hidden[3]}." in text
+    assert f"hidden, {hidden[0]}, {hidden[1]}, {hidden[2]} and {hidden[3]};" in text
+    window = [rate(domain, "sarsa_window") for domain in (ACROBOT, ACROBOT_HIDDEN)]
+    assert (
+        f"the memory baseline `sarsa_window` (the last 2 bins and the action between) reaches "
+        f"{window[0]}, hidden {window[1]}."
+    ) in text
     cart = domains[CARTPOLE]["algorithms"]
     assert (
         f"last-100 mean steps {cart['sarsa_lambda']['last100_mean_steps']['mean']:.1f} for "
