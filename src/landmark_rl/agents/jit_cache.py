@@ -27,7 +27,11 @@ import landmark_rl.model  # noqa: F401
 #: Modules whose compiled functions every learning run uses.
 LEARNING_MODULES = ("landmark_rl.model", "landmark_rl.agents.kernels")
 #: Modules the baselines add (``sarsa_window``, ``qmdp``).
-BASELINE_MODULES = ("landmark_rl.agents.history", "landmark_rl.agents.qmdp")
+BASELINE_MODULES = (
+    "landmark_rl.agents.history",
+    "landmark_rl.agents.qmdp",
+    "landmark_rl.agents.continuous_window",
+)
 #: Module the learners beyond trace cutting add (Q(λ), landmark memory, shaping).
 BEYOND_MODULES = ("landmark_rl.agents.beyond_kernel",)
 #: Modules the discovery algorithms add.
