@@ -206,3 +206,23 @@ def test_more_options_refused_before_any_output(tmp_path, capsys, argv, words):
     captured = capsys.readouterr()
     assert status == 2 and words in captured.err and captured.out == ""
     assert not (tmp_path / "o").exists()
+
+
+def test_landmark_options_on_the_learners_beyond_trace_cutting(capsys) -> None:
+    """The learners given landmarks take --landmarks; the identifying ones take their preset from
+    their name, and the refusal says so (it once said they "identify no landmarks")."""
+    message = _refused(
+        capsys, ["run", "four_rooms", "--algorithm", "q_landmark_ddcf", "--discovery-preset",
+                 "improved", "--episodes", "3"],
+    )  # fmt: skip
+    assert "preset is part of its name" in message and "identifies no landmarks" not in message
+    message = _refused(
+        capsys, ["run", "four_rooms", "--algorithm", "sarsa_landmark_memory_ddcf", "--landmarks",
+                 "1", "--episodes", "3"],
+    )  # fmt: skip
+    assert "identifies its own landmarks" in message
+    assert "uses no landmarks" in _refused(
+        capsys, ["run", "four_rooms", "--algorithm", "q_lambda", "--landmarks", "1"]
+    )
+    argv = ["run", "four_rooms", "--algorithm", "q_landmark", "--landmarks", "1", "--episodes", "3"]
+    assert main([*argv, "--no-progress"]) == 0

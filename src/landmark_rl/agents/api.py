@@ -572,10 +572,39 @@ def learn(
     )
 
 
+#: What the compiled continuous kernels implement (:mod:`landmark_rl.agents.continuous`,
+#: :mod:`landmark_rl.agents.continuous_window`). Any other algorithm is refused: a rule the kernel
+#: does not know must not run as Sarsa(λ) under another algorithm's name. ``sarsa_landmark_mdd``
+#: is listed so that its own, more specific refusal is the one a user sees.
+CONTINUOUS_ALGORITHMS = (
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_none",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+    "sarsa_window",
+)
+
+
+def check_continuous_algorithm(algorithm: str, params: LearningParams, target_name: str) -> None:
+    """Refuse, in one line, an algorithm or option the continuous kernels do not implement."""
+    if algorithm not in CONTINUOUS_ALGORITHMS:
+        raise LandmarkRLError(
+            f"{target_name}: {algorithm} does not run on a discretised continuous target (it "
+            "needs a FinitePOMDP: a model, a state or a kernel of its own); expected one of "
+            + ", ".join(CONTINUOUS_ALGORITHMS)
+        )
+    if params.shaping:
+        raise LandmarkRLError(
+            f"{target_name}: landmark-order shaping does not run on a discretised continuous target"
+        )
+
+
 def _learn_continuous_target(
     target, algorithm, params, seed_data, rng, landmarks, discovery, progress, wall_start
 ):
     """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
+    check_continuous_algorithm(algorithm, params, target.name)
     mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
     extra = {}
     with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:

@@ -213,19 +213,28 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
 
 def check_run_options(args: argparse.Namespace) -> None:
     """Refuse, before any work, options that would be ignored for the given algorithm."""
-    if args.landmarks is not None and args.algorithm != "sarsa_landmark":
+    beyond = beyond_config(args.algorithm, LearningParams())
+    given = args.algorithm == "sarsa_landmark" or (
+        beyond is not None and beyond.landmarks == "given"
+    )
+    online = args.algorithm in DISCOVERY_ALGORITHMS or (
+        beyond is not None and beyond.landmarks == "online"
+    )
+    if args.landmarks is not None and not given:
         raise LandmarkRLError(
-            f"--landmarks applies to sarsa_landmark only; {args.algorithm} "
-            + (
-                "identifies its own landmarks"
-                if args.algorithm in DISCOVERY_ALGORITHMS
-                else "uses no landmarks"
-            )
+            "--landmarks applies to the algorithms given landmarks (sarsa_landmark, q_landmark, "
+            f"sarsa_landmark_memory); {args.algorithm} "
+            + ("identifies its own landmarks" if online else "uses no landmarks")
         )
     if args.discovery_preset is not None and args.algorithm not in DISCOVERY_ALGORITHMS:
+        reason = (
+            "its preset is part of its name: the *_improved entries run the improved preset"
+            if online
+            else "it identifies no landmarks"
+        )
         raise LandmarkRLError(
             f"--discovery-preset applies to {', '.join(DISCOVERY_ALGORITHMS)} only, "
-            f"not {args.algorithm} (it identifies no landmarks)"
+            f"not {args.algorithm} ({reason})"
         )
     _landmark_list(args.landmarks)
     if args.curve_out:

@@ -63,6 +63,7 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl import paper
+from landmark_rl.agents.api import check_continuous_algorithm
 from landmark_rl.agents.params import NEW_FIELDS as LEARNING_NEW_FIELDS
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
@@ -593,6 +594,7 @@ def spec_from_mapping(
         # (it just runs throughout) but must be a positive count.
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
             raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
+    _check_continuous_entries(domains, algorithms, learning, source)
     layouts = _parse_layouts(data.get("layouts", {}), domains, source)
     for domain, (count, _) in layouts.items():
         for layout in layout_pools.sample_layouts(domain, count):
@@ -614,6 +616,21 @@ def spec_from_mapping(
         source=source,
         text=text,
     )
+
+
+def _check_continuous_entries(
+    domains: tuple[str, ...], algorithms: tuple[str, ...], learning: dict[str, Any], source: str
+) -> None:
+    """Refuse, before any run, an entry the continuous kernels cannot run on a ``gym_`` domain."""
+    continuous = [d for d in domains if d.startswith(GYM_DOMAIN_PREFIX)]
+    if not continuous:
+        return
+    for entry in algorithms:
+        params = LearningParams(**{**learning, **entry_learning(entry)})
+        try:
+            check_continuous_algorithm(algorithm_preset(entry)[0], params, continuous[0])
+        except LandmarkRLError as error:
+            raise LandmarkRLError(f"{source}: entry {entry!r}: {error}") from None
 
 
 def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> dict[str, tuple[int, int]]:
