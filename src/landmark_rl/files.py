@@ -382,20 +382,6 @@ def save_figure_atomically(
     return path
 
 
-def fsync_directory(directory: Path) -> None:
-    """Flush a directory entry to disk (after a rename), where the platform allows it."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 # ----------------------------------------------------------------------------- locks
 #: The advisory lock of a results (spec) directory, held by the process that sweeps or reports.
 #: The lock itself is taken on the directory's descriptor (deleting this file does not release

@@ -31,16 +31,17 @@ import gymnasium
 import numpy as np
 from gymnasium.spaces import Discrete
 
-from landmark_rl.agents.beyond import beyond_config, learn_beyond
+from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, beyond_config, learn_beyond
 from landmark_rl.agents.continuous import learn_continuous
 from landmark_rl.agents.continuous_window import learn_continuous_window
-from landmark_rl.agents.history import HistoryTable, decode_window, run_window_episodes
+from landmark_rl.agents.history import HistoryTable, decoded_windows, run_window_episodes
 from landmark_rl.agents.kernels import run_episodes, run_with_params
 from landmark_rl.agents.params import (
     BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     NO_LANDMARKS_ALGORITHM,
     RULE_SARSA_LAMBDA,
+    SARSA_LAMBDA_ALGORITHMS,
     LearningParams,
     check_algorithm,
     rule_of,
@@ -360,7 +361,7 @@ def _landmark_mask(
 ) -> np.ndarray:
     """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
     mask = np.zeros(n_observations, dtype=bool)
-    if algorithm == "sarsa_lambda" or algorithm in BASELINE_ALGORITHMS:
+    if algorithm in SARSA_LAMBDA_ALGORITHMS:
         return mask  # no landmarks; any given ones are ignored
     if algorithm in DISCOVERY_ALGORITHMS:
         if landmarks is not None:
@@ -512,17 +513,12 @@ def learn(
             landmark_episodes, discovery_stats = out.pop("landmark_episodes"), out.pop("discovery")
             cpu, extra = out.pop("cpu"), out
         elif env is not None:
-            if beyond_config(algorithm, params.replace(shaping=False)) or params.shaping:
+            if algorithm in BEYOND_ALGORITHMS or params.shaping:
                 raise LandmarkRLError(
                     f"algorithm: {algorithm} (or shaping) needs a FinitePOMDP target, not a "
                     "gymnasium.Env"
                 )
-            if algorithm in BASELINE_ALGORITHMS:
-                raise LandmarkRLError(
-                    f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
-                    "a .POMDP file), not a gymnasium.Env"
-                )
-            if algorithm in DISCOVERY_ALGORITHMS:
+            if algorithm in BASELINE_ALGORITHMS or algorithm in DISCOVERY_ALGORITHMS:
                 raise LandmarkRLError(
                     f"algorithm: {algorithm} needs a FinitePOMDP target (a domain name, a model or "
                     "a .POMDP file), not a gymnasium.Env"
@@ -756,13 +752,8 @@ def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
     steps, returns, success, cpu = _learn_window(
         model, params, table, epsilons, rng, advance, chunked
     )
-    codes = table.keys[: table.n_rows]
-    k, with_actions = params.window, params.window_actions
-    decoded = [
-        decode_window(c, model.n_observations, model.n_actions, k, with_actions) for c in codes
-    ]
-    windows = np.array([obs + acts for obs, acts in decoded], dtype=np.int64).reshape(
-        table.n_rows, -1
+    windows = decoded_windows(
+        table, model.n_observations, model.n_actions, params.window, params.window_actions
     )
     frozen = table.copy()
 

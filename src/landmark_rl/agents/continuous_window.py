@@ -22,7 +22,7 @@ from numba import njit
 from landmark_rl.agents.continuous import SUCCESS_RULES, Batch
 from landmark_rl.agents.history import (
     HistoryTable,
-    decode_window,
+    decoded_windows,
     move_window,
     rehash,
     start_window,
@@ -335,12 +335,9 @@ def learn_continuous_window(
         hi = lo + len(batch.steps)
         steps[lo:hi], returns[lo:hi], success[lo:hi] = batch.steps, batch.returns, batch.success
         advance(hi - lo)
-    k, with_actions = params.window, params.window_actions
-    decoded = [
-        decode_window(c, target.n_observations, target.n_actions, k, with_actions)
-        for c in table.keys[: table.n_rows]
-    ]
-    windows = np.array([o + a for o, a in decoded], dtype=np.int64).reshape(table.n_rows, -1)
+    windows = decoded_windows(
+        table, target.n_observations, target.n_actions, params.window, params.window_actions
+    )
     return {
         "steps": steps,
         "returns": returns,

@@ -565,6 +565,17 @@ def decode_window(
     return obs[::-1], acts[::-1]
 
 
+def decoded_windows(
+    table: HistoryTable, n_observations: int, n_actions: int, window: int, with_actions: bool
+) -> np.ndarray:
+    """The table's rows as (observations, actions) windows, one row each (-1 = padding)."""
+    decoded = [
+        decode_window(c, n_observations, n_actions, window, with_actions)
+        for c in table.keys[: table.n_rows]
+    ]
+    return np.array([o + a for o, a in decoded], dtype=np.int64).reshape(table.n_rows, -1)
+
+
 def run_window_episodes(
     rng: np.random.Generator,
     arrays: KernelArrays,

@@ -37,13 +37,14 @@ DEFAULT_TRACE_CUTOFF = 0.0
 #: The baselines (docs/semantics.md#baselines): Sarsa(λ) on the true state and on a window of
 #: observations, and QMDP, which learns nothing (it uses the model).
 BASELINE_ALGORITHMS = ("sarsa_state", "sarsa_window", "qmdp")
+#: The algorithms that learn with Sarsa(λ)'s trace rule and take no landmarks.
+SARSA_LAMBDA_ALGORITHMS = ("sarsa_lambda", *BASELINE_ALGORITHMS)
 
 
 def rule_of(algorithm: str) -> int:
     """Trace rule code of an algorithm name (raises LandmarkRLError for unknown names)."""
     check_algorithm(algorithm)
-    sarsa = algorithm == "sarsa_lambda" or algorithm in BASELINE_ALGORITHMS
-    return RULE_SARSA_LAMBDA if sarsa else RULE_SARSA_LANDMARK
+    return RULE_SARSA_LAMBDA if algorithm in SARSA_LAMBDA_ALGORITHMS else RULE_SARSA_LANDMARK
 
 
 def check_algorithm(algorithm: str) -> str:

@@ -200,9 +200,8 @@ def cpu_pass(spec_dir: Path, args: argparse.Namespace) -> None:
     from landmark_rl.experiments.cpu_pass import DEFAULT_REPEATS, run_cpu_pass
     from landmark_rl.report.continuous import is_continuous_spec
 
+    # --cpu-repeats is bounded when parsed (cli/options.bounded_int).
     repeats = DEFAULT_REPEATS if args.cpu_repeats is None else args.cpu_repeats
-    if repeats < 1:
-        raise LandmarkRLError(f"--cpu-repeats must be a positive integer, got {repeats}")
     try:
         if is_continuous_spec(spec_dir):
             return

@@ -18,7 +18,7 @@ import numpy as np
 
 from landmark_rl.agents import jit_cache, learn
 from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
-from landmark_rl.agents.beyond import beyond_config
+from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, beyond_config
 from landmark_rl.agents.params import (
     ALGORITHMS,
     BASELINE_ALGORITHMS,
@@ -213,7 +213,7 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
 
 def check_run_options(args: argparse.Namespace) -> None:
     """Refuse, before any work, options that would be ignored for the given algorithm."""
-    beyond = beyond_config(args.algorithm, LearningParams())
+    beyond = BEYOND_ALGORITHMS.get(args.algorithm)
     given = args.algorithm == "sarsa_landmark" or (
         beyond is not None and beyond.landmarks == "given"
     )

@@ -191,6 +191,7 @@ def pool(domain: str) -> tuple[PoolLayout, ...]:
 # ----------------------------------------------------------------------------- shared pieces
 
 
+@cache  # the committed map is read once per process, not once per layout built
 def _map_file(domain: str) -> str:
     return (MAPS / f"{domain}.map").read_text(encoding="utf-8")
 

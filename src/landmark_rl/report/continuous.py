@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter, defaultdict
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +56,7 @@ def _estimate(values: list[float]) -> dict[str, Any]:
     }
 
 
+@cache  # one env per domain, not one per table row and figure panel (only its discretiser is read)
 def _target(domain: str) -> ContinuousTarget:
     target = make_gym_env(target_of_domain(domain))
     if not isinstance(target, ContinuousTarget):

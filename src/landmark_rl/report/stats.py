@@ -459,10 +459,6 @@ class PairedComparison:
     tost: Tost
     estimate: MeanDifference
 
-    def verdict_with(self, p_value: float, p_equivalence: float) -> str:
-        """The equivalence verdict recomputed from adjusted p-values (e.g. :func:`holm`)."""
-        return equivalence_verdict(p_equivalence, p_value, _alpha(self.confidence))
-
     def to_json(self) -> dict[str, Any]:
         return {
             "n": self.n,
