@@ -15,7 +15,7 @@ from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunAddress, RunStore, read_manifest
 from landmark_rl.experiments.worker import execute_run, oracle_entries, run_seed
 from landmark_rl.report.build import build_report
-from landmark_rl.report.diagnostics import collect_discovery_runs
+from landmark_rl.report.data import SweepData
 
 #: improved DDCF on elevator_escape identifies nothing on these runs (checked below), so it
 #: takes exactly the decisions of SarsaLandmark without landmarks.
@@ -105,7 +105,7 @@ def test_the_truth_oracle_is_the_sarsa_landmark_run_and_is_not_recomputed(tmp_pa
         given = store.read(address._replace(algorithm="sarsa_landmark")).data
         assert oracle.steps.tobytes() == given["steps"].tobytes()
         assert oracle.q.tobytes() == given["q"].tobytes()
-    runs = collect_discovery_runs(store.root)
+    runs = SweepData.load(store.root).discovery_runs
     for r in runs:
         given = store.read(RunAddress(spec.spec_hash, "zigzag", "sarsa_landmark", r.run)).data
         assert r.oracle["truth_from_start"] == float(given["steps"].mean())

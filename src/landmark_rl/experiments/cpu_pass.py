@@ -37,7 +37,7 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -259,8 +259,15 @@ class _Stored:
     in_sweep_seconds: float
 
 
+def measures(algorithm: str) -> bool:
+    """Whether the pass measures the runs of an entry: the paper preset's MDD and DDCF (what the
+    Figure 4 claim judges; the improved preset's identification, about 10x dearer, keeps its
+    in-sweep seconds)."""
+    return algorithm in DISCOVERY_ALGORITHMS and algorithm_preset(algorithm)[1] == "paper"
+
+
 def _discovery_records(spec_dir: Path, head: int = 100_000) -> list[_Stored]:
-    """The stored MDD/DDCF runs, each with its first ``head`` episodes' steps."""
+    """The stored runs the pass measures, each with its first ``head`` episodes' steps."""
     return [
         _Stored(
             address,
@@ -270,31 +277,59 @@ def _discovery_records(spec_dir: Path, head: int = 100_000) -> list[_Stored]:
             float(record.timing.get("identification_cpu_seconds", float("nan"))),
         )
         for address, record in iter_records(spec_dir)
-        # The paper preset's runs only: they are what the Figure 4 claim judges; the improved
-        # preset's identification (about 10x dearer) keeps its in-sweep seconds.
-        if address.algorithm in DISCOVERY_ALGORITHMS
-        and algorithm_preset(address.algorithm)[1] == "paper"
+        if measures(address.algorithm)
     ]
 
 
-def _is_current(content: dict, spec_dir: Path, repeats: int | None) -> bool:
-    """Whether a stored pass covers exactly the runs now stored, with the same settings."""
+def is_current(
+    content: Any,
+    spec_hash: str | None,
+    digests: Mapping[tuple[str, str, int], str],
+    repeats: int | None = None,
+) -> bool:
+    """Whether a stored pass covers exactly the runs now stored, with the same settings.
+
+    Args:
+        content: the stored pass (``cpu_pass.json``).
+        spec_hash: the spec directory's (its manifest's).
+        digests: (domain, algorithm, run) → data digest of every stored run the pass measures
+            (:func:`measures`).
+        repeats: the repeat count asked for; ``None`` accepts any.
+    """
     try:
-        manifest = read_manifest(spec_dir)
         if (
             content.get("version") != CPU_PASS_VERSION
-            or content.get("spec_hash") != manifest.get("spec_hash")
+            or content.get("spec_hash") != spec_hash
             or (repeats is not None and content.get("repeats") != repeats)
         ):
             return False
         stored = {(r["domain"], r["algorithm"], r["run"]): r["digest"] for r in content["runs"]}
-    except (KeyError, TypeError, LandmarkRLError):
+    except (AttributeError, KeyError, TypeError):
+        return False
+    return stored == dict(digests)
+
+
+def _is_current(content: Any, spec_dir: Path, repeats: int | None) -> bool:
+    """:func:`is_current` against the runs stored now (read here)."""
+    try:
+        spec_hash = read_manifest(spec_dir).get("spec_hash")
+    except LandmarkRLError:
         return False
     now = {
         (r.address.domain, r.address.algorithm, r.address.run): r.digest
         for r in _discovery_records(spec_dir, head=0)
     }
-    return stored == now
+    return is_current(content, spec_hash, now, repeats)
+
+
+def read_stored(spec_dir: str | Path) -> Any:
+    """The content of a spec directory's ``cpu_pass.json``, ``None`` when it is missing or not
+    JSON (whether it is current is :func:`is_current`'s question)."""
+    try:
+        raw = read_input_bytes(Path(spec_dir) / CPU_PASS_FILE, 64 * 2**20, "a CPU pass file")
+        return json.loads(raw)
+    except (OSError, ValueError, RecursionError, LandmarkRLError):
+        return None
 
 
 def write(spec_dir: str | Path, content: dict) -> Path:
@@ -308,10 +343,8 @@ def load(spec_dir: str | Path, repeats: int | None = None) -> dict | None:
 
     Current: same pass version and spec hash, the same runs with the same digests and, unless
     ``repeats`` is ``None``, the same number of repeats."""
-    path = Path(spec_dir) / CPU_PASS_FILE
-    try:
-        content = json.loads(read_input_bytes(path, 64 * 2**20, "a CPU pass file"))
-    except (OSError, ValueError, RecursionError, LandmarkRLError):
+    content = read_stored(spec_dir)
+    if content is None:
         return None
     return content if _is_current(content, Path(spec_dir), repeats) else None
 

@@ -418,13 +418,16 @@ def find_spec_dirs(results_dir: str | Path) -> list[Path]:
 
 
 def iter_records(
-    spec_dir: str | Path, layouts: bool = False
+    spec_dir: str | Path, layouts: bool | None = False
 ) -> Iterator[tuple[RunAddress, RunRecord]]:
     """Every intact run under a spec directory, checked against the directory's spec hash.
 
     Args:
         spec_dir: the spec directory.
-        layouts: read the runs of the [layouts] sweep (``layouts/``) instead of the others.
+        layouts: read the runs of the [layouts] sweep (``layouts/``) instead of the others;
+            ``None``: both, the others first (a run of the [layouts] sweep is the one whose
+            domain is a layout name, :func:`~landmark_rl.domains.layout_pools.is_layout_name`:
+            :func:`path_problem` refuses a layout's run anywhere else).
     """
     spec_dir = Path(spec_dir)
     manifest = read_manifest(spec_dir)
@@ -434,9 +437,11 @@ def iter_records(
             f"{spec_dir}: results schema {manifest.get('results_schema')} is not the supported "
             f"{RESULTS_SCHEMA_VERSION}"
         )
-    pattern = f"{LAYOUTS_DIR}/*/*/run_*.npz" if layouts else "*/*/run_*.npz"
-    depth = 4 if layouts else 3  # the run file and its directories up to the spec directory
-    for path in sorted(spec_dir.glob(pattern)):
+    # The run file and its directories up to the spec directory: 3 levels, 4 under layouts/.
+    parts = {False: [("*/*/run_*.npz", 3)], True: [(f"{LAYOUTS_DIR}/*/*/run_*.npz", 4)]}
+    chosen = parts[False] + parts[True] if layouts is None else parts[bool(layouts)]
+    paths = [(path, depth) for pattern, depth in chosen for path in sorted(spec_dir.glob(pattern))]
+    for path, depth in paths:
         if any(p.is_symlink() for p in (path, *path.parents[: depth - 1])):
             print(f"warning: skipping {path}: a link inside the results folder", file=sys.stderr)
             continue

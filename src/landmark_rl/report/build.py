@@ -24,8 +24,7 @@ import numpy as np
 
 from landmark_rl.domains import load_domain
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset
-from landmark_rl.experiments.store import read_manifest
+from landmark_rl.experiments.spec import algorithm_preset
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules, robustness
 from landmark_rl.report.ablation import gain_table
@@ -36,6 +35,7 @@ from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F4
 from landmark_rl.report.context import SWEEP_MARK, context_table
 from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.continuous import is_continuous_spec, write_continuous_report
+from landmark_rl.report.data import SweepData
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
 from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.findings import findings
@@ -366,17 +366,13 @@ def build_report(
         margin: equivalence margin of every TOST, relative to the reference mean.
         tie_tolerance: relative tolerance under which two means count as equal.
     """
-    spec_dir = Path(spec_dir)
-    manifest = read_manifest(spec_dir)
-    spec = manifest.get("spec", {})
-    # A store made before the seeding key existed used independent streams per entry.
-    seeding = spec.get("seeding", LEGACY_SEEDING)
-    results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
+    sweep = SweepData.load(spec_dir)
+    manifest, spec, seeding, results = sweep.manifest, sweep.spec, sweep.seeding, sweep.results
     entry_runs = spec.get("entry_runs", {})
     expected = len(spec.get("domains", ())) * sum(
         entry_runs.get(a, spec.get("runs", 0)) for a in spec.get("algorithms", ())
     )
-    diagnostics = build_diagnostics(spec_dir, list(results.domains))
+    diagnostics = build_diagnostics(sweep)
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
     cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
     differences = episode_differences(spec)
@@ -415,9 +411,7 @@ def build_report(
         "claims": judged,
         **diagnostics,
         "paper_figures": PAPER_FIGURE_CLAIMS,
-        "robustness": robustness.build(
-            spec_dir, results, spec, seeding=seeding, margin=margin, tie_tolerance=tie_tolerance
-        ),
+        "robustness": robustness.build(sweep, margin=margin, tie_tolerance=tie_tolerance),
         "_results": results,
     }
     content["findings"] = findings(content)

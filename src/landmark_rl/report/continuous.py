@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter, defaultdict
+from collections.abc import Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ from landmark_rl.agents.api import make_gym_env
 from landmark_rl.continuous.target import ContinuousTarget, is_domain_name, target_of_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import ExperimentSpec, load_spec
-from landmark_rl.experiments.store import STORED_TOML, iter_records, read_manifest
+from landmark_rl.experiments.store import STORED_TOML, RunRecord, iter_records, read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report.canvas import COLOURS, save, subplots
 from landmark_rl.report.stats import mean_ci, smooth
@@ -64,13 +65,24 @@ def _target(domain: str) -> ContinuousTarget:
     return target
 
 
-def collect(spec: ExperimentSpec, spec_dir: Path) -> dict[str, Any]:
-    """The report's numbers (report.json) from the stored runs of ``spec``."""
-    cells: dict[tuple[str, str], list[Any]] = defaultdict(list)
-    gymnasium_versions: set[str] = set()
+def stored_runs(spec_dir: Path) -> dict[tuple[str, str], list[RunRecord]]:
+    """Every stored run of a spec directory by (domain, algorithm), in one pass."""
+    cells: dict[tuple[str, str], list[RunRecord]] = defaultdict(list)
     for address, record in iter_records(spec_dir):
         cells[(address.domain, address.algorithm)].append(record)
-        gymnasium_versions.add(str(record.meta["versions"].get("gymnasium", "unknown")))
+    return cells
+
+
+def collect(
+    spec: ExperimentSpec, spec_dir: Path, cells: Mapping[tuple[str, str], list[RunRecord]]
+) -> dict[str, Any]:
+    """The report's numbers (report.json) from the stored runs of ``spec`` (:func:`stored_runs`
+    of ``spec_dir``)."""
+    gymnasium_versions = {
+        str(record.meta["versions"].get("gymnasium", "unknown"))
+        for records in cells.values()
+        for record in records
+    }
     domains: dict[str, Any] = {}
     for domain in spec.domains:
         target = _target(domain)
@@ -147,17 +159,16 @@ def collect(spec: ExperimentSpec, spec_dir: Path) -> dict[str, Any]:
     }
 
 
-def _curve_figure(spec_dir: Path, report: dict[str, Any], out: Path) -> list[str]:
-    curves: dict[tuple[str, str], list[np.ndarray]] = defaultdict(list)
-    for address, record in iter_records(spec_dir):
-        curves[(address.domain, address.algorithm)].append(record.data["steps"])
+def _curve_figure(
+    cells: Mapping[tuple[str, str], list[RunRecord]], report: dict[str, Any], out: Path
+) -> list[str]:
     names = list(report["domains"])
     cols = 2
     rows = -(-len(names) // cols)
     figure, axes = subplots(rows, cols, figsize=(11, 3.2 * rows), squeeze=False)
     for ax, domain in zip(axes.ravel(), names, strict=False):
         for algorithm in report["domains"][domain]["algorithms"]:
-            runs = curves[(domain, algorithm)]
+            runs = [record.data["steps"] for record in cells.get((domain, algorithm), [])]
             mean = np.mean(np.stack(runs).astype(float), axis=0)
             colour = COLOURS.get(algorithm.removesuffix("_improved"), None)
             style = "--" if algorithm.endswith("_improved") else "-"
@@ -297,10 +308,11 @@ def write_continuous_report(
     with directory_lock(spec_dir), directory_lock(out):
         remove_temporaries(out, ".*.tmp")
         remove_temporaries(out / "figures", ".*.tmp")
-        report = collect(spec, spec_dir)
+        cells = stored_runs(spec_dir)
+        report = collect(spec, spec_dir, cells)
         files: list[str] = []
         if figures:
-            files = _curve_figure(spec_dir, report, out / "figures")
+            files = _curve_figure(cells, report, out / "figures")
             files += _landmark_figure(report, out / "figures")
         write_text_atomically(out / "report.json", json.dumps(report, indent=2) + "\n")
         write_text_atomically(out / "report.md", markdown(report, files))

@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -33,19 +32,23 @@ import numpy as np
 from scipy.stats import bootstrap
 
 from landmark_rl.domains import load_domain
-from landmark_rl.experiments import cpu_pass as cpu
-from landmark_rl.experiments.store import iter_records
 from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
+from landmark_rl.report.data import (
+    AUTOMATIC,
+    CPU_PARTS,
+    DDCF,
+    MDD,
+    ORACLE_KEYS,
+    WORK_SHOWN,
+    DiscoveryRun,
+    SweepData,
+)
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
 
-MDD, DDCF = "sarsa_landmark_mdd", "sarsa_landmark_ddcf"
-AUTOMATIC = (MDD, DDCF)
 CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 9999
 BOOTSTRAP_SEED = 20190101
-#: Work counts shown beside the seconds (``experiments.cpu_pass.WORK_FIELDS``).
-WORK_SHOWN = ("dd_instance_terms", "dd_bag_terms", "distance_entries_changed")
 NOT_DISTINGUISHABLE = "not distinguishable"
 #: A domain's CPU outcome when the CPU pass's two independent passes give different outcomes.
 NOT_STABLE = "not stable between runs"
@@ -97,112 +100,6 @@ def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable, n: int) -> 
             low = float(result.confidence_interval.low)
             high = float(result.confidence_interval.high)
     return {"mean": float(point), "ci_low": low, "ci_high": high, "n": n}
-
-
-# ----------------------------------------------------------------------------- collection
-
-
-@dataclass
-class DiscoveryRun:
-    """What the diagnostics use of one stored MDD/DDCF run."""
-
-    domain: str
-    algorithm: str
-    run: int
-    mean_steps: float
-    oracle: dict[str, float] = field(default_factory=dict)
-    landmarks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    landmark_episodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    in_sweep_seconds: float = math.nan
-    work: dict[str, float] = field(default_factory=dict)
-
-
-ORACLE_KEYS = {
-    "identified_from_start": "oracle_identified_steps",
-    "clean_from_start": "oracle_clean_steps",
-    "truth_from_start": "oracle_truth_steps",
-}
-
-
-#: The CPU split of a sweep: timing keys of the stored runs summed, by what they measure.
-CPU_PARTS = {
-    "learning": "learning_cpu_seconds",
-    "identification": "identification_cpu_seconds",
-    "oracles": "oracle_cpu_seconds",
-}
-
-
-def collect_discovery_runs(spec_dir: str | Path) -> list[DiscoveryRun]:
-    """Every intact MDD/DDCF run of a spec directory."""
-    return collect_store(spec_dir)[0]
-
-
-def collect_store(spec_dir: str | Path) -> tuple[list[DiscoveryRun], dict[str, Any]]:
-    """One pass over the stored runs: the MDD/DDCF runs and the sweep's CPU split.
-
-    An oracle a run did not compute because it *is* the run of another entry of the same
-    (domain, run index) under common random numbers (``oracle_sources`` in the run's metadata,
-    ``experiments.worker.shared_oracle_entries``) is read from that entry's stored run.
-    """
-    out = []
-    sources: list[tuple[DiscoveryRun, dict[str, str]]] = []
-    mean_steps: dict[tuple[str, str, int], float] = {}
-    totals = dict.fromkeys((*CPU_PARTS, "other", "total"), 0.0)
-    for address, record in iter_records(spec_dir):
-        data, timing = record.data, record.timing
-        steps = np.asarray(data["steps"])
-        mean = float(steps.mean()) if len(steps) else math.nan
-        mean_steps[(address.domain, address.algorithm, address.run)] = mean
-        parts = {k: float(timing.get(key, 0.0) or 0.0) for k, key in CPU_PARTS.items()}
-        run_cpu = float(timing.get("run_cpu_seconds", 0.0) or 0.0)
-        for k, v in parts.items():
-            totals[k] += v
-        # The run's process CPU beyond learning and identification (warm-up, records).
-        totals["other"] += max(0.0, run_cpu - parts["learning"] - parts["identification"])
-        totals["total"] += run_cpu + parts["oracles"]
-        if address.algorithm not in AUTOMATIC:
-            continue
-        oracle = {
-            name: float(np.asarray(data[key]).mean())
-            for name, key in ORACLE_KEYS.items()
-            if key in data and np.asarray(data[key]).size
-        }
-        work = {
-            name: float(data[f"discovery_{name}"])
-            for name in WORK_SHOWN
-            if f"discovery_{name}" in data
-        }
-        run = DiscoveryRun(
-            domain=address.domain,
-            algorithm=address.algorithm,
-            run=address.run,
-            mean_steps=mean,
-            oracle=oracle,
-            landmarks=np.asarray(data.get("landmarks", ()), dtype=np.int64),
-            landmark_episodes=np.asarray(data.get("landmark_episodes", ()), dtype=np.int64),
-            in_sweep_seconds=float(timing.get("identification_cpu_seconds", math.nan)),
-            work=work,
-        )
-        meta_sources = record.meta.get("oracle_sources") if isinstance(record.meta, dict) else None
-        if isinstance(meta_sources, dict):
-            sources.append((run, meta_sources))
-        out.append(run)
-    names = {key: name for name, key in ORACLE_KEYS.items()}
-    for run, shared in sources:
-        for key, entry in shared.items():
-            value = mean_steps.get((run.domain, str(entry), run.run))
-            if key in names and value is not None:
-                run.oracle[names[key]] = value
-    out.sort(key=lambda r: (r.domain, r.algorithm, r.run))
-    total = totals["total"]
-    split = {
-        "seconds": totals,
-        "fractions": {k: (v / total if total > 0 else None) for k, v in totals.items()},
-        "note": "process CPU seconds summed over the stored runs (sweep only: the CPU pass and "
-        "the report are not included); other = a run's CPU beyond learning and identification "
-        "(kernel warm-up, building the record)",
-    }
-    return out, split
 
 
 def _truth(domain: str) -> np.ndarray | None:
@@ -482,12 +379,11 @@ def replace_claim(claims: list[dict[str, Any]], claim: dict[str, Any]) -> list[d
 # ----------------------------------------------------------------------------- assembly
 
 
-def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any]:
+def build_diagnostics(sweep: SweepData) -> dict[str, Any]:
     """The report's diagnostics content: oracle table, timeline, CPU table (JSON-able)."""
-    runs, split = collect_store(spec_dir)
-    measured = cpu.load(spec_dir)
+    runs, measured, domains = sweep.discovery_runs, sweep.cpu_pass, list(sweep.results.domains)
     return {
-        "cpu_split": split,
+        "cpu_split": sweep.cpu_split,
         "oracle": oracle_table(runs, domains),
         "identification_timeline": identification_timeline(runs, domains),
         "identification_cpu": cpu_table(runs, domains, measured),

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from landmark_rl.experiments.spec import ALGORITHM_TABLE, DISCOVERY_ALGORITHMS, DOMAIN_TABLE
-from landmark_rl.experiments.store import iter_records
+from landmark_rl.experiments.store import RunAddress, RunRecord, iter_records
 from landmark_rl.report.stats import Estimate, Interval, bootstrap_ci, mean_ci
 
 #: The range of each quantity the report puts an interval on: bootstrap intervals are clipped
@@ -64,39 +64,42 @@ def _mean_of(data: dict[str, np.ndarray], key: str) -> float:
     return float(values.mean()) if values.size else math.nan
 
 
+def summarize(address: RunAddress, record: RunRecord) -> RunSummary:
+    """The numbers of one stored run that the report uses."""
+    data, timing = record.data, record.timing
+    steps = np.asarray(data["steps"])
+    success = np.asarray(data.get("success", ()), dtype=bool)
+    # Every identifier's entry (both presets): the presets' CPU ratio reads them.
+    is_discovery = address.algorithm in DISCOVERY_ALGORITHMS
+    return RunSummary(
+        domain=address.domain,
+        algorithm=address.algorithm,
+        run=address.run,
+        mean_steps=float(steps.mean()) if len(steps) else math.nan,
+        mean_return=float(np.asarray(data["returns"]).mean()) if len(steps) else math.nan,
+        steps=steps,
+        concepts=_scalar(data, "discovery_mean_concepts"),
+        filtered_concepts=_scalar(data, "discovery_mean_filtered_concepts"),
+        identification_cpu_seconds=(
+            timing.get("identification_cpu_seconds", math.nan) if is_discovery else math.nan
+        ),
+        precision=_scalar(data, "discovery_precision"),
+        recall=_scalar(data, "discovery_recall"),
+        landmarks=len(data.get("landmarks", ())),
+        wall_seconds=timing.get("wall_seconds", math.nan),
+        success_rate=float(success.mean()) if len(success) else math.nan,
+        greedy_steps=_mean_of(data, "greedy_steps"),
+        greedy_success_rate=_mean_of(data, "greedy_success"),
+    )
+
+
 def collect(spec_dir: str | Path, layouts: bool = False) -> list[RunSummary]:
     """Summaries of every intact run under a spec directory (``layouts``: those of its
-    [layouts] sweep instead, see :func:`~landmark_rl.experiments.store.iter_records`)."""
-    summaries = []
-    for address, record in iter_records(spec_dir, layouts=layouts):
-        data, timing = record.data, record.timing
-        steps = np.asarray(data["steps"])
-        success = np.asarray(data.get("success", ()), dtype=bool)
-        # Every identifier's entry (both presets): the presets' CPU ratio reads them.
-        is_discovery = address.algorithm in DISCOVERY_ALGORITHMS
-        summaries.append(
-            RunSummary(
-                domain=address.domain,
-                algorithm=address.algorithm,
-                run=address.run,
-                mean_steps=float(steps.mean()) if len(steps) else math.nan,
-                mean_return=float(np.asarray(data["returns"]).mean()) if len(steps) else math.nan,
-                steps=steps,
-                concepts=_scalar(data, "discovery_mean_concepts"),
-                filtered_concepts=_scalar(data, "discovery_mean_filtered_concepts"),
-                identification_cpu_seconds=(
-                    timing.get("identification_cpu_seconds", math.nan) if is_discovery else math.nan
-                ),
-                precision=_scalar(data, "discovery_precision"),
-                recall=_scalar(data, "discovery_recall"),
-                landmarks=len(data.get("landmarks", ())),
-                wall_seconds=timing.get("wall_seconds", math.nan),
-                success_rate=float(success.mean()) if len(success) else math.nan,
-                greedy_steps=_mean_of(data, "greedy_steps"),
-                greedy_success_rate=_mean_of(data, "greedy_success"),
-            )
-        )
-    return summaries
+    [layouts] sweep instead, see :func:`~landmark_rl.experiments.store.iter_records`).
+
+    A report reads its spec directory once, through :class:`landmark_rl.report.data.SweepData`;
+    this is the summaries alone, for a caller that wants nothing else."""
+    return [summarize(address, record) for address, record in iter_records(spec_dir, layouts)]
 
 
 class Results:

@@ -36,15 +36,8 @@ from landmark_rl import paper
 from landmark_rl.domains.layout_pools import base_domain, parse_layout_name
 from landmark_rl.report import claim_rules
 from landmark_rl.report.canvas import COLOURS, save, subplots
-from landmark_rl.report.results import (
-    DDCF,
-    LANDMARK,
-    MDD,
-    NO_LANDMARKS,
-    SARSA,
-    Results,
-    collect,
-)
+from landmark_rl.report.data import SweepData
+from landmark_rl.report.results import DDCF, LANDMARK, MDD, NO_LANDMARKS, SARSA, Results
 from landmark_rl.report.stats import EQUIVALENCE_MARGIN, TIE_TOLERANCE, paired_comparison
 
 #: Automatic entries, both presets, in the order the tables list them.
@@ -68,28 +61,24 @@ def comparisons(algorithms: list[str]) -> list[tuple[str, str, str]]:
 
 
 def build(
-    spec_dir: str | Path,
-    headline: Results,
-    spec: Mapping[str, Any],
+    sweep: SweepData,
     *,
-    seeding: str = "common",
     margin: float = EQUIVALENCE_MARGIN,
     tie_tolerance: float = TIE_TOLERANCE,
 ) -> dict[str, Any] | None:
     """The section's content for report.json; ``None`` when the spec has no [layouts] runs.
 
     Args:
-        spec_dir: the spec directory (its ``layouts/`` runs are read).
-        headline: the committed maps' runs (the report's :class:`Results`).
-        spec: the normalised spec of the manifest (``layouts`` gives the runs per layout).
-        seeding, margin, tie_tolerance: as for the headline's claims (``build_report``).
+        sweep: the spec directory's data: its [layouts] runs against its committed maps' runs
+            (the spec's ``layouts`` gives the runs per layout).
+        margin, tie_tolerance: as for the headline's claims (``build_report``), with the
+            sweep's seeding.
     """
-    rules = {"seeding": seeding, "margin": margin, "tie_tolerance": tie_tolerance}
-    summaries = collect(spec_dir, layouts=True)
-    if not summaries:
+    rules = {"seeding": sweep.seeding, "margin": margin, "tie_tolerance": tie_tolerance}
+    layouts, headline = sweep.layouts, sweep.results
+    if not layouts.n_runs:
         return None
-    layouts = Results(summaries)
-    sections = spec.get("layouts") or {}
+    sections = sweep.spec.get("layouts") or {}
     by_domain: dict[str, list[str]] = {}
     for name in layouts.domains:
         by_domain.setdefault(base_domain(name), []).append(name)
@@ -97,8 +86,10 @@ def build(
     out = []
     for domain in domains:
         names = sorted(by_domain[domain], key=lambda n: (parse_layout_name(n) or ("", 0))[1])
-        found = max(s.run for s in summaries if base_domain(s.domain) == domain) + 1
-        runs = int(sections[domain][1]) if domain in sections else found
+        found = max(
+            s.run for name in names for a in layouts.algorithms for s in layouts.runs(name, a)
+        )
+        runs = int(sections[domain][1]) if domain in sections else found + 1
         out.append(_domain_section(domain, names, layouts, headline, runs, rules))
     return {
         "rule": (

@@ -1,0 +1,149 @@
+"""The report reads its spec directory once (report/data.py): one pass over the run records, the
+[layouts] runs apart from the committed maps', the CPU pass used only when current."""
+
+from __future__ import annotations
+
+import ast
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from landmark_rl.domains.layout_pools import is_layout_name
+from landmark_rl.experiments import cpu_pass, store
+from landmark_rl.experiments.spec import parse_spec
+from landmark_rl.experiments.store import RunRecord, RunStore
+from landmark_rl.report.build import build_report
+from landmark_rl.report.data import SweepData
+
+SPEC = """
+name = "data"
+root_seed = 5
+runs = 3
+domains = ["four_rooms"]
+algorithms = [
+    "sarsa_lambda",
+    "sarsa_landmark",
+    "sarsa_landmark_mdd",
+    "sarsa_landmark_ddcf",
+    "sarsa_landmark_none",
+]
+discovery_presets = ["paper", "improved"]
+[episodes]
+four_rooms = 40
+[layouts]
+runs = 2
+four_rooms = 2
+"""
+
+REPORT_PACKAGE = Path(__file__).resolve().parents[1] / "src" / "landmark_rl" / "report"
+#: The most parameters a function of the report may take (bundles beyond that).
+MAX_PARAMETERS = 12
+
+
+@pytest.fixture
+def spec_dir(tmp_path):
+    spec = parse_spec(SPEC, source="data.toml")
+    runs = RunStore(tmp_path, spec)
+    runs.prepare()
+    rng = np.random.default_rng(1)
+    for address in runs.addresses():
+        steps = rng.integers(10, 200, spec.episodes.get(address.domain, 40)).astype(np.int64)
+        data = {"steps": steps, "returns": -0.01 * steps, "success": rng.random(len(steps)) < 0.9}
+        timing = {"learning_cpu_seconds": 0.5, "run_cpu_seconds": 0.7}
+        if "mdd" in address.algorithm or "ddcf" in address.algorithm:
+            data |= {
+                "landmarks": np.asarray([1, 4], dtype=np.int64),
+                "landmark_episodes": np.asarray([3, 9], dtype=np.int64),
+                "discovery_precision": np.asarray(0.5),
+                "discovery_recall": np.asarray(0.7),
+            }
+            timing["identification_cpu_seconds"] = 0.01 + 0.01 * rng.random()
+        runs.write(address, RunRecord(data=data, timing=timing))
+    return runs.root
+
+
+def _count_iter_records(monkeypatch) -> list[tuple]:
+    """Replace iter_records wherever it was imported; returns the list its calls are logged in."""
+    calls: list[tuple] = []
+    original = store.iter_records
+
+    def counted(*args, **kwargs):
+        calls.append((args, kwargs))
+        return original(*args, **kwargs)
+
+    for module in list(sys.modules.values()):
+        if getattr(module, "iter_records", None) is original:
+            monkeypatch.setattr(module, "iter_records", counted)
+    return calls
+
+
+def test_a_report_reads_the_run_records_in_one_pass(spec_dir, monkeypatch):
+    calls = _count_iter_records(monkeypatch)
+    content = build_report(spec_dir)
+    assert len(calls) == 1
+    assert content["robustness"] is not None  # the [layouts] runs were read in that pass too
+    assert content["runs_found"] == content["runs_expected"] == 5 * 3 + 2 * 3
+
+
+def test_the_layouts_runs_are_kept_apart(spec_dir):
+    sweep = SweepData.load(spec_dir)
+    assert sweep.results.domains == ["four_rooms"]
+    assert sweep.layouts.domains and all(is_layout_name(d) for d in sweep.layouts.domains)
+    assert sweep.layouts.n_runs == 2 * 2 * 7  # 2 layouts × 2 runs × (5 entries + 2 improved)
+    assert {r.algorithm for r in sweep.discovery_runs} == {
+        "sarsa_landmark_mdd",
+        "sarsa_landmark_ddcf",
+    }
+    assert all(r.domain == "four_rooms" for r in sweep.discovery_runs)
+
+
+def test_the_cpu_pass_is_used_only_while_current(spec_dir):
+    sweep = SweepData.load(spec_dir)
+    measured = [
+        (a, r)
+        for a, r in store.iter_records(spec_dir)
+        if a.algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+    ]
+    content = {
+        "version": cpu_pass.CPU_PASS_VERSION,
+        "spec_hash": sweep.manifest["spec_hash"],
+        "repeats": 1,
+        "runs": [
+            {"domain": a.domain, "algorithm": a.algorithm, "run": a.run, "digest": r.digest}
+            for a, r in measured
+        ],
+    }
+    path = spec_dir / cpu_pass.CPU_PASS_FILE
+    path.write_text(json.dumps(content))
+    assert SweepData.load(spec_dir).cpu_pass == content == cpu_pass.load(spec_dir)
+    content["runs"][0]["digest"] = "0" * 64  # a run measured is not the run stored
+    path.write_text(json.dumps(content))
+    assert SweepData.load(spec_dir).cpu_pass is None is cpu_pass.load(spec_dir)
+    path.write_text("[1, 2]")  # not a pass at all
+    assert SweepData.load(spec_dir).cpu_pass is None is cpu_pass.load(spec_dir)
+
+
+def _parameters(function: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    a = function.args
+    return (
+        len(a.posonlyargs)
+        + len(a.args)
+        + len(a.kwonlyargs)
+        + (a.vararg is not None)
+        + (a.kwarg is not None)
+    )
+
+
+def test_no_report_function_takes_more_than_twelve_parameters():
+    too_many = [
+        f"{path.name}:{node.lineno} {node.name} ({_parameters(node)})"
+        for path in sorted(REPORT_PACKAGE.glob("*.py"))
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+        and _parameters(node) > MAX_PARAMETERS
+    ]
+    assert len(list(REPORT_PACKAGE.glob("*.py"))) > 10  # the package was found
+    assert not too_many
