@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from landmark_rl.paper import PAPER_TABLE1
-from landmark_rl.report.build import render_markdown
+from landmark_rl.report.render import render_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = [ROOT / "docs" / "results", ROOT / "docs" / "results" / "minigrid"]

@@ -99,16 +99,6 @@ def test_improved_entries_run_the_same_learner_with_the_preset(tmp_path):
     assert paper.meta["discovery"] == DiscoveryParams().to_dict()
 
 
-def test_difference_interval_covers_a_known_shift():
-    from landmark_rl.report.presets import difference_ci
-
-    rng = np.random.default_rng(0)
-    a, b = rng.normal(10.0, 1.0, 40), rng.normal(12.0, 1.0, 40)
-    d = difference_ci(a, b)
-    assert d["ci_low"] < -2.0 < d["ci_high"] and d["ci_high"] < 0
-    assert difference_ci(a[:1], b)["ci_low"] is None
-
-
 def test_cli_run_prints_precision_recall_and_preset(tmp_path):
     def run(*extra):
         done = subprocess.run(
@@ -198,10 +188,11 @@ def _synthetic_store(root, presets: bool):
 
 
 def test_report_sets_the_presets_side_by_side_and_judges_claims_on_paper(tmp_path):
-    from landmark_rl.report.build import build_report, render_markdown
+    from landmark_rl.report.build import build_report
+    from landmark_rl.report.render import render_markdown
 
-    plain = build_report(_synthetic_store(tmp_path / "a", presets=False).root)
-    both = build_report(_synthetic_store(tmp_path / "b", presets=True).root)
+    plain = build_report(_synthetic_store(tmp_path / "a", presets=False).root).to_dict()
+    both = build_report(_synthetic_store(tmp_path / "b", presets=True).root).to_dict()
     assert plain["discovery_presets"] == []
     assert [c["verdict"] for c in plain["claims"]] == [c["verdict"] for c in both["claims"]]
     presets = {r["discovery_preset"] for r in both["table2"] if "ddcf" in r["algorithm"]}

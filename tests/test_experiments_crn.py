@@ -73,7 +73,7 @@ def test_an_entry_with_the_same_decisions_gives_bit_identical_episodes(elevator)
 
 def test_the_report_compares_them_as_equivalent_with_difference_exactly_zero(elevator):
     _spec, store = elevator
-    content = build_report(store.root)
+    content = build_report(store.root).to_dict()
     assert content["seeding"] == "common"
     row = next(
         r for r in content["discovery_presets"] if r["algorithm"] == "sarsa_landmark_ddcf_improved"
@@ -133,7 +133,7 @@ def test_a_store_of_the_former_design_keeps_its_hash_and_is_reported_as_such(tmp
     store = _fill(tmp_path, spec)
     manifest = read_manifest(store.root)
     assert "seeding" not in manifest["spec"]  # as a store made before the key existed
-    content = build_report(store.root)
+    content = build_report(store.root).to_dict()
     assert content["seeding"] == "per_algorithm"
     assert "independent" in content["comparisons"]
     json.dumps(content["claims"])  # JSON-able

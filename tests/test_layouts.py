@@ -287,8 +287,7 @@ def test_a_layout_run_moved_out_of_its_area_is_refused(swept, tmp_path, capsys):
 
 def test_the_robustness_section_is_computed_from_the_layout_runs(swept):
     spec, spec_dir = swept
-    content = build_report(spec_dir)
-    content.pop("_results")
+    content = build_report(spec_dir).to_dict()
     assert {r["domain"] for r in content["table2"]} == {"four_rooms"}  # headline untouched
     section = content["robustness"]
     (dom,) = section["domains"]
@@ -334,7 +333,7 @@ def constant_runs(spec, address):
 def test_a_spec_without_layouts_has_no_section(tmp_path):
     spec = parse_spec(SWEEP.split("[layouts]")[0])
     run_sweep(spec, tmp_path, workers=1, progress=False, executor=constant_runs)
-    content = build_report(tmp_path / spec.spec_hash)
+    content = build_report(tmp_path / spec.spec_hash).to_dict()
     assert content["robustness"] is None
 
 
@@ -364,7 +363,7 @@ def test_fractions_and_the_committed_map_follow_the_layouts(tmp_path):
     spec = parse_spec(SWEEP.replace("four_rooms = 2\n", "four_rooms = 3\n").replace(
         "runs = 3\ndomains", "runs = 5\ndomains"))  # fmt: skip
     run_sweep(spec, tmp_path, workers=1, progress=False, executor=synthetic_runs)
-    (dom,) = build_report(tmp_path / spec.spec_hash)["robustness"]["domains"]
+    (dom,) = build_report(tmp_path / spec.spec_hash).to_dict()["robustness"]["domains"]
     effect = next(e for e in dom["effects"] if e["id"] == "landmark_minus_sarsa")
     assert effect["fraction_below_0"] == pytest.approx(2 / 3)
     assert effect["fraction_above_0"] == pytest.approx(1 / 3)

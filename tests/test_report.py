@@ -148,7 +148,7 @@ def test_curve_band_brackets_the_mean():
 
 
 def test_table2_matches_an_independent_computation(filled):
-    content = build_report(filled.root)
+    content = build_report(filled.root).to_dict()
     rows = {(r["domain"], r["algorithm"]): r for r in content["table2"]}
     assert len(rows) == 10 and content["runs_found"] == content["runs_expected"] == 60
     for (domain, algorithm), row in rows.items():
@@ -174,7 +174,7 @@ def test_table2_matches_an_independent_computation(filled):
 
 
 def test_claims_hold_when_the_data_say_so(filled):
-    verdicts = {c["id"]: c["verdict"] for c in build_report(filled.root)["claims"]}
+    verdicts = {c["id"]: c["verdict"] for c in build_report(filled.root).to_dict()["claims"]}
     assert verdicts == {
         "landmark_beats_sarsa": "holds",
         "automatic_beat_sarsa": "holds",
@@ -191,7 +191,7 @@ def test_claims_hold_when_the_data_say_so(filled):
 
 def test_the_report_is_a_function_of_the_stored_runs(filled):
     """Same runs, same report: seeded bootstrap, no timing in any verdict on steps."""
-    first, second = build_report(filled.root), build_report(filled.root)
+    first, second = build_report(filled.root).to_dict(), build_report(filled.root).to_dict()
     for key in ("table2", "table3", "identification", "claims", "what_drives_the_gain"):
         assert first[key] == second[key]
 
@@ -209,7 +209,7 @@ def test_intervals_of_bounded_quantities_stay_in_range(tmp_path):
         }
 
     store = _fill(tmp_path, extra=extra)
-    content = build_report(store.root)
+    content = build_report(store.root).to_dict()
     assert out_of_range(content) == []
     for row in content["identification"]:
         recall, precision = row["recall"], row["precision"]
@@ -238,7 +238,7 @@ def test_the_committed_report_has_every_claim_and_intervals_in_range():
 
 def test_claims_fail_when_the_data_say_so(tmp_path):
     levels = dict(LEVELS, sarsa_landmark=320.0, sarsa_landmark_mdd=100.0, sarsa_landmark_ddcf=305.0)
-    claims = {c["id"]: c for c in build_report(_fill(tmp_path, levels).root)["claims"]}
+    claims = {c["id"]: c for c in build_report(_fill(tmp_path, levels).root).to_dict()["claims"]}
     assert claims["landmark_beats_sarsa"]["verdict"] == "does not hold"
     assert claims["automatic_beat_sarsa"]["verdict"] == "does not hold"  # DDCF is worse
     assert claims["ddcf_steps_le_mdd"]["verdict"] == "does not hold"
@@ -253,7 +253,7 @@ def test_close_to_uses_the_gap_fraction(tmp_path):
     levels = dict(LEVELS, sarsa_landmark_mdd=210.0)
     claim = next(
         c
-        for c in build_report(_fill(tmp_path, levels).root)["claims"]
+        for c in build_report(_fill(tmp_path, levels).root).to_dict()["claims"]
         if c["id"] == "automatic_close_to_landmark"
     )
     assert claim["verdict"] == "does not hold"
@@ -264,7 +264,7 @@ def test_close_to_uses_the_gap_fraction(tmp_path):
 
 def test_partial_results_are_reported_as_far_as_they_go(tmp_path):
     store = _fill(tmp_path, runs=1, skip={("zigzag", "sarsa_landmark_ddcf")})
-    content = build_report(store.root)
+    content = build_report(store.root).to_dict()
     assert content["runs_found"] == 9  # 2 domains x 5 algorithms x 1 run, one cell missing
     assert all(r["n"] == 1 and r["ci_low"] is None for r in content["table2"])
     assert all(r["ci_method"] == "none" and r["t_ci_half_width"] is None for r in content["table2"])
@@ -358,7 +358,7 @@ def test_report_cli_rejects_a_directory_without_results(tmp_path):
 
 
 def test_episode_counts_that_differ_from_the_papers_are_said_beside_every_paper_comparison(filled):
-    content = build_report(filled.root)
+    content = build_report(filled.root).to_dict()
     # The synthetic spec runs 50 and 60 episodes where the paper runs 2000 and 10000.
     assert content["episodes_differ_from_paper"] == {
         "four_rooms": {"episodes": 50, "paper_episodes": 2000},
@@ -366,7 +366,7 @@ def test_episode_counts_that_differ_from_the_papers_are_said_beside_every_paper_
     }
     judged = [c for c in content["claims"] if c["paper_verdict"] != "not computable"]
     assert judged and all("4 rooms 50 (paper 2000)" in c["paper_episodes_note"] for c in judged)
-    from landmark_rl.report.build import render_markdown
+    from landmark_rl.report.render import render_markdown
 
     text = render_markdown(content)
     rows = {c["claim"]: c for c in content["claims"]}

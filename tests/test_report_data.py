@@ -84,8 +84,8 @@ def test_a_report_reads_the_run_records_in_one_pass(spec_dir, monkeypatch):
     calls = _count_iter_records(monkeypatch)
     content = build_report(spec_dir)
     assert len(calls) == 1
-    assert content["robustness"] is not None  # the [layouts] runs were read in that pass too
-    assert content["runs_found"] == content["runs_expected"] == 5 * 3 + 2 * 3
+    assert content.robustness is not None  # the [layouts] runs were read in that pass too
+    assert content.runs_found == content.runs_expected == 5 * 3 + 2 * 3
 
 
 def test_the_layouts_runs_are_kept_apart(spec_dir):
@@ -147,3 +147,16 @@ def test_no_report_function_takes_more_than_twelve_parameters():
     ]
     assert len(list(REPORT_PACKAGE.glob("*.py"))) > 10  # the package was found
     assert not too_many
+
+
+def test_report_json_holds_the_content_field_by_field(spec_dir, tmp_path):
+    from dataclasses import fields
+
+    from landmark_rl.report.build import ReportContent, write_report
+
+    write_report(spec_dir, tmp_path / "out", figures=False)
+    written = json.loads((tmp_path / "out" / "report.json").read_text(encoding="utf-8"))
+    assert list(written) == [f.name for f in fields(ReportContent)]
+    content = build_report(spec_dir)
+    assert written["claims"] == json.loads(json.dumps(content.claims))
+    assert written["findings"] == content.findings and written["figures"] == {}

@@ -123,6 +123,6 @@ def test_a_spec_without_the_ablation_gets_fewer_sentences(tmp_path):
 
     store = _fill(tmp_path, ["sarsa_lambda", "sarsa_landmark", "sarsa_landmark_mdd",
                              "sarsa_landmark_ddcf"])  # fmt: skip
-    ids = [s["id"] for s in build_report(store.root)["findings"]]
+    ids = [s["id"] for s in build_report(store.root).to_dict()["findings"]]
     assert "landmarks_versus_lambda_one" not in ids and "lambda_one_share" not in ids
     assert "claim_verdicts" in ids

@@ -23,7 +23,8 @@ import numpy as np
 
 from landmark_rl.report.canvas import COLOURS, save, subplots
 from landmark_rl.report.claim_rules import ALPHA
-from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS, PAPER_TABLE2
+from landmark_rl.report.formats import algorithm_label, domain_label, interval, p_value
+from landmark_rl.report.paper import PAPER_TABLE2
 from landmark_rl.report.stats import EQUIVALENCE_MARGIN, holm, paired_comparison
 
 if TYPE_CHECKING:
@@ -47,19 +48,12 @@ RUNG_LABELS = {
 }
 
 
-def _paired(results: Results, domain: str, a: str, b: str) -> tuple[np.ndarray, np.ndarray]:
-    ra = {r.run: r.mean_steps for r in results.runs(domain, a)}
-    rb = {r.run: r.mean_steps for r in results.runs(domain, b)}
-    common = sorted(set(ra) & set(rb))
-    return np.array([ra[i] for i in common]), np.array([rb[i] for i in common])
-
-
 def _versus_none(
     results: Results, domain: str, algorithm: str, margin: float = EQUIVALENCE_MARGIN
 ) -> dict[str, Any] | None:
     if not results.runs(domain, algorithm) or not results.runs(domain, NONE):
         return None
-    x, y = _paired(results, domain, algorithm, NONE)
+    x, y = results.paired(domain, algorithm, NONE)
     if not len(x):
         return None
     comparison = paired_comparison(x, y, margin=margin)
@@ -136,14 +130,6 @@ def gain_table(results: Results) -> list[dict[str, Any]]:
     return rows
 
 
-def _cell(d: dict[str, Any] | None) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    if d.get("ci_low") is None:
-        return f"{d['mean']:.1f}"
-    return f"{d['mean']:.1f} [{d['ci_low']:.1f}, {d['ci_high']:.1f}]"
-
-
 def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]:
     """The section "What drives the gain" (empty when no domain has the ablation's runs)."""
     if not rows:
@@ -171,7 +157,7 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
     for row in rows:
         versus = {c["algorithm"]: c for c in row["versus_no_landmarks"]}
         share = row["lambda_one_share"]
-        cells = [_cell(row["steps"].get(a)) for a in LADDER]
+        cells = [interval(row["steps"].get(a), 1) for a in LADDER]
         tests = []
         for algorithm in (LANDMARK, MDD, DDCF):
             c = versus.get(algorithm)
@@ -182,35 +168,26 @@ def render_markdown(rows: list[dict[str, Any]], interval_note: str) -> list[str]
             comparison = c.get("comparison") or {"difference": {}, "ratio": {}}
             diff = comparison["difference"]
             ratio = comparison["ratio"]
-            interval = (
+            bounds = (
                 f" [{diff['ci_low']:+.1f}, {diff['ci_high']:+.1f}]"
                 if diff.get("ci_low") is not None
                 else ""
             )
-            ratio_text = (
-                f"{ratio['mean']:.2f} [{ratio['ci_low']:.2f}, {ratio['ci_high']:.2f}]"
-                if ratio.get("ci_low") is not None
-                else ("–" if ratio.get("mean") is None else f"{ratio['mean']:.2f}")
-            )
+            ratio_text = interval(ratio, 2)
+            p_raw = p_value(c["p_value_two_sided"], equals=False)
+            p_holm = p_value(c.get("p_value_adjusted"), equals=False)
             tests.append(
-                f"{c['difference']:+.1f}{interval}, ×{ratio_text} (p "
-                f"{_p_text(c['p_value_two_sided'])}, Holm {_p_text(c.get('p_value_adjusted'))}): "
+                f"{c['difference']:+.1f}{bounds}, ×{ratio_text} (p {p_raw}, Holm {p_holm}): "
                 f"{c['outcome']}"
             )
         lines.append(
-            f"| {DOMAIN_LABELS.get(row['domain'], row['domain'])} | "
+            f"| {domain_label(row['domain'])} | "
             + " | ".join(cells)
             + f" | {'–' if share is None else f'{share:.2f}'} | "
             + " | ".join(tests)
             + " |"
         )
     return lines
-
-
-def _p_text(p: float | None) -> str:
-    if p is None:
-        return "–"
-    return "< 0.001" if p < 0.001 else f"{p:.3f}"
 
 
 def figure(rows: list[dict[str, Any]], directory: Path) -> list[str]:
@@ -234,14 +211,14 @@ def figure(rows: list[dict[str, Any]], directory: Path) -> list[str]:
                 yerr=[[mean - low], [high - mean]],
                 capsize=3,
                 color=COLOURS.get(algorithm),
-                label=ALGORITHM_LABELS.get(algorithm, algorithm),
+                label=algorithm_label(algorithm),
             )
             paper = PAPER_TABLE2.get(row["domain"], {}).get(algorithm)
             if paper is not None:
                 ax.plot(i, paper[0], marker="_", markersize=18, color="black", mew=2)
         ax.set_xticks(x, [RUNG_LABELS[a] for a in LADDER], rotation=35, ha="right", fontsize=8)
         ax.set_ylim(bottom=0)
-        ax.set_title(DOMAIN_LABELS.get(row["domain"], row["domain"]), fontsize=10)
+        ax.set_title(domain_label(row["domain"]), fontsize=10)
     axes[0][0].set_ylabel("mean steps per episode")
     fig.suptitle(
         "What drives the gain: mean steps per episode (bars: ours with 95% bootstrap intervals; "

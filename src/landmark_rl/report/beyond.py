@@ -15,7 +15,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from landmark_rl.report.claim_rules import ALPHA
-from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.formats import algorithm_label, domain_label, interval
 from landmark_rl.report.stats import holm, paired_comparison
 
 if TYPE_CHECKING:
@@ -48,24 +48,18 @@ REFERENCES = (
 )
 
 
-def _by_run(results: Results, domain: str, entry: str) -> dict[int, float]:
-    return {s.run: float(s.mean_steps) for s in results.runs(domain, entry)}
-
-
 def beyond_table(results: Results) -> list[dict[str, Any]]:
     """One row per (domain, new entry, reference) with both present; Holm over all rows."""
     rows: list[dict[str, Any]] = []
     for domain in results.domains:
         for entry in NEW_ENTRIES:
-            mine = _by_run(results, domain, entry)
-            if not mine:
+            if not results.runs(domain, entry):
                 continue
             for ref in REFERENCES:
-                theirs = _by_run(results, domain, ref)
-                runs = sorted(set(mine) & set(theirs))
-                if len(runs) < 2:
+                mine, theirs = results.paired(domain, entry, ref)
+                if len(mine) < 2:
                     continue
-                c = paired_comparison([mine[r] for r in runs], [theirs[r] for r in runs])
+                c = paired_comparison(mine, theirs)
                 rows.append(
                     {
                         "domain": domain,
@@ -89,18 +83,9 @@ def beyond_table(results: Results) -> list[dict[str, Any]]:
     return rows
 
 
-def _label(entry: str) -> str:
-    return ALGORITHM_LABELS.get(entry, entry)
-
-
 def _ratio_text(row: dict[str, Any]) -> str:
-    r = row["ratio"]
     mark = {"faster": " ✓", "slower": " ✗"}.get(row["verdict"], "")
-
-    def num(x: float | None) -> str:
-        return "–" if x is None else f"{x:.2f}"
-
-    return f"{num(r['mean'])} [{num(r['ci_low'])}, {num(r['ci_high'])}]{mark}"
+    return interval(row["ratio"], 2, bracket=True) + mark
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -124,15 +109,15 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         entries = [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
         lines += [
             "",
-            f"### {DOMAIN_LABELS.get(domain, domain)}",
+            f"### {domain_label(domain)}",
             "",
-            "| entry | n | " + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
+            "| entry | n | " + " | ".join(f"/ {algorithm_label(r)}" for r in refs) + " |",
             "|---|---:|" + "---:|" * len(refs),
         ]
         for e in entries:
             n = max(cells[(e, r)]["n"] for r in refs if (e, r) in cells)
             row_cells = [_ratio_text(cells[(e, r)]) if (e, r) in cells else "–" for r in refs]
-            lines.append(f"| {_label(e)} | {n} | " + " | ".join(row_cells) + " |")
+            lines.append(f"| {algorithm_label(e)} | {n} | " + " | ".join(row_cells) + " |")
     lines += ["", "Where each new entry helps and where it does not:", ""]
     for e in NEW_ENTRIES:
         mine = [r for r in rows if r["entry"] == e]
@@ -143,15 +128,13 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
             by_ref: dict[str, list[str]] = {}
             for r in mine:
                 if r["verdict"] == verdict:
-                    by_ref.setdefault(r["reference"], []).append(
-                        DOMAIN_LABELS.get(r["domain"], r["domain"])
-                    )
+                    by_ref.setdefault(r["reference"], []).append(domain_label(r["domain"]))
             for ref, domains in by_ref.items():
-                parts.append(f"{verdict} than {_label(ref)} on {', '.join(domains)}")
+                parts.append(f"{verdict} than {algorithm_label(ref)} on {', '.join(domains)}")
         rest = sum(r["verdict"] == "no difference shown" for r in mine)
         if not parts:
             parts.append(f"no difference shown in any of its {len(mine)} comparisons")
         elif rest:
             parts.append(f"no difference shown in the other {rest} of {len(mine)}")
-        lines.append(f"- **{_label(e)}**: " + "; ".join(parts) + ".")
+        lines.append(f"- **{algorithm_label(e)}**: " + "; ".join(parts) + ".")
     return lines

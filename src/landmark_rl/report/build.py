@@ -17,6 +17,7 @@ import json
 import math
 import sys
 from collections.abc import Iterable
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -28,20 +29,14 @@ from landmark_rl.experiments.spec import algorithm_preset
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules, robustness
 from landmark_rl.report.ablation import gain_table
-from landmark_rl.report.ablation import render_markdown as render_gain
 from landmark_rl.report.beyond import beyond_table
-from landmark_rl.report.beyond import render_markdown as render_beyond
 from landmark_rl.report.claim_rules import ALPHA, CLOSE_GAP_FRACTION  # noqa: F401 (re-exported)
 from landmark_rl.report.context import SWEEP_MARK, context_table
-from landmark_rl.report.context import render_markdown as render_context
 from landmark_rl.report.continuous import is_continuous_spec, write_continuous_report
 from landmark_rl.report.data import SweepData
 from landmark_rl.report.diagnostics import build_diagnostics, cpu_claim, replace_claim
-from landmark_rl.report.diagnostics import render_markdown as render_diagnostics
 from landmark_rl.report.findings import findings
 from landmark_rl.report.paper import (
-    ALGORITHM_LABELS,
-    DOMAIN_LABELS,
     PAPER_EPISODES,
     PAPER_FIGURE_CLAIMS,
     PAPER_TABLE1,
@@ -50,7 +45,12 @@ from landmark_rl.report.paper import (
 )
 from landmark_rl.report.plots import write_figures
 from landmark_rl.report.presets import preset_table
-from landmark_rl.report.presets import render_markdown as render_presets
+from landmark_rl.report.render import (
+    COMPARISON_NOTES,
+    INTERVAL_NOTE,
+    episodes_note,
+    render_markdown,
+)
 from landmark_rl.report.results import (  # noqa: F401 (re-exported)
     AUTOMATIC,
     DDCF,
@@ -68,12 +68,6 @@ from landmark_rl.report.stats import (
     EQUIVALENCE_MARGIN,
     TIE_TOLERANCE,
     paired_comparison,
-)
-
-#: What the report says about its intervals (every table's intervals are these).
-INTERVAL_NOTE = (
-    "95% BCa bootstrap intervals of the mean over runs (scipy.stats.bootstrap, 9999 resamples, "
-    "fixed seed; percentile bootstrap where BCa is undefined), clipped to the quantity's range"
 )
 
 # ----------------------------------------------------------------------------- tables
@@ -211,11 +205,7 @@ def paired_runs(
 ) -> claim_rules.PairedRuns:
     """One quantity of every (domain, entry) of the results, by run index, for paired checks."""
     return claim_rules.PairedRuns(
-        {
-            (d, a): {s.run: float(getattr(s, attr)) for s in results.runs(d, a)}
-            for d in results.domains
-            for a in results.algorithms
-        },
+        {(d, a): results.by_run(d, a, attr) for d in results.domains for a in results.algorithms},
         margin=margin,
         tie_tolerance=tie_tolerance,
         seeding=seeding,
@@ -316,23 +306,6 @@ def claims(
 # ----------------------------------------------------------------------------- writing
 
 
-#: What the report says about its comparisons, by the store's seeding design.
-COMPARISON_NOTES = {
-    "common": (
-        "Seeding: common random numbers (runs of different entries with the same domain and run "
-        "index share their random stream), so every comparison between two entries is paired "
-        "run by run: paired bootstrap intervals of the difference and of the ratio of means, "
-        "paired t-tests, Holm-adjusted within each claim (docs/semantics.md#statistics)."
-    ),
-    "per_algorithm": (
-        "Seeding: per algorithm (results made under the former design: every entry has its own "
-        "random stream, so runs of different entries are independent). Comparisons still pair "
-        "runs by index, which is valid for independent runs but gains nothing from shared "
-        "streams; two entries that take the same decisions still differ by seed noise here."
-    ),
-}
-
-
 def episode_differences(spec: dict[str, Any]) -> dict[str, dict[str, int]]:
     """Domains whose episode count per run differs from the paper's: domain → ours and paper's."""
     out = {}
@@ -343,30 +316,86 @@ def episode_differences(spec: dict[str, Any]) -> dict[str, dict[str, int]]:
     return out
 
 
-def episodes_note(differences: dict[str, dict[str, int]]) -> str | None:
-    """The words put beside every comparison with the paper's numbers when episodes differ."""
-    if not differences:
-        return None
-    parts = [
-        f"{_dl(d)} {v['episodes']} (paper {v['paper_episodes']})" for d, v in differences.items()
-    ]
-    return "episodes per run differ from the paper's: " + ", ".join(parts)
+#: One row of a table or one entry of a section, as report.json holds it.
+Row = dict[str, Any]
+
+
+@dataclass
+class ReportContent:
+    """The content of a report: what report.json holds, one field per top-level key, in the
+    order written. Rows are plain data (numbers, strings, lists, dicts; non-finite numbers
+    become ``null`` when written).
+
+    Attributes:
+        spec_hash, name, spec: the spec directory's manifest.
+        seeding: the seeding design, and ``comparisons`` what it means for the comparisons.
+        statistics: the tests' settings (alpha, equivalence margin, tie tolerance, tests).
+        episodes_differ_from_paper: domain → our and the paper's episodes per run, where they
+            differ.
+        runs_found, runs_expected: runs stored and runs the spec asks for (its own domains).
+        confidence: the intervals' confidence level; ``intervals`` says how they are made.
+        table1, table2, table3, identification: Table 1, Table 2, Table 3, Figures 4-5's rows.
+        what_drives_the_gain, discovery_presets, in_context, beyond_trace_cutting: those
+            sections' rows.
+        claims: the paper's claims with verdicts and evidence.
+        cpu_split, oracle, identification_timeline, identification_cpu, cpu_pass: the
+            diagnostics (:func:`~landmark_rl.report.diagnostics.build_diagnostics`).
+        paper_figures: what the paper says of Figures 4 and 5.
+        robustness: the section over layouts (``None`` without [layouts] runs).
+        findings: the sentences report.md opens with (built from the rest).
+        figures: figure name → files, once written.
+    """
+
+    spec_hash: str | None
+    name: str | None
+    spec: dict[str, Any]
+    seeding: str
+    comparisons: str
+    statistics: dict[str, Any]
+    episodes_differ_from_paper: dict[str, dict[str, int]]
+    runs_found: int
+    runs_expected: int
+    confidence: float
+    table1: list[Row]
+    table2: list[Row]
+    table3: list[Row]
+    identification: list[Row]
+    what_drives_the_gain: list[Row]
+    discovery_presets: list[Row]
+    in_context: list[Row]
+    beyond_trace_cutting: list[Row]
+    intervals: str
+    claims: list[Row]
+    cpu_split: dict[str, Any]
+    oracle: list[Row]
+    identification_timeline: list[Row]
+    identification_cpu: list[Row]
+    cpu_pass: dict[str, Any] | None
+    paper_figures: dict[str, str]
+    robustness: dict[str, Any] | None
+    findings: list[Row] = field(default_factory=list)
+    figures: dict[str, list[str]] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The content as one dict in report.json's key order (shallow: the rows are shared)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def build_report(
-    spec_dir: str | Path,
+    spec_dir: str | Path | SweepData,
     *,
     margin: float = EQUIVALENCE_MARGIN,
     tie_tolerance: float = TIE_TOLERANCE,
-) -> dict[str, Any]:
-    """The report's content as plain data (what ``report.json`` holds).
+) -> ReportContent:
+    """The report's content (what ``report.json`` holds).
 
     Args:
-        spec_dir: a spec directory of a results root.
+        spec_dir: a spec directory of a results root, or its data already read
+            (:meth:`SweepData.load <landmark_rl.report.data.SweepData.load>`).
         margin: equivalence margin of every TOST, relative to the reference mean.
         tie_tolerance: relative tolerance under which two means count as equal.
     """
-    sweep = SweepData.load(spec_dir)
+    sweep = spec_dir if isinstance(spec_dir, SweepData) else SweepData.load(spec_dir)
     manifest, spec, seeding, results = sweep.manifest, sweep.spec, sweep.seeding, sweep.results
     entry_runs = spec.get("entry_runs", {})
     expected = len(spec.get("domains", ())) * sum(
@@ -381,13 +410,13 @@ def build_report(
     for claim in judged:
         if note and claim.get("paper_verdict") != claim_rules.NOT_COMPUTABLE:
             claim["paper_episodes_note"] = note
-    content = {
-        "spec_hash": manifest.get("spec_hash"),
-        "name": manifest.get("name"),
-        "spec": spec,
-        "seeding": seeding,
-        "comparisons": COMPARISON_NOTES.get(seeding, COMPARISON_NOTES["per_algorithm"]),
-        "statistics": {
+    content = ReportContent(
+        spec_hash=manifest.get("spec_hash"),
+        name=manifest.get("name"),
+        spec=spec,
+        seeding=seeding,
+        comparisons=COMPARISON_NOTES.get(seeding, COMPARISON_NOTES["per_algorithm"]),
+        statistics={
             "alpha": ALPHA,
             "equivalence_margin": margin,
             "tie_tolerance": tie_tolerance,
@@ -395,26 +424,29 @@ def build_report(
             "for equivalence, Holm–Bonferroni within each claim",
             "paper_test": "Welch t on the paper's Table 2 summaries (unpaired)",
         },
-        "episodes_differ_from_paper": differences,
-        "runs_found": results.n_runs,
-        "runs_expected": expected,
-        "confidence": CONFIDENCE,
-        "table1": table1(spec.get("domains") or results.domains),
-        "table2": table2(results),
-        "table3": table3(results),
-        "identification": discovery_table(results),
-        "what_drives_the_gain": gain_table(results),
-        "discovery_presets": preset_table(results),
-        "in_context": context_table(results),
-        "beyond_trace_cutting": beyond_table(results),
-        "intervals": INTERVAL_NOTE,
-        "claims": judged,
-        **diagnostics,
-        "paper_figures": PAPER_FIGURE_CLAIMS,
-        "robustness": robustness.build(sweep, margin=margin, tie_tolerance=tie_tolerance),
-        "_results": results,
-    }
-    content["findings"] = findings(content)
+        episodes_differ_from_paper=differences,
+        runs_found=results.n_runs,
+        runs_expected=expected,
+        confidence=CONFIDENCE,
+        table1=table1(spec.get("domains") or results.domains),
+        table2=table2(results),
+        table3=table3(results),
+        identification=discovery_table(results),
+        what_drives_the_gain=gain_table(results),
+        discovery_presets=preset_table(results),
+        in_context=context_table(results),
+        beyond_trace_cutting=beyond_table(results),
+        intervals=INTERVAL_NOTE,
+        claims=judged,
+        cpu_split=diagnostics["cpu_split"],
+        oracle=diagnostics["oracle"],
+        identification_timeline=diagnostics["identification_timeline"],
+        identification_cpu=diagnostics["identification_cpu"],
+        cpu_pass=diagnostics["cpu_pass"],
+        paper_figures=PAPER_FIGURE_CLAIMS,
+        robustness=robustness.build(sweep, margin=margin, tie_tolerance=tie_tolerance),
+    )
+    content.findings = findings(content.to_dict())
     return content
 
 
@@ -441,16 +473,15 @@ def write_report(
 
 
 def _write_report_locked(spec_dir: Path, out: Path, figures: bool) -> Path:
-    content = build_report(spec_dir)
-    results: Results = content.pop("_results")
-    figure_files: dict[str, list[str]] = {}
+    sweep = SweepData.load(spec_dir)
+    content = build_report(sweep)
     if figures:
-        figure_files = write_figures(results, content, out / "figures")
-        figure_files.update(robustness.write_figures(content["robustness"], out / "figures"))
-    content["figures"] = figure_files
-    write_text_atomically(out / "report.json", json.dumps(_json_safe(content), indent=2) + "\n")
+        content.figures = write_figures(sweep.results, content.to_dict(), out / "figures")
+        content.figures.update(robustness.write_figures(content.robustness, out / "figures"))
+    data = content.to_dict()
+    write_text_atomically(out / "report.json", json.dumps(_json_safe(data), indent=2) + "\n")
     md_path = out / "report.md"
-    write_text_atomically(md_path, render_markdown(content))
+    write_text_atomically(md_path, render_markdown(data))
     return md_path
 
 
@@ -466,252 +497,6 @@ def _json_safe(value: Any) -> Any:
     if isinstance(value, np.bool_):
         return bool(value)
     return value
-
-
-def _fmt(value: Any, digits: int = 2) -> str:
-    if value is None:
-        return "–"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return "–" if not math.isfinite(value) else f"{value:.{digits}f}"
-    return str(value)
-
-
-def _est(d: dict[str, Any], digits: int = 2) -> str:
-    if not d or d.get("n", 0) == 0 or d.get("mean") is None:
-        return "–"
-    if "ci_method" in d:  # a bootstrap interval: asymmetric, shown as [low, high]
-        if d.get("ci_low") is None:
-            return f"{d['mean']:.{digits}f}"
-        return f"{d['mean']:.{digits}f} [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
-    if d.get("ci_half_width") is None:
-        return f"{d['mean']:.{digits}f}"
-    return f"{d['mean']:.{digits}f} ± {d['ci_half_width']:.{digits}f}"
-
-
-def _dl(domain: str) -> str:
-    return DOMAIN_LABELS.get(domain, domain)
-
-
-def _al(algorithm: str) -> str:
-    return ALGORITHM_LABELS.get(algorithm, algorithm)
-
-
-def render_markdown(content: dict[str, Any]) -> str:
-    """report.md from the report content."""
-    spec = content.get("spec", {})
-    # A spec without any of the paper's domains (MiniGrid layouts, generated maps) judges the
-    # paper's claims on other domains: the paper's own evidence lines would only repeat its five.
-    paper_domains = any(d in PAPER_TABLE1 for d in spec.get("domains", []))
-    if paper_domains:
-        about_domains = (
-            "The paper's maps are not published, so our domains are reconstructions "
-            "(docs/semantics.md#reconstruction): numbers are ours beside the paper's, not a match "
-            "of them."
-        )
-        claims_heading = "## Claims of the paper"
-        paper_column = (
-            "*Paper's numbers*: the same rule applied to the paper's own Table 2 (means, SDs "
-            "recovered from its 95% CIs, n = 50 runs) or Table 3; *not computable* where the paper "
-            "prints no numbers (Figures 4 and 5)."
-        )
-    else:
-        about_domains = "None of these domains is one of the paper's five."
-        claims_heading = "## Claims of the paper, judged on these domains"
-        paper_column = (
-            "*Paper's numbers*: the same rule on the paper's own tables, that is on its five "
-            "domains, for comparison only (the paper's own evidence lines are left out)."
-        )
-    statistics = content.get("statistics", {})
-    margin = statistics.get("equivalence_margin", EQUIVALENCE_MARGIN)
-    lines = [
-        f"# Reproduction report: {content.get('name')} [{content.get('spec_hash')}]",
-        "",
-    ]
-    if content.get("findings"):
-        lines += ["## Findings", ""]
-        lines += [" ".join(f["text"] for f in content["findings"]), ""]
-    lines += [
-        f"Runs found: {content['runs_found']} of {content['runs_expected']}. Intervals: "
-        f"{content.get('intervals', INTERVAL_NOTE)} (n shown); Table 2 gives the Student-t "
-        "half-width beside, the form of the paper's ±. " + about_domains,
-        "",
-        content.get("comparisons", COMPARISON_NOTES["per_algorithm"]),
-        "",
-        claims_heading,
-        "",
-        "*Our runs*: the rule applied to our runs, paired by run index. " + paper_column,
-        "",
-        f"Every test is at α = {ALPHA}; p-values are Holm-adjusted within each claim (raw p, "
-        f"then the adjusted one); equivalence margin ±{margin:g} × the reference mean. A check "
-        "is *inconclusive* when the runs can decide neither way (too few or too noisy): two "
-        "reports of one protocol disagree only when one says *holds* and the other *does not "
-        "hold*. A claim whose entries the spec did not run is *not computable*.",
-        "",
-        "| claim | our runs | paper's numbers | rule |",
-        "|---|---|---|---|",
-    ]
-    for claim in content["claims"]:
-        paper_text = claim.get("paper_verdict", claim_rules.NOT_COMPUTABLE)
-        if claim.get("paper_episodes_note"):
-            paper_text += f" ({claim['paper_episodes_note']})"
-        ours_text = f"**{claim['verdict']}**"
-        if claim.get("missing_entries"):
-            ours_text += " (not run: " + ", ".join(claim["missing_entries"]) + ")"
-        lines.append(f"| {claim['claim']} | {ours_text} | {paper_text} | {claim['rule']} |")
-    lines += ["", "Evidence per domain:", ""]
-    for claim in content["claims"]:
-        lines.append(
-            f"- **{claim['claim']}** — ours: {claim['verdict']}; paper's numbers: "
-            f"{claim.get('paper_verdict', claim_rules.NOT_COMPUTABLE)}"
-            + (f" ({claim['paper_note']})" if claim.get("paper_note") else "")
-            + (f" ({claim['paper_test']})" if claim.get("paper_test") else "")
-            + (f"; {claim['paper_episodes_note']}" if claim.get("paper_episodes_note") else "")
-        )
-        for check in claim["checks"]:
-            lines.append("  - " + _check_text(check))
-        for check in claim.get("paper_checks", []) if paper_domains else []:
-            lines.append("  - paper: " + _check_text(check))
-    lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
-    lines += render_presets(content.get("discovery_presets", []))
-    lines += render_context(content.get("in_context", []))
-    lines += render_beyond(content.get("beyond_trace_cutting", []))
-    lines += [
-        "",
-        "## Table 1: domains",
-        "",
-        "| domain | S | A | Ω | landmarks | paper S / A / Ω / landmarks | matches |",
-        "|---|---:|---:|---:|---:|---|---|",
-    ]
-    for row in content["table1"]:
-        paper = " / ".join(
-            _fmt(row[f"paper_{k}"]) for k in ("states", "actions", "observations", "landmarks")
-        )
-        lines.append(
-            f"| {_dl(row['domain'])} | {_fmt(row['states'])} | {_fmt(row['actions'])} | "
-            f"{_fmt(row['observations'])} | {_fmt(row['landmarks'])} | {paper} | "
-            f"{_fmt(row['matches_paper'])} |"
-        )
-    episodes = {d: spec.get("episodes", {})[d] for d in spec.get("domains", [])}
-    lines += [
-        "",
-        "## Table 2: mean steps per episode",
-        "",
-        "Mean over all episodes of a run, then the mean over runs with its 95% BCa bootstrap "
-        "interval [low, high] (clipped to ≥ 1 step), and the Student-t half-width (± t, the form "
-        "of the paper's own ± 95% CI). *Paper value in our CI* uses the bootstrap interval. "
-        "Success: fraction of episodes that reached a goal (bootstrap interval, clipped to "
-        "[0, 1]). SarsaLandmark with no landmarks is the ablation (not in the paper). "
-        f"Episodes per run: {', '.join(f'{_dl(d)} {n}' for d, n in episodes.items())}."
-        + (
-            f" Beside the paper's values: {episodes_note(content['episodes_differ_from_paper'])}."
-            if content.get("episodes_differ_from_paper")
-            else ""
-        ),
-        "",
-        "| domain | algorithm | ours [95% bootstrap] | ± t | success | n | paper | "
-        "paper value in our CI |",
-        "|---|---|---:|---:|---:|---:|---:|---|",
-    ]
-    for row in content["table2"]:
-        paper = (
-            f"{row['paper_mean']:.2f} ± {row['paper_ci_half_width']:.2f}"
-            if row["paper_mean"] is not None
-            else "–"
-        )
-        lines.append(
-            f"| {_dl(row['domain'])} | {_al(row['algorithm'])} | {_est(row)} | "
-            f"{_fmt(row.get('t_ci_half_width'))} | {_est(row.get('success_rate', {}), 3)} | "
-            f"{row['n']} | {paper} | {_fmt(row['paper_in_our_ci'])} |"
-        )
-    lines += _table2_wide(content["table2"], paper_domains)
-    lines += [
-        "",
-        "## Table 3: concepts used by the DD search",
-        "",
-        "|C|: concepts seen (MDD searches all of them); |C_f|: the filtered set DDCF searches. "
-        "Means over the DD searches of a run, then over runs, with 95% BCa bootstrap intervals.",
-        "",
-        "| domain | MDD \\|C\\| | paper MDD | DDCF \\|C_f\\| | paper DDCF | DDCF \\|C\\| | "
-        "DDCF \\|C_f\\| / \\|C\\| [paired] | paper DDCF / MDD |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
-    ]
-    for row in content["table3"]:
-        lines.append(
-            f"| {_dl(row['domain'])} | {_est(row['mdd_searched_concepts'], 1)} | "
-            f"{_fmt(row['paper_mdd'])} | {_est(row['ddcf_searched_concepts'], 1)} | "
-            f"{_fmt(row['paper_ddcf'])} | {_est(row['ddcf_concepts'], 1)} | "
-            f"{_interval_text(row.get('ddcf_searched_fraction'), 2)} | "
-            f"{_fmt(row.get('paper_ddcf_over_mdd'))} |"
-        )
-    lines += [
-        "",
-        "DDCF searches a filtered subset C_f of the concepts C it has seen (Algorithm 2), so "
-        '|C_f| ≤ |C| by construction: "DDCF uses fewer concepts" cannot fail and is not '
-        "judged as a claim; the table measures the size of the reduction instead (the paper's "
-        "own DDCF |C_f| / MDD |C| beside).",
-    ]
-    lines += [
-        "",
-        "## Identification: CPU time, precision, recall (Figures 4 and 5)",
-        "",
-        ("Paper: " if paper_domains else "The paper, on its five domains: ")
-        + f"{content['paper_figures']['figure4']} {content['paper_figures']['figure5']}",
-        "",
-        "Means over runs with 95% BCa bootstrap intervals, clipped to the quantity's range "
-        "(precision and recall in [0, 1], seconds and counts ≥ 0).",
-        "",
-        "| domain | method | CPU seconds | precision | recall | landmarks identified |",
-        "|---|---|---:|---:|---:|---:|",
-    ]
-    for row in content["identification"]:
-        lines.append(
-            f"| {_dl(row['domain'])} | {_al(row['algorithm'])} | "
-            f"{_est(row['identification_cpu_seconds'], 3)} | {_est(row['precision'])} | "
-            f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
-        )
-    lines += render_diagnostics(content)
-    robustness_lines = robustness.render(content.get("robustness"))
-    if robustness_lines:
-        lines += ["", *robustness_lines]
-    figures = content.get("figures", {})
-    if figures:
-        lines += ["", "## Figures", ""]
-        for name, files in figures.items():
-            png = next((f for f in files if f.endswith(".png")), None)
-            if png:
-                lines += [f"### {name}", "", f"![{name}]({png})", ""]
-    return "\n".join(lines).rstrip() + "\n"
-
-
-def _table2_wide(rows: list[dict[str, Any]], paper_domains: bool = True) -> list[str]:
-    """Table 2 in the paper's layout (one row per domain, one column per algorithm)."""
-    algorithms = list(dict.fromkeys(r["algorithm"] for r in rows))
-    domains = list(dict.fromkeys(r["domain"] for r in rows))
-    if not rows:
-        return []
-    cells = {(r["domain"], r["algorithm"]): r for r in rows}
-    lines = [
-        "",
-        "In the paper's layout (ours, with the paper's mean in parentheses):"
-        if paper_domains
-        else "In the paper's layout (one row per domain):",
-        "",
-        "| domain | " + " | ".join(_al(a) for a in algorithms) + " |",
-        "|---|" + "---:|" * len(algorithms),
-    ]
-    for domain in domains:
-        out = []
-        for algorithm in algorithms:
-            row = cells.get((domain, algorithm))
-            if row is None:
-                out.append("–")
-                continue
-            paper = f" ({row['paper_mean']:.2f})" if row["paper_mean"] is not None else ""
-            out.append(_est(row, 1) + paper)
-        lines.append(f"| {_dl(domain)} | " + " | ".join(out) + " |")
-    return lines
 
 
 def out_of_range(content: dict[str, Any]) -> list[str]:
@@ -746,81 +531,3 @@ def out_of_range(content: dict[str, Any]) -> list[str]:
             if value is not None and not lo <= value <= hi:
                 problems.append(f"{where}: {key} {end} = {value} outside [{lo}, {hi}]")
     return problems
-
-
-def _p_text(p: float | None) -> str:
-    if p is None:
-        return "–"
-    return "< 0.001" if p < 0.001 else f"= {p:.3f}"
-
-
-def _interval_text(d: dict[str, Any] | None, digits: int = 2, signed: bool = False) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    f = f"{{:{'+' if signed else ''}.{digits}f}}"
-    text = f.format(d["mean"])
-    if d.get("ci_low") is not None and d.get("ci_high") is not None:
-        text += f" [{f.format(d['ci_low'])}, {f.format(d['ci_high'])}]"
-    return text
-
-
-def _check_text(check: dict[str, Any]) -> str:
-    """One line of evidence: the two means, the effect (difference and ratio with intervals),
-    the raw and Holm-adjusted p, and the outcome."""
-    domain = _dl(check["domain"])
-    if "missing" in check:
-        return f"{domain}: not computable (not run: {', '.join(check['missing'])})"
-    if "ratio_ci_low" in check:  # the CPU claim (diagnostics.cpu_claim)
-        return _cpu_check_text(check)
-    # A report.json written before paired checks names the sides differently.
-    first = check.get("first") or check.get("better") or check.get("algorithm", "?")
-    second = check.get("second") or check.get("worse") or check.get("versus", LANDMARK)
-    mean_first = _first_present(check, "mean_first", "mean_better", "mean_automatic")
-    mean_second = _first_present(check, "mean_second", "mean_worse", "mean_sarsa_landmark")
-    what = check.get("attribute", "mean steps")
-    effect = check.get("effect") or {}
-    parts = [
-        f"{domain}: {what} {_al(first)} {_g(mean_first)} vs {_al(second)} {_g(mean_second)}",
-        f"difference {_interval_text(effect.get('difference'), 2, signed=True)}",
-        f"ratio {_interval_text(effect.get('ratio'), 3)}",
-    ]
-    if check.get("relation") == "close":
-        parts.append(
-            f"margin {_fmt(check.get('margin'))} (gap closed {_fmt(check.get('gap_closed'))})"
-        )
-    elif check.get("relation") == "equivalent":
-        parts.append(f"margin ±{_fmt(check.get('margin'))}")
-    key = "p_equivalence" if check.get("relation") == "equivalent" else "p_value"
-    label = "TOST p" if key == "p_equivalence" else "p"
-    parts.append(
-        f"{label} {_p_text(check.get(key))} (Holm {_p_text(check.get(f'{key}_adjusted'))})"
-    )
-    if check.get("relation") == "equivalent":
-        parts.append(
-            f"difference p {_p_text(check.get('p_value'))} "
-            f"(Holm {_p_text(check.get('p_value_adjusted'))})"
-        )
-    return "; ".join(parts) + f": {check.get('outcome', 'n/a')}"
-
-
-def _g(value: Any) -> str:
-    return "–" if not isinstance(value, (int, float)) else f"{value:.4g}"
-
-
-def _first_present(check: dict[str, Any], *keys: str) -> Any:
-    return next((check[k] for k in keys if check.get(k) is not None), None)
-
-
-def _cpu_check_text(check: dict[str, Any]) -> str:
-    ratio = {
-        "mean": check.get("ratio"),
-        "ci_low": check.get("ratio_ci_low"),
-        "ci_high": check.get("ratio_ci_high"),
-    }
-    text = (
-        f"{_dl(check['domain'])}: identification CPU DDCF / MDD {_interval_text(ratio, 2)} "
-        f"({check.get('source', '')})"
-    )
-    for i, outcome in enumerate(check.get("pass_outcomes") or [], start=1):
-        text += f"; pass {i}: {outcome}"
-    return text + f": {check.get('outcome')}"

@@ -23,7 +23,7 @@ from landmark_rl.baselines import optimal_steps
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import SWEEP_MARK, parse_sweep_entry
 from landmark_rl.report.canvas import COLOURS, save, subplots
-from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.formats import algorithm_label, domain_label, interval, number
 from landmark_rl.report.stats import paired_comparison
 
 if TYPE_CHECKING:
@@ -56,8 +56,8 @@ def label(entry: str) -> str:
     if sweep is not None:
         algorithm, setting = sweep
         ((key, value),) = setting.items()
-        return f"{ALGORITHM_LABELS.get(algorithm, algorithm)}, {key} = {value}"
-    return ALGORITHM_LABELS.get(entry, entry)
+        return f"{algorithm_label(algorithm)}, {key} = {value}"
+    return algorithm_label(entry)
 
 
 def _entries(results: Results, domain: str) -> list[str]:
@@ -70,20 +70,14 @@ def _entries(results: Results, domain: str) -> list[str]:
     )
 
 
-def _by_run(results: Results, domain: str, entry: str, attr: str) -> dict[int, float]:
-    return {s.run: float(getattr(s, attr)) for s in results.runs(domain, entry)}
-
-
 def _paired(results: Results, domain: str, entry: str, attr: str) -> dict[str, Any] | None:
     """The paired ratio entry / Sarsa(λ) over the run indices both have."""
     if entry == REFERENCE or not results.runs(domain, REFERENCE):
         return None
-    mine = _by_run(results, domain, entry, attr)
-    ref = _by_run(results, domain, REFERENCE, attr)
-    runs = sorted(set(mine) & set(ref))
-    if not runs:
+    mine, ref = results.paired(domain, entry, REFERENCE, attr)
+    if not len(mine):
         return None
-    comparison = paired_comparison([mine[r] for r in runs], [ref[r] for r in runs])
+    comparison = paired_comparison(mine, ref)
     return {
         "n": comparison.n,
         "ratio": comparison.ratio.to_dict(),
@@ -139,22 +133,8 @@ def context_table(results: Results) -> list[dict[str, Any]]:
     return rows
 
 
-def _num(x: Any, digits: int = 1) -> str:
-    return (
-        "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:.{digits}f}"
-    )
-
-
-def _cell(d: dict[str, Any] | None, digits: int = 1) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    if d.get("ci_low") is None:
-        return _num(d["mean"], digits)
-    return f"{_num(d['mean'], digits)} [{_num(d['ci_low'], digits)}, {_num(d['ci_high'], digits)}]"
-
-
 def _ratio(d: dict[str, Any] | None) -> str:
-    return "–" if not d else _cell(d.get("ratio"), 2)
+    return "–" if not d else interval(d.get("ratio"), 2)
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -177,10 +157,10 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "observations and actions; the λ sweep varies Sarsa(λ)'s λ (fewer runs, see n).",
     ]
     for row in rows:
-        domain = DOMAIN_LABELS.get(row["domain"], row["domain"])
+        domain = domain_label(row["domain"])
         lines += [
             "",
-            f"### {domain}: optimum {_num(row['optimum_steps'], 2)} steps",
+            f"### {domain}: optimum {number(row['optimum_steps'], 2)} steps",
             "",
             "| entry | n | learning | × opt. | / Sarsa(λ) | greedy | × opt. | / Sarsa(λ) | "
             "greedy success |",
@@ -188,10 +168,10 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         ]
         for e in row["entries"]:
             lines.append(
-                f"| {e['label']} | {e['steps'].get('n', '–')} | {_cell(e['steps'])} | "
-                f"{_cell(e['steps_x_optimum'], 2)} | {_ratio(e['steps_vs_sarsa_lambda'])} | "
-                f"{_cell(e['greedy'])} | {_cell(e['greedy_x_optimum'], 2)} | "
-                f"{_ratio(e['greedy_vs_sarsa_lambda'])} | {_cell(e['greedy_success_rate'], 2)} |"
+                f"| {e['label']} | {e['steps'].get('n', '–')} | {interval(e['steps'], 1)} | "
+                f"{interval(e['steps_x_optimum'], 2)} | {_ratio(e['steps_vs_sarsa_lambda'])} | "
+                f"{interval(e['greedy'], 1)} | {interval(e['greedy_x_optimum'], 2)} | "
+                f"{_ratio(e['greedy_vs_sarsa_lambda'])} | {interval(e['greedy_success_rate'], 2)} |"
             )
     return lines
 
@@ -212,7 +192,7 @@ def figures(rows: list[dict[str, Any]], directory: Path) -> dict[str, list[str]]
             ax.set_title(title, fontsize=10)
         axes[0][0].set_ylabel("mean steps per episode ÷ optimum")
         axes[0][1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
-        name = DOMAIN_LABELS.get(row["domain"], row["domain"])
+        name = domain_label(row["domain"])
         fig.suptitle(f"In context: {name} (optimum {optimum:.2f} steps)", fontsize=10)
         fig.tight_layout()
         out[f"In context: {name}"] = save(fig, directory, f"in_context_{row['domain']}")

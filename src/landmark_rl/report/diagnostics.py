@@ -43,7 +43,14 @@ from landmark_rl.report.data import (
     DiscoveryRun,
     SweepData,
 )
-from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.formats import (
+    algorithm_label,
+    domain_label,
+    interval,
+    method_label,
+    percent,
+    value,
+)
 from landmark_rl.report.stats import paired_comparison
 
 CONFIDENCE = 0.95
@@ -402,23 +409,6 @@ def build_diagnostics(sweep: SweepData) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- markdown
 
 
-def _interval(d: dict[str, Any] | None, digits: int = 1) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    text = f"{d['mean']:.{digits}f}"
-    if d.get("ci_low") is not None and d.get("ci_high") is not None:
-        text += f" [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
-    return text
-
-
-def _dl(domain: str) -> str:
-    return DOMAIN_LABELS.get(domain, domain)
-
-
-def _method(algorithm: str) -> str:
-    return "MDD" if algorithm == MDD else "DDCF" if algorithm == DDCF else algorithm
-
-
 def render_markdown(content: dict[str, Any]) -> list[str]:
     """The diagnostics sections of report.md (lines)."""
     lines: list[str] = []
@@ -449,13 +439,14 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
                     f"(of {row['ground_truth_landmarks']})"
                 )
             lines.append(
-                f"| {_dl(row['domain'])} | {_method(row['algorithm'])} | {row['n']} | "
-                f"{_interval(row['identified_run'])} | "
-                f"{_interval(row['identified_from_start'])} | "
-                f"{_interval(row['clean_from_start'])} | {_interval(row['truth_from_start'])} | "
-                f"{_interval(row['false_landmark_cost'])} | "
-                f"{_interval(row['false_landmark_cost_from_start'])} | "
-                f"{_interval(row['online_cost'])} | {counts} |"
+                f"| {domain_label(row['domain'])} | {method_label(row['algorithm'])} | "
+                f"{row['n']} | {interval(row['identified_run'], 1)} | "
+                f"{interval(row['identified_from_start'], 1)} | "
+                f"{interval(row['clean_from_start'], 1)} | "
+                f"{interval(row['truth_from_start'], 1)} | "
+                f"{interval(row['false_landmark_cost'], 1)} | "
+                f"{interval(row['false_landmark_cost_from_start'], 1)} | "
+                f"{interval(row['online_cost'], 1)} | {counts} |"
             )
     timeline = content.get("identification_timeline") or []
     if timeline:
@@ -472,9 +463,10 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
         ]
         for row in timeline:
             lines.append(
-                f"| {_dl(row['domain'])} | {_method(row['algorithm'])} | {len(row['true'])} | "
-                f"{_fmt(row['median_episode_true'])} | {len(row['false'])} | "
-                f"{_fmt(row['median_episode_false'])} |"
+                f"| {domain_label(row['domain'])} | {method_label(row['algorithm'])} | "
+                f"{len(row['true'])} | "
+                f"{value(row['median_episode_true'])} | {len(row['false'])} | "
+                f"{value(row['median_episode_false'])} |"
             )
     cpu = content.get("identification_cpu") or []
     if cpu:
@@ -506,22 +498,25 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
             "|---|---:|---:|---:|---|---|---:|---:|---|",
         ]
         for row in cpu:
-            work = ", ".join(_fmt(row["work_ratio"][name]) for name in WORK_SHOWN)
-            spread = f"{_pct(row.get('mdd_repeat_spread'))} / {_pct(row.get('ddcf_repeat_spread'))}"
+            work = ", ".join(value(row["work_ratio"][name]) for name in WORK_SHOWN)
+            spread = (
+                f"{percent(row.get('mdd_repeat_spread'))} / "
+                f"{percent(row.get('ddcf_repeat_spread'))}"
+            )
             lines.append(
-                f"| {_dl(row['domain'])} | {_interval(row['mdd_seconds'], 4)} | "
-                f"{_interval(row['ddcf_seconds'], 4)} | {_interval(row['ratio'], 2)} | "
+                f"| {domain_label(row['domain'])} | {interval(row['mdd_seconds'], 4)} | "
+                f"{interval(row['ddcf_seconds'], 4)} | {interval(row['ratio'], 2)} | "
                 f"**{row['outcome']}** | "
                 + (
                     "; ".join(
-                        f"{_interval(r, 2)}: {o}"
+                        f"{interval(r, 2)}: {o}"
                         for r, o in zip(row["pass_ratios"], row["pass_outcomes"], strict=True)
                     )
                     if row.get("pass_outcomes")
                     else "–"
                 )
-                + f" | {_fmt(row['mdd_in_sweep_seconds']['mean'], 4)} / "
-                f"{_fmt(row['ddcf_in_sweep_seconds']['mean'], 4)} | {spread} | {work} |"
+                + f" | {value(row['mdd_in_sweep_seconds']['mean'], 4)} / "
+                f"{value(row['ddcf_in_sweep_seconds']['mean'], 4)} | {spread} | {work} |"
             )
     lines += render_cpu_split(content.get("cpu_split"))
     return lines
@@ -542,20 +537,8 @@ def render_cpu_split(split: dict[str, Any] | None) -> list[str]:
         "|---|---:|---:|",
     ]
     for part in (*CPU_PARTS, "other", "total"):
-        lines.append(f"| {part} | {seconds[part]:.1f} | {_pct(fractions[part])} |")
+        lines.append(f"| {part} | {seconds[part]:.1f} | {percent(fractions[part])} |")
     return lines
-
-
-def _fmt(value: Any, digits: int = 2) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "–"
-    if isinstance(value, float):
-        return f"{value:.{digits}f}"
-    return str(value)
-
-
-def _pct(value: float | None) -> str:
-    return "–" if value is None else f"{100 * value:.0f}%"
 
 
 # ----------------------------------------------------------------------------- figures
@@ -597,11 +580,12 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylim(-0.8, max(len(row["runs"]) - 0.2, 0.2))
             ax.set_xlim(0, horizon if horizon else None)
-            ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
+            ax.set_title(algorithm_label(row["algorithm"]))
             if row["true"] or row["false"]:
                 ax.legend(fontsize=8, loc="upper right")
-        fig.suptitle(f"Identification timeline: {_dl(domain)}")
-        out[f"Identification timeline: {_dl(domain)}"] = save(fig, directory, f"timeline_{domain}")
+        fig.suptitle(f"Identification timeline: {domain_label(domain)}")
+        name = f"Identification timeline: {domain_label(domain)}"
+        out[name] = save(fig, directory, f"timeline_{domain}")
     return out
 
 
@@ -632,13 +616,13 @@ def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
             width,
             yerr=np.vstack([mean - low, high - mean]),
             capsize=3,
-            label=_method(algorithm),
+            label=method_label(algorithm),
             color=COLOURS[algorithm],
         )
     for i, row in enumerate(rows):
         ax.annotate(row["outcome"], (x[i], 0), xytext=(0, -2), textcoords="offset points",
                     ha="center", va="top", fontsize=7)  # fmt: skip
-    ax.set_xticks(x, [_dl(r["domain"]) for r in rows], rotation=20, ha="right")
+    ax.set_xticks(x, [domain_label(r["domain"]) for r in rows], rotation=20, ha="right")
     ax.tick_params(axis="x", pad=12)
     positive = [v for v in values if v > 0]
     if positive and max(positive) / min(positive) > LOG_RATIO:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from landmark_rl.report.paper import DOMAIN_LABELS
+from landmark_rl.report.formats import domain_label
 
 LANDMARK, MDD, DDCF = "sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf"
 METHOD = {MDD: "MDD", DDCF: "DDCF"}
@@ -44,10 +44,6 @@ class _Sentence:
         return {"id": self.id, "text": text, "values": self.values}
 
 
-def _label(domain: str) -> str:
-    return DOMAIN_LABELS.get(domain, domain)
-
-
 def _versus_none(content: dict[str, Any], algorithm: str) -> list[tuple[int, int, dict]]:
     """(row index, test index, test) of every domain's comparison of ``algorithm`` with none."""
     out = []
@@ -69,7 +65,7 @@ def _landmarks_vs_none(content: dict[str, Any]) -> dict[str, Any] | None:
     for i, j, test in tests:
         if test["comparison"]["ratio"].get("mean") is not None:
             path = f"what_drives_the_gain/{i}/versus_no_landmarks/{j}/comparison/ratio/mean"
-            ratios.append(f"{_label(rows[i]['domain'])} ×{s.number(path)}")
+            ratios.append(f"{domain_label(rows[i]['domain'])} ×{s.number(path)}")
     text = (
         f"On {len(not_faster)} of {len(tests)} domains SarsaLandmark with the true landmarks is "
         "not significantly faster than the same agent without landmarks (λ = 1); its mean steps "
@@ -89,7 +85,9 @@ def _lambda_share(content: dict[str, Any]) -> dict[str, Any] | None:
     if low == high:  # one domain has a gain to share (or all shares are equal)
         share = s.number(f"what_drives_the_gain/{low}/lambda_one_share", percent=True)
         where = (
-            _label(rows[low]["domain"]) if len(shares) == 1 else f"each of {len(shares)} domains"
+            domain_label(rows[low]["domain"])
+            if len(shares) == 1
+            else f"each of {len(shares)} domains"
         )
         return s.done(
             f"λ = 1 alone (SarsaLandmark with no landmarks) already brings {share} of "
@@ -98,9 +96,9 @@ def _lambda_share(content: dict[str, Any]) -> dict[str, Any] | None:
     text = (
         "λ = 1 alone (SarsaLandmark with no landmarks) already brings "
         f"{s.number(f'what_drives_the_gain/{low}/lambda_one_share', percent=True)} "
-        f"({_label(rows[low]['domain'])}) to "
+        f"({domain_label(rows[low]['domain'])}) to "
         f"{s.number(f'what_drives_the_gain/{high}/lambda_one_share', percent=True)} "
-        f"({_label(rows[high]['domain'])}) of SarsaLandmark's gain over Sarsa(λ)."
+        f"({domain_label(rows[high]['domain'])}) of SarsaLandmark's gain over Sarsa(λ)."
     )
     return s.done(text)
 
@@ -174,9 +172,10 @@ def _cpu(content: dict[str, Any]) -> dict[str, Any] | None:
     high = max(measured, key=lambda x: x[1]["ratio"]["mean"])[0]
     text = (
         f"DDCF needs less identification CPU than MDD: {claim['verdict']} (DDCF / MDD "
-        f"{s.number(f'identification_cpu/{low}/ratio/mean')} on {_label(rows[low]['domain'])} "
+        f"{s.number(f'identification_cpu/{low}/ratio/mean')} on "
+        f"{domain_label(rows[low]['domain'])} "
         f"to {s.number(f'identification_cpu/{high}/ratio/mean')} on "
-        f"{_label(rows[high]['domain'])}, {rows[0]['source']})."
+        f"{domain_label(rows[high]['domain'])}, {rows[0]['source']})."
     )
     return s.done(text)
 
@@ -198,10 +197,10 @@ def _improved_cpu(content: dict[str, Any]) -> dict[str, Any] | None:
         "The improved preset's identification costs "
         f"{s.number(f'discovery_presets/{low[0]}/{key}/mean', digits=1)}× "
         f"({METHOD.get(low[1]['algorithm'].removesuffix('_improved'), '')} on "
-        f"{_label(low[1]['domain'])}) to "
+        f"{domain_label(low[1]['domain'])}) to "
         f"{s.number(f'discovery_presets/{high[0]}/{key}/mean', digits=1)}× "
         f"({METHOD.get(high[1]['algorithm'].removesuffix('_improved'), '')} on "
-        f"{_label(high[1]['domain'])}) the paper preset's CPU (in-sweep seconds, same runs)."
+        f"{domain_label(high[1]['domain'])}) the paper preset's CPU (in-sweep seconds, same runs)."
     )
     return s.done(text)
 

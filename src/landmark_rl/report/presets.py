@@ -12,18 +12,11 @@ preset's identification CPU seconds (in-sweep) to the ``paper`` preset's.
 from __future__ import annotations
 
 import math
-import warnings
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-from scipy import stats
-
 from landmark_rl.experiments.spec import PRESET_ALGORITHMS, algorithm_preset
-from landmark_rl.report.paper import DOMAIN_LABELS
+from landmark_rl.report.formats import domain_label, interval, interval_mean
 from landmark_rl.report.stats import (
-    BOOTSTRAP_RESAMPLES,
-    BOOTSTRAP_SEED,
-    CONFIDENCE,
     EQUIVALENCE_MARGIN,
     paired_comparison,
 )
@@ -35,45 +28,6 @@ NONE, LANDMARK = "sarsa_landmark_none", "sarsa_landmark"
 BASES = ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
 
 
-def difference_ci(
-    a: np.ndarray, b: np.ndarray, confidence: float = CONFIDENCE
-) -> dict[str, float | int | str | None]:
-    """mean(a) − mean(b) with a bootstrap interval (two independent samples, BCa, else
-    percentile); NaN values are left out; no interval with fewer than two values on a side."""
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
-    out: dict[str, float | int | str | None] = {
-        "difference": None, "ci_low": None, "ci_high": None, "n": len(a), "n_other": len(b),
-        "ci_method": "none",
-    }  # fmt: skip
-    if not len(a) or not len(b):
-        return out
-    out["difference"] = float(a.mean() - b.mean())
-    if len(a) < 2 or len(b) < 2:
-        return out
-
-    def statistic(x, y, axis=-1):
-        return np.mean(x, axis=axis) - np.mean(y, axis=axis)
-
-    for method in ("BCa", "percentile"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            result = stats.bootstrap(
-                (a, b), statistic, confidence_level=confidence, n_resamples=BOOTSTRAP_RESAMPLES,
-                method=method, rng=np.random.default_rng(BOOTSTRAP_SEED),
-            )  # fmt: skip
-        low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
-        if math.isfinite(low) and math.isfinite(high):
-            out.update(ci_low=low, ci_high=high, ci_method=f"{method} bootstrap")
-            break
-    return out
-
-
-def _by_run(results: Results, domain: str, algorithm: str, attr: str) -> dict[int, float]:
-    return {r.run: float(getattr(r, attr)) for r in results.runs(domain, algorithm)}
-
-
 def paired_difference_row(
     results: Results,
     domain: str,
@@ -83,15 +37,14 @@ def paired_difference_row(
     margin: float = EQUIVALENCE_MARGIN,
 ) -> dict[str, Any]:
     """treatment − reference on their common run indices: the paired comparison as JSON, with
-    the keys of :func:`difference_ci` (``difference``, ``ci_low``, ``ci_high``) on top."""
-    a = _by_run(results, domain, treatment, attr)
-    b = _by_run(results, domain, reference, attr)
-    common = sorted(set(a) & set(b))
-    comparison = paired_comparison([a[i] for i in common], [b[i] for i in common], margin=margin)
+    the difference of the means and its interval (``difference``, ``ci_low``, ``ci_high``,
+    ``ci_method``) on top."""
+    a, b = results.paired(domain, treatment, reference, attr)
+    comparison = paired_comparison(a, b, margin=margin)
     out = comparison.to_json()
     diff = comparison.difference
     out.update(
-        difference=None if not common else diff.mean,
+        difference=None if not len(a) else diff.mean,
         ci_low=None if not math.isfinite(diff.low) else diff.low,
         ci_high=None if not math.isfinite(diff.high) else diff.high,
         ci_method=diff.method,
@@ -130,25 +83,11 @@ def preset_table(results: Results) -> list[dict[str, Any]]:
             if preset != "paper" and results.runs(domain, base):
                 # The improved preset's identification against the paper preset's, same runs.
                 ratio = paired_comparison(
-                    *_common(results, domain, algorithm, base, "identification_cpu_seconds")
+                    *results.paired(domain, algorithm, base, "identification_cpu_seconds")
                 ).ratio
                 row["identification_cpu_ratio_to_paper"] = ratio.to_dict()
             rows.append(row)
     return rows
-
-
-def _common(
-    results: Results, domain: str, a: str, b: str, attr: str
-) -> tuple[list[float], list[float]]:
-    x, y = _by_run(results, domain, a, attr), _by_run(results, domain, b, attr)
-    common = sorted(set(x) & set(y))
-    return [x[i] for i in common], [y[i] for i in common]
-
-
-def _num(d: dict[str, Any] | None, digits: int) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    return f"{d['mean']:.{digits}f}"
 
 
 def _diff(d: dict[str, Any] | None) -> str:
@@ -157,18 +96,10 @@ def _diff(d: dict[str, Any] | None) -> str:
     verdict = f" {d['equivalence']}" if d.get("equivalence") else ""
     ratio = d.get("ratio") or {}
     if ratio.get("mean") is not None:
-        verdict = f", ×{_ratio(ratio, 2)}" + verdict
+        verdict = f", ×{interval(ratio, 2)}" + verdict
     if d.get("ci_low") is None:
         return f"{d['difference']:+.1f}{verdict}"
     return f"{d['difference']:+.1f} [{d['ci_low']:+.1f}, {d['ci_high']:+.1f}]{verdict}"
-
-
-def _ratio(d: dict[str, Any] | None, digits: int = 1) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    if d.get("ci_low") is None:
-        return f"{d['mean']:.{digits}f}"
-    return f"{d['mean']:.{digits}f} [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -195,11 +126,11 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
     ]
     for row in rows:
         lines.append(
-            f"| {DOMAIN_LABELS.get(row['domain'], row['domain'])} | {row['method'].upper()} | "
-            f"{row['discovery_preset']} | {_num(row['mean_steps'], 1)} | "
-            f"{_num(row['precision'], 2)} | {_num(row['recall'], 2)} | "
-            f"{_num(row['concepts'], 1)} | {_num(row['searched_concepts'], 1)} | "
+            f"| {domain_label(row['domain'])} | {row['method'].upper()} | "
+            f"{row['discovery_preset']} | {interval_mean(row['mean_steps'], 1)} | "
+            f"{interval_mean(row['precision'], 2)} | {interval_mean(row['recall'], 2)} | "
+            f"{interval_mean(row['concepts'], 1)} | {interval_mean(row['searched_concepts'], 1)} | "
             f"{_diff(row.get('versus_no_landmarks'))} | {_diff(row.get('versus_landmark'))} | "
-            f"{_ratio(row.get('identification_cpu_ratio_to_paper'))} |"
+            f"{interval(row.get('identification_cpu_ratio_to_paper'), 1)} |"
         )
     return lines

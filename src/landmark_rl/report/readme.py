@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import re
 import sys
 from collections.abc import Callable, Iterable
@@ -23,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl.files import write_text_atomically
+from landmark_rl.report.formats import interval, number, percent
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -70,24 +70,6 @@ BEYOND_COLUMNS: dict[str, tuple[str, str]] = {
 }
 
 
-def _f(value: float | None, digits: int = 1) -> str:
-    if value is None or not math.isfinite(value):
-        return "–"
-    return f"{value:.{digits}f}"
-
-
-def _interval(d: dict[str, Any] | None, digits: int = 1) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    return (
-        f"{_f(d['mean'], digits)} [{_f(d.get('ci_low'), digits)}, {_f(d.get('ci_high'), digits)}]"
-    )
-
-
-def _pct(value: float | None) -> str:
-    return "–" if value is None else f"{100 * value:.0f}%"
-
-
 def _table(header: list[str], rows: Iterable[list[str]], align: str = "---") -> list[str]:
     out = ["| " + " | ".join(header) + " |", "|" + "|".join(align for _ in header) + "|"]
     out += ["| " + " | ".join(row) + " |" for row in rows]
@@ -118,7 +100,7 @@ def table2_block(content: dict[str, Any]) -> list[str]:
         row = [domain]
         for algorithm, preset in TABLE2_COLUMNS.values():
             cell = cells.get((domain, algorithm, preset))
-            text = _interval(cell)
+            text = interval(cell, 1, bracket=True)
             if cell and cell.get("paper_mean") is not None:
                 text += f" ({cell['paper_mean']:.2f})"
             row.append(text)
@@ -145,10 +127,10 @@ def _best_sweep(entries: list[dict[str, Any]]) -> dict[str, Any] | None:
 def _context_cell(entry: dict[str, Any] | None) -> str:
     if entry is None or (entry.get("steps") or {}).get("mean") is None:
         return "–"
-    text = _f(entry["steps"]["mean"])
+    text = number(entry["steps"]["mean"], 1)
     greedy = (entry.get("greedy") or {}).get("mean")
     if greedy is not None:
-        text += f" ({_f(greedy)})"
+        text += f" ({number(greedy, 1)})"
     return text
 
 
@@ -164,7 +146,7 @@ def context_block(content: dict[str, Any]) -> list[str]:
             best_text = f"{_context_cell(best)}, {values}"
         cells = [_context_cell(entries.get(name)) for name in CONTEXT_COLUMNS.values()]
         rows.append(
-            [row["domain"], _f(row.get("optimum_steps")), *cells[:4], best_text, *cells[4:]]
+            [row["domain"], number(row.get("optimum_steps"), 1), *cells[:4], best_text, *cells[4:]]
         )
     header = ["domain", "optimum", *list(CONTEXT_COLUMNS)[:4], "best λ of the sweep"]
     return [*_table(header + list(CONTEXT_COLUMNS)[4:], rows), "", *_context_summary(content)]
@@ -221,8 +203,8 @@ def robustness_block(content: dict[str, Any]) -> list[str]:
                 continue
             median = (effect.get("ratio_quartiles") or {}).get("median")
             row.append(
-                f"{_f(median, 2)} ({_pct(effect.get('fraction_below_0'))} / "
-                f"{_pct(effect.get('fraction_above_0'))})"
+                f"{number(median, 2)} ({percent(effect.get('fraction_below_0'))} / "
+                f"{percent(effect.get('fraction_above_0'))})"
             )
         rows.append(row)
     table = _table(["domain", "layouts × runs", *ROBUSTNESS_COLUMNS], rows)
@@ -261,7 +243,11 @@ def beyond_block(content: dict[str, Any]) -> list[str]:
         row = [domain]
         for entry, reference in BEYOND_COLUMNS.values():
             r = comparisons.get((domain, entry, reference))
-            row.append("–" if r is None else _interval(r["ratio"], 2) + mark.get(r["verdict"], ""))
+            row.append(
+                "–"
+                if r is None
+                else interval(r["ratio"], 2, bracket=True) + mark.get(r["verdict"], "")
+            )
         rows.append(row)
     return [*_table(["domain", *BEYOND_COLUMNS], rows), "", *_beyond_summary(comparisons)]
 
@@ -290,8 +276,8 @@ def minigrid_block(content: dict[str, Any]) -> list[str]:
     rows = []
     for domain in _domains(content["table2"]):
         label = domain.removeprefix("minigrid_")
-        means = [_f((cells.get((domain, a)) or {}).get("mean")) for a in columns.values()]
-        rows.append([label, _f(optimum.get(domain)), *means])
+        means = [number((cells.get((domain, a)) or {}).get("mean"), 1) for a in columns.values()]
+        rows.append([label, number(optimum.get(domain), 1), *means])
     return _table(["layout", "optimum", *columns], rows)
 
 

@@ -127,6 +127,40 @@ class Results:
             [getattr(s, attr) for s in self.runs(domain, algorithm)], dtype=np.float64
         )
 
+    def by_run(
+        self, domain: str, algorithm: str, attr: str = "mean_steps", runs: int | None = None
+    ) -> dict[int, float]:
+        """One quantity of a cell's runs by run index (``runs``: only the indices below it)."""
+        return {
+            s.run: float(getattr(s, attr))
+            for s in self.runs(domain, algorithm)
+            if runs is None or s.run < runs
+        }
+
+    def paired(
+        self,
+        domain: str,
+        first: str,
+        second: str,
+        attr: str = "mean_steps",
+        runs: int | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One quantity of two entries on the run indices both have, in run order: the pairs of
+        every paired comparison (under common random numbers a run index is one random stream).
+
+        Args:
+            domain: the domain (or layout) of both cells.
+            first, second: the entries compared.
+            attr: the :class:`RunSummary` field.
+            runs: only the run indices below this (``None``: all).
+        """
+        a, b = self.by_run(domain, first, attr, runs), self.by_run(domain, second, attr, runs)
+        common = sorted(set(a) & set(b))
+        return (
+            np.asarray([a[i] for i in common], dtype=np.float64),
+            np.asarray([b[i] for i in common], dtype=np.float64),
+        )
+
     def estimate(self, domain: str, algorithm: str, attr: str) -> Estimate:
         """Mean and Student-t interval (the form of the paper's "± 95% CI")."""
         return mean_ci(self.values(domain, algorithm, attr))

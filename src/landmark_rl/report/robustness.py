@@ -25,7 +25,6 @@ map marked): the layouts' step counts differ by several times, and a ratio compa
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -37,6 +36,7 @@ from landmark_rl.domains.layout_pools import base_domain, parse_layout_name
 from landmark_rl.report import claim_rules
 from landmark_rl.report.canvas import COLOURS, save, subplots
 from landmark_rl.report.data import SweepData
+from landmark_rl.report.formats import number, percent
 from landmark_rl.report.results import DDCF, LANDMARK, MDD, NO_LANDMARKS, SARSA, Results
 from landmark_rl.report.stats import EQUIVALENCE_MARGIN, TIE_TOLERANCE, paired_comparison
 
@@ -104,19 +104,11 @@ def build(
     }
 
 
-def _values(results: Results, domain: str, algorithm: str, runs: int | None) -> np.ndarray:
-    cell = results.runs(domain, algorithm)
-    if runs is not None:
-        cell = [s for s in cell if s.run < runs]
-    return np.asarray([s.mean_steps for s in cell], dtype=np.float64)
-
-
 def _compare(
     results: Results, domain: str, treatment: str, reference: str, runs: int | None
 ) -> dict[str, Any] | None:
-    t = _values(results, domain, treatment, runs)
-    r = _values(results, domain, reference, runs)
-    if len(t) < 2 or len(t) != len(r):
+    t, r = results.paired(domain, treatment, reference, runs=runs)
+    if len(t) < 2:
         return None
     c = paired_comparison(t, r, n_resamples=RESAMPLES)
     return {
@@ -147,12 +139,7 @@ def _claims(
     """Verdict of every step claim that applies to ``domain``, judged on the runs of ``name``
     (a layout, or the committed map itself) as if they were the domain's."""
     source = claim_rules.PairedRuns(
-        {
-            (domain, a): {
-                s.run: s.mean_steps for s in results.runs(name, a) if runs is None or s.run < runs
-            }
-            for a in results.algorithms
-        },
+        {(domain, a): results.by_run(name, a, runs=runs) for a in results.algorithms},
         **rules,
     )
     out = {}
@@ -266,16 +253,6 @@ def _fraction(measured: Mapping[str, Mapping[str, Any]], sign: str) -> float | N
 # ----------------------------------------------------------------------------- markdown
 
 
-def _f(x: Any, digits: int = 2) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "–"
-    return f"{x:.{digits}f}"
-
-
-def _pct(x: Any) -> str:
-    return "–" if x is None else f"{100 * x:.0f}%"
-
-
 def render(section: Mapping[str, Any] | None) -> list[str]:
     """The report.md lines of the section (none when the spec has no [layouts] runs)."""
     if not section:
@@ -306,17 +283,22 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
         for e in dom["effects"]:
             q, qr, c = e["difference_quartiles"], e["ratio_quartiles"], e["committed"]
             committed = (
-                f"{_f(c['difference'], 1)} [{_f(c['difference_low'], 1)}, "
-                f"{_f(c['difference_high'], 1)}]"
+                f"{number(c['difference'], 1)} [{number(c['difference_low'], 1)}, "
+                f"{number(c['difference_high'], 1)}]"
                 if c
                 else "–"
             )
             lines.append(
                 f"| {e['treatment']} − {e['reference']} | {e['layouts']} | "
-                + (f"{_f(q['median'], 1)} [{_f(q['q1'], 1)}, {_f(q['q3'], 1)}]" if q else "–")
-                + f" | {_f(qr['median'] if qr else None)} | {_pct(e['fraction_below_0'])} | "
-                f"{_pct(e['fraction_contains_0'])} | {_pct(e['fraction_above_0'])} | "
-                f"{committed} | {_pct(e['committed_rank'])} |"
+                + (
+                    f"{number(q['median'], 1)} [{number(q['q1'], 1)}, {number(q['q3'], 1)}]"
+                    if q
+                    else "–"
+                )
+                + f" | {number(qr['median'] if qr else None, 2)} | "
+                f"{percent(e['fraction_below_0'])} | "
+                f"{percent(e['fraction_contains_0'])} | {percent(e['fraction_above_0'])} | "
+                f"{committed} | {percent(e['committed_rank'])} |"
             )
         if dom["claims"]:
             lines += [
@@ -329,7 +311,7 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
             typical = {True: "yes", False: "**no**", None: "–"}[c["committed_typical"]]
             lines.append(
                 f"| {c['id']} | {c['layouts_holding']}/{c['layouts_judged']} "
-                f"({_pct(c['fraction_holding'])}) | {c['layouts_failing']} | "
+                f"({percent(c['fraction_holding'])}) | {c['layouts_failing']} | "
                 f"{c['layouts_inconclusive']} | {c['committed_verdict'] or '–'} | {typical} |"
             )
         lines.append("")
