@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.domains.layout_pools import is_layout_name
+from landmark_rl.domains.layout_pools import parse_layout_name
 from landmark_rl.experiments import cpu_pass as cpu
 from landmark_rl.experiments.spec import LEGACY_SEEDING
 from landmark_rl.experiments.store import RunAddress, RunRecord, iter_records, read_manifest
@@ -127,7 +127,7 @@ class _Reader:
 
     def add(self, address: RunAddress, record: RunRecord) -> None:
         summary = summarize(address, record)
-        if is_layout_name(address.domain):
+        if parse_layout_name(address.domain) is not None:  # a run of the [layouts] sweep
             self.layout_summaries.append(summary)
             return
         self.summaries.append(summary)
