@@ -160,3 +160,27 @@ def test_report_json_holds_the_content_field_by_field(spec_dir, tmp_path):
     content = build_report(spec_dir)
     assert written["claims"] == json.loads(json.dumps(content.claims))
     assert written["findings"] == content.findings and written["figures"] == {}
+
+
+def test_paired_values_are_those_of_the_run_indices_both_entries_have():
+    from landmark_rl.report.results import Results, RunSummary
+
+    def run(algorithm: str, index: int, mean: float) -> RunSummary:
+        return RunSummary("four_rooms", algorithm, index, mean, -mean, np.zeros(1, np.int64))
+
+    results = Results(
+        [run("a", i, 10.0 + i) for i in (3, 0, 1, 4)]
+        + [run("b", i, 20.0 + i) for i in (4, 1, 2, 0)]
+    )
+    first, second = results.paired("four_rooms", "a", "b")
+    np.testing.assert_array_equal(first, [10.0, 11.0, 14.0])  # runs 0, 1, 4 in run order
+    np.testing.assert_array_equal(second, [20.0, 21.0, 24.0])
+    first, second = results.paired("four_rooms", "a", "b", runs=2)
+    np.testing.assert_array_equal(first, [10.0, 11.0])
+    np.testing.assert_array_equal(second, [20.0, 21.0])
+    assert results.by_run("four_rooms", "b", "mean_return", runs=3) == {
+        0: -20.0,
+        1: -21.0,
+        2: -22.0,
+    }
+    assert [len(x) for x in results.paired("four_rooms", "a", "missing")] == [0, 0]
