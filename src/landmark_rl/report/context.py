@@ -96,11 +96,11 @@ def _optimum(domain: str) -> float | None:
     return steps if math.isfinite(steps) else None
 
 
-def _scaled(interval: dict[str, Any], optimum: float | None) -> dict[str, Any]:
+def _scaled(cell: dict[str, Any], optimum: float | None) -> dict[str, Any]:
     if optimum is None:
         return {}
     return {
-        k: (None if interval.get(k) is None else float(interval[k]) / optimum)
+        k: (None if cell.get(k) is None else float(cell[k]) / optimum)
         for k in ("mean", "ci_low", "ci_high")
     }
 
@@ -121,9 +121,9 @@ def context_table(results: Results) -> list[dict[str, Any]]:
             if sweep is not None:
                 row["sweep"] = {"algorithm": sweep[0], **sweep[1]}
             for key, attr in QUANTITIES.items():
-                interval = results.interval(domain, entry, attr).to_dict()
-                row[key] = interval
-                row[f"{key}_x_optimum"] = _scaled(interval, optimum)
+                cell = results.interval(domain, entry, attr).to_dict()
+                row[key] = cell
+                row[f"{key}_x_optimum"] = _scaled(cell, optimum)
                 row[f"{key}_vs_sarsa_lambda"] = _paired(results, domain, entry, attr)
             row["greedy_success_rate"] = results.interval(
                 domain, entry, "greedy_success_rate"

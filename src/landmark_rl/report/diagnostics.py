@@ -278,13 +278,13 @@ def paired_ratio(numerator: np.ndarray, denominator: np.ndarray) -> dict[str, An
     b = np.asarray(denominator, dtype=np.float64)
     if len(a) == 0 or len(b) == 0 or not np.nansum(b) > 0:
         return {"mean": None, "ci_low": None, "ci_high": None, "n": min(len(a), len(b))}
-    interval = paired_comparison(a, b).ratio
+    ratio = paired_comparison(a, b).ratio
     return {
-        "mean": _finite(interval.mean),
-        "ci_low": _finite(interval.low),
-        "ci_high": _finite(interval.high),
-        "ci_method": interval.method,
-        "n": interval.n,
+        "mean": _finite(ratio.mean),
+        "ci_low": _finite(ratio.low),
+        "ci_high": _finite(ratio.high),
+        "ci_method": ratio.method,
+        "n": ratio.n,
     }
 
 
