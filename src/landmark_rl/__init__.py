@@ -13,6 +13,7 @@ _LAZY_EXPORTS = {
     "learn": "landmark_rl.agents",
     "LearningParams": "landmark_rl.agents",
     "LearningResult": "landmark_rl.agents",
+    "load_result": "landmark_rl.agents",
 }
 
 

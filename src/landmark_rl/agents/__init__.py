@@ -3,7 +3,7 @@
 ``learn(target, algorithm, ...)`` is the entry point; see :mod:`landmark_rl.agents.api`.
 """
 
-from landmark_rl.agents.api import LearningResult, learn
+from landmark_rl.agents.api import LearningResult, learn, load_result
 from landmark_rl.agents.params import (
     ALGORITHMS,
     DEFAULT_TRACE_CUTOFF,
@@ -20,4 +20,5 @@ __all__ = [
     "LearningParams",
     "LearningResult",
     "learn",
+    "load_result",
 ]

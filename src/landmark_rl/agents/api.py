@@ -21,10 +21,13 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 from __future__ import annotations
 
 import dataclasses
+import io
+import json
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -179,6 +182,29 @@ class LearningResult:
     evaluator: Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]] | None = (
         field(default=None, repr=False)
     )
+    #: The TARGET string the run learned on, when known (kept by :meth:`save` for
+    #: ``landmark-rl evaluate``); ``None`` for a model or env object.
+    target: str | None = None
+
+    def save(self, path: Any, *, target: str | None = None) -> Path:
+        """Write the result to ``path`` as one ``.npz`` file (no pickle), atomically.
+
+        Arrays (steps, returns, success, Q table, greedy policy, landmarks, when each was
+        identified, sarsa_window's windows, landmark memory's slots) are stored as they are;
+        everything else (domain, algorithm, episodes, seed address, learning parameters,
+        discovery statistics, timings, success rule, table rows, TARGET) as one JSON string.
+        Not stored: the greedy evaluator (rebuilt by :func:`load_result` from the target) and
+        ``landmark_order``.
+
+        Args:
+            path: the file to write (``.npz`` is not appended).
+            target: the TARGET string to record for ``landmark-rl evaluate`` (default:
+                :attr:`target`, else the domain name).
+
+        Returns:
+            The path written.
+        """
+        return save_result(self, path, target=target)
 
     def evaluate(
         self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
@@ -242,6 +268,207 @@ class LearningResult:
             "steps_per_second": float(total_steps / cpu) if cpu > 0 else float("nan"),
             "n_landmarks": len(self.landmarks),
         }
+
+
+# ------------------------------------------------------------------------------ result files
+#: Format of a result file written by :meth:`LearningResult.save`; a reader refuses any other.
+RESULT_FORMAT = "landmark-rl result 1"
+#: A result file larger than this is refused before it is parsed.
+MAX_RESULT_BYTES = 1 << 30
+#: Array fields of :class:`LearningResult` stored as they are (``None`` ones are left out).
+_RESULT_ARRAYS = {
+    "steps": np.int64,
+    "returns": np.float64,
+    "success": np.bool_,
+    "q": np.float64,
+    "greedy_policy": np.int64,
+    "landmarks": np.int64,
+    "windows": np.int64,
+    "landmark_slots": np.int64,
+}
+_RESULT_META = "__meta__"
+_RESULT_FORMAT_KEY = "__format__"
+
+
+def save_result(result: LearningResult, path: Any, *, target: str | None = None) -> Path:
+    """:meth:`LearningResult.save` (see there)."""
+    # Imported here: files sits below agents, but writing results is rare next to learning.
+    from landmark_rl.files import atomic_open
+
+    path = Path(path)
+    arrays: dict[str, Any] = {}
+    for name, dtype in _RESULT_ARRAYS.items():
+        value = getattr(result, name)
+        if value is not None:
+            arrays[name] = np.asarray(value, dtype=dtype)
+    order = sorted(int(o) for o in result.landmark_episodes)
+    arrays["landmark_episodes_observations"] = np.asarray(order, dtype=np.int64)
+    arrays["landmark_episodes_at"] = np.asarray(
+        [int(result.landmark_episodes[o]) for o in order], dtype=np.int64
+    )
+    stats = result.discovery
+    meta = {
+        "domain": result.domain,
+        "target": target or result.target or result.domain,
+        "algorithm": result.algorithm,
+        "episodes": int(result.episodes),
+        "seed": result.seed,
+        "params": result.params.to_dict(),
+        "discovery": stats.to_dict() if hasattr(stats, "to_dict") else None,
+        "wall_seconds": float(result.wall_seconds),
+        "learning_cpu_seconds": float(result.learning_cpu_seconds),
+        "success_rule": result.success_rule,
+        "rows": result.rows,
+    }
+    arrays[_RESULT_META] = np.asarray(json.dumps(meta, sort_keys=True))
+    arrays[_RESULT_FORMAT_KEY] = np.asarray(RESULT_FORMAT)
+    with atomic_open(path, "wb") as handle:
+        np.savez_compressed(handle, **arrays)
+    return path
+
+
+def load_result(path: Any, target: Any = None) -> LearningResult:
+    """Read a result written by :meth:`LearningResult.save` (``numpy.load`` without pickle).
+
+    Every stored field comes back bit for bit. The greedy evaluator (:meth:`LearningResult.
+    evaluate`) is rebuilt on ``target`` (a FinitePOMDP or a TARGET string; default: the TARGET
+    the file records) for the algorithms whose policy is their Q table alone: every algorithm
+    with an observation table except the learners beyond trace cutting, ``sarsa_state`` and
+    ``qmdp``. Without a target, or for the others, ``evaluate`` refuses in one line.
+
+    Args:
+        path: the ``.npz`` file.
+        target: the model to evaluate on, a TARGET string, or ``None`` (the recorded TARGET;
+            a recorded name that no longer resolves, e.g. a moved ``.map`` file, raises).
+
+    Raises:
+        LandmarkRLError: not a readable result file of this format (one line naming the file),
+            or a target whose model does not fit the stored Q table.
+    """
+    from landmark_rl.discovery import DiscoveryStats
+    from landmark_rl.files import read_input_bytes
+
+    path = Path(path)
+    try:
+        raw = read_input_bytes(path, MAX_RESULT_BYTES, "a result file")
+    except OSError as error:
+        raise LandmarkRLError(f"{path}: cannot read the result file ({error.strerror})") from None
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
+            contents = {key: npz[key] for key in npz.files}
+    except Exception as error:
+        detail = str(error).split("\n")[0]
+        raise LandmarkRLError(
+            f"{path}: not a readable .npz result file ({type(error).__name__}: {detail})"
+        ) from None
+    found = str(contents.get(_RESULT_FORMAT_KEY, ""))
+    if found != RESULT_FORMAT:
+        raise LandmarkRLError(
+            f"{path}: expected a result file of format {RESULT_FORMAT!r} "
+            f"(LearningResult.save), found {found or 'none'!r}"
+        )
+    try:
+        meta = json.loads(str(contents[_RESULT_META]))
+        landmark_episodes = {
+            int(o): int(e)
+            for o, e in zip(
+                contents["landmark_episodes_observations"],
+                contents["landmark_episodes_at"],
+                strict=True,
+            )
+        }
+        stats = meta["discovery"]
+        if stats is not None:
+            stats = DiscoveryStats(
+                **{
+                    **stats,
+                    "landmarks": tuple(int(o) for o in stats["landmarks"]),
+                    "landmark_episodes": {
+                        int(o): int(e) for o, e in stats["landmark_episodes"].items()
+                    },
+                }
+            )
+        arrays = {
+            name: contents[name].astype(dtype, copy=False)
+            for name, dtype in _RESULT_ARRAYS.items()
+            if name in contents
+        }
+        result = LearningResult(
+            domain=str(meta["domain"]),
+            algorithm=str(meta["algorithm"]),
+            episodes=int(meta["episodes"]),
+            seed=meta["seed"],
+            params=LearningParams(**meta["params"]),
+            steps=arrays["steps"],
+            returns=arrays["returns"],
+            q=arrays["q"],
+            greedy_policy=arrays["greedy_policy"],
+            landmarks=arrays["landmarks"],
+            landmark_episodes=landmark_episodes,
+            discovery=stats,
+            wall_seconds=float(meta["wall_seconds"]),
+            learning_cpu_seconds=float(meta["learning_cpu_seconds"]),
+            success=arrays["success"],
+            success_rule=str(meta["success_rule"]),
+            rows=str(meta["rows"]),
+            windows=arrays.get("windows"),
+            landmark_slots=arrays.get("landmark_slots"),
+            target=meta.get("target"),
+        )
+    except LandmarkRLError as error:
+        raise LandmarkRLError(f"{path}: {error}") from None
+    except (KeyError, TypeError, ValueError, AttributeError, json.JSONDecodeError) as error:
+        raise LandmarkRLError(
+            f"{path}: damaged result file ({type(error).__name__}: {error})"
+        ) from None
+    if len(result.steps) != result.episodes or len(result.returns) != result.episodes:
+        raise LandmarkRLError(
+            f"{path}: damaged result file ({result.episodes} episodes but "
+            f"{len(result.steps)} steps and {len(result.returns)} returns)"
+        )
+    if target is None:
+        target = result.target
+    if target is None:
+        return result
+    return dataclasses.replace(result, evaluator=greedy_evaluator(result, target))
+
+
+def greedy_evaluator(
+    result: LearningResult, target: Any
+) -> Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]]:
+    """The greedy evaluation of ``result``'s final table on ``target``, as :func:`learn` builds
+    it (the same functions: a loaded result evaluates bit for bit as the one it was saved from).
+
+    Raises:
+        LandmarkRLError: a Gymnasium or continuous target, an algorithm whose policy is more
+            than its table, or a model whose size does not fit the table.
+    """
+    model, _, name = _resolve_target(target)
+    if model is None:
+        raise LandmarkRLError(
+            f"{name}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
+        )
+    q = np.asarray(result.q, dtype=np.float64)
+    if result.algorithm == "sarsa_state":
+        rows, evaluator = (
+            model.n_states,
+            _kernel_evaluator(fully_observable(model), q.copy(), result.params),
+        )
+    elif result.algorithm == "qmdp":
+        rows, evaluator = model.n_states, _qmdp_evaluator(model, q.copy())
+    elif result.rows == "observations" and result.algorithm not in BEYOND_ALGORITHMS:
+        rows, evaluator = model.n_observations, _kernel_evaluator(model, q.copy(), result.params)
+    else:
+        raise LandmarkRLError(
+            f"{result.algorithm}: a saved result of this algorithm cannot be evaluated (its "
+            f"policy needs more than its {result.rows} table); evaluate before saving"
+        )
+    if q.shape != (rows, model.n_actions):
+        raise LandmarkRLError(
+            f"{name}: the result's Q table is {q.shape[0]} x {q.shape[1]} but this target needs "
+            f"{rows} x {model.n_actions} (a result of another target?)"
+        )
+    return evaluator
 
 
 # ------------------------------------------------------------------------------ inputs
@@ -719,6 +946,16 @@ def _kernel_evaluator(model, q, params):
     return evaluate
 
 
+def _qmdp_evaluator(model, q):
+    """The greedy evaluation of QMDP: its filter and Q* with ε = 0."""
+
+    def evaluate_qmdp(n, eval_rng, max_steps):
+        out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
+        return out[0], out[2]
+
+    return evaluate_qmdp
+
+
 def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
     """``sarsa_state``, ``sarsa_window`` or ``qmdp`` on ``model``.
 
@@ -743,11 +980,8 @@ def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
         cpu = time.process_time() - t0
         advance(len(steps))
 
-        def evaluate_qmdp(n, eval_rng, max_steps):
-            out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
-            return out[0], out[2]
-
-        return steps, returns, success, cpu, q, {"rows": "states", "evaluator": evaluate_qmdp}
+        extra = {"rows": "states", "evaluator": _qmdp_evaluator(model, q)}
+        return steps, returns, success, cpu, q, extra
     table = HistoryTable.empty(model.n_actions)
     steps, returns, success, cpu = _learn_window(
         model, params, table, epsilons, rng, advance, chunked
