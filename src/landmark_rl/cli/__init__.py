@@ -28,6 +28,8 @@ COMMAND_MODULES = (
     "domains",
     "show",
     "run",
+    "evaluate",
+    "compare",
     "landmarks",
     "reproduce",
     "report",

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -180,6 +181,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="write the learning curve to PREFIX.csv, PREFIX.png (a directory: curve.csv and "
         "curve.png inside it)",
     )
+    parser.add_argument(
+        "--seeds",
+        metavar="LIST",
+        type=nonempty,
+        help="run every seed of LIST (0-9, 0,3,5 or 0-4,7; seed i as --seed i) and print the mean "
+        "over seeds with bootstrap intervals; with --algorithm A,B,... each later algorithm is "
+        "compared with the first, paired by seed (docs/tools.md#seeds)",
+    )
+    parser.add_argument(
+        "--save",
+        metavar="PATH",
+        type=nonempty,
+        help="write the learned result (Q table, curve, landmarks, parameters, seed) to PATH as "
+        ".npz, for landmark-rl evaluate and landmark_rl.load_result",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--show-landmarks",
@@ -251,10 +267,9 @@ def _observation_name(target: Any, o: int) -> str:
     return names[o] if names is not None else str(o)
 
 
-def run(args: argparse.Namespace) -> int:
-    check_algorithm(args.algorithm)
-    check_run_options(args)
-    params = LearningParams(
+def learning_params(args: argparse.Namespace) -> LearningParams:
+    """The learning parameters the options name."""
+    return LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
         lam=args.lam,
@@ -272,30 +287,36 @@ def run(args: argparse.Namespace) -> int:
         memory_split=args.memory_split,
         memory_cap=args.memory_cap,
     )
-    if args.evaluate < 0:
-        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
-    target = load_run_target(args.target, args)
-    if args.show_landmarks and not isinstance(target, FinitePOMDP):
-        # Said before learning, not after a run whose listing cannot be printed.
-        raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
-    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+
+
+def _notify_cold(target: Any, algorithm: str, params: LearningParams) -> None:
+    """Say, before a model target's first run, that compiling the kernels takes a while."""
+    modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
+    if algorithm in DISCOVERY_ALGORITHMS:
+        modules += jit_cache.DISCOVERY_MODULES
+    if algorithm in BASELINE_ALGORITHMS:
+        modules += jit_cache.BASELINE_MODULES
+    if beyond_config(algorithm, params) is not None:
+        modules += jit_cache.BEYOND_MODULES
+    jit_cache.notify_if_cold(modules)
+
+
+def learn_once(
+    args: argparse.Namespace,
+    target: Any,
+    algorithm: str,
+    params: LearningParams,
+    seed: int,
+    show_progress: bool,
+) -> tuple[Any, dict[str, Any]]:
+    """One run of ``algorithm`` with ``seed``: the result and its summary (as ``run`` prints)."""
     discovery = None
-    if args.algorithm in DISCOVERY_ALGORITHMS:
+    if algorithm in DISCOVERY_ALGORITHMS:
         discovery = DiscoveryParams.preset(args.discovery_preset or "paper")
-    if isinstance(target, FinitePOMDP):
-        warn_if_no_terminal_state(target, args.target, params.max_steps)
-        modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
-        if args.algorithm in DISCOVERY_ALGORITHMS:
-            modules += jit_cache.DISCOVERY_MODULES
-        if args.algorithm in BASELINE_ALGORITHMS:
-            modules += jit_cache.BASELINE_MODULES
-        if beyond_config(args.algorithm, params) is not None:
-            modules += jit_cache.BEYOND_MODULES
-        jit_cache.notify_if_cold(modules)
     result = learn(
         target,
-        args.algorithm,
-        seed=args.seed,
+        algorithm,
+        seed=seed,
         params=params,
         landmarks=_landmark_list(args.landmarks),
         progress=show_progress,
@@ -309,15 +330,13 @@ def run(args: argparse.Namespace) -> int:
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
     if args.evaluate:
-        greedy = result.evaluate(episodes=args.evaluate, seed=args.seed)
+        greedy = result.evaluate(episodes=args.evaluate, seed=seed)
         summary["greedy_mean_steps"] = greedy.mean_steps
         summary["greedy_success_rate"] = greedy.success_rate
     if result.discovery is not None:
         summary["discovery_preset"] = args.discovery_preset or "paper"
         summary["precision"] = result.discovery.precision
         summary["recall"] = result.discovery.recall
-    if args.curve_out:
-        summary["curve_files"] = write_curve(args.curve_out, result)
     reasons = UNDEFINED_REASONS
     if isinstance(target, ContinuousTarget):
         reasons = {**UNDEFINED_REASONS, **CONTINUOUS_UNDEFINED_REASONS}
@@ -328,6 +347,38 @@ def run(args: argparse.Namespace) -> int:
     }
     if undefined:
         summary["undefined"] = undefined  # each null statistic with the reason it has no value
+    return result, summary
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.seeds is not None:
+        return run_seeds(args)
+    if "," in args.algorithm:
+        raise LandmarkRLError(
+            f"--algorithm {args.algorithm!r}: several algorithms are compared over seeds; give "
+            "--seeds too (e.g. --seeds 0-9)"
+        )
+    check_algorithm(args.algorithm)
+    check_run_options(args)
+    params = learning_params(args)
+    if args.evaluate < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    if args.save:
+        check_output_file(args.save, "--save")
+    target = load_run_target(args.target, args)
+    if args.show_landmarks and not isinstance(target, FinitePOMDP):
+        # Said before learning, not after a run whose listing cannot be printed.
+        raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
+    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    if isinstance(target, FinitePOMDP):
+        warn_if_no_terminal_state(target, args.target, params.max_steps)
+        _notify_cold(target, args.algorithm, params)
+    result, summary = learn_once(args, target, args.algorithm, params, args.seed, show_progress)
+    model = target if isinstance(target, FinitePOMDP) else None
+    if args.curve_out:
+        summary["curve_files"] = write_curve(args.curve_out, result)
+    if args.save:
+        summary["result_file"] = str(result.save(args.save, target=args.target))
     if args.json:
         print(json.dumps(_jsonable(summary)))
     else:
@@ -335,6 +386,195 @@ def run(args: argparse.Namespace) -> int:
     if args.show_landmarks and model is not None:  # a Gym target was refused above
         print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+# ------------------------------------------------------------------------------ --seeds
+#: Most seeds one ``--seeds`` list may name.
+MAX_SEEDS = 10_000
+
+#: Per-seed statistics aggregated over seeds, with the range their interval is clipped to.
+SEED_METRICS = {
+    "mean_steps": (0.0, math.inf),
+    "last100_mean_steps": (0.0, math.inf),
+    "mean_return": (-math.inf, math.inf),
+    "success_rate": (0.0, 1.0),
+    "greedy_mean_steps": (0.0, math.inf),
+    "greedy_success_rate": (0.0, 1.0),
+}
+#: The statistics on which later algorithms are compared with the first, paired by seed.
+PAIRED_METRICS = ("mean_steps", "last100_mean_steps")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """The seeds of a ``--seeds`` list: ``0-9``, ``0,3,5`` or both (``0-4,7``), in order given.
+
+    Raises:
+        LandmarkRLError: an item that is not a non-negative integer or an ascending range, a seed
+            named twice, or more than :data:`MAX_SEEDS` seeds.
+    """
+    seeds: list[int] = []
+    for item in (part.strip() for part in text.split(",")):
+        low, dash, high = item.partition("-")
+        if not low.isdigit() or (dash and not high.isdigit()):
+            raise LandmarkRLError(
+                f"--seeds {text!r}: expected non-negative integers or ranges like 0-9, separated "
+                f"by commas; got {item!r}"
+            )
+        first, last = int(low), int(high) if dash else int(low)
+        if last < first:
+            raise LandmarkRLError(f"--seeds {text!r}: the range {item} runs backwards")
+        if len(seeds) + last - first + 1 > MAX_SEEDS:
+            raise LandmarkRLError(f"--seeds {text!r}: more than {MAX_SEEDS} seeds")
+        seeds.extend(range(first, last + 1))
+    if len(set(seeds)) != len(seeds):
+        seen: set[int] = set()
+        twice = next(s for s in seeds if s in seen or seen.add(s))
+        raise LandmarkRLError(f"--seeds {text!r}: seed {twice} is named twice")
+    return seeds
+
+
+def run_seeds(args: argparse.Namespace) -> int:
+    """``run --seeds``: every (algorithm, seed), the mean over seeds, paired comparisons."""
+    # scipy.stats loads here, when statistics are asked for, not when the CLI starts.
+    from landmark_rl.report.stats import bootstrap_ci, paired_comparison
+
+    seeds = parse_seeds(args.seeds)
+    algorithms = [name.strip() for name in args.algorithm.split(",")]
+    if len(set(algorithms)) != len(algorithms) or not all(algorithms):
+        raise LandmarkRLError(
+            f"--algorithm {args.algorithm!r}: expected distinct algorithm names separated by commas"
+        )
+    for option, flag in (
+        ("curve_out", "--curve-out"),
+        ("show_landmarks", "--show-landmarks"),
+        ("save", "--save"),
+    ):
+        if getattr(args, option):
+            raise LandmarkRLError(f"{flag} writes one run; it does not combine with --seeds")
+    for algorithm in algorithms:
+        check_algorithm(algorithm)
+        check_run_options(argparse.Namespace(**{**vars(args), "algorithm": algorithm}))
+    if args.evaluate < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    params = learning_params(args)
+    target = load_run_target(args.target, args)
+    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    if isinstance(target, FinitePOMDP):
+        warn_if_no_terminal_state(target, args.target, params.max_steps)
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for algorithm in algorithms:
+        if isinstance(target, FinitePOMDP):
+            _notify_cold(target, algorithm, params)
+        runs[algorithm] = [
+            learn_once(args, target, algorithm, params, seed, show_progress)[1] for seed in seeds
+        ]
+    aggregate = {
+        algorithm: {
+            metric: bootstrap_ci(
+                [float(run.get(metric, math.nan)) for run in per_seed], bounds=bounds
+            )
+            for metric, bounds in SEED_METRICS.items()
+            if metric in per_seed[0]
+        }
+        for algorithm, per_seed in runs.items()
+    }
+    reference = algorithms[0]
+    comparisons = [
+        {
+            "treatment": algorithm,
+            "reference": reference,
+            "metric": metric,
+            "comparison": paired_comparison(
+                [float(run[metric]) for run in runs[algorithm]],
+                [float(run[metric]) for run in runs[reference]],
+            ),
+        }
+        for algorithm in algorithms[1:]
+        for metric in PAIRED_METRICS
+    ]
+    if args.json:
+        out = {
+            "target": args.target,
+            "seeds": seeds,
+            "seed_rule": "seed i runs as run --seed i (numpy default_rng(i))",
+            "algorithms": {
+                algorithm: {
+                    "aggregate": {m: iv.to_dict() for m, iv in aggregate[algorithm].items()},
+                    "runs": runs[algorithm],
+                }
+                for algorithm in algorithms
+            },
+            "comparisons": [
+                {**{k: v for k, v in c.items() if k != "comparison"}, **c["comparison"].to_json()}
+                for c in comparisons
+            ],
+        }
+        print(json.dumps(_jsonable(out)))
+    else:
+        print_seed_summary(args.target, seeds, aggregate, comparisons)
+    return 0
+
+
+def _interval_text(interval: Any, digits: int) -> str:
+    if interval.n == 0:
+        return "–"
+    if not math.isfinite(interval.low):
+        return f"{interval.mean:.{digits}f}"
+    return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+
+
+def print_seed_summary(
+    target: str,
+    seeds: list[int],
+    aggregate: dict[str, dict[str, Any]],
+    comparisons: list[dict[str, Any]],
+) -> None:
+    """The mean over seeds of each algorithm, then the paired comparisons, as rich tables."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    labels = {
+        "mean_steps": ("mean steps", 1),
+        "last100_mean_steps": ("last-100 steps", 1),
+        "mean_return": ("mean return", 3),
+        "success_rate": ("success", 3),
+        "greedy_mean_steps": ("greedy steps", 1),
+        "greedy_success_rate": ("greedy success", 3),
+    }
+    shown = [m for m in SEED_METRICS if any(m in a for a in aggregate.values())]
+    table = Table(
+        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]",
+        caption=f"seeds {seeds[0]}..{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}",
+    )
+    table.add_column("algorithm")
+    for metric in shown:
+        table.add_column(labels[metric][0], justify="right")
+    for algorithm, metrics in aggregate.items():
+        table.add_row(
+            algorithm,
+            *(_interval_text(metrics[m], labels[m][1]) if m in metrics else "–" for m in shown),
+        )
+    console.print(table)
+    if not comparisons:
+        return
+    paired = Table(title="paired by seed: treatment − reference (lower steps are better)")
+    for column in ("treatment", "reference", "statistic", "difference", "ratio", "p", "verdict"):
+        paired.add_column(
+            column, justify="left" if column in ("treatment", "reference") else "right"
+        )
+    for c in comparisons:
+        result = c["comparison"]
+        paired.add_row(
+            c["treatment"],
+            c["reference"],
+            labels[c["metric"]][0],
+            _interval_text(result.difference, 1),
+            _interval_text(result.ratio, 3),
+            f"{result.p_value:.3g}" if math.isfinite(result.p_value) else "–",
+            "identical" if result.identical else result.equivalence,
+        )
+    console.print(paired)
 
 
 #: Why a statistic of ``run --json`` is ``null`` (it has no value, it is not a number).

@@ -1,0 +1,73 @@
+"""``landmark-rl evaluate RESULT.npz``: run a saved policy greedily on its target.
+
+RESULT.npz is a file written by ``run --save`` or ``LearningResult.save``. The final Q table is
+run with ε = 0 and no learning (``LearningResult.evaluate``, docs/semantics.md#greedy-evaluation),
+on the TARGET the file records or the one ``--target`` names.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from landmark_rl.cli.options import nonempty
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "evaluate",
+        help="run a saved policy (run --save) greedily and report its steps and success",
+        description="Greedy evaluation (ε = 0, no learning, ties broken at random) of the Q table "
+        "saved in RESULT.npz, on the TARGET recorded in the file or --target.",
+    )
+    parser.add_argument(
+        "result", metavar="RESULT.npz", type=nonempty, help="a file written by run --save"
+    )
+    parser.add_argument(
+        "--episodes", type=int, default=100, help="greedy episodes (default: %(default)s)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    parser.add_argument(
+        "--max-steps", type=int, help="step cap of an episode (default: the run's max_steps)"
+    )
+    parser.add_argument(
+        "--target",
+        metavar="TARGET",
+        type=nonempty,
+        help="evaluate on this TARGET instead of the one the file records (domain name, .map or "
+        ".POMDP file)",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from landmark_rl.agents.api import load_result
+    from landmark_rl.errors import LandmarkRLError
+
+    if args.episodes < 1:
+        raise LandmarkRLError(f"--episodes must be a positive integer, got {args.episodes}")
+    if args.seed < 0:
+        raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
+    result = load_result(args.result, target=args.target)
+    if result.evaluator is None:
+        raise LandmarkRLError(
+            f"{args.result}: the file records no TARGET to evaluate on; give --target"
+        )
+    greedy = result.evaluate(episodes=args.episodes, seed=args.seed, max_steps=args.max_steps)
+    summary = {
+        "result": str(args.result),
+        "target": args.target or result.target,
+        "algorithm": result.algorithm,
+        "seed": args.seed,
+        **greedy.to_dict(),
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"{result.algorithm} on {summary['target']}: greedy mean steps "
+            f"{greedy.mean_steps:.2f}, success rate {greedy.success_rate:.3f} over "
+            f"{greedy.episodes} episodes (cap {greedy.max_steps}, seed {args.seed})"
+        )
+    return 0
