@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed-stamp
 $(STAMP): pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,ray,slurm,minigrid]'
+	$(PY) -m pip install --quiet -e '.[dev,ray,slurm,minigrid,tensorboard]'
 	@touch $(STAMP)
 
 # The suite runs on every core (pytest-xdist), one test file per worker at a time: the files share

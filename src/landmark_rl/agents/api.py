@@ -24,6 +24,7 @@ import dataclasses
 import io
 import json
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -186,7 +187,7 @@ class LearningResult:
     #: ``landmark-rl evaluate``); ``None`` for a model or env object.
     target: str | None = None
 
-    def save(self, path: Any, *, target: str | None = None) -> Path:
+    def save(self, path: Any, *, target: str | None = None, model: Any = None) -> Path:
         """Write the result to ``path`` as one ``.npz`` file (no pickle), atomically.
 
         Arrays (steps, returns, success, Q table, greedy policy, landmarks, when each was
@@ -200,11 +201,13 @@ class LearningResult:
             path: the file to write (``.npz`` is not appended).
             target: the TARGET string to record for ``landmark-rl evaluate`` (default:
                 :attr:`target`, else the domain name).
+            model: the FinitePOMDP learned on, if at hand: its fingerprint is recorded, and
+                :func:`load_result` warns when the result is evaluated on another model.
 
         Returns:
             The path written.
         """
-        return save_result(self, path, target=target)
+        return save_result(self, path, target=target, model=model)
 
     def evaluate(
         self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
@@ -290,7 +293,9 @@ _RESULT_META = "__meta__"
 _RESULT_FORMAT_KEY = "__format__"
 
 
-def save_result(result: LearningResult, path: Any, *, target: str | None = None) -> Path:
+def save_result(
+    result: LearningResult, path: Any, *, target: str | None = None, model: Any = None
+) -> Path:
     """:meth:`LearningResult.save` (see there)."""
     # Imported here: files sits below agents, but writing results is rare next to learning.
     from landmark_rl.files import atomic_open
@@ -319,6 +324,7 @@ def save_result(result: LearningResult, path: Any, *, target: str | None = None)
         "learning_cpu_seconds": float(result.learning_cpu_seconds),
         "success_rule": result.success_rule,
         "rows": result.rows,
+        "model_fingerprint": model.fingerprint if isinstance(model, FinitePOMDP) else None,
     }
     arrays[_RESULT_META] = np.asarray(json.dumps(meta, sort_keys=True))
     arrays[_RESULT_FORMAT_KEY] = np.asarray(RESULT_FORMAT)
@@ -430,7 +436,17 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
         target = result.target
     if target is None:
         return result
-    return dataclasses.replace(result, evaluator=greedy_evaluator(result, target))
+    evaluator = greedy_evaluator(result, target)
+    learned_on = meta.get("model_fingerprint")
+    evaluated_on = getattr(evaluator, "model_fingerprint", None)
+    if learned_on is not None and evaluated_on is not None and learned_on != evaluated_on:
+        warnings.warn(
+            f"{path}: learned on a model with fingerprint {learned_on}, evaluated on "
+            f"{evaluated_on} (another target of the same size)",
+            UserWarning,
+            stacklevel=2,
+        )
+    return dataclasses.replace(result, evaluator=evaluator)
 
 
 def greedy_evaluator(
@@ -468,6 +484,7 @@ def greedy_evaluator(
             f"{name}: the result's Q table is {q.shape[0]} x {q.shape[1]} but this target needs "
             f"{rows} x {model.n_actions} (a result of another target?)"
         )
+    evaluator.model_fingerprint = model.fingerprint
     return evaluator
 
 

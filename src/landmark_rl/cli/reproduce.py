@@ -79,6 +79,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="submitit parameter for the slurm backend, e.g. slurm_partition=cpu (repeatable)",
     )
     parser.add_argument("--no-report", action="store_true", help="run the sweep only")
+    parser.add_argument(
+        "--log-runs",
+        action="store_true",
+        help="write a per-run log as each run is stored: logs/<domain>/<algorithm>/run_N.csv "
+        "(episode, steps, return, success) in the spec directory, and TensorBoard scalars under "
+        "logs/tensorboard/ when tensorboard is installed; results and spec hash unchanged",
+    )
     add_cpu_pass_options(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.set_defaults(handler=run)
@@ -140,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
         runs_per_task=args.runs_per_task,
         progress=not args.no_progress,
         backend_options=_slurm_options(args.slurm_option),
+        log_runs=args.log_runs,
     )
     stored = outcome.already_done + outcome.done_now
     rate = outcome.steps / outcome.seconds if outcome.seconds > 0 else 0.0

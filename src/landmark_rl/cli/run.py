@@ -378,7 +378,7 @@ def run(args: argparse.Namespace) -> int:
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
     if args.save:
-        summary["result_file"] = str(result.save(args.save, target=args.target))
+        summary["result_file"] = str(result.save(args.save, target=args.target, model=model))
     if args.json:
         print(json.dumps(_jsonable(summary)))
     else:
@@ -426,10 +426,11 @@ def parse_seeds(text: str) -> list[int]:
         if len(seeds) + last - first + 1 > MAX_SEEDS:
             raise LandmarkRLError(f"--seeds {text!r}: more than {MAX_SEEDS} seeds")
         seeds.extend(range(first, last + 1))
-    if len(set(seeds)) != len(seeds):
-        seen: set[int] = set()
-        twice = next(s for s in seeds if s in seen or seen.add(s))
-        raise LandmarkRLError(f"--seeds {text!r}: seed {twice} is named twice")
+    seen: set[int] = set()
+    for seed in seeds:
+        if seed in seen:
+            raise LandmarkRLError(f"--seeds {text!r}: seed {seed} is named twice")
+        seen.add(seed)
     return seeds
 
 
@@ -534,6 +535,8 @@ def print_seed_summary(
     from rich.table import Table
 
     console = Console()
+    if not console.is_terminal:
+        console.width = max(console.width, 132)  # a pipe or file: keep the names whole
     labels = {
         "mean_steps": ("mean steps", 1),
         "last100_mean_steps": ("last-100 steps", 1),

@@ -50,6 +50,7 @@ def plan_tasks(
     addresses: Sequence[RunAddress],
     workers: int,
     runs_per_task: int | None = None,
+    log_runs: bool = False,
 ) -> list[Task]:
     """Group runs into tasks: same (domain, algorithm) per task, most expensive tasks first.
 
@@ -68,7 +69,7 @@ def plan_tasks(
     for group in cells.values():
         for start in range(0, len(group), runs_per_task):
             chunk = tuple(group[start : start + runs_per_task])
-            tasks.append(Task(str(results_dir), spec, chunk))
+            tasks.append(Task(str(results_dir), spec, chunk, log_runs))
     # Longest first (LPT) balances the workers; Sarsa(λ) runs are the longest of a domain.
     tasks.sort(key=lambda t: (-t.cost, t.addresses[0].algorithm != "sarsa_lambda"))
     return tasks
@@ -115,6 +116,7 @@ def run_sweep(
     progress: bool = True,
     executor: RunFunction | None = None,
     backend_options: dict[str, Any] | None = None,
+    log_runs: bool = False,
 ) -> SweepOutcome:
     """Run every missing run of ``spec`` into ``results_dir`` and return what happened.
 
@@ -130,6 +132,8 @@ def run_sweep(
         executor: the per-run function (default :func:`execute_run`); must be importable by
             the workers (a module-level function).
         backend_options: extra options for the backend (slurm: submitit parameters).
+        log_runs: write each run's per-episode log as it is stored
+            (:func:`~landmark_rl.experiments.worker.log_run`); changes no result.
 
     Ctrl-C stops the workers and returns with ``interrupted=True``; every finished run is stored,
     and rerunning does only the rest.
@@ -145,13 +149,13 @@ def run_sweep(
     with directory_lock(store.root, root=results_dir):
         return _sweep_locked(
             store, spec, results_dir, run_backend, workers, address, local, runs_per_task,
-            progress, executor, backend_options,
+            progress, executor, backend_options, log_runs,
         )  # fmt: skip
 
 
 def _sweep_locked(
     store, spec, results_dir, run_backend, workers, address, local, runs_per_task, progress,
-    executor, backend_options,
+    executor, backend_options, log_runs=False,
 ) -> SweepOutcome:  # fmt: skip
     """:func:`run_sweep` while holding the directory's lock (one sweep per directory)."""
     store.prepare()
@@ -161,7 +165,7 @@ def _sweep_locked(
     )
     if not todo:
         return outcome
-    tasks = plan_tasks(spec, results_dir, todo, workers, runs_per_task)
+    tasks = plan_tasks(spec, results_dir, todo, workers, runs_per_task, log_runs)
     if executor is not None:
         tasks = [BoundTask(t, executor) for t in tasks]  # type: ignore[misc]
     monitor = _Monitor(store, todo, outcome, progress)

@@ -15,6 +15,7 @@ import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -366,11 +367,15 @@ def _stats_items(stats: Any) -> list[tuple[str, Any]]:
 
 @dataclass(frozen=True)
 class Task:
-    """A group of runs one worker does in a row (sharing its domain build and compiled kernels)."""
+    """A group of runs one worker does in a row (sharing its domain build and compiled kernels).
+
+    ``log_runs``: after each run is stored, write its per-run log (:func:`log_run`).
+    """
 
     results_dir: str
     spec: ExperimentSpec
     addresses: tuple[RunAddress, ...]
+    log_runs: bool = False
 
     @property
     def cost(self) -> float:
@@ -393,9 +398,103 @@ def run_task(task: Task, executor: RunFunction | None = None) -> int:
         for address in task.addresses:
             if store.is_complete(address):
                 continue
-            store.write(address, run(task.spec, address))
+            record = run(task.spec, address)
+            store.write(address, record)
+            if task.log_runs:
+                log_run(store.root, address, record)
             done += 1
     return done
+
+
+# ----------------------------------------------------------------------------- per-run logs
+#: Directory of the per-run logs inside a spec directory (``reproduce --log-runs``).
+LOG_DIR = "logs"
+#: Subdirectory of :data:`LOG_DIR` with the TensorBoard event files (one directory per run).
+TENSORBOARD_DIR = "tensorboard"
+
+
+def log_paths(spec_root: Path, address: RunAddress) -> tuple[Path, Path]:
+    """(CSV file, TensorBoard directory) of one run's log; the run file's place under
+    :data:`LOG_DIR` (``logs/<domain>/<algorithm>/run_0000.csv``)."""
+    relative = address.relative_path()
+    return (
+        spec_root / LOG_DIR / relative.with_suffix(".csv"),
+        spec_root / LOG_DIR / TENSORBOARD_DIR / relative.with_suffix(""),
+    )
+
+
+def log_run(spec_root: Path, address: RunAddress, record: RunRecord) -> list[Path]:
+    """Write a stored run's per-episode log: a CSV (episode, steps, return, success), and
+    TensorBoard scalars ``steps``, ``return``, ``success`` when the ``tensorboard`` package is
+    installed (the extra ``tensorboard``).
+
+    The log is read from the run's record after it was stored: it changes no result and no
+    spec hash. Each file appears whole (written atomically) or not at all.
+    """
+    import csv
+
+    from landmark_rl.files import atomic_open
+
+    csv_path, board_dir = log_paths(Path(spec_root), address)
+    steps = np.asarray(record.data["steps"], dtype=np.int64)
+    returns = np.asarray(record.data["returns"], dtype=np.float64)
+    success = np.asarray(record.data.get("success", ()), dtype=bool)
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_open(csv_path, "w", newline="", root=spec_root) as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["episode", "steps", "return", "success"])
+        for i in range(len(steps)):
+            ok = int(success[i]) if len(success) == len(steps) else ""
+            writer.writerow([i, int(steps[i]), repr(float(returns[i])), ok])
+    written = [csv_path]
+    if tensorboard_available():
+        written.append(write_tensorboard(board_dir, steps, returns, success))
+    return written
+
+
+def tensorboard_available() -> bool:
+    """Whether the ``tensorboard`` package (its event-file writer) can be imported."""
+    try:
+        from tensorboard.compat.proto.event_pb2 import Event  # noqa: F401
+        from tensorboard.compat.proto.summary_pb2 import Summary  # noqa: F401
+        from tensorboard.summary.writer.event_file_writer import EventFileWriter  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def write_tensorboard(
+    directory: Path, steps: np.ndarray, returns: np.ndarray, success: np.ndarray
+) -> Path:
+    """TensorBoard scalars of one run (x axis: the episode), written into a hidden sibling
+    directory that replaces ``directory`` when complete."""
+    import secrets
+    import shutil
+
+    from tensorboard.compat.proto.event_pb2 import Event
+    from tensorboard.compat.proto.summary_pb2 import Summary
+    from tensorboard.summary.writer.event_file_writer import EventFileWriter
+
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    tmp = directory.with_name(f".{directory.name}.{secrets.token_hex(4)}.tmp")
+    try:
+        writer = EventFileWriter(str(tmp))
+        for i in range(len(steps)):
+            values = [
+                Summary.Value(tag="steps", simple_value=float(steps[i])),
+                Summary.Value(tag="return", simple_value=float(returns[i])),
+            ]
+            if len(success) == len(steps):
+                values.append(Summary.Value(tag="success", simple_value=float(success[i])))
+            writer.add_event(Event(step=i, wall_time=0.0, summary=Summary(value=values)))
+        writer.close()
+        if directory.exists():
+            shutil.rmtree(directory)  # a rerun's log replaces the old one
+        os.replace(tmp, directory)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return directory
 
 
 @dataclass(frozen=True)

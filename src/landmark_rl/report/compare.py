@@ -270,7 +270,7 @@ def compare_scores(scores: Scores, *, normalise: str = "median", reference: str 
     if reference not in scores.values:
         raise LandmarkRLError(f"--reference {reference!r}: expected one of {', '.join(entries)}")
     data = normalised(scores, normalise)
-    aggregates = {}
+    aggregates: dict[str, dict[str, Any]] = {}
     for entry in entries:
         samples = list(data[entry].values())
         aggregates[entry] = {}
