@@ -22,6 +22,7 @@ nav:
   - Map format: map-format.md
   - Continuous spaces: continuous.md
   - Experiments: experiments.md
+  - "Your experiments: seeds, compare, evaluate, logs": tools.md
   - Results schema: results-schema.md
   - Semantics: semantics.md
   - Paper map: paper-map.md

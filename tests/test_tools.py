@@ -384,3 +384,18 @@ def test_logs_without_tensorboard_are_the_csv_only(tmp_path, monkeypatch, logged
     written = worker.log_run(tmp_path, address, read_run(logged / address.relative_path()))
     assert written == [worker.log_paths(tmp_path, address)[0]]
     assert not (tmp_path / worker.LOG_DIR / worker.TENSORBOARD_DIR).exists()
+
+
+def test_compare_reads_the_logs_as_curves(logged_sweeps, capsys):
+    _, _, logged = logged_sweeps
+    out = _json(
+        capsys, "compare", str(logged / "logs" / "four_rooms" / "sarsa_lambda"),
+        str(logged / "logs" / "four_rooms" / "sarsa_landmark"), "--normalise", "none",
+    )  # fmt: skip
+    store = _json(capsys, "compare", str(logged), "--normalise", "none")
+    assert out["entries"] == store["entries"]
+    for entry in out["entries"]:  # the same runs: the same aggregates
+        assert out["aggregates"][entry]["mean"]["value"] == pytest.approx(
+            store["aggregates"][entry]["mean"]["value"]
+        )
+    assert out["paired"][0]["n"] == 2

@@ -32,6 +32,7 @@ from scipy import stats as scipy_stats
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.store import MANIFEST
+from landmark_rl.experiments.worker import LOG_DIR
 from landmark_rl.files import read_input_text, write_text_atomically
 from landmark_rl.report import canvas
 from landmark_rl.report.results import collect
@@ -79,10 +80,12 @@ class Scores:
 
 # ----------------------------------------------------------------------------- reading
 def _spec_dir_of(path: Path) -> Path | None:
-    """The spec directory (``results/<hash>``) ``path`` is or lies in, else ``None``."""
+    """The spec directory (``results/<hash>``) ``path`` is or lies in, else ``None`` (also for
+    a directory of its per-run logs, ``logs/...``: those are curve CSVs)."""
     for candidate in (path, *path.parents):
         if (candidate / MANIFEST).exists():
-            return candidate
+            inside = path.relative_to(candidate).parts
+            return None if inside[:1] == (LOG_DIR,) else candidate
     return None
 
 
