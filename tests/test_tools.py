@@ -151,11 +151,25 @@ def test_loaded_baselines_evaluate_as_before(tmp_path, algorithm):
 def test_a_window_result_round_trips_and_refuses_evaluation(tmp_path):
     result = lrl.learn("four_rooms", "sarsa_window", episodes=20, seed=0)
     path = result.save(tmp_path / "w.npz", target="four_rooms")
+    loaded = lrl.load_result(path)  # the fields load; the evaluation says why it cannot run
+    _same_result(result, loaded)
+    assert loaded.rows == "windows" and loaded.windows is not None
     with pytest.raises(LandmarkRLError, match="cannot be evaluated"):
-        lrl.load_result(path)
-    with np.load(path, allow_pickle=False) as data:
-        assert json.loads(str(data["__meta__"]))["rows"] == "windows"
-        assert np.array_equal(data["windows"], result.windows)
+        loaded.evaluate(3)
+    with pytest.raises(LandmarkRLError, match="cannot be evaluated"):
+        lrl.load_result(path, target="four_rooms")
+
+
+def test_a_result_whose_target_does_not_resolve_still_loads(tmp_path, capsys):
+    model = lrl.domains.load_domain("zigzag")
+    result = lrl.learn(model, "sarsa_lambda", episodes=10, seed=0)
+    path = result.save(tmp_path / "r.npz", target="no_such_domain")
+    loaded = lrl.load_result(path)
+    _same_result(result, loaded)
+    with pytest.raises(LandmarkRLError, match="no_such_domain"):
+        loaded.evaluate(2)
+    assert "no_such_domain" in _error(capsys, "evaluate", str(path))
+    assert main(["evaluate", str(path), "--target", "zigzag", "--episodes", "2"]) == 0
 
 
 def _corrupt_files(tmp_path: Path, good: Path) -> dict[str, Path]:

@@ -60,9 +60,10 @@ from landmark_rl.continuous.target import (
     is_domain_name,
     target_of_domain,
 )
-from landmark_rl.discovery import DiscoveryParams, make_identifier
+from landmark_rl.discovery import DiscoveryParams, DiscoveryStats, make_identifier
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import atomic_open, read_input_bytes
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
@@ -297,9 +298,6 @@ def save_result(
     result: LearningResult, path: Any, *, target: str | None = None, model: Any = None
 ) -> Path:
     """:meth:`LearningResult.save` (see there)."""
-    # Imported here: files sits below agents, but writing results is rare next to learning.
-    from landmark_rl.files import atomic_open
-
     path = Path(path)
     arrays: dict[str, Any] = {}
     for name, dtype in _RESULT_ARRAYS.items():
@@ -344,16 +342,16 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
 
     Args:
         path: the ``.npz`` file.
-        target: the model to evaluate on, a TARGET string, or ``None`` (the recorded TARGET;
-            a recorded name that no longer resolves, e.g. a moved ``.map`` file, raises).
+        target: the model to evaluate on, or a TARGET string. ``None``: the TARGET the file
+            records; when it no longer resolves (a moved ``.map`` file, a model built by hand)
+            or the algorithm cannot be evaluated, the result still loads and ``evaluate``
+            refuses, in one line, saying why.
 
     Raises:
-        LandmarkRLError: not a readable result file of this format (one line naming the file),
-            or a target whose model does not fit the stored Q table.
+        LandmarkRLError: not a readable result file of this format (one line naming the file);
+            with ``target`` given: a target that is not a model, a model whose size does not
+            fit the stored Q table, an algorithm that cannot be evaluated.
     """
-    from landmark_rl.discovery import DiscoveryStats
-    from landmark_rl.files import read_input_bytes
-
     path = Path(path)
     try:
         raw = read_input_bytes(path, MAX_RESULT_BYTES, "a result file")
@@ -432,38 +430,62 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
             f"{path}: damaged result file ({result.episodes} episodes but "
             f"{len(result.steps)} steps and {len(result.returns)} returns)"
         )
-    if target is None:
-        target = result.target
-    if target is None:
+    if target is None and result.target is not None:
+        try:
+            model = _evaluation_model(result.target)
+        except LandmarkRLError as error:
+            # The fields load all the same; evaluate() says why it cannot run.
+            return dataclasses.replace(result, evaluator=_refusal(f"{path}: {error}"))
+    elif target is None:
         return result
-    evaluator = greedy_evaluator(result, target)
+    else:
+        model = _evaluation_model(target)
+    try:
+        evaluator = greedy_evaluator(result, model)
+    except LandmarkRLError as error:
+        if target is not None:
+            raise
+        return dataclasses.replace(result, evaluator=_refusal(str(error)))
     learned_on = meta.get("model_fingerprint")
-    evaluated_on = getattr(evaluator, "model_fingerprint", None)
-    if learned_on is not None and evaluated_on is not None and learned_on != evaluated_on:
+    if learned_on is not None and learned_on != model.fingerprint:
         warnings.warn(
             f"{path}: learned on a model with fingerprint {learned_on}, evaluated on "
-            f"{evaluated_on} (another target of the same size)",
+            f"{model.fingerprint} (another target of the same size)",
             UserWarning,
             stacklevel=2,
         )
     return dataclasses.replace(result, evaluator=evaluator)
 
 
-def greedy_evaluator(
-    result: LearningResult, target: Any
-) -> Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]]:
-    """The greedy evaluation of ``result``'s final table on ``target``, as :func:`learn` builds
-    it (the same functions: a loaded result evaluates bit for bit as the one it was saved from).
-
-    Raises:
-        LandmarkRLError: a Gymnasium or continuous target, an algorithm whose policy is more
-            than its table, or a model whose size does not fit the table.
-    """
+def _evaluation_model(target: Any) -> FinitePOMDP:
+    """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one)."""
     model, _, name = _resolve_target(target)
     if model is None:
         raise LandmarkRLError(
             f"{name}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
         )
+    return model
+
+
+def _refusal(reason: str) -> Callable[[int, np.random.Generator, int], Any]:
+    """An evaluator that refuses, with ``reason``, to run."""
+
+    def refuse(n: int, rng: np.random.Generator, max_steps: int) -> Any:
+        raise LandmarkRLError(reason)
+
+    return refuse
+
+
+def greedy_evaluator(
+    result: LearningResult, model: FinitePOMDP
+) -> Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]]:
+    """The greedy evaluation of ``result``'s final table on ``model``, as :func:`learn` builds
+    it (the same functions: a loaded result evaluates bit for bit as the one it was saved from).
+
+    Raises:
+        LandmarkRLError: an algorithm whose policy is more than its table, or a model whose size
+            does not fit the table.
+    """
     q = np.asarray(result.q, dtype=np.float64)
     if result.algorithm == "sarsa_state":
         rows, evaluator = (
@@ -481,10 +503,9 @@ def greedy_evaluator(
         )
     if q.shape != (rows, model.n_actions):
         raise LandmarkRLError(
-            f"{name}: the result's Q table is {q.shape[0]} x {q.shape[1]} but this target needs "
-            f"{rows} x {model.n_actions} (a result of another target?)"
+            f"{model.name}: the result's Q table is {q.shape[0]} x {q.shape[1]} but this target "
+            f"needs {rows} x {model.n_actions} (a result of another target?)"
         )
-    evaluator.model_fingerprint = model.fingerprint
     return evaluator
 
 
