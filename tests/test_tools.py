@@ -413,3 +413,19 @@ def test_compare_reads_the_logs_as_curves(logged_sweeps, capsys):
             store["aggregates"][entry]["mean"]["value"]
         )
     assert out["paired"][0]["n"] == 2
+
+
+@pytest.mark.parametrize(
+    "command, words",
+    [
+        ("run", "--seeds"),
+        ("compare", "95% stratified bootstrap"),
+        ("evaluate", "RESULT.npz"),
+        ("reproduce", "--log-runs"),
+    ],
+)
+def test_help_of_the_tools(capsys, command, words):
+    with pytest.raises(SystemExit) as stop:
+        main([command, "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert stop.value.code == 0 and words in out and "%%" not in out

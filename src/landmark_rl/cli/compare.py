@@ -25,7 +25,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Tables and one figure over stored runs (results/<hash>, or a domain or "
         "algorithm directory below it) or curve CSVs (run --curve-out): IQM, mean and median of "
         "normalised steps, performance profiles and the probability of improvement over the "
-        "reference, with 95%% stratified bootstrap intervals, and paired comparisons by run "
+        "reference, with 95% stratified bootstrap intervals, and paired comparisons by run "
         "index. Lower steps are better.",
     )
     parser.add_argument(
