@@ -429,3 +429,18 @@ def test_help_of_the_tools(capsys, command, words):
         main([command, "--help"])
     out = " ".join(capsys.readouterr().out.split())
     assert stop.value.code == 0 and words in out and "%%" not in out
+
+
+def test_entries_in_the_paper_order_and_a_note_on_unequal_tasks():
+    scores = cmp.Scores()
+    for run in range(3):
+        scores.add("sarsa_landmark", "a", str(run), 10.0 + run, "test")
+        scores.add("sarsa_lambda", "a", str(run), 20.0 + run, "test")
+        scores.add("sarsa_lambda", "b", str(run), 30.0 + run, "test")
+    out = cmp.compare_scores(scores)
+    assert out["entries"] == ["sarsa_lambda", "sarsa_landmark"]
+    assert out["reference"] == "sarsa_lambda"
+    assert out["probability_of_improvement"]["entries"]["sarsa_landmark"]["tasks"] == ["a"]
+    assert "Entries cover different tasks" in cmp.markdown(out)
+    scores.add("sarsa_landmark", "b", "0", 5.0, "test")
+    assert "Entries cover different tasks" not in cmp.markdown(cmp.compare_scores(scores))

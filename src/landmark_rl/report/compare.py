@@ -34,6 +34,7 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.store import MANIFEST
 from landmark_rl.experiments.worker import LOG_DIR
 from landmark_rl.files import read_input_text, write_text_atomically
+from landmark_rl.paper import ALGORITHMS
 from landmark_rl.report import canvas
 from landmark_rl.report.results import collect
 from landmark_rl.report.stats import BOOTSTRAP_SEED, CONFIDENCE, paired_comparison
@@ -68,7 +69,13 @@ class Scores:
 
     @property
     def entries(self) -> list[str]:
-        return list(self.values)
+        """Store entries in the paper's table order (Sarsa(λ) first), then the rest in the
+        order found."""
+        order = {name: i for i, name in enumerate(a.name for a in ALGORITHMS)}
+        found = list(self.values)
+        return sorted(
+            found, key=lambda e: (order.get(e.rsplit("/", 1)[-1], len(order)), found.index(e))
+        )
 
     @property
     def tasks(self) -> list[str]:
@@ -282,6 +289,7 @@ def compare_scores(scores: Scores, *, normalise: str = "median", reference: str 
             aggregates[entry][name] = _interval(point, low, high, method)
         aggregates[entry]["runs"] = int(sum(len(s) for s in samples))
         aggregates[entry]["tasks"] = len(samples)
+        aggregates[entry]["task_names"] = list(data[entry])
     taus = profile_thresholds(data)
     statistic = _profile_statistic(taus)
     profiles = {}
@@ -370,14 +378,20 @@ def markdown(comparison: dict[str, Any]) -> str:
         "",
         f"Tasks: {', '.join(comparison['tasks'])}. Reference: {comparison['reference']}.",
         "",
-        "| entry | runs | IQM | mean | median |",
-        "| --- | ---: | ---: | ---: | ---: |",
+        "| entry | tasks | runs | IQM | mean | median |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for entry, agg in comparison["aggregates"].items():
         lines.append(
-            f"| {entry} | {agg['runs']} | {_text(agg['IQM'])} | {_text(agg['mean'])} | "
-            f"{_text(agg['median'])} |"
+            f"| {entry} | {agg['tasks']} | {agg['runs']} | {_text(agg['IQM'])} | "
+            f"{_text(agg['mean'])} | {_text(agg['median'])} |"
         )
+    if len({tuple(sorted(a["task_names"])) for a in comparison["aggregates"].values()}) > 1:
+        lines += [
+            "",
+            "Entries cover different tasks: compare aggregates only between rows of the same "
+            "tasks (or pass one task's directory).",
+        ]
     improvements = comparison["probability_of_improvement"]["entries"]
     if improvements:
         lines += [
