@@ -247,9 +247,14 @@ def stratified_interval(
 
 
 def profile_thresholds(data: dict[str, dict[str, np.ndarray]]) -> np.ndarray:
-    """τ from the smallest to the largest score of any run."""
+    """τ from the smallest to the largest score of any run: evenly spaced, or geometrically
+    when the scores span more than :data:`~landmark_rl.report.canvas.LOG_RATIO` (a few slow
+    runs would otherwise squeeze every other profile into the first steps)."""
     pooled = np.concatenate([s for by_task in data.values() for s in by_task.values()])
-    return np.linspace(float(pooled.min()), float(pooled.max()), PROFILE_POINTS)
+    low, high = float(pooled.min()), float(pooled.max())
+    if low > 0 and high / low > canvas.LOG_RATIO:
+        return np.geomspace(low, high, PROFILE_POINTS)
+    return np.linspace(low, high, PROFILE_POINTS)
 
 
 def _profile_statistic(taus: np.ndarray) -> Any:
@@ -424,8 +429,11 @@ def markdown(comparison: dict[str, Any]) -> str:
 
 def figure(comparison: dict[str, Any]) -> Any:
     """One figure: IQM with intervals, the performance profiles, probability of improvement."""
-    fig, (ax_iqm, ax_profile, ax_poi) = canvas.subplots(1, 3, figsize=(13, 4))
     entries = comparison["entries"]
+    height = max(4.0, 1.5 + 0.3 * len(entries))
+    fig, (ax_iqm, ax_profile, ax_poi) = canvas.subplots(
+        1, 3, figsize=(15, height), gridspec_kw={"width_ratios": [1, 1.5, 1]}
+    )
     colours = [canvas.COLOURS.get(e.rsplit("/", 1)[-1], f"C{i}") for i, e in enumerate(entries)]
     styles = ["-", "--", "-.", ":"]
     for i, entry in enumerate(entries):
@@ -448,10 +456,15 @@ def figure(comparison: dict[str, Any]) -> Any:
             ax_profile.fill_between(
                 taus, profile["low"], profile["high"], color=colours[i], alpha=0.2
             )
+    if taus[0] > 0 and taus[-1] / taus[0] > canvas.LOG_RATIO:
+        ax_profile.set_xscale("log")
     ax_profile.set_xlabel("normalised steps τ")
     ax_profile.set_ylabel("fraction of runs with steps ≤ τ")
     ax_profile.set_title("performance profile (higher is better)")
-    ax_profile.legend(loc="lower right", fontsize="small")
+    # Below the panel, outside the data: the profiles overlap where the legend would sit.
+    ax_profile.legend(
+        loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize="small", frameon=False
+    )
     improvements = comparison["probability_of_improvement"]["entries"]
     names = list(improvements)
     for i, entry in enumerate(names):
