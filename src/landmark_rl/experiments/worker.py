@@ -439,7 +439,6 @@ def log_run(spec_root: Path, address: RunAddress, record: RunRecord) -> list[Pat
     steps = np.asarray(record.data["steps"], dtype=np.int64)
     returns = np.asarray(record.data["returns"], dtype=np.float64)
     success = np.asarray(record.data.get("success", ()), dtype=bool)
-    csv_path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_open(csv_path, "w", newline="", root=spec_root) as handle:
         writer = csv.writer(handle)
         writer.writerow(["episode", "steps", "return", "success"])
@@ -475,7 +474,6 @@ def write_tensorboard(
     from tensorboard.compat.proto.summary_pb2 import Summary
     from tensorboard.summary.writer.event_file_writer import EventFileWriter
 
-    directory.parent.mkdir(parents=True, exist_ok=True)
     tmp = directory.with_name(f".{directory.name}.{secrets.token_hex(4)}.tmp")
     try:
         writer = EventFileWriter(str(tmp))
