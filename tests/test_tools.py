@@ -444,3 +444,11 @@ def test_entries_in_the_paper_order_and_a_note_on_unequal_tasks():
     assert "Entries cover different tasks" in cmp.markdown(out)
     scores.add("sarsa_landmark", "b", "0", 5.0, "test")
     assert "Entries cover different tasks" not in cmp.markdown(cmp.compare_scores(scores))
+
+
+def test_compare_reads_a_results_root_with_one_entry_per_spec(logged_sweeps, capsys):
+    _, plain, logged = logged_sweeps
+    one = _json(capsys, "compare", str(plain.parent))
+    assert one["entries"] == ["sarsa_lambda", "sarsa_landmark"]  # one spec: no prefix
+    both = _json(capsys, "compare", str(plain.parent), str(logged.parent))
+    assert len(both["entries"]) == 4 and all("/" in e for e in both["entries"])

@@ -31,7 +31,7 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.experiments.store import MANIFEST
+from landmark_rl.experiments.store import MANIFEST, find_spec_dirs
 from landmark_rl.experiments.worker import LOG_DIR
 from landmark_rl.files import read_input_text, write_text_atomically
 from landmark_rl.paper import ALGORITHMS
@@ -128,12 +128,14 @@ def read_csv_run(path: Path) -> float:
 def load_scores(paths: list[str | Path]) -> Scores:
     """Scores of every run under ``paths``.
 
-    A path is a spec directory of a sweep store (``results/<hash>``), a directory below one
-    (``results/<hash>/<domain>`` or ``.../<domain>/<algorithm>``: those runs only), a curve CSV,
-    or a directory of curve CSVs. Store runs: entry = algorithm (prefixed by the spec directory's
-    name when several spec directories are given), task = domain, run key = run index. CSVs: entry
-    = the directory holding the file, task ``curves``, run key = the file's stem, so that CSVs of
-    the same name in two directories (``seed3.csv``) pair up.
+    A path is a results root (every spec directory in it), a spec directory of a sweep store
+    (``results/<hash>``), a directory below one (``results/<hash>/<domain>`` or
+    ``.../<domain>/<algorithm>``: those runs only), a curve CSV, or a directory of curve CSVs.
+
+    Store runs: entry = algorithm, task = domain, run key = run index; with several spec
+    directories the entry is prefixed by the spec directory's name (and its results root's when
+    two share the name). CSVs: entry = the directory holding the file, task ``curves``, run key =
+    the file's stem, so that CSVs of the same name in two directories (``seed3.csv``) pair up.
 
     Raises:
         LandmarkRLError: a path that is none of these, or holds no run.
@@ -145,12 +147,16 @@ def load_scores(paths: list[str | Path]) -> Scores:
         if not path.exists():
             raise LandmarkRLError(f"{path}: no such file or directory")
         spec_dir = _spec_dir_of(path.resolve()) if path.is_dir() else None
+        if path.is_dir() and spec_dir is None and list(path.glob(f"*/{MANIFEST}")):
+            # A results root: every spec directory in it (name links listed once).
+            resolved += [(found, found.resolve()) for found in find_spec_dirs(path)]
+            continue
         resolved.append((path, spec_dir))
     spec_dirs = {spec_dir for _, spec_dir in resolved if spec_dir is not None}
     for path, spec_dir in resolved:
         before = sum(len(runs) for t in scores.values.values() for runs in t.values())
         if spec_dir is not None:
-            _add_store_runs(scores, path, spec_dir, prefix=len(spec_dirs) > 1)
+            _add_store_runs(scores, path, spec_dir, _store_label(spec_dir, spec_dirs))
         elif path.is_dir():
             files = sorted(path.glob("*.csv"))
             if not files:
@@ -174,14 +180,24 @@ def load_scores(paths: list[str | Path]) -> Scores:
     return scores
 
 
-def _add_store_runs(scores: Scores, path: Path, spec_dir: Path, prefix: bool) -> None:
+def _store_label(spec_dir: Path, spec_dirs: set[Path]) -> str:
+    """The prefix of a store's entries: none for one store, else its spec hash, with its
+    results root when two stores share the hash (the same spec run twice)."""
+    if len(spec_dirs) == 1:
+        return ""
+    if sum(d.name == spec_dir.name for d in spec_dirs) > 1:
+        return f"{spec_dir.parent.name}/{spec_dir.name}/"
+    return f"{spec_dir.name}/"
+
+
+def _add_store_runs(scores: Scores, path: Path, spec_dir: Path, prefix: str) -> None:
     relative = path.resolve().relative_to(spec_dir).parts
     for run in collect(spec_dir):
         if relative and run.domain != relative[0]:
             continue
         if len(relative) > 1 and run.algorithm != relative[1]:
             continue
-        entry = f"{spec_dir.name}/{run.algorithm}" if prefix else run.algorithm
+        entry = prefix + run.algorithm
         scores.add(entry, run.domain, str(run.run), run.mean_steps, str(path))
 
 
