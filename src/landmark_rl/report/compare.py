@@ -141,7 +141,7 @@ def load_scores(paths: list[str | Path]) -> Scores:
         LandmarkRLError: a path that is none of these, or holds no run.
     """
     scores = Scores()
-    resolved = []
+    resolved: list[tuple[Path, Path | None]] = []
     for raw in paths:
         path = Path(raw)
         if not path.exists():
