@@ -452,22 +452,25 @@ def run_seeds(args: argparse.Namespace) -> int:
     ):
         if getattr(args, option):
             raise LandmarkRLError(f"{flag} writes one run; it does not combine with --seeds")
+    # Each algorithm's own options and checks, as a single run of it would have them.
+    options: dict[str, tuple[argparse.Namespace, LearningParams]] = {}
     for algorithm in algorithms:
+        one = argparse.Namespace(**{**vars(args), "algorithm": algorithm})
         check_algorithm(algorithm)
-        check_run_options(argparse.Namespace(**{**vars(args), "algorithm": algorithm}))
+        check_run_options(one)
+        options[algorithm] = (one, learning_params(one))
     if args.evaluate < 0:
         raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
-    params = learning_params(args)
     target = load_run_target(args.target, args)
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     if isinstance(target, FinitePOMDP):
-        warn_if_no_terminal_state(target, args.target, params.max_steps)
+        warn_if_no_terminal_state(target, args.target, args.max_steps)
     runs: dict[str, list[dict[str, Any]]] = {}
-    for algorithm in algorithms:
+    for algorithm, (one, params) in options.items():
         if isinstance(target, FinitePOMDP):
             _notify_cold(target, algorithm, params)
         runs[algorithm] = [
-            learn_once(args, target, algorithm, params, seed, show_progress)[1] for seed in seeds
+            learn_once(one, target, algorithm, params, seed, show_progress)[1] for seed in seeds
         ]
     aggregate = {
         algorithm: {
