@@ -11,7 +11,8 @@ import pytest
 from landmark_rl.baselines import fully_observable, optimal_steps
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, corridor
+from landmark_rl.model import FinitePOMDP
+from small_models import corridor
 
 
 def slip_model(p_fast: float, p_slow: float, reward: float = 1.0) -> FinitePOMDP:

@@ -18,7 +18,8 @@ from landmark_rl.discovery import (
     precision_recall,
 )
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, corridor
+from landmark_rl.model import FinitePOMDP
+from small_models import corridor
 
 THETA, DECAY = 8.8, 0.9
 

@@ -9,7 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, GridLayout, ModelError, corridor
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelError
+from small_models import corridor
 
 
 def chain(emission: np.ndarray, *, places=None, terminal_last: bool = True, **extra) -> FinitePOMDP:

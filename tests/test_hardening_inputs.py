@@ -16,7 +16,7 @@ from landmark_rl.domains import mapfile
 from landmark_rl.domains.mapfile import MapError, parse_map
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.io import PomdpFileError, format_pomdp, parse_pomdp, reader
-from landmark_rl.model import corridor
+from small_models import corridor
 
 # The caps are looked up where used, so that this file also runs (and fails) on the code
 # before the fix, which lacks them.

@@ -27,9 +27,9 @@ from landmark_rl.model import (
     MAX_DENSE_ENTRIES,
     FinitePOMDP,
     ModelError,
-    corridor,
     observation_adjacency,
 )
+from small_models import corridor
 
 REPO = Path(__file__).resolve().parents[1]
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "pomdp-corpus"

@@ -22,10 +22,10 @@ import landmark_rl.agents.kernels
 import landmark_rl.discovery.bag_terms
 import landmark_rl.discovery.dd_search
 import landmark_rl.discovery.interaction_graph
-import landmark_rl.model  # noqa: F401
+import landmark_rl.model.kernel_layout  # noqa: F401
 
 #: Modules whose compiled functions every learning run uses.
-LEARNING_MODULES = ("landmark_rl.model", "landmark_rl.agents.kernels")
+LEARNING_MODULES = ("landmark_rl.model.kernel_layout", "landmark_rl.agents.kernels")
 #: Modules the baselines add (``sarsa_window``, ``qmdp``).
 BASELINE_MODULES = (
     "landmark_rl.agents.history",

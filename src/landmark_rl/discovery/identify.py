@@ -59,7 +59,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DiscoveryParams,
 )
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP, corridor
+from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP
 
 #: DDCF redoes its distances by a search from every vertex instead of edge by edge when an
 #: episode adds more than this many edges (measured on elevator_escape: 32 and 64 cost the same,
@@ -143,6 +143,25 @@ def precision_recall(identified: np.ndarray, truth: np.ndarray) -> tuple[float, 
 _KERNELS_LOADED = False
 
 
+def _warm_up_model(n: int) -> FinitePOMDP:
+    """A fully observable corridor of ``n`` states (east/west, the last one the goal): the
+    smallest problem that takes both identifiers through every compiled path."""
+    states = np.arange(n)
+    east, west = np.minimum(states + 1, n - 1), np.maximum(states - 1, 0)
+    ones = np.ones(2 * n)
+    start = np.zeros(n)
+    start[0] = 1.0
+    terminal = np.zeros(n, dtype=bool)
+    terminal[-1] = True
+    both = np.repeat([0, 1], n)
+    return FinitePOMDP.from_triples(
+        n, 2, n,
+        transitions=(both, np.tile(states, 2), np.concatenate([east, west]), ones),
+        observations=(both, np.tile(states, 2), np.tile(states, 2), ones),
+        start=start, terminal=terminal, name="warm-up",
+    )  # fmt: skip
+
+
 def _load_kernels() -> None:
     """Run both identifiers once on a small made-up problem, once per process.
 
@@ -157,7 +176,7 @@ def _load_kernels() -> None:
         return
     _KERNELS_LOADED = True  # first: the identifiers made below must not come back here
     n = REBUILD_EDGES + 8
-    model = corridor(n, name="warm-up")
+    model = _warm_up_model(n)
     episodes = (
         (np.arange(REBUILD_EDGES + 4), False),  # more new edges than REBUILD_EDGES
         (np.arange(REBUILD_EDGES + 2, n), True),  # a few new edges; short: a positive bag

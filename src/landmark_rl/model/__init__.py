@@ -1,27 +1,35 @@
-"""The one tabular model every part of landmark-rl runs on: a finite POMDP (see pomdp.py)."""
+"""The one tabular model every part of landmark-rl runs on: a finite POMDP.
 
-from landmark_rl.model.pomdp import (
+* :mod:`~landmark_rl.model.pomdp` — :class:`FinitePOMDP`, its storage and accessors;
+* :mod:`~landmark_rl.model.sparse` — building and checking its COO/CSR arrays;
+* :mod:`~landmark_rl.model.truth` — its ground truth as plain data (:class:`DomainTruth`) and its
+  fingerprint;
+* :mod:`~landmark_rl.model.kernel_layout` — :class:`KernelArrays` for compiled code and the
+  sampling protocol :func:`sample_row`;
+* :mod:`~landmark_rl.model.layout` — :class:`GridLayout`, where a grid world's states are.
+"""
+
+from landmark_rl.model.kernel_layout import KernelArrays, kernel_arrays, sample_row
+from landmark_rl.model.layout import GridLayout
+from landmark_rl.model.pomdp import FinitePOMDP, observation_adjacency
+from landmark_rl.model.sparse import (
     MAX_ABS_REWARD,
     MAX_DENSE_ENTRIES,
     PROBABILITY_TOLERANCE,
-    FinitePOMDP,
-    GridLayout,
-    KernelArrays,
     ModelError,
-    corridor,
-    observation_adjacency,
-    sample_row,
 )
+from landmark_rl.model.truth import DomainTruth
 
 __all__ = [
     "MAX_ABS_REWARD",
     "MAX_DENSE_ENTRIES",
     "PROBABILITY_TOLERANCE",
+    "DomainTruth",
     "FinitePOMDP",
     "GridLayout",
     "KernelArrays",
     "ModelError",
-    "corridor",
+    "kernel_arrays",
     "observation_adjacency",
     "sample_row",
 ]
