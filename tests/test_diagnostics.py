@@ -261,7 +261,9 @@ def test_timeline_splits_true_and_false_landmarks():
         DiscoveryRun("four_rooms", "sarsa_landmark_mdd", 1, 50.0,
                      landmarks=np.array([true_o]), landmark_episodes=np.array([25])),
     ]  # fmt: skip
-    (row,) = identification_timeline(runs, ["four_rooms"])
+    (row,) = identification_timeline(
+        runs, ["four_rooms"], {"four_rooms": load_domain("four_rooms").truth}
+    )
     assert row["true"] == [[0, 20, true_o], [1, 25, true_o]]
     assert row["false"] == [[0, 33, false_o]]
     assert row["median_episode_true"] == 22.5 and row["median_episode_false"] == 33.0

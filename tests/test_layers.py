@@ -208,3 +208,58 @@ def test_layers_of_a_made_up_upward_import_fail():
     for name, layer in layers.items():
         by_layer[layer].append(name)
     assert len(by_layer) >= 6
+
+
+#: What the report may import from the domains: layout names parsed as strings (the pool member
+#: a stored run belongs to), nothing that builds a model.
+REPORT_MAY_IMPORT_FROM_DOMAINS = {
+    ("landmark_rl.domains.layout_pools", "base_domain"),
+    ("landmark_rl.domains.layout_pools", "parse_layout_name"),
+}
+
+
+def report_imports_of_domains(sources: dict[str, str]) -> list[str]:
+    """``module:line imports name`` of every import of the domains by a report module (module
+    name → its source), names of :data:`REPORT_MAY_IMPORT_FROM_DOMAINS` left out."""
+    out = []
+    for name, source in sources.items():
+        if top(name) != "report":
+            continue
+        for node in ast.walk(ast.parse(source)):
+            if isinstance(node, ast.Import):
+                found = [(alias.name, "") for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                found = [(node.module, alias.name) for alias in node.names]
+            else:
+                continue
+            for module, imported in found:
+                if (
+                    top(module) == "domains"
+                    and (module, imported) not in REPORT_MAY_IMPORT_FROM_DOMAINS
+                ):
+                    out.append(f"{name}:{node.lineno} imports {module} {imported}".rstrip())
+    return out
+
+
+def test_the_report_never_imports_the_domains():
+    """The report reads each domain's ground truth from the store (truth.json), never today's
+    build of it: a changed domain must not silently change the report of older runs."""
+    sources = {name: path.read_text(encoding="utf-8") for name, (path, _) in modules().items()}
+    offenders = report_imports_of_domains(sources)
+    assert not offenders, "\n".join(offenders)
+
+
+def test_a_made_up_report_import_of_the_domains_fails():
+    made_up = {
+        "landmark_rl.report.build": "from landmark_rl.domains import load_domain\n",
+        "landmark_rl.report.plots": "def f():\n    import landmark_rl.domains.mapfile\n",
+        "landmark_rl.report.robustness": (
+            "from landmark_rl.domains.layout_pools import base_domain, load_layout\n"
+        ),
+        "landmark_rl.experiments.worker": "from landmark_rl.domains import load_domain\n",
+    }
+    assert report_imports_of_domains(made_up) == [
+        "landmark_rl.report.build:1 imports landmark_rl.domains load_domain",
+        "landmark_rl.report.plots:2 imports landmark_rl.domains.mapfile",
+        "landmark_rl.report.robustness:1 imports landmark_rl.domains.layout_pools load_layout",
+    ]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from landmark_rl.domains import load_domain
 from landmark_rl.report.context import context_table, figures, label, render_markdown
 from landmark_rl.report.results import Results, RunSummary
 
@@ -34,7 +35,7 @@ def results() -> Results:
 
 
 def test_entries_are_multiples_of_the_optimum_and_paired_by_run():
-    (row,) = context_table(results())
+    (row,) = context_table(results(), load_domain)
     assert row["optimum_steps"] == pytest.approx(12.4)
     entries = {e["entry"]: e for e in row["entries"]}
     assert list(entries) == ["sarsa_state", "sarsa_lambda", "sarsa_lambda+lam+0.5"]
@@ -52,12 +53,12 @@ def test_entries_are_multiples_of_the_optimum_and_paired_by_run():
 
 def test_a_spec_without_baselines_or_sweep_has_no_section():
     only_sarsa = Results([summary("sarsa_lambda", r, 100.0, 40.0) for r in range(3)])
-    assert context_table(only_sarsa) == []
+    assert context_table(only_sarsa, load_domain) == []
     assert render_markdown([]) == []
 
 
 def test_table_and_figure_are_written(tmp_path):
-    rows = context_table(results())
+    rows = context_table(results(), load_domain)
     text = "\n".join(render_markdown(rows))
     assert "## In context" in text and "optimum 12.40 steps" in text
     assert "| Sarsa(λ), lam = 0.5 | 3 |" in text

@@ -4,6 +4,7 @@ Layout (see docs/results-schema.md)::
 
     <results>/<spec_hash>/spec.toml            the spec, as given
     <results>/<spec_hash>/manifest.json        spec hash, schema version, normalised spec
+    <results>/<spec_hash>/truth.json           each domain's ground truth and fingerprint
     <results>/<spec_hash>/<domain>/<algorithm>/run_0000.npz
     <results>/<spec_hash>/layouts/<layout>/<algorithm>/run_0000.npz   the [layouts] sweep
 
@@ -36,9 +37,11 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from landmark_rl.continuous.target import is_domain_name as is_continuous_domain
+from landmark_rl.domains import load_domain
 from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec
+from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec, domain_fingerprint
 from landmark_rl.files import (
     atomic_open,
     check_writing_allowed,
@@ -47,8 +50,14 @@ from landmark_rl.files import (
     remove_temporaries,
     write_text_atomically,
 )
+from landmark_rl.model import DomainTruth, FinitePOMDP, ModelError
 
 MANIFEST = "manifest.json"
+#: Each domain's ground truth (:class:`~landmark_rl.model.DomainTruth`) and fingerprint, written
+#: when the sweep is prepared: what the report reads instead of rebuilding the domains.
+TRUTH = "truth.json"
+#: Version of the layout of truth.json.
+TRUTH_FILE_SCHEMA = 1
 #: Subdirectory of a spec directory holding the runs of the [layouts] sweep.
 LAYOUTS_DIR = "layouts"
 STORED_TOML = "spec.toml"
@@ -291,7 +300,24 @@ class RunStore:
             )
         if not (self.root / STORED_TOML).exists():
             write_text_atomically(self.root / STORED_TOML, self.spec.to_toml())
+        self.store_truth()
         self.remove_stale_temporaries()
+
+    def store_truth(self) -> None:
+        """Write truth.json, or check the stored one against the domains as built now.
+
+        A store made before truth.json existed gets it here, at its first resume: the spec hash
+        folds in every domain's fingerprint, so the domains built now are the ones its runs used.
+        """
+        path = self.root / TRUTH
+        current = sweep_truth(self.spec)
+        if not path.exists():
+            write_text_atomically(path, json.dumps(current, indent=2, sort_keys=True) + "\n")
+            return
+        stored = stored_fingerprints(self.root)
+        for domain, digest in current["fingerprints"].items():
+            if stored.get(domain) != digest:
+                raise LandmarkRLError(domain_changed(path, domain, stored.get(domain), digest))
 
     def remove_stale_temporaries(self) -> int:
         """Delete temp files left by killed writers (a finished write never leaves one).
@@ -401,6 +427,97 @@ def read_manifest(spec_dir: Path) -> dict[str, Any]:
     if name is not None and not is_safe_name(name):
         raise LandmarkRLError(f"{path}: 'name' {name!r} is not a safe name")
     return manifest
+
+
+# ----------------------------------------------------------------------------- ground truth
+
+
+def sweep_truth(spec: ExperimentSpec) -> dict[str, Any]:
+    """truth.json's content: every domain's fingerprint, and the ground truth of the finite ones
+    (a continuous ``gym:`` domain has a fingerprint but no landmark ground truth)."""
+    domains = list(dict.fromkeys(spec.domains + spec.layout_domains))
+    truths = {d: load_domain(d).truth.to_json() for d in domains if not is_continuous_domain(d)}
+    return {
+        "schema": TRUTH_FILE_SCHEMA,
+        "fingerprints": {d: domain_fingerprint(d) for d in domains},
+        "domains": truths,
+    }
+
+
+def _read_truth_file(spec_dir: Path) -> dict[str, Any]:
+    path = Path(spec_dir) / TRUTH
+    try:
+        content = json.loads(read_input_bytes(path, MAX_MANIFEST_BYTES, "a truth file"))
+    except FileNotFoundError:
+        raise LandmarkRLError(
+            f"{path}: missing (the store predates stored ground truth); resume the sweep once "
+            "(`landmark-rl reproduce` with the same spec and --out) to write it"
+        ) from None
+    except (OSError, ValueError, RecursionError) as error:  # ValueError: bad JSON or UTF-8
+        raise LandmarkRLError(f"{path}: unreadable truth file ({error})") from None
+    if not isinstance(content, dict) or content.get("schema") != TRUTH_FILE_SCHEMA:
+        raise LandmarkRLError(f"{path}: expected a JSON object with schema {TRUTH_FILE_SCHEMA}")
+    fingerprints, domains = content.get("fingerprints"), content.get("domains")
+    if not isinstance(fingerprints, dict) or not all(
+        isinstance(v, str) for v in fingerprints.values()
+    ):
+        raise LandmarkRLError(f"{path}: expected 'fingerprints' as an object of strings")
+    if not isinstance(domains, dict):
+        raise LandmarkRLError(f"{path}: expected 'domains' as a JSON object")
+    return content
+
+
+def stored_fingerprints(spec_dir: Path) -> dict[str, str]:
+    """Domain → fingerprint its runs were made with (truth.json); LandmarkRLError if unreadable."""
+    return dict(_read_truth_file(spec_dir)["fingerprints"])
+
+
+def load_truth(spec_dir: str | Path) -> dict[str, DomainTruth]:
+    """Domain → the ground truth its runs were made with, as stored in ``<spec_dir>/truth.json``.
+
+    Raises:
+        LandmarkRLError: the file is missing or malformed, or an entry's fingerprint is not the
+            one stored for its domain; one line naming the file.
+    """
+    path = Path(spec_dir) / TRUTH
+    content = _read_truth_file(Path(spec_dir))
+    out = {}
+    for domain, data in content["domains"].items():
+        try:
+            truth = DomainTruth.from_json(data, f"{path}: {domain}")
+        except ModelError as error:
+            raise LandmarkRLError(str(error)) from None
+        if truth.fingerprint != content["fingerprints"].get(domain):
+            raise LandmarkRLError(f"{path}: {domain}: its fingerprint differs from 'fingerprints'")
+        out[domain] = truth
+    return out
+
+
+def domain_changed(path: Path, domain: str, stored: str | None, built: str) -> str:
+    """The one line that refuses a domain whose fingerprint is not the stored one."""
+    return (
+        f"{path}: {domain} was fingerprint {stored} when this sweep began, but the code here "
+        f"builds fingerprint {built}: the domain changed, and its runs would mix two models "
+        "(a new sweep of the changed domain gets a spec directory of its own)"
+    )
+
+
+def check_domains(spec_dir: Path, domains: Iterable[str]) -> None:
+    """Refuse (LandmarkRLError, one line) when a domain built here is not the one stored."""
+    stored = stored_fingerprints(spec_dir)
+    for domain in dict.fromkeys(domains):
+        built = domain_fingerprint(domain)
+        if stored.get(domain) != built:
+            raise LandmarkRLError(
+                domain_changed(Path(spec_dir) / TRUTH, domain, stored.get(domain), built)
+            )
+
+
+def stored_domain(spec_dir: str | Path, domain: str) -> FinitePOMDP:
+    """The model of a finite domain, built now and checked against the stored fingerprint (for
+    what needs the model itself, such as the domain figures); LandmarkRLError when it differs."""
+    check_domains(Path(spec_dir), [domain])
+    return load_domain(domain)
 
 
 def find_spec_dirs(results_dir: str | Path) -> list[Path]:

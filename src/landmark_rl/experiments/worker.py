@@ -15,6 +15,7 @@ import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -33,7 +34,13 @@ from landmark_rl.experiments.spec import (
     domain_index,
     entry_learning,
 )
-from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
+from landmark_rl.experiments.store import (
+    RunAddress,
+    RunRecord,
+    RunStore,
+    check_domains,
+    library_versions,
+)
 from landmark_rl.files import writer_lock
 
 
@@ -386,6 +393,12 @@ def run_task(task: Task, executor: RunFunction | None = None) -> int:
 
     Runs already complete (a resumed or duplicated task) are skipped, so a task may be retried.
     """
+    if task.addresses:
+        # The driver prepared the spec directory of its own build of the domains; a worker
+        # whose code builds one of them differently must not add runs of another model there.
+        check_domains(
+            Path(task.results_dir) / task.addresses[0].spec_hash, (a.domain for a in task.addresses)
+        )
     store = RunStore(task.results_dir, task.spec)
     run = execute_run if executor is None else executor
     done = 0

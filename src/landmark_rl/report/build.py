@@ -15,18 +15,17 @@ from __future__ import annotations
 
 import json
 import math
-import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from landmark_rl.domains import load_domain
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
 from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset
-from landmark_rl.experiments.store import read_manifest
+from landmark_rl.experiments.store import load_truth, read_manifest, stored_domain
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
+from landmark_rl.model import DomainTruth
 from landmark_rl.report import claim_rules, robustness
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.ablation import render_markdown as render_gain
@@ -79,22 +78,23 @@ INTERVAL_NOTE = (
 # ----------------------------------------------------------------------------- tables
 
 
-def table1(domains: Iterable[str]) -> list[dict[str, Any]]:
-    """Our models' |S|, |A|, |Ω|, landmark states beside the paper's Table 1."""
+def table1(truth: Mapping[str, DomainTruth], domains: Iterable[str]) -> list[dict[str, Any]]:
+    """Our models' |S|, |A|, |Ω|, landmark states (as stored with the sweep: ``truth``) beside the
+    paper's Table 1."""
     rows = []
     for domain in domains:
         row: dict[str, Any] = {"domain": domain}
-        try:
-            model = load_domain(domain)
-            ours = {
+        model = truth.get(domain)
+        ours = (
+            {}
+            if model is None
+            else {
                 "states": model.n_states,
                 "actions": model.n_actions,
                 "observations": model.n_observations,
                 "landmarks": len(model.landmark_states),
             }
-        except Exception as error:
-            print(f"warning: Table 1: cannot build {domain}: {error}", file=sys.stderr)
-            ours = {}
+        )
         paper = PAPER_TABLE1.get(domain, {})
         for key in ("states", "actions", "observations", "landmarks"):
             row[key] = ours.get(key)
@@ -403,13 +403,13 @@ def build_report(
         "runs_found": results.n_runs,
         "runs_expected": expected,
         "confidence": CONFIDENCE,
-        "table1": table1(spec.get("domains") or results.domains),
+        "table1": table1(load_truth(spec_dir), spec.get("domains") or results.domains),
         "table2": table2(results),
         "table3": table3(results),
         "identification": discovery_table(results),
         "what_drives_the_gain": gain_table(results),
         "discovery_presets": preset_table(results),
-        "in_context": context_table(results),
+        "in_context": context_table(results, lambda d: stored_domain(spec_dir, d)),
         "beyond_trace_cutting": beyond_table(results),
         "intervals": INTERVAL_NOTE,
         "claims": judged,
@@ -451,7 +451,7 @@ def _write_report_locked(spec_dir: Path, out: Path, figures: bool) -> Path:
     results: Results = content.pop("_results")
     figure_files: dict[str, list[str]] = {}
     if figures:
-        figure_files = write_figures(results, content, out / "figures")
+        figure_files = write_figures(results, content, out / "figures", spec_dir)
         figure_files.update(robustness.write_figures(content["robustness"], out / "figures"))
     content["figures"] = figure_files
     write_text_atomically(out / "report.json", json.dumps(_json_safe(content), indent=2) + "\n")

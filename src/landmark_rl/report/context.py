@@ -14,6 +14,7 @@ means over the run indices both have, with its paired bootstrap interval,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -27,6 +28,7 @@ from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
 
 if TYPE_CHECKING:
+    from landmark_rl.model import FinitePOMDP
     from landmark_rl.report.results import Results
 
 REFERENCE = "sarsa_lambda"
@@ -92,11 +94,9 @@ def _paired(results: Results, domain: str, entry: str, attr: str) -> dict[str, A
     }
 
 
-def _optimum(domain: str) -> float | None:
-    from landmark_rl.domains import load_domain
-
+def _optimum(model: FinitePOMDP) -> float | None:
     try:
-        steps = optimal_steps(load_domain(domain)).steps
+        steps = optimal_steps(model).steps
     except LandmarkRLError:
         return None
     return steps if math.isfinite(steps) else None
@@ -111,15 +111,19 @@ def _scaled(interval: dict[str, Any], optimum: float | None) -> dict[str, Any]:
     }
 
 
-def context_table(results: Results) -> list[dict[str, Any]]:
+def context_table(results: Results, model_of: Callable[[str], FinitePOMDP]) -> list[dict[str, Any]]:
     """One row per domain that has any baseline or sweep run: the optimum and every entry's
-    learning and greedy steps (intervals, multiples of the optimum, paired ratio to Sarsa(λ))."""
+    learning and greedy steps (intervals, multiples of the optimum, paired ratio to Sarsa(λ)).
+
+    ``model_of(domain)`` is the model the runs used (the report passes
+    :func:`~landmark_rl.experiments.store.stored_domain`, which refuses a changed domain).
+    """
     rows = []
     for domain in results.domains:
         entries = _entries(results, domain)
         if not any(a in LINES or SWEEP_MARK in a for a in entries):
             continue
-        optimum = _optimum(domain)
+        optimum = _optimum(model_of(domain))
         table = []
         for entry in entries:
             row: dict[str, Any] = {"entry": entry, "label": label(entry)}

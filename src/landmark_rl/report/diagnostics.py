@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 from scipy.stats import bootstrap
 
-from landmark_rl.domains import load_domain
 from landmark_rl.experiments import cpu_pass as cpu
-from landmark_rl.experiments.store import iter_records
+from landmark_rl.experiments.store import iter_records, load_truth
+from landmark_rl.model import DomainTruth
 from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
@@ -205,11 +205,10 @@ def collect_store(spec_dir: str | Path) -> tuple[list[DiscoveryRun], dict[str, A
     return out, split
 
 
-def _truth(domain: str) -> np.ndarray | None:
-    try:
-        return np.asarray(load_domain(domain).landmark_observations, dtype=np.int64)
-    except Exception:
-        return None
+def _truth(truth: Mapping[str, DomainTruth], domain: str) -> np.ndarray | None:
+    """The stored ground-truth landmark observations of a domain (None when it has none)."""
+    entry = truth.get(domain)
+    return None if entry is None else np.asarray(entry.landmark_observations, dtype=np.int64)
 
 
 def _domains(runs: list[DiscoveryRun], order: list[str]) -> list[str]:
@@ -220,11 +219,14 @@ def _domains(runs: list[DiscoveryRun], order: list[str]) -> list[str]:
 # ----------------------------------------------------------------------------- oracles
 
 
-def oracle_table(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str, Any]]:
-    """Per domain and method: the run, the three oracles and the costs, mean with intervals."""
+def oracle_table(
+    runs: list[DiscoveryRun], domains: list[str], stored: Mapping[str, DomainTruth]
+) -> list[dict[str, Any]]:
+    """Per domain and method: the run, the three oracles and the costs, mean with intervals
+    (true and false landmarks against the ground truth ``stored`` with the sweep)."""
     rows = []
     for domain in _domains(runs, domains):
-        truth = _truth(domain)
+        truth = _truth(stored, domain)
         for algorithm in AUTOMATIC:
             cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
             cell = [r for r in cell if len(r.oracle) == len(ORACLE_KEYS)]
@@ -257,11 +259,14 @@ def oracle_table(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str,
 # ----------------------------------------------------------------------------- timeline
 
 
-def identification_timeline(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str, Any]]:
-    """Per domain and method: (run, episode, observation) of every identification, true/false."""
+def identification_timeline(
+    runs: list[DiscoveryRun], domains: list[str], stored: Mapping[str, DomainTruth]
+) -> list[dict[str, Any]]:
+    """Per domain and method: (run, episode, observation) of every identification, true/false
+    against the ground truth ``stored`` with the sweep."""
     rows = []
     for domain in _domains(runs, domains):
-        truth = _truth(domain)
+        truth = _truth(stored, domain)
         truth_set = set() if truth is None else {int(o) for o in truth}
         for algorithm in AUTOMATIC:
             cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
@@ -486,10 +491,11 @@ def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any
     """The report's diagnostics content: oracle table, timeline, CPU table (JSON-able)."""
     runs, split = collect_store(spec_dir)
     measured = cpu.load(spec_dir)
+    truth = load_truth(spec_dir)
     return {
         "cpu_split": split,
-        "oracle": oracle_table(runs, domains),
-        "identification_timeline": identification_timeline(runs, domains),
+        "oracle": oracle_table(runs, domains, truth),
+        "identification_timeline": identification_timeline(runs, domains, truth),
         "identification_cpu": cpu_table(runs, domains, measured),
         "cpu_pass": None
         if measured is None

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from landmark_rl import figures as domain_plots
-from landmark_rl.domains import load_domain
+from landmark_rl.experiments.store import stored_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
@@ -28,9 +28,10 @@ SMOOTHING_FRACTION = 0.02
 
 
 def write_figures(
-    results: Results, content: dict[str, Any], directory: Path
+    results: Results, content: dict[str, Any], directory: Path, spec_dir: Path
 ) -> dict[str, list[str]]:
-    """Write every figure; returns name → files relative to the report directory."""
+    """Write every figure of the runs of ``spec_dir``; returns name → files relative to the
+    report directory."""
     figures: dict[str, list[str]] = {}
     rows = content.get("identification", [])
     if rows:
@@ -50,7 +51,9 @@ def write_figures(
         if files:
             figures[f"Learning curves: {DOMAIN_LABELS.get(domain, domain)}"] = files
     figures.update(
-        domain_figures(results.domains or content.get("spec", {}).get("domains", []), directory)
+        domain_figures(
+            spec_dir, results.domains or content.get("spec", {}).get("domains", []), directory
+        )
     )
     return figures
 
@@ -158,17 +161,17 @@ def curve_limits(lowest: float, highest: float) -> tuple[float, float]:
     return 0.8 * max(lowest, 1.0), 1.25 * max(highest, lowest, 1.0)
 
 
-def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
-    """Maps with landmarks marked and observation transition graphs (landmark_rl.figures)."""
+def domain_figures(spec_dir: Path, domains: list[str], directory: Path) -> dict[str, list[str]]:
+    """Maps with landmarks marked and observation transition graphs (landmark_rl.figures).
+
+    Drawn from each domain as built now, after checking it is the model the runs used (its
+    fingerprint in the store's truth.json): a changed domain is refused, not drawn in its new form.
+    """
     out: dict[str, list[str]] = {}
     directory.mkdir(parents=True, exist_ok=True)
     for domain in domains:
         label = DOMAIN_LABELS.get(domain, domain)
-        try:
-            model = load_domain(domain)
-        except Exception as error:
-            print(f"warning: cannot build {domain} for its figures: {error}", file=sys.stderr)
-            continue
+        model = stored_domain(spec_dir, domain)
         for kind, function in (
             ("map", getattr(domain_plots, "plot_domain", None)),
             ("observation graph", getattr(domain_plots, "plot_observation_graph", None)),
