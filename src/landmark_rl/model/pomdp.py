@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.model import kernel_layout, truth
+from landmark_rl.model import kernel_layout
+from landmark_rl.model import truth as ground_truth
 from landmark_rl.model.kernel_layout import KernelArrays
 from landmark_rl.model.layout import GridLayout
 from landmark_rl.model.sparse import (
@@ -411,34 +412,34 @@ class FinitePOMDP:
         (docs/semantics.md#landmarks); by default every state is its own place.
         """
         s, o = self._emission_pairs
-        return truth.landmark_observations(s, o, self.places, self.n_observations)
+        return ground_truth.landmark_observations(s, o, self.places, self.n_observations)
 
     @cached_property
     def landmark_mask(self) -> np.ndarray:
         """(O,) bool mask of :attr:`landmark_observations`."""
-        return truth.observation_mask(self.landmark_observations, self.n_observations)
+        return ground_truth.observation_mask(self.landmark_observations, self.n_observations)
 
     @cached_property
     def landmark_states(self) -> np.ndarray:
         """Sorted indices of the states that emit a landmark observation (Table 1 counts these)."""
-        return truth.emitting_states(*self._emission_pairs, self.landmark_mask)
+        return ground_truth.emitting_states(*self._emission_pairs, self.landmark_mask)
 
     @cached_property
     def goal_observations(self) -> np.ndarray:
         """Observations emitted by goal states."""
-        return truth.emitted_observations(*self._emission_pairs, self.goal)
+        return ground_truth.emitted_observations(*self._emission_pairs, self.goal)
 
     @cached_property
     def designer_landmark_mask(self) -> np.ndarray:
         """(O,) bool: the landmarks SarsaLandmark is given (designer set, else ground truth)."""
         if self.designer_landmarks is None:
             return self.landmark_mask.copy()
-        return truth.observation_mask(self.designer_landmarks, self.n_observations)
+        return ground_truth.observation_mask(self.designer_landmarks, self.n_observations)
 
     @cached_property
     def designer_landmark_states(self) -> np.ndarray:
         """Sorted states that emit one of the observations of :attr:`designer_landmark_mask`."""
-        return truth.emitting_states(*self._emission_pairs, self.designer_landmark_mask)
+        return ground_truth.emitting_states(*self._emission_pairs, self.designer_landmark_mask)
 
     @cached_property
     def truth(self) -> DomainTruth:
@@ -476,7 +477,7 @@ class FinitePOMDP:
     def fingerprint(self) -> str:
         """16 hex digits of SHA-256 over everything that shapes an episode or its scoring
         (:func:`landmark_rl.model.truth.fingerprint`): equal fingerprints, equal runs."""
-        return truth.fingerprint(self)
+        return ground_truth.fingerprint(self)
 
     def _stored_arrays(self) -> tuple[np.ndarray, ...]:
         """The sparse form as stored: CSR of T, CSR of O, reward keys and values."""

@@ -138,8 +138,8 @@ def row_cumulative(ptr: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Cumulative probabilities of every CSR row, normalised by the row's total, last = 1.0.
 
     Rows of equal length are done together: ``np.cumsum`` along an axis adds sequentially, so each
-    row gets exactly the bits a per-row ``np.cumsum(row) / total`` gives (the kernels' CSR arrays
-    stay byte-identical to the former dense construction).
+    row gets exactly the bits a per-row ``np.cumsum(row) / total`` gives, whatever the grouping
+    (the committed runs' draws depend on these bits).
     """
     cum = np.empty(len(values), dtype=np.float64)
     lengths = np.diff(ptr)
@@ -320,8 +320,8 @@ def check_row_sums(
     """ModelError naming the first CSR row (s * A + a) whose probabilities do not sum to 1."""
     S = (len(ptr) - 1) // A
     if A * S * n_cols <= MAX_DENSE_ENTRIES:
-        # numpy's pairwise sum over the dense rows, as models were checked when stored densely:
-        # a file whose rows sum to 1 within the tolerance only that way still loads.
+        # numpy's pairwise sum over the dense rows: it decides which files load, and a file whose
+        # rows sum to 1 within the tolerance only when added this way must keep loading.
         sums = np.stack(
             [dense_action_rows(ptr, col, val, A, a, n_cols).sum(axis=1) for a in range(A)]
         )
