@@ -452,3 +452,12 @@ def test_compare_reads_a_results_root_with_one_entry_per_spec(logged_sweeps, cap
     assert one["entries"] == ["sarsa_lambda", "sarsa_landmark"]  # one spec: no prefix
     both = _json(capsys, "compare", str(plain.parent), str(logged.parent))
     assert len(both["entries"]) == 4 and all("/" in e for e in both["entries"])
+
+
+def test_run_seeds_warnings_name_the_run(capsys):
+    assert main(["run", "four_rooms", "--algorithm", "sarsa_landmark_mdd", "--seeds", "0-1",
+                 "--episodes", "3", "--json"]) == 0  # fmt: skip
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "no landmarks" in line]
+    assert warnings and all(
+        line.startswith("warning: sarsa_landmark_mdd seed ") for line in warnings
+    )

@@ -308,8 +308,10 @@ def learn_once(
     params: LearningParams,
     seed: int,
     show_progress: bool,
+    several: bool = False,
 ) -> tuple[Any, dict[str, Any]]:
-    """One run of ``algorithm`` with ``seed``: the result and its summary (as ``run`` prints)."""
+    """One run of ``algorithm`` with ``seed``: the result and its summary (as ``run`` prints);
+    ``several``: one of many runs, named in its warnings."""
     discovery = None
     if algorithm in DISCOVERY_ALGORITHMS:
         discovery = DiscoveryParams.preset(args.discovery_preset or "paper")
@@ -324,7 +326,7 @@ def learn_once(
     )
     model = target if isinstance(target, FinitePOMDP) else None
     if result.discovery is not None and len(result.landmarks) == 0:
-        warn_no_landmarks(result)
+        warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "")
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
@@ -470,7 +472,8 @@ def run_seeds(args: argparse.Namespace) -> int:
         if isinstance(target, FinitePOMDP):
             _notify_cold(target, algorithm, params)
         runs[algorithm] = [
-            learn_once(one, target, algorithm, params, seed, show_progress)[1] for seed in seeds
+            learn_once(one, target, algorithm, params, seed, show_progress, several=True)[1]
+            for seed in seeds
         ]
     aggregate = {
         algorithm: {
@@ -629,8 +632,11 @@ def no_landmarks_reason(result: Any) -> str:
     )
 
 
-def warn_no_landmarks(result: Any) -> None:
-    print(f"warning: no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr)
+def warn_no_landmarks(result: Any, which: str = "") -> None:
+    """Say on stderr why a discovery run identified nothing (``which``: the run, when several)."""
+    print(
+        f"warning: {which}no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr
+    )
 
 
 def _jsonable(value: Any) -> Any:
