@@ -106,7 +106,7 @@ def test_curve_out_naming_a_directory_writes_inside_it(tmp_path, capsys):
     folder = tmp_path / "curves"
     folder.mkdir()
     assert main(["run", "zigzag", "--episodes", "3", "--curve-out", f"{folder}/"]) == 0
-    assert sorted(p.name for p in folder.iterdir()) == ["curve.csv", "curve.png"]
+    assert sorted(p.name for p in folder.iterdir()) == ["curve.csv", "curve.png", "curve.svg"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["curves"]
 
 

@@ -27,6 +27,9 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import save_figure_atomically
 from landmark_rl.model import FinitePOMDP
 
+#: Resolution of every PNG figure (the report's and ``show``'s), dots per inch.
+FIGURE_DPI = 150
+
 #: Largest model (in states) the matplotlib figures draw; past it they refuse with one line
 #: (a map of 10⁵ cells is unreadable at any figure size, and drawing it takes minutes).
 MAX_FIGURE_STATES = 2**16
@@ -351,7 +354,7 @@ def _new_figure(width: float, height: float):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(width, height), dpi=100, layout="constrained")
+    figure = Figure(figsize=(width, height), dpi=FIGURE_DPI, layout="constrained")
     FigureCanvasAgg(figure)
     return figure
 
@@ -362,7 +365,7 @@ def _save(figure, path: str | Path) -> Path:
     if suffix not in (".png", ".svg", ".pdf"):
         raise LandmarkRLError(f"figure path {str(path)!r}: expected a .png, .svg or .pdf file name")
     path.parent.mkdir(parents=True, exist_ok=True)
-    save_figure_atomically(figure, path, bbox_inches="tight")
+    save_figure_atomically(figure, path, dpi=FIGURE_DPI, bbox_inches="tight")
     return path
 
 

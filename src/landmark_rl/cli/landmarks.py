@@ -1,6 +1,6 @@
 """``landmark-rl landmarks`` and ``landmark-rl export``: inspect and write models as .POMDP files.
 
-``landmarks FILE_OR_DOMAIN`` lists the ground-truth landmark observations (observations emitted by
+``landmarks TARGET`` lists the ground-truth landmark observations (observations emitted by
 exactly one place) with the states that emit them, and the size of the model; ``--json`` prints
 one object instead. ``export DOMAIN PATH`` writes a domain (or a re-read .POMDP file) as a
 ``.POMDP`` file that reads back exactly.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from landmark_rl.cli.options import add_pomdp_arguments, load_target, nonempty
+from landmark_rl.cli.options import TARGET_HELP, add_pomdp_arguments, load_target, nonempty
 from landmark_rl.io import write_pomdp
 from landmark_rl.model import FinitePOMDP
 
@@ -78,12 +78,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "landmarks",
         help="list a model's ground-truth landmark observations",
-        description="List the landmark observations of a domain, map or .POMDP file (an "
-        "observation emitted by exactly one place) with the states emitting them.",
+        description="List the landmark observations of a TARGET (an observation emitted by "
+        f"exactly one place) with the states emitting them. TARGET: {TARGET_HELP}.",
     )
-    parser.add_argument(
-        "target", metavar="FILE_OR_DOMAIN", help="a domain name, a .map or a .POMDP file"
-    )
+    parser.add_argument("target", metavar="TARGET", help=TARGET_HELP)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=_landmarks)

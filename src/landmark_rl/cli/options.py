@@ -12,6 +12,7 @@ from landmark_rl.model import FinitePOMDP
 from landmark_rl.targets import is_pomdp_path
 
 __all__ = [
+    "TARGET_HELP",
     "add_pomdp_arguments",
     "bounded_int",
     "check_pomdp_options_apply",
@@ -21,6 +22,12 @@ __all__ = [
     "plural",
     "pomdp_options",
 ]
+
+#: What a TARGET argument may be, for the help of every subcommand that takes one.
+TARGET_HELP = (
+    "a domain name (landmark-rl domains), minigrid:<env-id>[?seed=N], gym:<id>, "
+    "a .map file or a .POMDP file"
+)
 
 #: The ``.POMDP`` options and their flags (see :func:`check_pomdp_options_apply`).
 POMDP_FLAGS = {

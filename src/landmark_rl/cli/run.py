@@ -29,6 +29,7 @@ from landmark_rl.agents.params import (
     check_algorithm,
 )
 from landmark_rl.cli.options import (
+    TARGET_HELP,
     add_pomdp_arguments,
     check_pomdp_options_apply,
     load_target,
@@ -56,11 +57,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "discovery (MDD, DDCF), SarsaLandmark without landmarks (sarsa_landmark_none, the "
         "λ = 1 ablation), a baseline (sarsa_state, sarsa_window, qmdp) or a learner beyond trace "
         "cutting (q_lambda, q_landmark*, sarsa_landmark_memory*) on one target. "
-        "TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
+        f"TARGET: {TARGET_HELP}. The learning curve: --curve-out PREFIX.",
     )
-    parser.add_argument(
-        "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"
-    )
+    parser.add_argument("target", metavar="TARGET", help=TARGET_HELP)
     parser.add_argument(
         "--algorithm",
         default="sarsa_landmark",
@@ -238,11 +237,11 @@ def check_run_options(args: argparse.Namespace) -> None:
         )
     _landmark_list(args.landmarks)
     if args.curve_out:
-        csv_path, png_path = curve_paths(args.curve_out)
-        check_output_directory(csv_path.parent, "--curve-out")
-        if not csv_path.parent.exists():  # said before the run, not after it
-            raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
-        for path in (csv_path, png_path):
+        paths = curve_paths(args.curve_out)
+        check_output_directory(paths[0].parent, "--curve-out")
+        if not paths[0].parent.exists():  # said before the run, not after it
+            raise LandmarkRLError(f"--curve-out: directory {paths[0].parent} does not exist")
+        for path in paths:
             check_output_file(path, "--curve-out")
 
 
@@ -439,18 +438,19 @@ def print_summary(summary: dict[str, Any]) -> None:
 CURVE_STEM = "curve"
 
 
-def curve_paths(prefix: str) -> tuple[Path, Path]:
-    """PREFIX.csv and PREFIX.png, or curve.csv and curve.png inside PREFIX when it names a
-    directory (ends with a separator or is one)."""
+def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
+    """PREFIX.csv, PREFIX.png and PREFIX.svg, or curve.csv, curve.png and curve.svg inside
+    PREFIX when it names a directory (ends with a separator or is one)."""
     base = Path(prefix)
     if prefix.endswith(("/", "\\")) or base.is_dir():
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
-    return base.with_name(base.name + ".csv"), base.with_name(base.name + ".png")
+    return tuple(base.with_name(base.name + suffix) for suffix in (".csv", ".png", ".svg"))  # type: ignore[return-value]
 
 
 def write_curve(prefix: str, result: Any) -> list[str]:
-    """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
-    csv_path, png_path = curve_paths(prefix)
+    """Write PREFIX.csv (episode, steps, return, success, epsilon), PREFIX.png and PREFIX.svg
+    (the report's figure style: :mod:`landmark_rl.report.canvas`)."""
+    csv_path, png_path, svg_path = curve_paths(prefix)
     if csv_path.parent and not csv_path.parent.exists():
         raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
     epsilons = result.params.epsilons(result.episodes)
@@ -467,23 +467,23 @@ def write_curve(prefix: str, result: Any) -> list[str]:
                     repr(float(epsilons[i])),
                 ]
             )
-    # A bare Figure, not pyplot: no global backend switch and nothing to close; matplotlib
-    # (~0.3 s) loads only when a curve is drawn, not when the CLI starts.
-    from matplotlib.figure import Figure
+    # matplotlib (~0.3 s) and the report's figure helpers load only when a curve is drawn.
+    from landmark_rl.report.canvas import FIGURE_DPI, legend_outside, style, subplots
 
-    fig = Figure(figsize=(7, 4))
-    ax = fig.add_subplot()
+    fig, ax = subplots(figsize=(7, 4))
+    drawn_as = style(result.algorithm)
     episodes = np.arange(1, result.episodes + 1)
-    ax.plot(episodes, result.steps, lw=0.5, alpha=0.4, label="steps")
+    ax.plot(episodes, result.steps, lw=0.5, alpha=0.35, color=drawn_as.color, label="steps")
     window = max(1, min(100, result.episodes // 10))
     if window > 1:
         smooth = np.convolve(result.steps, np.ones(window) / window, mode="valid")
-        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}")
+        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}",
+                **drawn_as.kwargs())  # fmt: skip
     ax.set_xlabel("episode")
     ax.set_ylabel("steps per episode")
     ax.set_yscale("log")
     ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
-    ax.legend()
-    fig.tight_layout()
-    save_figure_atomically(fig, png_path, dpi=120)
-    return [str(csv_path), str(png_path)]
+    legend_outside(ax)
+    for path in (png_path, svg_path):
+        save_figure_atomically(fig, path, dpi=FIGURE_DPI, bbox_inches="tight")
+    return [str(csv_path), str(png_path), str(svg_path)]

@@ -1,6 +1,6 @@
-"""``landmark-rl show DOMAIN``: a domain's map with landmarks and goals marked, and its figures.
+"""``landmark-rl show TARGET``: a domain's map with landmarks and goals marked, and its figures.
 
-DOMAIN is one of the paper's domains, a MiniGrid layout (``minigrid:<env-id>?seed=N``), the path
+TARGET is one of the paper's domains, a MiniGrid layout (``minigrid:<env-id>?seed=N``), the path
 of a map file
 (:func:`landmark_rl.domains.load_map`) or of a Cassandra ``.POMDP`` file (:mod:`landmark_rl.io`;
 drawn as one tile per state, its graph with a spectral layout). The text output is the map of
@@ -18,8 +18,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from landmark_rl.cli.options import add_pomdp_arguments, nonempty, plural
+from landmark_rl.cli.options import TARGET_HELP, add_pomdp_arguments, nonempty, plural
 from landmark_rl.cli.options import load_target as load_model
+from landmark_rl.discovery import PRESET_NAMES
 from landmark_rl.model import FinitePOMDP
 
 #: ``show --out`` refuses, before any work, a model whose observation graph needs more sparse
@@ -37,9 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "landmarks (*, the paper's L*) marked; with --out, write the map and the observation "
         "transition graph as figures.",
     )
-    parser.add_argument(
-        "domain", metavar="DOMAIN", help="a domain name, a map file or a .POMDP file"
-    )
+    parser.add_argument("domain", metavar="TARGET", help=TARGET_HELP)
     parser.add_argument(
         "--out",
         metavar="DIR",
@@ -52,6 +51,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--identify",
         choices=("mdd", "ddcf"),
         help="also run this identifier once and show the landmarks it identified",
+    )
+    parser.add_argument(
+        "--discovery-preset",
+        default=None,
+        choices=PRESET_NAMES,
+        help="with --identify, the identification preset: paper (the paper's, default) or "
+        "improved (designed on generated maps)",
     )
     parser.add_argument(
         "--seed", type=int, default=0, help="with --identify, the run's seed (default 0)"
@@ -113,9 +119,13 @@ def run(args: argparse.Namespace) -> int:
     from landmark_rl import figures
     from landmark_rl.errors import LandmarkRLError
 
-    if not args.identify and (args.episodes is not None or args.seed != 0):
+    if not args.identify and (
+        args.episodes is not None or args.seed != 0 or args.discovery_preset is not None
+    ):
         # Checked before any work: without --identify nothing runs, so they would be ignored.
         given = "--episodes" if args.episodes is not None else "--seed"
+        if args.discovery_preset is not None:
+            given = "--discovery-preset"
         raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
     if args.seed < 0:  # checked before the map is printed and before --identify's run
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
@@ -176,25 +186,44 @@ def run(args: argparse.Namespace) -> int:
 
 def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:
     """Run ``--identify`` once; print its landmarks; the model with them as the designer set."""
+    import math
+
     from landmark_rl.agents import learn
+    from landmark_rl.discovery import DiscoveryParams
     from landmark_rl.errors import LandmarkRLError
 
     if args.seed < 0:
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
-    result = learn(model, f"sarsa_landmark_{args.identify}", episodes=args.episodes, seed=args.seed)
+    preset = args.discovery_preset or "paper"
+    result = learn(
+        model,
+        f"sarsa_landmark_{args.identify}",
+        episodes=args.episodes,
+        seed=args.seed,
+        discovery=DiscoveryParams.preset(preset),
+    )
     found = {int(o) for o in result.landmarks}
-    truth = {int(o) for o in model.landmark_observations}
-    hits = len(found & truth)
-    head = f"{args.identify.upper()} (seed {args.seed}, {plural(result.episodes, 'episode')}): "
+    # Precision and recall as run and the report count them: goal observations left out of both
+    # sets (docs/decisions.md#precision-recall).
+    goals = {int(o) for o in model.goal_observations}
+    truth = {int(o) for o in model.landmark_observations} - goals
+    hits = len((found - goals) & truth)
+    stats = result.discovery
+    head = (
+        f"{args.identify.upper()} ({preset} preset, seed {args.seed}, "
+        f"{plural(result.episodes, 'episode')}): "
+    )
     print()
     if not found:
         # Precision is 0/0 then: say so rather than print nan.
         print(f"{head}nothing identified ({plural(len(truth), 'ground-truth landmark')} missed)")
     else:
-        recall = f"{hits / len(truth):.2f}" if truth else "n/a"
+        precision = "n/a" if math.isnan(stats.precision) else f"{stats.precision:.2f}"
+        recall = "n/a" if math.isnan(stats.recall) else f"{stats.recall:.2f}"
         print(
             f"{head}{plural(len(found), 'landmark observation')} identified, {hits} of them "
-            f"ground truth (precision {hits / len(found):.2f}, recall {recall} of {len(truth)})"
+            f"ground truth (precision {precision}, recall {recall} of {len(truth)}; goals "
+            "excluded)"
         )
     names = [model.observation_names[o] for o in sorted(found)]
     if names:

@@ -22,7 +22,7 @@ import numpy as np
 from landmark_rl.baselines import optimal_steps
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import SWEEP_MARK, parse_sweep_entry
-from landmark_rl.report.canvas import COLOURS, save, subplots
+from landmark_rl.report.canvas import COLOURS, legend_outside, save, style, subplots
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
 
@@ -211,7 +211,7 @@ def figures(rows: list[dict[str, Any]], directory: Path) -> dict[str, list[str]]
             _panel(ax, row, key, optimum)
             ax.set_title(title, fontsize=10)
         axes[0][0].set_ylabel("mean steps per episode ÷ optimum")
-        axes[0][1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+        legend_outside(axes[0][1], fontsize=7)
         name = DOMAIN_LABELS.get(row["domain"], row["domain"])
         fig.suptitle(f"In context: {name} (optimum {optimum:.2f} steps)", fontsize=10)
         fig.tight_layout()
@@ -232,19 +232,12 @@ def _panel(ax: Any, row: dict[str, Any], key: str, optimum: float) -> None:
         high = np.array([e[scaled].get("ci_high") or np.nan for e in sweep], dtype=float)
         ax.plot(lam, mean, "o-", color=COLOURS["sarsa_lambda"], label="Sarsa(λ), λ sweep")
         ax.fill_between(lam, low, high, color=COLOURS["sarsa_lambda"], alpha=0.2)
-    styles = {
-        "qmdp": (":", "#d62728"),
-        "sarsa_state": ("--", "black"),
-        "sarsa_window": ("-.", "#8c564b"),
-        "sarsa_window_3": ((0, (5, 2, 1, 2, 1, 2)), "#e377c2"),
-    }
     for e in row["entries"]:
         value = e[scaled].get("mean")
         if value is None:
             continue
         if e["entry"] in LINES:
-            style, colour = styles[e["entry"]]
-            ax.axhline(value, linestyle=style, color=colour, lw=1.2, label=e["label"])
+            ax.axhline(value, lw=1.2, label=e["label"], **style(e["entry"]).kwargs())
         elif e["entry"] in MARKS or e["entry"] == REFERENCE:
             x = 0.9 if e["entry"] == REFERENCE else 1.02 + 0.015 * MARKS.index(e["entry"])
             ax.plot(x, value, "D", color=COLOURS.get(e["entry"], "#444444"), label=e["label"])

@@ -27,7 +27,7 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import ExperimentSpec, load_spec
 from landmark_rl.experiments.store import STORED_TOML, iter_records, read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
-from landmark_rl.report.canvas import COLOURS, save, subplots
+from landmark_rl.report.canvas import COLOURS, legend_below, save, style, subplots
 from landmark_rl.report.stats import mean_ci, smooth
 
 NOT_COMPUTABLE = "not computable (a discretised env has no ground-truth landmarks)"
@@ -159,19 +159,17 @@ def _curve_figure(spec_dir: Path, report: dict[str, Any], out: Path) -> list[str
         for algorithm in report["domains"][domain]["algorithms"]:
             runs = curves[(domain, algorithm)]
             mean = np.mean(np.stack(runs).astype(float), axis=0)
-            colour = COLOURS.get(algorithm.removesuffix("_improved"), None)
-            style = "--" if algorithm.endswith("_improved") else "-"
             ax.plot(
-                smooth(mean, 25), style, color=colour, lw=1.2,
-                label=ALGORITHM_LABELS.get(algorithm, algorithm),
+                smooth(mean, 25), lw=1.2, label=ALGORITHM_LABELS.get(algorithm, algorithm),
+                **style(algorithm).kwargs(),
             )  # fmt: skip
         ax.set_title(report["domains"][domain]["target"], fontsize=8)
         ax.set_xlabel("episode")
         ax.set_ylabel("steps (mean over runs)")
     for ax in axes.ravel()[len(names) :]:
         ax.set_visible(False)
-    axes.ravel()[0].legend(fontsize=7)
     figure.tight_layout()
+    legend_below(figure, axes.ravel()[0])
     return save(figure, out, "learning_curves")
 
 

@@ -35,7 +35,14 @@ from scipy.stats import bootstrap
 from landmark_rl.domains import load_domain
 from landmark_rl.experiments import cpu_pass as cpu
 from landmark_rl.experiments.store import iter_records
-from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
+from landmark_rl.report.canvas import (
+    COLOURS,
+    LOG_RATIO,
+    legend_outside,
+    legend_under,
+    save,
+    subplots,
+)
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
 
@@ -703,7 +710,7 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.set_xlim(0, horizon if horizon else None)
             ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
             if row["true"] or row["false"]:
-                ax.legend(fontsize=8, loc="upper right")
+                legend_under(ax)
         fig.suptitle(f"Identification timeline: {_dl(domain)}")
         out[f"Identification timeline: {_dl(domain)}"] = save(fig, directory, f"timeline_{domain}")
     return out
@@ -754,5 +761,5 @@ def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
         "replays per run; mean, 95% bootstrap)",
         fontsize=10,
     )
-    ax.legend()
+    legend_outside(ax)
     return save(fig, directory, "figure4_cpu_time")

@@ -13,7 +13,15 @@ from landmark_rl import figures as domain_plots
 from landmark_rl.domains import load_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
-from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
+from landmark_rl.report.canvas import (
+    COLOURS,
+    FORMATS,
+    LOG_RATIO,
+    legend_outside,
+    save,
+    style,
+    subplots,
+)
 from landmark_rl.report.context import SWEEP_MARK
 from landmark_rl.report.context import figures as context_figures
 from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
@@ -55,7 +63,9 @@ def write_figures(
     return figures
 
 
-def _bars(ax: Any, rows: list[dict[str, Any]], key: str) -> tuple[list[str], list[float]]:
+def _bars(
+    ax: Any, rows: list[dict[str, Any]], key: str, legend: bool = True
+) -> tuple[list[str], list[float]]:
     domains = list(dict.fromkeys(r["domain"] for r in rows))
     x = np.arange(len(domains))
     width = 0.38
@@ -70,7 +80,8 @@ def _bars(ax: Any, rows: list[dict[str, Any]], key: str) -> tuple[list[str], lis
         label = "MDD" if algorithm.endswith("mdd") else "DDCF"
         ax.bar(x + offset, m, width, yerr=err, capsize=3, label=label, color=COLOURS[algorithm])
     ax.set_xticks(x, [DOMAIN_LABELS.get(d, d) for d in domains], rotation=20, ha="right")
-    ax.legend()
+    if legend:
+        legend_outside(ax)
     return domains, values
 
 
@@ -103,7 +114,7 @@ def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
         (axes[0], "precision", "(a) precision"),
         (axes[1], "recall", "(b) recall"),
     ):
-        _bars(ax, rows, key)
+        _bars(ax, rows, key, legend=ax is axes[1])
         ax.set_ylim(0, 1.05)
         ax.set_title(title)
     fig.suptitle("Figure 5: landmark identification quality (mean, 95% bootstrap CI)")
@@ -135,10 +146,10 @@ def learning_curves(
         ceiling = math.inf if max_steps is None else float(max_steps)
         mean, low, high = positive_curve_band(curves, floor=1.0, ceiling=ceiling)
         episodes = np.arange(1, length + 1)
-        colour = COLOURS.get(algorithm)
+        drawn_as = style(algorithm)
         label = f"{ALGORITHM_LABELS.get(algorithm, algorithm)} (n={len(runs)})"
-        ax.plot(episodes, mean, color=colour, label=label, linewidth=1.2)
-        ax.fill_between(episodes, low, high, color=colour, alpha=0.2, linewidth=0)
+        ax.plot(episodes, mean, label=label, linewidth=1.4, **drawn_as.kwargs())
+        ax.fill_between(episodes, low, high, color=drawn_as.color, alpha=0.15, linewidth=0)
         lowest = min(lowest, float(low.min()))
         highest = max(highest, float(high.max()))
         drawn = True
@@ -149,7 +160,7 @@ def learning_curves(
     ax.set_xlabel("episode")
     ax.set_ylabel(f"steps per episode (moving average, {SMOOTHING_FRACTION:.0%} of the episodes)")
     ax.set_title(f"Learning curves: {DOMAIN_LABELS.get(domain, domain)} (geometric mean, 95% band)")
-    ax.legend(fontsize=8)
+    legend_outside(ax)
     return save(fig, directory, f"learning_{domain}")
 
 

@@ -35,7 +35,7 @@ import numpy as np
 from landmark_rl import paper
 from landmark_rl.domains.layout_pools import base_domain, parse_layout_name
 from landmark_rl.report import claim_rules
-from landmark_rl.report.canvas import COLOURS, save, subplots
+from landmark_rl.report.canvas import legend_below, save, style, subplots
 from landmark_rl.report.results import (
     DDCF,
     LANDMARK,
@@ -376,7 +376,7 @@ def write_figures(section: Mapping[str, Any] | None, directory: Path) -> dict[st
             mid = np.asarray([v["ratio"] for v in values], dtype=float)
             low = np.asarray([v["ratio_low"] for v in values], dtype=float)
             high = np.asarray([v["ratio_high"] for v in values], dtype=float)
-            colour = COLOURS.get(e["treatment"].removesuffix("_improved"), "#333333")
+            colour = style(e["treatment"]).color
             ax.errorbar(x, mid, yerr=[mid - low, high - mid], fmt="o", ms=3, lw=0.8,
                         color=colour, label="layouts")  # fmt: skip
             c = e["committed"]
@@ -394,13 +394,13 @@ def write_figures(section: Mapping[str, Any] | None, directory: Path) -> dict[st
             ax.set_visible(False)
         for row in axes:
             row[0].set_ylabel("ratio of mean steps")
-        panels[0].legend(fontsize=6, loc="best")
         figure.suptitle(
             f"{dom['domain']}: {len(dom['layouts'])} layouts × {dom['runs_per_layout']} runs "
             "(one dot per layout, sorted; 95% intervals)",
             fontsize=9,
         )
         figure.tight_layout()
+        legend_below(figure, panels[0])
         stem = f"robustness_{dom['domain']}"
         files[f"Robustness over layouts: {dom['domain']}"] = save(figure, directory, stem)
     return files
