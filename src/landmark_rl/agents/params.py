@@ -47,6 +47,80 @@ def rule_of(algorithm: str) -> int:
     return RULE_SARSA_LAMBDA if algorithm in SARSA_LAMBDA_ALGORITHMS else RULE_SARSA_LANDMARK
 
 
+#: The learners that take landmark-order shaping (the landmark learners of the beyond path).
+SHAPING_ALGORITHMS: tuple[str, ...] = tuple(
+    a
+    for a in ALGORITHMS
+    if a in ("sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+    or a.startswith(("q_landmark", "sarsa_landmark_memory"))
+)
+#: The landmark-memory learners, and those of them that identify their landmarks online.
+MEMORY_ALGORITHMS: tuple[str, ...] = tuple(a for a in ALGORITHMS if a.startswith("sarsa_landmark_memory"))
+ONLINE_MEMORY_ALGORITHMS: tuple[str, ...] = tuple(
+    a for a in MEMORY_ALGORITHMS if a.removesuffix("_improved").endswith(("_mdd", "_ddcf"))
+)
+
+#: Learning parameters that only some learners read → those learners. Given to any other
+#: learner, the value would be accepted and ignored; :func:`check_parameters_apply` refuses it.
+PARAMETER_LEARNERS: dict[str, tuple[str, ...]] = {
+    "window": ("sarsa_window",),
+    "window_actions": ("sarsa_window",),
+    "window_cap": ("sarsa_window",),
+    "qmdp_epsilon": ("qmdp",),
+    "shaping": SHAPING_ALGORITHMS,
+    "shaping_scale": SHAPING_ALGORITHMS,
+    "memory_split": ONLINE_MEMORY_ALGORITHMS,
+    "memory_cap": MEMORY_ALGORITHMS,
+}
+#: Learning parameters QMDP does not read: it does not learn (its Q is the MDP's Q*) and acts
+#: with ``qmdp_epsilon`` in every episode.
+QMDP_UNUSED: tuple[str, ...] = (
+    "alpha",
+    "lam",
+    "epsilon_start",
+    "epsilon_end",
+    "epsilon_schedule",
+    "trace_cutoff",
+)
+
+
+def _short_list(names: tuple[str, ...]) -> str:
+    """``names`` joined by commas, a family written ``q_landmark*`` when all of it is there."""
+    shown: list[str] = []
+    for name in names:
+        if any(name.startswith(f"{s.removesuffix('*')}_") for s in shown if s.endswith("*")):
+            continue
+        family = [a for a in ALGORITHMS if a.startswith(f"{name}_")]
+        whole = bool(family) and all(a in names for a in family)
+        shown.append(f"{name}*" if whole else name)
+    return ", ".join(shown)
+
+
+def check_parameters_apply(
+    algorithm: str, fields: Any, flag: Callable[[str], str] = lambda field: field
+) -> None:
+    """LandmarkRLError, in one line, when a learning parameter among ``fields`` (names of
+    :class:`LearningParams` fields given a value) is one ``algorithm`` does not read.
+
+    Args:
+        algorithm: the learner (a name ``learn()`` takes).
+        fields: the parameters the user set (for a command line: those given a non-default value).
+        flag: how the message spells a field (``--qmdp-epsilon`` on the command line).
+    """
+    for field in fields:
+        learners = PARAMETER_LEARNERS.get(field)
+        if learners is not None and algorithm not in learners:
+            raise LandmarkRLError(
+                f"{flag(field)} applies to {_short_list(learners)} only, not {algorithm} "
+                "(it would be ignored)"
+            )
+        if algorithm == "qmdp" and field in QMDP_UNUSED:
+            raise LandmarkRLError(
+                f"{flag(field)} does not apply to qmdp: it does not learn (its Q is the MDP's Q*) "
+                f"and acts with {flag('qmdp_epsilon')} in every episode"
+            )
+
+
 def check_algorithm(algorithm: str) -> str:
     """Return ``algorithm`` if it is known, else raise LandmarkRLError listing the known ones."""
     if algorithm not in ALGORITHMS:

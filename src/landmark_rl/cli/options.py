@@ -132,6 +132,84 @@ def pomdp_options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
+#: ``run``'s flag of each learning parameter that not every learner reads (its argparse dest is
+#: the field's name, except where the flag negates it).
+LEARNING_FLAGS = {
+    "window": "--window",
+    "window_actions": "--window-without-actions",
+    "qmdp_epsilon": "--qmdp-epsilon",
+    "shaping": "--shaping",
+    "shaping_scale": "--shaping-scale",
+    "memory_split": "--memory-split",
+    "memory_cap": "--memory-cap",
+    "alpha": "--alpha",
+    "lam": "--lam",
+    "epsilon_start": "--epsilon-start",
+    "epsilon_end": "--epsilon-end",
+    "epsilon_schedule": "--epsilon-schedule",
+    "trace_cutoff": "--trace-cutoff",
+}
+
+
+def _learning_value(args: argparse.Namespace, field: str) -> Any:
+    if field == "window_actions":
+        return not args.window_without_actions
+    return getattr(args, field)
+
+
+def resolve_algorithm_entry(args: argparse.Namespace) -> None:
+    """Let ``--algorithm`` name any entry of a spec's algorithm list: an entry that is not a
+    learner of its own (``sarsa_landmark_shaped``, ``sarsa_window_3``,
+    ``sarsa_landmark_mdd_improved``) becomes its learner with the parameters it sets, as in a
+    spec; ``args.entry`` keeps the name given. A flag that contradicts the entry is refused."""
+    from landmark_rl.agents.params import LearningParams
+    from landmark_rl.paper import ALGORITHMS
+
+    args.entry = args.algorithm
+    entry = next((a for a in ALGORITHMS if a.name == args.algorithm), None)
+    if entry is None or entry.learner == entry.name:
+        return
+    defaults = LearningParams()
+    for field, value in entry.learning:
+        given = _learning_value(args, field)
+        if given != getattr(defaults, field) and given != value:
+            raise LandmarkRLError(
+                f"{LEARNING_FLAGS.get(field, field)}: {entry.name} sets {field} = {value!r}; "
+                f"for another value run --algorithm {entry.learner} with the flag"
+            )
+        if field == "window_actions":
+            args.window_without_actions = not value
+        else:
+            setattr(args, field, value)
+    if entry.preset is not None and entry.preset != "paper":
+        if args.discovery_preset not in (None, entry.preset):
+            raise LandmarkRLError(
+                f"--discovery-preset {args.discovery_preset}: {entry.name} runs the "
+                f"{entry.preset} preset (its name says so); run --algorithm {entry.learner} "
+                "for another"
+            )
+        args.discovery_preset = entry.preset
+    args.algorithm = entry.learner
+
+
+def check_learning_options_apply(args: argparse.Namespace) -> None:
+    """LandmarkRLError, in one line, when a learning option of ``run`` has a value (other than
+    its default) that ``args.algorithm`` does not read: naming the option and the learners it
+    applies to (:data:`landmark_rl.agents.params.PARAMETER_LEARNERS`)."""
+    from landmark_rl.agents.params import LearningParams, check_parameters_apply
+    from landmark_rl.paper import ALGORITHMS
+
+    defaults = LearningParams()
+    entry = getattr(args, "entry", None)
+    entry_sets = {field for a in ALGORITHMS if a.name == entry for field, _ in a.learning}
+    given = [
+        field
+        for field in LEARNING_FLAGS
+        if field not in entry_sets and _learning_value(args, field) != getattr(defaults, field)
+    ]
+    check_parameters_apply(args.algorithm, given, flag=lambda field: LEARNING_FLAGS[field])
+
+
 def target_kind(target: str) -> str:
     """What a TARGET string names, in words, for messages."""
     if target.startswith("gym:"):

@@ -32,6 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="write the report here (default: the spec directory)",
     )
     parser.add_argument("--no-figures", action="store_true", help="tables and claims only")
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress lines of the CPU pass"
+    )
     add_cpu_pass_options(parser)
     parser.set_defaults(handler=run)
 

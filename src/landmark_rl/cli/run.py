@@ -31,9 +31,11 @@ from landmark_rl.agents.params import (
 from landmark_rl.cli.options import (
     TARGET_HELP,
     add_pomdp_arguments,
+    check_learning_options_apply,
     check_pomdp_options_apply,
     load_target,
     nonempty,
+    resolve_algorithm_entry,
 )
 from landmark_rl.continuous.target import ContinuousTarget
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
@@ -64,7 +66,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--algorithm",
         default="sarsa_landmark",
         metavar="NAME",
-        help=f"one of {', '.join(ALGORITHMS)} (default: sarsa_landmark)",
+        help=f"one of {', '.join(ALGORITHMS)}, or an entry of a spec that sets a learner's "
+        "parameters (sarsa_landmark_shaped, sarsa_window_3, *_improved; default: "
+        "sarsa_landmark)",
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
@@ -251,8 +255,10 @@ def _observation_name(target: Any, o: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    resolve_algorithm_entry(args)
     check_algorithm(args.algorithm)
     check_run_options(args)
+    check_learning_options_apply(args)
     params = LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
@@ -305,6 +311,7 @@ def run(args: argparse.Namespace) -> int:
         warn_no_landmarks(result)
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
+    summary["algorithm"] = args.entry  # a spec entry's name (sarsa_landmark_shaped) as given
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
     if args.evaluate:

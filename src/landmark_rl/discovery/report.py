@@ -60,6 +60,11 @@ def _fmt(x: float) -> str:
     return "n/a" if math.isnan(x) else f"{x:.2f}"
 
 
+#: Missed true landmarks :func:`format_landmarks` names before it gives a count of the rest (a
+#: MiniGrid layout can have hundreds).
+MAX_LISTED_MISSED = 12
+
+
 def format_landmarks(model: FinitePOMDP, result: Any) -> str:
     """The identified landmarks of a run as a text table, with precision and recall.
 
@@ -93,8 +98,10 @@ def format_landmarks(model: FinitePOMDP, result: Any) -> str:
         lines.append(f"  {o:>5}  {name:<24} {episode:>7}  {kind:<14} {_where(model, o)}")
     missed = sorted(truth - goals - set(stats.landmarks))
     if missed:
-        listed = ", ".join(f"{o} {names[o]}" for o in missed)
-        lines.append(f"  missed true landmarks: {listed}")
+        listed = ", ".join(f"{o} {names[o]}" for o in missed[:MAX_LISTED_MISSED])
+        if len(missed) > MAX_LISTED_MISSED:
+            listed += f", … ({len(missed) - MAX_LISTED_MISSED} more)"
+        lines.append(f"  missed true landmarks ({len(missed)}): {listed}")
     lines.append(
         f"precision {_fmt(stats.precision)}  recall {_fmt(stats.recall)}  (goals excluded); "
         f"with goals: precision {_fmt(stats.precision_with_goals)}  "

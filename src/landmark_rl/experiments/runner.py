@@ -223,6 +223,9 @@ class _Monitor:
                 BarColumn(),
                 TextColumn("{task.fields[runs]} runs"),
                 TextColumn("{task.fields[rate]}"),
+                # Labelled: a log (no terminal) shows the columns as plain text, where two bare
+                # durations side by side do not say which is which.
+                TextColumn("elapsed"),
                 TimeElapsedColumn(),
                 TextColumn("left"),
                 TimeRemainingColumn(),

@@ -65,7 +65,7 @@ from typing import Any
 from landmark_rl import paper
 from landmark_rl.agents.api import check_continuous_algorithm
 from landmark_rl.agents.params import NEW_FIELDS as LEARNING_NEW_FIELDS
-from landmark_rl.agents.params import LearningParams
+from landmark_rl.agents.params import LearningParams, check_parameters_apply
 from landmark_rl.discovery import PRESETS, DiscoveryParams
 from landmark_rl.domains import layout_pools, load_domain
 from landmark_rl.errors import LandmarkRLError
@@ -720,6 +720,10 @@ def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tup
             )
         if not isinstance(values, list) or not values:
             raise LandmarkRLError(f"{source}: [sweep] {key} must be a non-empty list of values")
+        try:  # a sweep of a parameter its learner never reads would give equal entries
+            check_parameters_apply(algorithm, [key])
+        except LandmarkRLError as error:
+            raise LandmarkRLError(f"{source}: [sweep] {error}") from None
         for value in values:
             coerced = _coerce(value, getattr(LearningParams(), key), "sweep", key, source)
             try:
