@@ -1,7 +1,7 @@
 """Size sweep of the sparse model: grids of 9 × 9 rooms from ~10³ to ~10⁶ states (issue 17).
 
 For every size a fresh subprocess writes a ``rooms × rooms`` grid of rooms
-(:func:`landmark_rl.domains.generator.room_grid_text`) to a temporary ``.map`` file, loads it
+(:func:`landmark_rl.domains.generator.room_lattice_text`) to a temporary ``.map`` file, loads it
 (wall time of :func:`~landmark_rl.domains.mapfile.load_map`; peak resident memory of the process,
 ``ru_maxrss``, after the load and after learning), and learns with SarsaLandmark+DDCF for a few
 episodes: steps per CPU second of the learning kernel (``learning_cpu_seconds``, without
@@ -46,7 +46,7 @@ def peak_mib():
 rooms, room_size, episodes = (int(x) for x in sys.argv[1:4])
 from landmark_rl.agents import learn
 from landmark_rl.domains import load_domain
-from landmark_rl.domains.generator import room_grid_text
+from landmark_rl.domains.generator import room_lattice_text
 from landmark_rl.domains.mapfile import load_map
 
 learn(load_domain("four_rooms"), "sarsa_landmark_ddcf", episodes=2, seed=0)  # compile / cache
@@ -57,7 +57,7 @@ else:
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "grid.map")
         with open(path, "w", encoding="utf-8") as handle:
-            handle.write(room_grid_text(rooms, room_size))
+            handle.write(room_lattice_text(rooms, room_size))
         t0 = time.perf_counter()
         model = load_map(path)
         load_seconds = time.perf_counter() - t0

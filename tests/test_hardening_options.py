@@ -91,8 +91,8 @@ def test_empty_values_are_refused(tmp_path, monkeypatch, capsys, argv):
         (["run", "four_rooms", "--algorithm", "sarsa_landmark_mdd", "--landmarks", "1"], ("own",)),
         (["run", "four_rooms", "--discovery-preset", "improved"], ("--discovery-preset",)),
         (["show", "four_rooms", "--svg"], ("--svg", "--out")),
-        (["generate", "--kind", "rooms_row", "--rooms", "-5"], ("--rooms", "room_grid")),
-        (["generate", "--kind", "rooms_grid", "--room-size", "5"], ("--room-size", "room_grid")),
+        (["generate", "--kind", "rooms_row", "--rooms", "-5"], ("--rooms", "room_lattice")),
+        (["generate", "--kind", "rooms_grid", "--room-size", "5"], ("--room-size", "room_lattice")),
     ],
 )
 def test_options_without_effect_are_refused(tmp_path, capsys, argv, words):

@@ -200,27 +200,27 @@ def test_show_without_out_does_not_print_the_map_of_a_model_past_the_cap(capsys,
 def test_generate_bounds_rooms_by_the_state_cap_in_its_own_terms(rooms, size, match, capsys):
     from landmark_rl.cli import main
 
-    argv = ["generate", "--kind", "room_grid", "--rooms", str(rooms), "--room-size", str(size)]
+    argv = ["generate", "--kind", "room_lattice", "--rooms", str(rooms), "--room-size", str(size)]
     assert main(argv) == 2
     line = _one_error_line(capsys.readouterr().err)
     assert re.search(match, line), line
-    assert "<room_grid>" not in line
+    assert "<room_lattice>" not in line
 
 
-def test_the_largest_room_grid_allowed_is_at_the_caps_and_one_more_is_not():
+def test_the_largest_room_lattice_allowed_is_at_the_caps_and_one_more_is_not():
     from landmark_rl.domains.generator import (
-        max_room_grid_rooms,
-        room_grid_excess,
-        room_grid_states,
+        max_room_lattice_rooms,
+        room_lattice_excess,
+        room_lattice_states,
     )
     from landmark_rl.domains.mapfile import MAX_MAP_STATES
 
     for size in (3, 9, 15):
-        most = max_room_grid_rooms(size)
-        assert room_grid_excess(most, size) is None
-        assert most == 204 or room_grid_excess(most + 1, size) is not None
-    assert room_grid_states(100, 9) == 829_800  # the documented size of --rooms 100
-    assert room_grid_states(158, 9) <= MAX_MAP_STATES < room_grid_states(159, 9)
+        most = max_room_lattice_rooms(size)
+        assert room_lattice_excess(most, size) is None
+        assert most == 204 or room_lattice_excess(most + 1, size) is not None
+    assert room_lattice_states(100, 9) == 829_800  # the documented size of --rooms 100
+    assert room_lattice_states(158, 9) <= MAX_MAP_STATES < room_lattice_states(159, 9)
 
 
 def test_generate_help_shows_the_defaults(capsys):
@@ -236,7 +236,7 @@ def test_generate_help_shows_the_defaults(capsys):
 @pytest.mark.parametrize(
     "argv",
     [
-        ["generate", "--kind", "room_grid", "--rooms", "2", "--out", "{dir}/x.map"],
+        ["generate", "--kind", "room_lattice", "--rooms", "2", "--out", "{dir}/x.map"],
         ["export", "zigzag", "{dir}/x.POMDP"],
     ],
 )

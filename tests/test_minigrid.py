@@ -331,7 +331,7 @@ def test_cli_show_identify_draws_identified_landmarks(
     args = ["show", target, "--identify", "ddcf", "--episodes", "300", "--out", str(tmp_path)]
     assert main(args) == 0
     out = capsys.readouterr().out
-    line = next(x for x in out.splitlines() if x.startswith("DDCF (seed 0, 300 episodes)"))
+    line = next(x for x in out.splitlines() if x.startswith("DDCF (paper preset, seed 0, 300 episodes)"))
     identified = int(line.split(": ", 1)[1].split()[0])
     assert identified > 0
     name = load_target(target).name
@@ -479,15 +479,18 @@ def test_cli_show_says_nothing_identified(
 
     import landmark_rl.agents
 
-    def learn_nothing(model: object, algorithm: str, episodes: int | None, seed: int) -> object:
+    def learn_nothing(
+        model: object, algorithm: str, episodes: int | None, seed: int, **_: object
+    ) -> object:
         return types.SimpleNamespace(landmarks=np.array([], dtype=np.int64), episodes=1)
 
     monkeypatch.setattr(landmark_rl.agents, "learn", learn_nothing)
     target = "minigrid:MiniGrid-LavaCrossingS9N1-v0"
     assert main(["show", target, "--identify", "ddcf", "--episodes", "1"]) == 0
     out = capsys.readouterr().out
-    truth = len(load_target(target).landmark_observations)
-    assert f"DDCF (seed 0, 1 episode): nothing identified ({truth} ground-truth landmarks" in out
+    model = load_target(target)  # goals left out, as run and the report count recall
+    truth = len(np.setdiff1d(model.landmark_observations, model.goal_observations))
+    assert f"DDCF (paper preset, seed 0, 1 episode): nothing identified ({truth} ground-truth landmarks" in out
     assert "nan" not in out
 
 

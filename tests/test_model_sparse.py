@@ -13,7 +13,7 @@ from scipy.sparse import csr_matrix
 
 from landmark_rl import figures
 from landmark_rl.domains import DOMAIN_NAMES, load_domain
-from landmark_rl.domains.generator import room_grid_text
+from landmark_rl.domains.generator import room_lattice_text
 from landmark_rl.domains.mapfile import (
     MOVES,
     load_map,
@@ -235,15 +235,15 @@ def test_wall_distance_grid_equals_the_ray_walk(name):
         assert tuple(grid[:, r, c]) == expected
 
 
-def test_room_grid_has_the_documented_size():
-    text = room_grid_text(100)
+def test_room_lattice_has_the_documented_size():
+    text = room_lattice_text(100)
     grid_rows = text.split("map:\n")[1].splitlines()
     assert len(grid_rows) == 1001 and {len(row) for row in grid_rows} == {1001}
-    model = load_map_text(room_grid_text(3, seed=5))
+    model = load_map_text(room_lattice_text(3, seed=5))
     assert model.n_states == 9 * 81 + 2 * 3 * 2
     assert model.n_actions == len(MOVES)
     with pytest.raises(LandmarkRLError, match="rooms must lie in"):
-        room_grid_text(0)
+        room_lattice_text(0)
 
 
 def load_map_text(text: str) -> FinitePOMDP:
@@ -256,7 +256,7 @@ def test_a_50k_state_map_loads_and_learns_without_s_squared_memory(tmp_path):
     from landmark_rl.agents import LearningParams, learn
 
     path = tmp_path / "grid.map"
-    path.write_text(room_grid_text(25), encoding="utf-8")
+    path.write_text(room_lattice_text(25), encoding="utf-8")
     learn(load_domain("four_rooms"), "sarsa_landmark_ddcf", episodes=1, seed=0)  # compile first
     tracemalloc.start()
     try:

@@ -213,3 +213,24 @@ def test_report_takes_no_progress_and_passes_it_to_the_cpu_pass(tmp_path, monkey
     store = _fill(tmp_path / "results")
     assert main(["report", str(store.root), "--no-progress", "--no-figures"]) == 0
     assert seen == [False]
+
+
+# ----------------------------------------------------------------------------- generate, warnings
+
+
+def test_the_room_lattice_has_a_name_apart_from_rooms_grid_and_its_old_name_warns(capsys):
+    assert main(["generate", "--kind", "room_lattice", "--rooms", "2"]) == 0
+    lattice = capsys.readouterr()
+    assert "name: room_lattice_2x9" in lattice.out and lattice.err == ""
+    assert main(["generate", "--kind", "room_grid", "--rooms", "2"]) == 0
+    old = capsys.readouterr()
+    assert old.out == lattice.out
+    assert old.err.startswith("warning: ") and "--kind room_lattice" in old.err
+    assert "room_lattice" in _help("generate") and "rooms_grid" in _help("generate")
+
+
+def test_a_gymnasium_warning_prints_without_ansi_codes(capsys):
+    pytest.importorskip("gymnasium")
+    main(["run", "gym:CliffWalking-v0", "--episodes", "2"])
+    err = capsys.readouterr().err
+    assert "out of date" in err and "\x1b" not in err, repr(err)

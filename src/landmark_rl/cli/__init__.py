@@ -13,6 +13,7 @@ import argparse
 import importlib
 import importlib.metadata
 import os
+import re
 import signal
 import sys
 import threading
@@ -115,7 +116,8 @@ def _show_warning(
     """Print a Python warning as one ``warning:`` line on stderr: the project's own warnings
     (a deprecated spec key, say) as their message alone, others with their category, never with
     a source path and code line, which mean nothing to a user of the command line."""
-    text = " ".join(str(message).split())
+    # Gymnasium colours its warnings with ANSI escapes, which print as raw codes in a log.
+    text = " ".join(_ANSI_ESCAPE.sub("", str(message)).split())
     if not Path(filename).resolve().is_relative_to(_PACKAGE_DIR):
         text = f"{category.__name__}: {text}"
     try:
@@ -125,6 +127,8 @@ def _show_warning(
 
 
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
+#: An ANSI escape sequence (colour and cursor codes: ESC [ parameters final-byte).
+_ANSI_ESCAPE = re.compile(r"\x1b\[[0-?]*[ -/]*[@-~]")
 
 
 def _main(args: argparse.Namespace) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 
 import numpy as np
 
@@ -17,16 +18,22 @@ from landmark_rl.cli.options import nonempty
 from landmark_rl.domains.generator import (
     KINDS,
     generate_map,
-    max_room_grid_rooms,
-    room_grid_excess,
-    room_grid_states,
-    room_grid_text,
+    max_room_lattice_rooms,
+    room_lattice_excess,
+    room_lattice_states,
+    room_lattice_text,
 )
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open, check_output_file
 
-#: ``--rooms`` and ``--room-size`` when not given (room_grid only).
+#: The scalable kind: a ``--rooms`` × ``--rooms`` lattice of square rooms.
+LATTICE_KIND = "room_lattice"
+#: Its former name, a near-twin of ``rooms_grid`` (a generated 2×2 or 2×3 layout): still
+#: accepted, with a warning (docs/decisions.md#room-lattice).
+DEPRECATED_LATTICE_KIND = "room_grid"
+
+#: ``--rooms`` and ``--room-size`` when not given (room_lattice only).
 DEFAULT_ROOMS = 10
 DEFAULT_ROOM_SIZE = 9
 
@@ -42,22 +49,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--kind",
         required=True,
         metavar="KIND",
-        help=f"one of {', '.join(KINDS)}, or room_grid (a --rooms × --rooms grid of square rooms, "
-        "for size sweeps: --rooms 100 gives the 1001×1001 map of 829 800 states)",
+        help=f"one of {', '.join(KINDS)}, or {LATTICE_KIND} (a --rooms × --rooms lattice of "
+        "square rooms, for size sweeps: --rooms 100 gives the 1001×1001 map of 829 800 states; "
+        f"formerly {DEPRECATED_LATTICE_KIND})",
     )
     parser.add_argument("--seed", type=int, default=0, help="layout seed ≥ 0 (default: 0)")
     parser.add_argument(
         "--rooms",
         type=int,
         default=None,
-        help=f"room_grid: rooms per side, up to the map caps ({max_room_grid_rooms(9)} with "
-        f"--room-size 9; default: 10, {room_grid_states(10, 9)} states)",
+        help=f"{LATTICE_KIND}: rooms per side, up to the map caps ({max_room_lattice_rooms(9)} with "
+        f"--room-size 9; default: 10, {room_lattice_states(10, 9)} states)",
     )
     parser.add_argument(
         "--room-size",
         type=int,
         default=None,
-        help="room_grid: cells per room side, 3..15 (default: 9)",
+        help=f"{LATTICE_KIND}: cells per room side, 3..15 (default: 9)",
     )
     parser.add_argument(
         "--out",
@@ -73,11 +81,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.kind != "room_grid":
+    if args.kind == DEPRECATED_LATTICE_KIND:
+        warnings.warn(
+            f"--kind {DEPRECATED_LATTICE_KIND} is deprecated (too close to rooms_grid, another "
+            f"kind); it is now --kind {LATTICE_KIND}",
+            FutureWarning,  # shown by default, unlike DeprecationWarning
+            stacklevel=1,
+        )
+        args.kind = LATTICE_KIND
+    if args.kind != LATTICE_KIND:
         for flag, value in (("--rooms", args.rooms), ("--room-size", args.room_size)):
             if value is not None:
                 raise LandmarkRLError(
-                    f"generate: {flag} applies to --kind room_grid only, not {args.kind!r}"
+                    f"generate: {flag} applies to --kind {LATTICE_KIND} only, not {args.kind!r}"
                 )
     if args.out:
         check_output_file(args.out, "--out")
@@ -85,17 +101,17 @@ def run(args: argparse.Namespace) -> int:
         args.rooms = DEFAULT_ROOMS
     if args.room_size is None:
         args.room_size = DEFAULT_ROOM_SIZE
-    if args.kind == "room_grid":
-        if 1 <= args.rooms and 3 <= args.room_size <= 15:  # else room_grid_text says what is wrong
-            excess = room_grid_excess(args.rooms, args.room_size)
+    if args.kind == LATTICE_KIND:
+        if 1 <= args.rooms and 3 <= args.room_size <= 15:  # else room_lattice_text says what is wrong
+            excess = room_lattice_excess(args.rooms, args.room_size)
             if excess is not None:
                 raise LandmarkRLError(
                     f"generate: --rooms {args.rooms} with --room-size {args.room_size} gives "
-                    f"{excess}; at most {max_room_grid_rooms(args.room_size)} rooms fit with "
+                    f"{excess}; at most {max_room_lattice_rooms(args.room_size)} rooms fit with "
                     f"--room-size {args.room_size}"
                 )
-        text = room_grid_text(args.rooms, args.room_size, args.seed)
-        model = build_grid_pomdp(parse_map(text, source="<room_grid>"))
+        text = room_lattice_text(args.rooms, args.room_size, args.seed)
+        model = build_grid_pomdp(parse_map(text, source=f"<{LATTICE_KIND}>"))
     else:
         generated = generate_map(args.kind, args.seed)
         model, text = generated.model, generated.text

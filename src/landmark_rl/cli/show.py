@@ -208,7 +208,6 @@ def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:
     goals = {int(o) for o in model.goal_observations}
     truth = {int(o) for o in model.landmark_observations} - goals
     hits = len((found - goals) & truth)
-    stats = result.discovery
     head = (
         f"{args.identify.upper()} ({preset} preset, seed {args.seed}, "
         f"{plural(result.episodes, 'episode')}): "
@@ -218,6 +217,7 @@ def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:
         # Precision is 0/0 then: say so rather than print nan.
         print(f"{head}nothing identified ({plural(len(truth), 'ground-truth landmark')} missed)")
     else:
+        stats = result.discovery
         precision = "n/a" if math.isnan(stats.precision) else f"{stats.precision:.2f}"
         recall = "n/a" if math.isnan(stats.recall) else f"{stats.recall:.2f}"
         print(

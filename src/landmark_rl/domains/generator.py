@@ -221,17 +221,17 @@ DESIGN_SET_2 = DESIGN_SET + tuple(("equal_rooms_row", seed) for seed in range(16
 EVALUATION_SET_2 = tuple(("equal_rooms_row", seed) for seed in range(1000, 1030))
 
 
-#: Largest ``rooms`` per side of :func:`room_grid_text` (with 9-cell rooms: 2041 × 2041 cells, at
+#: Largest ``rooms`` per side of :func:`room_lattice_text` (with 9-cell rooms: 2041 × 2041 cells, at
 #: the map caps of :mod:`landmark_rl.domains.mapfile`).
-MAX_ROOM_GRID = 204
+MAX_ROOM_LATTICE = 204
 
 
-def room_grid_states(rooms: int, room_size: int) -> int:
-    """States of :func:`room_grid_text`'s map: the rooms' cells and one doorway per inner wall."""
+def room_lattice_states(rooms: int, room_size: int) -> int:
+    """States of :func:`room_lattice_text`'s map: the rooms' cells and one doorway per inner wall."""
     return rooms * rooms * room_size * room_size + 2 * rooms * (rooms - 1)
 
 
-def room_grid_excess(rooms: int, room_size: int) -> str | None:
+def room_lattice_excess(rooms: int, room_size: int) -> str | None:
     """Which map cap a ``rooms × rooms`` grid of ``room_size`` rooms passes, or ``None``.
 
     The generator checks this before it builds anything, so that its message speaks of rooms,
@@ -240,22 +240,22 @@ def room_grid_excess(rooms: int, room_size: int) -> str | None:
     side = rooms * (room_size + 1) + 1
     if side * side > MAX_MAP_CELLS:
         return f"{side}x{side} cells, more than the cap MAX_MAP_CELLS={MAX_MAP_CELLS}"
-    states = room_grid_states(rooms, room_size)
+    states = room_lattice_states(rooms, room_size)
     if states > MAX_MAP_STATES:
         return f"{states} states, more than the cap MAX_MAP_STATES={MAX_MAP_STATES}"
     return None
 
 
-def max_room_grid_rooms(room_size: int) -> int:
-    """The largest ``rooms`` (at most :data:`MAX_ROOM_GRID`) whose grid of ``room_size`` rooms
+def max_room_lattice_rooms(room_size: int) -> int:
+    """The largest ``rooms`` (at most :data:`MAX_ROOM_LATTICE`) whose grid of ``room_size`` rooms
     stays within the map caps (158 for 9-cell rooms)."""
-    rooms = MAX_ROOM_GRID
-    while rooms > 1 and room_grid_excess(rooms, room_size) is not None:
+    rooms = MAX_ROOM_LATTICE
+    while rooms > 1 and room_lattice_excess(rooms, room_size) is not None:
         rooms -= 1
     return rooms
 
 
-def room_grid_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | None = None) -> str:
+def room_lattice_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | None = None) -> str:
     """The ``.map`` text of a ``rooms × rooms`` grid of square rooms, for size sweeps.
 
     Rooms are ``room_size`` cells square behind 1-cell walls (the map is ``rooms * (room_size +
@@ -264,31 +264,31 @@ def room_grid_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | No
     episodes start in the westernmost column of rooms (``start: west``).
 
     Args:
-        rooms: rooms per side, 1 to :data:`MAX_ROOM_GRID` and within the map caps
-            (:func:`max_room_grid_rooms`: 158 for 9-cell rooms).
+        rooms: rooms per side, 1 to :data:`MAX_ROOM_LATTICE` and within the map caps
+            (:func:`max_room_lattice_rooms`: 158 for 9-cell rooms).
         room_size: cells per room side, 3 to 15.
         seed: seeds the doorway positions.
-        name: the map's name (default ``room_grid_<rooms>x<room_size>``).
+        name: the map's name (default ``room_lattice_<rooms>x<room_size>``).
 
     Raises:
         LandmarkRLError: a size out of range, a grid past the map caps or a negative seed.
     """
     for label, value, lo, hi in (
-        ("rooms", rooms, 1, MAX_ROOM_GRID),
+        ("rooms", rooms, 1, MAX_ROOM_LATTICE),
         ("room_size", room_size, 3, 15),
         ("seed", seed, 0, 2**63 - 1),
     ):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            raise LandmarkRLError(f"room grid {label} must be an integer, got {value!r}")
+            raise LandmarkRLError(f"room lattice {label} must be an integer, got {value!r}")
         if not lo <= value <= hi:
-            raise LandmarkRLError(f"room grid {label} must lie in {lo}..{hi}, got {value}")
+            raise LandmarkRLError(f"room lattice {label} must lie in {lo}..{hi}, got {value}")
     if rooms == 1 and room_size < 3:
-        raise LandmarkRLError("room grid needs at least one room of 3 cells")
-    excess = room_grid_excess(rooms, room_size)
+        raise LandmarkRLError("room lattice needs at least one room of 3 cells")
+    excess = room_lattice_excess(rooms, room_size)
     if excess is not None:
         raise LandmarkRLError(
-            f"room grid of {rooms}x{rooms} rooms of size {room_size} has {excess}; at most "
-            f"{max_room_grid_rooms(room_size)} rooms per side fit with room_size {room_size}"
+            f"room lattice of {rooms}x{rooms} rooms of size {room_size} has {excess}; at most "
+            f"{max_room_lattice_rooms(room_size)} rooms per side fit with room_size {room_size}"
         )
     step = room_size + 1
     side = rooms * step + 1
@@ -306,10 +306,10 @@ def room_grid_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | No
             grid[(i + 1) * step, 1 + j * step + offsets[1, i, j]] = ord("D")
     centre = (rooms - 1) * step + 1 + room_size // 2
     grid[centre, centre] = ord("G")
-    name = name or f"room_grid_{rooms}x{room_size}"
+    name = name or f"room_lattice_{rooms}x{room_size}"
     rows = "\n".join(bytes(row).decode("ascii") for row in grid)
     return (
-        f"; generated by landmark_rl.domains.generator.room_grid_text: {rooms}x{rooms} rooms of "
+        f"; generated by landmark_rl.domains.generator.room_lattice_text: {rooms}x{rooms} rooms of "
         f"{room_size}x{room_size}, seed {seed}\n"
         f"name: {name}\nrewards: goal=1.0 step=-0.01\nstart: west\nmap:\n{rows}\n"
     )
