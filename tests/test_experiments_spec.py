@@ -161,8 +161,8 @@ def test_int_and_float_spellings_hash_the_same():
         ("runs = 2", "", r"missing key 'runs'"),
         ("runs = 2", "runs = [", r"spec\.toml: invalid TOML: .*line"),
         ("runs = 2", 'runs = 2\nseeding = "crn"', r"'seeding' must be one of common"),
-        ("runs = 2", 'runs = 2\noracles = "yes"', r"'oracles' must be true, false or a positive"),
-        ("runs = 2", "runs = 2\noracles = 0", r"'oracles' must be true, false or a positive"),
+        ("runs = 2", 'runs = 2\noracles = "yes"', r"'oracles' must be true, false or a number"),
+        ("runs = 2", "runs = 2\noracles = -1", r"'oracles' must be true, false or a number"),
     ],
 )
 def test_bad_specs_are_rejected_with_one_clear_line(tmp_path, old, new, expected):

@@ -500,10 +500,12 @@ def spec_from_mapping(
             f"{source}: 'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}"
         )
     oracles = data.get("oracles", True)
-    if not isinstance(oracles, bool) and not (isinstance(oracles, int) and oracles >= 1):
+    if not isinstance(oracles, bool) and not (isinstance(oracles, int) and oracles >= 0):
         raise LandmarkRLError(
-            f"{source}: 'oracles' must be true, false or a positive number of runs, got {oracles!r}"
+            f"{source}: 'oracles' must be true, false or a number of runs ≥ 0, got {oracles!r}"
         )
+    if oracles == 0:  # zero runs with oracles is false, and hashes as false does
+        oracles = False
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
     minigrid_domains: tuple[str, ...] = ()

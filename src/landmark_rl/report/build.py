@@ -632,7 +632,35 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{row['n']} | {paper} | {_fmt(row['paper_in_our_ci'])} |"
         )
     lines += _table2_wide(content["table2"], paper_domains)
-    lines += [
+    lines += _table3_lines(content) if content["table3"] else ["", NO_DISCOVERY_NOTE % "Table 3"]
+    if content["identification"]:
+        lines += _identification_lines(content, paper_domains)
+    else:
+        lines += ["", NO_DISCOVERY_NOTE % "The identification section (Figures 4 and 5)"]
+    lines += render_diagnostics(content)
+    robustness_lines = robustness.render(content.get("robustness"))
+    if robustness_lines:
+        lines += ["", *robustness_lines]
+    figures = content.get("figures", {})
+    if figures:
+        lines += ["", "## Figures", ""]
+        for name, files in figures.items():
+            png = next((f for f in files if f.endswith(".png")), None)
+            if png:
+                lines += [f"### {name}", "", f"![{name}]({png})", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+#: The line that stands for a section of the discovery methods in a report of a spec without
+#: them (an empty table would say nothing).
+NO_DISCOVERY_NOTE = (
+    "*%s is left out: the spec has no MDD or DDCF runs (sarsa_landmark_mdd, "
+    "sarsa_landmark_ddcf).*"
+)
+
+
+def _table3_lines(content: dict[str, Any]) -> list[str]:
+    lines = [
         "",
         "## Table 3: concepts used by the DD search",
         "",
@@ -658,7 +686,11 @@ def render_markdown(content: dict[str, Any]) -> str:
         "judged as a claim; the table measures the size of the reduction instead (the paper's "
         "own DDCF |C_f| / MDD |C| beside).",
     ]
-    lines += [
+    return lines
+
+
+def _identification_lines(content: dict[str, Any], paper_domains: bool) -> list[str]:
+    lines = [
         "",
         "## Identification: CPU time, precision, recall (Figures 4 and 5)",
         "",
@@ -677,18 +709,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{_est(row['identification_cpu_seconds'], 3)} | {_est(row['precision'])} | "
             f"{_est(row['recall'])} | {_est(row['landmarks'], 1)} |"
         )
-    lines += render_diagnostics(content)
-    robustness_lines = robustness.render(content.get("robustness"))
-    if robustness_lines:
-        lines += ["", *robustness_lines]
-    figures = content.get("figures", {})
-    if figures:
-        lines += ["", "## Figures", ""]
-        for name, files in figures.items():
-            png = next((f for f in files if f.endswith(".png")), None)
-            if png:
-                lines += [f"### {name}", "", f"![{name}]({png})", ""]
-    return "\n".join(lines).rstrip() + "\n"
+    return lines
 
 
 def _table2_wide(rows: list[dict[str, Any]], paper_domains: bool = True) -> list[str]:

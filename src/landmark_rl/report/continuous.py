@@ -253,7 +253,16 @@ def markdown(report: dict[str, Any], figures: list[str]) -> str:
                 f"{_fmt(row['last100_mean_steps'])} | {_fmt(row['last100_success_rate'], 2)} | "
                 f"{marks} |"
             )
-    lines += ["", "## Identified bins", ""]
+    identifying = any(
+        "identified_bins" in row
+        for entry in report["domains"].values()
+        for row in entry["algorithms"].values()
+    )
+    if identifying:
+        lines += ["", "## Identified bins", ""]
+    else:
+        lines += ["", "*Identified bins are left out: the spec runs no learner that identifies "
+                  "landmarks (sarsa_landmark_ddcf).*"]  # fmt: skip
     for entry in report["domains"].values():
         for algorithm, row in entry["algorithms"].items():
             if "identified_bins" not in row:
@@ -272,8 +281,10 @@ def markdown(report: dict[str, Any], figures: list[str]) -> str:
                 f"runs, {len(row['identified_bins'])} distinct bins"
                 + (f"; most often {where}" if top else "")
             )
-    lines += ["", "## Figures", ""]
-    lines += [f"![{Path(f).stem}]({f})" for f in figures if f.endswith(".png")]
+    pngs = [f for f in figures if f.endswith(".png")]
+    if pngs:
+        lines += ["", "## Figures", ""]
+        lines += [f"![{Path(f).stem}]({f})" for f in pngs]
     return "\n".join(lines) + "\n"
 
 

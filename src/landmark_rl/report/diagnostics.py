@@ -43,6 +43,7 @@ from landmark_rl.report.canvas import (
     save,
     subplots,
 )
+from landmark_rl.report.claim_rules import NOT_COMPUTABLE
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
 
@@ -472,8 +473,11 @@ def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]
             "holds when every domain holds"
         ),
         "scope": f"{len(rows)} domain(s) with results",
-        "verdict": combine_outcomes([c["outcome"] for c in checks]),
-        "paper_verdict": "not computable",
+        # No row at all: the spec ran neither method, which every other claim calls "not
+        # computable" (its entries were not run); "not measured" stays for too few runs.
+        "verdict": combine_outcomes([c["outcome"] for c in checks]) if rows else NOT_COMPUTABLE,
+        "missing_entries": [] if rows else [MDD, DDCF],
+        "paper_verdict": NOT_COMPUTABLE,
         "checks": checks,
     }
 

@@ -334,10 +334,12 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
                 "| typical? |",
                 "|---|---:|---:|---:|---|---|",
             ]
+        statements = {claim.id: claim.claim for claim in claim_rules.STEP_CLAIMS}
         for c in dom["claims"]:
             typical = {True: "yes", False: "**no**", None: "–"}[c["committed_typical"]]
+            name = statements.get(c["id"], c["id"])
             lines.append(
-                f"| {c['id']} | {c['layouts_holding']}/{c['layouts_judged']} "
+                f"| {name} | {c['layouts_holding']}/{c['layouts_judged']} "
                 f"({_pct(c['fraction_holding'])}) | {c['layouts_failing']} | "
                 f"{c['layouts_inconclusive']} | {c['committed_verdict'] or '–'} | {typical} |"
             )
