@@ -18,6 +18,7 @@ validation:
   anchors: info
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
   - Architecture: architecture.md
   - Map format: map-format.md
   - Continuous spaces: continuous.md
@@ -26,8 +27,10 @@ nav:
   - Semantics: semantics.md
   - Paper map: paper-map.md
   - Decisions: decisions.md
-  - Full reproduction report: results/report.md
-  - Continuous spaces report: results/continuous/report.md
+  - Reports:
+      - Full reproduction report: results/report.md
+      - MiniGrid report: results/minigrid/report.md
+      - Continuous spaces report: results/continuous/report.md
   - API reference:
       - Overview: api/index.md
       - Learning (agents): api/agents.md
@@ -50,6 +53,9 @@ plugins:
           paths: [src]
           options:
             docstring_style: google
+            # Sphinx roles (:class:`…`) of the docstrings as links (docs/decisions.md#docs-cross-references).
+            extensions:
+              - tools/griffe_sphinx_roles.py:SphinxRoles
             # Docstrings document "a, b: ..." pairs and untyped returns; not errors of the code.
             docstring_options:
               warn_unknown_params: false

@@ -32,7 +32,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 #: The READMEs whose blocks run (paths relative to the clone's root, where their commands run).
-READMES = ("README.md", "examples/README.md")
+READMES = ("README.md", "examples/README.md", "docs/getting-started.md")
 MARKER = re.compile(r"<!--\s*readme-test:\s*(\w+)\s*(.*?)\s*-->")
 FENCE = re.compile(r"^\s*```(\w*)\s*$")  # also indented, inside a list item
 #: Directories of the clone the README's commands read.
