@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from test_report import _fill
 
 from landmark_rl import domains, figures
 from landmark_rl.cli import main
 from landmark_rl.paper import ALGORITHM_NAMES
 from landmark_rl.report import canvas
 from landmark_rl.report.build import write_report
+from test_report import _fill
 
 MIN_DPI = 150
 

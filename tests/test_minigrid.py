@@ -331,7 +331,9 @@ def test_cli_show_identify_draws_identified_landmarks(
     args = ["show", target, "--identify", "ddcf", "--episodes", "300", "--out", str(tmp_path)]
     assert main(args) == 0
     out = capsys.readouterr().out
-    line = next(x for x in out.splitlines() if x.startswith("DDCF (paper preset, seed 0, 300 episodes)"))
+    line = next(
+        x for x in out.splitlines() if x.startswith("DDCF (paper preset, seed 0, 300 episodes)")
+    )
     identified = int(line.split(": ", 1)[1].split()[0])
     assert identified > 0
     name = load_target(target).name
@@ -490,7 +492,10 @@ def test_cli_show_says_nothing_identified(
     out = capsys.readouterr().out
     model = load_target(target)  # goals left out, as run and the report count recall
     truth = len(np.setdiff1d(model.landmark_observations, model.goal_observations))
-    assert f"DDCF (paper preset, seed 0, 1 episode): nothing identified ({truth} ground-truth landmarks" in out
+    assert (
+        f"DDCF (paper preset, seed 0, 1 episode): nothing identified "
+        f"({truth} ground-truth landmarks" in out
+    )
     assert "nan" not in out
 
 

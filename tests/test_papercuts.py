@@ -80,12 +80,12 @@ def test_show_discovery_preset_without_identify_is_refused(capsys):
 
 def test_missed_landmarks_are_listed_up_to_a_count():
     model = domains.load_domain("large_landmark_grid")
-    result = learn(model, "sarsa_landmark_ddcf", seed=0, params=LearningParams(episodes=2, max_steps=50))
+    result = learn(
+        model, "sarsa_landmark_ddcf", seed=0, params=LearningParams(episodes=2, max_steps=50)
+    )
     text = format_landmarks(model, result)
     line = next(x for x in text.splitlines() if "missed true landmarks" in x)
-    missed = len(model.landmark_observations) - len(model.goal_observations) - len(
-        result.landmarks
-    )
+    missed = len(model.landmark_observations) - len(model.goal_observations) - len(result.landmarks)
     assert missed > MAX_LISTED_MISSED
     assert f"missed true landmarks ({missed})" in line
     assert f"… ({missed - MAX_LISTED_MISSED} more)" in line
@@ -100,7 +100,10 @@ def test_missed_landmarks_are_listed_up_to_a_count():
     [
         (["--algorithm", "sarsa_lambda", "--window", "3"], "--window applies to sarsa_window only"),
         (["--algorithm", "sarsa_lambda", "--window-without-actions"], "--window-without-actions"),
-        (["--algorithm", "sarsa_lambda", "--qmdp-epsilon", "0.1"], "--qmdp-epsilon applies to qmdp"),
+        (
+            ["--algorithm", "sarsa_lambda", "--qmdp-epsilon", "0.1"],
+            "--qmdp-epsilon applies to qmdp",
+        ),
         (["--algorithm", "sarsa_lambda", "--shaping"], "--shaping applies to sarsa_landmark,"),
         (["--algorithm", "sarsa_landmark_none", "--shaping"], "not sarsa_landmark_none"),
         (["--algorithm", "sarsa_lambda", "--memory-split", "zero"], "--memory-split applies to"),

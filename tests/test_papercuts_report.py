@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 
 import pytest
-import test_report
 
+import test_report
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.report import continuous, robustness
 from landmark_rl.report.build import NO_DISCOVERY_NOTE, write_report
@@ -120,5 +120,3 @@ def test_oracles_zero_means_no_oracle_runs_and_hashes_as_false():
     zero = parse_spec(base.replace("runs = 6", "runs = 6\noracles = 0"))
     off = parse_spec(base.replace("runs = 6", "runs = 6\noracles = false"))
     assert zero.oracles is False and zero.spec_hash == off.spec_hash
-
-

@@ -55,7 +55,9 @@ SHAPING_ALGORITHMS: tuple[str, ...] = tuple(
     or a.startswith(("q_landmark", "sarsa_landmark_memory"))
 )
 #: The landmark-memory learners, and those of them that identify their landmarks online.
-MEMORY_ALGORITHMS: tuple[str, ...] = tuple(a for a in ALGORITHMS if a.startswith("sarsa_landmark_memory"))
+MEMORY_ALGORITHMS: tuple[str, ...] = tuple(
+    a for a in ALGORITHMS if a.startswith("sarsa_landmark_memory")
+)
 ONLINE_MEMORY_ALGORITHMS: tuple[str, ...] = tuple(
     a for a in MEMORY_ALGORITHMS if a.removesuffix("_improved").endswith(("_mdd", "_ddcf"))
 )

@@ -30,7 +30,7 @@ from landmark_rl.files import atomic_open, check_output_file
 #: The scalable kind: a ``--rooms`` × ``--rooms`` lattice of square rooms.
 LATTICE_KIND = "room_lattice"
 #: Its former name, a near-twin of ``rooms_grid`` (a generated 2×2 or 2×3 layout): still
-#: accepted, with a warning (docs/decisions.md#room-lattice).
+#: accepted, with a warning (the CLI's kinds are public; the Python functions were renamed).
 DEPRECATED_LATTICE_KIND = "room_grid"
 
 #: ``--rooms`` and ``--room-size`` when not given (room_lattice only).
@@ -58,8 +58,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--rooms",
         type=int,
         default=None,
-        help=f"{LATTICE_KIND}: rooms per side, up to the map caps ({max_room_lattice_rooms(9)} with "
-        f"--room-size 9; default: 10, {room_lattice_states(10, 9)} states)",
+        help=f"{LATTICE_KIND}: rooms per side, up to the map caps "
+        f"({max_room_lattice_rooms(9)} with --room-size 9; default: 10, "
+        f"{room_lattice_states(10, 9)} states)",
     )
     parser.add_argument(
         "--room-size",
@@ -102,7 +103,9 @@ def run(args: argparse.Namespace) -> int:
     if args.room_size is None:
         args.room_size = DEFAULT_ROOM_SIZE
     if args.kind == LATTICE_KIND:
-        if 1 <= args.rooms and 3 <= args.room_size <= 15:  # else room_lattice_text says what is wrong
+        if (
+            1 <= args.rooms and 3 <= args.room_size <= 15
+        ):  # else room_lattice_text says what is wrong
             excess = room_lattice_excess(args.rooms, args.room_size)
             if excess is not None:
                 raise LandmarkRLError(

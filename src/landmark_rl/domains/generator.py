@@ -227,7 +227,7 @@ MAX_ROOM_LATTICE = 204
 
 
 def room_lattice_states(rooms: int, room_size: int) -> int:
-    """States of :func:`room_lattice_text`'s map: the rooms' cells and one doorway per inner wall."""
+    """States of :func:`room_lattice_text`'s map: the rooms' cells and a doorway per inner wall."""
     return rooms * rooms * room_size * room_size + 2 * rooms * (rooms - 1)
 
 
@@ -255,7 +255,9 @@ def max_room_lattice_rooms(room_size: int) -> int:
     return rooms
 
 
-def room_lattice_text(rooms: int, room_size: int = 9, seed: int = 0, name: str | None = None) -> str:
+def room_lattice_text(
+    rooms: int, room_size: int = 9, seed: int = 0, name: str | None = None
+) -> str:
     """The ``.map`` text of a ``rooms × rooms`` grid of square rooms, for size sweeps.
 
     Rooms are ``room_size`` cells square behind 1-cell walls (the map is ``rooms * (room_size +

@@ -654,8 +654,7 @@ def render_markdown(content: dict[str, Any]) -> str:
 #: The line that stands for a section of the discovery methods in a report of a spec without
 #: them (an empty table would say nothing).
 NO_DISCOVERY_NOTE = (
-    "*%s is left out: the spec has no MDD or DDCF runs (sarsa_landmark_mdd, "
-    "sarsa_landmark_ddcf).*"
+    "*%s is left out: the spec has no MDD or DDCF runs (sarsa_landmark_mdd, sarsa_landmark_ddcf).*"
 )
 
 

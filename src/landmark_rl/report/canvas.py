@@ -5,8 +5,8 @@ The object API only (``matplotlib.figure.Figure`` with a ``FigureCanvasAgg``): n
 (docs/decisions.md#figures-object-api). matplotlib is imported when a figure is made.
 
 Every figure that draws algorithms takes their colour and line style from :func:`style`, one fixed
-mapping, so an algorithm looks the same in every figure and no two algorithms look alike
-(docs/decisions.md#figure-style); legends go beside the data (:func:`legend_outside`), and
+mapping, so an algorithm looks the same in every figure and no two algorithms look alike; legends
+go beside the data (:func:`legend_outside`), and
 :func:`save` writes a PNG at :data:`~landmark_rl.figures.FIGURE_DPI` and an SVG beside it.
 """
 
@@ -19,7 +19,6 @@ from typing import Any
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.figures import FIGURE_DPI
-
 from landmark_rl.files import check_inside, save_figure_atomically
 from landmark_rl.paper import ALGORITHM_NAMES
 
@@ -117,9 +116,8 @@ def legend_below(figure: Any, ax: Any, **kwargs: Any) -> Any:
     handles, labels = ax.get_legend_handles_labels()
     kwargs.setdefault("fontsize", 8)
     kwargs.setdefault("ncols", min(4, max(1, len(labels))))
-    return figure.legend(
-        handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0), **kwargs
-    )
+    return figure.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0), **kwargs)
+
 
 #: Use a log axis when the largest bar is this many times the smallest.
 LOG_RATIO = 20.0
