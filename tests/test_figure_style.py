@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.colors import to_hex
 from PIL import Image
 
 from landmark_rl import domains, figures
@@ -15,6 +16,7 @@ from landmark_rl.cli import main
 from landmark_rl.paper import ALGORITHM_NAMES
 from landmark_rl.report import canvas
 from landmark_rl.report.build import write_report
+import test_report
 from test_report import _fill
 
 MIN_DPI = 150
@@ -77,8 +79,16 @@ def _assert_legends_outside_data(captured):
     assert checked >= 3
 
 
-def test_learning_curves_draw_each_algorithm_in_its_own_colour_and_style(tmp_path, captured):
-    store = _fill(tmp_path / "results")
+def test_learning_curves_draw_each_algorithm_in_its_own_colour_and_style(
+    tmp_path, captured, monkeypatch
+):
+    # With the improved preset's entries, which once fell back to matplotlib's first colour:
+    # solid blue, as SarsaLandmark.
+    presets = 'discovery_presets = ["paper", "improved"]\n[episodes]'
+    monkeypatch.setattr(test_report, "SPEC", test_report.SPEC.replace("[episodes]", presets))
+    levels = {**test_report.LEVELS, "sarsa_landmark_mdd_improved": 140.0}
+    levels["sarsa_landmark_ddcf_improved"] = 110.0
+    store = _fill(tmp_path / "results", levels=levels)
     write_report(store.root)
     curves = [fig for stem, fig in captured if stem.startswith("learning_")]
     assert len(curves) == 2
@@ -86,9 +96,9 @@ def test_learning_curves_draw_each_algorithm_in_its_own_colour_and_style(tmp_pat
     for figure in curves:
         for line in figure.axes[0].get_lines():
             name = line.get_label().split(" (n=")[0]
-            look = (line.get_color(), str(line.get_linestyle()))
+            look = (to_hex(line.get_color()), str(line.get_linestyle()))
             assert drawn.setdefault(name, look) == look, f"{name} differs between figures"
-    assert len(drawn) == 5
+    assert len(drawn) == 7
     assert len(set(drawn.values())) == len(drawn), drawn
 
 
