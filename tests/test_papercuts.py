@@ -237,3 +237,11 @@ def test_a_gymnasium_warning_prints_without_ansi_codes(capsys):
     main(["run", "gym:CliffWalking-v0", "--episodes", "2"])
     err = capsys.readouterr().err
     assert "out of date" in err and "\x1b" not in err, repr(err)
+
+
+def test_curve_out_is_in_the_tours_that_run():
+    from test_readme import BLOCKS
+
+    for page in ("README.md", "docs/getting-started.md"):
+        running = [b for b in BLOCKS if b.file == page and b.marker == "" and b.language == "sh"]
+        assert any("--curve-out" in b.text for b in running), page
