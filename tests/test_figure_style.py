@@ -11,12 +11,12 @@ import pytest
 from matplotlib.colors import to_hex
 from PIL import Image
 
+import test_report
 from landmark_rl import domains, figures
 from landmark_rl.cli import main
 from landmark_rl.paper import ALGORITHM_NAMES
 from landmark_rl.report import canvas
 from landmark_rl.report.build import write_report
-import test_report
 from test_report import _fill
 
 MIN_DPI = 150
