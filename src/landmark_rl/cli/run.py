@@ -30,10 +30,13 @@ from landmark_rl.agents.params import (
     check_algorithm,
 )
 from landmark_rl.cli.options import (
+    TARGET_HELP,
     add_pomdp_arguments,
+    check_learning_options_apply,
     check_pomdp_options_apply,
     load_target,
     nonempty,
+    resolve_algorithm_entry,
 )
 from landmark_rl.continuous.target import ContinuousTarget
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
@@ -57,16 +60,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "discovery (MDD, DDCF), SarsaLandmark without landmarks (sarsa_landmark_none, the "
         "λ = 1 ablation), a baseline (sarsa_state, sarsa_window, qmdp) or a learner beyond trace "
         "cutting (q_lambda, q_landmark*, sarsa_landmark_memory*) on one target. "
-        "TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
+        f"TARGET: {TARGET_HELP}. The learning curve: --curve-out PREFIX.",
     )
-    parser.add_argument(
-        "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"
-    )
+    parser.add_argument("target", metavar="TARGET", help=TARGET_HELP)
     parser.add_argument(
         "--algorithm",
         default="sarsa_landmark",
         metavar="NAME",
-        help=f"one of {', '.join(ALGORITHMS)} (default: sarsa_landmark)",
+        help=f"one of {', '.join(ALGORITHMS)}, or an entry of a spec that sets a learner's "
+        "parameters (sarsa_landmark_shaped, sarsa_window_3, *_improved; default: "
+        "sarsa_landmark)",
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
@@ -254,11 +257,11 @@ def check_run_options(args: argparse.Namespace) -> None:
         )
     _landmark_list(args.landmarks)
     if args.curve_out:
-        csv_path, png_path = curve_paths(args.curve_out)
-        check_output_directory(csv_path.parent, "--curve-out")
-        if not csv_path.parent.exists():  # said before the run, not after it
-            raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
-        for path in (csv_path, png_path):
+        paths = curve_paths(args.curve_out)
+        check_output_directory(paths[0].parent, "--curve-out")
+        if not paths[0].parent.exists():  # said before the run, not after it
+            raise LandmarkRLError(f"--curve-out: directory {paths[0].parent} does not exist")
+        for path in paths:
             check_output_file(path, "--curve-out")
 
 
@@ -329,6 +332,7 @@ def learn_once(
         warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "")
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
+    summary["algorithm"] = args.entry  # a spec entry's name (sarsa_landmark_shaped) as given
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
     if args.evaluate:
@@ -360,8 +364,10 @@ def run(args: argparse.Namespace) -> int:
             f"--algorithm {args.algorithm!r}: several algorithms are compared over seeds; give "
             "--seeds too (e.g. --seeds 0-9)"
         )
+    resolve_algorithm_entry(args)
     check_algorithm(args.algorithm)
     check_run_options(args)
+    check_learning_options_apply(args)
     params = learning_params(args)
     if args.evaluate < 0:
         raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
@@ -458,8 +464,10 @@ def run_seeds(args: argparse.Namespace) -> int:
     options: dict[str, tuple[argparse.Namespace, LearningParams]] = {}
     for algorithm in algorithms:
         one = argparse.Namespace(**{**vars(args), "algorithm": algorithm})
-        check_algorithm(algorithm)
+        resolve_algorithm_entry(one)
+        check_algorithm(one.algorithm)
         check_run_options(one)
+        check_learning_options_apply(one)
         options[algorithm] = (one, learning_params(one))
     if args.evaluate < 0:
         raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
@@ -470,9 +478,9 @@ def run_seeds(args: argparse.Namespace) -> int:
     runs: dict[str, list[dict[str, Any]]] = {}
     for algorithm, (one, params) in options.items():
         if isinstance(target, FinitePOMDP):
-            _notify_cold(target, algorithm, params)
+            _notify_cold(target, one.algorithm, params)
         runs[algorithm] = [
-            learn_once(one, target, algorithm, params, seed, show_progress, several=True)[1]
+            learn_once(one, target, one.algorithm, params, seed, show_progress, several=True)[1]
             for seed in seeds
         ]
     aggregate = {
@@ -691,18 +699,19 @@ def print_summary(summary: dict[str, Any]) -> None:
 CURVE_STEM = "curve"
 
 
-def curve_paths(prefix: str) -> tuple[Path, Path]:
-    """PREFIX.csv and PREFIX.png, or curve.csv and curve.png inside PREFIX when it names a
-    directory (ends with a separator or is one)."""
+def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
+    """PREFIX.csv, PREFIX.png and PREFIX.svg, or curve.csv, curve.png and curve.svg inside
+    PREFIX when it names a directory (ends with a separator or is one)."""
     base = Path(prefix)
     if prefix.endswith(("/", "\\")) or base.is_dir():
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
-    return base.with_name(base.name + ".csv"), base.with_name(base.name + ".png")
+    return tuple(base.with_name(base.name + suffix) for suffix in (".csv", ".png", ".svg"))  # type: ignore[return-value]
 
 
 def write_curve(prefix: str, result: Any) -> list[str]:
-    """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
-    csv_path, png_path = curve_paths(prefix)
+    """Write PREFIX.csv (episode, steps, return, success, epsilon), PREFIX.png and PREFIX.svg
+    (the report's figure style: :mod:`landmark_rl.report.canvas`)."""
+    csv_path, png_path, svg_path = curve_paths(prefix)
     if csv_path.parent and not csv_path.parent.exists():
         raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
     epsilons = result.params.epsilons(result.episodes)
@@ -719,23 +728,23 @@ def write_curve(prefix: str, result: Any) -> list[str]:
                     repr(float(epsilons[i])),
                 ]
             )
-    # A bare Figure, not pyplot: no global backend switch and nothing to close; matplotlib
-    # (~0.3 s) loads only when a curve is drawn, not when the CLI starts.
-    from matplotlib.figure import Figure
+    # matplotlib (~0.3 s) and the report's figure helpers load only when a curve is drawn.
+    from landmark_rl.report.canvas import FIGURE_DPI, legend_outside, style, subplots
 
-    fig = Figure(figsize=(7, 4))
-    ax = fig.add_subplot()
+    fig, ax = subplots(figsize=(7, 4))
+    drawn_as = style(result.algorithm)
     episodes = np.arange(1, result.episodes + 1)
-    ax.plot(episodes, result.steps, lw=0.5, alpha=0.4, label="steps")
+    ax.plot(episodes, result.steps, lw=0.5, alpha=0.35, color=drawn_as.color, label="steps")
     window = max(1, min(100, result.episodes // 10))
     if window > 1:
         smooth = np.convolve(result.steps, np.ones(window) / window, mode="valid")
-        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}")
+        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}",
+                **drawn_as.kwargs())  # fmt: skip
     ax.set_xlabel("episode")
     ax.set_ylabel("steps per episode")
     ax.set_yscale("log")
     ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
-    ax.legend()
-    fig.tight_layout()
-    save_figure_atomically(fig, png_path, dpi=120)
-    return [str(csv_path), str(png_path)]
+    legend_outside(ax)
+    for path in (png_path, svg_path):
+        save_figure_atomically(fig, path, dpi=FIGURE_DPI, bbox_inches="tight")
+    return [str(csv_path), str(png_path), str(svg_path)]

@@ -35,7 +35,15 @@ from scipy.stats import bootstrap
 from landmark_rl.experiments import cpu_pass as cpu
 from landmark_rl.experiments.store import iter_records, load_truth
 from landmark_rl.model import DomainTruth
-from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
+from landmark_rl.report.canvas import (
+    COLOURS,
+    LOG_RATIO,
+    legend_outside,
+    legend_under,
+    save,
+    subplots,
+)
+from landmark_rl.report.claim_rules import NOT_COMPUTABLE
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import paired_comparison
 
@@ -470,8 +478,11 @@ def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]
             "holds when every domain holds"
         ),
         "scope": f"{len(rows)} domain(s) with results",
-        "verdict": combine_outcomes([c["outcome"] for c in checks]),
-        "paper_verdict": "not computable",
+        # No row at all: the spec ran neither method, which every other claim calls "not
+        # computable" (its entries were not run); "not measured" stays for too few runs.
+        "verdict": combine_outcomes([c["outcome"] for c in checks]) if rows else NOT_COMPUTABLE,
+        "missing_entries": [] if rows else [MDD, DDCF],
+        "paper_verdict": NOT_COMPUTABLE,
         "checks": checks,
     }
 
@@ -709,7 +720,7 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.set_xlim(0, horizon if horizon else None)
             ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
             if row["true"] or row["false"]:
-                ax.legend(fontsize=8, loc="upper right")
+                legend_under(ax)
         fig.suptitle(f"Identification timeline: {_dl(domain)}")
         out[f"Identification timeline: {_dl(domain)}"] = save(fig, directory, f"timeline_{domain}")
     return out
@@ -760,5 +771,5 @@ def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
         "replays per run; mean, 95% bootstrap)",
         fontsize=10,
     )
-    ax.legend()
+    legend_outside(ax)
     return save(fig, directory, "figure4_cpu_time")
