@@ -17,6 +17,7 @@ Domains are built once per process (cached); :func:`load_map` builds a user's ow
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from functools import cache
 
@@ -27,6 +28,8 @@ from landmark_rl.model import FinitePOMDP
 from . import (
     elevator,
     four_rooms,
+    generator,
+    gym_tabular,
     large_landmark_grid,
     layout_pools,
     minigrid,
@@ -48,6 +51,7 @@ __all__ = [
     "load_map",
     "parse_map",
     "read_map",
+    "register_domain",
 ]
 
 # The registry lives in landmark_rl.paper; these names are its aliases.
@@ -69,16 +73,42 @@ _BUILDERS: dict[str, Callable[[], FinitePOMDP]] = {
 }
 
 
-@cache
+#: Domains named by an experiment spec's file targets (``map_<stem>``, ``pomdp_<stem>``): name →
+#: builder, see :func:`register_domain`.
+_REGISTERED: dict[str, Callable[[], FinitePOMDP]] = {}
+_GENERATED_RE = re.compile(r"gen_([a-z_]+)_([0-9]+)")
+
+
+def register_domain(name: str, builder: Callable[[], FinitePOMDP]) -> None:
+    """Make :func:`load_domain` build ``name`` with ``builder`` (called on every load: a file
+    target's builder caches by the file's content itself, so an edited file is read again)."""
+    _REGISTERED[name] = builder
+
+
 def load_domain(name: str) -> FinitePOMDP:
     """The paper's domain ``name`` as a FinitePOMDP (built once, then cached; models are immutable).
 
     A MiniGrid name or TARGET (:func:`landmark_rl.domains.minigrid.is_minigrid_name`) is compiled
-    from its layout instead.
+    from its layout instead; ``gen_<kind>_<seed>`` is a generated map
+    (:func:`landmark_rl.domains.generator.generate`); ``tabular_<id>[+observe_<f>]`` a compiled
+    tabular Gymnasium env (:mod:`landmark_rl.domains.gym_tabular`); a name given to
+    :func:`register_domain` (a spec's file target) is built by its builder.
 
     Raises:
-        LandmarkRLError: ``name`` is not one of :data:`DOMAIN_NAMES` nor a MiniGrid layout.
+        LandmarkRLError: ``name`` is none of these.
     """
+    if isinstance(name, str) and name in _REGISTERED:
+        return _REGISTERED[name]()
+    return _load_named(name)
+
+
+@cache
+def _load_named(name: str) -> FinitePOMDP:
+    if isinstance(name, str) and name.startswith(gym_tabular.NAME_PREFIX):
+        return gym_tabular.load(name)
+    generated = _GENERATED_RE.fullmatch(name) if isinstance(name, str) else None
+    if generated is not None and generated.group(1) in generator.KINDS:
+        return generator.generate(generated.group(1), int(generated.group(2)))
     if minigrid.is_minigrid_name(name):
         return minigrid.load(name)
     if layout_pools.is_layout_name(name):

@@ -18,6 +18,15 @@ stays in it as ``_max<N>``, so that the workers compile with the spec's cap), an
 accepts either form as a key, with or without the cap (MiniGrid layouts have no paper count, so
 they need one). Messages quote domains and keys as the spec wrote them.
 
+Every TARGET of the command line is a domain too (docs/experiments.md#targets-in-specs): a
+``.map`` or ``.POMDP`` path (relative to the spec file's directory) is stored as ``map_<stem>`` /
+``pomdp_<stem>``, ``generate:<kind>?seed=N`` as ``gen_<kind>_<N>``, a tabular ``gym:<id>``
+(FrozenLake, Taxi, CliffWalking; ``?observe=row|col``) as ``tabular_<id>[+observe_<f>]``. A run's
+seed depends on that name only; the spec hash covers the file's content, so an edited file gives a
+new results directory with the same seeds. ``algorithms`` may also name plug-ins
+(:mod:`landmark_rl.agents.plugins`): ``"module:function"`` or an entry point of
+``landmark_rl.algorithms``.
+
     [learning]            # fields of landmark_rl.agents.LearningParams
     alpha = 0.01
 
@@ -63,14 +72,16 @@ from pathlib import Path
 from typing import Any
 
 from landmark_rl import paper
+from landmark_rl.agents import plugins
 from landmark_rl.agents.api import check_continuous_algorithm
 from landmark_rl.agents.params import NEW_FIELDS as LEARNING_NEW_FIELDS
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
-from landmark_rl.domains import layout_pools, load_domain
+from landmark_rl.domains import gym_tabular, layout_pools, load_domain, register_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import check_safe_name, is_safe_name, read_input_text
 from landmark_rl.paper import PAPER_EPISODES
+from landmark_rl.targets import TARGET_FORMS, load_target, spec_domain
 
 #: Prefix of a continuous Gymnasium TARGET in a spec's domains, and of its domain name
 #: (docs/continuous.md).
@@ -233,14 +244,19 @@ def domain_index(name: str) -> int:
 
 def algorithm_index(name: str) -> int:
     """Stable index of an algorithm for seeding: its place in :data:`ALGORITHM_TABLE`; a [sweep]
-    entry's is fixed by its name (``SWEEP_INDEX_BASE`` + CRC-32 of the name)."""
+    entry's is fixed by its name (``SWEEP_INDEX_BASE`` + CRC-32 of the name), a plug-in's likewise
+    (``PLUGIN_INDEX_BASE``)."""
     if SWEEP_MARK in name:
         return SWEEP_INDEX_BASE + zlib.crc32(name.encode())
+    if name not in ALGORITHM_TABLE:
+        return PLUGIN_INDEX_BASE + zlib.crc32(name.encode())
     return ALGORITHM_TABLE.index(name)
 
 
 #: Seeding index of the [sweep] entries: far past the table, so they never meet its entries.
 SWEEP_INDEX_BASE = 1 << 40
+#: Seeding index of the plug-in entries, past the [sweep] ones.
+PLUGIN_INDEX_BASE = 1 << 41
 
 
 def known_domains() -> tuple[str, ...]:
@@ -259,6 +275,38 @@ def _gym_target(name: str) -> Any:
     if not isinstance(target, ContinuousTarget):
         raise LandmarkRLError(f"{name}: a spec's gym: domain must have a Box observation space")
     return target
+
+
+#: A file target's model, cached by (path, SHA-256 of its bytes): an edited file is read again.
+_FILE_MODELS: dict[tuple[str, str], Any] = {}
+
+
+def _file_builder(path: str) -> Any:
+    def build() -> Any:
+        try:
+            digest = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        except OSError as error:
+            raise LandmarkRLError(f"{path}: cannot read ({error.strerror or error})") from None
+        key = (path, digest)
+        if key not in _FILE_MODELS:
+            _FILE_MODELS[key] = load_target(path)
+        return _FILE_MODELS[key]
+
+    return build
+
+
+def register_targets(targets: Mapping[str, str]) -> None:
+    """Make :func:`landmark_rl.domains.load_domain` build each file target's domain name
+    (``map_<stem>``, ``pomdp_<stem>`` → absolute path), in this process."""
+    for name, path in targets.items():
+        register_domain(name, _file_builder(path))
+
+
+def spec_model(spec: ExperimentSpec, domain: str) -> Any:
+    """The model of one of the spec's domains (its file targets registered first: a worker
+    process has only the spec)."""
+    register_targets(spec.targets)
+    return load_domain(domain)
 
 
 def domain_fingerprint(domain: str) -> str:
@@ -321,6 +369,10 @@ class ExperimentSpec:
             entries, whose names are in ``algorithms``, included) → their runs.
         source: where the spec was read from (for messages).
         text: the TOML text it was read from (copied next to the results).
+        targets: the file targets' domain names → the absolute path each is read from (not
+            hashed: the hash covers the file's content, not where it is).
+        plugins: the plug-in entries → their references (``module:function`` or an entry
+            point's name; :mod:`landmark_rl.agents.plugins`).
     """
 
     name: str
@@ -338,6 +390,8 @@ class ExperimentSpec:
     entry_runs: Mapping[str, int] = field(default_factory=dict)
     source: str = "<spec>"
     text: str = ""
+    targets: Mapping[str, str] = field(default_factory=dict)
+    plugins: Mapping[str, str] = field(default_factory=dict)
 
     def normalised(self) -> dict[str, Any]:
         """The content that determines the results, as plain JSON-able data.
@@ -363,6 +417,9 @@ class ExperimentSpec:
         if self.layouts:  # only then: a spec without [layouts] keeps its hash
             out["layouts"] = {d: list(v) for d, v in self.layouts.items()}
         return out
+
+    def __post_init__(self) -> None:
+        register_targets(self.targets)
 
     def runs_of(self, algorithm: str) -> int:
         """Runs of one entry: its ``entry_runs`` value, else ``runs``."""
@@ -397,6 +454,7 @@ class ExperimentSpec:
         the fingerprint of every domain's model (:attr:`landmark_rl.model.FinitePOMDP.fingerprint`).
         """
         # The domains' own content counts too: a changed map must not reuse old results.
+        register_targets(self.targets)  # a worker's spec is unpickled, not constructed
         try:
             models = {
                 domain: domain_fingerprint(domain) for domain in self.domains + self.layout_domains
@@ -429,7 +487,22 @@ class ExperimentSpec:
         return sum(runs for _, _, runs in self.run_cells())
 
     def to_toml(self) -> str:
-        """The spec as TOML: the original text when there is one, else generated from the fields."""
+        """The spec as TOML: the original text when there is one, else generated from the fields.
+
+        A spec with file targets is written with their absolute paths (the copy next to the
+        results lives in another directory than the spec its relative paths were relative to).
+        """
+        if self.text and self.targets:
+            data = dict(tomllib.loads(self.text))
+            paths = {}
+            for written in data.get("domains", []):
+                name = spec_domain(written, Path(self.source).parent).name
+                if name in self.targets:
+                    paths[written] = self.targets[name]
+            data["domains"] = [paths.get(d, d) for d in data["domains"]]
+            if isinstance(data.get("episodes"), Mapping):
+                data["episodes"] = {paths.get(k, k): v for k, v in data["episodes"].items()}
+            return dumps_toml(data)
         if self.text:
             return self.text
         return dumps_toml({"name": self.name, "description": self.description, **self.normalised()})
@@ -506,19 +579,28 @@ def spec_from_mapping(
         )
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
-    minigrid_domains: tuple[str, ...] = ()
+    base_dir = Path(source).parent
+    file_targets: dict[str, str] = {}
+    target_domains: tuple[str, ...] = ()
     if isinstance(raw_domains, list):
-        # MiniGrid entries are checked (and renamed) here; they are allowed names from then on.
-        raw_domains = [normalise_domain(d, source) for d in raw_domains]
-        minigrid_domains = tuple(
-            d
+        # TARGETs are checked (and renamed) here; they are allowed names from then on.
+        raw_domains = [
+            _target_domain(d, source, base_dir, file_targets) if isinstance(d, str) else d
             for d in raw_domains
-            if isinstance(d, str) and d.startswith(("minigrid_", GYM_DOMAIN_PREFIX))
-        )
+        ]
+        raw_domains = [normalise_domain(d, source) for d in raw_domains]
+        target_domains = tuple(d for d in raw_domains if isinstance(d, str) and _is_target_name(d))
+        for d in raw_domains:
+            if isinstance(d, str) and d not in known_domains() + target_domains:
+                raise LandmarkRLError(
+                    f"{source}: 'domains' has unknown name {d!r}; allowed: "
+                    f"{', '.join(known_domains())}, {', '.join(TARGET_FORMS)}"
+                )
+    register_targets(file_targets)
     domains = _get_names(
-        {"domains": raw_domains}, "domains", known_domains() + minigrid_domains, source
+        {"domains": raw_domains}, "domains", known_domains() + target_domains, source
     )
-    algorithms = _get_names(data, "algorithms", ALGORITHM_TABLE, source)
+    algorithms, plugin_refs = _algorithm_names(data, source)
     if "discovery_presets" in data:
         presets = _get_names(data, "discovery_presets", DISCOVERY_PRESETS, source)
         # Every discovery algorithm listed also runs with each other preset, as its own entry.
@@ -556,7 +638,9 @@ def spec_from_mapping(
     # while messages quote the key as the user wrote it.
     written: dict[str, str] = {}
     for key in episodes_table:
-        layout = _episodes_key(normalise_domain(key, source))
+        layout = _episodes_key(
+            normalise_domain(_target_domain(key, source, base_dir, {}), source)
+        )
         if layout in written:
             raise LandmarkRLError(
                 f"{source}: [episodes] gives {written[layout]!r} and {key!r}, the same domain"
@@ -594,7 +678,8 @@ def spec_from_mapping(
         # (it just runs throughout) but must be a positive count.
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
             raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
-    _check_continuous_entries(domains, algorithms, learning, source)
+    _check_continuous_entries(domains, algorithms, learning, source, plugin_refs)
+    _check_landmark_truth(domains, algorithms, source)
     layouts = _parse_layouts(data.get("layouts", {}), domains, source)
     for domain, (count, _) in layouts.items():
         for layout in layout_pools.sample_layouts(domain, count):
@@ -615,16 +700,110 @@ def spec_from_mapping(
         entry_runs=entry_runs,
         source=source,
         text=text,
+        targets=file_targets,
+        plugins=plugin_refs,
     )
 
 
+def _target_domain(entry: str, source: str, base_dir: Path, file_targets: dict[str, str]) -> str:
+    """The domain name of a TARGET entry (:func:`landmark_rl.targets.spec_domain`); a file
+    target's path is added to ``file_targets``."""
+    try:
+        found = spec_domain(entry, base_dir)
+    except LandmarkRLError as error:
+        raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+    if found.target is not None:
+        if file_targets.get(found.name, found.target) != found.target:
+            raise LandmarkRLError(
+                f"{source}: 'domains': {entry!r} and {file_targets[found.name]!r} both become "
+                f"domain {found.name!r} (the name comes from the file name); rename one"
+            )
+        file_targets[found.name] = found.target
+    return found.name
+
+
+def _is_target_name(name: str) -> bool:
+    """Domain names of TARGETs (not in :data:`DOMAIN_TABLE`) a spec accepts."""
+    if name.startswith(("minigrid_", GYM_DOMAIN_PREFIX, "map_", "pomdp_")):
+        return True
+    if name.startswith(gym_tabular.NAME_PREFIX):
+        return True
+    return re.fullmatch(r"gen_[a-z_]+_[0-9]+", name) is not None
+
+
+def _algorithm_names(data: Mapping[str, Any], source: str) -> tuple[tuple[str, ...], dict[str, str]]:
+    """The spec's ``algorithms`` as entry names, and the plug-in entries → their references."""
+    raw = data["algorithms"]
+    refs: dict[str, str] = {}
+    if not isinstance(raw, list) or not all(isinstance(v, str) for v in raw):
+        return _get_names(data, "algorithms", ALGORITHM_TABLE, source), refs
+    names = []
+    entry_points: tuple[str, ...] | None = None
+    for item in raw:
+        if item in ALGORITHM_TABLE:
+            names.append(item)
+            continue
+        if not plugins.is_plugin_reference(item):
+            entry_points = plugins.entry_point_names() if entry_points is None else entry_points
+            if item not in entry_points:
+                raise LandmarkRLError(
+                    f"{source}: 'algorithms' has unknown name {item!r}; allowed: "
+                    f"{', '.join(ALGORITHM_TABLE)}, a plug-in module:function"
+                    + (f", or an entry point: {', '.join(entry_points)}" if entry_points else "")
+                )
+        try:
+            plugins.resolve_plugin(item)
+        except LandmarkRLError as error:
+            raise LandmarkRLError(f"{source}: 'algorithms': {error}") from None
+        name = plugins.plugin_entry_name(item)
+        check_safe_name(name, f"{source}: 'algorithms': plug-in entry")
+        if name in ALGORITHM_TABLE or name in refs:
+            raise LandmarkRLError(
+                f"{source}: 'algorithms': plug-in {item!r} gives the entry name {name!r}, "
+                "which another entry has"
+            )
+        refs[name] = item
+        names.append(name)
+    allowed = ALGORITHM_TABLE + tuple(refs)
+    return _get_names({"algorithms": names}, "algorithms", allowed, source), refs
+
+
+def _check_landmark_truth(domains: tuple[str, ...], algorithms: tuple[str, ...], source: str) -> None:
+    """Refuse ``sarsa_landmark`` on a domain without ground-truth landmarks (it would be the
+    no-landmark ablation under another name)."""
+    if "sarsa_landmark" not in algorithms:
+        return
+    for domain in domains:
+        if domain in DOMAIN_TABLE or domain.startswith(GYM_DOMAIN_PREFIX):
+            continue  # the paper's domains have landmarks; continuous ones their own rule
+        try:
+            mask = load_domain(domain).designer_landmark_mask
+        except LandmarkRLError as error:
+            raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+        if not mask.any():
+            raise LandmarkRLError(
+                f"{source}: sarsa_landmark on {domain!r}: the domain has no ground-truth "
+                "landmarks to give it; leave sarsa_landmark out (sarsa_landmark_none is the "
+                "no-landmark run)"
+            )
+
+
 def _check_continuous_entries(
-    domains: tuple[str, ...], algorithms: tuple[str, ...], learning: dict[str, Any], source: str
+    domains: tuple[str, ...],
+    algorithms: tuple[str, ...],
+    learning: dict[str, Any],
+    source: str,
+    plugin_refs: Mapping[str, str],
 ) -> None:
     """Refuse, before any run, an entry the continuous kernels cannot run on a ``gym_`` domain."""
     continuous = [d for d in domains if d.startswith(GYM_DOMAIN_PREFIX)]
     if not continuous:
         return
+    if plugin_refs:
+        raise LandmarkRLError(
+            f"{source}: plug-in {next(iter(plugin_refs.values()))!r}: plug-ins take a "
+            f"FinitePOMDP; {continuous[0]!r} is a continuous domain"
+        )
     for entry in algorithms:
         params = LearningParams(**{**learning, **entry_learning(entry)})
         try:
@@ -935,10 +1114,13 @@ def dumps_toml(data: Mapping[str, Any]) -> str:
             return "[" + ", ".join(scalar(x) for x in v) + "]"
         raise TypeError(f"cannot write {v!r} as TOML")
 
-    lines = [f"{k} = {scalar(v)}" for k, v in data.items() if not isinstance(v, Mapping)]
+    def key(k: str) -> str:  # a bare key where TOML allows one, else a quoted one
+        return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k, ensure_ascii=False)
+
+    lines = [f"{key(k)} = {scalar(v)}" for k, v in data.items() if not isinstance(v, Mapping)]
     for k, v in data.items():
         if isinstance(v, Mapping):
-            lines += ["", f"[{k}]"] + [
-                f"{kk} = {scalar(vv)}" for kk, vv in v.items() if vv is not None
+            lines += ["", f"[{key(k)}]"] + [
+                f"{key(kk)} = {scalar(vv)}" for kk, vv in v.items() if vv is not None
             ]
     return "\n".join(lines) + "\n"

@@ -274,6 +274,8 @@ class RunStore:
             "name": self.spec.name,
             "spec": self.spec.normalised(),
         }
+        if self.spec.targets:  # where the file targets were read (the report builds them again)
+            manifest["targets"] = dict(sorted(self.spec.targets.items()))
         if manifest_path.exists():
             existing = read_manifest(self.root)
             if (

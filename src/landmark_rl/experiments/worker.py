@@ -22,7 +22,7 @@ import numpy as np
 from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.continuous.target import is_domain_name
-from landmark_rl.domains import load_domain
+from landmark_rl.agents.plugins import run_plugin
 from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
@@ -32,6 +32,7 @@ from landmark_rl.experiments.spec import (
     discovery_params,
     domain_index,
     entry_learning,
+    spec_model,
 )
 from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
 from landmark_rl.files import writer_lock
@@ -70,14 +71,16 @@ def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequenc
 GREEDY_EPISODES = 100
 GREEDY_STREAM = 1 << 30
 
-_MODELS: dict[str, Any] = {}
+_MODELS: dict[tuple[str, str | None], Any] = {}
 
 
-def _model(domain: str) -> Any:
-    # Building a domain takes a moment (maps, distances); a worker builds each one once.
-    if domain not in _MODELS:
-        _MODELS[domain] = load_domain(domain)
-    return _MODELS[domain]
+def _model(spec: ExperimentSpec, domain: str) -> Any:
+    # Building a domain takes a moment (maps, distances); a worker builds each one once. A file
+    # target is keyed by its path too: two specs may give files of one name.
+    key = (domain, spec.targets.get(domain))
+    if key not in _MODELS:
+        _MODELS[key] = spec_model(spec, domain)
+    return _MODELS[key]
 
 
 def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
@@ -90,20 +93,25 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     """Run one address with ``landmark_rl.agents.learn`` and turn the result into a record."""
     if is_domain_name(address.domain):
         return execute_continuous_run(spec, address)
-    model = _model(address.domain)
+    model = _model(spec, address.domain)
     learning, discovery = run_params(spec, address.algorithm)
     seed = run_seed(spec, address)
     episodes = int(spec.episodes[address.domain])
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    result = learn(
-        model,
-        algorithm_preset(address.algorithm)[0],  # *_improved: the same learner, another preset
-        episodes=episodes,
-        seed=seed,
-        params=learning,
-        discovery=discovery,
-        progress=False,
-    )
+    if address.algorithm in spec.plugins:
+        result = run_plugin(
+            spec.plugins[address.algorithm], model, params=learning, episodes=episodes, seed=seed
+        )
+    else:
+        result = learn(
+            model,
+            algorithm_preset(address.algorithm)[0],  # *_improved: the same learner, another preset
+            episodes=episodes,
+            seed=seed,
+            params=learning,
+            discovery=discovery,
+            progress=False,
+        )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
     record.meta["learning"].update(entry_learning(address.algorithm))

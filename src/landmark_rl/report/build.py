@@ -24,7 +24,7 @@ import numpy as np
 
 from landmark_rl.domains import load_domain
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset
+from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset, register_targets
 from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules, robustness
@@ -369,6 +369,9 @@ def build_report(
     spec_dir = Path(spec_dir)
     manifest = read_manifest(spec_dir)
     spec = manifest.get("spec", {})
+    targets = manifest.get("targets", {})
+    if isinstance(targets, dict):  # a spec's file targets: their domains are built from them
+        register_targets({str(k): str(v) for k, v in targets.items()})
     # A store made before the seeding key existed used independent streams per entry.
     seeding = spec.get("seeding", LEGACY_SEEDING)
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))

@@ -1,0 +1,182 @@
+"""Specs take every TARGET the command line takes, and plug-in algorithms beside the paper's."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments import load_spec, parse_spec, run_sweep
+from landmark_rl.experiments.worker import run_seed
+from landmark_rl.experiments.store import RunAddress
+from landmark_rl.report.build import build_report, write_report
+
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = REPO / "examples"
+
+#: A three-state chain: a0 moves right, a1 stays; s2 is the goal (entered: reward 1).
+TINY_POMDP = """# landmark-rl terminal: 2
+# landmark-rl goal: 2
+discount: 0.9
+values: reward
+states: 3
+actions: 2
+observations: 2
+start: 1.0 0.0 0.0
+T: 0 : 0 : 1 1.0
+T: 0 : 1 : 2 1.0
+T: 0 : 2 : 2 1.0
+T: 1 : 0 : 0 1.0
+T: 1 : 1 : 1 1.0
+T: 1 : 2 : 2 1.0
+O: * : 0 : 0 1.0
+O: * : 1 : 0 1.0
+O: * : 2 : 1 1.0
+R: 0 : 1 : 2 : * 1.0
+"""
+
+
+def _write_spec(folder: Path, algorithms: str, domains: str, episodes: str = "") -> Path:
+    path = folder / "spec.toml"
+    path.write_text(
+        f"""name = "mine"
+root_seed = 7
+runs = 2
+oracles = false
+domains = {domains}
+algorithms = {algorithms}
+
+[episodes]
+{episodes}
+
+[learning]
+max_steps = 200
+"""
+    )
+    return path
+
+
+@pytest.fixture
+def targets_folder(tmp_path: Path) -> Path:
+    folder = tmp_path / "spec"
+    (folder / "maps").mkdir(parents=True)
+    shutil.copy(EXAMPLES / "two_rooms.map", folder / "maps" / "corridor.map")
+    (folder / "chain.POMDP").write_text(TINY_POMDP)
+    return folder
+
+
+DOMAINS = '["maps/corridor.map", "chain.POMDP", "generate:rooms_row?seed=3", "gym:FrozenLake-v1"]'
+EPISODES = """"maps/corridor.map" = 30
+"chain.POMDP" = 30
+"generate:rooms_row?seed=3" = 30
+"gym:FrozenLake-v1" = 30
+"""
+ALGORITHMS = '["sarsa_lambda", "sarsa_landmark_ddcf", "sarsa_landmark_none", ' \
+    '"plugin_random_walk:random_walk"]'
+
+
+def test_spec_names_every_target(targets_folder: Path, monkeypatch) -> None:
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    spec = load_spec(_write_spec(targets_folder, ALGORITHMS, DOMAINS, EPISODES))
+    assert spec.domains == (
+        "map_corridor", "pomdp_chain", "gen_rooms_row_3", "tabular_FrozenLake-v1",
+    )  # fmt: skip
+    assert spec.targets["map_corridor"] == str((targets_folder / "maps/corridor.map").resolve())
+    assert spec.plugins == {"random_walk": "plugin_random_walk:random_walk"}
+    assert spec.episodes["tabular_FrozenLake-v1"] == 30
+    # The stored copy of the spec (in another folder) names the same files and hashes the same.
+    copy = targets_folder.parent / "elsewhere" / "spec.toml"
+    copy.parent.mkdir()
+    copy.write_text(spec.to_toml())
+    assert load_spec(copy).spec_hash == spec.spec_hash
+
+
+def test_seed_is_the_name_and_hash_the_content(targets_folder: Path, monkeypatch) -> None:
+    """Editing the map gives a new spec hash (a new results directory); the run's seed address
+    depends on the domain's name only, so it stays."""
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    path = _write_spec(targets_folder, ALGORITHMS, DOMAINS, EPISODES)
+    before = load_spec(path)
+    address = RunAddress(before.spec_hash, "map_corridor", "random_walk", 1)
+    seed_before = run_seed(before, address).spawn_key
+    hash_before = before.spec_hash
+    map_path = targets_folder / "maps" / "corridor.map"
+    text = map_path.read_text()
+    map_path.write_text(text.replace("step=-0.01", "step=-0.02"))
+    assert map_path.read_text() != text
+    after = load_spec(path)
+    assert after.spec_hash != hash_before
+    assert run_seed(after, address).spawn_key == seed_before
+
+
+def test_sweep_and_report_with_every_target_and_a_plugin(
+    targets_folder: Path, tmp_path: Path, monkeypatch
+) -> None:
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    monkeypatch.setenv("PYTHONPATH", str(EXAMPLES))
+    spec = load_spec(_write_spec(targets_folder, ALGORITHMS, DOMAINS, EPISODES))
+    out = tmp_path / "results"
+    outcome = run_sweep(spec, out, workers=1, progress=False)
+    assert outcome.complete and not outcome.errors
+    content = build_report(out / spec.spec_hash)
+    rows = [r for r in content["table2"] if r["algorithm"] == "random_walk"]
+    assert {r["domain"] for r in rows} == set(spec.domains)
+    md = write_report(out / spec.spec_hash, tmp_path / "report").read_text()
+    tables = re.findall(r"(?:^\|.*\n)+", md, flags=re.MULTILINE)
+    # Every table that lists the entries lists the plug-in; the claims table and the ablation
+    # ladder compare fixed pairs of the paper's entries (their columns are those pairs).
+    fixed = ("| claim |", "| domain | Sarsa(λ) | λ = 1, no landmarks |")
+    with_algorithms = [
+        t for t in tables if ("Sarsa(λ)" in t or "sarsa_lambda" in t) and not t.startswith(fixed)
+    ]
+    assert len(with_algorithms) >= 2
+    missing = [t.splitlines()[0] for t in with_algorithms if "random_walk" not in t]
+    assert not missing, missing
+
+
+def test_unknown_domain_lists_every_form(tmp_path: Path) -> None:
+    with pytest.raises(LandmarkRLError) as error:
+        load_spec(_write_spec(tmp_path, '["sarsa_lambda"]', '["corridor"]'))
+    message = str(error.value)
+    for form in (".map", ".POMDP", "generate:", "gym:", "minigrid:", "four_rooms"):
+        assert form in message, form
+    assert "\n" not in message
+
+
+@pytest.mark.parametrize(
+    ("algorithm", "expected"),
+    [
+        ('"no_such_module_xyz:run"', "cannot import module 'no_such_module_xyz'"),
+        ('"plugin_random_walk:missing"', "has no 'missing'"),
+        ('"not-a-reference:"', "expected module:function"),
+        ('"no_entry_point_named_so"', "unknown name 'no_entry_point_named_so'"),
+    ],
+)
+def test_plugin_failures_are_one_line(
+    tmp_path: Path, monkeypatch, algorithm: str, expected: str
+) -> None:
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    with pytest.raises(LandmarkRLError) as error:
+        load_spec(_write_spec(tmp_path, f'["sarsa_lambda", {algorithm}]', '["four_rooms"]'))
+    assert expected in str(error.value)
+    assert "\n" not in str(error.value)
+
+
+def test_sarsa_landmark_refused_without_ground_truth(tmp_path: Path) -> None:
+    (tmp_path / "chain.POMDP").write_text(TINY_POMDP.replace("O: * : 2 : 1 1.0", "O: * : 2 : 0 1.0"))
+    with pytest.raises(LandmarkRLError, match="no ground-truth landmarks"):
+        load_spec(
+            _write_spec(tmp_path, '["sarsa_landmark"]', '["chain.POMDP"]', '"chain.POMDP" = 5')
+        )
+
+
+def test_missing_file_target(tmp_path: Path) -> None:
+    with pytest.raises(LandmarkRLError, match="no such file"):
+        parse_spec(
+            'root_seed = 1\nruns = 1\ndomains = ["nope.map"]\nalgorithms = ["sarsa_lambda"]\n',
+            source=str(tmp_path / "s.toml"),
+        )
