@@ -6,13 +6,12 @@ import re
 import shutil
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments import load_spec, parse_spec, run_sweep
-from landmark_rl.experiments.worker import run_seed
 from landmark_rl.experiments.store import RunAddress
+from landmark_rl.experiments.worker import run_seed
 from landmark_rl.report.build import build_report, write_report
 
 REPO = Path(__file__).resolve().parents[1]
@@ -75,8 +74,10 @@ EPISODES = """"maps/corridor.map" = 30
 "generate:rooms_row?seed=3" = 30
 "gym:FrozenLake-v1" = 30
 """
-ALGORITHMS = '["sarsa_lambda", "sarsa_landmark_ddcf", "sarsa_landmark_none", ' \
+ALGORITHMS = (
+    '["sarsa_lambda", "sarsa_landmark_ddcf", "sarsa_landmark_none", '
     '"plugin_random_walk:random_walk"]'
+)
 
 
 def test_spec_names_every_target(targets_folder: Path, monkeypatch) -> None:
@@ -167,7 +168,9 @@ def test_plugin_failures_are_one_line(
 
 
 def test_sarsa_landmark_refused_without_ground_truth(tmp_path: Path) -> None:
-    (tmp_path / "chain.POMDP").write_text(TINY_POMDP.replace("O: * : 2 : 1 1.0", "O: * : 2 : 0 1.0"))
+    (tmp_path / "chain.POMDP").write_text(
+        TINY_POMDP.replace("O: * : 2 : 1 1.0", "O: * : 2 : 0 1.0")
+    )
     with pytest.raises(LandmarkRLError, match="no ground-truth landmarks"):
         load_spec(
             _write_spec(tmp_path, '["sarsa_landmark"]', '["chain.POMDP"]', '"chain.POMDP" = 5')

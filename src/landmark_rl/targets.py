@@ -32,7 +32,8 @@ from landmark_rl.model import FinitePOMDP
 
 #: Suffix of the grid-map files of :func:`landmark_rl.domains.load_map` (docs/map-format.md).
 MAP_SUFFIX = ".map"
-#: Prefix of a generated-map TARGET: ``generate:<kind>?seed=N`` (:mod:`landmark_rl.domains.generator`).
+#: Prefix of a generated-map TARGET, ``generate:<kind>?seed=N``
+#: (:mod:`landmark_rl.domains.generator`).
 GENERATE_PREFIX = "generate:"
 GYM_PREFIX = "gym:"
 #: Every form a TARGET may take, for messages that list them.

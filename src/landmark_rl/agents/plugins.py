@@ -110,7 +110,7 @@ def resolve_plugin(reference: str) -> Callable[..., Any]:
             ) from None
     if not callable(value):
         raise LandmarkRLError(f"plug-in {reference!r}: {type(value).__name__} is not callable")
-    return value  # type: ignore[no-any-return]
+    return value
 
 
 def _field(output: Any, key: str) -> Any:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from functools import cache
+from typing import Any
 
 from landmark_rl import paper as _paper
 from landmark_rl.errors import LandmarkRLError
@@ -85,7 +86,7 @@ def register_domain(name: str, builder: Callable[[], FinitePOMDP]) -> None:
     _REGISTERED[name] = builder
 
 
-def load_domain(name: str) -> FinitePOMDP:
+def load_domain(name: Any) -> FinitePOMDP:
     """The paper's domain ``name`` as a FinitePOMDP (built once, then cached; models are immutable).
 
     A MiniGrid name or TARGET (:func:`landmark_rl.domains.minigrid.is_minigrid_name`) is compiled

@@ -121,7 +121,7 @@ def is_tabular_env(env: Any) -> bool:
 def _grid_position(base: Any) -> Callable[[int], tuple[int, int]]:
     """(row, col) of the agent in state s, for the ``row``/``col`` observation functions."""
     if hasattr(base, "decode"):  # Taxi: (taxi row, taxi col, passenger, destination)
-        return lambda s: tuple(list(base.decode(s))[:2])  # type: ignore[return-value]
+        return lambda s: tuple(list(base.decode(s))[:2])
     ncol = getattr(base, "ncol", None)
     if ncol is None and hasattr(base, "shape"):
         ncol = base.shape[1]
@@ -196,18 +196,18 @@ def compile_env(env: Any, name: str, observe: str = "state") -> FinitePOMDP:
             goal[copies.get(s2, s2)] = True
     acts, src, dst, prob, rew = [], [], [], [], []
     for (s, a, s2, ends), (p, r) in sorted(entries.items()):
-        if terminal[s] and not (s in copies.values()):
+        if terminal[s] and s not in copies.values():
             continue  # an absorbing state: its rows are the self-loops below
         acts.append(a)
         src.append(s)
         dst.append(copies.get(s2, s2) if ends else s2)
         prob.append(p)
         rew.append(r)
-    for s in np.flatnonzero(terminal):
+    for end in np.flatnonzero(terminal).tolist():
         for a in range(n_actions):
             acts.append(a)
-            src.append(int(s))
-            dst.append(int(s))
+            src.append(end)
+            dst.append(end)
             prob.append(1.0)
             rew.append(0.0)
     emits, observation_names = observation_function(observe, base, n_states)

@@ -638,9 +638,7 @@ def spec_from_mapping(
     # while messages quote the key as the user wrote it.
     written: dict[str, str] = {}
     for key in episodes_table:
-        layout = _episodes_key(
-            normalise_domain(_target_domain(key, source, base_dir, {}), source)
-        )
+        layout = _episodes_key(normalise_domain(_target_domain(key, source, base_dir, {}), source))
         if layout in written:
             raise LandmarkRLError(
                 f"{source}: [episodes] gives {written[layout]!r} and {key!r}, the same domain"
@@ -731,7 +729,9 @@ def _is_target_name(name: str) -> bool:
     return re.fullmatch(r"gen_[a-z_]+_[0-9]+", name) is not None
 
 
-def _algorithm_names(data: Mapping[str, Any], source: str) -> tuple[tuple[str, ...], dict[str, str]]:
+def _algorithm_names(
+    data: Mapping[str, Any], source: str
+) -> tuple[tuple[str, ...], dict[str, str]]:
     """The spec's ``algorithms`` as entry names, and the plug-in entries → their references."""
     raw = data["algorithms"]
     refs: dict[str, str] = {}
@@ -768,7 +768,9 @@ def _algorithm_names(data: Mapping[str, Any], source: str) -> tuple[tuple[str, .
     return _get_names({"algorithms": names}, "algorithms", allowed, source), refs
 
 
-def _check_landmark_truth(domains: tuple[str, ...], algorithms: tuple[str, ...], source: str) -> None:
+def _check_landmark_truth(
+    domains: tuple[str, ...], algorithms: tuple[str, ...], source: str
+) -> None:
     """Refuse ``sarsa_landmark`` on a domain without ground-truth landmarks (it would be the
     no-landmark ablation under another name)."""
     if "sarsa_landmark" not in algorithms:

@@ -21,8 +21,8 @@ import numpy as np
 
 from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
-from landmark_rl.continuous.target import is_domain_name
 from landmark_rl.agents.plugins import run_plugin
+from landmark_rl.continuous.target import is_domain_name
 from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
