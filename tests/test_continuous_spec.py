@@ -70,7 +70,7 @@ def test_learn_accepts_the_domain_name():
     [
         ("gym:CartPole-v1?bins=0", "expected ≥ 1"),
         ("gym:Pendulum-v1", "add actions=N"),
-        ("gym:FrozenLake-v1", "Box observation space"),
+        ("gym:Blackjack-v1", "Box observation space"),
     ],
 )
 def test_bad_gym_domain_in_a_spec_is_one_line_naming_the_file(entry, message):

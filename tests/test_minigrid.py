@@ -412,8 +412,8 @@ def test_long_compiles_print_progress(
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["landmarks", "gym:FrozenLake-v1"], "TARGET gym:FrozenLake-v1: this needs a model target"),
-        (["show", "gym:FrozenLake-v1"], "TARGET gym:FrozenLake-v1: this needs a model target"),
+        (["landmarks", "gym:Blackjack-v1"], "TARGET gym:Blackjack-v1: this needs a model target"),
+        (["show", "gym:Blackjack-v1"], "TARGET gym:Blackjack-v1: this needs a model target"),
         (["run", "gym:MiniGrid-Empty-5x5-v0"], "use the TARGET minigrid:MiniGrid-Empty-5x5-v0"),
     ],
 )

@@ -167,14 +167,16 @@ def test_plugin_failures_are_one_line(
     assert "\n" not in str(error.value)
 
 
-def test_sarsa_landmark_refused_without_ground_truth(tmp_path: Path) -> None:
-    (tmp_path / "chain.POMDP").write_text(
-        TINY_POMDP.replace("O: * : 2 : 1 1.0", "O: * : 2 : 0 1.0")
-    )
-    with pytest.raises(LandmarkRLError, match="no ground-truth landmarks"):
-        load_spec(
-            _write_spec(tmp_path, '["sarsa_landmark"]', '["chain.POMDP"]', '"chain.POMDP" = 5')
-        )
+def test_sarsa_landmark_refused_without_ground_truth() -> None:
+    """A live Gymnasium env has no ground truth: sarsa_landmark without landmarks would be the
+    no-landmark ablation under another name."""
+    from landmark_rl import learn
+
+    with pytest.raises(LandmarkRLError, match="without ground-truth landmarks") as error:
+        learn("gym:CliffWalking-v1", "sarsa_landmark", episodes=2)
+    assert "\n" not in str(error.value)
+    given = learn("gym:CliffWalking-v1", "sarsa_landmark", episodes=2, landmarks=[0])
+    assert list(given.landmarks) == [0]
 
 
 def test_missing_file_target(tmp_path: Path) -> None:

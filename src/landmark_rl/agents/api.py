@@ -57,12 +57,13 @@ from landmark_rl.continuous.target import (
     target_of_domain,
 )
 from landmark_rl.discovery import DiscoveryParams, make_identifier
+from landmark_rl.domains.gym_tabular import compile_env, is_tabular_env
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import check_gym_id, load_target
+from landmark_rl.targets import check_gym_id, is_tabular_gym, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -281,6 +282,10 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         resolved = make_gym_env(target_of_domain(target))
         return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
+        if "?" in target and is_tabular_gym(target):
+            # An observation function of a tabular env (?observe=row) exists as a model only.
+            model = load_target(target)
+            return model, None, model.name
         target = make_gym_env(target)  # a ContinuousTarget for a Box observation space
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
@@ -310,6 +315,16 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     )
 
 
+def _needs_model(algorithm: str, params: LearningParams) -> bool:
+    """Whether ``algorithm`` runs on a FinitePOMDP only (not on a live Gymnasium env)."""
+    return (
+        algorithm in BEYOND_ALGORITHMS
+        or algorithm in BASELINE_ALGORITHMS
+        or algorithm in DISCOVERY_ALGORITHMS
+        or params.shaping
+    )
+
+
 def _minigrid_hint(env: Any) -> str:
     """A pointer to ``minigrid:<id>`` for a raw MiniGrid env (its Dict observations are not
     tabular; the compiled layout is)."""
@@ -332,6 +347,8 @@ def make_gym_env(target: str) -> Any:
     env_id = full[len(GYM_PREFIX) :].partition("?")[0]
     check_gym_id(env_id)  # before gymnasium imports the module part of module:Id
     register_domains()  # the landmark_rl/* ids (idempotent)
+    if "?" in full and is_tabular_gym(full):
+        return load_target(full)  # an observation function of a tabular env: its model
     try:
         env = gymnasium.make(env_id)
         return continuous_target(full, env) if is_continuous(full, env) else env
@@ -378,6 +395,13 @@ def _landmark_mask(
     if landmarks is None:
         if model is not None:
             return np.asarray(model.designer_landmark_mask, dtype=bool).copy()
+        if algorithm == "sarsa_landmark":
+            # Without a model there is no ground truth: the run would be sarsa_landmark_none.
+            raise LandmarkRLError(
+                "landmarks: sarsa_landmark on a target without ground-truth landmarks (a "
+                "Gymnasium env) needs landmarks=... (--landmarks); sarsa_landmark_none is the "
+                "run without landmarks"
+            )
         return mask
     arr = np.asarray(landmarks)
     if arr.dtype == bool and arr.shape == (n_observations,):
@@ -473,6 +497,10 @@ def learn(
     if not isinstance(params, LearningParams):
         raise LandmarkRLError(f"params: expected LearningParams, got {type(params).__name__}")
     model, env, name = _resolve_target(target)
+    if env is not None and _needs_model(algorithm, params) and is_tabular_env(env):
+        # A tabular env (toy_text) carries its whole model: the learners that need one run on
+        # the compiled model (domains.gym_tabular); the others keep playing the live env.
+        model, env = compile_env(env, name), None
     if episodes is None:
         episodes = params.episodes or _default_episodes(name, model)
     params = params.replace(episodes=episodes)  # validates episodes

@@ -31,7 +31,7 @@ spawned of ``seed``). It returns (as mapping keys or attributes):
 
 from __future__ import annotations
 
-import importlib
+import pkgutil
 import re
 import time
 from collections.abc import Callable, Mapping
@@ -82,7 +82,7 @@ def resolve_plugin(reference: str) -> Callable[..., Any]:
             )
         module_name, _, function = reference.partition(":")
         try:
-            module = importlib.import_module(module_name)
+            module = pkgutil.resolve_name(module_name)
         except Exception as error:  # its import runs the plug-in's code: any failure is its own
             detail = (str(error).splitlines() or [""])[0]
             raise LandmarkRLError(

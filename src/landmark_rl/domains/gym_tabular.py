@@ -112,8 +112,8 @@ def is_tabular_env(env: Any) -> bool:
 
     base = getattr(env, "unwrapped", env)
     return (
-        isinstance(env.observation_space, Discrete)
-        and isinstance(env.action_space, Discrete)
+        isinstance(getattr(env, "observation_space", None), Discrete)
+        and isinstance(getattr(env, "action_space", None), Discrete)
         and isinstance(getattr(base, "P", None), dict)
     )
 

@@ -677,7 +677,6 @@ def spec_from_mapping(
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
             raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
     _check_continuous_entries(domains, algorithms, learning, source, plugin_refs)
-    _check_landmark_truth(domains, algorithms, source)
     layouts = _parse_layouts(data.get("layouts", {}), domains, source)
     for domain, (count, _) in layouts.items():
         for layout in layout_pools.sample_layouts(domain, count):
@@ -766,28 +765,6 @@ def _algorithm_names(
         names.append(name)
     allowed = ALGORITHM_TABLE + tuple(refs)
     return _get_names({"algorithms": names}, "algorithms", allowed, source), refs
-
-
-def _check_landmark_truth(
-    domains: tuple[str, ...], algorithms: tuple[str, ...], source: str
-) -> None:
-    """Refuse ``sarsa_landmark`` on a domain without ground-truth landmarks (it would be the
-    no-landmark ablation under another name)."""
-    if "sarsa_landmark" not in algorithms:
-        return
-    for domain in domains:
-        if domain in DOMAIN_TABLE or domain.startswith(GYM_DOMAIN_PREFIX):
-            continue  # the paper's domains have landmarks; continuous ones their own rule
-        try:
-            mask = load_domain(domain).designer_landmark_mask
-        except LandmarkRLError as error:
-            raise LandmarkRLError(f"{source}: 'domains': {error}") from None
-        if not mask.any():
-            raise LandmarkRLError(
-                f"{source}: sarsa_landmark on {domain!r}: the domain has no ground-truth "
-                "landmarks to give it; leave sarsa_landmark out (sarsa_landmark_none is the "
-                "no-landmark run)"
-            )
 
 
 def _check_continuous_entries(
