@@ -105,7 +105,23 @@ def test_learn_rejects_bad_targets():
     with pytest.raises(LandmarkRLError, match="is continuous; add actions=N"):
         learn(gym.make("Pendulum-v1"), "sarsa_lambda", episodes=1)
     with pytest.raises(LandmarkRLError, match="needs a FinitePOMDP"):
-        learn(gym.make("CliffWalking-v1"), "sarsa_landmark_ddcf", episodes=1)
+        learn(_ModelFreeEnv(), "sarsa_landmark_ddcf", episodes=1)
+    # A tabular env carries its model (P): discovery runs on the compiled model.
+    assert learn(gym.make("CliffWalking-v1"), "sarsa_landmark_ddcf", episodes=1).discovery
+
+
+class _ModelFreeEnv(gym.Env):
+    """Discrete spaces and no tabular model ``P``: only the live loop can play it."""
+
+    observation_space = gym.spaces.Discrete(2)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return 0, {}
+
+    def step(self, action):
+        return 1, 1.0, True, False, {}
 
 
 # ------------------------------------------------------------------------ discovery hook

@@ -4,6 +4,7 @@ fully observable learner and of QMDP, and the greedy evaluation of any learned r
 
 from __future__ import annotations
 
+import gymnasium
 import numpy as np
 import pytest
 
@@ -218,10 +219,13 @@ def test_evaluate_needs_a_model():
 
 
 def test_baselines_refuse_a_gym_env():
+    """A Gymnasium env without a tabular model has no states to learn on."""
     import gymnasium
 
     with pytest.raises(LandmarkRLError, match="needs a FinitePOMDP"):
-        learn(gymnasium.make("FrozenLake-v1"), "sarsa_state", episodes=3)
+        learn(_ModelFreeEnv(), "sarsa_state", episodes=3)
+    # FrozenLake carries its tabular model P: the baseline runs on the compiled model.
+    assert len(learn(gymnasium.make("FrozenLake-v1"), "sarsa_state", episodes=3).steps) == 3
 
 
 def test_cli_runs_a_baseline_with_a_window_and_an_evaluation(capsys):
@@ -239,3 +243,17 @@ def test_unknown_history_kernel_is_an_error():
     model = slow_goal_pomdp(1)
     with pytest.raises(LandmarkRLError, match="kernel must be one of"):
         window_kernel_run(model, LearningParams(), np.zeros(1), 0, kernel="nope")
+
+
+class _ModelFreeEnv(gymnasium.Env):
+    """Discrete spaces and no tabular model ``P``: only the live loop can play it."""
+
+    observation_space = gymnasium.spaces.Discrete(2)
+    action_space = gymnasium.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return 0, {}
+
+    def step(self, action):
+        return 1, 1.0, True, False, {}

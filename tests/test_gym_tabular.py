@@ -202,8 +202,14 @@ def test_reward_clash_is_refused() -> None:
     class Clash(gymnasium.Env):
         observation_space = gymnasium.spaces.Discrete(2)
         action_space = gymnasium.spaces.Discrete(1)
-        P = {0: {0: [(0.5, 1, 0.0, False), (0.5, 1, 1.0, False)]}, 1: {0: [(1.0, 1, 0.0, True)]}}
-        initial_state_distrib = np.array([1.0, 0.0])
+
+        def __init__(self) -> None:
+            # State 0 enters state 1 by two entries that disagree on the reward.
+            self.P = {
+                0: {0: [(0.5, 1, 0.0, False), (0.5, 1, 1.0, False)]},
+                1: {0: [(1.0, 1, 0.0, True)]},
+            }
+            self.initial_state_distrib = np.array([1.0, 0.0])
 
     with pytest.raises(LandmarkRLError, match="one reward per"):
         gym_tabular.compile_env(Clash(), "clash")
