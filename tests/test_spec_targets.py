@@ -6,6 +6,7 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from landmark_rl.errors import LandmarkRLError
@@ -13,6 +14,7 @@ from landmark_rl.experiments import load_spec, parse_spec, run_sweep
 from landmark_rl.experiments.store import RunAddress
 from landmark_rl.experiments.worker import run_seed
 from landmark_rl.report.build import build_report, write_report
+from landmark_rl.targets import load_target
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"
@@ -185,3 +187,62 @@ def test_missing_file_target(tmp_path: Path) -> None:
             'root_seed = 1\nruns = 1\ndomains = ["nope.map"]\nalgorithms = ["sarsa_lambda"]\n',
             source=str(tmp_path / "s.toml"),
         )
+
+
+def test_plugin_run_is_seeded_by_its_address(targets_folder: Path, monkeypatch) -> None:
+    """The plug-in draws from the run's SeedSequence: the run equals a direct call with that
+    generator, and runs of other indices differ."""
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    from plugin_random_walk import random_walk
+
+    from landmark_rl.agents import LearningParams
+    from landmark_rl.experiments.worker import execute_run
+
+    spec = load_spec(_write_spec(targets_folder, ALGORITHMS, DOMAINS, EPISODES))
+    address = RunAddress(spec.spec_hash, "map_corridor", "random_walk", 1)
+    record = execute_run(spec, address)
+    seed = run_seed(spec, address)
+    direct = random_walk(
+        load_target(str(targets_folder / "maps" / "corridor.map")),
+        params=LearningParams(max_steps=200, episodes=30),
+        episodes=30,
+        rng=np.random.default_rng(seed),
+        seed=seed,
+    )
+    assert np.array_equal(record.data["steps"], direct["steps"])
+    assert np.array_equal(record.data["returns"], direct["returns"])
+    other = execute_run(spec, address._replace(run=0))
+    assert not np.array_equal(other.data["steps"], record.data["steps"])
+    assert record.data["greedy_steps"].shape == (100,)
+
+
+def test_entry_point_plugin(tmp_path: Path, monkeypatch) -> None:
+    """A name registered under the entry-point group is a plug-in entry of that name."""
+    import importlib.metadata
+
+    from landmark_rl.agents import plugins
+
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    point = importlib.metadata.EntryPoint(
+        name="walk", value="plugin_random_walk:random_walk", group=plugins.ENTRY_POINT_GROUP
+    )
+    real = importlib.metadata.entry_points
+
+    def entry_points(**selection):
+        if selection.get("group") == plugins.ENTRY_POINT_GROUP:
+            return importlib.metadata.EntryPoints([point])
+        return real(**selection)
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+    plugins.resolve_plugin.cache_clear()
+    spec = load_spec(_write_spec(tmp_path, '["sarsa_lambda", "walk"]', '["four_rooms"]'))
+    assert spec.algorithms == ("sarsa_lambda", "walk") and spec.plugins == {"walk": "walk"}
+    plugins.resolve_plugin.cache_clear()
+
+
+def test_generated_and_tabular_names_are_targets() -> None:
+    assert (
+        load_target("gen_rooms_row_3").fingerprint
+        == load_target("generate:rooms_row?seed=3").fingerprint
+    )
+    assert load_target("tabular_FrozenLake-v1").n_states == 16

@@ -174,7 +174,13 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
         return gym_model(target)
     if target.startswith(GENERATE_PREFIX):
         return generate(*parse_generate(target))
-    if target in domains.DOMAIN_NAMES or domains.layout_pools.is_layout_name(target):
+    if (
+        target in domains.DOMAIN_NAMES
+        or domains.layout_pools.is_layout_name(target)
+        or target.startswith(gym_tabular.NAME_PREFIX)
+        or re.fullmatch(r"gen_[a-z_]+_[0-9]+", target)
+    ):
+        # A spec's domain names of generated maps and tabular envs name the same models.
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
         return domains.load_map(target)

@@ -72,7 +72,7 @@ def load_target(target: str, args: argparse.Namespace | None = None) -> tuple[Fi
     from landmark_rl import domains
 
     model = load_model(target, args)
-    if domains.minigrid.is_minigrid_name(target):
+    if domains.minigrid.is_minigrid_name(target) or target.startswith(("gym:", "generate:")):
         return model, model.name
     return model, target if target in domains.DOMAIN_NAMES else Path(target).stem
 
