@@ -151,6 +151,11 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
     """The model a TARGET names: a domain name, a map file, a ``.POMDP`` file, a generated map,
     a tabular Gymnasium env or a MiniGrid layout.
 
+    ``gym:<id>[?observe=state|row|col]`` is the tabular model ``P`` of a Gymnasium env compiled by
+    :mod:`landmark_rl.domains.gym_tabular` (an env without one is refused: it has no model);
+    ``generate:<kind>?seed=N`` is :func:`landmark_rl.domains.generator.generate`'s layout, and
+    the domain names ``gen_<kind>_<N>`` and ``tabular_<id>[+observe_<f>]`` a spec gives them name
+    the same models.
     A name of :data:`landmark_rl.domains.DOMAIN_NAMES` wins over a file of that name; a path
     ending in ``.map`` is read by :func:`landmark_rl.domains.load_map`; a path ending in
     ``.POMDP`` (any case), or any other existing file, by :func:`read_pomdp` with

@@ -374,9 +374,17 @@ def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
 
 
 def _landmark_mask(
-    landmarks: Any, n_observations: int, model: FinitePOMDP | None, algorithm: str
+    landmarks: Any,
+    n_observations: int,
+    model: FinitePOMDP | None,
+    algorithm: str,
+    needs_truth: bool = True,
 ) -> np.ndarray:
-    """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
+    """(O,) bool mask for the given landmarks (None → the model's designer landmarks).
+
+    ``needs_truth``: ``sarsa_landmark`` without landmarks and without a model is refused (a
+    discretised continuous env keeps its documented default of none: docs/continuous.md).
+    """
     mask = np.zeros(n_observations, dtype=bool)
     if algorithm in SARSA_LAMBDA_ALGORITHMS:
         return mask  # no landmarks; any given ones are ignored
@@ -395,7 +403,7 @@ def _landmark_mask(
     if landmarks is None:
         if model is not None:
             return np.asarray(model.designer_landmark_mask, dtype=bool).copy()
-        if algorithm == "sarsa_landmark":
+        if algorithm == "sarsa_landmark" and needs_truth:
             # Without a model there is no ground truth: the run would be sarsa_landmark_none.
             raise LandmarkRLError(
                 "landmarks: sarsa_landmark on a target without ground-truth landmarks (a "
@@ -629,7 +637,7 @@ def _learn_continuous_target(
 ):
     """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
     check_continuous_algorithm(algorithm, params, target.name)
-    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm, needs_truth=False)
     extra = {}
     with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
         advance = bar if bar is not None else (lambda n: None)

@@ -129,6 +129,8 @@ def target_kind(target: str) -> str:
     """What a TARGET string names, in words, for messages."""
     if target.startswith("gym:"):
         return "a Gymnasium environment"
+    if target.startswith(targets.GENERATE_PREFIX):
+        return "a generated map"
     if domains.minigrid.is_minigrid_name(target):
         return "a MiniGrid layout"
     if target in domains.DOMAIN_NAMES:
