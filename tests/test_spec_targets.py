@@ -246,3 +246,25 @@ def test_generated_and_tabular_names_are_targets() -> None:
         == load_target("generate:rooms_row?seed=3").fingerprint
     )
     assert load_target("tabular_FrozenLake-v1").n_states == 16
+
+
+def test_cli_says_a_plugin_import_failure_in_one_error_line(tmp_path: Path, capsys) -> None:
+    from landmark_rl.cli import main
+
+    spec = _write_spec(tmp_path, '["sarsa_lambda", "no_such_module_xyz:run"]', '["four_rooms"]')
+    assert main(["reproduce", "--spec", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error:") and "\n" not in err and "no_such_module_xyz" in err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_episodes_key_may_be_the_domain_name(targets_folder: Path) -> None:
+    spec = load_spec(
+        _write_spec(
+            targets_folder,
+            '["sarsa_lambda"]',
+            '["maps/corridor.map", "gym:Taxi-v4"]',
+            "map_corridor = 12\ntabular_Taxi-v4 = 13\n",
+        )
+    )
+    assert dict(spec.episodes) == {"map_corridor": 12, "tabular_Taxi-v4": 13}
