@@ -6,7 +6,9 @@ Put it beside the paper's algorithms in a spec (docs/experiments.md#plug-in-algo
 
 with this folder on ``PYTHONPATH`` (``PYTHONPATH=examples landmark-rl reproduce --spec my.toml``).
 Its table entry is ``random_walk``. It learns nothing: every action is drawn uniformly, so its
-steps per episode are the baseline any learner should beat.
+steps per episode are the baseline any learner should beat. It also "identifies" landmarks by a
+naive rule — the observations seen in every successful episode — which the report scores
+against the ground truth beside MDD and DDCF.
 """
 
 from __future__ import annotations
@@ -30,16 +32,19 @@ def random_walk(
     from its address like every built-in run.
 
     Returns:
-        ``steps`` and ``returns`` per episode, ``success`` (ended in a goal state).
+        ``steps`` and ``returns`` per episode, ``success`` (ended in a goal state), and
+        ``landmarks``: the observations seen in every successful episode (none without one).
     """
     transitions = model.sparse_transitions  # CSR rows s * A + a, columns s2
+    emissions = model.sparse_observations  # CSR rows s2 * A + a, columns o
     n_actions = model.n_actions
+    in_every_success: set[int] | None = None
     steps = np.zeros(episodes, dtype=np.int64)
     returns = np.zeros(episodes, dtype=np.float64)
     success = np.zeros(episodes, dtype=bool)
     for episode in range(episodes):
         state = int(rng.choice(model.n_states, p=model.start))
-        total, taken = 0.0, 0
+        total, taken, seen = 0.0, 0, set()
         while not model.terminal[state] and taken < params.max_steps:
             action = int(rng.integers(n_actions))
             row = state * n_actions + action
@@ -47,7 +52,13 @@ def random_walk(
             probabilities = transitions.data[lo:hi]
             following = int(transitions.indices[lo + rng.choice(hi - lo, p=probabilities)])
             total += float(model.reward(action, state, following))
+            row = following * n_actions + action
+            lo, hi = emissions.indptr[row], emissions.indptr[row + 1]
+            seen.add(int(emissions.indices[lo + rng.choice(hi - lo, p=emissions.data[lo:hi])]))
             state, taken = following, taken + 1
         steps[episode], returns[episode] = taken, total
         success[episode] = bool(model.goal[state])
-    return {"steps": steps, "returns": returns, "success": success}
+        if success[episode]:
+            in_every_success = seen if in_every_success is None else in_every_success & seen
+    landmarks = sorted(in_every_success or ())
+    return {"steps": steps, "returns": returns, "success": success, "landmarks": landmarks}

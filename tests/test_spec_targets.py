@@ -128,6 +128,9 @@ def test_sweep_and_report_with_every_target_and_a_plugin(
     content = build_report(out / spec.spec_hash)
     rows = [r for r in content["table2"] if r["algorithm"] == "random_walk"]
     assert {r["domain"] for r in rows} == set(spec.domains)
+    # Its identified landmarks are scored in the identification table, beside DDCF's.
+    scored = {r["algorithm"] for r in content["identification"]}
+    assert {"random_walk", "sarsa_landmark_ddcf"} <= scored
     md = write_report(out / spec.spec_hash, tmp_path / "report").read_text()
     tables = re.findall(r"(?:^\|.*\n)+", md, flags=re.MULTILINE)
     # Every table that lists the entries lists the plug-in; the claims table and the ablation
@@ -211,6 +214,7 @@ def test_plugin_run_is_seeded_by_its_address(targets_folder: Path, monkeypatch) 
     )
     assert np.array_equal(record.data["steps"], direct["steps"])
     assert np.array_equal(record.data["returns"], direct["returns"])
+    assert record.data["landmarks"].tolist() == direct["landmarks"]
     other = execute_run(spec, address._replace(run=0))
     assert not np.array_equal(other.data["steps"], record.data["steps"])
     assert record.data["greedy_steps"].shape == (100,)

@@ -25,8 +25,9 @@ spawned of ``seed``). It returns (as mapping keys or attributes):
 - ``success``: bool, one per episode (optional; default: ``steps < params.max_steps``);
 - ``q``: (O, A) float Q table whose greedy policy the run's greedy evaluation plays (optional;
   default zeros: the first action everywhere);
-- ``landmarks``: observation indices the plug-in identified (optional; the report's
-  identification tables then score them against the ground truth).
+- ``landmarks``: observation indices the plug-in identified (optional; they are stored with the
+  run, and the report's identification table scores them against the ground truth: precision
+  and recall, goal observations left out, as for MDD and DDCF).
 """
 
 from __future__ import annotations
@@ -137,6 +138,27 @@ def _per_episode(reference: str, output: Any, key: str, kind: type, episodes: in
         ) from None
 
 
+def identification_scores(model: FinitePOMDP, landmarks: np.ndarray) -> dict[str, float]:
+    """Precision and recall of a plug-in's identified landmarks against the model's ground truth,
+    goal observations left out and kept (the fields of the built-in identifiers' stats that the
+    report's identification table reads)."""
+    from landmark_rl.discovery.identify import precision_recall
+
+    truth_all = np.asarray(model.landmark_observations, dtype=np.int64)
+    goals = np.asarray(model.goal_observations, dtype=np.int64)
+    found_all = np.asarray(landmarks, dtype=np.int64)
+    precision, recall = precision_recall(
+        np.setdiff1d(found_all, goals), np.setdiff1d(truth_all, goals)
+    )
+    precision_g, recall_g = precision_recall(found_all, truth_all)
+    return {
+        "precision": precision,
+        "recall": recall,
+        "precision_with_goals": precision_g,
+        "recall_with_goals": recall_g,
+    }
+
+
 def run_plugin(
     reference: str,
     model: FinitePOMDP,
@@ -181,6 +203,7 @@ def run_plugin(
             f"0..{model.n_observations - 1}"
         )
     return LearningResult(
+        discovery=None if landmark_value is None else identification_scores(model, landmarks),
         domain=model.name,
         algorithm=plugin_entry_name(reference),
         episodes=episodes,
@@ -192,7 +215,6 @@ def run_plugin(
         greedy_policy=np.argmax(q, axis=1).astype(np.int64),
         landmarks=landmarks.astype(np.int64),
         landmark_episodes={},
-        discovery=None,
         wall_seconds=time.perf_counter() - wall0,
         learning_cpu_seconds=cpu,
         success=np.asarray(success, dtype=bool),

@@ -23,8 +23,13 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.domains import load_domain
+from landmark_rl.experiments.spec import (
+    ALGORITHM_TABLE,
+    LEGACY_SEEDING,
+    algorithm_preset,
+    register_targets,
+)
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset, register_targets
 from landmark_rl.experiments.store import read_manifest
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.report import claim_rules, robustness
@@ -180,8 +185,20 @@ def table3(results: Results) -> list[dict[str, Any]]:
 def discovery_table(results: Results) -> list[dict[str, Any]]:
     """Identification CPU time, precision, recall and landmark counts (Figures 4 and 5)."""
     rows = []
+    # Plug-in entries (not in the seeding table) that return identified landmarks are scored too.
+    scored = [
+        a
+        for a in results.algorithms
+        if a not in ALGORITHM_TABLE
+        and SWEEP_MARK not in a
+        and any(
+            math.isfinite(r.precision) or math.isfinite(r.recall)
+            for d in results.domains
+            for r in results.runs(d, a)
+        )
+    ]
     for domain in results.domains:
-        for algorithm in AUTOMATIC:
+        for algorithm in (*AUTOMATIC, *scored):
             if not results.runs(domain, algorithm):
                 continue
             rows.append(
