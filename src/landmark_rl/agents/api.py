@@ -61,13 +61,14 @@ from landmark_rl.continuous.target import (
     target_of_domain,
 )
 from landmark_rl.discovery import DiscoveryParams, DiscoveryStats, make_identifier
+from landmark_rl.domains.gym_tabular import compile_env, is_tabular_env
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open, read_input_bytes
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import check_gym_id, load_target
+from landmark_rl.targets import check_gym_id, is_tabular_gym, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -546,6 +547,10 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         resolved = make_gym_env(target_of_domain(target))
         return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
+        if "?" in target and is_tabular_gym(target):
+            # An observation function of a tabular env (?observe=row) exists as a model only.
+            model = load_target(target)
+            return model, None, model.name
         target = make_gym_env(target)  # a ContinuousTarget for a Box observation space
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
@@ -575,6 +580,16 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     )
 
 
+def _needs_model(algorithm: str, params: LearningParams) -> bool:
+    """Whether ``algorithm`` runs on a FinitePOMDP only (not on a live Gymnasium env)."""
+    return (
+        algorithm in BEYOND_ALGORITHMS
+        or algorithm in BASELINE_ALGORITHMS
+        or algorithm in DISCOVERY_ALGORITHMS
+        or params.shaping
+    )
+
+
 def _minigrid_hint(env: Any) -> str:
     """A pointer to ``minigrid:<id>`` for a raw MiniGrid env (its Dict observations are not
     tabular; the compiled layout is)."""
@@ -597,6 +612,8 @@ def make_gym_env(target: str) -> Any:
     env_id = full[len(GYM_PREFIX) :].partition("?")[0]
     check_gym_id(env_id)  # before gymnasium imports the module part of module:Id
     register_domains()  # the landmark_rl/* ids (idempotent)
+    if "?" in full and is_tabular_gym(full):
+        return load_target(full)  # an observation function of a tabular env: its model
     try:
         env = gymnasium.make(env_id)
         return continuous_target(full, env) if is_continuous(full, env) else env
@@ -622,9 +639,17 @@ def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
 
 
 def _landmark_mask(
-    landmarks: Any, n_observations: int, model: FinitePOMDP | None, algorithm: str
+    landmarks: Any,
+    n_observations: int,
+    model: FinitePOMDP | None,
+    algorithm: str,
+    needs_truth: bool = True,
 ) -> np.ndarray:
-    """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
+    """(O,) bool mask for the given landmarks (None → the model's designer landmarks).
+
+    ``needs_truth``: ``sarsa_landmark`` without landmarks and without a model is refused (a
+    discretised continuous env keeps its documented default of none: docs/continuous.md).
+    """
     mask = np.zeros(n_observations, dtype=bool)
     if algorithm in SARSA_LAMBDA_ALGORITHMS:
         return mask  # no landmarks; any given ones are ignored
@@ -643,6 +668,13 @@ def _landmark_mask(
     if landmarks is None:
         if model is not None:
             return np.asarray(model.designer_landmark_mask, dtype=bool).copy()
+        if algorithm == "sarsa_landmark" and needs_truth:
+            # Without a model there is no ground truth: the run would be sarsa_landmark_none.
+            raise LandmarkRLError(
+                "landmarks: sarsa_landmark on a target without ground-truth landmarks (a "
+                "Gymnasium env) needs landmarks=... (--landmarks); sarsa_landmark_none is the "
+                "run without landmarks"
+            )
         return mask
     arr = np.asarray(landmarks)
     if arr.dtype == bool and arr.shape == (n_observations,):
@@ -738,6 +770,10 @@ def learn(
     if not isinstance(params, LearningParams):
         raise LandmarkRLError(f"params: expected LearningParams, got {type(params).__name__}")
     model, env, name = _resolve_target(target)
+    if env is not None and _needs_model(algorithm, params) and is_tabular_env(env):
+        # A tabular env (toy_text) carries its whole model: the learners that need one run on
+        # the compiled model (domains.gym_tabular); the others keep playing the live env.
+        model, env = compile_env(env, name), None
     if episodes is None:
         episodes = params.episodes or _default_episodes(name, model)
     params = params.replace(episodes=episodes)  # validates episodes
@@ -866,7 +902,7 @@ def _learn_continuous_target(
 ):
     """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
     check_continuous_algorithm(algorithm, params, target.name)
-    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm, needs_truth=False)
     extra = {}
     with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
         advance = bar if bar is not None else (lambda n: None)

@@ -21,8 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from landmark_rl.experiments.spec import (
+    ALGORITHM_TABLE,
+    LEGACY_SEEDING,
+    algorithm_preset,
+    register_targets,
+)
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.spec import LEGACY_SEEDING, algorithm_preset
 from landmark_rl.experiments.store import load_truth, read_manifest, stored_domain
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
 from landmark_rl.model import DomainTruth
@@ -180,8 +185,20 @@ def table3(results: Results) -> list[dict[str, Any]]:
 def discovery_table(results: Results) -> list[dict[str, Any]]:
     """Identification CPU time, precision, recall and landmark counts (Figures 4 and 5)."""
     rows = []
+    # Plug-in entries (not in the seeding table) that return identified landmarks are scored too.
+    scored = [
+        a
+        for a in results.algorithms
+        if a not in ALGORITHM_TABLE
+        and SWEEP_MARK not in a
+        and any(
+            math.isfinite(r.precision) or math.isfinite(r.recall)
+            for d in results.domains
+            for r in results.runs(d, a)
+        )
+    ]
     for domain in results.domains:
-        for algorithm in AUTOMATIC:
+        for algorithm in (*AUTOMATIC, *scored):
             if not results.runs(domain, algorithm):
                 continue
             rows.append(
@@ -369,6 +386,9 @@ def build_report(
     spec_dir = Path(spec_dir)
     manifest = read_manifest(spec_dir)
     spec = manifest.get("spec", {})
+    targets = manifest.get("targets", {})
+    if isinstance(targets, dict):  # a spec's file targets: their domains are built from them
+        register_targets({str(k): str(v) for k, v in targets.items()})
     # A store made before the seeding key existed used independent streams per entry.
     seeding = spec.get("seeding", LEGACY_SEEDING)
     results = Results(collect(spec_dir), spec.get("domains", ()), spec.get("algorithms", ()))
