@@ -61,13 +61,13 @@ def swept(tmp_path):
 @pytest.fixture
 def zigzag_changed(monkeypatch):
     """zigzag's builder now builds another model (as an edited map or builder would)."""
-    load_domain.cache_clear()
+    domains._load_named.cache_clear()
     changed = load_domain("four_rooms").replace(name="zigzag")
     monkeypatch.setitem(domains._BUILDERS, "zigzag", lambda: changed)
-    load_domain.cache_clear()
+    domains._load_named.cache_clear()
     yield changed
     monkeypatch.undo()
-    load_domain.cache_clear()
+    domains._load_named.cache_clear()
 
 
 # ----------------------------------------------------------------------------- DomainTruth

@@ -33,6 +33,7 @@ from landmark_rl.experiments.spec import (
     discovery_params,
     domain_index,
     entry_learning,
+    register_targets,
     spec_model,
 )
 from landmark_rl.experiments.store import (
@@ -408,6 +409,7 @@ def run_task(task: Task, executor: RunFunction | None = None) -> int:
     if task.addresses:
         # The driver prepared the spec directory of its own build of the domains; a worker
         # whose code builds one of them differently must not add runs of another model there.
+        register_targets(task.spec.targets)  # a worker's spec is unpickled, not constructed
         check_domains(
             Path(task.results_dir) / task.addresses[0].spec_hash, (a.domain for a in task.addresses)
         )
