@@ -45,10 +45,6 @@ def kernel_speed(domain: str, algorithm: str, repeats: int = 3) -> dict:
     }
 
 
-#: The default kernel per rule before issue 17 (now: window, window_wt).
-PREVIOUS_DEFAULT = {0: "lazy", 1: "live_list"}
-
-
 def _floor_call(model, rule, params, q, mask, epsilons, rng):
     """:func:`kernel_floor.floor_kernel` with :func:`run_episodes`' arguments (q fixed)."""
     from kernel_floor import floor_kernel
@@ -61,17 +57,26 @@ def _floor_call(model, rule, params, q, mask, epsilons, rng):
     )[0]  # fmt: skip
 
 
-def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
-    """Every exact kernel and the no-learning floor, full runs with the paper's parameters.
+def _rate(steps, seconds):
+    return float(np.sum(steps)) / max(seconds, 1e-9)
 
-    Per seed 0..repeats-1, in turn (so that load from other processes hits them alike): each
-    kernel in :data:`KERNELS` from Q = 0, then the floor on the final Q of that seed's run with
-    the same ε schedule. Steps per CPU second of the kernel call alone, medians over the seeds.
-    Every kernel's step counts and Q bits are checked equal (they are exact) before a number is
-    reported. ``default`` / ``previous``: the rule's default now and before issue 17.
+
+def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
+    """Every exact kernel, the chosen one, the roofline, the floor and the pure simulation.
+
+    Full runs with the paper's parameters. Per seed 0..repeats-1, in turn (so that load from
+    other processes hits every measurement of a seed alike): each kernel in :data:`KERNELS` from
+    Q = 0; the inlined no-learning floor on the final Q of that seed's run with the same ε
+    schedule; the pure simulation (the floor with ε = 1); the counting twin of the reference
+    (changed Q additions per step). Steps per CPU second of the kernel call alone, medians over
+    the seeds; the roofline per seed is ``1 / (1/floor + changed per step × addition cost)``
+    (:mod:`roofline`). Every kernel's step counts and Q bits are checked equal (they are exact)
+    before a number is reported.
     """
+    from roofline import addition_cost_ns, counting_run, roofline_steps_per_second
+
     from landmark_rl.agents import LearningParams
-    from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
+    from landmark_rl.agents.kernels import KERNELS, choose_kernel, run_with_params
     from landmark_rl.agents.params import rule_of
     from landmark_rl.domains import DEFAULT_EPISODES, load_domain
 
@@ -80,13 +85,17 @@ def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
     mask = model.designer_landmark_mask
     params = LearningParams()
     epsilons = params.epsilons(DEFAULT_EPISODES.get(domain, 2000))
+    ones = np.ones_like(epsilons)
     shape = (model.n_observations, model.n_actions)
+    chosen = choose_kernel(model.kernel_arrays, rule, params.gamma, params.lam)
     for name in KERNELS:  # compile or load every kernel first
         run_with_params(model, rule, params, np.zeros(shape), mask, epsilons[:1],
                         np.random.default_rng(), kernel=name)  # fmt: skip
     _floor_call(model, rule, params, np.zeros(shape), mask, epsilons[:1], np.random.default_rng())
-    rates: dict[str, list[float]] = {name: [] for name in (*KERNELS, "floor")}
-    mean_steps = []
+    counting_run(model, rule, params, mask, epsilons[:1], 0)
+    add_ns = addition_cost_ns()
+    rates: dict[str, list[float]] = {name: [] for name in (*KERNELS, "floor", "pure", "roofline")}
+    mean_steps, changed_per_step = [], []
     for seed in range(repeats):
         results = {}
         for name in KERNELS:
@@ -95,31 +104,50 @@ def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
             batch = run_with_params(
                 model, rule, params, q, mask, epsilons, np.random.default_rng(seed), kernel=name
             )
-            rates[name].append(batch.steps.sum() / (time.process_time() - t0))
+            rates[name].append(_rate(batch.steps, time.process_time() - t0))
             results[name] = (batch.steps, q)
-        steps, q = results[DEFAULT_KERNEL[rule]]
+        steps, q = results[chosen]
         for name, (other_steps, other_q) in results.items():
             if not (np.array_equal(other_steps, steps) and
                     np.array_equal(other_q.view(np.int64), q.view(np.int64))):  # fmt: skip
-                raise AssertionError(f"{name} differs from the default on {domain} {algorithm}")
+                raise AssertionError(f"{name} differs from {chosen} on {domain} {algorithm}")
         mean_steps.append(steps.mean())
         t0 = time.process_time()
         floor_steps = _floor_call(
             model, rule, params, q.copy(), mask, epsilons, np.random.default_rng(seed)
         )
-        rates["floor"].append(floor_steps.sum() / (time.process_time() - t0))
+        rates["floor"].append(_rate(floor_steps, time.process_time() - t0))
+        t0 = time.process_time()
+        pure_steps = _floor_call(
+            model, rule, params, q.copy(), mask, ones, np.random.default_rng(seed)
+        )
+        rates["pure"].append(_rate(pure_steps, time.process_time() - t0))
+        count_steps, _, changed, count_q = counting_run(model, rule, params, mask, epsilons, seed)
+        if not np.array_equal(count_q.view(np.int64), q.view(np.int64)):
+            raise AssertionError(f"the counting twin differs on {domain} {algorithm}")
+        changed_per_step.append(changed / count_steps.sum())
+        rates["roofline"].append(
+            roofline_steps_per_second(rates["floor"][-1], changed_per_step[-1], add_ns)
+        )
     med = {name: statistics.median(values) for name, values in rates.items()}
-    default, previous = DEFAULT_KERNEL[rule], PREVIOUS_DEFAULT[rule]
+    # Ratios per seed, then the median: each seed's numbers were taken side by side.
+    per_seed = {
+        "vs_roofline": [k / r for k, r in zip(rates[chosen], rates["roofline"], strict=True)],
+        "vs_floor": [k / f for k, f in zip(rates[chosen], rates["floor"], strict=True)],
+    }
     return {
-        "default_kernel": default,
-        "previous_kernel": previous,
-        "floor": med["floor"],
+        "chosen_kernel": chosen,
         **{f"kernel_{name}": med[name] for name in KERNELS},
-        "default": med[default],
-        "previous": med[previous],
-        "default_vs_previous": med[default] / med[previous],
-        "default_vs_floor": med[default] / med["floor"],
+        "chosen": med[chosen],
+        "roofline": med["roofline"],
+        "floor": med["floor"],
+        "pure": med["pure"],
+        "chosen_vs_roofline": statistics.median(per_seed["vs_roofline"]),
+        "chosen_vs_floor": statistics.median(per_seed["vs_floor"]),
+        "changed_additions_per_step": statistics.median(changed_per_step),
+        "addition_ns": add_ns,
         "mean_steps": float(np.mean(mean_steps)),
+        "repeats": repeats,
     }
 
 

@@ -3,9 +3,12 @@
 :func:`floor_kernel` takes the kernels' arguments and does what they do per step except learning:
 the same successor, observation and reward look-ups (``sample_row`` on the same CSR arrays), the
 same ε-greedy action with uniform tie-breaking on a *fixed* Q table, the same episode ends
-(terminal, ``max_steps``) and the same per-episode outputs. Its steps per second bound what any
-learning kernel can reach on the machine; ``benchmarks/kernel.py`` runs it on the final Q of the
-learning run with the same seed and ε schedule, so that its episodes look like the trained ones.
+(terminal, ``max_steps``) and the same per-episode outputs. Every helper is inlined at numba's IR
+level (no compiled call per step: an out-of-line ``select_action`` call costs more than the rest
+of a step), so its steps per second bound what any learning kernel can reach on the machine.
+``benchmarks/kernel.py`` runs it on the final Q of the learning run with the same seed and ε
+schedule, so that its episodes look like the trained ones, and with ε = 1 (every action uniform:
+the *pure simulation*, no Q read at all).
 """
 
 from __future__ import annotations
@@ -15,10 +18,16 @@ from numba import njit
 from landmark_rl.agents.kernels import (
     batch_outputs,
     env_step,
-    select_action,
+    explores,
     sim_arrays,
     start_episode,
 )
+from landmark_rl.agents.kernels import explore_action as _explore_action
+from landmark_rl.agents.kernels import greedy_action as _greedy_action
+
+# The kernels' own action helpers, compiled again to be inlined: one source, no call per step.
+explore_action = njit(cache=True, inline="always")(_explore_action.py_func)
+greedy_action = njit(cache=True, inline="always")(_greedy_action.py_func)
 
 
 @njit(cache=True)
@@ -45,7 +54,10 @@ def floor_kernel(  # pragma: no cover - compiled
     for episode in range(epsilons.shape[0]):
         epsilon = epsilons[episode]
         s, o = start_episode(rng, env, start_ptr)
-        a = select_action(rng, q, o, n_actions, epsilon)
+        if explores(rng, epsilon):
+            a = explore_action(rng, n_actions)
+        else:
+            a = greedy_action(rng, q, o, n_actions)
         t = 0
         total = 0.0
         while True:
@@ -58,7 +70,10 @@ def floor_kernel(  # pragma: no cover - compiled
             if is_done:
                 success[episode] = env.goal[s2]
                 break
-            a2 = select_action(rng, q, o2, n_actions, epsilon)
+            if explores(rng, epsilon):
+                a2 = explore_action(rng, n_actions)
+            else:
+                a2 = greedy_action(rng, q, o2, n_actions)
             if t >= max_steps:
                 break
             s = s2

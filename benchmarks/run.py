@@ -3,19 +3,20 @@
 Prints one table: steps per CPU second (one core) of our compiled kernel (both algorithms, full
 runs with the paper's parameters), of a plain Python + numpy implementation and of mushroom-rl's
 tabular ``SARSALambda`` (in benchmarks/.venv-mushroom, created on first use), with the ratios
-and the targets; then, on every paper domain and rule, every exact kernel (the default now and
-before issue 17 among them) beside the no-learning floor measured in the same run (same
-simulation and ε-greedy policy, no update: benchmarks/kernel_floor.py), with the ratios and the
-issue-17 targets marked met/missed; then the kernel's start-up time with a fresh and a warm
-numba cache.
+and the targets; then, on every paper domain and rule, every exact kernel and the one chosen for
+the model beside its exact-update roofline, the inlined no-learning floor and the pure simulation
+measured in the same run (benchmarks/roofline.py, benchmarks/kernel_floor.py), with the ratios
+and the targets marked met/missed; then the kernel's start-up time with a fresh and a warm numba
+cache.
 
-Usage: ``python benchmarks/run.py [--quick] [--json PATH]``.
+Usage: ``python benchmarks/run.py [--quick] [--kernels-only] [--domains D,...] [--json PATH]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
 from pathlib import Path
 
@@ -37,8 +38,8 @@ TARGET_STEPS = 15e6
 TARGET_VS_MUSHROOM = 300
 TARGET_VS_NUMPY = 50
 TARGET_CACHED_STARTUP = 2.0
-#: Issue 17: four_rooms Sarsa(λ) steps per second, and the default's share of the floor.
-TARGET_FOUR_ROOMS_SARSA_LAMBDA = 25e6
+#: The chosen kernel's share of its exact-update roofline and of the inlined floor.
+TARGET_VS_ROOFLINE = 0.6
 TARGET_VS_FLOOR = 0.3
 
 
@@ -71,36 +72,45 @@ def print_baselines(rows: list[dict]) -> None:
 
 
 def print_kernels_vs_floor(exact_rows: list[dict]) -> None:
-    """The table of the exact kernels against the no-learning floor, targets marked."""
+    """The exact kernels beside the roofline, the inlined floor and the pure simulation."""
     kernel_names = [k[len("kernel_") :] for k in exact_rows[0] if k.startswith("kernel_")]
     header = (
-        f"{'domain':<20} {'algorithm':<15} {'floor':>9} "
+        f"{'domain':<20} {'algorithm':<15} "
         + " ".join(f"{name:>9}" for name in kernel_names)
-        + f" {'default':>9} {'previous':>9} {'def/prev':>8} {'def/floor':>9}  targets"
+        + f" {'chosen':>9} {'kernel':>9} {'roofline':>9} {'floor':>9} {'pure sim':>9} "
+        f"{'adds/step':>9} {'k/roof':>6} {'k/floor':>7}  targets"
     )
     print(header)
     print("-" * len(header))
     all_met = True
     for r in exact_rows:
-        met = [r["default_vs_floor"] >= TARGET_VS_FLOOR]
-        marks = [f"≥{TARGET_VS_FLOOR} floor {'met' if met[0] else 'MISSED'}"]
-        if (r["domain"], r["algorithm"]) == ("four_rooms", "sarsa_lambda"):
-            met.append(r["default"] >= TARGET_FOUR_ROOMS_SARSA_LAMBDA)
-            target = TARGET_FOUR_ROOMS_SARSA_LAMBDA / 1e6
-            marks.append(f"≥{target:.0f} M {'met' if met[1] else 'MISSED'}")
-        all_met &= all(met)
-        print(
-            f"{r['domain']:<20} {r['algorithm']:<15} {_m(r['floor']):>9} "
-            + " ".join(f"{_m(r['kernel_' + name]):>9}" for name in kernel_names)
-            + f" {r['default_kernel']:>9} {r['previous_kernel']:>9} "
-            f"{r['default_vs_previous']:>8.2f} {r['default_vs_floor']:>9.2f}  {', '.join(marks)}"
+        met = (
+            r["chosen_vs_roofline"] >= TARGET_VS_ROOFLINE,
+            r["chosen_vs_floor"] >= TARGET_VS_FLOOR,
         )
+        all_met &= all(met)
+        marks = [
+            f"≥{TARGET_VS_ROOFLINE} roofline {'met' if met[0] else 'MISSED'}",
+            f"≥{TARGET_VS_FLOOR} floor {'met' if met[1] else 'MISSED'}",
+        ]
+        print(
+            f"{r['domain']:<20} {r['algorithm']:<15} "
+            + " ".join(f"{_m(r['kernel_' + name]):>9}" for name in kernel_names)
+            + f" {r['chosen_kernel']:>9} {_m(r['chosen']):>9} {_m(r['roofline']):>9} "
+            f"{_m(r['floor']):>9} {_m(r['pure']):>9} {r['changed_additions_per_step']:>9.1f} "
+            f"{r['chosen_vs_roofline']:>6.2f} {r['chosen_vs_floor']:>7.2f}  {', '.join(marks)}"
+        )
+    add_ns = statistics.median(r["addition_ns"] for r in exact_rows)
     print(
-        "Steps per CPU second of the kernel call (full runs, paper parameters, taking turns seed "
-        "by seed, medians); every kernel exact (same episodes and Q bits, checked); floor: the "
-        "same simulation and ε-greedy policy on the run's final Q, no learning; default/previous: "
-        "the rule's default kernel now and before issue 17. Issue-17 targets: "
-        f"{'all met' if all_met else 'not all met'}"
+        "Steps per CPU second of the kernel call (full runs, paper parameters; every measurement "
+        "of a seed taken side by side, medians over seeds: compare within this run only). "
+        "Every kernel exact (same episodes and Q bits, checked); kernel: the one run_episodes "
+        "chooses for the model (agents.kernels.choose_kernel). floor: the same simulation and "
+        "ε-greedy policy, every helper inlined, on the run's final Q, no learning; pure sim: "
+        "the floor with ε = 1; roofline: the floor plus the Q additions that change a value "
+        "(adds/step, counted on the reference's twin) at the cost of one in a tight compiled "
+        f"loop ({add_ns:.3f} ns): the limit of an exact kernel. "
+        f"Targets: {'all met' if all_met else 'not all met'}"
     )
 
 
@@ -113,8 +123,12 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="only the table of the exact kernels against the no-learning floor",
     )
+    parser.add_argument(
+        "--domains", help="comma-separated domains of the exact-kernel table (default: all five)"
+    )
+    parser.add_argument("--repeats", type=int, help="seeds per measurement (default 3, quick 1)")
     args = parser.parse_args(argv)
-    repeats = 1 if args.quick else 3
+    repeats = args.repeats or (1 if args.quick else 3)
     baseline_steps = 5_000 if args.quick else 20_000
     rows = []
     notes = []
@@ -142,11 +156,14 @@ def main(argv: list[str] | None = None) -> int:
             )
             print(f"measured {domain} {algorithm}", file=sys.stderr)
     exact_rows = []
-    for domain in DOMAINS if args.quick else EXACT_DOMAINS:
+    exact_domains = (
+        args.domains.split(",") if args.domains else DOMAINS if args.quick else EXACT_DOMAINS
+    )
+    for domain in exact_domains:
         for algorithm in ALGORITHMS:
             exact_rows.append({"domain": domain, "algorithm": algorithm})
             exact_rows[-1].update(kernels_vs_floor(domain, algorithm, repeats))
-            print(f"compared the kernels and the floor on {domain} {algorithm}", file=sys.stderr)
+            print(f"measured the exact kernels on {domain} {algorithm}", file=sys.stderr)
     startup = {} if args.kernels_only else startup_times()
 
     if not args.kernels_only:

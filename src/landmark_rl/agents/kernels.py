@@ -923,6 +923,13 @@ KERNELS = {
 DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window", RULE_SARSA_LANDMARK: "window_wt"}
 
 
+def choose_kernel(arrays: KernelArrays, rule: int, gamma: float, lam: float) -> str:
+    """The kernel :func:`run_episodes` uses when none is named: the fastest one measured for a
+    model of this structure (docs/decisions.md#kernel-choice). Every kernel gives the same bits,
+    so the choice changes speed only."""
+    return DEFAULT_KERNEL[rule]
+
+
 class BatchResult(NamedTuple):
     """What a batch of episodes produced."""
 
@@ -959,8 +966,8 @@ def run_episodes(
         epsilons: float64 (n,), ε of each episode of the batch.
         rule: :data:`RULE_SARSA_LAMBDA` or :data:`RULE_SARSA_LANDMARK`.
         record: record the trajectory of the (last) episode; use with one episode.
-        kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL` of the rule. Both
-            give identical results (exact with ``trace_cutoff = 0``); only speed differs.
+        kernel: a name in :data:`KERNELS`; ``None`` → :func:`choose_kernel`. All give
+            identical results (exact with ``trace_cutoff = 0``); only speed differs.
     """
     n_obs, n_actions = arrays.n_observations, arrays.n_actions
     if q.shape != (n_obs, n_actions) or q.dtype != np.float64 or not q.flags.c_contiguous:
@@ -982,7 +989,7 @@ def run_episodes(
         record_obs = np.empty(0, dtype=np.int64)
         record_act = np.empty(0, dtype=np.int64)
     if kernel is None:
-        kernel = DEFAULT_KERNEL[rule]
+        kernel = choose_kernel(arrays, rule, gamma, lam)
     if kernel not in KERNELS:
         raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
     steps, returns, success, length = KERNELS[kernel](

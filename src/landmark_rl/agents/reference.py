@@ -48,6 +48,9 @@ class TabularSarsa:
         # Python lists of floats: IEEE doubles like numpy's, and much faster to index one by one.
         self.q = [0.0] * n_pairs if q is None else [float(x) for x in np.ravel(q)]
         self.trace = [0.0] * n_pairs
+        # Counted for the benchmarks' exact-update roofline; they change nothing.
+        self.additions = 0  # additions of eq. (3)/(6) performed (non-zero trace)
+        self.changed_additions = 0  # of those, the ones that changed the Q value
 
     def q_table(self) -> np.ndarray:
         """The Q table as an (O, A) float64 array."""
@@ -93,7 +96,11 @@ class TabularSarsa:
         q = self.q
         for p in range(len(q)):
             if trace[p] != 0.0:  # adding step * 0 would change nothing
-                q[p] += step * trace[p]  # eq. (3) / (6)
+                new = q[p] + step * trace[p]  # eq. (3) / (6)
+                self.additions += 1
+                if new != q[p]:
+                    self.changed_additions += 1
+                q[p] = new
 
 
 def reference_run(
@@ -104,10 +111,13 @@ def reference_run(
     epsilons: np.ndarray,
     rng: np.random.Generator,
     q: np.ndarray | None = None,
+    counts: dict[str, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Run ``len(epsilons)`` episodes on ``model`` in plain Python.
 
-    Returns (steps, returns, success, q) with q the final (O, A) table.
+    Returns (steps, returns, success, q) with q the final (O, A) table. When ``counts`` is
+    given, its ``"additions"`` and ``"changed_additions"`` are set to the number of Q additions
+    performed and of those that changed a value (the benchmarks' exact-update roofline).
     """
     ka = model.kernel_arrays
     n_actions = model.n_actions
@@ -146,6 +156,9 @@ def reference_run(
             s, o, a = s2, o2, a2
         steps[episode] = t
         returns[episode] = total
+    if counts is not None:
+        counts["additions"] = learner.additions
+        counts["changed_additions"] = learner.changed_additions
     return steps, returns, success, learner.q_table()
 
 
