@@ -18,7 +18,12 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-MUSHROOM_VENV = HERE / ".venv-mushroom"
+#: mushroom-rl's own venv, made on first use and kept between runs: under the temporary directory
+#: (or ``LANDMARK_RL_BENCH_DIR``), never in the checkout.
+MUSHROOM_VENV = (
+    Path(os.environ.get("LANDMARK_RL_BENCH_DIR") or tempfile.gettempdir())
+    / "landmark-rl-venv-mushroom"
+)
 MUSHROOM_DRIVER = HERE / "kernel_mushroom_driver.py"
 sys.path.insert(0, str(HERE))
 
@@ -166,12 +171,12 @@ def numpy_speed(domain: str, algorithm: str, n_steps: int = 20_000) -> dict:
 
 
 def ensure_mushroom_venv() -> tuple[bool, str]:
-    """Create benchmarks/.venv-mushroom with mushroom-rl if missing; (ok, why not)."""
+    """Create :data:`MUSHROOM_VENV` with mushroom-rl if missing; (ok, why not)."""
     python = MUSHROOM_VENV / "bin" / "python"
     check = [str(python), "-c", "import mushroom_rl.algorithms.value, mushroom_rl.core"]
     if python.exists() and subprocess.run(check, capture_output=True).returncode == 0:
         return True, ""
-    print("creating benchmarks/.venv-mushroom (pip install mushroom-rl) ...", file=sys.stderr)
+    print(f"creating {MUSHROOM_VENV} (pip install mushroom-rl) ...", file=sys.stderr)
     made = subprocess.run([sys.executable, "-m", "venv", str(MUSHROOM_VENV)], capture_output=True)
     if made.returncode != 0:
         return False, "venv creation failed: " + made.stderr.decode()[-300:]

@@ -1,4 +1,4 @@
-"""Driver run inside benchmarks/.venv-mushroom: mushroom-rl's tabular SARSALambda on our model.
+"""mushroom-rl's tabular SARSALambda on our model, run inside its venv (kernel.MUSHROOM_VENV).
 
 Usage: ``python kernel_mushroom_driver.py MODEL.npz N_STEPS`` → prints one JSON line with
 ``steps`` and ``cpu_seconds``. The .npz holds a FinitePOMDP's arrays (written by

@@ -2,12 +2,12 @@
 
 Prints one table: steps per CPU second (one core) of our compiled kernel (both algorithms, full
 runs with the paper's parameters), of a plain Python + numpy implementation and of mushroom-rl's
-tabular ``SARSALambda`` (in benchmarks/.venv-mushroom, created on first use), with the ratios
-and the targets; then, on every paper domain and rule, every exact kernel and the one chosen for
-the model beside its exact-update roofline, the inlined no-learning floor and the pure simulation
-measured in the same run (benchmarks/roofline.py, benchmarks/kernel_floor.py), with the ratios
-and the targets marked met/missed; then the kernel's start-up time with a fresh and a warm numba
-cache.
+tabular ``SARSALambda`` (in its own venv under the temporary directory, made on first use), with
+the ratios and the targets; then, on every paper domain and rule, every exact kernel and the one
+chosen for the model beside its exact-update roofline, the inlined no-learning floor and the pure
+simulation measured in the same run (benchmarks/roofline.py, benchmarks/kernel_floor.py), with
+the ratios and the targets marked met/missed; then the kernel's start-up time with a fresh and a
+warm numba cache.
 
 Usage: ``python benchmarks/run.py [--quick] [--kernels-only] [--domains D,...] [--json PATH]``.
 """

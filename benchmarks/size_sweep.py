@@ -7,12 +7,17 @@ For every size a fresh subprocess writes a ``rooms × rooms`` grid of rooms
 episodes: steps per CPU second of the learning kernel (``learning_cpu_seconds``, without
 identification or compilation) and identification CPU time per episode. four_rooms is measured
 the same way in the same run, once before and once after the sweep, as the baseline of the
-"steps/s within 30 % of four_rooms's" target. Prints a table and saves a log-log plot
-(``size_sweep.png`` / ``.svg``).
+"steps/s within 30 % of four_rooms's" target. Every map is learned at the same episode length:
+ε = 1 (uniform actions) and episodes truncated at ``--max-steps`` (200), so that the per-episode
+costs (one kernel call and one identification per episode with discovery) weigh alike; the
+table prints the mean episode length beside the rate. Prints a table and saves a log-log plot
+(``size_sweep.png`` / ``.svg``) into ``--out`` (default: a new temporary directory; the sweep
+writes nothing into the checkout).
 
 Usage::
 
-    python benchmarks/size_sweep.py [--max-states N] [--episodes N] [--out DIR] [--json PATH]
+    python benchmarks/size_sweep.py [--max-states N] [--episodes N] [--max-steps N] [--out DIR]
+        [--json PATH]
 
 ``--max-states 20000`` is the quick run (a few seconds per size).
 """
@@ -21,8 +26,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -43,8 +50,8 @@ import json, os, resource, sys, tempfile, time
 def peak_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
-rooms, room_size, episodes = (int(x) for x in sys.argv[1:4])
-from landmark_rl.agents import learn
+rooms, room_size, episodes, max_steps = (int(x) for x in sys.argv[1:5])
+from landmark_rl.agents import LearningParams, learn
 from landmark_rl.domains import load_domain
 from landmark_rl.domains.generator import room_grid_text
 from landmark_rl.domains.mapfile import load_map
@@ -63,15 +70,16 @@ else:
         load_seconds = time.perf_counter() - t0
     name = f"{rooms}x{rooms} rooms"
 load_mib = peak_mib()
+params = LearningParams(epsilon_schedule="constant", epsilon_start=1.0, max_steps=max_steps)
 t0 = time.perf_counter()
-result = learn(model, "sarsa_landmark_ddcf", episodes=episodes, seed=0)
+result = learn(model, "sarsa_landmark_ddcf", episodes=episodes, seed=0, params=params)
 learn_wall = time.perf_counter() - t0
 steps = int(result.steps.sum())
 print(json.dumps({
     "name": name, "rooms": rooms, "states": model.n_states,
     "observations": model.n_observations, "load_seconds": load_seconds,
     "base_mib": base_mib, "load_peak_mib": load_mib, "peak_mib": peak_mib(),
-    "episodes": episodes, "steps": steps,
+    "episodes": episodes, "steps": steps, "mean_episode_steps": steps / episodes,
     "steps_per_second": steps / max(result.learning_cpu_seconds, 1e-9),
     "identification_seconds_per_episode":
         result.discovery.identification_cpu_seconds / episodes,
@@ -80,14 +88,18 @@ print(json.dumps({
 """
 
 
-def measure(rooms: int, episodes: int) -> dict:
+#: Episode length of every map of the sweep (ε = 1: almost every episode is truncated there).
+MAX_STEPS = 200
+
+
+def measure(rooms: int, episodes: int, max_steps: int = MAX_STEPS) -> dict:
     """One size in its own process (``rooms`` = 0: four_rooms)."""
     env_path = str(REPO / "src")
     run = subprocess.run(
-        [sys.executable, "-c", _CHILD, str(rooms), str(ROOM_SIZE), str(episodes)],
+        [sys.executable, "-c", _CHILD, str(rooms), str(ROOM_SIZE), str(episodes), str(max_steps)],
         capture_output=True,
         text=True,
-        env={**__import__("os").environ, "PYTHONPATH": env_path},
+        env={**os.environ, "PYTHONPATH": env_path},
     )
     if run.returncode != 0:
         raise RuntimeError(f"size {rooms}: {run.stderr.strip().splitlines()[-1:]}")
@@ -102,7 +114,8 @@ def states_of(rooms: int) -> int:
 def print_table(rows: list[dict], baseline: float) -> None:
     header = (
         f"{'map':<16} {'states':>10} {'obs':>5} {'load s':>8} {'base MiB':>9} "
-        f"{'load MiB':>9} {'peak MiB':>9} {'steps/s':>10} {'vs 4rooms':>9} {'ident ms/ep':>11}"
+        f"{'load MiB':>9} {'peak MiB':>9} {'steps/ep':>8} {'steps/s':>10} {'vs 4rooms':>9} "
+        f"{'ident ms/ep':>11}"
     )
     print(header)
     print("-" * len(header))
@@ -110,7 +123,7 @@ def print_table(rows: list[dict], baseline: float) -> None:
         print(
             f"{r['name']:<16} {r['states']:>10,} {r['observations']:>5} "
             f"{r['load_seconds']:>8.2f} {r['base_mib']:>9.0f} {r['load_peak_mib']:>9.0f} "
-            f"{r['peak_mib']:>9.0f} "
+            f"{r['peak_mib']:>9.0f} {r['mean_episode_steps']:>8.1f} "
             f"{r['steps_per_second'] / 1e6:>8.2f} M {r['steps_per_second'] / baseline:>9.2f} "
             f"{r['identification_seconds_per_episode'] * 1e3:>11.2f}"
         )
@@ -149,15 +162,21 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-states", type=int, default=1_100_000, help="largest map measured")
     parser.add_argument("--episodes", type=int, default=20, help="learning episodes per size")
-    parser.add_argument("--out", type=Path, default=HERE / "out", help="directory of the plot")
+    parser.add_argument(
+        "--max-steps", type=int, default=MAX_STEPS, help="episode length of every map"
+    )
+    parser.add_argument(
+        "--out", type=Path, help="directory of the plot (default: a new temporary directory)"
+    )
     parser.add_argument("--json", type=Path, help="also write the rows here")
     args = parser.parse_args(argv)
+    out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="size-sweep-"))
     sizes = [k for k in ROOMS if states_of(k) <= args.max_states]
-    rows = [measure(0, args.episodes)]
+    rows = [measure(0, args.episodes, args.max_steps)]
     for k in sizes:
-        rows.append(measure(k, args.episodes))
+        rows.append(measure(k, args.episodes, args.max_steps))
         print(f"measured {rows[-1]['name']}", file=sys.stderr, flush=True)
-    rows.append(measure(0, args.episodes))
+    rows.append(measure(0, args.episodes, args.max_steps))
     four_rooms = [r for r in rows if r["rooms"] == 0]
     baseline = sum(r["steps_per_second"] for r in four_rooms) / len(four_rooms)
     grids = [r for r in rows if r["rooms"] > 0]
@@ -176,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{TARGET_STEPS_RATIO:g} × four_rooms {word[2]}"
             )
     if grids:
-        print("plot:", ", ".join(plot(rows, args.out)))
+        print("plot:", ", ".join(str(out / name) for name in plot(rows, out)))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     return 0
