@@ -9,7 +9,8 @@ simulation measured in the same run (benchmarks/roofline.py, benchmarks/kernel_f
 the ratios and the targets marked met/missed; then the kernel's start-up time with a fresh and a
 warm numba cache.
 
-Usage: ``python benchmarks/run.py [--quick] [--kernels-only] [--domains D,...] [--json PATH]``.
+Usage: ``python benchmarks/run.py [--quick] [--kernels-only] [--domains D,...] [--repeats N]
+[--markdown] [--json PATH]``.
 """
 
 from __future__ import annotations
@@ -105,13 +106,31 @@ def print_kernels_vs_floor(exact_rows: list[dict]) -> None:
         "Steps per CPU second of the kernel call (full runs, paper parameters; every measurement "
         "of a seed taken side by side, medians over seeds: compare within this run only). "
         "Every kernel exact (same episodes and Q bits, checked); kernel: the one run_episodes "
-        "chooses for the model (agents.kernels.choose_kernel). floor: the same simulation and "
+        "uses when none is named (agents.kernels.DEFAULT_KERNEL). floor: the same simulation and "
         "ε-greedy policy, every helper inlined, on the run's final Q, no learning; pure sim: "
         "the floor with ε = 1; roofline: the floor plus the Q additions that change a value "
         "(adds/step, counted on the reference's twin) at the cost of one in a tight compiled "
         f"loop ({add_ns:.3f} ns): the limit of an exact kernel. "
         f"Targets: {'all met' if all_met else 'not all met'}"
     )
+
+
+def markdown_kernels_vs_floor(exact_rows: list[dict]) -> str:
+    """The README's table of the chosen kernel against its limits (M steps per CPU second)."""
+    names = {"sarsa_lambda": "Sarsa(λ)", "sarsa_landmark": "SarsaLandmark"}
+    lines = [
+        "| domain | rule | kernel | roofline | inlined floor | pure simulation | changed "
+        "additions / step | kernel / roofline | kernel / floor |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in exact_rows:
+        lines.append(
+            f"| {r['domain']} | {names.get(r['algorithm'], r['algorithm'])} | "
+            f"{r['chosen'] / 1e6:.1f} | {r['roofline'] / 1e6:.1f} | {r['floor'] / 1e6:.1f} | "
+            f"{r['pure'] / 1e6:.1f} | {r['changed_additions_per_step']:.1f} | "
+            f"{r['chosen_vs_roofline']:.2f} | {r['chosen_vs_floor']:.2f} |"
+        )
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -127,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
         "--domains", help="comma-separated domains of the exact-kernel table (default: all five)"
     )
     parser.add_argument("--repeats", type=int, help="seeds per measurement (default 3, quick 1)")
+    parser.add_argument(
+        "--markdown", action="store_true", help="also print the README's table of the kernels"
+    )
     args = parser.parse_args(argv)
     repeats = args.repeats or (1 if args.quick else 3)
     baseline_steps = 5_000 if args.quick else 20_000
@@ -170,6 +192,9 @@ def main(argv: list[str] | None = None) -> int:
         print_baselines(rows)
         print()
     print_kernels_vs_floor(exact_rows)
+    if args.markdown:
+        print()
+        print(markdown_kernels_vs_floor(exact_rows))
     if not args.kernels_only:
         for label in ("cold", "cached"):
             s = startup[label]

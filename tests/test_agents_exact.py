@@ -60,6 +60,25 @@ def test_the_default_learner_has_no_cutoff():
     assert set(DEFAULT_KERNEL) == set(RULES) and set(DEFAULT_KERNEL.values()) <= set(KERNELS)
 
 
+@pytest.mark.parametrize("rule", RULES)
+def test_without_a_kernel_name_run_episodes_runs_the_chosen_kernel(monkeypatch, rule):
+    # The chosen-kernel path: kernel=None runs DEFAULT_KERNEL[rule], the kernel every
+    # bit-identity test here also runs by name (and which the benchmark reports as "kernel").
+    import landmark_rl.agents.kernels as kernels
+
+    called = []
+    chosen = KERNELS[DEFAULT_KERNEL[rule]]
+
+    def recording(*args):
+        called.append(DEFAULT_KERNEL[rule])
+        return chosen(*args)
+
+    monkeypatch.setitem(kernels.KERNELS, DEFAULT_KERNEL[rule], recording)
+    model = slow_goal_pomdp(1)
+    kernel(model, rule, LearningParams(max_steps=50), np.zeros(4, bool), [0.3], 0, None)
+    assert called == [DEFAULT_KERNEL[rule]]
+
+
 def test_unknown_kernel_is_an_error():
     model = slow_goal_pomdp(0)
     with pytest.raises(LandmarkRLError, match="kernel must be one of lazy, live_list"):

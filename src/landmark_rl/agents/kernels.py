@@ -16,9 +16,8 @@ Four interchangeable kernels (:data:`KERNELS`), bit-identical to each other and,
 positive ``trace_cutoff`` drops traces below it (the reference applies the same rule), an opt-in
 approximation. :func:`lazy_kernel` reads traces from a table by age and applies Q updates lazily,
 pair by pair, when a Q value is read; :func:`live_list_kernel` updates the live traces eagerly;
-:func:`window_kernel` and :func:`window_wt_kernel` (the defaults since issue 17,
-:data:`DEFAULT_KERNEL`) update the traces of the last ``WINDOW`` steps eagerly in one vectorised
-loop and older ones lazily.
+:func:`window_kernel` and :func:`window_wt_kernel` (the default, :data:`DEFAULT_KERNEL`) update
+the traces of the last ``WINDOW`` steps eagerly in one loop and older ones lazily.
 """
 
 from __future__ import annotations
@@ -638,12 +637,13 @@ def window_wt_kernel(  # pragma: no cover - compiled
 ):
     """:func:`window_kernel` with ``q`` kept current for every pair (the window writes through).
 
-    Same window of young traces and lazy old ones, but after the slot loop every slot's Q is
-    stored back to ``q`` (a scatter of the window's values), and ``done[p]`` is ``_NONE_PENDING``
+    Same window of young traces and lazy old ones, but the slot loop updates the young pairs' Q in
+    ``q`` itself (a gather and a scatter per slot), and ``done[p]`` is ``_NONE_PENDING``
     for a pair in the window or without a trace: a read is then ``q[p]`` after one test
     (``done[p] < t - 1`` → catch up), with no slot look-up, and ε-greedy reads the Q row in
-    place. It pays the scatter per step and saves the look-ups per read: the faster kernel when
-    the window holds few pairs (SarsaLandmark, whose traces die at landmarks).
+    place. It pays the gather and scatter per slot and saves the look-ups per read: measured the
+    faster kernel on every paper domain and rule but Sarsa(λ) on zigzag
+    (docs/decisions.md#kernel-choice).
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
     n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
@@ -652,7 +652,7 @@ def window_wt_kernel(  # pragma: no cover - compiled
     landmark_rule, decay = trace_decay(rule, gamma, lam)
     table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
     n_pairs = q.shape[0]
-    K, mask_r, ring, slot_of, slot_pair, slot_e, slot_q = window_arrays(n_pairs, n_table)
+    K, mask_r, ring, slot_of, slot_pair, slot_e, _ = window_arrays(n_pairs, n_table)
     n_slots = 0
     visit = np.full(n_pairs, -1, dtype=np.int64)
     done = np.full(n_pairs, _NONE_PENDING, dtype=np.int64)
@@ -736,7 +736,6 @@ def window_wt_kernel(  # pragma: no cover - compiled
                                 last_p = slot_pair[n_slots]
                                 slot_pair[j] = last_p
                                 slot_e[j] = slot_e[n_slots]
-                                slot_q[j] = slot_q[n_slots]
                                 slot_of[last_p] = j
                 j = slot_of[pair]
                 if j >= 0:
@@ -746,15 +745,15 @@ def window_wt_kernel(  # pragma: no cover - compiled
                         last_p = slot_pair[n_slots]
                         slot_pair[j] = last_p
                         slot_e[j] = slot_e[n_slots]
-                        slot_q[j] = slot_q[n_slots]
                         slot_of[last_p] = j
-                # eq. (2)/(5) then (3)/(6) for every young trace, then Q written through.
+                # eq. (2)/(5) then (3)/(6) for every young trace, on q in place: one pass, a
+                # gather and a scatter per slot, measured faster than a contiguous copy of the
+                # window's Q written back after the loop (two passes).
                 for i in range(n_slots):
                     e = slot_e[i] * decay
                     slot_e[i] = e
-                    slot_q[i] = slot_q[i] + step * e
-                for i in range(n_slots):
-                    q[slot_pair[i]] = slot_q[i]
+                    p = slot_pair[i]
+                    q[p] = q[p] + step * e
             if visit[pair] < 0:
                 live[n_live] = pair
                 n_live += 1
@@ -765,7 +764,6 @@ def window_wt_kernel(  # pragma: no cover - compiled
             slot_of[pair] = n_slots
             slot_pair[n_slots] = pair
             slot_e[n_slots] = 1.0
-            slot_q[n_slots] = qn
             n_slots += 1
             ring[t & mask_r] = pair
             if is_done:
@@ -813,10 +811,9 @@ def live_list_kernel(  # pragma: no cover - compiled
 
     Every step multiplies each live trace by the decay, swap-removes it once it is 0 (or below
     ``trace_cutoff``) and adds α·δ·η to its pair: plainly the reference's operations, restricted
-    to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. It was the
-    default for SarsaLandmark from issue 11 to issue 17 (its traces die at every landmark, so the
-    list stays short; docs/decisions.md#kernels). Before issue 11 it was the only kernel, with
-    a default cutoff of 1e-8.
+    to the pairs whose trace is not 0, so with ``trace_cutoff = 0`` it is exact too. Short
+    lists (SarsaLandmark, whose traces die at every landmark) keep it quick; the window kernels
+    beat it on the paper domains (docs/decisions.md#kernels).
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
     n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
@@ -919,15 +916,13 @@ KERNELS = {
     "window": window_kernel,
     "window_wt": window_wt_kernel,
 }
-#: The faster kernel per rule, measured on the paper domains (docs/decisions.md#kernels).
-DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window", RULE_SARSA_LANDMARK: "window_wt"}
-
-
-def choose_kernel(arrays: KernelArrays, rule: int, gamma: float, lam: float) -> str:
-    """The kernel :func:`run_episodes` uses when none is named: the fastest one measured for a
-    model of this structure (docs/decisions.md#kernel-choice). Every kernel gives the same bits,
-    so the choice changes speed only."""
-    return DEFAULT_KERNEL[rule]
+#: The kernel :func:`run_episodes` uses when none is named, per rule: one kernel for every model,
+#: ``window_wt``, measured the fastest on 9 of the 10 paper domain × rule pairs and within 5 % of
+#: ``window`` on the tenth (zigzag, Sarsa(λ)), where no structural feature of the model (successors
+#: per row, observation noise, table size) separates it from four_rooms, on which ``window`` is
+#: 1.7× slower (docs/decisions.md#kernel-choice). Every kernel gives the same bits, so the choice
+#: changes speed only.
+DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window_wt", RULE_SARSA_LANDMARK: "window_wt"}
 
 
 class BatchResult(NamedTuple):
@@ -966,7 +961,7 @@ def run_episodes(
         epsilons: float64 (n,), ε of each episode of the batch.
         rule: :data:`RULE_SARSA_LAMBDA` or :data:`RULE_SARSA_LANDMARK`.
         record: record the trajectory of the (last) episode; use with one episode.
-        kernel: a name in :data:`KERNELS`; ``None`` → :func:`choose_kernel`. All give
+        kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL`. All give
             identical results (exact with ``trace_cutoff = 0``); only speed differs.
     """
     n_obs, n_actions = arrays.n_observations, arrays.n_actions
@@ -989,7 +984,7 @@ def run_episodes(
         record_obs = np.empty(0, dtype=np.int64)
         record_act = np.empty(0, dtype=np.int64)
     if kernel is None:
-        kernel = choose_kernel(arrays, rule, gamma, lam)
+        kernel = DEFAULT_KERNEL[rule]
     if kernel not in KERNELS:
         raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
     steps, returns, success, length = KERNELS[kernel](
