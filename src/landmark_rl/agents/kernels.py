@@ -643,7 +643,7 @@ def window_wt_kernel(  # pragma: no cover - compiled
     (``done[p] < t - 1`` → catch up), with no slot look-up, and ε-greedy reads the Q row in
     place. It pays the gather and scatter per slot and saves the look-ups per read: measured the
     faster kernel on every paper domain and rule but Sarsa(λ) on zigzag
-    (docs/decisions.md#kernel-choice).
+    (docs/decisions.md#kernels).
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
     n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
@@ -920,7 +920,7 @@ KERNELS = {
 #: ``window_wt``, measured the fastest on 9 of the 10 paper domain × rule pairs and within 5 % of
 #: ``window`` on the tenth (zigzag, Sarsa(λ)), where no structural feature of the model (successors
 #: per row, observation noise, table size) separates it from four_rooms, on which ``window`` is
-#: 1.7× slower (docs/decisions.md#kernel-choice). Every kernel gives the same bits, so the choice
+#: 1.7× slower (docs/decisions.md#kernels). Every kernel gives the same bits, so the choice
 #: changes speed only.
 DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window_wt", RULE_SARSA_LANDMARK: "window_wt"}
 
