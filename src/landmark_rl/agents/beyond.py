@@ -63,6 +63,14 @@ BEYOND_ALGORITHMS: dict[str, BeyondConfig] = {
     **_online("sarsa_landmark_memory", False, True),
 }
 
+#: The entries of this module that identify landmarks online → their discovery preset. As for
+#: SarsaLandmark's ``*_improved`` entries, a spec's [discovery] values apply to them with the
+#: preset's changes on top (``experiments.spec.discovery_params``); ``learn()`` without
+#: ``discovery`` uses the preset alone.
+ONLINE_PRESETS: dict[str, str] = {
+    name: config.preset for name, config in BEYOND_ALGORITHMS.items() if config.landmarks == "online"
+}
+
 #: SarsaLandmark's algorithms that take this path when ``shaping`` is on.
 _SHAPED_SARSA_LANDMARK = {
     "sarsa_landmark": BeyondConfig(False, True, False, "given"),

@@ -64,6 +64,7 @@ from typing import Any
 
 from landmark_rl import paper
 from landmark_rl.agents.api import check_continuous_algorithm
+from landmark_rl.agents.beyond import ONLINE_PRESETS
 from landmark_rl.agents.params import NEW_FIELDS as LEARNING_NEW_FIELDS
 from landmark_rl.agents.params import LearningParams
 from landmark_rl.discovery import PRESETS, DiscoveryParams
@@ -198,14 +199,23 @@ _TOP_LEVEL_KEYS = (
 _PACKAGED_TOMLS = "landmark_rl.experiments_specs"
 
 
+def entry_discovery_preset(algorithm: str) -> str | None:
+    """The discovery preset a table entry identifies landmarks with; ``None`` for entries that
+    identify none. SarsaLandmark's discovery entries and the learners beyond trace cutting that
+    identify online (``q_landmark_ddcf_improved``, ...) alike."""
+    if algorithm in ONLINE_PRESETS:
+        return ONLINE_PRESETS[algorithm]
+    if algorithm in DISCOVERY_ALGORITHMS:
+        return algorithm_preset(algorithm)[1]
+    return None
+
+
 def discovery_params(discovery: Mapping[str, Any], algorithm: str) -> Any:
     """``DiscoveryParams`` of a table entry: the spec's [discovery] values, and for a preset
-    entry (``*_improved``) the preset's changes on top; ``None`` for other algorithms."""
-    if algorithm not in DISCOVERY_ALGORITHMS:
+    entry (``*_improved``) the preset's changes on top; ``None`` for entries identifying none."""
+    preset = entry_discovery_preset(algorithm)
+    if preset is None:
         return None
-    _, preset = algorithm_preset(algorithm)
-    if preset == "paper":
-        return DiscoveryParams(**discovery)
     return DiscoveryParams(**{**discovery, **PRESETS[preset]})
 
 
@@ -418,7 +428,7 @@ class ExperimentSpec:
         # A preset's values live in code (PRESETS), not in the spec: a spec that runs a non-paper
         # preset hashes them too, so a changed preset never reuses old results. Specs without
         # one keep their hash.
-        presets = sorted({algorithm_preset(a)[1] for a in self.algorithms} - {"paper"})
+        presets = sorted({entry_discovery_preset(a) or "paper" for a in self.algorithms} - {"paper"})
         if presets:
             content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
@@ -528,6 +538,7 @@ def spec_from_mapping(
             if preset != "paper"
             for algorithm in algorithms
             if f"{algorithm}_{preset}" in PRESET_ALGORITHMS
+            or ONLINE_PRESETS.get(f"{algorithm}_{preset}") == preset
         )
         algorithms += tuple(a for a in extra if a not in algorithms)
     entry_runs: dict[str, int] = {}

@@ -314,17 +314,14 @@ def record_from_result(
         "identification_cpu_seconds": identification_cpu,
         "run_cpu_seconds": cpu_seconds,
     }
+    discovery_used = discovery_params(spec.discovery, address.algorithm)
     meta = {
         "root_seed": spec.root_seed,
         "spawn_key": list(seed.spawn_key),
         "seeding": spec.seeding,
         "episodes": int(spec.episodes[address.domain]),
         "learning": dict(spec.learning),
-        "discovery": (
-            discovery_params(spec.discovery, address.algorithm).to_dict()
-            if address.algorithm in DISCOVERY_ALGORITHMS
-            else None
-        ),
+        "discovery": None if discovery_used is None else discovery_used.to_dict(),
         "versions": library_versions(),
         "host": platform.node(),
         "pid": os.getpid(),
