@@ -20,6 +20,7 @@ test: $(STAMP)
 
 reproduce: $(STAMP)
 	$(VENV)/bin/landmark-rl reproduce
+	$(PY) benchmarks/beyond_generated.py experiments/beyond_generated.toml --out results/beyond_generated --quiet
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks tools

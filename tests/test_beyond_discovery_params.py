@@ -44,7 +44,9 @@ def _spec(algorithms, **extra):
 
 
 def test_discovery_presets_expand_the_online_entries(monkeypatch):
-    spec = _spec(["q_landmark_mdd", "sarsa_landmark_memory_ddcf"], discovery_presets=["paper", "improved"])
+    spec = _spec(
+        ["q_landmark_mdd", "sarsa_landmark_memory_ddcf"], discovery_presets=["paper", "improved"]
+    )
     assert spec.algorithms == (
         "q_landmark_mdd",
         "sarsa_landmark_memory_ddcf",

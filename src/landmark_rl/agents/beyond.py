@@ -68,7 +68,9 @@ BEYOND_ALGORITHMS: dict[str, BeyondConfig] = {
 #: preset's changes on top (``experiments.spec.discovery_params``); ``learn()`` without
 #: ``discovery`` uses the preset alone.
 ONLINE_PRESETS: dict[str, str] = {
-    name: config.preset for name, config in BEYOND_ALGORITHMS.items() if config.landmarks == "online"
+    name: config.preset
+    for name, config in BEYOND_ALGORITHMS.items()
+    if config.landmarks == "online"
 }
 
 #: SarsaLandmark's algorithms that take this path when ``shaping`` is on.

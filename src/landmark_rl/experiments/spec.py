@@ -428,7 +428,9 @@ class ExperimentSpec:
         # A preset's values live in code (PRESETS), not in the spec: a spec that runs a non-paper
         # preset hashes them too, so a changed preset never reuses old results. Specs without
         # one keep their hash.
-        presets = sorted({entry_discovery_preset(a) or "paper" for a in self.algorithms} - {"paper"})
+        presets = sorted(
+            {entry_discovery_preset(a) or "paper" for a in self.algorithms} - {"paper"}
+        )
         if presets:
             content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))

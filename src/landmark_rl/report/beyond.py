@@ -11,9 +11,12 @@ difference shown*. The section says plainly, per new entry, where it helps and w
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.report.claim_rules import ALPHA
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import holm, paired_comparison
@@ -154,4 +157,376 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         elif rest:
             parts.append(f"no difference shown in the other {rest} of {len(mine)}")
         lines.append(f"- **{_label(e)}**: " + "; ".join(parts) + ".")
+    return lines
+
+
+# ------------------------------------------------------------------- generated map families
+#
+# The generated families enter through a spec of their own (experiments/beyond_generated.toml):
+# the generator's fixed map sets × a few run indices, every listed entry on every map, learned
+# straight through ``learn()`` (the maps are small: a few CPU minutes for the lot), stored as one
+# JSON of per-run mean steps, and reported here with the same paired comparison. A map is paired
+# run by run: run ``r`` of every entry on map ``m`` has the seed
+# ``SeedSequence(root_seed, spawn_key=(domain_index(m), r))`` (common random numbers).
+
+#: Map sets a generated-maps spec may name (``landmark_rl.domains.generator``). The design sets
+#: are for design experiments only; the report's claims are made on the evaluation sets.
+GENERATED_SETS: dict[str, str] = {
+    "evaluation": "EVALUATION_SET",
+    "evaluation_2": "EVALUATION_SET_2",
+    "design": "DESIGN_SET",
+    "design_2": "DESIGN_SET_2",
+}
+#: The acceptance line of the landmark memory on generated maps: significantly faster than
+#: SarsaLandmark without landmarks (given the true landmarks; paired, Holm over the set's maps)
+#: on at least this share of the maps where landmarks other than the goal exist.
+MEMORY_ACCEPTANCE_SHARE = 0.70
+_GENERATED_KEYS = (
+    "name", "description", "root_seed", "runs", "sets", "episodes", "entries", "learning",
+    "discovery",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class GeneratedSpec:
+    """A generated-maps spec: every entry on every map of the sets, ``runs`` runs each.
+
+    Attributes:
+        sets: names of :data:`GENERATED_SETS`.
+        learning: [learning] values (``LearningParams`` fields); an entry's own on top.
+        discovery: [discovery] values (``DiscoveryParams`` fields); a preset entry's on top.
+    """
+
+    name: str
+    description: str
+    root_seed: int
+    runs: int
+    sets: tuple[str, ...]
+    episodes: int
+    entries: tuple[str, ...]
+    learning: dict[str, Any] = field(default_factory=dict)
+    discovery: dict[str, Any] = field(default_factory=dict)
+
+
+def _spec_error(source: str, what: str) -> LandmarkRLError:
+    return LandmarkRLError(f"{source}: {what}")
+
+
+def parse_generated_spec(text: str, source: str = "<spec>") -> GeneratedSpec:
+    """Check a generated-maps spec (TOML text); one ``LandmarkRLError`` line on bad input."""
+    import tomllib
+
+    from landmark_rl.agents import LearningParams
+    from landmark_rl.discovery import DiscoveryParams
+    from landmark_rl.experiments.spec import ALGORITHM_TABLE
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise _spec_error(source, f"not valid TOML ({error})") from None
+    unknown = sorted(set(data) - set(_GENERATED_KEYS))
+    if unknown:
+        raise _spec_error(
+            source, f"unknown key {unknown[0]!r}; expected {', '.join(_GENERATED_KEYS)}"
+        )
+
+    def positive(key: str, default: int | None = None) -> int:
+        value = data.get(key, default)
+        if value is None:
+            raise _spec_error(source, f"missing key {key!r}")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int)
+            or value < 0
+            or (key != "root_seed" and value < 1)
+        ):
+            raise _spec_error(source, f"{key!r} must be a positive integer, got {value!r}")
+        return value
+
+    def names(key: str, allowed: tuple[str, ...]) -> tuple[str, ...]:
+        value = data.get(key)
+        if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+            raise _spec_error(source, f"{key!r} must be a non-empty list of names")
+        for v in value:
+            if v not in allowed:
+                raise _spec_error(
+                    source, f"{key!r}: unknown {v!r}; expected one of {', '.join(allowed)}"
+                )
+        return tuple(dict.fromkeys(value))
+
+    def params(key: str, cls: type) -> dict[str, Any]:
+        table = data.get(key, {})
+        if not isinstance(table, dict):
+            raise _spec_error(source, f"[{key}] must be a table")
+        try:
+            return dataclasses.asdict(cls(**table))
+        except (LandmarkRLError, TypeError, ValueError) as error:
+            raise _spec_error(source, f"[{key}] {error}") from None
+
+    learning = params("learning", LearningParams)
+    learning.pop("episodes", None)
+    return GeneratedSpec(
+        name=str(data.get("name", "beyond_generated")),
+        description=str(data.get("description", "")),
+        root_seed=positive("root_seed"),
+        runs=positive("runs"),
+        sets=names("sets", tuple(GENERATED_SETS)),
+        episodes=positive("episodes"),
+        entries=names("entries", ALGORITHM_TABLE),
+        learning=learning,
+        discovery=params("discovery", DiscoveryParams),
+    )
+
+
+def generated_maps(set_name: str) -> tuple[tuple[str, int], ...]:
+    """The (kind, seed) maps of one of :data:`GENERATED_SETS`."""
+    from landmark_rl.domains import generator
+
+    return tuple(getattr(generator, GENERATED_SETS[set_name]))
+
+
+def generated_runs(spec: GeneratedSpec, progress: Any = None) -> list[dict[str, Any]]:
+    """Run every (set, map, entry, run) of ``spec``; one row each: its mean steps per episode.
+
+    Args:
+        progress: called with a line of text after each map (``None``: silent).
+    """
+    import numpy as np
+
+    from landmark_rl.agents import LearningParams, learn
+    from landmark_rl.domains import generator
+    from landmark_rl.experiments.spec import (
+        algorithm_preset,
+        discovery_params,
+        domain_index,
+        entry_learning,
+    )
+
+    rows: list[dict[str, Any]] = []
+    for set_name in spec.sets:
+        for kind, map_seed in generated_maps(set_name):
+            model = generator.generate(kind, map_seed)
+            name = f"{kind}/{map_seed}"
+            goals = np.zeros(model.n_observations, dtype=bool)
+            goals[np.asarray(model.goal_observations, dtype=np.int64)] = True
+            landmarks = int((model.designer_landmark_mask & ~goals).sum())
+            for entry in spec.entries:
+                params = LearningParams(**{**spec.learning, **entry_learning(entry)})
+                discovery = discovery_params(spec.discovery, entry)
+                for run in range(spec.runs):
+                    seed = np.random.SeedSequence(
+                        spec.root_seed,
+                        spawn_key=(domain_index(f"generated_{kind}_{map_seed}"), run),
+                    )
+                    result = learn(
+                        model, algorithm_preset(entry)[0], episodes=spec.episodes, seed=seed,
+                        params=params, discovery=discovery, progress=False,
+                    )  # fmt: skip
+                    rows.append(
+                        {
+                            "set": set_name,
+                            "map": name,
+                            "landmarks": landmarks,
+                            "entry": entry,
+                            "run": run,
+                            "mean_steps": float(np.mean(result.steps)),
+                        }
+                    )
+            if progress is not None:
+                progress(f"{set_name} {name}")
+    return rows
+
+
+def generated_table(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (set, map, new entry, reference) with both present, paired by run index.
+
+    Holm adjusts each (set, entry, reference) family over the set's maps: the question per
+    family is "on which maps of this set is the entry faster than that reference".
+    """
+    by: dict[tuple[str, str, str], dict[int, float]] = {}
+    landmarks: dict[tuple[str, str], int] = {}
+    for r in runs:
+        by.setdefault((r["set"], r["map"], r["entry"]), {})[int(r["run"])] = float(r["mean_steps"])
+        landmarks[(r["set"], r["map"])] = int(r["landmarks"])
+    rows: list[dict[str, Any]] = []
+    for (set_name, map_name), n_landmarks in landmarks.items():
+        for entry in NEW_ENTRIES:
+            mine = by.get((set_name, map_name, entry))
+            if not mine:
+                continue
+            for ref in REFERENCES:
+                theirs = by.get((set_name, map_name, ref))
+                common = sorted(set(mine) & set(theirs or {}))
+                if theirs is None or len(common) < 2:
+                    continue
+                c = paired_comparison([mine[i] for i in common], [theirs[i] for i in common])
+                rows.append(
+                    {
+                        "set": set_name,
+                        "map": map_name,
+                        "landmarks": n_landmarks,
+                        "entry": entry,
+                        "reference": ref,
+                        "n": c.n,
+                        "entry_mean": c.treatment_mean,
+                        "reference_mean": c.reference_mean,
+                        "ratio": c.ratio.to_dict(),
+                        "p_value": c.p_value,
+                    }
+                )
+    families: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for row in rows:
+        families.setdefault((row["set"], row["entry"], row["reference"]), []).append(row)
+    for family in families.values():
+        for row, p in zip(family, holm([r["p_value"] for r in family]), strict=True):
+            _set_verdict(row, p)
+    return rows
+
+
+def _set_verdict(row: dict[str, Any], p_holm: float) -> None:
+    row["p_holm"] = None if math.isnan(p_holm) else p_holm
+    row["p_value"] = None if math.isnan(row["p_value"]) else row["p_value"]
+    if row["p_holm"] is None or row["p_holm"] >= ALPHA:
+        row["verdict"] = "no difference shown"
+    else:
+        row["verdict"] = "faster" if row["entry_mean"] < row["reference_mean"] else "slower"
+
+
+def generated_summary(table: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (set, entry, reference): maps compared, significantly faster / slower, the mean and
+    median of the per-map ratios, and the share faster among maps with landmarks."""
+    import numpy as np
+
+    families: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for row in table:
+        families.setdefault((row["set"], row["entry"], row["reference"]), []).append(row)
+    out = []
+    for (set_name, entry, ref), rows in families.items():
+        ratios = [r["ratio"]["mean"] for r in rows if r["ratio"]["mean"] is not None]
+        with_landmarks = [r for r in rows if r["landmarks"] > 0]
+        faster_lm = sum(r["verdict"] == "faster" for r in with_landmarks)
+        out.append(
+            {
+                "set": set_name,
+                "entry": entry,
+                "reference": ref,
+                "maps": len(rows),
+                "faster": sum(r["verdict"] == "faster" for r in rows),
+                "slower": sum(r["verdict"] == "slower" for r in rows),
+                "faster_in_mean": sum(r["entry_mean"] < r["reference_mean"] for r in rows),
+                "ratio_mean": float(np.mean(ratios)) if ratios else None,
+                "ratio_median": float(np.median(ratios)) if ratios else None,
+                "maps_with_landmarks": len(with_landmarks),
+                "faster_with_landmarks": faster_lm,
+                "share_faster_with_landmarks": (
+                    faster_lm / len(with_landmarks) if with_landmarks else None
+                ),
+            }
+        )
+    return out
+
+
+def memory_acceptance(summary: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per set: the landmark memory vs SarsaLandmark without landmarks, against
+    :data:`MEMORY_ACCEPTANCE_SHARE` (``met`` is ``None`` when no map has landmarks)."""
+    out = []
+    for s in summary:
+        if (s["entry"], s["reference"]) != ("sarsa_landmark_memory", "sarsa_landmark_none"):
+            continue
+        share = s["share_faster_with_landmarks"]
+        out.append(
+            {
+                "set": s["set"],
+                "maps_with_landmarks": s["maps_with_landmarks"],
+                "faster": s["faster_with_landmarks"],
+                "share": share,
+                "required": MEMORY_ACCEPTANCE_SHARE,
+                "met": None if share is None else share >= MEMORY_ACCEPTANCE_SHARE,
+            }
+        )
+    return out
+
+
+def _num(x: float | None) -> str:
+    return "–" if x is None else f"{x:.2f}"
+
+
+def render_generated_markdown(
+    summary: list[dict[str, Any]], spec: GeneratedSpec | None = None
+) -> list[str]:
+    """The section "Beyond trace cutting on generated maps" (empty without comparisons)."""
+    if not summary:
+        return []
+    refs = [r for r in REFERENCES if any(s["reference"] == r for s in summary)]
+    protocol = (
+        f" {spec.runs} runs per map and entry, {spec.episodes} episodes each,"
+        if spec is not None
+        else ""
+    )
+    lines = [
+        "",
+        "## Beyond trace cutting on generated maps",
+        "",
+        "The learners beyond trace cutting (docs/semantics.md#beyond-trace-cutting) on the "
+        f"generator's fixed map sets (landmark_rl.domains.generator),{protocol} each run paired "
+        "with the same run index of the reference on the same map (common random numbers). Each "
+        "cell: maps where the row's entry is significantly faster (✓) / slower (✗) than the "
+        "column's (paired t over the runs, Holm-adjusted over the set's maps per cell, "
+        f"α = {ALPHA}) out of the maps compared, then the mean and median over the maps of the "
+        "per-map ratio of mean steps (row / column). Few runs per map give each map's test little "
+        "power: read the counts with the ratios.",
+    ]
+    for set_name in dict.fromkeys(s["set"] for s in summary):
+        cells = {(s["entry"], s["reference"]): s for s in summary if s["set"] == set_name}
+        entries = [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
+        lines += [
+            "",
+            f"### {set_name} ({GENERATED_SETS.get(set_name, set_name)})",
+            "",
+            "| entry | " + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
+            "|---|" + "---:|" * len(refs),
+        ]
+        for e in entries:
+            row_cells = []
+            for r in refs:
+                s = cells.get((e, r))
+                row_cells.append(
+                    "–"
+                    if s is None
+                    else f"✓{s['faster']} ✗{s['slower']} / {s['maps']}; "
+                    f"{_num(s['ratio_mean'])} ({_num(s['ratio_median'])})"
+                )
+            lines.append(f"| {_label(e)} | " + " | ".join(row_cells) + " |")
+    lines += ["", "Where each new entry helps and where it does not (per set):", ""]
+    for e in NEW_ENTRIES:
+        mine = [s for s in summary if s["entry"] == e]
+        if not mine:
+            continue
+        parts = []
+        for s in mine:
+            if s["faster"] or s["slower"]:
+                parts.append(
+                    f"{s['set']}: vs {_label(s['reference'])} faster on {s['faster']}, slower on "
+                    f"{s['slower']} of {s['maps']} maps"
+                )
+        text = "; ".join(parts) if parts else "no difference shown on any map of any set"
+        lines.append(f"- **{_label(e)}**: {text}.")
+    accept = memory_acceptance(summary)
+    if accept:
+        lines += [
+            "",
+            "Acceptance: given the true landmarks, the landmark memory significantly faster than "
+            f"SarsaLandmark without landmarks on ≥ {MEMORY_ACCEPTANCE_SHARE:.0%} of the maps where "
+            "landmarks (other than the goal) exist:",
+            "",
+        ]
+        for a in accept:
+            if a["met"] is None:
+                lines.append(f"- {a['set']}: no map with landmarks.")
+                continue
+            verdict = "**met**" if a["met"] else "**not met**"
+            lines.append(
+                f"- {a['set']}: faster on {a['faster']} of {a['maps_with_landmarks']} maps "
+                f"({a['share']:.0%}): {verdict}."
+            )
     return lines
