@@ -125,3 +125,69 @@ def test_cli_run_matches_learn(capsys):
                    params=LearningParams(shaping=True))  # fmt: skip
     assert summary["mean_steps"] == pytest.approx(float(result.steps.mean()), rel=0, abs=0)
     assert summary["params"]["shaping"] is True
+
+
+def _compare_unsplit(model, mask, seed, episodes=6, params=None):
+    """Kernel and reference with ``memory_start = "unsplit"`` from the same seed and Q."""
+    from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, _run
+    from landmark_rl.agents.beyond_reference import reference_beyond_run
+
+    params = params or LearningParams(max_steps=300, memory_start="unsplit")
+    config = BEYOND_ALGORITHMS["sarsa_landmark_memory"]
+    memory = _Memory("sarsa_landmark_memory", model, params, True)
+    memory.add_landmarks(mask)
+    memory.q[:] = np.random.default_rng(seed + 1).normal(size=memory.q.shape)
+    q0 = memory.q.copy()
+    eps = params.epsilons(episodes)
+    phi = np.zeros(memory.n_slots)
+    kern = _run(config, params, model, mask, memory, phi, eps, np.random.default_rng(seed),
+                params.alpha, False)  # fmt: skip
+    used: set[int] = set()
+    ref = reference_beyond_run(
+        model, mask, memory.slot_of, phi, q0, eps, np.random.default_rng(seed),
+        q_learning=False, landmark_cut=True, memory=True, alpha=params.alpha, gamma=params.gamma,
+        decay=params.gamma, max_steps=params.max_steps, unsplit_start=True, used=used,
+    )  # fmt: skip
+    np.testing.assert_array_equal(kern[0], ref[0])
+    assert kern[1].tobytes() == ref[1].tobytes()
+    assert memory.q.tobytes() == ref[3].tobytes()
+    assert set(np.flatnonzero(memory.used)) == used
+    return memory, q0
+
+
+@pytest.mark.parametrize("domain", DOMAIN_NAMES)
+def test_unsplit_start_kernel_equals_reference(domain):
+    model = load_domain(domain)
+    mask = np.asarray(model.designer_landmark_mask, dtype=bool)
+    # Exploring only: from random Q a greedy walk can circle away from every landmark.
+    params = LearningParams(
+        max_steps=3000, memory_start="unsplit", epsilon_start=1.0, epsilon_end=1.0
+    )
+    memory, q0 = _compare_unsplit(model, mask, seed=6, episodes=8, params=params)
+    entered = np.flatnonzero(memory.used)
+    assert len(entered) > 0 and entered.min() >= model.n_observations  # only split keys
+
+
+def test_unsplit_start_copies_the_unsplit_key_on_first_entry():
+    """From random Q, a split key never entered keeps its values; one entered started from its
+    observation's slot-0 key, so runs differ from the default exactly when a split key is met."""
+    model = load_domain("four_rooms")
+    mask = np.asarray(model.designer_landmark_mask, dtype=bool)
+    memory, q0 = _compare_unsplit(model, mask, seed=3, episodes=1)
+    n_o = model.n_observations
+    untouched = [k for k in range(n_o, memory.q.shape[0]) if not memory.used[k]]
+    assert untouched and memory.q[untouched].tobytes() == q0[untouched].tobytes()
+    params = LearningParams(max_steps=500)
+    table = learn(model, "sarsa_landmark_memory", episodes=40, seed=2, params=params)
+    unsplit = learn(model, "sarsa_landmark_memory", episodes=40, seed=2,
+                    params=LearningParams(max_steps=500, memory_start="unsplit"))  # fmt: skip
+    assert table.q.tobytes() != unsplit.q.tobytes()
+    none = learn(model, "sarsa_landmark_memory", episodes=40, seed=2, landmarks=[],
+                 params=LearningParams(max_steps=500, memory_start="unsplit"))  # fmt: skip
+    base = learn(model, "sarsa_landmark_none", episodes=40, seed=2, params=params)
+    assert none.q.tobytes() == base.q.tobytes()  # no landmark: no split key, nothing changes
+
+
+def test_memory_start_is_checked():
+    with pytest.raises(LandmarkRLError, match="memory_start: expected one of table, unsplit"):
+        LearningParams(memory_start="mean")

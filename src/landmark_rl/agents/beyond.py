@@ -102,6 +102,7 @@ class _Memory:
         self.slot_of = np.zeros(self.n_o, dtype=np.int64)
         self.slot_obs = [-1]  # slot → its landmark observation (slot 0: none)
         self.q = np.zeros((self.n_o, self.n_a), dtype=np.float64)
+        self.used = np.zeros(self.n_o, dtype=np.bool_)  # keys entered (memory_start)
 
     @property
     def n_slots(self) -> int:
@@ -124,6 +125,7 @@ class _Memory:
             base = self.q[: self.n_o]
             block = base.copy() if self.split == "copy" else np.zeros_like(base)
             self.q = np.ascontiguousarray(np.concatenate([self.q] + [block] * len(new)))
+            self.used = np.concatenate([self.used, np.zeros(len(new) * self.n_o, dtype=np.bool_)])
         for o in new:
             self.slot_of[o] = self.n_slots
             self.slot_obs.append(o)
@@ -140,6 +142,7 @@ def _run(config, params, model, mask, memory, phi, epsilons, rng, alpha, record,
         np.ascontiguousarray(epsilons, dtype=np.float64), bool(config.q_learning),
         bool(config.landmark_cut), bool(config.memory), float(alpha), float(params.gamma),
         float(decay), int(cap), float(params.trace_cutoff), rec_o, rec_a,
+        bool(config.memory and params.memory_start == "unsplit"), memory.used,
     )  # fmt: skip
     if not record:
         return steps, returns, success, None, None
@@ -236,9 +239,10 @@ def learn_beyond(
     frozen_q, frozen_mask = memory.q.copy(), mask.copy()
     frozen = _Memory(algorithm, model, params, config.memory)
     frozen.slot_of, frozen.slot_obs = memory.slot_of.copy(), list(memory.slot_obs)
+    frozen_used = memory.used.copy()
 
     def evaluate(n_eval: int, eval_rng: np.random.Generator, max_steps: int):
-        frozen.q = frozen_q.copy()
+        frozen.q, frozen.used = frozen_q.copy(), frozen_used.copy()
         out = _run(
             config, params, model, frozen_mask, frozen, np.zeros(frozen.n_slots),
             np.zeros(n_eval), eval_rng, 0.0, False, max_steps,

@@ -10,7 +10,9 @@ exploratory actions.
 
 The table key of observation ``o`` with landmark memory ``m`` (the slot of the last landmark
 observed in the episode up to and including ``o``; slot 0: none yet) is ``m · O + o`` when
-``memory`` is set, else ``o``. The shaping potential is ``phi[m]`` (0 for the terminal).
+``memory`` is set, else ``o``. With ``unsplit_start`` a key with m ≥ 1 not ``used`` yet takes,
+the moment the learner enters it, the current values of key ``o`` (``memory_start =
+"unsplit"``). The shaping potential is ``phi[m]`` (0 for the terminal).
 """
 
 from __future__ import annotations
@@ -38,6 +40,15 @@ def _row_max(q, row, n_actions):  # pragma: no cover - compiled
     return best
 
 
+@njit(cache=True, inline="always")
+def _enter(q, used, key, o, n_o, n_actions, unsplit_start):  # pragma: no cover - compiled
+    # A split key's first use: it starts from what the unsplit key has learned so far.
+    if unsplit_start and key >= n_o and not used[key]:
+        used[key] = True
+        for b in range(n_actions):
+            q[key * n_actions + b] = q[o * n_actions + b]
+
+
 @njit(cache=True)
 def beyond_kernel(  # pragma: no cover - compiled
     rng,
@@ -57,6 +68,8 @@ def beyond_kernel(  # pragma: no cover - compiled
     trace_cutoff,
     record_obs,
     record_act,
+    unsplit_start,
+    used,
 ):
     """Run ``len(epsilons)`` episodes, updating the flat Q table in place.
 
@@ -69,6 +82,8 @@ def beyond_kernel(  # pragma: no cover - compiled
         landmark_cut: traces of other pairs are zeroed at a landmark (eq. (5)).
         memory: the key holds the landmark slot.
         decay: a trace's decay per step (γλ, or γ for the landmark rule).
+        unsplit_start: a memory key (m ≥ 1) first entered starts from key ``o``'s values.
+        used: (keys,) bool, the memory keys entered so far (updated in place).
 
     Returns (steps, returns, success, trajectory_length) as the kernels of
     :mod:`landmark_rl.agents.kernels` do; returns are the environment's rewards (unshaped).
@@ -92,6 +107,7 @@ def beyond_kernel(  # pragma: no cover - compiled
         s, o = start_episode(rng, env, start_ptr)
         m = slot_of[o] if landmark[o] else 0
         key = (m * n_o + o) if memory else o
+        _enter(q, used, key, o, n_o, n_actions, unsplit_start)
         if explores(rng, epsilon):
             a = explore_action(rng, n_actions)
         else:
@@ -122,6 +138,7 @@ def beyond_kernel(  # pragma: no cover - compiled
                 if landmark[o2]:
                     m2 = slot_of[o2]
                 key2 = (m2 * n_o + o2) if memory else o2
+                _enter(q, used, key2, o2, n_o, n_actions, unsplit_start)
                 row2 = key2 * n_actions
                 if explores(rng, epsilon):
                     a2 = explore_action(rng, n_actions)

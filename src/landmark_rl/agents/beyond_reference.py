@@ -42,12 +42,17 @@ def reference_beyond_run(
     decay: float,
     max_steps: int,
     trace_cutoff: float = 0.0,
+    unsplit_start: bool = False,
+    used: set[int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[int]]:
     """Episodes of the kernel's contract in plain Python.
 
-    ``q`` is the (keys, A) table to start from (not changed). Returns (steps, returns, success,
-    q, observations of the last episode).
+    ``q`` is the (keys, A) table to start from (not changed). With ``unsplit_start``, a memory
+    key (landmark slot ≥ 1) the learner enters for the first time (not in ``used``, which is
+    updated) first takes the current values of the observation's slot-0 key. Returns (steps,
+    returns, success, q, observations of the last episode).
     """
+    used = set() if used is None else used
     ka = model.kernel_arrays
     n_o, n_a = model.n_observations, model.n_actions
     is_landmark = [bool(x) for x in landmark]
@@ -62,7 +67,11 @@ def reference_beyond_run(
     seen: list[int] = []
 
     def key_of(o: int, m: int) -> int:
-        return m * n_o + o if memory else o
+        key = m * n_o + o if memory else o
+        if unsplit_start and m >= 1 and memory and key not in used:
+            used.add(key)
+            table[key] = list(table[o])
+        return key
 
     for episode in range(n):
         epsilon = float(epsilons[episode])

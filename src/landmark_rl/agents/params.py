@@ -100,9 +100,13 @@ MAX_WINDOW_ROWS = 100_000_000
 
 #: Fields added after results were stored: the spec hash leaves them out at their defaults.
 NEW_FIELDS: tuple[str, ...] = ("window", "window_actions", "window_cap", "qmdp_epsilon")
-NEW_FIELDS += ("shaping", "shaping_scale", "memory_split", "memory_cap")
+NEW_FIELDS += ("shaping", "shaping_scale", "memory_split", "memory_cap", "memory_start")
 #: How the rows of a newly identified landmark start in ``sarsa_landmark_memory``.
 MEMORY_SPLITS = ("copy", "zero")
+#: How a key (observation, landmark) of the landmark memory starts: as its rows stand
+#: (``"table"``: 0, or the split's copy) or, when first used, from the current values of the
+#: observation's "no landmark yet" key (``"unsplit"``).
+MEMORY_STARTS = ("table", "unsplit")
 #: Cap on ``memory_cap`` (the landmark memory holds memory_cap · A values).
 MAX_MEMORY_ROWS = 100_000_000
 
@@ -144,6 +148,9 @@ class LearningParams:
         memory_split: rows of a landmark identified online start as a copy of the
             "no landmark yet" rows (``"copy"``) or at 0 (``"zero"``).
         memory_cap: most table rows (slots × observations) the landmark memory may hold.
+        memory_start: a key (o, landmark) of the landmark memory starts as its row stands
+            (``"table"``) or, the first time the learner is in it, as a copy of the current
+            values of (o, no landmark yet) (``"unsplit"``).
     """
 
     alpha: float = 0.01
@@ -163,6 +170,7 @@ class LearningParams:
     shaping_scale: float = 1.0
     memory_split: str = "copy"
     memory_cap: int = 2_000_000
+    memory_start: str = "table"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -206,6 +214,11 @@ class LearningParams:
         set_(
             self, "memory_cap", _check_positive_int("memory_cap", self.memory_cap, MAX_MEMORY_ROWS)
         )
+        if self.memory_start not in MEMORY_STARTS:
+            raise LandmarkRLError(
+                f"memory_start: expected one of {', '.join(MEMORY_STARTS)}, got "
+                f"{self.memory_start!r}"
+            )
 
     def epsilons(self, n_episodes: int | None = None) -> np.ndarray:
         """ε of every episode 0..n-1 (float64 array), from the schedule."""
