@@ -163,7 +163,7 @@ def test_unsplit_start_kernel_equals_reference(domain):
     params = LearningParams(
         max_steps=3000, memory_start="unsplit", epsilon_start=1.0, epsilon_end=1.0
     )
-    memory, q0 = _compare_unsplit(model, mask, seed=6, episodes=8, params=params)
+    memory, _ = _compare_unsplit(model, mask, seed=6, episodes=8, params=params)
     entered = np.flatnonzero(memory.used)
     assert len(entered) > 0 and entered.min() >= model.n_observations  # only split keys
 

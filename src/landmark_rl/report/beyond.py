@@ -120,7 +120,9 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "last landmark of the episode) and landmark-order shaping. Each cell: mean steps per "
         "episode of the row's entry / the column's, ratio of the means paired run by run (common "
         "random numbers) with its 95% paired bootstrap interval; ✓ faster, ✗ slower (paired t, "
-        f"Holm-adjusted over the whole section, α = {ALPHA}); no mark: no difference shown.",
+        f"Holm-adjusted over the whole section, α = {ALPHA}); no mark: no difference shown. "
+        "The generated map families are reported apart (experiments/beyond_generated.toml, run "
+        "by `make reproduce`; committed as docs/results/beyond_generated/report.md).",
     ]
     for domain in dict.fromkeys(row["domain"] for row in rows):
         cells = {(r["entry"], r["reference"]): r for r in rows if r["domain"] == domain}
@@ -497,20 +499,27 @@ def render_generated_markdown(
                     f"{_num(s['ratio_mean'])} ({_num(s['ratio_median'])})"
                 )
             lines.append(f"| {_label(e)} | " + " | ".join(row_cells) + " |")
-    lines += ["", "Where each new entry helps and where it does not (per set):", ""]
+    lines += ["", "Where each new entry helps and where it does not, per set:", ""]
     for e in NEW_ENTRIES:
         mine = [s for s in summary if s["entry"] == e]
         if not mine:
             continue
-        parts = []
-        for s in mine:
-            if s["faster"] or s["slower"]:
-                parts.append(
-                    f"{s['set']}: vs {_label(s['reference'])} faster on {s['faster']}, slower on "
-                    f"{s['slower']} of {s['maps']} maps"
-                )
-        text = "; ".join(parts) if parts else "no difference shown on any map of any set"
-        lines.append(f"- **{_label(e)}**: {text}.")
+        per_set = []
+        for set_name in dict.fromkeys(s["set"] for s in mine):
+            parts, quiet = [], []
+            for s in (s for s in mine if s["set"] == set_name):
+                label = _label(s["reference"])
+                if s["faster"] or s["slower"]:
+                    parts.append(
+                        f"vs {label} faster on {s['faster']} and slower on {s['slower']} of "
+                        f"{s['maps']} maps (median ratio {_num(s['ratio_median'])})"
+                    )
+                else:
+                    quiet.append(label)
+            if quiet:
+                parts.append(f"no map differs from {', '.join(quiet)}")
+            per_set.append(f"{set_name}: " + "; ".join(parts))
+        lines.append(f"- **{_label(e)}** — " + ". ".join(per_set) + ".")
     accept = memory_acceptance(summary)
     if accept:
         lines += [
