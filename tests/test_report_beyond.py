@@ -12,6 +12,7 @@ from landmark_rl.domains import generator
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import domain_index
 from landmark_rl.report.beyond import (
+    BEST_MEMORY_BASELINE,
     MEMORY_ACCEPTANCE_SHARE,
     beyond_table,
     generated_maps,
@@ -162,3 +163,30 @@ def test_the_runner_script_refuses_a_bad_spec_in_one_line(tmp_path, capsys):
     assert script.main([str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and not (tmp_path / "out").exists()
+
+
+def test_the_best_memory_baseline_is_the_window_with_fewer_steps():
+    rs = np.random.default_rng(2)
+    base = 100 + rs.normal(0, 5, size=10)
+    summaries = (
+        _runs("zigzag", "sarsa_window", base * 1.5)
+        + _runs("zigzag", "sarsa_window_3", base)
+        + _runs("zigzag", "sarsa_landmark_memory", base * 0.5 + rs.normal(0, 0.5, size=10))
+        + _runs("four_rooms", "sarsa_window", base)
+        + _runs("four_rooms", "sarsa_landmark_memory", base * 2.0)
+    )
+    rows = {(r["domain"], r["reference"]): r for r in beyond_table(Results(summaries))}
+    zig, four = rows[("zigzag", BEST_MEMORY_BASELINE)], rows[("four_rooms", BEST_MEMORY_BASELINE)]
+    assert (zig["baseline"], four["baseline"]) == ("sarsa_window_3", "sarsa_window")
+    assert zig["reference_mean"] == pytest.approx(base.mean())
+    assert (zig["verdict"], four["verdict"]) == ("faster", "slower")
+    text = "\n".join(render_markdown(list(rows.values())))
+    assert "(k = 3)" in text and "(k = 2)" in text and "/ best memory baseline" in text
+    runs = []
+    for i, (w2, w3) in enumerate([(1.0, 2.0), (2.0, 1.0)]):
+        b = 100 + rs.normal(0, 3, size=4)
+        runs += _gen_runs("evaluation", f"m{i}", 1, "sarsa_window", b * w2)
+        runs += _gen_runs("evaluation", f"m{i}", 1, "sarsa_window_3", b * w3)
+        runs += _gen_runs("evaluation", f"m{i}", 1, "q_lambda", b)
+    chosen = {r["map"]: r["baseline"] for r in generated_table(runs)}
+    assert chosen == {"m0": "sarsa_window", "m1": "sarsa_window_3"}

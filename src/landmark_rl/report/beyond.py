@@ -40,15 +40,29 @@ NEW_ENTRIES = (
     "sarsa_landmark_shaped",
     "sarsa_landmark_memory_shaped",
 )
-#: What each is compared with (those present); the automatic SarsaLandmark is DDCF (improved)
-#: where it ran, else DDCF (paper); the memory baseline the window k = 2 of observations.
+#: The column of the best memory baseline: per domain (per map on generated maps) the one of
+#: :data:`MEMORY_BASELINES` present with the fewest mean steps — the strongest of them, so a
+#: new entry "faster" than it is faster than each (a "slower" is against the best only).
+BEST_MEMORY_BASELINE = "best_memory_baseline"
+#: The memory baselines: Sarsa(λ) keyed by windows of the last 2 and 3 observations.
+MEMORY_BASELINES = ("sarsa_window", "sarsa_window_3")
+#: What each is compared with (those present): Sarsa(λ), SarsaLandmark given / none / DDCF
+#: (improved), and the best memory baseline.
 REFERENCES = (
     "sarsa_lambda",
     "sarsa_landmark",
     "sarsa_landmark_none",
     "sarsa_landmark_ddcf_improved",
-    "sarsa_window",
+    BEST_MEMORY_BASELINE,
 )
+
+
+def _best_baseline(means: dict[str, dict[int, float]]) -> str | None:
+    """The memory baseline with the fewest mean steps among those with runs in ``means``."""
+    present = [b for b in MEMORY_BASELINES if means.get(b)]
+    if not present:
+        return None
+    return min(present, key=lambda b: sum(means[b].values()) / len(means[b]))
 
 
 def _by_run(results: Results, domain: str, entry: str) -> dict[int, float]:
@@ -56,15 +70,28 @@ def _by_run(results: Results, domain: str, entry: str) -> dict[int, float]:
 
 
 def beyond_table(results: Results) -> list[dict[str, Any]]:
-    """One row per (domain, new entry, reference) with both present; Holm over all rows."""
+    """One row per (domain, new entry, reference) with both present; Holm over all rows.
+
+    ``reference`` names the column (:data:`REFERENCES`), ``baseline`` the entry compared with
+    (the chosen window for :data:`BEST_MEMORY_BASELINE`).
+    """
     rows: list[dict[str, Any]] = []
     for domain in results.domains:
+        windows = {b: _by_run(results, domain, b) for b in MEMORY_BASELINES}
+        best = _best_baseline(windows)
         for entry in NEW_ENTRIES:
             mine = _by_run(results, domain, entry)
             if not mine:
                 continue
             for ref in REFERENCES:
-                theirs = _by_run(results, domain, ref)
+                baseline = best if ref == BEST_MEMORY_BASELINE else ref
+                if baseline is None:
+                    continue
+                theirs = (
+                    windows[baseline]
+                    if ref == BEST_MEMORY_BASELINE
+                    else _by_run(results, domain, baseline)
+                )
                 runs = sorted(set(mine) & set(theirs))
                 if len(runs) < 2:
                     continue
@@ -74,6 +101,7 @@ def beyond_table(results: Results) -> list[dict[str, Any]]:
                         "domain": domain,
                         "entry": entry,
                         "reference": ref,
+                        "baseline": baseline,
                         "n": c.n,
                         "entry_mean": c.treatment_mean,
                         "reference_mean": c.reference_mean,
@@ -93,7 +121,13 @@ def beyond_table(results: Results) -> list[dict[str, Any]]:
 
 
 def _label(entry: str) -> str:
+    if entry == BEST_MEMORY_BASELINE:
+        return "best memory baseline"
     return ALGORITHM_LABELS.get(entry, entry)
+
+
+def _window_k(baseline: str) -> str:
+    return {"sarsa_window": "k = 2", "sarsa_window_3": "k = 3"}.get(baseline, baseline)
 
 
 def _ratio_text(row: dict[str, Any]) -> str:
@@ -121,6 +155,8 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "episode of the row's entry / the column's, ratio of the means paired run by run (common "
         "random numbers) with its 95% paired bootstrap interval; ✓ faster, ✗ slower (paired t, "
         f"Holm-adjusted over the whole section, α = {ALPHA}); no mark: no difference shown. "
+        "The best memory baseline is, per domain, the observation window (k = 2 or 3) with the "
+        "fewer mean steps. "
         "The generated map families are reported apart (experiments/beyond_generated.toml, run "
         "by `make reproduce`; committed as docs/results/beyond_generated/report.md).",
     ]
@@ -137,6 +173,9 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         for e in entries:
             n = max(cells[(e, r)]["n"] for r in refs if (e, r) in cells)
             row_cells = [_ratio_text(cells[(e, r)]) if (e, r) in cells else "–" for r in refs]
+            if BEST_MEMORY_BASELINE in refs and (e, BEST_MEMORY_BASELINE) in cells:
+                i = refs.index(BEST_MEMORY_BASELINE)
+                row_cells[i] += f" ({_window_k(cells[(e, BEST_MEMORY_BASELINE)]['baseline'])})"
             lines.append(f"| {_label(e)} | {n} | " + " | ".join(row_cells) + " |")
     lines += ["", "Where each new entry helps and where it does not:", ""]
     for e in NEW_ENTRIES:
@@ -352,12 +391,17 @@ def generated_table(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
         landmarks[(r["set"], r["map"])] = int(r["landmarks"])
     rows: list[dict[str, Any]] = []
     for (set_name, map_name), n_landmarks in landmarks.items():
+        windows = {b: by.get((set_name, map_name, b), {}) for b in MEMORY_BASELINES}
+        best = _best_baseline(windows)
         for entry in NEW_ENTRIES:
             mine = by.get((set_name, map_name, entry))
             if not mine:
                 continue
             for ref in REFERENCES:
-                theirs = by.get((set_name, map_name, ref))
+                baseline = best if ref == BEST_MEMORY_BASELINE else ref
+                if baseline is None:
+                    continue
+                theirs = by.get((set_name, map_name, baseline))
                 common = sorted(set(mine) & set(theirs or {}))
                 if theirs is None or len(common) < 2:
                     continue
@@ -369,6 +413,7 @@ def generated_table(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
                         "landmarks": n_landmarks,
                         "entry": entry,
                         "reference": ref,
+                        "baseline": baseline,
                         "n": c.n,
                         "entry_mean": c.treatment_mean,
                         "reference_mean": c.reference_mean,
@@ -475,7 +520,9 @@ def render_generated_markdown(
         "cell: maps where the row's entry is significantly faster (✓) / slower (✗) than the "
         "column's (paired t over the runs, Holm-adjusted over the set's maps per cell, "
         f"α = {ALPHA}) out of the maps compared, then the mean and median over the maps of the "
-        "per-map ratio of mean steps (row / column). Few runs per map give each map's test little "
+        "per-map ratio of mean steps (row / column). The best memory baseline is, per map, the "
+        "observation window (k = 2 or 3) with the fewer mean steps. Few runs per map give each "
+        "map's test little "
         "power: read the counts with the ratios.",
     ]
     for set_name in dict.fromkeys(s["set"] for s in summary):
