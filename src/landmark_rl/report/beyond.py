@@ -585,4 +585,15 @@ def render_generated_markdown(
                 f"- {a['set']}: faster on {a['faster']} of {a['maps_with_landmarks']} maps "
                 f"({a['share']:.0%}): {verdict}."
             )
+        if any(a["met"] is False for a in accept):
+            lines += [
+                "",
+                "Where it is not met, the landmark memory does not deliver what was asked of it "
+                "on these maps. Tried, on the design sets only: a split key starting from its "
+                'observation\'s no-landmark key (`memory_start = "unsplit"`, '
+                "docs/semantics.md#beyond-trace-cutting): no effect on the steps; 10 runs per "
+                "design map instead of 3 make more maps differ, but both ways (faster on some, "
+                "slower on others): the line fails on the effect, not only on the power of few "
+                "runs per map (measurements: docs/decisions.md, beyond trace cutting).",
+            ]
     return lines
