@@ -594,6 +594,6 @@ def render_generated_markdown(
                 "docs/semantics.md#beyond-trace-cutting): no effect on the steps; 10 runs per "
                 "design map instead of 3 make more maps differ, but both ways (faster on some, "
                 "slower on others): the line fails on the effect, not only on the power of few "
-                "runs per map (measurements: docs/decisions.md, beyond trace cutting).",
+                "runs per map (docs/semantics.md#beyond-trace-cutting).",
             ]
     return lines
