@@ -23,8 +23,19 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
+import numpy as np
+
+from landmark_rl.agents import LearningParams, learn
+from landmark_rl.domains import generator
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import (
+    algorithm_preset,
+    discovery_params,
+    domain_index,
+    entry_learning,
+)
 from landmark_rl.files import write_text_atomically
 from landmark_rl.report import beyond
 
@@ -36,6 +47,52 @@ def _value(text: str):
         return ast.literal_eval(text)
     except (ValueError, SyntaxError):
         return text
+
+
+def generated_maps(set_name: str) -> tuple[tuple[str, int], ...]:
+    """The (kind, seed) maps of one of ``beyond.GENERATED_SETS``."""
+    return tuple(getattr(generator, beyond.GENERATED_SETS[set_name]))
+
+
+def generated_runs(spec: beyond.GeneratedSpec, progress: Any = None) -> list[dict[str, Any]]:
+    """Run every (set, map, entry, run) of ``spec``; one row each: its mean steps per episode.
+
+    Args:
+        progress: called with a line of text after each map (``None``: silent).
+    """
+    rows: list[dict[str, Any]] = []
+    for set_name in spec.sets:
+        for kind, map_seed in generated_maps(set_name):
+            model = generator.generate(kind, map_seed)
+            name = f"{kind}/{map_seed}"
+            goals = np.zeros(model.n_observations, dtype=bool)
+            goals[np.asarray(model.goal_observations, dtype=np.int64)] = True
+            landmarks = int((model.designer_landmark_mask & ~goals).sum())
+            for entry in spec.entries:
+                params = LearningParams(**{**spec.learning, **entry_learning(entry)})
+                discovery = discovery_params(spec.discovery, entry)
+                for run in range(spec.runs):
+                    seed = np.random.SeedSequence(
+                        spec.root_seed,
+                        spawn_key=(domain_index(f"generated_{kind}_{map_seed}"), run),
+                    )
+                    result = learn(
+                        model, algorithm_preset(entry)[0], episodes=spec.episodes, seed=seed,
+                        params=params, discovery=discovery, progress=False,
+                    )  # fmt: skip
+                    rows.append(
+                        {
+                            "set": set_name,
+                            "map": name,
+                            "landmarks": landmarks,
+                            "entry": entry,
+                            "run": run,
+                            "mean_steps": float(np.mean(result.steps)),
+                        }
+                    )
+            if progress is not None:
+                progress(f"{set_name} {name}")
+    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
             spec = dataclasses.replace(spec, learning=learning, sets=sets)
         t0 = time.process_time()
         say = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-        runs = beyond.generated_runs(spec, say)
+        runs = generated_runs(spec, say)
         cpu = time.process_time() - t0
         table_rows = beyond.generated_table(runs)
         summary = beyond.generated_summary(table_rows)

@@ -15,7 +15,6 @@ from landmark_rl.report.beyond import (
     BEST_MEMORY_BASELINE,
     MEMORY_ACCEPTANCE_SHARE,
     beyond_table,
-    generated_maps,
     generated_summary,
     generated_table,
     memory_acceptance,
@@ -63,6 +62,19 @@ REPO = Path(__file__).resolve().parents[1]
 SHIPPED = REPO / "experiments" / "beyond_generated.toml"
 
 
+def _script():
+    """benchmarks/beyond_generated.py as a module (the runner of the generated-maps spec)."""
+    import importlib.util
+
+    module_spec = importlib.util.spec_from_file_location(
+        "beyond_generated_script", REPO / "benchmarks" / "beyond_generated.py"
+    )
+    assert module_spec is not None and module_spec.loader is not None
+    script = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(script)
+    return script
+
+
 def _gen_runs(set_name, map_name, landmarks, entry, values):
     return [
         {"set": set_name, "map": map_name, "landmarks": landmarks, "entry": entry, "run": r,
@@ -76,7 +88,7 @@ def test_the_shipped_generated_spec_runs_the_evaluation_sets():
     assert spec.sets == ("evaluation", "evaluation_2")
     assert spec.runs == len(generator.EVALUATION_RUN_SEEDS)
     assert set(spec.entries) >= {"sarsa_landmark_memory", "sarsa_landmark_none", "sarsa_window"}
-    assert generated_maps("evaluation") == generator.EVALUATION_SET
+    assert _script().generated_maps("evaluation") == generator.EVALUATION_SET
 
 
 @pytest.mark.parametrize(
@@ -100,15 +112,14 @@ def test_bad_generated_specs_give_one_line(change, message):
 
 
 def test_generated_runs_are_paired_by_run_index(monkeypatch):
-    import landmark_rl.report.beyond as beyond
-
-    monkeypatch.setattr(beyond, "generated_maps", lambda name: (("rooms_row", 3),))
+    script = _script()
+    monkeypatch.setattr(script, "generated_maps", lambda name: (("rooms_row", 3),))
     text = (
         'root_seed = 5\nruns = 2\nsets = ["design"]\nepisodes = 20\n'
         'entries = ["sarsa_landmark_none", "sarsa_landmark_memory_shaped"]\n'
     )
     spec = parse_generated_spec(text, "g.toml")
-    rows = beyond.generated_runs(spec)
+    rows = script.generated_runs(spec)
     assert [(r["entry"], r["run"]) for r in rows] == [
         ("sarsa_landmark_none", 0), ("sarsa_landmark_none", 1),
         ("sarsa_landmark_memory_shaped", 0), ("sarsa_landmark_memory_shaped", 1),
@@ -150,17 +161,9 @@ def test_generated_verdicts_counts_and_the_acceptance_line():
 
 
 def test_the_runner_script_refuses_a_bad_spec_in_one_line(tmp_path, capsys):
-    import importlib.util
-
     bad = tmp_path / "bad.toml"
     bad.write_text("root_seed = 1\n", encoding="utf-8")
-    module_spec = importlib.util.spec_from_file_location(
-        "beyond_generated_script", REPO / "benchmarks" / "beyond_generated.py"
-    )
-    assert module_spec is not None and module_spec.loader is not None
-    script = importlib.util.module_from_spec(module_spec)
-    module_spec.loader.exec_module(script)
-    assert script.main([str(bad), "--out", str(tmp_path / "out")]) == 2
+    assert _script().main([str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and not (tmp_path / "out").exists()
 

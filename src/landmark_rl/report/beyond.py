@@ -205,8 +205,9 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
 #
 # The generated families enter through a spec of their own (experiments/beyond_generated.toml):
 # the generator's fixed map sets × a few run indices, every listed entry on every map, learned
-# straight through ``learn()`` (the maps are small: a few CPU minutes for the lot), stored as one
-# JSON of per-run mean steps, and reported here with the same paired comparison. A map is paired
+# straight through ``learn()`` by benchmarks/beyond_generated.py (the maps are small: a few CPU
+# minutes for the lot; the report never builds a domain itself), stored as one JSON of per-run
+# mean steps, and reported here with the same paired comparison. A map is paired
 # run by run: run ``r`` of every entry on map ``m`` has the seed
 # ``SeedSequence(root_seed, spawn_key=(domain_index(m), r))`` (common random numbers).
 
@@ -317,65 +318,6 @@ def parse_generated_spec(text: str, source: str = "<spec>") -> GeneratedSpec:
         learning=learning,
         discovery=params("discovery", DiscoveryParams),
     )
-
-
-def generated_maps(set_name: str) -> tuple[tuple[str, int], ...]:
-    """The (kind, seed) maps of one of :data:`GENERATED_SETS`."""
-    from landmark_rl.domains import generator
-
-    return tuple(getattr(generator, GENERATED_SETS[set_name]))
-
-
-def generated_runs(spec: GeneratedSpec, progress: Any = None) -> list[dict[str, Any]]:
-    """Run every (set, map, entry, run) of ``spec``; one row each: its mean steps per episode.
-
-    Args:
-        progress: called with a line of text after each map (``None``: silent).
-    """
-    import numpy as np
-
-    from landmark_rl.agents import LearningParams, learn
-    from landmark_rl.domains import generator
-    from landmark_rl.experiments.spec import (
-        algorithm_preset,
-        discovery_params,
-        domain_index,
-        entry_learning,
-    )
-
-    rows: list[dict[str, Any]] = []
-    for set_name in spec.sets:
-        for kind, map_seed in generated_maps(set_name):
-            model = generator.generate(kind, map_seed)
-            name = f"{kind}/{map_seed}"
-            goals = np.zeros(model.n_observations, dtype=bool)
-            goals[np.asarray(model.goal_observations, dtype=np.int64)] = True
-            landmarks = int((model.designer_landmark_mask & ~goals).sum())
-            for entry in spec.entries:
-                params = LearningParams(**{**spec.learning, **entry_learning(entry)})
-                discovery = discovery_params(spec.discovery, entry)
-                for run in range(spec.runs):
-                    seed = np.random.SeedSequence(
-                        spec.root_seed,
-                        spawn_key=(domain_index(f"generated_{kind}_{map_seed}"), run),
-                    )
-                    result = learn(
-                        model, algorithm_preset(entry)[0], episodes=spec.episodes, seed=seed,
-                        params=params, discovery=discovery, progress=False,
-                    )  # fmt: skip
-                    rows.append(
-                        {
-                            "set": set_name,
-                            "map": name,
-                            "landmarks": landmarks,
-                            "entry": entry,
-                            "run": run,
-                            "mean_steps": float(np.mean(result.steps)),
-                        }
-                    )
-            if progress is not None:
-                progress(f"{set_name} {name}")
-    return rows
 
 
 def generated_table(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
