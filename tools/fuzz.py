@@ -87,13 +87,14 @@ def seed_files() -> list[tuple[str, str, str]]:
     specs = ROOT / "src" / "landmark_rl" / "experiments_specs"
     for path in sorted(specs.glob("*.toml")):
         seeds.append(("spec", path.name, path.read_text()))
-    from landmark_rl.io import format_pomdp
-    from landmark_rl.model import corridor
-
-    seeds.append(("pomdp", "corridor-export", format_pomdp(corridor(6))))
-    small_map = "name: small\nrewards: goal=1 step=-0.1\nmap:\n#####\n#S.G#\n#####\n"
     from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
+    from landmark_rl.io import format_pomdp
 
+    corridor_map = "name: corridor\nrewards: goal=1 step=-0.1\nmap:\n########\n#S....G#\n########\n"
+    seeds.append(
+        ("pomdp", "corridor-export", format_pomdp(build_grid_pomdp(parse_map(corridor_map))))
+    )
+    small_map = "name: small\nrewards: goal=1 step=-0.1\nmap:\n#####\n#S.G#\n#####\n"
     seeds.append(
         ("pomdp", "small-map-export", format_pomdp(build_grid_pomdp(parse_map(small_map))))
     )
