@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from landmark_rl.domains import generator, load_map, parse_map
+from landmark_rl.domains.mapfile import build_grid_pomdp
 from landmark_rl.errors import LandmarkRLError
 
 
@@ -20,7 +21,7 @@ def test_same_seed_same_map_and_seeds_differ(kind):
     assert len(set(texts)) == 6
 
 
-@pytest.mark.parametrize("kind", generator.KINDS)
+@pytest.mark.parametrize("kind", [k for k in generator.KINDS if k != "spread_rooms_grid"])
 def test_maps_are_valid_with_landmarks_and_start_in_the_west(kind):
     for seed in range(20):
         generated = generator.generate_map(kind, seed)
@@ -71,9 +72,70 @@ def test_design_and_evaluation_sets_are_disjoint_and_big_enough():
     assert len(generator.DESIGN_SET) == 24 and len(generator.EVALUATION_SET) == 40
 
 
+def test_spread_starts_cover_every_free_cell_but_the_goals():
+    for seed in range(10):
+        generated = generator.generate_map("spread_rooms_grid", seed)
+        model = generated.model
+        assert parse_map(generated.text).start_cells  # a valid map file
+        np.testing.assert_array_equal(model.start > 0, ~model.goal)
+        np.testing.assert_allclose(model.start[~model.goal], 1.0 / (~model.goal).sum())
+        truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
+        assert truth.size >= 1
+        # every start room holds starts: landmark cells are start cells too
+        assert (model.start[model.landmark_states] > 0).any()
+
+
+def test_noisy_observations_keep_the_landmarks_of_the_noise_free_layout():
+    noisy_rows = []
+    for seed in range(10):
+        generated = generator.generate_map("noisy_rooms_grid", seed)
+        model = generated.model
+        clean = build_grid_pomdp(parse_map(generated.text))  # the same layout without noise
+        assert model.n_observations == clean.n_observations
+        # the place rule on the noisy model gives the noise-free landmarks
+        np.testing.assert_array_equal(model.landmark_observations, clean.landmark_observations)
+        assert np.setdiff1d(model.landmark_observations, model.goal_observations).size >= 1
+        table = model.observations  # (A, S, O)
+        np.testing.assert_allclose(table.sum(axis=2), 1.0)
+        own = clean.observations.argmax(axis=2)  # the noise-free reading of every state
+        own_p = np.take_along_axis(table, own[..., None], axis=2)[..., 0]
+        outcomes = (table > 0).sum(axis=2)
+        # a noisy reading keeps the true one with 1 - noise; goals and landmarks read truly
+        assert np.allclose(own_p[outcomes > 1], 1.0 - generator.OBSERVATION_NOISE)
+        assert (outcomes[:, model.goal] == 1).all()
+        # a landmark observation is emitted by its one cell only, never by noise
+        for o in model.landmark_observations.tolist():
+            assert len(model.states_emitting(o)) == 1
+        noisy_rows.append(float((outcomes > 1).mean()))
+    assert min(noisy_rows) > 0.5  # most rows have more than one outcome
+
+
+def test_third_sets_are_fixed_disjoint_and_new():
+    earlier = (
+        set(generator.DESIGN_SET)
+        | set(generator.DESIGN_SET_2)
+        | set(generator.EVALUATION_SET)
+        | set(generator.EVALUATION_SET_2)
+    )
+    design, evaluation = set(generator.DESIGN_SET_3), set(generator.EVALUATION_SET_3)
+    assert len(evaluation) == len(generator.EVALUATION_SET_3) >= 30
+    kinds = {k for k, _ in evaluation}
+    assert {"noisy_rooms_grid", "spread_rooms_grid"} < kinds and len(kinds) >= 3
+    assert not evaluation & (design | earlier)
+    earlier_seeds = {s for _, s in earlier | design}
+    assert not {s for _, s in evaluation} & earlier_seeds  # seeds never used before
+    assert {k for k, _ in design} == {"noisy_rooms_grid", "spread_rooms_grid"}
+    assert len(generator.EVALUATION_RUN_SEEDS_3) >= 3
+    assert not set(generator.EVALUATION_RUN_SEEDS_3) & set(generator.EVALUATION_RUN_SEEDS)
+    for kind, seed in generator.EVALUATION_SET_3[::6]:  # the maps exist
+        assert generator.generate(kind, seed).n_states > 0
+
+
 def test_bad_kind_and_seed_raise_one_line():
     with pytest.raises(
-        LandmarkRLError, match="expected one of rooms_row, rooms_grid, equal_rooms_row"
+        LandmarkRLError,
+        match="expected one of rooms_row, rooms_grid, equal_rooms_row, noisy_rooms_grid, "
+        "spread_rooms_grid",
     ):
         generator.generate("maze", 0)
     with pytest.raises(LandmarkRLError, match="seed must be an integer"):

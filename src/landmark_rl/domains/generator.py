@@ -4,7 +4,8 @@ Used to design and test landmark discovery away from the paper's five domains
 (docs/semantics.md#improved-preset). Every map follows the semantics of
 docs/semantics.md#grid-semantics through the map-file builder: walls ``#``, 1-cell doorways ``D`` in
 the 1-cell walls between rooms, goals ``G`` (+1.0 on entering, −0.01 for every other transition, as
-four_rooms), episodes start uniformly in the westernmost room(s) (``start: west``). Ground truth is
+four_rooms), episodes start uniformly in the westernmost room(s) (``start: west``; the
+``spread_rooms_grid`` kind starts them everywhere). Ground truth is
 the model's own place rule (``FinitePOMDP.landmark_observations``); nothing is listed by hand.
 
 Kinds (:data:`KINDS`):
@@ -22,6 +23,21 @@ Kinds (:data:`KINDS`):
   stretches are long; added after measuring where the ground-truth landmarks pay off against
   ``sarsa_landmark_none`` (the only family of those tried where they do on most maps;
   docs/history.md, session 5, improved). Goal(s) in the easternmost room.
+
+* ``noisy_rooms_grid`` — a ``rooms_grid`` layout (its own draws) with stochastic observations:
+  in every non-goal cell the sensor reading is, with probability :data:`OBSERVATION_NOISE`
+  (0.2), replaced by the noise-free observation of one of its 4-neighbour cells, drawn
+  uniformly among those that are free, not goals, read differently and whose observation is not
+  a landmark of the noise-free map (a cell without such a neighbour reads true). So about a
+  fifth of the readings are wrong and most observation rows have two or more outcomes (as on
+  elevator_escape), yet an observation unique to one place never appears anywhere else.
+  Landmarks under noise: still the model's own place rule (an observation emitted with positive
+  probability by exactly one place); because the noise only ever emits non-landmark
+  observations, the noisy model's landmarks are exactly those of the same layout read without
+  noise (tested). The map text is the layout; the noise is added to the model.
+* ``spread_rooms_grid`` — a ``rooms_grid`` layout (its own draws) whose episodes start
+  uniformly on every free cell that is not a goal (``start: free``), so starts are spread over
+  every room, landmark cells included.
 
 One goal, or two (probability 1/4) in the same room, never in a room corner (a corner goal makes
 the mirror corner of another room unique) nor beside a doorway. A layout whose ground truth has
@@ -45,7 +61,16 @@ from landmark_rl.model import FinitePOMDP
 from .mapfile import MAX_MAP_CELLS, MAX_MAP_STATES, build_grid_pomdp, parse_map
 
 #: Layout kinds of :func:`generate`.
-KINDS = ("rooms_row", "rooms_grid", "equal_rooms_row")
+KINDS = (
+    "rooms_row",
+    "rooms_grid",
+    "equal_rooms_row",
+    "noisy_rooms_grid",
+    "spread_rooms_grid",
+)
+
+#: Probability that a ``noisy_rooms_grid`` cell's reading is replaced by a neighbour's.
+OBSERVATION_NOISE = 0.2
 
 #: Draws tried before a seed is declared unusable (never reached on seeds 0–9999, tested on some).
 MAX_DRAWS = 100
@@ -160,6 +185,31 @@ def _place_goals(rng: np.random.Generator, grid: np.ndarray, room) -> None:
         grid[cells[k]] = "G"
 
 
+def _add_observation_noise(model: FinitePOMDP, noise: float) -> FinitePOMDP:
+    """``model`` with each non-goal cell's reading replaced, with probability ``noise``, by a
+    neighbour's (see ``noisy_rooms_grid`` in the module docstring); landmarks unchanged."""
+    a, s2, o, p = model.observation_triples()
+    reads = np.empty(model.n_states, dtype=np.int64)
+    reads[s2] = o  # noise-free: one observation per state, the same under every action
+    positions = model.layout.positions
+    index = {(int(r), int(c)): s for s, (r, c) in enumerate(positions.tolist())}
+    landmark = model.landmark_mask
+    table = np.zeros((model.n_actions, model.n_states, model.n_observations))
+    for s in range(model.n_states):
+        r, c = positions[s].tolist()
+        others = []
+        if not model.goal[s]:
+            for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
+                n = index.get((r + dr, c + dc))
+                if n is None or model.goal[n] or landmark[reads[n]] or reads[n] == reads[s]:
+                    continue
+                others.append(int(reads[n]))
+        table[:, s, reads[s]] = 1.0 - noise if others else 1.0
+        for x in others:  # two neighbours reading alike give that reading twice the share
+            table[:, s, x] += noise / len(others)
+    return model.replace(observations=table)
+
+
 def generate_text(kind: str, seed: int) -> str:
     """The ``.map`` text of layout ``(kind, seed)`` (see the module docstring)."""
     return generate_map(kind, seed).text
@@ -182,18 +232,25 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
         "rooms_row": _rooms_row,
         "rooms_grid": _rooms_grid,
         "equal_rooms_row": _equal_rooms_row,
+        "noisy_rooms_grid": _rooms_grid,
+        "spread_rooms_grid": _rooms_grid,
     }[kind]
+    start = "free" if kind == "spread_rooms_grid" else "west"
+    noise = f"; observation noise {OBSERVATION_NOISE} (added to the model)\n"
     for _ in range(MAX_DRAWS):
         grid, rooms = build(rng)
         _place_goals(rng, grid, rooms[-1])
         name = f"gen_{kind}_{seed}"
         text = (
             f"; generated by landmark_rl.domains.generator: kind {kind}, seed {seed}\n"
-            f"name: {name}\nrewards: goal=1.0 step=-0.01\nstart: west\nmap:\n"
+            + (noise if kind == "noisy_rooms_grid" else "")
+            + f"name: {name}\nrewards: goal=1.0 step=-0.01\nstart: {start}\nmap:\n"
             + "\n".join("".join(row) for row in grid)
             + "\n"
         )
         model = build_grid_pomdp(parse_map(text, source=f"<{name}>"))
+        if kind == "noisy_rooms_grid":
+            model = _add_observation_noise(model, OBSERVATION_NOISE)
         if np.setdiff1d(model.landmark_observations, model.goal_observations).size:
             return GeneratedMap(kind, seed, text, model)
     raise LandmarkRLError(f"generator: no layout with a landmark for {kind} seed {seed}")
@@ -219,6 +276,23 @@ DESIGN_SET_2 = DESIGN_SET + tuple(("equal_rooms_row", seed) for seed in range(16
 #: ``equal_rooms_row`` maps, each run with :data:`EVALUATION_RUN_SEEDS`. :data:`EVALUATION_SET`
 #: stays the evaluation of the first two kinds.
 EVALUATION_SET_2 = tuple(("equal_rooms_row", seed) for seed in range(1000, 1030))
+
+#: The third design set: 16 maps of each of the kinds with stochastic observations and with
+#: starts spread over the map. With it, :data:`EVALUATION_SET` and :data:`EVALUATION_SET_2`
+#: (spent) are design sets of the third design.
+DESIGN_SET_3 = tuple(
+    (kind, seed) for seed in range(16) for kind in ("noisy_rooms_grid", "spread_rooms_grid")
+)
+
+#: The third evaluation set, fixed before the third design began and run once at its end: 12
+#: ``noisy_rooms_grid``, 12 ``spread_rooms_grid`` and 10 ``equal_rooms_row`` maps (34), seeds
+#: 3000 onwards, used nowhere else; each run with :data:`EVALUATION_RUN_SEEDS_3`.
+EVALUATION_SET_3 = (
+    tuple(("noisy_rooms_grid", seed) for seed in range(3000, 3012))
+    + tuple(("spread_rooms_grid", seed) for seed in range(3000, 3012))
+    + tuple(("equal_rooms_row", seed) for seed in range(3000, 3010))
+)
+EVALUATION_RUN_SEEDS_3 = (3000, 3001, 3002)
 
 
 #: Largest ``rooms`` per side of :func:`room_grid_text` (with 9-cell rooms: 2041 × 2041 cells, at
