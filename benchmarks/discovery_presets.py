@@ -38,6 +38,7 @@ SETS = {
     "design": generator.DESIGN_SET,
     "evaluation2": generator.EVALUATION_SET_2,
     "design2": generator.DESIGN_SET_2,
+    "design3": generator.DESIGN_SET_3,
 }
 
 
@@ -78,13 +79,19 @@ def measure(maps, seeds, presets, episodes, overrides=None):
 
 
 def summarise(rows, key):
-    ratios, no_slower = [], []
+    ratios, true_ratios, no_slower = [], [], []
     for row in rows:
         none = np.mean(row["steps"]["sarsa_landmark_none"])
+        true = np.mean(row["steps"]["sarsa_landmark"])
         mine = np.mean(row["steps"][key])
         ratios.append(mine / none)
+        true_ratios.append(mine / true)
         no_slower.append(mine <= none)
-    out = {"ratio": float(np.mean(ratios)), "no_slower": float(np.mean(no_slower))}
+    out = {
+        "ratio": float(np.mean(ratios)),
+        "true_ratio": float(np.mean(true_ratios)),
+        "no_slower": float(np.mean(no_slower)),
+    }
     if key in rows[0]["precision"]:
         precision = [p for row in rows for p in row["precision"][key] if not math.isnan(p)]
         recall = [p for row in rows for p in row["recall"][key] if not math.isnan(p)]
@@ -121,13 +128,14 @@ def main(argv: list[str] | None = None) -> int:
         + f" ({time.perf_counter() - t0:.0f} s)"
     )
     print(f"{'method':<22} {'precision':>9} {'recall':>7} {'empty':>5} {'steps/none':>10} "
-          f"{'no slower':>9}")  # fmt: skip
+          f"{'steps/true':>10} {'no slower':>9}")  # fmt: skip
     keys = ["sarsa_landmark"] + [f"{k}/{p}" for p in presets for k in ("mdd", "ddcf")]
     for key in keys:
         s = summarise(rows, key)
         print(
             f"{key:<22} {s.get('precision', math.nan):>9.3f} {s.get('recall', math.nan):>7.3f} "
-            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['no_slower']:>9.2f}"
+            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['true_ratio']:>10.3f} "
+            f"{s['no_slower']:>9.2f}"
         )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:

@@ -35,6 +35,7 @@ import numpy as np
 from landmark_rl.discovery.dd_search import index_range, search_round
 from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.discovery.filtering import FilterResult
+from landmark_rl.discovery.history_test import HistoryTest
 from landmark_rl.discovery.graph import (
     InteractionGraph,
     contracted_adjacency,
@@ -52,6 +53,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DD_UPDATE_MODES,
     DISTANCE_MODES,
     IDENTIFIER_KINDS,
+    LANDMARK_RULES,
     NEGATIVE_BAGS,
     PEAK_NEIGHBOURHOODS,
     PRESET_NAMES,
@@ -209,8 +211,12 @@ class AliasingTest:
     def purity(self, c: int) -> float:
         """The smallest share of the most frequent end observation over the action sequences
         from c with enough samples; 0.0 when none has enough samples yet (no evidence)."""
+        return self.shares(c)[0]
+
+    def shares(self, c: int) -> tuple[float, float]:
+        """(purity over sequences of 1..depth actions, the same over single actions only)."""
         pairs, counts, done, value = self._records.get(
-            c, (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0, 0.0)
+            c, (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0, (0.0, 0.0))
         )
         if done == len(self._episodes):
             return value
@@ -219,7 +225,7 @@ class AliasingTest:
             pairs, inverse = np.unique(np.concatenate((pairs, new)), return_inverse=True)
             weights = np.concatenate((counts, np.ones(len(new), dtype=np.int64)))
             counts = np.bincount(inverse, weights=weights).astype(np.int64)
-        value = 0.0
+        value = (0.0, 0.0)
         if len(pairs):
             keys = pairs // self.n_observations  # sorted, since pairs are
             starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
@@ -227,7 +233,9 @@ class AliasingTest:
             sampled = totals >= self.samples
             if sampled.any():
                 shares = np.maximum.reduceat(counts, starts) / totals
-                value = float(shares[sampled].min())
+                single = sampled & (keys[starts] < self.stride)  # sequences of one action
+                first = float(shares[single].min()) if single.any() else 0.0
+                value = (float(shares[sampled].min()), first)
         self._records[c] = (pairs, counts, len(self._episodes), value)
         return value
 
@@ -256,6 +264,11 @@ class Identifier:
             else None
         )
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
+        self._history = (
+            HistoryTest(n, model.n_actions, params.history_alpha, params.history_min_visits)
+            if params.history_alpha > 0
+            else None
+        )
         self._banned = np.zeros(n, dtype=bool)  # removed by ``harm_window``, for good
         self._lengths: list[int] = []
         self.dd = DiverseDensity(
@@ -329,6 +342,9 @@ class Identifier:
         self.started[obs[0]] = True
         if self._aliasing is not None and actions is not None:
             self._aliasing.add(obs, np.asarray(actions, dtype=np.int64)[: len(obs) - 1])
+        if self._history is not None and actions is not None:
+            acts = np.ascontiguousarray(np.asarray(actions, dtype=np.int64)[: len(obs) - 1])
+            self._history.add(obs, acts)
         if success:
             self.known_goals[obs[-1]] = True
         structure_start = time.process_time()
@@ -401,7 +417,9 @@ class Identifier:
         params = self.params
         new = self._new[:0]
         # DD explains the positive bags; with none yet there is nothing to explain.
-        if self.dd.n_positive > 0:
+        if params.landmark_rule == "history_independent":
+            new = self._search_history()
+        elif self.dd.n_positive > 0:
             search = self._search_set()
             if params.peak_neighbourhood == "graph":
                 new = self._search_graph_peaks(search)
@@ -415,12 +433,43 @@ class Identifier:
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
+        if self._history is not None:
+            for c in np.flatnonzero(self._landmarks & self._history.dependent):
+                self._landmarks[c] = False
+                del self._landmark_episodes[int(c)]
+                self.removals += 1
         if params.remove_below is not None:
             for c in np.flatnonzero(self._landmarks & (self.rho <= params.remove_below)):
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
         return new.copy()
+
+    def _search_history(self) -> np.ndarray:
+        """``landmark_rule="history_independent"``: the test's candidates take the place of the
+        DD peaks in Algorithm 1 (ρ_c += 1, landmark when ρ_c > θ and the static filter passes)."""
+        params = self.params
+        candidate = self._history.candidate & self.seen if self._history is not None else self.seen
+        if self._history is None:
+            candidate = np.zeros_like(self.seen)  # no actions, no evidence
+        self.rho[candidate] += 1.0
+        ready = candidate & ~self._landmarks & (self.rho > params.theta)
+        blocked = self._blocked()
+        if blocked is not None:
+            ready &= ~blocked
+        goals = np.flatnonzero(self.known_goals)
+        new = np.flatnonzero(ready)
+        if goals.size and new.size:
+            # Static filter: far enough from every goal observation the agent knows.
+            near = (self._distances()[np.ix_(new, goals)] <= params.static_filter_distance).any(1)
+            new = new[~near]
+        self._landmarks[new] = True
+        for c in new.tolist():
+            self._landmark_episodes[c] = self.episodes_observed
+        self._concept_counts.append(int(self.seen.sum()))
+        self._searched_counts.append(int(candidate.sum()))
+        self.last_search = candidate
+        return new.astype(np.int64)
 
     def _search_graph_peaks(self, search: np.ndarray) -> np.ndarray:
         """The default rule, one compiled call: peaks of DD among all concepts within the radius."""
@@ -468,6 +517,9 @@ class Identifier:
         blocked = self._banned.copy() if self.params.harm_window is not None else None
         if self.params.start_filter:
             blocked = self.started.copy() if blocked is None else blocked | self.started
+        if self._history is not None:
+            failed = ~self._history.candidate
+            blocked = failed if blocked is None else blocked | failed
         if self.params.min_purity > 0:
             # Only the concepts that could pass the threshold test this round are tested.
             impure = np.zeros(self.n_observations, dtype=bool)
@@ -483,12 +535,19 @@ class Identifier:
             return True
         if self._aliased[c]:
             return False
-        value = self._aliasing.purity(int(c))
+        value, first = self._aliasing.shares(int(c))
+        threshold = self.params.min_purity
+        noisy = self.params.noisy_purity
+        if noisy is not None and first < 1.0:
+            # Its next observations already vary: noise or aliasing; the history test judges
+            # the aliasing, purity only what noise cannot explain.
+            threshold = noisy
         # With q = 1 one sequence with two different outcomes settles it for good (a share
-        # below 1 never returns to 1), so such a concept is not looked at again.
-        if self.params.min_purity == 1.0 and 0.0 < value < 1.0:
+        # below 1 never returns to 1), so such a concept is not looked at again; not so when
+        # varying next observations may lower the threshold.
+        if noisy is None and threshold == 1.0 and 0.0 < value < 1.0:
             self._aliased[c] = True
-        return value >= self.params.min_purity
+        return value >= threshold
 
     def _search_set_peaks(self, search: np.ndarray) -> np.ndarray:
         """The "adjacent" and "contracted" rules: peaks among neighbours in the searched set."""

@@ -34,6 +34,9 @@ NEGATIVE_BAGS = ("whole", "truncated")
 #: How log DD is brought up to date each round; see :class:`DiscoveryParams`.
 DD_UPDATE_MODES = ("incremental", "full")
 
+#: What makes a concept a landmark candidate each round; see :class:`DiscoveryParams`.
+LANDMARK_RULES = ("dd_peak", "history_independent")
+
 #: The one-line warning for the former name of ``DiscoveryParams.rho_decay``.
 DECAY_RENAMED = (
     "DiscoveryParams: 'decay' is deprecated, use 'rho_decay' (the same ρ decay of Algorithm 1)"
@@ -46,16 +49,26 @@ DECAY_RENAMED = (
 #: never on the paper's five domains.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
-    # The aliasing filter over action sequences of up to 8 steps: on the first design set
-    # (depth 4) it raised precision from 0.28 / 0.34 (MDD / DDCF) to 0.94 / 0.94 at the same
-    # recall; on the second (equal_rooms_row, where true landmarks pay) depth 8 raised it
-    # further, 0.75 / 0.80 -> 0.89 / 0.88, with steps 0.83 / 0.81 -> 0.77 / 0.77 x none. The
-    # start filter on top: precision +0.04 / +0.05 there, same steps. min_support = 0.5: neutral
-    # in precision and steps on the design sets, more maps no slower than none on the first set
-    # (0.42 / 0.50 -> 0.54), recall -0.12 / -0.10 there (unique cells off the routes); the general
-    # remedy for a DD peak seen in few positive bags (the two-room check). Measurements:
-    # docs/decisions.md#improved-preset.
-    "improved": {"min_purity": 1.0, "purity_depth": 8, "start_filter": True, "min_support": 0.5},
+    # Third design (DESIGN_SET_3, with EVALUATION_SET and EVALUATION_SET_2 as design sets;
+    # docs/decisions.md#improved-preset-3): ρ counts rounds in which a concept passes the
+    # history-independence G-test (α = 0.05, 20 steps out of it), not DD peaks: the place rule's
+    # landmarks are the Markov observations, DD peaks only the bottlenecks among them. The
+    # purity filter over 8-step action sequences stays where next observations are
+    # single-valued (deterministic readings: it catches aliasing the one-step history cannot)
+    # and is off where they vary (noise). No static filter (on noisy maps the agent's graph puts
+    # every landmark within 2 hops of a goal: recall 0.33 -> 0.90 without it), no start filter
+    # (it guarded DD against start observations in every bag; with spread starts it erases
+    # every landmark). DDCF on DESIGN_SET_3 / DESIGN_SET_2 (2 seeds): precision 0.71 noisy,
+    # 0.86 spread, 0.79 design2; recall 0.92 / 0.98 / 0.96.
+    "improved": {
+        "landmark_rule": "history_independent",
+        "history_alpha": 0.05,
+        "history_min_visits": 20,
+        "min_purity": 1.0,
+        "purity_depth": 8,
+        "noisy_purity": 0.0,
+        "static_filter_distance": 0.0,
+    },
 }
 
 #: Preset names, ``paper`` first (the default everywhere).
@@ -171,6 +184,30 @@ class DiscoveryParams:
         purity_depth: longest action sequence of the aliasing filter (1: next observation only;
             at most 12).
         purity_samples: samples of an action sequence needed before it counts in the filter (2).
+        noisy_purity: the aliasing filter's threshold for a concept whose next observations
+            (sequences of one action with enough samples) already have more than one outcome
+            (``None``, default: ``min_purity`` for every concept). In a world with
+            deterministic readings one place gives one outcome per action sequence, and
+            ``min_purity`` = 1 catches aliasing however deep; where readings are noisy that
+            would reject every concept, so there the filter only removes what noise cannot
+            explain and the history-independence test (``history_alpha``) judges aliasing.
+        landmark_rule: what adds 1 to a concept's ρ_c each round. ``"dd_peak"`` (default,
+            Algorithm 1): being a DD peak of the searched set. ``"history_independent"``: being a
+            candidate of the history-independence test (``history_alpha``; needs it > 0), every
+            seen concept tested, no DD search run; the threshold θ, the decay, the static filter
+            and the upkeep options stay as they are. A landmark by the place rule is an
+            observation of one place, which is Markov whatever the noise; DD peaks are
+            bottlenecks of successful trajectories, a different (smaller) set. See
+            docs/semantics.md#improved-preset.
+        history_alpha: the history-independence test (0.0, the paper: off), α of a G-test per
+            (observation, action) of the next observation's independence of the previous
+            (observation, action) (:mod:`landmark_rl.discovery.history_test`; Bonferroni over
+            the actions, χ² quantile by Wilson–Hilferty). With α > 0 a concept that is not a
+            candidate (history-dependent, or left fewer than ``history_min_visits`` times) never
+            becomes a landmark, and a landmark found dependent later is removed (during the
+            identification episodes). Works under stochastic observations, unlike
+            ``min_purity`` = 1. Needs ``peak_neighbourhood="graph"``.
+        history_min_visits: steps out of a concept needed before the test can pass it (20).
 
     ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
     ``DiscoveryParams.preset("improved")`` the ``improved`` preset of
@@ -200,6 +237,10 @@ class DiscoveryParams:
     min_purity: float = 0.0
     purity_depth: int = 1
     purity_samples: int = 2
+    noisy_purity: float | None = None
+    landmark_rule: str = "dd_peak"
+    history_alpha: float = 0.0
+    history_min_visits: int = 20
 
     @classmethod
     def preset(cls, name: str, **changes: Any) -> DiscoveryParams:
@@ -296,6 +337,13 @@ class DiscoveryParams:
                 f"discovery.min_purity must lie in [0, 1], got {self.min_purity!r}"
             )
         set_(self, "min_purity", purity)
+        if self.noisy_purity is not None:
+            noisy = _number("noisy_purity", self.noisy_purity)
+            if not 0.0 <= noisy <= 1.0:
+                raise LandmarkRLError(
+                    f"discovery.noisy_purity must lie in [0, 1], got {self.noisy_purity!r}"
+                )
+            set_(self, "noisy_purity", noisy)
         set_(self, "purity_samples", _integer("purity_samples", self.purity_samples, 1))
         set_(self, "purity_depth", _integer("purity_depth", self.purity_depth, 1))
         if self.purity_depth > 12:
@@ -304,11 +352,32 @@ class DiscoveryParams:
             )
         if self.harm_window is not None:
             set_(self, "harm_window", _integer("harm_window", self.harm_window, 1))
-        improved = self.start_filter or purity > 0
+        if self.landmark_rule not in LANDMARK_RULES:
+            raise LandmarkRLError(
+                f"discovery.landmark_rule: expected one of {', '.join(LANDMARK_RULES)}, "
+                f"got {self.landmark_rule!r}"
+            )
+        alpha = _number("history_alpha", self.history_alpha)
+        if not 0.0 <= alpha < 1.0:
+            raise LandmarkRLError(
+                f"discovery.history_alpha must lie in [0, 1), got {self.history_alpha!r}"
+            )
+        set_(self, "history_alpha", alpha)
+        set_(
+            self,
+            "history_min_visits",
+            _integer("history_min_visits", self.history_min_visits, 1),
+        )
+        if self.landmark_rule == "history_independent" and alpha == 0.0:
+            raise LandmarkRLError(
+                "discovery.landmark_rule='history_independent' needs history_alpha > 0"
+            )
+        improved = self.start_filter or purity > 0 or alpha > 0
         improved |= self.remove_below is not None or self.harm_window is not None
         if improved and (self.peak_neighbourhood != "graph"):
             raise LandmarkRLError(
-                "discovery.start_filter, remove_below, harm_window and min_purity need "
+                "discovery.start_filter, remove_below, harm_window, min_purity and "
+                "history_alpha need "
                 "peak_neighbourhood='graph'"
             )
         if self.distances not in DISTANCE_MODES:
