@@ -9,7 +9,9 @@ mean). The reference rows ``sarsa_landmark`` (given the ground-truth landmarks) 
 
 ``--set evaluation`` (default) is the fixed evaluation set of the first two kinds; ``--set
 design`` the maps the ``improved`` preset was first designed on; ``--set evaluation2`` /
-``design2`` the second sets (with ``equal_rooms_row``, where the ground-truth landmarks pay off;
+``design2`` the second sets; ``--set evaluation3`` / ``design3`` the third (stochastic
+observations, starts spread over the map; ``evaluation3`` runs with its own run seeds; the second
+sets have ``equal_rooms_row``, where the ground-truth landmarks pay off;
 docs/history.md, session 5, improved). ``--param key=value`` overrides preset parameters of the
 ``improved`` column (design experiments: one change at a time). One process, one run at a time.
 
@@ -39,7 +41,10 @@ SETS = {
     "evaluation2": generator.EVALUATION_SET_2,
     "design2": generator.DESIGN_SET_2,
     "design3": generator.DESIGN_SET_3,
+    "evaluation3": generator.EVALUATION_SET_3,
 }
+#: Run seeds of each set (default :data:`generator.EVALUATION_RUN_SEEDS`).
+RUN_SEEDS = {"evaluation3": generator.EVALUATION_RUN_SEEDS_3}
 
 
 def _value(text: str):
@@ -116,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     maps = SETS[args.set]
     maps = tuple(m for m in maps if m[0] == args.kind) if args.kind else maps
     maps = maps[: args.maps] if args.maps else maps
-    seeds = tuple(range(args.seeds)) if args.seeds else generator.EVALUATION_RUN_SEEDS
+    default_seeds = RUN_SEEDS.get(args.set, generator.EVALUATION_RUN_SEEDS)
+    seeds = tuple(range(args.seeds)) if args.seeds else default_seeds
     overrides = dict(item.split("=", 1) for item in args.param)
     overrides = {k: _value(v) for k, v in overrides.items()}
     presets = [p.strip() for p in args.presets.split(",") if p.strip()]
