@@ -117,7 +117,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--kind", help="only the maps of this generator kind")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--json", metavar="PATH", help="also write the per-map numbers")
+    parser.add_argument(
+        "--paper-domains", type=int, metavar="RUNS",
+        help="instead: measure both presets on the paper's five domains over RUNS runs",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.paper_domains:
+        rows = paper_domains(args.paper_domains)
+        if args.json:
+            with open(args.json, "w", encoding="utf-8") as handle:
+                json.dump(rows, handle, indent=1)
+        return 0
     maps = SETS[args.set]
     maps = tuple(m for m in maps if m[0] == args.kind) if args.kind else maps
     maps = maps[: args.maps] if args.maps else maps
@@ -147,6 +157,48 @@ def main(argv: list[str] | None = None) -> int:
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump(rows, handle, indent=1)
     return 0
+
+
+
+def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
+    """Measure (never tune) both presets on the paper's five domains, as the CPU pass does.
+
+    For runs 0..``runs``-1 of the ``paper`` spec (its root seed, episodes and parameters) and
+    each MDD/DDCF entry of both presets: the identification episodes are regenerated
+    (``experiments.cpu_pass.discovery_episodes``) and replayed ``repeats`` times through a fresh
+    identifier (``cpu_pass.replay``); the row holds precision, recall and the median
+    identification CPU seconds. Run with one thread (``OMP_NUM_THREADS=1``) as the pass does.
+    """
+    from landmark_rl.domains import load_domain
+    from landmark_rl.experiments.cpu_pass import discovery_episodes, replay
+    from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS, load_spec
+    from landmark_rl.experiments.store import RunAddress
+    from landmark_rl.experiments.worker import run_params
+    from importlib.resources import files
+
+    spec = load_spec(str(files("landmark_rl.experiments_specs") / "paper.toml"))
+    rows = []
+    for domain in spec.domains:
+        model = load_domain(domain)
+        for algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf"):
+            for preset in ("paper", "improved"):
+                entry = algorithm if preset == "paper" else f"{algorithm}_improved"
+                discovery = run_params(spec, entry)[1]
+                kind = DISCOVERY_ALGORITHMS[entry]
+                for run in range(runs):
+                    address = RunAddress(spec.name, domain, entry, run)
+                    episodes, stats, _ = discovery_episodes(spec, address, model)
+                    cpu = [
+                        replay(kind, model, discovery, episodes).identification_cpu_seconds
+                        for _ in range(repeats)
+                    ]
+                    rows.append({
+                        "domain": domain, "algorithm": algorithm, "preset": preset, "run": run,
+                        "precision": stats.precision, "recall": stats.recall,
+                        "landmarks": len(stats.landmarks), "cpu": float(np.median(cpu)),
+                    })  # fmt: skip
+                    print(json.dumps(rows[-1]), flush=True)
+    return rows
 
 
 if __name__ == "__main__":

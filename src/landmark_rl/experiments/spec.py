@@ -120,6 +120,8 @@ RENAMED_DISCOVERY_KEYS = {"decay": "rho_decay"}
 #: Field → the name its value is hashed under (:attr:`ExperimentSpec.spec_hash`): the name it had
 #: when the hash of stored results was made. ``DiscoveryParams.rho_decay`` was ``decay``.
 HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
+#: DiscoveryParams fields added after results were stored: hashed only when not the default.
+DISCOVERY_NEW_FIELDS = ("noisy_purity", "landmark_rule", "history_alpha", "history_min_visits")
 
 
 #: How a run's seed is formed (docs/semantics.md#seeding): ``common`` — spawn key (domain, run):
@@ -406,6 +408,13 @@ class ExperimentSpec:
         spec = self.normalised()
         # Renamed fields are hashed under their former names: the same hash as before the rename.
         spec["discovery"] = _hashed_names(spec["discovery"])
+        # DiscoveryParams fields added later are hashed only when set: older hashes stay valid.
+        discovery_defaults = DiscoveryParams()
+        spec["discovery"] = {
+            k: v
+            for k, v in spec["discovery"].items()
+            if k not in DISCOVERY_NEW_FIELDS or v != getattr(discovery_defaults, k)
+        }
         # LearningParams fields added later are hashed only when set: older hashes stay valid.
         defaults = LearningParams()
         spec["learning"] = {

@@ -1,0 +1,125 @@
+"""The history-independence test of the improved preset: compiled counts against the plain-Python
+reference, its verdicts on known cases, and the parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from landmark_rl.discovery import DiscoveryParams
+from landmark_rl.discovery.history_test import HistoryTest, history_reference
+from landmark_rl.errors import LandmarkRLError
+
+
+def _random_episodes(rng, n_obs, n_actions, count):
+    episodes = []
+    for _ in range(count):
+        length = int(rng.integers(1, 40))
+        episodes.append(
+            (rng.integers(0, n_obs, size=length + 1), rng.integers(0, n_actions, size=length))
+        )
+    return episodes
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kernel_and_reference_agree_exactly(seed):
+    rng = np.random.default_rng(seed)
+    n_obs, n_actions = int(rng.integers(2, 9)), int(rng.integers(1, 5))
+    episodes = _random_episodes(rng, n_obs, n_actions, 120)  # grows the tables several times
+    test = HistoryTest(n_obs, n_actions, alpha=0.05, min_visits=5)
+    for observations, actions in episodes:
+        test.add(observations, actions)
+    cells, statistic, candidate, dependent = history_reference(
+        episodes, n_obs, n_actions, test.z, 5
+    )
+    assert test.cells() == cells
+    np.testing.assert_array_equal(test.statistic, statistic)  # bit for bit
+    np.testing.assert_array_equal(test.candidate, candidate)
+    np.testing.assert_array_equal(test.dependent, dependent)
+
+
+def test_g_statistic_is_that_of_the_contingency_table():
+    from scipy.stats import chi2_contingency
+
+    rng = np.random.default_rng(5)
+    episodes = _random_episodes(rng, 4, 2, 200)
+    test = HistoryTest(4, 2, alpha=0.05, min_visits=1)
+    for observations, actions in episodes:
+        test.add(observations, actions)
+    cells = test.cells()
+    for o, a in ((0, 0), (3, 1)):
+        rows = sorted({h for (o_, a_, h, _) in cells if (o_, a_) == (o, a)})
+        table = np.zeros((len(rows), 4))
+        for (o_, a_, h, x), n in cells.items():
+            if (o_, a_) == (o, a):
+                table[rows.index(h), x] += n
+        table = table[:, table.sum(0) > 0]
+        g = chi2_contingency(table, correction=False, lambda_="log-likelihood")[0]
+        assert test.statistic[o * 2 + a] == pytest.approx(g, rel=1e-9, abs=1e-9)
+
+
+def test_markov_observation_passes_and_aliased_one_fails():
+    """Observation 2 follows 0 or 1; after 2 action 0 leads to 3 when 0 came before, to 4 when
+    1 did (aliased: two places). Observation 5 is followed by 6 or 7 at random, whatever came
+    before (noisy but Markov)."""
+    rng = np.random.default_rng(0)
+    test = HistoryTest(8, 1, alpha=0.01, min_visits=20)
+    for _ in range(60):
+        first = int(rng.integers(0, 2))
+        test.add(np.array([first, 2, 3 + first]), np.array([0, 0]))
+        test.add(np.array([first, 5, 6 + int(rng.integers(0, 2))]), np.array([0, 0]))
+    assert test.dependent[2] and not test.candidate[2]
+    assert not test.dependent[5] and test.candidate[5]
+    assert not test.candidate[3]  # never left: no evidence
+
+
+def test_false_rejections_of_a_markov_observation_are_rare():
+    """Under independence the test rejects at about its level α (here over 200 repetitions)."""
+    rng = np.random.default_rng(1)
+    rejected = 0
+    for _ in range(200):
+        test = HistoryTest(6, 1, alpha=0.05, min_visits=1)
+        for _ in range(100):
+            test.add(
+                np.array([int(rng.integers(0, 3)), 3, 4 + int(rng.integers(0, 2))]),
+                np.array([0, 0]),
+            )
+        rejected += bool(test.dependent[3])
+    assert rejected <= 25  # α = 0.05: 10 expected; 25 is beyond 4 standard deviations
+
+
+def test_parameters_are_checked():
+    with pytest.raises(LandmarkRLError, match="needs history_alpha > 0"):
+        DiscoveryParams(landmark_rule="history_independent")
+    with pytest.raises(LandmarkRLError, match="landmark_rule"):
+        DiscoveryParams(landmark_rule="best")
+    with pytest.raises(LandmarkRLError, match="history_alpha"):
+        DiscoveryParams(history_alpha=1.0)
+    with pytest.raises(LandmarkRLError, match="history_min_visits"):
+        DiscoveryParams(history_min_visits=0)
+    with pytest.raises(LandmarkRLError, match="noisy_purity"):
+        DiscoveryParams(noisy_purity=2.0)
+    with pytest.raises(LandmarkRLError, match="peak_neighbourhood='graph'"):
+        DiscoveryParams(history_alpha=0.1, peak_neighbourhood="adjacent")
+    improved = DiscoveryParams.preset("improved")
+    assert improved.landmark_rule == "history_independent" and improved.history_alpha > 0
+    paper = DiscoveryParams()
+    assert paper.landmark_rule == "dd_peak" and paper.history_alpha == 0.0
+    assert paper.noisy_purity is None
+
+
+def test_improved_preset_finds_landmarks_under_noise():
+    """On two noisy design maps the improved DDCF finds landmarks, the paper's finds fewer true
+    ones (design measurements: docs/decisions.md#improved-preset-3)."""
+    from landmark_rl.agents import learn
+    from landmark_rl.domains import generator
+
+    found = {"paper": 0, "improved": 0}
+    for kind, seed in [m for m in generator.DESIGN_SET_3 if m[0] == "noisy_rooms_grid"][:2]:
+        model = generator.generate(kind, seed)
+        truth = set(np.setdiff1d(model.landmark_observations, model.goal_observations).tolist())
+        for preset in found:
+            run = learn(model, "sarsa_landmark_ddcf", episodes=300, seed=0,
+                        discovery=DiscoveryParams.preset(preset))  # fmt: skip
+            found[preset] += len(truth & set(run.discovery.landmarks))
+    assert found["improved"] > found["paper"]
