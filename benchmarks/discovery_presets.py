@@ -159,7 +159,6 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-
 def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
     """Measure (never tune) both presets on the paper's five domains, as the CPU pass does.
 
@@ -169,12 +168,13 @@ def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
     identifier (``cpu_pass.replay``); the row holds precision, recall and the median
     identification CPU seconds. Run with one thread (``OMP_NUM_THREADS=1``) as the pass does.
     """
+    from importlib.resources import files
+
     from landmark_rl.domains import load_domain
     from landmark_rl.experiments.cpu_pass import discovery_episodes, replay
     from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS, load_spec
     from landmark_rl.experiments.store import RunAddress
     from landmark_rl.experiments.worker import run_params
-    from importlib.resources import files
 
     spec = load_spec(str(files("landmark_rl.experiments_specs") / "paper.toml"))
     rows = []

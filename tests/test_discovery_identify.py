@@ -4,7 +4,6 @@ statistics, the landmark report, and a functional check on a two-room grid."""
 from __future__ import annotations
 
 import collections
-
 import math
 import subprocess
 import sys

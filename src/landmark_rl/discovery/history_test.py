@@ -97,7 +97,11 @@ def history_episode(
     new = 0
     for t in range(len(actions)):
         o, a, x = observations[t], actions[t], observations[t + 1]
-        h = n_observations * n_actions if t == 0 else observations[t - 1] * n_actions + actions[t - 1]
+        h = (
+            n_observations * n_actions
+            if t == 0
+            else observations[t - 1] * n_actions + actions[t - 1]
+        )
         table = o * n_actions + a
         n = _bump(cell_keys, cell_counts, (table * histories + h) * n_observations + x)
         sum_cells[table] += _delta(n)
@@ -132,7 +136,9 @@ def history_candidates(
             visits += n
             g = 0.0
             if n > 0:
-                g = 2.0 * (sum_cells[table] - sum_rows[table] - sum_columns[table] + n * math.log(n))
+                g = 2.0 * (
+                    sum_cells[table] - sum_rows[table] - sum_columns[table] + n * math.log(n)
+                )
             statistic[table] = g
             df = (n_rows[table] - 1) * (n_columns[table] - 1)
             if df > 0:
@@ -146,7 +152,7 @@ def history_candidates(
 
 def history_reference(
     episodes, n_observations: int, n_actions: int, z: float, min_visits: int
-) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[dict[tuple[int, ...], int], np.ndarray, np.ndarray, np.ndarray]:
     """Plain-Python version of the test over whole episodes: what the kernels compute.
 
     Args:
@@ -156,9 +162,9 @@ def history_reference(
         (cells, statistic, candidate, dependent): the counts ``{(o, a, h, x): n}``, the (O·A,)
         G values and the (O,) bool candidate and dependent masks.
     """
-    cells: dict[tuple[int, int, int, int], int] = {}
-    rows: dict[tuple[int, int, int], int] = {}
-    columns: dict[tuple[int, int, int], int] = {}
+    cells: dict[tuple[int, ...], int] = {}
+    rows: dict[tuple[int, ...], int] = {}
+    columns: dict[tuple[int, ...], int] = {}
     size = n_observations * n_actions
     total = [0] * size
     sums = {name: [0.0] * size for name in ("cells", "rows", "columns")}
@@ -171,11 +177,12 @@ def history_reference(
             o, a, x = int(observations[t]), int(actions[t]), int(observations[t + 1])
             h = size if t == 0 else int(observations[t - 1]) * n_actions + int(actions[t - 1])
             table = o * n_actions + a
-            for name, store, key in (
+            triples: tuple[tuple[str, dict[tuple[int, ...], int], tuple[int, ...]], ...] = (
                 ("cells", cells, (o, a, h, x)),
                 ("rows", rows, (o, a, h)),
                 ("columns", columns, (o, a, x)),
-            ):
+            )
+            for name, store, key in triples:
                 n = store.get(key, 0)
                 store[key] = n + 1
                 sums[name][table] += delta(n)
@@ -226,7 +233,11 @@ class HistoryTest:
         self.min_visits = int(min_visits)
         size = n_observations * n_actions
         self.total = np.zeros(size, dtype=np.int64)
-        self.sum_cells, self.sum_rows, self.sum_columns = np.zeros(size), np.zeros(size), np.zeros(size)
+        self.sum_cells, self.sum_rows, self.sum_columns = (
+            np.zeros(size),
+            np.zeros(size),
+            np.zeros(size),
+        )
         self.n_rows = np.zeros(size, dtype=np.int64)
         self.n_columns = np.zeros(size, dtype=np.int64)
         self._tables = [self._empty(1024) for _ in range(3)]

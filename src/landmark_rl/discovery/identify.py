@@ -35,7 +35,6 @@ import numpy as np
 from landmark_rl.discovery.dd_search import index_range, search_round
 from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.discovery.filtering import FilterResult
-from landmark_rl.discovery.history_test import HistoryTest
 from landmark_rl.discovery.graph import (
     InteractionGraph,
     contracted_adjacency,
@@ -44,6 +43,7 @@ from landmark_rl.discovery.graph import (
     observation_transition_graph,
     undirected_simple,
 )
+from landmark_rl.discovery.history_test import HistoryTest
 from landmark_rl.discovery.interaction_graph import (
     adjacency_lists,
     ddcf_episode,
@@ -187,7 +187,7 @@ class AliasingTest:
         self.samples = samples
         self.stride = n_actions**depth  # codes of sequences of up to `depth` actions
         self._episodes: list[tuple[np.ndarray, np.ndarray]] = []
-        self._records: dict[int, tuple[np.ndarray, np.ndarray, int, float]] = {}
+        self._records: dict[int, tuple[np.ndarray, np.ndarray, int, tuple[float, float]]] = {}
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
         """Store one episode: o_0..o_T and a_0..a_{T-1}."""

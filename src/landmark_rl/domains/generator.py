@@ -191,6 +191,7 @@ def _add_observation_noise(model: FinitePOMDP, noise: float) -> FinitePOMDP:
     a, s2, o, p = model.observation_triples()
     reads = np.empty(model.n_states, dtype=np.int64)
     reads[s2] = o  # noise-free: one observation per state, the same under every action
+    assert model.layout is not None  # a grid map's model has its layout
     positions = model.layout.positions
     index = {(int(r), int(c)): s for s, (r, c) in enumerate(positions.tolist())}
     landmark = model.landmark_mask
