@@ -221,6 +221,10 @@ class AliasingTest:
         if done == len(self._episodes):
             return value
         new = self._pairs(c, done)
+        if not len(new) and done:
+            # Nothing new followed c: the same counts, the same shares.
+            self._records[c] = (pairs, counts, len(self._episodes), value)
+            return value
         if len(new):
             pairs, inverse = np.unique(np.concatenate((pairs, new)), return_inverse=True)
             weights = np.concatenate((counts, np.ones(len(new), dtype=np.int64)))
@@ -264,6 +268,7 @@ class Identifier:
             else None
         )
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
+        self._noisy_pass = np.zeros(n, dtype=bool)  # settled: varying next observations
         self._history = (
             HistoryTest(n, model.n_actions, params.history_alpha, params.history_min_visits)
             if params.history_alpha > 0
@@ -535,13 +540,20 @@ class Identifier:
             return True
         if self._aliased[c]:
             return False
+        if self._noisy_pass[c]:
+            return True
         value, first = self._aliasing.shares(int(c))
         threshold = self.params.min_purity
         noisy = self.params.noisy_purity
-        if noisy is not None and first < 1.0:
+        if noisy is not None and 0.0 < first < 1.0:
             # Its next observations already vary: noise or aliasing; the history test judges
-            # the aliasing, purity only what noise cannot explain.
+            # the aliasing, purity only what noise cannot explain. A share below 1 never
+            # returns to 1, so with a threshold of 0 the concept passes for good.
             threshold = noisy
+            if noisy == 0.0:
+                self._noisy_pass[c] = True
+        elif noisy is not None and first < 1.0:
+            threshold = noisy  # no single action sampled yet
         # With q = 1 one sequence with two different outcomes settles it for good (a share
         # below 1 never returns to 1), so such a concept is not looked at again; not so when
         # varying next observations may lower the threshold.
