@@ -188,7 +188,7 @@ def _place_goals(rng: np.random.Generator, grid: np.ndarray, room) -> None:
 def _add_observation_noise(model: FinitePOMDP, noise: float) -> FinitePOMDP:
     """``model`` with each non-goal cell's reading replaced, with probability ``noise``, by a
     neighbour's (see ``noisy_rooms_grid`` in the module docstring); landmarks unchanged."""
-    a, s2, o, p = model.observation_triples()
+    _, s2, o, _ = model.observation_triples()
     reads = np.empty(model.n_states, dtype=np.int64)
     reads[s2] = o  # noise-free: one observation per state, the same under every action
     assert model.layout is not None  # a grid map's model has its layout
