@@ -45,8 +45,9 @@ DECAY_RENAMED = (
 
 #: Discovery presets (docs/semantics.md#improved-preset): ``paper`` is the paper's identification,
 #: every default of :class:`DiscoveryParams`; ``improved`` was designed on generated maps only
-#: (``landmark_rl.domains.generator.DESIGN_SET`` and ``DESIGN_SET_2``; docs/decisions.md#generator),
-#: never on the paper's five domains.
+#: (``landmark_rl.domains.generator.DESIGN_SET``, ``DESIGN_SET_2``, ``DESIGN_SET_3`` and the spent
+#: ``EVALUATION_SET`` / ``EVALUATION_SET_2``; docs/decisions.md#generator), never on the paper's
+#: five domains.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
     # Third design (DESIGN_SET_3, with EVALUATION_SET and EVALUATION_SET_2 as design sets;
@@ -134,8 +135,8 @@ class DiscoveryParams:
             extent of the Gaussian kernel at σ = 1, beyond which an instance's Pr is below e⁻⁹;
             measured and not adopted (docs/decisions.md#peak-radius-support).
         min_support: a DD peak counts only when at least this fraction of the positive bags
-            contains the concept itself (0.0, the default: off; the ``improved`` preset sets
-            0.5). McGovern & Barto's premise, quoted in the paper:
+            contains the concept itself (0.0, the default: off; the second ``improved`` design
+            set 0.5). McGovern & Barto's premise, quoted in the paper:
             a bottleneck "must be observed in positive bags but not in negative ones". DD alone
             rewards a rarely visited concept next to a busy one (its own rare visits keep it out
             of negative bags while its neighbours explain the positive bags). 0 disables it.
