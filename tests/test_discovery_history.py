@@ -110,7 +110,7 @@ def test_parameters_are_checked():
 
 def test_improved_preset_finds_landmarks_under_noise():
     """On two noisy design maps the improved DDCF finds landmarks, the paper's finds fewer true
-    ones (design measurements: docs/decisions.md#improved-preset-3)."""
+    ones (design measurements: docs/decisions.md#improved-preset)."""
     from landmark_rl.agents import learn
     from landmark_rl.domains import generator
 

@@ -349,7 +349,7 @@ def test_two_rooms_improved_preset_finds_the_doorway(two_room_improved_runs, kin
 
 # The improved preset's two-room control: the doorway in every seed and no other observation
 # in 9 or more of the 10 (measured: doorway 10/10 both, the most frequent other 8/10 both;
-# docs/decisions.md#improved-preset-3).
+# docs/decisions.md#improved-preset).
 @pytest.mark.parametrize("kind", ["mdd", "ddcf"])
 def test_two_rooms_improved_preset_finds_nothing_else_every_time(two_room_improved_runs, kind):
     model, runs = two_room_improved_runs

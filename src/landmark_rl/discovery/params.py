@@ -51,7 +51,7 @@ DECAY_RENAMED = (
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
     # Third design (DESIGN_SET_3, with EVALUATION_SET and EVALUATION_SET_2 as design sets;
-    # docs/decisions.md#improved-preset-3): ρ counts rounds in which a concept passes the
+    # docs/decisions.md#improved-preset): ρ counts rounds in which a concept passes the
     # history-independence G-test (α = 0.05, 20 steps out of it), not DD peaks: the place rule's
     # landmarks are the Markov observations, DD peaks only the bottlenecks among them. The
     # purity filter over 8-step action sequences stays where next observations are
