@@ -43,6 +43,7 @@ from landmark_rl.discovery.graph import (
     observation_transition_graph,
     undirected_simple,
 )
+from landmark_rl.discovery.history_test import HistoryTest
 from landmark_rl.discovery.interaction_graph import (
     adjacency_lists,
     ddcf_episode,
@@ -52,6 +53,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DD_UPDATE_MODES,
     DISTANCE_MODES,
     IDENTIFIER_KINDS,
+    LANDMARK_RULES,
     NEGATIVE_BAGS,
     PEAK_NEIGHBOURHOODS,
     PRESET_NAMES,
@@ -204,7 +206,7 @@ class AliasingTest:
         self.samples = samples
         self.stride = n_actions**depth  # codes of sequences of up to `depth` actions
         self._episodes: list[tuple[np.ndarray, np.ndarray]] = []
-        self._records: dict[int, tuple[np.ndarray, np.ndarray, int, float]] = {}
+        self._records: dict[int, tuple[np.ndarray, np.ndarray, int, tuple[float, float]]] = {}
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
         """Store one episode: o_0..o_T and a_0..a_{T-1}."""
@@ -228,17 +230,25 @@ class AliasingTest:
     def purity(self, c: int) -> float:
         """The smallest share of the most frequent end observation over the action sequences
         from c with enough samples; 0.0 when none has enough samples yet (no evidence)."""
+        return self.shares(c)[0]
+
+    def shares(self, c: int) -> tuple[float, float]:
+        """(purity over sequences of 1..depth actions, the same over single actions only)."""
         pairs, counts, done, value = self._records.get(
-            c, (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0, 0.0)
+            c, (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), 0, (0.0, 0.0))
         )
         if done == len(self._episodes):
             return value
         new = self._pairs(c, done)
+        if not len(new) and done:
+            # Nothing new followed c: the same counts, the same shares.
+            self._records[c] = (pairs, counts, len(self._episodes), value)
+            return value
         if len(new):
             pairs, inverse = np.unique(np.concatenate((pairs, new)), return_inverse=True)
             weights = np.concatenate((counts, np.ones(len(new), dtype=np.int64)))
             counts = np.bincount(inverse, weights=weights).astype(np.int64)
-        value = 0.0
+        value = (0.0, 0.0)
         if len(pairs):
             keys = pairs // self.n_observations  # sorted, since pairs are
             starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
@@ -246,7 +256,9 @@ class AliasingTest:
             sampled = totals >= self.samples
             if sampled.any():
                 shares = np.maximum.reduceat(counts, starts) / totals
-                value = float(shares[sampled].min())
+                single = sampled & (keys[starts] < self.stride)  # sequences of one action
+                first = float(shares[single].min()) if single.any() else 0.0
+                value = (float(shares[sampled].min()), first)
         self._records[c] = (pairs, counts, len(self._episodes), value)
         return value
 
@@ -275,6 +287,12 @@ class Identifier:
             else None
         )
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
+        self._noisy_pass = np.zeros(n, dtype=bool)  # settled: varying next observations
+        self._history = (
+            HistoryTest(n, model.n_actions, params.history_alpha, params.history_min_visits)
+            if params.history_alpha > 0
+            else None
+        )
         self._banned = np.zeros(n, dtype=bool)  # removed by ``harm_window``, for good
         self._lengths: list[int] = []
         self.dd = DiverseDensity(
@@ -348,6 +366,9 @@ class Identifier:
         self.started[obs[0]] = True
         if self._aliasing is not None and actions is not None:
             self._aliasing.add(obs, np.asarray(actions, dtype=np.int64)[: len(obs) - 1])
+        if self._history is not None and actions is not None:
+            acts = np.ascontiguousarray(np.asarray(actions, dtype=np.int64)[: len(obs) - 1])
+            self._history.add(obs, acts)
         if success:
             self.known_goals[obs[-1]] = True
         structure_start = time.process_time()
@@ -420,7 +441,9 @@ class Identifier:
         params = self.params
         new = self._new[:0]
         # DD explains the positive bags; with none yet there is nothing to explain.
-        if self.dd.n_positive > 0:
+        if params.landmark_rule == "history_independent":
+            new = self._search_history()
+        elif self.dd.n_positive > 0:
             search = self._search_set()
             if params.peak_neighbourhood == "graph":
                 new = self._search_graph_peaks(search)
@@ -434,12 +457,43 @@ class Identifier:
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
+        if self._history is not None:
+            for c in np.flatnonzero(self._landmarks & self._history.dependent):
+                self._landmarks[c] = False
+                del self._landmark_episodes[int(c)]
+                self.removals += 1
         if params.remove_below is not None:
             for c in np.flatnonzero(self._landmarks & (self.rho <= params.remove_below)):
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
         return new.copy()
+
+    def _search_history(self) -> np.ndarray:
+        """``landmark_rule="history_independent"``: the test's candidates take the place of the
+        DD peaks in Algorithm 1 (ρ_c += 1, landmark when ρ_c > θ and the static filter passes)."""
+        params = self.params
+        candidate = self._history.candidate & self.seen if self._history is not None else self.seen
+        if self._history is None:
+            candidate = np.zeros_like(self.seen)  # no actions, no evidence
+        self.rho[candidate] += 1.0
+        ready = candidate & ~self._landmarks & (self.rho > params.theta)
+        blocked = self._blocked()
+        if blocked is not None:
+            ready &= ~blocked
+        goals = np.flatnonzero(self.known_goals)
+        new = np.flatnonzero(ready)
+        if goals.size and new.size:
+            # Static filter: far enough from every goal observation the agent knows.
+            near = (self._distances()[np.ix_(new, goals)] <= params.static_filter_distance).any(1)
+            new = new[~near]
+        self._landmarks[new] = True
+        for c in new.tolist():
+            self._landmark_episodes[c] = self.episodes_observed
+        self._concept_counts.append(int(self.seen.sum()))
+        self._searched_counts.append(int(candidate.sum()))
+        self.last_search = candidate
+        return new.astype(np.int64)
 
     def _search_graph_peaks(self, search: np.ndarray) -> np.ndarray:
         """The default rule, one compiled call: peaks of DD among all concepts within the radius."""
@@ -487,6 +541,9 @@ class Identifier:
         blocked = self._banned.copy() if self.params.harm_window is not None else None
         if self.params.start_filter:
             blocked = self.started.copy() if blocked is None else blocked | self.started
+        if self._history is not None:
+            failed = ~self._history.candidate
+            blocked = failed if blocked is None else blocked | failed
         if self.params.min_purity > 0:
             # Only the concepts that could pass the threshold test this round are tested.
             impure = np.zeros(self.n_observations, dtype=bool)
@@ -502,12 +559,26 @@ class Identifier:
             return True
         if self._aliased[c]:
             return False
-        value = self._aliasing.purity(int(c))
+        if self._noisy_pass[c]:
+            return True
+        value, first = self._aliasing.shares(int(c))
+        threshold = self.params.min_purity
+        noisy = self.params.noisy_purity
+        if noisy is not None and 0.0 < first < 1.0:
+            # Its next observations already vary: noise or aliasing; the history test judges
+            # the aliasing, purity only what noise cannot explain. A share below 1 never
+            # returns to 1, so with a threshold of 0 the concept passes for good.
+            threshold = noisy
+            if noisy == 0.0:
+                self._noisy_pass[c] = True
+        elif noisy is not None and first < 1.0:
+            threshold = noisy  # no single action sampled yet
         # With q = 1 one sequence with two different outcomes settles it for good (a share
-        # below 1 never returns to 1), so such a concept is not looked at again.
-        if self.params.min_purity == 1.0 and 0.0 < value < 1.0:
+        # below 1 never returns to 1), so such a concept is not looked at again; not so when
+        # varying next observations may lower the threshold.
+        if noisy is None and threshold == 1.0 and 0.0 < value < 1.0:
             self._aliased[c] = True
-        return value >= self.params.min_purity
+        return value >= threshold
 
     def _search_set_peaks(self, search: np.ndarray) -> np.ndarray:
         """The "adjacent" and "contracted" rules: peaks among neighbours in the searched set."""
