@@ -1,4 +1,4 @@
-"""The history-independence test of the improved preset: compiled counts against the plain-Python
+"""The history-independence test of the history preset: compiled counts against the plain-Python
 reference, its verdicts on known cases, and the parameters."""
 
 from __future__ import annotations
@@ -101,20 +101,20 @@ def test_parameters_are_checked():
         DiscoveryParams(noisy_purity=2.0)
     with pytest.raises(LandmarkRLError, match="peak_neighbourhood='graph'"):
         DiscoveryParams(history_alpha=0.1, peak_neighbourhood="adjacent")
-    improved = DiscoveryParams.preset("improved")
-    assert improved.landmark_rule == "history_independent" and improved.history_alpha > 0
+    history = DiscoveryParams.preset("history")
+    assert history.landmark_rule == "history_independent" and history.history_alpha > 0
     paper = DiscoveryParams()
     assert paper.landmark_rule == "dd_peak" and paper.history_alpha == 0.0
     assert paper.noisy_purity is None
 
 
-def test_improved_preset_finds_landmarks_under_noise():
-    """On two noisy design maps the improved DDCF finds landmarks, the paper's finds fewer true
-    ones (design measurements: docs/decisions.md#improved-preset)."""
+def test_history_preset_finds_landmarks_under_noise():
+    """On two noisy design maps the history preset's DDCF finds landmarks, the paper's finds fewer
+    true ones (design measurements: docs/decisions.md#history-preset)."""
     from landmark_rl.agents import learn
     from landmark_rl.domains import generator
 
-    found = {"paper": 0, "improved": 0}
+    found = {"paper": 0, "history": 0}
     for kind, seed in [m for m in generator.DESIGN_SET_3 if m[0] == "noisy_rooms_grid"][:2]:
         model = generator.generate(kind, seed)
         truth = set(np.setdiff1d(model.landmark_observations, model.goal_observations).tolist())
@@ -122,4 +122,4 @@ def test_improved_preset_finds_landmarks_under_noise():
             run = learn(model, "sarsa_landmark_ddcf", episodes=300, seed=0,
                         discovery=DiscoveryParams.preset(preset))  # fmt: skip
             found[preset] += len(truth & set(run.discovery.landmarks))
-    assert found["improved"] > found["paper"]
+    assert found["history"] > found["paper"]

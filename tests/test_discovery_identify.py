@@ -348,12 +348,28 @@ def test_two_rooms_improved_preset_finds_the_doorway(two_room_improved_runs, kin
     assert found >= 9, f"{kind} found the doorway in {found}/10 seeds"
 
 
-# The improved preset's two-room control: the doorway in every seed and no other observation
-# in 9 or more of the 10 (measured: doorway 10/10 both, the most frequent other 8/10 both;
-# docs/decisions.md#improved-preset).
+# measured 9/10 clean for both (paper: 0/10 MDD, 2/10 DDCF); MDD was 6/10 before the preset's
+# start filter and min_support (docs/decisions.md#improved-evaluation)
 @pytest.mark.parametrize("kind", ["mdd", "ddcf"])
-def test_two_rooms_improved_preset_finds_nothing_else_every_time(two_room_improved_runs, kind):
+def test_two_rooms_improved_preset_finds_nothing_else(two_room_improved_runs, kind):
     model, runs = two_room_improved_runs
+    _, clean = _found_and_clean(model, runs[kind])
+    assert clean >= 8, f"{kind} identified only the doorway in {clean}/10 seeds"
+
+
+@pytest.fixture(scope="module")
+def two_room_history_runs():
+    return _two_room_runs(DiscoveryParams.preset("history"))
+
+
+# The history preset's two-room control: the doorway in every seed and no other observation
+# in 9 or more of the 10 (measured: doorway 10/10 both, the most frequent other 8/10 both;
+# docs/decisions.md#history-preset).
+@pytest.mark.parametrize("kind", ["mdd", "ddcf"])
+def test_two_rooms_history_preset_finds_the_doorway_and_nothing_else_every_time(
+    two_room_history_runs, kind
+):
+    model, runs = two_room_history_runs
     doorway = doorway_of(model)
     found, _ = _found_and_clean(model, runs[kind])
     others = collections.Counter(o for s in runs[kind] for o in s.landmarks if o != doorway)

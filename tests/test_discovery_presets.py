@@ -40,7 +40,7 @@ def test_paper_preset_is_the_defaults_and_improved_differs():
 
 
 def test_bad_preset_and_options_raise_one_line():
-    with pytest.raises(LandmarkRLError, match="expected one of paper, improved"):
+    with pytest.raises(LandmarkRLError, match="expected one of paper, improved, history"):
         DiscoveryParams.preset("best")
     with pytest.raises(LandmarkRLError, match="remove_below"):
         DiscoveryParams(remove_below=9.0)

@@ -45,13 +45,24 @@ DECAY_RENAMED = (
 
 #: Discovery presets (docs/semantics.md#improved-preset): ``paper`` is the paper's identification,
 #: every default of :class:`DiscoveryParams`; ``improved`` was designed on generated maps only
-#: (``landmark_rl.domains.generator.DESIGN_SET``, ``DESIGN_SET_2``, ``DESIGN_SET_3`` and the spent
-#: ``EVALUATION_SET`` / ``EVALUATION_SET_2``; docs/decisions.md#generator), never on the paper's
-#: five domains.
+#: (``landmark_rl.domains.generator.DESIGN_SET`` and ``DESIGN_SET_2``; docs/decisions.md#generator),
+#: ``history`` on ``DESIGN_SET_3`` and the spent ``EVALUATION_SET`` / ``EVALUATION_SET_2``, never
+#: on the paper's five domains. Specs run ``paper`` and ``improved``; ``history`` is for ``run``,
+#: ``show`` and the Python API.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {},
+    # The aliasing filter over action sequences of up to 8 steps: on the first design set
+    # (depth 4) it raised precision from 0.28 / 0.34 (MDD / DDCF) to 0.94 / 0.94 at the same
+    # recall; on the second (equal_rooms_row, where true landmarks pay) depth 8 raised it
+    # further, 0.75 / 0.80 -> 0.89 / 0.88, with steps 0.83 / 0.81 -> 0.77 / 0.77 x none. The
+    # start filter on top: precision +0.04 / +0.05 there, same steps. min_support = 0.5: neutral
+    # in precision and steps on the design sets, more maps no slower than none on the first set
+    # (0.42 / 0.50 -> 0.54), recall -0.12 / -0.10 there (unique cells off the routes); the general
+    # remedy for a DD peak seen in few positive bags (the two-room check). Measurements:
+    # docs/decisions.md#improved-preset.
+    "improved": {"min_purity": 1.0, "purity_depth": 8, "start_filter": True, "min_support": 0.5},
     # Third design (DESIGN_SET_3, with EVALUATION_SET and EVALUATION_SET_2 as design sets;
-    # docs/decisions.md#improved-preset): ρ counts rounds in which a concept passes the
+    # docs/decisions.md#history-preset): ρ counts rounds in which a concept passes the
     # history-independence G-test (α = 0.05, 20 steps out of it), not DD peaks: the place rule's
     # landmarks are the Markov observations, DD peaks only the bottlenecks among them. The
     # purity filter over 8-step action sequences stays where next observations are
@@ -60,8 +71,10 @@ PRESETS: dict[str, dict[str, Any]] = {
     # every landmark within 2 hops of a goal: recall 0.33 -> 0.90 without it), no start filter
     # (it guarded DD against start observations in every bag; with spread starts it erases
     # every landmark). DDCF on DESIGN_SET_3 / DESIGN_SET_2 (2 seeds): precision 0.71 noisy,
-    # 0.86 spread, 0.79 design2; recall 0.92 / 0.98 / 0.96.
-    "improved": {
+    # 0.86 spread, 0.79 design2; recall 0.92 / 0.98 / 0.96. Evaluated once on EVALUATION_SET_3,
+    # where it missed precision, steps and CPU: it is offered beside ``improved``, not in its
+    # place (docs/decisions.md#history-preset).
+    "history": {
         "landmark_rule": "history_independent",
         "history_alpha": 0.05,
         "history_min_visits": 20,
