@@ -30,7 +30,7 @@ switch and the button.
 The layout and the readings the text leaves open are parameters of :func:`build_elevator_escape`
 (``switch=, button=, elevators=, walls=, shaft=, elevator_sensing=, hearing=``; the layout of
 issues 2–10 is :data:`SHAFT_LAYOUT` with ``elevator_sensing="wall"``). This reading was chosen by
-``tools/search_elevator_layouts.py`` (issue 11): it matches all four numbers of Table 1 with
+``tools/search_elevator_layouts.py``: it matches all four numbers of Table 1 with
 landmarks counted by the place rule of docs/semantics.md#landmarks, and among the matches the search
 measured its Sarsa(λ) and SarsaLandmark come closest to the paper's
 (``docs/decisions.md#elevator-layout``).
@@ -104,9 +104,9 @@ observations.
 * v0: first release (landmark_rl 0.1.0): solid 3×3 shaft, elevators (3, 5) and (3, 7) opening
   south, button (4, 6), switch (11, 1), ``elevator_sensing="wall"``; 86 landmark states by the
   place rule.
-* v1 (issue 2): same shaft, elevators (1, 5) and (2, 7), button (4, 7) — :data:`SHAFT_LAYOUT`;
+* v1: same shaft, elevators (1, 5) and (2, 7), button (4, 7) — :data:`SHAFT_LAYOUT`;
   still 86 landmark states by the place rule.
-* v2 (issue 11): this layout and reading; 12 landmark states by the place rule.
+* v2 (the Table 1 layout search): this layout and reading; 12 landmark states by the place rule.
 """
 
 from __future__ import annotations
@@ -125,7 +125,7 @@ CARD = __doc__
 
 #: Side of the square room inside the outer wall (paper: "a 11×11 grid").
 ROOM_SIZE = 11
-#: The default layout (issue 11; see the module docstring and
+#: The default layout (the Table 1 layout search; see the module docstring and
 #: ``docs/decisions.md#elevator-layout``). Rows and columns are 0-based with the outer wall at 0 and
 #: 12; an elevator may sit in the outer wall.
 DEFAULT_SWITCH = (5, 9)

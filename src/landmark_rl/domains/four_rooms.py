@@ -42,7 +42,7 @@ landmark.
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0). Until the layout search of issue 11 the map was the
+* v0: first release (landmark_rl 0.1.0). Until the Table 1 layout search the map was the
   reference layout (``reference-maps/four_rooms.txt``: west wall at row 11, east wall at row 13,
   goal (1, 11), doorways (11, 2), (13, 11), (13, 12)).
 """

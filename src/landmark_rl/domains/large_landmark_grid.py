@@ -40,7 +40,7 @@ given only the observations of the ``L`` cells.
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0). Until the layout search of issue 11 the map was the
+* v0: first release (landmark_rl 0.1.0). Until the Table 1 layout search the map was the
   reference layout (``reference-maps/large_landmark_grid.txt``: goal (2, 1), ``L`` (34, 9)).
 """
 

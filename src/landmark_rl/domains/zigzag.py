@@ -40,7 +40,7 @@ goal. SarsaLandmark is given every landmark.
 
 ## Version History
 
-* v0: first release (landmark_rl 0.1.0). Until the search of issue 11 the goal was at (5, 40)
+* v0: first release (landmark_rl 0.1.0). Until the Table 1 layout search the goal was at (5, 40)
   (``reference-maps/zigzag.txt``).
 """
 

@@ -1,4 +1,4 @@
-"""The discovery presets side by side (issue 13): ``paper`` and ``improved`` MDD and DDCF.
+"""The discovery presets side by side: ``paper`` and ``improved`` MDD and DDCF.
 
 The paper's claims are judged on the ``paper`` preset only (``claim_rules``, ``build.claims``
 look at the plain algorithm names). This section shows, per domain, each preset's mean steps,
