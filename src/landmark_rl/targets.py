@@ -98,19 +98,22 @@ def parse_generate(target: str) -> tuple[str, int]:
     """(kind, seed) of a ``generate:<kind>?seed=N`` TARGET (seed 0 when left out)."""
     body = target[len(GENERATE_PREFIX) :]
     kind, _, query = body.partition("?")
-    seed = 0
+    seed: int | None = None
     for item in filter(None, query.split("&")):
         key, sep, value = item.partition("=")
-        if key != "seed" or not sep or not value.isdigit():
+        # str.isdigit() also accepts superscripts and other digits int() refuses.
+        if key != "seed" or not sep or not re.fullmatch(r"[0-9]+", value):
             raise LandmarkRLError(
                 f"TARGET {target}: option {item!r}: expected seed=N (an integer >= 0)"
             )
+        if seed is not None:
+            raise LandmarkRLError(f"TARGET {target}: option seed given twice")
         seed = int(value)
     if kind not in GENERATOR_KINDS:
         raise LandmarkRLError(
             f"TARGET {target}: kind {kind!r}: expected one of {', '.join(GENERATOR_KINDS)}"
         )
-    return kind, seed
+    return kind, seed or 0
 
 
 def gym_model(target: str) -> FinitePOMDP:
@@ -226,6 +229,17 @@ def _file_name(prefix: str, path: Path) -> str:
     return prefix + stem.replace("..", "_")
 
 
+def _not_a_file(path: Path) -> str:
+    """Why ``path``, which is not a regular file, cannot be read as a model file."""
+    if path.is_dir():
+        return f"{str(path)!r} is a directory; expected a regular file"
+    if path.is_symlink() and not path.exists():
+        return f"{str(path)!r} is a symbolic link to nothing; expected a regular file"
+    if path.exists():
+        return f"{str(path)!r} is not a regular file (a FIFO, socket or device); expected one"
+    return f"no such file {str(path)!r}"
+
+
 def spec_domain(entry: str, base_dir: str | Path) -> SpecDomain:
     """The :class:`SpecDomain` of a spec's ``domains`` entry (paths relative to ``base_dir``, the
     spec file's directory). Domain names, MiniGrid names and continuous ``gym:`` targets are
@@ -253,7 +267,7 @@ def spec_domain(entry: str, base_dir: str | Path) -> SpecDomain:
     if not path.is_absolute():
         path = Path(base_dir) / path
     if not path.is_file():
-        raise LandmarkRLError(f"domain {entry!r}: no such file {str(path)!r}")
+        raise LandmarkRLError(f"domain {entry!r}: {_not_a_file(path)}")
     prefix = MAP_NAME_PREFIX if suffix == MAP_SUFFIX else POMDP_NAME_PREFIX
     name = _file_name(prefix, path)
     if not is_safe_name(name):  # pragma: no cover - _file_name only makes safe names

@@ -358,6 +358,12 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
         raw = read_input_bytes(path, MAX_RESULT_BYTES, "a result file")
     except OSError as error:
         raise LandmarkRLError(f"{path}: cannot read the result file ({error.strerror})") from None
+    if not raw.startswith((b"PK\x03\x04", b"PK\x05\x06")):
+        # numpy takes any bytes that are neither a zip nor a .npy file for a pickle and would
+        # say "pickled data", which misleads about a text or truncated file.
+        raise LandmarkRLError(
+            f"{path}: not a .npz file (no zip archive); expected a file written by run --save"
+        )
     try:
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             contents = {key: npz[key] for key in npz.files}
@@ -459,7 +465,14 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
 
 
 def _evaluation_model(target: Any) -> FinitePOMDP:
-    """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one)."""
+    """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one).
+
+    A tabular ``gym:<id>`` (FrozenLake, Taxi, ...) is learned on the live env but evaluated on
+    its compiled model, whose observation of a state is that state (``observe=state``), as the
+    live env's is: the saved table's rows mean the same.
+    """
+    if isinstance(target, str) and target.startswith(GYM_PREFIX) and is_tabular_gym(target):
+        return load_target(target)
     model, _, name = _resolve_target(target)
     if model is None:
         raise LandmarkRLError(
@@ -845,6 +858,8 @@ def learn(
             )
     if model is not None and algorithm not in BASELINE_ALGORITHMS and beyond is None:
         extra = {"evaluator": _kernel_evaluator(model, q.copy(), params)}
+    elif model is None and env is not None and is_tabular_env(env):
+        extra = {"evaluator": _compiled_evaluator(env, name, q.copy(), params)}
     elif model is None:
         extra = {}
     _check_divergence(q, returns, model, params, name)
@@ -1003,6 +1018,20 @@ def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked, 
         np.concatenate([p.success for p in parts]),
         cpu,
     )
+
+
+def _compiled_evaluator(env, name, q, params):
+    """The greedy evaluation of a table learned on a live tabular env (toy_text): the kernel's
+    on the env's compiled model, whose observation of a state is that state, as the env's is.
+    The model is compiled on the first evaluation, so learning's timings never include it."""
+    compiled: list[Any] = []
+
+    def evaluate(n, rng, max_steps):
+        if not compiled:
+            compiled.append(_kernel_evaluator(compile_env(env, name), q, params))
+        return compiled[0](n, rng, max_steps)
+
+    return evaluate
 
 
 def _kernel_evaluator(model, q, params):

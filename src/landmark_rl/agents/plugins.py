@@ -20,8 +20,8 @@ spec's :class:`~landmark_rl.agents.LearningParams` (α, γ, λ, ε schedule — 
 reproducible as every built-in run is; draw every random number from ``rng`` or from generators
 spawned of ``seed``). It returns (as mapping keys or attributes):
 
-- ``steps``: int, one per episode — actions taken in each episode (required);
-- ``returns``: float, one per episode — undiscounted return of each episode (required);
+- ``steps``: int ≥ 0, one per episode — actions taken in each episode (required);
+- ``returns``: finite float, one per episode — undiscounted return of each episode (required);
 - ``success``: bool, one per episode (optional; default: ``steps < params.max_steps``);
 - ``q``: (O, A) float Q table whose greedy policy the run's greedy evaluation plays (optional;
   default zeros: the first action everywhere);
@@ -187,6 +187,12 @@ def run_plugin(
     returns = _per_episode(reference, output, "returns", np.float64, episodes)
     if steps is None or returns is None:
         raise LandmarkRLError(f"plug-in {reference!r}: must return 'steps' and 'returns'")
+    if steps.size and int(steps.min()) < 0:
+        raise LandmarkRLError(
+            f"plug-in {reference!r}: 'steps' must be counts >= 0, got {int(steps.min())}"
+        )
+    if not np.isfinite(returns).all():
+        raise LandmarkRLError(f"plug-in {reference!r}: 'returns' must be finite numbers")
     success = _per_episode(reference, output, "success", bool, episodes)
     if success is None:
         success = steps < params.max_steps
@@ -195,6 +201,8 @@ def run_plugin(
     q = np.zeros(shape) if q_value is None else np.asarray(q_value, dtype=np.float64)
     if q.shape != shape:
         raise LandmarkRLError(f"plug-in {reference!r}: 'q' must have shape {shape}, got {q.shape}")
+    if not np.isfinite(q).all():
+        raise LandmarkRLError(f"plug-in {reference!r}: 'q' must hold finite numbers")
     landmark_value = _field(output, "landmarks")
     landmarks = np.unique(np.asarray(landmark_value if landmark_value is not None else [], int))
     if landmarks.size and not (0 <= landmarks.min() and landmarks.max() < model.n_observations):

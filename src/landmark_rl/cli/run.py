@@ -175,7 +175,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
-        "default) or improved (designed on generated maps)",
+        "default), improved (designed on generated maps) or history (landmarks by a "
+        "history-independence test; docs/semantics.md#history-preset)",
     )
     parser.add_argument(
         "--curve-out",

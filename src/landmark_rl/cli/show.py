@@ -56,8 +56,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--discovery-preset",
         default=None,
         choices=PRESET_NAMES,
-        help="with --identify, the identification preset: paper (the paper's, default) or "
-        "improved (designed on generated maps)",
+        help="with --identify, the identification preset: paper (the paper's, default), "
+        "improved (designed on generated maps) or history (landmarks by a history-independence "
+        "test; docs/semantics.md#history-preset)",
     )
     parser.add_argument(
         "--seed", type=int, default=0, help="with --identify, the run's seed (default 0)"

@@ -84,7 +84,7 @@ def parse_target(text: str) -> TabularTarget:
         return _checked(text, body, observe)
     body = text[len(GYM_PREFIX) :] if text.startswith(GYM_PREFIX) else text
     env_id, _, query = body.partition("?")
-    observe = "state"
+    chosen: str | None = None
     for item in filter(None, query.split("&")):
         key, sep, value = item.partition("=")
         if key != "observe" or not sep:
@@ -92,8 +92,10 @@ def parse_target(text: str) -> TabularTarget:
                 f"TARGET {text}: option {item!r}: a tabular env takes only "
                 f"observe={'|'.join(OBSERVATIONS)}"
             )
-        observe = value
-    return _checked(text, env_id, observe)
+        if chosen is not None:
+            raise LandmarkRLError(f"TARGET {text}: option observe given twice")
+        chosen = value
+    return _checked(text, env_id, "state" if chosen is None else chosen)
 
 
 def _checked(text: str, env_id: str, observe: str) -> TabularTarget:

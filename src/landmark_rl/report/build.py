@@ -815,7 +815,13 @@ def _check_text(check: dict[str, Any]) -> str:
     the raw and Holm-adjusted p, and the outcome."""
     domain = _dl(check["domain"])
     if "missing" in check:
-        return f"{domain}: not computable (not run: {', '.join(check['missing'])})"
+        no_value = check.get("no_value", [])
+        reasons = []
+        if not_run := [e for e in check["missing"] if e not in no_value]:
+            reasons.append(f"not run: {', '.join(not_run)}")
+        if no_value:
+            reasons.append(f"no run gave a value: {', '.join(no_value)}")
+        return f"{domain}: not computable ({'; '.join(reasons)})"
     if "ratio_ci_low" in check:  # the CPU claim (diagnostics.cpu_claim)
         return _cpu_check_text(check)
     # A report.json written before paired checks names the sides differently.

@@ -171,6 +171,9 @@ class PairedRuns:
             key: {int(r): float(v) for r, v in runs.items() if math.isfinite(float(v))}
             for key, runs in cells.items()
         }
+        #: Cells that were run but hold no finite value (a precision where nothing was
+        #: identified): a check of them is not computable, but not because they were not run.
+        self.without_values = {key for key, runs in self.cells.items() if not runs}
         self.cells = {key: runs for key, runs in self.cells.items() if runs}
         self.margin = margin
         self.tie_tolerance = tie_tolerance
@@ -285,6 +288,17 @@ def _missing(source: Source, domain: str, entries: Iterable[str]) -> list[str]:
     return [e for e in entries if not source.has(domain, e)]
 
 
+def _missing_check(source: Source, domain: str, missing: list[str], **fields: Any) -> dict:
+    """The check of entries the source does not hold: ``missing`` lists them all, and
+    ``no_value`` those among them that were run but gave no finite value."""
+    ran: set[tuple[str, str]] = getattr(source, "without_values", set())
+    no_value = [e for e in missing if (domain, e) in ran]
+    check = {"domain": domain, **fields, "missing": missing}
+    if no_value:
+        check["no_value"] = no_value
+    return check
+
+
 def _base(source: Source, domain: str, a: str, b: str, **extra: Any) -> dict[str, Any]:
     d = source.difference(domain, a, b)
     return {
@@ -312,7 +326,7 @@ def compare_check(
     """
     missing = _missing(source, domain, (a, b))
     if missing:
-        return {"domain": domain, "first": a, "second": b, "missing": missing, "relation": relation}
+        return _missing_check(source, domain, missing, first=a, second=b, relation=relation)
     check = _base(source, domain, a, b, relation=relation, **extra)
     d: MeanDifference = check["_difference"]
     margin = source.margin * abs(check["mean_second"])
@@ -341,7 +355,7 @@ def close_check(source: Source, domain: str, automatic: str) -> dict[str, Any]:
     Sarsa(λ)–SarsaLandmark gap (0 when SarsaLandmark does not beat Sarsa(λ))."""
     missing = _missing(source, domain, (automatic, LANDMARK, SARSA))
     if missing:
-        return {"domain": domain, "first": automatic, "second": LANDMARK, "missing": missing}
+        return _missing_check(source, domain, missing, first=automatic, second=LANDMARK)
     check = _base(source, domain, automatic, LANDMARK, relation="close", algorithm=automatic)
     gap = source.mean(domain, SARSA) - source.mean(domain, LANDMARK)
     margin = CLOSE_GAP_FRACTION * max(gap, 0.0)
@@ -449,8 +463,11 @@ def majority_verdict(checks: list[dict[str, Any]]) -> str:
 
 
 def missing_entries(checks: list[dict[str, Any]]) -> list[str]:
-    """The entries a claim needs that were not run (sorted, each once)."""
-    return sorted({e for c in checks for e in c.get("missing", ())})
+    """The entries a claim needs that were not run (sorted, each once); entries that ran but
+    gave no finite value are the checks' ``no_value``."""
+    return sorted(
+        {e for c in checks for e in c.get("missing", ()) if e not in c.get("no_value", ())}
+    )
 
 
 # ----------------------------------------------------------------------------- claims

@@ -1,0 +1,201 @@
+"""Regressions for the hostile-user probe of session 8: spec targets, plug-ins, saved results of
+Gymnasium envs, and the report's reasons for a claim it cannot compute. Every bad input is one
+clear line naming what is wrong and what was expected."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import landmark_rl as lrl
+from landmark_rl.agents.params import LearningParams
+from landmark_rl.agents.plugins import run_plugin
+from landmark_rl.domains import gym_tabular, load_domain
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.report import claim_rules
+from landmark_rl.report.build import _check_text
+from landmark_rl.targets import parse_generate, spec_domain
+
+
+def _one_line(error: pytest.ExceptionInfo) -> str:
+    text = str(error.value)
+    assert "\n" not in text
+    return text
+
+
+# ------------------------------------------------------------------- query strings of TARGETs
+@pytest.mark.parametrize("seed", ["²", "٣", "1_0"])
+def test_generate_seed_takes_ascii_digits_only(seed):
+    # "²".isdigit() is True but int("²") raises: that was a traceback.
+    with pytest.raises(LandmarkRLError) as error:
+        parse_generate(f"generate:rooms_grid?seed={seed}")
+    assert "expected seed=N (an integer >= 0)" in _one_line(error)
+
+
+def test_generate_seed_given_twice_is_refused():
+    # The last one silently won before, naming another map than the first seed says.
+    with pytest.raises(LandmarkRLError, match="option seed given twice"):
+        parse_generate("generate:rooms_grid?seed=3&seed=4")
+    assert parse_generate("generate:rooms_grid?seed=3") == ("rooms_grid", 3)
+    assert parse_generate("generate:rooms_grid") == ("rooms_grid", 0)
+
+
+def test_gym_observe_given_twice_is_refused():
+    with pytest.raises(LandmarkRLError, match="option observe given twice"):
+        gym_tabular.parse_target("gym:FrozenLake-v1?observe=row&observe=col")
+    assert gym_tabular.parse_target("gym:FrozenLake-v1?observe=col").name.endswith("observe_col")
+
+
+# ------------------------------------------------------------------------- spec file targets
+def test_spec_target_that_is_a_directory_says_so(tmp_path):
+    (tmp_path / "rooms.map").mkdir()
+    with pytest.raises(LandmarkRLError) as error:
+        spec_domain("rooms.map", tmp_path)
+    text = _one_line(error)
+    assert "is a directory; expected a regular file" in text
+    assert "no such file" not in text
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+def test_spec_target_that_is_a_fifo_says_so(tmp_path):
+    os.mkfifo(tmp_path / "rooms.map")
+    with pytest.raises(LandmarkRLError) as error:
+        spec_domain("rooms.map", tmp_path)
+    assert "not a regular file" in _one_line(error)
+
+
+def test_spec_target_dangling_link_says_so(tmp_path):
+    (tmp_path / "rooms.map").symlink_to(tmp_path / "gone.map")
+    with pytest.raises(LandmarkRLError, match="symbolic link to nothing"):
+        spec_domain("rooms.map", tmp_path)
+
+
+def test_spec_target_missing_file_still_says_no_such_file(tmp_path):
+    with pytest.raises(LandmarkRLError, match="no such file"):
+        spec_domain("absent.map", tmp_path)
+
+
+# ----------------------------------------------------------------------- plug-in output checks
+_PLUGIN = textwrap.dedent(
+    """
+    import numpy as np
+
+    def negative_steps(model, *, params, episodes, rng, seed):
+        return {"steps": -np.ones(episodes, dtype=int), "returns": np.zeros(episodes)}
+
+    def nan_returns(model, *, params, episodes, rng, seed):
+        return {"steps": np.ones(episodes, dtype=int), "returns": np.full(episodes, np.nan)}
+
+    def nan_q(model, *, params, episodes, rng, seed):
+        shape = (model.n_observations, model.n_actions)
+        return {"steps": np.ones(episodes, dtype=int), "returns": np.zeros(episodes),
+                "q": np.full(shape, np.nan)}
+
+    def fine(model, *, params, episodes, rng, seed):
+        return {"steps": np.ones(episodes, dtype=int), "returns": np.zeros(episodes)}
+    """
+)
+
+
+@pytest.fixture
+def plugin_module(tmp_path, monkeypatch):
+    name = "probe_session8_plugin"
+    (tmp_path / f"{name}.py").write_text(_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield name
+    sys.modules.pop(name, None)
+
+
+@pytest.mark.parametrize(
+    ("function", "message"),
+    [
+        ("negative_steps", r"'steps' must be counts >= 0, got -1"),
+        ("nan_returns", r"'returns' must be finite numbers"),
+        ("nan_q", r"'q' must hold finite numbers"),
+    ],
+)
+def test_plugin_output_out_of_range_is_refused(plugin_module, function, message):
+    # These were stored and reported (Table 2 showed -1.00 mean steps).
+    model = load_domain("four_rooms")
+    with pytest.raises(LandmarkRLError, match=message):
+        run_plugin(
+            f"{plugin_module}:{function}",
+            model,
+            params=LearningParams(),
+            episodes=3,
+            seed=np.random.SeedSequence(0),
+        )
+
+
+def test_plugin_within_range_still_runs(plugin_module):
+    result = run_plugin(
+        f"{plugin_module}:fine",
+        load_domain("four_rooms"),
+        params=LearningParams(),
+        episodes=3,
+        seed=np.random.SeedSequence(0),
+    )
+    assert result.steps.tolist() == [1, 1, 1]
+
+
+# ------------------------------------------------------------------------ saved results (npz)
+def test_text_file_as_result_is_not_called_pickled(tmp_path):
+    # numpy reads any bytes that are not a zip or .npy as a pickle and says "pickled data".
+    path = tmp_path / "notes.npz"
+    path.write_text("hello\n")
+    with pytest.raises(LandmarkRLError) as error:
+        lrl.load_result(path)
+    text = _one_line(error)
+    assert "not a .npz file" in text and "pickle" not in text
+
+
+def test_tabular_gym_result_evaluates_after_run_and_after_load(tmp_path):
+    # run gym:FrozenLake-v1 --evaluate N and evaluate of its --save file were refused
+    # ("needs a FinitePOMDP target"), while ?observe=row of the same env evaluated.
+    result = lrl.learn("gym:FrozenLake-v1", algorithm="sarsa_lambda", episodes=30, seed=0)
+    greedy = result.evaluate(episodes=20, seed=1)
+    path = tmp_path / "lake.npz"
+    result.save(path, target="gym:FrozenLake-v1")
+    again = lrl.load_result(path).evaluate(episodes=20, seed=1)
+    assert again.mean_steps == greedy.mean_steps
+    assert again.success_rate == greedy.success_rate
+    assert 0 < greedy.mean_steps <= result.params.max_steps
+
+
+# ---------------------------------------------------------------------------------- CLI help
+@pytest.mark.parametrize("command", ["run", "show"])
+def test_discovery_preset_help_names_every_preset(command, capsys):
+    from landmark_rl.cli import main
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "improved (designed on generated maps) or history" in text
+
+
+# --------------------------------------------------------- report: why a check is not computable
+def test_check_of_an_entry_that_ran_without_values_is_not_called_not_run():
+    # DDCF identified nothing on FrozenLake, so its precision has no value; the report said
+    # "not run: sarsa_landmark_ddcf" of an entry that ran.
+    nan = math.nan
+    source = claim_rules.PairedRuns(
+        {
+            ("lake", "sarsa_landmark_ddcf"): {0: nan, 1: nan},
+            ("lake", "sarsa_landmark"): {0: 1.0, 1: 1.0},
+        }
+    )
+    check = claim_rules.compare_check(
+        source, "lake", "sarsa_landmark_ddcf", "sarsa_landmark_mdd", "higher"
+    )
+    assert check["missing"] == ["sarsa_landmark_ddcf", "sarsa_landmark_mdd"]
+    assert check["no_value"] == ["sarsa_landmark_ddcf"]
+    assert claim_rules.verdict([check]) == claim_rules.NOT_COMPUTABLE
+    assert claim_rules.missing_entries([check]) == ["sarsa_landmark_mdd"]
+    text = _check_text(check)
+    assert "not run: sarsa_landmark_mdd;" in text
+    assert "no run gave a value: sarsa_landmark_ddcf" in text
