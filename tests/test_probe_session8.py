@@ -8,6 +8,7 @@ import math
 import os
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +21,8 @@ from landmark_rl.errors import LandmarkRLError
 from landmark_rl.report import claim_rules
 from landmark_rl.report.build import _check_text
 from landmark_rl.targets import parse_generate, spec_domain
+
+_EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def _one_line(error: pytest.ExceptionInfo) -> str:
@@ -199,3 +202,33 @@ def test_check_of_an_entry_that_ran_without_values_is_not_called_not_run():
     text = _check_text(check)
     assert "not run: sarsa_landmark_mdd;" in text
     assert "no run gave a value: sarsa_landmark_ddcf" in text
+
+
+# ------------------------------------------------------------------ spec [episodes] and compare
+def test_episodes_key_error_names_the_episodes_table(tmp_path):
+    # A bad [episodes] key was reported as "'domains': domain 'b.map': no such file", although
+    # 'domains' did not list it.
+    from landmark_rl.experiments import load_spec
+
+    (tmp_path / "a.map").write_text((_EXAMPLES / "two_rooms.map").read_text())
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        'name = "x"\nroot_seed = 1\nruns = 1\ndomains = ["a.map"]\n'
+        'algorithms = ["sarsa_lambda"]\n[episodes]\n"a.map" = 10\n"b.map" = 5\n'
+    )
+    with pytest.raises(LandmarkRLError) as error:
+        load_spec(spec)
+    text = _one_line(error)
+    assert "[episodes] key 'b.map'" in text and "'domains'" not in text
+
+
+def test_compare_the_same_directory_twice_says_so(tmp_path):
+    from landmark_rl.report.compare import load_scores
+
+    folder = tmp_path / "slow"
+    folder.mkdir()
+    (folder / "seed0.csv").write_text("episode,steps,return,success\n0,5,1.0,1\n")
+    (tmp_path / "link").symlink_to(folder)
+    with pytest.raises(LandmarkRLError) as error:
+        load_scores([folder, tmp_path / "link"])
+    assert "the same directory as" in _one_line(error)

@@ -24,7 +24,7 @@ spawned of ``seed``). It returns (as mapping keys or attributes):
 - ``returns``: finite float, one per episode — undiscounted return of each episode (required);
 - ``success``: bool, one per episode (optional; default: ``steps < params.max_steps``);
 - ``q``: (O, A) float Q table whose greedy policy the run's greedy evaluation plays (optional;
-  default zeros: the first action everywhere);
+  default zeros: every action ties, and the evaluation breaks ties uniformly at random);
 - ``landmarks``: observation indices the plug-in identified (optional; they are stored with the
   run, and the report's identification table scores them against the ground truth: precision
   and recall, goal observations left out, as for MDD and DDCF).

@@ -662,7 +662,8 @@ def spec_from_mapping(
     # while messages quote the key as the user wrote it.
     written: dict[str, str] = {}
     for key in episodes_table:
-        layout = _episodes_key(normalise_domain(_target_domain(key, source, base_dir, {}), source))
+        domain = _target_domain(key, source, base_dir, {}, section=f"[episodes] key {key!r}")
+        layout = _episodes_key(normalise_domain(domain, source))
         if layout in written:
             raise LandmarkRLError(
                 f"{source}: [episodes] gives {written[layout]!r} and {key!r}, the same domain"
@@ -726,13 +727,20 @@ def spec_from_mapping(
     )
 
 
-def _target_domain(entry: str, source: str, base_dir: Path, file_targets: dict[str, str]) -> str:
+def _target_domain(
+    entry: str,
+    source: str,
+    base_dir: Path,
+    file_targets: dict[str, str],
+    section: str = "'domains'",
+) -> str:
     """The domain name of a TARGET entry (:func:`landmark_rl.targets.spec_domain`); a file
-    target's path is added to ``file_targets``."""
+    target's path is added to ``file_targets``. ``section`` names where the entry was written,
+    for the error."""
     try:
         found = spec_domain(entry, base_dir)
     except LandmarkRLError as error:
-        raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+        raise LandmarkRLError(f"{source}: {section}: {error}") from None
     if found.target is not None:
         if file_targets.get(found.name, found.target) != found.target:
             raise LandmarkRLError(

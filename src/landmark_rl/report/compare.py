@@ -142,10 +142,19 @@ def load_scores(paths: list[str | Path]) -> Scores:
     """
     scores = Scores()
     resolved: list[tuple[Path, Path | None]] = []
+    given: dict[Path, Path] = {}
     for raw in paths:
         path = Path(raw)
         if not path.exists():
             raise LandmarkRLError(f"{path}: no such file or directory")
+        if path.resolve() in given:
+            # A spec directory's name link and its hash directory, say: every run would be
+            # "given twice", which does not say why.
+            raise LandmarkRLError(
+                f"{path}: the same directory as {given[path.resolve()]} (given twice); "
+                "expected each DIR once"
+            )
+        given[path.resolve()] = path
         spec_dir = _spec_dir_of(path.resolve()) if path.is_dir() else None
         if path.is_dir() and spec_dir is None and list(path.glob(f"*/{MANIFEST}")):
             # A results root: every spec directory in it (name links listed once).
