@@ -232,3 +232,38 @@ def test_compare_the_same_directory_twice_says_so(tmp_path):
     with pytest.raises(LandmarkRLError) as error:
         load_scores([folder, tmp_path / "link"])
     assert "the same directory as" in _one_line(error)
+
+
+# ------------------------------------------------------------------------- run --seeds and I/O
+def test_seeds_caption_lists_the_seeds_that_ran():
+    # "seeds 0..5" of --seeds 0,3,5 read as six seeds.
+    from landmark_rl.cli.run import seeds_text
+
+    assert seeds_text([0, 3, 5]) == "0,3,5"
+    assert seeds_text([0, 1, 2, 3, 4, 7]) == "0-4,7"
+    assert seeds_text([2, 3]) == "2-3"
+
+
+def test_seeds_table_names_the_discovery_preset(capsys):
+    from landmark_rl.cli import main
+
+    status = main(
+        ["run", "zigzag", "--algorithm", "sarsa_landmark_ddcf", "--discovery-preset", "history",
+         "--episodes", "5", "--seeds", "0,2", "--no-progress"]
+    )  # fmt: skip
+    captured = capsys.readouterr()
+    out = " ".join(captured.out.split())
+    assert status == 0
+    assert "discovery preset history" in out and "seeds 0,2" in out
+    # The history rule has no DD peak and needs no bag: the warning says what it tests.
+    assert "diverse-density peak" not in captured.err
+    assert "history-independence test" in captured.err
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs a directory nobody can write")
+def test_unwritable_output_names_the_file_asked_for(tmp_path):
+    from landmark_rl.files import write_text_atomically
+
+    with pytest.raises(OSError) as error:
+        write_text_atomically("/proc/probe_session8.txt", "x")
+    assert error.value.filename == "/proc/probe_session8.txt"

@@ -288,12 +288,15 @@ def _atomic_fd(
     try:
         _check_target(dir_fd, path.name, path)
         tmp_name = f".{path.name[:200]}.{secrets.token_hex(4)}.tmp"
-        fd = os.open(
-            tmp_name,
-            os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | getattr(os, "O_CLOEXEC", 0),
-            0o666,  # an ordinary open()'s mode: the umask applies
-            dir_fd=dir_fd,
-        )
+        try:
+            fd = os.open(
+                tmp_name,
+                os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | getattr(os, "O_CLOEXEC", 0),
+                0o666,  # an ordinary open()'s mode: the umask applies
+                dir_fd=dir_fd,
+            )
+        except OSError as error:  # name the file asked for, not the temporary one
+            raise OSError(error.errno, error.strerror, str(path)) from None
         try:
             try:
                 yield fd, path.parent / tmp_name

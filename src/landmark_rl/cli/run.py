@@ -330,7 +330,7 @@ def learn_once(
     )
     model = target if isinstance(target, FinitePOMDP) else None
     if result.discovery is not None and len(result.landmarks) == 0:
-        warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "")
+        warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "", discovery)
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
     summary["algorithm"] = args.entry  # a spec entry's name (sarsa_landmark_shaped) as given
@@ -527,8 +527,22 @@ def run_seeds(args: argparse.Namespace) -> int:
         }
         print(json.dumps(_jsonable(out)))
     else:
-        print_seed_summary(args.target, seeds, aggregate, comparisons)
+        print_seed_summary(args.target, seeds, aggregate, comparisons, preset=args.discovery_preset)
     return 0
+
+
+def seeds_text(seeds: list[int]) -> str:
+    """``seeds`` as the --seeds syntax writes them: ascending runs as ranges (``0-4,7``)."""
+    parts: list[str] = []
+    start = previous = seeds[0]
+    for seed in [*seeds[1:], None]:
+        if seed is not None and seed == previous + 1:
+            previous = seed
+            continue
+        parts.append(str(start) if start == previous else f"{start}-{previous}")
+        if seed is not None:
+            start = previous = seed
+    return ",".join(parts)
 
 
 def _interval_text(interval: Any, digits: int) -> str:
@@ -544,8 +558,10 @@ def print_seed_summary(
     seeds: list[int],
     aggregate: dict[str, dict[str, Any]],
     comparisons: list[dict[str, Any]],
+    preset: str | None = None,
 ) -> None:
-    """The mean over seeds of each algorithm, then the paired comparisons, as rich tables."""
+    """The mean over seeds of each algorithm, then the paired comparisons, as rich tables
+    (``preset``: the --discovery-preset the discovery algorithms ran with, named in the title)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -561,9 +577,11 @@ def print_seed_summary(
         "greedy_success_rate": ("greedy success", 3),
     }
     shown = [m for m in SEED_METRICS if any(m in a for a in aggregate.values())]
+    with_preset = f", discovery preset {preset}" if preset is not None else ""
     table = Table(
-        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]",
-        caption=f"seeds {seeds[0]}..{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}",
+        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}",
+        # "0..5" of --seeds 0,3,5 would read as six seeds.
+        caption=f"seeds {seeds_text(seeds)}" if len(seeds) > 1 else f"seed {seeds[0]}",
     )
     table.add_column("algorithm")
     for metric in shown:
@@ -623,10 +641,19 @@ def warn_if_no_terminal_state(model: Any, target: str, max_steps: int) -> bool:
     return True
 
 
-def no_landmarks_reason(result: Any) -> str:
-    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``."""
+def no_landmarks_reason(result: Any, discovery: Any = None) -> str:
+    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``
+    and the ``DiscoveryParams`` it ran with (default: the paper's)."""
     stats = result.discovery
     observed = stats.episodes_observed
+    if discovery is not None and discovery.landmark_rule == "history_independent":
+        # This rule needs no bag and no DD peak: the test's candidates count towards θ.
+        return (
+            "no observation passed the history-independence test (at least "
+            f"{discovery.history_min_visits} steps out of it, no action's next observation "
+            f"depending on the step before) often enough for its ρ to pass θ = "
+            f"{discovery.theta:g} over {observed} episodes (too few identification episodes?)"
+        )
     if not result.success[:observed].any():
         return (
             f"no episode of the {observed} identification episodes reached a goal, so diverse "
@@ -641,11 +668,11 @@ def no_landmarks_reason(result: Any) -> str:
     )
 
 
-def warn_no_landmarks(result: Any, which: str = "") -> None:
-    """Say on stderr why a discovery run identified nothing (``which``: the run, when several)."""
-    print(
-        f"warning: {which}no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr
-    )
+def warn_no_landmarks(result: Any, which: str = "", discovery: Any = None) -> None:
+    """Say on stderr why a discovery run identified nothing (``which``: the run, when several;
+    ``discovery``: the DiscoveryParams it ran with)."""
+    reason = no_landmarks_reason(result, discovery)
+    print(f"warning: {which}no landmarks identified: {reason}", file=sys.stderr)
 
 
 def _jsonable(value: Any) -> Any:
