@@ -8,6 +8,7 @@ import math
 import os
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -267,3 +268,52 @@ def test_unwritable_output_names_the_file_asked_for(tmp_path):
     with pytest.raises(OSError) as error:
         write_text_atomically("/proc/probe_session8.txt", "x")
     assert error.value.filename == "/proc/probe_session8.txt"
+
+
+_CHAIN = """discount: 0.9
+values: reward
+states: 3
+actions: 2
+observations: 2
+start: 1.0 0.0 0.0
+T: 0 : 0 : 1 1.0
+T: 0 : 1 : 2 1.0
+T: 0 : 2 : 2 1.0
+T: 1 : 0 : 0 1.0
+T: 1 : 1 : 1 1.0
+T: 1 : 2 : 2 1.0
+O: * : 0 : 0 1.0
+O: * : 1 : 0 1.0
+O: * : 2 : 1 1.0
+R: 0 : 1 : 2 : * 1.0
+"""
+
+
+def test_saved_pomdp_result_is_evaluated_with_the_episode_ends_it_learned_with(
+    tmp_path, monkeypatch, capsys
+):
+    # A classic file has no goals: --terminal-states 2 made state 2 end an episode, but the
+    # saved result was evaluated on the file read with defaults (no terminal state): every
+    # greedy episode ran to the cap, and the warning called it "another target".
+    from landmark_rl.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "chain.POMDP").write_text(_CHAIN)
+    args = ["run", "chain.POMDP", "--algorithm", "sarsa_lambda", "--terminal-states", "2",
+            "--episodes", "50", "--no-progress"]  # fmt: skip
+    assert main([*args, "--save", "chain.npz"]) == 0
+    capsys.readouterr()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # no "another target" warning either
+        loaded = lrl.load_result("chain.npz")
+    greedy = loaded.evaluate(episodes=5, max_steps=100)
+    assert greedy.success_rate == 1.0 and greedy.mean_steps == 2.0
+
+
+def test_report_on_a_file_says_it_is_not_a_directory(tmp_path):
+    from landmark_rl.experiments.store import find_spec_dirs
+
+    (tmp_path / "notes.txt").write_text("x")
+    with pytest.raises(LandmarkRLError) as error:
+        find_spec_dirs(tmp_path / "notes.txt")
+    assert "is a regular file; expected a results directory" in _one_line(error)

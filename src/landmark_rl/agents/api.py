@@ -25,7 +25,7 @@ import io
 import json
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,7 +68,7 @@ from landmark_rl.files import atomic_open, read_input_bytes
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import check_gym_id, is_tabular_gym, load_target
+from landmark_rl.targets import check_gym_id, is_pomdp_path, is_tabular_gym, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -189,7 +189,14 @@ class LearningResult:
     #: ``landmark-rl evaluate``); ``None`` for a model or env object.
     target: str | None = None
 
-    def save(self, path: Any, *, target: str | None = None, model: Any = None) -> Path:
+    def save(
+        self,
+        path: Any,
+        *,
+        target: str | None = None,
+        model: Any = None,
+        target_options: Mapping[str, Any] | None = None,
+    ) -> Path:
         """Write the result to ``path`` as one ``.npz`` file (no pickle), atomically.
 
         Arrays (steps, returns, success, Q table, greedy policy, landmarks, when each was
@@ -205,11 +212,14 @@ class LearningResult:
                 :attr:`target`, else the domain name).
             model: the FinitePOMDP learned on, if at hand: its fingerprint is recorded, and
                 :func:`load_result` warns when the result is evaluated on another model.
+            target_options: how a ``.POMDP`` TARGET was read (:func:`landmark_rl.io.
+                read_pomdp`'s ``terminal_states``, ``goal_states``, ``success_reward``,
+                ``tolerance``): recorded, and :func:`load_result` reads the file the same way.
 
         Returns:
             The path written.
         """
-        return save_result(self, path, target=target, model=model)
+        return save_result(self, path, target=target, model=model, target_options=target_options)
 
     def evaluate(
         self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
@@ -296,7 +306,12 @@ _RESULT_FORMAT_KEY = "__format__"
 
 
 def save_result(
-    result: LearningResult, path: Any, *, target: str | None = None, model: Any = None
+    result: LearningResult,
+    path: Any,
+    *,
+    target: str | None = None,
+    model: Any = None,
+    target_options: Mapping[str, Any] | None = None,
 ) -> Path:
     """:meth:`LearningResult.save` (see there)."""
     path = Path(path)
@@ -325,6 +340,8 @@ def save_result(
         "rows": result.rows,
         "model_fingerprint": model.fingerprint if isinstance(model, FinitePOMDP) else None,
     }
+    if target_options:
+        meta["target_options"] = {k: v for k, v in target_options.items() if v is not None}
     arrays[_RESULT_META] = np.asarray(json.dumps(meta, sort_keys=True))
     arrays[_RESULT_FORMAT_KEY] = np.asarray(RESULT_FORMAT)
     with atomic_open(path, "wb") as handle:
@@ -439,7 +456,7 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
         )
     if target is None and result.target is not None:
         try:
-            model = _evaluation_model(result.target)
+            model = _evaluation_model(result.target, meta.get("target_options"))
         except LandmarkRLError as error:
             # The fields load all the same; evaluate() says why it cannot run.
             return dataclasses.replace(result, evaluator=_refusal(f"{path}: {error}"))
@@ -464,15 +481,18 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
     return dataclasses.replace(result, evaluator=evaluator)
 
 
-def _evaluation_model(target: Any) -> FinitePOMDP:
+def _evaluation_model(target: Any, options: Mapping[str, Any] | None = None) -> FinitePOMDP:
     """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one).
 
     A tabular ``gym:<id>`` (FrozenLake, Taxi, ...) is learned on the live env but evaluated on
     its compiled model, whose observation of a state is that state (``observe=state``), as the
-    live env's is: the saved table's rows mean the same.
+    live env's is: the saved table's rows mean the same. ``options``: how a ``.POMDP`` file
+    was read when the result was learned (its episode ends), so it is read the same way.
     """
     if isinstance(target, str) and target.startswith(GYM_PREFIX) and is_tabular_gym(target):
         return load_target(target)
+    if isinstance(target, str) and options and is_pomdp_path(target):
+        return load_target(target, dict(options))
     model, _, name = _resolve_target(target)
     if model is None:
         raise LandmarkRLError(

@@ -34,8 +34,10 @@ from landmark_rl.cli.options import (
     add_pomdp_arguments,
     check_learning_options_apply,
     check_pomdp_options_apply,
+    is_pomdp_path,
     load_target,
     nonempty,
+    pomdp_options,
     resolve_algorithm_entry,
 )
 from landmark_rl.continuous.target import ContinuousTarget
@@ -387,7 +389,12 @@ def run(args: argparse.Namespace) -> int:
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
     if args.save:
-        summary["result_file"] = str(result.save(args.save, target=args.target, model=model))
+        # A .POMDP file's episode ends come from the flags: recorded, so evaluate reads the
+        # file as it was learned on.
+        options = pomdp_options(args) if is_pomdp_path(args.target) else None
+        summary["result_file"] = str(
+            result.save(args.save, target=args.target, model=model, target_options=options)
+        )
     if args.json:
         print(json.dumps(_jsonable(summary)))
     else:

@@ -45,6 +45,7 @@ from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec,
 from landmark_rl.files import (
     atomic_open,
     check_writing_allowed,
+    file_kind,
     is_safe_name,
     read_input_bytes,
     remove_temporaries,
@@ -526,6 +527,9 @@ def find_spec_dirs(results_dir: str | Path) -> list[Path]:
     """Spec directories under a results root, or the directory itself when it is one."""
     results_dir = Path(results_dir)
     if not results_dir.is_dir():
+        if results_dir.exists():
+            kind = file_kind(results_dir.stat().st_mode)
+            raise LandmarkRLError(f"{results_dir}: is {kind}; expected a results directory")
         raise LandmarkRLError(f"{results_dir}: no such results directory")
     if (results_dir / MANIFEST).exists():
         return [results_dir]
