@@ -317,3 +317,31 @@ def test_report_on_a_file_says_it_is_not_a_directory(tmp_path):
     with pytest.raises(LandmarkRLError) as error:
         find_spec_dirs(tmp_path / "notes.txt")
     assert "is a regular file; expected a results directory" in _one_line(error)
+
+
+def test_identification_figures_name_only_the_methods_that_ran():
+    # Figure 4/5 drew an "MDD" legend entry (and no bars) for a spec that ran DDCF only.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from landmark_rl.report.plots import _bars
+
+    cell = {"mean": 0.5, "ci_low": 0.4, "ci_high": 0.6}
+    rows = [{"domain": "map_a", "algorithm": "sarsa_landmark_ddcf", "precision": cell}]
+    fig, ax = plt.subplots()
+    try:
+        _bars(ax, rows, "precision", legend=False)
+        assert ax.get_legend_handles_labels()[1] == ["DDCF"]
+    finally:
+        plt.close(fig)
+
+
+def test_compare_help_says_which_entry_is_the_default_reference(capsys):
+    # "the first found" read as the first DIR given; sarsa_lambda given second was the reference.
+    from landmark_rl.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    assert "Sarsa(λ) first" in " ".join(capsys.readouterr().out.split())

@@ -38,7 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--reference",
         metavar="ENTRY",
-        help="the entry the others are compared with (default: the first found)",
+        help="the entry the others are compared with (default: the tables' first entry: the "
+        "paper's entries in Table 2's order, Sarsa(λ) first, then the others as found)",
     )
     parser.add_argument(
         "--normalise",

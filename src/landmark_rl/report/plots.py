@@ -78,6 +78,8 @@ def _bars(
         (width / 2, "sarsa_landmark_ddcf"),
     ):
         by_domain = {r["domain"]: r[key] for r in rows if r["algorithm"] == algorithm}
+        if not by_domain:  # not run: no bars, and no legend entry naming it
+            continue
         m, err = _means_and_errors([by_domain.get(d, {}) for d in domains])
         values += [v for v in m if math.isfinite(v)]
         label = "MDD" if algorithm.endswith("mdd") else "DDCF"
