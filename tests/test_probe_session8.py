@@ -345,3 +345,13 @@ def test_compare_help_says_which_entry_is_the_default_reference(capsys):
     with pytest.raises(SystemExit):
         main(["compare", "--help"])
     assert "Sarsa(λ) first" in " ".join(capsys.readouterr().out.split())
+
+
+def test_in_context_says_common_random_numbers_only_when_the_store_shares_them():
+    # Under seeding = "per_algorithm" the section said its pairs shared common random numbers.
+    from landmark_rl.report.context import render_markdown
+
+    rows = [{"domain": "map_a", "optimum_steps": 10.0, "entries": []}]
+    assert "common random numbers" in " ".join(render_markdown(rows, "common"))
+    text = " ".join(render_markdown(rows, "per_algorithm"))
+    assert "common random numbers" not in text and "independent streams per entry" in text

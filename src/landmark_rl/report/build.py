@@ -601,7 +601,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
-    lines += render_context(content.get("in_context", []))
+    lines += render_context(content.get("in_context", []), content.get("seeding", "common"))
     lines += render_beyond(content.get("beyond_trace_cutting", []))
     lines += [
         "",

@@ -161,10 +161,12 @@ def _ratio(d: dict[str, Any] | None) -> str:
     return "–" if not d else _cell(d.get("ratio"), 2)
 
 
-def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
-    """The section "In context" (empty when no domain has baseline or sweep runs)."""
+def render_markdown(rows: list[dict[str, Any]], seeding: str = "common") -> list[str]:
+    """The section "In context" (empty when no domain has baseline or sweep runs); ``seeding``:
+    the store's design, which says whether paired runs share their random numbers."""
     if not rows:
         return []
+    streams = "common random numbers" if seeding == "common" else "independent streams per entry"
     lines = [
         "",
         "## In context",
@@ -175,7 +177,7 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "evaluation episodes (an episode that never reaches the goal counts the step cap). "
         "Means over runs with 95% bootstrap intervals; *× opt.*: the same as a multiple of the "
         "optimum; */ Sarsa(λ)*: ratio of the means paired run by run with Sarsa(λ) (same run "
-        "indices, common random numbers), paired bootstrap interval. QMDP tracks the exact "
+        f"indices, {streams}), paired bootstrap interval. QMDP tracks the exact "
         "belief with the known model and acts on the MDP's Q*; Sarsa(λ) on the true state is "
         "the fully observable learner; the window entries key Sarsa(λ) on the last k "
         "observations and actions; the λ sweep varies Sarsa(λ)'s λ (fewer runs, see n).",
