@@ -355,3 +355,24 @@ def test_in_context_says_common_random_numbers_only_when_the_store_shares_them()
     assert "common random numbers" in " ".join(render_markdown(rows, "common"))
     text = " ".join(render_markdown(rows, "per_algorithm"))
     assert "common random numbers" not in text and "independent streams per entry" in text
+
+
+def test_plugin_named_like_a_builtin_says_it_is_a_builtin_name(tmp_path, plugin_module):
+    # "which another entry has" of a spec where no other entry had it.
+    from landmark_rl.experiments import load_spec
+
+    module = tmp_path / "probe_session8_masq.py"
+    module.write_text(
+        (tmp_path / f"{plugin_module}.py").read_text().replace("def fine", "def qmdp")
+    )
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        'name = "x"\nroot_seed = 1\nruns = 1\ndomains = ["four_rooms"]\n'
+        'algorithms = ["probe_session8_masq:qmdp"]\n'
+    )
+    try:
+        with pytest.raises(LandmarkRLError) as error:
+            load_spec(spec)
+    finally:
+        sys.modules.pop("probe_session8_masq", None)
+    assert "the name of a built-in entry" in _one_line(error)

@@ -789,9 +789,15 @@ def _algorithm_names(
         name = plugins.plugin_entry_name(item)
         check_safe_name(name, f"{source}: 'algorithms': plug-in entry")
         if name in ALGORITHM_TABLE or name in refs:
+            whose = (
+                "the name of a built-in entry (its tables and claims would take the plug-in "
+                "for it)"
+                if name in ALGORITHM_TABLE
+                else f"which plug-in {refs[name]!r} gives too"
+            )
             raise LandmarkRLError(
                 f"{source}: 'algorithms': plug-in {item!r} gives the entry name {name!r}, "
-                "which another entry has"
+                f"{whose}; rename the function"
             )
         refs[name] = item
         names.append(name)
