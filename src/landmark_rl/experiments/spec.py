@@ -790,8 +790,7 @@ def _algorithm_names(
         check_safe_name(name, f"{source}: 'algorithms': plug-in entry")
         if name in ALGORITHM_TABLE or name in refs:
             whose = (
-                "the name of a built-in entry (its tables and claims would take the plug-in "
-                "for it)"
+                "the name of a built-in entry (its tables and claims would take the plug-in for it)"
                 if name in ALGORITHM_TABLE
                 else f"which plug-in {refs[name]!r} gives too"
             )
