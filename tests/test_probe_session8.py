@@ -376,3 +376,23 @@ def test_plugin_named_like_a_builtin_says_it_is_a_builtin_name(tmp_path, plugin_
     finally:
         sys.modules.pop("probe_session8_masq", None)
     assert "the name of a built-in entry" in _one_line(error)
+
+
+def test_saved_map_result_evaluates_from_another_working_directory(tmp_path, monkeypatch, capsys):
+    # --save recorded "rooms.map" as given: from any other directory evaluate could not find it.
+    from landmark_rl.cli import main
+
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "rooms.map").write_text((_EXAMPLES / "two_rooms.map").read_text())
+    monkeypatch.chdir(work)
+    args = ["run", "rooms.map", "--algorithm", "sarsa_lambda", "--episodes", "20"]
+    assert main([*args, "--no-progress", "--save", "rooms.npz"]) == 0
+    capsys.readouterr()
+    monkeypatch.chdir(tmp_path)
+    assert lrl.load_result(work / "rooms.npz").evaluate(episodes=3).success_rate == 1.0
+    # A file that did move: the refusal says how to go on.
+    (work / "rooms.map").rename(tmp_path / "elsewhere.map")
+    with pytest.raises(LandmarkRLError) as error:
+        lrl.load_result(work / "rooms.npz").evaluate(episodes=3)
+    assert "give the target to evaluate on (--target" in _one_line(error)

@@ -51,6 +51,7 @@ from landmark_rl.files import (
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.paper import DOMAIN_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -393,7 +394,9 @@ def run(args: argparse.Namespace) -> int:
         # file as it was learned on.
         options = pomdp_options(args) if is_pomdp_path(args.target) else None
         summary["result_file"] = str(
-            result.save(args.save, target=args.target, model=model, target_options=options)
+            result.save(
+                args.save, target=recorded_target(args.target), model=model, target_options=options
+            )
         )
     if args.json:
         print(json.dumps(_jsonable(summary)))
@@ -536,6 +539,15 @@ def run_seeds(args: argparse.Namespace) -> int:
     else:
         print_seed_summary(args.target, seeds, aggregate, comparisons, preset=args.discovery_preset)
     return 0
+
+
+def recorded_target(target: str) -> str:
+    """The TARGET ``--save`` records: a map or ``.POMDP`` file by its absolute path, so that
+    ``evaluate`` finds it from any working directory; any other TARGET as written."""
+    path = Path(target)
+    if target not in DOMAIN_NAMES and path.suffix.lower() in (".map", ".pomdp") and path.is_file():
+        return str(path.resolve())
+    return target
 
 
 def seeds_text(seeds: list[int]) -> str:
