@@ -396,3 +396,45 @@ def test_saved_map_result_evaluates_from_another_working_directory(tmp_path, mon
     with pytest.raises(LandmarkRLError) as error:
         lrl.load_result(work / "rooms.npz").evaluate(episodes=3)
     assert "give the target to evaluate on (--target" in _one_line(error)
+
+
+@pytest.mark.parametrize("seeds", ["²", "0-²", "٣"])
+def test_seeds_take_ascii_digits_only(seeds):
+    # "²".isdigit() is True and int("²") raised: a traceback.
+    from landmark_rl.cli.run import parse_seeds
+
+    with pytest.raises(LandmarkRLError) as error:
+        parse_seeds(seeds)
+    assert "expected non-negative integers or ranges" in _one_line(error)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["run", "four_rooms", "--max-steps", "0"], "error: --max-steps must be a positive"),
+        (["run", "four_rooms", "--episodes", "0"], "error: --episodes must be a positive"),
+        (["run", "four_rooms", "--epsilon-schedule", "x"], "error: --epsilon-schedule: unknown"),
+    ],
+)
+def test_bad_learning_option_names_its_flag(argv, message, capsys):
+    # The errors named the field (max_steps), which the user never typed.
+    from landmark_rl.cli import main
+
+    assert main(argv) == 2
+    assert capsys.readouterr().err.startswith(message)
+
+
+def test_evaluate_bad_max_steps_names_its_flag(tmp_path, capsys):
+    from landmark_rl.cli import main
+
+    path = tmp_path / "r.npz"
+    lrl.learn("four_rooms", "sarsa_lambda", episodes=3).save(path, target="four_rooms")
+    assert main(["evaluate", str(path), "--max-steps", "0"]) == 2
+    assert capsys.readouterr().err.startswith("error: --max-steps must be a positive integer")
+
+
+def test_changed_domain_message_does_not_blame_the_code():
+    from landmark_rl.experiments.store import domain_changed
+
+    text = domain_changed(Path("truth.json"), "map_a", "aa", "bb")
+    assert "its file, or the code that builds it" in text and "the code here" not in text

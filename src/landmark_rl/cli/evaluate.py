@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError(f"--episodes must be a positive integer, got {args.episodes}")
     if args.seed < 0:
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise LandmarkRLError(f"--max-steps must be a positive integer, got {args.max_steps}")
     result = load_result(args.result, target=args.target)
     if result.evaluator is None:
         raise LandmarkRLError(

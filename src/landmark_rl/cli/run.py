@@ -11,6 +11,7 @@ import argparse
 import csv
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -275,7 +276,20 @@ def _observation_name(target: Any, o: int) -> str:
 
 
 def learning_params(args: argparse.Namespace) -> LearningParams:
-    """The learning parameters the options name."""
+    """The learning parameters the options name; a bad value's error names its flag
+    (``--max-steps``), not the field (``max_steps``) the user never typed."""
+    try:
+        return _learning_params(args)
+    except LandmarkRLError as error:
+        word, _, rest = str(error).partition(" ")
+        field_name = word.rstrip(":")
+        if field_name in LearningParams.__dataclass_fields__ and hasattr(args, field_name):
+            flag = "--" + field_name.replace("_", "-") + word[len(field_name) :]
+            raise LandmarkRLError(f"{flag} {rest}") from None
+        raise
+
+
+def _learning_params(args: argparse.Namespace) -> LearningParams:
     return LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
@@ -434,7 +448,8 @@ def parse_seeds(text: str) -> list[int]:
     seeds: list[int] = []
     for item in (part.strip() for part in text.split(",")):
         low, dash, high = item.partition("-")
-        if not low.isdigit() or (dash and not high.isdigit()):
+        # ASCII digits only: str.isdigit() also takes "²", which int() refuses.
+        if not re.fullmatch(r"[0-9]+", low) or (dash and not re.fullmatch(r"[0-9]+", high)):
             raise LandmarkRLError(
                 f"--seeds {text!r}: expected non-negative integers or ranges like 0-9, separated "
                 f"by commas; got {item!r}"

@@ -499,8 +499,9 @@ def load_truth(spec_dir: str | Path) -> dict[str, DomainTruth]:
 def domain_changed(path: Path, domain: str, stored: str | None, built: str) -> str:
     """The one line that refuses a domain whose fingerprint is not the stored one."""
     return (
-        f"{path}: {domain} was fingerprint {stored} when this sweep began, but the code here "
-        f"builds fingerprint {built}: the domain changed, and its runs would mix two models "
+        f"{path}: {domain} was fingerprint {stored} when this sweep began, but its model is "
+        f"now fingerprint {built}: the domain (its file, or the code that builds it) changed, "
+        "and its runs would mix two models "
         "(a new sweep of the changed domain gets a spec directory of its own)"
     )
 
