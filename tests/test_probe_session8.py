@@ -438,3 +438,11 @@ def test_changed_domain_message_does_not_blame_the_code():
 
     text = domain_changed(Path("truth.json"), "map_a", "aa", "bb")
     assert "its file, or the code that builds it" in text and "the code here" not in text
+
+
+def test_landmarks_option_with_a_non_ascii_digit_is_one_line(capsys):
+    from landmark_rl.cli import main
+
+    argv = ["run", "four_rooms", "--algorithm", "sarsa_landmark", "--landmarks", "²"]
+    assert main([*argv, "--episodes", "3", "--no-progress"]) == 2
+    assert capsys.readouterr().err == "error: unknown observation '²'\n"

@@ -97,7 +97,7 @@ def _slurm_options(pairs: list[str]) -> dict[str, object]:
         key, sep, value = pair.partition("=")
         if not sep or not key:
             raise LandmarkRLError(f"--slurm-option: expected KEY=VALUE, got {pair!r}")
-        options[key] = int(value) if value.isdigit() else value
+        options[key] = int(value) if value.isascii() and value.isdigit() else value
     return options
 
 

@@ -232,7 +232,7 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
             f"--landmarks {text!r}: expected comma-separated observation names or indices, "
             "none of them empty"
         )
-    return [int(item) if item.isdigit() else item for item in items]
+    return [int(item) if re.fullmatch(r"[0-9]+", item) else item for item in items]
 
 
 def check_run_options(args: argparse.Namespace) -> None:

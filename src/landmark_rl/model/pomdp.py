@@ -580,6 +580,6 @@ def _lookup(key: str | int, names: tuple[str, ...], what: str) -> int:
     key = str(key)
     if key in names:
         return names.index(key)
-    if key.isdigit() and int(key) < len(names):
+    if key.isascii() and key.isdigit() and int(key) < len(names):
         return int(key)
     raise ModelError(f"unknown {what} {key!r}")
