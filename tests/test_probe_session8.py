@@ -446,3 +446,29 @@ def test_landmarks_option_with_a_non_ascii_digit_is_one_line(capsys):
     argv = ["run", "four_rooms", "--algorithm", "sarsa_landmark", "--landmarks", "²"]
     assert main([*argv, "--episodes", "3", "--no-progress"]) == 2
     assert capsys.readouterr().err == "error: unknown observation '²'\n"
+
+
+def test_editing_a_plugin_gives_a_new_spec_hash(tmp_path, monkeypatch):
+    # The hash covered the plug-in's name only: an edited plug-in silently reused the old code's
+    # runs ("60 already stored"). Its seeds stay those of its name.
+    from landmark_rl.agents import plugins
+    from landmark_rl.experiments import load_spec
+
+    module = tmp_path / "probe_session8_edit.py"
+    module.write_text(_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        'name = "x"\nroot_seed = 1\nruns = 1\ndomains = ["four_rooms"]\n'
+        'algorithms = ["sarsa_lambda", "probe_session8_edit:fine"]\n'
+    )
+    try:
+        before = load_spec(spec).spec_hash
+        assert load_spec(spec).spec_hash == before
+        module.write_text(_PLUGIN + "\n# an edit\n")
+        plugins.resolve_plugin.cache_clear()
+        sys.modules.pop("probe_session8_edit", None)
+        assert load_spec(spec).spec_hash != before
+    finally:
+        sys.modules.pop("probe_session8_edit", None)
+        plugins.resolve_plugin.cache_clear()

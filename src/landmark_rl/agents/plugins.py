@@ -32,11 +32,14 @@ spawned of ``seed``). It returns (as mapping keys or attributes):
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import pkgutil
 import re
 import time
 from collections.abc import Callable, Mapping
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,6 +68,19 @@ def entry_point_names() -> tuple[str, ...]:
     from importlib.metadata import entry_points
 
     return tuple(sorted(ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)))
+
+
+def plugin_fingerprint(reference: str) -> str:
+    """SHA-256 (16 hex digits) of the source file of the module that defines a plug-in's
+    function, so that a spec hash changes when the plug-in's code does; ``"unknown"`` when the
+    function has no readable source file (a compiled extension, say)."""
+    function = resolve_plugin(reference)
+    try:
+        source = inspect.getsourcefile(function)
+        data = Path(source).read_bytes() if source else None
+    except (TypeError, OSError):
+        data = None
+    return "unknown" if data is None else hashlib.sha256(data).hexdigest()[:16]
 
 
 @cache

@@ -500,6 +500,13 @@ class ExperimentSpec:
         )
         if presets:
             content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
+        # A plug-in's code lives outside the spec, as a map file's grid does: its source is
+        # hashed, so editing it never reuses the old code's runs. Specs without one keep their hash.
+        if self.plugins:
+            content["plugins"] = {
+                name: plugins.plugin_fingerprint(reference)
+                for name, reference in sorted(self.plugins.items())
+            }
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
