@@ -472,3 +472,21 @@ def test_editing_a_plugin_gives_a_new_spec_hash(tmp_path, monkeypatch):
     finally:
         sys.modules.pop("probe_session8_edit", None)
         plugins.resolve_plugin.cache_clear()
+
+
+def test_compare_on_a_log_folder_and_on_two_log_dirs_of_one_name(tmp_path):
+    # "no manifest.json here or above" of logs/ inside a sweep (there is one above), and
+    # "run run_0000 of sarsa_lambda … given twice" of logs/a/sarsa_lambda logs/b/sarsa_lambda.
+    from landmark_rl.report.compare import load_scores
+
+    (tmp_path / "manifest.json").write_text("{}")
+    for domain in ("map_a", "map_b"):
+        folder = tmp_path / "logs" / domain / "sarsa_lambda"
+        folder.mkdir(parents=True)
+        (folder / "run_0000.csv").write_text("episode,steps,return,success\n0,5,1.0,1\n")
+    with pytest.raises(LandmarkRLError) as error:
+        load_scores([tmp_path / "logs"])
+    assert "expected logs/<domain>/<algorithm>" in _one_line(error)
+    with pytest.raises(LandmarkRLError) as error:
+        load_scores([tmp_path / "logs/map_a/sarsa_lambda", tmp_path / "logs/map_b/sarsa_lambda"])
+    assert "also named 'sarsa_lambda'" in _one_line(error)

@@ -168,10 +168,30 @@ def load_scores(paths: list[str | Path]) -> Scores:
             _add_store_runs(scores, path, spec_dir, _store_label(spec_dir, spec_dirs))
         elif path.is_dir():
             files = sorted(path.glob("*.csv"))
+            in_logs = any(
+                p.name == LOG_DIR and (p.parent / MANIFEST).exists()
+                for p in (path.resolve(), *path.resolve().parents)
+            )
+            if not files and in_logs:
+                # Above the CSVs of a sweep's per-run logs (logs/ or logs/<domain>).
+                raise LandmarkRLError(
+                    f"{path}: a folder of per-run logs holds no CSV itself; expected "
+                    f"{LOG_DIR}/<domain>/<algorithm> (a directory of curve CSVs), or the sweep's "
+                    "spec directory for its stored runs"
+                )
             if not files:
                 raise LandmarkRLError(
                     f"{path}: neither a sweep store (no {MANIFEST} here or above) nor a "
                     "directory of curve CSVs"
+                )
+            if path.name in scores.values and any(
+                file.stem in scores.values[path.name].get(CSV_TASK, {}) for file in files
+            ):
+                # Two directories of one name (logs/a/sarsa_lambda, logs/b/sarsa_lambda).
+                raise LandmarkRLError(
+                    f"{path}: another DIR given is also named {path.name!r} and holds the same "
+                    "file names; the CSVs of a directory are one entry named after it, so "
+                    "compare directories of different names (or a sweep's spec directory)"
                 )
             for file in files:
                 scores.add(path.name, CSV_TASK, file.stem, read_csv_run(file), str(file))
