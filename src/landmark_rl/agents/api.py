@@ -459,7 +459,9 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
             model = _evaluation_model(result.target, meta.get("target_options"))
         except LandmarkRLError as error:
             # The fields load all the same; evaluate() says why it cannot run.
-            reason = f"{path}: {error}; give the target to evaluate on (--target, or target=)"
+            reason = f"{path}: {error}"
+            if Path(result.target).suffix.lower() in (".map", ".pomdp"):  # moved or deleted
+                reason += "; give the target to evaluate on (--target, or target=)"
             return dataclasses.replace(result, evaluator=_refusal(reason))
     elif target is None:
         return result
