@@ -490,3 +490,18 @@ def test_compare_on_a_log_folder_and_on_two_log_dirs_of_one_name(tmp_path):
     with pytest.raises(LandmarkRLError) as error:
         load_scores([tmp_path / "logs/map_a/sarsa_lambda", tmp_path / "logs/map_b/sarsa_lambda"])
     assert "also named 'sarsa_lambda'" in _one_line(error)
+
+
+def test_compare_names_what_curve_csvs_are_paired_by(tmp_path):
+    # "Paired by run index" of CSVs, which pair by file name.
+    from landmark_rl.report.compare import compare_scores, load_scores, markdown
+
+    for entry, steps in (("slow", (9, 8)), ("fast", (5, 4))):
+        (tmp_path / entry).mkdir()
+        for seed, value in enumerate(steps):
+            (tmp_path / entry / f"seed{seed}.csv").write_text(
+                f"episode,steps,return,success\n0,{value},1.0,1\n"
+            )
+    scores = load_scores([tmp_path / "slow", tmp_path / "fast"])
+    text = markdown(compare_scores(scores))
+    assert "a CSV's file name" in text and "Paired by run index" not in text

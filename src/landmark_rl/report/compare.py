@@ -455,7 +455,8 @@ def markdown(comparison: dict[str, Any]) -> str:
     if comparison["paired"]:
         lines += [
             "",
-            "Paired by run index, per task (mean steps, entry − reference):",
+            "Paired by run (a sweep's run index, a CSV's file name), per task (mean steps, "
+            "entry − reference):",
             "",
             "| entry | task | n | difference | ratio | p | verdict |",
             "| --- | --- | ---: | ---: | ---: | ---: | --- |",
