@@ -20,7 +20,6 @@ from landmark_rl.agents.plugins import run_plugin
 from landmark_rl.domains import gym_tabular, load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.report import claim_rules
-from landmark_rl.report.build import _check_text
 from landmark_rl.targets import parse_generate, spec_domain
 
 _EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -200,6 +199,10 @@ def test_check_of_an_entry_that_ran_without_values_is_not_called_not_run():
     assert check["no_value"] == ["sarsa_landmark_ddcf"]
     assert claim_rules.verdict([check]) == claim_rules.NOT_COMPUTABLE
     assert claim_rules.missing_entries([check]) == ["sarsa_landmark_mdd"]
+    try:  # the report's text moves to report/render.py on the sweepdata branch
+        from landmark_rl.report.render import _check_text  # type: ignore[import-not-found]
+    except ImportError:
+        from landmark_rl.report.build import _check_text
     text = _check_text(check)
     assert "not run: sarsa_landmark_mdd;" in text
     assert "no run gave a value: sarsa_landmark_ddcf" in text
