@@ -200,7 +200,7 @@ def test_check_of_an_entry_that_ran_without_values_is_not_called_not_run():
     assert claim_rules.verdict([check]) == claim_rules.NOT_COMPUTABLE
     assert claim_rules.missing_entries([check]) == ["sarsa_landmark_mdd"]
     try:  # the report's text moves to report/render.py on the sweepdata branch
-        from landmark_rl.report.render import _check_text  # type: ignore[import-not-found]
+        from landmark_rl.report.render import _check_text
     except ImportError:
         from landmark_rl.report.build import _check_text
     text = _check_text(check)
