@@ -508,3 +508,13 @@ def test_compare_names_what_curve_csvs_are_paired_by(tmp_path):
     scores = load_scores([tmp_path / "slow", tmp_path / "fast"])
     text = markdown(compare_scores(scores))
     assert "a CSV's file name" in text and "Paired by run index" not in text
+
+
+def test_cpu_claim_without_rows_names_only_the_method_not_run():
+    # A spec with MDD but not DDCF: the Figure 4 claim said "not run: sarsa_landmark_mdd,
+    # sarsa_landmark_ddcf".
+    from landmark_rl.report.diagnostics import cpu_claim
+
+    claim = cpu_claim([], None, ["sarsa_lambda", "sarsa_landmark_mdd"])
+    assert claim["verdict"] == claim_rules.NOT_COMPUTABLE
+    assert claim["missing_entries"] == ["sarsa_landmark_ddcf"]

@@ -398,7 +398,8 @@ def build_report(
     )
     diagnostics = build_diagnostics(spec_dir, list(results.domains))
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
-    cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
+    ran = [a for a in results.algorithms if any(results.runs(d, a) for d in results.domains)]
+    cpu = cpu_claim(diagnostics["identification_cpu"], repeats, ran)
     differences = episode_differences(spec)
     note = episodes_note(differences)
     judged = replace_claim(claims(results, seeding, margin, tie_tolerance), cpu)

@@ -438,8 +438,13 @@ def combine_outcomes(outcomes: list[str]) -> str:
     return NOT_DISTINGUISHABLE
 
 
-def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]:
-    """The claim ``ddcf_less_cpu`` (Figure 4) judged on the CPU pass (see the module docstring)."""
+def cpu_claim(
+    rows: list[dict[str, Any]], repeats: int | None, run_entries: Any = None
+) -> dict[str, Any]:
+    """The claim ``ddcf_less_cpu`` (Figure 4) judged on the CPU pass (see the module docstring).
+
+    ``run_entries``: the entries the store holds runs of, so that a claim without rows names
+    only the method that was not run (default: neither is taken as run)."""
     checks = []
     for row in rows:
         outcome = row["outcome"]
@@ -481,7 +486,9 @@ def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]
         # No row at all: the spec ran neither method, which every other claim calls "not
         # computable" (its entries were not run); "not measured" stays for too few runs.
         "verdict": combine_outcomes([c["outcome"] for c in checks]) if rows else NOT_COMPUTABLE,
-        "missing_entries": [] if rows else [MDD, DDCF],
+        "missing_entries": (
+            [] if rows else [e for e in (MDD, DDCF) if e not in set(run_entries or ())]
+        ),
         "paper_verdict": NOT_COMPUTABLE,
         "checks": checks,
     }
