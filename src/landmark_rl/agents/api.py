@@ -25,7 +25,7 @@ import io
 import json
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,7 +68,7 @@ from landmark_rl.files import atomic_open, read_input_bytes
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import check_gym_id, is_tabular_gym, load_target
+from landmark_rl.targets import check_gym_id, is_pomdp_path, is_tabular_gym, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -189,7 +189,14 @@ class LearningResult:
     #: ``landmark-rl evaluate``); ``None`` for a model or env object.
     target: str | None = None
 
-    def save(self, path: Any, *, target: str | None = None, model: Any = None) -> Path:
+    def save(
+        self,
+        path: Any,
+        *,
+        target: str | None = None,
+        model: Any = None,
+        target_options: Mapping[str, Any] | None = None,
+    ) -> Path:
         """Write the result to ``path`` as one ``.npz`` file (no pickle), atomically.
 
         Arrays (steps, returns, success, Q table, greedy policy, landmarks, when each was
@@ -205,11 +212,14 @@ class LearningResult:
                 :attr:`target`, else the domain name).
             model: the FinitePOMDP learned on, if at hand: its fingerprint is recorded, and
                 :func:`load_result` warns when the result is evaluated on another model.
+            target_options: how a ``.POMDP`` TARGET was read (:func:`landmark_rl.io.
+                read_pomdp`'s ``terminal_states``, ``goal_states``, ``success_reward``,
+                ``tolerance``): recorded, and :func:`load_result` reads the file the same way.
 
         Returns:
             The path written.
         """
-        return save_result(self, path, target=target, model=model)
+        return save_result(self, path, target=target, model=model, target_options=target_options)
 
     def evaluate(
         self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
@@ -296,7 +306,12 @@ _RESULT_FORMAT_KEY = "__format__"
 
 
 def save_result(
-    result: LearningResult, path: Any, *, target: str | None = None, model: Any = None
+    result: LearningResult,
+    path: Any,
+    *,
+    target: str | None = None,
+    model: Any = None,
+    target_options: Mapping[str, Any] | None = None,
 ) -> Path:
     """:meth:`LearningResult.save` (see there)."""
     path = Path(path)
@@ -325,6 +340,8 @@ def save_result(
         "rows": result.rows,
         "model_fingerprint": model.fingerprint if isinstance(model, FinitePOMDP) else None,
     }
+    if target_options:
+        meta["target_options"] = {k: v for k, v in target_options.items() if v is not None}
     arrays[_RESULT_META] = np.asarray(json.dumps(meta, sort_keys=True))
     arrays[_RESULT_FORMAT_KEY] = np.asarray(RESULT_FORMAT)
     with atomic_open(path, "wb") as handle:
@@ -358,6 +375,12 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
         raw = read_input_bytes(path, MAX_RESULT_BYTES, "a result file")
     except OSError as error:
         raise LandmarkRLError(f"{path}: cannot read the result file ({error.strerror})") from None
+    if not raw.startswith((b"PK\x03\x04", b"PK\x05\x06")):
+        # numpy takes any bytes that are neither a zip nor a .npy file for a pickle and would
+        # say "pickled data", which misleads about a text or truncated file.
+        raise LandmarkRLError(
+            f"{path}: not a .npz file (no zip archive); expected a file written by run --save"
+        )
     try:
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             contents = {key: npz[key] for key in npz.files}
@@ -433,10 +456,13 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
         )
     if target is None and result.target is not None:
         try:
-            model = _evaluation_model(result.target)
+            model = _evaluation_model(result.target, meta.get("target_options"))
         except LandmarkRLError as error:
             # The fields load all the same; evaluate() says why it cannot run.
-            return dataclasses.replace(result, evaluator=_refusal(f"{path}: {error}"))
+            reason = f"{path}: {error}"
+            if Path(result.target).suffix.lower() in (".map", ".pomdp"):  # moved or deleted
+                reason += "; give the target to evaluate on (--target, or target=)"
+            return dataclasses.replace(result, evaluator=_refusal(reason))
     elif target is None:
         return result
     else:
@@ -458,8 +484,18 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
     return dataclasses.replace(result, evaluator=evaluator)
 
 
-def _evaluation_model(target: Any) -> FinitePOMDP:
-    """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one)."""
+def _evaluation_model(target: Any, options: Mapping[str, Any] | None = None) -> FinitePOMDP:
+    """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one).
+
+    A tabular ``gym:<id>`` (FrozenLake, Taxi, ...) is learned on the live env but evaluated on
+    its compiled model, whose observation of a state is that state (``observe=state``), as the
+    live env's is: the saved table's rows mean the same. ``options``: how a ``.POMDP`` file
+    was read when the result was learned (its episode ends), so it is read the same way.
+    """
+    if isinstance(target, str) and target.startswith(GYM_PREFIX) and is_tabular_gym(target):
+        return load_target(target)
+    if isinstance(target, str) and options and is_pomdp_path(target):
+        return load_target(target, dict(options))
     model, _, name = _resolve_target(target)
     if model is None:
         raise LandmarkRLError(
@@ -845,6 +881,8 @@ def learn(
             )
     if model is not None and algorithm not in BASELINE_ALGORITHMS and beyond is None:
         extra = {"evaluator": _kernel_evaluator(model, q.copy(), params)}
+    elif model is None and env is not None and is_tabular_env(env):
+        extra = {"evaluator": _compiled_evaluator(env, name, q.copy(), params)}
     elif model is None:
         extra = {}
     _check_divergence(q, returns, model, params, name)
@@ -1003,6 +1041,20 @@ def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked, 
         np.concatenate([p.success for p in parts]),
         cpu,
     )
+
+
+def _compiled_evaluator(env, name, q, params):
+    """The greedy evaluation of a table learned on a live tabular env (toy_text): the kernel's
+    on the env's compiled model, whose observation of a state is that state, as the env's is.
+    The model is compiled on the first evaluation, so learning's timings never include it."""
+    compiled: list[Any] = []
+
+    def evaluate(n, rng, max_steps):
+        if not compiled:
+            compiled.append(_kernel_evaluator(compile_env(env, name), q, params))
+        return compiled[0](n, rng, max_steps)
+
+    return evaluate
 
 
 def _kernel_evaluator(model, q, params):

@@ -20,11 +20,11 @@ spec's :class:`~landmark_rl.agents.LearningParams` (α, γ, λ, ε schedule — 
 reproducible as every built-in run is; draw every random number from ``rng`` or from generators
 spawned of ``seed``). It returns (as mapping keys or attributes):
 
-- ``steps``: int, one per episode — actions taken in each episode (required);
-- ``returns``: float, one per episode — undiscounted return of each episode (required);
+- ``steps``: int ≥ 0, one per episode — actions taken in each episode (required);
+- ``returns``: finite float, one per episode — undiscounted return of each episode (required);
 - ``success``: bool, one per episode (optional; default: ``steps < params.max_steps``);
 - ``q``: (O, A) float Q table whose greedy policy the run's greedy evaluation plays (optional;
-  default zeros: the first action everywhere);
+  default zeros: every action ties, and the evaluation breaks ties uniformly at random);
 - ``landmarks``: observation indices the plug-in identified (optional; they are stored with the
   run, and the report's identification table scores them against the ground truth: precision
   and recall, goal observations left out, as for MDD and DDCF).
@@ -32,11 +32,14 @@ spawned of ``seed``). It returns (as mapping keys or attributes):
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import pkgutil
 import re
 import time
 from collections.abc import Callable, Mapping
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,6 +68,19 @@ def entry_point_names() -> tuple[str, ...]:
     from importlib.metadata import entry_points
 
     return tuple(sorted(ep.name for ep in entry_points(group=ENTRY_POINT_GROUP)))
+
+
+def plugin_fingerprint(reference: str) -> str:
+    """SHA-256 (16 hex digits) of the source file of the module that defines a plug-in's
+    function, so that a spec hash changes when the plug-in's code does; ``"unknown"`` when the
+    function has no readable source file (a compiled extension, say)."""
+    function = resolve_plugin(reference)
+    try:
+        source = inspect.getsourcefile(function)
+        data = Path(source).read_bytes() if source else None
+    except (TypeError, OSError):
+        data = None
+    return "unknown" if data is None else hashlib.sha256(data).hexdigest()[:16]
 
 
 @cache
@@ -187,6 +203,12 @@ def run_plugin(
     returns = _per_episode(reference, output, "returns", np.float64, episodes)
     if steps is None or returns is None:
         raise LandmarkRLError(f"plug-in {reference!r}: must return 'steps' and 'returns'")
+    if steps.size and int(steps.min()) < 0:
+        raise LandmarkRLError(
+            f"plug-in {reference!r}: 'steps' must be counts >= 0, got {int(steps.min())}"
+        )
+    if not np.isfinite(returns).all():
+        raise LandmarkRLError(f"plug-in {reference!r}: 'returns' must be finite numbers")
     success = _per_episode(reference, output, "success", bool, episodes)
     if success is None:
         success = steps < params.max_steps
@@ -195,6 +217,8 @@ def run_plugin(
     q = np.zeros(shape) if q_value is None else np.asarray(q_value, dtype=np.float64)
     if q.shape != shape:
         raise LandmarkRLError(f"plug-in {reference!r}: 'q' must have shape {shape}, got {q.shape}")
+    if not np.isfinite(q).all():
+        raise LandmarkRLError(f"plug-in {reference!r}: 'q' must hold finite numbers")
     landmark_value = _field(output, "landmarks")
     landmarks = np.unique(np.asarray(landmark_value if landmark_value is not None else [], int))
     if landmarks.size and not (0 <= landmarks.min() and landmarks.max() < model.n_observations):

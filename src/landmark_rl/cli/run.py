@@ -11,6 +11,7 @@ import argparse
 import csv
 import json
 import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -34,8 +35,10 @@ from landmark_rl.cli.options import (
     add_pomdp_arguments,
     check_learning_options_apply,
     check_pomdp_options_apply,
+    is_pomdp_path,
     load_target,
     nonempty,
+    pomdp_options,
     resolve_algorithm_entry,
 )
 from landmark_rl.continuous.target import ContinuousTarget
@@ -49,6 +52,7 @@ from landmark_rl.files import (
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.paper import DOMAIN_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -175,7 +179,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
-        "default) or improved (designed on generated maps)",
+        "default), improved (designed on generated maps) or history (landmarks by a "
+        "history-independence test; docs/semantics.md#history-preset)",
     )
     parser.add_argument(
         "--curve-out",
@@ -227,7 +232,7 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
             f"--landmarks {text!r}: expected comma-separated observation names or indices, "
             "none of them empty"
         )
-    return [int(item) if item.isdigit() else item for item in items]
+    return [int(item) if re.fullmatch(r"[0-9]+", item) else item for item in items]
 
 
 def check_run_options(args: argparse.Namespace) -> None:
@@ -271,7 +276,20 @@ def _observation_name(target: Any, o: int) -> str:
 
 
 def learning_params(args: argparse.Namespace) -> LearningParams:
-    """The learning parameters the options name."""
+    """The learning parameters the options name; a bad value's error names its flag
+    (``--max-steps``), not the field (``max_steps``) the user never typed."""
+    try:
+        return _learning_params(args)
+    except LandmarkRLError as error:
+        word, _, rest = str(error).partition(" ")
+        field_name = word.rstrip(":")
+        if field_name in LearningParams.__dataclass_fields__ and hasattr(args, field_name):
+            flag = "--" + field_name.replace("_", "-") + word[len(field_name) :]
+            raise LandmarkRLError(f"{flag} {rest}") from None
+        raise
+
+
+def _learning_params(args: argparse.Namespace) -> LearningParams:
     return LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
@@ -329,7 +347,7 @@ def learn_once(
     )
     model = target if isinstance(target, FinitePOMDP) else None
     if result.discovery is not None and len(result.landmarks) == 0:
-        warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "")
+        warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "", discovery)
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
     summary["algorithm"] = args.entry  # a spec entry's name (sarsa_landmark_shaped) as given
@@ -386,7 +404,14 @@ def run(args: argparse.Namespace) -> int:
     if args.curve_out:
         summary["curve_files"] = write_curve(args.curve_out, result)
     if args.save:
-        summary["result_file"] = str(result.save(args.save, target=args.target, model=model))
+        # A .POMDP file's episode ends come from the flags: recorded, so evaluate reads the
+        # file as it was learned on.
+        options = pomdp_options(args) if is_pomdp_path(args.target) else None
+        summary["result_file"] = str(
+            result.save(
+                args.save, target=recorded_target(args.target), model=model, target_options=options
+            )
+        )
     if args.json:
         print(json.dumps(_jsonable(summary)))
     else:
@@ -423,7 +448,8 @@ def parse_seeds(text: str) -> list[int]:
     seeds: list[int] = []
     for item in (part.strip() for part in text.split(",")):
         low, dash, high = item.partition("-")
-        if not low.isdigit() or (dash and not high.isdigit()):
+        # ASCII digits only: str.isdigit() also takes "²", which int() refuses.
+        if not re.fullmatch(r"[0-9]+", low) or (dash and not re.fullmatch(r"[0-9]+", high)):
             raise LandmarkRLError(
                 f"--seeds {text!r}: expected non-negative integers or ranges like 0-9, separated "
                 f"by commas; got {item!r}"
@@ -526,8 +552,31 @@ def run_seeds(args: argparse.Namespace) -> int:
         }
         print(json.dumps(_jsonable(out)))
     else:
-        print_seed_summary(args.target, seeds, aggregate, comparisons)
+        print_seed_summary(args.target, seeds, aggregate, comparisons, preset=args.discovery_preset)
     return 0
+
+
+def recorded_target(target: str) -> str:
+    """The TARGET ``--save`` records: a map or ``.POMDP`` file by its absolute path, so that
+    ``evaluate`` finds it from any working directory; any other TARGET as written."""
+    path = Path(target)
+    if target not in DOMAIN_NAMES and path.suffix.lower() in (".map", ".pomdp") and path.is_file():
+        return str(path.resolve())
+    return target
+
+
+def seeds_text(seeds: list[int]) -> str:
+    """``seeds`` as the --seeds syntax writes them: ascending runs as ranges (``0-4,7``)."""
+    parts: list[str] = []
+    start = previous = seeds[0]
+    for seed in [*seeds[1:], None]:
+        if seed is not None and seed == previous + 1:
+            previous = seed
+            continue
+        parts.append(str(start) if start == previous else f"{start}-{previous}")
+        if seed is not None:
+            start = previous = seed
+    return ",".join(parts)
 
 
 def _interval_text(interval: Any, digits: int) -> str:
@@ -543,8 +592,10 @@ def print_seed_summary(
     seeds: list[int],
     aggregate: dict[str, dict[str, Any]],
     comparisons: list[dict[str, Any]],
+    preset: str | None = None,
 ) -> None:
-    """The mean over seeds of each algorithm, then the paired comparisons, as rich tables."""
+    """The mean over seeds of each algorithm, then the paired comparisons, as rich tables
+    (``preset``: the --discovery-preset the discovery algorithms ran with, named in the title)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -560,9 +611,11 @@ def print_seed_summary(
         "greedy_success_rate": ("greedy success", 3),
     }
     shown = [m for m in SEED_METRICS if any(m in a for a in aggregate.values())]
+    with_preset = f", discovery preset {preset}" if preset is not None else ""
     table = Table(
-        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]",
-        caption=f"seeds {seeds[0]}..{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}",
+        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}",
+        # "0..5" of --seeds 0,3,5 would read as six seeds.
+        caption=f"seeds {seeds_text(seeds)}" if len(seeds) > 1 else f"seed {seeds[0]}",
     )
     table.add_column("algorithm")
     for metric in shown:
@@ -622,10 +675,19 @@ def warn_if_no_terminal_state(model: Any, target: str, max_steps: int) -> bool:
     return True
 
 
-def no_landmarks_reason(result: Any) -> str:
-    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``."""
+def no_landmarks_reason(result: Any, discovery: Any = None) -> str:
+    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``
+    and the ``DiscoveryParams`` it ran with (default: the paper's)."""
     stats = result.discovery
     observed = stats.episodes_observed
+    if discovery is not None and discovery.landmark_rule == "history_independent":
+        # This rule needs no bag and no DD peak: the test's candidates count towards θ.
+        return (
+            "no observation passed the history-independence test (at least "
+            f"{discovery.history_min_visits} steps out of it, no action's next observation "
+            f"depending on the step before) often enough for its ρ to pass θ = "
+            f"{discovery.theta:g} over {observed} episodes (too few identification episodes?)"
+        )
     if not result.success[:observed].any():
         return (
             f"no episode of the {observed} identification episodes reached a goal, so diverse "
@@ -640,11 +702,11 @@ def no_landmarks_reason(result: Any) -> str:
     )
 
 
-def warn_no_landmarks(result: Any, which: str = "") -> None:
-    """Say on stderr why a discovery run identified nothing (``which``: the run, when several)."""
-    print(
-        f"warning: {which}no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr
-    )
+def warn_no_landmarks(result: Any, which: str = "", discovery: Any = None) -> None:
+    """Say on stderr why a discovery run identified nothing (``which``: the run, when several;
+    ``discovery``: the DiscoveryParams it ran with)."""
+    reason = no_landmarks_reason(result, discovery)
+    print(f"warning: {which}no landmarks identified: {reason}", file=sys.stderr)
 
 
 def _jsonable(value: Any) -> Any:

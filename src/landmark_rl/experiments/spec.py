@@ -500,6 +500,13 @@ class ExperimentSpec:
         )
         if presets:
             content["presets"] = {p: _hashed_names(PRESETS[p]) for p in presets}
+        # A plug-in's code lives outside the spec, as a map file's grid does: its source is
+        # hashed, so editing it never reuses the old code's runs. Specs without one keep their hash.
+        if self.plugins:
+            content["plugins"] = {
+                name: plugins.plugin_fingerprint(reference)
+                for name, reference in sorted(self.plugins.items())
+            }
         payload = json.dumps(content, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(payload.encode()).hexdigest()[:12]
 
@@ -662,7 +669,8 @@ def spec_from_mapping(
     # while messages quote the key as the user wrote it.
     written: dict[str, str] = {}
     for key in episodes_table:
-        layout = _episodes_key(normalise_domain(_target_domain(key, source, base_dir, {}), source))
+        domain = _target_domain(key, source, base_dir, {}, section=f"[episodes] key {key!r}")
+        layout = _episodes_key(normalise_domain(domain, source))
         if layout in written:
             raise LandmarkRLError(
                 f"{source}: [episodes] gives {written[layout]!r} and {key!r}, the same domain"
@@ -726,13 +734,20 @@ def spec_from_mapping(
     )
 
 
-def _target_domain(entry: str, source: str, base_dir: Path, file_targets: dict[str, str]) -> str:
+def _target_domain(
+    entry: str,
+    source: str,
+    base_dir: Path,
+    file_targets: dict[str, str],
+    section: str = "'domains'",
+) -> str:
     """The domain name of a TARGET entry (:func:`landmark_rl.targets.spec_domain`); a file
-    target's path is added to ``file_targets``."""
+    target's path is added to ``file_targets``. ``section`` names where the entry was written,
+    for the error."""
     try:
         found = spec_domain(entry, base_dir)
     except LandmarkRLError as error:
-        raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+        raise LandmarkRLError(f"{source}: {section}: {error}") from None
     if found.target is not None:
         if file_targets.get(found.name, found.target) != found.target:
             raise LandmarkRLError(
@@ -781,9 +796,14 @@ def _algorithm_names(
         name = plugins.plugin_entry_name(item)
         check_safe_name(name, f"{source}: 'algorithms': plug-in entry")
         if name in ALGORITHM_TABLE or name in refs:
+            whose = (
+                "the name of a built-in entry (its tables and claims would take the plug-in for it)"
+                if name in ALGORITHM_TABLE
+                else f"which plug-in {refs[name]!r} gives too"
+            )
             raise LandmarkRLError(
                 f"{source}: 'algorithms': plug-in {item!r} gives the entry name {name!r}, "
-                "which another entry has"
+                f"{whose}; rename the function"
             )
         refs[name] = item
         names.append(name)

@@ -45,6 +45,7 @@ from landmark_rl.experiments.spec import RESULTS_SCHEMA_VERSION, ExperimentSpec,
 from landmark_rl.files import (
     atomic_open,
     check_writing_allowed,
+    file_kind,
     is_safe_name,
     read_input_bytes,
     remove_temporaries,
@@ -498,8 +499,9 @@ def load_truth(spec_dir: str | Path) -> dict[str, DomainTruth]:
 def domain_changed(path: Path, domain: str, stored: str | None, built: str) -> str:
     """The one line that refuses a domain whose fingerprint is not the stored one."""
     return (
-        f"{path}: {domain} was fingerprint {stored} when this sweep began, but the code here "
-        f"builds fingerprint {built}: the domain changed, and its runs would mix two models "
+        f"{path}: {domain} was fingerprint {stored} when this sweep began, but its model is "
+        f"now fingerprint {built}: the domain (its file, or the code that builds it) changed, "
+        "and its runs would mix two models "
         "(a new sweep of the changed domain gets a spec directory of its own)"
     )
 
@@ -526,6 +528,9 @@ def find_spec_dirs(results_dir: str | Path) -> list[Path]:
     """Spec directories under a results root, or the directory itself when it is one."""
     results_dir = Path(results_dir)
     if not results_dir.is_dir():
+        if results_dir.exists():
+            kind = file_kind(results_dir.stat().st_mode)
+            raise LandmarkRLError(f"{results_dir}: is {kind}; expected a results directory")
         raise LandmarkRLError(f"{results_dir}: no such results directory")
     if (results_dir / MANIFEST).exists():
         return [results_dir]

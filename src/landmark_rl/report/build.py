@@ -398,7 +398,8 @@ def build_report(
     )
     diagnostics = build_diagnostics(spec_dir, list(results.domains))
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
-    cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
+    ran = [a for a in results.algorithms if any(results.runs(d, a) for d in results.domains)]
+    cpu = cpu_claim(diagnostics["identification_cpu"], repeats, ran)
     differences = episode_differences(spec)
     note = episodes_note(differences)
     judged = replace_claim(claims(results, seeding, margin, tie_tolerance), cpu)
@@ -601,7 +602,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
-    lines += render_context(content.get("in_context", []))
+    lines += render_context(content.get("in_context", []), content.get("seeding", "common"))
     lines += render_beyond(content.get("beyond_trace_cutting", []))
     lines += [
         "",
@@ -815,7 +816,13 @@ def _check_text(check: dict[str, Any]) -> str:
     the raw and Holm-adjusted p, and the outcome."""
     domain = _dl(check["domain"])
     if "missing" in check:
-        return f"{domain}: not computable (not run: {', '.join(check['missing'])})"
+        no_value = check.get("no_value", [])
+        reasons = []
+        if not_run := [e for e in check["missing"] if e not in no_value]:
+            reasons.append(f"not run: {', '.join(not_run)}")
+        if no_value:
+            reasons.append(f"no run gave a value: {', '.join(no_value)}")
+        return f"{domain}: not computable ({'; '.join(reasons)})"
     if "ratio_ci_low" in check:  # the CPU claim (diagnostics.cpu_claim)
         return _cpu_check_text(check)
     # A report.json written before paired checks names the sides differently.

@@ -142,10 +142,19 @@ def load_scores(paths: list[str | Path]) -> Scores:
     """
     scores = Scores()
     resolved: list[tuple[Path, Path | None]] = []
+    given: dict[Path, Path] = {}
     for raw in paths:
         path = Path(raw)
         if not path.exists():
             raise LandmarkRLError(f"{path}: no such file or directory")
+        if path.resolve() in given:
+            # A spec directory's name link and its hash directory, say: every run would be
+            # "given twice", which does not say why.
+            raise LandmarkRLError(
+                f"{path}: the same directory as {given[path.resolve()]} (given twice); "
+                "expected each DIR once"
+            )
+        given[path.resolve()] = path
         spec_dir = _spec_dir_of(path.resolve()) if path.is_dir() else None
         if path.is_dir() and spec_dir is None and list(path.glob(f"*/{MANIFEST}")):
             # A results root: every spec directory in it (name links listed once).
@@ -159,10 +168,30 @@ def load_scores(paths: list[str | Path]) -> Scores:
             _add_store_runs(scores, path, spec_dir, _store_label(spec_dir, spec_dirs))
         elif path.is_dir():
             files = sorted(path.glob("*.csv"))
+            in_logs = any(
+                p.name == LOG_DIR and (p.parent / MANIFEST).exists()
+                for p in (path.resolve(), *path.resolve().parents)
+            )
+            if not files and in_logs:
+                # Above the CSVs of a sweep's per-run logs (logs/ or logs/<domain>).
+                raise LandmarkRLError(
+                    f"{path}: a folder of per-run logs holds no CSV itself; expected "
+                    f"{LOG_DIR}/<domain>/<algorithm> (a directory of curve CSVs), or the sweep's "
+                    "spec directory for its stored runs"
+                )
             if not files:
                 raise LandmarkRLError(
                     f"{path}: neither a sweep store (no {MANIFEST} here or above) nor a "
                     "directory of curve CSVs"
+                )
+            if path.name in scores.values and any(
+                file.stem in scores.values[path.name].get(CSV_TASK, {}) for file in files
+            ):
+                # Two directories of one name (logs/a/sarsa_lambda, logs/b/sarsa_lambda).
+                raise LandmarkRLError(
+                    f"{path}: another DIR given is also named {path.name!r} and holds the same "
+                    "file names; the CSVs of a directory are one entry named after it, so "
+                    "compare directories of different names (or a sweep's spec directory)"
                 )
             for file in files:
                 scores.add(path.name, CSV_TASK, file.stem, read_csv_run(file), str(file))
@@ -426,7 +455,8 @@ def markdown(comparison: dict[str, Any]) -> str:
     if comparison["paired"]:
         lines += [
             "",
-            "Paired by run index, per task (mean steps, entry − reference):",
+            "Paired by run (a sweep's run index, a CSV's file name), per task (mean steps, "
+            "entry − reference):",
             "",
             "| entry | task | n | difference | ratio | p | verdict |",
             "| --- | --- | ---: | ---: | ---: | ---: | --- |",
