@@ -9,7 +9,9 @@ mean). The reference rows ``sarsa_landmark`` (given the ground-truth landmarks) 
 
 ``--set evaluation`` (default) is the fixed evaluation set of the first two kinds; ``--set
 design`` the maps the ``improved`` preset was first designed on; ``--set evaluation2`` /
-``design2`` the second sets (with ``equal_rooms_row``, where the ground-truth landmarks pay off;
+``design2`` the second sets; ``--set evaluation3`` / ``design3`` the third (stochastic
+observations, starts spread over the map; ``evaluation3`` runs with its own run seeds; the second
+sets have ``equal_rooms_row``, where the ground-truth landmarks pay off;
 docs/history.md, session 5, improved). ``--param key=value`` overrides preset parameters of the
 ``improved`` column (design experiments: one change at a time). One process, one run at a time.
 
@@ -38,7 +40,11 @@ SETS = {
     "design": generator.DESIGN_SET,
     "evaluation2": generator.EVALUATION_SET_2,
     "design2": generator.DESIGN_SET_2,
+    "design3": generator.DESIGN_SET_3,
+    "evaluation3": generator.EVALUATION_SET_3,
 }
+#: Run seeds of each set (default :data:`generator.EVALUATION_RUN_SEEDS`).
+RUN_SEEDS = {"evaluation3": generator.EVALUATION_RUN_SEEDS_3}
 
 
 def _value(text: str):
@@ -78,13 +84,19 @@ def measure(maps, seeds, presets, episodes, overrides=None):
 
 
 def summarise(rows, key):
-    ratios, no_slower = [], []
+    ratios, true_ratios, no_slower = [], [], []
     for row in rows:
         none = np.mean(row["steps"]["sarsa_landmark_none"])
+        true = np.mean(row["steps"]["sarsa_landmark"])
         mine = np.mean(row["steps"][key])
         ratios.append(mine / none)
+        true_ratios.append(mine / true)
         no_slower.append(mine <= none)
-    out = {"ratio": float(np.mean(ratios)), "no_slower": float(np.mean(no_slower))}
+    out = {
+        "ratio": float(np.mean(ratios)),
+        "true_ratio": float(np.mean(true_ratios)),
+        "no_slower": float(np.mean(no_slower)),
+    }
     if key in rows[0]["precision"]:
         precision = [p for row in rows for p in row["precision"][key] if not math.isnan(p)]
         recall = [p for row in rows for p in row["recall"][key] if not math.isnan(p)]
@@ -105,11 +117,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--kind", help="only the maps of this generator kind")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--json", metavar="PATH", help="also write the per-map numbers")
+    parser.add_argument(
+        "--paper-domains", type=int, metavar="RUNS",
+        help="instead: measure both presets on the paper's five domains over RUNS runs",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.paper_domains:
+        rows = paper_domains(args.paper_domains)
+        if args.json:
+            with open(args.json, "w", encoding="utf-8") as handle:
+                json.dump(rows, handle, indent=1)
+        return 0
     maps = SETS[args.set]
     maps = tuple(m for m in maps if m[0] == args.kind) if args.kind else maps
     maps = maps[: args.maps] if args.maps else maps
-    seeds = tuple(range(args.seeds)) if args.seeds else generator.EVALUATION_RUN_SEEDS
+    default_seeds = RUN_SEEDS.get(args.set, generator.EVALUATION_RUN_SEEDS)
+    seeds = tuple(range(args.seeds)) if args.seeds else default_seeds
     overrides = dict(item.split("=", 1) for item in args.param)
     overrides = {k: _value(v) for k, v in overrides.items()}
     presets = [p.strip() for p in args.presets.split(",") if p.strip()]
@@ -121,18 +144,61 @@ def main(argv: list[str] | None = None) -> int:
         + f" ({time.perf_counter() - t0:.0f} s)"
     )
     print(f"{'method':<22} {'precision':>9} {'recall':>7} {'empty':>5} {'steps/none':>10} "
-          f"{'no slower':>9}")  # fmt: skip
+          f"{'steps/true':>10} {'no slower':>9}")  # fmt: skip
     keys = ["sarsa_landmark"] + [f"{k}/{p}" for p in presets for k in ("mdd", "ddcf")]
     for key in keys:
         s = summarise(rows, key)
         print(
             f"{key:<22} {s.get('precision', math.nan):>9.3f} {s.get('recall', math.nan):>7.3f} "
-            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['no_slower']:>9.2f}"
+            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['true_ratio']:>10.3f} "
+            f"{s['no_slower']:>9.2f}"
         )
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump(rows, handle, indent=1)
     return 0
+
+
+def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
+    """Measure (never tune) both presets on the paper's five domains, as the CPU pass does.
+
+    For runs 0..``runs``-1 of the ``paper`` spec (its root seed, episodes and parameters) and
+    each MDD/DDCF entry of both presets: the identification episodes are regenerated
+    (``experiments.cpu_pass.discovery_episodes``) and replayed ``repeats`` times through a fresh
+    identifier (``cpu_pass.replay``); the row holds precision, recall and the median
+    identification CPU seconds. Run with one thread (``OMP_NUM_THREADS=1``) as the pass does.
+    """
+    from importlib.resources import files
+
+    from landmark_rl.domains import load_domain
+    from landmark_rl.experiments.cpu_pass import discovery_episodes, replay
+    from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS, load_spec
+    from landmark_rl.experiments.store import RunAddress
+    from landmark_rl.experiments.worker import run_params
+
+    spec = load_spec(str(files("landmark_rl.experiments_specs") / "paper.toml"))
+    rows = []
+    for domain in spec.domains:
+        model = load_domain(domain)
+        for algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf"):
+            for preset in ("paper", "improved"):
+                entry = algorithm if preset == "paper" else f"{algorithm}_improved"
+                discovery = run_params(spec, entry)[1]
+                kind = DISCOVERY_ALGORITHMS[entry]
+                for run in range(runs):
+                    address = RunAddress(spec.name, domain, entry, run)
+                    episodes, stats, _ = discovery_episodes(spec, address, model)
+                    cpu = [
+                        replay(kind, model, discovery, episodes).identification_cpu_seconds
+                        for _ in range(repeats)
+                    ]
+                    rows.append({
+                        "domain": domain, "algorithm": algorithm, "preset": preset, "run": run,
+                        "precision": stats.precision, "recall": stats.recall,
+                        "landmarks": len(stats.landmarks), "cpu": float(np.median(cpu)),
+                    })  # fmt: skip
+                    print(json.dumps(rows[-1]), flush=True)
+    return rows
 
 
 if __name__ == "__main__":

@@ -21,10 +21,14 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 from __future__ import annotations
 
 import dataclasses
+import io
+import json
 import time
-from collections.abc import Callable, Iterator
+import warnings
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -56,13 +60,15 @@ from landmark_rl.continuous.target import (
     is_domain_name,
     target_of_domain,
 )
-from landmark_rl.discovery import DiscoveryParams, make_identifier
+from landmark_rl.discovery import DiscoveryParams, DiscoveryStats, make_identifier
+from landmark_rl.domains.gym_tabular import compile_env, is_tabular_env
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.files import atomic_open, read_input_bytes
 from landmark_rl.model import FinitePOMDP
 from landmark_rl.paper import DOMAIN_NAMES
 from landmark_rl.paper import PAPER_EPISODES as DEFAULT_EPISODES
-from landmark_rl.targets import check_gym_id, load_target
+from landmark_rl.targets import check_gym_id, is_pomdp_path, is_tabular_gym, load_target
 
 #: Prefix of a TARGET string that names a Gymnasium environment id (``gym:FrozenLake-v1``).
 GYM_PREFIX = "gym:"
@@ -179,6 +185,41 @@ class LearningResult:
     evaluator: Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]] | None = (
         field(default=None, repr=False)
     )
+    #: The TARGET string the run learned on, when known (kept by :meth:`save` for
+    #: ``landmark-rl evaluate``); ``None`` for a model or env object.
+    target: str | None = None
+
+    def save(
+        self,
+        path: Any,
+        *,
+        target: str | None = None,
+        model: Any = None,
+        target_options: Mapping[str, Any] | None = None,
+    ) -> Path:
+        """Write the result to ``path`` as one ``.npz`` file (no pickle), atomically.
+
+        Arrays (steps, returns, success, Q table, greedy policy, landmarks, when each was
+        identified, sarsa_window's windows, landmark memory's slots) are stored as they are;
+        everything else (domain, algorithm, episodes, seed address, learning parameters,
+        discovery statistics, timings, success rule, table rows, TARGET) as one JSON string.
+        Not stored: the greedy evaluator (rebuilt by :func:`load_result` from the target) and
+        ``landmark_order``.
+
+        Args:
+            path: the file to write (``.npz`` is not appended).
+            target: the TARGET string to record for ``landmark-rl evaluate`` (default:
+                :attr:`target`, else the domain name).
+            model: the FinitePOMDP learned on, if at hand: its fingerprint is recorded, and
+                :func:`load_result` warns when the result is evaluated on another model.
+            target_options: how a ``.POMDP`` TARGET was read (:func:`landmark_rl.io.
+                read_pomdp`'s ``terminal_states``, ``goal_states``, ``success_reward``,
+                ``tolerance``): recorded, and :func:`load_result` reads the file the same way.
+
+        Returns:
+            The path written.
+        """
+        return save_result(self, path, target=target, model=model, target_options=target_options)
 
     def evaluate(
         self, episodes: int = 100, seed: Any = 0, max_steps: int | None = None
@@ -244,6 +285,267 @@ class LearningResult:
         }
 
 
+# ------------------------------------------------------------------------------ result files
+#: Format of a result file written by :meth:`LearningResult.save`; a reader refuses any other.
+RESULT_FORMAT = "landmark-rl result 1"
+#: A result file larger than this is refused before it is parsed.
+MAX_RESULT_BYTES = 1 << 30
+#: Array fields of :class:`LearningResult` stored as they are (``None`` ones are left out).
+_RESULT_ARRAYS = {
+    "steps": np.int64,
+    "returns": np.float64,
+    "success": np.bool_,
+    "q": np.float64,
+    "greedy_policy": np.int64,
+    "landmarks": np.int64,
+    "windows": np.int64,
+    "landmark_slots": np.int64,
+}
+_RESULT_META = "__meta__"
+_RESULT_FORMAT_KEY = "__format__"
+
+
+def save_result(
+    result: LearningResult,
+    path: Any,
+    *,
+    target: str | None = None,
+    model: Any = None,
+    target_options: Mapping[str, Any] | None = None,
+) -> Path:
+    """:meth:`LearningResult.save` (see there)."""
+    path = Path(path)
+    arrays: dict[str, Any] = {}
+    for name, dtype in _RESULT_ARRAYS.items():
+        value = getattr(result, name)
+        if value is not None:
+            arrays[name] = np.asarray(value, dtype=dtype)
+    order = sorted(int(o) for o in result.landmark_episodes)
+    arrays["landmark_episodes_observations"] = np.asarray(order, dtype=np.int64)
+    arrays["landmark_episodes_at"] = np.asarray(
+        [int(result.landmark_episodes[o]) for o in order], dtype=np.int64
+    )
+    stats = result.discovery
+    meta = {
+        "domain": result.domain,
+        "target": target or result.target or result.domain,
+        "algorithm": result.algorithm,
+        "episodes": int(result.episodes),
+        "seed": result.seed,
+        "params": result.params.to_dict(),
+        "discovery": stats.to_dict() if hasattr(stats, "to_dict") else None,
+        "wall_seconds": float(result.wall_seconds),
+        "learning_cpu_seconds": float(result.learning_cpu_seconds),
+        "success_rule": result.success_rule,
+        "rows": result.rows,
+        "model_fingerprint": model.fingerprint if isinstance(model, FinitePOMDP) else None,
+    }
+    if target_options:
+        meta["target_options"] = {k: v for k, v in target_options.items() if v is not None}
+    arrays[_RESULT_META] = np.asarray(json.dumps(meta, sort_keys=True))
+    arrays[_RESULT_FORMAT_KEY] = np.asarray(RESULT_FORMAT)
+    with atomic_open(path, "wb") as handle:
+        np.savez_compressed(handle, **arrays)
+    return path
+
+
+def load_result(path: Any, target: Any = None) -> LearningResult:
+    """Read a result written by :meth:`LearningResult.save` (``numpy.load`` without pickle).
+
+    Every stored field comes back bit for bit. The greedy evaluator (:meth:`LearningResult.
+    evaluate`) is rebuilt on ``target`` (a FinitePOMDP or a TARGET string; default: the TARGET
+    the file records) for the algorithms whose policy is their Q table alone: every algorithm
+    with an observation table except the learners beyond trace cutting, ``sarsa_state`` and
+    ``qmdp``. Without a target, or for the others, ``evaluate`` refuses in one line.
+
+    Args:
+        path: the ``.npz`` file.
+        target: the model to evaluate on, or a TARGET string. ``None``: the TARGET the file
+            records; when it no longer resolves (a moved ``.map`` file, a model built by hand)
+            or the algorithm cannot be evaluated, the result still loads and ``evaluate``
+            refuses, in one line, saying why.
+
+    Raises:
+        LandmarkRLError: not a readable result file of this format (one line naming the file);
+            with ``target`` given: a target that is not a model, a model whose size does not
+            fit the stored Q table, an algorithm that cannot be evaluated.
+    """
+    path = Path(path)
+    try:
+        raw = read_input_bytes(path, MAX_RESULT_BYTES, "a result file")
+    except OSError as error:
+        raise LandmarkRLError(f"{path}: cannot read the result file ({error.strerror})") from None
+    if not raw.startswith((b"PK\x03\x04", b"PK\x05\x06")):
+        # numpy takes any bytes that are neither a zip nor a .npy file for a pickle and would
+        # say "pickled data", which misleads about a text or truncated file.
+        raise LandmarkRLError(
+            f"{path}: not a .npz file (no zip archive); expected a file written by run --save"
+        )
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
+            contents = {key: npz[key] for key in npz.files}
+    except Exception as error:
+        detail = str(error).split("\n")[0]
+        raise LandmarkRLError(
+            f"{path}: not a readable .npz result file ({type(error).__name__}: {detail})"
+        ) from None
+    found = str(contents.get(_RESULT_FORMAT_KEY, ""))
+    if found != RESULT_FORMAT:
+        raise LandmarkRLError(
+            f"{path}: expected a result file of format {RESULT_FORMAT!r} "
+            f"(LearningResult.save), found {found or 'none'!r}"
+        )
+    try:
+        meta = json.loads(str(contents[_RESULT_META]))
+        landmark_episodes = {
+            int(o): int(e)
+            for o, e in zip(
+                contents["landmark_episodes_observations"],
+                contents["landmark_episodes_at"],
+                strict=True,
+            )
+        }
+        stats = meta["discovery"]
+        if stats is not None:
+            stats = DiscoveryStats(
+                **{
+                    **stats,
+                    "landmarks": tuple(int(o) for o in stats["landmarks"]),
+                    "landmark_episodes": {
+                        int(o): int(e) for o, e in stats["landmark_episodes"].items()
+                    },
+                }
+            )
+        arrays = {
+            name: contents[name].astype(dtype, copy=False)
+            for name, dtype in _RESULT_ARRAYS.items()
+            if name in contents
+        }
+        result = LearningResult(
+            domain=str(meta["domain"]),
+            algorithm=str(meta["algorithm"]),
+            episodes=int(meta["episodes"]),
+            seed=meta["seed"],
+            params=LearningParams(**meta["params"]),
+            steps=arrays["steps"],
+            returns=arrays["returns"],
+            q=arrays["q"],
+            greedy_policy=arrays["greedy_policy"],
+            landmarks=arrays["landmarks"],
+            landmark_episodes=landmark_episodes,
+            discovery=stats,
+            wall_seconds=float(meta["wall_seconds"]),
+            learning_cpu_seconds=float(meta["learning_cpu_seconds"]),
+            success=arrays["success"],
+            success_rule=str(meta["success_rule"]),
+            rows=str(meta["rows"]),
+            windows=arrays.get("windows"),
+            landmark_slots=arrays.get("landmark_slots"),
+            target=meta.get("target"),
+        )
+    except LandmarkRLError as error:
+        raise LandmarkRLError(f"{path}: {error}") from None
+    except (KeyError, TypeError, ValueError, AttributeError, json.JSONDecodeError) as error:
+        raise LandmarkRLError(
+            f"{path}: damaged result file ({type(error).__name__}: {error})"
+        ) from None
+    if len(result.steps) != result.episodes or len(result.returns) != result.episodes:
+        raise LandmarkRLError(
+            f"{path}: damaged result file ({result.episodes} episodes but "
+            f"{len(result.steps)} steps and {len(result.returns)} returns)"
+        )
+    if target is None and result.target is not None:
+        try:
+            model = _evaluation_model(result.target, meta.get("target_options"))
+        except LandmarkRLError as error:
+            # The fields load all the same; evaluate() says why it cannot run.
+            reason = f"{path}: {error}"
+            if Path(result.target).suffix.lower() in (".map", ".pomdp"):  # moved or deleted
+                reason += "; give the target to evaluate on (--target, or target=)"
+            return dataclasses.replace(result, evaluator=_refusal(reason))
+    elif target is None:
+        return result
+    else:
+        model = _evaluation_model(target)
+    try:
+        evaluator = greedy_evaluator(result, model)
+    except LandmarkRLError as error:
+        if target is not None:
+            raise
+        return dataclasses.replace(result, evaluator=_refusal(str(error)))
+    learned_on = meta.get("model_fingerprint")
+    if learned_on is not None and learned_on != model.fingerprint:
+        warnings.warn(
+            f"{path}: learned on a model with fingerprint {learned_on}, evaluated on "
+            f"{model.fingerprint} (another target of the same size)",
+            UserWarning,
+            stacklevel=2,
+        )
+    return dataclasses.replace(result, evaluator=evaluator)
+
+
+def _evaluation_model(target: Any, options: Mapping[str, Any] | None = None) -> FinitePOMDP:
+    """The model a saved result is evaluated on (a FinitePOMDP or a TARGET string naming one).
+
+    A tabular ``gym:<id>`` (FrozenLake, Taxi, ...) is learned on the live env but evaluated on
+    its compiled model, whose observation of a state is that state (``observe=state``), as the
+    live env's is: the saved table's rows mean the same. ``options``: how a ``.POMDP`` file
+    was read when the result was learned (its episode ends), so it is read the same way.
+    """
+    if isinstance(target, str) and target.startswith(GYM_PREFIX) and is_tabular_gym(target):
+        return load_target(target)
+    if isinstance(target, str) and options and is_pomdp_path(target):
+        return load_target(target, dict(options))
+    model, _, name = _resolve_target(target)
+    if model is None:
+        raise LandmarkRLError(
+            f"{name}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
+        )
+    return model
+
+
+def _refusal(reason: str) -> Callable[[int, np.random.Generator, int], Any]:
+    """An evaluator that refuses, with ``reason``, to run."""
+
+    def refuse(n: int, rng: np.random.Generator, max_steps: int) -> Any:
+        raise LandmarkRLError(reason)
+
+    return refuse
+
+
+def greedy_evaluator(
+    result: LearningResult, model: FinitePOMDP
+) -> Callable[[int, np.random.Generator, int], tuple[np.ndarray, np.ndarray]]:
+    """The greedy evaluation of ``result``'s final table on ``model``, as :func:`learn` builds
+    it (the same functions: a loaded result evaluates bit for bit as the one it was saved from).
+
+    Raises:
+        LandmarkRLError: an algorithm whose policy is more than its table, or a model whose size
+            does not fit the table.
+    """
+    q = np.asarray(result.q, dtype=np.float64)
+    if result.algorithm == "sarsa_state":
+        rows, evaluator = (
+            model.n_states,
+            _kernel_evaluator(fully_observable(model), q.copy(), result.params),
+        )
+    elif result.algorithm == "qmdp":
+        rows, evaluator = model.n_states, _qmdp_evaluator(model, q.copy())
+    elif result.rows == "observations" and result.algorithm not in BEYOND_ALGORITHMS:
+        rows, evaluator = model.n_observations, _kernel_evaluator(model, q.copy(), result.params)
+    else:
+        raise LandmarkRLError(
+            f"{result.algorithm}: a saved result of this algorithm cannot be evaluated (its "
+            f"policy needs more than its {result.rows} table); evaluate before saving"
+        )
+    if q.shape != (rows, model.n_actions):
+        raise LandmarkRLError(
+            f"{model.name}: the result's Q table is {q.shape[0]} x {q.shape[1]} but this target "
+            f"needs {rows} x {model.n_actions} (a result of another target?)"
+        )
+    return evaluator
+
+
 # ------------------------------------------------------------------------------ inputs
 def _seed_as_data(seed: Any) -> Any:
     if seed is None or isinstance(seed, np.random.Generator):
@@ -281,6 +583,10 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         resolved = make_gym_env(target_of_domain(target))
         return None, dataclasses.replace(resolved, name=target), target
     if isinstance(target, str) and target.startswith(GYM_PREFIX):
+        if "?" in target and is_tabular_gym(target):
+            # An observation function of a tabular env (?observe=row) exists as a model only.
+            model = load_target(target)
+            return model, None, model.name
         target = make_gym_env(target)  # a ContinuousTarget for a Box observation space
     elif isinstance(target, str):
         # The same reading of a name as the command line's TARGET: domain, .map or .POMDP file.
@@ -310,6 +616,16 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     )
 
 
+def _needs_model(algorithm: str, params: LearningParams) -> bool:
+    """Whether ``algorithm`` runs on a FinitePOMDP only (not on a live Gymnasium env)."""
+    return (
+        algorithm in BEYOND_ALGORITHMS
+        or algorithm in BASELINE_ALGORITHMS
+        or algorithm in DISCOVERY_ALGORITHMS
+        or params.shaping
+    )
+
+
 def _minigrid_hint(env: Any) -> str:
     """A pointer to ``minigrid:<id>`` for a raw MiniGrid env (its Dict observations are not
     tabular; the compiled layout is)."""
@@ -332,6 +648,8 @@ def make_gym_env(target: str) -> Any:
     env_id = full[len(GYM_PREFIX) :].partition("?")[0]
     check_gym_id(env_id)  # before gymnasium imports the module part of module:Id
     register_domains()  # the landmark_rl/* ids (idempotent)
+    if "?" in full and is_tabular_gym(full):
+        return load_target(full)  # an observation function of a tabular env: its model
     try:
         env = gymnasium.make(env_id)
         return continuous_target(full, env) if is_continuous(full, env) else env
@@ -357,9 +675,17 @@ def _default_episodes(name: str, model: FinitePOMDP | None) -> int:
 
 
 def _landmark_mask(
-    landmarks: Any, n_observations: int, model: FinitePOMDP | None, algorithm: str
+    landmarks: Any,
+    n_observations: int,
+    model: FinitePOMDP | None,
+    algorithm: str,
+    needs_truth: bool = True,
 ) -> np.ndarray:
-    """(O,) bool mask for the given landmarks (None → the model's designer landmarks)."""
+    """(O,) bool mask for the given landmarks (None → the model's designer landmarks).
+
+    ``needs_truth``: ``sarsa_landmark`` without landmarks and without a model is refused (a
+    discretised continuous env keeps its documented default of none: docs/continuous.md).
+    """
     mask = np.zeros(n_observations, dtype=bool)
     if algorithm in SARSA_LAMBDA_ALGORITHMS:
         return mask  # no landmarks; any given ones are ignored
@@ -378,6 +704,13 @@ def _landmark_mask(
     if landmarks is None:
         if model is not None:
             return np.asarray(model.designer_landmark_mask, dtype=bool).copy()
+        if algorithm == "sarsa_landmark" and needs_truth:
+            # Without a model there is no ground truth: the run would be sarsa_landmark_none.
+            raise LandmarkRLError(
+                "landmarks: sarsa_landmark on a target without ground-truth landmarks (a "
+                "Gymnasium env) needs landmarks=... (--landmarks); sarsa_landmark_none is the "
+                "run without landmarks"
+            )
         return mask
     arr = np.asarray(landmarks)
     if arr.dtype == bool and arr.shape == (n_observations,):
@@ -473,6 +806,10 @@ def learn(
     if not isinstance(params, LearningParams):
         raise LandmarkRLError(f"params: expected LearningParams, got {type(params).__name__}")
     model, env, name = _resolve_target(target)
+    if env is not None and _needs_model(algorithm, params) and is_tabular_env(env):
+        # A tabular env (toy_text) carries its whole model: the learners that need one run on
+        # the compiled model (domains.gym_tabular); the others keep playing the live env.
+        model, env = compile_env(env, name), None
     if episodes is None:
         episodes = params.episodes or _default_episodes(name, model)
     params = params.replace(episodes=episodes)  # validates episodes
@@ -544,6 +881,8 @@ def learn(
             )
     if model is not None and algorithm not in BASELINE_ALGORITHMS and beyond is None:
         extra = {"evaluator": _kernel_evaluator(model, q.copy(), params)}
+    elif model is None and env is not None and is_tabular_env(env):
+        extra = {"evaluator": _compiled_evaluator(env, name, q.copy(), params)}
     elif model is None:
         extra = {}
     _check_divergence(q, returns, model, params, name)
@@ -601,7 +940,7 @@ def _learn_continuous_target(
 ):
     """:func:`learn` on a discretised continuous env (:mod:`landmark_rl.agents.continuous`)."""
     check_continuous_algorithm(algorithm, params, target.name)
-    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm)
+    mask = _landmark_mask(landmarks, target.n_observations, None, algorithm, needs_truth=False)
     extra = {}
     with _progress(progress, params.episodes, f"{algorithm} on {target.name}") as bar:
         advance = bar if bar is not None else (lambda n: None)
@@ -704,6 +1043,20 @@ def _learn_batch(model, rule, params, q, mask, epsilons, rng, advance, chunked, 
     )
 
 
+def _compiled_evaluator(env, name, q, params):
+    """The greedy evaluation of a table learned on a live tabular env (toy_text): the kernel's
+    on the env's compiled model, whose observation of a state is that state, as the env's is.
+    The model is compiled on the first evaluation, so learning's timings never include it."""
+    compiled: list[Any] = []
+
+    def evaluate(n, rng, max_steps):
+        if not compiled:
+            compiled.append(_kernel_evaluator(compile_env(env, name), q, params))
+        return compiled[0](n, rng, max_steps)
+
+    return evaluate
+
+
 def _kernel_evaluator(model, q, params):
     """The greedy evaluation of a (observation or state) Q table: the kernel with α = 0 and
     ε = 0 on a copy of ``q``, so nothing changes."""
@@ -717,6 +1070,16 @@ def _kernel_evaluator(model, q, params):
         return batch.steps, batch.success
 
     return evaluate
+
+
+def _qmdp_evaluator(model, q):
+    """The greedy evaluation of QMDP: its filter and Q* with ε = 0."""
+
+    def evaluate_qmdp(n, eval_rng, max_steps):
+        out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
+        return out[0], out[2]
+
+    return evaluate_qmdp
 
 
 def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
@@ -743,11 +1106,8 @@ def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
         cpu = time.process_time() - t0
         advance(len(steps))
 
-        def evaluate_qmdp(n, eval_rng, max_steps):
-            out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
-            return out[0], out[2]
-
-        return steps, returns, success, cpu, q, {"rows": "states", "evaluator": evaluate_qmdp}
+        extra = {"rows": "states", "evaluator": _qmdp_evaluator(model, q)}
+        return steps, returns, success, cpu, q, extra
     table = HistoryTable.empty(model.n_actions)
     steps, returns, success, cpu = _learn_window(
         model, params, table, epsilons, rng, advance, chunked

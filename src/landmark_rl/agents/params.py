@@ -47,6 +47,82 @@ def rule_of(algorithm: str) -> int:
     return RULE_SARSA_LAMBDA if algorithm in SARSA_LAMBDA_ALGORITHMS else RULE_SARSA_LANDMARK
 
 
+#: The learners that take landmark-order shaping (the landmark learners of the beyond path).
+SHAPING_ALGORITHMS: tuple[str, ...] = tuple(
+    a
+    for a in ALGORITHMS
+    if a in ("sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_ddcf")
+    or a.startswith(("q_landmark", "sarsa_landmark_memory"))
+)
+#: The landmark-memory learners, and those of them that identify their landmarks online.
+MEMORY_ALGORITHMS: tuple[str, ...] = tuple(
+    a for a in ALGORITHMS if a.startswith("sarsa_landmark_memory")
+)
+ONLINE_MEMORY_ALGORITHMS: tuple[str, ...] = tuple(
+    a for a in MEMORY_ALGORITHMS if a.removesuffix("_improved").endswith(("_mdd", "_ddcf"))
+)
+
+#: Learning parameters that only some learners read → those learners. Given to any other
+#: learner, the value would be accepted and ignored; :func:`check_parameters_apply` refuses it.
+PARAMETER_LEARNERS: dict[str, tuple[str, ...]] = {
+    "window": ("sarsa_window",),
+    "window_actions": ("sarsa_window",),
+    "window_cap": ("sarsa_window",),
+    "qmdp_epsilon": ("qmdp",),
+    "shaping": SHAPING_ALGORITHMS,
+    "shaping_scale": SHAPING_ALGORITHMS,
+    "memory_split": ONLINE_MEMORY_ALGORITHMS,
+    "memory_cap": MEMORY_ALGORITHMS,
+}
+#: Learning parameters QMDP does not read: it does not learn (its Q is the MDP's Q*) and acts
+#: with ``qmdp_epsilon`` in every episode.
+QMDP_UNUSED: tuple[str, ...] = (
+    "alpha",
+    "lam",
+    "epsilon_start",
+    "epsilon_end",
+    "epsilon_schedule",
+    "trace_cutoff",
+)
+
+
+def _short_list(names: tuple[str, ...]) -> str:
+    """``names`` joined by commas, a family written ``q_landmark*`` when all of it is there."""
+    shown: list[str] = []
+    for name in names:
+        if any(name.startswith(f"{s.removesuffix('*')}_") for s in shown if s.endswith("*")):
+            continue
+        family = [a for a in ALGORITHMS if a.startswith(f"{name}_")]
+        whole = bool(family) and all(a in names for a in family)
+        shown.append(f"{name}*" if whole else name)
+    return ", ".join(shown)
+
+
+def check_parameters_apply(
+    algorithm: str, fields: Any, flag: Callable[[str], str] = lambda field: field
+) -> None:
+    """LandmarkRLError, in one line, when a learning parameter among ``fields`` (names of
+    :class:`LearningParams` fields given a value) is one ``algorithm`` does not read.
+
+    Args:
+        algorithm: the learner (a name ``learn()`` takes).
+        fields: the parameters the user set (for a command line: those given a non-default value).
+        flag: how the message spells a field (``--qmdp-epsilon`` on the command line).
+    """
+    for field in fields:
+        learners = PARAMETER_LEARNERS.get(field)
+        if learners is not None and algorithm not in learners:
+            raise LandmarkRLError(
+                f"{flag(field)} applies to {_short_list(learners)} only, not {algorithm} "
+                "(it would be ignored)"
+            )
+        if algorithm == "qmdp" and field in QMDP_UNUSED:
+            raise LandmarkRLError(
+                f"{flag(field)} does not apply to qmdp: it does not learn (its Q is the MDP's Q*) "
+                f"and acts with {flag('qmdp_epsilon')} in every episode"
+            )
+
+
 def check_algorithm(algorithm: str) -> str:
     """Return ``algorithm`` if it is known, else raise LandmarkRLError listing the known ones."""
     if algorithm not in ALGORITHMS:
@@ -100,9 +176,13 @@ MAX_WINDOW_ROWS = 100_000_000
 
 #: Fields added after results were stored: the spec hash leaves them out at their defaults.
 NEW_FIELDS: tuple[str, ...] = ("window", "window_actions", "window_cap", "qmdp_epsilon")
-NEW_FIELDS += ("shaping", "shaping_scale", "memory_split", "memory_cap")
+NEW_FIELDS += ("shaping", "shaping_scale", "memory_split", "memory_cap", "memory_start")
 #: How the rows of a newly identified landmark start in ``sarsa_landmark_memory``.
 MEMORY_SPLITS = ("copy", "zero")
+#: How a key (observation, landmark) of the landmark memory starts: as its rows stand
+#: (``"table"``: 0, or the split's copy) or, when first used, from the current values of the
+#: observation's "no landmark yet" key (``"unsplit"``).
+MEMORY_STARTS = ("table", "unsplit")
 #: Cap on ``memory_cap`` (the landmark memory holds memory_cap · A values).
 MAX_MEMORY_ROWS = 100_000_000
 
@@ -144,6 +224,9 @@ class LearningParams:
         memory_split: rows of a landmark identified online start as a copy of the
             "no landmark yet" rows (``"copy"``) or at 0 (``"zero"``).
         memory_cap: most table rows (slots × observations) the landmark memory may hold.
+        memory_start: a key (o, landmark) of the landmark memory starts as its row stands
+            (``"table"``) or, the first time the learner is in it, as a copy of the current
+            values of (o, no landmark yet) (``"unsplit"``).
     """
 
     alpha: float = 0.01
@@ -163,6 +246,7 @@ class LearningParams:
     shaping_scale: float = 1.0
     memory_split: str = "copy"
     memory_cap: int = 2_000_000
+    memory_start: str = "table"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -206,6 +290,11 @@ class LearningParams:
         set_(
             self, "memory_cap", _check_positive_int("memory_cap", self.memory_cap, MAX_MEMORY_ROWS)
         )
+        if self.memory_start not in MEMORY_STARTS:
+            raise LandmarkRLError(
+                f"memory_start: expected one of {', '.join(MEMORY_STARTS)}, got "
+                f"{self.memory_start!r}"
+            )
 
     def epsilons(self, n_episodes: int | None = None) -> np.ndarray:
         """ε of every episode 0..n-1 (float64 array), from the schedule."""

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -29,10 +31,15 @@ from landmark_rl.agents.params import (
     check_algorithm,
 )
 from landmark_rl.cli.options import (
+    TARGET_HELP,
     add_pomdp_arguments,
+    check_learning_options_apply,
     check_pomdp_options_apply,
+    is_pomdp_path,
     load_target,
     nonempty,
+    pomdp_options,
+    resolve_algorithm_entry,
 )
 from landmark_rl.continuous.target import ContinuousTarget
 from landmark_rl.discovery import PRESET_NAMES, DiscoveryParams
@@ -45,6 +52,7 @@ from landmark_rl.files import (
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.paper import DOMAIN_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -56,16 +64,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "discovery (MDD, DDCF), SarsaLandmark without landmarks (sarsa_landmark_none, the "
         "λ = 1 ablation), a baseline (sarsa_state, sarsa_window, qmdp) or a learner beyond trace "
         "cutting (q_lambda, q_landmark*, sarsa_landmark_memory*) on one target. "
-        "TARGET: a domain name, gym:<id>, a .map or a .POMDP path.",
+        f"TARGET: {TARGET_HELP}. The learning curve: --curve-out PREFIX.",
     )
-    parser.add_argument(
-        "target", metavar="TARGET", help="domain name, gym:<id>, .map or .POMDP file"
-    )
+    parser.add_argument("target", metavar="TARGET", help=TARGET_HELP)
     parser.add_argument(
         "--algorithm",
         default="sarsa_landmark",
         metavar="NAME",
-        help=f"one of {', '.join(ALGORITHMS)} (default: sarsa_landmark)",
+        help=f"one of {', '.join(ALGORITHMS)}, or an entry of a spec that sets a learner's "
+        "parameters (sarsa_landmark_shaped, sarsa_window_3, *_improved; default: "
+        "sarsa_landmark)",
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
@@ -171,7 +179,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         choices=PRESET_NAMES,
         help="landmark identification preset of the discovery algorithms: paper (the paper's, "
-        "default) or improved (designed on generated maps)",
+        "default), improved (designed on generated maps) or history (landmarks by a "
+        "history-independence test; docs/semantics.md#history-preset)",
     )
     parser.add_argument(
         "--curve-out",
@@ -179,6 +188,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=nonempty,
         help="write the learning curve to PREFIX.csv, PREFIX.png (a directory: curve.csv and "
         "curve.png inside it)",
+    )
+    parser.add_argument(
+        "--seeds",
+        metavar="LIST",
+        type=nonempty,
+        help="run every seed of LIST (0-9, 0,3,5 or 0-4,7; seed i as --seed i) and print the mean "
+        "over seeds with bootstrap intervals; with --algorithm A,B,... each later algorithm is "
+        "compared with the first, paired by seed (docs/tools.md#seeds)",
+    )
+    parser.add_argument(
+        "--save",
+        metavar="PATH",
+        type=nonempty,
+        help="write the learned result (Q table, curve, landmarks, parameters, seed) to PATH as "
+        ".npz, for landmark-rl evaluate and landmark_rl.load_result",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
@@ -208,7 +232,7 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
             f"--landmarks {text!r}: expected comma-separated observation names or indices, "
             "none of them empty"
         )
-    return [int(item) if item.isdigit() else item for item in items]
+    return [int(item) if re.fullmatch(r"[0-9]+", item) else item for item in items]
 
 
 def check_run_options(args: argparse.Namespace) -> None:
@@ -238,11 +262,11 @@ def check_run_options(args: argparse.Namespace) -> None:
         )
     _landmark_list(args.landmarks)
     if args.curve_out:
-        csv_path, png_path = curve_paths(args.curve_out)
-        check_output_directory(csv_path.parent, "--curve-out")
-        if not csv_path.parent.exists():  # said before the run, not after it
-            raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
-        for path in (csv_path, png_path):
+        paths = curve_paths(args.curve_out)
+        check_output_directory(paths[0].parent, "--curve-out")
+        if not paths[0].parent.exists():  # said before the run, not after it
+            raise LandmarkRLError(f"--curve-out: directory {paths[0].parent} does not exist")
+        for path in paths:
             check_output_file(path, "--curve-out")
 
 
@@ -251,10 +275,22 @@ def _observation_name(target: Any, o: int) -> str:
     return names[o] if names is not None else str(o)
 
 
-def run(args: argparse.Namespace) -> int:
-    check_algorithm(args.algorithm)
-    check_run_options(args)
-    params = LearningParams(
+def learning_params(args: argparse.Namespace) -> LearningParams:
+    """The learning parameters the options name; a bad value's error names its flag
+    (``--max-steps``), not the field (``max_steps``) the user never typed."""
+    try:
+        return _learning_params(args)
+    except LandmarkRLError as error:
+        word, _, rest = str(error).partition(" ")
+        field_name = word.rstrip(":")
+        if field_name in LearningParams.__dataclass_fields__ and hasattr(args, field_name):
+            flag = "--" + field_name.replace("_", "-") + word[len(field_name) :]
+            raise LandmarkRLError(f"{flag} {rest}") from None
+        raise
+
+
+def _learning_params(args: argparse.Namespace) -> LearningParams:
+    return LearningParams(
         alpha=args.alpha,
         gamma=args.gamma,
         lam=args.lam,
@@ -272,30 +308,38 @@ def run(args: argparse.Namespace) -> int:
         memory_split=args.memory_split,
         memory_cap=args.memory_cap,
     )
-    if args.evaluate < 0:
-        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
-    target = load_run_target(args.target, args)
-    if args.show_landmarks and not isinstance(target, FinitePOMDP):
-        # Said before learning, not after a run whose listing cannot be printed.
-        raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
-    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+
+
+def _notify_cold(target: Any, algorithm: str, params: LearningParams) -> None:
+    """Say, before a model target's first run, that compiling the kernels takes a while."""
+    modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
+    if algorithm in DISCOVERY_ALGORITHMS:
+        modules += jit_cache.DISCOVERY_MODULES
+    if algorithm in BASELINE_ALGORITHMS:
+        modules += jit_cache.BASELINE_MODULES
+    if beyond_config(algorithm, params) is not None:
+        modules += jit_cache.BEYOND_MODULES
+    jit_cache.notify_if_cold(modules)
+
+
+def learn_once(
+    args: argparse.Namespace,
+    target: Any,
+    algorithm: str,
+    params: LearningParams,
+    seed: int,
+    show_progress: bool,
+    several: bool = False,
+) -> tuple[Any, dict[str, Any]]:
+    """One run of ``algorithm`` with ``seed``: the result and its summary (as ``run`` prints);
+    ``several``: one of many runs, named in its warnings."""
     discovery = None
-    if args.algorithm in DISCOVERY_ALGORITHMS:
+    if algorithm in DISCOVERY_ALGORITHMS:
         discovery = DiscoveryParams.preset(args.discovery_preset or "paper")
-    if isinstance(target, FinitePOMDP):
-        warn_if_no_terminal_state(target, args.target, params.max_steps)
-        modules: tuple[str, ...] = jit_cache.LEARNING_MODULES
-        if args.algorithm in DISCOVERY_ALGORITHMS:
-            modules += jit_cache.DISCOVERY_MODULES
-        if args.algorithm in BASELINE_ALGORITHMS:
-            modules += jit_cache.BASELINE_MODULES
-        if beyond_config(args.algorithm, params) is not None:
-            modules += jit_cache.BEYOND_MODULES
-        jit_cache.notify_if_cold(modules)
     result = learn(
         target,
-        args.algorithm,
-        seed=args.seed,
+        algorithm,
+        seed=seed,
         params=params,
         landmarks=_landmark_list(args.landmarks),
         progress=show_progress,
@@ -303,21 +347,20 @@ def run(args: argparse.Namespace) -> int:
     )
     model = target if isinstance(target, FinitePOMDP) else None
     if result.discovery is not None and len(result.landmarks) == 0:
-        warn_no_landmarks(result)
+        warn_no_landmarks(result, f"{algorithm} seed {seed}: " if several else "", discovery)
     names_from = model if model is not None else getattr(target.unwrapped, "model", None)
     summary = result.summary()
+    summary["algorithm"] = args.entry  # a spec entry's name (sarsa_landmark_shaped) as given
     summary["landmarks"] = [_observation_name(names_from, int(o)) for o in result.landmarks]
     summary["params"] = result.params.to_dict()
     if args.evaluate:
-        greedy = result.evaluate(episodes=args.evaluate, seed=args.seed)
+        greedy = result.evaluate(episodes=args.evaluate, seed=seed)
         summary["greedy_mean_steps"] = greedy.mean_steps
         summary["greedy_success_rate"] = greedy.success_rate
     if result.discovery is not None:
         summary["discovery_preset"] = args.discovery_preset or "paper"
         summary["precision"] = result.discovery.precision
         summary["recall"] = result.discovery.recall
-    if args.curve_out:
-        summary["curve_files"] = write_curve(args.curve_out, result)
     reasons = UNDEFINED_REASONS
     if isinstance(target, ContinuousTarget):
         reasons = {**UNDEFINED_REASONS, **CONTINUOUS_UNDEFINED_REASONS}
@@ -328,6 +371,47 @@ def run(args: argparse.Namespace) -> int:
     }
     if undefined:
         summary["undefined"] = undefined  # each null statistic with the reason it has no value
+    return result, summary
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.seeds is not None:
+        return run_seeds(args)
+    if "," in args.algorithm:
+        raise LandmarkRLError(
+            f"--algorithm {args.algorithm!r}: several algorithms are compared over seeds; give "
+            "--seeds too (e.g. --seeds 0-9)"
+        )
+    resolve_algorithm_entry(args)
+    check_algorithm(args.algorithm)
+    check_run_options(args)
+    check_learning_options_apply(args)
+    params = learning_params(args)
+    if args.evaluate < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    if args.save:
+        check_output_file(args.save, "--save")
+    target = load_run_target(args.target, args)
+    if args.show_landmarks and not isinstance(target, FinitePOMDP):
+        # Said before learning, not after a run whose listing cannot be printed.
+        raise LandmarkRLError("--show-landmarks needs a model target, not a Gym env")
+    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    if isinstance(target, FinitePOMDP):
+        warn_if_no_terminal_state(target, args.target, params.max_steps)
+        _notify_cold(target, args.algorithm, params)
+    result, summary = learn_once(args, target, args.algorithm, params, args.seed, show_progress)
+    model = target if isinstance(target, FinitePOMDP) else None
+    if args.curve_out:
+        summary["curve_files"] = write_curve(args.curve_out, result)
+    if args.save:
+        # A .POMDP file's episode ends come from the flags: recorded, so evaluate reads the
+        # file as it was learned on.
+        options = pomdp_options(args) if is_pomdp_path(args.target) else None
+        summary["result_file"] = str(
+            result.save(
+                args.save, target=recorded_target(args.target), model=model, target_options=options
+            )
+        )
     if args.json:
         print(json.dumps(_jsonable(summary)))
     else:
@@ -335,6 +419,232 @@ def run(args: argparse.Namespace) -> int:
     if args.show_landmarks and model is not None:  # a Gym target was refused above
         print(format_landmarks(model, result), file=sys.stderr if args.json else sys.stdout)
     return 0
+
+
+# ------------------------------------------------------------------------------ --seeds
+#: Most seeds one ``--seeds`` list may name.
+MAX_SEEDS = 10_000
+
+#: Per-seed statistics aggregated over seeds, with the range their interval is clipped to.
+SEED_METRICS = {
+    "mean_steps": (0.0, math.inf),
+    "last100_mean_steps": (0.0, math.inf),
+    "mean_return": (-math.inf, math.inf),
+    "success_rate": (0.0, 1.0),
+    "greedy_mean_steps": (0.0, math.inf),
+    "greedy_success_rate": (0.0, 1.0),
+}
+#: The statistics on which later algorithms are compared with the first, paired by seed.
+PAIRED_METRICS = ("mean_steps", "last100_mean_steps")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """The seeds of a ``--seeds`` list: ``0-9``, ``0,3,5`` or both (``0-4,7``), in order given.
+
+    Raises:
+        LandmarkRLError: an item that is not a non-negative integer or an ascending range, a seed
+            named twice, or more than :data:`MAX_SEEDS` seeds.
+    """
+    seeds: list[int] = []
+    for item in (part.strip() for part in text.split(",")):
+        low, dash, high = item.partition("-")
+        # ASCII digits only: str.isdigit() also takes "²", which int() refuses.
+        if not re.fullmatch(r"[0-9]+", low) or (dash and not re.fullmatch(r"[0-9]+", high)):
+            raise LandmarkRLError(
+                f"--seeds {text!r}: expected non-negative integers or ranges like 0-9, separated "
+                f"by commas; got {item!r}"
+            )
+        first, last = int(low), int(high) if dash else int(low)
+        if last < first:
+            raise LandmarkRLError(f"--seeds {text!r}: the range {item} runs backwards")
+        if len(seeds) + last - first + 1 > MAX_SEEDS:
+            raise LandmarkRLError(f"--seeds {text!r}: more than {MAX_SEEDS} seeds")
+        seeds.extend(range(first, last + 1))
+    seen: set[int] = set()
+    for seed in seeds:
+        if seed in seen:
+            raise LandmarkRLError(f"--seeds {text!r}: seed {seed} is named twice")
+        seen.add(seed)
+    return seeds
+
+
+def run_seeds(args: argparse.Namespace) -> int:
+    """``run --seeds``: every (algorithm, seed), the mean over seeds, paired comparisons."""
+    # scipy.stats loads here, when statistics are asked for, not when the CLI starts.
+    from landmark_rl.report.stats import bootstrap_ci, paired_comparison
+
+    seeds = parse_seeds(args.seeds)
+    algorithms = [name.strip() for name in args.algorithm.split(",")]
+    if len(set(algorithms)) != len(algorithms) or not all(algorithms):
+        raise LandmarkRLError(
+            f"--algorithm {args.algorithm!r}: expected distinct algorithm names separated by commas"
+        )
+    for option, flag in (
+        ("curve_out", "--curve-out"),
+        ("show_landmarks", "--show-landmarks"),
+        ("save", "--save"),
+    ):
+        if getattr(args, option):
+            raise LandmarkRLError(f"{flag} writes one run; it does not combine with --seeds")
+    # Each algorithm's own options and checks, as a single run of it would have them.
+    options: dict[str, tuple[argparse.Namespace, LearningParams]] = {}
+    for algorithm in algorithms:
+        one = argparse.Namespace(**{**vars(args), "algorithm": algorithm})
+        resolve_algorithm_entry(one)
+        check_algorithm(one.algorithm)
+        check_run_options(one)
+        check_learning_options_apply(one)
+        options[algorithm] = (one, learning_params(one))
+    if args.evaluate < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    target = load_run_target(args.target, args)
+    show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
+    if isinstance(target, FinitePOMDP):
+        warn_if_no_terminal_state(target, args.target, args.max_steps)
+    runs: dict[str, list[dict[str, Any]]] = {}
+    for algorithm, (one, params) in options.items():
+        if isinstance(target, FinitePOMDP):
+            _notify_cold(target, one.algorithm, params)
+        runs[algorithm] = [
+            learn_once(one, target, one.algorithm, params, seed, show_progress, several=True)[1]
+            for seed in seeds
+        ]
+    aggregate = {
+        algorithm: {
+            metric: bootstrap_ci(
+                [float(run.get(metric, math.nan)) for run in per_seed], bounds=bounds
+            )
+            for metric, bounds in SEED_METRICS.items()
+            if metric in per_seed[0]
+        }
+        for algorithm, per_seed in runs.items()
+    }
+    reference = algorithms[0]
+    comparisons = [
+        {
+            "treatment": algorithm,
+            "reference": reference,
+            "metric": metric,
+            "comparison": paired_comparison(
+                [float(run[metric]) for run in runs[algorithm]],
+                [float(run[metric]) for run in runs[reference]],
+            ),
+        }
+        for algorithm in algorithms[1:]
+        for metric in PAIRED_METRICS
+    ]
+    if args.json:
+        out = {
+            "target": args.target,
+            "seeds": seeds,
+            "seed_rule": "seed i runs as run --seed i (numpy default_rng(i))",
+            "algorithms": {
+                algorithm: {
+                    "aggregate": {m: iv.to_dict() for m, iv in aggregate[algorithm].items()},
+                    "runs": runs[algorithm],
+                }
+                for algorithm in algorithms
+            },
+            "comparisons": [
+                {**{k: v for k, v in c.items() if k != "comparison"}, **c["comparison"].to_json()}
+                for c in comparisons
+            ],
+        }
+        print(json.dumps(_jsonable(out)))
+    else:
+        print_seed_summary(args.target, seeds, aggregate, comparisons, preset=args.discovery_preset)
+    return 0
+
+
+def recorded_target(target: str) -> str:
+    """The TARGET ``--save`` records: a map or ``.POMDP`` file by its absolute path, so that
+    ``evaluate`` finds it from any working directory; any other TARGET as written."""
+    path = Path(target)
+    if target not in DOMAIN_NAMES and path.suffix.lower() in (".map", ".pomdp") and path.is_file():
+        return str(path.resolve())
+    return target
+
+
+def seeds_text(seeds: list[int]) -> str:
+    """``seeds`` as the --seeds syntax writes them: ascending runs as ranges (``0-4,7``)."""
+    parts: list[str] = []
+    start = previous = seeds[0]
+    for seed in [*seeds[1:], None]:
+        if seed is not None and seed == previous + 1:
+            previous = seed
+            continue
+        parts.append(str(start) if start == previous else f"{start}-{previous}")
+        if seed is not None:
+            start = previous = seed
+    return ",".join(parts)
+
+
+def _interval_text(interval: Any, digits: int) -> str:
+    if interval.n == 0:
+        return "–"
+    if not math.isfinite(interval.low):
+        return f"{interval.mean:.{digits}f}"
+    return f"{interval.mean:.{digits}f} [{interval.low:.{digits}f}, {interval.high:.{digits}f}]"
+
+
+def print_seed_summary(
+    target: str,
+    seeds: list[int],
+    aggregate: dict[str, dict[str, Any]],
+    comparisons: list[dict[str, Any]],
+    preset: str | None = None,
+) -> None:
+    """The mean over seeds of each algorithm, then the paired comparisons, as rich tables
+    (``preset``: the --discovery-preset the discovery algorithms ran with, named in the title)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    if not console.is_terminal:
+        console.width = max(console.width, 132)  # a pipe or file: keep the names whole
+    labels = {
+        "mean_steps": ("mean steps", 1),
+        "last100_mean_steps": ("last-100 steps", 1),
+        "mean_return": ("mean return", 3),
+        "success_rate": ("success", 3),
+        "greedy_mean_steps": ("greedy steps", 1),
+        "greedy_success_rate": ("greedy success", 3),
+    }
+    shown = [m for m in SEED_METRICS if any(m in a for a in aggregate.values())]
+    with_preset = f", discovery preset {preset}" if preset is not None else ""
+    table = Table(
+        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}",
+        # "0..5" of --seeds 0,3,5 would read as six seeds.
+        caption=f"seeds {seeds_text(seeds)}" if len(seeds) > 1 else f"seed {seeds[0]}",
+    )
+    table.add_column("algorithm")
+    for metric in shown:
+        table.add_column(labels[metric][0], justify="right")
+    for algorithm, metrics in aggregate.items():
+        table.add_row(
+            algorithm,
+            *(_interval_text(metrics[m], labels[m][1]) if m in metrics else "–" for m in shown),
+        )
+    console.print(table)
+    if not comparisons:
+        return
+    paired = Table(title="paired by seed: treatment − reference (lower steps are better)")
+    for column in ("treatment", "reference", "statistic", "difference", "ratio", "p", "verdict"):
+        paired.add_column(
+            column, justify="left" if column in ("treatment", "reference") else "right"
+        )
+    for c in comparisons:
+        result = c["comparison"]
+        paired.add_row(
+            c["treatment"],
+            c["reference"],
+            labels[c["metric"]][0],
+            _interval_text(result.difference, 1),
+            _interval_text(result.ratio, 3),
+            f"{result.p_value:.3g}" if math.isfinite(result.p_value) else "–",
+            "identical" if result.identical else result.equivalence,
+        )
+    console.print(paired)
 
 
 #: Why a statistic of ``run --json`` is ``null`` (it has no value, it is not a number).
@@ -365,10 +675,19 @@ def warn_if_no_terminal_state(model: Any, target: str, max_steps: int) -> bool:
     return True
 
 
-def no_landmarks_reason(result: Any) -> str:
-    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``."""
+def no_landmarks_reason(result: Any, discovery: Any = None) -> str:
+    """The likely reason a discovery run identified no landmark, from its ``DiscoveryStats``
+    and the ``DiscoveryParams`` it ran with (default: the paper's)."""
     stats = result.discovery
     observed = stats.episodes_observed
+    if discovery is not None and discovery.landmark_rule == "history_independent":
+        # This rule needs no bag and no DD peak: the test's candidates count towards θ.
+        return (
+            "no observation passed the history-independence test (at least "
+            f"{discovery.history_min_visits} steps out of it, no action's next observation "
+            f"depending on the step before) often enough for its ρ to pass θ = "
+            f"{discovery.theta:g} over {observed} episodes (too few identification episodes?)"
+        )
     if not result.success[:observed].any():
         return (
             f"no episode of the {observed} identification episodes reached a goal, so diverse "
@@ -383,8 +702,11 @@ def no_landmarks_reason(result: Any) -> str:
     )
 
 
-def warn_no_landmarks(result: Any) -> None:
-    print(f"warning: no landmarks identified: {no_landmarks_reason(result)}", file=sys.stderr)
+def warn_no_landmarks(result: Any, which: str = "", discovery: Any = None) -> None:
+    """Say on stderr why a discovery run identified nothing (``which``: the run, when several;
+    ``discovery``: the DiscoveryParams it ran with)."""
+    reason = no_landmarks_reason(result, discovery)
+    print(f"warning: {which}no landmarks identified: {reason}", file=sys.stderr)
 
 
 def _jsonable(value: Any) -> Any:
@@ -439,18 +761,19 @@ def print_summary(summary: dict[str, Any]) -> None:
 CURVE_STEM = "curve"
 
 
-def curve_paths(prefix: str) -> tuple[Path, Path]:
-    """PREFIX.csv and PREFIX.png, or curve.csv and curve.png inside PREFIX when it names a
-    directory (ends with a separator or is one)."""
+def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
+    """PREFIX.csv, PREFIX.png and PREFIX.svg, or curve.csv, curve.png and curve.svg inside
+    PREFIX when it names a directory (ends with a separator or is one)."""
     base = Path(prefix)
     if prefix.endswith(("/", "\\")) or base.is_dir():
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
-    return base.with_name(base.name + ".csv"), base.with_name(base.name + ".png")
+    return tuple(base.with_name(base.name + suffix) for suffix in (".csv", ".png", ".svg"))  # type: ignore[return-value]
 
 
 def write_curve(prefix: str, result: Any) -> list[str]:
-    """Write PREFIX.csv (episode, steps, return, success, epsilon) and PREFIX.png."""
-    csv_path, png_path = curve_paths(prefix)
+    """Write PREFIX.csv (episode, steps, return, success, epsilon), PREFIX.png and PREFIX.svg
+    (the report's figure style: :mod:`landmark_rl.report.canvas`)."""
+    csv_path, png_path, svg_path = curve_paths(prefix)
     if csv_path.parent and not csv_path.parent.exists():
         raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
     epsilons = result.params.epsilons(result.episodes)
@@ -467,23 +790,23 @@ def write_curve(prefix: str, result: Any) -> list[str]:
                     repr(float(epsilons[i])),
                 ]
             )
-    # A bare Figure, not pyplot: no global backend switch and nothing to close; matplotlib
-    # (~0.3 s) loads only when a curve is drawn, not when the CLI starts.
-    from matplotlib.figure import Figure
+    # matplotlib (~0.3 s) and the report's figure helpers load only when a curve is drawn.
+    from landmark_rl.report.canvas import FIGURE_DPI, legend_outside, style, subplots
 
-    fig = Figure(figsize=(7, 4))
-    ax = fig.add_subplot()
+    fig, ax = subplots(figsize=(7, 4))
+    drawn_as = style(result.algorithm)
     episodes = np.arange(1, result.episodes + 1)
-    ax.plot(episodes, result.steps, lw=0.5, alpha=0.4, label="steps")
+    ax.plot(episodes, result.steps, lw=0.5, alpha=0.35, color=drawn_as.color, label="steps")
     window = max(1, min(100, result.episodes // 10))
     if window > 1:
         smooth = np.convolve(result.steps, np.ones(window) / window, mode="valid")
-        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}")
+        ax.plot(episodes[window - 1 :], smooth, lw=1.5, label=f"mean of {window}",
+                **drawn_as.kwargs())  # fmt: skip
     ax.set_xlabel("episode")
     ax.set_ylabel("steps per episode")
     ax.set_yscale("log")
     ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
-    ax.legend()
-    fig.tight_layout()
-    save_figure_atomically(fig, png_path, dpi=120)
-    return [str(csv_path), str(png_path)]
+    legend_outside(ax)
+    for path in (png_path, svg_path):
+        save_figure_atomically(fig, path, dpi=FIGURE_DPI, bbox_inches="tight")
+    return [str(csv_path), str(png_path), str(svg_path)]

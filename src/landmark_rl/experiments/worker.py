@@ -15,14 +15,15 @@ import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from landmark_rl.agents import learn
 from landmark_rl.agents.params import LearningParams
+from landmark_rl.agents.plugins import run_plugin
 from landmark_rl.continuous.target import is_domain_name
-from landmark_rl.domains import load_domain
 from landmark_rl.domains.layout_pools import is_layout_name
 from landmark_rl.experiments.spec import (
     DISCOVERY_ALGORITHMS,
@@ -32,8 +33,16 @@ from landmark_rl.experiments.spec import (
     discovery_params,
     domain_index,
     entry_learning,
+    register_targets,
+    spec_model,
 )
-from landmark_rl.experiments.store import RunAddress, RunRecord, RunStore, library_versions
+from landmark_rl.experiments.store import (
+    RunAddress,
+    RunRecord,
+    RunStore,
+    check_domains,
+    library_versions,
+)
 from landmark_rl.files import writer_lock
 
 
@@ -70,14 +79,16 @@ def run_seed(spec: ExperimentSpec, address: RunAddress) -> np.random.SeedSequenc
 GREEDY_EPISODES = 100
 GREEDY_STREAM = 1 << 30
 
-_MODELS: dict[str, Any] = {}
+_MODELS: dict[tuple[str, str | None], Any] = {}
 
 
-def _model(domain: str) -> Any:
-    # Building a domain takes a moment (maps, distances); a worker builds each one once.
-    if domain not in _MODELS:
-        _MODELS[domain] = load_domain(domain)
-    return _MODELS[domain]
+def _model(spec: ExperimentSpec, domain: str) -> Any:
+    # Building a domain takes a moment (maps, distances); a worker builds each one once. A file
+    # target is keyed by its path too: two specs may give files of one name.
+    key = (domain, spec.targets.get(domain))
+    if key not in _MODELS:
+        _MODELS[key] = spec_model(spec, domain)
+    return _MODELS[key]
 
 
 def run_params(spec: ExperimentSpec, algorithm: str) -> tuple[Any, Any]:
@@ -90,20 +101,25 @@ def execute_run(spec: ExperimentSpec, address: RunAddress) -> RunRecord:
     """Run one address with ``landmark_rl.agents.learn`` and turn the result into a record."""
     if is_domain_name(address.domain):
         return execute_continuous_run(spec, address)
-    model = _model(address.domain)
+    model = _model(spec, address.domain)
     learning, discovery = run_params(spec, address.algorithm)
     seed = run_seed(spec, address)
     episodes = int(spec.episodes[address.domain])
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    result = learn(
-        model,
-        algorithm_preset(address.algorithm)[0],  # *_improved: the same learner, another preset
-        episodes=episodes,
-        seed=seed,
-        params=learning,
-        discovery=discovery,
-        progress=False,
-    )
+    if address.algorithm in spec.plugins:
+        result = run_plugin(
+            spec.plugins[address.algorithm], model, params=learning, episodes=episodes, seed=seed
+        )
+    else:
+        result = learn(
+            model,
+            algorithm_preset(address.algorithm)[0],  # *_improved: the same learner, another preset
+            episodes=episodes,
+            seed=seed,
+            params=learning,
+            discovery=discovery,
+            progress=False,
+        )
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     record = record_from_result(spec, address, result, seed, cpu_seconds=cpu, wall_seconds=wall)
     record.meta["learning"].update(entry_learning(address.algorithm))
@@ -314,17 +330,14 @@ def record_from_result(
         "identification_cpu_seconds": identification_cpu,
         "run_cpu_seconds": cpu_seconds,
     }
+    discovery_used = discovery_params(spec.discovery, address.algorithm)
     meta = {
         "root_seed": spec.root_seed,
         "spawn_key": list(seed.spawn_key),
         "seeding": spec.seeding,
         "episodes": int(spec.episodes[address.domain]),
         "learning": dict(spec.learning),
-        "discovery": (
-            discovery_params(spec.discovery, address.algorithm).to_dict()
-            if address.algorithm in DISCOVERY_ALGORITHMS
-            else None
-        ),
+        "discovery": None if discovery_used is None else discovery_used.to_dict(),
         "versions": library_versions(),
         "host": platform.node(),
         "pid": os.getpid(),
@@ -366,11 +379,15 @@ def _stats_items(stats: Any) -> list[tuple[str, Any]]:
 
 @dataclass(frozen=True)
 class Task:
-    """A group of runs one worker does in a row (sharing its domain build and compiled kernels)."""
+    """A group of runs one worker does in a row (sharing its domain build and compiled kernels).
+
+    ``log_runs``: after each run is stored, write its per-run log (:func:`log_run`).
+    """
 
     results_dir: str
     spec: ExperimentSpec
     addresses: tuple[RunAddress, ...]
+    log_runs: bool = False
 
     @property
     def cost(self) -> float:
@@ -386,6 +403,13 @@ def run_task(task: Task, executor: RunFunction | None = None) -> int:
 
     Runs already complete (a resumed or duplicated task) are skipped, so a task may be retried.
     """
+    if task.addresses:
+        # The driver prepared the spec directory of its own build of the domains; a worker
+        # whose code builds one of them differently must not add runs of another model there.
+        register_targets(task.spec.targets)  # a worker's spec is unpickled, not constructed
+        check_domains(
+            Path(task.results_dir) / task.addresses[0].spec_hash, (a.domain for a in task.addresses)
+        )
     store = RunStore(task.results_dir, task.spec)
     run = execute_run if executor is None else executor
     done = 0
@@ -393,9 +417,101 @@ def run_task(task: Task, executor: RunFunction | None = None) -> int:
         for address in task.addresses:
             if store.is_complete(address):
                 continue
-            store.write(address, run(task.spec, address))
+            record = run(task.spec, address)
+            store.write(address, record)
+            if task.log_runs:
+                log_run(store.root, address, record)
             done += 1
     return done
+
+
+# ----------------------------------------------------------------------------- per-run logs
+#: Directory of the per-run logs inside a spec directory (``reproduce --log-runs``).
+LOG_DIR = "logs"
+#: Subdirectory of :data:`LOG_DIR` with the TensorBoard event files (one directory per run).
+TENSORBOARD_DIR = "tensorboard"
+
+
+def log_paths(spec_root: Path, address: RunAddress) -> tuple[Path, Path]:
+    """(CSV file, TensorBoard directory) of one run's log; the run file's place under
+    :data:`LOG_DIR` (``logs/<domain>/<algorithm>/run_0000.csv``)."""
+    relative = address.relative_path()
+    return (
+        spec_root / LOG_DIR / relative.with_suffix(".csv"),
+        spec_root / LOG_DIR / TENSORBOARD_DIR / relative.with_suffix(""),
+    )
+
+
+def log_run(spec_root: Path, address: RunAddress, record: RunRecord) -> list[Path]:
+    """Write a stored run's per-episode log: a CSV (episode, steps, return, success), and
+    TensorBoard scalars ``steps``, ``return``, ``success`` when the ``tensorboard`` package is
+    installed (the extra ``tensorboard``).
+
+    The log is read from the run's record after it was stored: it changes no result and no
+    spec hash. Each file appears whole (written atomically) or not at all.
+    """
+    import csv
+
+    from landmark_rl.files import atomic_open
+
+    csv_path, board_dir = log_paths(Path(spec_root), address)
+    steps = np.asarray(record.data["steps"], dtype=np.int64)
+    returns = np.asarray(record.data["returns"], dtype=np.float64)
+    success = np.asarray(record.data.get("success", ()), dtype=bool)
+    with atomic_open(csv_path, "w", newline="", root=spec_root) as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["episode", "steps", "return", "success"])
+        for i in range(len(steps)):
+            ok = int(success[i]) if len(success) == len(steps) else ""
+            writer.writerow([i, int(steps[i]), repr(float(returns[i])), ok])
+    written = [csv_path]
+    if tensorboard_available():
+        written.append(write_tensorboard(board_dir, steps, returns, success))
+    return written
+
+
+def tensorboard_available() -> bool:
+    """Whether the ``tensorboard`` package (its event-file writer) can be imported."""
+    try:
+        from tensorboard.compat.proto.event_pb2 import Event  # noqa: F401
+        from tensorboard.compat.proto.summary_pb2 import Summary  # noqa: F401
+        from tensorboard.summary.writer.event_file_writer import EventFileWriter  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def write_tensorboard(
+    directory: Path, steps: np.ndarray, returns: np.ndarray, success: np.ndarray
+) -> Path:
+    """TensorBoard scalars of one run (x axis: the episode), written into a hidden sibling
+    directory that replaces ``directory`` when complete."""
+    import secrets
+    import shutil
+
+    from tensorboard.compat.proto.event_pb2 import Event
+    from tensorboard.compat.proto.summary_pb2 import Summary
+    from tensorboard.summary.writer.event_file_writer import EventFileWriter
+
+    tmp = directory.with_name(f".{directory.name}.{secrets.token_hex(4)}.tmp")
+    try:
+        writer = EventFileWriter(str(tmp))
+        for i in range(len(steps)):
+            values = [
+                Summary.Value(tag="steps", simple_value=float(steps[i])),
+                Summary.Value(tag="return", simple_value=float(returns[i])),
+            ]
+            if len(success) == len(steps):
+                values.append(Summary.Value(tag="success", simple_value=float(success[i])))
+            writer.add_event(Event(step=i, wall_time=0.0, summary=Summary(value=values)))
+        writer.close()
+        if directory.exists():
+            shutil.rmtree(directory)  # a rerun's log replaces the old one
+        os.replace(tmp, directory)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return directory
 
 
 @dataclass(frozen=True)

@@ -15,18 +15,22 @@ from __future__ import annotations
 
 import json
 import math
-import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from landmark_rl.domains import load_domain
+from landmark_rl.experiments.spec import (
+    ALGORITHM_TABLE,
+    algorithm_preset,
+    register_targets,
+)
 from landmark_rl.experiments.spec import DISCOVERY_ALGORITHMS as DISCOVERY
-from landmark_rl.experiments.spec import algorithm_preset
+from landmark_rl.experiments.store import stored_domain
 from landmark_rl.files import directory_lock, remove_temporaries, write_text_atomically
+from landmark_rl.model import DomainTruth
 from landmark_rl.report import claim_rules, robustness
 from landmark_rl.report.ablation import gain_table
 from landmark_rl.report.beyond import beyond_table
@@ -73,22 +77,23 @@ from landmark_rl.report.stats import (
 # ----------------------------------------------------------------------------- tables
 
 
-def table1(domains: Iterable[str]) -> list[dict[str, Any]]:
-    """Our models' |S|, |A|, |Ω|, landmark states beside the paper's Table 1."""
+def table1(truth: Mapping[str, DomainTruth], domains: Iterable[str]) -> list[dict[str, Any]]:
+    """Our models' |S|, |A|, |Ω|, landmark states (as stored with the sweep: ``truth``) beside the
+    paper's Table 1."""
     rows = []
     for domain in domains:
         row: dict[str, Any] = {"domain": domain}
-        try:
-            model = load_domain(domain)
-            ours = {
+        model = truth.get(domain)
+        ours = (
+            {}
+            if model is None
+            else {
                 "states": model.n_states,
                 "actions": model.n_actions,
                 "observations": model.n_observations,
                 "landmarks": len(model.landmark_states),
             }
-        except Exception as error:
-            print(f"warning: Table 1: cannot build {domain}: {error}", file=sys.stderr)
-            ours = {}
+        )
         paper = PAPER_TABLE1.get(domain, {})
         for key in ("states", "actions", "observations", "landmarks"):
             row[key] = ours.get(key)
@@ -174,8 +179,20 @@ def table3(results: Results) -> list[dict[str, Any]]:
 def discovery_table(results: Results) -> list[dict[str, Any]]:
     """Identification CPU time, precision, recall and landmark counts (Figures 4 and 5)."""
     rows = []
+    # Plug-in entries (not in the seeding table) that return identified landmarks are scored too.
+    scored = [
+        a
+        for a in results.algorithms
+        if a not in ALGORITHM_TABLE
+        and SWEEP_MARK not in a
+        and any(
+            math.isfinite(r.precision) or math.isfinite(r.recall)
+            for d in results.domains
+            for r in results.runs(d, a)
+        )
+    ]
     for domain in results.domains:
-        for algorithm in AUTOMATIC:
+        for algorithm in (*AUTOMATIC, *scored):
             if not results.runs(domain, algorithm):
                 continue
             rows.append(
@@ -397,13 +414,17 @@ def build_report(
     """
     sweep = spec_dir if isinstance(spec_dir, SweepData) else SweepData.load(spec_dir)
     manifest, spec, seeding, results = sweep.manifest, sweep.spec, sweep.seeding, sweep.results
+    targets = manifest.get("targets", {})
+    if isinstance(targets, dict):  # a spec's file targets: their domains are built from them
+        register_targets({str(k): str(v) for k, v in targets.items()})
     entry_runs = spec.get("entry_runs", {})
     expected = len(spec.get("domains", ())) * sum(
         entry_runs.get(a, spec.get("runs", 0)) for a in spec.get("algorithms", ())
     )
     diagnostics = build_diagnostics(sweep)
     repeats = (diagnostics.get("cpu_pass") or {}).get("repeats")
-    cpu = cpu_claim(diagnostics["identification_cpu"], repeats)
+    ran = [a for a in results.algorithms if any(results.runs(d, a) for d in results.domains)]
+    cpu = cpu_claim(diagnostics["identification_cpu"], repeats, ran)
     differences = episode_differences(spec)
     note = episodes_note(differences)
     judged = replace_claim(claims(results, seeding, margin, tie_tolerance), cpu)
@@ -428,13 +449,13 @@ def build_report(
         runs_found=results.n_runs,
         runs_expected=expected,
         confidence=CONFIDENCE,
-        table1=table1(spec.get("domains") or results.domains),
+        table1=table1(sweep.truth, spec.get("domains") or results.domains),
         table2=table2(results),
         table3=table3(results),
         identification=discovery_table(results),
         what_drives_the_gain=gain_table(results),
         discovery_presets=preset_table(results),
-        in_context=context_table(results),
+        in_context=context_table(results, lambda d: stored_domain(sweep.spec_dir, d)),
         beyond_trace_cutting=beyond_table(results),
         intervals=INTERVAL_NOTE,
         claims=judged,
@@ -476,7 +497,7 @@ def _write_report_locked(spec_dir: Path, out: Path, figures: bool) -> Path:
     sweep = SweepData.load(spec_dir)
     content = build_report(sweep)
     if figures:
-        content.figures = write_figures(sweep.results, content.to_dict(), out / "figures")
+        content.figures = write_figures(sweep.results, content.to_dict(), out / "figures", spec_dir)
         content.figures.update(robustness.write_figures(content.robustness, out / "figures"))
     data = content.to_dict()
     write_text_atomically(out / "report.json", json.dumps(_json_safe(data), indent=2) + "\n")

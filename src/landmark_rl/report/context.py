@@ -14,6 +14,7 @@ means over the run indices both have, with its paired bootstrap interval,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -22,11 +23,12 @@ import numpy as np
 from landmark_rl.baselines import optimal_steps
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.spec import SWEEP_MARK, parse_sweep_entry
-from landmark_rl.report.canvas import COLOURS, save, subplots
+from landmark_rl.report.canvas import COLOURS, legend_outside, save, style, subplots
 from landmark_rl.report.formats import algorithm_label, domain_label, interval, number
 from landmark_rl.report.stats import paired_comparison
 
 if TYPE_CHECKING:
+    from landmark_rl.model import FinitePOMDP
     from landmark_rl.report.results import Results
 
 REFERENCE = "sarsa_lambda"
@@ -86,11 +88,9 @@ def _paired(results: Results, domain: str, entry: str, attr: str) -> dict[str, A
     }
 
 
-def _optimum(domain: str) -> float | None:
-    from landmark_rl.domains import load_domain
-
+def _optimum(model: FinitePOMDP) -> float | None:
     try:
-        steps = optimal_steps(load_domain(domain)).steps
+        steps = optimal_steps(model).steps
     except LandmarkRLError:
         return None
     return steps if math.isfinite(steps) else None
@@ -105,15 +105,19 @@ def _scaled(cell: dict[str, Any], optimum: float | None) -> dict[str, Any]:
     }
 
 
-def context_table(results: Results) -> list[dict[str, Any]]:
+def context_table(results: Results, model_of: Callable[[str], FinitePOMDP]) -> list[dict[str, Any]]:
     """One row per domain that has any baseline or sweep run: the optimum and every entry's
-    learning and greedy steps (intervals, multiples of the optimum, paired ratio to Sarsa(λ))."""
+    learning and greedy steps (intervals, multiples of the optimum, paired ratio to Sarsa(λ)).
+
+    ``model_of(domain)`` is the model the runs used (the report passes
+    :func:`~landmark_rl.experiments.store.stored_domain`, which refuses a changed domain).
+    """
     rows = []
     for domain in results.domains:
         entries = _entries(results, domain)
         if not any(a in LINES or SWEEP_MARK in a for a in entries):
             continue
-        optimum = _optimum(domain)
+        optimum = _optimum(model_of(domain))
         table = []
         for entry in entries:
             row: dict[str, Any] = {"entry": entry, "label": label(entry)}
@@ -137,10 +141,12 @@ def _ratio(d: dict[str, Any] | None) -> str:
     return "–" if not d else interval(d.get("ratio"), 2)
 
 
-def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
-    """The section "In context" (empty when no domain has baseline or sweep runs)."""
+def render_markdown(rows: list[dict[str, Any]], seeding: str = "common") -> list[str]:
+    """The section "In context" (empty when no domain has baseline or sweep runs); ``seeding``:
+    the store's design, which says whether paired runs share their random numbers."""
     if not rows:
         return []
+    streams = "common random numbers" if seeding == "common" else "independent streams per entry"
     lines = [
         "",
         "## In context",
@@ -151,7 +157,7 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "evaluation episodes (an episode that never reaches the goal counts the step cap). "
         "Means over runs with 95% bootstrap intervals; *× opt.*: the same as a multiple of the "
         "optimum; */ Sarsa(λ)*: ratio of the means paired run by run with Sarsa(λ) (same run "
-        "indices, common random numbers), paired bootstrap interval. QMDP tracks the exact "
+        f"indices, {streams}), paired bootstrap interval. QMDP tracks the exact "
         "belief with the known model and acts on the MDP's Q*; Sarsa(λ) on the true state is "
         "the fully observable learner; the window entries key Sarsa(λ) on the last k "
         "observations and actions; the λ sweep varies Sarsa(λ)'s λ (fewer runs, see n).",
@@ -191,7 +197,7 @@ def figures(rows: list[dict[str, Any]], directory: Path) -> dict[str, list[str]]
             _panel(ax, row, key, optimum)
             ax.set_title(title, fontsize=10)
         axes[0][0].set_ylabel("mean steps per episode ÷ optimum")
-        axes[0][1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+        legend_outside(axes[0][1], fontsize=7)
         name = domain_label(row["domain"])
         fig.suptitle(f"In context: {name} (optimum {optimum:.2f} steps)", fontsize=10)
         fig.tight_layout()
@@ -212,19 +218,12 @@ def _panel(ax: Any, row: dict[str, Any], key: str, optimum: float) -> None:
         high = np.array([e[scaled].get("ci_high") or np.nan for e in sweep], dtype=float)
         ax.plot(lam, mean, "o-", color=COLOURS["sarsa_lambda"], label="Sarsa(λ), λ sweep")
         ax.fill_between(lam, low, high, color=COLOURS["sarsa_lambda"], alpha=0.2)
-    styles = {
-        "qmdp": (":", "#d62728"),
-        "sarsa_state": ("--", "black"),
-        "sarsa_window": ("-.", "#8c564b"),
-        "sarsa_window_3": ((0, (5, 2, 1, 2, 1, 2)), "#e377c2"),
-    }
     for e in row["entries"]:
         value = e[scaled].get("mean")
         if value is None:
             continue
         if e["entry"] in LINES:
-            style, colour = styles[e["entry"]]
-            ax.axhline(value, linestyle=style, color=colour, lw=1.2, label=e["label"])
+            ax.axhline(value, lw=1.2, label=e["label"], **style(e["entry"]).kwargs())
         elif e["entry"] in MARKS or e["entry"] == REFERENCE:
             x = 0.9 if e["entry"] == REFERENCE else 1.02 + 0.015 * MARKS.index(e["entry"])
             ax.plot(x, value, "D", color=COLOURS.get(e["entry"], "#444444"), label=e["label"])

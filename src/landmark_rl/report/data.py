@@ -1,7 +1,9 @@
 """One spec directory as the report reads it, in one pass over its stored runs.
 
-:meth:`SweepData.load` reads the manifest, every run record (the committed maps' and the
-[layouts] sweep's, one :func:`~landmark_rl.experiments.store.iter_records` pass) and the CPU pass
+:meth:`SweepData.load` reads the manifest, the ground truth the runs were made with
+(``truth.json``, :func:`~landmark_rl.experiments.store.load_truth`), every run record (the
+committed maps' and the [layouts] sweep's, one :func:`~landmark_rl.experiments.store.iter_records`
+pass) and the CPU pass
 (``cpu_pass.json``, used when it is current for the runs just read). The report's sections take
 the :class:`SweepData`, so none of them opens the store again.
 """
@@ -18,7 +20,14 @@ import numpy as np
 from landmark_rl.domains.layout_pools import parse_layout_name
 from landmark_rl.experiments import cpu_pass as cpu
 from landmark_rl.experiments.spec import LEGACY_SEEDING
-from landmark_rl.experiments.store import RunAddress, RunRecord, iter_records, read_manifest
+from landmark_rl.experiments.store import (
+    RunAddress,
+    RunRecord,
+    iter_records,
+    load_truth,
+    read_manifest,
+)
+from landmark_rl.model import DomainTruth
 from landmark_rl.report.results import DDCF, MDD, Results, RunSummary, summarize
 
 #: The paper preset's automatic entries: the diagnostics (oracles, timeline, CPU) are theirs.
@@ -61,6 +70,7 @@ class SweepData:
     Attributes:
         spec_dir: the spec directory.
         manifest: its manifest (spec hash, name, normalised spec).
+        truth: domain → the ground truth its runs were made with (``truth.json``).
         results: the runs on the spec's own domains, in the spec's orders.
         layouts: the runs of its [layouts] sweep (domains are layout names; empty without one).
         discovery_runs: the paper preset's MDD/DDCF runs with their oracles and landmarks.
@@ -72,6 +82,7 @@ class SweepData:
 
     spec_dir: Path
     manifest: dict[str, Any]
+    truth: dict[str, DomainTruth]
     results: Results
     layouts: Results
     discovery_runs: list[DiscoveryRun]
@@ -91,7 +102,8 @@ class SweepData:
 
     @classmethod
     def load(cls, spec_dir: str | Path) -> SweepData:
-        """Read a spec directory: manifest, every run record in one pass, the CPU pass."""
+        """Read a spec directory: manifest, ground truth, every run record in one pass, the CPU
+        pass."""
         spec_dir = Path(spec_dir)
         manifest = read_manifest(spec_dir)
         spec = manifest.get("spec", {})
@@ -105,6 +117,7 @@ class SweepData:
         return cls(
             spec_dir=spec_dir,
             manifest=manifest,
+            truth=load_truth(spec_dir),
             results=Results(reader.summaries, spec.get("domains", ()), spec.get("algorithms", ())),
             layouts=Results(reader.layout_summaries),
             discovery_runs=reader.discovery_runs(),

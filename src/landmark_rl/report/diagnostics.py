@@ -24,15 +24,23 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy.stats import bootstrap
 
-from landmark_rl.domains import load_domain
-from landmark_rl.report.canvas import COLOURS, LOG_RATIO, save, subplots
+from landmark_rl.model import DomainTruth
+from landmark_rl.report.canvas import (
+    COLOURS,
+    LOG_RATIO,
+    legend_outside,
+    legend_under,
+    save,
+    subplots,
+)
+from landmark_rl.report.claim_rules import NOT_COMPUTABLE
 from landmark_rl.report.data import (
     AUTOMATIC,
     CPU_PARTS,
@@ -109,11 +117,10 @@ def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable, n: int) -> 
     return {"mean": float(point), "ci_low": low, "ci_high": high, "n": n}
 
 
-def _truth(domain: str) -> np.ndarray | None:
-    try:
-        return np.asarray(load_domain(domain).landmark_observations, dtype=np.int64)
-    except Exception:
-        return None
+def _truth(truth: Mapping[str, DomainTruth], domain: str) -> np.ndarray | None:
+    """The stored ground-truth landmark observations of a domain (None when it has none)."""
+    entry = truth.get(domain)
+    return None if entry is None else np.asarray(entry.landmark_observations, dtype=np.int64)
 
 
 def _domains(runs: list[DiscoveryRun], order: list[str]) -> list[str]:
@@ -124,11 +131,14 @@ def _domains(runs: list[DiscoveryRun], order: list[str]) -> list[str]:
 # ----------------------------------------------------------------------------- oracles
 
 
-def oracle_table(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str, Any]]:
-    """Per domain and method: the run, the three oracles and the costs, mean with intervals."""
+def oracle_table(
+    runs: list[DiscoveryRun], domains: list[str], stored: Mapping[str, DomainTruth]
+) -> list[dict[str, Any]]:
+    """Per domain and method: the run, the three oracles and the costs, mean with intervals
+    (true and false landmarks against the ground truth ``stored`` with the sweep)."""
     rows = []
     for domain in _domains(runs, domains):
-        truth = _truth(domain)
+        truth = _truth(stored, domain)
         for algorithm in AUTOMATIC:
             cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
             cell = [r for r in cell if len(r.oracle) == len(ORACLE_KEYS)]
@@ -161,11 +171,14 @@ def oracle_table(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str,
 # ----------------------------------------------------------------------------- timeline
 
 
-def identification_timeline(runs: list[DiscoveryRun], domains: list[str]) -> list[dict[str, Any]]:
-    """Per domain and method: (run, episode, observation) of every identification, true/false."""
+def identification_timeline(
+    runs: list[DiscoveryRun], domains: list[str], stored: Mapping[str, DomainTruth]
+) -> list[dict[str, Any]]:
+    """Per domain and method: (run, episode, observation) of every identification, true/false
+    against the ground truth ``stored`` with the sweep."""
     rows = []
     for domain in _domains(runs, domains):
-        truth = _truth(domain)
+        truth = _truth(stored, domain)
         truth_set = set() if truth is None else {int(o) for o in truth}
         for algorithm in AUTOMATIC:
             cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
@@ -329,8 +342,13 @@ def combine_outcomes(outcomes: list[str]) -> str:
     return NOT_DISTINGUISHABLE
 
 
-def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]:
-    """The claim ``ddcf_less_cpu`` (Figure 4) judged on the CPU pass (see the module docstring)."""
+def cpu_claim(
+    rows: list[dict[str, Any]], repeats: int | None, run_entries: Any = None
+) -> dict[str, Any]:
+    """The claim ``ddcf_less_cpu`` (Figure 4) judged on the CPU pass (see the module docstring).
+
+    ``run_entries``: the entries the store holds runs of, so that a claim without rows names
+    only the method that was not run (default: neither is taken as run)."""
     checks = []
     for row in rows:
         outcome = row["outcome"]
@@ -369,8 +387,13 @@ def cpu_claim(rows: list[dict[str, Any]], repeats: int | None) -> dict[str, Any]
             "holds when every domain holds"
         ),
         "scope": f"{len(rows)} domain(s) with results",
-        "verdict": combine_outcomes([c["outcome"] for c in checks]),
-        "paper_verdict": "not computable",
+        # No row at all: the spec ran neither method, which every other claim calls "not
+        # computable" (its entries were not run); "not measured" stays for too few runs.
+        "verdict": combine_outcomes([c["outcome"] for c in checks]) if rows else NOT_COMPUTABLE,
+        "missing_entries": (
+            [] if rows else [e for e in (MDD, DDCF) if e not in set(run_entries or ())]
+        ),
+        "paper_verdict": NOT_COMPUTABLE,
         "checks": checks,
     }
 
@@ -391,8 +414,8 @@ def build_diagnostics(sweep: SweepData) -> dict[str, Any]:
     runs, measured, domains = sweep.discovery_runs, sweep.cpu_pass, list(sweep.results.domains)
     return {
         "cpu_split": sweep.cpu_split,
-        "oracle": oracle_table(runs, domains),
-        "identification_timeline": identification_timeline(runs, domains),
+        "oracle": oracle_table(runs, domains, sweep.truth),
+        "identification_timeline": identification_timeline(runs, domains, sweep.truth),
         "identification_cpu": cpu_table(runs, domains, measured),
         "cpu_pass": None
         if measured is None
@@ -582,7 +605,7 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.set_xlim(0, horizon if horizon else None)
             ax.set_title(algorithm_label(row["algorithm"]))
             if row["true"] or row["false"]:
-                ax.legend(fontsize=8, loc="upper right")
+                legend_under(ax)
         fig.suptitle(f"Identification timeline: {domain_label(domain)}")
         name = f"Identification timeline: {domain_label(domain)}"
         out[name] = save(fig, directory, f"timeline_{domain}")
@@ -634,5 +657,5 @@ def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
         "replays per run; mean, 95% bootstrap)",
         fontsize=10,
     )
-    ax.legend()
+    legend_outside(ax)
     return save(fig, directory, "figure4_cpu_time")

@@ -10,10 +10,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from landmark_rl import figures as domain_plots
-from landmark_rl.domains import load_domain
+from landmark_rl.experiments.store import stored_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
-from landmark_rl.report.canvas import COLOURS, FORMATS, LOG_RATIO, save, subplots
+from landmark_rl.report.canvas import (
+    COLOURS,
+    FORMATS,
+    LOG_RATIO,
+    legend_outside,
+    save,
+    style,
+    subplots,
+)
 from landmark_rl.report.context import SWEEP_MARK
 from landmark_rl.report.context import figures as context_figures
 from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
@@ -28,9 +36,10 @@ SMOOTHING_FRACTION = 0.02
 
 
 def write_figures(
-    results: Results, content: dict[str, Any], directory: Path
+    results: Results, content: dict[str, Any], directory: Path, spec_dir: Path
 ) -> dict[str, list[str]]:
-    """Write every figure; returns name → files relative to the report directory."""
+    """Write every figure of the runs of ``spec_dir``; returns name → files relative to the
+    report directory."""
     figures: dict[str, list[str]] = {}
     rows = content.get("identification", [])
     if rows:
@@ -50,12 +59,16 @@ def write_figures(
         if files:
             figures[f"Learning curves: {DOMAIN_LABELS.get(domain, domain)}"] = files
     figures.update(
-        domain_figures(results.domains or content.get("spec", {}).get("domains", []), directory)
+        domain_figures(
+            spec_dir, results.domains or content.get("spec", {}).get("domains", []), directory
+        )
     )
     return figures
 
 
-def _bars(ax: Any, rows: list[dict[str, Any]], key: str) -> tuple[list[str], list[float]]:
+def _bars(
+    ax: Any, rows: list[dict[str, Any]], key: str, legend: bool = True
+) -> tuple[list[str], list[float]]:
     domains = list(dict.fromkeys(r["domain"] for r in rows))
     x = np.arange(len(domains))
     width = 0.38
@@ -65,12 +78,15 @@ def _bars(ax: Any, rows: list[dict[str, Any]], key: str) -> tuple[list[str], lis
         (width / 2, "sarsa_landmark_ddcf"),
     ):
         by_domain = {r["domain"]: r[key] for r in rows if r["algorithm"] == algorithm}
+        if not by_domain:  # not run: no bars, and no legend entry naming it
+            continue
         m, err = _means_and_errors([by_domain.get(d, {}) for d in domains])
         values += [v for v in m if math.isfinite(v)]
         label = "MDD" if algorithm.endswith("mdd") else "DDCF"
         ax.bar(x + offset, m, width, yerr=err, capsize=3, label=label, color=COLOURS[algorithm])
     ax.set_xticks(x, [DOMAIN_LABELS.get(d, d) for d in domains], rotation=20, ha="right")
-    ax.legend()
+    if legend:
+        legend_outside(ax)
     return domains, values
 
 
@@ -103,7 +119,7 @@ def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
         (axes[0], "precision", "(a) precision"),
         (axes[1], "recall", "(b) recall"),
     ):
-        _bars(ax, rows, key)
+        _bars(ax, rows, key, legend=ax is axes[1])
         ax.set_ylim(0, 1.05)
         ax.set_title(title)
     fig.suptitle("Figure 5: landmark identification quality (mean, 95% bootstrap CI)")
@@ -135,10 +151,10 @@ def learning_curves(
         ceiling = math.inf if max_steps is None else float(max_steps)
         mean, low, high = positive_curve_band(curves, floor=1.0, ceiling=ceiling)
         episodes = np.arange(1, length + 1)
-        colour = COLOURS.get(algorithm)
+        drawn_as = style(algorithm)
         label = f"{ALGORITHM_LABELS.get(algorithm, algorithm)} (n={len(runs)})"
-        ax.plot(episodes, mean, color=colour, label=label, linewidth=1.2)
-        ax.fill_between(episodes, low, high, color=colour, alpha=0.2, linewidth=0)
+        ax.plot(episodes, mean, label=label, linewidth=1.4, **drawn_as.kwargs())
+        ax.fill_between(episodes, low, high, color=drawn_as.color, alpha=0.15, linewidth=0)
         lowest = min(lowest, float(low.min()))
         highest = max(highest, float(high.max()))
         drawn = True
@@ -149,7 +165,7 @@ def learning_curves(
     ax.set_xlabel("episode")
     ax.set_ylabel(f"steps per episode (moving average, {SMOOTHING_FRACTION:.0%} of the episodes)")
     ax.set_title(f"Learning curves: {DOMAIN_LABELS.get(domain, domain)} (geometric mean, 95% band)")
-    ax.legend(fontsize=8)
+    legend_outside(ax)
     return save(fig, directory, f"learning_{domain}")
 
 
@@ -158,17 +174,17 @@ def curve_limits(lowest: float, highest: float) -> tuple[float, float]:
     return 0.8 * max(lowest, 1.0), 1.25 * max(highest, lowest, 1.0)
 
 
-def domain_figures(domains: list[str], directory: Path) -> dict[str, list[str]]:
-    """Maps with landmarks marked and observation transition graphs (landmark_rl.figures)."""
+def domain_figures(spec_dir: Path, domains: list[str], directory: Path) -> dict[str, list[str]]:
+    """Maps with landmarks marked and observation transition graphs (landmark_rl.figures).
+
+    Drawn from each domain as built now, after checking it is the model the runs used (its
+    fingerprint in the store's truth.json): a changed domain is refused, not drawn in its new form.
+    """
     out: dict[str, list[str]] = {}
     directory.mkdir(parents=True, exist_ok=True)
     for domain in domains:
         label = DOMAIN_LABELS.get(domain, domain)
-        try:
-            model = load_domain(domain)
-        except Exception as error:
-            print(f"warning: cannot build {domain} for its figures: {error}", file=sys.stderr)
-            continue
+        model = stored_domain(spec_dir, domain)
         for kind, function in (
             ("map", getattr(domain_plots, "plot_domain", None)),
             ("observation graph", getattr(domain_plots, "plot_observation_graph", None)),

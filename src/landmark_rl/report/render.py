@@ -139,7 +139,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             lines.append("  - paper: " + _check_text(check))
     lines += render_gain(content.get("what_drives_the_gain", []), INTERVAL_NOTE)
     lines += render_presets(content.get("discovery_presets", []))
-    lines += render_context(content.get("in_context", []))
+    lines += render_context(content.get("in_context", []), content.get("seeding", "common"))
     lines += render_beyond(content.get("beyond_trace_cutting", []))
     lines += [
         "",
@@ -191,7 +191,34 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{row['n']} | {paper} | {value(row['paper_in_our_ci'])} |"
         )
     lines += _table2_wide(content["table2"], paper_domains)
-    lines += [
+    lines += _table3_lines(content) if content["table3"] else ["", NO_DISCOVERY_NOTE % "Table 3"]
+    if content["identification"]:
+        lines += _identification_lines(content, paper_domains)
+    else:
+        lines += ["", NO_DISCOVERY_NOTE % "The identification section (Figures 4 and 5)"]
+    lines += render_diagnostics(content)
+    robustness_lines = robustness.render(content.get("robustness"))
+    if robustness_lines:
+        lines += ["", *robustness_lines]
+    figures = content.get("figures", {})
+    if figures:
+        lines += ["", "## Figures", ""]
+        for name, files in figures.items():
+            png = next((f for f in files if f.endswith(".png")), None)
+            if png:
+                lines += [f"### {name}", "", f"![{name}]({png})", ""]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+#: The line that stands for a section of the discovery methods in a report of a spec without
+#: them (an empty table would say nothing).
+NO_DISCOVERY_NOTE = (
+    "*%s is left out: the spec has no MDD or DDCF runs (sarsa_landmark_mdd, sarsa_landmark_ddcf).*"
+)
+
+
+def _table3_lines(content: dict[str, Any]) -> list[str]:
+    lines = [
         "",
         "## Table 3: concepts used by the DD search",
         "",
@@ -217,7 +244,11 @@ def render_markdown(content: dict[str, Any]) -> str:
         "judged as a claim; the table measures the size of the reduction instead (the paper's "
         "own DDCF |C_f| / MDD |C| beside).",
     ]
-    lines += [
+    return lines
+
+
+def _identification_lines(content: dict[str, Any], paper_domains: bool) -> list[str]:
+    lines = [
         "",
         "## Identification: CPU time, precision, recall (Figures 4 and 5)",
         "",
@@ -236,18 +267,7 @@ def render_markdown(content: dict[str, Any]) -> str:
             f"{estimate(row['identification_cpu_seconds'], 3)} | {estimate(row['precision'])} | "
             f"{estimate(row['recall'])} | {estimate(row['landmarks'], 1)} |"
         )
-    lines += render_diagnostics(content)
-    robustness_lines = robustness.render(content.get("robustness"))
-    if robustness_lines:
-        lines += ["", *robustness_lines]
-    figures = content.get("figures", {})
-    if figures:
-        lines += ["", "## Figures", ""]
-        for name, files in figures.items():
-            png = next((f for f in files if f.endswith(".png")), None)
-            if png:
-                lines += [f"### {name}", "", f"![{name}]({png})", ""]
-    return "\n".join(lines).rstrip() + "\n"
+    return lines
 
 
 def _table2_wide(rows: list[dict[str, Any]], paper_domains: bool = True) -> list[str]:
@@ -284,7 +304,13 @@ def _check_text(check: dict[str, Any]) -> str:
     the raw and Holm-adjusted p, and the outcome."""
     domain = domain_label(check["domain"])
     if "missing" in check:
-        return f"{domain}: not computable (not run: {', '.join(check['missing'])})"
+        no_value = check.get("no_value", [])
+        reasons = []
+        if not_run := [e for e in check["missing"] if e not in no_value]:
+            reasons.append(f"not run: {', '.join(not_run)}")
+        if no_value:
+            reasons.append(f"no run gave a value: {', '.join(no_value)}")
+        return f"{domain}: not computable ({'; '.join(reasons)})"
     if "ratio_ci_low" in check:  # the CPU claim (diagnostics.cpu_claim)
         return _cpu_check_text(check)
     # A report.json written before paired checks names the sides differently.
