@@ -31,6 +31,7 @@ nav:
   - Reports:
       - Full reproduction report: results/report.md
       - MiniGrid report: results/minigrid/report.md
+      - Generated maps, beyond trace cutting: results/beyond_generated/report.md
       - Continuous spaces report: results/continuous/report.md
   - API reference:
       - Overview: api/index.md

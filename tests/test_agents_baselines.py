@@ -211,9 +211,9 @@ def test_a_policy_that_never_reaches_the_goal_gets_the_cap_as_a_failure(algorith
 
 
 def test_evaluate_needs_a_model():
-    import gymnasium
-
-    result = learn(gymnasium.make("FrozenLake-v1"), "sarsa_lambda", episodes=3, seed=0)
+    """A Gym env without a tabular model cannot be evaluated (a tabular one, such as FrozenLake,
+    is evaluated on its compiled model: tests/test_probe_session8.py)."""
+    result = learn(_ModelFreeEnv(), "sarsa_lambda", episodes=3, seed=0)
     with pytest.raises(LandmarkRLError, match="needs a FinitePOMDP"):
         result.evaluate(episodes=2)
 
