@@ -158,7 +158,10 @@ def test_a_resumed_run_of_a_changed_domain_is_refused(swept, zigzag_changed):
         run_task(Task(str(store.results_dir), spec, (last,)), _fake_run)
     message = str(error.value)
     assert "\n" not in message and str(store.root / TRUTH) in message
-    assert "zigzag was fingerprint" in message and "changed, and its runs would mix two models" in message
+    assert (
+        "zigzag was fingerprint" in message
+        and "changed, and its runs would mix two models" in message
+    )
     assert not store.is_complete(last)
 
 
@@ -177,7 +180,10 @@ def test_the_report_of_a_changed_domain_reads_the_stored_truth_and_refuses_to_re
         stored["states"],
         stored["landmarks"],
     )
-    with pytest.raises(LandmarkRLError, match=r"zigzag was fingerprint .* changed, and its runs would mix two models"):
+    with pytest.raises(
+        LandmarkRLError,
+        match=r"zigzag was fingerprint .* changed, and its runs would mix two models",
+    ):
         write_report(store.root, tmp_path / "report")  # the domain figures need the model
     assert not (tmp_path / "report" / "report.md").exists()
     write_report(store.root, tmp_path / "tables", figures=False)
