@@ -3,9 +3,10 @@
 :meth:`SweepData.load` reads the manifest, the ground truth the runs were made with
 (``truth.json``, :func:`~landmark_rl.experiments.store.load_truth`), every run record (the
 committed maps' and the [layouts] sweep's, one :func:`~landmark_rl.experiments.store.iter_records`
-pass) and the CPU pass
-(``cpu_pass.json``, used when it is current for the runs just read). The report's sections take
-the :class:`SweepData`, so none of them opens the store again.
+pass) and the CPU pass (``cpu_pass.json``, used when it is current for the runs just read). The
+report's sections take the :class:`SweepData`, so none of them reads a run record again; only what
+needs a domain's model (the optimum, the domain figures) builds it, through
+:func:`~landmark_rl.experiments.store.stored_domain`, which refuses a changed domain.
 """
 
 from __future__ import annotations
