@@ -65,25 +65,27 @@ def spec_dir(tmp_path):
     return runs.root
 
 
-def _count_iter_records(monkeypatch) -> list[tuple]:
-    """Replace iter_records wherever it was imported; returns the list its calls are logged in."""
+def _count(monkeypatch, name: str) -> list[tuple]:
+    """Replace ``experiments.store.<name>`` wherever it was imported; returns the list its calls
+    are logged in."""
     calls: list[tuple] = []
-    original = store.iter_records
+    original = getattr(store, name)
 
     def counted(*args, **kwargs):
         calls.append((args, kwargs))
         return original(*args, **kwargs)
 
     for module in list(sys.modules.values()):
-        if getattr(module, "iter_records", None) is original:
-            monkeypatch.setattr(module, "iter_records", counted)
+        if getattr(module, name, None) is original:
+            monkeypatch.setattr(module, name, counted)
     return calls
 
 
 def test_a_report_reads_the_run_records_in_one_pass(spec_dir, monkeypatch):
-    calls = _count_iter_records(monkeypatch)
+    records, truth = _count(monkeypatch, "iter_records"), _count(monkeypatch, "load_truth")
     content = build_report(spec_dir)
-    assert len(calls) == 1
+    assert len(records) == 1
+    assert len(truth) == 1  # Table 1, the oracles and the timeline share it
     assert content.robustness is not None  # the [layouts] runs were read in that pass too
     assert content.runs_found == content.runs_expected == 5 * 3 + 2 * 3
 
