@@ -125,7 +125,7 @@ def test_sweep_and_report_with_every_target_and_a_plugin(
     out = tmp_path / "results"
     outcome = run_sweep(spec, out, workers=1, progress=False)
     assert outcome.complete and not outcome.errors
-    content = build_report(out / spec.spec_hash)
+    content = build_report(out / spec.spec_hash).to_dict()
     rows = [r for r in content["table2"] if r["algorithm"] == "random_walk"]
     assert {r["domain"] for r in rows} == set(spec.domains)
     # Its identified landmarks are scored in the identification table, beside DDCF's.

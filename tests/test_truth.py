@@ -128,7 +128,7 @@ def test_an_older_store_without_truth_gets_it_when_resumed(swept):
         build_report(store.root)
     RunStore(store.results_dir, spec).prepare()  # what resuming the sweep does first
     assert load_truth(store.root)["zigzag"] == load_domain("zigzag").truth
-    assert build_report(store.root)["table1"]
+    assert build_report(store.root).table1
 
 
 def test_an_edited_truth_file_is_refused(swept):
@@ -169,7 +169,7 @@ def test_the_report_of_a_changed_domain_reads_the_stored_truth_and_refuses_to_re
     swept, zigzag_changed, tmp_path
 ):
     _, store, _ = swept
-    (stored,) = [r for r in build_report(store.root)["table1"] if r["domain"] == "zigzag"]
+    (stored,) = [r for r in build_report(store.root).table1 if r["domain"] == "zigzag"]
     zigzag = load_truth(store.root)["zigzag"]
     assert (stored["states"], stored["landmarks"]) == (
         zigzag.n_states,

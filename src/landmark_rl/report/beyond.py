@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.report.claim_rules import ALPHA
-from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.formats import algorithm_label, domain_label, interval
 from landmark_rl.report.stats import holm, paired_comparison
 
 if TYPE_CHECKING:
@@ -65,10 +65,6 @@ def _best_baseline(means: dict[str, dict[int, float]]) -> str | None:
     return min(present, key=lambda b: sum(means[b].values()) / len(means[b]))
 
 
-def _by_run(results: Results, domain: str, entry: str) -> dict[int, float]:
-    return {s.run: float(s.mean_steps) for s in results.runs(domain, entry)}
-
-
 def beyond_table(results: Results) -> list[dict[str, Any]]:
     """One row per (domain, new entry, reference) with both present; Holm over all rows.
 
@@ -77,25 +73,19 @@ def beyond_table(results: Results) -> list[dict[str, Any]]:
     """
     rows: list[dict[str, Any]] = []
     for domain in results.domains:
-        windows = {b: _by_run(results, domain, b) for b in MEMORY_BASELINES}
+        windows = {b: results.by_run(domain, b) for b in MEMORY_BASELINES}
         best = _best_baseline(windows)
         for entry in NEW_ENTRIES:
-            mine = _by_run(results, domain, entry)
-            if not mine:
+            if not results.runs(domain, entry):
                 continue
             for ref in REFERENCES:
                 baseline = best if ref == BEST_MEMORY_BASELINE else ref
                 if baseline is None:
                     continue
-                theirs = (
-                    windows[baseline]
-                    if ref == BEST_MEMORY_BASELINE
-                    else _by_run(results, domain, baseline)
-                )
-                runs = sorted(set(mine) & set(theirs))
-                if len(runs) < 2:
+                mine, theirs = results.paired(domain, entry, baseline)
+                if len(mine) < 2:
                     continue
-                c = paired_comparison([mine[r] for r in runs], [theirs[r] for r in runs])
+                c = paired_comparison(mine, theirs)
                 rows.append(
                     {
                         "domain": domain,
@@ -123,7 +113,7 @@ def beyond_table(results: Results) -> list[dict[str, Any]]:
 def _label(entry: str) -> str:
     if entry == BEST_MEMORY_BASELINE:
         return "best memory baseline"
-    return ALGORITHM_LABELS.get(entry, entry)
+    return algorithm_label(entry)
 
 
 def _window_k(baseline: str) -> str:
@@ -131,13 +121,8 @@ def _window_k(baseline: str) -> str:
 
 
 def _ratio_text(row: dict[str, Any]) -> str:
-    r = row["ratio"]
     mark = {"faster": " ✓", "slower": " ✗"}.get(row["verdict"], "")
-
-    def num(x: float | None) -> str:
-        return "–" if x is None else f"{x:.2f}"
-
-    return f"{num(r['mean'])} [{num(r['ci_low'])}, {num(r['ci_high'])}]{mark}"
+    return interval(row["ratio"], 2, bracket=True) + mark
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -165,7 +150,7 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         entries = [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
         lines += [
             "",
-            f"### {DOMAIN_LABELS.get(domain, domain)}",
+            f"### {domain_label(domain)}",
             "",
             "| entry | n | " + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
             "|---|---:|" + "---:|" * len(refs),
@@ -187,9 +172,7 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
             by_ref: dict[str, list[str]] = {}
             for r in mine:
                 if r["verdict"] == verdict:
-                    by_ref.setdefault(r["reference"], []).append(
-                        DOMAIN_LABELS.get(r["domain"], r["domain"])
-                    )
+                    by_ref.setdefault(r["reference"], []).append(domain_label(r["domain"]))
             for ref, domains in by_ref.items():
                 parts.append(f"{verdict} than {_label(ref)} on {', '.join(domains)}")
         rest = sum(r["verdict"] == "no difference shown" for r in mine)

@@ -25,15 +25,12 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy.stats import bootstrap
 
-from landmark_rl.experiments import cpu_pass as cpu
-from landmark_rl.experiments.store import iter_records, load_truth
 from landmark_rl.model import DomainTruth
 from landmark_rl.report.canvas import (
     COLOURS,
@@ -44,16 +41,29 @@ from landmark_rl.report.canvas import (
     subplots,
 )
 from landmark_rl.report.claim_rules import NOT_COMPUTABLE
-from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
+from landmark_rl.report.data import (
+    AUTOMATIC,
+    CPU_PARTS,
+    DDCF,
+    MDD,
+    ORACLE_KEYS,
+    WORK_SHOWN,
+    DiscoveryRun,
+    SweepData,
+)
+from landmark_rl.report.formats import (
+    algorithm_label,
+    domain_label,
+    interval,
+    method_label,
+    percent,
+    value,
+)
 from landmark_rl.report.stats import paired_comparison
 
-MDD, DDCF = "sarsa_landmark_mdd", "sarsa_landmark_ddcf"
-AUTOMATIC = (MDD, DDCF)
 CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 9999
 BOOTSTRAP_SEED = 20190101
-#: Work counts shown beside the seconds (``experiments.cpu_pass.WORK_FIELDS``).
-WORK_SHOWN = ("dd_instance_terms", "dd_bag_terms", "distance_entries_changed")
 NOT_DISTINGUISHABLE = "not distinguishable"
 #: A domain's CPU outcome when the CPU pass's two independent passes give different outcomes.
 NOT_STABLE = "not stable between runs"
@@ -105,112 +115,6 @@ def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable, n: int) -> 
             low = float(result.confidence_interval.low)
             high = float(result.confidence_interval.high)
     return {"mean": float(point), "ci_low": low, "ci_high": high, "n": n}
-
-
-# ----------------------------------------------------------------------------- collection
-
-
-@dataclass
-class DiscoveryRun:
-    """What the diagnostics use of one stored MDD/DDCF run."""
-
-    domain: str
-    algorithm: str
-    run: int
-    mean_steps: float
-    oracle: dict[str, float] = field(default_factory=dict)
-    landmarks: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    landmark_episodes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-    in_sweep_seconds: float = math.nan
-    work: dict[str, float] = field(default_factory=dict)
-
-
-ORACLE_KEYS = {
-    "identified_from_start": "oracle_identified_steps",
-    "clean_from_start": "oracle_clean_steps",
-    "truth_from_start": "oracle_truth_steps",
-}
-
-
-#: The CPU split of a sweep: timing keys of the stored runs summed, by what they measure.
-CPU_PARTS = {
-    "learning": "learning_cpu_seconds",
-    "identification": "identification_cpu_seconds",
-    "oracles": "oracle_cpu_seconds",
-}
-
-
-def collect_discovery_runs(spec_dir: str | Path) -> list[DiscoveryRun]:
-    """Every intact MDD/DDCF run of a spec directory."""
-    return collect_store(spec_dir)[0]
-
-
-def collect_store(spec_dir: str | Path) -> tuple[list[DiscoveryRun], dict[str, Any]]:
-    """One pass over the stored runs: the MDD/DDCF runs and the sweep's CPU split.
-
-    An oracle a run did not compute because it *is* the run of another entry of the same
-    (domain, run index) under common random numbers (``oracle_sources`` in the run's metadata,
-    ``experiments.worker.shared_oracle_entries``) is read from that entry's stored run.
-    """
-    out = []
-    sources: list[tuple[DiscoveryRun, dict[str, str]]] = []
-    mean_steps: dict[tuple[str, str, int], float] = {}
-    totals = dict.fromkeys((*CPU_PARTS, "other", "total"), 0.0)
-    for address, record in iter_records(spec_dir):
-        data, timing = record.data, record.timing
-        steps = np.asarray(data["steps"])
-        mean = float(steps.mean()) if len(steps) else math.nan
-        mean_steps[(address.domain, address.algorithm, address.run)] = mean
-        parts = {k: float(timing.get(key, 0.0) or 0.0) for k, key in CPU_PARTS.items()}
-        run_cpu = float(timing.get("run_cpu_seconds", 0.0) or 0.0)
-        for k, v in parts.items():
-            totals[k] += v
-        # The run's process CPU beyond learning and identification (warm-up, records).
-        totals["other"] += max(0.0, run_cpu - parts["learning"] - parts["identification"])
-        totals["total"] += run_cpu + parts["oracles"]
-        if address.algorithm not in AUTOMATIC:
-            continue
-        oracle = {
-            name: float(np.asarray(data[key]).mean())
-            for name, key in ORACLE_KEYS.items()
-            if key in data and np.asarray(data[key]).size
-        }
-        work = {
-            name: float(data[f"discovery_{name}"])
-            for name in WORK_SHOWN
-            if f"discovery_{name}" in data
-        }
-        run = DiscoveryRun(
-            domain=address.domain,
-            algorithm=address.algorithm,
-            run=address.run,
-            mean_steps=mean,
-            oracle=oracle,
-            landmarks=np.asarray(data.get("landmarks", ()), dtype=np.int64),
-            landmark_episodes=np.asarray(data.get("landmark_episodes", ()), dtype=np.int64),
-            in_sweep_seconds=float(timing.get("identification_cpu_seconds", math.nan)),
-            work=work,
-        )
-        meta_sources = record.meta.get("oracle_sources") if isinstance(record.meta, dict) else None
-        if isinstance(meta_sources, dict):
-            sources.append((run, meta_sources))
-        out.append(run)
-    names = {key: name for name, key in ORACLE_KEYS.items()}
-    for run, shared in sources:
-        for key, entry in shared.items():
-            value = mean_steps.get((run.domain, str(entry), run.run))
-            if key in names and value is not None:
-                run.oracle[names[key]] = value
-    out.sort(key=lambda r: (r.domain, r.algorithm, r.run))
-    total = totals["total"]
-    split = {
-        "seconds": totals,
-        "fractions": {k: (v / total if total > 0 else None) for k, v in totals.items()},
-        "note": "process CPU seconds summed over the stored runs (sweep only: the CPU pass and "
-        "the report are not included); other = a run's CPU beyond learning and identification "
-        "(kernel warm-up, building the record)",
-    }
-    return out, split
 
 
 def _truth(truth: Mapping[str, DomainTruth], domain: str) -> np.ndarray | None:
@@ -387,13 +291,13 @@ def paired_ratio(numerator: np.ndarray, denominator: np.ndarray) -> dict[str, An
     b = np.asarray(denominator, dtype=np.float64)
     if len(a) == 0 or len(b) == 0 or not np.nansum(b) > 0:
         return {"mean": None, "ci_low": None, "ci_high": None, "n": min(len(a), len(b))}
-    interval = paired_comparison(a, b).ratio
+    ratio = paired_comparison(a, b).ratio
     return {
-        "mean": _finite(interval.mean),
-        "ci_low": _finite(interval.low),
-        "ci_high": _finite(interval.high),
-        "ci_method": interval.method,
-        "n": interval.n,
+        "mean": _finite(ratio.mean),
+        "ci_low": _finite(ratio.low),
+        "ci_high": _finite(ratio.high),
+        "ci_method": ratio.method,
+        "n": ratio.n,
     }
 
 
@@ -505,15 +409,13 @@ def replace_claim(claims: list[dict[str, Any]], claim: dict[str, Any]) -> list[d
 # ----------------------------------------------------------------------------- assembly
 
 
-def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any]:
+def build_diagnostics(sweep: SweepData) -> dict[str, Any]:
     """The report's diagnostics content: oracle table, timeline, CPU table (JSON-able)."""
-    runs, split = collect_store(spec_dir)
-    measured = cpu.load(spec_dir)
-    truth = load_truth(spec_dir)
+    runs, measured, domains = sweep.discovery_runs, sweep.cpu_pass, list(sweep.results.domains)
     return {
-        "cpu_split": split,
-        "oracle": oracle_table(runs, domains, truth),
-        "identification_timeline": identification_timeline(runs, domains, truth),
+        "cpu_split": sweep.cpu_split,
+        "oracle": oracle_table(runs, domains, sweep.truth),
+        "identification_timeline": identification_timeline(runs, domains, sweep.truth),
         "identification_cpu": cpu_table(runs, domains, measured),
         "cpu_pass": None
         if measured is None
@@ -528,23 +430,6 @@ def build_diagnostics(spec_dir: str | Path, domains: list[str]) -> dict[str, Any
 
 
 # ----------------------------------------------------------------------------- markdown
-
-
-def _interval(d: dict[str, Any] | None, digits: int = 1) -> str:
-    if not d or d.get("mean") is None:
-        return "–"
-    text = f"{d['mean']:.{digits}f}"
-    if d.get("ci_low") is not None and d.get("ci_high") is not None:
-        text += f" [{d['ci_low']:.{digits}f}, {d['ci_high']:.{digits}f}]"
-    return text
-
-
-def _dl(domain: str) -> str:
-    return DOMAIN_LABELS.get(domain, domain)
-
-
-def _method(algorithm: str) -> str:
-    return "MDD" if algorithm == MDD else "DDCF" if algorithm == DDCF else algorithm
 
 
 def render_markdown(content: dict[str, Any]) -> list[str]:
@@ -577,13 +462,14 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
                     f"(of {row['ground_truth_landmarks']})"
                 )
             lines.append(
-                f"| {_dl(row['domain'])} | {_method(row['algorithm'])} | {row['n']} | "
-                f"{_interval(row['identified_run'])} | "
-                f"{_interval(row['identified_from_start'])} | "
-                f"{_interval(row['clean_from_start'])} | {_interval(row['truth_from_start'])} | "
-                f"{_interval(row['false_landmark_cost'])} | "
-                f"{_interval(row['false_landmark_cost_from_start'])} | "
-                f"{_interval(row['online_cost'])} | {counts} |"
+                f"| {domain_label(row['domain'])} | {method_label(row['algorithm'])} | "
+                f"{row['n']} | {interval(row['identified_run'], 1)} | "
+                f"{interval(row['identified_from_start'], 1)} | "
+                f"{interval(row['clean_from_start'], 1)} | "
+                f"{interval(row['truth_from_start'], 1)} | "
+                f"{interval(row['false_landmark_cost'], 1)} | "
+                f"{interval(row['false_landmark_cost_from_start'], 1)} | "
+                f"{interval(row['online_cost'], 1)} | {counts} |"
             )
     timeline = content.get("identification_timeline") or []
     if timeline:
@@ -600,9 +486,10 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
         ]
         for row in timeline:
             lines.append(
-                f"| {_dl(row['domain'])} | {_method(row['algorithm'])} | {len(row['true'])} | "
-                f"{_fmt(row['median_episode_true'])} | {len(row['false'])} | "
-                f"{_fmt(row['median_episode_false'])} |"
+                f"| {domain_label(row['domain'])} | {method_label(row['algorithm'])} | "
+                f"{len(row['true'])} | "
+                f"{value(row['median_episode_true'])} | {len(row['false'])} | "
+                f"{value(row['median_episode_false'])} |"
             )
     cpu = content.get("identification_cpu") or []
     if cpu:
@@ -634,22 +521,25 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
             "|---|---:|---:|---:|---|---|---:|---:|---|",
         ]
         for row in cpu:
-            work = ", ".join(_fmt(row["work_ratio"][name]) for name in WORK_SHOWN)
-            spread = f"{_pct(row.get('mdd_repeat_spread'))} / {_pct(row.get('ddcf_repeat_spread'))}"
+            work = ", ".join(value(row["work_ratio"][name]) for name in WORK_SHOWN)
+            spread = (
+                f"{percent(row.get('mdd_repeat_spread'))} / "
+                f"{percent(row.get('ddcf_repeat_spread'))}"
+            )
             lines.append(
-                f"| {_dl(row['domain'])} | {_interval(row['mdd_seconds'], 4)} | "
-                f"{_interval(row['ddcf_seconds'], 4)} | {_interval(row['ratio'], 2)} | "
+                f"| {domain_label(row['domain'])} | {interval(row['mdd_seconds'], 4)} | "
+                f"{interval(row['ddcf_seconds'], 4)} | {interval(row['ratio'], 2)} | "
                 f"**{row['outcome']}** | "
                 + (
                     "; ".join(
-                        f"{_interval(r, 2)}: {o}"
+                        f"{interval(r, 2)}: {o}"
                         for r, o in zip(row["pass_ratios"], row["pass_outcomes"], strict=True)
                     )
                     if row.get("pass_outcomes")
                     else "–"
                 )
-                + f" | {_fmt(row['mdd_in_sweep_seconds']['mean'], 4)} / "
-                f"{_fmt(row['ddcf_in_sweep_seconds']['mean'], 4)} | {spread} | {work} |"
+                + f" | {value(row['mdd_in_sweep_seconds']['mean'], 4)} / "
+                f"{value(row['ddcf_in_sweep_seconds']['mean'], 4)} | {spread} | {work} |"
             )
     lines += render_cpu_split(content.get("cpu_split"))
     return lines
@@ -670,20 +560,8 @@ def render_cpu_split(split: dict[str, Any] | None) -> list[str]:
         "|---|---:|---:|",
     ]
     for part in (*CPU_PARTS, "other", "total"):
-        lines.append(f"| {part} | {seconds[part]:.1f} | {_pct(fractions[part])} |")
+        lines.append(f"| {part} | {seconds[part]:.1f} | {percent(fractions[part])} |")
     return lines
-
-
-def _fmt(value: Any, digits: int = 2) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "–"
-    if isinstance(value, float):
-        return f"{value:.{digits}f}"
-    return str(value)
-
-
-def _pct(value: float | None) -> str:
-    return "–" if value is None else f"{100 * value:.0f}%"
 
 
 # ----------------------------------------------------------------------------- figures
@@ -725,11 +603,12 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylim(-0.8, max(len(row["runs"]) - 0.2, 0.2))
             ax.set_xlim(0, horizon if horizon else None)
-            ax.set_title(f"{ALGORITHM_LABELS.get(row['algorithm'], row['algorithm'])}")
+            ax.set_title(algorithm_label(row["algorithm"]))
             if row["true"] or row["false"]:
                 legend_under(ax)
-        fig.suptitle(f"Identification timeline: {_dl(domain)}")
-        out[f"Identification timeline: {_dl(domain)}"] = save(fig, directory, f"timeline_{domain}")
+        fig.suptitle(f"Identification timeline: {domain_label(domain)}")
+        name = f"Identification timeline: {domain_label(domain)}"
+        out[name] = save(fig, directory, f"timeline_{domain}")
     return out
 
 
@@ -760,13 +639,13 @@ def figure4_cpu_pass(content: dict[str, Any], directory: Path) -> list[str]:
             width,
             yerr=np.vstack([mean - low, high - mean]),
             capsize=3,
-            label=_method(algorithm),
+            label=method_label(algorithm),
             color=COLOURS[algorithm],
         )
     for i, row in enumerate(rows):
         ax.annotate(row["outcome"], (x[i], 0), xytext=(0, -2), textcoords="offset points",
                     ha="center", va="top", fontsize=7)  # fmt: skip
-    ax.set_xticks(x, [_dl(r["domain"]) for r in rows], rotation=20, ha="right")
+    ax.set_xticks(x, [domain_label(r["domain"]) for r in rows], rotation=20, ha="right")
     ax.tick_params(axis="x", pad=12)
     positive = [v for v in values if v > 0]
     if positive and max(positive) / min(positive) > LOG_RATIO:

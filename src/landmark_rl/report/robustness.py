@@ -25,7 +25,6 @@ map marked): the layouts' step counts differ by several times, and a ratio compa
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -36,15 +35,9 @@ from landmark_rl import paper
 from landmark_rl.domains.layout_pools import base_domain, parse_layout_name
 from landmark_rl.report import claim_rules
 from landmark_rl.report.canvas import legend_below, save, style, subplots
-from landmark_rl.report.results import (
-    DDCF,
-    LANDMARK,
-    MDD,
-    NO_LANDMARKS,
-    SARSA,
-    Results,
-    collect,
-)
+from landmark_rl.report.data import SweepData
+from landmark_rl.report.formats import number, percent
+from landmark_rl.report.results import DDCF, LANDMARK, MDD, NO_LANDMARKS, SARSA, Results
 from landmark_rl.report.stats import EQUIVALENCE_MARGIN, TIE_TOLERANCE, paired_comparison
 
 #: Automatic entries, both presets, in the order the tables list them.
@@ -68,28 +61,24 @@ def comparisons(algorithms: list[str]) -> list[tuple[str, str, str]]:
 
 
 def build(
-    spec_dir: str | Path,
-    headline: Results,
-    spec: Mapping[str, Any],
+    sweep: SweepData,
     *,
-    seeding: str = "common",
     margin: float = EQUIVALENCE_MARGIN,
     tie_tolerance: float = TIE_TOLERANCE,
 ) -> dict[str, Any] | None:
     """The section's content for report.json; ``None`` when the spec has no [layouts] runs.
 
     Args:
-        spec_dir: the spec directory (its ``layouts/`` runs are read).
-        headline: the committed maps' runs (the report's :class:`Results`).
-        spec: the normalised spec of the manifest (``layouts`` gives the runs per layout).
-        seeding, margin, tie_tolerance: as for the headline's claims (``build_report``).
+        sweep: the spec directory's data: its [layouts] runs against its committed maps' runs
+            (the spec's ``layouts`` gives the runs per layout).
+        margin, tie_tolerance: as for the headline's claims (``build_report``), with the
+            sweep's seeding.
     """
-    rules = {"seeding": seeding, "margin": margin, "tie_tolerance": tie_tolerance}
-    summaries = collect(spec_dir, layouts=True)
-    if not summaries:
+    rules = {"seeding": sweep.seeding, "margin": margin, "tie_tolerance": tie_tolerance}
+    layouts, headline = sweep.layouts, sweep.results
+    if not layouts.n_runs:
         return None
-    layouts = Results(summaries)
-    sections = spec.get("layouts") or {}
+    sections = sweep.spec.get("layouts") or {}
     by_domain: dict[str, list[str]] = {}
     for name in layouts.domains:
         by_domain.setdefault(base_domain(name), []).append(name)
@@ -97,8 +86,10 @@ def build(
     out = []
     for domain in domains:
         names = sorted(by_domain[domain], key=lambda n: (parse_layout_name(n) or ("", 0))[1])
-        found = max(s.run for s in summaries if base_domain(s.domain) == domain) + 1
-        runs = int(sections[domain][1]) if domain in sections else found
+        found = max(
+            s.run for name in names for a in layouts.algorithms for s in layouts.runs(name, a)
+        )
+        runs = int(sections[domain][1]) if domain in sections else found + 1
         out.append(_domain_section(domain, names, layouts, headline, runs, rules))
     return {
         "rule": (
@@ -113,19 +104,11 @@ def build(
     }
 
 
-def _values(results: Results, domain: str, algorithm: str, runs: int | None) -> np.ndarray:
-    cell = results.runs(domain, algorithm)
-    if runs is not None:
-        cell = [s for s in cell if s.run < runs]
-    return np.asarray([s.mean_steps for s in cell], dtype=np.float64)
-
-
 def _compare(
     results: Results, domain: str, treatment: str, reference: str, runs: int | None
 ) -> dict[str, Any] | None:
-    t = _values(results, domain, treatment, runs)
-    r = _values(results, domain, reference, runs)
-    if len(t) < 2 or len(t) != len(r):
+    t, r = results.paired(domain, treatment, reference, runs=runs)
+    if len(t) < 2:
         return None
     c = paired_comparison(t, r, n_resamples=RESAMPLES)
     return {
@@ -156,12 +139,7 @@ def _claims(
     """Verdict of every step claim that applies to ``domain``, judged on the runs of ``name``
     (a layout, or the committed map itself) as if they were the domain's."""
     source = claim_rules.PairedRuns(
-        {
-            (domain, a): {
-                s.run: s.mean_steps for s in results.runs(name, a) if runs is None or s.run < runs
-            }
-            for a in results.algorithms
-        },
+        {(domain, a): results.by_run(name, a, runs=runs) for a in results.algorithms},
         **rules,
     )
     out = {}
@@ -275,16 +253,6 @@ def _fraction(measured: Mapping[str, Mapping[str, Any]], sign: str) -> float | N
 # ----------------------------------------------------------------------------- markdown
 
 
-def _f(x: Any, digits: int = 2) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "–"
-    return f"{x:.{digits}f}"
-
-
-def _pct(x: Any) -> str:
-    return "–" if x is None else f"{100 * x:.0f}%"
-
-
 def render(section: Mapping[str, Any] | None) -> list[str]:
     """The report.md lines of the section (none when the spec has no [layouts] runs)."""
     if not section:
@@ -315,17 +283,22 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
         for e in dom["effects"]:
             q, qr, c = e["difference_quartiles"], e["ratio_quartiles"], e["committed"]
             committed = (
-                f"{_f(c['difference'], 1)} [{_f(c['difference_low'], 1)}, "
-                f"{_f(c['difference_high'], 1)}]"
+                f"{number(c['difference'], 1)} [{number(c['difference_low'], 1)}, "
+                f"{number(c['difference_high'], 1)}]"
                 if c
                 else "–"
             )
             lines.append(
                 f"| {e['treatment']} − {e['reference']} | {e['layouts']} | "
-                + (f"{_f(q['median'], 1)} [{_f(q['q1'], 1)}, {_f(q['q3'], 1)}]" if q else "–")
-                + f" | {_f(qr['median'] if qr else None)} | {_pct(e['fraction_below_0'])} | "
-                f"{_pct(e['fraction_contains_0'])} | {_pct(e['fraction_above_0'])} | "
-                f"{committed} | {_pct(e['committed_rank'])} |"
+                + (
+                    f"{number(q['median'], 1)} [{number(q['q1'], 1)}, {number(q['q3'], 1)}]"
+                    if q
+                    else "–"
+                )
+                + f" | {number(qr['median'] if qr else None, 2)} | "
+                f"{percent(e['fraction_below_0'])} | "
+                f"{percent(e['fraction_contains_0'])} | {percent(e['fraction_above_0'])} | "
+                f"{committed} | {percent(e['committed_rank'])} |"
             )
         if dom["claims"]:
             lines += [
@@ -340,7 +313,7 @@ def render(section: Mapping[str, Any] | None) -> list[str]:
             name = statements.get(c["id"], c["id"])
             lines.append(
                 f"| {name} | {c['layouts_holding']}/{c['layouts_judged']} "
-                f"({_pct(c['fraction_holding'])}) | {c['layouts_failing']} | "
+                f"({percent(c['fraction_holding'])}) | {c['layouts_failing']} | "
                 f"{c['layouts_inconclusive']} | {c['committed_verdict'] or '–'} | {typical} |"
             )
         lines.append("")
