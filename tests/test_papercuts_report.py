@@ -10,8 +10,9 @@ import pytest
 import test_report
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.report import continuous, robustness
-from landmark_rl.report.build import NO_DISCOVERY_NOTE, write_report
+from landmark_rl.report.build import write_report
 from landmark_rl.report.claim_rules import STEP_CLAIMS
+from landmark_rl.report.render import NO_DISCOVERY_NOTE
 
 NO_DISCOVERY_SPEC = test_report.SPEC.replace(
     '    "sarsa_landmark_mdd",\n    "sarsa_landmark_ddcf",\n', ""
