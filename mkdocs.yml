@@ -23,7 +23,12 @@ nav:
   - Map format: map-format.md
   - Continuous spaces: continuous.md
   - Experiments: experiments.md
-  - "Your experiments: seeds, compare, evaluate, logs": tools.md
+  - Your experiments:
+      - Overview: tools.md
+      - Many seeds: seeds.md
+      - Comparing runs: compare.md
+      - Saving and evaluating: evaluate.md
+      - Per-run logs: logs.md
   - Results schema: results-schema.md
   - Semantics: semantics.md
   - Paper map: paper-map.md

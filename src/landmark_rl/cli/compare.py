@@ -4,7 +4,7 @@ Each DIR is a sweep store's spec directory (``results/<hash>``), a directory bel
 or a domain's algorithm), a curve CSV of ``run --curve-out`` or a directory of them. The score of
 a run is its mean steps per episode (lower is better); the aggregates are rliable-style (IQM,
 performance profiles, probability of improvement) with stratified bootstrap intervals
-(:mod:`landmark_rl.report.compare`, docs/tools.md#compare).
+(:mod:`landmark_rl.report.compare`, docs/compare.md).
 """
 
 from __future__ import annotations

@@ -195,7 +195,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=nonempty,
         help="run every seed of LIST (0-9, 0,3,5 or 0-4,7; seed i as --seed i) and print the mean "
         "over seeds with bootstrap intervals; with --algorithm A,B,... each later algorithm is "
-        "compared with the first, paired by seed (docs/tools.md#seeds)",
+        "compared with the first, paired by seed (docs/seeds.md)",
     )
     parser.add_argument(
         "--save",
