@@ -13,8 +13,8 @@ every task the module gives, after normalising each task's scores (:data:`NORMAL
 each with a 95% *stratified* bootstrap interval: runs are resampled within each task (and within
 each entry) independently, by ``scipy.stats.bootstrap`` given one sample per (entry, task), the
 percentile interval. The ``rliable`` package computes the same quantities but does not import with
-the current ``arch`` (docs/decisions.md#compare-without-rliable). Runs that share a run index are also compared
-paired, per task, by :func:`landmark_rl.report.stats.paired_comparison`.
+the current ``arch`` (docs/decisions.md#compare-without-rliable). Runs that share a run index
+are also compared paired, per task, by :func:`landmark_rl.report.stats.paired_comparison`.
 """
 
 from __future__ import annotations
