@@ -518,3 +518,24 @@ def test_cpu_claim_without_rows_names_only_the_method_not_run():
     claim = cpu_claim([], None, ["sarsa_lambda", "sarsa_landmark_mdd"])
     assert claim["verdict"] == claim_rules.NOT_COMPUTABLE
     assert claim["missing_entries"] == ["sarsa_landmark_ddcf"]
+
+
+def test_learn_refuses_discovery_parameters_for_a_learner_that_identifies_none():
+    """As the command line's --discovery-preset: a preset given to Sarsa(λ) would be ignored."""
+    import landmark_rl as lrl
+
+    with pytest.raises(LandmarkRLError, match="sarsa_lambda identifies no landmarks"):
+        lrl.learn(
+            "zigzag",
+            "sarsa_lambda",
+            episodes=3,
+            discovery=lrl.discovery.DiscoveryParams.preset("history"),
+        )
+    # a learner that identifies online takes them
+    run = lrl.learn(
+        "zigzag",
+        "sarsa_landmark_ddcf",
+        episodes=3,
+        discovery=lrl.discovery.DiscoveryParams.preset("history"),
+    )
+    assert run.discovery is not None

@@ -805,6 +805,16 @@ def learn(
     params = LearningParams() if params is None else params
     if not isinstance(params, LearningParams):
         raise LandmarkRLError(f"params: expected LearningParams, got {type(params).__name__}")
+    beyond_entry = BEYOND_ALGORITHMS.get(algorithm)
+    identifies = algorithm in DISCOVERY_ALGORITHMS or (
+        beyond_entry is not None and beyond_entry.landmarks == "online"
+    )
+    if discovery is not None and not identifies:
+        # As the command line's --discovery-preset: parameters nothing would read are refused.
+        raise LandmarkRLError(
+            f"discovery: {algorithm} identifies no landmarks; discovery parameters apply to "
+            f"{', '.join(DISCOVERY_ALGORITHMS)} and the online learners beyond trace cutting"
+        )
     model, env, name = _resolve_target(target)
     if env is not None and _needs_model(algorithm, params) and is_tabular_env(env):
         # A tabular env (toy_text) carries its whole model: the learners that need one run on
