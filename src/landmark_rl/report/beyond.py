@@ -146,15 +146,8 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "by `make reproduce`; committed as docs/results/beyond_generated/report.md).",
     ]
     for domain in dict.fromkeys(row["domain"] for row in rows):
-        cells = {(r["entry"], r["reference"]): r for r in rows if r["domain"] == domain}
-        entries = [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
-        lines += [
-            "",
-            f"### {domain_label(domain)}",
-            "",
-            "| entry | n | " + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
-            "|---|---:|" + "---:|" * len(refs),
-        ]
+        cells, entries = _section_cells(rows, "domain", domain)
+        lines += _section_head(domain_label(domain), refs, n_column=True)
         for e in entries:
             n = max(cells[(e, r)]["n"] for r in refs if (e, r) in cells)
             row_cells = [_ratio_text(cells[(e, r)]) if (e, r) in cells else "–" for r in refs]
@@ -451,15 +444,9 @@ def render_generated_markdown(
         "power: read the counts with the ratios.",
     ]
     for set_name in dict.fromkeys(s["set"] for s in summary):
-        cells = {(s["entry"], s["reference"]): s for s in summary if s["set"] == set_name}
-        entries = [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
-        lines += [
-            "",
-            f"### {set_name} ({GENERATED_SETS.get(set_name, set_name)})",
-            "",
-            "| entry | " + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
-            "|---|" + "---:|" * len(refs),
-        ]
+        cells, entries = _section_cells(summary, "set", set_name)
+        title = f"{set_name} ({GENERATED_SETS.get(set_name, set_name)})"
+        lines += _section_head(title, refs, n_column=False)
         for e in entries:
             row_cells = []
             for r in refs:
@@ -522,3 +509,21 @@ def render_generated_markdown(
                 "runs per map (docs/semantics.md#beyond-trace-cutting).",
             ]
     return lines
+
+
+def _section_cells(rows: list[dict[str, Any]], key: str, value: str) -> tuple[dict, list[str]]:
+    """The (entry, reference) cells of one domain or map set, and the new entries among them."""
+    cells = {(r["entry"], r["reference"]): r for r in rows if r[key] == value}
+    return cells, [e for e in NEW_ENTRIES if any(k[0] == e for k in cells)]
+
+
+def _section_head(title: str, refs: list[str], n_column: bool) -> list[str]:
+    """A domain's or map set's heading and table header, one column per reference."""
+    n_head, n_rule = ("n | ", "---:|") if n_column else ("", "")
+    return [
+        "",
+        f"### {title}",
+        "",
+        "| entry | " + n_head + " | ".join(f"/ {_label(r)}" for r in refs) + " |",
+        "|---|" + n_rule + "---:|" * len(refs),
+    ]
