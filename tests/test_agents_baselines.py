@@ -24,27 +24,7 @@ from landmark_rl.cli import main
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import FinitePOMDP
-
-
-def slow_goal_pomdp(seed: int, n_states=7, n_actions=3, n_obs=4) -> FinitePOMDP:
-    """A small POMDP whose goal is rare (long episodes), with stochastic observations."""
-    rs = np.random.default_rng(seed)
-    A, S, O = n_actions, n_states, n_obs
-    T = rs.random((A, S, S)) + 0.05
-    T[:, :, S - 1] = 0.004 * rs.random((A, S))
-    T[:, S - 1, :] = 0.0
-    T[:, S - 1, S - 1] = 1.0
-    T /= T.sum(axis=2, keepdims=True)
-    Ob = rs.random((A, S, O)) * (rs.random((A, S, O)) < 0.7) + 1e-3
-    Ob /= Ob.sum(axis=2, keepdims=True)
-    R = np.zeros((A, S, S))
-    R[:, :, S - 1] = 1.0
-    R[0, :, :] += rs.choice([0.0, -0.01], size=(S, S))
-    terminal = np.zeros(S, dtype=bool)
-    terminal[S - 1] = True
-    start = rs.random(S) + 0.1
-    start[S - 1] = 0.0
-    return FinitePOMDP(T, Ob, R, start / start.sum(), terminal, name=f"slow{seed}")
+from test_agents_exact import slow_goal_pomdp
 
 
 def window_kernel_run(model, params, epsilons, seed, rows=2, kernel=None):

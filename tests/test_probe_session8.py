@@ -21,6 +21,7 @@ from landmark_rl.domains import gym_tabular, load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.report import claim_rules
 from landmark_rl.targets import parse_generate, spec_domain
+from test_spec_targets import TINY_POMDP
 
 _EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -273,23 +274,10 @@ def test_unwritable_output_names_the_file_asked_for(tmp_path):
     assert error.value.filename == "/proc/probe_session8.txt"
 
 
-_CHAIN = """discount: 0.9
-values: reward
-states: 3
-actions: 2
-observations: 2
-start: 1.0 0.0 0.0
-T: 0 : 0 : 1 1.0
-T: 0 : 1 : 2 1.0
-T: 0 : 2 : 2 1.0
-T: 1 : 0 : 0 1.0
-T: 1 : 1 : 1 1.0
-T: 1 : 2 : 2 1.0
-O: * : 0 : 0 1.0
-O: * : 1 : 0 1.0
-O: * : 2 : 1 1.0
-R: 0 : 1 : 2 : * 1.0
-"""
+#: The three-state chain of the spec tests as a classic file: no terminal or goal header lines.
+_CHAIN = "".join(
+    line for line in TINY_POMDP.splitlines(keepends=True) if not line.startswith("# landmark-rl")
+)
 
 
 def test_saved_pomdp_result_is_evaluated_with_the_episode_ends_it_learned_with(

@@ -2,8 +2,10 @@
 
 :class:`FinitePOMDPEnv` exposes the model's observations and actions as ``Discrete`` spaces and
 hides the state (it is in ``info["state"]``, for analysis only). It samples with
-:func:`landmark_rl.model.sample_row` on ``model.kernel_arrays`` using ``self.np_random``, in the
-order the compiled kernels use, so a seeded environment consumes randomness exactly like them:
+:func:`landmark_rl.model.sample_start` and :func:`landmark_rl.model.sample_step` (the plain-Python
+episode start and step of the reference learners) on ``model.kernel_arrays`` using
+``self.np_random``, in the order the compiled kernels use, so a seeded environment consumes
+randomness exactly like them:
 
 * ``reset``: the start state (one draw unless a single start state), then the first observation
   from ``observations[0, s0]`` (one draw unless a single possible observation);
@@ -32,7 +34,7 @@ from gymnasium.envs.registration import register, registry
 from landmark_rl import figures
 from landmark_rl.domains import GYM_IDS, load_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, sample_row
+from landmark_rl.model import FinitePOMDP, sample_start, sample_step
 
 #: The step limit of the registered domains (docs/semantics.md#learning: at most 5000 steps per
 #: episode).
@@ -92,7 +94,6 @@ class FinitePOMDPEnv(gymnasium.Env):
         self.observation_space = spaces.Discrete(model.n_observations)
         self.action_space = spaces.Discrete(model.n_actions)
         self._arrays = model.kernel_arrays
-        self._start_ptr = np.array([0, len(self._arrays.start_states)], dtype=np.int64)
         self.state: int | None = None
         self.last_observation: int | None = None
         self._done = False
@@ -110,9 +111,7 @@ class FinitePOMDPEnv(gymnasium.Env):
             ``(observation, {"state": s0})``.
         """
         super().reset(seed=seed)
-        ka, rng = self._arrays, self.np_random
-        state = int(ka.start_states[sample_row(rng, self._start_ptr, ka.start_cum, 0)])
-        observation = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, state)])
+        state, observation = sample_start(self.np_random, self._arrays)
         self.state, self.last_observation, self._done = state, observation, False
         return observation, {"state": state}
 
@@ -141,17 +140,10 @@ class FinitePOMDPEnv(gymnasium.Env):
             ) from None
         if not 0 <= a < self.model.n_actions:
             raise LandmarkRLError(f"action {a} is out of range 0..{self.model.n_actions - 1}")
-        ka, rng, s = self._arrays, self.np_random, self.state
-        n_actions = ka.n_actions
-        k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_actions + a)
-        s2 = int(ka.trans_next[k])
-        observation = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_actions + a)])
-        if ka.reward_sao.size:
-            reward = float(ka.reward_sao[a, s, s2, observation])
-        else:
-            reward = float(ka.trans_reward[k])
-        terminated = bool(ka.terminal[s2])
-        success = bool(ka.goal[s2])
+        s2, observation, reward, terminated = sample_step(
+            self.np_random, self._arrays, self.state, a
+        )
+        success = bool(self._arrays.goal[s2])
         self.state, self.last_observation, self._done = s2, observation, terminated
         return observation, reward, terminated, False, {"state": s2, "success": success}
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from landmark_rl.model import FinitePOMDP, sample_row
+from landmark_rl.model import FinitePOMDP, sample_start, sample_step
 
 
 def _select(rng: np.random.Generator, row: list[float], epsilon: float) -> int:
@@ -54,12 +54,11 @@ def reference_beyond_run(
     """
     used = set() if used is None else used
     ka = model.kernel_arrays
-    n_o, n_a = model.n_observations, model.n_actions
+    n_o = model.n_observations
     is_landmark = [bool(x) for x in landmark]
     slots = [int(x) for x in slot_of]
     potential = [float(x) for x in phi]
     table = [[float(x) for x in row] for row in np.asarray(q)]
-    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
     n = len(epsilons)
     steps = np.zeros(n, dtype=np.int64)
     returns = np.zeros(n, dtype=np.float64)
@@ -76,8 +75,7 @@ def reference_beyond_run(
     for episode in range(n):
         epsilon = float(epsilons[episode])
         trace: dict[tuple[int, int], float] = {}
-        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
-        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        s, o = sample_start(rng, ka)
         m = slots[o] if is_landmark[o] else 0  # slot of the last landmark seen (0: none)
         key = key_of(o, m)
         a = _select(rng, table[key], epsilon)
@@ -85,18 +83,10 @@ def reference_beyond_run(
         seen = [o]
         t, total = 0, 0.0
         while True:
-            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_a + a)
-            s2 = int(ka.trans_next[k])
-            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_a + a)])
-            r = (
-                float(ka.reward_sao[a, s, s2, o2])
-                if ka.reward_sao.size
-                else float(ka.trans_reward[k])
-            )
+            s2, o2, r, done = sample_step(rng, ka, s, a)
             total += r
             t += 1
             seen.append(o2)
-            done = bool(model.terminal[s2])
             if done:
                 # The terminal's value and potential are 0: F = 0 - Φ(current).
                 delta = r - potential[m] - table[key][a]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK, LearningParams
-from landmark_rl.model import FinitePOMDP, sample_row
+from landmark_rl.model import FinitePOMDP, sample_start, sample_step
 
 
 class TabularSarsa:
@@ -123,7 +123,6 @@ def reference_run(
     n_actions = model.n_actions
     goal = model.goal
     learner = TabularSarsa(model.n_observations, n_actions, rule, params, landmark, q)
-    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
     n = len(epsilons)
     steps = np.zeros(n, dtype=np.int64)
     returns = np.zeros(n, dtype=np.float64)
@@ -131,21 +130,13 @@ def reference_run(
     for episode in range(n):
         epsilon = float(epsilons[episode])
         learner.start_episode()
-        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
-        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        s, o = sample_start(rng, ka)
         a = learner.select_action(rng, o, epsilon)
         t, total = 0, 0.0
         while True:
-            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_actions + a)
-            s2 = int(ka.trans_next[k])
-            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_actions + a)])
-            if ka.reward_sao.size:
-                r = float(ka.reward_sao[a, s, s2, o2])
-            else:
-                r = float(ka.trans_reward[k])
+            s2, o2, r, done = sample_step(rng, ka, s, a)
             total += r
             t += 1
-            done = bool(model.terminal[s2])
             a2 = 0 if done else learner.select_action(rng, o2, epsilon)
             learner.update(o, a, r, o2, a2, done)
             if done:
@@ -205,7 +196,6 @@ def reference_window_run(
     ka = model.kernel_arrays
     n_actions = model.n_actions
     learner = WindowSarsa(n_actions, params)
-    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
     n = len(epsilons)
     steps = np.zeros(n, dtype=np.int64)
     returns = np.zeros(n, dtype=np.float64)
@@ -213,24 +203,16 @@ def reference_window_run(
     for episode in range(n):
         epsilon = float(epsilons[episode])
         learner.start_episode()
-        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
-        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        s, o = sample_start(rng, ka)
         seen_o: list[int] = [o]
         seen_a: list[int] = []
         h = learner.row(seen_o, seen_a)
         a = learner.select_action(rng, h, epsilon)
         t, total = 0, 0.0
         while True:
-            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * n_actions + a)
-            s2 = int(ka.trans_next[k])
-            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * n_actions + a)])
-            if ka.reward_sao.size:
-                r = float(ka.reward_sao[a, s, s2, o2])
-            else:
-                r = float(ka.trans_reward[k])
+            s2, o2, r, done = sample_step(rng, ka, s, a)
             total += r
             t += 1
-            done = bool(model.terminal[s2])
             h2 = 0
             if not done:
                 seen_o.append(o2)
@@ -270,7 +252,6 @@ def reference_qmdp_run(
         emit[(int(s2) * A + int(a), int(o))] = float(p)
     q = [[float(x) for x in row] for row in np.asarray(q_star)]
     start = [float(x) for x in model.start]
-    start_ptr = np.array([0, len(ka.start_states)], dtype=np.int64)
     n = len(epsilons)
     steps = np.zeros(n, dtype=np.int64)
     returns = np.zeros(n, dtype=np.float64)
@@ -278,8 +259,7 @@ def reference_qmdp_run(
     chooser = TabularSarsa(1, A, RULE_SARSA_LAMBDA, LearningParams(), np.zeros(1, dtype=bool))
     for episode in range(n):
         epsilon = float(epsilons[episode])
-        s = int(ka.start_states[sample_row(rng, start_ptr, ka.start_cum, 0)])
-        o = int(ka.init_obs_id[sample_row(rng, ka.init_obs_ptr, ka.init_obs_cum, s)])
+        s, o = sample_start(rng, ka)
         belief = [start[x] * emit.get((x * A, o), 0.0) for x in range(S)]
         total = sum(belief)
         belief = [b / total for b in belief]
@@ -292,17 +272,10 @@ def reference_qmdp_run(
                         values[a] += belief[x] * q[x][a]
             chooser.q = values  # ε-greedy with the kernels' draws, on the QMDP values
             a = chooser.select_action(rng, 0, epsilon)
-            k = sample_row(rng, ka.trans_ptr, ka.trans_cum, s * A + a)
-            s2 = int(ka.trans_next[k])
-            o2 = int(ka.obs_id[sample_row(rng, ka.obs_ptr, ka.obs_cum, s2 * A + a)])
-            r = (
-                float(ka.reward_sao[a, s, s2, o2])
-                if ka.reward_sao.size
-                else float(ka.trans_reward[k])
-            )
+            s2, o2, r, done = sample_step(rng, ka, s, a)
             ret += r
             t += 1
-            if model.terminal[s2]:
+            if done:
                 success[episode] = bool(model.goal[s2])
                 break
             if t >= max_steps:

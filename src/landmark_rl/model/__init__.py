@@ -5,11 +5,18 @@
 * :mod:`~landmark_rl.model.truth` — its ground truth as plain data (:class:`DomainTruth`) and its
   fingerprint;
 * :mod:`~landmark_rl.model.kernel_layout` — :class:`KernelArrays` for compiled code and the
-  sampling protocol :func:`sample_row`;
+  sampling protocol :func:`sample_row`, with the plain-Python episode start and environment step
+  (:func:`sample_start`, :func:`sample_step`);
 * :mod:`~landmark_rl.model.layout` — :class:`GridLayout`, where a grid world's states are.
 """
 
-from landmark_rl.model.kernel_layout import KernelArrays, kernel_arrays, sample_row
+from landmark_rl.model.kernel_layout import (
+    KernelArrays,
+    kernel_arrays,
+    sample_row,
+    sample_start,
+    sample_step,
+)
 from landmark_rl.model.layout import GridLayout
 from landmark_rl.model.pomdp import FinitePOMDP, observation_adjacency
 from landmark_rl.model.sparse import (
@@ -32,4 +39,6 @@ __all__ = [
     "kernel_arrays",
     "observation_adjacency",
     "sample_row",
+    "sample_start",
+    "sample_step",
 ]

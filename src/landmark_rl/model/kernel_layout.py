@@ -118,3 +118,36 @@ def sample_row(rng: np.random.Generator, ptr: np.ndarray, cum: np.ndarray, row: 
         if u < cum[k]:
             return k
     return hi - 1
+
+
+def sample_start(rng: np.random.Generator, arrays: KernelArrays) -> tuple[int, int]:
+    """An episode's start in plain Python: the start state s_0, then the first observation o_0.
+
+    The draws of the compiled kernels' ``start_episode`` (:mod:`landmark_rl.agents.kernels`);
+    the plain-Python references and the Gymnasium wrapper start their episodes here.
+    """
+    start_ptr = np.array([0, len(arrays.start_states)], dtype=np.int64)
+    s = int(arrays.start_states[sample_row(rng, start_ptr, arrays.start_cum, 0)])
+    o = int(arrays.init_obs_id[sample_row(rng, arrays.init_obs_ptr, arrays.init_obs_cum, s)])
+    return s, o
+
+
+def sample_step(
+    rng: np.random.Generator, arrays: KernelArrays, s: int, a: int
+) -> tuple[int, int, float, bool]:
+    """One environment step in plain Python: ``(s', o', reward, s' terminal?)`` for ``a`` in ``s``.
+
+    The successor state is drawn first, then the observation (:func:`sample_row` each); the
+    reward is R(s, a, s', o') when rewards depend on the observation, else R(s, a, s'). The
+    compiled kernels' ``env_step`` (:mod:`landmark_rl.agents.kernels`) makes the same draws and
+    look-ups; tests/test_env_step.py ties the two bit for bit on every paper domain.
+    """
+    n_actions = arrays.n_actions
+    k = sample_row(rng, arrays.trans_ptr, arrays.trans_cum, s * n_actions + a)
+    s2 = int(arrays.trans_next[k])
+    o2 = int(arrays.obs_id[sample_row(rng, arrays.obs_ptr, arrays.obs_cum, s2 * n_actions + a)])
+    if arrays.reward_sao.size:
+        r = float(arrays.reward_sao[a, s, s2, o2])
+    else:
+        r = float(arrays.trans_reward[k])
+    return s2, o2, r, bool(arrays.terminal[s2])
