@@ -15,19 +15,13 @@ from __future__ import annotations
 
 from numba import njit
 
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.step import (
+    advance,
     batch_outputs,
-    env_step,
-    explores,
+    epsilon_greedy,
     sim_arrays,
     start_episode,
 )
-from landmark_rl.agents.kernels import explore_action as _explore_action
-from landmark_rl.agents.kernels import greedy_action as _greedy_action
-
-# The kernels' own action helpers, compiled again to be inlined: one source, no call per step.
-explore_action = njit(cache=True, inline="always")(_explore_action.py_func)
-greedy_action = njit(cache=True, inline="always")(_greedy_action.py_func)
 
 
 @njit(cache=True)
@@ -48,32 +42,23 @@ def floor_kernel(  # pragma: no cover - compiled
 ):
     """The learning kernels' episodes on the fixed Q table ``q`` (not modified)."""
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
-    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
-        reward, n_obs = sim_arrays(env)  # fmt: skip
+    sim = sim_arrays(env)
+    n_actions = env.n_actions
     t = 0
     for episode in range(epsilons.shape[0]):
         epsilon = epsilons[episode]
         s, o = start_episode(rng, env, start_ptr)
-        if explores(rng, epsilon):
-            a = explore_action(rng, n_actions)
-        else:
-            a = greedy_action(rng, q, o, n_actions)
+        a = epsilon_greedy(rng, q, o, n_actions, epsilon)
         t = 0
         total = 0.0
         while True:
-            s2, o2, r, is_done = env_step(
-                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
-                obs_cum, terminal, reward, n_obs,
-            )  # fmt: skip
+            s2, o2, r, is_done = advance(rng, sim, s, a)
             total += r
             t += 1
             if is_done:
                 success[episode] = env.goal[s2]
                 break
-            if explores(rng, epsilon):
-                a2 = explore_action(rng, n_actions)
-            else:
-                a2 = greedy_action(rng, q, o2, n_actions)
+            a2 = epsilon_greedy(rng, q, o2, n_actions, epsilon)
             if t >= max_steps:
                 break
             s = s2

@@ -26,19 +26,14 @@ import time
 import numpy as np
 from numba import njit
 
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.step import (
+    advance,
     batch_outputs,
-    env_step,
-    explores,
+    epsilon_greedy,
     sim_arrays,
     start_episode,
     trace_decay,
 )
-from landmark_rl.agents.kernels import explore_action as _explore_action
-from landmark_rl.agents.kernels import greedy_action as _greedy_action
-
-explore_action = njit(cache=True, inline="always")(_explore_action.py_func)
-greedy_action = njit(cache=True, inline="always")(_greedy_action.py_func)
 
 
 @njit(cache=True)
@@ -51,8 +46,8 @@ def counting_kernel(  # pragma: no cover - compiled
     ``changed``: those that change the Q value they add to.
     """
     steps, _, _, start_ptr = batch_outputs(env, epsilons.shape[0])
-    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
-        reward, n_obs = sim_arrays(env)  # fmt: skip
+    sim = sim_arrays(env)
+    n_actions = env.n_actions
     landmark_rule, decay = trace_decay(rule, gamma, lam)
     n_pairs = q.shape[0]
     trace = np.zeros(n_pairs, dtype=np.float64)
@@ -68,26 +63,17 @@ def counting_kernel(  # pragma: no cover - compiled
             is_live[live[i]] = False
         n_live = 0
         s, o = start_episode(rng, env, start_ptr)
-        if explores(rng, epsilon):
-            a = explore_action(rng, n_actions)
-        else:
-            a = greedy_action(rng, q, o, n_actions)
+        a = epsilon_greedy(rng, q, o, n_actions, epsilon)
         t = 0
         while True:
-            s2, o2, r, is_done = env_step(
-                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
-                obs_cum, terminal, reward, n_obs,
-            )  # fmt: skip
+            s2, o2, r, is_done = advance(rng, sim, s, a)
             t += 1
             pair = o * n_actions + a
             a2 = 0
             if is_done:
                 delta = r - q[pair]
             else:
-                if explores(rng, epsilon):
-                    a2 = explore_action(rng, n_actions)
-                else:
-                    a2 = greedy_action(rng, q, o2, n_actions)
+                a2 = epsilon_greedy(rng, q, o2, n_actions, epsilon)
                 delta = r + gamma * q[o2 * n_actions + a2] - q[pair]
             if landmark_rule and landmark[o]:
                 for i in range(n_live):

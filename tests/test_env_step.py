@@ -1,8 +1,10 @@
 """The two environment steps, bit for bit: the compiled one of the kernels and the plain-Python one.
 
-The compiled kernels start and step episodes with :func:`landmark_rl.agents.kernels.start_episode`
-and :func:`~landmark_rl.agents.kernels.env_step`; the plain-Python references and the Gymnasium
-wrapper with :func:`landmark_rl.model.sample_start` and :func:`~landmark_rl.model.sample_step`.
+The compiled learners start and step episodes with the inlined helpers of
+:mod:`landmark_rl.agents.step` (``start_episode``, ``advance``), the Sarsa kernels with those of
+:mod:`landmark_rl.agents.kernels` (``start_episode``, ``env_step``); the plain-Python references
+and the Gymnasium wrapper with :func:`landmark_rl.model.sample_start` and
+:func:`~landmark_rl.model.sample_step`.
 Both walk the same action sequence from the same seed here, restarting at every terminal state,
 and must give the same states, observations, reward bits, terminal flags and leave the generator
 in the same state, on every paper domain and on a model whose rewards depend on o'.
@@ -14,6 +16,7 @@ import numpy as np
 import pytest
 from numba import njit
 
+from landmark_rl.agents import step
 from landmark_rl.agents.kernels import batch_outputs, env_step, sim_arrays, start_episode
 from landmark_rl.domains import DOMAIN_NAMES, load_domain
 from landmark_rl.env import FinitePOMDPEnv
@@ -36,6 +39,19 @@ def _compiled_walk(rng, env, actions, out_s, out_o, out_r, out_end):  # pragma: 
         )  # fmt: skip
         out_s[i], out_o[i], out_r[i], out_end[i] = s2, o2, r, end
         s, o = (start_episode(rng, env, start_ptr)) if end else (s2, o2)
+    return s, o
+
+
+@njit
+def _advance_walk(rng, env, actions, out_s, out_o, out_r, out_end):  # pragma: no cover
+    # As _compiled_walk, with the helpers of landmark_rl.agents.step.
+    _, _, _, start_ptr = step.batch_outputs(env, 0)
+    sim = step.sim_arrays(env)
+    s, o = step.start_episode(rng, env, start_ptr)
+    for i in range(actions.shape[0]):
+        s2, o2, r, end = step.advance(rng, sim, s, actions[i])
+        out_s[i], out_o[i], out_r[i], out_end[i] = s2, o2, r, end
+        s, o = (step.start_episode(rng, env, start_ptr)) if end else (s2, o2)
     return s, o
 
 
@@ -74,8 +90,9 @@ def _model(name: str) -> FinitePOMDP:
     return _observation_rewards_model() if name == "rewards_by_observation" else load_domain(name)
 
 
+@pytest.mark.parametrize("walk", [_compiled_walk, _advance_walk], ids=["kernels", "step"])
 @pytest.mark.parametrize("name", MODELS)
-def test_compiled_and_python_steps_are_bit_identical(name):
+def test_compiled_and_python_steps_are_bit_identical(name, walk):
     model = _model(name)
     arrays = model.kernel_arrays
     assert bool(arrays.reward_sao.size) == (name == "rewards_by_observation")
@@ -83,7 +100,7 @@ def test_compiled_and_python_steps_are_bit_identical(name):
     compiled = [np.empty(STEPS, dtype=np.int64), np.empty(STEPS, dtype=np.int64)]
     compiled += [np.empty(STEPS), np.empty(STEPS, dtype=np.bool_)]
     rng_c, rng_p = np.random.default_rng(2019), np.random.default_rng(2019)
-    last_c = _compiled_walk(rng_c, arrays, actions, *compiled)
+    last_c = walk(rng_c, arrays, actions, *compiled)
     python, last_p = _python_walk(rng_p, arrays, actions)
     for c, p in zip(compiled, python, strict=True):
         assert c.dtype == p.dtype and c.tobytes() == p.tobytes()

@@ -51,7 +51,7 @@ from landmark_rl.agents.params import (
     rule_of,
 )
 from landmark_rl.agents.qmdp import run_qmdp_episodes
-from landmark_rl.agents.reference import TabularSarsa
+from landmark_rl.agents.reference import TabularSarsa, episode_outputs
 from landmark_rl.baselines import fully_observable, optimal_steps
 from landmark_rl.continuous.target import (
     ContinuousTarget,
@@ -1180,9 +1180,7 @@ def _learn_with_discovery(model, algorithm, params, q, epsilons, rng, discovery,
     n = len(epsilons)
     n_discovery = min(int(discovery.episodes), n)
     mask = np.zeros(model.n_observations, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     cpu = 0.0
     _warm_up(model, rule, params, q, mask, rng, record=True)
     for episode in range(n_discovery):
@@ -1224,9 +1222,7 @@ def _learn_gym(env, rule, params, mask, epsilons, rng, advance):
         int(env.observation_space.n), int(env.action_space.n), rule, params, mask
     )
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     fallback, best_reward = _fallback_success_rule(env)
     rules_used: set[str] = set()
     env_seed = int(rng.integers(0, 2**31 - 1))

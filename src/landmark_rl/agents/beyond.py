@@ -18,6 +18,7 @@ import numpy as np
 
 from landmark_rl.agents.beyond_kernel import beyond_kernel
 from landmark_rl.agents.params import LearningParams
+from landmark_rl.agents.reference import episode_outputs
 from landmark_rl.agents.shaping import LandmarkOrder
 from landmark_rl.discovery import DiscoveryParams, make_identifier
 from landmark_rl.errors import LandmarkRLError
@@ -191,9 +192,7 @@ def learn_beyond(
     memory.add_landmarks(mask)
     order.grow(memory.n_slots)
     scale = params.shaping_scale * max(model.max_abs_reward, 1e-300)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     # Compile (or load) outside the timed learning CPU.
     _run(config, params, model, mask, memory, np.zeros(memory.n_slots), np.empty(0), rng, 0.0, True)
     cpu = 0.0

@@ -2,7 +2,7 @@
 
 One episode loop serves Watkins's Q(λ) (``q_lambda``), Q(λ) with the landmark rule
 (``q_landmark``), the landmark memory (``sarsa_landmark_memory``) and SarsaLandmark with
-landmark-order shaping. It reuses the inlined episode helpers of :mod:`landmark_rl.agents.kernels`
+landmark-order shaping. It reuses the inlined episode helpers of :mod:`landmark_rl.agents.step`
 and draws random numbers in their order, so :mod:`landmark_rl.agents.beyond_reference` gives the
 same episodes, returns and Q bits for a seed. Traces are kept as a compact live list (the
 ``live_list_kernel`` scheme): exact, and short because traces die at landmarks and, for Q(λ), at
@@ -20,12 +20,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.step import (
+    advance,
     batch_outputs,
-    env_step,
-    explore_action,
-    explores,
-    greedy_action,
+    epsilon_greedy,
     sim_arrays,
     start_episode,
 )
@@ -89,8 +87,8 @@ def beyond_kernel(  # pragma: no cover - compiled
     :mod:`landmark_rl.agents.kernels` do; returns are the environment's rewards (unshaped).
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
-    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
-        reward, n_obs = sim_arrays(env)  # fmt: skip
+    sim = sim_arrays(env)
+    n_actions = env.n_actions
     n_o = env.n_observations
     recording = record_obs.shape[0] > 0
     n_pairs = q.shape[0]
@@ -108,20 +106,14 @@ def beyond_kernel(  # pragma: no cover - compiled
         m = slot_of[o] if landmark[o] else 0
         key = (m * n_o + o) if memory else o
         _enter(q, used, key, o, n_o, n_actions, unsplit_start)
-        if explores(rng, epsilon):
-            a = explore_action(rng, n_actions)
-        else:
-            a = greedy_action(rng, q, key, n_actions)
+        a = epsilon_greedy(rng, q, key, n_actions, epsilon)
         greedy_now = q[key * n_actions + a] == _row_max(q, key * n_actions, n_actions)
         if recording:
             record_obs[0] = o
         t = 0
         total = 0.0
         while True:
-            s2, o2, r, is_done = env_step(
-                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
-                obs_cum, terminal, reward, n_obs,
-            )  # fmt: skip
+            s2, o2, r, is_done = advance(rng, sim, s, a)
             total += r
             t += 1
             if recording:
@@ -140,10 +132,7 @@ def beyond_kernel(  # pragma: no cover - compiled
                 key2 = (m2 * n_o + o2) if memory else o2
                 _enter(q, used, key2, o2, n_o, n_actions, unsplit_start)
                 row2 = key2 * n_actions
-                if explores(rng, epsilon):
-                    a2 = explore_action(rng, n_actions)
-                else:
-                    a2 = greedy_action(rng, q, key2, n_actions)
+                a2 = epsilon_greedy(rng, q, key2, n_actions, epsilon)
                 best2 = _row_max(q, row2, n_actions)
                 greedy_next = q[row2 + a2] == best2
                 shaped = r + (gamma * phi[m2] - phi[m])  # F = γΦ(next) − Φ(current)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from landmark_rl.agents.reference import episode_outputs
 from landmark_rl.model import FinitePOMDP, sample_start, sample_step
 
 
@@ -60,9 +61,7 @@ def reference_beyond_run(
     potential = [float(x) for x in phi]
     table = [[float(x) for x in row] for row in np.asarray(q)]
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     seen: list[int] = []
 
     def key_of(o: int, m: int) -> int:

@@ -2,9 +2,10 @@
 
 Three environments (CartPole-v1, MountainCar-v0, Acrobot-v1) run in :func:`continuous_kernel`:
 their dynamics compiled (:mod:`landmark_rl.continuous.dynamics`) and the learning update of
-:func:`landmark_rl.agents.kernels.lazy_kernel` built from the same inlined helpers
-(``catch_up``, ``trace_table``, ``track_big``, the ε-greedy draws), over the discretised
-observation index. :func:`reference_run` is its plain-Python reference (the reference learner
+:func:`landmark_rl.agents.kernels.lazy_kernel` built from the same inlined helpers of
+:mod:`landmark_rl.agents.step` (``catch_up``, ``trace_table``, ``track_big``, the ε-greedy
+draws), over the discretised observation index. :func:`reference_run` is its plain-Python
+reference (the reference learner
 :class:`~landmark_rl.agents.reference.TabularSarsa`, Python discretisation); both give identical
 episodes and Q bits for a seed. Any other Box env runs through :func:`python_loop_run`, a loop over
 ``env.step`` with the reference learner (said once on stderr).
@@ -30,7 +31,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.params import DISCOVERY_ALGORITHMS, LearningParams, rule_of
+from landmark_rl.agents.reference import TabularSarsa, episode_outputs
+from landmark_rl.agents.step import (
     catch_up,
     explore_action,
     explores,
@@ -40,8 +43,6 @@ from landmark_rl.agents.kernels import (
     trace_table,
     track_big,
 )
-from landmark_rl.agents.params import DISCOVERY_ALGORITHMS, LearningParams, rule_of
-from landmark_rl.agents.reference import TabularSarsa
 from landmark_rl.continuous import dynamics
 from landmark_rl.continuous.discretise import observation_index
 from landmark_rl.continuous.target import ContinuousTarget
@@ -265,9 +266,7 @@ def reference_run(
     time_limit = dynamics.TIME_LIMIT[kind]
     limit = min(time_limit, int(params.max_steps))
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     state = np.zeros(4)
     obs = np.zeros(6)
     n_obs = dynamics.OBS_SIZE[kind]
@@ -324,9 +323,7 @@ def python_loop_run(
     env = target.env
     learner = TabularSarsa(target.n_observations, target.n_actions, rule, params, landmark, q)
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     observations: list[int] = []
     actions: list[int] = []
     index = target.discretiser.index
@@ -418,9 +415,7 @@ def learn_continuous(
             )
     q = np.zeros((target.n_observations, target.n_actions), dtype=np.float64)
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     landmark_episodes = {int(o): 0 for o in np.flatnonzero(mask)}
     stats = None
     cpu = 0.0

@@ -30,7 +30,9 @@ from landmark_rl.agents.history import (
     window_code_radix,
     window_row,
 )
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.params import LearningParams
+from landmark_rl.agents.reference import WindowSarsa, episode_outputs
+from landmark_rl.agents.step import (
     catch_up,
     explore_action,
     explores,
@@ -40,8 +42,6 @@ from landmark_rl.agents.kernels import (
     trace_table,
     track_big,
 )
-from landmark_rl.agents.params import LearningParams
-from landmark_rl.agents.reference import WindowSarsa
 from landmark_rl.continuous import dynamics
 from landmark_rl.continuous.discretise import observation_index
 from landmark_rl.continuous.target import ContinuousTarget
@@ -266,9 +266,7 @@ def reference_window_run(
     time_limit = dynamics.TIME_LIMIT[kind]
     limit = min(time_limit, int(params.max_steps))
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     state = np.zeros(4)
     obs = np.zeros(6)
     n_obs = dynamics.OBS_SIZE[kind]
@@ -323,9 +321,7 @@ def learn_continuous_window(
     table = HistoryTable.empty(target.n_actions)
     compiled_window_run(target, params, table, np.empty(0), rng)  # compile outside the timing
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     cpu = 0.0
     chunk = max(1, -(-n // 100))
     for lo in range(0, n, chunk):

@@ -39,10 +39,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.step import (
+    advance,
     batch_outputs,
     catch_up,
-    env_step,
     explore_action,
     explores,
     greedy_action,
@@ -171,8 +171,8 @@ def history_window_kernel(  # pragma: no cover - compiled
     an episode). The table never grows inside the loop, so its arrays stay fixed there.
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
-    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
-        reward, n_obs = sim_arrays(env)  # fmt: skip
+    sim = sim_arrays(env)
+    n_actions = env.n_actions
     obs_base = env.n_observations + 1
     act_base = n_actions + 1
     _, decay = trace_decay(0, gamma, lam)
@@ -207,10 +207,7 @@ def history_window_kernel(  # pragma: no cover - compiled
         t = 0
         total = 0.0
         while True:
-            s2, o2, r, is_done = env_step(
-                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
-                obs_cum, terminal, reward, n_obs,
-            )  # fmt: skip
+            s2, o2, r, is_done = advance(rng, sim, s, a)
             total += r
             t += 1
             pair = h * n_actions + a
@@ -354,11 +351,11 @@ def history_window_wt_kernel(  # pragma: no cover - compiled
 
     Traces are young for :data:`WT_WINDOW` steps, not ``WINDOW``: how long a trace stays in the
     eager window does not change any bit (a pair leaving it gets its later additions from
-    :func:`~landmark_rl.agents.kernels.catch_up`, in time order), only what a step costs.
+    :func:`~landmark_rl.agents.step.catch_up`, in time order), only what a step costs.
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
-    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
-        reward, n_obs = sim_arrays(env)  # fmt: skip
+    sim = sim_arrays(env)
+    n_actions = env.n_actions
     obs_base = env.n_observations + 1
     act_base = n_actions + 1
     _, decay = trace_decay(0, gamma, lam)
@@ -393,10 +390,7 @@ def history_window_wt_kernel(  # pragma: no cover - compiled
         t = 0
         total = 0.0
         while True:
-            s2, o2, r, is_done = env_step(
-                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
-                obs_cum, terminal, reward, n_obs,
-            )  # fmt: skip
+            s2, o2, r, is_done = advance(rng, sim, s, a)
             total += r
             t += 1
             pair = h * n_actions + a

@@ -32,9 +32,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from landmark_rl.agents.kernels import (
+from landmark_rl.agents.step import (
+    advance,
     batch_outputs,
-    env_step,
     explore_action,
     explores,
     greedy_action,
@@ -83,8 +83,8 @@ def qmdp_kernel(  # pragma: no cover - compiled
     of the reference, which makes the two bit-identical.
     """
     steps, returns, success, start_ptr = batch_outputs(env, epsilons.shape[0])
-    n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
-        reward, n_obs = sim_arrays(env)  # fmt: skip
+    sim = sim_arrays(env)
+    n_actions, n_states = env.n_actions, env.n_states
     belief = np.zeros(n_states, dtype=np.float64)
     nb = np.zeros(n_states, dtype=np.float64)
     marked = np.zeros(n_states, dtype=np.bool_)
@@ -120,10 +120,7 @@ def qmdp_kernel(  # pragma: no cover - compiled
             else:
                 qmdp_values(belief, support, n_support, q_star, n_actions, vals)
                 a = greedy_action(rng, vals, 0, n_actions)
-            s2, o2, r, is_done = env_step(
-                rng, s, a, n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id,
-                obs_cum, terminal, reward, n_obs,
-            )  # fmt: skip
+            s2, o2, r, is_done = advance(rng, sim, s, a)
             ret += r
             t += 1
             if is_done:

@@ -15,6 +15,14 @@ from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK, Le
 from landmark_rl.model import FinitePOMDP, sample_start, sample_step
 
 
+def episode_outputs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Zeroed per-episode outputs of ``n`` episodes: (steps int64, returns float64, success bool).
+
+    The outputs of the compiled kernels' ``batch_outputs``, for the loops in plain Python.
+    """
+    return np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.float64), np.zeros(n, dtype=bool)
+
+
 class TabularSarsa:
     """Sarsa(λ) (eq. (1)–(3)) or SarsaLandmark (eq. (4)–(6)) on a tabular Q over (observation,
     action).
@@ -124,9 +132,7 @@ def reference_run(
     goal = model.goal
     learner = TabularSarsa(model.n_observations, n_actions, rule, params, landmark, q)
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     for episode in range(n):
         epsilon = float(epsilons[episode])
         learner.start_episode()
@@ -197,9 +203,7 @@ def reference_window_run(
     n_actions = model.n_actions
     learner = WindowSarsa(n_actions, params)
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     for episode in range(n):
         epsilon = float(epsilons[episode])
         learner.start_episode()
@@ -253,9 +257,7 @@ def reference_qmdp_run(
     q = [[float(x) for x in row] for row in np.asarray(q_star)]
     start = [float(x) for x in model.start]
     n = len(epsilons)
-    steps = np.zeros(n, dtype=np.int64)
-    returns = np.zeros(n, dtype=np.float64)
-    success = np.zeros(n, dtype=bool)
+    steps, returns, success = episode_outputs(n)
     chooser = TabularSarsa(1, A, RULE_SARSA_LAMBDA, LearningParams(), np.zeros(1, dtype=bool))
     for episode in range(n):
         epsilon = float(epsilons[episode])

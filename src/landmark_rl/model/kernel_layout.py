@@ -123,7 +123,7 @@ def sample_row(rng: np.random.Generator, ptr: np.ndarray, cum: np.ndarray, row: 
 def sample_start(rng: np.random.Generator, arrays: KernelArrays) -> tuple[int, int]:
     """An episode's start in plain Python: the start state s_0, then the first observation o_0.
 
-    The draws of the compiled kernels' ``start_episode`` (:mod:`landmark_rl.agents.kernels`);
+    The draws of the compiled learners' ``start_episode`` (:mod:`landmark_rl.agents.step`);
     the plain-Python references and the Gymnasium wrapper start their episodes here.
     """
     start_ptr = np.array([0, len(arrays.start_states)], dtype=np.int64)
@@ -139,7 +139,7 @@ def sample_step(
 
     The successor state is drawn first, then the observation (:func:`sample_row` each); the
     reward is R(s, a, s', o') when rewards depend on the observation, else R(s, a, s'). The
-    compiled kernels' ``env_step`` (:mod:`landmark_rl.agents.kernels`) makes the same draws and
+    compiled learners' ``env_step`` (:mod:`landmark_rl.agents.step`) makes the same draws and
     look-ups; tests/test_env_step.py ties the two bit for bit on every paper domain.
     """
     n_actions = arrays.n_actions
