@@ -263,8 +263,8 @@ def window_arrays(n_pairs, n_table):  # pragma: no cover - compiled
 def advance(rng, sim, s, a):  # pragma: no cover - compiled
     """:func:`env_step` on ``sim``, the tuple of :func:`sim_arrays` (unpacked here, inlined).
 
-    Measured as fast as :func:`env_step` with the arrays written out (the inlined floor of
-    benchmarks/kernel_floor.py, docs/incoming/envloop.md).
+    Measured as fast as :func:`env_step` with the arrays written out, on the inlined floor of
+    benchmarks/kernel_floor.py.
     """
     n_actions, n_states, trans_ptr, trans_next, trans_cum, obs_ptr, obs_id, obs_cum, terminal, \
         reward, n_obs = sim  # fmt: skip
