@@ -261,6 +261,7 @@ def test_cached_terms_after_a_change_of_distances_equal_recomputation(n, seed, r
         reference = DiverseDensity(n)
         reference._instances, reference._offsets = dd._instances, dd._offsets
         reference._labels, reference._counts = dd._labels, dd._counts
+        reference.state = reference._bundle()  # the compiled kernels' view of the shared bags
         reference.set_distances(distances)
         np.testing.assert_array_equal(dd._log1m_t, reference._log1m_t)
         np.testing.assert_array_equal(

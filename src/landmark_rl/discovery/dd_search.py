@@ -25,12 +25,118 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 
 #: The machine-independent work counters the DD kernels increment (``work[i]``): concepts whose
 #: log DD was computed or brought up to date (a cached sum returned as is does not count), bag
 #: terms of eq. (9) computed, and instance terms log(1 − Pr(B_ij ∈ c)) added into them.
 WORK_COUNTS = ("dd_evaluations", "dd_bag_terms", "dd_instance_terms")
+
+
+@structref.register
+class DensityStateType(types.StructRef):
+    """The numba type of :class:`DensityState` (field types taken from the constructor)."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(kind)) for name, kind in fields)
+
+
+class DensityState(structref.StructRefProxy):
+    """The bags, the labelling rule and the DD caches of one identifier, one compiled argument.
+
+    The fields are the arrays of :class:`~landmark_rl.discovery.diverse_density.DiverseDensity`
+    themselves (shared, not copied; see :data:`DENSITY_ARRAYS`) and its labelling rule
+    (:data:`DENSITY_RULE`). A structref rather than a namedtuple: numba types a structref
+    argument from one attribute, a namedtuple element by element in Python (about 2 µs per call
+    for these 15 arrays, a tenth of a zigzag round). Built by :func:`new_density_state` when
+    the arrays are made or grown, not per episode.
+    """
+
+    __slots__ = ()
+
+
+#: The arrays of a :class:`DensityState`, in constructor order: bag storage (instances,
+#: offsets, labels, lengths, sorted lengths, [n_bags, n_positive], the (O,) scratch mark, positive
+#: bags per observation, bags as bit sets), the DD caches (lt[c, j] = log(1 − Pr(j ∈ c)), cached
+#: sums, bags they cover, per-bag terms, pending marks) and the work counters.
+DENSITY_ARRAYS = (
+    "instances", "offsets", "labels", "lengths", "sorted_lengths", "counts", "mark",
+    "positive_counts", "bag_bits", "lt", "sums", "valid_upto", "terms", "pending", "work",
+)  # fmt: skip
+#: The labelling rule of a :class:`DensityState`: the fixed step threshold (−1: adaptive), the
+#: adaptive rule's quantile and window (0: every episode), truncated negative bags.
+DENSITY_RULE = ("step_threshold", "quantile", "window", "truncate_negatives")
+structref.define_proxy(DensityState, DensityStateType, (*DENSITY_ARRAYS, *DENSITY_RULE))
+
+
+@njit(cache=True)
+def _new_density_state(a, rule):  # pragma: no cover - compiled
+    return DensityState(
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13],
+        a[14], rule[0], rule[1], rule[2], rule[3],
+    )  # fmt: skip
+
+
+def new_density_state(arrays: tuple, rule: tuple) -> DensityState:
+    """A :class:`DensityState` of the given arrays (:data:`DENSITY_ARRAYS` order, shared) and
+    labelling rule (:data:`DENSITY_RULE`: int, float, int, bool)."""
+    if len(arrays) != len(DENSITY_ARRAYS) or len(rule) != len(DENSITY_RULE):
+        raise ValueError("density state: expected the arrays and rule fields in their order")
+    step_threshold, quantile, window, truncate = rule
+    return _new_density_state(
+        tuple(arrays), (int(step_threshold), float(quantile), int(window), bool(truncate))
+    )
+
+
+@structref.register
+class RoundStateType(types.StructRef):
+    """The numba type of :class:`RoundState`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(kind)) for name, kind in fields)
+
+
+class RoundState(structref.StructRefProxy):
+    """An identifier's running state and settings that every round of :func:`search_round`
+    reads: one compiled argument, built once per identifier (the arrays are shared and
+    updated in place on both sides).
+
+    Fields (:data:`ROUND_FIELDS`): ``seen``, ``rho`` (running averages ρ), ``known_goals``,
+    ``new_landmarks`` (output), ``full`` (``dd_update="full"``), ``min_support``,
+    ``theta`` (θ) and ``static_distance`` (the static filter's distance).
+    """
+
+    __slots__ = ()
+
+
+ROUND_FIELDS = (
+    "seen", "rho", "known_goals", "new_landmarks", "full", "min_support", "theta", "static_distance"
+)  # fmt: skip
+structref.define_proxy(RoundState, RoundStateType, ROUND_FIELDS)
+
+
+@njit(cache=True)
+def _new_round_state(a, settings):  # pragma: no cover - compiled
+    return RoundState(a[0], a[1], a[2], a[3], settings[0], settings[1], settings[2], settings[3])
+
+
+def new_round_state(
+    seen: np.ndarray,
+    rho: np.ndarray,
+    known_goals: np.ndarray,
+    new_landmarks: np.ndarray,
+    *,
+    full: bool,
+    min_support: float,
+    theta: float,
+    static_distance: float,
+) -> RoundState:
+    """A :class:`RoundState` over the given arrays (shared: (O,) bool, float64, bool, int64)."""
+    return _new_round_state(
+        (seen, rho, known_goals, new_landmarks),
+        (bool(full), float(min_support), float(theta), float(static_distance)),
+    )
 
 
 @njit(cache=True)
@@ -138,28 +244,30 @@ def index_range(values):
 
 
 @njit(cache=True)
-def add_bag(
-    observations, steps, success, mark, instances, offsets, labels, lengths, sorted_lengths,
-    positive_counts, counts, step_threshold, quantile, window, truncate_negatives, bag_bits,
-):  # fmt: skip
+def add_bag(observations, steps, success, dd):
     """Store one episode's bag and return its label (positive = success within the threshold).
 
     Args:
         observations: int64 o_0 … o_T of the episode (indices already checked).
         steps: the episode's length; success: whether it reached a goal.
-        mark: (O,) bool scratch, all False on entry and on return.
-        instances, offsets, labels, lengths: bag storage; capacity for this bag is ensured by
-            the caller.
-        sorted_lengths: the lengths so far, kept sorted (the running quantile).
-        positive_counts: (O,) per observation, the number of positive bags containing it.
-        counts: int64 [n_bags, n_positive], updated.
-        step_threshold: a fixed threshold, or −1 for the adaptive rule.
-        quantile, window: the adaptive rule's quantile, over the last ``window`` episodes
-            (0: all of them).
-        truncate_negatives: a negative bag holds only o_0 … o_⌊threshold⌋, what the agent saw
-            within the step budget it failed (``DiscoveryParams.negative_bags``).
-        bag_bits: (capacity, ⌈O/64⌉) uint64, the bags as bit sets (bit j of row b: j ∈ b).
+        dd: the :class:`DensityState`; capacity for this bag is ensured by the caller. Its
+            ``mark`` scratch is all False on entry and on return; ``sorted_lengths`` keeps the
+            lengths sorted (the running quantile); ``positive_counts`` counts, per observation,
+            the positive bags containing it; ``counts`` is [n_bags, n_positive]; ``bag_bits``
+            holds the bags as bit sets (bit j of row b: j ∈ b). The rule: ``step_threshold``
+            (−1: adaptive), ``quantile`` over the last ``window`` episodes (0: all of them);
+            with ``truncate_negatives`` a negative bag holds only o_0 … o_⌊threshold⌋, what the
+            agent saw within the step budget it failed (``DiscoveryParams.negative_bags``).
     """
+    mark, instances, offsets, labels = dd.mark, dd.instances, dd.offsets, dd.labels
+    lengths, sorted_lengths, counts, bag_bits = (
+        dd.lengths,
+        dd.sorted_lengths,
+        dd.counts,
+        dd.bag_bits,
+    )
+    positive_counts = dd.positive_counts
+    step_threshold, quantile, window = dd.step_threshold, dd.quantile, dd.window
     n_bags = counts[0]
     lengths[n_bags] = steps
     # Insert into the sorted lengths (after equal values, as bisect.insort).
@@ -177,7 +285,7 @@ def add_bag(
         threshold = sorted_quantile(sorted_lengths, n_bags + 1, quantile)
     positive = success and steps <= threshold
     n_taken = observations.shape[0]
-    if truncate_negatives and not positive and threshold + 1.0 < n_taken:
+    if dd.truncate_negatives and not positive and threshold + 1.0 < n_taken:
         n_taken = int(threshold) + 1  # threshold ≥ 0: int() is the floor
     for t in range(n_taken):
         mark[observations[t]] = True
@@ -273,11 +381,15 @@ def evaluate(
 
 
 @njit(cache=True, inline="always")  # hot: no call overhead
-def _dd_now(c, full, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits,
-            pending, work):  # fmt: skip
+def _dd_now(c, full, dd):
     """log DD(c) over all bags: from the first bag (``full``) or by :func:`evaluate`.
 
     Counts an evaluation in ``work[0]`` unless the cached sum is returned as it is."""
+    lt, instances, offsets, labels, work = dd.lt, dd.instances, dd.offsets, dd.labels, dd.work
+    sums, valid_upto, terms, bag_bits, pending = (
+        dd.sums, dd.valid_upto, dd.terms, dd.bag_bits, dd.pending
+    )  # fmt: skip
+    n_bags = dd.counts[0]
     if full:
         work[0] += 1
         return _log_dd_from(c, 0, 0.0, lt, instances, offsets, labels, n_bags, work)
@@ -289,26 +401,19 @@ def _dd_now(c, full, lt, instances, offsets, labels, n_bags, sums, valid_upto, t
 
 
 @njit(cache=True)
-def update_sums(
-    concepts, full, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits,
-    pending, out, work,
-):  # fmt: skip
-    """log DD of the given concepts over all ``n_bags`` bags, into ``out``.
+def update_sums(concepts, full, dd, out):
+    """log DD of the given concepts over all bags of ``dd`` (a :class:`DensityState`), into
+    ``out``.
 
     ``full``: recomputed from the first bag (Algorithm 1 as written; the caches are not
     touched); otherwise brought up to date by :func:`evaluate`. The same values either way.
     """
     for t in range(concepts.shape[0]):
-        out[t] = _dd_now(concepts[t], full, lt, instances, offsets, labels, n_bags, sums,
-                         valid_upto, terms, bag_bits, pending, work)  # fmt: skip
+        out[t] = _dd_now(concepts[t], full, dd)
 
 
 @njit(cache=True)
-def search_round(
-    search, hood, hood_size, seen, full, lt, instances, offsets, labels, counts, sums,
-    valid_upto, terms, bag_bits, pending, positive_counts, min_support, rho, landmarks,
-    known_goals, distances, theta, static_distance, log_dd, peaks, new, work,
-):  # fmt: skip
+def search_round(search, hood, hood_size, landmarks, distances, log_dd, peaks, dd, state):
     """DD peak search with the "graph" rule, ρ update, threshold and static filter (Algorithm 1).
 
     A searched concept is a peak when no seen concept within the radius (``hood``) has a
@@ -326,17 +431,23 @@ def search_round(
         search: (O,) bool, the searched concepts (MDD: C, DDCF: C_f).
         hood, hood_size: adjacency lists of the pairs 1..peak_radius hops apart: the concepts
             compared with c are ``hood[c, :hood_size[c]]`` (those seen).
-        sums, valid_upto, terms, bag_bits, pending: the DD caches (:func:`evaluate`).
+        landmarks: (O,) bool, the landmarks so far (a concept marked here never becomes a new
+            one); updated.
+        distances: (O, O) instance → concept distances in force (the static filter).
         log_dd, peaks: (O,) outputs: log DD of the evaluated concepts (NaN elsewhere), peaks.
-        new: (O,) int64 output, the new landmarks in ascending order.
-        work: int64 counters (:data:`WORK_COUNTS`), incremented.
+        dd: the :class:`DensityState` (bags and DD caches; ``work`` counters incremented).
+        state: the :class:`RoundState`: ``seen``, ``rho`` (updated), ``known_goals``, the
+            settings, and ``new_landmarks``, the output: the new landmarks in ascending order.
 
     Returns:
         (number of new landmarks, |C|, size of the search set).
     """
+    seen, rho, known_goals, new = state.seen, state.rho, state.known_goals, state.new_landmarks
+    full, min_support, theta = state.full, state.min_support, state.theta
+    static_distance = state.static_distance
+    positive_counts = dd.positive_counts
     n = seen.shape[0]
-    n_bags = counts[0]
-    n_positive = counts[1]
+    n_positive = dd.counts[1]
     for c in range(n):
         log_dd[c] = np.nan
         peaks[c] = False
@@ -351,9 +462,8 @@ def search_round(
         n_search += 1
         if min_support > 0.0 and not positive_counts[c] / n_positive >= min_support:
             continue
-        if math.isnan(log_dd[c]):  # (checked here: a call passing a dozen arrays costs more)
-            log_dd[c] = _dd_now(c, full, lt, instances, offsets, labels, n_bags, sums,
-                                valid_upto, terms, bag_bits, pending, work)  # fmt: skip
+        if math.isnan(log_dd[c]):
+            log_dd[c] = _dd_now(c, full, dd)
         value = log_dd[c]
         if not math.isfinite(value):
             continue  # DD = 0 contradicts a positive bag: never a peak
@@ -363,9 +473,7 @@ def search_round(
             if not seen[other]:
                 continue
             if math.isnan(log_dd[other]):
-                log_dd[other] = _dd_now(other, full, lt, instances, offsets, labels, n_bags,
-                                        sums, valid_upto, terms, bag_bits, pending,
-                                        work)  # fmt: skip
+                log_dd[other] = _dd_now(other, full, dd)
             if log_dd[other] > value:
                 beaten = True
                 break

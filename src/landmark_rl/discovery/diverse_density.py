@@ -99,6 +99,21 @@ class DiverseDensity:
         self._pending = np.zeros((n, words), dtype=np.uint64)
         # Machine-independent work done so far (dd_search.WORK_COUNTS), incremented by the kernels.
         self.work = np.zeros(len(dd_search.WORK_COUNTS), dtype=np.int64)
+        self.state = self._bundle()
+
+    def _bundle(self) -> dd_search.DensityState:
+        """The compiled kernels' view of the arrays (shared): made again when they grow."""
+        # In the order of dd_search.DENSITY_ARRAYS.
+        arrays = (
+            self._instances, self._offsets, self._labels, self._lengths, self._sorted_lengths,
+            self._counts, self._mark, self._positive_counts, self._bag_bits, self._log1m_t,
+            self._sums, self._valid_upto, self._terms, self._pending, self.work,
+        )  # fmt: skip
+        rule = (
+            self._step_threshold_code, self.threshold_quantile, self._window_code,
+            self.truncate_negatives,
+        )  # fmt: skip
+        return dd_search.new_density_state(arrays, rule)
 
     # ------------------------------------------------------------------ bags
     @property
@@ -145,7 +160,9 @@ class DiverseDensity:
     def _reserve(self, n_instances: int) -> None:
         """Room for one more bag of up to ``n_instances`` instances (capacities double)."""
         n_bags = self.n_bags
+        grown = False
         if n_bags + 1 >= len(self._offsets):
+            grown = True
             grow = len(self._labels)
             self._offsets = np.concatenate([self._offsets, np.zeros(grow, dtype=np.int64)])
             self._labels = np.concatenate([self._labels, np.zeros(grow, dtype=bool)])
@@ -160,22 +177,18 @@ class DiverseDensity:
         needed = self._offsets[n_bags] + n_instances
         if needed > len(self._instances):
             size = max(needed, 2 * len(self._instances))
-            grown = np.zeros(size, dtype=np.int64)
-            grown[: len(self._instances)] = self._instances
-            self._instances = grown
+            instances = np.zeros(size, dtype=np.int64)
+            instances[: len(self._instances)] = self._instances
+            self._instances = instances
+            grown = True
+        if grown:
+            self.state = self._bundle()
 
     def add_bag(self, observations: np.ndarray, steps: int, success: bool) -> bool:
         """Make the bag of one episode (its distinct observations) and return its label."""
         obs = np.asarray(observations, dtype=np.int64)
         self._reserve(min(len(obs), self.n_observations))
-        return bool(
-            dd_search.add_bag(
-                obs, int(steps), bool(success), self._mark, self._instances, self._offsets,
-                self._labels, self._lengths, self._sorted_lengths, self._positive_counts,
-                self._counts, self._step_threshold_code, self.threshold_quantile,
-                self._window_code, self.truncate_negatives, self._bag_bits,
-            )
-        )  # fmt: skip
+        return bool(dd_search.add_bag(obs, int(steps), bool(success), self.state))
 
     # ------------------------------------------------------------- densities
     def set_distances(self, distances: np.ndarray) -> None:
@@ -236,9 +249,5 @@ class DiverseDensity:
             raise LandmarkRLError("diverse density: set_distances() must be called first")
         concepts = np.asarray(concepts, dtype=np.int64)
         out = np.empty(len(concepts))
-        dd_search.update_sums(
-            concepts, full, self._log1m_t, self._instances, self._offsets, self._labels,
-            self.n_bags, self._sums, self._valid_upto, self._terms, self._bag_bits,
-            self._pending, out, self.work,
-        )  # fmt: skip
+        dd_search.update_sums(concepts, bool(full), self.state, out)
         return out

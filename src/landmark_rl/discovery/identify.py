@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from landmark_rl.discovery.dd_search import index_range, search_round
+from landmark_rl.discovery.dd_search import index_range, new_round_state, search_round
 from landmark_rl.discovery.diverse_density import DiverseDensity
 from landmark_rl.discovery.filtering import FilterResult
 from landmark_rl.discovery.graph import (
@@ -48,6 +48,7 @@ from landmark_rl.discovery.interaction_graph import (
     adjacency_lists,
     ddcf_episode,
     insert_directed_edges,
+    new_graph_state,
 )
 from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DD_UPDATE_MODES,
@@ -316,6 +317,12 @@ class Identifier:
         self.last_peaks: np.ndarray = np.zeros(n, dtype=bool)
         self._full = params.dd_update == "full"
         self._new = np.zeros(n, dtype=np.int64)
+        # What every compiled round reads, as one argument (the arrays shared, updated in place).
+        self._round = new_round_state(
+            self.seen, self.rho, self.known_goals, self._new, full=self._full,
+            min_support=params.min_support, theta=params.theta,
+            static_distance=params.static_filter_distance,
+        )  # fmt: skip
 
     # ------------------------------------------------------------- interface
     @property
@@ -506,11 +513,8 @@ class Identifier:
         blocked = self._blocked()
         landmarks = self._landmarks if blocked is None else self._landmarks | blocked
         n_new, n_seen, n_search = search_round(
-            search, hood, hood_size, self.seen, self._full, dd._log1m_t, dd._instances,
-            dd._offsets, dd._labels, dd._counts, dd._sums, dd._valid_upto, dd._terms,
-            dd._bag_bits, dd._pending, dd._positive_counts, self.params.min_support, self.rho,
-            landmarks, self.known_goals, self._distances(), self.params.theta,
-            self.params.static_filter_distance, log_dd, peaks, self._new, dd.work,
+            search, hood, hood_size, landmarks, self._distances(), log_dd, peaks, dd.state,
+            self._round,
         )  # fmt: skip
         if landmarks is not self._landmarks:
             self._landmarks[self._new[:n_new]] = True
@@ -710,6 +714,14 @@ class DDCFIdentifier(Identifier):
         self._affected = np.zeros(n, dtype=bool)
         self._pair_bits = np.zeros((n, (n + 63) // 64), dtype=np.uint64)  # changed (x, y)
         self._pairs = np.empty((0, 2), dtype=np.int64)
+        # The structural state as one argument of the compiled upkeep (in GRAPH_ARRAYS order).
+        structure = (
+            self.graph.adjacency, self.graph.seen, self._undirected_dist, self._undirected,
+            self._neighbour_lists, self._degree, self._within_k, self._changed, self._affected,
+            self._pair_bits, self._twice_edges, self._hood_size, self._bc_degree, self._bc,
+            self._bc_num, self._bc_den, self._cc, self._cr, self._filtered,
+        )  # fmt: skip
+        self._structure = new_graph_state(structure, params.k, REBUILD_EDGES)
 
     @property
     def last_filter(self) -> FilterResult | None:
@@ -731,14 +743,7 @@ class DDCFIdentifier(Identifier):
         directed = self.params.distances == "directed"
         unseen = ~self.graph.seen if directed else None
         first = self._filter_version < 0
-        count, updated = ddcf_episode(
-            observations, self.graph.adjacency, self.graph.seen, self._pairs,
-            self._undirected_dist, self._undirected, self._neighbour_lists, self._degree,
-            self._within_k, float(self.params.k), REBUILD_EDGES, first, self._changed,
-            self._affected, self._pair_bits, self._twice_edges, self._hood_size,
-            self._bc_degree, self._bc, self._bc_num, self._bc_den, self._cc, self._cr,
-            self._filtered,
-        )  # fmt: skip
+        count, updated = ddcf_episode(observations, self._structure, self._pairs, first)
         if not updated:
             return False
         self.graph_edges_added += int(count)

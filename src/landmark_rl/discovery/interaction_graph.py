@@ -21,7 +21,8 @@ depends on the order within a list (counts, breadth-first distances, sorted degr
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 
 _DE_BRUIJN = 0x03F79D71B4CB0A89  # a de Bruijn sequence B(2, 6)
 #: For each power of two 2^i: i, at the index given by the top 6 bits of 2^i · _DE_BRUIJN.
@@ -30,6 +31,54 @@ for _i in range(64):
     _DE_BRUIJN_POSITIONS[((1 << _i) * _DE_BRUIJN % 2**64) >> 58] = _i
 _ONE = np.uint64(1)
 _ZERO = np.uint64(0)
+
+
+@structref.register
+class GraphStateType(types.StructRef):
+    """The numba type of :class:`GraphState` (field types taken from the constructor)."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(kind)) for name, kind in fields)
+
+
+class GraphState(structref.StructRefProxy):
+    """DDCF's structural state, one argument of :func:`ddcf_episode`, built once per identifier.
+
+    The fields (:data:`GRAPH_ARRAYS`, then ``k`` and ``rebuild_edges``) are the identifier's
+    own arrays, shared and updated in place: G (directed ``adjacency`` and ``seen``), the
+    undirected distances D_G and the undirected G as a matrix and as adjacency lists
+    (``neighbours``, ``degree``), the pairs 1..k hops apart (``within``), the change marks of an
+    episode (``changed``, ``affected``, ``pair_bits``), the integer counts of CC^(k)
+    (``twice_edges``, ``hood_size``), BC (``bc_degree``, ``bc``, ``bc_num``, ``bc_den``), CC, CR
+    and C_f (``filtered``). A structref: numba types it from one attribute per call.
+    """
+
+    __slots__ = ()
+
+
+#: The arrays of a :class:`GraphState`, in constructor order.
+GRAPH_ARRAYS = (
+    "adjacency", "seen", "distances", "undirected", "neighbours", "degree", "within", "changed",
+    "affected", "pair_bits", "twice_edges", "hood_size", "bc_degree", "bc", "bc_num", "bc_den",
+    "cc", "cr", "filtered",
+)  # fmt: skip
+structref.define_proxy(GraphState, GraphStateType, (*GRAPH_ARRAYS, "k", "rebuild_edges"))
+
+
+@njit(cache=True)
+def _new_graph_state(a, k, rebuild_edges):  # pragma: no cover - compiled
+    return GraphState(
+        a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13],
+        a[14], a[15], a[16], a[17], a[18], k, rebuild_edges,
+    )  # fmt: skip
+
+
+def new_graph_state(arrays: tuple, k: float, rebuild_edges: int) -> GraphState:
+    """A :class:`GraphState` of the given arrays (:data:`GRAPH_ARRAYS` order, shared), the
+    neighbourhood size k of CC^(k) and the edge count past which D_G is searched again."""
+    if len(arrays) != len(GRAPH_ARRAYS):
+        raise ValueError(f"graph state: expected the {len(GRAPH_ARRAYS)} arrays in their order")
+    return _new_graph_state(tuple(arrays), float(k), int(rebuild_edges))
 
 
 @njit(cache=True)
@@ -478,18 +527,15 @@ def add_transitions(adjacency, seen, observations, pairs):
 
 
 @njit(cache=True)
-def ddcf_episode(
-    observations, adjacency, seen, pairs, distances, undirected, neighbours, degree, within, k,
-    rebuild_edges, first, changed, affected, pair_bits, twice_edges, hood_size, bc_degree, bc,
-    bc_num, bc_den, cc, cr, filtered,
-):  # fmt: skip
+def ddcf_episode(observations, graph, pairs, first):
     """One episode of DDCF's structural upkeep: G, D_G, CC^(k) counts, BC, CR and C_f.
 
-    Adds the episode's transitions to G (directed ``adjacency``, ``seen``; the new edges go to
-    ``pairs``), makes every newly seen observation a vertex (distance 0 to itself), inserts the
-    new undirected edges edge by edge or, past ``rebuild_edges`` of them, by one search from
-    every vertex, recounts CC^(k) where it can have changed, refreshes BC where a degree
-    changed and recomputes CR and its peaks (``filtered``). Everything is updated in place.
+    Adds the episode's transitions to G (``graph``, a :class:`GraphState`: directed
+    ``adjacency``, ``seen``; the new edges go to ``pairs``), makes every newly seen observation
+    a vertex (distance 0 to itself), inserts the new undirected edges edge by edge or, past
+    ``rebuild_edges`` of them, by one search from every vertex, recounts CC^(k) where it can
+    have changed, refreshes BC where a degree changed and recomputes CR and its peaks
+    (``filtered``). Everything is updated in place.
 
     ``changed`` marks the vertices whose row (= column) of ``distances`` changed and bit y of
     ``pair_bits[x]`` every changed entry (x, y) (both cleared first).
@@ -499,6 +545,20 @@ def ddcf_episode(
         anything changed (False when the episode brought neither an edge nor an observation
         and this is not the first call: then nothing was touched).
     """
+    adjacency, seen, distances, undirected = (
+        graph.adjacency, graph.seen, graph.distances, graph.undirected
+    )  # fmt: skip
+    neighbours, degree, within, changed = (
+        graph.neighbours,
+        graph.degree,
+        graph.within,
+        graph.changed,
+    )
+    affected, pair_bits, twice_edges, hood_size = (
+        graph.affected, graph.pair_bits, graph.twice_edges, graph.hood_size
+    )  # fmt: skip
+    bc_degree, bc, bc_num, bc_den = graph.bc_degree, graph.bc, graph.bc_num, graph.bc_den
+    cc, cr, filtered, k = graph.cc, graph.cr, graph.filtered, graph.k
     n = seen.shape[0]
     changed[:] = False
     affected[:] = False
@@ -518,7 +578,7 @@ def ddcf_episode(
     if m == 0 and not appeared and not first:
         return m, False
     edges = pairs[:m]
-    if m > rebuild_edges:
+    if m > graph.rebuild_edges:
         rebuild_undirected_edges(
             distances, undirected, neighbours, degree, within, edges, k, affected, changed,
             pair_bits,

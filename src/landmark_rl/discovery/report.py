@@ -56,7 +56,7 @@ def _format_given(model: FinitePOMDP, landmarks: Any) -> str:
     return "\n".join(lines)
 
 
-def _fmt(x: float) -> str:
+def _two_decimals(x: float) -> str:
     return "n/a" if math.isnan(x) else f"{x:.2f}"
 
 
@@ -103,12 +103,14 @@ def format_landmarks(model: FinitePOMDP, result: Any) -> str:
             listed += f", … ({len(missed) - MAX_LISTED_MISSED} more)"
         lines.append(f"  missed true landmarks ({len(missed)}): {listed}")
     lines.append(
-        f"precision {_fmt(stats.precision)}  recall {_fmt(stats.recall)}  (goals excluded); "
-        f"with goals: precision {_fmt(stats.precision_with_goals)}  "
-        f"recall {_fmt(stats.recall_with_goals)}"
+        f"precision {_two_decimals(stats.precision)}  "
+        f"recall {_two_decimals(stats.recall)}  (goals excluded); "
+        f"with goals: precision {_two_decimals(stats.precision_with_goals)}  "
+        f"recall {_two_decimals(stats.recall_with_goals)}"
     )
     lines.append(
-        f"mean |C| {_fmt(stats.mean_concepts)}  mean searched {_fmt(stats.mean_filtered_concepts)}"
+        f"mean |C| {_two_decimals(stats.mean_concepts)}  "
+        f"mean searched {_two_decimals(stats.mean_filtered_concepts)}"
         f"  identification CPU {stats.identification_cpu_seconds:.3f} s"
         f"  bags +{stats.positive_bags}/-{stats.negative_bags}"
     )

@@ -273,11 +273,11 @@ class _Monitor:
                 self.bar,
                 completed=self.work_done,
                 runs=f"{self.outcome.already_done + self.outcome.done_now}/{self.outcome.total}",
-                rate=f"{_si(rate)} steps/s",
+                rate=f"{_with_unit_prefix(rate)} steps/s",
             )
 
 
-def _si(value: float) -> str:
+def _with_unit_prefix(value: float) -> str:
     for unit, scale in (("G", 1e9), ("M", 1e6), ("k", 1e3)):
         if value >= scale:
             return f"{value / scale:.1f}{unit}"

@@ -60,12 +60,12 @@ _RESERVED = frozenset(
 )
 
 
-def _num(x: float) -> str:
+def _exact_number(x: float) -> str:
     return repr(float(x))
 
 
 def _row(values: np.ndarray) -> str:
-    return " ".join(map(_num, values.tolist()))
+    return " ".join(map(_exact_number, values.tolist()))
 
 
 def _names_ok(names: tuple[str, ...]) -> bool:
@@ -92,7 +92,9 @@ def _probability_rows(lines: list[str], letter: str, a: str, P: np.ndarray, cols
         nonzero = np.flatnonzero(row)
         if 4 * len(nonzero) <= width:
             for j in nonzero:
-                lines.append(f"{letter}: {a} : {row_names[i]} : {col_names[j]} {_num(row[j])}")
+                lines.append(
+                    f"{letter}: {a} : {row_names[i]} : {col_names[j]} {_exact_number(row[j])}"
+                )
         else:
             lines.append(f"{letter}: {a} : {row_names[i]}")
             lines.append(_row(row))
@@ -107,7 +109,7 @@ def _sparse_probability_rows(lines: list[str], letter: str, a: str, P, cols: tup
         nonzero, values = P.indices[lo:hi], P.data[lo:hi]
         if 4 * len(nonzero) <= width:
             for j, v in zip(nonzero.tolist(), values.tolist(), strict=True):
-                lines.append(f"{letter}: {a} : {row_names[i]} : {col_names[j]} {_num(v)}")
+                lines.append(f"{letter}: {a} : {row_names[i]} : {col_names[j]} {_exact_number(v)}")
         else:
             row = np.zeros(width)
             row[nonzero] = values
@@ -123,7 +125,7 @@ def _sparse_rewards(
     for entry in zip(*(i.tolist() for i in index), values.tolist(), strict=True):
         a, s, s2 = entry[0], entry[1], entry[2]
         o = o_ref[entry[3]] if len(index) == 4 else "*"
-        lines.append(f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o} {_num(entry[-1])}")
+        lines.append(f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o} {_exact_number(entry[-1])}")
 
 
 def _dense_entries(model: FinitePOMDP) -> int:
@@ -146,26 +148,29 @@ def _rewards(
 ) -> None:
     R = model.rewards
     base = _mode(R)
-    lines.append(f"R: * : * : * : * {_num(base)}")
+    lines.append(f"R: * : * : * : * {_exact_number(base)}")
     written = np.full(R.shape, base)
     if R.ndim == 3:
         # Whole target columns R[:, :, s2], then whole source blocks R[:, s, :], then entries.
         for s2 in range(R.shape[2]):
             col = R[:, :, s2]
             if (col == col.flat[0]).all() and col.flat[0] != base:
-                lines.append(f"R: * : * : {s_ref[s2]} : * {_num(col.flat[0])}")
+                lines.append(f"R: * : * : {s_ref[s2]} : * {_exact_number(col.flat[0])}")
                 written[:, :, s2] = col.flat[0]
         for s in range(R.shape[1]):
             block = R[:, s, :]
             if (block == block.flat[0]).all() and (written[:, s, :] != block).any():
-                lines.append(f"R: * : {s_ref[s]} : * : * {_num(block.flat[0])}")
+                lines.append(f"R: * : {s_ref[s]} : * : * {_exact_number(block.flat[0])}")
                 written[:, s, :] = block.flat[0]
         for a, s, s2 in np.argwhere(written != R):
-            lines.append(f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : * {_num(R[a, s, s2])}")
+            lines.append(
+                f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : * {_exact_number(R[a, s, s2])}"
+            )
     else:
         for a, s, s2, o in np.argwhere(written != R):
             lines.append(
-                f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o_ref[o]} {_num(R[a, s, s2, o])}"
+                f"R: {a_ref[a]} : {s_ref[s]} : {s_ref[s2]} : {o_ref[o]} "
+                f"{_exact_number(R[a, s, s2, o])}"
             )
 
 
@@ -199,7 +204,7 @@ def format_pomdp(model: FinitePOMDP) -> str:
         lines.append("# landmark-rl reward-axes: a s s' o")  # else read back as (A, S, S)
     if model.card:
         lines.append(f"# landmark-rl card: {json.dumps(model.card)}")
-    lines.append(f"discount: {_num(model.discount)}")
+    lines.append(f"discount: {_exact_number(model.discount)}")
     lines.append("values: reward")
     names = {}
     for keyword, kind, attr in (

@@ -412,7 +412,7 @@ def memory_acceptance(summary: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def _num(x: float | None) -> str:
+def _two_decimals(x: float | None) -> str:
     return "–" if x is None else f"{x:.2f}"
 
 
@@ -455,7 +455,7 @@ def render_generated_markdown(
                     "–"
                     if s is None
                     else f"✓{s['faster']} ✗{s['slower']} / {s['maps']}; "
-                    f"{_num(s['ratio_mean'])} ({_num(s['ratio_median'])})"
+                    f"{_two_decimals(s['ratio_mean'])} ({_two_decimals(s['ratio_median'])})"
                 )
             lines.append(f"| {_label(e)} | " + " | ".join(row_cells) + " |")
     lines += ["", "Where each new entry helps and where it does not, per set:", ""]
@@ -471,7 +471,7 @@ def render_generated_markdown(
                 if s["faster"] or s["slower"]:
                     parts.append(
                         f"vs {label} faster on {s['faster']} and slower on {s['slower']} of "
-                        f"{s['maps']} maps (median ratio {_num(s['ratio_median'])})"
+                        f"{s['maps']} maps (median ratio {_two_decimals(s['ratio_median'])})"
                     )
                 else:
                     quiet.append(label)

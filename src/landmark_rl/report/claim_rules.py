@@ -241,12 +241,17 @@ class SummaryTable:
         ratio = self.mean(domain, a) / self.mean(domain, b) if self.mean(domain, b) else math.nan
         return {
             "difference": {
-                "mean": _p(d.mean),
-                "ci_low": _p(d.mean - half),
-                "ci_high": _p(d.mean + half),
+                "mean": _finite_or_none(d.mean),
+                "ci_low": _finite_or_none(d.mean - half),
+                "ci_high": _finite_or_none(d.mean + half),
                 "ci_method": "Welch t",
             },
-            "ratio": {"mean": _p(ratio), "ci_low": None, "ci_high": None, "ci_method": "none"},
+            "ratio": {
+                "mean": _finite_or_none(ratio),
+                "ci_low": None,
+                "ci_high": None,
+                "ci_method": "none",
+            },
             "test": self.test,
         }
 
@@ -280,7 +285,7 @@ def paper_table(
 # ----------------------------------------------------------------------------- checks
 
 
-def _p(p: float) -> float | None:
+def _finite_or_none(p: float) -> float | None:
     return None if not math.isfinite(p) else float(p)
 
 
@@ -332,18 +337,18 @@ def compare_check(
     margin = source.margin * abs(check["mean_second"])
     tost = d.tost(margin, source.margin, ALPHA)
     check["margin"] = margin
-    check["p_equivalence"] = _p(tost.p_equivalence)
+    check["p_equivalence"] = _finite_or_none(tost.p_equivalence)
     if relation == "lower":
-        check["p_value"] = _p(d.p_below(0.0))
-        check["p_other"] = _p(d.p_above(0.0))
+        check["p_value"] = _finite_or_none(d.p_below(0.0))
+        check["p_other"] = _finite_or_none(d.p_above(0.0))
     elif relation == "higher":
-        check["p_value"] = _p(d.p_above(0.0))
-        check["p_other"] = _p(d.p_below(0.0))
+        check["p_value"] = _finite_or_none(d.p_above(0.0))
+        check["p_other"] = _finite_or_none(d.p_below(0.0))
     elif relation == "at_most":
-        check["p_value"] = _p(d.p_below(0.0))
-        check["p_other"] = _p(d.p_above(0.0))
+        check["p_value"] = _finite_or_none(d.p_below(0.0))
+        check["p_other"] = _finite_or_none(d.p_above(0.0))
     elif relation == "equivalent":
-        check["p_value"] = _p(tost.p_difference)
+        check["p_value"] = _finite_or_none(tost.p_difference)
         check["p_other"] = None
     else:
         raise ValueError(f"unknown relation {relation!r}")
@@ -367,15 +372,15 @@ def close_check(source: Source, domain: str, automatic: str) -> dict[str, Any]:
         gap_closed=(
             (source.mean(domain, SARSA) - source.mean(domain, automatic)) / gap if gap > 0 else None
         ),
-        p_value=_p(d.p_below(margin)),  # H0: variant − SarsaLandmark ≥ margin
-        p_other=_p(d.p_above(margin)),  # H0: variant − SarsaLandmark ≤ margin
+        p_value=_finite_or_none(d.p_below(margin)),  # H0: variant − SarsaLandmark ≥ margin
+        p_other=_finite_or_none(d.p_above(margin)),  # H0: variant − SarsaLandmark ≤ margin
     )
     return check
 
 
 def _adjusted(checks: list[dict[str, Any]], key: str) -> list[float | None]:
     raw = [c.get(key) for c in checks]
-    return [_p(p) for p in holm([math.nan if p is None else p for p in raw])]
+    return [_finite_or_none(p) for p in holm([math.nan if p is None else p for p in raw])]
 
 
 def judge_family(checks: list[dict[str, Any]], tie_tolerance: float = TIE_TOLERANCE) -> None:

@@ -228,7 +228,7 @@ def _landmark_figure(report: dict[str, Any], out: Path) -> list[str]:
     return save(figure, out, "identified_bins")
 
 
-def _fmt(estimate: dict[str, Any], digits: int = 1) -> str:
+def _estimate_text(estimate: dict[str, Any], digits: int = 1) -> str:
     if estimate["mean"] is None:
         return "n/a"
     half = estimate["ci95_half_width"]
@@ -256,12 +256,14 @@ def markdown(report: dict[str, Any], figures: list[str]) -> str:
     ]
     for entry in report["domains"].values():
         for algorithm, row in entry["algorithms"].items():
-            marks = _fmt(row["landmarks_per_run"]) if "landmarks_per_run" in row else ""
+            marks = _estimate_text(row["landmarks_per_run"]) if "landmarks_per_run" in row else ""
             lines.append(
                 f"| `{entry['target']}` | {entry['observations']} | "
                 f"{', '.join(entry['hidden_dimensions']) or '-'} | "
-                f"{ALGORITHM_LABELS.get(algorithm, algorithm)} | {_fmt(row['mean_steps'])} | "
-                f"{_fmt(row['last100_mean_steps'])} | {_fmt(row['last100_success_rate'], 2)} | "
+                f"{ALGORITHM_LABELS.get(algorithm, algorithm)} | "
+                f"{_estimate_text(row['mean_steps'])} | "
+                f"{_estimate_text(row['last100_mean_steps'])} | "
+                f"{_estimate_text(row['last100_success_rate'], 2)} | "
                 f"{marks} |"
             )
     identifying = any(

@@ -321,8 +321,8 @@ def _check_text(check: dict[str, Any]) -> str:
     what = check.get("attribute", "mean steps")
     effect = check.get("effect") or {}
     parts = [
-        f"{domain}: {what} {algorithm_label(first)} {_g(mean_first)} vs "
-        f"{algorithm_label(second)} {_g(mean_second)}",
+        f"{domain}: {what} {algorithm_label(first)} {_four_digits(mean_first)} vs "
+        f"{algorithm_label(second)} {_four_digits(mean_second)}",
         f"difference {interval(effect.get('difference'), 2, signed=True)}",
         f"ratio {interval(effect.get('ratio'), 3)}",
     ]
@@ -345,7 +345,7 @@ def _check_text(check: dict[str, Any]) -> str:
     return "; ".join(parts) + f": {check.get('outcome', 'n/a')}"
 
 
-def _g(value: Any) -> str:
+def _four_digits(value: Any) -> str:
     return "–" if not isinstance(value, (int, float)) else f"{value:.4g}"
 
 

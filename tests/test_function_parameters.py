@@ -1,0 +1,128 @@
+"""No function in src/ takes more than 12 parameters: beyond that, arguments travel as named
+bundles (a frozen dataclass of settings, a numba structref of arrays). The functions allowed
+more are named below, each with the reason."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "src" / "landmark_rl"
+#: The most parameters a function may take.
+MAX_PARAMETERS = 12
+#: Compiled kernels whose arguments stay flat: qualified name → reason.
+KERNEL_ENTRY_POINTS = {
+    "agents.beyond_kernel.beyond_kernel": "compiled kernel entry point",
+    "agents.continuous.continuous_kernel": "compiled kernel entry point",
+    "agents.continuous_window.continuous_window_kernel": "compiled kernel entry point",
+    "agents.history.history_window_kernel": "compiled kernel entry point",
+    "agents.history.history_window_wt_kernel": "compiled kernel entry point",
+    "agents.kernels.env_step": "compiled kernel entry point (inlined environment step)",
+    "agents.kernels.lazy_kernel": "compiled kernel entry point",
+    "agents.kernels.window_kernel": "compiled kernel entry point",
+    "agents.kernels.window_wt_kernel": "compiled kernel entry point",
+    "agents.kernels.live_list_kernel": "compiled kernel entry point",
+    "agents.qmdp.qmdp_kernel": "compiled kernel entry point",
+    "discovery.history_test.history_episode": "compiled kernel entry point",
+}
+#: Plain-Python functions over the limit that are still to be given a bundle: name → reason.
+NOT_YET_BUNDLED = {
+    "agents.beyond_reference.reference_beyond_run": (
+        "the plain-Python reference mirrors beyond_kernel's arguments; bundled with it"
+    ),
+    "agents.history.run_window_episodes": "driver of the history kernels; bundled with them",
+    "agents.kernels.run_episodes": "driver of the learning kernels; bundled with them",
+    "model.pomdp.FinitePOMDP.__init__": (
+        "the public constructor: its keywords are the model's parts (a change of API)"
+    ),
+}
+
+
+def _parameters(function: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
+    a = function.args
+    return (
+        len(a.posonlyargs)
+        + len(a.args)
+        + len(a.kwonlyargs)
+        + (a.vararg is not None)
+        + (a.kwarg is not None)
+    )
+
+
+def _functions(path: Path, package: Path | None = None) -> list[tuple[str, int]]:
+    """(qualified name below the package, parameter count) of every function in a module."""
+    module = ".".join(path.relative_to(package or PACKAGE).with_suffix("").parts)
+    found: list[tuple[str, int]] = []
+
+    def visit(node: ast.AST, scope: list[str]) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
+                found.append((".".join([module, *scope, child.name]), _parameters(child)))
+                visit(child, [*scope, child.name])
+            elif isinstance(child, ast.ClassDef):
+                visit(child, [*scope, child.name])
+            else:
+                visit(child, scope)
+
+    visit(ast.parse(path.read_text(encoding="utf-8")), [])
+    return found
+
+
+def _all_functions() -> dict[str, int]:
+    return {
+        name: count for path in sorted(PACKAGE.rglob("*.py")) for name, count in _functions(path)
+    }
+
+
+def test_no_function_takes_more_than_twelve_parameters_unless_allowed():
+    functions = _all_functions()
+    assert len(functions) > 500  # the package was found
+    allowed = KERNEL_ENTRY_POINTS | NOT_YET_BUNDLED
+    too_many = sorted(
+        f"{name} ({count})"
+        for name, count in functions.items()
+        if count > MAX_PARAMETERS and name not in allowed
+    )
+    assert not too_many, "bundle the arguments or allow-list with a reason: " + ", ".join(too_many)
+
+
+def test_every_allowed_function_exists_and_still_needs_it():
+    """An entry whose function went away or came under the limit leaves the list."""
+    functions = _all_functions()
+    stale = sorted(
+        name
+        for name in KERNEL_ENTRY_POINTS | NOT_YET_BUNDLED
+        if functions.get(name, 0) <= MAX_PARAMETERS
+    )
+    assert not stale
+
+
+def test_the_allowed_kernels_are_compiled():
+    """Only numba-compiled functions are kernel entry points."""
+    decorated = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = ".".join(path.relative_to(PACKAGE).with_suffix("").parts)
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if isinstance(node, ast.FunctionDef):
+                decorated[f"{module}.{node.name}"] = [ast.unparse(d) for d in node.decorator_list]
+    for name in KERNEL_ENTRY_POINTS:
+        assert any(d.startswith("njit") for d in decorated[name]), name
+
+
+def test_the_walk_names_methods_and_nested_functions_and_counts_every_kind_of_parameter(
+    tmp_path,
+):
+    package = tmp_path / "landmark_rl"
+    (package / "sub").mkdir(parents=True)
+    module = package / "sub" / "probe.py"
+    module.write_text(
+        "class A:\n"
+        "    def method(self, a, /, b, *args, c, **kwargs):\n"
+        "        def inner(x): ...\n"
+        "async def free(): ...\n"
+    )
+    assert _functions(module, package) == [
+        ("sub.probe.A.method", 6),
+        ("sub.probe.A.method.inner", 1),
+        ("sub.probe.free", 0),
+    ]
