@@ -381,18 +381,20 @@ def evaluate(
 
 
 @njit(cache=True, inline="always")  # hot: no call overhead
-def _dd_now(c, full, dd):
-    """log DD(c) over all bags: from the first bag (``full``) or by :func:`evaluate`.
+def _dd_from_first(c, lt, instances, offsets, labels, n_bags, work):
+    """log DD(c) recomputed from the first bag (``dd_update="full"``); counts an evaluation."""
+    work[0] += 1
+    return _log_dd_from(c, 0, 0.0, lt, instances, offsets, labels, n_bags, work)
 
-    Counts an evaluation in ``work[0]`` unless the cached sum is returned as it is."""
-    lt, instances, offsets, labels, work = dd.lt, dd.instances, dd.offsets, dd.labels, dd.work
-    sums, valid_upto, terms, bag_bits, pending = (
-        dd.sums, dd.valid_upto, dd.terms, dd.bag_bits, dd.pending
-    )  # fmt: skip
-    n_bags = dd.counts[0]
-    if full:
-        work[0] += 1
-        return _log_dd_from(c, 0, 0.0, lt, instances, offsets, labels, n_bags, work)
+
+@njit(cache=True, inline="always")  # hot: no call overhead
+def _dd_cached(c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms, bag_bits,
+               pending, work):  # fmt: skip
+    """log DD(c) brought up to date by :func:`evaluate`, or the cached sum as it is.
+
+    Counts an evaluation in ``work[0]`` unless the cached sum is returned as it is. The callers
+    read the :class:`DensityState` fields once per call, not per concept: each field read of a
+    structref counts a reference."""
     if valid_upto[c] < n_bags or _has_marks(pending, c):
         work[0] += 1
         return evaluate(c, lt, instances, offsets, labels, n_bags, sums, valid_upto, terms,
@@ -408,8 +410,17 @@ def update_sums(concepts, full, dd, out):
     ``full``: recomputed from the first bag (Algorithm 1 as written; the caches are not
     touched); otherwise brought up to date by :func:`evaluate`. The same values either way.
     """
+    lt, instances, offsets, labels, work = dd.lt, dd.instances, dd.offsets, dd.labels, dd.work
+    sums, valid_upto, terms, pending = dd.sums, dd.valid_upto, dd.terms, dd.pending
+    bag_bits = dd.bag_bits
+    n_bags = dd.counts[0]
     for t in range(concepts.shape[0]):
-        out[t] = _dd_now(concepts[t], full, dd)
+        c = concepts[t]
+        if full:
+            out[t] = _dd_from_first(c, lt, instances, offsets, labels, n_bags, work)
+        else:
+            out[t] = _dd_cached(c, lt, instances, offsets, labels, n_bags, sums, valid_upto,
+                                terms, bag_bits, pending, work)  # fmt: skip
 
 
 @njit(cache=True)
@@ -446,6 +457,10 @@ def search_round(search, hood, hood_size, landmarks, distances, log_dd, peaks, d
     full, min_support, theta = state.full, state.min_support, state.theta
     static_distance = state.static_distance
     positive_counts = dd.positive_counts
+    lt, instances, offsets, labels, work = dd.lt, dd.instances, dd.offsets, dd.labels, dd.work
+    sums, valid_upto, terms, pending = dd.sums, dd.valid_upto, dd.terms, dd.pending
+    bag_bits = dd.bag_bits
+    n_bags = dd.counts[0]
     n = seen.shape[0]
     n_positive = dd.counts[1]
     for c in range(n):
@@ -463,7 +478,11 @@ def search_round(search, hood, hood_size, landmarks, distances, log_dd, peaks, d
         if min_support > 0.0 and not positive_counts[c] / n_positive >= min_support:
             continue
         if math.isnan(log_dd[c]):
-            log_dd[c] = _dd_now(c, full, dd)
+            if full:
+                log_dd[c] = _dd_from_first(c, lt, instances, offsets, labels, n_bags, work)
+            else:
+                log_dd[c] = _dd_cached(c, lt, instances, offsets, labels, n_bags, sums,
+                                       valid_upto, terms, bag_bits, pending, work)  # fmt: skip
         value = log_dd[c]
         if not math.isfinite(value):
             continue  # DD = 0 contradicts a positive bag: never a peak
@@ -473,7 +492,13 @@ def search_round(search, hood, hood_size, landmarks, distances, log_dd, peaks, d
             if not seen[other]:
                 continue
             if math.isnan(log_dd[other]):
-                log_dd[other] = _dd_now(other, full, dd)
+                if full:
+                    log_dd[other] = _dd_from_first(other, lt, instances, offsets, labels,
+                                                   n_bags, work)  # fmt: skip
+                else:
+                    log_dd[other] = _dd_cached(other, lt, instances, offsets, labels, n_bags,
+                                               sums, valid_upto, terms, bag_bits, pending,
+                                               work)  # fmt: skip
             if log_dd[other] > value:
                 beaten = True
                 break
