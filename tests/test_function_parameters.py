@@ -23,6 +23,7 @@ KERNEL_ENTRY_POINTS = {
     "agents.kernels.window_wt_kernel": "compiled kernel entry point",
     "agents.kernels.live_list_kernel": "compiled kernel entry point",
     "agents.qmdp.qmdp_kernel": "compiled kernel entry point",
+    "agents.step.env_step": "compiled kernel entry point (inlined environment step)",
     "discovery.history_test.history_episode": "compiled kernel entry point",
 }
 #: Plain-Python functions over the limit that are still to be given a bundle: name → reason.
