@@ -131,6 +131,29 @@ def test_third_sets_are_fixed_disjoint_and_new():
         assert generator.generate(kind, seed).n_states > 0
 
 
+def test_fourth_evaluation_set_is_fixed_disjoint_and_new():
+    earlier = (
+        set(generator.DESIGN_SET)
+        | set(generator.DESIGN_SET_2)
+        | set(generator.DESIGN_SET_3)
+        | set(generator.EVALUATION_SET)
+        | set(generator.EVALUATION_SET_2)
+        | set(generator.EVALUATION_SET_3)
+    )
+    evaluation = set(generator.EVALUATION_SET_4)
+    assert len(evaluation) == len(generator.EVALUATION_SET_4) >= 30
+    kinds = {k for k, _ in evaluation}
+    assert {"noisy_rooms_grid", "spread_rooms_grid"} < kinds and len(kinds) >= 3
+    assert not evaluation & earlier
+    earlier_seeds = {s for _, s in earlier}
+    assert not {s for _, s in evaluation} & earlier_seeds  # map seeds never used before
+    earlier_runs = set(generator.EVALUATION_RUN_SEEDS) | set(generator.EVALUATION_RUN_SEEDS_3)
+    assert len(generator.EVALUATION_RUN_SEEDS_4) >= 3
+    assert not set(generator.EVALUATION_RUN_SEEDS_4) & earlier_runs  # run seeds never used
+    for kind, seed in generator.EVALUATION_SET_4[::6]:  # the maps exist
+        assert generator.generate(kind, seed).n_states > 0
+
+
 def test_bad_kind_and_seed_raise_one_line():
     with pytest.raises(
         LandmarkRLError,

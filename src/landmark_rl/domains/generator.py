@@ -295,6 +295,17 @@ EVALUATION_SET_3 = (
 )
 EVALUATION_RUN_SEEDS_3 = (3000, 3001, 3002)
 
+#: The fourth evaluation set, fixed before the fourth design began and run once at its end: 12
+#: ``noisy_rooms_grid``, 12 ``spread_rooms_grid`` and 10 ``equal_rooms_row`` maps (34), seeds
+#: 4000 onwards, used nowhere else; each run with :data:`EVALUATION_RUN_SEEDS_4`. With it,
+#: :data:`EVALUATION_SET_3` (spent) is a design set.
+EVALUATION_SET_4 = (
+    tuple(("noisy_rooms_grid", seed) for seed in range(4000, 4012))
+    + tuple(("spread_rooms_grid", seed) for seed in range(4000, 4012))
+    + tuple(("equal_rooms_row", seed) for seed in range(4000, 4010))
+)
+EVALUATION_RUN_SEEDS_4 = (4000, 4001, 4002)
+
 
 #: Largest ``rooms`` per side of :func:`room_lattice_text` (with 9-cell rooms: 2041 × 2041 cells, at
 #: the map caps of :mod:`landmark_rl.domains.mapfile`).
