@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import json
 import math
 import time
@@ -123,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     args = parser.parse_args(argv)
     if args.paper_domains:
-        rows = paper_domains(args.paper_domains)
+        presets = tuple(p.strip() for p in args.presets.split(",") if p.strip())
+        rows = paper_domains(args.paper_domains, presets=presets)
         if args.json:
             with open(args.json, "w", encoding="utf-8") as handle:
                 json.dump(rows, handle, indent=1)
@@ -159,14 +161,18 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
-    """Measure (never tune) both presets on the paper's five domains, as the CPU pass does.
+def paper_domains(
+    runs: int = 3, repeats: int = 3, presets: tuple[str, ...] = ("paper", "improved")
+) -> list[dict]:
+    """Measure (never tune) presets on the paper's five domains, as the CPU pass does.
 
     For runs 0..``runs``-1 of the ``paper`` spec (its root seed, episodes and parameters) and
-    each MDD/DDCF entry of both presets: the identification episodes are regenerated
-    (``experiments.cpu_pass.discovery_episodes``) and replayed ``repeats`` times through a fresh
-    identifier (``cpu_pass.replay``); the row holds precision, recall and the median
-    identification CPU seconds. Run with one thread (``OMP_NUM_THREADS=1``) as the pass does.
+    each MDD/DDCF entry of every preset: the identification episodes are regenerated
+    (``experiments.cpu_pass.discovery_episodes``; a preset without entries in the spec, such as
+    ``history``, takes the paper entry's run address and learning parameters with its own
+    discovery parameters) and replayed ``repeats`` times through a fresh identifier
+    (``cpu_pass.replay``); the row holds precision, recall and the median identification CPU
+    seconds. Run with one thread (``OMP_NUM_THREADS=1``) as the pass does.
     """
     from importlib.resources import files
 
@@ -181,13 +187,21 @@ def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
     for domain in spec.domains:
         model = load_domain(domain)
         for algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf"):
-            for preset in ("paper", "improved"):
-                entry = algorithm if preset == "paper" else f"{algorithm}_improved"
-                discovery = run_params(spec, entry)[1]
+            for preset in presets:
+                entry = algorithm if preset == "paper" else f"{algorithm}_{preset}"
+                in_spec = entry in DISCOVERY_ALGORITHMS
+                entry = entry if in_spec else algorithm
+                discovery = (
+                    run_params(spec, entry)[1] if in_spec else DiscoveryParams.preset(preset)
+                )
                 kind = DISCOVERY_ALGORITHMS[entry]
                 for run in range(runs):
                     address = RunAddress(spec.name, domain, entry, run)
-                    episodes, stats, _ = discovery_episodes(spec, address, model)
+                    if in_spec:
+                        episodes, stats, _ = discovery_episodes(spec, address, model)
+                    else:
+                        with _discovery_override(discovery):
+                            episodes, stats, _ = discovery_episodes(spec, address, model)
                     cpu = [
                         replay(kind, model, discovery, episodes).identification_cpu_seconds
                         for _ in range(repeats)
@@ -199,6 +213,23 @@ def paper_domains(runs: int = 3, repeats: int = 3) -> list[dict]:
                     })  # fmt: skip
                     print(json.dumps(rows[-1]), flush=True)
     return rows
+
+
+@contextlib.contextmanager
+def _discovery_override(discovery):
+    """``cpu_pass.discovery_episodes`` with other discovery parameters than the spec entry's."""
+    from landmark_rl.experiments import cpu_pass
+
+    original = cpu_pass.run_params
+
+    def run_params(spec, algorithm):
+        return original(spec, algorithm)[0], discovery
+
+    cpu_pass.run_params = run_params
+    try:
+        yield
+    finally:
+        cpu_pass.run_params = original
 
 
 if __name__ == "__main__":

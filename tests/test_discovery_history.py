@@ -21,17 +21,20 @@ def _random_episodes(rng, n_obs, n_actions, count):
     return episodes
 
 
+@pytest.mark.parametrize("context", ["observation_action", "action"])
 @pytest.mark.parametrize("seed", range(4))
-def test_kernel_and_reference_agree_exactly(seed):
+def test_kernel_and_reference_agree_exactly(seed, context):
     rng = np.random.default_rng(seed)
     n_obs, n_actions = int(rng.integers(2, 9)), int(rng.integers(1, 5))
     episodes = _random_episodes(rng, n_obs, n_actions, 120)  # grows the tables several times
-    test = HistoryTest(n_obs, n_actions, alpha=0.05, min_visits=5)
+    test = HistoryTest(n_obs, n_actions, alpha=0.05, min_visits=5, context=context)
     for observations, actions in episodes:
         test.add(observations, actions)
     cells, statistic, candidate, dependent = history_reference(
-        episodes, n_obs, n_actions, test.z, 5
+        episodes, n_obs, n_actions, test.z, 5, action_context=context == "action"
     )
+    if context == "action":  # rows: the previous action, A for o_0
+        assert {h for _, _, h, _ in cells} <= set(range(n_actions + 1))
     assert test.cells() == cells
     np.testing.assert_array_equal(test.statistic, statistic)  # bit for bit
     np.testing.assert_array_equal(test.candidate, candidate)
@@ -88,7 +91,22 @@ def test_false_rejections_of_a_markov_observation_are_rare():
     assert rejected <= 25  # α = 0.05: 10 expected; 25 is beyond 4 standard deviations
 
 
+def test_both_contexts_reject_when_either_rejects():
+    rng = np.random.default_rng(7)
+    episodes = _random_episodes(rng, 5, 3, 150)
+    tests = {c: HistoryTest(5, 3, 0.2, 5, c) for c in ("observation_action", "action", "both")}
+    for observations, actions in episodes:
+        for test in tests.values():
+            test.add(observations, actions)
+    one, other, both = tests["observation_action"], tests["action"], tests["both"]
+    np.testing.assert_array_equal(both.dependent, one.dependent | other.dependent)
+    np.testing.assert_array_equal(both.candidate, one.candidate & other.candidate)
+    assert (one.dependent != other.dependent).any()  # the two contexts see different things
+
+
 def test_parameters_are_checked():
+    with pytest.raises(LandmarkRLError, match="history_context"):
+        DiscoveryParams(history_context="past")
     with pytest.raises(LandmarkRLError, match="needs history_alpha > 0"):
         DiscoveryParams(landmark_rule="history_independent")
     with pytest.raises(LandmarkRLError, match="landmark_rule"):

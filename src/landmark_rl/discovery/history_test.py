@@ -83,12 +83,13 @@ def _delta(n):
 def history_episode(
     observations, actions, n_observations, n_actions, cell_keys, cell_counts, row_keys,
     row_counts, column_keys, column_counts, total, sum_cells, sum_rows, sum_columns, n_rows,
-    n_columns,
+    n_columns, action_context=False,
 ):  # fmt: skip
     """Add one episode's steps to the tables and their G sums (all arrays updated in place).
 
     ``total``, ``sum_*`` and ``n_rows``/``n_columns`` are (O·A,) arrays indexed ``o·A + a``;
-    the three hash tables need room for 3·T more keys (the caller grows them first).
+    the three hash tables need room for 3·T more keys (the caller grows them first). With
+    ``action_context`` a history is the previous action only (``h = A`` for o_0).
 
     Returns:
         The number of new keys (cell, row, column) added, for the caller's load accounting.
@@ -97,11 +98,12 @@ def history_episode(
     new = 0
     for t in range(len(actions)):
         o, a, x = observations[t], actions[t], observations[t + 1]
-        h = (
-            n_observations * n_actions
-            if t == 0
-            else observations[t - 1] * n_actions + actions[t - 1]
-        )
+        if action_context:
+            h = n_actions if t == 0 else actions[t - 1]
+        elif t == 0:
+            h = n_observations * n_actions
+        else:
+            h = observations[t - 1] * n_actions + actions[t - 1]
         table = o * n_actions + a
         n = _bump(cell_keys, cell_counts, (table * histories + h) * n_observations + x)
         sum_cells[table] += _delta(n)
@@ -151,7 +153,12 @@ def history_candidates(
 
 
 def history_reference(
-    episodes, n_observations: int, n_actions: int, z: float, min_visits: int
+    episodes,
+    n_observations: int,
+    n_actions: int,
+    z: float,
+    min_visits: int,
+    action_context: bool = False,
 ) -> tuple[dict[tuple[int, ...], int], np.ndarray, np.ndarray, np.ndarray]:
     """Plain-Python version of the test over whole episodes: what the kernels compute.
 
@@ -175,7 +182,10 @@ def history_reference(
     for observations, actions in episodes:
         for t in range(len(actions)):
             o, a, x = int(observations[t]), int(actions[t]), int(observations[t + 1])
-            h = size if t == 0 else int(observations[t - 1]) * n_actions + int(actions[t - 1])
+            if action_context:
+                h = n_actions if t == 0 else int(actions[t - 1])
+            else:
+                h = size if t == 0 else int(observations[t - 1]) * n_actions + int(actions[t - 1])
             table = o * n_actions + a
             triples: tuple[tuple[str, dict[tuple[int, ...], int], tuple[int, ...]], ...] = (
                 ("cells", cells, (o, a, h, x)),
@@ -223,14 +233,30 @@ class HistoryTest:
         n_observations, n_actions: O and A of the model.
         alpha: the test's level α (Bonferroni over the A actions: α/A per table).
         min_visits: steps out of an observation needed before it can be a candidate.
+        context: the rows' history (``DiscoveryParams.history_context``): the previous
+            ``"observation_action"``, the previous ``"action"`` only, or ``"both"``: two tests,
+            a concept dependent when either rejects and a candidate when both pass.
     """
 
-    def __init__(self, n_observations: int, n_actions: int, alpha: float, min_visits: int):
+    def __init__(
+        self,
+        n_observations: int,
+        n_actions: int,
+        alpha: float,
+        min_visits: int,
+        context: str = "observation_action",
+    ):
         from scipy.stats import norm
 
         self.n_observations, self.n_actions = n_observations, n_actions
         self.z = float(norm.isf(alpha / n_actions))
         self.min_visits = int(min_visits)
+        self.action_context = context == "action"
+        self._second = (
+            HistoryTest(n_observations, n_actions, alpha, min_visits, "action")
+            if context == "both"
+            else None
+        )
         size = n_observations * n_actions
         self.total = np.zeros(size, dtype=np.int64)
         self.sum_cells, self.sum_rows, self.sum_columns = (
@@ -270,13 +296,17 @@ class HistoryTest:
         self._used += history_episode(
             observations, actions, self.n_observations, self.n_actions, ck, cc, rk, rc, xk, xc,
             self.total, self.sum_cells, self.sum_rows, self.sum_columns, self.n_rows,
-            self.n_columns,
+            self.n_columns, self.action_context,
         )  # fmt: skip
         history_candidates(
             self.total, self.sum_cells, self.sum_rows, self.sum_columns, self.n_rows,
             self.n_columns, self.n_actions, self.z, self.min_visits, self.candidate,
             self.dependent, self.statistic,
         )  # fmt: skip
+        if self._second is not None:
+            self._second.add(observations, actions)
+            self.candidate &= self._second.candidate
+            self.dependent |= self._second.dependent
 
     def cells(self) -> dict[tuple[int, int, int, int], int]:
         """The counts ``{(o, a, h, x): n}`` (for tests)."""

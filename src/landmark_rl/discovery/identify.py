@@ -60,6 +60,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     PRESETS,
     DiscoveryParams,
 )
+from landmark_rl.discovery.purity_test import PurityTest
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP
 
@@ -282,14 +283,18 @@ class Identifier:
         self.started = np.zeros(n, dtype=bool)  # first observations o_0 of episodes so far
         self.removals = 0  # landmarks removed by ``remove_below`` or ``min_purity``
         self._aliasing = (
-            AliasingTest(model.n_actions, n, params.purity_depth, params.purity_samples)
-            if params.min_purity > 0
-            else None
+            PurityTest.for_params(model.n_actions, n, params) if params.min_purity > 0 else None
         )
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
         self._noisy_pass = np.zeros(n, dtype=bool)  # settled: varying next observations
         self._history = (
-            HistoryTest(n, model.n_actions, params.history_alpha, params.history_min_visits)
+            HistoryTest(
+                n,
+                model.n_actions,
+                params.history_alpha,
+                params.history_min_visits,
+                params.history_context,
+            )
             if params.history_alpha > 0
             else None
         )

@@ -37,6 +37,9 @@ DD_UPDATE_MODES = ("incremental", "full")
 #: What makes a concept a landmark candidate each round; see :class:`DiscoveryParams`.
 LANDMARK_RULES = ("dd_peak", "history_independent")
 
+#: What the history-independence test conditions on; see :class:`DiscoveryParams`.
+HISTORY_CONTEXTS = ("observation_action", "action", "both")
+
 #: The one-line warning for the former name of ``DiscoveryParams.rho_decay``.
 DECAY_RENAMED = (
     "DiscoveryParams: 'decay' is deprecated, use 'rho_decay' (the same ρ decay of Algorithm 1)"
@@ -222,6 +225,11 @@ class DiscoveryParams:
             identification episodes). Works under stochastic observations, unlike
             ``min_purity`` = 1. Needs ``peak_neighbourhood="graph"``.
         history_min_visits: steps out of a concept needed before the test can pass it (20).
+        history_context: the history the test's rows are: ``"observation_action"`` (default)
+            the previous (observation, action), ``"action"`` the previous action only (A + 1
+            rows, so tables fill A·O times faster: the test has power after a few dozen
+            visits, where the (observation, action) rows are mostly single counts), or
+            ``"both"``: the two tests, dependent when either rejects (each at α).
 
     ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
     ``DiscoveryParams.preset("improved")`` the ``improved`` preset of
@@ -255,6 +263,7 @@ class DiscoveryParams:
     landmark_rule: str = "dd_peak"
     history_alpha: float = 0.0
     history_min_visits: int = 20
+    history_context: str = "observation_action"
 
     @classmethod
     def preset(cls, name: str, **changes: Any) -> DiscoveryParams:
@@ -382,6 +391,11 @@ class DiscoveryParams:
             "history_min_visits",
             _integer("history_min_visits", self.history_min_visits, 1),
         )
+        if self.history_context not in HISTORY_CONTEXTS:
+            raise LandmarkRLError(
+                f"discovery.history_context: expected one of {', '.join(HISTORY_CONTEXTS)}, "
+                f"got {self.history_context!r}"
+            )
         if self.landmark_rule == "history_independent" and alpha == 0.0:
             raise LandmarkRLError(
                 "discovery.landmark_rule='history_independent' needs history_alpha > 0"

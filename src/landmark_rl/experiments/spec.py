@@ -133,7 +133,9 @@ RENAMED_DISCOVERY_KEYS = {"decay": "rho_decay"}
 #: when the hash of stored results was made. ``DiscoveryParams.rho_decay`` was ``decay``.
 HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
 #: DiscoveryParams fields added after results were stored: hashed only when not the default.
-DISCOVERY_NEW_FIELDS = ("noisy_purity", "landmark_rule", "history_alpha", "history_min_visits")
+DISCOVERY_NEW_FIELDS = (
+    "noisy_purity", "landmark_rule", "history_alpha", "history_min_visits", "history_context",
+)  # fmt: skip
 
 
 #: How a run's seed is formed (docs/semantics.md#seeding): ``common`` — spawn key (domain, run):

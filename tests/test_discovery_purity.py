@@ -1,0 +1,80 @@
+"""The compiled aliasing-filter counts (discovery/purity_test.py) against the numpy reference."""
+
+import numpy as np
+import pytest
+
+from landmark_rl.agents import learn
+from landmark_rl.discovery import DiscoveryParams
+from landmark_rl.discovery.identify import AliasingTest
+from landmark_rl.discovery.purity_test import PurityTest
+from landmark_rl.domains import generator
+
+
+def _episode(rng, n_observations, n_actions, aliased):
+    """A random walk whose observations are sometimes aliased (two places read alike)."""
+    length = int(rng.integers(1, 40))
+    actions = rng.integers(0, n_actions, size=length)
+    place = int(rng.integers(0, n_observations))
+    obs = [place]
+    for a in actions.tolist():
+        place = (place + a + 1) % n_observations
+        reading = aliased.get(place, place) if rng.random() < 0.7 else place
+        obs.append(reading)
+    return np.array(obs, dtype=np.int64), actions.astype(np.int64)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize(("depth", "samples"), [(1, 1), (3, 2), (8, 8)])
+def test_compiled_shares_equal_the_reference_bit_for_bit(seed, depth, samples):
+    rng = np.random.default_rng(seed)
+    n_obs, n_actions = 9, 3
+    aliased = {1: 2, 5: 6}
+    reference = AliasingTest(n_actions, n_obs, depth, samples)
+    compiled = PurityTest(n_actions, n_obs, depth, samples)
+    asked = 0
+    for _ in range(120):  # enough steps to regrow the tables several times
+        obs, acts = _episode(rng, n_obs, n_actions, aliased)
+        reference.add(obs, acts)
+        compiled.add(obs, acts)
+        for c in rng.choice(n_obs, size=3, replace=False).tolist():
+            assert compiled.shares(c) == reference.shares(c), c
+            asked += 1
+    assert all(compiled.shares(c) == reference.shares(c) for c in range(n_obs))
+    values = {reference.shares(c) for c in range(n_obs)}
+    assert len(values) > 2  # the walk is varied enough to test something
+    assert asked == 360
+
+
+def test_compiled_shares_see_aliasing_at_depth_two():
+    test = PurityTest(n_actions=2, n_observations=4, depth=2, samples=2)
+    assert test.purity(0) == 0.0  # no evidence yet
+    test.add(np.array([0, 1, 2]), np.array([0, 0]))
+    assert test.purity(0) == 0.0  # one sample is not enough
+    test.add(np.array([0, 1, 3]), np.array([0, 0]))
+    assert test.shares(0) == (0.5, 1.0)  # action 0 always gives 1, (0, 0) gives 2 or 3
+    assert test.purity(1) == 0.5
+
+
+class _Reference(AliasingTest):
+    """The numpy counts in the identifier's place: every concept counted, none settled."""
+
+    @classmethod
+    def for_params(cls, n_actions, n_observations, params):
+        return cls(n_actions, n_observations, params.purity_depth, params.purity_samples)
+
+
+@pytest.mark.parametrize("preset", ["improved", "history"])
+def test_identifiers_find_the_same_landmarks_with_either_counts(monkeypatch, preset):
+    """Whole runs on design maps: the compiled counts change nothing the identifier decides."""
+    from landmark_rl.discovery import identify
+
+    params = DiscoveryParams.preset(preset)
+    for kind, seed in (generator.DESIGN_SET_3[0], generator.DESIGN_SET_3[1], ("rooms_grid", 0)):
+        model = generator.generate(kind, seed)
+        runs = {}
+
+        for name, cls in (("compiled", PurityTest), ("reference", _Reference)):
+            monkeypatch.setattr(identify, "PurityTest", cls)
+            run = learn(model, "sarsa_landmark_ddcf", episodes=250, seed=5, discovery=params)
+            runs[name] = (run.discovery.landmarks, run.steps.tolist())
+        assert runs["compiled"] == runs["reference"]
