@@ -6,7 +6,7 @@ import pytest
 from landmark_rl.agents import learn
 from landmark_rl.discovery import DiscoveryParams
 from landmark_rl.discovery.identify import AliasingTest
-from landmark_rl.discovery.purity_test import PurityTest
+from landmark_rl.discovery.purity_test import PurityTest, purity_reference
 from landmark_rl.domains import generator
 
 
@@ -45,6 +45,24 @@ def test_compiled_shares_equal_the_reference_bit_for_bit(seed, depth, samples):
     assert asked == 360
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_compiled_margin_scores_equal_the_plain_reference(seed):
+    rng = np.random.default_rng(seed)
+    n_obs, n_actions, depth, samples, margin = 7, 2, 4, 3, 1.5
+    compiled = PurityTest(n_actions, n_obs, depth, samples, margin=margin)
+    episodes = []
+    for k in range(80):
+        episodes.append(_episode(rng, n_obs, n_actions, {2: 3}))
+        compiled.add(*episodes[-1])
+        if k % 7 == 0:
+            for c in range(n_obs):
+                value, first = compiled.shares(c)
+                expected = purity_reference(episodes, n_actions, depth, samples, margin, c)
+                assert (value, first, compiled.noisy_purity(c)) == expected
+    scores = [compiled.noisy_purity(c) for c in range(n_obs)]
+    assert min(scores) > min(compiled.shares(c)[0] for c in range(n_obs))  # the margin counts
+
+
 def test_compiled_shares_see_aliasing_at_depth_two():
     test = PurityTest(n_actions=2, n_observations=4, depth=2, samples=2)
     assert test.purity(0) == 0.0  # no evidence yet
@@ -63,12 +81,20 @@ class _Reference(AliasingTest):
         return cls(n_actions, n_observations, params.purity_depth, params.purity_samples)
 
 
+# The history preset's third design (noisy concepts settled as passing, no margin) and the
+# improved preset (impure concepts settled as failing): what the reference can compute.
+SETTLING = {
+    "improved": {},
+    "history": {"noisy_purity": 0.0, "purity_margin": 0.0, "history_context": "observation_action"},
+}
+
+
 @pytest.mark.parametrize("preset", ["improved", "history"])
 def test_identifiers_find_the_same_landmarks_with_either_counts(monkeypatch, preset):
     """Whole runs on design maps: the compiled counts change nothing the identifier decides."""
     from landmark_rl.discovery import identify
 
-    params = DiscoveryParams.preset(preset)
+    params = DiscoveryParams.preset(preset, **SETTLING[preset])
     for kind, seed in (generator.DESIGN_SET_3[0], generator.DESIGN_SET_3[1], ("rooms_grid", 0)):
         model = generator.generate(kind, seed)
         runs = {}

@@ -576,6 +576,8 @@ class Identifier:
             threshold = noisy
             if noisy == 0.0:
                 self._noisy_pass[c] = True
+            elif self.params.purity_margin > 0:
+                value = self._aliasing.noisy_purity(int(c))
         elif noisy is not None and first < 1.0:
             threshold = noisy  # no single action sampled yet
         # With q = 1 one sequence with two different outcomes settles it for good (a share

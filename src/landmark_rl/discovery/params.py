@@ -77,13 +77,24 @@ PRESETS: dict[str, dict[str, Any]] = {
     # 0.86 spread, 0.79 design2; recall 0.92 / 0.98 / 0.96. Evaluated once on EVALUATION_SET_3,
     # where it missed precision, steps and CPU: it is offered beside ``improved``, not in its
     # place (docs/decisions.md#history-preset).
+    # Fourth design (EVALUATION_SET_3, DESIGN_SET_3, DESIGN_SET_2 as design sets; evaluated
+    # once on EVALUATION_SET_4): where next observations vary, the aliasing filter keeps a
+    # concept only if every sampled action sequence's share of its most frequent end reading
+    # plus 1.5/√(its samples) reaches 0.8 (a true landmark's shares are about 1 − noise, an
+    # aliased observation's sequences end in different places; the one-step G-test alone
+    # lacks the power there: its (observation, action) rows are mostly single counts). DDCF,
+    # 2 seeds, noisy maps of EVALUATION_SET_3 / DESIGN_SET_3: precision 0.73 / 0.71 -> 0.91 /
+    # 0.88, recall 0.95 / 0.92 -> 0.90 / 0.90; all of EVALUATION_SET_3: precision 0.85 ->
+    # 0.93, recall 0.98 -> 0.96, steps 1.15 -> 1.05 x those with the true landmarks
+    # (docs/decisions.md#history-preset-4).
     "history": {
         "landmark_rule": "history_independent",
         "history_alpha": 0.05,
         "history_min_visits": 20,
         "min_purity": 1.0,
         "purity_depth": 8,
-        "noisy_purity": 0.0,
+        "noisy_purity": 0.8,
+        "purity_margin": 1.5,
         "static_filter_distance": 0.0,
     },
 }
@@ -230,6 +241,10 @@ class DiscoveryParams:
             rows, so tables fill A·O times faster: the test has power after a few dozen
             visits, where the (observation, action) rows are mostly single counts), or
             ``"both"``: the two tests, dependent when either rejects (each at α).
+        purity_margin: m of the noisy threshold (0.0): with it, a concept whose next
+            observations vary passes ``noisy_purity`` when every sampled action sequence's
+            share of its most frequent end observation plus m/√(its samples) reaches it, so a
+            share below the threshold by its sampling error only does not fail it.
 
     ``DiscoveryParams.preset("paper")`` is the paper's identification (the defaults above);
     ``DiscoveryParams.preset("improved")`` the ``improved`` preset of
@@ -264,6 +279,7 @@ class DiscoveryParams:
     history_alpha: float = 0.0
     history_min_visits: int = 20
     history_context: str = "observation_action"
+    purity_margin: float = 0.0
 
     @classmethod
     def preset(cls, name: str, **changes: Any) -> DiscoveryParams:
@@ -391,6 +407,10 @@ class DiscoveryParams:
             "history_min_visits",
             _integer("history_min_visits", self.history_min_visits, 1),
         )
+        margin = _number("purity_margin", self.purity_margin)
+        if margin < 0.0:
+            raise LandmarkRLError(f"discovery.purity_margin must be ≥ 0, got {margin!r}")
+        set_(self, "purity_margin", margin)
         if self.history_context not in HISTORY_CONTEXTS:
             raise LandmarkRLError(
                 f"discovery.history_context: expected one of {', '.join(HISTORY_CONTEXTS)}, "

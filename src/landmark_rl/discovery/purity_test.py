@@ -38,10 +38,12 @@ def _group_id(keys, ids, key, n_groups):
 
 
 @njit(cache=True)
-def _lower(c, share, single, value, first, has_value, has_first):
+def _lower(c, share, score, single, value, first, lowest, has_value, has_first):
     if not has_value[c] or share < value[c]:
         value[c] = share
-        has_value[c] = True
+    if not has_value[c] or score < lowest[c]:
+        lowest[c] = score
+    has_value[c] = True
     if single and (not has_first[c] or share < first[c]):
         first[c] = share
         has_first[c] = True
@@ -49,9 +51,9 @@ def _lower(c, share, single, value, first, has_value, has_first):
 
 @njit(cache=True)
 def purity_episode(
-    observations, actions, n_actions, n_observations, depth, stride, samples, pair_keys,
+    observations, actions, n_actions, n_observations, depth, stride, samples, margin, pair_keys,
     pair_counts, group_keys, group_ids, group_total, group_max, group_next, group_single, head,
-    n_groups, value, first, has_value, has_first, stale, tracked,
+    n_groups, value, first, lowest, has_value, has_first, stale, tracked,
 ):  # fmt: skip
     """Add the (concept, action sequence, end observation) counts of steps (arrays in place).
 
@@ -59,6 +61,7 @@ def purity_episode(
     a_0..a_{T-1} and a ``-1`` action after its last step (sequences stop there); only concepts
     with ``tracked[c]`` are counted. ``n_groups`` is a (1,) array (the groups so far); the group
     arrays and both hash tables need room for ``depth``·T more entries (the caller grows them).
+    ``lowest`` is the smallest share + ``margin``/√total (:func:`group_score`).
 
     Returns:
         The number of new pair keys added, for the caller's load accounting.
@@ -95,39 +98,86 @@ def purity_episode(
             n = pair_counts[i] + 1
             pair_counts[i] = n
             old_total = group_total[g]
-            old_share = group_max[g] / old_total if old_total >= samples else -1.0
+            sampled = old_total >= samples
+            old_share = group_max[g] / old_total if sampled else -1.0
+            old_score = group_score(group_max[g], old_total, margin) if sampled else -1.0
             group_total[g] = old_total + 1
             if n > group_max[g]:
                 group_max[g] = n
             if old_total + 1 < samples or stale[c]:
                 continue
             share = group_max[g] / (old_total + 1)
-            rises_from_min = old_share >= 0.0 and share > old_share
-            if rises_from_min and (
-                old_share == value[c] or (group_single[g] and old_share == first[c])
+            score = group_score(group_max[g], old_total + 1, margin)
+            # A share (or score) that rises from the concept's minimum may raise the minimum.
+            if sampled and (
+                (share > old_share and old_share == value[c])
+                or (share > old_share and group_single[g] and old_share == first[c])
+                or (score > old_score and old_score == lowest[c])
             ):
                 stale[c] = True
                 continue
-            _lower(c, share, group_single[g], value, first, has_value, has_first)
+            _lower(c, share, score, group_single[g], value, first, lowest, has_value, has_first)
     return new_pairs
 
 
 @njit(cache=True)
-def purity_walk(c, samples, head, group_next, group_total, group_max, group_single):
-    """(purity, single-action purity, any sampled, any single sampled) of c from its groups."""
-    value, first = 0.0, 0.0
+def group_score(most, total, margin):
+    """A group's share of its most frequent end observation plus ``margin``/√total: above
+    ``noisy_purity`` unless the share is below it by more than its sampling error."""
+    return most / total + margin / np.sqrt(total)
+
+
+@njit(cache=True)
+def purity_walk(c, samples, margin, head, group_next, group_total, group_max, group_single):
+    """(purity, single-action purity, lowest score, any sampled, any single sampled) of c."""
+    value, first, lowest = 0.0, 0.0, 0.0
     has_value, has_first = False, False
     g = head[c]
     while g >= 0:
         total = group_total[g]
         if total >= samples:
             share = group_max[g] / total
+            score = group_score(group_max[g], total, margin)
             if not has_value or share < value:
-                value, has_value = share, True
+                value = share
+            if not has_value or score < lowest:
+                lowest = score
+            has_value = True
             if group_single[g] and (not has_first or share < first):
                 first, has_first = share, True
         g = group_next[g]
-    return value, first, has_value, has_first
+    return value, first, lowest, has_value, has_first
+
+
+def purity_reference(
+    episodes, n_actions: int, depth: int, samples: int, margin: float, c: int
+) -> tuple[float, float, float]:
+    """Plain-Python (purity, single-action purity, lowest score) of concept c over episodes,
+    0.0 each without a sampled group (what :class:`PurityTest` computes)."""
+    counts: dict[tuple[int, ...], dict[int, int]] = {}
+    for observations, actions in episodes:
+        for t in range(len(actions)):
+            if int(observations[t]) != c:
+                continue
+            sequence: tuple[int, ...] = ()
+            for j in range(min(depth, len(actions) - t)):
+                sequence += (int(actions[t + j]),)
+                ends = counts.setdefault(sequence, {})
+                x = int(observations[t + j + 1])
+                ends[x] = ends.get(x, 0) + 1
+    shares, singles, scores = [], [], []
+    for sequence, ends in counts.items():
+        total = sum(ends.values())
+        if total < samples:
+            continue
+        most = max(ends.values())
+        shares.append(most / total)
+        scores.append(most / total + margin / np.sqrt(total))
+        if len(sequence) == 1:
+            singles.append(most / total)
+    if not shares:
+        return (0.0, 0.0, 0.0)
+    return (min(shares), min(singles) if singles else 0.0, min(scores))
 
 
 class PurityTest:
@@ -141,6 +191,7 @@ class PurityTest:
         n_actions, n_observations: A and O of the model.
         depth: longest action sequence followed from a concept (``DiscoveryParams.purity_depth``).
         samples: visits a sequence needs before its share counts (``purity_samples``).
+        margin: the sampling-error margin of :meth:`noisy_purity` (``purity_margin``).
         settle: ``"noisy"``: a concept with a single-action share strictly between 0 and 1 is
             settled (``noisy_purity`` = 0: it passes for good); ``"aliased"``: one with a share
             strictly between 0 and 1 (``min_purity`` = 1 without ``noisy_purity``: it fails for
@@ -149,11 +200,12 @@ class PurityTest:
 
     def __init__(
         self, n_actions: int, n_observations: int, depth: int, samples: int,
-        settle: str | None = None,
+        settle: str | None = None, margin: float = 0.0,
     ) -> None:  # fmt: skip
         self.n_actions, self.n_observations = int(n_actions), int(n_observations)
         self.depth, self.samples = int(depth), int(samples)
         self.settle = settle
+        self.margin = float(margin)
         self.stride = self.n_actions**self.depth  # codes of sequences of up to `depth` actions
         if (self.n_observations * self.depth + 1) * self.stride * self.n_observations >= 2**62:
             raise ValueError("purity test: O² · depth · A^depth does not fit in 64-bit keys")
@@ -167,7 +219,7 @@ class PurityTest:
         self._group_single = np.zeros(512, dtype=np.bool_)
         n = self.n_observations
         self._head = np.full(n, -1, dtype=np.int64)
-        self._value, self._first = np.zeros(n), np.zeros(n)
+        self._value, self._first, self._lowest = np.zeros(n), np.zeros(n), np.zeros(n)
         self._has_value = np.zeros(n, dtype=np.bool_)
         self._has_first = np.zeros(n, dtype=np.bool_)
         self._stale = np.zeros(n, dtype=np.bool_)
@@ -185,7 +237,10 @@ class PurityTest:
             settle = "noisy"  # a single-action share in (0, 1) passes for good
         elif params.noisy_purity is None and params.min_purity == 1.0:
             settle = "aliased"  # a share in (0, 1) fails for good
-        return cls(n_actions, n_observations, params.purity_depth, params.purity_samples, settle)
+        return cls(
+            n_actions, n_observations, params.purity_depth, params.purity_samples, settle,
+            params.purity_margin,
+        )  # fmt: skip
 
     @staticmethod
     def _table(size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -222,9 +277,9 @@ class PurityTest:
         (pk, pc), (gk, gi) = self._pairs, self._groups
         self._n_pairs += purity_episode(
             obs, acts, self.n_actions, self.n_observations, self.depth, self.stride, self.samples,
-            pk, pc, gk, gi, self._group_total, self._group_max, self._group_next,
+            self.margin, pk, pc, gk, gi, self._group_total, self._group_max, self._group_next,
             self._group_single, self._head, self.n_groups, self._value, self._first,
-            self._has_value, self._has_first, self._stale, tracked,
+            self._lowest, self._has_value, self._has_first, self._stale, tracked,
         )  # fmt: skip
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
@@ -252,6 +307,11 @@ class PurityTest:
         from c with enough samples; 0.0 when none has enough samples yet (no evidence)."""
         return self.shares(c)[0]
 
+    def noisy_purity(self, c: int) -> float:
+        """The smallest share + ``margin``/√samples over c's sampled sequences (0.0: none);
+        call after :meth:`shares` of the same round."""
+        return float(self._lowest[c]) if self._has_value[c] else 0.0
+
     def shares(self, c: int) -> tuple[float, float]:
         """(purity over sequences of 1..depth actions, the same over single actions only)."""
         if not self._asked[c]:
@@ -260,11 +320,11 @@ class PurityTest:
             only[c] = True
             self._count(self._obs[: self._stored], self._acts[: self._stored], only)
         if self._stale[c]:
-            value, first, has_value, has_first = purity_walk(
-                c, self.samples, self._head, self._group_next, self._group_total,
+            value, first, lowest, has_value, has_first = purity_walk(
+                c, self.samples, self.margin, self._head, self._group_next, self._group_total,
                 self._group_max, self._group_single,
             )  # fmt: skip
-            self._value[c], self._first[c] = value, first
+            self._value[c], self._first[c], self._lowest[c] = value, first, lowest
             self._has_value[c], self._has_first[c] = has_value, has_first
             self._stale[c] = False
         if not self._has_value[c]:

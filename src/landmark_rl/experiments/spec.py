@@ -135,6 +135,7 @@ HASHED_NAMES = {new: old for old, new in RENAMED_DISCOVERY_KEYS.items()}
 #: DiscoveryParams fields added after results were stored: hashed only when not the default.
 DISCOVERY_NEW_FIELDS = (
     "noisy_purity", "landmark_rule", "history_alpha", "history_min_visits", "history_context",
+    "purity_margin",
 )  # fmt: skip
 
 
