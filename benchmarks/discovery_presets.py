@@ -11,7 +11,8 @@ mean). The reference rows ``sarsa_landmark`` (given the ground-truth landmarks) 
 design`` the maps the ``improved`` preset was first designed on; ``--set evaluation2`` /
 ``design2`` the second sets; ``--set evaluation3`` / ``design3`` the third (stochastic
 observations, starts spread over the map; ``evaluation3`` runs with its own run seeds; the second
-sets have ``equal_rooms_row``, where the ground-truth landmarks pay off;
+sets have ``equal_rooms_row``, where the ground-truth landmarks pay off; ``evaluation4``, of the
+third set's kinds, with its own run seeds, is the fourth design's held-out set;
 docs/history.md, session 5, improved). ``--param key=value`` overrides preset parameters of the
 ``improved`` column (design experiments: one change at a time). One process, one run at a time.
 
@@ -43,9 +44,13 @@ SETS = {
     "design2": generator.DESIGN_SET_2,
     "design3": generator.DESIGN_SET_3,
     "evaluation3": generator.EVALUATION_SET_3,
+    "evaluation4": generator.EVALUATION_SET_4,
 }
 #: Run seeds of each set (default :data:`generator.EVALUATION_RUN_SEEDS`).
-RUN_SEEDS = {"evaluation3": generator.EVALUATION_RUN_SEEDS_3}
+RUN_SEEDS = {
+    "evaluation3": generator.EVALUATION_RUN_SEEDS_3,
+    "evaluation4": generator.EVALUATION_RUN_SEEDS_4,
+}
 
 
 def _value(text: str):
