@@ -25,6 +25,7 @@ KERNEL_ENTRY_POINTS = {
     "agents.qmdp.qmdp_kernel": "compiled kernel entry point",
     "agents.step.env_step": "compiled kernel entry point (inlined environment step)",
     "discovery.history_test.history_episode": "compiled kernel entry point",
+    "discovery.purity_test.purity_episode": "compiled kernel entry point",
 }
 #: Plain-Python functions over the limit that are still to be given a bundle: name → reason.
 NOT_YET_BUNDLED = {
