@@ -20,14 +20,21 @@ spec's :class:`~landmark_rl.agents.LearningParams` (α, γ, λ, ε schedule — 
 reproducible as every built-in run is; draw every random number from ``rng`` or from generators
 spawned of ``seed``). It returns (as mapping keys or attributes):
 
-- ``steps``: int ≥ 0, one per episode — actions taken in each episode (required);
+- ``steps``: int in [0, ``params.max_steps``], one per episode — actions taken in each episode
+  (required; an episode is cut at ``max_steps``, as a built-in's is);
 - ``returns``: finite float, one per episode — undiscounted return of each episode (required);
 - ``success``: bool, one per episode (optional; default: ``steps < params.max_steps``);
 - ``q``: (O, A) float Q table whose greedy policy the run's greedy evaluation plays (optional;
   default zeros: every action ties, and the evaluation breaks ties uniformly at random);
 - ``landmarks``: observation indices the plug-in identified (optional; they are stored with the
   run, and the report's identification table scores them against the ground truth: precision
-  and recall, goal observations left out, as for MDD and DDCF).
+  and recall, goal observations left out, as for MDD and DDCF, and Figure 5 draws them);
+- ``landmark_episodes``: mapping of those landmarks to the episode (0-based) after which each
+  was identified (optional; the report's "When landmarks are identified" table and timeline
+  figures read it; a landmark without an episode is counted there but has no episode).
+
+An output that breaks this (wrong shape or dtype, steps above ``max_steps``, a non-finite
+return, ...) is refused with one line naming the plug-in, the output and what was expected.
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ import inspect
 import pkgutil
 import re
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from functools import cache
 from pathlib import Path
@@ -136,22 +144,142 @@ def _field(output: Any, key: str) -> Any:
     return getattr(output, key, None)
 
 
-def _per_episode(reference: str, output: Any, key: str, kind: type, episodes: int) -> Any:
+def _array(reference: str, key: str, value: Any, expected: str) -> np.ndarray:
+    """``value`` as an array; a ragged or non-numeric value is refused (one line)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # numpy's ragged-sequence warning: refuse it
+            return np.asarray(value)
+    except (ValueError, TypeError, Warning):
+        raise LandmarkRLError(
+            f"plug-in {reference!r}: {key!r} must be {expected}, got a ragged or mixed "
+            f"{type(value).__name__}"
+        ) from None
+
+
+def _per_episode(
+    reference: str, output: Any, key: str, kinds: str, expected: str, episodes: int
+) -> np.ndarray | None:
+    """A per-episode output of numpy kind in ``kinds`` (``None`` when the plug-in omitted it)."""
     value = _field(output, key)
     if value is None:
         return None
-    array = np.asarray(value)
+    what = f"{expected}, one per episode ({episodes})"
+    array = _array(reference, key, value, what)
     if array.shape != (episodes,):
         raise LandmarkRLError(
-            f"plug-in {reference!r}: {key!r} must have one value per episode ({episodes}), "
-            f"got shape {array.shape}"
+            f"plug-in {reference!r}: {key!r} must be {what}, got shape {array.shape}"
         )
-    try:
-        return array.astype(kind, casting="same_kind" if kind is not bool else "unsafe")
-    except TypeError:
+    if array.dtype.kind not in kinds:
         raise LandmarkRLError(
-            f"plug-in {reference!r}: {key!r} must hold {kind.__name__} values"
-        ) from None
+            f"plug-in {reference!r}: {key!r} must be {what}, got dtype {array.dtype}"
+        )
+    return array
+
+
+def _validated_output(
+    reference: str, output: Any, model: FinitePOMDP, params: Any, episodes: int
+) -> dict[str, Any]:
+    """The plug-in's outputs checked against the documented signature (module docstring), as
+    the arrays a run record stores.
+
+    Raises:
+        LandmarkRLError: one line naming the plug-in, the output and what was expected.
+    """
+    name = f"plug-in {reference!r}"
+    max_steps = int(params.max_steps)
+    steps = _per_episode(
+        reference, output, "steps", "iu", f"integers in [0, max_steps = {max_steps}]", episodes
+    )
+    returns = _per_episode(reference, output, "returns", "iuf", "finite numbers", episodes)
+    if steps is None or returns is None:
+        raise LandmarkRLError(f"{name}: must return 'steps' and 'returns'")
+    if steps.size and int(steps.min()) < 0:
+        raise LandmarkRLError(f"{name}: 'steps' must be counts >= 0, got {int(steps.min())}")
+    if steps.size and int(steps.max()) > max_steps:
+        episode = int(np.argmax(steps > max_steps))
+        raise LandmarkRLError(
+            f"{name}: 'steps' must be at most max_steps = {max_steps} (an episode is cut "
+            f"there), got {int(steps[episode])} in episode {episode}"
+        )
+    returns = returns.astype(np.float64)
+    if not np.isfinite(returns).all():
+        raise LandmarkRLError(f"{name}: 'returns' must be finite numbers")
+    success = _per_episode(reference, output, "success", "biu", "booleans", episodes)
+    if success is None:
+        success = steps < max_steps
+    elif success.dtype.kind != "b" and not np.isin(success, (0, 1)).all():
+        raise LandmarkRLError(f"{name}: 'success' must be booleans (or 0/1), one per episode")
+    shape = (model.n_observations, model.n_actions)
+    q_value = _field(output, "q")
+    if q_value is None:
+        q = np.zeros(shape)
+    else:
+        q = _array(reference, "q", q_value, f"an {shape} array of finite numbers")
+        if q.shape != shape or q.dtype.kind not in "biuf":
+            got = f"shape {q.shape}" if q.shape != shape else f"dtype {q.dtype}"
+            raise LandmarkRLError(f"{name}: 'q' must be a {shape} float array, got {got}")
+        q = q.astype(np.float64)
+    if not np.isfinite(q).all():
+        raise LandmarkRLError(f"{name}: 'q' must hold finite numbers")
+    last = model.n_observations - 1
+    landmark_value = _field(output, "landmarks")
+    found = _array(
+        reference,
+        "landmarks",
+        [] if landmark_value is None else landmark_value,
+        f"observation indices 0..{last}",
+    )
+    if found.size and (found.ndim != 1 or found.dtype.kind not in "iu"):
+        raise LandmarkRLError(
+            f"{name}: 'landmarks' must be a sequence of observation indices 0..{last} "
+            f"(integers), got {found.dtype} of shape {found.shape}"
+        )
+    landmarks = np.unique(found.astype(np.int64))
+    if landmarks.size and not (0 <= landmarks.min() and landmarks.max() <= last):
+        raise LandmarkRLError(f"{name}: 'landmarks' must be observation indices 0..{last}")
+    return {
+        "steps": steps.astype(np.int64),
+        "returns": returns,
+        "success": np.asarray(success, dtype=bool),
+        "q": q,
+        "landmarks": landmarks,
+        "landmark_episodes": _landmark_episodes(reference, output, landmarks, episodes),
+        "identified": landmark_value is not None,
+    }
+
+
+def _landmark_episodes(
+    reference: str, output: Any, landmarks: np.ndarray, episodes: int
+) -> dict[int, int]:
+    """The optional ``landmark_episodes`` (observation → episode) checked against the
+    landmarks and the episode count."""
+    value = _field(output, "landmark_episodes")
+    if value is None:
+        return {}
+    expected = (
+        f"a mapping of its 'landmarks' to the episode (0..{episodes - 1}) after which each was "
+        "identified"
+    )
+    if not isinstance(value, Mapping):
+        raise LandmarkRLError(
+            f"plug-in {reference!r}: 'landmark_episodes' must be {expected}, "
+            f"got {type(value).__name__}"
+        )
+    known = {int(o) for o in landmarks}
+    out: dict[int, int] = {}
+    for observation, episode in value.items():
+        integral = all(
+            isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_)
+            for v in (observation, episode)
+        )
+        if not integral or int(observation) not in known or not 0 <= int(episode) < episodes:
+            raise LandmarkRLError(
+                f"plug-in {reference!r}: 'landmark_episodes' must be {expected}, got "
+                f"{observation!r}: {episode!r}"
+            )
+        out[int(observation)] = int(episode)
+    return out
 
 
 def identification_scores(model: FinitePOMDP, landmarks: np.ndarray) -> dict[str, float]:
@@ -199,48 +327,23 @@ def run_plugin(
         model, params=params, episodes=episodes, rng=np.random.default_rng(seed), seed=seed
     )
     cpu = time.process_time() - cpu0
-    steps = _per_episode(reference, output, "steps", np.int64, episodes)
-    returns = _per_episode(reference, output, "returns", np.float64, episodes)
-    if steps is None or returns is None:
-        raise LandmarkRLError(f"plug-in {reference!r}: must return 'steps' and 'returns'")
-    if steps.size and int(steps.min()) < 0:
-        raise LandmarkRLError(
-            f"plug-in {reference!r}: 'steps' must be counts >= 0, got {int(steps.min())}"
-        )
-    if not np.isfinite(returns).all():
-        raise LandmarkRLError(f"plug-in {reference!r}: 'returns' must be finite numbers")
-    success = _per_episode(reference, output, "success", bool, episodes)
-    if success is None:
-        success = steps < params.max_steps
-    shape = (model.n_observations, model.n_actions)
-    q_value = _field(output, "q")
-    q = np.zeros(shape) if q_value is None else np.asarray(q_value, dtype=np.float64)
-    if q.shape != shape:
-        raise LandmarkRLError(f"plug-in {reference!r}: 'q' must have shape {shape}, got {q.shape}")
-    if not np.isfinite(q).all():
-        raise LandmarkRLError(f"plug-in {reference!r}: 'q' must hold finite numbers")
-    landmark_value = _field(output, "landmarks")
-    landmarks = np.unique(np.asarray(landmark_value if landmark_value is not None else [], int))
-    if landmarks.size and not (0 <= landmarks.min() and landmarks.max() < model.n_observations):
-        raise LandmarkRLError(
-            f"plug-in {reference!r}: 'landmarks' must be observation indices "
-            f"0..{model.n_observations - 1}"
-        )
+    checked = _validated_output(reference, output, model, params, episodes)
+    landmarks, q = checked["landmarks"], checked["q"]
     return LearningResult(
-        discovery=None if landmark_value is None else identification_scores(model, landmarks),
+        discovery=identification_scores(model, landmarks) if checked["identified"] else None,
         domain=model.name,
         algorithm=plugin_entry_name(reference),
         episodes=episodes,
         seed={"entropy": seed.entropy, "spawn_key": [int(k) for k in seed.spawn_key]},
         params=params,
-        steps=steps,
-        returns=returns,
+        steps=checked["steps"],
+        returns=checked["returns"],
         q=q,
         greedy_policy=np.argmax(q, axis=1).astype(np.int64),
-        landmarks=landmarks.astype(np.int64),
-        landmark_episodes={},
+        landmarks=landmarks,
+        landmark_episodes=checked["landmark_episodes"],
         wall_seconds=time.perf_counter() - wall0,
         learning_cpu_seconds=cpu,
-        success=np.asarray(success, dtype=bool),
+        success=checked["success"],
         evaluator=_kernel_evaluator(model, q.copy(), params),
     )

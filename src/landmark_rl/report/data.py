@@ -20,7 +20,7 @@ import numpy as np
 
 from landmark_rl.domains.layout_pools import parse_layout_name
 from landmark_rl.experiments import cpu_pass as cpu
-from landmark_rl.experiments.spec import LEGACY_SEEDING
+from landmark_rl.experiments.spec import ALGORITHM_TABLE, LEGACY_SEEDING, SWEEP_MARK
 from landmark_rl.experiments.store import (
     RunAddress,
     RunRecord,
@@ -49,9 +49,18 @@ CPU_PARTS = {
 WORK_SHOWN = ("dd_instance_terms", "dd_bag_terms", "distance_entries_changed")
 
 
+def is_identifying_plugin(algorithm: str, data: dict[str, np.ndarray]) -> bool:
+    """Whether a stored run is a plug-in's that returned landmarks (scored against the ground
+    truth, so its record holds ``discovery_precision``): it is in the identification figures
+    and the timeline beside MDD and DDCF."""
+    return (
+        algorithm not in ALGORITHM_TABLE and SWEEP_MARK not in algorithm
+    ) and "discovery_precision" in data
+
+
 @dataclass
 class DiscoveryRun:
-    """What the diagnostics use of one stored MDD/DDCF run."""
+    """What the diagnostics use of one stored MDD/DDCF run (or identifying plug-in's run)."""
 
     domain: str
     algorithm: str
@@ -74,7 +83,8 @@ class SweepData:
         truth: domain → the ground truth its runs were made with (``truth.json``).
         results: the runs on the spec's own domains, in the spec's orders.
         layouts: the runs of its [layouts] sweep (domains are layout names; empty without one).
-        discovery_runs: the paper preset's MDD/DDCF runs with their oracles and landmarks.
+        discovery_runs: the paper preset's MDD/DDCF runs with their oracles and landmarks, and
+            the runs of plug-ins that returned landmarks (:func:`is_identifying_plugin`).
         cpu_split: process CPU seconds of the stored runs summed by part (learning,
             identification, oracles, other, total), with fractions and a note.
         cpu_pass: the CPU pass (``cpu_pass.json``) when it is current for these runs, else
@@ -157,7 +167,7 @@ class _Reader:
         # The run's process CPU beyond learning and identification (warm-up, records).
         self._totals["other"] += max(0.0, run_cpu - parts["learning"] - parts["identification"])
         self._totals["total"] += run_cpu + parts["oracles"]
-        if address.algorithm in AUTOMATIC:
+        if address.algorithm in AUTOMATIC or is_identifying_plugin(address.algorithm, record.data):
             self._add_discovery(address, record, summary.mean_steps)
 
     def _add_discovery(self, address: RunAddress, record: RunRecord, mean_steps: float) -> None:

@@ -180,27 +180,43 @@ def identification_timeline(
     for domain in _domains(runs, domains):
         truth = _truth(stored, domain)
         truth_set = set() if truth is None else {int(o) for o in truth}
-        for algorithm in AUTOMATIC:
+        # MDD and DDCF first, then the plug-ins that returned landmarks, by name.
+        plugins = sorted({r.algorithm for r in runs} - set(AUTOMATIC))
+        for algorithm in (*AUTOMATIC, *plugins):
             cell = [r for r in runs if r.domain == domain and r.algorithm == algorithm]
             if not cell:
                 continue
             true_events: list[list[int]] = []
             false_events: list[list[int]] = []
+            undated = {"true": 0, "false": 0}
             for r in cell:
                 for o, e in zip(r.landmarks.tolist(), r.landmark_episodes.tolist(), strict=False):
-                    (true_events if o in truth_set else false_events).append([r.run, e, o])
-            rows.append(
-                {
-                    "domain": domain,
-                    "algorithm": algorithm,
-                    "runs": [r.run for r in cell],
-                    "true": true_events,
-                    "false": false_events,
-                    "median_episode_true": _median([e[1] for e in true_events]),
-                    "median_episode_false": _median([e[1] for e in false_events]),
-                }
-            )
+                    kind = "true" if o in truth_set else "false"
+                    if e < 0:  # a plug-in that gave no landmark_episodes for it
+                        undated[kind] += 1
+                        continue
+                    (true_events if kind == "true" else false_events).append([r.run, e, o])
+            row: dict[str, Any] = {
+                "domain": domain,
+                "algorithm": algorithm,
+                "runs": [r.run for r in cell],
+                "true": true_events,
+                "false": false_events,
+                "median_episode_true": _median([e[1] for e in true_events]),
+                "median_episode_false": _median([e[1] for e in false_events]),
+            }
+            if any(undated.values()):
+                row["undated"] = undated
+            rows.append(row)
     return rows
+
+
+def _identified_count(row: dict[str, Any], kind: str) -> str:
+    """A timeline row's count of ``kind`` ("true"/"false") landmarks identified, with those a
+    plug-in gave no episode for."""
+    undated = (row.get("undated") or {}).get(kind, 0)
+    dated = len(row[kind])
+    return f"{dated + undated} ({undated} without episode)" if undated else str(dated)
 
 
 def _median(values: list[int]) -> float | None:
@@ -478,7 +494,13 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
             "## When landmarks are identified",
             "",
             "Episode (0-based) after which each landmark was identified, over all runs; the "
-            "figures *Identification timeline* show every run.",
+            "figures *Identification timeline* show every run."
+            + (
+                " A plug-in's landmark without an episode (it returned no `landmark_episodes` "
+                "for it) is counted but has none."
+                if any("undated" in row for row in timeline)
+                else ""
+            ),
             "",
             "| domain | method | true identified | median episode (true) | false identified | "
             "median episode (false) |",
@@ -487,8 +509,8 @@ def render_markdown(content: dict[str, Any]) -> list[str]:
         for row in timeline:
             lines.append(
                 f"| {domain_label(row['domain'])} | {method_label(row['algorithm'])} | "
-                f"{len(row['true'])} | "
-                f"{value(row['median_episode_true'])} | {len(row['false'])} | "
+                f"{_identified_count(row, 'true')} | "
+                f"{value(row['median_episode_true'])} | {_identified_count(row, 'false')} | "
                 f"{value(row['median_episode_false'])} |"
             )
     cpu = content.get("identification_cpu") or []

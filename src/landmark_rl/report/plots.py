@@ -14,7 +14,6 @@ from landmark_rl.experiments.store import stored_domain
 from landmark_rl.files import check_inside
 from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import (
-    COLOURS,
     FORMATS,
     LOG_RATIO,
     legend_outside,
@@ -25,6 +24,7 @@ from landmark_rl.report.canvas import (
 from landmark_rl.report.context import SWEEP_MARK
 from landmark_rl.report.context import figures as context_figures
 from landmark_rl.report.diagnostics import figure4_cpu_pass, timeline_figures
+from landmark_rl.report.formats import method_label
 from landmark_rl.report.paper import ALGORITHM_LABELS, DOMAIN_LABELS
 from landmark_rl.report.stats import positive_curve_band, smooth
 
@@ -69,25 +69,42 @@ def write_figures(
 def _bars(
     ax: Any, rows: list[dict[str, Any]], key: str, legend: bool = True
 ) -> tuple[list[str], list[float]]:
+    """Bars of ``key`` per domain: MDD, DDCF, then every plug-in entry of ``rows`` (the
+    identification table's), each entry that has a value of ``key``."""
     domains = list(dict.fromkeys(r["domain"] for r in rows))
     x = np.arange(len(domains))
-    width = 0.38
+    order = ("sarsa_landmark_mdd", "sarsa_landmark_ddcf", *(r["algorithm"] for r in rows))
+    entries = [
+        a
+        for a in dict.fromkeys(order)
+        # not run, or without a value (a plug-in's CPU time): no bars, no legend entry
+        if any(r["algorithm"] == a and _finite_mean(r.get(key)) for r in rows)
+    ]
+    width = 0.76 / max(len(entries), 1)
     values = []
-    for offset, algorithm in (
-        (-width / 2, "sarsa_landmark_mdd"),
-        (width / 2, "sarsa_landmark_ddcf"),
-    ):
+    for i, algorithm in enumerate(entries):
+        offset = (i - (len(entries) - 1) / 2) * width
         by_domain = {r["domain"]: r[key] for r in rows if r["algorithm"] == algorithm}
-        if not by_domain:  # not run: no bars, and no legend entry naming it
-            continue
         m, err = _means_and_errors([by_domain.get(d, {}) for d in domains])
         values += [v for v in m if math.isfinite(v)]
-        label = "MDD" if algorithm.endswith("mdd") else "DDCF"
-        ax.bar(x + offset, m, width, yerr=err, capsize=3, label=label, color=COLOURS[algorithm])
+        ax.bar(
+            x + offset,
+            m,
+            width,
+            yerr=err,
+            capsize=3,
+            label=method_label(algorithm),
+            color=style(algorithm).color,
+        )
     ax.set_xticks(x, [DOMAIN_LABELS.get(d, d) for d in domains], rotation=20, ha="right")
     if legend:
         legend_outside(ax)
     return domains, values
+
+
+def _finite_mean(cell: dict[str, Any] | None) -> bool:
+    mean = (cell or {}).get("mean")
+    return mean is not None and math.isfinite(mean)
 
 
 def _means_and_errors(cells: list[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +130,8 @@ def figure4(rows: list[dict[str, Any]], directory: Path) -> list[str]:
 
 
 def figure5(rows: list[dict[str, Any]], directory: Path) -> list[str]:
-    """Precision (a) and recall (b) per domain, MDD beside DDCF, with 95% CIs."""
+    """Precision (a) and recall (b) per domain, MDD beside DDCF (and plug-ins that identify
+    landmarks), with 95% CIs."""
     fig, axes = subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, key, title in (
         (axes[0], "precision", "(a) precision"),

@@ -1,0 +1,221 @@
+"""Regressions for the hostile-user probe of session 9: plug-in outputs checked against their
+documented contract, plug-in landmarks in the identification figures and timeline, evaluation of
+saved continuous results, readable ``compare`` labels across sweeps, and what a new user met on
+the CLI. Every bad input is one clear line naming what is wrong and what was expected."""
+
+from __future__ import annotations
+
+import re
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from landmark_rl.agents.params import LearningParams
+from landmark_rl.agents.plugins import run_plugin
+from landmark_rl.domains import load_domain
+from landmark_rl.errors import LandmarkRLError
+
+
+def _one_line(error: pytest.ExceptionInfo) -> str:
+    text = str(error.value)
+    assert "\n" not in text
+    return text
+
+
+# ----------------------------------------------------------------------- plug-in output checks
+_PLUGIN = textwrap.dedent(
+    """
+    import numpy as np
+
+    def _base(model, episodes, **extra):
+        out = {"steps": np.ones(episodes, dtype=int), "returns": np.zeros(episodes)}
+        out.update(extra)
+        return out
+
+    def over_cap(model, *, params, episodes, rng, seed):
+        steps = np.full(episodes, params.max_steps, dtype=int)
+        steps[1] = params.max_steps + 7
+        return {"steps": steps, "returns": np.zeros(episodes)}
+
+    def at_cap(model, *, params, episodes, rng, seed):
+        return {"steps": np.full(episodes, params.max_steps), "returns": np.zeros(episodes)}
+
+    def float_steps(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, steps=np.full(episodes, 2.5))
+
+    def ragged_returns(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, returns=[[0.0]] + [[0.0, 1.0]] * (episodes - 1))
+
+    def text_returns(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, returns=["0"] * episodes)
+
+    def text_success(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, success=["no"] * episodes)
+
+    def half_success(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, success=np.full(episodes, 0.5))
+
+    def text_q(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, q=[["a"] * model.n_actions] * model.n_observations)
+
+    def fractional_landmarks(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, landmarks=[2.5])
+
+    def nested_landmarks(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, landmarks=[[1, 2]])
+
+    def late_episode(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, landmarks=[3], landmark_episodes={3: episodes})
+
+    def unknown_landmark_episode(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, landmarks=[3], landmark_episodes={4: 0})
+
+    def with_episodes(model, *, params, episodes, rng, seed):
+        return _base(model, episodes, landmarks=[3, 1], landmark_episodes={3: 1})
+    """
+)
+
+
+@pytest.fixture
+def plugin_module(tmp_path, monkeypatch):
+    name = "probe_session9_plugin"
+    (tmp_path / f"{name}.py").write_text(_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield name
+    sys.modules.pop(name, None)
+
+
+def _run(module: str, function: str, max_steps: int = 50, episodes: int = 3):
+    return run_plugin(
+        f"{module}:{function}",
+        load_domain("four_rooms"),
+        params=LearningParams(max_steps=max_steps),
+        episodes=episodes,
+        seed=np.random.SeedSequence(0),
+    )
+
+
+@pytest.mark.parametrize(
+    ("function", "message"),
+    [
+        # Was stored: Table 2 reported an episode longer than the cap every built-in obeys.
+        ("over_cap", r"'steps' must be at most max_steps = 50 .* got 57 in episode 1"),
+        ("float_steps", r"'steps' must be integers in \[0, max_steps = 50\].* got dtype float64"),
+        ("ragged_returns", r"'returns' must be finite numbers.* got a ragged or mixed list"),
+        ("text_returns", r"'returns' must be finite numbers.* got dtype <U1"),
+        # Each of these was a traceback (ValueError) or silently cast (0.5 → True, 2.5 → 2).
+        ("text_success", r"'success' must be booleans.* got dtype <U2"),
+        ("half_success", r"'success' must be booleans.* got dtype float64"),
+        ("text_q", r"'q' must be a \(\d+, 4\) float array, got dtype <U1"),
+        ("fractional_landmarks", r"'landmarks' must be a sequence of observation indices"),
+        ("nested_landmarks", r"'landmarks' must be a sequence of observation indices"),
+        ("late_episode", r"'landmark_episodes' must be a mapping .* got 3: 3"),
+        ("unknown_landmark_episode", r"'landmark_episodes' must be a mapping .* got 4: 0"),
+    ],
+)
+def test_plugin_output_breaking_its_contract_is_refused(plugin_module, function, message):
+    with pytest.raises(LandmarkRLError) as error:
+        _run(plugin_module, function)
+    text = _one_line(error)
+    assert text.startswith(f"plug-in '{plugin_module}:{function}': ")
+    assert re.search(message, text), text
+
+
+def test_plugin_steps_at_the_cap_are_accepted_and_landmark_episodes_kept(plugin_module):
+    assert _run(plugin_module, "at_cap").steps.tolist() == [50, 50, 50]
+    result = _run(plugin_module, "with_episodes")
+    assert result.landmarks.tolist() == [1, 3]
+    assert result.landmark_episodes == {3: 1}
+
+
+# ------------------------------------------------- plug-in landmarks in Figure 5 and the timeline
+_IDENTIFYING_PLUGIN = textwrap.dedent(
+    """
+    import numpy as np
+
+    def spotter(model, *, params, episodes, rng, seed):
+        # One true landmark identified after episode 2, one false one without an episode.
+        true = int(model.landmark_observations[0])
+        false = int(next(o for o in range(model.n_observations)
+                         if o not in set(model.landmark_observations.tolist())))
+        return {"steps": np.full(episodes, 5), "returns": np.zeros(episodes),
+                "landmarks": [true, false], "landmark_episodes": {true: 2}}
+    """
+)
+
+
+def test_figure5_bars_include_a_plugin_that_identifies():
+    # Figure 5 drew MDD and DDCF only: a plug-in's precision and recall were in the table alone.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from landmark_rl.report.plots import _bars
+
+    cell = {"mean": 0.5, "ci_low": 0.4, "ci_high": 0.6}
+    nan_cell = {"mean": float("nan")}
+    rows = [
+        {"domain": "map_a", "algorithm": "sarsa_landmark_ddcf", "precision": cell},
+        {"domain": "map_a", "algorithm": "spotter", "precision": cell},
+        {"domain": "map_a", "algorithm": "no_values", "precision": nan_cell},
+    ]
+    fig, ax = plt.subplots()
+    try:
+        _, values = _bars(ax, rows, "precision", legend=False)
+        assert ax.get_legend_handles_labels()[1] == ["DDCF", "spotter"]
+        assert values == [0.5, 0.5]
+    finally:
+        plt.close(fig)
+
+
+def test_plugin_landmarks_are_in_the_timeline_and_figure5(tmp_path, monkeypatch):
+    from landmark_rl.experiments import load_spec, run_sweep
+    from landmark_rl.report.build import build_report, write_report
+
+    module = "probe_session9_spotter"
+    (tmp_path / f"{module}.py").write_text(_IDENTIFYING_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    examples = __import__("pathlib").Path(__file__).resolve().parents[1] / "examples"
+    (tmp_path / "two_rooms.map").write_text((examples / "two_rooms.map").read_text())
+    (tmp_path / "spec.toml").write_text(
+        textwrap.dedent(
+            f"""
+            name = "spotting"
+            root_seed = 3
+            runs = 2
+            oracles = false
+            domains = ["two_rooms.map"]
+            algorithms = ["sarsa_landmark_ddcf", "{module}:spotter"]
+
+            [episodes]
+            "two_rooms.map" = 20
+
+            [learning]
+            max_steps = 100
+            """
+        )
+    )
+    try:
+        spec = load_spec(tmp_path / "spec.toml")
+        outcome = run_sweep(spec, tmp_path / "results", workers=1, progress=False)
+        assert outcome.complete and not outcome.errors
+        spec_dir = tmp_path / "results" / spec.spec_hash
+        content = build_report(spec_dir).to_dict()
+        timeline = {r["algorithm"]: r for r in content["identification_timeline"]}
+        assert set(timeline) == {"sarsa_landmark_ddcf", "spotter"}
+        row = timeline["spotter"]
+        assert [e[1] for e in row["true"]] == [2, 2]  # both runs, after episode 2
+        assert row["false"] == [] and row["undated"] == {"true": 0, "false": 2}
+        assert row["median_episode_true"] == 2.0
+        md = write_report(spec_dir, tmp_path / "report").read_text()
+        section = md.split("## When landmarks are identified", 1)[1].split("\n## ", 1)[0]
+        assert "| spotter | 2 | 2.00 | 2 (2 without episode) | – |" in section
+        assert "counted but has none" in section
+        svg = (tmp_path / "report" / "figures" / "figure5_precision_recall.svg").read_text()
+        assert "spotter" in svg
+    finally:
+        sys.modules.pop(module, None)
