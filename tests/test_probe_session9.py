@@ -219,3 +219,34 @@ def test_plugin_landmarks_are_in_the_timeline_and_figure5(tmp_path, monkeypatch)
         assert "spotter" in svg
     finally:
         sys.modules.pop(module, None)
+
+
+# ------------------------------------------------------------- evaluate: continuous results
+@pytest.mark.parametrize("extra", [[], ["--target", "four_rooms"]])
+def test_evaluate_of_a_continuous_result_says_why_and_what_instead(tmp_path, capsys, extra):
+    # It said "greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)" of a
+    # CartPole result, naming neither the continuous env nor what to do instead; with --target
+    # it played the table of observation bins on another model's observations.
+    import dataclasses
+
+    import landmark_rl as lrl
+    from landmark_rl.cli import main
+
+    learned = lrl.learn("four_rooms", "sarsa_lambda", episodes=3, seed=0, progress=False)
+    continuous = dataclasses.replace(learned, domain="gym:CartPole-v1", target="gym:CartPole-v1")
+    path = continuous.save(tmp_path / "cartpole.npz")
+    assert main(["evaluate", str(path), *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith(f"error: {path}: learned on gym:CartPole-v1")
+    assert "a continuous env discretised into bins" in err
+    assert "use the run's last episodes instead" in err
+
+
+def test_evaluate_of_a_tabular_gym_result_still_runs(tmp_path, capsys):
+    import landmark_rl as lrl
+    from landmark_rl.cli import main
+
+    learned = lrl.learn("gym:FrozenLake-v1", "sarsa_lambda", episodes=3, seed=0, progress=False)
+    path = learned.save(tmp_path / "lake.npz", target="gym:FrozenLake-v1")
+    assert main(["evaluate", str(path), "--episodes", "3"]) == 0
+    assert "greedy mean steps" in capsys.readouterr().out

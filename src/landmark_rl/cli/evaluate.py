@@ -51,6 +51,17 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.max_steps is not None and args.max_steps < 1:
         raise LandmarkRLError(f"--max-steps must be a positive integer, got {args.max_steps}")
+    recorded = _recorded_target(args.result)
+    if recorded is not None and _is_continuous_target(recorded):
+        # The table's rows are observation bins of a Gymnasium env's dynamics: there is no model
+        # to play it on, and another TARGET's observations are not those bins.
+        raise LandmarkRLError(
+            f"{args.result}: learned on {recorded}, a continuous env discretised into bins: "
+            "greedy evaluation plays a policy on a model (a domain, .map, .POMDP or tabular "
+            "gym: TARGET) and a continuous env has none; use the run's last episodes instead "
+            "(the epsilon schedule ends at epsilon_end, 0 by default: run's last-100 steps and "
+            "success, or run --curve-out), docs/evaluate.md#continuous-targets"
+        )
     result = load_result(args.result, target=args.target)
     if result.evaluator is None:
         raise LandmarkRLError(
@@ -73,3 +84,43 @@ def run(args: argparse.Namespace) -> int:
             f"{greedy.episodes} episodes (cap {greedy.max_steps}, seed {args.seed})"
         )
     return 0
+
+
+def _recorded_target(path: str) -> str | None:
+    """The TARGET a result file records, or ``None`` (an unreadable file is left to
+    ``load_result``, which names what is wrong with it)."""
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            meta = json.loads(str(npz["__meta__"]))
+    except Exception:
+        return None
+    target = meta.get("target") if isinstance(meta, dict) else None
+    return target if isinstance(target, str) else None
+
+
+def _is_continuous_target(target: str) -> bool:
+    """Whether a recorded TARGET is a discretised continuous Gymnasium env (docs/continuous.md)."""
+    from landmark_rl.continuous.target import is_domain_name
+
+    if is_domain_name(target):  # a spec's stored name of one (gym_<id>+...)
+        return True
+    if not target.startswith("gym:"):
+        return False
+    import gymnasium
+
+    from landmark_rl.continuous.target import is_continuous
+    from landmark_rl.errors import LandmarkRLError
+    from landmark_rl.targets import is_tabular_gym
+
+    try:
+        if is_tabular_gym(target):
+            return False
+        env = gymnasium.make(target[len("gym:") :].partition("?")[0])
+    except (LandmarkRLError, gymnasium.error.Error):
+        return False  # load_result says why the TARGET does not resolve
+    try:
+        return is_continuous(target, env)
+    finally:
+        env.close()
