@@ -250,3 +250,49 @@ def test_evaluate_of_a_tabular_gym_result_still_runs(tmp_path, capsys):
     path = learned.save(tmp_path / "lake.npz", target="gym:FrozenLake-v1")
     assert main(["evaluate", str(path), "--episodes", "3"]) == 0
     assert "greedy mean steps" in capsys.readouterr().out
+
+
+# ------------------------------------------------------- compare: readable labels across sweeps
+def _tiny_spec(name: str, episodes: int) -> str:
+    return textwrap.dedent(
+        f"""
+        name = "{name}"
+        root_seed = 1
+        runs = 2
+        oracles = false
+        domains = ["four_rooms"]
+        algorithms = ["sarsa_lambda"]
+
+        [episodes]
+        four_rooms = {episodes}
+        """
+    )
+
+
+def test_compare_labels_sweeps_by_spec_name_and_hash_only_when_names_clash(tmp_path, capsys):
+    # Every entry was "<12 hex digits>/sarsa_lambda": which sweep is which was not readable.
+    import json
+
+    from landmark_rl.cli import main
+    from landmark_rl.experiments import parse_spec, run_sweep
+
+    root = tmp_path / "results"
+    hashes = {}
+    for name, episodes in (("alpha", 4), ("alpha", 5), ("beta", 6)):
+        spec = parse_spec(_tiny_spec(name, episodes), source=f"{name}.toml")
+        assert run_sweep(spec, root, workers=1, progress=False).complete
+        hashes[(name, episodes)] = spec.spec_hash
+    capsys.readouterr()
+    assert main(["compare", str(root), "--json"]) == 0
+    entries = json.loads(capsys.readouterr().out)["entries"]
+    assert sorted(entries) == sorted(
+        [
+            f"alpha@{hashes[('alpha', 4)]}/sarsa_lambda",
+            f"alpha@{hashes[('alpha', 5)]}/sarsa_lambda",
+            "beta/sarsa_lambda",
+        ]
+    )
+    beta, other = root / hashes[("beta", 6)], root / hashes[("alpha", 4)]
+    assert main(["compare", str(beta), str(other), "--json"]) == 0
+    entries = json.loads(capsys.readouterr().out)["entries"]
+    assert sorted(entries) == ["alpha/sarsa_lambda", "beta/sarsa_lambda"]

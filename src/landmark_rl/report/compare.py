@@ -31,7 +31,7 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.experiments.store import MANIFEST, find_spec_dirs
+from landmark_rl.experiments.store import MANIFEST, find_spec_dirs, read_manifest
 from landmark_rl.experiments.worker import LOG_DIR
 from landmark_rl.files import read_input_text, write_text_atomically
 from landmark_rl.paper import ALGORITHMS
@@ -133,9 +133,11 @@ def load_scores(paths: list[str | Path]) -> Scores:
     ``.../<domain>/<algorithm>``: those runs only), a curve CSV, or a directory of curve CSVs.
 
     Store runs: entry = algorithm, task = domain, run key = run index; with several spec
-    directories the entry is prefixed by the spec directory's name (and its results root's when
-    two share the name). CSVs: entry = the directory holding the file, task ``curves``, run key =
-    the file's stem, so that CSVs of the same name in two directories (``seed3.csv``) pair up.
+    directories the entry is prefixed by the spec's name (``quick/sarsa_lambda``), with its spec
+    hash when two specs share the name (``quick@3f2a…/sarsa_lambda``), and its results root's
+    when two share the hash too. CSVs: entry = the directory holding the file, task
+    ``curves``, run key = the file's stem, so that CSVs of the same name in two directories
+    (``seed3.csv``) pair up.
 
     Raises:
         LandmarkRLError: a path that is none of these, or holds no run.
@@ -161,11 +163,11 @@ def load_scores(paths: list[str | Path]) -> Scores:
             resolved += [(found, found.resolve()) for found in find_spec_dirs(path)]
             continue
         resolved.append((path, spec_dir))
-    spec_dirs = {spec_dir for _, spec_dir in resolved if spec_dir is not None}
+    labels = _store_labels({spec_dir for _, spec_dir in resolved if spec_dir is not None})
     for path, spec_dir in resolved:
         before = sum(len(runs) for t in scores.values.values() for runs in t.values())
         if spec_dir is not None:
-            _add_store_runs(scores, path, spec_dir, _store_label(spec_dir, spec_dirs))
+            _add_store_runs(scores, path, spec_dir, labels[spec_dir])
         elif path.is_dir():
             files = sorted(path.glob("*.csv"))
             in_logs = any(
@@ -209,14 +211,22 @@ def load_scores(paths: list[str | Path]) -> Scores:
     return scores
 
 
-def _store_label(spec_dir: Path, spec_dirs: set[Path]) -> str:
-    """The prefix of a store's entries: none for one store, else its spec hash, with its
-    results root when two stores share the hash (the same spec run twice)."""
-    if len(spec_dirs) == 1:
-        return ""
-    if sum(d.name == spec_dir.name for d in spec_dirs) > 1:
-        return f"{spec_dir.parent.name}/{spec_dir.name}/"
-    return f"{spec_dir.name}/"
+def _store_labels(spec_dirs: set[Path]) -> dict[Path, str]:
+    """The prefix of each store's entries: none for one store, else the spec's name (its
+    manifest's), with ``@<spec hash>`` when two stores have that name, and their results root
+    too when two share the hash as well (the same spec run twice)."""
+    if len(spec_dirs) <= 1:
+        return dict.fromkeys(spec_dirs, "")
+    names = {d: str(read_manifest(d).get("name") or d.name) for d in spec_dirs}
+    labels = {}
+    for spec_dir, name in names.items():
+        label = name
+        if sum(other == name for other in names.values()) > 1:
+            label = name if name == spec_dir.name else f"{name}@{spec_dir.name}"
+            if sum(d.name == spec_dir.name for d in spec_dirs) > 1:
+                label = f"{spec_dir.parent.name}/{label}"
+        labels[spec_dir] = f"{label}/"
+    return labels
 
 
 def _add_store_runs(scores: Scores, path: Path, spec_dir: Path, prefix: str) -> None:
