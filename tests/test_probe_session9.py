@@ -296,3 +296,90 @@ def test_compare_labels_sweeps_by_spec_name_and_hash_only_when_names_clash(tmp_p
     assert main(["compare", str(beta), str(other), "--json"]) == 0
     entries = json.loads(capsys.readouterr().out)["entries"]
     assert sorted(entries) == ["alpha/sarsa_lambda", "beta/sarsa_lambda"]
+
+
+# ------------------------------------------------------------------------------ spec values
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ('domains = "maps/mine.map"', r"'domains' must be a non-empty list of strings, got "
+         r"'maps/mine.map'; each one of: four_rooms, .*a \.map file, a \.POMDP file, generate:"),
+        ("domains = []", r"'domains' must be a non-empty list of strings, got \[\]"),
+        ("domains = [1]", r"'domains' must be a non-empty list of strings, got \[1\]"),
+    ],
+)  # fmt: skip
+def test_spec_domains_not_a_list_names_every_target_form(line, message):
+    # It said "a non-empty list of names from: four_rooms, …" (the five domains only), as if a
+    # .map file or a generate: TARGET were not allowed.
+    from landmark_rl.experiments import parse_spec
+
+    text = f'name = "a"\nroot_seed = 1\nruns = 2\n{line}\nalgorithms = ["sarsa_lambda"]\n'
+    with pytest.raises(LandmarkRLError) as error:
+        parse_spec(text, source="s.toml")
+    assert re.search(message, _one_line(error))
+
+
+@pytest.mark.parametrize("line", ['algorithms = "sarsa_lambda"', "algorithms = []"])
+def test_spec_algorithms_not_a_list_names_the_plugin_form(line):
+    from landmark_rl.experiments import parse_spec
+
+    text = f'name = "a"\nroot_seed = 1\nruns = 2\ndomains = ["four_rooms"]\n{line}\n'
+    with pytest.raises(LandmarkRLError) as error:
+        parse_spec(text, source="s.toml")
+    text = _one_line(error)
+    assert "'algorithms' must be a non-empty list of strings" in text
+    assert text.endswith("a plug-in module:function")
+
+
+# ------------------------------------------------------------------------------ interruptions
+def test_ctrl_c_while_the_cli_starts_is_one_line(monkeypatch, capsys):
+    # A Ctrl-C while the commands' modules import (numba, scipy: the first second) printed a
+    # KeyboardInterrupt traceback.
+    import landmark_rl.cli as cli
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "build_parser", interrupted)
+    assert cli.main(["domains"]) == 130
+    assert capsys.readouterr().err == "interrupted\n"
+
+
+def test_interrupted_cpu_pass_child_is_stopped_quietly(tmp_path, monkeypatch):
+    # The CPU pass's child process shared the command's process group: Ctrl-C reached it too and
+    # it printed its own KeyboardInterrupt traceback below the command's "interrupted".
+    from landmark_rl.experiments import cpu_pass
+
+    calls: list[str] = []
+
+    class Child:
+        def __init__(self, command, **kwargs):
+            calls.append(f"session={kwargs.get('start_new_session')}")
+            self.waits = 0
+
+        def wait(self):
+            self.waits += 1
+            if self.waits == 1:
+                raise KeyboardInterrupt
+            return -15
+
+        def terminate(self):
+            calls.append("terminate")
+
+    monkeypatch.setattr(cpu_pass, "load", lambda *a, **k: None)
+    monkeypatch.setattr(cpu_pass, "_discovery_records", lambda spec_dir: [object()])
+    monkeypatch.setattr(cpu_pass.subprocess, "Popen", Child)
+    with pytest.raises(KeyboardInterrupt):
+        cpu_pass.run_cpu_pass(tmp_path)
+    assert calls == ["session=True", "terminate"]
+
+
+def test_cpu_pass_stopped_by_its_command_ends_without_a_traceback(tmp_path, monkeypatch, capsys):
+    from landmark_rl.experiments import cpu_pass
+
+    def stopped(*args, **kwargs):
+        raise KeyboardInterrupt  # what the SIGTERM handler raises
+
+    monkeypatch.setattr(cpu_pass, "measure", stopped)
+    assert cpu_pass.main([str(tmp_path), "--quiet"]) == 143
+    assert "Traceback" not in capsys.readouterr().err

@@ -95,8 +95,14 @@ def _reopen_closed_streams() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _reopen_closed_streams()
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        # Building the parser imports every command's module (numba, scipy): a Ctrl-C this
+        # early is an interruption like any other, not a traceback.
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, terminate)

@@ -34,8 +34,10 @@ import argparse
 import gc
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -369,13 +371,28 @@ def run_cpu_pass(
     command += ["--repeats", str(repeats)]
     if not progress:
         command.append("--quiet")
-    completed = subprocess.run(command, env=env, check=False)
-    if completed.returncode != 0:
-        raise LandmarkRLError(f"cpu pass on {spec_dir} failed (exit status {completed.returncode})")
+    # Its own session: a Ctrl-C (or `timeout -s INT`) sent to the command's process group
+    # reaches this process alone, which stops the child with SIGTERM: the child then ends
+    # quietly (before its handler is set, SIGTERM's default action ends it silently) instead of
+    # printing a KeyboardInterrupt traceback from wherever it was, mid-import say.
+    child = subprocess.Popen(command, env=env, start_new_session=True)
+    try:
+        returncode = child.wait()
+    except BaseException:
+        child.terminate()
+        child.wait()
+        raise
+    if returncode != 0:
+        raise LandmarkRLError(f"cpu pass on {spec_dir} failed (exit status {returncode})")
     content = load(spec_dir, repeats)
     if content is None:
         raise LandmarkRLError(f"cpu pass on {spec_dir} wrote no current {CPU_PASS_FILE}")
     return content
+
+
+def _stop(signum: int, frame: object) -> None:
+    """SIGTERM from the command that started the pass: unwind (atomic writes clean up)."""
+    raise KeyboardInterrupt
 
 
 def main(argv: Iterable[str] | None = None) -> int:
@@ -389,12 +406,19 @@ def main(argv: Iterable[str] | None = None) -> int:
     for name, value in THREAD_VARIABLES.items():
         if os.environ.get(name) != value:
             print(f"cpu pass: warning: {name} is not {value}", file=sys.stderr)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _stop) if main_thread else None
     try:
         content = measure(args.spec_dir, args.repeats, progress=not args.quiet)
         path = write(args.spec_dir, content)
     except LandmarkRLError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # stopped by the command that started it, which says so
+        return 128 + signal.SIGTERM
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     if not args.quiet:
         print(f"cpu pass: {path} ({content['seconds']:.0f} s)", file=sys.stderr)
     return 0

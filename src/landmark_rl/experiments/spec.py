@@ -609,6 +609,11 @@ def spec_from_mapping(
         oracles = False
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
+    if not _is_name_list(raw_domains):
+        raise LandmarkRLError(
+            f"{source}: 'domains' must be a non-empty list of strings, got {_shown(raw_domains)}; "
+            f"each one of: {', '.join(known_domains())}, {', '.join(TARGET_FORMS)}"
+        )
     base_dir = Path(source).parent
     file_targets: dict[str, str] = {}
     target_domains: tuple[str, ...] = ()
@@ -773,8 +778,11 @@ def _algorithm_names(
     """The spec's ``algorithms`` as entry names, and the plug-in entries → their references."""
     raw = data["algorithms"]
     refs: dict[str, str] = {}
-    if not isinstance(raw, list) or not all(isinstance(v, str) for v in raw):
-        return _get_names(data, "algorithms", ALGORITHM_TABLE, source), refs
+    if not _is_name_list(raw):
+        raise LandmarkRLError(
+            f"{source}: 'algorithms' must be a non-empty list of strings, got {_shown(raw)}; "
+            f"each one of: {', '.join(ALGORITHM_TABLE)}, a plug-in module:function"
+        )
     names = []
     entry_points: tuple[str, ...] | None = None
     for item in raw:
@@ -1018,6 +1026,16 @@ def _get_int(
             "each)"
         )
     return value
+
+
+def _is_name_list(value: Any) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, str) for v in value)
+
+
+def _shown(value: Any, limit: int = 60) -> str:
+    """A TOML value as a message shows it: its repr, cut at ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 def _get_names(
