@@ -383,3 +383,29 @@ def test_cpu_pass_stopped_by_its_command_ends_without_a_traceback(tmp_path, monk
     monkeypatch.setattr(cpu_pass, "measure", stopped)
     assert cpu_pass.main([str(tmp_path), "--quiet"]) == 143
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_interrupted_sweep_is_reachable_by_its_name_for_report(tmp_path, monkeypatch, capsys):
+    # results/<name> was linked only after the report of a finished sweep: after a Ctrl-C,
+    # `report results/<name>` (getting-started's command) said "no such results directory".
+    import landmark_rl.experiments as experiments
+    from landmark_rl.cli import main
+
+    real = experiments.run_sweep
+
+    def interrupted_after_the_runs(*args, **kwargs):
+        outcome = real(*args, **kwargs)
+        outcome.interrupted = True
+        return outcome
+
+    monkeypatch.setattr(experiments, "run_sweep", interrupted_after_the_runs)
+    (tmp_path / "cut.toml").write_text(_tiny_spec("cut", 4))
+    out = tmp_path / "results"
+    assert main(["reproduce", "--spec", str(tmp_path / "cut.toml"), "--out", str(out),
+                 "--no-progress"]) == 130  # fmt: skip
+    err = capsys.readouterr().err
+    assert f"`landmark-rl report {out / 'cut'}` reports the runs stored so far" in err
+    assert (out / "cut").is_symlink() and (out / "cut" / "manifest.json").exists()
+    monkeypatch.setattr(experiments, "run_sweep", real)
+    assert main(["report", str(out / "cut"), "--no-progress"]) == 0
+    assert (out / "cut" / "report.md").exists()

@@ -157,8 +157,15 @@ def run(args: argparse.Namespace) -> int:
         f"({outcome.seconds:.1f} s, {rate / 1e6:.1f} M steps/s)",
         file=sys.stderr,
     )
+    # The name link is made whether or not the sweep finished: `report results/<name>` then
+    # reports the runs stored so far of an interrupted sweep (or one run with --no-report).
+    alias = _link_by_name(Path(args.out), spec.name, Path(outcome.spec_dir))
     if outcome.interrupted:
-        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        print(
+            "interrupted: rerun the same command to resume; `landmark-rl report "
+            f"{alias or outcome.spec_dir}` reports the runs stored so far",
+            file=sys.stderr,
+        )
         return interrupt_status()
     if not args.no_report:
         from landmark_rl.report import write_report
@@ -166,7 +173,6 @@ def run(args: argparse.Namespace) -> int:
         cpu_pass(outcome.spec_dir, args)
         path = write_report(outcome.spec_dir)
         print(f"report: {path}", file=sys.stderr)
-        alias = _link_by_name(Path(args.out), spec.name, Path(outcome.spec_dir))
         if alias is not None:
             print(f"        {alias / path.name}", file=sys.stderr)
     return 0
