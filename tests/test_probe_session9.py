@@ -409,3 +409,17 @@ def test_interrupted_sweep_is_reachable_by_its_name_for_report(tmp_path, monkeyp
     monkeypatch.setattr(experiments, "run_sweep", real)
     assert main(["report", str(out / "cut"), "--no-progress"]) == 0
     assert (out / "cut" / "report.md").exists()
+
+
+def test_run_unknown_algorithm_lists_every_entry_it_takes(capsys):
+    # The list came from the learners alone: sarsa_window_3, sarsa_landmark_mdd_improved and
+    # sarsa_landmark_shaped, which --algorithm takes, were missing from it.
+    from landmark_rl.cli import main
+    from landmark_rl.paper import ALGORITHMS
+
+    assert main(["run", "four_rooms", "--algorithm", "sarsa_lamda", "--episodes", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --algorithm: unknown algorithm 'sarsa_lamda'; expected one of")
+    listed = err.rpartition("expected one of ")[2].split(", ")
+    assert listed == [a.name for a in ALGORITHMS]
+    assert {"sarsa_window_3", "sarsa_landmark_mdd_improved", "sarsa_landmark_shaped"} <= set(listed)

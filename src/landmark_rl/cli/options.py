@@ -167,7 +167,14 @@ def resolve_algorithm_entry(args: argparse.Namespace) -> None:
 
     args.entry = args.algorithm
     entry = next((a for a in ALGORITHMS if a.name == args.algorithm), None)
-    if entry is None or entry.learner == entry.name:
+    if entry is None:
+        # Said here, with every entry --algorithm takes (the learners' list alone omits
+        # sarsa_window_3, the *_improved and *_shaped entries).
+        raise LandmarkRLError(
+            f"--algorithm: unknown algorithm {args.algorithm!r}; expected one of "
+            f"{', '.join(a.name for a in ALGORITHMS)}"
+        )
+    if entry.learner == entry.name:
         return
     defaults = LearningParams()
     for field, value in entry.learning:
