@@ -423,3 +423,48 @@ def test_run_unknown_algorithm_lists_every_entry_it_takes(capsys):
     listed = err.rpartition("expected one of ")[2].split(", ")
     assert listed == [a.name for a in ALGORITHMS]
     assert {"sarsa_window_3", "sarsa_landmark_mdd_improved", "sarsa_landmark_shaped"} <= set(listed)
+
+
+# ------------------------------------------------------------------ plug-ins that fail to run
+_FAILING_PLUGIN = textwrap.dedent(
+    """
+    def broken(model, *, params, episodes, rng, seed):
+        return 1 / 0
+
+    def old_signature(model, episodes):
+        return {}
+    """
+)
+
+
+@pytest.mark.parametrize(
+    ("function", "message"),
+    [
+        # Was "task four_rooms/broken runs 0..0 failed: ZeroDivisionError: division by zero":
+        # nothing said the plug-in's code had raised, nor where.
+        ("broken", r"plug-in '{m}:broken' raised ZeroDivisionError: division by zero \(at "
+         r"{m}\.py:3; call it directly for the traceback\)"),
+        # Was "TypeError: old_signature() got an unexpected keyword argument 'params'".
+        ("old_signature", r"plug-in '{m}:old_signature': cannot be called as f\(model, \*, "
+         r"params, episodes, rng, seed\)"),
+    ],
+)  # fmt: skip
+def test_plugin_that_fails_says_it_was_the_plugin(tmp_path, monkeypatch, capsys, function, message):
+    from landmark_rl.cli import main
+
+    module = "probe_session9_failing"
+    (tmp_path / f"{module}.py").write_text(_FAILING_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    spec = _tiny_spec("failing", 3).replace('["sarsa_lambda"]', f'["{module}:{function}"]')
+    (tmp_path / "spec.toml").write_text(spec)
+    try:
+        args = ["reproduce", "--spec", str(tmp_path / "spec.toml"), "--out",
+                str(tmp_path / "out"), "--no-progress"]  # fmt: skip
+        assert main(args) == 2
+    finally:
+        sys.modules.pop(module, None)
+    errors = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1
+    assert re.search(message.format(m=module), errors[0]), errors[0]
+    assert "LandmarkRLError" not in errors[0]

@@ -44,6 +44,7 @@ import inspect
 import pkgutil
 import re
 import time
+import traceback
 import warnings
 from collections.abc import Callable, Mapping
 from functools import cache
@@ -322,10 +323,30 @@ def run_plugin(
 
     function = resolve_plugin(reference)
     params = params.replace(episodes=episodes)
+    rng = np.random.default_rng(seed)
+    try:
+        inspect.signature(function).bind(
+            model, params=params, episodes=episodes, rng=rng, seed=seed
+        )
+    except TypeError as error:
+        raise LandmarkRLError(
+            f"plug-in {reference!r}: cannot be called as f(model, *, params, episodes, rng, "
+            f"seed) ({error})"
+        ) from None
+    except ValueError:  # no signature to read (a builtin): the call itself will tell
+        pass
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    output = function(
-        model, params=params, episodes=episodes, rng=np.random.default_rng(seed), seed=seed
-    )
+    try:
+        output = function(model, params=params, episodes=episodes, rng=rng, seed=seed)
+    except LandmarkRLError:
+        raise
+    except Exception as error:  # the plug-in's own code failed: say so, and where
+        frame = traceback.extract_tb(error.__traceback__)[-1]
+        detail = (str(error).splitlines() or [""])[0]
+        raise LandmarkRLError(
+            f"plug-in {reference!r} raised {type(error).__name__}: {detail} (at "
+            f"{Path(frame.filename).name}:{frame.lineno}; call it directly for the traceback)"
+        ) from error
     cpu = time.process_time() - cpu0
     checked = _validated_output(reference, output, model, params, episodes)
     landmarks, q = checked["landmarks"], checked["q"]

@@ -62,7 +62,10 @@ def _describe(task: Any) -> str:
 
 def _fail(task: Any, error: BaseException) -> TaskFailed:
     message = str(error).splitlines()[0] if str(error) else ""
-    return TaskFailed(f"task {_describe(task)} failed: {type(error).__name__}: {message}")
+    # A LandmarkRLError is already a sentence for the user (a plug-in's bad output, say); any
+    # other exception is named by its type.
+    kind = "" if isinstance(error, LandmarkRLError) else f"{type(error).__name__}: "
+    return TaskFailed(f"task {_describe(task)} failed: {kind}{message}")
 
 
 # ----------------------------------------------------------------------------- local
