@@ -468,3 +468,19 @@ def test_plugin_that_fails_says_it_was_the_plugin(tmp_path, monkeypatch, capsys,
     assert len(errors) == 1
     assert re.search(message.format(m=module), errors[0]), errors[0]
     assert "LandmarkRLError" not in errors[0]
+
+
+# ------------------------------------------------------------------------- store run files
+@pytest.mark.parametrize("content", [b"garbage\n", b""])
+def test_run_file_that_is_not_a_zip_is_not_called_pickled(tmp_path, content):
+    # A text file among the runs was reported as "This file contains pickled (object) data. If
+    # you trust the file you can load it unsafely ...": advice to unpickle a file of garbage.
+    from landmark_rl.experiments.store import CorruptRunError, read_run
+
+    path = tmp_path / "run_0000.npz"
+    path.write_bytes(content)
+    with pytest.raises(CorruptRunError) as error:
+        read_run(path)
+    text = _one_line(error)
+    assert text == f"{path}: not a run file (no zip archive)"
+    assert "pickle" not in text

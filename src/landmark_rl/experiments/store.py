@@ -189,8 +189,14 @@ def read_run(path: Path) -> RunRecord:
     """Load and verify a run file; raises :class:`CorruptRunError` when it cannot be trusted."""
     try:
         raw = read_input_bytes(path, MAX_RUN_BYTES, "a run file")
+        if not raw.startswith((b"PK\x03\x04", b"PK\x05\x06")):
+            # numpy takes bytes that are neither a zip nor a .npy file for a pickle and says
+            # "pickled data", which misleads about a text or foreign file.
+            raise CorruptRunError(f"{path}: not a run file (no zip archive)")
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             contents = {key: npz[key] for key in npz.files}
+    except CorruptRunError:
+        raise
     except Exception as error:
         raise CorruptRunError(
             f"{path}: unreadable run file ({type(error).__name__}: {error})"
