@@ -482,5 +482,5 @@ def test_run_file_that_is_not_a_zip_is_not_called_pickled(tmp_path, content):
     with pytest.raises(CorruptRunError) as error:
         read_run(path)
     text = _one_line(error)
-    assert text == f"{path}: not a run file (no zip archive)"
+    assert text == f"{path}: unreadable run file (not a zip archive)"
     assert "pickle" not in text

@@ -192,7 +192,7 @@ def read_run(path: Path) -> RunRecord:
         if not raw.startswith((b"PK\x03\x04", b"PK\x05\x06")):
             # numpy takes bytes that are neither a zip nor a .npy file for a pickle and says
             # "pickled data", which misleads about a text or foreign file.
-            raise CorruptRunError(f"{path}: not a run file (no zip archive)")
+            raise CorruptRunError(f"{path}: unreadable run file (not a zip archive)")
         with np.load(io.BytesIO(raw), allow_pickle=False) as npz:
             contents = {key: npz[key] for key in npz.files}
     except CorruptRunError:
