@@ -484,3 +484,19 @@ def test_run_file_that_is_not_a_zip_is_not_called_pickled(tmp_path, content):
     text = _one_line(error)
     assert text == f"{path}: unreadable run file (not a zip archive)"
     assert "pickle" not in text
+
+
+def test_evaluate_on_a_continuous_target_says_it_has_no_model(tmp_path, capsys):
+    # It said "gym:CartPole-v1: greedy evaluation needs a FinitePOMDP target (not a
+    # gymnasium.Env)", without naming --target or what it takes.
+    import landmark_rl as lrl
+    from landmark_rl.cli import main
+
+    learned = lrl.learn("four_rooms", "sarsa_lambda", episodes=3, seed=0, progress=False)
+    path = learned.save(tmp_path / "rooms.npz", target="four_rooms")
+    assert main(["evaluate", str(path), "--target", "gym:CartPole-v1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "error: --target gym:CartPole-v1: a continuous env discretised into bins has no model "
+        "to play a policy on; expected a domain, .map, .POMDP or tabular gym: TARGET"
+    )

@@ -62,6 +62,11 @@ def run(args: argparse.Namespace) -> int:
             "(the epsilon schedule ends at epsilon_end, 0 by default: run's last-100 steps and "
             "success, or run --curve-out), docs/evaluate.md#continuous-targets"
         )
+    if args.target is not None and _is_continuous_target(args.target):
+        raise LandmarkRLError(
+            f"--target {args.target}: a continuous env discretised into bins has no model to "
+            "play a policy on; expected a domain, .map, .POMDP or tabular gym: TARGET"
+        )
     result = load_result(args.result, target=args.target)
     if result.evaluator is None:
         raise LandmarkRLError(
