@@ -167,6 +167,9 @@ def test_figure5_bars_include_a_plugin_that_identifies():
         _, values = _bars(ax, rows, "precision", legend=False)
         assert ax.get_legend_handles_labels()[1] == ["DDCF", "spotter"]
         assert values == [0.5, 0.5]
+        # The plug-in's colour may be a built-in's: its bars are hatched, the built-ins' not.
+        hatches = [patch.get_hatch() for patch in ax.patches]
+        assert hatches == [None, "//"]
     finally:
         plt.close(fig)
 
@@ -217,6 +220,8 @@ def test_plugin_landmarks_are_in_the_timeline_and_figure5(tmp_path, monkeypatch)
         assert "counted but has none" in section
         svg = (tmp_path / "report" / "figures" / "figure5_precision_recall.svg").read_text()
         assert "spotter" in svg
+        timeline = (tmp_path / "report" / "figures" / "timeline_map_two_rooms.svg").read_text()
+        assert "without an episode: 0 true, 2 false" in timeline
     finally:
         sys.modules.pop(module, None)
 
@@ -500,3 +505,26 @@ def test_evaluate_on_a_continuous_target_says_it_has_no_model(tmp_path, capsys):
         "error: --target gym:CartPole-v1: a continuous env discretised into bins has no model "
         "to play a policy on; expected a domain, .map, .POMDP or tabular gym: TARGET"
     )
+
+
+def test_timeline_axis_ends_at_the_run_when_it_is_shorter_than_identification(monkeypatch):
+    # A 60-episode run drew its timeline on 0..200 (the identification horizon): episodes that
+    # do not exist.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from landmark_rl.report import diagnostics
+
+    limits = []
+
+    def keep(fig, directory, name):
+        limits.extend(ax.get_xlim() for ax in fig.axes)
+        return []
+
+    monkeypatch.setattr(diagnostics, "save", keep)
+    row = {"domain": "map_a", "algorithm": "sarsa_landmark_ddcf", "runs": [0], "true": [[0, 5, 1]],
+           "false": [], "median_episode_true": 5.0, "median_episode_false": None}  # fmt: skip
+    spec = {"discovery": {"episodes": 200}, "episodes": {"map_a": 60, "map_b": 500}}
+    content = {"identification_timeline": [row, {**row, "domain": "map_b"}], "spec": spec}
+    diagnostics.timeline_figures(content, None)
+    assert limits == [(0.0, 60.0), (0.0, 200.0)]

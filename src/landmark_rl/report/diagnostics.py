@@ -597,8 +597,12 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
     for row in rows:
         by_domain.setdefault(row["domain"], []).append(row)
     horizon = (content.get("spec", {}).get("discovery") or {}).get("episodes")
+    episodes = content.get("spec", {}).get("episodes") or {}
     out: dict[str, list[str]] = {}
     for domain, cells in by_domain.items():
+        # A run shorter than the identification horizon identifies nothing after its end.
+        length = episodes.get(domain) if isinstance(episodes, dict) else None
+        shown = min(horizon, length) if horizon and isinstance(length, int) else horizon
         # matplotlib only where a figure is drawn (as canvas.py): see canvas.subplots.
         from matplotlib.ticker import MaxNLocator
 
@@ -624,8 +628,21 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
             ax.set_ylabel("run")
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylim(-0.8, max(len(row["runs"]) - 0.2, 0.2))
-            ax.set_xlim(0, horizon if horizon else None)
+            ax.set_xlim(0, shown if shown else None)
             ax.set_title(algorithm_label(row["algorithm"]))
+            undated = row.get("undated")
+            if undated:  # a plug-in's landmarks without an episode: said, not left a blank panel
+                ax.text(
+                    0.5,
+                    0.5,
+                    f"without an episode: {undated['true']} true, {undated['false']} false\n"
+                    "(no landmark_episodes for them)",
+                    transform=ax.transAxes,
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color="0.35",
+                )
             if row["true"] or row["false"]:
                 legend_under(ax)
         fig.suptitle(f"Identification timeline: {domain_label(domain)}")

@@ -16,6 +16,7 @@ from landmark_rl.report.ablation import figure as gain_figure
 from landmark_rl.report.canvas import (
     FORMATS,
     LOG_RATIO,
+    STYLES,
     legend_outside,
     save,
     style,
@@ -87,6 +88,9 @@ def _bars(
         by_domain = {r["domain"]: r[key] for r in rows if r["algorithm"] == algorithm}
         m, err = _means_and_errors([by_domain.get(d, {}) for d in domains])
         values += [v for v in m if math.isfinite(v)]
+        # A plug-in's colour may be a built-in's (its style differs by line style, which bars
+        # do not show): its bars are hatched, so no two entries look alike.
+        hatch = None if algorithm in STYLES else "//"
         ax.bar(
             x + offset,
             m,
@@ -95,6 +99,8 @@ def _bars(
             capsize=3,
             label=method_label(algorithm),
             color=style(algorithm).color,
+            hatch=hatch,
+            edgecolor="white" if hatch else None,
         )
     ax.set_xticks(x, [DOMAIN_LABELS.get(d, d) for d in domains], rotation=20, ha="right")
     if legend:
