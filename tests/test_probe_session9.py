@@ -528,3 +528,27 @@ def test_timeline_axis_ends_at_the_run_when_it_is_shorter_than_identification(mo
     content = {"identification_timeline": [row, {**row, "domain": "map_b"}], "spec": spec}
     diagnostics.timeline_figures(content, None)
     assert limits == [(0.0, 60.0), (0.0, 200.0)]
+
+
+def test_learn_with_a_seed_that_is_not_a_number_is_one_error():
+    # learn(seed="a") raised int()'s bare ValueError before the seed was checked.
+    import landmark_rl as lrl
+
+    with pytest.raises(LandmarkRLError) as error:
+        lrl.learn("four_rooms", "sarsa_lambda", episodes=2, seed="a", progress=False)
+    assert _one_line(error) == (
+        "seed: expected an int, a numpy SeedSequence or a Generator, got 'a'"
+    )
+
+
+def test_evaluate_in_python_on_a_live_gym_result_says_what_to_read_instead():
+    # result.evaluate() on a result learned on a live env said only "needs a FinitePOMDP target
+    # (not a gymnasium.Env)", without saying what to use.
+    import landmark_rl as lrl
+
+    learned = lrl.learn("gym:CartPole-v1", "sarsa_lambda", episodes=2, seed=0, progress=False)
+    with pytest.raises(LandmarkRLError) as error:
+        learned.evaluate(episodes=1)
+    text = _one_line(error)
+    assert "has no model to play the policy on" in text
+    assert "result.steps" in text

@@ -241,7 +241,9 @@ class LearningResult:
         """
         if self.evaluator is None:
             raise LandmarkRLError(
-                f"{self.domain}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
+                f"{self.domain}: greedy evaluation needs a FinitePOMDP target, and a live "
+                "gymnasium env has no model to play the policy on; read the run's last episodes "
+                "(result.steps) or record a curve with `run --curve-out` (docs/evaluate.md)"
             )
         n = int(LearningParams(episodes=episodes).episodes or 0)
         cap = (
@@ -499,7 +501,9 @@ def _evaluation_model(target: Any, options: Mapping[str, Any] | None = None) -> 
     model, _, name = _resolve_target(target)
     if model is None:
         raise LandmarkRLError(
-            f"{name}: greedy evaluation needs a FinitePOMDP target (not a gymnasium.Env)"
+            f"{name}: greedy evaluation needs a FinitePOMDP target, and a live gymnasium env "
+            "has no model to play the policy on; read the run's last episodes (result.steps) "
+            "instead (docs/evaluate.md)"
         )
     return model
 
@@ -823,8 +827,8 @@ def learn(
     if episodes is None:
         episodes = params.episodes or _default_episodes(name, model)
     params = params.replace(episodes=episodes)  # validates episodes
+    rng = _make_rng(seed)  # first: a bad seed gets its one-line error, not int()'s
     seed_data = _seed_as_data(seed)
-    rng = _make_rng(seed)
     rule = rule_of(algorithm)
     if isinstance(env, ContinuousTarget):
         return _learn_continuous_target(
