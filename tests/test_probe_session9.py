@@ -552,3 +552,30 @@ def test_evaluate_in_python_on_a_live_gym_result_says_what_to_read_instead():
     text = _one_line(error)
     assert "has no model to play the policy on" in text
     assert "result.steps" in text
+
+
+def test_timeline_title_clears_the_panel_titles(monkeypatch):
+    # The figure title ("Identification timeline: ...") touched the panels' titles.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from landmark_rl.report import diagnostics
+
+    gaps = []
+
+    def keep(fig, directory, name):
+        renderer = fig.canvas.get_renderer()
+        top = fig._suptitle.get_window_extent(renderer)
+        for ax in fig.axes:
+            gaps.append(top.y0 - ax.title.get_window_extent(renderer).y1)
+        return []
+
+    monkeypatch.setattr(diagnostics, "save", keep)
+    row = {"domain": "map_a", "algorithm": "sarsa_landmark_ddcf", "runs": [0], "true": [[0, 5, 1]],
+           "false": [], "median_episode_true": 5.0, "median_episode_false": None}  # fmt: skip
+    spec = {"discovery": {"episodes": 200}, "episodes": {"map_a": 60}}
+    content = {"identification_timeline": [row, {**row, "algorithm": "sarsa_landmark_mdd"}],
+               "spec": spec}  # fmt: skip
+    diagnostics.timeline_figures(content, None)
+    assert len(gaps) == 2
+    assert min(gaps) >= 4  # pixels of clear space between the two titles

@@ -645,7 +645,8 @@ def timeline_figures(content: dict[str, Any], directory: Path) -> dict[str, list
                 )
             if row["true"] or row["false"]:
                 legend_under(ax)
-        fig.suptitle(f"Identification timeline: {domain_label(domain)}")
+        # Above the panels' own titles (a tight bounding box keeps it in the file).
+        fig.suptitle(f"Identification timeline: {domain_label(domain)}", y=1.03)
         name = f"Identification timeline: {domain_label(domain)}"
         out[name] = save(fig, directory, f"timeline_{domain}")
     return out
