@@ -30,10 +30,8 @@ from test_agents_exact import slow_goal_pomdp
 def window_kernel_run(model, params, epsilons, seed, rows=2, kernel=None):
     table = HistoryTable.empty(model.n_actions, rows=rows)  # small: the table must grow
     out = run_window_episodes(
-        np.random.default_rng(seed), model.kernel_arrays, table, epsilons, alpha=params.alpha,
-        gamma=params.gamma, lam=params.lam, max_steps=params.max_steps,
-        trace_cutoff=params.trace_cutoff, window=params.window,
-        with_actions=params.window_actions, max_rows=params.window_cap, kernel=kernel,
+        np.random.default_rng(seed), model.kernel_arrays, table, epsilons, params,
+        alpha=params.alpha, max_steps=params.max_steps, kernel=kernel,
     )  # fmt: skip
     return out, table
 

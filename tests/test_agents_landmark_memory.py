@@ -143,10 +143,10 @@ def _compare_unsplit(model, mask, seed, episodes=6, params=None):
     kern = _run(config, params, model, mask, memory, phi, eps, np.random.default_rng(seed),
                 params.alpha, False)  # fmt: skip
     used: set[int] = set()
+    assert params.memory_start == "unsplit"
     ref = reference_beyond_run(
-        model, mask, memory.slot_of, phi, q0, eps, np.random.default_rng(seed),
-        q_learning=False, landmark_cut=True, memory=True, alpha=params.alpha, gamma=params.gamma,
-        decay=params.gamma, max_steps=params.max_steps, unsplit_start=True, used=used,
+        model, mask, memory.slot_of, phi, q0, eps, np.random.default_rng(seed), config=config,
+        params=params, used=used,
     )  # fmt: skip
     np.testing.assert_array_equal(kern[0], ref[0])
     assert kern[1].tobytes() == ref[1].tobytes()

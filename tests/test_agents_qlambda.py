@@ -28,11 +28,9 @@ def _compare(model, algorithm, mask, seed, episodes=6, phi=None, params=SHORT, q
     eps = params.epsilons(episodes)
     kern = _run(config, params, model, mask, memory, phi, eps, np.random.default_rng(seed),
                 params.alpha, False)  # fmt: skip
-    decay = params.gamma if config.landmark_cut else params.gamma * params.lam
     ref = reference_beyond_run(
-        model, mask, memory.slot_of, phi, q0, eps, np.random.default_rng(seed),
-        q_learning=config.q_learning, landmark_cut=config.landmark_cut, memory=config.memory,
-        alpha=params.alpha, gamma=params.gamma, decay=decay, max_steps=params.max_steps,
+        model, mask, memory.slot_of, phi, q0, eps, np.random.default_rng(seed), config=config,
+        params=params,
     )  # fmt: skip
     np.testing.assert_array_equal(kern[0], ref[0])
     assert kern[1].tobytes() == ref[1].tobytes()

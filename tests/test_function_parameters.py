@@ -29,10 +29,6 @@ KERNEL_ENTRY_POINTS = {
 }
 #: Plain-Python functions over the limit that are still to be given a bundle: name → reason.
 NOT_YET_BUNDLED = {
-    "agents.beyond_reference.reference_beyond_run": (
-        "the plain-Python reference mirrors beyond_kernel's arguments; bundled with it"
-    ),
-    "agents.history.run_window_episodes": "driver of the history kernels; bundled with them",
     "agents.kernels.run_episodes": "driver of the learning kernels; bundled with them",
     "model.pomdp.FinitePOMDP.__init__": (
         "the public constructor: its keywords are the model's parts (a change of API)"

@@ -1141,10 +1141,8 @@ def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):
 
 def _run_window(model, params, table, epsilons, rng, alpha, max_steps):
     return run_window_episodes(
-        rng, model.kernel_arrays, table, epsilons, alpha=alpha, gamma=params.gamma,
-        lam=params.lam, max_steps=max_steps, trace_cutoff=params.trace_cutoff,
-        window=params.window, with_actions=params.window_actions, max_rows=params.window_cap,
-    )  # fmt: skip
+        rng, model.kernel_arrays, table, epsilons, params, alpha=alpha, max_steps=max_steps
+    )
 
 
 def _learn_window(model, params, table, epsilons, rng, advance, chunked):

@@ -8,10 +8,16 @@ tests/test_agents_landmark_memory.py).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from landmark_rl.agents.reference import episode_outputs
 from landmark_rl.model import FinitePOMDP, sample_start, sample_step
+
+if TYPE_CHECKING:
+    from landmark_rl.agents.beyond import BeyondConfig
+    from landmark_rl.agents.params import LearningParams
 
 
 def _select(rng: np.random.Generator, row: list[float], epsilon: float) -> int:
@@ -35,24 +41,25 @@ def reference_beyond_run(
     epsilons: np.ndarray,
     rng: np.random.Generator,
     *,
-    q_learning: bool,
-    landmark_cut: bool,
-    memory: bool,
-    alpha: float,
-    gamma: float,
-    decay: float,
-    max_steps: int,
-    trace_cutoff: float = 0.0,
-    unsplit_start: bool = False,
+    config: BeyondConfig,
+    params: LearningParams,
     used: set[int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[int]]:
     """Episodes of the kernel's contract in plain Python.
 
-    ``q`` is the (keys, A) table to start from (not changed). With ``unsplit_start``, a memory
-    key (landmark slot ≥ 1) the learner enters for the first time (not in ``used``, which is
-    updated) first takes the current values of the observation's slot-0 key. Returns (steps,
-    returns, success, q, observations of the last episode).
+    ``q`` is the (keys, A) table to start from (not changed). ``config`` says which learner
+    (Q(λ) or Sarsa, traces cut at landmarks, the landmark memory); ``params`` gives α, γ, λ,
+    ``max_steps``, ``trace_cutoff`` and ``memory_start``. With ``memory_start = "unsplit"``, a
+    memory key (landmark slot ≥ 1) the learner enters for the first time (not in ``used``,
+    which is updated) first takes the current values of the observation's slot-0 key. Returns
+    (steps, returns, success, q, observations of the last episode).
     """
+    q_learning, landmark_cut, memory = config.q_learning, config.landmark_cut, config.memory
+    alpha, gamma, max_steps = params.alpha, params.gamma, params.max_steps
+    trace_cutoff = params.trace_cutoff
+    # Off landmarks a trace decays by γλ; with traces cut at landmarks λ = 1 (eq. (5)).
+    decay = gamma if landmark_cut else gamma * params.lam
+    unsplit_start = params.memory_start == "unsplit"
     used = set() if used is None else used
     ka = model.kernel_arrays
     n_o = model.n_observations

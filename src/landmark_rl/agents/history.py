@@ -35,6 +35,7 @@ Sarsa(λ).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -56,6 +57,9 @@ from landmark_rl.agents.step import (
 )
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import KernelArrays
+
+if TYPE_CHECKING:
+    from landmark_rl.agents.params import LearningParams
 
 #: Rows the table starts with (it doubles when full).
 INITIAL_ROWS = 256
@@ -575,25 +579,24 @@ def run_window_episodes(
     arrays: KernelArrays,
     table: HistoryTable,
     epsilons: np.ndarray,
+    params: LearningParams,
     *,
     alpha: float,
-    gamma: float,
-    lam: float,
     max_steps: int,
-    trace_cutoff: float,
-    window: int,
-    with_actions: bool,
-    max_rows: int,
     kernel: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run one compiled batch of ``sarsa_window`` episodes, updating ``table`` in place.
 
-    Returns (steps, returns, success).
+    ``params`` gives γ, λ, ``trace_cutoff``, ``window``, ``window_actions`` and ``window_cap``;
+    ``alpha`` and ``max_steps`` are separate because greedy evaluation runs with α = 0 and its
+    own step cap. Returns (steps, returns, success).
 
     Raises:
         LandmarkRLError: the window codes do not fit in int64, or more than ``max_rows``
             distinct windows were seen.
     """
+    gamma, lam, trace_cutoff = params.gamma, params.lam, params.trace_cutoff
+    window, with_actions, max_rows = params.window, params.window_actions, params.window_cap
     radix = window_code_radix(arrays.n_observations, arrays.n_actions, window, with_actions)
     if radix >= 2**63:
         raise LandmarkRLError(
