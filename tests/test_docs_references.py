@@ -127,3 +127,13 @@ def test_paper_map_names_existing_functions(line):
             assert name in defined, f"{group[0]}: {name}"
             checked += 1
     assert checked or "same" in line, line
+
+
+def test_decisions_stay_short_enough_to_read():
+    # decisions.md holds the decisions in force, one entry each; the long forms and the
+    # superseded entries live in history.md. Past 400 lines nobody reads it end to end.
+    lines = (DOCS / "decisions.md").read_text(encoding="utf-8").splitlines()
+    assert len(lines) <= 400, (
+        f"docs/decisions.md has {len(lines)} lines; move long forms to history.md"
+    )
+    assert "history.md" in "\n".join(lines)  # where the rest went is said
