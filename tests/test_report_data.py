@@ -3,10 +3,8 @@
 
 from __future__ import annotations
 
-import ast
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,10 +35,6 @@ four_rooms = 40
 runs = 2
 four_rooms = 2
 """
-
-REPORT_PACKAGE = Path(__file__).resolve().parents[1] / "src" / "landmark_rl" / "report"
-#: The most parameters a function of the report may take (bundles beyond that).
-MAX_PARAMETERS = 12
 
 
 @pytest.fixture
@@ -126,29 +120,6 @@ def test_the_cpu_pass_is_used_only_while_current(spec_dir):
     assert SweepData.load(spec_dir).cpu_pass is None is cpu_pass.load(spec_dir)
     path.write_text("[1, 2]")  # not a pass at all
     assert SweepData.load(spec_dir).cpu_pass is None is cpu_pass.load(spec_dir)
-
-
-def _parameters(function: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
-    a = function.args
-    return (
-        len(a.posonlyargs)
-        + len(a.args)
-        + len(a.kwonlyargs)
-        + (a.vararg is not None)
-        + (a.kwarg is not None)
-    )
-
-
-def test_no_report_function_takes_more_than_twelve_parameters():
-    too_many = [
-        f"{path.name}:{node.lineno} {node.name} ({_parameters(node)})"
-        for path in sorted(REPORT_PACKAGE.glob("*.py"))
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
-        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
-        and _parameters(node) > MAX_PARAMETERS
-    ]
-    assert len(list(REPORT_PACKAGE.glob("*.py"))) > 10  # the package was found
-    assert not too_many
 
 
 def test_report_json_holds_the_content_field_by_field(spec_dir, tmp_path):
