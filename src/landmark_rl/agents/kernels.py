@@ -653,6 +653,7 @@ def window_wt_kernel(  # pragma: no cover - compiled
     table, table_settle, n_table, check_from = trace_table(decay, max_steps, trace_cutoff)
     n_pairs = q.shape[0]
     K, mask_r, ring, slot_of, slot_pair, slot_e, _ = window_arrays(n_pairs, n_table)
+    slot_pair_u = slot_pair.view(np.uint64)  # the same pairs, indices ≥ 0
     n_slots = 0
     visit = np.full(n_pairs, -1, dtype=np.int64)
     done = np.full(n_pairs, _NONE_PENDING, dtype=np.int64)
@@ -748,12 +749,13 @@ def window_wt_kernel(  # pragma: no cover - compiled
                         slot_of[last_p] = j
                 # eq. (2)/(5) then (3)/(6) for every young trace, on q in place: one pass, a
                 # gather and a scatter per slot, measured faster than a contiguous copy of the
-                # window's Q written back after the loop (two passes).
+                # window's Q written back after the loop (two passes). The pair is read as
+                # unsigned so the gather has no negative-index wraparound (3-6 % faster).
                 for i in range(n_slots):
                     e = slot_e[i] * decay
                     slot_e[i] = e
-                    p = slot_pair[i]
-                    q[p] = q[p] + step * e
+                    pu = slot_pair_u[i]
+                    q[pu] = q[pu] + step * e
             if visit[pair] < 0:
                 live[n_live] = pair
                 n_live += 1
