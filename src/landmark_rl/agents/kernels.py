@@ -681,6 +681,7 @@ def window_wt_kernel(  # pragma: no cover - compiled
                 record_act[t - 1] = a
                 record_obs[t] = o2
             pair = o * n_actions + a
+            up = np.uint64(pair)  # the pair as an index ≥ 0: no wraparound on its look-ups
             at_landmark = landmark_rule and landmark[o]
             a2 = 0
             row = o2 * n_actions
@@ -700,12 +701,12 @@ def window_wt_kernel(  # pragma: no cover - compiled
                         check_from, big,
                     )  # fmt: skip
             if is_done:
-                delta = r - q[pair]
+                delta = r - q[up]
             else:
                 if not explore:
                     a2 = greedy_action(rng, q, o2, n_actions)
-                delta = r + gamma * q[row + a2] - q[pair]
-            q_pair = q[pair]
+                delta = r + gamma * q[row + a2] - q[up]
+            q_pair = q[up]
             step = alpha * delta
             steps_of[t] = step
             big = track_big(big, step)
@@ -726,7 +727,7 @@ def window_wt_kernel(  # pragma: no cover - compiled
                 n_live = 0
             else:
                 if t > K:
-                    p = ring[(t - K) & mask_r]
+                    p = ring[np.uint64((t - K) & mask_r)]
                     if visit[p] == t - K:
                         j = slot_of[p]
                         if j >= 0:
@@ -738,9 +739,9 @@ def window_wt_kernel(  # pragma: no cover - compiled
                                 slot_pair[j] = last_p
                                 slot_e[j] = slot_e[n_slots]
                                 slot_of[last_p] = j
-                j = slot_of[pair]
+                j = slot_of[up]
                 if j >= 0:
-                    slot_of[pair] = -1
+                    slot_of[up] = -1
                     n_slots -= 1
                     if j < n_slots:
                         last_p = slot_pair[n_slots]
@@ -750,24 +751,24 @@ def window_wt_kernel(  # pragma: no cover - compiled
                 # eq. (2)/(5) then (3)/(6) for every young trace, on q in place: one pass, a
                 # gather and a scatter per slot, measured faster than a contiguous copy of the
                 # window's Q written back after the loop (two passes). The pair is read as
-                # unsigned so the gather has no negative-index wraparound (3-6 % faster).
+                # unsigned so the gather has no negative-index wraparound (measured faster).
                 for i in range(n_slots):
                     e = slot_e[i] * decay
                     slot_e[i] = e
                     pu = slot_pair_u[i]
                     q[pu] = q[pu] + step * e
-            if visit[pair] < 0:
+            if visit[up] < 0:
                 live[n_live] = pair
                 n_live += 1
-            visit[pair] = t
-            done[pair] = _NONE_PENDING
+            visit[up] = t
+            done[up] = _NONE_PENDING
             qn = q_pair + step * 1.0
-            q[pair] = qn
-            slot_of[pair] = n_slots
+            q[up] = qn
+            slot_of[up] = n_slots
             slot_pair[n_slots] = pair
             slot_e[n_slots] = 1.0
             n_slots += 1
-            ring[t & mask_r] = pair
+            ring[np.uint64(t & mask_r)] = pair
             if is_done:
                 success[episode] = env.goal[s2]
                 break
