@@ -17,7 +17,6 @@ KERNEL_ENTRY_POINTS = {
     "agents.continuous_window.continuous_window_kernel": "compiled kernel entry point",
     "agents.history.history_window_kernel": "compiled kernel entry point",
     "agents.history.history_window_wt_kernel": "compiled kernel entry point",
-    "agents.kernels.env_step": "compiled kernel entry point (inlined environment step)",
     "agents.kernels.lazy_kernel": "compiled kernel entry point",
     "agents.kernels.window_kernel": "compiled kernel entry point",
     "agents.kernels.window_wt_kernel": "compiled kernel entry point",
