@@ -8,7 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.agents import LearningParams
-from landmark_rl.agents.kernels import run_episodes, run_with_params, sample_row, select_action
+from landmark_rl.agents.kernels import (
+    TraceSettings,
+    run_episodes,
+    run_with_params,
+    sample_row,
+    select_action,
+)
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.agents.reference import TabularSarsa, reference_run
 from landmark_rl.errors import LandmarkRLError
@@ -150,7 +156,7 @@ def test_record_trajectory():
     q = np.zeros((model.n_observations, model.n_actions))
     batch = run_episodes(
         np.random.default_rng(0), model.kernel_arrays, q, np.zeros(4, bool), [0.3],
-        rule=0, alpha=0.1, gamma=0.9, lam=0.9, max_steps=50, trace_cutoff=1e-6, record=True,
+        rule=0, trace=TraceSettings(0.1, 0.9, 0.9, 50, 1e-6), record=True,
     )  # fmt: skip
     t = int(batch.steps[0])
     assert batch.observations.shape == (t + 1,) and batch.actions.shape == (t,)
@@ -160,7 +166,7 @@ def test_record_trajectory():
     q2 = np.zeros_like(q)
     again = run_episodes(
         np.random.default_rng(0), model.kernel_arrays, q2, np.zeros(4, bool), [0.3],
-        rule=0, alpha=0.1, gamma=0.9, lam=0.9, max_steps=50, trace_cutoff=1e-6,
+        rule=0, trace=TraceSettings(0.1, 0.9, 0.9, 50, 1e-6),
     )  # fmt: skip
     assert again.steps[0] == t and again.observations is None
     np.testing.assert_array_equal(q, q2)
@@ -211,12 +217,12 @@ def test_run_episodes_rejects_bad_q_and_mask():
     with pytest.raises(LandmarkRLError, match="q must be"):
         run_episodes(
             np.random.default_rng(0), model.kernel_arrays, np.zeros((2, 2)), np.zeros(4, bool),
-            [0.1], rule=0, alpha=0.1, gamma=0.9, lam=0.9, max_steps=5, trace_cutoff=0.0,
+            [0.1], rule=0, trace=TraceSettings(0.1, 0.9, 0.9, 5, 0.0),
         )  # fmt: skip
     with pytest.raises(LandmarkRLError, match="landmark mask"):
         run_episodes(
             np.random.default_rng(0), model.kernel_arrays, np.zeros((4, 3)), np.zeros(3, bool),
-            [0.1], rule=0, alpha=0.1, gamma=0.9, lam=0.9, max_steps=5, trace_cutoff=0.0,
+            [0.1], rule=0, trace=TraceSettings(0.1, 0.9, 0.9, 5, 0.0),
         )  # fmt: skip
 
 

@@ -28,7 +28,6 @@ KERNEL_ENTRY_POINTS = {
 }
 #: Plain-Python functions over the limit that are still to be given a bundle: name → reason.
 NOT_YET_BUNDLED = {
-    "agents.kernels.run_episodes": "driver of the learning kernels; bundled with them",
     "model.pomdp.FinitePOMDP.__init__": (
         "the public constructor: its keywords are the model's parts (a change of API)"
     ),

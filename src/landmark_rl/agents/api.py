@@ -39,7 +39,7 @@ from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, beyond_config, learn_be
 from landmark_rl.agents.continuous import learn_continuous
 from landmark_rl.agents.continuous_window import learn_continuous_window
 from landmark_rl.agents.history import HistoryTable, decoded_windows, run_window_episodes
-from landmark_rl.agents.kernels import run_episodes, run_with_params
+from landmark_rl.agents.kernels import TraceSettings, run_episodes, run_with_params
 from landmark_rl.agents.params import (
     BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
@@ -1078,8 +1078,8 @@ def _kernel_evaluator(model, q, params):
     def evaluate(n, rng, max_steps):
         batch = run_episodes(
             rng, model.kernel_arrays, q.copy(), np.zeros(model.n_observations, dtype=bool),
-            np.zeros(n), rule=RULE_SARSA_LAMBDA, alpha=0.0, gamma=params.gamma, lam=params.lam,
-            max_steps=max_steps, trace_cutoff=params.trace_cutoff,
+            np.zeros(n), rule=RULE_SARSA_LAMBDA,
+            trace=TraceSettings.of(params, alpha=0.0, max_steps=max_steps),
         )  # fmt: skip
         return batch.steps, batch.success
 

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
+from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK, LearningParams
 from landmark_rl.agents.step import (  # noqa: F401  (re-exported: tests and callers import them here)
     WINDOW,
     batch_outputs,
@@ -720,6 +720,30 @@ class BatchResult(NamedTuple):
     actions: np.ndarray | None  # a_0..a_{T-1} of the last episode when recorded
 
 
+class TraceSettings(NamedTuple):
+    """The constants of a batch's updates: α, γ, λ, the step cap and the trace cut-off."""
+
+    alpha: float
+    gamma: float
+    lam: float
+    max_steps: int
+    trace_cutoff: float
+
+    @classmethod
+    def of(
+        cls, params: LearningParams, alpha: float | None = None, max_steps: int | None = None
+    ) -> TraceSettings:
+        """``params``' values; ``alpha`` / ``max_steps`` replace them (greedy evaluation runs
+        with α = 0 and its own step cap)."""
+        return cls(
+            params.alpha if alpha is None else alpha,
+            params.gamma,
+            params.lam,
+            params.max_steps if max_steps is None else max_steps,
+            params.trace_cutoff,
+        )
+
+
 def run_episodes(
     rng: np.random.Generator,
     arrays: KernelArrays,
@@ -728,11 +752,7 @@ def run_episodes(
     epsilons: np.ndarray,
     *,
     rule: int,
-    alpha: float,
-    gamma: float,
-    lam: float,
-    max_steps: int,
-    trace_cutoff: float,
+    trace: TraceSettings,
     record: bool = False,
     kernel: str | None = None,
 ) -> BatchResult:
@@ -745,10 +765,12 @@ def run_episodes(
         landmark_mask: (O,) bool, the landmark observations SarsaLandmark uses.
         epsilons: float64 (n,), ε of each episode of the batch.
         rule: :data:`RULE_SARSA_LAMBDA` or :data:`RULE_SARSA_LANDMARK`.
+        trace: α, γ, λ, ``max_steps`` and ``trace_cutoff`` (:meth:`TraceSettings.of`).
         record: record the trajectory of the (last) episode; use with one episode.
         kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL`. All give
             identical results (exact with ``trace_cutoff = 0``); only speed differs.
     """
+    alpha, gamma, lam, max_steps, trace_cutoff = trace
     n_obs, n_actions = arrays.n_observations, arrays.n_actions
     if q.shape != (n_obs, n_actions) or q.dtype != np.float64 or not q.flags.c_contiguous:
         raise LandmarkRLError(
@@ -811,11 +833,7 @@ def run_with_params(
         landmark_mask,
         epsilons,
         rule=rule,
-        alpha=params.alpha,
-        gamma=params.gamma,
-        lam=params.lam,
-        max_steps=params.max_steps,
-        trace_cutoff=params.trace_cutoff,
+        trace=TraceSettings.of(params),
         record=record,
         kernel=kernel,
     )
