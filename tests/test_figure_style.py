@@ -139,3 +139,17 @@ def test_curve_out_writes_a_150_dpi_png_and_an_svg_with_the_legend_outside(tmp_p
     with Image.open(png) as image:  # the 7 × 4 in figure at 150 dpi, wider for the legend
         assert image.size[0] > 7 * MIN_DPI and image.size[1] >= 0.9 * 4 * MIN_DPI
     assert np.isfinite(_png_dpi(png))
+
+
+def test_the_same_figure_saves_to_the_same_svg_bytes(tmp_path):
+    # Domain figures' SVGs carried their render time and random clip-path ids: a committed report
+    # re-rendered from the same runs changed every SVG.
+    from landmark_rl.domains import load_domain
+    from landmark_rl.figures import plot_domain
+
+    first, second = tmp_path / "a.svg", tmp_path / "b.svg"
+    plot_domain(load_domain("four_rooms"), first)
+    plot_domain(load_domain("four_rooms"), second)
+    text = first.read_text(encoding="utf-8")
+    assert "<dc:date>" not in text
+    assert first.read_bytes() == second.read_bytes()

@@ -378,10 +378,23 @@ def write_text_atomically(
 def save_figure_atomically(
     figure, path: str | Path, *, root: str | Path | None = None, **savefig_kwargs
 ) -> Path:
-    """``figure.savefig(path, ...)`` atomically (the format follows ``path``'s suffix)."""
+    """``figure.savefig(path, ...)`` atomically (the format follows ``path``'s suffix).
+
+    An SVG is written without its date and with fixed element ids, so the same figure gives the
+    same bytes on every render (committed figures change only when their content does).
+    """
     path = Path(path)
-    with atomic_path(path, root=root) as tmp:
-        figure.savefig(tmp, format=path.suffix.lstrip(".").lower() or None, **savefig_kwargs)
+    fmt = path.suffix.lstrip(".").lower() or None
+    if fmt == "svg":
+        savefig_kwargs.setdefault("metadata", {"Date": None})
+    # matplotlib only where a figure is saved (the caller has already imported it).
+    import matplotlib
+
+    with (
+        atomic_path(path, root=root) as tmp,
+        matplotlib.rc_context({"svg.hashsalt": "landmark-rl"}),
+    ):
+        figure.savefig(tmp, format=fmt, **savefig_kwargs)
     return path
 
 
