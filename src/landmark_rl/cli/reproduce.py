@@ -121,8 +121,6 @@ def run(args: argparse.Namespace) -> int:
         spec = load_spec(args.spec)
     else:
         spec = load_packaged_spec("paper" if args.full else "quick")
-    if args.workers is not None and args.workers < 1:
-        raise LandmarkRLError(f"--workers must be a positive integer, got {args.workers}")
     print(
         f"{spec.name} [{spec.spec_hash}]: {plural(spec.total_runs, 'run')} "
         f"({plural(len(spec.domains), 'domain')} × {plural(len(spec.algorithms), 'algorithm')} "
