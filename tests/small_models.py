@@ -29,3 +29,14 @@ def corridor(n: int, *, name: str = "corridor") -> FinitePOMDP:
                       np.tile(ones, 2)),
         start=start, terminal=terminal, name=name,
     )  # fmt: skip
+
+
+def plugin_on_path(tmp_path, monkeypatch, name: str, source: str):
+    """Write a plug-in module ``name`` with ``source`` where imports find it; yields its name and
+    forgets the module afterwards (use with ``yield from`` in a fixture)."""
+    import sys
+
+    (tmp_path / f"{name}.py").write_text(source)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield name
+    sys.modules.pop(name, None)

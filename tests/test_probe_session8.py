@@ -21,6 +21,7 @@ from landmark_rl.domains import gym_tabular, load_domain
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.report import claim_rules
 from landmark_rl.targets import parse_generate, spec_domain
+from small_models import plugin_on_path
 from test_spec_targets import TINY_POMDP
 
 _EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -108,11 +109,7 @@ _PLUGIN = textwrap.dedent(
 
 @pytest.fixture
 def plugin_module(tmp_path, monkeypatch):
-    name = "probe_session8_plugin"
-    (tmp_path / f"{name}.py").write_text(_PLUGIN)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    yield name
-    sys.modules.pop(name, None)
+    yield from plugin_on_path(tmp_path, monkeypatch, "probe_session8_plugin", _PLUGIN)
 
 
 @pytest.mark.parametrize(

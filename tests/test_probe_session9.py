@@ -16,6 +16,7 @@ from landmark_rl.agents.params import LearningParams
 from landmark_rl.agents.plugins import run_plugin
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
+from small_models import plugin_on_path
 
 
 def _one_line(error: pytest.ExceptionInfo) -> str:
@@ -80,11 +81,7 @@ _PLUGIN = textwrap.dedent(
 
 @pytest.fixture
 def plugin_module(tmp_path, monkeypatch):
-    name = "probe_session9_plugin"
-    (tmp_path / f"{name}.py").write_text(_PLUGIN)
-    monkeypatch.syspath_prepend(str(tmp_path))
-    yield name
-    sys.modules.pop(name, None)
+    yield from plugin_on_path(tmp_path, monkeypatch, "probe_session9_plugin", _PLUGIN)
 
 
 def _run(module: str, function: str, max_steps: int = 50, episodes: int = 3):
