@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, Presentation
 
 
 def corridor(n: int, *, name: str = "corridor") -> FinitePOMDP:
@@ -27,7 +27,7 @@ def corridor(n: int, *, name: str = "corridor") -> FinitePOMDP:
                      np.tile(ones, 2)),
         observations=(np.repeat([0, 1], n), np.tile(states, 2), np.tile(states, 2),
                       np.tile(ones, 2)),
-        start=start, terminal=terminal, name=name,
+        start=start, terminal=terminal, presentation=Presentation(name=name),
     )  # fmt: skip
 
 

@@ -22,7 +22,7 @@ from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.agents.reference import reference_run
 from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, Presentation
 
 RULES = (RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK)
 DOMAINS = ("four_rooms", "zigzag", "virtual_office", "large_landmark_grid", "elevator_escape")
@@ -154,7 +154,9 @@ def slow_goal_pomdp(seed: int, n_states=7, n_actions=3, n_obs=4) -> FinitePOMDP:
     terminal[S - 1] = True
     start = rs.random(S) + 0.1
     start[S - 1] = 0.0
-    return FinitePOMDP(T, Ob, R, start / start.sum(), terminal, name=f"slow{seed}")
+    return FinitePOMDP(
+        T, Ob, R, start / start.sum(), terminal, presentation=Presentation(f"slow{seed}")
+    )
 
 
 @settings(max_examples=30, deadline=None)

@@ -18,7 +18,7 @@ from landmark_rl.agents.kernels import (
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.agents.reference import TabularSarsa, reference_run
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, Presentation
 from landmark_rl.model import sample_row as python_sample_row
 
 RULES = (RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK)
@@ -41,7 +41,9 @@ def random_pomdp(seed: int, n_states=6, n_actions=3, n_obs=4, obs_reward=True) -
     terminal[S - 1] = True
     start = rs.random(S) + 0.1
     start[S - 1] = 0.0
-    return FinitePOMDP(T, Ob, R, start / start.sum(), terminal, name=f"random{seed}")
+    return FinitePOMDP(
+        T, Ob, R, start / start.sum(), terminal, presentation=Presentation(f"random{seed}")
+    )
 
 
 def four_rooms() -> FinitePOMDP:

@@ -9,7 +9,7 @@ from landmark_rl.agents import LearningParams, learn
 from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, _Memory, _run
 from landmark_rl.agents.beyond_reference import reference_beyond_run
 from landmark_rl.domains import load_domain
-from landmark_rl.model import FinitePOMDP, sample_row
+from landmark_rl.model import FinitePOMDP, Presentation, sample_row
 from landmark_rl.paper import DOMAIN_NAMES
 
 SHORT = LearningParams(max_steps=400, epsilon_schedule="constant", epsilon_start=0.3, alpha=0.1)
@@ -73,7 +73,7 @@ def chain_mdp(seed: int, n: int = 5, n_actions: int = 3) -> FinitePOMDP:
     terminal[n - 1] = True
     start = np.full(n, 1.0 / (n - 1))
     start[n - 1] = 0.0
-    return FinitePOMDP(T, Ob, R, start, terminal, name=f"chain{seed}")
+    return FinitePOMDP(T, Ob, R, start, terminal, presentation=Presentation(f"chain{seed}"))
 
 
 def textbook_watkins(model, alpha, gamma, lam, epsilons, max_steps, rng):

@@ -27,7 +27,7 @@ from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK  # 
 from landmark_rl.agents.reference import reference_run  # noqa: E402
 from landmark_rl.domains import load_domain  # noqa: E402
 from landmark_rl.experiments import load_packaged_spec  # noqa: E402
-from landmark_rl.model import FinitePOMDP  # noqa: E402
+from landmark_rl.model import FinitePOMDP, Presentation  # noqa: E402
 
 RULES = (RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK)
 
@@ -48,7 +48,7 @@ def small_pomdp(seed: int) -> FinitePOMDP:
     terminal = np.zeros(S, dtype=bool)
     terminal[S - 1] = True
     start = np.r_[np.ones(S - 1), 0.0] / (S - 1)
-    return FinitePOMDP(T, Ob, R, start, terminal, name=f"small{seed}")
+    return FinitePOMDP(T, Ob, R, start, terminal, presentation=Presentation(f"small{seed}"))
 
 
 @pytest.fixture(scope="module")

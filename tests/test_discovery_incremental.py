@@ -21,7 +21,7 @@ from landmark_rl.discovery.graph import (
     undirected_simple,
 )
 from landmark_rl.discovery.reference import instance_probabilities, log_diverse_density
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, Presentation
 
 
 def grid(n: int = 4) -> FinitePOMDP:
@@ -40,7 +40,9 @@ def grid(n: int = 4) -> FinitePOMDP:
     start[0] = 1.0
     terminal = np.zeros(S, dtype=bool)
     terminal[-1] = True
-    return FinitePOMDP(T, O, np.zeros((4, S, S)), start, terminal, name="grid")
+    return FinitePOMDP(
+        T, O, np.zeros((4, S, S)), start, terminal, presentation=Presentation("grid")
+    )
 
 
 def random_walks(

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, GridLayout, ModelError
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelError, ModelNames, Presentation
 from small_models import corridor
 
 
@@ -174,9 +174,14 @@ def valid_arrays():
         ({"places": np.array([0, -1])}, "places must be"),
         ({"discount": 1.5}, "discount must lie in"),
         ({"designer_landmarks": (5,)}, "designer landmark 5"),
-        ({"state_names": ("a", "a")}, "used twice"),
-        ({"action_names": ("a", "b")}, "2 names given for 1"),
-        ({"layout": GridLayout(cells=("#",), positions=np.zeros((3, 2)))}, "layout positions"),
+        ({"names": ModelNames(states=("a", "a"))}, "used twice"),
+        ({"names": ModelNames(actions=("a", "b"))}, "2 names given for 1"),
+        (
+            {"presentation": Presentation(layout=GridLayout(("#",), np.zeros((3, 2))))},
+            "layout positions",
+        ),
+        ({"names": ("a", "b")}, r"names must be a ModelNames\(states=.* found tuple"),
+        ({"presentation": "two states"}, r"presentation must be a Presentation\(name=.* found str"),
     ],
 )
 def test_model_validation_errors(change, pattern):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from landmark_rl.model import FinitePOMDP, GridLayout
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelNames, Presentation
 
 MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1))  # north, east, south, west
 
@@ -77,10 +77,8 @@ def grid_model(
         start=start,
         terminal=terminal,
         discount=0.9,
-        action_names=("north", "east", "south", "west"),
-        observation_names=obs_names,
-        name=name,
-        layout=layout,
+        names=ModelNames(actions=("north", "east", "south", "west"), observations=obs_names),
+        presentation=Presentation(name=name, layout=layout),
         designer_landmarks=None
         if designer is None
         else tuple(obs_names.index(d) for d in designer),
@@ -118,4 +116,4 @@ def noisy_chain(seed: int = 0) -> FinitePOMDP:
     start = np.array([0.5, 0.3, 0.2, 0, 0, 0])
     terminal = np.zeros(n_s, dtype=bool)
     terminal[5] = True
-    return FinitePOMDP(T, O, R, start, terminal, name="noisy_chain")
+    return FinitePOMDP(T, O, R, start, terminal, presentation=Presentation("noisy_chain"))

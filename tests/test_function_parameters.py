@@ -26,12 +26,6 @@ KERNEL_ENTRY_POINTS = {
     "discovery.history_test.history_episode": "compiled kernel entry point",
     "discovery.purity_test.purity_episode": "compiled kernel entry point",
 }
-#: Plain-Python functions over the limit that are still to be given a bundle: name → reason.
-NOT_YET_BUNDLED = {
-    "model.pomdp.FinitePOMDP.__init__": (
-        "the public constructor: its keywords are the model's parts (a change of API)"
-    ),
-}
 
 
 def _parameters(function: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
@@ -70,26 +64,40 @@ def _all_functions() -> dict[str, int]:
     }
 
 
+def _over_the_limit(functions: dict[str, int]) -> list[str]:
+    """``name (count)`` of every function over the limit that is not a kernel entry point."""
+    return sorted(
+        f"{name} ({count})"
+        for name, count in functions.items()
+        if count > MAX_PARAMETERS and name not in KERNEL_ENTRY_POINTS
+    )
+
+
 def test_no_function_takes_more_than_twelve_parameters_unless_allowed():
     functions = _all_functions()
     assert len(functions) > 500  # the package was found
-    allowed = KERNEL_ENTRY_POINTS | NOT_YET_BUNDLED
-    too_many = sorted(
-        f"{name} ({count})"
-        for name, count in functions.items()
-        if count > MAX_PARAMETERS and name not in allowed
-    )
+    too_many = _over_the_limit(functions)
     assert not too_many, "bundle the arguments or allow-list with a reason: " + ", ".join(too_many)
+
+
+def test_a_method_over_the_limit_is_reported_even_under_a_kernel_module(tmp_path):
+    package = tmp_path / "landmark_rl"
+    (package / "agents").mkdir(parents=True)
+    module = package / "agents" / "kernels.py"
+    module.write_text(
+        "class Model:\n"
+        f"    def __init__(self, {', '.join(f'p{i}' for i in range(12))}): ...\n"
+        f"def lazy_kernel({', '.join(f'p{i}' for i in range(20))}): ...\n"
+        f"def small({', '.join(f'p{i}' for i in range(12))}): ...\n"
+    )
+    functions = dict(_functions(module, package))
+    assert _over_the_limit(functions) == ["agents.kernels.Model.__init__ (13)"]
 
 
 def test_every_allowed_function_exists_and_still_needs_it():
     """An entry whose function went away or came under the limit leaves the list."""
     functions = _all_functions()
-    stale = sorted(
-        name
-        for name in KERNEL_ENTRY_POINTS | NOT_YET_BUNDLED
-        if functions.get(name, 0) <= MAX_PARAMETERS
-    )
+    stale = sorted(name for name in KERNEL_ENTRY_POINTS if functions.get(name, 0) <= MAX_PARAMETERS)
     assert not stale
 
 

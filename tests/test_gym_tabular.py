@@ -9,7 +9,7 @@ from landmark_rl import learn
 from landmark_rl.agents import LearningParams
 from landmark_rl.domains import gym_tabular, load_domain
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, ModelNames, Presentation
 from landmark_rl.targets import load_target
 
 FROZEN_LAKE_4X4 = ("SFFF", "FHFH", "FFFH", "HFFG")
@@ -57,10 +57,11 @@ def frozen_lake_by_hand(observe: str = "state") -> FinitePOMDP:
     name = "tabular_FrozenLake-v1" + ("" if observe == "state" else f"+observe_{observe}")
     return FinitePOMDP(
         T, O, R, start, ends, goal=goal, discount=1.0,
-        state_names=tuple(f"s{s}" for s in range(n)),
-        action_names=tuple(f"a{a}" for a in range(A)), observation_names=names, name=name,
-        card="Compiled from the tabular model P of a Gymnasium env "
-        f"({name}); rules: landmark_rl.domains.gym_tabular.\n",
+        names=ModelNames(tuple(f"s{s}" for s in range(n)), tuple(f"a{a}" for a in range(A)), names),
+        presentation=Presentation(
+            name, card="Compiled from the tabular model P of a Gymnasium env "
+            f"({name}); rules: landmark_rl.domains.gym_tabular.\n",
+        ),
     )  # fmt: skip
 
 
@@ -125,11 +126,15 @@ def taxi_by_hand() -> FinitePOMDP:
     O[:, np.arange(total), emits] = 1.0
     return FinitePOMDP(
         T, O, R, start, terminal, goal=terminal.copy(), discount=1.0,
-        state_names=tuple(f"s{s}" for s in range(n)) + tuple(f"s{s}_end" for s in ending),
-        action_names=tuple(f"a{a}" for a in range(A)),
-        observation_names=tuple(f"s{s}" for s in range(n)), name="tabular_Taxi-v4",
-        card="Compiled from the tabular model P of a Gymnasium env "
-        "(tabular_Taxi-v4); rules: landmark_rl.domains.gym_tabular.\n",
+        names=ModelNames(
+            states=tuple(f"s{s}" for s in range(n)) + tuple(f"s{s}_end" for s in ending),
+            actions=tuple(f"a{a}" for a in range(A)),
+            observations=tuple(f"s{s}" for s in range(n)),
+        ),
+        presentation=Presentation(
+            "tabular_Taxi-v4", card="Compiled from the tabular model P of a Gymnasium env "
+            "(tabular_Taxi-v4); rules: landmark_rl.domains.gym_tabular.\n",
+        ),
     )  # fmt: skip
 
 

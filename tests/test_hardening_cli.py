@@ -18,7 +18,7 @@ from landmark_rl.cli import main
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments import spec as spec_module
 from landmark_rl.experiments.spec import parse_spec
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, Presentation
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "pomdp-corpus"
 
@@ -155,7 +155,7 @@ def _loop_model(gamma: float = 1.0) -> FinitePOMDP:
         start=np.ones(1),
         terminal=np.zeros(1, dtype=bool),
         discount=gamma,
-        name="loop",
+        presentation=Presentation(name="loop"),
     )
 
 

@@ -19,7 +19,7 @@ from landmark_rl.io import (
     read_pomdp,
     write_pomdp,
 )
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, ModelNames
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "pomdp-corpus"
 FIELDS = ("transitions", "observations", "rewards", "start", "terminal", "goal", "places")
@@ -88,7 +88,7 @@ def models(draw):
     names = draw(st.sampled_from(["default", "odd"]))
     kwargs = {}
     if names == "odd":  # names the format cannot hold inline
-        kwargs["state_names"] = [f"({j}, x)" for j in range(S)]
+        kwargs["names"] = ModelNames(states=[f"({j}, x)" for j in range(S)])
     return FinitePOMDP(
         transitions=stochastic((A, S, S)),
         observations=stochastic((A, S, n_obs)),

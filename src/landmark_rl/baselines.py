@@ -16,7 +16,7 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import breadth_first_order
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, ModelNames, Presentation
 
 #: Value iteration stops when no value changes by more than this (relative to 1 + |value|).
 VI_TOLERANCE = 1e-13
@@ -219,8 +219,7 @@ def fully_observable(model: FinitePOMDP) -> FinitePOMDP:
         observations=(actions, states, states, np.ones(S * A)),
         rewards=rewards,
         start=model.start, terminal=model.terminal, goal=model.goal, discount=model.discount,
-        state_names=model.state_names, action_names=model.action_names,
-        observation_names=model.state_names, places=model.places,
-        name=f"{model.name} (fully observable)", layout=model.layout,
-        designer_landmarks=(),
+        names=ModelNames(model.state_names, model.action_names, model.state_names),
+        places=model.places, designer_landmarks=(),
+        presentation=Presentation(f"{model.name} (fully observable)", model.layout),
     )  # fmt: skip

@@ -63,7 +63,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
 )
 from landmark_rl.discovery.purity_test import PurityTest
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP
+from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP, Presentation
 
 #: DDCF redoes its distances by a search from every vertex instead of edge by edge when an
 #: episode adds more than this many edges (measured on elevator_escape: 32 and 64 cost the same,
@@ -162,7 +162,7 @@ def _warm_up_model(n: int) -> FinitePOMDP:
         n, 2, n,
         transitions=(both, np.tile(states, 2), np.concatenate([east, west]), ones),
         observations=(both, np.tile(states, 2), np.tile(states, 2), ones),
-        start=start, terminal=terminal, name="warm-up",
+        start=start, terminal=terminal, presentation=Presentation(name="warm-up"),
     )  # fmt: skip
 
 

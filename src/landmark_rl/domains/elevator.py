@@ -117,7 +117,7 @@ from typing import Any, cast
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, GridLayout
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelNames, Presentation
 
 from .mapfile import DIRECTION_LETTERS, MOVES, category_name, distance_categories, wall_distances
 
@@ -528,16 +528,16 @@ def build_elevator_escape(
         terminal=goal,
         goal=goal,
         discount=discount,
-        state_names=state_names,
-        action_names=ACTION_NAMES,
-        observation_names=tuple(obs_names),
+        names=ModelNames(state_names, ACTION_NAMES, tuple(obs_names)),
         places=places,
-        name="elevator_escape",
-        layout=GridLayout(
-            cells=cells,
-            positions=np.array([pos for _, _, pos in states], dtype=np.int64),
-            phase=np.array([phase for _, phase, _ in states], dtype=np.int64),
-        ),
         designer_landmarks=designer,
-        card=CARD,
+        presentation=Presentation(
+            name="elevator_escape",
+            layout=GridLayout(
+                cells=cells,
+                positions=np.array([pos for _, _, pos in states], dtype=np.int64),
+                phase=np.array([phase for _, phase, _ in states], dtype=np.int64),
+            ),
+            card=CARD,
+        ),
     )

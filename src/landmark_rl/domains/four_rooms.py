@@ -60,4 +60,4 @@ MAP_PATH = Path(__file__).with_name("maps") / "four_rooms.map"
 
 def build() -> FinitePOMDP:
     """Build four_rooms from its map file."""
-    return load_map(MAP_PATH, card=__doc__)
+    return load_map(MAP_PATH, card=__doc__ or "")

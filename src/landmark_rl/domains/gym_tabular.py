@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, ModelNames, Presentation
 
 GYM_PREFIX = "gym:"
 #: Prefix of a compiled tabular Gymnasium env's domain name.
@@ -236,12 +236,12 @@ def compile_env(env: Any, name: str, observe: str = "state") -> FinitePOMDP:
         terminal=terminal,
         goal=goal,
         discount=1.0,
-        state_names=state_names,
-        action_names=action_names,
-        observation_names=observation_names,
-        name=name,
-        card=f"Compiled from the tabular model P of a Gymnasium env ({name}); "
-        "rules: landmark_rl.domains.gym_tabular.\n",
+        names=ModelNames(state_names, action_names, observation_names),
+        presentation=Presentation(
+            name=name,
+            card=f"Compiled from the tabular model P of a Gymnasium env ({name}); "
+            "rules: landmark_rl.domains.gym_tabular.\n",
+        ),
     )
 
 

@@ -57,4 +57,4 @@ MAP_PATH = Path(__file__).with_name("maps") / "large_landmark_grid.map"
 
 def build() -> FinitePOMDP:
     """Build large_landmark_grid from its map file."""
-    return load_map(MAP_PATH, card=__doc__)
+    return load_map(MAP_PATH, card=__doc__ or "")

@@ -66,7 +66,7 @@ import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import read_input_text
-from landmark_rl.model import FinitePOMDP, GridLayout
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelNames, Presentation
 
 WALL = "#"
 FREE = "."
@@ -630,13 +630,17 @@ def build_grid_pomdp(grid: GridMap, card: str = "") -> FinitePOMDP:
         terminal=goal,
         goal=goal,
         discount=grid.discount,
-        state_names=[f"({r},{c})" for r, c in zip(rows.tolist(), cols.tolist(), strict=True)],
-        action_names=ACTION_NAMES,
-        observation_names=tuple(obs_names),
-        name=grid.name,
-        layout=GridLayout(cells=grid.cells, positions=np.column_stack([rows, cols])),
+        names=ModelNames(
+            states=[f"({r},{c})" for r, c in zip(rows.tolist(), cols.tolist(), strict=True)],
+            actions=ACTION_NAMES,
+            observations=tuple(obs_names),
+        ),
         designer_landmarks=designer,
-        card=card,
+        presentation=Presentation(
+            name=grid.name,
+            layout=GridLayout(cells=grid.cells, positions=np.column_stack([rows, cols])),
+            card=card,
+        ),
     )
 
 

@@ -73,7 +73,7 @@ from urllib.parse import parse_qsl
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP, GridLayout
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelNames, Presentation
 
 #: Prefix of a TARGET naming a MiniGrid layout: ``minigrid:MiniGrid-FourRooms-v0?seed=0``.
 PREFIX = "minigrid:"
@@ -644,12 +644,16 @@ def _build_model(
         terminal=terminal,
         goal=goal,
         discount=0.9,
-        state_names=tuple(_state_name(st, n_grids) for st in states),
-        action_names=tuple(MINIGRID_ACTIONS[a] for a in env_actions),
-        observation_names=tuple(f"view{o}" for o in range(n_obs)),
-        name=target.name,
-        layout=_layout(base, states),
-        card=_card_text(__doc__ or "") + f"\n\nCompiled from {target.target}.\n",
+        names=ModelNames(
+            states=tuple(_state_name(st, n_grids) for st in states),
+            actions=tuple(MINIGRID_ACTIONS[a] for a in env_actions),
+            observations=tuple(f"view{o}" for o in range(n_obs)),
+        ),
+        presentation=Presentation(
+            name=target.name,
+            layout=_layout(base, states),
+            card=_card_text(__doc__ or "") + f"\n\nCompiled from {target.target}.\n",
+        ),
     )
 
 

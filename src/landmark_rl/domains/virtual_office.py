@@ -54,4 +54,4 @@ MAP_PATH = Path(__file__).with_name("maps") / "virtual_office.map"
 
 def build() -> FinitePOMDP:
     """Build virtual_office from its map file."""
-    return load_map(MAP_PATH, card=__doc__)
+    return load_map(MAP_PATH, card=__doc__ or "")

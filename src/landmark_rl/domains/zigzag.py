@@ -57,4 +57,4 @@ MAP_PATH = Path(__file__).with_name("maps") / "zigzag.map"
 
 def build() -> FinitePOMDP:
     """Build zigzag from its map file."""
-    return load_map(MAP_PATH, card=__doc__)
+    return load_map(MAP_PATH, card=__doc__ or "")

@@ -30,9 +30,10 @@ def _unique(name: str, taken: set[str]) -> str:
 def apply_episode_options(fields: dict[str, Any], success_reward: float) -> dict[str, Any]:
     """Add absorbing goal twins for the transitions rewarded with at least ``success_reward``.
 
-    ``fields`` are FinitePOMDP keyword arguments (arrays, masks, names, places, layout); a new dict
-    is returned. When rewards depend on the observation, a transition's reward is its expectation
-    over the observation drawn after it.
+    ``fields`` are the ``.POMDP`` reader's: FinitePOMDP's arguments, with the names
+    (``state_names``...) and the presentation parts (``name``, ``layout``, ``card``) each on its
+    own; a new dict is returned. When rewards depend on the observation, a transition's reward
+    is its expectation over the observation drawn after it.
     """
     T = np.asarray(fields["transitions"], dtype=np.float64)
     O_ = np.asarray(fields["observations"], dtype=np.float64)

@@ -33,6 +33,8 @@ from landmark_rl.model import (
     FinitePOMDP,
     GridLayout,
     ModelError,
+    ModelNames,
+    Presentation,
 )
 
 #: Rows of T and O and the start vector may deviate from 1 by this much (pomdp-solve's EPSILON);
@@ -827,9 +829,19 @@ def parse_pomdp(
     try:
         if success_reward is not None:
             fields = apply_episode_options(fields, float(success_reward))
-        return FinitePOMDP(**fields)
+        return _model(fields)
     except ModelError as error:
         raise PomdpFileError(f"{source}: {error}") from None
+
+
+def _model(fields: dict[str, Any]) -> FinitePOMDP:
+    """The model of the reader's fields, which keep each name and presentation part on its own
+    as the file does; they go into the constructor as its two bundles."""
+    names = ModelNames(
+        *(fields.pop(f"{kind}_names") for kind in ("state", "action", "observation"))
+    )
+    shown = Presentation(fields.pop("name"), fields.pop("layout", None), fields.pop("card", ""))
+    return FinitePOMDP(**fields, names=names, presentation=shown)
 
 
 def read_pomdp(

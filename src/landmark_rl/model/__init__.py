@@ -7,6 +7,9 @@
 * :mod:`~landmark_rl.model.kernel_layout` — :class:`KernelArrays` for compiled code and the
   sampling protocol :func:`sample_row`, with the plain-Python episode start and environment step
   (:func:`sample_start`, :func:`sample_step`);
+* :mod:`~landmark_rl.model.parts` — the bundles the constructor takes besides the arrays:
+  :class:`ModelNames` (state, action, observation names) and :class:`Presentation` (name, layout,
+  model card: what the fingerprint leaves out);
 * :mod:`~landmark_rl.model.layout` — :class:`GridLayout`, where a grid world's states are.
 """
 
@@ -18,6 +21,7 @@ from landmark_rl.model.kernel_layout import (
     sample_step,
 )
 from landmark_rl.model.layout import GridLayout
+from landmark_rl.model.parts import ModelNames, Presentation
 from landmark_rl.model.pomdp import FinitePOMDP, observation_adjacency
 from landmark_rl.model.sparse import (
     MAX_ABS_REWARD,
@@ -36,6 +40,8 @@ __all__ = [
     "GridLayout",
     "KernelArrays",
     "ModelError",
+    "ModelNames",
+    "Presentation",
     "kernel_arrays",
     "observation_adjacency",
     "sample_row",

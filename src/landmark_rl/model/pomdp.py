@@ -21,6 +21,7 @@ discovery) when that state is also a ``goal``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import FrozenInstanceError
 from functools import cached_property
 from typing import Any
@@ -31,6 +32,7 @@ from landmark_rl.model import kernel_layout
 from landmark_rl.model import truth as ground_truth
 from landmark_rl.model.kernel_layout import KernelArrays
 from landmark_rl.model.layout import GridLayout
+from landmark_rl.model.parts import ModelNames, Presentation
 from landmark_rl.model.sparse import (
     MAX_DENSE_ENTRIES,
     Coo,
@@ -55,6 +57,18 @@ from landmark_rl.model.sparse import (
 )
 from landmark_rl.model.truth import DomainTruth
 
+_DYNAMICS = ("transitions", "observations", "rewards")
+#: The constructor's arguments, in its order.
+_ARGUMENTS = (*_DYNAMICS, "start", "terminal", "goal", "discount", "names", "places",
+              "designer_landmarks", "presentation")  # fmt: skip
+#: Attribute name → field of the bundle it belongs to, for :meth:`FinitePOMDP.replace`.
+_BUNDLE_PARTS = {
+    "names": {"state_names": "states", "action_names": "actions",
+              "observation_names": "observations"},
+    "presentation": {"name": "name", "layout": "layout", "card": "card"},
+}  # fmt: skip
+_FIELDS = ", ".join((*_ARGUMENTS, *(f for parts in _BUNDLE_PARTS.values() for f in parts)))
+
 # scipy.sparse (about 0.1 s) and scipy.sparse.csgraph (another 0.1 s) are imported inside the
 # functions that use them: every CLI start imports this module, most never build a model.
 
@@ -76,6 +90,12 @@ class FinitePOMDP:
     landmark observations, landmark states, the observation transition graph, kernel arrays — is
     derived.
 
+    Everything after ``terminal`` is keyword-only. The attributes keep each part on its own
+    (``state_names``, ``name``, ``layout``, ``card``...); :attr:`names` and :attr:`presentation`
+    give the bundles back, so ``FinitePOMDP(..., names=model.names,
+    presentation=model.presentation)`` rebuilds a model's parts, and :meth:`replace` changes a
+    single one (``model.replace(name="other")``).
+
     Args:
         transitions: (A, S, S) array, ``transitions[a, s, s2]`` = T(s2 | s, a), or a sequence of
             A scipy.sparse (S, S) matrices.
@@ -87,15 +107,16 @@ class FinitePOMDP:
         terminal: (S,) bool, states that end an episode (absorbing).
         goal: (S,) bool, terminal states that count as success; defaults to ``terminal``.
         discount: the model's discount factor in [0, 1].
-        state_names, action_names, observation_names: names (defaults ``s0``, ``a0``, ``o0``...).
+        names: a :class:`ModelNames` with the names of the states, actions and observations;
+            ``None``, or a part left ``None``, means ``s0, s1, ...``, ``a0, ...``, ``o0, ...``.
         places: (S,) int, the place of each state; states that differ only in a variable the agent
             never senses share a place (docs/semantics.md#landmarks). Defaults to one place per
             state.
-        name: a short name for listings.
-        layout: a :class:`GridLayout` for grid worlds, used by figures and renderers.
         designer_landmarks: observation indices SarsaLandmark is given by the domain's designer;
             ``None`` means "the ground-truth landmark observations".
-        card: the domain's model card (markdown), if any.
+        presentation: a :class:`Presentation`: the name for listings, the :class:`GridLayout` of a
+            grid world, the model card. ``None`` means ``Presentation()`` (name ``"pomdp"``). The
+            only argument the :attr:`fingerprint` leaves out: it changes no run.
     """
 
     n_states: int
@@ -131,51 +152,45 @@ class FinitePOMDP:
         rewards: Any,
         start: Any,
         terminal: Any,
+        *,
         goal: Any = None,
         discount: float = 1.0,
-        state_names: Any = None,
-        action_names: Any = None,
-        observation_names: Any = None,
+        names: ModelNames | None = None,
         places: Any = None,
-        name: str = "pomdp",
-        layout: GridLayout | None = None,
         designer_landmarks: Any = None,
-        card: str = "",
+        presentation: Presentation | None = None,
     ) -> None:
-        T = as_coo(transitions, "transitions")
-        O_ = as_coo(observations, "observations")
-        R = as_coo(rewards, "rewards")
-        A, S, n_obs = model_shape(T, O_, R)
-        r_key, r_val = reward_entries(R)
-        t_key, t_val = row_entries(T, A)
-        o_key, o_val = row_entries(O_, A)
-        check_nonnegative("transitions", t_key, t_val, A, S, S)
-        check_nonnegative("observations", o_key, o_val, A, S, n_obs)
-        t_ptr, t_col = csr_from_keys(t_key, S * A, S)
-        o_ptr, o_col = csr_from_keys(o_key, S * A, n_obs)
-        check_row_sums("transition", t_ptr, t_col, t_val, A, S)
-        check_row_sums("observation", o_ptr, o_col, o_val, A, n_obs)
+        """Copy, validate and freeze the model (see the class docstring for the arguments).
+
+        Raises:
+            ModelError: an array's shape, kind or value, a name, or a bundle's type is wrong;
+                one line naming the argument and what was expected.
+        """
+        names = _bundle(names, ModelNames, "names", "ModelNames(states=, actions=, observations=)")
+        presentation = _bundle(
+            presentation, Presentation, "presentation", "Presentation(name=, layout=, card=)"
+        )
+        stored = _stored_dynamics(transitions, observations, rewards)
+        S, A, n_obs = stored["n_states"], stored["n_actions"], stored["n_observations"]
         start = as_start(start, S)
         terminal, goal = episode_ends(terminal, goal, start, S)
         places = as_places(places, S)
         discount = as_discount(discount)
         designer_landmarks = as_observation_indices(designer_landmarks, n_obs)
+        layout = presentation.layout
         if layout is not None and np.asarray(layout.positions).shape != (S, 2):
             raise ModelError(f"layout positions must have shape ({S}, 2)")
-        arrays = (t_ptr, t_col, t_val, o_ptr, o_col, o_val, r_key, r_val, start, terminal, goal)
-        for arr in (*arrays, places):
+        for arr in (start, terminal, goal, places):
             arr.setflags(write=False)
         fields = {
-            "n_states": S, "n_actions": A, "n_observations": n_obs,
-            "_t_ptr": t_ptr, "_t_col": t_col, "_t_val": t_val,
-            "_o_ptr": o_ptr, "_o_col": o_col, "_o_val": o_val,
-            "_r_shape": tuple(R.shape), "_r_key": r_key, "_r_val": r_val,
+            **stored,
             "start": start, "terminal": terminal, "goal": goal, "places": places,
             "discount": discount,
-            "state_names": as_names(state_names, S, "s", "state_names"),
-            "action_names": as_names(action_names, A, "a", "action_names"),
-            "observation_names": as_names(observation_names, n_obs, "o", "observation_names"),
-            "name": name, "layout": layout, "designer_landmarks": designer_landmarks, "card": card,
+            "state_names": as_names(names.states, S, "s", "state_names"),
+            "action_names": as_names(names.actions, A, "a", "action_names"),
+            "observation_names": as_names(names.observations, n_obs, "o", "observation_names"),
+            "name": presentation.name, "layout": layout, "designer_landmarks": designer_landmarks,
+            "card": presentation.card,
         }  # fmt: skip
         for key, value in fields.items():
             object.__setattr__(self, key, value)
@@ -514,20 +529,41 @@ class FinitePOMDP:
         a, s2, o, p = self.observation_triples()
         return Coo((A, S, n_obs), (a, s2, o), p)
 
+    @property
+    def names(self) -> ModelNames:
+        """The names of the states, actions and observations as one :class:`ModelNames`."""
+        return ModelNames(self.state_names, self.action_names, self.observation_names)
+
+    @property
+    def presentation(self) -> Presentation:
+        """The name, layout and card as one :class:`Presentation`."""
+        return Presentation(self.name, self.layout, self.card)
+
     def replace(self, **changes: Any) -> FinitePOMDP:
-        """A copy with some fields changed (validated again); works on the sparse form."""
-        fields: dict[str, Any] = {
-            name: getattr(self, name)
-            for name in (
-                "start", "terminal", "goal", "discount", "state_names", "action_names",
-                "observation_names", "places", "name", "layout", "designer_landmarks", "card",
-            )
-        }  # fmt: skip
-        for kind in ("transitions", "observations", "rewards"):
-            if kind not in changes:
-                fields[kind] = self._coo(kind)
-        fields.update(changes)
-        return FinitePOMDP(**fields)
+        """A copy with some parts changed (validated again); works on the sparse form.
+
+        Takes the constructor's keywords, or a single part of a bundle by the name of its
+        attribute: ``state_names``, ``action_names``, ``observation_names`` (parts of
+        ``names``), ``name``, ``layout``, ``card`` (parts of ``presentation``).
+
+        Raises:
+            ModelError: an unknown keyword, a bundle given together with one of its parts, or
+                an invalid result.
+        """
+        for bundle, parts in _BUNDLE_PARTS.items():
+            given = [field for field in parts if field in changes]
+            if given and bundle in changes:
+                raise ModelError(f"replace: {bundle}= and {', '.join(given)} together; give one")
+            if given:
+                new_parts = {parts[field]: changes.pop(field) for field in given}
+                changes[bundle] = dataclasses.replace(getattr(self, bundle), **new_parts)
+        unknown = sorted(set(changes) - set(_ARGUMENTS))
+        if unknown:
+            raise ModelError(f"replace: unknown field {unknown[0]!r}; expected one of {_FIELDS}")
+        for name in _ARGUMENTS:
+            if name not in changes:
+                changes[name] = self._coo(name) if name in _DYNAMICS else getattr(self, name)
+        return FinitePOMDP(**changes)
 
     def summary(self) -> dict[str, Any]:
         """Sizes and landmark counts, as plain data."""
@@ -583,3 +619,41 @@ def _lookup(key: str | int, names: tuple[str, ...], what: str) -> int:
     if key.isascii() and key.isdigit() and int(key) < len(names):
         return int(key)
     raise ModelError(f"unknown {what} {key!r}")
+
+
+def _bundle(value: Any, kind: type, argument: str, expected: str) -> Any:
+    """``value``, or ``kind()`` for ``None``; a value of another type is refused in one line."""
+    if value is None:
+        return kind()
+    if not isinstance(value, kind):
+        raise ModelError(f"{argument} must be a {expected} or None, found {type(value).__name__}")
+    return value
+
+
+def _stored_dynamics(transitions: Any, observations: Any, rewards: Any) -> dict[str, Any]:
+    """Sizes and the stored sparse form of T, O and R (checked and frozen), by field name.
+
+    T and O become CSR rows ``s * A + a`` of their positive entries; R its nonzero entries as
+    sorted row-major flat keys.
+    """
+    T = as_coo(transitions, "transitions")
+    O_ = as_coo(observations, "observations")
+    R = as_coo(rewards, "rewards")
+    A, S, n_obs = model_shape(T, O_, R)
+    r_key, r_val = reward_entries(R)
+    t_key, t_val = row_entries(T, A)
+    o_key, o_val = row_entries(O_, A)
+    check_nonnegative("transitions", t_key, t_val, A, S, S)
+    check_nonnegative("observations", o_key, o_val, A, S, n_obs)
+    t_ptr, t_col = csr_from_keys(t_key, S * A, S)
+    o_ptr, o_col = csr_from_keys(o_key, S * A, n_obs)
+    check_row_sums("transition", t_ptr, t_col, t_val, A, S)
+    check_row_sums("observation", o_ptr, o_col, o_val, A, n_obs)
+    for arr in (t_ptr, t_col, t_val, o_ptr, o_col, o_val, r_key, r_val):
+        arr.setflags(write=False)
+    return {
+        "n_states": S, "n_actions": A, "n_observations": n_obs,
+        "_t_ptr": t_ptr, "_t_col": t_col, "_t_val": t_val,
+        "_o_ptr": o_ptr, "_o_col": o_col, "_o_val": o_val,
+        "_r_shape": tuple(R.shape), "_r_key": r_key, "_r_val": r_val,
+    }  # fmt: skip
