@@ -5,10 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from landmark_rl.agents import learn
 from landmark_rl.discovery import DiscoveryParams
 from landmark_rl.discovery.history_test import HistoryTest, history_reference
+from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
+
+#: ``dense_entries`` of the two count layouts: dense arrays (the default), hashed keys.
+LAYOUTS = {"dense": 2**24, "hashed": 0}
 
 
 def _random_episodes(rng, n_obs, n_actions, count):
@@ -21,24 +28,89 @@ def _random_episodes(rng, n_obs, n_actions, count):
     return episodes
 
 
-@pytest.mark.parametrize("context", ["observation_action", "action"])
-@pytest.mark.parametrize("seed", range(4))
-def test_kernel_and_reference_agree_exactly(seed, context):
-    rng = np.random.default_rng(seed)
-    n_obs, n_actions = int(rng.integers(2, 9)), int(rng.integers(1, 5))
-    episodes = _random_episodes(rng, n_obs, n_actions, 120)  # grows the tables several times
-    test = HistoryTest(n_obs, n_actions, alpha=0.05, min_visits=5, context=context)
-    for observations, actions in episodes:
-        test.add(observations, actions)
+def _assert_equals_reference(test, episodes, context):
     cells, statistic, candidate, dependent = history_reference(
-        episodes, n_obs, n_actions, test.z, 5, action_context=context == "action"
-    )
-    if context == "action":  # rows: the previous action, A for o_0
-        assert {h for _, _, h, _ in cells} <= set(range(n_actions + 1))
+        episodes, test.n_observations, test.n_actions, test.z, test.min_visits,
+        action_context=context == "action",
+    )  # fmt: skip
     assert test.cells() == cells
     np.testing.assert_array_equal(test.statistic, statistic)  # bit for bit
     np.testing.assert_array_equal(test.candidate, candidate)
     np.testing.assert_array_equal(test.dependent, dependent)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+@pytest.mark.parametrize("context", ["observation_action", "action"])
+@pytest.mark.parametrize("seed", range(4))
+def test_kernel_and_reference_agree_exactly(seed, context, layout):
+    rng = np.random.default_rng(seed)
+    n_obs, n_actions = int(rng.integers(2, 9)), int(rng.integers(1, 5))
+    episodes = _random_episodes(rng, n_obs, n_actions, 120)  # grows the tables several times
+    test = HistoryTest(n_obs, n_actions, 0.05, 5, context, dense_entries=LAYOUTS[layout])
+    assert test.dense == (layout == "dense")
+    for observations, actions in episodes:
+        test.add(observations, actions)
+    if context == "action":  # rows: the previous action, A for o_0
+        assert {h for _, _, h, _ in test.cells()} <= set(range(n_actions + 1))
+    _assert_equals_reference(test, episodes, context)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(1, 6),
+    st.integers(1, 4),
+    st.lists(st.lists(st.integers(0, 10**6), min_size=1, max_size=30), min_size=1, max_size=12),
+    st.sampled_from(["observation_action", "action"]),
+    st.sampled_from(sorted(LAYOUTS)),
+)
+def test_counts_equal_the_reference_after_every_episode(n_obs, n_actions, raw, context, layout):
+    """Any episodes (a single observation too), checked after each one: the candidates are kept
+    up to date per episode, only for the observations whose counts changed."""
+    episodes = [
+        (np.array([v % n_obs for v in e], dtype=np.int64),
+         np.array([v % n_actions for v in e[1:]], dtype=np.int64))
+        for e in raw
+    ]  # fmt: skip
+    test = HistoryTest(n_obs, n_actions, 0.2, 2, context, dense_entries=LAYOUTS[layout])
+    for k, (observations, actions) in enumerate(episodes):
+        test.add(observations, actions)
+        _assert_equals_reference(test, episodes[: k + 1], context)
+
+
+def _recorded_episodes(domain, episodes):
+    """The (observations, actions) a history-preset run on a paper domain gives its test."""
+    recorded = []
+    add = HistoryTest.add
+
+    def recording(self, observations, actions):
+        recorded.append((observations.copy(), actions.copy()))
+        add(self, observations, actions)
+
+    HistoryTest.add = recording
+    try:
+        learn(load_domain(domain), "sarsa_landmark_ddcf", episodes=episodes, seed=3,
+              discovery=DiscoveryParams.preset("history"))  # fmt: skip
+    finally:
+        HistoryTest.add = add
+    return recorded
+
+
+@pytest.mark.parametrize(
+    "domain, episodes",
+    [("four_rooms", 40), ("zigzag", 25), ("virtual_office", 40), ("large_landmark_grid", 12),
+     ("elevator_escape", 12)],
+)  # fmt: skip
+def test_both_layouts_equal_the_reference_on_the_paper_domains(domain, episodes):
+    recorded = _recorded_episodes(domain, episodes)
+    assert len(recorded) == episodes
+    model = load_domain(domain)
+    for layout, entries in LAYOUTS.items():
+        test = HistoryTest(model.n_observations, model.n_actions, 0.05, 20, dense_entries=entries)
+        assert test.dense == (layout == "dense")
+        for observations, actions in recorded:
+            test.add(observations, actions)
+        _assert_equals_reference(test, recorded, "observation_action")
+    assert test.candidate.any() and len(test.cells()) > model.n_observations
 
 
 def test_g_statistic_is_that_of_the_contingency_table():
@@ -141,3 +213,36 @@ def test_history_preset_finds_landmarks_under_noise():
                         discovery=DiscoveryParams.preset(preset))  # fmt: skip
             found[preset] += len(truth & set(run.discovery.landmarks))
     assert found["history"] > found["paper"]
+
+
+def test_purity_asked_of_ready_concepts_only_changes_no_landmark(monkeypatch):
+    """The history rule asks the aliasing filter only about concepts that could become landmarks
+    this round; asking it also about every concept ``Identifier._blocked`` looks at (ρ + 1 > θ)
+    in every round changes no landmark of a whole run (episode lengths included)."""
+    from landmark_rl.discovery import identify
+    from landmark_rl.domains import generator
+
+    search = identify.Identifier._search_history
+    extra = []
+
+    def asking_more(self):
+        new = search(self)
+        before = int(self._aliasing._asked.sum())
+        self._blocked()  # the queries the rule made before (their verdicts are dropped)
+        extra.append(int(self._aliasing._asked.sum()) - before)
+        return new
+
+    params = DiscoveryParams.preset("history")
+    models = [load_domain("four_rooms")] + [
+        generator.generate(*m) for m in generator.DESIGN_SET_3[:2]
+    ]
+    for model in models:
+        runs = []
+        for method in (search, asking_more):
+            monkeypatch.setattr(identify.Identifier, "_search_history", method)
+            run = learn(model, "sarsa_landmark_ddcf", episodes=220, seed=5, discovery=params)
+            runs.append((run.discovery, run.steps.tolist()))
+        stats = [{k: v for k, v in vars(d).items() if "cpu" not in k} for d, _ in runs]
+        assert stats[0] == stats[1] and runs[0][1] == runs[1][1]
+        assert stats[0]["landmarks"]  # something to agree on
+    assert sum(extra) > 0, extra  # the extra queries took place

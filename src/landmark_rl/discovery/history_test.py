@@ -14,9 +14,13 @@ of the rows h and columns x,
 
     G(o, a) = 2 (Σ_hx N_hx ln N_hx − Σ_h N_h ln N_h − Σ_x N_x ln N_x + N ln N),
 
-kept up to date per step in O(1): each of its sums of n ln n changes by (n+1) ln(n+1) − n ln n
-when a count n goes up by one. The counts live in open-addressing hash tables (integer keys,
-linear probing), so memory grows with the distinct (o, a, h, x) seen, not with O²·A².
+kept up to date per step in O(1): each of its sums of n ln n changes by (n+1) ln(n+1) − n ln n when
+a count n goes up by one (each such change computed once per run and remembered). A row (o, a, h)
+seen gets a compact id, found by a dense (O·A·H,) index (H = O·A + 1 histories); its cells are a
+short linked list (a row has one to a few next observations); the columns (o, a, x) are a dense
+(O·A·O,) array. So a step costs a few array reads, and memory grows with the distinct (o, a, h, x)
+seen but for the two dense arrays, which are used up to :data:`DENSE_ENTRIES` entries; beyond,
+their positions are slots of open-addressing hash tables (integer keys, linear probing).
 
 The observation o is *history-dependent* when some action's table rejects independence:
 G(o, a) > χ²_{1−α/A}(df) with df = (rows seen − 1)(columns seen − 1) > 0, the χ² quantile taken
@@ -36,6 +40,8 @@ import numpy as np
 from numba import njit
 
 _EMPTY = -1
+#: Largest key space (positions) counted in dense arrays; larger ones are hashed.
+DENSE_ENTRIES = 2**24
 #: An odd 64-bit multiplier (2⁶⁴/φ, as a signed integer) for Fibonacci hashing.
 _GOLDEN = 0x9E3779B97F4A7C15 - 2**64
 
@@ -49,17 +55,6 @@ def _slot(keys, key):
     while keys[i] != _EMPTY and keys[i] != key:
         i = (i + 1) & mask
     return i
-
-
-@njit(cache=True)
-def _bump(keys, counts, key):
-    """Add 1 to the count of ``key``; the count before (0 for a new key)."""
-    i = _slot(keys, key)
-    if keys[i] == _EMPTY:
-        keys[i] = key
-    n = counts[i]
-    counts[i] = n + 1
-    return n
 
 
 @njit(cache=True)
@@ -80,22 +75,46 @@ def _delta(n):
 
 
 @njit(cache=True)
+def _position(keys, key, dense):
+    """Where ``key``'s entry is: the key itself in a dense array, else its hash slot (taken)."""
+    if dense:
+        return key
+    i = _slot(keys, key)
+    keys[i] = key
+    return i
+
+
+@njit(cache=True)
+def _memo_delta(memo, n):
+    """:func:`_delta` of n, computed once per run (``memo`` holds 0.0 where not yet computed)."""
+    d = memo[n]
+    if d == 0.0 and n > 0:
+        d = _delta(n)
+        memo[n] = d
+    return d
+
+
+@njit(cache=True)
 def history_episode(
-    observations, actions, n_observations, n_actions, cell_keys, cell_counts, row_keys,
-    row_counts, column_keys, column_counts, total, sum_cells, sum_rows, sum_columns, n_rows,
-    n_columns, action_context=False,
+    observations, actions, n_observations, n_actions, dense, row_keys, row_index, row_key,
+    row_counts, row_head, cell_x, cell_counts, cell_next, column_keys, column_counts, used,
+    memo, total, sum_cells, sum_rows, sum_columns, n_rows, n_columns, touched,
+    action_context=False,
 ):  # fmt: skip
-    """Add one episode's steps to the tables and their G sums (all arrays updated in place).
+    """Add one episode's steps to the counts and their G sums (all arrays updated in place).
 
-    ``total``, ``sum_*`` and ``n_rows``/``n_columns`` are (O·A,) arrays indexed ``o·A + a``;
-    the three hash tables need room for 3·T more keys (the caller grows them first). With
-    ``action_context`` a history is the previous action only (``h = A`` for o_0).
-
-    Returns:
-        The number of new keys (cell, row, column) added, for the caller's load accounting.
+    A row (o, a, h) gets a compact id on its first step (``row_index`` at the row's position
+    holds id + 1); its cells (o, a, h, x) are a linked list from ``row_head[id]`` (a row has
+    one to a few next observations x). Positions: with ``dense`` the key itself (``row_index``
+    and ``column_counts`` are (O·A·H,) and (O·A·O,) arrays), else a slot of the hash tables
+    ``row_keys`` / ``column_keys``. ``used`` = [rows, cells, hashed keys]; the caller makes room
+    for T more of each and sizes ``memo`` past every count this episode can reach.
+    ``total``, ``sum_*``, ``n_rows``/``n_columns`` are (O·A,) arrays indexed ``o·A + a``;
+    ``touched`` (O,) marks the observations whose tables changed. With ``action_context`` a
+    history is the previous action only (``h = A`` for o_0).
     """
-    histories = n_observations * n_actions + 1
-    new = 0
+    histories = n_actions + 1 if action_context else n_observations * n_actions + 1
+    rows, cells, hashed = used[0], used[1], used[2]
     for t in range(len(actions)):
         o, a, x = observations[t], actions[t], observations[t + 1]
         if action_context:
@@ -105,31 +124,59 @@ def history_episode(
         else:
             h = observations[t - 1] * n_actions + actions[t - 1]
         table = o * n_actions + a
-        n = _bump(cell_keys, cell_counts, (table * histories + h) * n_observations + x)
-        sum_cells[table] += _delta(n)
-        new += n == 0
-        n = _bump(row_keys, row_counts, table * histories + h)
-        sum_rows[table] += _delta(n)
+        i = _position(row_keys, table * histories + h, dense)
+        r = row_index[i] - 1
+        if r < 0:  # a new row: its count is 0, it has no cells
+            r = rows
+            rows += 1
+            hashed += not dense
+            row_index[i] = r + 1
+            row_key[r] = table * histories + h
+            row_counts[r] = 0
+            row_head[r] = -1
+        j = row_head[r]
+        while j >= 0 and cell_x[j] != x:
+            j = cell_next[j]
+        if j < 0:
+            j = cells
+            cells += 1
+            cell_x[j] = x
+            cell_counts[j] = 0
+            cell_next[j] = row_head[r]
+            row_head[r] = j
+        n = cell_counts[j]
+        cell_counts[j] = n + 1
+        sum_cells[table] += _memo_delta(memo, n)
+        n = row_counts[r]
+        row_counts[r] = n + 1
+        sum_rows[table] += _memo_delta(memo, n)
         if n == 0:
             n_rows[table] += 1
-            new += 1
-        n = _bump(column_keys, column_counts, table * n_observations + x)
-        sum_columns[table] += _delta(n)
+        i = _position(column_keys, table * n_observations + x, dense)
+        n = column_counts[i]
+        column_counts[i] = n + 1
+        sum_columns[table] += _memo_delta(memo, n)
         if n == 0:
             n_columns[table] += 1
-            new += 1
+            hashed += not dense
         total[table] += 1
-    return new
+        touched[o] = True
+    used[0], used[1], used[2] = rows, cells, hashed
 
 
 @njit(cache=True)
 def history_candidates(
     total, sum_cells, sum_rows, sum_columns, n_rows, n_columns, n_actions, z, min_visits,
-    candidate, dependent, statistic,
+    candidate, dependent, statistic, touched,
 ):  # fmt: skip
-    """Fill ``candidate`` and ``dependent`` ((O,) bool) and ``statistic`` ((O·A,) G values)."""
+    """Bring ``candidate`` and ``dependent`` ((O,) bool) and ``statistic`` ((O·A,) G values) up
+    to date for the observations marked ``touched`` (the others' counts did not change), and
+    clear the marks."""
     n_obs = len(candidate)
     for o in range(n_obs):
+        if not touched[o]:
+            continue
+        touched[o] = False
         visits = 0
         reject = False
         for a in range(n_actions):
@@ -236,6 +283,8 @@ class HistoryTest:
         context: the rows' history (``DiscoveryParams.history_context``): the previous
             ``"observation_action"``, the previous ``"action"`` only, or ``"both"``: two tests,
             a concept dependent when either rejects and a candidate when both pass.
+        dense_entries: the largest index arrays kept dense (larger key spaces are hashed;
+            the counts are the same either way).
     """
 
     def __init__(
@@ -245,6 +294,7 @@ class HistoryTest:
         alpha: float,
         min_visits: int,
         context: str = "observation_action",
+        dense_entries: int = DENSE_ENTRIES,
     ):
         from scipy.stats import norm
 
@@ -253,7 +303,7 @@ class HistoryTest:
         self.min_visits = int(min_visits)
         self.action_context = context == "action"
         self._second = (
-            HistoryTest(n_observations, n_actions, alpha, min_visits, "action")
+            HistoryTest(n_observations, n_actions, alpha, min_visits, "action", dense_entries)
             if context == "both"
             else None
         )
@@ -266,42 +316,88 @@ class HistoryTest:
         )
         self.n_rows = np.zeros(size, dtype=np.int64)
         self.n_columns = np.zeros(size, dtype=np.int64)
-        self._tables = [self._empty(1024) for _ in range(3)]
-        self._used = 0  # keys over the three tables (each is kept under half full)
+        self._histories = n_actions + 1 if self.action_context else size + 1
+        row_space, column_space = size * self._histories, size * n_observations
+        self.dense = max(row_space, column_space) <= dense_entries
+        if self.dense:  # positions are the keys; np.zeros leaves unused pages untouched
+            self._row_keys = self._column_keys = np.zeros(1, dtype=np.int64)
+            self._row_index = np.zeros(row_space, dtype=np.int32)
+            self._column_counts = np.zeros(column_space, dtype=np.int64)
+        else:  # positions are slots of open-addressing tables, each kept under half full
+            self._row_keys, self._column_keys = self._free(1024), self._free(1024)
+            self._row_index = np.zeros(1024, dtype=np.int32)
+            self._column_counts = np.zeros(1024, dtype=np.int64)
+        # Per row id (key, count, first cell) and per cell (next observation, count, next cell).
+        self._row_key, self._row_counts, self._row_head = (
+            np.zeros(256, dtype=np.int64) for _ in range(3)
+        )
+        self._cell_x, self._cell_counts, self._cell_next = (
+            np.zeros(256, dtype=np.int64) for _ in range(3)
+        )
+        self._used = np.zeros(3, dtype=np.int64)  # rows, cells, keys in the hash tables
+        self._memo = np.zeros(1024)  # (n+1) ln(n+1) − n ln n by n, 0.0 until computed
+        self._touched = np.ones(n_observations, dtype=bool)  # every verdict computed once
         self.candidate = np.zeros(n_observations, dtype=bool)
         self.dependent = np.zeros(n_observations, dtype=bool)
         self.statistic = np.zeros(size)
 
     @staticmethod
-    def _empty(size: int) -> tuple[np.ndarray, np.ndarray]:
-        return np.full(size, _EMPTY, dtype=np.int64), np.zeros(size, dtype=np.int64)
+    def _free(size: int) -> np.ndarray:
+        return np.full(size, _EMPTY, dtype=np.int64)
+
+    @staticmethod
+    def _grown(values: np.ndarray, needed: int) -> np.ndarray:
+        """``values`` in an array of at least ``needed`` entries (doubling; the rest zeros)."""
+        if needed <= len(values):
+            return values
+        size = len(values)
+        while needed > size:
+            size *= 2
+        grown = np.zeros(size, dtype=values.dtype)
+        grown[: len(values)] = values
+        return grown
+
+    def _make_room(self, steps: int) -> None:
+        """Room for ``steps`` more rows, cells and keys, and a memo past every reachable count."""
+        rows, cells, hashed = (int(n) for n in self._used)
+        if rows + steps > len(self._row_key):
+            self._row_key, self._row_counts, self._row_head = (
+                self._grown(v, rows + steps)
+                for v in (self._row_key, self._row_counts, self._row_head)
+            )
+        if cells + steps > len(self._cell_x):
+            self._cell_x, self._cell_counts, self._cell_next = (
+                self._grown(v, cells + steps)
+                for v in (self._cell_x, self._cell_counts, self._cell_next)
+            )
+        # A count before its step is below its table's total after the episode.
+        self._memo = self._grown(self._memo, int(self.total.max()) + steps + 1)
+        if not self.dense and hashed + 2 * steps > len(self._row_keys) // 2:
+            size = len(self._row_keys)
+            while hashed + 2 * steps > size // 2:
+                size *= 2
+            keys, index = self._free(size), np.zeros(size, dtype=np.int32)
+            _rehash(self._row_keys, self._row_index, keys, index)
+            self._row_keys, self._row_index = keys, index
+            keys, counts = self._free(size), np.zeros(size, dtype=np.int64)
+            _rehash(self._column_keys, self._column_counts, keys, counts)
+            self._column_keys, self._column_counts = keys, counts
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
         """Add one episode (o_0..o_T, a_0..a_{T-1}) and bring the candidates up to date."""
-        steps = len(actions)
-        smallest = min(len(keys) for keys, _ in self._tables)
-        if self._used + 3 * steps > smallest // 2:  # keep every table under half full
-            size = smallest
-            while self._used + 3 * steps > size // 2:
-                size *= 2
-            grown = []
-            for keys, counts in self._tables:
-                if len(keys) < size:
-                    new_keys, new_counts = self._empty(size)
-                    _rehash(keys, counts, new_keys, new_counts)
-                    keys, counts = new_keys, new_counts
-                grown.append((keys, counts))
-            self._tables = grown
-        (ck, cc), (rk, rc), (xk, xc) = self._tables
-        self._used += history_episode(
-            observations, actions, self.n_observations, self.n_actions, ck, cc, rk, rc, xk, xc,
-            self.total, self.sum_cells, self.sum_rows, self.sum_columns, self.n_rows,
-            self.n_columns, self.action_context,
+        self._make_room(len(actions))
+        history_episode(
+            observations, actions, self.n_observations, self.n_actions, self.dense,
+            self._row_keys, self._row_index, self._row_key, self._row_counts, self._row_head,
+            self._cell_x, self._cell_counts, self._cell_next, self._column_keys,
+            self._column_counts, self._used, self._memo, self.total, self.sum_cells,
+            self.sum_rows, self.sum_columns, self.n_rows, self.n_columns, self._touched,
+            self.action_context,
         )  # fmt: skip
         history_candidates(
             self.total, self.sum_cells, self.sum_rows, self.sum_columns, self.n_rows,
             self.n_columns, self.n_actions, self.z, self.min_visits, self.candidate,
-            self.dependent, self.statistic,
+            self.dependent, self.statistic, self._touched,
         )  # fmt: skip
         if self._second is not None:
             self._second.add(observations, actions)
@@ -310,14 +406,12 @@ class HistoryTest:
 
     def cells(self) -> dict[tuple[int, int, int, int], int]:
         """The counts ``{(o, a, h, x): n}`` (for tests)."""
-        keys, counts = self._tables[0]
-        histories = self.n_observations * self.n_actions + 1
         out = {}
-        for key, n in zip(keys.tolist(), counts.tolist(), strict=True):
-            if key == _EMPTY:
-                continue
-            table, x = divmod(key, self.n_observations)
-            table, h = divmod(table, histories)
+        for r in range(int(self._used[0])):
+            table, h = divmod(int(self._row_key[r]), self._histories)
             o, a = divmod(table, self.n_actions)
-            out[o, a, h, x] = n
+            j = int(self._row_head[r])
+            while j >= 0:
+                out[o, a, h, int(self._cell_x[j])] = int(self._cell_counts[j])
+                j = int(self._cell_next[j])
         return out

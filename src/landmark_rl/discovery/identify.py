@@ -490,9 +490,17 @@ class Identifier:
             candidate = np.zeros_like(self.seen)  # no actions, no evidence
         self.rho[candidate] += 1.0
         ready = candidate & ~self._landmarks & (self.rho > params.theta)
-        blocked = self._blocked()
-        if blocked is not None:
-            ready &= ~blocked
+        # What ``_blocked`` blocks, asked of the ready concepts only (a candidate passed the
+        # history test already): the aliasing filter then counts only concepts that could
+        # become landmarks now. Its answer does not depend on when a concept is first asked
+        # (its counts are rebuilt from the stored episodes), so the landmarks are the same.
+        if params.harm_window is not None:
+            ready &= ~self._banned
+        if params.start_filter:
+            ready &= ~self.started
+        if params.min_purity > 0:
+            for concept in np.flatnonzero(ready).tolist():
+                ready[concept] = self._pure(concept)
         goals = np.flatnonzero(self.known_goals)
         new = np.flatnonzero(ready)
         if goals.size and new.size:
