@@ -42,6 +42,8 @@ from numba import njit
 _EMPTY = -1
 #: Largest key space (positions) counted in dense arrays; larger ones are hashed.
 DENSE_ENTRIES = 2**24
+#: Counts n whose (n+1) ln(n+1) − n ln n is remembered (larger ones are computed each time).
+MEMO_COUNTS = 2**16
 #: An odd 64-bit multiplier (2⁶⁴/φ, as a signed integer) for Fibonacci hashing.
 _GOLDEN = 0x9E3779B97F4A7C15 - 2**64
 
@@ -86,7 +88,9 @@ def _position(keys, key, dense):
 
 @njit(cache=True)
 def _memo_delta(memo, n):
-    """:func:`_delta` of n, computed once per run (``memo`` holds 0.0 where not yet computed)."""
+    """:func:`_delta` of n, each computed once (``memo`` holds 0.0 where not yet computed)."""
+    if n >= len(memo):
+        return _delta(n)
     d = memo[n]
     if d == 0.0 and n > 0:
         d = _delta(n)
@@ -96,25 +100,25 @@ def _memo_delta(memo, n):
 
 @njit(cache=True)
 def history_episode(
-    observations, actions, n_observations, n_actions, dense, row_keys, row_index, row_key,
-    row_counts, row_head, cell_x, cell_counts, cell_next, column_keys, column_counts, used,
-    memo, total, sum_cells, sum_rows, sum_columns, n_rows, n_columns, touched,
-    action_context=False,
+    observations, actions, n_observations, n_actions, action_context, dense, row_keys,
+    row_index, column_keys, column_counts, rows, cells, used, memo, tallies, sums, flags,
+    statistic, z, min_visits,
 ):  # fmt: skip
-    """Add one episode's steps to the counts and their G sums (all arrays updated in place).
+    """Add one episode's steps to the counts and G sums, then bring the verdicts up to date.
 
-    A row (o, a, h) gets a compact id on its first step (``row_index`` at the row's position
-    holds id + 1); its cells (o, a, h, x) are a linked list from ``row_head[id]`` (a row has
-    one to a few next observations x). Positions: with ``dense`` the key itself (``row_index``
-    and ``column_counts`` are (O·A·H,) and (O·A·O,) arrays), else a slot of the hash tables
-    ``row_keys`` / ``column_keys``. ``used`` = [rows, cells, hashed keys]; the caller makes room
-    for T more of each and sizes ``memo`` past every count this episode can reach.
-    ``total``, ``sum_*``, ``n_rows``/``n_columns`` are (O·A,) arrays indexed ``o·A + a``;
-    ``touched`` (O,) marks the observations whose tables changed. With ``action_context`` a
-    history is the previous action only (``h = A`` for o_0).
+    Every array is updated in place. A row (o, a, h) gets a compact id r on its first step
+    (``row_index`` at the row's position holds r + 1); ``rows[:, r]`` = (key, count, first
+    cell); its cells are a linked list, ``cells[:, j]`` = (next observation x, count, next
+    cell), since a row has one to a few x. Positions: with ``dense`` the key itself
+    (``row_index`` and ``column_counts`` are (O·A·H,) and (O·A·O,) arrays), else a slot of the
+    hash tables ``row_keys`` / ``column_keys``. ``used`` = [rows, cells, hashed keys]; the
+    caller makes room for T more of each. ``tallies`` (3, O·A) = (steps N, rows seen, columns
+    seen) and ``sums`` (3, O·A) = the Σ n ln n of cells, rows and columns, indexed ``o·A + a``;
+    ``flags`` (3, O) = (candidate, dependent, touched), ``statistic`` (O·A,) the G values.
+    With ``action_context`` a history is the previous action only (``h = A`` for o_0).
     """
     histories = n_actions + 1 if action_context else n_observations * n_actions + 1
-    rows, cells, hashed = used[0], used[1], used[2]
+    n_rows, n_cells, hashed = used[0], used[1], used[2]
     for t in range(len(actions)):
         o, a, x = observations[t], actions[t], observations[t + 1]
         if action_context:
@@ -124,79 +128,74 @@ def history_episode(
         else:
             h = observations[t - 1] * n_actions + actions[t - 1]
         table = o * n_actions + a
-        i = _position(row_keys, table * histories + h, dense)
+        key = table * histories + h
+        i = _position(row_keys, key, dense)
         r = row_index[i] - 1
         if r < 0:  # a new row: its count is 0, it has no cells
-            r = rows
-            rows += 1
+            r = n_rows
+            n_rows += 1
             hashed += not dense
             row_index[i] = r + 1
-            row_key[r] = table * histories + h
-            row_counts[r] = 0
-            row_head[r] = -1
-        j = row_head[r]
-        while j >= 0 and cell_x[j] != x:
-            j = cell_next[j]
+            rows[0, r] = key
+            rows[1, r] = 0
+            rows[2, r] = -1
+        j = rows[2, r]
+        while j >= 0 and cells[0, j] != x:
+            j = cells[2, j]
         if j < 0:
-            j = cells
-            cells += 1
-            cell_x[j] = x
-            cell_counts[j] = 0
-            cell_next[j] = row_head[r]
-            row_head[r] = j
-        n = cell_counts[j]
-        cell_counts[j] = n + 1
-        sum_cells[table] += _memo_delta(memo, n)
-        n = row_counts[r]
-        row_counts[r] = n + 1
-        sum_rows[table] += _memo_delta(memo, n)
+            j = n_cells
+            n_cells += 1
+            cells[0, j] = x
+            cells[1, j] = 0
+            cells[2, j] = rows[2, r]
+            rows[2, r] = j
+        n = cells[1, j]
+        cells[1, j] = n + 1
+        sums[0, table] += _memo_delta(memo, n)
+        n = rows[1, r]
+        rows[1, r] = n + 1
+        sums[1, table] += _memo_delta(memo, n)
         if n == 0:
-            n_rows[table] += 1
+            tallies[1, table] += 1
         i = _position(column_keys, table * n_observations + x, dense)
         n = column_counts[i]
         column_counts[i] = n + 1
-        sum_columns[table] += _memo_delta(memo, n)
+        sums[2, table] += _memo_delta(memo, n)
         if n == 0:
-            n_columns[table] += 1
+            tallies[2, table] += 1
             hashed += not dense
-        total[table] += 1
-        touched[o] = True
-    used[0], used[1], used[2] = rows, cells, hashed
+        tallies[0, table] += 1
+        flags[2, o] = True
+    used[0], used[1], used[2] = n_rows, n_cells, hashed
+    history_candidates(tallies, sums, n_actions, z, min_visits, flags, statistic)
 
 
 @njit(cache=True)
-def history_candidates(
-    total, sum_cells, sum_rows, sum_columns, n_rows, n_columns, n_actions, z, min_visits,
-    candidate, dependent, statistic, touched,
-):  # fmt: skip
-    """Bring ``candidate`` and ``dependent`` ((O,) bool) and ``statistic`` ((O·A,) G values) up
-    to date for the observations marked ``touched`` (the others' counts did not change), and
-    clear the marks."""
-    n_obs = len(candidate)
-    for o in range(n_obs):
-        if not touched[o]:
+def history_candidates(tallies, sums, n_actions, z, min_visits, flags, statistic):
+    """Bring the candidate and dependent flags and the G statistics up to date for the
+    observations flagged touched (the others' counts did not change), and clear those flags."""
+    for o in range(flags.shape[1]):
+        if not flags[2, o]:
             continue
-        touched[o] = False
+        flags[2, o] = False
         visits = 0
         reject = False
         for a in range(n_actions):
             table = o * n_actions + a
-            n = total[table]
+            n = tallies[0, table]
             visits += n
             g = 0.0
             if n > 0:
-                g = 2.0 * (
-                    sum_cells[table] - sum_rows[table] - sum_columns[table] + n * math.log(n)
-                )
+                g = 2.0 * (sums[0, table] - sums[1, table] - sums[2, table] + n * math.log(n))
             statistic[table] = g
-            df = (n_rows[table] - 1) * (n_columns[table] - 1)
+            df = (tallies[1, table] - 1) * (tallies[2, table] - 1)
             if df > 0:
                 v = 2.0 / (9.0 * df)
                 critical = df * (1.0 - v + z * math.sqrt(v)) ** 3  # Wilson–Hilferty
                 if g > critical:
                     reject = True
-        dependent[o] = reject
-        candidate[o] = (not reject) and visits >= min_visits
+        flags[1, o] = reject
+        flags[0, o] = (not reject) and visits >= min_visits
 
 
 def history_reference(
@@ -308,14 +307,11 @@ class HistoryTest:
             else None
         )
         size = n_observations * n_actions
-        self.total = np.zeros(size, dtype=np.int64)
-        self.sum_cells, self.sum_rows, self.sum_columns = (
-            np.zeros(size),
-            np.zeros(size),
-            np.zeros(size),
-        )
-        self.n_rows = np.zeros(size, dtype=np.int64)
-        self.n_columns = np.zeros(size, dtype=np.int64)
+        self._tallies = np.zeros((3, size), dtype=np.int64)
+        self._sums = np.zeros((3, size))
+        #: (O·A,) views indexed o·A + a: steps N, the sums of n ln n, rows and columns seen.
+        self.total, self.n_rows, self.n_columns = self._tallies
+        self.sum_cells, self.sum_rows, self.sum_columns = self._sums
         self._histories = n_actions + 1 if self.action_context else size + 1
         row_space, column_space = size * self._histories, size * n_observations
         self.dense = max(row_space, column_space) <= dense_entries
@@ -327,18 +323,14 @@ class HistoryTest:
             self._row_keys, self._column_keys = self._free(1024), self._free(1024)
             self._row_index = np.zeros(1024, dtype=np.int32)
             self._column_counts = np.zeros(1024, dtype=np.int64)
-        # Per row id (key, count, first cell) and per cell (next observation, count, next cell).
-        self._row_key, self._row_counts, self._row_head = (
-            np.zeros(256, dtype=np.int64) for _ in range(3)
-        )
-        self._cell_x, self._cell_counts, self._cell_next = (
-            np.zeros(256, dtype=np.int64) for _ in range(3)
-        )
+        self._rows = np.zeros((3, 256), dtype=np.int64)  # per row id: key, count, first cell
+        self._cells = np.zeros((3, 256), dtype=np.int64)  # per cell: x, count, next cell
         self._used = np.zeros(3, dtype=np.int64)  # rows, cells, keys in the hash tables
-        self._memo = np.zeros(1024)  # (n+1) ln(n+1) − n ln n by n, 0.0 until computed
-        self._touched = np.ones(n_observations, dtype=bool)  # every verdict computed once
-        self.candidate = np.zeros(n_observations, dtype=bool)
-        self.dependent = np.zeros(n_observations, dtype=bool)
+        self._memo = np.zeros(MEMO_COUNTS)  # (n+1) ln(n+1) − n ln n by n, 0.0 until computed
+        self._flags = np.zeros((3, n_observations), dtype=bool)
+        self._flags[2] = True  # touched: every verdict is computed on the first episode
+        #: (O,) bool views: history-independent with evidence; history-dependent.
+        self.candidate, self.dependent = self._flags[0], self._flags[1]
         self.statistic = np.zeros(size)
 
     @staticmethod
@@ -347,31 +339,21 @@ class HistoryTest:
 
     @staticmethod
     def _grown(values: np.ndarray, needed: int) -> np.ndarray:
-        """``values`` in an array of at least ``needed`` entries (doubling; the rest zeros)."""
-        if needed <= len(values):
-            return values
-        size = len(values)
+        """(3, n) ``values`` in an array of at least ``needed`` columns (doubling; zeros)."""
+        size = values.shape[1]
         while needed > size:
             size *= 2
-        grown = np.zeros(size, dtype=values.dtype)
-        grown[: len(values)] = values
+        grown = np.zeros((3, size), dtype=values.dtype)
+        grown[:, : values.shape[1]] = values
         return grown
 
     def _make_room(self, steps: int) -> None:
-        """Room for ``steps`` more rows, cells and keys, and a memo past every reachable count."""
-        rows, cells, hashed = (int(n) for n in self._used)
-        if rows + steps > len(self._row_key):
-            self._row_key, self._row_counts, self._row_head = (
-                self._grown(v, rows + steps)
-                for v in (self._row_key, self._row_counts, self._row_head)
-            )
-        if cells + steps > len(self._cell_x):
-            self._cell_x, self._cell_counts, self._cell_next = (
-                self._grown(v, cells + steps)
-                for v in (self._cell_x, self._cell_counts, self._cell_next)
-            )
-        # A count before its step is below its table's total after the episode.
-        self._memo = self._grown(self._memo, int(self.total.max()) + steps + 1)
+        """Room for ``steps`` more rows, cells and hashed keys."""
+        rows, cells, hashed = self._used.tolist()
+        if rows + steps > self._rows.shape[1]:
+            self._rows = self._grown(self._rows, rows + steps)
+        if cells + steps > self._cells.shape[1]:
+            self._cells = self._grown(self._cells, cells + steps)
         if not self.dense and hashed + 2 * steps > len(self._row_keys) // 2:
             size = len(self._row_keys)
             while hashed + 2 * steps > size // 2:
@@ -387,17 +369,10 @@ class HistoryTest:
         """Add one episode (o_0..o_T, a_0..a_{T-1}) and bring the candidates up to date."""
         self._make_room(len(actions))
         history_episode(
-            observations, actions, self.n_observations, self.n_actions, self.dense,
-            self._row_keys, self._row_index, self._row_key, self._row_counts, self._row_head,
-            self._cell_x, self._cell_counts, self._cell_next, self._column_keys,
-            self._column_counts, self._used, self._memo, self.total, self.sum_cells,
-            self.sum_rows, self.sum_columns, self.n_rows, self.n_columns, self._touched,
-            self.action_context,
-        )  # fmt: skip
-        history_candidates(
-            self.total, self.sum_cells, self.sum_rows, self.sum_columns, self.n_rows,
-            self.n_columns, self.n_actions, self.z, self.min_visits, self.candidate,
-            self.dependent, self.statistic, self._touched,
+            observations, actions, self.n_observations, self.n_actions, self.action_context,
+            self.dense, self._row_keys, self._row_index, self._column_keys, self._column_counts,
+            self._rows, self._cells, self._used, self._memo, self._tallies, self._sums,
+            self._flags, self.statistic, self.z, self.min_visits,
         )  # fmt: skip
         if self._second is not None:
             self._second.add(observations, actions)
@@ -407,11 +382,13 @@ class HistoryTest:
     def cells(self) -> dict[tuple[int, int, int, int], int]:
         """The counts ``{(o, a, h, x): n}`` (for tests)."""
         out = {}
+        keys, _, heads = self._rows.tolist()
+        xs, counts, following = self._cells.tolist()
         for r in range(int(self._used[0])):
-            table, h = divmod(int(self._row_key[r]), self._histories)
+            table, h = divmod(keys[r], self._histories)
             o, a = divmod(table, self.n_actions)
-            j = int(self._row_head[r])
+            j = heads[r]
             while j >= 0:
-                out[o, a, h, int(self._cell_x[j])] = int(self._cell_counts[j])
-                j = int(self._cell_next[j])
+                out[o, a, h, xs[j]] = counts[j]
+                j = following[j]
         return out
