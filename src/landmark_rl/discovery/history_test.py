@@ -42,8 +42,6 @@ from numba import njit
 _EMPTY = -1
 #: Largest key space (positions) counted in dense arrays; larger ones are hashed.
 DENSE_ENTRIES = 2**24
-#: Counts n whose (n+1) ln(n+1) − n ln n is remembered (larger ones are computed each time).
-MEMO_COUNTS = 2**16
 #: An odd 64-bit multiplier (2⁶⁴/φ, as a signed integer) for Fibonacci hashing.
 _GOLDEN = 0x9E3779B97F4A7C15 - 2**64
 
@@ -87,15 +85,13 @@ def _position(keys, key, dense):
 
 
 @njit(cache=True)
-def _memo_delta(memo, n):
-    """:func:`_delta` of n, each computed once (``memo`` holds 0.0 where not yet computed)."""
-    if n >= len(memo):
-        return _delta(n)
-    d = memo[n]
-    if d == 0.0 and n > 0:
-        d = _delta(n)
-        memo[n] = d
-    return d
+def _extend(memo, filled, n):
+    """Fill ``memo[m]`` = :func:`_delta` (m) from m = ``filled`` up to past n (at least doubling
+    what is filled, within ``len(memo)``); the new count of filled entries."""
+    end = min(len(memo), max(2 * filled, n + 1))
+    for m in range(filled, end):
+        memo[m] = _delta(m)
+    return end
 
 
 @njit(cache=True)
@@ -107,18 +103,19 @@ def history_episode(
     """Add one episode's steps to the counts and G sums, then bring the verdicts up to date.
 
     Every array is updated in place. A row (o, a, h) gets a compact id r on its first step
-    (``row_index`` at the row's position holds r + 1); ``rows[:, r]`` = (key, count, first
-    cell); its cells are a linked list, ``cells[:, j]`` = (next observation x, count, next
+    (``row_index`` at the row's position holds r + 1); ``rows[r]`` = (key, count, first
+    cell); its cells are a linked list, ``cells[j]`` = (next observation x, count, next
     cell), since a row has one to a few x. Positions: with ``dense`` the key itself
     (``row_index`` and ``column_counts`` are (O·A·H,) and (O·A·O,) arrays), else a slot of the
-    hash tables ``row_keys`` / ``column_keys``. ``used`` = [rows, cells, hashed keys]; the
-    caller makes room for T more of each. ``tallies`` (3, O·A) = (steps N, rows seen, columns
-    seen) and ``sums`` (3, O·A) = the Σ n ln n of cells, rows and columns, indexed ``o·A + a``;
+    hash tables ``row_keys`` / ``column_keys``. ``used`` = [rows, cells, hashed keys, memo
+    entries filled, the largest N]; the caller makes room for T more of each and sizes ``memo``
+    (``memo[n]`` = (n+1) ln(n+1) − n ln n, filled as counts reach n) past the largest N + T. ``tallies`` (O·A, 3) = (steps N, rows seen, columns
+    seen) and ``sums`` (O·A, 3) = the Σ n ln n of cells, rows and columns, indexed ``o·A + a``;
     ``flags`` (3, O) = (candidate, dependent, touched), ``statistic`` (O·A,) the G values.
     With ``action_context`` a history is the previous action only (``h = A`` for o_0).
     """
     histories = n_actions + 1 if action_context else n_observations * n_actions + 1
-    n_rows, n_cells, hashed = used[0], used[1], used[2]
+    n_rows, n_cells, hashed, filled, most = used[0], used[1], used[2], used[3], used[4]
     for t in range(len(actions)):
         o, a, x = observations[t], actions[t], observations[t + 1]
         if action_context:
@@ -136,37 +133,42 @@ def history_episode(
             n_rows += 1
             hashed += not dense
             row_index[i] = r + 1
-            rows[0, r] = key
-            rows[1, r] = 0
-            rows[2, r] = -1
-        j = rows[2, r]
-        while j >= 0 and cells[0, j] != x:
-            j = cells[2, j]
+            rows[r, 0] = key
+            rows[r, 1] = 0
+            rows[r, 2] = -1
+        j = rows[r, 2]
+        while j >= 0 and cells[j, 0] != x:
+            j = cells[j, 2]
         if j < 0:
             j = n_cells
             n_cells += 1
-            cells[0, j] = x
-            cells[1, j] = 0
-            cells[2, j] = rows[2, r]
-            rows[2, r] = j
-        n = cells[1, j]
-        cells[1, j] = n + 1
-        sums[0, table] += _memo_delta(memo, n)
-        n = rows[1, r]
-        rows[1, r] = n + 1
-        sums[1, table] += _memo_delta(memo, n)
+            cells[j, 0] = x
+            cells[j, 1] = 0
+            cells[j, 2] = rows[r, 2]
+            rows[r, 2] = j
+        # Every count here is below the table's N after this step, so below len(memo).
+        n = tallies[table, 0]
+        tallies[table, 0] = n + 1
+        if n >= filled:
+            filled = _extend(memo, filled, n)
+        most = max(most, n + 1)
+        n = cells[j, 1]
+        cells[j, 1] = n + 1
+        sums[table, 0] += memo[n]
+        n = rows[r, 1]
+        rows[r, 1] = n + 1
+        sums[table, 1] += memo[n]
         if n == 0:
-            tallies[1, table] += 1
+            tallies[table, 1] += 1
         i = _position(column_keys, table * n_observations + x, dense)
         n = column_counts[i]
         column_counts[i] = n + 1
-        sums[2, table] += _memo_delta(memo, n)
+        sums[table, 2] += memo[n]
         if n == 0:
-            tallies[2, table] += 1
+            tallies[table, 2] += 1
             hashed += not dense
-        tallies[0, table] += 1
         flags[2, o] = True
-    used[0], used[1], used[2] = n_rows, n_cells, hashed
+    used[0], used[1], used[2], used[3], used[4] = n_rows, n_cells, hashed, filled, most
     history_candidates(tallies, sums, n_actions, z, min_visits, flags, statistic)
 
 
@@ -182,13 +184,13 @@ def history_candidates(tallies, sums, n_actions, z, min_visits, flags, statistic
         reject = False
         for a in range(n_actions):
             table = o * n_actions + a
-            n = tallies[0, table]
+            n = tallies[table, 0]
             visits += n
             g = 0.0
             if n > 0:
-                g = 2.0 * (sums[0, table] - sums[1, table] - sums[2, table] + n * math.log(n))
+                g = 2.0 * (sums[table, 0] - sums[table, 1] - sums[table, 2] + n * math.log(n))
             statistic[table] = g
-            df = (tallies[1, table] - 1) * (tallies[2, table] - 1)
+            df = (tallies[table, 1] - 1) * (tallies[table, 2] - 1)
             if df > 0:
                 v = 2.0 / (9.0 * df)
                 critical = df * (1.0 - v + z * math.sqrt(v)) ** 3  # Wilson–Hilferty
@@ -307,11 +309,12 @@ class HistoryTest:
             else None
         )
         size = n_observations * n_actions
-        self._tallies = np.zeros((3, size), dtype=np.int64)
-        self._sums = np.zeros((3, size))
+        # (o·A + a, 3): one place per table for what a step updates (one cache line).
+        self._tallies = np.zeros((size, 3), dtype=np.int64)
+        self._sums = np.zeros((size, 3))
         #: (O·A,) views indexed o·A + a: steps N, the sums of n ln n, rows and columns seen.
-        self.total, self.n_rows, self.n_columns = self._tallies
-        self.sum_cells, self.sum_rows, self.sum_columns = self._sums
+        self.total, self.n_rows, self.n_columns = self._tallies.T
+        self.sum_cells, self.sum_rows, self.sum_columns = self._sums.T
         self._histories = n_actions + 1 if self.action_context else size + 1
         row_space, column_space = size * self._histories, size * n_observations
         self.dense = max(row_space, column_space) <= dense_entries
@@ -323,10 +326,11 @@ class HistoryTest:
             self._row_keys, self._column_keys = self._free(1024), self._free(1024)
             self._row_index = np.zeros(1024, dtype=np.int32)
             self._column_counts = np.zeros(1024, dtype=np.int64)
-        self._rows = np.zeros((3, 256), dtype=np.int64)  # per row id: key, count, first cell
-        self._cells = np.zeros((3, 256), dtype=np.int64)  # per cell: x, count, next cell
-        self._used = np.zeros(3, dtype=np.int64)  # rows, cells, keys in the hash tables
-        self._memo = np.zeros(MEMO_COUNTS)  # (n+1) ln(n+1) − n ln n by n, 0.0 until computed
+        self._rows = np.zeros((256, 3), dtype=np.int64)  # per row id: key, count, first cell
+        self._cells = np.zeros((256, 3), dtype=np.int64)  # per cell: x, count, next cell
+        # Rows, cells, keys in the hash tables, memo entries filled, the largest table count N.
+        self._used = np.zeros(5, dtype=np.int64)
+        self._memo = np.zeros(1024)  # (n+1) ln(n+1) − n ln n by n, filled as counts reach n
         self._flags = np.zeros((3, n_observations), dtype=bool)
         self._flags[2] = True  # touched: every verdict is computed on the first episode
         #: (O,) bool views: history-independent with evidence; history-dependent.
@@ -339,20 +343,28 @@ class HistoryTest:
 
     @staticmethod
     def _grown(values: np.ndarray, needed: int) -> np.ndarray:
-        """(3, n) ``values`` in an array of at least ``needed`` columns (doubling; zeros)."""
-        size = values.shape[1]
+        """(n, 3) ``values`` in an array of at least ``needed`` rows (doubling; zeros)."""
+        size = len(values)
         while needed > size:
             size *= 2
-        grown = np.zeros((3, size), dtype=values.dtype)
-        grown[:, : values.shape[1]] = values
+        grown = np.zeros((size, 3), dtype=values.dtype)
+        grown[: len(values)] = values
         return grown
 
     def _make_room(self, steps: int) -> None:
-        """Room for ``steps`` more rows, cells and hashed keys."""
-        rows, cells, hashed = self._used.tolist()
-        if rows + steps > self._rows.shape[1]:
+        """Room for ``steps`` more rows, cells and hashed keys, and memo entries past every
+        count the episode can reach."""
+        rows, cells, hashed, filled, most = self._used.tolist()
+        if most + steps >= len(self._memo):
+            size = len(self._memo)
+            while most + steps >= size:
+                size *= 2
+            memo = np.zeros(size)
+            memo[:filled] = self._memo[:filled]
+            self._memo = memo
+        if rows + steps > len(self._rows):
             self._rows = self._grown(self._rows, rows + steps)
-        if cells + steps > self._cells.shape[1]:
+        if cells + steps > len(self._cells):
             self._cells = self._grown(self._cells, cells + steps)
         if not self.dense and hashed + 2 * steps > len(self._row_keys) // 2:
             size = len(self._row_keys)
@@ -382,8 +394,8 @@ class HistoryTest:
     def cells(self) -> dict[tuple[int, int, int, int], int]:
         """The counts ``{(o, a, h, x): n}`` (for tests)."""
         out = {}
-        keys, _, heads = self._rows.tolist()
-        xs, counts, following = self._cells.tolist()
+        keys, _, heads = self._rows.T.tolist()
+        xs, counts, following = self._cells.T.tolist()
         for r in range(int(self._used[0])):
             table, h = divmod(keys[r], self._histories)
             o, a = divmod(table, self.n_actions)
