@@ -15,7 +15,7 @@ from landmark_rl.domains import load_domain
 from landmark_rl.errors import LandmarkRLError
 
 #: ``dense_entries`` of the two count layouts: dense arrays (the default), hashed keys.
-LAYOUTS = {"dense": 2**24, "hashed": 0}
+LAYOUTS = {"dense": 2**22, "hashed": 0}
 
 
 def _random_episodes(rng, n_obs, n_actions, count):
@@ -104,6 +104,7 @@ def test_both_layouts_equal_the_reference_on_the_paper_domains(domain, episodes)
     recorded = _recorded_episodes(domain, episodes)
     assert len(recorded) == episodes
     model = load_domain(domain)
+    assert HistoryTest(model.n_observations, model.n_actions, 0.05, 20).dense  # by default
     for layout, entries in LAYOUTS.items():
         test = HistoryTest(model.n_observations, model.n_actions, 0.05, 20, dense_entries=entries)
         assert test.dense == (layout == "dense")

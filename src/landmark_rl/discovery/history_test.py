@@ -41,7 +41,7 @@ from numba import njit
 
 _EMPTY = -1
 #: Largest key space (positions) counted in dense arrays; larger ones are hashed.
-DENSE_ENTRIES = 2**24
+DENSE_ENTRIES = 2**22
 #: An odd 64-bit multiplier (2⁶⁴/φ, as a signed integer) for Fibonacci hashing.
 _GOLDEN = 0x9E3779B97F4A7C15 - 2**64
 
@@ -321,11 +321,11 @@ class HistoryTest:
         if self.dense:  # positions are the keys; np.zeros leaves unused pages untouched
             self._row_keys = self._column_keys = np.zeros(1, dtype=np.int64)
             self._row_index = np.zeros(row_space, dtype=np.int32)
-            self._column_counts = np.zeros(column_space, dtype=np.int64)
+            self._column_counts = np.zeros(column_space, dtype=np.int32)
         else:  # positions are slots of open-addressing tables, each kept under half full
             self._row_keys, self._column_keys = self._free(1024), self._free(1024)
             self._row_index = np.zeros(1024, dtype=np.int32)
-            self._column_counts = np.zeros(1024, dtype=np.int64)
+            self._column_counts = np.zeros(1024, dtype=np.int32)
         self._rows = np.zeros((256, 3), dtype=np.int64)  # per row id: key, count, first cell
         self._cells = np.zeros((256, 3), dtype=np.int64)  # per cell: x, count, next cell
         # Rows, cells, keys in the hash tables, memo entries filled, the largest table count N.
@@ -373,7 +373,7 @@ class HistoryTest:
             keys, index = self._free(size), np.zeros(size, dtype=np.int32)
             _rehash(self._row_keys, self._row_index, keys, index)
             self._row_keys, self._row_index = keys, index
-            keys, counts = self._free(size), np.zeros(size, dtype=np.int64)
+            keys, counts = self._free(size), np.zeros(size, dtype=np.int32)
             _rehash(self._column_keys, self._column_counts, keys, counts)
             self._column_keys, self._column_counts = keys, counts
 
