@@ -107,12 +107,13 @@ def history_episode(
     cell); its cells are a linked list, ``cells[j]`` = (next observation x, count, next
     cell), since a row has one to a few x. Positions: with ``dense`` the key itself
     (``row_index`` and ``column_counts`` are (O·A·H,) and (O·A·O,) arrays), else a slot of the
-    hash tables ``row_keys`` / ``column_keys``. ``used`` = [rows, cells, hashed keys, memo
-    entries filled, the largest N]; the caller makes room for T more of each and sizes ``memo``
-    (``memo[n]`` = (n+1) ln(n+1) − n ln n, filled as counts reach n) past the largest N + T. ``tallies`` (O·A, 3) = (steps N, rows seen, columns
-    seen) and ``sums`` (O·A, 3) = the Σ n ln n of cells, rows and columns, indexed ``o·A + a``;
-    ``flags`` (3, O) = (candidate, dependent, touched), ``statistic`` (O·A,) the G values.
-    With ``action_context`` a history is the previous action only (``h = A`` for o_0).
+    hash tables ``row_keys`` / ``column_keys``. ``tallies`` (O·A, 3) = (steps N, rows seen,
+    columns seen) and ``sums`` (O·A, 3) = the Σ n ln n of cells, rows and columns, indexed
+    ``o·A + a``; ``flags`` (3, O) = (candidate, dependent, touched); ``statistic`` (O·A,) the
+    G values. ``memo[n]`` = (n+1) ln(n+1) − n ln n, filled as counts reach n. ``used`` =
+    [rows, cells, hashed keys, memo entries filled, the largest N]; the caller makes room for T
+    more rows, cells and keys and sizes ``memo`` past the largest N + T. With
+    ``action_context`` a history is the previous action only (``h = A`` for o_0).
     """
     histories = n_actions + 1 if action_context else n_observations * n_actions + 1
     n_rows, n_cells, hashed, filled, most = used[0], used[1], used[2], used[3], used[4]
