@@ -4,16 +4,16 @@ For runs 0..N-1 of the ``paper`` spec and MDD/DDCF, the identification episodes 
 preset and of another (default ``history``) are regenerated as the CPU pass does
 (``discovery_presets.paper_domains``: the preset takes the paper entry's run address and learning
 parameters). Each run is replayed ``--repeats`` times through a fresh identifier
-(``cpu_pass.replay``); the median identification CPU of both presets and their ratio are
-printed. One more replay of the preset's runs, with a process-CPU timer around each part of the
-identifier called once an episode, splits its CPU: the history test (``HistoryTest.add``), the
-aliasing filter's counts (``PurityTest.add``), DD bags and structure (what the paper preset pays
-too), the round (``Identifier._search``) and the rest (``observe_episode``'s own Python). The
-round is split by a third replay timing the aliasing filter's queries (``PurityTest.shares`` /
+(``cpu_pass.replay``); the median identification CPU of both presets and their ratio are printed.
+One more replay of the preset's runs, with a process-CPU timer around each part of the identifier
+called once an episode, splits its CPU: the history test (``HistoryTest.add``), the aliasing
+filter's counts (``PurityTest.add``), DD bags and structure (what the paper preset pays too), the
+round (``Identifier._search``) and the rest (``observe_episode``'s own Python). The round is split
+by ``--repeats`` more replays timing the aliasing filter's queries (``PurityTest.shares`` /
 ``noisy_purity``; a concept's first query replays the stored episodes for it) with wall-clock
-timers, less what a timer pair measures around an empty call: "purity queries" and "round,
-other" (the rule's numpy and Python, the identifier's ``_pure`` around the queries). Parts are
-indicative (timers cost a little; a loaded machine adds noise). One thread, one process.
+timers (the least replay), less what a timer pair measures around an empty call: "purity queries"
+and "round, other" (the rule's numpy and Python, the identifier's ``_pure`` around the queries).
+Parts are indicative (timers cost a little; a loaded machine adds noise). One thread, one process.
 
 Usage::
 
@@ -128,15 +128,19 @@ def measure(runs: int, preset: str, repeats: int, domains: str | None) -> list[d
                 }  # fmt: skip
                 with _timed(PARTS, time.process_time) as spent:
                     timed = replay(kind, model, other, episodes)
-                # The queries: wall-clock timers (cheaper than CPU ones at this call rate)
-                # less what a timer pair measures around a call that does nothing.
-                queries = {"purity queries": QUERIES}
-                with _timed(queries, time.perf_counter) as spent_queries:
-                    replay(kind, model, other, episodes)
-                spent["purity queries"] = spent_queries.get("purity queries", 0.0) - (
-                    spent_queries.get("calls", 0) * _timer_cost()
+                # The queries: wall-clock timers (cheaper than CPU ones at this call rate; the
+                # least of `repeats` replays, as waiting for the CPU only adds) less what a
+                # timer pair measures around a call that does nothing.
+                queries = []
+                for _ in range(repeats):
+                    with _timed({"purity queries": QUERIES}, time.perf_counter) as timed_queries:
+                        replay(kind, model, other, episodes)
+                    queries.append(timed_queries)
+                least = min(queries, key=lambda q: q.get("purity queries", 0.0))
+                spent["purity queries"] = least.get("purity queries", 0.0) - (
+                    least["calls"] * _timer_cost()
                 )
-                row["queries"] = spent_queries.get("calls", 0)
+                row["queries"] = least["calls"]
                 row["parts"] = _split(spent, timed.identification_cpu_seconds)
                 rows.append(row)
                 print(json.dumps(row), flush=True)
