@@ -201,6 +201,29 @@ def history_candidates(tallies, sums, n_actions, z, min_visits, flags, statistic
         flags[0, o] = (not reject) and visits >= min_visits
 
 
+@njit(cache=True)
+def history_round(verdicts, seen, rho, landmarks, theta, candidate, ready):
+    """The history rule's round of Algorithm 1 up to the filters, on (O,) arrays in place.
+
+    ``candidate`` = the test's candidates (``verdicts``) among the seen concepts; each adds 1 to
+    its ρ; ``ready`` = the candidates not yet landmarks with ρ > θ.
+
+    Returns:
+        (seen concepts, candidates): the round's counts.
+    """
+    n_seen = 0
+    n_candidates = 0
+    for o in range(len(seen)):
+        passed = verdicts[o] and seen[o]
+        candidate[o] = passed
+        n_seen += seen[o]
+        if passed:
+            n_candidates += 1
+            rho[o] += 1.0
+        ready[o] = passed and not landmarks[o] and rho[o] > theta
+    return n_seen, n_candidates
+
+
 def history_reference(
     episodes,
     n_observations: int,

@@ -43,7 +43,7 @@ from landmark_rl.discovery.graph import (
     observation_transition_graph,
     undirected_simple,
 )
-from landmark_rl.discovery.history_test import HistoryTest
+from landmark_rl.discovery.history_test import HistoryTest, history_round
 from landmark_rl.discovery.interaction_graph import (
     adjacency_lists,
     ddcf_episode,
@@ -485,11 +485,13 @@ class Identifier:
         """``landmark_rule="history_independent"``: the test's candidates take the place of the
         DD peaks in Algorithm 1 (ρ_c += 1, landmark when ρ_c > θ and the static filter passes)."""
         params = self.params
-        candidate = self._history.candidate & self.seen if self._history is not None else self.seen
-        if self._history is None:
-            candidate = np.zeros_like(self.seen)  # no actions, no evidence
-        self.rho[candidate] += 1.0
-        ready = candidate & ~self._landmarks & (self.rho > params.theta)
+        n = self.n_observations
+        # Without the test (history_alpha = 0) no concept has evidence.
+        verdicts = self._history.candidate if self._history is not None else np.zeros(n, bool)
+        candidate, ready = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        n_seen, n_candidates = history_round(
+            verdicts, self.seen, self.rho, self._landmarks, params.theta, candidate, ready
+        )
         # What ``_blocked`` blocks, asked of the ready concepts only (a candidate passed the
         # history test already): the aliasing filter then counts only concepts that could
         # become landmarks now. Its answer does not depend on when a concept is first asked
@@ -510,8 +512,8 @@ class Identifier:
         self._landmarks[new] = True
         for c in new.tolist():
             self._landmark_episodes[c] = self.episodes_observed
-        self._concept_counts.append(int(self.seen.sum()))
-        self._searched_counts.append(int(candidate.sum()))
+        self._concept_counts.append(n_seen)
+        self._searched_counts.append(n_candidates)
         self.last_search = candidate
         return new.astype(np.int64)
 
