@@ -8,12 +8,13 @@ parameters). Each run is replayed ``--repeats`` times through a fresh identifier
 One more replay of the preset's runs, with a process-CPU timer around each part of the identifier
 called once an episode, splits its CPU: the history test (``HistoryTest.add``), the aliasing
 filter's counts (``PurityTest.add``), DD bags and structure (what the paper preset pays too), the
-round (``Identifier._search``) and the rest (``observe_episode``'s own Python). The round is split
-by ``--repeats`` more replays timing the aliasing filter's queries (``PurityTest.shares`` /
+round (``Identifier._search``) and the rest (``observe_episode``'s own Python). Of the round,
+``--repeats`` more replays time the aliasing filter's queries (``PurityTest.shares`` /
 ``noisy_purity``; a concept's first query replays the stored episodes for it) with wall-clock
-timers (the least replay), less what a timer pair measures around an empty call: "purity queries"
-and "round, other" (the rule's numpy and Python, the identifier's ``_pure`` around the queries).
-Parts are indicative (timers cost a little; a loaded machine adds noise). One thread, one process.
+timers (CPU timers would cost more than many queries; the least replay, less what a timer pair
+measures around an empty call): "purity queries", approximate (time waiting for the CPU adds to it
+on a loaded machine); the rest of the round is the rule's numpy and Python and ``Identifier._pure``
+around the queries. One thread, one process.
 
 Usage::
 
@@ -48,9 +49,9 @@ PARTS = {
 }
 #: The aliasing filter's queries, called many times a round (timed in a replay of their own).
 QUERIES = [("purity_test", "PurityTest", "shares"), ("purity_test", "PurityTest", "noisy_purity")]
-#: The columns printed, in order.
-COLUMNS = ["history test", "purity counts", "purity queries", "round, other"]
-COLUMNS += ["DD bags, structure", "rest"]
+#: The columns printed, in order ("purity queries" is a part of "round").
+COLUMNS = ["history test", "purity counts", "round", "purity queries", "DD bags, structure"]
+COLUMNS += ["rest"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -148,11 +149,10 @@ def measure(runs: int, preset: str, repeats: int, domains: str | None) -> list[d
 
 
 def _split(spent: dict[str, float], total: float) -> dict[str, float]:
-    """The timed replay's seconds by part; the round less the purity queries made in it."""
-    parts = {name: spent.get(name, 0.0) for name in PARTS if name != "round"}
-    parts["purity queries"] = spent["purity queries"]
-    parts["round, other"] = spent.get("round", 0.0) - spent["purity queries"]
+    """The timed replay's seconds by part (the purity queries, a part of the round, aside)."""
+    parts = {name: spent.get(name, 0.0) for name in PARTS}
     parts["rest"] = total - sum(parts.values())
+    parts["purity queries"] = spent["purity queries"]
     parts["total"] = total
     return parts
 
