@@ -216,10 +216,16 @@ def test_history_preset_finds_landmarks_under_noise():
     assert found["history"] > found["paper"]
 
 
-def test_purity_asked_of_ready_concepts_only_changes_no_landmark(monkeypatch):
+@pytest.mark.parametrize(
+    "overrides",
+    [{}, {"noisy_purity": 0.0, "purity_margin": 0.0}, {"start_filter": True, "harm_window": 5}],
+    ids=["history", "settling", "start-and-harm-filters"],
+)
+def test_purity_asked_of_ready_concepts_only_changes_no_landmark(monkeypatch, overrides):
     """The history rule asks the aliasing filter only about concepts that could become landmarks
     this round; asking it also about every concept ``Identifier._blocked`` looks at (ρ + 1 > θ)
-    in every round changes no landmark of a whole run (episode lengths included)."""
+    in every round changes no landmark of a whole run (episode lengths included), also when the
+    filter settles a concept for good on its first answer."""
     from landmark_rl.discovery import identify
     from landmark_rl.domains import generator
 
@@ -233,7 +239,7 @@ def test_purity_asked_of_ready_concepts_only_changes_no_landmark(monkeypatch):
         extra.append(int(self._aliasing._asked.sum()) - before)
         return new
 
-    params = DiscoveryParams.preset("history")
+    params = DiscoveryParams.preset("history", **overrides)
     models = [load_domain("four_rooms")] + [
         generator.generate(*m) for m in generator.DESIGN_SET_3[:2]
     ]
