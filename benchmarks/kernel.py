@@ -81,7 +81,7 @@ def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
     from roofline import addition_cost_ns, counting_run, roofline_steps_per_second
 
     from landmark_rl.agents import LearningParams
-    from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
+    from landmark_rl.agents.kernels import KERNELS, chosen_kernel, run_with_params
     from landmark_rl.agents.params import rule_of
     from landmark_rl.domains import DEFAULT_EPISODES, load_domain
 
@@ -92,7 +92,7 @@ def kernels_vs_floor(domain: str, algorithm: str, repeats: int = 3) -> dict:
     epsilons = params.epsilons(DEFAULT_EPISODES.get(domain, 2000))
     ones = np.ones_like(epsilons)
     shape = (model.n_observations, model.n_actions)
-    chosen = DEFAULT_KERNEL[rule]  # what run_episodes uses when no kernel is named
+    chosen = chosen_kernel(rule, params.gamma, params.lam)  # what run_episodes runs unnamed
     for name in KERNELS:  # compile or load every kernel first
         run_with_params(model, rule, params, np.zeros(shape), mask, epsilons[:1],
                         np.random.default_rng(), kernel=name)  # fmt: skip

@@ -106,7 +106,7 @@ def print_kernels_vs_floor(exact_rows: list[dict]) -> None:
         "Steps per CPU second of the kernel call (full runs, paper parameters; every measurement "
         "of a seed taken side by side, medians over seeds: compare within this run only). "
         "Every kernel exact (same episodes and Q bits, checked); kernel: the one run_episodes "
-        "uses when none is named (agents.kernels.DEFAULT_KERNEL). floor: the same simulation and "
+        "uses when none is named (agents.kernels.chosen_kernel). floor: the same simulation and "
         "ε-greedy policy, every helper inlined, on the run's final Q, no learning; pure sim: "
         "the floor with ε = 1; roofline: the floor plus the Q additions that change a value "
         "(adds/step, counted on the reference's twin) at the cost of one in a tight compiled "

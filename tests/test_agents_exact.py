@@ -17,7 +17,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from landmark_rl.agents import DEFAULT_TRACE_CUTOFF, LearningParams
-from landmark_rl.agents.kernels import DEFAULT_KERNEL, KERNELS, run_with_params
+from landmark_rl.agents.kernels import (
+    DEFAULT_KERNEL,
+    KERNELS,
+    ONE_STEP_TRACE_KERNEL,
+    chosen_kernel,
+    run_with_params,
+)
 from landmark_rl.agents.params import RULE_SARSA_LAMBDA, RULE_SARSA_LANDMARK
 from landmark_rl.agents.reference import reference_run
 from landmark_rl.domains import load_domain
@@ -61,22 +67,41 @@ def test_the_default_learner_has_no_cutoff():
 
 
 @pytest.mark.parametrize("rule", RULES)
-def test_without_a_kernel_name_run_episodes_runs_the_chosen_kernel(monkeypatch, rule):
-    # The chosen-kernel path: kernel=None runs DEFAULT_KERNEL[rule], the kernel every
-    # bit-identity test here also runs by name (and which the benchmark reports as "kernel").
+@pytest.mark.parametrize("lam", [0.9, 0.0])
+def test_without_a_kernel_name_run_episodes_runs_the_chosen_kernel(monkeypatch, rule, lam):
+    # The chosen-kernel path: kernel=None runs chosen_kernel(rule, γ, λ) — DEFAULT_KERNEL[rule],
+    # or live_list where a trace decays to 0 in one step (Sarsa(λ) at λ = 0; SarsaLandmark's
+    # traces decay by γ off landmarks, so λ = 0 keeps its default) — a kernel every bit-identity
+    # test here also runs by name (and which the benchmark reports as "kernel").
     import landmark_rl.agents.kernels as kernels
 
+    params = LearningParams(max_steps=50, lam=lam)
+    expected = (
+        ONE_STEP_TRACE_KERNEL if (rule == RULES[0] and lam == 0.0) else DEFAULT_KERNEL[rule]
+    )
+    assert chosen_kernel(rule, params.gamma, lam) == expected
     called = []
-    chosen = KERNELS[DEFAULT_KERNEL[rule]]
+    chosen = KERNELS[expected]
 
     def recording(*args):
-        called.append(DEFAULT_KERNEL[rule])
+        called.append(expected)
         return chosen(*args)
 
-    monkeypatch.setitem(kernels.KERNELS, DEFAULT_KERNEL[rule], recording)
+    monkeypatch.setitem(kernels.KERNELS, expected, recording)
     model = slow_goal_pomdp(1)
-    kernel(model, rule, LearningParams(max_steps=50), np.zeros(4, bool), [0.3], 0, None)
-    assert called == [DEFAULT_KERNEL[rule]]
+    kernel(model, rule, params, np.zeros(4, bool), [0.3], 0, None)
+    assert called == [expected]
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_at_lambda_zero_the_chosen_kernel_gives_the_reference_bits(rule):
+    # λ = 0 is where the choice leaves window_wt: the chosen kernel (and every other) must
+    # still give the reference's steps, returns, success and Q bits.
+    model = load_domain("four_rooms")
+    params = LearningParams(max_steps=400, lam=0.0)
+    assert_bit_identical(
+        model, rule, params, model.designer_landmark_mask, np.linspace(0.5, 0.0, 40), 4
+    )
 
 
 def test_unknown_kernel_is_an_error():

@@ -708,6 +708,18 @@ KERNELS = {
 #: 1.7× slower (docs/decisions.md#kernels). Every kernel gives the same bits, so the choice
 #: changes speed only.
 DEFAULT_KERNEL = {RULE_SARSA_LAMBDA: "window_wt", RULE_SARSA_LANDMARK: "window_wt"}
+#: The kernel for traces that decay to 0 in one step (γλ = 0 for Sarsa(λ)): ``live_list``, 5.0–5.7×
+#: faster than ``window_wt`` there on all five paper domains (which pays its slot bookkeeping for
+#: traces that never age), 0.43–0.65× as fast at λ ≥ 0.5 (docs/decisions.md#kernel-choice).
+ONE_STEP_TRACE_KERNEL = "live_list"
+
+
+def chosen_kernel(rule: int, gamma: float, lam: float) -> str:
+    """The kernel :func:`run_episodes` runs when none is named: :data:`ONE_STEP_TRACE_KERNEL`
+    when a trace's decay per step (eq. (2), or γ off landmarks by eq. (5)) is 0, else
+    :data:`DEFAULT_KERNEL` of the rule. Every kernel gives the same bits."""
+    _, decay = trace_decay(rule, gamma, lam)
+    return ONE_STEP_TRACE_KERNEL if decay == 0.0 else DEFAULT_KERNEL[rule]
 
 
 class BatchResult(NamedTuple):
@@ -767,7 +779,7 @@ def run_episodes(
         rule: :data:`RULE_SARSA_LAMBDA` or :data:`RULE_SARSA_LANDMARK`.
         trace: α, γ, λ, ``max_steps`` and ``trace_cutoff`` (:meth:`TraceSettings.of`).
         record: record the trajectory of the (last) episode; use with one episode.
-        kernel: a name in :data:`KERNELS`; ``None`` → :data:`DEFAULT_KERNEL`. All give
+        kernel: a name in :data:`KERNELS`; ``None`` → :func:`chosen_kernel`. All give
             identical results (exact with ``trace_cutoff = 0``); only speed differs.
     """
     alpha, gamma, lam, max_steps, trace_cutoff = trace
@@ -791,7 +803,7 @@ def run_episodes(
         record_obs = np.empty(0, dtype=np.int64)
         record_act = np.empty(0, dtype=np.int64)
     if kernel is None:
-        kernel = DEFAULT_KERNEL[rule]
+        kernel = chosen_kernel(rule, gamma, lam)
     if kernel not in KERNELS:
         raise LandmarkRLError(f"kernel must be one of {', '.join(KERNELS)}, got {kernel!r}")
     steps, returns, success, length = KERNELS[kernel](
