@@ -7,6 +7,7 @@ episodes, and no benchmark may write into the checkout unless told to.
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -180,3 +181,114 @@ def test_reproduce_estimate_counts_every_entrys_runs_and_its_oracle_runs():
     assert reproduce.sample_runs(50, 1) == [0]
     assert reproduce.sample_runs(50, 3) == [0, 24, 49]
     assert reproduce.sample_runs(20, 50) == list(range(20))
+
+
+TINY_SPEC = """
+name = "tiny"
+root_seed = 7
+seeding = "common"
+oracles = 1
+runs = 2
+domains = ["four_rooms"]
+algorithms = ["sarsa_lambda", "sarsa_landmark", "sarsa_landmark_mdd", "sarsa_landmark_none",
+              "sarsa_state", "qmdp"]
+entry_runs = { qmdp = 1 }
+[episodes]
+four_rooms = 40
+[discovery]
+episodes = 10
+[sweep]
+algorithm = "sarsa_lambda"
+runs = 1
+lam = [0.0]
+[layouts]
+four_rooms = [2, 1]
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny_store(tmp_path_factory):
+    """A freshly swept tiny spec: every class of entry, oracles, the λ sweep, two layouts."""
+    from landmark_rl.experiments.runner import run_sweep
+    from landmark_rl.experiments.spec import parse_spec
+
+    root = tmp_path_factory.mktemp("sweep")
+    spec = parse_spec(TINY_SPEC, source="tiny.toml")
+    (root / "tiny.toml").write_text(TINY_SPEC)
+    run_sweep(spec, root / "results", workers=1, progress=False)
+    return root / "results" / spec.spec_hash
+
+
+def _files(directory: Path) -> list[tuple[str, int, int]]:
+    return sorted(
+        (str(p), p.stat().st_size, p.stat().st_mtime_ns)
+        for p in directory.rglob("*")
+        if p.is_file()
+    )
+
+
+def test_sweep_limit_sums_are_the_runs_steps_and_cpu_priced_by_their_groups(
+    tiny_store, tmp_path, capsys
+):
+    import sweep_limit
+
+    from landmark_rl.experiments.store import iter_records
+
+    before = _files(tiny_store)
+    out = tmp_path / "limit.json"
+    assert sweep_limit.main(["--store", str(tiny_store), "--layouts-per-family", "1",
+                             "--json", str(out)]) == 0  # fmt: skip
+    assert _files(tiny_store) == before, "the benchmark wrote into the store"
+    printed = capsys.readouterr().out
+    assert "every entry at its limit" in printed and "vs 10 min" in printed
+    result = json.loads(out.read_text())
+    assert result["classes"] == {
+        "sarsa_lambda": "sarsa_lambda", "sarsa_lambda+lam+0.0": "sarsa_lambda",
+        "sarsa_landmark": "sarsa_landmark", "sarsa_landmark_mdd": "discovery",
+        "sarsa_landmark_none": "sarsa_landmark_none", "sarsa_state": "sarsa_state",
+        "qmdp": "other",
+    }  # fmt: skip
+    groups = {(g["model"], g["algorithm"]): g for g in result["groups"]}
+    layouts = sorted({m for m, _ in groups if m != "four_rooms"})
+    assert len(layouts) == 1  # one of the two layouts measured, the other extrapolated
+    for g in groups.values():
+        # Outside discovery, the measured workload is the stored run's, episode for episode.
+        assert g["replayed"] is (None if g["klass"] == "discovery" else True)
+        assert g["limit_ns"] > 0 and g["kernel_ns"] > 0
+        if g["klass"] != "other":
+            assert g["limit_ns"] == pytest.approx(
+                g["floor_ns"] + g["changed_per_step"] * result["totals"]["addition_ns"]
+            )
+    # The hand computation: every stored run, priced by its own group or its layout family's.
+    stored = limit = absolute = non_learning = 0.0
+    runs = 0
+    for address, record in iter_records(tiny_store, layouts=None):
+        key = (address.domain, address.algorithm)
+        peer = groups.get(key) or groups[(layouts[0], address.algorithm)]
+        d, t = record.data, record.timing
+        oracle = {tuple(d[k]) for k in d if k.startswith("oracle_") and k.endswith("_steps")}
+        steps = int(d["steps"].sum()) + sum(sum(s) for s in oracle)
+        cpu = t["learning_cpu_seconds"] + t.get("oracle_cpu_seconds", 0.0)
+        stored += cpu
+        limit += cpu * peer["limit_ns"] / peer["kernel_ns"]
+        absolute += steps * peer["limit_ns"] * 1e-9
+        non_learning += t["run_cpu_seconds"] - t["learning_cpu_seconds"] + t["greedy_cpu_seconds"]
+        runs += 1
+    totals = result["totals"]
+    assert totals["runs"] == runs == 20
+    assert totals["learning_cpu_stored"] == pytest.approx(stored)
+    assert totals["learning_cpu_limit_scaled"] == pytest.approx(limit)
+    assert totals["learning_cpu_limit_abs"] == pytest.approx(absolute)
+    assert totals["non_learning_cpu"] == pytest.approx(non_learning)
+    assert totals["wall_limit_scaled"] == pytest.approx(
+        (limit + non_learning) / 2 + totals["cpu_pass_seconds"]
+    )
+    assert totals["wall_limit_scaled"] > 0
+
+
+def test_sweep_limit_samples_layouts_evenly():
+    import sweep_limit
+
+    assert sweep_limit.sample_layouts(list("edcba"), 3) == ["a", "c", "e"]
+    assert sweep_limit.sample_layouts(list("ba"), 1) == ["a"]
+    assert sweep_limit.sample_layouts(list("ba"), 5) == ["a", "b"]
