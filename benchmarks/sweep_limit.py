@@ -30,14 +30,16 @@ of them (evenly spread over the family's sorted names) are measured, and every o
 the family takes the family's mean ratio per entry; the spread of that ratio over the sampled
 layouts is printed as the sampling error.
 
-Two sums over every run, each printed at the kernels' current speed, at the limit and at 0.6 of
-the roofline (the issue's target; entries the roofline does not model stay at their speed):
+Every scenario (the kernels as they are; each at 0.6 of its roofline, the issue's target, the
+entries the roofline does not model as they are; the roofline entries at the roofline, the others
+as they are; every entry at its limit) is priced at two machine speeds:
 
-- **store-scaled** (the one to read): each run's stored learning CPU (and oracle CPU) × its
-  group's measured limit / kernel ratio. The store's seconds are those of the sweep itself (its
-  machine, its two workers), the ratios are measured side by side here, so the machine's load
-  now cancels.
-- **absolute**: steps × ns per step as measured here (on this machine, under its load now).
+- **sweep**: each run's stored learning CPU (and oracle CPU) × its group's measured limit /
+  kernel ratio. The store's seconds are those of the sweep itself (its machine and hour, its two
+  workers); the ratios are measured side by side here, so the load now cancels.
+- **now**: steps × ns per step as measured here; the store's non-learning and serial seconds are
+  divided by the **speed factor**, the median over the replayed sample runs of their stored
+  learning CPU / the CPU measured here for the very same episodes (:func:`speed_factor`).
 
 The non-learning CPU is the store's: each run's CPU outside its learning kernels (identification,
 kernel warm-up, the record) and its greedy evaluation; the CPU pass's seconds from
@@ -112,6 +114,7 @@ class Group:
     sample_steps: int
     replayed: bool | None  # the sample run's episodes equal the stored ones (None: not checked)
     seconds: float = 0.0  # CPU this measurement took
+    stored_cpu: float = 0.0  # the sample run's learning CPU as the store has it
     notes: list[str] = field(default_factory=list)
 
     @property
@@ -149,7 +152,8 @@ def _oracle_steps(data) -> int:
 
 
 def read_store(spec_dir: Path, keep_runs: set[int]):
-    """(spec, rows, sample landmarks {(model, algorithm, run): final landmarks, stored steps})."""
+    """(spec, rows, samples): samples maps (model, algorithm, run) of the runs in ``keep_runs``
+    to (final landmarks, stored steps per episode, stored learning CPU)."""
     from landmark_rl.domains.layout_pools import base_domain
     from landmark_rl.experiments.spec import load_spec
     from landmark_rl.experiments.store import iter_records, read_manifest
@@ -179,6 +183,7 @@ def read_store(spec_dir: Path, keep_runs: set[int]):
             samples[(address.domain, address.algorithm, address.run)] = (
                 np.asarray(data["landmarks"], dtype=np.int64),
                 np.asarray(data["steps"], dtype=np.int64),
+                learning,
             )
     return spec, rows, samples
 
@@ -312,9 +317,10 @@ def measure(spec, rows, samples, layouts_per_family, runs, log=print):
             key = (model, algorithm, run)
             if key not in samples:
                 continue
-            landmarks, stored = samples[key]
+            landmarks, stored, stored_cpu = samples[key]
             group = measure_group(spec, model, family, algorithm, classes[algorithm], run,
                                   landmarks, stored, add_ns, floors)  # fmt: skip
+            group.stored_cpu = stored_cpu
             if algorithm == "sarsa_lambda":
                 floors.setdefault(model, group.floor_ns)
             groups[(model, algorithm)].append(group)
@@ -334,6 +340,7 @@ class Priced:
     scaled_target: float = 0.0
     abs_kernel: float = 0.0
     abs_limit: float = 0.0
+    abs_target: float = 0.0
     steps: int = 0
     runs: int = 0
     identification: float = 0.0
@@ -390,7 +397,10 @@ def price(rows, groups, classes):
         cell = Priced(
             learning_stored=stored, scaled_limit=stored * ratio,
             scaled_target=stored * target_ratio, abs_kernel=steps * kernel_ns * 1e-9,
-            abs_limit=steps * limit_ns * 1e-9, steps=steps, runs=1,
+            abs_limit=steps * limit_ns * 1e-9,
+            abs_target=steps * (min(kernel_ns, limit_ns / TARGET_VS_ROOFLINE)
+                                if klass != OTHER else kernel_ns) * 1e-9,
+            steps=steps, runs=1,
             identification=r.identification_cpu, other=r.other_cpu,
         )  # fmt: skip
         name = r.model if r.model == r.family else f"{r.family} layouts"
@@ -409,29 +419,75 @@ def _mmss(seconds: float) -> str:
     return f"{int(seconds // 60)} min {seconds % 60:4.1f} s"
 
 
-def summarise(cells, classes, spread, cpu_pass_seconds, post_sweep, sweep_wall):
-    """The totals, as plain data."""
-    total = Priced()
-    for cell in cells.values():
+def speed_factor(groups) -> tuple[float, float, float, int]:
+    """How much more CPU per step the store's runs took than the kernels measured here.
+
+    Over the sample runs replayed episode for episode (``replayed``): stored learning CPU /
+    CPU measured here; (median, min, max, count); NaN when none was replayed.
+    """
+    factors = [
+        g.stored_cpu / (g.kernel_ns * g.sample_steps * 1e-9)
+        for gs in groups.values()
+        for g in gs
+        if g.replayed and g.sample_steps > 0 and g.stored_cpu > 0
+    ]
+    if not factors:
+        return float("nan"), float("nan"), float("nan"), 0
+    return statistics.median(factors), min(factors), max(factors), len(factors)
+
+
+#: The scenarios the summary prices: label, and per speed the learning CPU's key.
+SCENARIOS = (
+    ("kernels as they are", "current"),
+    (f"every kernel at {TARGET_VS_ROOFLINE} of its roofline, others as they are", "target"),
+    ("roofline entries at the roofline, others as they are", "roofline_only"),
+    ("every entry at its limit (others at the inlined floor)", "limit"),
+)
+
+
+def summarise(cells, classes, spread, cpu_pass_seconds, post_sweep, sweep_wall, factor):
+    """The totals, as plain data.
+
+    Two speeds: the sweep's (the store's CPU, each run × its group's ratio) and the one measured
+    here (steps × ns per step); the store's non-learning CPU and serial seconds are divided by
+    ``factor`` (:func:`speed_factor`) for the second, so both columns are one machine speed each.
+    """
+    total, roof, other = Priced(), Priced(), Priced()
+    for (_, algorithm), cell in cells.items():
         total.add(cell)
+        (other if classes[algorithm] == OTHER else roof).add(cell)
     non_learning = total.identification + total.other
     serial = post_sweep if post_sweep is not None else cpu_pass_seconds
-    roofline_part = Priced()
-    for (_, algorithm), cell in cells.items():
-        if classes[algorithm] != OTHER:
-            roofline_part.add(cell)
-    # The entries the roofline does not model at their stored CPU, the others at the limit.
-    others_at_current = roofline_part.scaled_limit + (
-        total.learning_stored - roofline_part.learning_stored
-    )
-    out = {
+    learning = {
+        "sweep": {
+            "current": total.learning_stored,
+            "target": roof.scaled_target + other.learning_stored,
+            "roofline_only": roof.scaled_limit + other.learning_stored,
+            "limit": total.scaled_limit,
+        },
+        "now": {
+            "current": total.abs_kernel,
+            "target": roof.abs_target + other.abs_kernel,
+            "roofline_only": roof.abs_limit + other.abs_kernel,
+            "limit": total.abs_limit,
+        },
+    }
+    scale = {"sweep": 1.0, "now": 1.0 / factor if np.isfinite(factor) else float("nan")}
+    walls = {
+        speed: {
+            name: wall(cpu, non_learning * scale[speed], serial * scale[speed])
+            for name, cpu in by_name.items()
+        }
+        for speed, by_name in learning.items()
+    }
+    return {
         "runs": total.runs,
         "steps": total.steps,
+        "learning_cpu": learning,
+        "wall": walls,
+        "speed_factor": factor,
         "learning_cpu_stored": total.learning_stored,
         "learning_cpu_limit_scaled": total.scaled_limit,
-        "learning_cpu_limit_scaled_others_at_current": others_at_current,
-        "learning_cpu_target_scaled": total.scaled_target,
-        "learning_cpu_kernel_abs": total.abs_kernel,
         "learning_cpu_limit_abs": total.abs_limit,
         "identification_cpu": total.identification,
         "other_cpu": total.other,
@@ -439,18 +495,10 @@ def summarise(cells, classes, spread, cpu_pass_seconds, post_sweep, sweep_wall):
         "cpu_pass_seconds": cpu_pass_seconds,
         "serial_seconds": serial,
         "layout_sampling_spread_cpu": spread,
-        "wall_current_scaled": wall(total.learning_stored, non_learning, serial),
-        "wall_limit_scaled": wall(total.scaled_limit, non_learning, serial),
-        "wall_limit_scaled_others_at_current": wall(others_at_current, non_learning, serial),
-        "wall_target_scaled": wall(total.scaled_target, non_learning, serial),
-        "wall_current_abs": wall(total.abs_kernel, non_learning, serial),
-        "wall_limit_abs": wall(total.abs_limit, non_learning, serial),
-        "wall_limit_learning_only_scaled": total.scaled_limit / CORES,
         "target_wall_seconds": TARGET_WALL_SECONDS,
         "sweep_wall_measured": sweep_wall,
         "post_sweep_seconds": post_sweep,
     }
-    return out
 
 
 def print_tables(cells, groups, classes, totals, show_rows):
@@ -497,28 +545,26 @@ def print_tables(cells, groups, classes, totals, show_rows):
         f"s); serial after the sweep {t['serial_seconds']:.0f} s "
         f"({'given' if t['post_sweep_seconds'] is not None else 'the CPU pass only'})"
     )
-    target = TARGET_VS_ROOFLINE
-    lines = [
-        ("kernels as they are (the store's CPU)", "learning_cpu_stored", "wall_current_scaled"),
-        (f"every kernel at {target} of its roofline (others as they are)",
-         "learning_cpu_target_scaled", "wall_target_scaled"),
-        ("roofline entries at the roofline, others as they are",
-         "learning_cpu_limit_scaled_others_at_current", "wall_limit_scaled_others_at_current"),
-        ("every entry at its limit (others at the inlined floor)", "learning_cpu_limit_scaled",
-         "wall_limit_scaled"),
-        ("absolute, measured now: kernels", "learning_cpu_kernel_abs", "wall_current_abs"),
-        ("absolute, measured now: every entry at its limit", "learning_cpu_limit_abs",
-         "wall_limit_abs"),
-    ]  # fmt: skip
     header = (
-        f"{'learning priced as':<62} {'learning CPU s':>14} {'wall on 2 cores':>16} "
-        f"{'vs 10 min':>9}"
+        f"{'learning priced as':<58} {'CPU s (sweep)':>13} {'wall (sweep)':>15} {'/10 min':>7} "
+        f"{'CPU s (now)':>11} {'wall (now)':>15} {'/10 min':>7}"
     )
     print(header)
     print("-" * len(header))
-    for label, cpu_key, wall_key in lines:
-        cpu, w = t[cpu_key], t[wall_key]
-        print(f"{label:<62} {cpu:>14.0f} {_mmss(w):>16} {w / TARGET_WALL_SECONDS:>8.2f}×")
+    for label, name in SCENARIOS:
+        sweep, now = t["wall"]["sweep"][name], t["wall"]["now"][name]
+        print(
+            f"{label:<58} {t['learning_cpu']['sweep'][name]:>13.0f} {_mmss(sweep):>15} "
+            f"{sweep / TARGET_WALL_SECONDS:>6.2f}× {t['learning_cpu']['now'][name]:>11.0f} "
+            f"{_mmss(now):>15} {now / TARGET_WALL_SECONDS:>6.2f}×"
+        )
+    f, lo, hi, n = t["speed"]
+    print(
+        f"sweep: the store's CPU, each run × its group's limit/kernel ratio measured here; now: "
+        f"steps × ns per step measured here, the store's non-learning and serial seconds / "
+        f"{f:.2f} (the store's runs took {f:.2f}× (range {lo:.2f}–{hi:.2f}) the CPU measured here "
+        f"for the very same episodes: median over {n} replayed sample runs)"
+    )
     if t["sweep_wall_measured"] is not None:
         run_wall = (t["learning_cpu_stored"] + t["non_learning_cpu"]) / CORES
         print(
@@ -585,8 +631,10 @@ def main(argv: list[str] | None = None) -> int:
         float(json.loads(cpu_pass_path.read_text()).get("seconds", 0.0))
         if cpu_pass_path.is_file() else 0.0
     )  # fmt: skip
+    speed = speed_factor(groups)
     totals = summarise(cells, classes, spread, cpu_pass_seconds, args.post_sweep_seconds,
-                       args.sweep_wall)  # fmt: skip
+                       args.sweep_wall, speed[0])  # fmt: skip
+    totals["speed"] = speed
     totals["addition_ns"] = add_ns
     totals["measured_in_seconds"] = time.perf_counter() - started
     print_tables(cells, groups, classes, totals, args.rows)

@@ -240,7 +240,7 @@ def test_sweep_limit_sums_are_the_runs_steps_and_cpu_priced_by_their_groups(
                              "--json", str(out)]) == 0  # fmt: skip
     assert _files(tiny_store) == before, "the benchmark wrote into the store"
     printed = capsys.readouterr().out
-    assert "every entry at its limit" in printed and "vs 10 min" in printed
+    assert "every entry at its limit" in printed and "/10 min" in printed
     result = json.loads(out.read_text())
     assert result["classes"] == {
         "sarsa_lambda": "sarsa_lambda", "sarsa_lambda+lam+0.0": "sarsa_lambda",
@@ -262,6 +262,7 @@ def test_sweep_limit_sums_are_the_runs_steps_and_cpu_priced_by_their_groups(
     # The hand computation: every stored run, priced by its own group or its layout family's.
     stored = limit = absolute = non_learning = 0.0
     runs = 0
+    factors = []
     for address, record in iter_records(tiny_store, layouts=None):
         key = (address.domain, address.algorithm)
         peer = groups.get(key) or groups[(layouts[0], address.algorithm)]
@@ -274,16 +275,28 @@ def test_sweep_limit_sums_are_the_runs_steps_and_cpu_priced_by_their_groups(
         absolute += steps * peer["limit_ns"] * 1e-9
         non_learning += t["run_cpu_seconds"] - t["learning_cpu_seconds"] + t["greedy_cpu_seconds"]
         runs += 1
+        if key in groups and groups[key]["replayed"] and address.run == 0:
+            measured = groups[key]["kernel_ns"] * groups[key]["sample_steps"] * 1e-9
+            factors.append(t["learning_cpu_seconds"] / measured)
     totals = result["totals"]
     assert totals["runs"] == runs == 20
     assert totals["learning_cpu_stored"] == pytest.approx(stored)
     assert totals["learning_cpu_limit_scaled"] == pytest.approx(limit)
     assert totals["learning_cpu_limit_abs"] == pytest.approx(absolute)
     assert totals["non_learning_cpu"] == pytest.approx(non_learning)
-    assert totals["wall_limit_scaled"] == pytest.approx(
+    assert totals["wall"]["sweep"]["limit"] == pytest.approx(
         (limit + non_learning) / 2 + totals["cpu_pass_seconds"]
     )
-    assert totals["wall_limit_scaled"] > 0
+    assert totals["wall"]["sweep"]["current"] == pytest.approx(
+        (stored + non_learning) / 2 + totals["cpu_pass_seconds"]
+    )
+    # At the speed measured here, the store's other seconds divided by its speed factor.
+    factor = float(np.median(factors))
+    assert len(factors) == 9 and totals["speed_factor"] == pytest.approx(factor)
+    assert totals["wall"]["now"]["limit"] == pytest.approx(
+        (absolute + non_learning / factor) / 2 + totals["cpu_pass_seconds"] / factor
+    )
+    assert totals["wall"]["sweep"]["limit"] > 0
 
 
 def test_sweep_limit_samples_layouts_evenly():
