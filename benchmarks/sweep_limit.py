@@ -49,8 +49,9 @@ kernel warm-up, the record) and its greedy evaluation; the CPU pass's seconds fr
 sweep. CPU the sweep spends outside its runs (model builds, worker start-up, scheduling) is not
 stored and not counted: the bound is a lower bound.
 
-Usage: ``python benchmarks/sweep_limit.py [--store DIR] [--layouts-per-family N] [--runs N]
-[--sweep-wall S] [--post-sweep-seconds S] [--json PATH] [--rows]``. Writes nothing but
+Usage: ``python benchmarks/sweep_limit.py [--store DIR | --spec FILE] [--layouts-per-family N]
+[--runs N] [--sweep-wall S] [--post-sweep-seconds S] [--json PATH] [--rows]``. ``--spec`` sweeps
+a (small) spec into a temporary directory first and times that sweep. Writes nothing but
 ``--json``.
 """
 
@@ -60,6 +61,7 @@ import argparse
 import json
 import statistics
 import sys
+import tempfile
 import time
 from collections import defaultdict
 from dataclasses import asdict, dataclass, field
@@ -588,9 +590,15 @@ def default_store() -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
         "--store", type=Path, help="a spec directory (default: results/<paper hash>)"
     )
+    source.add_argument(
+        "--spec", type=Path, metavar="FILE",
+        help="sweep this spec (e.g. experiments/quick.toml) into a temporary directory first, "
+        "on every core, and read that store (its sweep wall is measured)",
+    )  # fmt: skip
     parser.add_argument(
         "--layouts-per-family", type=int, default=3, metavar="N",
         help="pool layouts measured per family (default 3)",
@@ -610,7 +618,32 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write the numbers as JSON")
     parser.add_argument("--rows", action="store_true", help="also print every (domain, entry)")
     args = parser.parse_args(argv)
-    store = args.store or default_store()
+    if args.spec is not None:
+        with tempfile.TemporaryDirectory(prefix="sweep-limit-") as tmp:
+            return _sweep_and_analyse(args, Path(tmp))
+    return analyse(args, args.store or default_store())
+
+
+def _sweep_and_analyse(args: argparse.Namespace, tmp: Path) -> int:
+    """``--spec``: sweep the spec into ``tmp`` (no report, no CPU pass), then :func:`analyse`."""
+    from landmark_rl.errors import LandmarkRLError
+    from landmark_rl.experiments.runner import run_sweep
+    from landmark_rl.experiments.spec import load_spec
+
+    try:
+        spec = load_spec(args.spec)
+    except LandmarkRLError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    started = time.perf_counter()
+    run_sweep(spec, tmp, progress=False)
+    if args.sweep_wall is None:
+        args.sweep_wall = time.perf_counter() - started
+    return analyse(args, tmp / spec.spec_hash)
+
+
+def analyse(args: argparse.Namespace, store: Path) -> int:
+    """Read ``store``, measure its groups, print the tables (and write ``--json``)."""
     if not (store / "manifest.json").is_file():
         print(f"error: {store}: no manifest.json; expected a spec directory (--store DIR)",
               file=sys.stderr)  # fmt: skip

@@ -305,3 +305,22 @@ def test_sweep_limit_samples_layouts_evenly():
     assert sweep_limit.sample_layouts(list("edcba"), 3) == ["a", "c", "e"]
     assert sweep_limit.sample_layouts(list("ba"), 1) == ["a"]
     assert sweep_limit.sample_layouts(list("ba"), 5) == ["a", "b"]
+
+
+def test_sweep_limit_sweeps_a_spec_into_a_temporary_directory_it_removes(
+    tmp_path, monkeypatch, capsys
+):
+    import sweep_limit
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_SPEC)
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(temporary))
+    before = sorted(p for p in BENCHMARKS.rglob("*") if "__pycache__" not in p.parts)
+    assert sweep_limit.main(["--spec", str(spec), "--layouts-per-family", "1"]) == 0
+    printed = capsys.readouterr().out
+    assert "20 runs" in printed and "measured sweep wall" in printed
+    assert list(temporary.iterdir()) == []
+    after = sorted(p for p in BENCHMARKS.rglob("*") if "__pycache__" not in p.parts)
+    assert after == before, "the benchmark wrote into the checkout"
