@@ -30,7 +30,7 @@ of them (evenly spread over the family's sorted names) are measured, and every o
 the family takes the family's mean ratio per entry; the spread of that ratio over the sampled
 layouts is printed as the sampling error.
 
-Every scenario (the kernels as they are; each at 0.6 of its roofline, the issue's target, the
+Every scenario (the kernels as they are; each at 0.6 of its roofline, their target, the
 entries the roofline does not model as they are; the roofline entries at the roofline, the others
 as they are; every entry at its limit) is priced at two machine speeds:
 
@@ -73,9 +73,9 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE))
 
-#: The issue's target: the full reproduction's wall time on the idle 2-core machine.
+#: The target for the full reproduction's wall time on the idle 2-core machine.
 TARGET_WALL_SECONDS = 600.0
-#: The issue's target share of the roofline for every kernel.
+#: The target share of its roofline for every kernel (as in benchmarks/run.py).
 TARGET_VS_ROOFLINE = 0.6
 CORES = 2
 #: The classes the roofline models (one trace rule on one model each).
@@ -156,14 +156,22 @@ def _oracle_steps(data) -> int:
 def read_store(spec_dir: Path, keep_runs: set[int]):
     """(spec, rows, samples): samples maps (model, algorithm, run) of the runs in ``keep_runs``
     to (final landmarks, stored steps per episode, stored learning CPU)."""
+    from landmark_rl.continuous.target import is_domain_name
     from landmark_rl.domains.layout_pools import base_domain
+    from landmark_rl.errors import LandmarkRLError
     from landmark_rl.experiments.spec import load_spec
     from landmark_rl.experiments.store import iter_records, read_manifest
 
     manifest = read_manifest(spec_dir)
     spec = load_spec(spec_dir / "spec.toml")
     if spec.spec_hash != manifest["spec_hash"]:
-        raise SystemExit(f"error: {spec_dir}/spec.toml does not hash to {manifest['spec_hash']}")
+        raise LandmarkRLError(f"{spec_dir}/spec.toml does not hash to {manifest['spec_hash']}")
+    continuous = [d for d in spec.domains if is_domain_name(d)]
+    if continuous:
+        raise LandmarkRLError(
+            f"{spec_dir}: continuous domains ({', '.join(continuous)}) have no roofline; expected "
+            "a store of finite models"
+        )
     rows, samples = [], {}
     for address, record in iter_records(spec_dir, layouts=None):
         data, timing = record.data, record.timing
@@ -618,23 +626,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, metavar="PATH", help="also write the numbers as JSON")
     parser.add_argument("--rows", action="store_true", help="also print every (domain, entry)")
     args = parser.parse_args(argv)
-    if args.spec is not None:
-        with tempfile.TemporaryDirectory(prefix="sweep-limit-") as tmp:
-            return _sweep_and_analyse(args, Path(tmp))
-    return analyse(args, args.store or default_store())
+    from landmark_rl.errors import LandmarkRLError
+
+    try:
+        if args.spec is not None:
+            with tempfile.TemporaryDirectory(prefix="sweep-limit-") as tmp:
+                return _sweep_and_analyse(args, Path(tmp))
+        return analyse(args, args.store or default_store())
+    except LandmarkRLError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
 
 
 def _sweep_and_analyse(args: argparse.Namespace, tmp: Path) -> int:
     """``--spec``: sweep the spec into ``tmp`` (no report, no CPU pass), then :func:`analyse`."""
-    from landmark_rl.errors import LandmarkRLError
     from landmark_rl.experiments.runner import run_sweep
     from landmark_rl.experiments.spec import load_spec
 
-    try:
-        spec = load_spec(args.spec)
-    except LandmarkRLError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    spec = load_spec(args.spec)
     started = time.perf_counter()
     run_sweep(spec, tmp, progress=False)
     if args.sweep_wall is None:

@@ -324,3 +324,11 @@ def test_sweep_limit_sweeps_a_spec_into_a_temporary_directory_it_removes(
     assert list(temporary.iterdir()) == []
     after = sorted(p for p in BENCHMARKS.rglob("*") if "__pycache__" not in p.parts)
     assert after == before, "the benchmark wrote into the checkout"
+
+
+def test_sweep_limit_refuses_a_directory_that_is_no_store_in_one_line(tmp_path, capsys):
+    import sweep_limit
+
+    assert sweep_limit.main(["--store", str(tmp_path)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("error: ") and "manifest.json" in line
