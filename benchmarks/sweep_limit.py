@@ -580,7 +580,8 @@ def print_tables(cells, groups, classes, totals, show_rows):
         print(
             f"measured sweep wall {_mmss(t['sweep_wall_measured'])}; the runs' stored CPU / 2 = "
             f"{_mmss(run_wall)}: {t['sweep_wall_measured'] - run_wall:.0f} s of the sweep's wall "
-            "are outside the stored runs (model builds, worker start-up, scheduling, idle tail)"
+            "are outside the stored runs (model builds, worker start-up, scheduling, the idle "
+            "tail; on a loaded machine also the time the workers waited for a core)"
         )
     print(
         f"layout extrapolation: ± {t['layout_sampling_spread_cpu']:.0f} CPU s of the learning at "
