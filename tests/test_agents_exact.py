@@ -76,9 +76,7 @@ def test_without_a_kernel_name_run_episodes_runs_the_chosen_kernel(monkeypatch, 
     import landmark_rl.agents.kernels as kernels
 
     params = LearningParams(max_steps=50, lam=lam)
-    expected = (
-        ONE_STEP_TRACE_KERNEL if (rule == RULES[0] and lam == 0.0) else DEFAULT_KERNEL[rule]
-    )
+    expected = ONE_STEP_TRACE_KERNEL if (rule == RULES[0] and lam == 0.0) else DEFAULT_KERNEL[rule]
     assert chosen_kernel(rule, params.gamma, lam) == expected
     called = []
     chosen = KERNELS[expected]
