@@ -84,6 +84,59 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
+class StandardOutputError(OSError):
+    """Writing to standard output failed (a full disk or device behind ``> file``)."""
+
+
+class _GuardedStdout:
+    """Standard output whose failed writes raise :class:`StandardOutputError`.
+
+    An ``OSError`` from ``print`` carries no file name, so without this a full disk behind
+    ``> out.json`` would read as ``error: No space left on device``, not naming what was being
+    written. The first failure is kept in ``failure``: argparse swallows errors of its own
+    writes (``--help``, ``--version``). A vanished reader (``BrokenPipeError``) passes through
+    unchanged: it is not an error.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+        self.failure: OSError | None = None
+
+    def _failed(self, error: OSError) -> StandardOutputError:
+        self.failure = self.failure or error
+        return StandardOutputError(error.errno, error.strerror)
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            raise
+        except OSError as error:
+            raise self._failed(error) from error
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as error:
+            raise self._failed(error) from error
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._stream, name)
+
+
+def _report_stdout_failure(error: OSError) -> int:
+    if isinstance(error, BrokenPipeError):
+        _silence_stdout()
+        return 0
+    # What could not be written stays in the buffer: drop it, or the interpreter's flush at exit
+    # fails again with a traceback.
+    _silence_stdout()
+    print(f"error: cannot write to standard output: {error.strerror or error}", file=sys.stderr)
+    return EXIT_OS_ERROR
+
+
 def _reopen_closed_streams() -> None:
     # Started with stdout or stderr closed (``>&-``), Python sets them to None: print() would
     # raise AttributeError. Output to a closed stream is discarded, as a shell's would be.
@@ -95,6 +148,16 @@ def _reopen_closed_streams() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _reopen_closed_streams()
+    real_stdout = sys.stdout
+    guarded = _GuardedStdout(real_stdout)
+    sys.stdout = guarded  # type: ignore[assignment]
+    try:
+        return _parse_and_run(argv, guarded)
+    finally:
+        sys.stdout = real_stdout
+
+
+def _parse_and_run(argv: list[str] | None, stdout: _GuardedStdout) -> int:
     try:
         # Building the parser imports every command's module (numba, scipy): a Ctrl-C this
         # early is an interruption like any other, not a traceback.
@@ -103,6 +166,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except SystemExit as done:
+        if done.code in (0, None):  # --help or --version: was it written?
+            try:
+                stdout.flush()
+            except OSError:
+                pass
+            if stdout.failure is not None:
+                return _report_stdout_failure(stdout.failure)
+        raise
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, terminate)
@@ -159,6 +231,8 @@ def _run_handler(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return interrupt_status() if interrupted_by else EXIT_INTERRUPTED
+    except StandardOutputError as error:
+        return _report_stdout_failure(error)
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
         print(f"error: {where}{error.strerror or error}", file=sys.stderr)

@@ -280,7 +280,9 @@ class _Parser:
         if kind in self.counts:
             raise self.fail_at(k, f"'{keyword}:' is declared twice")
         tok = self.peek()
-        if tok is not None and _INT_RE.fullmatch(tok) and self.at_statement(self.pos + 1):
+        # A name never starts with a digit, so a leading integer is the count; whatever follows
+        # it must be the next statement (the main loop says so, at that token).
+        if tok is not None and _INT_RE.fullmatch(tok):
             count = int(tok) if len(tok) <= MAX_INT_DIGITS else MAX_COUNT + 1
             if count < 1:
                 raise self.fail_at(self.pos, f"'{keyword}:' needs at least 1, got {tok}")
@@ -546,7 +548,39 @@ class _Parser:
         if fix.any():
             P[fix] /= sums[fix][:, None]
 
+    def ended_early(self) -> PomdpFileError:
+        """The error for a file that ends before its first ``T:``, ``O:`` or ``R:`` statement:
+        cut short inside or right after its header (a truncated download, say)."""
+        if self.n == 0:
+            return self.fail_at(
+                0,
+                "the file has no statements: expected a .POMDP header ('discount:', 'states:', "
+                "'actions:', 'observations:'), then 'T:' and 'O:' specifications",
+            )
+        missing = [
+            f"'{keyword}:'"
+            for keyword, known in (
+                ("discount", self.discount is not None),
+                ("states", "state" in self.counts),
+                ("actions", "action" in self.counts),
+                ("observations", "observation" in self.counts),
+            )
+            if not known
+        ]
+        if not missing:
+            return self.fail_at(
+                self.n, "the file ends after its header: expected 'T:' and 'O:' specifications next"
+            )
+        message = f"the file ends inside its header: expected {missing[0]} next"
+        if len(missing) > 1:
+            message += f" (also missing: {', '.join(missing[1:])})"
+        if missing == ["'observations:'"]:
+            message += " (MDP files, without observations, are not supported)"
+        return self.fail_at(self.n, message)
+
     def arrays(self) -> dict[str, Any]:
+        if not self.have_arrays:
+            raise self.ended_early()
         if self.discount is None:
             raise self.fail_at(self.n, "the file has no 'discount:'")
         for kind, decl in (("state", "states"), ("action", "actions")):
