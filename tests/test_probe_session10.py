@@ -144,3 +144,125 @@ def test_the_cli_names_the_truncated_file_and_line(tmp_path, capsys):
     assert "expected 'actions:' next" in err[-1]
     with pytest.raises(PomdpFileError, match="ends inside its header"):
         read_pomdp(path)
+
+
+# ------------------------------------------------------------------------------- CLI papercuts
+def _error(capsys, argv: list[str], status: int = 2) -> str:
+    assert main(argv) == status
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert err and err[-1].startswith("error: ") and "Traceback" not in "\n".join(err), err
+    return err[-1]
+
+
+def test_run_refuses_an_evaluate_count_over_the_cap_before_learning(capsys, monkeypatch):
+    import landmark_rl.cli.run as run_module
+
+    def never(*args, **kwargs):
+        raise AssertionError("learned before refusing --evaluate")
+
+    monkeypatch.setattr(run_module, "learn", never)
+    line = _error(capsys, ["run", "zigzag", "--episodes", "2", "--evaluate", "99999999999"])
+    assert "--evaluate is 99999999999, more than the cap" in line
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"), [("--episodes", "99999999999"), ("--max-steps", "99999999999")]
+)
+def test_evaluate_names_the_flag_over_its_cap(tmp_path, capsys, flag, value):
+    saved = tmp_path / "r.npz"
+    assert main(["run", "zigzag", "--episodes", "2", "--save", str(saved)]) == 0
+    capsys.readouterr()
+    assert f"{flag} is {value}, more than the cap" in _error(
+        capsys, ["evaluate", str(saved), flag, value]
+    )
+
+
+def test_an_unknown_flag_after_a_command_points_at_that_commands_help(capsys):
+    with pytest.raises(SystemExit) as caught:
+        main(["domains", "--bogus"])
+    assert caught.value.code == 2
+    line = capsys.readouterr().err.strip()
+    assert line == (
+        "error: landmark-rl domains: unrecognized arguments: --bogus "
+        "(see landmark-rl domains --help)"
+    )
+
+
+def test_generate_lists_every_kind_for_an_unknown_one(capsys):
+    line = _error(capsys, ["generate", "--kind", "nosuch"])
+    assert "room_lattice" in line and "rooms_row" in line
+
+
+def test_generate_out_must_end_in_map(tmp_path, capsys):
+    out = tmp_path / "layout.txt"
+    line = _error(capsys, ["generate", "--kind", "rooms_row", "--out", str(out)])
+    assert "expected a path ending in .map" in line and not out.exists()
+    upper = tmp_path / "layout.MAP"
+    assert main(["generate", "--kind", "rooms_row", "--out", str(upper)]) == 0
+    assert main(["run", str(upper), "--episodes", "1"]) == 0
+
+
+def test_export_refuses_a_map_path(tmp_path, capsys):
+    out = tmp_path / "zigzag.map"
+    line = _error(capsys, ["export", "zigzag", str(out)])
+    assert "expected a path ending in .POMDP" in line and not out.exists()
+
+
+def test_a_directory_as_target_says_so(tmp_path, capsys):
+    line = _error(capsys, ["landmarks", str(tmp_path)])
+    assert f"TARGET {tmp_path}: is a directory" in line
+
+
+def test_a_map_under_another_suffix_says_how_it_was_read(tmp_path, capsys):
+    notes = tmp_path / "layout.txt"
+    assert main(["generate", "--kind", "rooms_row"]) == 0
+    notes.write_text(capsys.readouterr().out)
+    line = _error(capsys, ["run", str(notes), "--episodes", "1"])
+    assert line.startswith(f"error: {notes}:1:1:") and "a map file must end in .map" in line
+
+
+# ------------------------------------------------------------------------- map and file text
+GRID = "#######\n#S..#G#\n#...D.#\n#######\n"
+
+
+def test_a_byte_order_mark_is_ignored_in_maps_and_pomdp_files(tmp_path):
+    from landmark_rl.domains import load_map
+
+    plain = tmp_path / "plain.map"
+    plain.write_text("map:\n" + GRID)
+    marked = tmp_path / "marked.map"
+    marked.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    assert load_map(marked).n_states == load_map(plain).n_states
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_rooms.POMDP").read_text()
+    assert parse_pomdp("\ufeff" + text).n_states == parse_pomdp(text).n_states
+
+
+def test_empty_lines_after_map_are_skipped():
+    from landmark_rl.domains.mapfile import parse_map
+
+    assert parse_map("map:\n\n\n" + GRID + "\n\n").shape == parse_map("map:\n" + GRID).shape
+
+
+@pytest.mark.parametrize(
+    ("inserted", "message"),
+    [
+        ("", ":3:1: an empty line inside the grid"),
+        ("; note", ":3:1: a ';' comment inside the grid"),
+    ],
+)
+def test_a_blank_or_comment_line_inside_the_grid_is_named(inserted, message):
+    from landmark_rl.domains.mapfile import MapError, parse_map
+
+    rows = GRID.splitlines()
+    text = "map:\n" + "\n".join([*rows[:1], inserted, *rows[1:]]) + "\n"
+    with pytest.raises(MapError) as caught:
+        parse_map(text, source="m.map")
+    assert str(caught.value).startswith("m.map" + message), caught.value
+
+
+def test_trailing_spaces_on_the_border_are_named():
+    from landmark_rl.domains.mapfile import MapError, parse_map
+
+    text = "map:\n" + "".join(row + " \n" for row in GRID.splitlines())
+    with pytest.raises(MapError, match="a trailing space is a free cell"):
+        parse_map(text, source="m.map")

@@ -25,7 +25,7 @@ from landmark_rl import domains
 from landmark_rl.domains import gym_tabular
 from landmark_rl.domains.generator import KINDS as GENERATOR_KINDS
 from landmark_rl.domains.generator import generate
-from landmark_rl.errors import LandmarkRLError
+from landmark_rl.errors import LandmarkRLError, PomdpFileError
 from landmark_rl.files import is_safe_name
 from landmark_rl.io.reader import read_pomdp
 from landmark_rl.model import FinitePOMDP
@@ -193,7 +193,21 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
     if Path(target).suffix.lower() == MAP_SUFFIX:
         return domains.load_map(target)
     if is_pomdp_path(target):
-        return read_pomdp(target, **dict(pomdp_options or {}))
+        try:
+            return read_pomdp(target, **dict(pomdp_options or {}))
+        except PomdpFileError as error:
+            if Path(target).suffix.lower() == ".pomdp":
+                raise
+            # A map saved as notes.txt fails here with a line about POMDP statements.
+            raise PomdpFileError(
+                f"{error} (read as a .POMDP file: a map file must end in {MAP_SUFFIX})"
+            ) from None
+    if Path(target).is_dir():
+        raise LandmarkRLError(
+            f"TARGET {target}: is a directory; expected a domain name "
+            f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
+            "gym:<id> or minigrid:<env-id>"
+        )
     raise LandmarkRLError(
         f"unknown domain {target!r}; expected one of {', '.join(domains.DOMAIN_NAMES)}, "
         + ", ".join(TARGET_FORMS)

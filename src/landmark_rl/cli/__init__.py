@@ -72,6 +72,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _parse_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """``parser.parse_args(argv)``, but an unknown flag after a command is reported by that
+    command's parser (``landmark-rl run: unrecognized arguments: ...``, pointing at its
+    ``--help``), not by the top-level one, whose help does not list the command's flags."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        commands = next(
+            (a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {}
+        )
+        owner = commands.get(str(getattr(args, "command", "")), parser)
+        owner.error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
 def _silence_stdout() -> None:
     # The reader of our stdout went away (``| head``): further writes, including the interpreter's
     # flush at exit, must not raise again.
@@ -150,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     _reopen_closed_streams()
     real_stdout = sys.stdout
     guarded = _GuardedStdout(real_stdout)
-    sys.stdout = guarded  # type: ignore[assignment]
+    sys.stdout = guarded
     try:
         return _parse_and_run(argv, guarded)
     finally:
@@ -162,7 +176,7 @@ def _parse_and_run(argv: list[str] | None, stdout: _GuardedStdout) -> int:
         # Building the parser imports every command's module (numba, scipy): a Ctrl-C this
         # early is an interruption like any other, not a traceback.
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = _parse_args(parser, argv)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

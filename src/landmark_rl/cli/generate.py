@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -26,6 +27,7 @@ from landmark_rl.domains.generator import (
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import atomic_open, check_output_file
+from landmark_rl.targets import MAP_SUFFIX
 
 #: The scalable kind: a ``--rooms`` × ``--rooms`` lattice of square rooms.
 LATTICE_KIND = "room_lattice"
@@ -72,7 +74,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--out",
         metavar="PATH",
         type=nonempty,
-        help="write the map here, creating missing directories as every command's output does "
+        help="write the map here (a path ending in .map), creating missing directories "
         "(default: print it)",
     )
     parser.add_argument(
@@ -90,6 +92,10 @@ def run(args: argparse.Namespace) -> int:
             stacklevel=1,
         )
         args.kind = LATTICE_KIND
+    if args.kind != LATTICE_KIND and args.kind not in KINDS:
+        raise LandmarkRLError(
+            f"generate: --kind {args.kind!r}: expected one of {', '.join(KINDS)} or {LATTICE_KIND}"
+        )
     if args.kind != LATTICE_KIND:
         for flag, value in (("--rooms", args.rooms), ("--room-size", args.room_size)):
             if value is not None:
@@ -98,6 +104,12 @@ def run(args: argparse.Namespace) -> int:
                 )
     if args.out:
         check_output_file(args.out, "--out")
+        if Path(args.out).suffix.lower() != MAP_SUFFIX:
+            # Every command reads a file that does not end in .map as a .POMDP file.
+            raise LandmarkRLError(
+                f"--out {args.out}: expected a path ending in {MAP_SUFFIX} (landmark-rl reads any "
+                "other file as a .POMDP file); not written"
+            )
     if args.rooms is None:
         args.rooms = DEFAULT_ROOMS
     if args.room_size is None:

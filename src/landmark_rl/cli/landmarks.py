@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from landmark_rl.cli.options import TARGET_HELP, add_pomdp_arguments, load_target, nonempty
+from landmark_rl.errors import LandmarkRLError
 from landmark_rl.io import write_pomdp
 from landmark_rl.model import FinitePOMDP
+from landmark_rl.targets import MAP_SUFFIX
 
 
 def landmark_listing(model: FinitePOMDP) -> dict:
@@ -64,6 +67,11 @@ def _export(args: argparse.Namespace) -> int:
     from landmark_rl.files import check_output_file
 
     check_output_file(args.path, "PATH")
+    if Path(args.path).suffix.lower() == MAP_SUFFIX:
+        raise LandmarkRLError(
+            f"PATH {args.path}: export writes a .POMDP file, and a path ending in {MAP_SUFFIX} is "
+            "read as a map file; expected a path ending in .POMDP; not written"
+        )
     model = load_target(args.target, args)
     path = write_pomdp(model, args.path)
     print(

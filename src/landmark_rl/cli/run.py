@@ -26,6 +26,7 @@ from landmark_rl.agents.params import (
     BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     EPSILON_SCHEDULES,
+    MAX_EPISODES,
     MEMORY_SPLITS,
     LearningParams,
     check_algorithm,
@@ -186,8 +187,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--curve-out",
         metavar="PREFIX",
         type=nonempty,
-        help="write the learning curve to PREFIX.csv, PREFIX.png (a directory: curve.csv and "
-        "curve.png inside it)",
+        help="write the learning curve to PREFIX.csv, PREFIX.png and PREFIX.svg (a directory: "
+        "curve.csv, curve.png and curve.svg inside it; the directory must exist)",
     )
     parser.add_argument(
         "--seeds",
@@ -221,6 +222,14 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
         check_pomdp_options_apply(target, args)
         return make_gym_env(target)
     return load_target(target, args)
+
+
+def check_evaluate(episodes: int) -> None:
+    """Refuse a bad ``--evaluate`` before learning, not after a run it would then waste."""
+    if episodes < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {episodes}")
+    if episodes > MAX_EPISODES:
+        raise LandmarkRLError(f"--evaluate is {episodes}, more than the cap {MAX_EPISODES}")
 
 
 def _landmark_list(text: str | None) -> list[int | str] | None:
@@ -387,8 +396,7 @@ def run(args: argparse.Namespace) -> int:
     check_run_options(args)
     check_learning_options_apply(args)
     params = learning_params(args)
-    if args.evaluate < 0:
-        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    check_evaluate(args.evaluate)
     if args.save:
         check_output_file(args.save, "--save")
     target = load_run_target(args.target, args)
@@ -495,8 +503,7 @@ def run_seeds(args: argparse.Namespace) -> int:
         check_run_options(one)
         check_learning_options_apply(one)
         options[algorithm] = (one, learning_params(one))
-    if args.evaluate < 0:
-        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    check_evaluate(args.evaluate)
     target = load_run_target(args.target, args)
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     if isinstance(target, FinitePOMDP):

@@ -26,8 +26,9 @@ Header. Lines before the grid are blank, ``;`` comments or ``key: value`` pairs.
 * ``map:`` (no value) — ends the header. Optional: without it the grid begins at the first line
   that is not blank, a comment or a ``key: value`` line.
 
-Grid. Every row has the same length (spaces count: a space is a free cell). Trailing blank lines
-are ignored. Characters:
+Grid. Every row has the same length (spaces count: a space is a free cell). Empty lines right
+after ``map:`` and trailing blank lines are ignored, and so is a byte-order mark at the start of
+the file. Characters:
 
 * ``#`` wall; ``.`` or space: free cell;
 * ``D`` doorway — a free cell that marks a doorway (the sensor sees through it);
@@ -170,6 +171,8 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     """
     # Lines end at "\n" (or "\r\n") only: str.splitlines would also split at a form feed,
     # U+2028 and others, which would shift every line number and could start a grid row.
+    # Editors on Windows may open the file with a byte-order mark: not a grid or header character.
+    text = text.removeprefix("\ufeff")
     lines = [line.removesuffix("\r") for line in text.split("\n")]
     if lines and lines[-1] == "":  # the final newline ends the last line, it starts none
         lines.pop()
@@ -189,6 +192,8 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
             if value:
                 raise MapError(f"{source}:{i + 1}:{value_column}: 'map:' takes no value")
             first_grid_line = i + 1
+            while first_grid_line < len(lines) and lines[first_grid_line] == "":
+                first_grid_line += 1  # empty lines between 'map:' and the grid are no rows
             break
         if key not in ("name", "rewards", "start", "discount"):
             raise MapError(
@@ -218,6 +223,12 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     for r, row in enumerate(grid_lines):
         if len(row) != width:
             col = min(len(row), width)
+            if row.strip() == "" or row.lstrip().startswith(";"):
+                what = "an empty line" if row.strip() == "" else "a ';' comment"
+                raise MapError(
+                    f"{where(r, 0)}: {what} inside the grid; expected a row of {width} "
+                    "characters like the first (comments and blank lines belong in the header)"
+                )
             raise MapError(
                 f"{where(r, col)}: row has {len(row)} characters, expected {width} like the first "
                 "row (every row must have the same length; spaces count)"
@@ -237,9 +248,10 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     open_border = border & (grid != ord(WALL))
     if open_border.any():
         r, c = (int(v) for v in np.unravel_index(int(np.argmax(open_border)), grid.shape))
+        trailing = grid_lines[r][c:].strip() == "" and c > 0  # an editor's trailing spaces
         raise MapError(
             f"{where(r, c)}: free cell on the map's border; expected '#' (the map must be "
-            "enclosed by walls)"
+            "enclosed by walls" + ("; a trailing space is a free cell)" if trailing else ")")
         )
 
     n_free = int(np.count_nonzero(grid != ord(WALL)))

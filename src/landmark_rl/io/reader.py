@@ -830,6 +830,8 @@ def parse_pomdp(
     tolerance = float(tolerance)
     if not 0.0 <= tolerance < 1.0:  # NaN fails too: it would switch the row-sum check off
         raise PomdpFileError(f"{source}: tolerance {tolerance!r} must be a number in [0, 1)")
+    # A byte-order mark (some Windows editors write one) is no token; pomdp-solve's files have none.
+    text = text.removeprefix("\ufeff")
     pragmas = _pragmas(text, source)
     parser = _Parser(text, source, tolerance)
     parser.parse()
