@@ -266,3 +266,45 @@ def test_trailing_spaces_on_the_border_are_named():
     text = "map:\n" + "".join(row + " \n" for row in GRID.splitlines())
     with pytest.raises(MapError, match="a trailing space is a free cell"):
         parse_map(text, source="m.map")
+
+
+# --------------------------------------------------------------------------------- Python API
+EXAMPLE_MAP = Path(__file__).resolve().parents[1] / "examples" / "two_rooms.map"
+
+
+def test_learn_takes_a_pathlib_path():
+    import landmark_rl as lrl
+
+    by_path = lrl.learn(EXAMPLE_MAP, algorithm="sarsa_lambda", episodes=3, seed=0)
+    by_text = lrl.learn(str(EXAMPLE_MAP), algorithm="sarsa_lambda", episodes=3, seed=0)
+    assert by_path.domain == by_text.domain == "two_rooms"
+    assert by_path.steps.tolist() == by_text.steps.tolist()
+
+
+def test_a_result_learned_on_a_file_evaluates_after_save_and_load(tmp_path, monkeypatch):
+    import landmark_rl as lrl
+
+    result = lrl.learn(str(EXAMPLE_MAP), algorithm="sarsa_lambda", episodes=20, seed=0)
+    assert result.target == str(EXAMPLE_MAP.resolve())
+    saved = result.save(tmp_path / "r.npz")
+    monkeypatch.chdir(tmp_path)  # found from any working directory
+    greedy = lrl.load_result(saved).evaluate(episodes=2, seed=0)
+    assert greedy.mean_steps == result.evaluate(episodes=2, seed=0).mean_steps
+
+
+def test_a_result_of_a_model_object_says_to_give_the_target(tmp_path):
+    import landmark_rl as lrl
+    from landmark_rl.errors import LandmarkRLError
+
+    model = lrl.domains.load_map(EXAMPLE_MAP)
+    saved = lrl.learn(model, algorithm="sarsa_lambda", episodes=3).save(tmp_path / "m.npz")
+    with pytest.raises(LandmarkRLError, match=r"give the target to evaluate on"):
+        lrl.load_result(saved).evaluate(episodes=1)
+    assert lrl.load_result(saved, target=model).evaluate(episodes=1).episodes == 1
+
+
+def test_an_empty_curve_csv_says_it_is_empty(tmp_path, capsys):
+    empty = tmp_path / "curve.csv"
+    empty.write_text("")
+    line = _error(capsys, ["compare", str(empty)])
+    assert line.endswith("got an empty file") and "None" not in line

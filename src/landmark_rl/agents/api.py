@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import os
 import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping
@@ -461,9 +462,8 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
             model = _evaluation_model(result.target, meta.get("target_options"))
         except LandmarkRLError as error:
             # The fields load all the same; evaluate() says why it cannot run.
-            reason = f"{path}: {error}"
-            if Path(result.target).suffix.lower() in (".map", ".pomdp"):  # moved or deleted
-                reason += "; give the target to evaluate on (--target, or target=)"
+            # A file moved or deleted, or a model's name recorded for a run on a model object.
+            reason = f"{path}: {error}; give the target to evaluate on (--target, or target=)"
             return dataclasses.replace(result, evaluator=_refusal(reason))
     elif target is None:
         return result
@@ -578,10 +578,23 @@ def _make_rng(seed: Any) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
+def recorded_target(target: str) -> str:
+    """The TARGET a saved result records: a map or ``.POMDP`` file by its absolute path, so that
+    :func:`load_result` finds it from any working directory; any other TARGET as written."""
+    path = Path(target)
+    if target not in DOMAIN_NAMES and path.suffix.lower() in (".map", ".pomdp") and path.is_file():
+        return str(path.resolve())
+    return target
+
+
 def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
     """(model, env, name) for a target; exactly one of model and env is set."""
     if isinstance(target, FinitePOMDP):
         return target, None, target.name
+    if isinstance(target, os.PathLike):
+        target = os.fspath(target)  # a pathlib.Path to a .map or .POMDP file
+        if not isinstance(target, str):
+            raise LandmarkRLError(f"target: expected a text path, got bytes {target!r}")
     if isinstance(target, str) and is_domain_name(target):
         # A spec's name of a continuous target (gym_<id>+...): the same target, that name kept.
         resolved = make_gym_env(target_of_domain(target))
@@ -615,8 +628,8 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         name = spec.id if spec is not None else type(target.unwrapped).__name__
         return None, target, name
     raise LandmarkRLError(
-        "target: expected a FinitePOMDP, a domain name or a gymnasium.Env with Discrete spaces, "
-        f"got {type(target).__name__}"
+        "target: expected a FinitePOMDP, a domain name, a path to a .map or .POMDP file, a "
+        f"'gym:<id>' string or a gymnasium.Env with Discrete spaces, got {type(target).__name__}"
     )
 
 
@@ -781,8 +794,9 @@ def learn(
     """Learn on a target and return the learning curve, Q table and landmarks.
 
     Args:
-        target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path to a
-            ``.map`` file (``landmark_rl.domains.load_map``) or a ``.POMDP`` file
+        target: a FinitePOMDP, a domain name (``landmark_rl.domains.load_domain``), a path (a
+            str or ``pathlib.Path``) to a ``.map`` file (``landmark_rl.domains.load_map``) or a
+            ``.POMDP`` file
             (``landmark_rl.io.read_pomdp`` with its defaults), ``gym:<id>`` (``gymnasium.make``)
             or a ``gymnasium.Env`` with Discrete observation and action spaces; a Box
             observation space discretised (``gym:<id>?observe=...&bins=...``, a
@@ -820,6 +834,11 @@ def learn(
             f"{', '.join(DISCOVERY_ALGORITHMS)} and the online learners beyond trace cutting"
         )
     model, env, name = _resolve_target(target)
+    if isinstance(target, os.PathLike):
+        target = os.fspath(target)
+    # A TARGET string is kept, so that save() and load_result() can rebuild the model to
+    # evaluate on (a file by its absolute path); a model or env object has none.
+    target_text = recorded_target(target) if isinstance(target, str) else None
     if env is not None and _needs_model(algorithm, params) and is_tabular_env(env):
         # A tabular env (toy_text) carries its whole model: the learners that need one run on
         # the compiled model (domains.gym_tabular); the others keep playing the live env.
@@ -917,6 +936,7 @@ def learn(
         learning_cpu_seconds=cpu,
         success=success,
         success_rule=success_rule,
+        target=target_text,
         **extra,
     )
 

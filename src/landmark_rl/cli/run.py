@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.agents import jit_cache, learn
-from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
+from landmark_rl.agents.api import GYM_PREFIX, make_gym_env, recorded_target
 from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, beyond_config
 from landmark_rl.agents.params import (
     ALGORITHMS,
@@ -53,7 +53,6 @@ from landmark_rl.files import (
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
-from landmark_rl.paper import DOMAIN_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -561,15 +560,6 @@ def run_seeds(args: argparse.Namespace) -> int:
     else:
         print_seed_summary(args.target, seeds, aggregate, comparisons, preset=args.discovery_preset)
     return 0
-
-
-def recorded_target(target: str) -> str:
-    """The TARGET ``--save`` records: a map or ``.POMDP`` file by its absolute path, so that
-    ``evaluate`` finds it from any working directory; any other TARGET as written."""
-    path = Path(target)
-    if target not in DOMAIN_NAMES and path.suffix.lower() in (".map", ".pomdp") and path.is_file():
-        return str(path.resolve())
-    return target
 
 
 def seeds_text(seeds: list[int]) -> str:

@@ -106,7 +106,8 @@ def read_csv_run(path: Path) -> float:
     header = next(reader, None)
     if header is None or "steps" not in header:
         raise LandmarkRLError(
-            f"{path}:1: expected a header with a 'steps' column (run --curve-out), got {header}"
+            f"{path}:1: expected a header with a 'steps' column (run --curve-out), got "
+            + ("an empty file" if header is None else repr(header))
         )
     column = header.index("steps")
     steps = []
