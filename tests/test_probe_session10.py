@@ -308,3 +308,39 @@ def test_an_empty_curve_csv_says_it_is_empty(tmp_path, capsys):
     empty.write_text("")
     line = _error(capsys, ["compare", str(empty)])
     assert line.endswith("got an empty file") and "None" not in line
+
+
+def test_a_bad_slurm_option_is_refused_before_the_sweep_is_announced(tmp_path, capsys):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(
+        'name = "tiny"\nroot_seed = 3\nruns = 1\ndomains = ["zigzag"]\n'
+        'algorithms = ["sarsa_lambda"]\n[episodes]\nzigzag = 3\n'
+    )
+    argv = ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "out")]
+    assert main([*argv, "--backend", "slurm", "--slurm-option", "nokey"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: --slurm-option: expected KEY=VALUE, got 'nokey'"], err
+    assert not (tmp_path / "out").exists()
+
+
+def test_show_refuses_identify_episodes_over_the_cap_before_printing_the_map(capsys):
+    argv = ["show", "zigzag", "--identify", "mdd", "--episodes", "99999999999"]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.strip() == "error: --episodes is 99999999999, more than the cap 10000000"
+
+
+def test_compare_json_is_standard_json_for_a_single_run(tmp_path, capsys):
+    import json
+
+    curve = tmp_path / "curve.csv"
+    curve.write_text("episode,steps,return,success,epsilon\n0,5,0.0,1,0.5\n1,4,0.0,1,0.0\n")
+
+    def refuse(constant: str) -> None:
+        raise AssertionError(f"non-standard JSON constant {constant}")
+
+    assert main(["compare", str(curve), "--json", "--out", str(tmp_path / "c")]) == 0
+    printed = json.loads(capsys.readouterr().out, parse_constant=refuse)
+    written = json.loads((tmp_path / "c" / "compare.json").read_text(), parse_constant=refuse)
+    assert printed == written and printed["entries"]

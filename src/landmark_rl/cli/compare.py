@@ -10,7 +10,6 @@ performance profiles, probability of improvement) with stratified bootstrap inte
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -62,14 +61,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     # scipy.stats and the store load here, not when the CLI starts.
     from landmark_rl.files import check_output_directory
-    from landmark_rl.report.compare import compare_scores, load_scores, markdown, write_comparison
+    from landmark_rl.report.compare import (
+        compare_scores,
+        json_text,
+        load_scores,
+        markdown,
+        write_comparison,
+    )
 
     if args.out:
         check_output_directory(args.out)
     scores = load_scores(args.paths)
     comparison = compare_scores(scores, normalise=args.normalise, reference=args.reference)
     if args.json:
-        print(json.dumps(comparison))
+        print(json_text(comparison))
     else:
         print(markdown(comparison), end="")
     if args.out:

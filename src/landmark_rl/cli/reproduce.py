@@ -114,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError(
             f"--slurm-option is for the slurm backend; the {args.backend} backend takes none"
         )
+    slurm_options = _slurm_options(args.slurm_option)  # said before the sweep is announced
     if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
         raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
 
@@ -144,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
         local=args.local,
         runs_per_task=args.runs_per_task,
         progress=not args.no_progress,
-        backend_options=_slurm_options(args.slurm_option),
+        backend_options=slurm_options,
         log_runs=args.log_runs,
     )
     stored = outcome.already_done + outcome.done_now

@@ -540,12 +540,30 @@ def figure(comparison: dict[str, Any]) -> Any:
     return fig
 
 
+def json_text(comparison: dict[str, Any], indent: int | None = None) -> str:
+    """The comparison as standard JSON: an undefined number (NaN: the interval of an entry with
+    one run) is ``null``, which every JSON reader accepts, unlike Python's bare ``NaN``."""
+
+    def finite(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {str(k): finite(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [finite(v) for v in value]
+        if isinstance(value, np.generic):
+            value = value.item()
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        return value
+
+    return json.dumps(finite(comparison), indent=indent, allow_nan=False)
+
+
 def write_comparison(comparison: dict[str, Any], out: Path, figures: bool = True) -> list[str]:
     """compare.md, compare.json and (``figures``) compare.png / compare.svg in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     written = [
         str(write_text_atomically(out / "compare.md", markdown(comparison))),
-        str(write_text_atomically(out / "compare.json", json.dumps(comparison, indent=1) + "\n")),
+        str(write_text_atomically(out / "compare.json", json_text(comparison, indent=1) + "\n")),
     ]
     if figures:
         written += [str(out.parent / f) for f in canvas.save(figure(comparison), out, "compare")]
