@@ -344,3 +344,12 @@ def test_compare_json_is_standard_json_for_a_single_run(tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out, parse_constant=refuse)
     written = json.loads((tmp_path / "c" / "compare.json").read_text(), parse_constant=refuse)
     assert printed == written and printed["entries"]
+
+
+def test_the_package_has_a_version_and_a_clean_namespace():
+    import importlib.metadata
+
+    import landmark_rl as lrl
+
+    assert lrl.__version__ == importlib.metadata.version("landmark-rl")
+    assert "importlib" not in dir(lrl) and "__version__" in dir(lrl)

@@ -1,6 +1,6 @@
 """landmark-rl: Sarsa(λ), SarsaLandmark and automatic landmark discovery on finite POMDPs."""
 
-import importlib
+import importlib as _importlib
 
 from landmark_rl.env import register_domains as _register_domains
 
@@ -35,13 +35,21 @@ _LAZY_SUBMODULES = frozenset(
 
 
 def __getattr__(name: str):
+    if name == "__version__":  # the installed distribution's, as ``landmark-rl --version``
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("landmark-rl")
+        except PackageNotFoundError:  # a source tree on sys.path, not installed
+            return "unknown"
     if name in _LAZY_SUBMODULES:
-        return importlib.import_module(f"landmark_rl.{name}")
+        return _importlib.import_module(f"landmark_rl.{name}")
     module = _LAZY_EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'landmark_rl' has no attribute {name!r}")
-    return getattr(importlib.import_module(module), name)
+    return getattr(_importlib.import_module(module), name)
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | _LAZY_SUBMODULES | set(_LAZY_EXPORTS))
+    public = {n for n in globals() if not n.startswith("_")}
+    return sorted(public | _LAZY_SUBMODULES | set(_LAZY_EXPORTS) | {"__version__"})
