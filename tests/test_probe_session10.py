@@ -353,3 +353,14 @@ def test_the_package_has_a_version_and_a_clean_namespace():
 
     assert lrl.__version__ == importlib.metadata.version("landmark-rl")
     assert "importlib" not in dir(lrl) and "__version__" in dir(lrl)
+
+
+def test_classic_mac_line_ends_are_named_in_maps_and_pomdp_files():
+    from landmark_rl.domains.mapfile import MapError, parse_map
+
+    with pytest.raises(MapError, match=r"^m\.map:1:1: the lines end in '\\r' only"):
+        parse_map(("map:\n" + GRID).replace("\n", "\r"), source="m.map")
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_rooms.POMDP").read_text()
+    with pytest.raises(PomdpFileError, match=r"^p\.POMDP:1:1: the lines end in '\\r' only"):
+        parse_pomdp(text.replace("\n", "\r"), source="p.POMDP")
+    assert parse_pomdp(text.replace("\n", "\r\n")).n_states == parse_pomdp(text).n_states

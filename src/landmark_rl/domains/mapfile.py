@@ -173,6 +173,11 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     # U+2028 and others, which would shift every line number and could start a grid row.
     # Editors on Windows may open the file with a byte-order mark: not a grid or header character.
     text = text.removeprefix("\ufeff")
+    if text.count("\r") > 1 and "\n" not in text:
+        raise MapError(
+            f"{source}:1:1: the lines end in '\\r' only (classic Mac OS); expected '\\n' or "
+            "'\\r\\n' line ends"
+        )
     lines = [line.removesuffix("\r") for line in text.split("\n")]
     if lines and lines[-1] == "":  # the final newline ends the last line, it starts none
         lines.pop()

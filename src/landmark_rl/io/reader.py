@@ -832,6 +832,12 @@ def parse_pomdp(
         raise PomdpFileError(f"{source}: tolerance {tolerance!r} must be a number in [0, 1)")
     # A byte-order mark (some Windows editors write one) is no token; pomdp-solve's files have none.
     text = text.removeprefix("\ufeff")
+    if text.count("\r") > 1 and "\n" not in text:
+        # '#' comments run to the end of a line: with '\r' line ends the first one hides the rest.
+        raise PomdpFileError(
+            f"{source}:1:1: the lines end in '\\r' only (classic Mac OS); expected '\\n' or "
+            "'\\r\\n' line ends"
+        )
     pragmas = _pragmas(text, source)
     parser = _Parser(text, source, tolerance)
     parser.parse()
