@@ -364,3 +364,19 @@ def test_classic_mac_line_ends_are_named_in_maps_and_pomdp_files():
     with pytest.raises(PomdpFileError, match=r"^p\.POMDP:1:1: the lines end in '\\r' only"):
         parse_pomdp(text.replace("\n", "\r"), source="p.POMDP")
     assert parse_pomdp(text.replace("\n", "\r\n")).n_states == parse_pomdp(text).n_states
+
+
+def test_episode_end_flags_take_state_names_holding_commas(capsys):
+    pomdp = str(Path(__file__).resolve().parents[1] / "examples" / "two_rooms.POMDP")
+    import json
+
+    assert main(["landmarks", pomdp, "--terminal-states", "(1,1),3 (4,11)", "--json"]) == 0
+    listing = json.loads(capsys.readouterr().out)
+    assert listing["terminal_states"] == ["(1,1)", "(1,4)", "(4,11)"]
+    assert "unknown state '(4'" in _error(capsys, ["landmarks", pomdp, "--terminal-states", "(4"])
+
+
+def test_an_unknown_observation_name_suggests_the_close_one(capsys):
+    argv = ["run", "zigzag", "--episodes", "1", "--landmarks", "n1 ef s1 wc"]
+    line = _error(capsys, argv)
+    assert "index 0..39" in line and "did you mean 'N1 Ef S1 Wc'?" in line

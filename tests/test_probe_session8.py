@@ -433,7 +433,8 @@ def test_landmarks_option_with_a_non_ascii_digit_is_one_line(capsys):
 
     argv = ["run", "four_rooms", "--algorithm", "sarsa_landmark", "--landmarks", "²"]
     assert main([*argv, "--episodes", "3", "--no-progress"]) == 2
-    assert capsys.readouterr().err == "error: unknown observation '²'\n"
+    err = capsys.readouterr().err
+    assert err.startswith("error: unknown observation '²';") and err.count("\n") == 1, err
 
 
 def test_editing_a_plugin_gives_a_new_spec_hash(tmp_path, monkeypatch):

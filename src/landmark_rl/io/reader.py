@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -789,12 +789,35 @@ def _metadata(fields: dict[str, Any], pragmas: dict[str, tuple[int, str]], sourc
         fields["card"] = card
 
 
+def _split_names(text: str, names: Mapping[str, int]) -> list[str]:
+    """The items of a comma or space separated list of state names and indices.
+
+    A name may hold commas itself (a map's states are named ``(r,c)``): at each position the
+    longest run of comma-separated pieces that is a name is taken as one item.
+    """
+    items: list[str] = []
+    for chunk in text.split():  # names hold no white space
+        pieces = chunk.split(",")
+        i = 0
+        while i < len(pieces):
+            for j in range(len(pieces), i + 1, -1):
+                if ",".join(pieces[i:j]) in names:
+                    items.append(",".join(pieces[i:j]))
+                    i = j
+                    break
+            else:
+                if pieces[i]:
+                    items.append(pieces[i])
+                i += 1
+    return items
+
+
 def _indices(selection: Sequence[str | int] | str, names: Sequence[str], what: str) -> np.ndarray:
     """Bool mask over states from names, indices or a comma/space separated string."""
-    if isinstance(selection, str):
-        selection = [p for p in re.split(r"[,\s]+", selection) if p]
-    mask = np.zeros(len(names), dtype=bool)
     lookup = {n: j for j, n in enumerate(names)}
+    if isinstance(selection, str):
+        selection = _split_names(selection, lookup)
+    mask = np.zeros(len(names), dtype=bool)
     for item in selection:
         if isinstance(item, (int, np.integer)) and not isinstance(item, bool):
             j = int(item)

@@ -582,4 +582,14 @@ def _lookup(key: str | int, names: tuple[str, ...], what: str) -> int:
         return names.index(key)
     if key.isascii() and key.isdigit() and int(key) < len(names):
         return int(key)
-    raise ModelError(f"unknown {what} {key!r}")
+    import difflib  # only on this error path
+
+    folded = {name.casefold(): name for name in names}
+    close = folded.get(key.casefold()) or next(
+        iter(difflib.get_close_matches(key, names, n=1)), None
+    )
+    hint = f" (did you mean {close!r}?)" if close is not None else ""
+    raise ModelError(
+        f"unknown {what} {key!r}; expected one of the model's {len(names)} {what} names or an "
+        f"index 0..{len(names) - 1}{hint}"
+    )
