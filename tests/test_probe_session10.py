@@ -380,3 +380,9 @@ def test_an_unknown_observation_name_suggests_the_close_one(capsys):
     argv = ["run", "zigzag", "--episodes", "1", "--landmarks", "n1 ef s1 wc"]
     line = _error(capsys, argv)
     assert "index 0..39" in line and "did you mean 'N1 Ef S1 Wc'?" in line
+
+
+def test_run_with_a_plugin_name_says_plugins_run_from_specs(capsys):
+    line = _error(capsys, ["run", "zigzag", "--episodes", "1", "--algorithm", "json:loads"])
+    assert "a plug-in (module:function) runs from a spec's 'algorithms'" in line
+    assert "expected one of sarsa_lambda" in line

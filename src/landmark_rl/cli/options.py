@@ -170,8 +170,14 @@ def resolve_algorithm_entry(args: argparse.Namespace) -> None:
     if entry is None:
         # Said here, with every entry --algorithm takes (the learners' list alone omits
         # sarsa_window_3, the *_improved and *_shaped entries).
+        plugin = (
+            "; a plug-in (module:function) runs from a spec's 'algorithms' "
+            "(docs/experiments.md), not from run"
+            if ":" in args.algorithm
+            else ""
+        )
         raise LandmarkRLError(
-            f"--algorithm: unknown algorithm {args.algorithm!r}; expected one of "
+            f"--algorithm: unknown algorithm {args.algorithm!r}{plugin}; expected one of "
             f"{', '.join(a.name for a in ALGORITHMS)}"
         )
     if entry.learner == entry.name:
