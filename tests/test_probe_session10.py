@@ -386,3 +386,19 @@ def test_run_with_a_plugin_name_says_plugins_run_from_specs(capsys):
     line = _error(capsys, ["run", "zigzag", "--episodes", "1", "--algorithm", "json:loads"])
     assert "a plug-in (module:function) runs from a spec's 'algorithms'" in line
     assert "expected one of sarsa_lambda" in line
+
+
+def test_a_landmark_mask_of_the_wrong_length_says_so():
+    import numpy as np
+
+    import landmark_rl as lrl
+    from landmark_rl.errors import LandmarkRLError
+
+    with pytest.raises(LandmarkRLError, match=r"bool mask needs one entry per observation"):
+        lrl.learn("zigzag", episodes=1, landmarks=np.zeros(3, dtype=bool))
+
+
+def test_read_pomdp_with_a_tolerance_that_is_no_number_is_one_error():
+    text = (Path(__file__).resolve().parents[1] / "examples" / "two_rooms.POMDP").read_text()
+    with pytest.raises(PomdpFileError, match=r"tolerance 'x' must be a number in \[0, 1\)"):
+        parse_pomdp(text, source="p.POMDP", tolerance="x")

@@ -730,7 +730,12 @@ def _landmark_mask(
             )
         return mask
     arr = np.asarray(landmarks)
-    if arr.dtype == bool and arr.shape == (n_observations,):
+    if arr.dtype == bool and arr.ndim > 0:
+        if arr.shape != (n_observations,):
+            raise LandmarkRLError(
+                f"landmarks: a bool mask needs one entry per observation, shape "
+                f"({n_observations},), got {arr.shape}; or give observation indices or names"
+            )
         return arr.copy()
     for item in np.atleast_1d(arr).tolist():
         if model is not None:

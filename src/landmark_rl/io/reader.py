@@ -850,7 +850,12 @@ def parse_pomdp(
         raise PomdpFileError(
             f"{source}: {len(text)} characters, more than the cap MAX_FILE_BYTES={MAX_FILE_BYTES}"
         )
-    tolerance = float(tolerance)
+    try:
+        tolerance = float(tolerance)
+    except (TypeError, ValueError):
+        raise PomdpFileError(
+            f"{source}: tolerance {tolerance!r} must be a number in [0, 1)"
+        ) from None
     if not 0.0 <= tolerance < 1.0:  # NaN fails too: it would switch the row-sum check off
         raise PomdpFileError(f"{source}: tolerance {tolerance!r} must be a number in [0, 1)")
     # A byte-order mark (some Windows editors write one) is no token; pomdp-solve's files have none.
