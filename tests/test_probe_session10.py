@@ -402,3 +402,24 @@ def test_read_pomdp_with_a_tolerance_that_is_no_number_is_one_error():
     text = (Path(__file__).resolve().parents[1] / "examples" / "two_rooms.POMDP").read_text()
     with pytest.raises(PomdpFileError, match=r"tolerance 'x' must be a number in \[0, 1\)"):
         parse_pomdp(text, source="p.POMDP", tolerance="x")
+
+
+@pytest.mark.parametrize(
+    ("keywords", "message"),
+    [
+        ({"target": 5}, "target must be a TARGET string"),
+        ({"target": "MODEL"}, "a model goes in model="),
+        ({"model": "zigzag"}, "model must be a FinitePOMDP, got str"),
+        ({"target_options": {"foo": 1}}, "unknown target_options key 'foo'"),
+    ],
+)
+def test_save_refuses_arguments_it_cannot_record(tmp_path, keywords, message):
+    import landmark_rl as lrl
+    from landmark_rl.errors import LandmarkRLError
+
+    result = lrl.learn("zigzag", algorithm="sarsa_lambda", episodes=1)
+    if keywords.get("target") == "MODEL":
+        keywords = {"target": lrl.domains.load_domain("zigzag")}
+    with pytest.raises(LandmarkRLError, match=message):
+        result.save(tmp_path / "r.npz", **keywords)
+    assert not (tmp_path / "r.npz").exists()

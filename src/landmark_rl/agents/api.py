@@ -210,7 +210,8 @@ class LearningResult:
         Args:
             path: the file to write (``.npz`` is not appended).
             target: the TARGET string to record for ``landmark-rl evaluate`` (default:
-                :attr:`target`, else the domain name).
+                :attr:`target`, else the domain name); a ``pathlib.Path`` is recorded by its
+                absolute path.
             model: the FinitePOMDP learned on, if at hand: its fingerprint is recorded, and
                 :func:`load_result` warns when the result is evaluated on another model.
             target_options: how a ``.POMDP`` TARGET was read (:func:`landmark_rl.io.
@@ -308,6 +309,10 @@ _RESULT_META = "__meta__"
 _RESULT_FORMAT_KEY = "__format__"
 
 
+#: The keys of ``save(target_options=...)``: :func:`landmark_rl.io.read_pomdp`'s episode options.
+_TARGET_OPTIONS = ("terminal_states", "goal_states", "success_reward", "tolerance")
+
+
 def save_result(
     result: LearningResult,
     path: Any,
@@ -318,6 +323,22 @@ def save_result(
 ) -> Path:
     """:meth:`LearningResult.save` (see there)."""
     path = Path(path)
+    if isinstance(target, os.PathLike):
+        target = recorded_target(os.fspath(target))
+    if target is not None and not isinstance(target, str):
+        hint = " (a model goes in model=)" if isinstance(target, FinitePOMDP) else ""
+        raise LandmarkRLError(
+            f"save: target must be a TARGET string (a domain name, a .map or .POMDP path, "
+            f"gym:<id>), got {type(target).__name__}{hint}"
+        )
+    if model is not None and not isinstance(model, FinitePOMDP):
+        raise LandmarkRLError(f"save: model must be a FinitePOMDP, got {type(model).__name__}")
+    unknown = sorted(set(target_options or {}) - set(_TARGET_OPTIONS))
+    if unknown:
+        raise LandmarkRLError(
+            f"save: unknown target_options key {unknown[0]!r}; expected some of "
+            f"{', '.join(_TARGET_OPTIONS)}"
+        )
     arrays: dict[str, Any] = {}
     for name, dtype in _RESULT_ARRAYS.items():
         value = getattr(result, name)
