@@ -423,3 +423,18 @@ def test_save_refuses_arguments_it_cannot_record(tmp_path, keywords, message):
     with pytest.raises(LandmarkRLError, match=message):
         result.save(tmp_path / "r.npz", **keywords)
     assert not (tmp_path / "r.npz").exists()
+
+
+def test_the_discovery_api_refuses_a_model_name_and_a_positional_success():
+    import numpy as np
+
+    from landmark_rl.discovery import make_identifier
+    from landmark_rl.domains import load_domain
+    from landmark_rl.errors import LandmarkRLError
+
+    with pytest.raises(LandmarkRLError, match=r"model: expected a FinitePOMDP .*got str"):
+        make_identifier("mdd", "zigzag")
+    identifier = make_identifier("ddcf", load_domain("zigzag"))
+    with pytest.raises(LandmarkRLError, match=r"actions: expected a 1-D int array.*by keyword"):
+        identifier.observe_episode(np.array([1, 2, 3]), True)
+    assert identifier.observe_episode(np.array([1, 2, 3]), np.array([0, 1]), success=True).size == 0

@@ -369,6 +369,16 @@ class Identifier:
         """
         if not self.active:
             return np.zeros(0, dtype=np.int64)
+        if actions is not None:
+            # A bool or scalar here (observe_episode(obs, True) meant success=True) would be
+            # read as actions and silently feed the aliasing filter nothing useful.
+            acts_in = np.asarray(actions)
+            if acts_in.ndim != 1 or (acts_in.size and acts_in.dtype.kind not in "iu"):
+                raise LandmarkRLError(
+                    "actions: expected a 1-D int array a_0..a_{T-1}, got "
+                    f"{type(actions).__name__} of shape {acts_in.shape} dtype {acts_in.dtype} "
+                    "(pass success= by keyword)"
+                )
         start = time.process_time()
         obs = self._check_observations(observations)
         steps = len(obs) - 1 if steps is None else int(steps)
@@ -809,6 +819,11 @@ def make_identifier(kind: str, model: FinitePOMDP, params: DiscoveryParams | Non
     params = DiscoveryParams() if params is None else params
     if not isinstance(params, DiscoveryParams):
         raise LandmarkRLError(f"discovery: expected DiscoveryParams, got {type(params).__name__}")
+    if not isinstance(model, FinitePOMDP):
+        raise LandmarkRLError(
+            f"model: expected a FinitePOMDP (landmark_rl.domains.load_domain(name), "
+            f"load_map(path) or read_pomdp(path)), got {type(model).__name__}"
+        )
     n_obs = model.n_observations
     if n_obs * n_obs > MAX_DENSE_ENTRIES:
         # The identifiers keep (O, O) distance and graph tables; refuse before allocating them.
