@@ -438,3 +438,16 @@ def test_the_discovery_api_refuses_a_model_name_and_a_positional_success():
     with pytest.raises(LandmarkRLError, match=r"actions: expected a 1-D int array.*by keyword"):
         identifier.observe_episode(np.array([1, 2, 3]), True)
     assert identifier.observe_episode(np.array([1, 2, 3]), np.array([0, 1]), success=True).size == 0
+
+
+def test_a_body_cut_without_its_final_newline_is_called_cut_short():
+    text = HEADER + "T: * identity\nO: 0 uniform\nO: 1 uniform"
+    assert parse_pomdp(text + "\n").n_states == 3  # complete: no question asked
+    cut = HEADER + "T: * identity\nO: 0 uniform\nO: 1 : 0 : 0 1.0"
+    with pytest.raises(
+        PomdpFileError, match=r"never specified .*; the file ends without a newline"
+    ):
+        parse_pomdp(cut, source="f.POMDP")
+    with pytest.raises(PomdpFileError, match="never specified") as caught:
+        parse_pomdp(cut + "\n", source="f.POMDP")
+    assert "without a newline" not in str(caught.value)

@@ -539,7 +539,16 @@ class _Parser:
             where = self.location(int(last[a, s])) if last[a, s] >= 0 else self.location(self.n)
             row = f"{letter}: a={self.name_of('action', a)} {second}={self.name_of('state', s)}"
             if last[a, s] < 0:
-                raise PomdpFileError(f"{where}: {row} is never specified (sums to 0, expected 1)")
+                # A file cut short mid-body looks like this; one without its final newline was
+                # most likely cut (every writer of the format ends its last line).
+                cut = (
+                    ""
+                    if self.text.endswith("\n")
+                    else "; the file ends without a newline: cut short?"
+                )
+                raise PomdpFileError(
+                    f"{where}: {row} is never specified (sums to 0, expected 1){cut}"
+                )
             raise PomdpFileError(
                 f"{where}: {row} sums to {sums[a, s]:.9g}, expected 1 "
                 f"(tolerance {self.tolerance:g})"
