@@ -451,3 +451,15 @@ def test_a_body_cut_without_its_final_newline_is_called_cut_short():
     with pytest.raises(PomdpFileError, match="never specified") as caught:
         parse_pomdp(cut + "\n", source="f.POMDP")
     assert "without a newline" not in str(caught.value)
+
+
+def test_a_map_cut_inside_its_last_row_is_called_cut_short():
+    from landmark_rl.domains.mapfile import MapError, parse_map
+
+    text = "map:\n" + GRID
+    with pytest.raises(MapError, match=r":5:4: row has 3 characters.*without a newline: cut short"):
+        parse_map(text[: len(text) - 5], source="m.map")
+    ragged = text.replace("#...D.#", "#...D#")
+    with pytest.raises(MapError, match="row has 6 characters") as caught:
+        parse_map(ragged, source="m.map")
+    assert "cut short" not in str(caught.value)

@@ -234,9 +234,11 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
                     f"{where(r, 0)}: {what} inside the grid; expected a row of {width} "
                     "characters like the first (comments and blank lines belong in the header)"
                 )
+            last_cut = r == len(grid_lines) - 1 and len(row) < width and not text.endswith("\n")
             raise MapError(
                 f"{where(r, col)}: row has {len(row)} characters, expected {width} like the first "
                 "row (every row must have the same length; spaces count)"
+                + ("; the file ends without a newline: cut short?" if last_cut else "")
             )
         if not GRID_CHARACTERS.issuperset(row):
             c, ch = next((c, ch) for c, ch in enumerate(row) if ch not in GRID_CHARACTERS)
