@@ -463,3 +463,14 @@ def test_a_map_cut_inside_its_last_row_is_called_cut_short():
     with pytest.raises(MapError, match="row has 6 characters") as caught:
         parse_map(ragged, source="m.map")
     assert "cut short" not in str(caught.value)
+
+
+@pytest.mark.parametrize("given", ["mycurve.csv", "mycurve.PNG", "mycurve"])
+def test_curve_out_with_a_file_suffix_is_the_prefix(tmp_path, capsys, given):
+    assert main(["run", "zigzag", "--episodes", "2", "--curve-out", str(tmp_path / given)]) == 0
+    capsys.readouterr()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "mycurve.csv",
+        "mycurve.png",
+        "mycurve.svg",
+    ]

@@ -187,7 +187,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="PREFIX",
         type=nonempty,
         help="write the learning curve to PREFIX.csv, PREFIX.png and PREFIX.svg (a directory: "
-        "curve.csv, curve.png and curve.svg inside it; the directory must exist)",
+        "curve.csv, curve.png and curve.svg inside it; the directory must exist; a trailing "
+        ".csv, .png or .svg is dropped)",
     )
     parser.add_argument(
         "--seeds",
@@ -764,6 +765,8 @@ def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
     base = Path(prefix)
     if prefix.endswith(("/", "\\")) or base.is_dir():
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
+    elif base.suffix.lower() in (".csv", ".png", ".svg"):
+        base = base.with_suffix("")  # "curve.csv" means the prefix curve, not curve.csv.csv
     return tuple(base.with_name(base.name + suffix) for suffix in (".csv", ".png", ".svg"))  # type: ignore[return-value]
 
 
