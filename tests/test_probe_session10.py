@@ -474,3 +474,18 @@ def test_curve_out_with_a_file_suffix_is_the_prefix(tmp_path, capsys, given):
         "mycurve.png",
         "mycurve.svg",
     ]
+
+
+def test_a_folder_in_the_way_of_the_name_link_is_warned_about(tmp_path, capsys):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(
+        'name = "tiny"\nroot_seed = 3\nruns = 1\ndomains = ["zigzag"]\n'
+        'algorithms = ["sarsa_lambda"]\n[episodes]\nzigzag = 3\n'
+    )
+    out = tmp_path / "out"
+    (out / "tiny").mkdir(parents=True)
+    argv = ["reproduce", "--spec", str(spec), "--out", str(out), "--workers", "1"]
+    assert main([*argv, "--no-report", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert f"warning: {out / 'tiny'} is not a link" in err, err
+    assert (out / "tiny").is_dir() and not (out / "tiny").is_symlink()

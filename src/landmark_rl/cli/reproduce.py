@@ -234,6 +234,12 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     if not is_safe_name(name) or name == spec_dir.name:
         return None
     if alias.exists() and not alias.is_symlink():
+        # Said, or `report <root>/<name>` would read that file or folder instead of these runs.
+        print(
+            f"warning: {alias} is not a link (a file or folder of that name is in the way), so "
+            f"it does not point at these results; use {spec_dir}",
+            file=sys.stderr,
+        )
         return None
     temporary = root / f".{name}.link-tmp"
     try:
