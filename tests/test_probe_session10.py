@@ -489,3 +489,12 @@ def test_a_folder_in_the_way_of_the_name_link_is_warned_about(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"warning: {out / 'tiny'} is not a link" in err, err
     assert (out / "tiny").is_dir() and not (out / "tiny").is_symlink()
+
+
+def test_target_help_names_every_target_form_run_takes(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for form in ("minigrid:<env-id>", "gym:<id>", "generate:<kind>", ".map", ".POMDP"):
+        assert form in text, form
+    assert main(["landmarks", "generate:rooms_row?seed=2", "--json"]) == 0

@@ -101,7 +101,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ".POMDP file that landmark-rl reads back exactly; terminal and goal states, places, "
         "layout and names the format cannot hold travel in '# landmark-rl' comments.",
     )
-    parser.add_argument("target", metavar="DOMAIN", help="a domain name or a .POMDP file")
+    parser.add_argument(
+        "target",
+        metavar="DOMAIN",
+        help="a domain name or any TARGET with a model: a .map or .POMDP file, "
+        "generate:<kind>[?seed=N], minigrid:<env-id>, a tabular gym:<id>",
+    )
     parser.add_argument("path", metavar="PATH", type=nonempty, help="the .POMDP file to write")
     add_pomdp_arguments(parser)
     parser.set_defaults(handler=_export)

@@ -26,7 +26,7 @@ __all__ = [
 #: What a TARGET argument may be, for the help of every subcommand that takes one.
 TARGET_HELP = (
     "a domain name (landmark-rl domains), minigrid:<env-id>[?seed=N], gym:<id>, "
-    "a .map file or a .POMDP file"
+    "generate:<kind>[?seed=N] (landmark-rl generate --help), a .map file or a .POMDP file"
 )
 
 #: The ``.POMDP`` options and their flags (see :func:`check_pomdp_options_apply`).
