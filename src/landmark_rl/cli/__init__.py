@@ -72,6 +72,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _parse_args(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """``parser.parse_args(argv)``, but an unknown flag after a command is reported by that
+    command's parser (``landmark-rl run: unrecognized arguments: ...``, pointing at its
+    ``--help``), not by the top-level one, whose help does not list the command's flags."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        commands = next(
+            (a.choices for a in parser._actions if isinstance(a, argparse._SubParsersAction)), {}
+        )
+        owner = commands.get(str(getattr(args, "command", "")), parser)
+        owner.error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
 def _silence_stdout() -> None:
     # The reader of our stdout went away (``| head``): further writes, including the interpreter's
     # flush at exit, must not raise again.
@@ -82,6 +96,59 @@ def _silence_stdout() -> None:
         pass
     finally:
         os.close(devnull)
+
+
+class StandardOutputError(OSError):
+    """Writing to standard output failed (a full disk or device behind ``> file``)."""
+
+
+class _GuardedStdout:
+    """Standard output whose failed writes raise :class:`StandardOutputError`.
+
+    An ``OSError`` from ``print`` carries no file name, so without this a full disk behind
+    ``> out.json`` would read as ``error: No space left on device``, not naming what was being
+    written. The first failure is kept in ``failure``: argparse swallows errors of its own
+    writes (``--help``, ``--version``). A vanished reader (``BrokenPipeError``) passes through
+    unchanged: it is not an error.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self._stream = stream
+        self.failure: OSError | None = None
+
+    def _failed(self, error: OSError) -> StandardOutputError:
+        self.failure = self.failure or error
+        return StandardOutputError(error.errno, error.strerror)
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except BrokenPipeError:
+            raise
+        except OSError as error:
+            raise self._failed(error) from error
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except BrokenPipeError:
+            raise
+        except OSError as error:
+            raise self._failed(error) from error
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._stream, name)
+
+
+def _report_stdout_failure(error: OSError) -> int:
+    if isinstance(error, BrokenPipeError):
+        _silence_stdout()
+        return 0
+    # What could not be written stays in the buffer: drop it, or the interpreter's flush at exit
+    # fails again with a traceback.
+    _silence_stdout()
+    print(f"error: cannot write to standard output: {error.strerror or error}", file=sys.stderr)
+    return EXIT_OS_ERROR
 
 
 def _reopen_closed_streams() -> None:
@@ -95,14 +162,33 @@ def _reopen_closed_streams() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _reopen_closed_streams()
+    real_stdout = sys.stdout
+    guarded = _GuardedStdout(real_stdout)
+    sys.stdout = guarded
+    try:
+        return _parse_and_run(argv, guarded)
+    finally:
+        sys.stdout = real_stdout
+
+
+def _parse_and_run(argv: list[str] | None, stdout: _GuardedStdout) -> int:
     try:
         # Building the parser imports every command's module (numba, scipy): a Ctrl-C this
         # early is an interruption like any other, not a traceback.
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = _parse_args(parser, argv)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except SystemExit as done:
+        if done.code in (0, None):  # --help or --version: was it written?
+            try:
+                stdout.flush()
+            except OSError:
+                pass
+            if stdout.failure is not None:
+                return _report_stdout_failure(stdout.failure)
+        raise
     previous = None
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, terminate)
@@ -159,6 +245,8 @@ def _run_handler(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return interrupt_status() if interrupted_by else EXIT_INTERRUPTED
+    except StandardOutputError as error:
+        return _report_stdout_failure(error)
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
         print(f"error: {where}{error.strerror or error}", file=sys.stderr)

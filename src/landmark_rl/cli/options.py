@@ -26,7 +26,7 @@ __all__ = [
 #: What a TARGET argument may be, for the help of every subcommand that takes one.
 TARGET_HELP = (
     "a domain name (landmark-rl domains), minigrid:<env-id>[?seed=N], gym:<id>, "
-    "a .map file or a .POMDP file"
+    "generate:<kind>[?seed=N] (landmark-rl generate --help), a .map file or a .POMDP file"
 )
 
 #: The ``.POMDP`` options and their flags (see :func:`check_pomdp_options_apply`).
@@ -170,8 +170,14 @@ def resolve_algorithm_entry(args: argparse.Namespace) -> None:
     if entry is None:
         # Said here, with every entry --algorithm takes (the learners' list alone omits
         # sarsa_window_3, the *_improved and *_shaped entries).
+        plugin = (
+            "; a plug-in (module:function) runs from a spec's 'algorithms' "
+            "(docs/experiments.md), not from run"
+            if ":" in args.algorithm
+            else ""
+        )
         raise LandmarkRLError(
-            f"--algorithm: unknown algorithm {args.algorithm!r}; expected one of "
+            f"--algorithm: unknown algorithm {args.algorithm!r}{plugin}; expected one of "
             f"{', '.join(a.name for a in ALGORITHMS)}"
         )
     if entry.learner == entry.name:

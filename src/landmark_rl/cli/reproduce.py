@@ -114,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError(
             f"--slurm-option is for the slurm backend; the {args.backend} backend takes none"
         )
+    slurm_options = _slurm_options(args.slurm_option)  # said before the sweep is announced
     if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
         raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
 
@@ -144,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
         local=args.local,
         runs_per_task=args.runs_per_task,
         progress=not args.no_progress,
-        backend_options=_slurm_options(args.slurm_option),
+        backend_options=slurm_options,
         log_runs=args.log_runs,
     )
     stored = outcome.already_done + outcome.done_now
@@ -233,6 +234,12 @@ def _link_by_name(root: Path, name: str, spec_dir: Path) -> Path | None:
     if not is_safe_name(name) or name == spec_dir.name:
         return None
     if alias.exists() and not alias.is_symlink():
+        # Said, or `report <root>/<name>` would read that file or folder instead of these runs.
+        print(
+            f"warning: {alias} is not a link (a file or folder of that name is in the way), so "
+            f"it does not point at these results; use {spec_dir}",
+            file=sys.stderr,
+        )
         return None
     temporary = root / f".{name}.link-tmp"
     try:

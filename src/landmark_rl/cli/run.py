@@ -19,13 +19,14 @@ from typing import Any
 import numpy as np
 
 from landmark_rl.agents import jit_cache, learn
-from landmark_rl.agents.api import GYM_PREFIX, make_gym_env
+from landmark_rl.agents.api import GYM_PREFIX, make_gym_env, recorded_target
 from landmark_rl.agents.beyond import BEYOND_ALGORITHMS, beyond_config
 from landmark_rl.agents.params import (
     ALGORITHMS,
     BASELINE_ALGORITHMS,
     DISCOVERY_ALGORITHMS,
     EPSILON_SCHEDULES,
+    MAX_EPISODES,
     MEMORY_SPLITS,
     LearningParams,
     check_algorithm,
@@ -52,7 +53,6 @@ from landmark_rl.files import (
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
-from landmark_rl.paper import DOMAIN_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -186,8 +186,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--curve-out",
         metavar="PREFIX",
         type=nonempty,
-        help="write the learning curve to PREFIX.csv, PREFIX.png (a directory: curve.csv and "
-        "curve.png inside it)",
+        help="write the learning curve to PREFIX.csv, PREFIX.png and PREFIX.svg (a directory: "
+        "curve.csv, curve.png and curve.svg inside it; the directory must exist; a trailing "
+        ".csv, .png or .svg is dropped)",
     )
     parser.add_argument(
         "--seeds",
@@ -221,6 +222,14 @@ def load_run_target(target: str, args: argparse.Namespace | None = None) -> Any:
         check_pomdp_options_apply(target, args)
         return make_gym_env(target)
     return load_target(target, args)
+
+
+def check_evaluate(episodes: int) -> None:
+    """Refuse a bad ``--evaluate`` before learning, not after a run it would then waste."""
+    if episodes < 0:
+        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {episodes}")
+    if episodes > MAX_EPISODES:
+        raise LandmarkRLError(f"--evaluate is {episodes}, more than the cap {MAX_EPISODES}")
 
 
 def _landmark_list(text: str | None) -> list[int | str] | None:
@@ -387,8 +396,7 @@ def run(args: argparse.Namespace) -> int:
     check_run_options(args)
     check_learning_options_apply(args)
     params = learning_params(args)
-    if args.evaluate < 0:
-        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    check_evaluate(args.evaluate)
     if args.save:
         check_output_file(args.save, "--save")
     target = load_run_target(args.target, args)
@@ -495,8 +503,7 @@ def run_seeds(args: argparse.Namespace) -> int:
         check_run_options(one)
         check_learning_options_apply(one)
         options[algorithm] = (one, learning_params(one))
-    if args.evaluate < 0:
-        raise LandmarkRLError(f"--evaluate must be 0 or a positive integer, got {args.evaluate}")
+    check_evaluate(args.evaluate)
     target = load_run_target(args.target, args)
     show_progress = not args.no_progress and not args.json and sys.stderr.isatty()
     if isinstance(target, FinitePOMDP):
@@ -554,15 +561,6 @@ def run_seeds(args: argparse.Namespace) -> int:
     else:
         print_seed_summary(args.target, seeds, aggregate, comparisons, preset=args.discovery_preset)
     return 0
-
-
-def recorded_target(target: str) -> str:
-    """The TARGET ``--save`` records: a map or ``.POMDP`` file by its absolute path, so that
-    ``evaluate`` finds it from any working directory; any other TARGET as written."""
-    path = Path(target)
-    if target not in DOMAIN_NAMES and path.suffix.lower() in (".map", ".pomdp") and path.is_file():
-        return str(path.resolve())
-    return target
 
 
 def seeds_text(seeds: list[int]) -> str:
@@ -767,6 +765,8 @@ def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
     base = Path(prefix)
     if prefix.endswith(("/", "\\")) or base.is_dir():
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
+    elif base.suffix.lower() in (".csv", ".png", ".svg"):
+        base = base.with_suffix("")  # "curve.csv" means the prefix curve, not curve.csv.csv
     return tuple(base.with_name(base.name + suffix) for suffix in (".csv", ".png", ".svg"))  # type: ignore[return-value]
 
 

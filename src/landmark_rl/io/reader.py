@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -282,7 +282,9 @@ class _Parser:
         if kind in self.counts:
             raise self.fail_at(k, f"'{keyword}:' is declared twice")
         tok = self.peek()
-        if tok is not None and _INT_RE.fullmatch(tok) and self.at_statement(self.pos + 1):
+        # A name never starts with a digit, so a leading integer is the count; whatever follows
+        # it must be the next statement (the main loop says so, at that token).
+        if tok is not None and _INT_RE.fullmatch(tok):
             count = int(tok) if len(tok) <= MAX_INT_DIGITS else MAX_COUNT + 1
             if count < 1:
                 raise self.fail_at(self.pos, f"'{keyword}:' needs at least 1, got {tok}")
@@ -539,7 +541,16 @@ class _Parser:
             where = self.location(int(last[a, s])) if last[a, s] >= 0 else self.location(self.n)
             row = f"{letter}: a={self.name_of('action', a)} {second}={self.name_of('state', s)}"
             if last[a, s] < 0:
-                raise PomdpFileError(f"{where}: {row} is never specified (sums to 0, expected 1)")
+                # A file cut short mid-body looks like this; one without its final newline was
+                # most likely cut (every writer of the format ends its last line).
+                cut = (
+                    ""
+                    if self.text.endswith("\n")
+                    else "; the file ends without a newline: cut short?"
+                )
+                raise PomdpFileError(
+                    f"{where}: {row} is never specified (sums to 0, expected 1){cut}"
+                )
             raise PomdpFileError(
                 f"{where}: {row} sums to {sums[a, s]:.9g}, expected 1 "
                 f"(tolerance {self.tolerance:g})"
@@ -548,7 +559,39 @@ class _Parser:
         if fix.any():
             P[fix] /= sums[fix][:, None]
 
+    def ended_early(self) -> PomdpFileError:
+        """The error for a file that ends before its first ``T:``, ``O:`` or ``R:`` statement:
+        cut short inside or right after its header (a truncated download, say)."""
+        if self.n == 0:
+            return self.fail_at(
+                0,
+                "the file has no statements: expected a .POMDP header ('discount:', 'states:', "
+                "'actions:', 'observations:'), then 'T:' and 'O:' specifications",
+            )
+        missing = [
+            f"'{keyword}:'"
+            for keyword, known in (
+                ("discount", self.discount is not None),
+                ("states", "state" in self.counts),
+                ("actions", "action" in self.counts),
+                ("observations", "observation" in self.counts),
+            )
+            if not known
+        ]
+        if not missing:
+            return self.fail_at(
+                self.n, "the file ends after its header: expected 'T:' and 'O:' specifications next"
+            )
+        message = f"the file ends inside its header: expected {missing[0]} next"
+        if len(missing) > 1:
+            message += f" (also missing: {', '.join(missing[1:])})"
+        if missing == ["'observations:'"]:
+            message += " (MDP files, without observations, are not supported)"
+        return self.fail_at(self.n, message)
+
     def arrays(self) -> dict[str, Any]:
+        if not self.have_arrays:
+            raise self.ended_early()
         if self.discount is None:
             raise self.fail_at(self.n, "the file has no 'discount:'")
         for kind, decl in (("state", "states"), ("action", "actions")):
@@ -757,12 +800,35 @@ def _metadata(fields: dict[str, Any], pragmas: dict[str, tuple[int, str]], sourc
         fields["card"] = card
 
 
+def _split_names(text: str, names: Mapping[str, int]) -> list[str]:
+    """The items of a comma or space separated list of state names and indices.
+
+    A name may hold commas itself (a map's states are named ``(r,c)``): at each position the
+    longest run of comma-separated pieces that is a name is taken as one item.
+    """
+    items: list[str] = []
+    for chunk in text.split():  # names hold no white space
+        pieces = chunk.split(",")
+        i = 0
+        while i < len(pieces):
+            for j in range(len(pieces), i + 1, -1):
+                if ",".join(pieces[i:j]) in names:
+                    items.append(",".join(pieces[i:j]))
+                    i = j
+                    break
+            else:
+                if pieces[i]:
+                    items.append(pieces[i])
+                i += 1
+    return items
+
+
 def _indices(selection: Sequence[str | int] | str, names: Sequence[str], what: str) -> np.ndarray:
     """Bool mask over states from names, indices or a comma/space separated string."""
-    if isinstance(selection, str):
-        selection = [p for p in re.split(r"[,\s]+", selection) if p]
-    mask = np.zeros(len(names), dtype=bool)
     lookup = {n: j for j, n in enumerate(names)}
+    if isinstance(selection, str):
+        selection = _split_names(selection, lookup)
+    mask = np.zeros(len(names), dtype=bool)
     for item in selection:
         if isinstance(item, (int, np.integer)) and not isinstance(item, bool):
             j = int(item)
@@ -795,9 +861,22 @@ def parse_pomdp(
         raise PomdpFileError(
             f"{source}: {len(text)} characters, more than the cap MAX_FILE_BYTES={MAX_FILE_BYTES}"
         )
-    tolerance = float(tolerance)
+    try:
+        tolerance = float(tolerance)
+    except (TypeError, ValueError):
+        raise PomdpFileError(
+            f"{source}: tolerance {tolerance!r} must be a number in [0, 1)"
+        ) from None
     if not 0.0 <= tolerance < 1.0:  # NaN fails too: it would switch the row-sum check off
         raise PomdpFileError(f"{source}: tolerance {tolerance!r} must be a number in [0, 1)")
+    # A byte-order mark (some Windows editors write one) is no token; pomdp-solve's files have none.
+    text = text.removeprefix("\ufeff")
+    if text.count("\r") > 1 and "\n" not in text:
+        # '#' comments run to the end of a line: with '\r' line ends the first one hides the rest.
+        raise PomdpFileError(
+            f"{source}:1:1: the lines end in '\\r' only (classic Mac OS); expected '\\n' or "
+            "'\\r\\n' line ends"
+        )
     pragmas = _pragmas(text, source)
     parser = _Parser(text, source, tolerance)
     parser.parse()
