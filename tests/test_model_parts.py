@@ -236,3 +236,17 @@ def test_after_the_arrays_every_argument_is_a_keyword():
     arrays = (model.transitions, model.observations, model.rewards, model.start, model.terminal)
     with pytest.raises(TypeError):
         FinitePOMDP(*arrays, model.goal)  # type: ignore[misc]
+
+
+def test_an_array_argument_that_is_no_array_is_one_model_error_line():
+    model = corridor(2)
+    arrays = {
+        "observations": model.observations,
+        "rewards": model.rewards,
+        "start": model.start,
+        "terminal": model.terminal,
+    }
+    _refused(
+        lambda: FinitePOMDP(transitions="x", **arrays),
+        r"^transitions: expected an array of probabilities or rewards .* got str: ",
+    )

@@ -498,3 +498,15 @@ def test_target_help_names_every_target_form_run_takes(capsys):
     for form in ("minigrid:<env-id>", "gym:<id>", "generate:<kind>", ".map", ".POMDP"):
         assert form in text, form
     assert main(["landmarks", "generate:rooms_row?seed=2", "--json"]) == 0
+
+
+@pytest.mark.parametrize("flag", ["--terminal-states", "--goal-states"])
+@pytest.mark.parametrize("value", ["", ",", " , "])
+def test_an_empty_state_list_is_refused_not_read_as_no_states(capsys, flag, value):
+    # An empty list would silently override the file's own terminal states; the Python API's
+    # terminal_states=[] keeps that meaning on purpose, the command line refuses it.
+    with pytest.raises(SystemExit) as exit_info:
+        main(["run", "examples/two_rooms.POMDP", flag, value, "--episodes", "1"])
+    assert exit_info.value.code == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert flag in err[-1] and "no state" in err[-1] and "Traceback" not in "\n".join(err), err

@@ -89,18 +89,29 @@ def _finite(text: str) -> float:
     return value
 
 
+def _state_list(text: str) -> str:
+    """A non-empty --terminal-states / --goal-states value (names are resolved by the reader)."""
+    if not text.replace(",", " ").split():
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated state names or indices, got {text!r} (no state)"
+        )
+    return text
+
+
 def add_pomdp_arguments(parser: argparse.ArgumentParser) -> None:
     """Add ``--terminal-states``, ``--goal-states``, ``--success-reward``, ``--tolerance``."""
     group = parser.add_argument_group(".POMDP files (episode ends the format lacks)")
     group.add_argument(
         "--terminal-states",
         metavar="STATES",
+        type=_state_list,
         help="comma-separated state names or indices whose entry ends an episode "
         "(default: from the file's landmark-rl comments, else none: episodes end at the step cap)",
     )
     group.add_argument(
         "--goal-states",
         metavar="STATES",
+        type=_state_list,
         help="comma-separated states whose entry ends an episode as a success "
         "(default: the terminal states)",
     )

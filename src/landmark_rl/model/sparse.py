@@ -84,7 +84,13 @@ def as_coo(value: Any, label: str) -> Coo:
             v_parts.append(np.asarray(coo.data, dtype=np.float64))
         index = tuple(np.concatenate(p) for p in (a_parts, r_parts, c_parts))
         return Coo((len(value), *rows_cols), index, np.concatenate(v_parts))
-    arr = np.asarray(value, dtype=np.float64)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ModelError(
+            f"{label}: expected an array of probabilities or rewards (dense, per-action "
+            f"scipy.sparse, or from_triples), got {type(value).__name__}: {error}"
+        ) from None
     index = tuple(np.asarray(i, dtype=np.int64) for i in np.nonzero(arr))
     return Coo(tuple(arr.shape), index, arr[index] if arr.ndim else arr.reshape(-1))
 
