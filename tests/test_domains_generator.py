@@ -181,3 +181,72 @@ def test_cli_writes_a_map_that_loads(tmp_path):
         capture_output=True, text=True,
     )  # fmt: skip
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+
+
+def test_hidden_exit_truth_is_the_place_rule_on_the_layout():
+    for seed in range(10):
+        generated = generator.generate_map("hidden_exit_rooms", seed)
+        model, cells = generated.model, parse_map(generated.text).cells
+        names = model.observation_names
+        goals = [(r, c) for r, row in enumerate(cells) for c, ch in enumerate(row) if ch == "G"]
+        assert len(goals) == 2 and model.goal.sum() == 2
+        trigger = {tuple(model.layout.positions[s]) for s in model.states_emitting(
+            names.index("trigger"))}  # fmt: skip
+        assert len(trigger) == 1
+        ((tr, tc),) = trigger
+        # The same layout read by the map builder, exits as floor and the trigger a goal: every
+        # other cell's reading, computed by another code path.
+        rows = [list(row.replace("G", ".")) for row in cells]
+        rows[tr][tc] = "G"
+        text = generated.text.split("map:\n")[0] + "map:\n" + "\n".join(map("".join, rows))
+        clean = build_grid_pomdp(parse_map(text + "\n"))
+        readings = [clean.observation_names[o] for o in clean.observations[0].argmax(axis=1)
+                    [~clean.goal]]  # fmt: skip
+        unique = [x for x in set(readings) if readings.count(x) == 1]
+        expected = {"trigger", *unique, *(f"{x} hear {d}" for x in unique for d in "NESW")}
+        truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
+        assert {names[o] for o in truth} == expected
+        # before the trigger: the map builder's readings, one per state; after: 4 hearings
+        table = model.observations  # (A, S, O)
+        np.testing.assert_allclose(table.sum(axis=2), 1.0)
+        phase = model.layout.phase
+        outcomes = (table[0] > 0).sum(axis=1)
+        assert (outcomes[phase == 0] == 1).all()
+        heard = (phase == 1) & ~model.goal & (outcomes > 1)
+        assert (outcomes[heard] == 4).all() and heard.sum() == (phase == 1).sum() - 4
+        np.testing.assert_allclose(np.sort(table[0][heard], axis=1)[:, -4:],
+                                   np.tile([0.05, 0.05, 0.05, 0.85], (heard.sum(), 1)))  # fmt: skip
+        # starts: before the trigger, both hidden exits equally likely; the switch is irreversible
+        assert (phase[model.start > 0] == 0).all()
+        hidden = np.array(["exit=1" in n for n in model.state_names])
+        assert np.isclose(model.start[hidden].sum(), 0.5)
+        t = model.transitions  # (A, S, S)
+        assert not t[:, phase == 1][:, :, phase == 0].any()
+        assert not t[:, phase == 0][:, :, model.goal].any()  # no exit opens before the trigger
+        # the goals are the two exits (each the goal of its own hidden value)
+        assert {tuple(model.layout.positions[s]) for s in np.flatnonzero(model.goal)} == set(goals)
+
+
+def test_hidden_exit_goal_is_reached_only_through_the_trigger():
+    model = generator.generate("hidden_exit_rooms", 3)
+    phase = model.layout.phase
+    reach = model.start > 0
+    t = (model.transitions > 0).any(axis=0)
+    before = reach & (phase == 0)
+    for _ in range(model.n_states):  # closure inside the first phase
+        before = before | (t[before].any(axis=0) & (phase == 0))
+    assert not (t[before].any(axis=0) & model.goal).any()
+    assert (t[before].any(axis=0) & (phase == 1)).sum() == 2  # the trigger, once per exit
+
+
+def test_cli_generates_the_hidden_exit_kind_with_its_truth():
+    done = subprocess.run(
+        [sys.executable, "-m", "landmark_rl", "generate", "--kind", "hidden_exit_rooms",
+         "--seed", "3", "--json"],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    summary = json.loads(done.stdout)
+    model = generator.generate("hidden_exit_rooms", 3)
+    assert summary["states"] == model.n_states
+    assert "trigger" in summary["landmark_observations"]
+    assert len(summary["goal_observations"]) == 2

@@ -38,10 +38,24 @@ Kinds (:data:`KINDS`):
 * ``spread_rooms_grid`` — a ``rooms_grid`` layout (its own draws) whose episodes start
   uniformly on every free cell that is not a goal (``start: free``), so starts are spread over
   every room, landmark cells included.
+* ``hidden_exit_rooms`` — elevator_escape's character on a ``rooms_grid`` layout (its own
+  draws): two candidate exits ``G``, one in each room of the east column, of which one is
+  drawn per episode (uniformly, hidden); a trigger cell in a room east of the west column. The
+  state is (hidden exit, phase, cell). Before the trigger the exits are floor and the readings
+  are the map's (deterministic); stepping on the trigger switches, irreversibly, to the second
+  phase, where it reads ``trigger`` and every other cell reads its map reading plus a heard
+  direction of the open exit (``"N1 E2 Sc Wf hear N"``: the dominant-component direction, as
+  elevator_escape's ``hearing="dominant"``, right with :data:`HEARING_ACCURACY` (0.8), else
+  uniform over N/E/S/W: 0.85 / 0.05 / 0.05 / 0.05); entering the open exit in that phase is
+  the goal. Landmarks: the place rule with places = (phase, cell), merging the hidden exit (as
+  elevator_escape): ``trigger``, every reading met at one cell only (the trigger's excepted),
+  and that reading's four heard variants. The map text is the layout (both exits as ``G``;
+  exits and trigger named in a comment); the hidden exit, phases and hearing are in the model.
 
-One goal, or two (probability 1/4) in the same room, never in a room corner (a corner goal makes
-the mirror corner of another room unique) nor beside a doorway. A layout whose ground truth has
-no landmark other than the goals is redrawn (the draw is still a function of ``(kind, seed)``).
+Except for ``hidden_exit_rooms``: one goal, or two (probability 1/4) in the same room, never in
+a room corner (a corner goal makes the mirror corner of another room unique) nor beside a
+doorway. A layout whose ground truth has no landmark other than the goals is redrawn (the draw
+is still a function of ``(kind, seed)``).
 
 Typical use::
 
@@ -56,9 +70,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.model import FinitePOMDP
+from landmark_rl.model import FinitePOMDP, GridLayout, ModelNames, Presentation
 
-from .mapfile import MAX_MAP_CELLS, MAX_MAP_STATES, build_grid_pomdp, parse_map
+from .elevator import heard_direction
+from .mapfile import (
+    ACTION_NAMES,
+    DIRECTION_LETTERS,
+    MAX_MAP_CELLS,
+    MAX_MAP_STATES,
+    MOVES,
+    build_grid_pomdp,
+    category_name,
+    distance_categories,
+    parse_map,
+    wall_distances,
+)
 
 #: Layout kinds of :func:`generate`.
 KINDS = (
@@ -67,10 +93,15 @@ KINDS = (
     "equal_rooms_row",
     "noisy_rooms_grid",
     "spread_rooms_grid",
+    "hidden_exit_rooms",
 )
 
 #: Probability that a ``noisy_rooms_grid`` cell's reading is replaced by a neighbour's.
 OBSERVATION_NOISE = 0.2
+
+#: Probability that the ``hidden_exit_rooms`` hearing reports the true direction of the open exit
+#: (otherwise a uniform one of N/E/S/W), elevator_escape's ``hearing_accuracy``.
+HEARING_ACCURACY = 0.8
 
 #: Draws tried before a seed is declared unusable (never reached on seeds 0–9999, tested on some).
 MAX_DRAWS = 100
@@ -127,6 +158,16 @@ def _equal_rooms_row(
 
 
 def _rooms_grid(rng: np.random.Generator) -> tuple[np.ndarray, list[tuple[int, int, int, int]]]:
+    grid, rooms, n_rows, n_cols = _rooms_grid_layout(rng)
+    east = [rooms[i, n_cols - 1] for i in range(n_rows)]
+    west_to_east = [rooms[i, j] for j in range(n_cols) for i in range(n_rows)]
+    return grid, [*west_to_east[: -len(east)], east[int(rng.integers(0, len(east)))]]
+
+
+def _rooms_grid_layout(
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, dict[tuple[int, int], tuple[int, int, int, int]], int, int]:
+    """Grid of chars, rooms by (row, column) of the room grid, and its shape."""
     shapes = ((2, 2), (2, 3))
     n_rows, n_cols = shapes[int(rng.integers(0, len(shapes)))]
     widths = rng.integers(4, 8, size=n_cols)
@@ -165,14 +206,13 @@ def _rooms_grid(rng: np.random.Generator) -> tuple[np.ndarray, list[tuple[int, i
             grid[int(rng.integers(ta, ba + 1)), ra_ + 1] = "D"
         else:
             grid[ba + 1, int(rng.integers(la, ra_ + 1))] = "D"
-    east = [rooms[i, n_cols - 1] for i in range(n_rows)]
-    west_to_east = [rooms[i, j] for j in range(n_cols) for i in range(n_rows)]
-    return grid, [*west_to_east[: -len(east)], east[int(rng.integers(0, len(east)))]]
+    return grid, rooms, n_rows, n_cols
 
 
-def _place_goals(rng: np.random.Generator, grid: np.ndarray, room) -> None:
+def _inner_cells(grid: np.ndarray, room) -> list[tuple[int, int]]:
+    """Free cells of ``room`` that are neither a room corner nor beside a doorway."""
     top, left, bottom, right = room
-    cells = [
+    return [
         (r, c)
         for r in range(top, bottom + 1)
         for c in range(left, right + 1)
@@ -180,6 +220,10 @@ def _place_goals(rng: np.random.Generator, grid: np.ndarray, room) -> None:
         and not (r in (top, bottom) and c in (left, right))
         and "D" not in (grid[r - 1, c], grid[r + 1, c], grid[r, c - 1], grid[r, c + 1])
     ]
+
+
+def _place_goals(rng: np.random.Generator, grid: np.ndarray, room) -> None:
+    cells = _inner_cells(grid, room)
     n_goals = 2 if rng.random() < 0.25 else 1
     for k in rng.choice(len(cells), size=min(n_goals, len(cells)), replace=False).tolist():
         grid[cells[k]] = "G"
@@ -211,6 +255,135 @@ def _add_observation_noise(model: FinitePOMDP, noise: float) -> FinitePOMDP:
     return model.replace(observations=table)
 
 
+def _hidden_exit_layout(
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, tuple[tuple[int, int], ...], tuple[int, int]]:
+    """A ``rooms_grid`` layout, one exit ``G`` in each room of its east column, and a trigger
+    cell in a room east of the west column (not an exit nor beside one)."""
+    grid, rooms, n_rows, n_cols = _rooms_grid_layout(rng)
+    exits = []
+    for i in range(n_rows):
+        cells = _inner_cells(grid, rooms[i, n_cols - 1])
+        exits.append(cells[int(rng.integers(0, len(cells)))])
+    for cell in exits:
+        grid[cell] = "G"
+    room = rooms[int(rng.integers(0, n_rows)), int(rng.integers(1, n_cols))]
+    near = {(r + dr, c + dc) for r, c in exits for dr, dc in ((0, 0), *MOVES)}
+    cells = [cell for cell in _inner_cells(grid, room) if cell not in near]
+    trigger = cells[int(rng.integers(0, len(cells)))]
+    return grid, tuple(exits), trigger
+
+
+def _hidden_exit_model(
+    text: str, exits: tuple[tuple[int, int], ...], trigger: tuple[int, int]
+) -> FinitePOMDP:
+    """The ``hidden_exit_rooms`` model of a layout (see the module docstring)."""
+    grid_map = parse_map(text, source="<hidden_exit_rooms>")
+    cells = grid_map.cells
+
+    def wall(r: int, c: int) -> bool:
+        return cells[r][c] == "#"
+
+    free = [(r, c) for r, row in enumerate(cells) for c, ch in enumerate(row) if ch != "#"]
+    # State (hidden exit h, phase, cell): phase 0 before the trigger (never on the trigger: stepping
+    # on it is the switch), phase 1 after; the open exit in phase 1 is the goal.
+    states = [
+        (h, phase, cell)
+        for h in range(len(exits))
+        for phase in (0, 1)
+        for cell in free
+        if phase == 1 or cell != trigger
+    ]
+    index = {state: i for i, state in enumerate(states)}
+    goal = np.array([phase == 1 and cell == exits[h] for h, phase, cell in states])
+    obs_names: list[str] = []
+    obs_index: dict[str, int] = {}
+
+    def obs_id(label: str) -> int:
+        if label not in obs_index:
+            obs_index[label] = len(obs_names)
+            obs_names.append(label)
+        return obs_index[label]
+
+    t_s, t_a, t_s2, t_r = [], [], [], []
+    o_s, o_o, o_p = [], [], []
+    for s, (h, phase, (r, c)) in enumerate(states):
+        reading = category_name(distance_categories(wall_distances(wall, r, c)))
+        if goal[s]:
+            emitted = {obs_id(f"goal@({r},{c})"): 1.0}
+        elif phase == 0:
+            emitted = {obs_id(reading): 1.0}
+        elif (r, c) == trigger:
+            emitted = {obs_id("trigger"): 1.0}
+        else:
+            # elevator_escape's hearing: the true direction with HEARING_ACCURACY, else uniform
+            true = heard_direction((r, c), exits[h])
+            emitted = {
+                obs_id(f"{reading} hear {letter}"): (1.0 - HEARING_ACCURACY) / 4
+                + (HEARING_ACCURACY if d == true else 0.0)
+                for d, letter in enumerate(DIRECTION_LETTERS)
+            }
+        for o, p in emitted.items():
+            o_s.append(s)
+            o_o.append(o)
+            o_p.append(p)
+        for a, (dr, dc) in enumerate(MOVES):
+            if goal[s]:
+                s2, reward = s, 0.0  # absorbing
+            else:
+                target = (r + dr, c + dc)
+                if wall(*target):
+                    target = (r, c)
+                s2 = index[(h, 1 if target == trigger else phase, target)]
+                reward = grid_map.goal_reward if goal[s2] else grid_map.step_reward
+            t_s.append(s)
+            t_a.append(a)
+            t_s2.append(s2)
+            t_r.append(reward)
+    n_states, n_actions = len(states), len(MOVES)
+    start_cells = set(grid_map.start_cells) - {trigger}
+    start = np.array([phase == 0 and cell in start_cells for _, phase, cell in states], float)
+    start /= start.sum()
+    place_index: dict[tuple[int, tuple[int, int]], int] = {}
+    places = np.array(
+        [place_index.setdefault((ph, cell), len(place_index)) for _, ph, cell in states]
+    )
+    a_obs = np.repeat(np.arange(n_actions), len(o_s))  # readings do not depend on the action
+    return FinitePOMDP.from_triples(
+        n_states,
+        n_actions,
+        len(obs_names),
+        transitions=(np.array(t_a), np.array(t_s), np.array(t_s2), np.ones(len(t_s))),
+        observations=(
+            a_obs,
+            np.tile(o_s, n_actions),
+            np.tile(o_o, n_actions),
+            np.tile(o_p, n_actions),
+        ),
+        rewards=(np.array(t_a), np.array(t_s), np.array(t_s2), np.array(t_r)),
+        start=start,
+        terminal=goal,
+        goal=goal,
+        discount=grid_map.discount,
+        names=ModelNames(
+            states=tuple(
+                f"({r},{c}) {('before', 'after')[ph]} exit={h}" for h, ph, (r, c) in states
+            ),
+            actions=ACTION_NAMES,
+            observations=tuple(obs_names),
+        ),
+        places=places,
+        presentation=Presentation(
+            name=grid_map.name,
+            layout=GridLayout(
+                cells=cells,
+                positions=np.array([cell for _, _, cell in states], dtype=np.int64),
+                phase=np.array([ph for _, ph, _ in states], dtype=np.int64),
+            ),
+        ),
+    )
+
+
 def generate_text(kind: str, seed: int) -> str:
     """The ``.map`` text of layout ``(kind, seed)`` (see the module docstring)."""
     return generate_map(kind, seed).text
@@ -235,21 +408,35 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
         "equal_rooms_row": _equal_rooms_row,
         "noisy_rooms_grid": _rooms_grid,
         "spread_rooms_grid": _rooms_grid,
+        "hidden_exit_rooms": _rooms_grid,  # unused: its layout is _hidden_exit_layout
     }[kind]
     start = "free" if kind == "spread_rooms_grid" else "west"
-    noise = f"; observation noise {OBSERVATION_NOISE} (added to the model)\n"
+    note = {
+        "noisy_rooms_grid": f"; observation noise {OBSERVATION_NOISE} (added to the model)\n",
+    }.get(kind, "")
     for _ in range(MAX_DRAWS):
-        grid, rooms = build(rng)
-        _place_goals(rng, grid, rooms[-1])
+        if kind == "hidden_exit_rooms":
+            grid, exits, trigger = _hidden_exit_layout(rng)
+            note = (
+                f"; hidden exit: one of the G cells {' '.join(f'({r},{c})' for r, c in exits)} "
+                f"drawn per episode, opened by stepping on the trigger ({trigger[0]},{trigger[1]});"
+                f" then the exit's direction heard right w.p. {HEARING_ACCURACY} (in the model)\n"
+            )
+        else:
+            grid, rooms = build(rng)
+            _place_goals(rng, grid, rooms[-1])
         name = f"gen_{kind}_{seed}"
         text = (
             f"; generated by landmark_rl.domains.generator: kind {kind}, seed {seed}\n"
-            + (noise if kind == "noisy_rooms_grid" else "")
+            + note
             + f"name: {name}\nrewards: goal=1.0 step=-0.01\nstart: {start}\nmap:\n"
             + "\n".join("".join(row) for row in grid)
             + "\n"
         )
-        model = build_grid_pomdp(parse_map(text, source=f"<{name}>"))
+        if kind == "hidden_exit_rooms":
+            model = _hidden_exit_model(text, exits, trigger)
+        else:
+            model = build_grid_pomdp(parse_map(text, source=f"<{name}>"))
         if kind == "noisy_rooms_grid":
             model = _add_observation_noise(model, OBSERVATION_NOISE)
         if np.setdiff1d(model.landmark_observations, model.goal_observations).size:
