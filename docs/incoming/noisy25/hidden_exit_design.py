@@ -85,7 +85,7 @@ def describe(model, episodes, params, observations):
         emitting = model.states_emitting(o)
         out.append({
             "observation": model.observation_names[o],
-            "places": int(len(set(places[emitting].tolist()))),
+            "places": len(set(places[emitting].tolist())),
             "landmark": bool(model.landmark_mask[o]),
             "hearing": " hear " in model.observation_names[o],
             "visits": int(sum(totals.get((o, a), 0) for a in range(n_act))),
@@ -113,8 +113,8 @@ def main(argv=None) -> int:
     for map_seed in range(args.maps):
         model = generator.generate(KIND, map_seed)
         truth = np.setdiff1d(model.landmark_observations, model.goal_observations)
-        row = {"map": map_seed, "states": model.n_states, "truth": int(truth.size),
-               "steps": {}, "precision": {}, "recall": {}, "found": {}, "diagnosis": []}  # fmt: skip
+        row = {"map": map_seed, "states": model.n_states, "truth": int(truth.size)}
+        row.update(steps={}, precision={}, recall={}, found={}, diagnosis=[])
         for algorithm in ("sarsa_landmark_none", "sarsa_landmark"):
             row["steps"][algorithm] = [
                 float(learn(model, algorithm, episodes=args.episodes, seed=s).steps.mean())
@@ -147,19 +147,22 @@ def main(argv=None) -> int:
     print(f"{'method':<16} {'precision':>9} {'recall':>7} {'found':>6} {'steps/none':>10} "
           f"{'steps/true':>10} {'no slower':>9}")  # fmt: skip
     for key in ("sarsa_landmark", *(f"ddcf/{p}" for p in PRESETS)):
-        ratio = [np.mean(r["steps"][key]) / np.mean(r["steps"]["sarsa_landmark_none"]) for r in rows]
+        ratio = [
+            np.mean(r["steps"][key]) / np.mean(r["steps"]["sarsa_landmark_none"]) for r in rows
+        ]
         true = [np.mean(r["steps"][key]) / np.mean(r["steps"]["sarsa_landmark"]) for r in rows]
         slower = [np.mean(r["steps"][key]) <= np.mean(r["steps"]["sarsa_landmark_none"])
                   for r in rows]  # fmt: skip
         p = [x for r in rows for x in r["precision"].get(key, []) if not math.isnan(x)]
         rc = [x for r in rows for x in r["recall"].get(key, []) if not math.isnan(x)]
         n = [x for r in rows for x in r["found"].get(key, [])]
-        print(f"{key:<16} {np.mean(p) if p else math.nan:>9.3f} {np.mean(rc) if rc else math.nan:>7.3f}"
-              f" {np.mean(n) if n else math.nan:>6.1f} {np.mean(ratio):>10.3f} {np.mean(true):>10.3f}"
-              f" {np.mean(slower):>9.2f}")  # fmt: skip
+        mp, mr = (np.mean(p) if p else math.nan), (np.mean(rc) if rc else math.nan)
+        mn = np.mean(n) if n else math.nan
+        print(f"{key:<16} {mp:>9.3f} {mr:>7.3f} {mn:>6.1f} {np.mean(ratio):>10.3f} "
+              f"{np.mean(true):>10.3f} {np.mean(slower):>9.2f}")  # fmt: skip
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump(rows, handle, indent=1)
+            json.dump(rows, handle, separators=(",", ":"))
     return 0
 
 
