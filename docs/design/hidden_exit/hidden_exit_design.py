@@ -11,8 +11,8 @@ filter's scores (``purity_reference``: share, single-action share, lowest s + m/
 
 Usage (from the worktree)::
 
-    .venv/bin/python docs/incoming/noisy25/hidden_exit_design.py --maps 10 --seeds 2 \
-        --json docs/incoming/noisy25/design.json
+    .venv/bin/python docs/design/hidden_exit/hidden_exit_design.py --maps 10 --seeds 2 \
+        --json /tmp/hidden_exit_design.json
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ beside the same for the unfiltered set — an approximation of a filter inside t
 
 Usage::
 
-    .venv/bin/python docs/incoming/noisy25/candidate_filters.py --maps 12 --seeds 3
+    .venv/bin/python docs/design/hidden_exit/candidate_filters.py --maps 12 --seeds 3
 """
 
 from __future__ import annotations
