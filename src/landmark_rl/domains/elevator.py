@@ -434,14 +434,10 @@ def build_elevator_escape(
     else:
         true_directions = [{p: heard_direction(p, e) for p in floor} for e in elevators]
 
-    obs_names: list[str] = []
-    obs_index: dict[str, int] = {}
+    obs_index: dict[str, int] = {}  # observation name → index, in the order first emitted
 
     def obs_id(label: str) -> int:
-        if label not in obs_index:
-            obs_index[label] = len(obs_names)
-            obs_names.append(label)
-        return obs_index[label]
+        return obs_index.setdefault(label, len(obs_index))
 
     emission: list[dict[int, float]] = []
     for h, phase, (r, c) in states:
@@ -492,7 +488,7 @@ def build_elevator_escape(
             transitions[a, s, s2] = 1.0
             rewards[a, s, s2] = goal_reward if goal[s2] else step_reward
 
-    observations = np.zeros((n_actions, n_states, len(obs_names)))
+    observations = np.zeros((n_actions, n_states, len(obs_index)))
     for s, emitted in enumerate(emission):
         for o, p in emitted.items():
             observations[:, s, o] = p
@@ -528,7 +524,7 @@ def build_elevator_escape(
         terminal=goal,
         goal=goal,
         discount=discount,
-        names=ModelNames(state_names, ACTION_NAMES, tuple(obs_names)),
+        names=ModelNames(state_names, ACTION_NAMES, tuple(obs_index)),
         places=places,
         designer_landmarks=designer,
         presentation=Presentation(

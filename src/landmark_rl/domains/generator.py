@@ -296,14 +296,10 @@ def _hidden_exit_model(
     ]
     index = {state: i for i, state in enumerate(states)}
     goal = np.array([phase == 1 and cell == exits[h] for h, phase, cell in states])
-    obs_names: list[str] = []
-    obs_index: dict[str, int] = {}
+    obs_index: dict[str, int] = {}  # observation name → index, in the order first emitted
 
     def obs_id(label: str) -> int:
-        if label not in obs_index:
-            obs_index[label] = len(obs_names)
-            obs_names.append(label)
-        return obs_index[label]
+        return obs_index.setdefault(label, len(obs_index))
 
     t_s, t_a, t_s2, t_r = [], [], [], []
     o_s, o_o, o_p = [], [], []
@@ -352,7 +348,7 @@ def _hidden_exit_model(
     return FinitePOMDP.from_triples(
         n_states,
         n_actions,
-        len(obs_names),
+        len(obs_index),
         transitions=(np.array(t_a), np.array(t_s), np.array(t_s2), np.ones(len(t_s))),
         observations=(
             a_obs,
@@ -370,7 +366,7 @@ def _hidden_exit_model(
                 f"({r},{c}) {('before', 'after')[ph]} exit={h}" for h, ph, (r, c) in states
             ),
             actions=ACTION_NAMES,
-            observations=tuple(obs_names),
+            observations=tuple(obs_index),
         ),
         places=places,
         presentation=Presentation(
