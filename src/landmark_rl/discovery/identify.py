@@ -813,6 +813,10 @@ class DDCFIdentifier(Identifier):
         return self._hood
 
 
+#: What DDCF reads of a model that is not a FinitePOMDP.
+_DDCF_MODEL_FIELDS = ("n_observations", "n_actions", "goal_observations", "landmark_observations")
+
+
 def make_identifier(kind: str, model: FinitePOMDP, params: DiscoveryParams | None = None):
     """An online landmark identifier for ``model``.
 
@@ -829,7 +833,11 @@ def make_identifier(kind: str, model: FinitePOMDP, params: DiscoveryParams | Non
     params = DiscoveryParams() if params is None else params
     if not isinstance(params, DiscoveryParams):
         raise LandmarkRLError(f"discovery: expected DiscoveryParams, got {type(params).__name__}")
-    if not isinstance(model, FinitePOMDP):
+    # DDCF reads only sizes and the known goals and landmarks, so a duck-typed model serves
+    # (a discretised continuous env's ObservationSpace); a name or a path is the usual slip.
+    if not isinstance(model, FinitePOMDP) and (
+        kind == "mdd" or not all(hasattr(model, f) for f in _DDCF_MODEL_FIELDS)
+    ):
         raise LandmarkRLError(
             f"model: expected a FinitePOMDP (landmark_rl.domains.load_domain(name), "
             f"load_map(path) or read_pomdp(path)), got {type(model).__name__}"
