@@ -510,3 +510,23 @@ def test_an_empty_state_list_is_refused_not_read_as_no_states(capsys, flag, valu
     assert exit_info.value.code == 2
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert flag in err[-1] and "no state" in err[-1] and "Traceback" not in "\n".join(err), err
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_save_to_a_place_no_file_can_be_created_is_refused_before_learning(
+    capsys, monkeypatch, tmp_path
+):
+    import landmark_rl.cli.run as run_module
+
+    def never(*args, **kwargs):
+        raise AssertionError("learned before the --save path was checked")
+
+    monkeypatch.setattr(run_module, "learn_once", never)
+    # /proc refuses new files even to root, where a read-only folder would not.
+    line = _error(capsys, ["run", "zigzag", "--save", "/proc/r.npz", "--episodes", "1"])
+    assert line.startswith("error: --save /proc/r.npz: cannot write in /proc"), line
+    # A writable place passes the check and leaves nothing behind.
+    monkeypatch.undo()
+    argv = ["run", "zigzag", "--episodes", "1", "--max-steps", "50"]
+    assert main([*argv, "--save", str(tmp_path / "a/b/r.npz")]) == 0
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["a", "b", "r.npz"]

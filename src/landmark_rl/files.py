@@ -27,6 +27,7 @@ import re
 import secrets
 import stat
 import sys
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -254,6 +255,25 @@ def check_output_file(path: str | Path, what: str = "output") -> Path:
             f"{what} {path}: is {file_kind(mode)}; expected the path of a regular file to write; "
             "not written"
         )
+    return path
+
+
+def check_output_writable(path: str | Path, what: str = "output") -> Path:
+    """:func:`check_output_file`, and a file can be created where ``path`` will be written: the
+    nearest existing folder of its parents takes (and gives back) an empty probe file, so a long
+    run is refused before it starts, not after (permissions, a read-only or pseudo file system).
+    One LandmarkRLError line; nothing is left behind."""
+    path = check_output_file(path, what)
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent  # created later, on the write
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".landmark-rl-probe-", dir=folder)
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+        raise LandmarkRLError(f"{what} {path}: cannot write in {folder}: {reason}") from None
+    os.close(fd)
+    os.unlink(probe)
     return path
 
 

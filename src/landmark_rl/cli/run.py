@@ -50,6 +50,7 @@ from landmark_rl.files import (
     atomic_open,
     check_output_directory,
     check_output_file,
+    check_output_writable,
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
@@ -398,7 +399,7 @@ def run(args: argparse.Namespace) -> int:
     params = learning_params(args)
     check_evaluate(args.evaluate)
     if args.save:
-        check_output_file(args.save, "--save")
+        check_output_writable(args.save, "--save")
     target = load_run_target(args.target, args)
     if args.show_landmarks and not isinstance(target, FinitePOMDP):
         # Said before learning, not after a run whose listing cannot be printed.
