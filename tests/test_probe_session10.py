@@ -530,3 +530,21 @@ def test_save_to_a_place_no_file_can_be_created_is_refused_before_learning(
     argv = ["run", "zigzag", "--episodes", "1", "--max-steps", "50"]
     assert main([*argv, "--save", str(tmp_path / "a/b/r.npz")]) == 0
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["a", "b", "r.npz"]
+
+
+def test_a_claim_on_every_domain_says_which_of_the_papers_domains_ran():
+    import json
+
+    from landmark_rl.report.render import render_markdown
+
+    root = Path(__file__).resolve().parents[1] / "docs" / "results"
+    content = json.loads((root / "report.json").read_text())
+    # All five ran: the committed report renders as it is, with no scope note.
+    assert render_markdown(content) == (root / "report.md").read_text()
+    content["spec"]["domains"] = ["zigzag"]
+    rows = [line for line in render_markdown(content).splitlines() if line.startswith("| ")]
+    every = [r for r in rows if r.startswith("| SarsaLandmark beats Sarsa(λ) on every domain.")]
+    assert every and "(on zigzag only: 4 of the paper's 5 domains not run)" in every[0], every
+    # A claim with its own list of domains (zigzag, virtual_office) gets no such note.
+    own = [r for r in rows if r.startswith("| DDCF ≤ MDD in steps on zigzag and virtual_office.")]
+    assert own and "only:" not in own[0], own

@@ -62,6 +62,21 @@ def episodes_note(differences: dict[str, dict[str, int]]) -> str | None:
     return "episodes per run differ from the paper's: " + ", ".join(parts)
 
 
+def _partial_scope(claim: dict[str, Any], domains: list[str]) -> str:
+    """For a claim "on every domain" judged on some of the paper's domains only: which ones ran,
+    so that "holds" is not read as the paper's five."""
+    every = str(claim.get("scope", "")).endswith("domain(s) with results")
+    if not every or not any(d in PAPER_TABLE1 for d in domains):
+        return ""
+    ran = [d for d in domains if d in PAPER_TABLE1]
+    if len(ran) == len(PAPER_TABLE1):
+        return ""
+    missing = len(PAPER_TABLE1) - len(ran)
+    return (
+        f" (on {', '.join(ran)} only: {missing} of the paper's {len(PAPER_TABLE1)} domains not run)"
+    )
+
+
 def render_markdown(content: dict[str, Any]) -> str:
     """report.md from the report content."""
     spec = content.get("spec", {})
@@ -123,6 +138,7 @@ def render_markdown(content: dict[str, Any]) -> str:
         ours_text = f"**{claim['verdict']}**"
         if claim.get("missing_entries"):
             ours_text += " (not run: " + ", ".join(claim["missing_entries"]) + ")"
+        ours_text += _partial_scope(claim, spec.get("domains", []))
         lines.append(f"| {claim['claim']} | {ours_text} | {paper_text} | {claim['rule']} |")
     lines += ["", "Evidence per domain:", ""]
     for claim in content["claims"]:
