@@ -187,7 +187,9 @@ MEMORY_STARTS = ("table", "unsplit")
 MAX_MEMORY_ROWS = 100_000_000
 
 
-def _check_positive_int(name: str, value: Any, cap: int | None = None) -> int:
+def check_positive_int(name: str, value: Any, cap: int | None = None) -> int:
+    """``value`` as an int when it is a positive integer no larger than ``cap``, else one
+    LandmarkRLError line naming ``name`` (a field, or a command-line flag)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) <= 0:
         raise LandmarkRLError(f"{name} must be a positive integer, got {value!r}")
     if cap is not None and int(value) > cap:
@@ -262,21 +264,19 @@ class LearningParams:
                 f"{known}"
             )
         if self.episodes is not None:
-            set_(self, "episodes", _check_positive_int("episodes", self.episodes, MAX_EPISODES))
-        set_(self, "max_steps", _check_positive_int("max_steps", self.max_steps, MAX_STEPS))
+            set_(self, "episodes", check_positive_int("episodes", self.episodes, MAX_EPISODES))
+        set_(self, "max_steps", check_positive_int("max_steps", self.max_steps, MAX_STEPS))
         cutoff = _check_range("trace_cutoff", self.trace_cutoff, 0.0, 1.0)
         if cutoff >= 1.0:
             raise LandmarkRLError(f"trace_cutoff must lie in [0, 1), got {self.trace_cutoff!r}")
         set_(self, "trace_cutoff", cutoff)
-        set_(self, "window", _check_positive_int("window", self.window, MAX_WINDOW))
+        set_(self, "window", check_positive_int("window", self.window, MAX_WINDOW))
         if not isinstance(self.window_actions, (bool, np.bool_)):
             raise LandmarkRLError(
                 f"window_actions must be true or false, got {self.window_actions!r}"
             )
         set_(self, "window_actions", bool(self.window_actions))
-        set_(
-            self, "window_cap", _check_positive_int("window_cap", self.window_cap, MAX_WINDOW_ROWS)
-        )
+        set_(self, "window_cap", check_positive_int("window_cap", self.window_cap, MAX_WINDOW_ROWS))
         set_(self, "qmdp_epsilon", _check_range("qmdp_epsilon", self.qmdp_epsilon, 0.0, 1.0))
         if not isinstance(self.shaping, (bool, np.bool_)):
             raise LandmarkRLError(f"shaping must be true or false, got {self.shaping!r}")
@@ -287,9 +287,7 @@ class LearningParams:
                 f"memory_split: expected one of {', '.join(MEMORY_SPLITS)}, got "
                 f"{self.memory_split!r}"
             )
-        set_(
-            self, "memory_cap", _check_positive_int("memory_cap", self.memory_cap, MAX_MEMORY_ROWS)
-        )
+        set_(self, "memory_cap", check_positive_int("memory_cap", self.memory_cap, MAX_MEMORY_ROWS))
         if self.memory_start not in MEMORY_STARTS:
             raise LandmarkRLError(
                 f"memory_start: expected one of {', '.join(MEMORY_STARTS)}, got "

@@ -43,19 +43,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from landmark_rl.agents.api import load_result
-    from landmark_rl.agents.params import MAX_EPISODES, MAX_STEPS
+    from landmark_rl.agents.params import MAX_EPISODES, MAX_STEPS, check_positive_int
     from landmark_rl.errors import LandmarkRLError
 
-    if args.episodes < 1:
-        raise LandmarkRLError(f"--episodes must be a positive integer, got {args.episodes}")
-    if args.episodes > MAX_EPISODES:
-        raise LandmarkRLError(f"--episodes is {args.episodes}, more than the cap {MAX_EPISODES}")
+    check_positive_int("--episodes", args.episodes, MAX_EPISODES)
     if args.seed < 0:
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
-    if args.max_steps is not None and args.max_steps < 1:
-        raise LandmarkRLError(f"--max-steps must be a positive integer, got {args.max_steps}")
-    if args.max_steps is not None and args.max_steps > MAX_STEPS:
-        raise LandmarkRLError(f"--max-steps is {args.max_steps}, more than the cap {MAX_STEPS}")
+    if args.max_steps is not None:
+        check_positive_int("--max-steps", args.max_steps, MAX_STEPS)
     recorded = _recorded_target(args.result)
     if recorded is not None and _is_continuous_target(recorded):
         # The table's rows are observation bins of a Gymnasium env's dynamics: there is no model

@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from landmark_rl.agents.params import MAX_EPISODES
+from landmark_rl.agents.params import MAX_EPISODES, check_positive_int
 from landmark_rl.cli.options import TARGET_HELP, add_pomdp_arguments, nonempty, plural
 from landmark_rl.cli.options import load_target as load_model
 from landmark_rl.discovery import PRESET_NAMES
@@ -131,10 +131,8 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError(f"{given} is an option of --identify mdd|ddcf; give both or neither")
     if args.seed < 0:  # checked before the map is printed and before --identify's run
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
-    if args.episodes is not None and args.episodes < 1:
-        raise LandmarkRLError(f"--episodes must be a positive integer, got {args.episodes}")
-    if args.episodes is not None and args.episodes > MAX_EPISODES:
-        raise LandmarkRLError(f"--episodes is {args.episodes}, more than the cap {MAX_EPISODES}")
+    if args.episodes is not None:
+        check_positive_int("--episodes", args.episodes, MAX_EPISODES)
     if args.svg and args.out is None:
         raise LandmarkRLError("--svg has no effect without --out DIR (no figure is written)")
     if args.out is not None:

@@ -506,10 +506,9 @@ class Identifier:
         # history test already): the aliasing filter then counts only concepts that could
         # become landmarks now. Its answer does not depend on when a concept is first asked
         # (its counts are rebuilt from the stored episodes), so the landmarks are the same.
-        if params.harm_window is not None:
-            ready &= ~self._banned
-        if params.start_filter:
-            ready &= ~self.started
+        static = self._static_blocked()
+        if static is not None:
+            ready &= ~static
         if params.min_purity > 0:
             for concept in np.flatnonzero(ready).tolist():
                 ready[concept] = self._pure(concept)
@@ -565,11 +564,17 @@ class Identifier:
                 self._banned[c] = True
                 self.removals += 1
 
-    def _blocked(self) -> np.ndarray | None:
-        """(O,) bool: concepts the improved filters keep from becoming landmarks (or None)."""
+    def _static_blocked(self) -> np.ndarray | None:
+        """(O,) bool: concepts the harm and start filters keep from becoming landmarks (or None:
+        neither is on)."""
         blocked = self._banned.copy() if self.params.harm_window is not None else None
         if self.params.start_filter:
             blocked = self.started.copy() if blocked is None else blocked | self.started
+        return blocked
+
+    def _blocked(self) -> np.ndarray | None:
+        """(O,) bool: concepts the improved filters keep from becoming landmarks (or None)."""
+        blocked = self._static_blocked()
         if self._history is not None:
             failed = ~self._history.candidate
             blocked = failed if blocked is None else blocked | failed

@@ -390,6 +390,16 @@ def generate(kind: str, seed: int) -> FinitePOMDP:
     return generate_map(kind, seed).model
 
 
+#: The room layout of each kind but ``hidden_exit_rooms`` (:func:`_hidden_exit_layout`).
+_ROOM_LAYOUTS = {
+    "rooms_row": _rooms_row,
+    "rooms_grid": _rooms_grid,
+    "equal_rooms_row": _equal_rooms_row,
+    "noisy_rooms_grid": _rooms_grid,
+    "spread_rooms_grid": _rooms_grid,
+}
+
+
 def generate_map(kind: str, seed: int) -> GeneratedMap:
     """Layout ``(kind, seed)``: map text and model; the same arguments give the same map.
 
@@ -398,14 +408,6 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
     """
     seed = _check(kind, seed)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(KINDS.index(kind),)))
-    build = {
-        "rooms_row": _rooms_row,
-        "rooms_grid": _rooms_grid,
-        "equal_rooms_row": _equal_rooms_row,
-        "noisy_rooms_grid": _rooms_grid,
-        "spread_rooms_grid": _rooms_grid,
-        "hidden_exit_rooms": _rooms_grid,  # unused: its layout is _hidden_exit_layout
-    }[kind]
     start = "free" if kind == "spread_rooms_grid" else "west"
     note = {
         "noisy_rooms_grid": f"; observation noise {OBSERVATION_NOISE} (added to the model)\n",
@@ -419,7 +421,7 @@ def generate_map(kind: str, seed: int) -> GeneratedMap:
                 f" then the exit's direction heard right w.p. {HEARING_ACCURACY} (in the model)\n"
             )
         else:
-            grid, rooms = build(rng)
+            grid, rooms = _ROOM_LAYOUTS[kind](rng)
             _place_goals(rng, grid, rooms[-1])
         name = f"gen_{kind}_{seed}"
         text = (
