@@ -12,7 +12,8 @@ design`` the maps the ``improved`` preset was first designed on; ``--set evaluat
 ``design2`` the second sets; ``--set evaluation3`` / ``design3`` the third (stochastic
 observations, starts spread over the map; ``evaluation3`` runs with its own run seeds; the second
 sets have ``equal_rooms_row``, where the ground-truth landmarks pay off; ``evaluation4``, of the
-third set's kinds, with its own run seeds, is the fourth design's held-out set;
+third set's kinds, with its own run seeds, is the fourth design's held-out set; ``evaluation5``
+(with ``hidden_exit_rooms``, ten run seeds a map) the fifth's, ``design5`` every earlier set;
 docs/history.md, session 5, improved). ``--param key=value`` overrides preset parameters of the
 ``improved`` column (design experiments: one change at a time). One process, one run at a time.
 
@@ -45,11 +46,14 @@ SETS = {
     "design3": generator.DESIGN_SET_3,
     "evaluation3": generator.EVALUATION_SET_3,
     "evaluation4": generator.EVALUATION_SET_4,
+    "design5": generator.DESIGN_SET_5,
+    "evaluation5": generator.EVALUATION_SET_5,
 }
 #: Run seeds of each set (default :data:`generator.EVALUATION_RUN_SEEDS`).
 RUN_SEEDS = {
     "evaluation3": generator.EVALUATION_RUN_SEEDS_3,
     "evaluation4": generator.EVALUATION_RUN_SEEDS_4,
+    "evaluation5": generator.EVALUATION_RUN_SEEDS_5,
 }
 
 

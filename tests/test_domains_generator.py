@@ -154,6 +154,27 @@ def test_fourth_evaluation_set_is_fixed_disjoint_and_new():
         assert generator.generate(kind, seed).n_states > 0
 
 
+def test_fifth_evaluation_set_is_fixed_disjoint_and_new():
+    earlier = set(generator.DESIGN_SET_5)
+    assert set(generator.EVALUATION_SET_4) | set(generator.DESIGN_SET_3) <= earlier
+    evaluation = set(generator.EVALUATION_SET_5)
+    assert len(evaluation) == len(generator.EVALUATION_SET_5) >= 30
+    kinds = {k for k, _ in evaluation}
+    assert {"noisy_rooms_grid", "spread_rooms_grid", "hidden_exit_rooms"} < kinds
+    assert not evaluation & earlier
+    # map seeds never used before, and above every design seed of hidden_exit_rooms (< 100)
+    assert min(s for _, s in evaluation) > max(s for _, s in earlier) >= 100
+    earlier_runs = (
+        set(generator.EVALUATION_RUN_SEEDS)
+        | set(generator.EVALUATION_RUN_SEEDS_3)
+        | set(generator.EVALUATION_RUN_SEEDS_4)
+    )
+    assert len(generator.EVALUATION_RUN_SEEDS_5) >= 10
+    assert not set(generator.EVALUATION_RUN_SEEDS_5) & earlier_runs  # run seeds never used
+    for kind, seed in generator.EVALUATION_SET_5[::7]:  # the maps exist
+        assert generator.generate(kind, seed).n_states > 0
+
+
 def test_bad_kind_and_seed_raise_one_line():
     with pytest.raises(
         LandmarkRLError,

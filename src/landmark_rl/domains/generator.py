@@ -491,6 +491,33 @@ EVALUATION_SET_4 = (
 )
 EVALUATION_RUN_SEEDS_4 = (4000, 4001, 4002)
 
+#: The fifth design set: every earlier set (all spent) plus 12 ``hidden_exit_rooms`` maps of the
+#: design seeds (< 100; the elevator-like family's diagnosis was made on them).
+DESIGN_SET_5 = (
+    DESIGN_SET_2
+    + DESIGN_SET_3
+    + EVALUATION_SET
+    + EVALUATION_SET_2
+    + EVALUATION_SET_3
+    + EVALUATION_SET_4
+    + tuple(("hidden_exit_rooms", seed) for seed in range(12))
+)
+
+#: The fifth evaluation set, fixed before the fifth design began, to be run once at its end: 10
+#: maps each of ``noisy_rooms_grid`` (stochastic readings), ``spread_rooms_grid`` (starts spread
+#: over the map), ``equal_rooms_row`` (where the true landmarks pay off) and
+#: ``hidden_exit_rooms`` (elevator-like: a hidden exit heard through noise), map seeds 5000
+#: onwards, used nowhere else; each map run with the ten :data:`EVALUATION_RUN_SEEDS_5`, so that
+#: a map's "no slower than none" verdict rests on ten paired runs, not three. The true landmarks'
+#: own rows are printed beside every method's: on three of these families they were slower than
+#: none on the design maps (docs/decisions.md#fifth-evaluation-set).
+EVALUATION_SET_5 = tuple(
+    (kind, seed)
+    for kind in ("noisy_rooms_grid", "spread_rooms_grid", "equal_rooms_row", "hidden_exit_rooms")
+    for seed in range(5000, 5010)
+)
+EVALUATION_RUN_SEEDS_5 = tuple(range(5000, 5010))
+
 
 #: Largest ``rooms`` per side of :func:`room_lattice_text` (with 9-cell rooms: 2041 × 2041 cells, at
 #: the map caps of :mod:`landmark_rl.domains.mapfile`).
