@@ -89,6 +89,9 @@ def measure(maps, seeds, presets, episodes, overrides=None):
                 row["steps"][key] = [float(r.steps.mean()) for r in runs]
                 row["precision"][key] = [r.discovery.precision for r in runs]
                 row["recall"][key] = [r.discovery.recall for r in runs]
+                row.setdefault("cpu", {})[key] = [
+                    r.discovery.identification_cpu_seconds for r in runs
+                ]
         rows.append(row)
     return rows
 
@@ -114,7 +117,28 @@ def summarise(rows, key):
         out["precision"] = float(np.mean(precision)) if precision else math.nan
         out["recall"] = float(np.mean(recall)) if recall else math.nan
         out["empty"] = total - len(precision)
+    paper = key.split("/")[0] + "/paper"
+    if "/" in key and all(paper in row.get("cpu", {}) for row in rows):
+        # mean over maps of the per-map ratio of mean identification CPU, same runs
+        out["cpu_x_paper"] = float(
+            np.mean([np.mean(row["cpu"][key]) / np.mean(row["cpu"][paper]) for row in rows])
+        )
     return out
+
+
+def print_table(rows, keys, title=None):
+    """One line a method: precision, recall, empty runs, steps ratios, no-slower share, CPU."""
+    if title:
+        print(title)
+    print(f"{'method':<22} {'precision':>9} {'recall':>7} {'empty':>5} {'steps/none':>10} "
+          f"{'steps/true':>10} {'no slower':>9} {'cpu/paper':>9}")  # fmt: skip
+    for key in keys:
+        s = summarise(rows, key)
+        print(
+            f"{key:<22} {s.get('precision', math.nan):>9.3f} {s.get('recall', math.nan):>7.3f} "
+            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['true_ratio']:>10.3f} "
+            f"{s['no_slower']:>9.2f} {s.get('cpu_x_paper', math.nan):>9.2f}"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -154,16 +178,12 @@ def main(argv: list[str] | None = None) -> int:
         + (f", improved with {overrides}" if overrides else "")
         + f" ({time.perf_counter() - t0:.0f} s)"
     )
-    print(f"{'method':<22} {'precision':>9} {'recall':>7} {'empty':>5} {'steps/none':>10} "
-          f"{'steps/true':>10} {'no slower':>9}")  # fmt: skip
     keys = ["sarsa_landmark"] + [f"{k}/{p}" for p in presets for k in ("mdd", "ddcf")]
-    for key in keys:
-        s = summarise(rows, key)
-        print(
-            f"{key:<22} {s.get('precision', math.nan):>9.3f} {s.get('recall', math.nan):>7.3f} "
-            f"{s.get('empty', 0):>5} {s['ratio']:>10.3f} {s['true_ratio']:>10.3f} "
-            f"{s['no_slower']:>9.2f}"
-        )
+    print_table(rows, keys)
+    kinds = sorted({row["map"].split("/")[0] for row in rows})
+    for kind in kinds if len(kinds) > 1 else ():
+        family = [row for row in rows if row["map"].split("/")[0] == kind]
+        print_table(family, keys, title=f"\n{kind} ({len(family)} maps)")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump(rows, handle, indent=1)

@@ -332,3 +332,32 @@ def test_sweep_limit_refuses_a_directory_that_is_no_store_in_one_line(tmp_path, 
     assert sweep_limit.main(["--store", str(tmp_path)]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("error: ") and "manifest.json" in line
+
+
+def test_discovery_presets_prints_a_table_per_family_with_cpu_against_paper(capsys, tmp_path):
+    import discovery_presets
+
+    out_json = tmp_path / "rows.json"
+    maps = (("rooms_row", 0), ("equal_rooms_row", 0))
+    discovery_presets.SETS["two_kinds"] = maps
+    try:
+        discovery_presets.main(
+            ["--set", "two_kinds", "--seeds", "1", "--episodes", "60",
+             "--presets", "paper,improved", "--json", str(out_json)]
+        )  # fmt: skip
+    finally:
+        del discovery_presets.SETS["two_kinds"]
+    text = capsys.readouterr().out
+    assert "rooms_row (1 maps)" in text and "equal_rooms_row (1 maps)" in text
+    rows = json.loads(out_json.read_text())
+    assert [row["map"] for row in rows] == ["rooms_row/0", "equal_rooms_row/0"]
+    for row in rows:
+        assert set(row["cpu"]) == {"mdd/paper", "ddcf/paper", "mdd/improved", "ddcf/improved"}
+        assert all(cpu > 0 for cpus in row["cpu"].values() for cpu in cpus)
+    summary = discovery_presets.summarise(rows, "ddcf/improved")
+    expected = np.mean(
+        [row["cpu"]["ddcf/improved"][0] / row["cpu"]["ddcf/paper"][0] for row in rows]
+    )
+    assert summary["cpu_x_paper"] == pytest.approx(expected)
+    assert discovery_presets.summarise(rows, "ddcf/paper")["cpu_x_paper"] == 1.0
+    assert "cpu_x_paper" not in discovery_presets.summarise(rows, "sarsa_landmark")
