@@ -55,7 +55,7 @@ algorithms = ["sarsa_lambda", "q_lambda"]
 [episodes]
 "gym:CartPole-v1" = 5
 """
-    with pytest.raises(LandmarkRLError, match=r"^g\.toml: entry 'q_lambda': ") as info:
+    with pytest.raises(LandmarkRLError, match=r"^g\.toml:6:31: entry 'q_lambda': ") as info:
         parse_spec(text, "g.toml")
     assert "\n" not in str(info.value)
 

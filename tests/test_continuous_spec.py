@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -77,7 +78,9 @@ def test_bad_gym_domain_in_a_spec_is_one_line_naming_the_file(entry, message):
     text = SPEC.replace('"gym:MountainCar-v0?observe=0&bins=8"]', f'"{entry}"]')
     with pytest.raises(LandmarkRLError, match=message) as info:
         parse_spec(text, "cont.toml")
-    assert str(info.value).startswith("cont.toml: 'domains'") and "\n" not in str(info.value)
+    line = text[: text.index(f'"{entry}"')].count("\n") + 1
+    assert re.match(rf"cont\.toml:{line}:\d+: 'domains'", str(info.value))
+    assert "\n" not in str(info.value)
 
 
 def test_reproduce_and_report_through_the_cli(tmp_path, capsys):

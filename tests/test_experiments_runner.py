@@ -279,7 +279,7 @@ def test_cli_rejects_a_spec_with_a_typo(tmp_path):
     )
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
-        f"error: {spec_path}: unknown key 'rusn' in top level; allowed: name, description, "
+        f"error: {spec_path}:4:1: unknown key 'rusn' in top level; allowed: name, description, "
         "root_seed, runs, domains, algorithms, episodes, learning, discovery, discovery_presets, "
         "layouts, seeding, oracles, sweep, entry_runs"
     ]

@@ -146,7 +146,7 @@ def test_int_and_float_spellings_hash_the_same():
 @pytest.mark.parametrize(
     ("old", "new", "expected"),
     [
-        ("runs = 2", "runz = 2", r"spec\.toml: unknown key 'runz' in top level; allowed: name, "),
+        ("runs = 2", "runz = 2", r"spec\.toml:\d+:1: unknown key 'runz' in top level; allowed: name, "),
         ("alpha = 0.01", "alpah = 0.01", r"unknown key 'alpah' in \[learning\]; allowed: alpha"),
         ("theta = 8.8", "thta = 8.8", r"unknown key 'thta' in \[discovery\]; allowed: episodes"),
         ('"zigzag"]', '"zigzog"]', r"'domains' has unknown name 'zigzog'; allowed: four_rooms"),
@@ -159,7 +159,7 @@ def test_int_and_float_spellings_hash_the_same():
         ("alpha = 0.01", 'alpha = "x"', r"\[learning\] 'alpha' must be a number"),
         ("alpha = 0.01", "episodes = 5", r"\[learning\] 'episodes' is not allowed here"),
         ("runs = 2", "", r"missing key 'runs'"),
-        ("runs = 2", "runs = [", r"spec\.toml: invalid TOML: .*line"),
+        ("runs = 2", "runs = [", r"spec\.toml:\d+:\d+: invalid TOML: "),
         ("runs = 2", 'runs = 2\nseeding = "crn"', r"'seeding' must be one of common"),
         ("runs = 2", 'runs = 2\noracles = "yes"', r"'oracles' must be true, false or a number"),
         ("runs = 2", "runs = 2\noracles = -1", r"'oracles' must be true, false or a number"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import random
+import re
 import sys
 from pathlib import Path
 
@@ -218,7 +219,10 @@ def test_bad_layouts_sections_are_one_line_errors(section, message):
     with pytest.raises(LandmarkRLError) as error:
         parse_spec(BASE + "[layouts]\n" + section + "\n", source="s.toml")
     assert message in str(error.value)
-    assert str(error.value).startswith("s.toml: ")
+    # The line named is one of the [layouts] table's (its header or a key of it).
+    header = BASE.count("\n") + 1
+    place = re.match(r"s\.toml:(\d+):\d+: ", str(error.value))
+    assert place is not None and header <= int(place[1]) <= header + section.count("\n") + 1
     assert "\n" not in str(error.value)
 
 

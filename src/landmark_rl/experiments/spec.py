@@ -48,8 +48,9 @@ new results directory with the same seeds. ``algorithms`` may also name plug-ins
     runs = 20             # runs of each sweep entry (default: the spec's runs)
     lam = [0, 0.5, 0.9, 0.95, 0.99, 1.0]
 
-Unknown keys and bad values raise :class:`~landmark_rl.errors.LandmarkRLError` naming the file, the
-key and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
+Unknown keys, bad values and TOML syntax errors raise :class:`~landmark_rl.errors.LandmarkRLError`
+naming ``file:line:col`` (:mod:`~landmark_rl.experiments.spec_text` finds the key's line), the key
+and what is allowed. :attr:`ExperimentSpec.spec_hash` hashes the *normalised* content (every
 parameter resolved to its value, defaults included) together with :data:`RESULTS_SCHEMA_VERSION`
 and the fingerprint of each domain's model, so two specs that would produce the same results
 share a hash and a changed default, result format or domain gives a new one.
@@ -80,6 +81,7 @@ from landmark_rl.agents.params import LearningParams, check_parameters_apply
 from landmark_rl.discovery import PRESETS, DiscoveryParams
 from landmark_rl.domains import gym_tabular, layout_pools, load_domain, register_domain
 from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments import spec_text
 from landmark_rl.files import check_safe_name, is_safe_name, read_input_text
 from landmark_rl.paper import PAPER_EPISODES
 from landmark_rl.targets import TARGET_FORMS, load_target, spec_domain
@@ -332,17 +334,19 @@ def domain_fingerprint(domain: str) -> str:
     return str(load_domain(domain).fingerprint)
 
 
-def normalise_domain(name: Any, source: str) -> Any:
+def normalise_domain(name: Any, source: str, path: tuple[str, ...] = ("domains",)) -> Any:
     """A spec's domain entry as the domain name it stands for.
 
     A MiniGrid TARGET ``minigrid:<env-id>?seed=N`` becomes its name ``minigrid_<env-id>_seed<N>``
     (checked); a continuous Gymnasium TARGET ``gym:<id>[?observe=...&bins=...]``
     (docs/continuous.md) becomes its name ``gym_<id>+<option>_<values>...`` (checked); anything
-    else is returned unchanged for the usual checks.
+    else is returned unchanged for the usual checks. ``path`` is the key the entry was written
+    under, for the error.
     """
     from landmark_rl.continuous import target as continuous
     from landmark_rl.domains.minigrid import domain_name, is_minigrid_name
 
+    written = name if isinstance(name, str) and path == ("domains",) else None
     if isinstance(name, str) and name.startswith((GYM_PREFIX, continuous.DOMAIN_PREFIX)):
         try:
             if name.startswith(GYM_PREFIX):
@@ -350,14 +354,14 @@ def normalise_domain(name: Any, source: str) -> Any:
             check_safe_name(name, "gym domain name")
             _gym_target(name)
         except LandmarkRLError as error:
-            raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+            raise SpecKeyError(source, f"'domains': {error}", path, written) from None
         return name
     if not is_minigrid_name(name):
         return name
     try:
         return domain_name(name)
     except LandmarkRLError as error:
-        raise LandmarkRLError(f"{source}: 'domains': {error}") from None
+        raise SpecKeyError(source, f"'domains': {error}", path, written) from None
 
 
 @dataclass(frozen=True)
@@ -573,16 +577,43 @@ def load_packaged_spec(name: str) -> ExperimentSpec:
     return load_spec(packaged_spec_path(name))
 
 
+class SpecKeyError(LandmarkRLError):
+    """A spec error about the key ``path`` (``("learning", "alpha")``) or one string ``item`` of
+    its list; :func:`parse_spec` puts the line and column they were written at after the file."""
+
+    def __init__(
+        self, source: str, detail: str, path: tuple[str, ...], item: str | None = None
+    ) -> None:
+        super().__init__(f"{source}: {detail}")
+        self.detail = detail
+        self.path = path
+        self.item = item
+
+    def __reduce__(self) -> Any:  # pickled (to another process) as the plain error it reads as
+        return LandmarkRLError, (str(self),)
+
+
 def parse_spec(text: str, source: str = "<spec>") -> ExperimentSpec:
-    """Validate TOML text as a spec; ``source`` names it in error messages."""
+    """Validate TOML text as a spec; ``source`` names it in error messages.
+
+    Errors name ``source:line:col:`` where the text locates them: a TOML syntax error at the
+    parser's position, a bad value or unknown key at the key (or list item) it concerns.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
-        raise LandmarkRLError(f"{source}: invalid TOML: {error}") from None
+        line, column, message = spec_text.syntax_message(error, text)
+        raise LandmarkRLError(f"{source}:{line}:{column}: invalid TOML: {message}") from None
     except (ValueError, RecursionError) as error:  # an integer of > 4300 digits; deep nesting
         message = str(error).split(";")[0]
         raise LandmarkRLError(f"{source}: invalid TOML: {message}") from None
-    return spec_from_mapping(data, source=source, text=text)
+    try:
+        return spec_from_mapping(data, source=source, text=text)
+    except SpecKeyError as error:
+        place = spec_text.locate(text, error.path, error.item)
+        if place is None:
+            raise
+        raise LandmarkRLError(f"{source}:{place[0]}:{place[1]}: {error.detail}") from None
 
 
 def spec_from_mapping(
@@ -595,27 +626,36 @@ def spec_from_mapping(
             raise LandmarkRLError(f"{source}: missing key {required!r}")
     stem = Path(source).stem
     name = _get_str(data, "name", source, default=stem if is_safe_name(stem) else "spec")
-    check_safe_name(name, f"{source}: 'name'")  # it becomes the link <out>/<name>
+    try:  # it becomes the link <out>/<name>
+        check_safe_name(name, "'name'")
+    except LandmarkRLError as error:
+        raise SpecKeyError(source, str(error), ("name",)) from None
     description = _get_str(data, "description", source, default="")
     root_seed = _get_int(data, "root_seed", source, minimum=0)
     seeding = _get_str(data, "seeding", source, default=DEFAULT_SEEDING)
     if seeding not in SEEDING_DESIGNS:
-        raise LandmarkRLError(
-            f"{source}: 'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}"
+        raise SpecKeyError(
+            source,
+            f"'seeding' must be one of {', '.join(SEEDING_DESIGNS)}, got {seeding!r}",
+            ("seeding",),
         )
     oracles = data.get("oracles", True)
     if not isinstance(oracles, bool) and not (isinstance(oracles, int) and oracles >= 0):
-        raise LandmarkRLError(
-            f"{source}: 'oracles' must be true, false or a number of runs ≥ 0, got {oracles!r}"
+        raise SpecKeyError(
+            source,
+            f"'oracles' must be true, false or a number of runs ≥ 0, got {oracles!r}",
+            ("oracles",),
         )
     if oracles == 0:  # zero runs with oracles is false, and hashes as false does
         oracles = False
     runs = _get_int(data, "runs", source, minimum=1, maximum=MAX_RUNS)
     raw_domains = data["domains"]
     if not _is_name_list(raw_domains):
-        raise LandmarkRLError(
-            f"{source}: 'domains' must be a non-empty list of strings, got {_shown(raw_domains)}; "
-            f"each one of: {', '.join(known_domains())}, {', '.join(TARGET_FORMS)}"
+        raise SpecKeyError(
+            source,
+            f"'domains' must be a non-empty list of strings, got {_shown(raw_domains)}; "
+            f"each one of: {', '.join(known_domains())}, {', '.join(TARGET_FORMS)}",
+            ("domains",),
         )
     base_dir = Path(source).parent
     file_targets: dict[str, str] = {}
@@ -630,9 +670,12 @@ def spec_from_mapping(
         target_domains = tuple(d for d in raw_domains if isinstance(d, str) and _is_target_name(d))
         for d in raw_domains:
             if isinstance(d, str) and d not in known_domains() + target_domains:
-                raise LandmarkRLError(
-                    f"{source}: 'domains' has unknown name {d!r}; allowed: "
-                    f"{', '.join(known_domains())}, {', '.join(TARGET_FORMS)}"
+                raise SpecKeyError(
+                    source,
+                    f"'domains' has unknown name {d!r}; allowed: "
+                    f"{', '.join(known_domains())}, {', '.join(TARGET_FORMS)}",
+                    ("domains",),
+                    d,
                 )
     register_targets(file_targets)
     domains = _get_names(
@@ -659,12 +702,16 @@ def spec_from_mapping(
     if "entry_runs" in data:
         table = data["entry_runs"]
         if not isinstance(table, Mapping):
-            raise LandmarkRLError(f"{source}: 'entry_runs' must be a table of entry = runs")
+            raise SpecKeyError(
+                source, "'entry_runs' must be a table of entry = runs", ("entry_runs",)
+            )
         for key in table:
             if key not in algorithms:
-                raise LandmarkRLError(
-                    f"{source}: 'entry_runs' names {key!r}, not an entry of the spec; entries: "
-                    f"{', '.join(algorithms)}"
+                raise SpecKeyError(
+                    source,
+                    f"'entry_runs' names {key!r}, not an entry of the spec; entries: "
+                    f"{', '.join(algorithms)}",
+                    ("entry_runs", key),
                 )
             entry_runs[key] = _get_int(
                 table, key, source, minimum=1, maximum=MAX_RUNS, section="entry_runs"
@@ -672,24 +719,30 @@ def spec_from_mapping(
 
     episodes_table = data.get("episodes", {})
     if not isinstance(episodes_table, Mapping):
-        raise LandmarkRLError(f"{source}: 'episodes' must be a table of domain = count")
+        raise SpecKeyError(source, "'episodes' must be a table of domain = count", ("episodes",))
     # Keys are matched by the layout they name (a key may leave out the domain's max_states),
     # while messages quote the key as the user wrote it.
     written: dict[str, str] = {}
     for key in episodes_table:
-        domain = _target_domain(key, source, base_dir, {}, section=f"[episodes] key {key!r}")
-        layout = _episodes_key(normalise_domain(domain, source))
+        domain = _target_domain(
+            key, source, base_dir, {}, section=f"[episodes] key {key!r}", path=("episodes", key)
+        )
+        layout = _episodes_key(normalise_domain(domain, source, ("episodes", key)))
         if layout in written:
-            raise LandmarkRLError(
-                f"{source}: [episodes] gives {written[layout]!r} and {key!r}, the same domain"
+            raise SpecKeyError(
+                source,
+                f"[episodes] gives {written[layout]!r} and {key!r}, the same domain",
+                ("episodes", key),
             )
         written[layout] = key
     allowed = {_episodes_key(d): d for d in domains}
     for layout, key in written.items():
         if layout not in allowed:
-            raise LandmarkRLError(
-                f"{source}: unknown key {key!r} in [episodes]; allowed: "
-                f"{', '.join(_written_domains(data, domains))}"
+            raise SpecKeyError(
+                source,
+                f"unknown key {key!r} in [episodes]; allowed: "
+                f"{', '.join(_written_domains(data, domains))}",
+                ("episodes", key),
             )
     episodes: dict[str, int] = {}
     for domain in domains:
@@ -702,7 +755,9 @@ def spec_from_mapping(
             episodes[domain] = PAPER_EPISODES[domain]
         else:
             shown = _written_domains(data, domains)[domains.index(domain)]
-            raise LandmarkRLError(f"{source}: [episodes] needs a count for domain {shown!r}")
+            raise SpecKeyError(
+                source, f"[episodes] needs a count for domain {shown!r}", ("domains",), shown
+            )
 
     learning = _resolve_params(
         data.get("learning", {}), LearningParams, "learning", source, exclude=("episodes",)
@@ -715,7 +770,9 @@ def spec_from_mapping(
         # The identifier runs after each of the first N episodes; N beyond a run's length is allowed
         # (it just runs throughout) but must be a positive count.
         if not isinstance(discovery["episodes"], int) or discovery["episodes"] < 1:
-            raise LandmarkRLError(f"{source}: [discovery] episodes must be a positive integer")
+            raise SpecKeyError(
+                source, "[discovery] episodes must be a positive integer", ("discovery", "episodes")
+            )
     _check_continuous_entries(domains, algorithms, learning, source, plugin_refs)
     layouts = _parse_layouts(data.get("layouts", {}), domains, source)
     for domain, (count, _) in layouts.items():
@@ -748,19 +805,24 @@ def _target_domain(
     base_dir: Path,
     file_targets: dict[str, str],
     section: str = "'domains'",
+    path: tuple[str, ...] = ("domains",),
 ) -> str:
     """The domain name of a TARGET entry (:func:`landmark_rl.targets.spec_domain`); a file
     target's path is added to ``file_targets``. ``section`` names where the entry was written,
-    for the error."""
+    for the error, and ``path`` its key."""
+    item = entry if path == ("domains",) else None
     try:
         found = spec_domain(entry, base_dir)
     except LandmarkRLError as error:
-        raise LandmarkRLError(f"{source}: {section}: {error}") from None
+        raise SpecKeyError(source, f"{section}: {error}", path, item) from None
     if found.target is not None:
         if file_targets.get(found.name, found.target) != found.target:
-            raise LandmarkRLError(
-                f"{source}: 'domains': {entry!r} and {file_targets[found.name]!r} both become "
-                f"domain {found.name!r} (the name comes from the file name); rename one"
+            raise SpecKeyError(
+                source,
+                f"'domains': {entry!r} and {file_targets[found.name]!r} both become "
+                f"domain {found.name!r} (the name comes from the file name); rename one",
+                path,
+                item,
             )
         file_targets[found.name] = found.target
     return found.name
@@ -782,9 +844,11 @@ def _algorithm_names(
     raw = data["algorithms"]
     refs: dict[str, str] = {}
     if not _is_name_list(raw):
-        raise LandmarkRLError(
-            f"{source}: 'algorithms' must be a non-empty list of strings, got {_shown(raw)}; "
-            f"each one of: {', '.join(ALGORITHM_TABLE)}, a plug-in module:function"
+        raise SpecKeyError(
+            source,
+            f"'algorithms' must be a non-empty list of strings, got {_shown(raw)}; "
+            f"each one of: {', '.join(ALGORITHM_TABLE)}, a plug-in module:function",
+            ("algorithms",),
         )
     names = []
     entry_points: tuple[str, ...] | None = None
@@ -795,15 +859,18 @@ def _algorithm_names(
         if not plugins.is_plugin_reference(item):
             entry_points = plugins.entry_point_names() if entry_points is None else entry_points
             if item not in entry_points:
-                raise LandmarkRLError(
-                    f"{source}: 'algorithms' has unknown name {item!r}; allowed: "
+                raise SpecKeyError(
+                    source,
+                    f"'algorithms' has unknown name {item!r}; allowed: "
                     f"{', '.join(ALGORITHM_TABLE)}, a plug-in module:function"
-                    + (f", or an entry point: {', '.join(entry_points)}" if entry_points else "")
+                    + (f", or an entry point: {', '.join(entry_points)}" if entry_points else ""),
+                    ("algorithms",),
+                    item,
                 )
         try:
             plugins.resolve_plugin(item)
         except LandmarkRLError as error:
-            raise LandmarkRLError(f"{source}: 'algorithms': {error}") from None
+            raise SpecKeyError(source, f"'algorithms': {error}", ("algorithms",), item) from None
         name = plugins.plugin_entry_name(item)
         check_safe_name(name, f"{source}: 'algorithms': plug-in entry")
         if name in ALGORITHM_TABLE or name in refs:
@@ -812,9 +879,12 @@ def _algorithm_names(
                 if name in ALGORITHM_TABLE
                 else f"which plug-in {refs[name]!r} gives too"
             )
-            raise LandmarkRLError(
-                f"{source}: 'algorithms': plug-in {item!r} gives the entry name {name!r}, "
-                f"{whose}; rename the function"
+            raise SpecKeyError(
+                source,
+                f"'algorithms': plug-in {item!r} gives the entry name {name!r}, "
+                f"{whose}; rename the function",
+                ("algorithms",),
+                item,
             )
         refs[name] = item
         names.append(name)
@@ -834,16 +904,22 @@ def _check_continuous_entries(
     if not continuous:
         return
     if plugin_refs:
-        raise LandmarkRLError(
-            f"{source}: plug-in {next(iter(plugin_refs.values()))!r}: plug-ins take a "
-            f"FinitePOMDP; {continuous[0]!r} is a continuous domain"
+        plugin = next(iter(plugin_refs.values()))
+        raise SpecKeyError(
+            source,
+            f"plug-in {plugin!r}: plug-ins take a FinitePOMDP; {continuous[0]!r} is a continuous "
+            "domain",
+            ("algorithms",),
+            plugin,
         )
     for entry in algorithms:
         params = LearningParams(**{**learning, **entry_learning(entry)})
         try:
             check_continuous_algorithm(algorithm_preset(entry)[0], params, continuous[0])
         except LandmarkRLError as error:
-            raise LandmarkRLError(f"{source}: entry {entry!r}: {error}") from None
+            raise SpecKeyError(
+                source, f"entry {entry!r}: {error}", ("algorithms",), entry
+            ) from None
 
 
 def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> dict[str, tuple[int, int]]:
@@ -852,10 +928,12 @@ def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> dict[st
     A domain's value is a count of layouts (run ``runs`` times each) or ``[layouts, runs]``.
     """
     if not isinstance(table, Mapping):
-        raise LandmarkRLError(f"{source}: [layouts] must be a table of domain = count and runs")
+        raise SpecKeyError(
+            source, "[layouts] must be a table of domain = count and runs", ("layouts",)
+        )
     if not table:
         return {}
-    _check_keys(table, ("runs", *layout_pools.POOL_DOMAINS), source, "[layouts]")
+    _check_keys(table, ("runs", *layout_pools.POOL_DOMAINS), source, "[layouts]", ("layouts",))
     runs = None
     if "runs" in table:
         runs = _get_int(table, "runs", source, minimum=1, section="layouts", maximum=MAX_RUNS)
@@ -864,39 +942,51 @@ def _parse_layouts(table: Any, domains: tuple[str, ...], source: str) -> dict[st
         if domain not in table:
             continue
         if domain not in domains:
-            raise LandmarkRLError(
-                f"{source}: [layouts] {domain!r} is not one of the spec's domains; add it to "
-                "'domains' (its committed map is what the layouts are compared with)"
+            raise SpecKeyError(
+                source,
+                f"[layouts] {domain!r} is not one of the spec's domains; add it to "
+                "'domains' (its committed map is what the layouts are compared with)",
+                ("layouts", domain),
             )
         value = table[domain]
         if isinstance(value, list):
             if len(value) != 2:
-                raise LandmarkRLError(
-                    f"{source}: [layouts] {domain!r} must be a count or [layouts, runs], "
-                    f"got {value!r}"
+                raise SpecKeyError(
+                    source,
+                    f"[layouts] {domain!r} must be a count or [layouts, runs], got {value!r}",
+                    ("layouts", domain),
                 )
             pair = {"layouts": value[0], "runs": value[1]}
-            count = _get_int(pair, "layouts", source, minimum=1, section=f"layouts] [{domain}")
+            at = ("layouts", domain)
+            count = _get_int(
+                pair, "layouts", source, minimum=1, section=f"layouts] [{domain}", path=at
+            )
             domain_runs = _get_int(
-                pair, "runs", source, minimum=1, section=f"layouts] [{domain}", maximum=MAX_RUNS
+                pair, "runs", source, 1, section=f"layouts] [{domain}", maximum=MAX_RUNS, path=at
             )
         else:
             count = _get_int(table, domain, source, minimum=1, section="layouts")
             if runs is None:
-                raise LandmarkRLError(
-                    f"{source}: [layouts] needs 'runs' (runs per layout and algorithm) or "
-                    f"{domain} = [layouts, runs]"
+                raise SpecKeyError(
+                    source,
+                    "[layouts] needs 'runs' (runs per layout and algorithm) or "
+                    f"{domain} = [layouts, runs]",
+                    ("layouts", domain),
                 )
             domain_runs = runs
         size = layout_pools.pool_size(domain)
         if count > size:
-            raise LandmarkRLError(
-                f"{source}: [layouts] {domain!r} asks for {count} layouts, its pool has {size}"
+            raise SpecKeyError(
+                source,
+                f"[layouts] {domain!r} asks for {count} layouts, its pool has {size}",
+                ("layouts", domain),
             )
         out[domain] = (count, domain_runs)
     if not out:
-        raise LandmarkRLError(
-            f"{source}: [layouts] names no domain; pools: {', '.join(layout_pools.POOL_DOMAINS)}"
+        raise SpecKeyError(
+            source,
+            f"[layouts] names no domain; pools: {', '.join(layout_pools.POOL_DOMAINS)}",
+            ("layouts",),
         )
     return out
 
@@ -906,12 +996,13 @@ def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tup
     at their [learning] values: one parameter at a time, not a grid) and their runs."""
     table = data["sweep"]
     if not isinstance(table, Mapping):
-        raise LandmarkRLError(f"{source}: [sweep] must be a table")
-    algorithm = _get_str(table, "algorithm", source, default="sarsa_lambda")
+        raise SpecKeyError(source, "[sweep] must be a table", ("sweep",))
+    algorithm = _get_str(table, "algorithm", source, "sarsa_lambda", ("sweep", "algorithm"))
     if algorithm not in SWEEP_ALGORITHMS:
-        raise LandmarkRLError(
-            f"{source}: [sweep] algorithm must be one of {', '.join(SWEEP_ALGORITHMS)}, got "
-            f"{algorithm!r}"
+        raise SpecKeyError(
+            source,
+            f"[sweep] algorithm must be one of {', '.join(SWEEP_ALGORITHMS)}, got {algorithm!r}",
+            ("sweep", "algorithm"),
         )
     sweep_runs = runs
     if "runs" in table:
@@ -919,7 +1010,9 @@ def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tup
     fields = [f.name for f in dataclasses.fields(LearningParams) if f.name != "episodes"]
     keys = [k for k in table if k not in ("algorithm", "runs")]
     if not keys:
-        raise LandmarkRLError(f"{source}: [sweep] needs a parameter to sweep, one of {fields}")
+        raise SpecKeyError(
+            source, f"[sweep] needs a parameter to sweep, one of {fields}", ("sweep",)
+        )
     base = _resolve_params(
         data.get("learning", {}), LearningParams, "learning", source, ("episodes",)
     )
@@ -927,26 +1020,32 @@ def _sweep_entries(data: Mapping[str, Any], runs: int, source: str) -> tuple[tup
     for key in keys:
         values = table[key]
         if key not in fields:
-            raise LandmarkRLError(
-                f"{source}: [sweep] unknown key {key!r}; allowed: algorithm, runs, "
-                f"{', '.join(fields)}"
+            raise SpecKeyError(
+                source,
+                f"[sweep] unknown key {key!r}; allowed: algorithm, runs, {', '.join(fields)}",
+                ("sweep", key),
             )
         if not isinstance(values, list) or not values:
-            raise LandmarkRLError(f"{source}: [sweep] {key} must be a non-empty list of values")
+            raise SpecKeyError(
+                source, f"[sweep] {key} must be a non-empty list of values", ("sweep", key)
+            )
         try:  # a sweep of a parameter its learner never reads would give equal entries
             check_parameters_apply(algorithm, [key])
         except LandmarkRLError as error:
-            raise LandmarkRLError(f"{source}: [sweep] {error}") from None
+            raise SpecKeyError(source, f"[sweep] {error}", ("sweep", key)) from None
         for value in values:
             coerced = _coerce(value, getattr(LearningParams(), key), "sweep", key, source)
             try:
                 LearningParams(**{**base, key: coerced})
             except LandmarkRLError as error:
-                raise LandmarkRLError(f"{source}: [sweep] {error}") from None
+                raise SpecKeyError(source, f"[sweep] {error}", ("sweep", key)) from None
             name = sweep_entry_name(algorithm, key, coerced)
-            check_safe_name(name, f"{source}: [sweep] {key} value")
+            try:
+                check_safe_name(name, f"[sweep] {key} value")
+            except LandmarkRLError as error:
+                raise SpecKeyError(source, str(error), ("sweep", key)) from None
             if name in names:
-                raise LandmarkRLError(f"{source}: [sweep] {key} lists {value!r} twice")
+                raise SpecKeyError(source, f"[sweep] {key} lists {value!r} twice", ("sweep", key))
             names.append(name)
     return tuple(names), sweep_runs
 
@@ -983,7 +1082,9 @@ def _renamed_keys(table: Any, source: str) -> Any:
     for old, new in RENAMED_DISCOVERY_KEYS.items():
         if old in out:
             if new in out:
-                raise LandmarkRLError(f"{source}: [discovery] gives both {new!r} and {old!r}")
+                raise SpecKeyError(
+                    source, f"[discovery] gives both {new!r} and {old!r}", ("discovery", old)
+                )
             warnings.warn(
                 f"{source}: [discovery] {old!r} is deprecated, use {new!r} (same meaning)",
                 FutureWarning,
@@ -994,20 +1095,33 @@ def _renamed_keys(table: Any, source: str) -> Any:
 
 
 def _check_keys(
-    table: Mapping[str, Any], allowed: tuple[str, ...] | Any, source: str, where: str
+    table: Mapping[str, Any],
+    allowed: tuple[str, ...] | Any,
+    source: str,
+    where: str,
+    path: tuple[str, ...] = (),
 ) -> None:
+    """Refuse a key of ``table`` (at ``path`` in the spec, named ``where``) not in ``allowed``."""
     allowed = tuple(allowed)
     for key in table:
         if key not in allowed:
-            raise LandmarkRLError(
-                f"{source}: unknown key {key!r} in {where}; allowed: {', '.join(allowed)}"
+            raise SpecKeyError(
+                source,
+                f"unknown key {key!r} in {where}; allowed: {', '.join(allowed)}",
+                (*path, key),
             )
 
 
-def _get_str(data: Mapping[str, Any], key: str, source: str, default: str) -> str:
+def _get_str(
+    data: Mapping[str, Any],
+    key: str,
+    source: str,
+    default: str,
+    path: tuple[str, ...] | None = None,
+) -> str:
     value = data.get(key, default)
     if not isinstance(value, str):
-        raise LandmarkRLError(f"{source}: {key!r} must be a string, got {value!r}")
+        raise SpecKeyError(source, f"{key!r} must be a string, got {value!r}", path or (key,))
     return value
 
 
@@ -1018,15 +1132,21 @@ def _get_int(
     minimum: int,
     section: str | None = None,
     maximum: int | None = None,
+    path: tuple[str, ...] | None = None,
 ) -> int:
+    """``data[key]`` checked as an integer in [minimum, maximum]; ``path`` is where the spec
+    wrote it (default: ``section``, then ``key``)."""
     value = data[key]
     where = f"[{section}] {key!r}" if section else repr(key)
+    if path is None:
+        path = (section, key) if section else (key,)
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise LandmarkRLError(f"{source}: {where} must be an integer >= {minimum}, got {value!r}")
+        raise SpecKeyError(source, f"{where} must be an integer >= {minimum}, got {value!r}", path)
     if maximum is not None and value > maximum:
-        raise LandmarkRLError(
-            f"{source}: {where} is {value}, more than the cap {maximum} (runs are stored one file "
-            "each)"
+        raise SpecKeyError(
+            source,
+            f"{where} is {value}, more than the cap {maximum} (runs are stored one file each)",
+            path,
         )
     return value
 
@@ -1046,17 +1166,20 @@ def _get_names(
 ) -> tuple[str, ...]:
     value = data[key]
     if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
-        raise LandmarkRLError(
-            f"{source}: {key!r} must be a non-empty list of names from: {', '.join(allowed)}"
+        raise SpecKeyError(
+            source, f"{key!r} must be a non-empty list of names from: {', '.join(allowed)}", (key,)
         )
     for name in value:
         if name not in allowed:
-            raise LandmarkRLError(
-                f"{source}: {key!r} has unknown name {name!r}; allowed: {', '.join(allowed)}"
+            raise SpecKeyError(
+                source,
+                f"{key!r} has unknown name {name!r}; allowed: {', '.join(allowed)}",
+                (key,),
+                name,
             )
     if len(set(value)) != len(value):
         dup = next(v for i, v in enumerate(value) if v in value[:i])
-        raise LandmarkRLError(f"{source}: {key!r} lists {dup!r} twice")
+        raise SpecKeyError(source, f"{key!r} lists {dup!r} twice", (key,))
     return tuple(value)
 
 
@@ -1072,16 +1195,18 @@ def _resolve_params(
     still be parsed and hashed; the runner refuses to run such a spec.
     """
     if not isinstance(table, Mapping):
-        raise LandmarkRLError(f"{source}: [{section}] must be a table")
+        raise SpecKeyError(source, f"[{section}] must be a table", (section,))
     for key in exclude:
         if key in table:
-            raise LandmarkRLError(
-                f"{source}: [{section}] {key!r} is not allowed here; set it in the [{key}] table"
+            raise SpecKeyError(
+                source,
+                f"[{section}] {key!r} is not allowed here; set it in the [{key}] table",
+                (section, key),
             )
     if cls is None:
         return {k: _plain(table[k], section, k, source) for k in sorted(table)}
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in exclude}
-    _check_keys(table, tuple(fields), source, f"[{section}]")
+    _check_keys(table, tuple(fields), source, f"[{section}]", (section,))
     resolved: dict[str, Any] = {}
     for name, fld in fields.items():
         default = _field_default(fld)
@@ -1090,13 +1215,14 @@ def _resolve_params(
         elif default is not dataclasses.MISSING:
             resolved[name] = _plain(default, section, name, source)
         else:
-            raise LandmarkRLError(f"{source}: [{section}] needs a value for {name!r}")
+            raise SpecKeyError(source, f"[{section}] needs a value for {name!r}", (section,))
     try:
         cls(**resolved)
-    except LandmarkRLError as error:
-        raise LandmarkRLError(f"{source}: [{section}] {error}") from None
-    except (TypeError, ValueError) as error:
-        raise LandmarkRLError(f"{source}: [{section}] {error}") from None
+    except (TypeError, ValueError) as error:  # LandmarkRLError is a ValueError
+        # The dataclass's message starts with the field it refuses (``alpha must lie in …``).
+        named = next((k for k in table if re.match(rf"{re.escape(k)}\b", str(error))), None)
+        path = (section, named) if named is not None else (section,)
+        raise SpecKeyError(source, f"[{section}] {error}", path) from None
     return resolved
 
 
@@ -1110,24 +1236,25 @@ def _field_default(fld: dataclasses.Field) -> Any:
 
 def _coerce(value: Any, default: Any, section: str, key: str, source: str) -> Any:
     """Give ``value`` the type of the field's default (int -> float where a float is expected)."""
-    where = f"{source}: [{section}] {key!r}"
+    where = f"[{section}] {key!r}"
+    path = (section, key)
     if isinstance(default, bool):
         if not isinstance(value, bool):
-            raise LandmarkRLError(f"{where} must be true or false, got {value!r}")
+            raise SpecKeyError(source, f"{where} must be true or false, got {value!r}", path)
         return value
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise LandmarkRLError(f"{where} must be a number, got {value!r}")
+            raise SpecKeyError(source, f"{where} must be a number, got {value!r}", path)
         value = float(value)
         if not math.isfinite(value):
-            raise LandmarkRLError(f"{where} must be finite, got {value!r}")
+            raise SpecKeyError(source, f"{where} must be finite, got {value!r}", path)
         return value
     if isinstance(default, int):
         if isinstance(value, bool) or not isinstance(value, int):
-            raise LandmarkRLError(f"{where} must be an integer, got {value!r}")
+            raise SpecKeyError(source, f"{where} must be an integer, got {value!r}", path)
         return value
     if isinstance(default, str) and not isinstance(value, str):
-        raise LandmarkRLError(f"{where} must be a string, got {value!r}")
+        raise SpecKeyError(source, f"{where} must be a string, got {value!r}", path)
     return _plain(value, section, key, source)
 
 
@@ -1137,7 +1264,9 @@ def _plain(value: Any, section: str, key: str, source: str) -> Any:
         return value
     if isinstance(value, float):
         if not math.isfinite(value):
-            raise LandmarkRLError(f"{source}: [{section}] {key!r} must be finite, got {value!r}")
+            raise SpecKeyError(
+                source, f"[{section}] {key!r} must be finite, got {value!r}", (section, key)
+            )
         return value
     if isinstance(value, (list, tuple)):
         return [_plain(v, section, key, source) for v in value]
@@ -1145,7 +1274,9 @@ def _plain(value: Any, section: str, key: str, source: str) -> Any:
         return {str(k): _plain(v, section, key, source) for k, v in sorted(value.items())}
     if hasattr(value, "value") and isinstance(value.value, (str, int)):  # enums
         return value.value
-    raise LandmarkRLError(f"{source}: [{section}] {key!r} has an unsupported value {value!r}")
+    raise SpecKeyError(
+        source, f"[{section}] {key!r} has an unsupported value {value!r}", (section, key)
+    )
 
 
 def dumps_toml(data: Mapping[str, Any]) -> str:

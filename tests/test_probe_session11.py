@@ -1,0 +1,139 @@
+"""Regressions for the leftovers of session 10's hostile-user probe and session 11's probe: spec
+errors name ``file:line:col``, ``show --card`` prints plain text, and every output flag creates its
+missing folders. Every bad input is one ``error:`` line naming where and what was expected."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from landmark_rl.cli import main
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments import spec_text
+from landmark_rl.experiments.spec import load_spec, parse_spec, spec_from_mapping
+
+SPEC = """\
+name = "t"
+root_seed = 3
+runs = 1
+domains = ["zigzag", "four_rooms"]
+algorithms = ["sarsa_lambda"]
+
+[episodes]
+zigzag = 5
+four_rooms = 5
+
+[learning]
+alpha = 0.1
+"""
+
+
+def _line_of(text: str, fragment: str) -> int:
+    """1-based line of the first occurrence of ``fragment`` in ``text``."""
+    return text[: text.index(fragment)].count("\n") + 1
+
+
+def _error(text: str) -> str:
+    with pytest.raises(LandmarkRLError) as info:
+        parse_spec(text, "t.toml")
+    message = str(info.value)
+    assert "\n" not in message
+    return message
+
+
+# ------------------------------------------------------------------ spec errors name the line
+@pytest.mark.parametrize(
+    ("old", "new", "fragment", "expected"),
+    [
+        ("runs = 1", "runs = 1\nrunz = 1", "runz", "unknown key 'runz' in top level; allowed:"),
+        ("alpha = 0.1", "alpah = 0.1", "alpah", "unknown key 'alpah' in [learning]; allowed:"),
+        ("alpha = 0.1", "alpha = 2.0", "alpha = 2.0", "[learning] alpha must lie in (0, 1]"),
+        ("alpha = 0.1", 'alpha = "x"', "alpha = ", "[learning] 'alpha' must be a number"),
+        ("zigzag = 5", "zigzag = 0", "zigzag = 0", "[episodes] 'zigzag' must be an integer >= 1"),
+        ("four_rooms = 5", "four_rooms = 5\nelevator = 5", "elevator =", "unknown key"),
+        ('"four_rooms"]', '"four_rooms", "nosuch"]', '"nosuch"', "'domains' has unknown name"),
+        ('["sarsa_lambda"]', '["sarsa"]', '"sarsa"', "'algorithms' has unknown name 'sarsa'"),
+        ("runs = 1", 'runs = 1\nseeding = "crn"', "seeding", "'seeding' must be one of"),
+        ("runs = 1", "runs = 0", "runs = 0", "'runs' must be an integer >= 1, got 0"),
+        ("[learning]", "[learning]\nepisodes = 4", "episodes = 4", "is not allowed here"),
+        ("runs = 1", "runs = 1\nentry_runs = { qmdp = 2 }", "qmdp", "'entry_runs' names 'qmdp'"),
+        ("[learning]", "[sweep]\nlam = 3\n[learning]", "lam = 3", "[sweep] lam must be a non"),
+    ],
+)
+def test_a_bad_value_or_unknown_key_names_its_line_and_column(old, new, fragment, expected):
+    text = SPEC.replace(old, new, 1)
+    message = _error(text)
+    line = _line_of(text, fragment)
+    column = text.splitlines()[line - 1].index(fragment) + 1
+    assert message.startswith(f"t.toml:{line}:{column}: "), message
+    assert expected in message
+
+
+def test_an_item_of_a_multi_line_list_gets_its_own_line():
+    multi_line = 'domains = [\n  "zigzag",\n  "zigzog",\n]'
+    text = SPEC.replace('domains = ["zigzag", "four_rooms"]', multi_line)
+    assert _error(text).startswith(f"t.toml:{_line_of(text, 'zigzog')}:3: 'domains' has unknown")
+
+
+def test_keys_written_dotted_quoted_or_in_an_inline_table_are_found():
+    without = SPEC.replace("[learning]\nalpha = 0.1\n", "")
+    dotted = without.replace("\n\n", "\nlearning.alpha = 3\n\n", 1)
+    assert _error(dotted).startswith(f"t.toml:{_line_of(dotted, 'learning.alpha')}:1: [learning]")
+    quoted = SPEC.replace("alpha = 0.1", '"alpha" = 3')
+    line = _line_of(quoted, '"alpha"')
+    assert _error(quoted).startswith(f"t.toml:{line}:1: [learning]")
+    inline = SPEC.replace("[learning]\nalpha = 0.1\n", "").replace(
+        "\n\n", "\nlearning = { gamma = 0.9, alpha = 3 }\n\n", 1
+    )
+    line = _line_of(inline, "learning = {")
+    column = inline.splitlines()[line - 1].index("alpha") + 1
+    assert _error(inline).startswith(f"t.toml:{line}:{column}: [learning] alpha must lie")
+
+
+def test_a_key_inside_a_multi_line_string_is_not_taken_for_the_key():
+    text = 'description = """\nrunz = 1\n"""\n' + SPEC + "runz = 1\n"
+    assert _error(text).startswith(f"t.toml:{text.count(chr(10))}:1: unknown key 'runz'")
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where", "expected"),
+    [
+        ("alpha = 0.1", "alpha = tru", (12, 9), "invalid TOML: Invalid value; expected a value:"),
+        ("alpha = 0.1", 'alpha = "x', (12, 11), "expected the string's closing quote"),
+        ("runs = 1", "runs = 1\nruns = 2", (4, 9), "Cannot overwrite a value; a key is given"),
+        ("[learning]", "[learning", (11, 10), "Expected ']' at the end of a table declaration"),
+        ("alpha = 0.1", "alpha = [0.1", (12, 13), "Unclosed array at the end of the file;"),
+    ],
+)
+def test_a_toml_syntax_error_names_line_column_and_what_was_expected(old, new, where, expected):
+    message = _error(SPEC.replace(old, new, 1))
+    assert message.startswith(f"t.toml:{where[0]}:{where[1]}: invalid TOML: "), message
+    assert expected in message
+    assert "(at line" not in message and "(at end of document)" not in message
+
+
+def test_the_cli_prints_the_spec_line_in_one_error_line(tmp_path, capsys):
+    path = tmp_path / "t.toml"
+    path.write_text(SPEC.replace("runs = 1", "runs = 1\nrunz = 1", 1), encoding="utf-8")
+    assert main(["reproduce", "--spec", str(path), "--out", str(tmp_path / "out")]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {path}:4:1: unknown key 'runz'")
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_mapping_without_text_and_an_unlocated_key_keep_the_file_prefix(tmp_path):
+    with pytest.raises(LandmarkRLError, match=r"^m\.toml: unknown key 'runz' in top level"):
+        spec_from_mapping({"runz": 1}, "m.toml")
+    path = tmp_path / "t.toml"
+    path.write_text(SPEC.replace('algorithms = ["sarsa_lambda"]\n', ""), encoding="utf-8")
+    with pytest.raises(LandmarkRLError, match=rf"^{re.escape(str(path))}: missing key 'algo"):
+        load_spec(path)
+
+
+def test_locate_returns_none_for_a_key_the_text_never_wrote():
+    assert spec_text.locate(SPEC, ("discovery", "theta")) is None
+    assert spec_text.locate(SPEC, ("learning", "gamma")) == (_line_of(SPEC, "[learning]"), 1)
+    # A dotted key under [episodes] writes the path (episodes, learning), not the header.
+    text = SPEC.replace("zigzag = 5", "zigzag = 5\nlearning.alpha = 3")
+    assert spec_text.locate(text, ("episodes", "learning")) == (_line_of(text, "learning."), 1)
