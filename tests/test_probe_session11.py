@@ -137,3 +137,58 @@ def test_locate_returns_none_for_a_key_the_text_never_wrote():
     # A dotted key under [episodes] writes the path (episodes, learning), not the header.
     text = SPEC.replace("zigzag = 5", "zigzag = 5\nlearning.alpha = 3")
     assert spec_text.locate(text, ("episodes", "learning")) == (_line_of(text, "learning."), 1)
+
+
+# ------------------------------------------------------------------ show --card is plain text
+@pytest.mark.parametrize("domain", ["zigzag", "elevator_escape", "four_rooms"])
+def test_show_card_prints_headings_and_literals_without_markup(capsys, domain):
+    from landmark_rl.domains import load_domain
+
+    card = load_domain(domain).card
+    assert "## Description" in card and "``" in card  # the docstring keeps its markup
+    assert main(["show", domain, "--card"]) == 0
+    out = capsys.readouterr().out
+    shown = out[out.index(card.splitlines()[0]) :]  # the card, after the map
+    for heading in ("DESCRIPTION", "ACTION SPACE", "OBSERVATION SPACE", "REWARDS"):
+        assert f"\n{heading}\n" in shown
+    assert "## " not in shown and "``" not in shown and "::\n" not in shown
+    assert not re.search(r":[a-z]+:`", shown)
+    assert "Discrete(4)" in shown or "Discrete(5)" in shown
+
+
+def test_show_card_keeps_a_literal_block_as_written(capsys):
+    from landmark_rl.domains import load_domain
+
+    card = load_domain("elevator_escape").card
+    block = [line for line in card.splitlines() if line.startswith("    #")]
+    assert len(block) == 13  # the room drawn in the docstring, outer wall included
+    assert main(["show", "elevator_escape", "--card"]) == 0
+    out = capsys.readouterr().out
+    assert "\n".join(block) in out
+    assert "the light switch L at (5, 9):\n" in out
+
+
+def test_card_text_renders_rest_headings_roles_and_emphasis():
+    from landmark_rl.cli.show import card_text
+
+    card = (
+        "name — summary.\n\nObservation Space\n-----------------\n\n"
+        "See :func:`~landmark_rl.domains.load_map`, :class:`FinitePOMDP`, "
+        ":ref:`the rules <grid-maps>` and `cells`; **bold**, *emph*, 2*3*4.\n\n"
+        "* a bullet stays\n\nA block::\n\n    keep ``this`` as *is*\n\nafter it\n"
+    )
+    assert card_text(card).splitlines() == [
+        "name — summary.",
+        "",
+        "OBSERVATION SPACE",
+        "",
+        "See load_map, FinitePOMDP, the rules and cells; bold, emph, 2*3*4.",
+        "",
+        "* a bullet stays",
+        "",
+        "A block:",
+        "",
+        "    keep ``this`` as *is*",
+        "",
+        "after it",
+    ]

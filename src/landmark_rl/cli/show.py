@@ -16,6 +16,7 @@ marks identified landmarks ``L`` and ground-truth landmarks it missed ``L*``.
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 from landmark_rl.agents.params import MAX_EPISODES, check_positive_int
@@ -29,6 +30,78 @@ from landmark_rl.model import FinitePOMDP
 MAX_GRAPH_WORK = 5 * 10**8
 #: ... or could have more edges than this to draw (one line each).
 MAX_GRAPH_EDGES = 10**6
+
+
+#: A Sphinx role, ``:func:`~pkg.name``` or ``:ref:`text <target>```, and what it shows.
+_ROLE = re.compile(r":[a-z]+(?::[a-z]+)?:`(?P<tilde>~?)(?P<body>[^`]+)`")
+#: Inline markup: ``literal``, `default role`, **strong**, *emphasis* (not a bullet's ``* ``).
+_LITERAL = re.compile(r"``(?P<body>[^`]+?)``")
+_DEFAULT_ROLE = re.compile(r"(?<![`\w])`(?P<body>[^`\n]+?)`(?![`\w])")
+_STRONG = re.compile(r"(?<![\w*])\*\*(?P<body>\S(?:[^*\n]*?\S)?)\*\*(?![\w*])")
+_EMPHASIS = re.compile(r"(?<![\w*])\*(?P<body>\S(?:[^*\n]*?\S)?)\*(?![\w*])")
+#: A Markdown heading (``## Description``) and a reST section underline (``-----``).
+_HEADING = re.compile(r"^#{1,6}\s+(?P<title>\S.*?)\s*#*\s*$")
+_UNDERLINE = re.compile(r"^([=\-~^\"'+*])\1{2,}\s*$")
+
+
+def _role_text(match: re.Match[str]) -> str:
+    body = match["body"]
+    labelled = re.fullmatch(r"(?P<label>.+?)\s*<[^<>]+>", body)  # :ref:`text <target>`
+    if labelled is not None:
+        return labelled["label"]
+    return body.rsplit(".", 1)[-1] if match["tilde"] else body
+
+
+def _inline_text(line: str) -> str:
+    line = _ROLE.sub(_role_text, line)
+    line = _LITERAL.sub(lambda m: m["body"], line)
+    line = _DEFAULT_ROLE.sub(lambda m: m["body"], line)
+    line = _STRONG.sub(lambda m: m["body"], line)
+    return _EMPHASIS.sub(lambda m: m["body"], line)
+
+
+def card_text(card: str) -> str:
+    """A model card (a docstring: Markdown headings, reST inline markup) as terminal text.
+
+    Headings (``## Description``, or a title over a ``-----`` underline) become upper-case lines;
+    Sphinx roles show their target (``:func:`~a.f``` as ``f``), ````literal````, `role`,
+    ``**strong**`` and ``*emphasis*`` their text; a paragraph's closing ``::`` becomes ``:`` and
+    the indented literal block after it is printed as written. The model's ``card`` itself is
+    left as it is (it is the docstring the API documentation renders).
+    """
+    lines = card.splitlines()
+    out: list[str] = []
+    literal_indent: int | None = None  # inside a literal block: the indent of the line before
+    for index, line in enumerate(lines):
+        indent = len(line) - len(line.lstrip())
+        if literal_indent is not None:
+            if not line.strip() or indent > literal_indent:
+                out.append(line)
+                continue
+            literal_indent = None
+        following = lines[index + 1] if index + 1 < len(lines) else ""
+        if _UNDERLINE.match(line) and out and out[-1].strip() and not indent:
+            continue  # the title above it is already printed in upper case
+        heading = _HEADING.match(line)
+        if heading is not None:
+            out.append(_inline_text(heading["title"]).upper())
+            continue
+        if (
+            line.strip()
+            and not indent
+            and _UNDERLINE.match(following)
+            and len(following.strip()) >= len(line.strip())
+        ):
+            out.append(_inline_text(line.strip()).upper())
+            continue
+        if line.rstrip().endswith("::"):
+            literal_indent = indent
+            stripped = line.rstrip()[:-2].rstrip()
+            if not stripped:
+                continue  # a lone ``::`` line only announces the block
+            line = stripped + ":"
+        out.append(_inline_text(line))
+    return "\n".join(out)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -161,7 +234,7 @@ def run(args: argparse.Namespace) -> int:
         print(figures.describe(model))
     if args.card and model.card:
         print()
-        print(model.card.rstrip())
+        print(card_text(model.card).rstrip())
     identified = _identify(model, args) if args.identify else None
     if args.out is not None:
         suffixes = [".png", ".svg"] if args.svg else [".png"]
