@@ -166,12 +166,14 @@ def test_a_minigrid_env_with_a_missing_dependency_is_one_line(capsys):
         ["report", "{tmp}", "--out", "{fifo}"],
         ["run", "zigzag", "--episodes", "2", "--curve-out", "{fifo_prefix}"],
         ["run", "zigzag", "--episodes", "2", "--curve-out", "{fifo}/"],
-        ["run", "zigzag", "--episodes", "2", "--curve-out", "{tmp}/no/such/x"],
+        ["run", "zigzag", "--episodes", "2", "--curve-out", "{fifo}/under/x"],
+        ["run", "zigzag", "--episodes", "2", "--save", "{fifo}/under/r.npz"],
+        ["show", "four_rooms", "--out", "{fifo}/under"],
         ["export", "zigzag", "{fifo}"],
         ["generate", "--kind", "rooms_row", "--out", "{fifo}"],
     ],
 )
-def test_a_fifo_or_missing_folder_as_output_is_refused_before_any_work(tmp_path, capsys, argv):
+def test_a_fifo_as_output_or_as_its_folder_is_refused_before_any_work(tmp_path, capsys, argv):
     import os
 
     fifo = tmp_path / "pipe"

@@ -251,9 +251,12 @@ def test_outputs_create_missing_directories_and_a_file_in_the_way_is_one_line(
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
     capsys.readouterr()
-    assert main([a.format(dir=blocker / "sub") for a in argv]) == 1
+    # Checked with the options, before any work: bad input (exit 2), naming the flag.
+    argv = [a.format(dir=blocker / "sub") for a in argv]
+    assert main(argv) == 2
     line = _one_error_line(capsys.readouterr().err)
-    assert line == f"error: {blocker}: Not a directory"
+    flag = "--out" if argv[0] == "generate" else "PATH"
+    assert line == f"error: {flag} {argv[-1]}: {blocker} is a regular file; expected a directory"
 
 
 # --------------------------------------------------------------------------------------- F9

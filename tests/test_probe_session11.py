@@ -192,3 +192,64 @@ def test_card_text_renders_rest_headings_roles_and_emphasis():
         "",
         "after it",
     ]
+
+
+# ------------------------------------------------------------ every output creates its folders
+def _wrote(capsys, argv: list[str]) -> str:
+    assert main(argv) == 0, capsys.readouterr().err
+    return capsys.readouterr().out
+
+
+def test_every_output_flag_creates_its_missing_folders(tmp_path, capsys):
+    new = tmp_path / "new"
+    _wrote(capsys, ["run", "zigzag", "--episodes", "2", "--curve-out", f"{new}/a/c"])
+    assert all((new / "a" / f"c{suffix}").is_file() for suffix in (".csv", ".png", ".svg"))
+    _wrote(capsys, ["run", "zigzag", "--episodes", "2", "--curve-out", f"{new}/b/"])
+    assert (new / "b" / "curve.csv").is_file()
+    _wrote(capsys, ["run", "zigzag", "--episodes", "2", "--save", f"{new}/c/r.npz"])
+    assert (new / "c" / "r.npz").is_file()
+    _wrote(capsys, ["generate", "--kind", "rooms_row", "--seed", "1", "--out", f"{new}/d/m.map"])
+    assert (new / "d" / "m.map").is_file()
+    _wrote(capsys, ["export", "zigzag", f"{new}/e/z.POMDP"])
+    assert (new / "e" / "z.POMDP").is_file()
+    _wrote(capsys, ["show", "zigzag", "--out", f"{new}/f/g"])
+    assert (new / "f" / "g" / "domain_zigzag_map.png").is_file()
+    _wrote(capsys, ["compare", str(new / "a" / "c.csv"), "--out", f"{new}/h/i", "--no-figures"])
+    assert (new / "h" / "i" / "compare.md").is_file()
+    assert not list(tmp_path.rglob(".landmark-rl-probe-*"))  # no probe file left behind
+
+
+def _unwritable() -> str:
+    """A folder no file can be created in, even by root (sysfs), or skip."""
+    from pathlib import Path
+
+    if not Path("/sys/kernel").is_dir():
+        pytest.skip("needs /sys")
+    try:
+        (Path("/sys") / ".probe").touch()
+    except OSError:
+        return "/sys"
+    pytest.skip("/sys is writable here")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "zigzag", "--episodes", "100000", "--curve-out", "{bad}/new/c"],
+        ["run", "zigzag", "--episodes", "100000", "--save", "{bad}/new/r.npz"],
+        ["show", "zigzag", "--out", "{bad}/new"],
+        ["generate", "--kind", "rooms_row", "--seed", "1", "--out", "{bad}/m.map"],
+        ["export", "zigzag", "{bad}/z.POMDP"],
+        ["compare", "{curve}", "--out", "{bad}/c"],
+    ],
+)
+def test_an_output_where_nothing_can_be_written_is_one_line_before_any_work(tmp_path, capsys, argv):
+    curve = tmp_path / "c.csv"
+    curve.write_text("episode,steps,return,success,epsilon\n0,5,0.5,1,0.1\n", encoding="utf-8")
+    bad = _unwritable()
+    argv = [a.replace("{bad}", bad).replace("{curve}", str(curve)) for a in argv]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "cannot write in /sys" in lines[0]
+    assert "wrote" not in captured.out and "#####" not in captured.out  # nothing ran or printed

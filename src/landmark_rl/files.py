@@ -258,15 +258,12 @@ def check_output_file(path: str | Path, what: str = "output") -> Path:
     return path
 
 
-def check_output_writable(path: str | Path, what: str = "output") -> Path:
-    """:func:`check_output_file`, and a file can be created where ``path`` will be written: the
-    nearest existing folder of its parents takes (and gives back) an empty probe file, so a long
-    run is refused before it starts, not after (permissions, a read-only or pseudo file system).
-    One LandmarkRLError line; nothing is left behind."""
-    path = check_output_file(path, what)
-    folder = path.parent
+def _check_creatable(folder: Path, path: Path, what: str) -> None:
+    """Refuse ``path`` when no file can be created in ``folder`` or, where it is missing, in its
+    nearest existing ancestor (the missing folders are created on the write): that folder takes
+    (and gives back) an empty probe file."""
     while not folder.exists() and folder != folder.parent:
-        folder = folder.parent  # created later, on the write
+        folder = folder.parent
     try:
         fd, probe = tempfile.mkstemp(prefix=".landmark-rl-probe-", dir=folder)
     except OSError as error:
@@ -274,17 +271,39 @@ def check_output_writable(path: str | Path, what: str = "output") -> Path:
         raise LandmarkRLError(f"{what} {path}: cannot write in {folder}: {reason}") from None
     os.close(fd)
     os.unlink(probe)
+
+
+def check_output_writable(path: str | Path, what: str = "output") -> Path:
+    """:func:`check_output_file`, and a file can be created where ``path`` will be written: the
+    nearest existing folder of its parents takes (and gives back) an empty probe file, so a long
+    run is refused before it starts, not after (permissions, a read-only or pseudo file system).
+    Missing folders are fine: the write creates them. One LandmarkRLError line; nothing is left
+    behind."""
+    path = check_output_file(path, what)
+    for ancestor in path.parents:  # a file where a folder is needed: said now, not on the write
+        try:
+            mode = os.stat(ancestor).st_mode
+        except OSError:
+            continue
+        if not stat.S_ISDIR(mode):
+            raise LandmarkRLError(
+                f"{what} {path}: {ancestor} is {file_kind(mode)}; expected a directory"
+            )
+        break
+    _check_creatable(path.parent, path, what)
     return path
 
 
 def check_output_directory(path: str | Path, what: str = "--out") -> Path:
-    """``path`` unchanged when it is a directory or absent (it is created later), else one
-    LandmarkRLError line; for checking options before any work."""
+    """``path`` unchanged when it is a directory or absent (it is created on the write, with
+    any missing parents), and a file can be created in it or in its nearest existing ancestor
+    (an empty probe file, removed at once); else one LandmarkRLError line. For checking
+    options before any work."""
     path = Path(path)
     for ancestor in (path, *path.parents):
         try:
             mode = os.stat(ancestor).st_mode
-        except FileNotFoundError:
+        except (FileNotFoundError, NotADirectoryError):  # the ancestor that is not is named
             continue
         except OSError as error:
             raise LandmarkRLError(f"{what} {path}: {error.strerror}") from None
@@ -293,6 +312,7 @@ def check_output_directory(path: str | Path, what: str = "--out") -> Path:
                 f"{what} {path}: {ancestor} is {file_kind(mode)}; expected a directory"
             )
         break
+    _check_creatable(path, path, what)
     return path
 
 

@@ -63,6 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog="landmark-rl",
         description="Sarsa(λ), SarsaLandmark and automatic landmark discovery on POMDPs.",
+        epilog="Every output (--out, --save, --curve-out, export PATH) creates its missing "
+        "folders and is checked before any work: a file or folder in the way, or a place no file "
+        "can be written, is one error line before anything runs.",
     )
     parser.add_argument("--version", action="version", version=f"landmark-rl {_version()}")
     # Subparsers inherit the parser class, so their errors are one line too.

@@ -26,7 +26,7 @@ from landmark_rl.domains.generator import (
 )
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import atomic_open, check_output_file
+from landmark_rl.files import atomic_open, check_output_writable
 from landmark_rl.targets import MAP_SUFFIX
 
 #: The scalable kind: a ``--rooms`` × ``--rooms`` lattice of square rooms.
@@ -103,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
                     f"generate: {flag} applies to --kind {LATTICE_KIND} only, not {args.kind!r}"
                 )
     if args.out:
-        check_output_file(args.out, "--out")
+        check_output_writable(args.out, "--out")
         if Path(args.out).suffix.lower() != MAP_SUFFIX:
             # Every command reads a file that does not end in .map as a .POMDP file.
             raise LandmarkRLError(

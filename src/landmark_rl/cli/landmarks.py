@@ -64,9 +64,9 @@ def _landmarks(args: argparse.Namespace) -> int:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from landmark_rl.files import check_output_file
+    from landmark_rl.files import check_output_writable
 
-    check_output_file(args.path, "PATH")
+    check_output_writable(args.path, "PATH")
     if Path(args.path).suffix.lower() == MAP_SUFFIX:
         raise LandmarkRLError(
             f"PATH {args.path}: export writes a .POMDP file, and a path ending in {MAP_SUFFIX} is "

@@ -48,8 +48,6 @@ from landmark_rl.discovery.report import format_landmarks
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.files import (
     atomic_open,
-    check_output_directory,
-    check_output_file,
     check_output_writable,
     save_figure_atomically,
 )
@@ -188,7 +186,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="PREFIX",
         type=nonempty,
         help="write the learning curve to PREFIX.csv, PREFIX.png and PREFIX.svg (a directory: "
-        "curve.csv, curve.png and curve.svg inside it; the directory must exist; a trailing "
+        "curve.csv, curve.png and curve.svg inside it; missing folders are created; a trailing "
         ".csv, .png or .svg is dropped)",
     )
     parser.add_argument(
@@ -273,11 +271,8 @@ def check_run_options(args: argparse.Namespace) -> None:
     _landmark_list(args.landmarks)
     if args.curve_out:
         paths = curve_paths(args.curve_out)
-        check_output_directory(paths[0].parent, "--curve-out")
-        if not paths[0].parent.exists():  # said before the run, not after it
-            raise LandmarkRLError(f"--curve-out: directory {paths[0].parent} does not exist")
-        for path in paths:
-            check_output_file(path, "--curve-out")
+        for path in paths:  # said before the run, not after it; missing folders are created
+            check_output_writable(path, "--curve-out")
 
 
 def _observation_name(target: Any, o: int) -> str:
@@ -775,8 +770,6 @@ def write_curve(prefix: str, result: Any) -> list[str]:
     """Write PREFIX.csv (episode, steps, return, success, epsilon), PREFIX.png and PREFIX.svg
     (the report's figure style: :mod:`landmark_rl.report.canvas`)."""
     csv_path, png_path, svg_path = curve_paths(prefix)
-    if csv_path.parent and not csv_path.parent.exists():
-        raise LandmarkRLError(f"--curve-out: directory {csv_path.parent} does not exist")
     epsilons = result.params.epsilons(result.episodes)
     with atomic_open(csv_path, "w", newline="") as handle:
         writer = csv.writer(handle)
