@@ -146,7 +146,11 @@ def test_int_and_float_spellings_hash_the_same():
 @pytest.mark.parametrize(
     ("old", "new", "expected"),
     [
-        ("runs = 2", "runz = 2", r"spec\.toml:\d+:1: unknown key 'runz' in top level; allowed: name, "),
+        (
+            "runs = 2",
+            "runz = 2",
+            r"spec\.toml:\d+:1: unknown key 'runz' in top level; allowed: name, ",
+        ),
         ("alpha = 0.01", "alpah = 0.01", r"unknown key 'alpah' in \[learning\]; allowed: alpha"),
         ("theta = 8.8", "thta = 8.8", r"unknown key 'thta' in \[discovery\]; allowed: episodes"),
         ('"zigzag"]', '"zigzog"]', r"'domains' has unknown name 'zigzog'; allowed: four_rooms"),

@@ -390,7 +390,9 @@ def test_max_states_has_an_upper_bound() -> None:
 def test_spec_errors_quote_what_the_user_wrote() -> None:
     """Probe F8: keys and domains as written, and the spec file named."""
     written = "minigrid:MiniGrid-Empty-5x5-v0"
-    with pytest.raises(LandmarkRLError, match=f"ms.toml:\\d+:1: \\[episodes\\] '{written}' must be"):
+    with pytest.raises(
+        LandmarkRLError, match=f"ms.toml:\\d+:1: \\[episodes\\] '{written}' must be"
+    ):
         parse_spec(_spec(written, count=0), "ms.toml")
     with pytest.raises(LandmarkRLError, match="unknown key 'minigrid:MiniGrid-Nope-v0'") as info:
         parse_spec(_spec(written, "minigrid:MiniGrid-Nope-v0"), "ms.toml")
