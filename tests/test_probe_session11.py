@@ -253,3 +253,50 @@ def test_an_output_where_nothing_can_be_written_is_one_line_before_any_work(tmp_
     lines = captured.err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "cannot write in /sys" in lines[0]
     assert "wrote" not in captured.out and "#####" not in captured.out  # nothing ran or printed
+
+
+# ------------------------------------------------------------------ session 11's probe findings
+def _one_error(capsys, argv: list[str]) -> str:
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), captured.err
+    assert "Traceback" not in captured.err and "#####" not in captured.out
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["run", ""], ["run", "  "], ["show", ""], ["landmarks", ""], ["export", "", "x.POMDP"]],
+)
+def test_an_empty_target_is_named_empty_not_a_directory(capsys, argv):
+    line = _one_error(capsys, argv)
+    assert line.startswith(f"error: TARGET {argv[1]!r}: empty; expected a domain name (four_rooms")
+    assert "is a directory" not in line
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["run", "zigzag", "--episodes", "2", "--seed", "-1"],
+        ["run", "zigzag", "--episodes", "2", "--seeds", "0-1", "--seed", "-1"],
+        ["generate", "--kind", "rooms_row", "--seed", "-1"],
+        ["generate", "--kind", "room_lattice", "--seed", "-1"],
+    ],
+)
+def test_a_negative_seed_names_the_flag(capsys, argv):
+    assert "--seed must be " in _one_error(capsys, argv)
+
+
+@pytest.mark.parametrize("value", [",", "sarsa_lambda,", ",sarsa_landmark"])
+def test_an_algorithm_list_with_an_empty_name_is_not_called_several(capsys, value):
+    line = _one_error(capsys, ["run", "zigzag", "--episodes", "2", "--algorithm", value])
+    assert f"--algorithm {value!r}: expected an algorithm name" in line
+    assert "several" not in line
+
+
+def test_compare_no_figures_without_out_is_refused(tmp_path, capsys):
+    curve = tmp_path / "c.csv"
+    curve.write_text("episode,steps,return,success,epsilon\n0,5,0.5,1,0.1\n", encoding="utf-8")
+    line = _one_error(capsys, ["compare", str(curve), "--no-figures"])
+    assert line == "error: --no-figures has no effect without --out DIR (no figure is written)"

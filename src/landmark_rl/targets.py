@@ -202,6 +202,12 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
             raise PomdpFileError(
                 f"{error} (read as a .POMDP file: a map file must end in {MAP_SUFFIX})"
             ) from None
+    if not target.strip():  # Path("") is the current folder, which is not what was meant
+        raise LandmarkRLError(
+            f"TARGET {target!r}: empty; expected a domain name "
+            f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
+            "gym:<id> or minigrid:<env-id>"
+        )
     if Path(target).is_dir():
         raise LandmarkRLError(
             f"TARGET {target}: is a directory; expected a domain name "

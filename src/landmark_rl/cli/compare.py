@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from landmark_rl.cli.options import nonempty
+from landmark_rl.errors import LandmarkRLError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -69,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
         write_comparison,
     )
 
+    if args.no_figures and not args.out:  # as show --svg: an option without effect is said
+        raise LandmarkRLError("--no-figures has no effect without --out DIR (no figure is written)")
     if args.out:
         check_output_directory(args.out)
     scores = load_scores(args.paths)

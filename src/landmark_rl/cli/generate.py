@@ -92,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
             stacklevel=1,
         )
         args.kind = LATTICE_KIND
+    if args.seed < 0:  # the generators' messages would not name the flag
+        raise LandmarkRLError(f"generate: --seed must be an integer ≥ 0, got {args.seed}")
     if args.kind != LATTICE_KIND and args.kind not in KINDS:
         raise LandmarkRLError(
             f"generate: --kind {args.kind!r}: expected one of {', '.join(KINDS)} or {LATTICE_KIND}"

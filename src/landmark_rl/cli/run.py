@@ -380,9 +380,16 @@ def learn_once(
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.seed < 0:  # the API's message would name seed, not the flag
+        raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.seeds is not None:
         return run_seeds(args)
     if "," in args.algorithm:
+        if len([name for name in args.algorithm.split(",") if name.strip()]) < 2:
+            raise LandmarkRLError(
+                f"--algorithm {args.algorithm!r}: expected an algorithm name, or distinct names "
+                "separated by commas (with --seeds)"
+            )
         raise LandmarkRLError(
             f"--algorithm {args.algorithm!r}: several algorithms are compared over seeds; give "
             "--seeds too (e.g. --seeds 0-9)"
