@@ -300,3 +300,14 @@ def test_compare_no_figures_without_out_is_refused(tmp_path, capsys):
     curve.write_text("episode,steps,return,success,epsilon\n0,5,0.5,1,0.1\n", encoding="utf-8")
     line = _one_error(capsys, ["compare", str(curve), "--no-figures"])
     assert line == "error: --no-figures has no effect without --out DIR (no figure is written)"
+
+
+def test_reproduce_counts_one_run_in_the_singular(tmp_path, capsys):
+    spec = tmp_path / "one.toml"
+    spec.write_text(
+        SPEC.replace('"zigzag", "four_rooms"', '"zigzag"').replace("four_rooms = 5\n", "")
+    )
+    argv = ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "o"), "--no-report"]
+    assert main([*argv, "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "1 run done now, 0 already stored" in err and "1 runs" not in err

@@ -151,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     stored = outcome.already_done + outcome.done_now
     rate = outcome.steps / outcome.seconds if outcome.seconds > 0 else 0.0
     print(
-        f"{outcome.done_now} runs done now, {outcome.already_done} already stored, "
+        f"{plural(outcome.done_now, 'run')} done now, {outcome.already_done} already stored, "
         f"{stored}/{outcome.total} in {outcome.spec_dir} "
         f"({outcome.seconds:.1f} s, {rate / 1e6:.1f} M steps/s)",
         file=sys.stderr,
