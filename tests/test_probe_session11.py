@@ -311,3 +311,22 @@ def test_reproduce_counts_one_run_in_the_singular(tmp_path, capsys):
     assert main([*argv, "--no-progress"]) == 0
     err = capsys.readouterr().err
     assert "1 run done now, 0 already stored" in err and "1 runs" not in err
+
+
+def test_a_spec_with_a_byte_order_mark_reads_and_one_with_cr_line_ends_is_named(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + SPEC.encode())
+    assert load_spec(path).runs == 1
+    message = _error(SPEC.replace("\n", "\r"))
+    assert message == (
+        "t.toml:1:1: the lines end in '\\r' only (classic Mac OS); expected '\\n' or '\\r\\n' line "
+        "ends"
+    )
+
+
+def test_line_numbers_count_line_feeds_only_as_toml_does():
+    # U+2028 (allowed in a comment) is a line break to str.splitlines, not to TOML.
+    text = "# a\u2028b\n" + SPEC + "runz = 1\n"
+    assert _error(text).startswith(f"t.toml:{text.count(chr(10))}:1: unknown key 'runz'")
+    broken = "# a\u2028b\n" + SPEC + "runs = \n"
+    assert _error(broken).startswith(f"t.toml:{broken.count(chr(10))}:8: invalid TOML")

@@ -599,6 +599,14 @@ def parse_spec(text: str, source: str = "<spec>") -> ExperimentSpec:
     Errors name ``source:line:col:`` where the text locates them: a TOML syntax error at the
     parser's position, a bad value or unknown key at the key (or list item) it concerns.
     """
+    # Editors on Windows may save a byte-order mark, which TOML does not allow: ignored, as in
+    # map and .POMDP files.
+    text = text.removeprefix("\ufeff")
+    if text.count("\r") > 1 and "\n" not in text:
+        raise LandmarkRLError(
+            f"{source}:1:1: the lines end in '\\r' only (classic Mac OS); expected '\\n' or "
+            "'\\r\\n' line ends"
+        )
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:

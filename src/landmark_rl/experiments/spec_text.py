@@ -35,6 +35,12 @@ _EXPECTED = {
 }
 
 
+def lines_of(text: str) -> list[str]:
+    """The lines of ``text`` as tomllib numbers them: split at line feeds only (``str.splitlines``
+    also splits at a form feed or U+2028, which would shift every later line number)."""
+    return [line.removesuffix("\r") for line in text.split("\n")]
+
+
 def _path_of(toml_text: str) -> tuple[str, ...] | None:
     """The one key path of a tiny TOML document (``a.b = 0`` or ``[a.b]``), or None."""
     try:
@@ -56,7 +62,7 @@ def _statements(text: str) -> list[tuple[int, int, tuple[str, ...], bool]]:
     found: list[tuple[int, int, tuple[str, ...], bool]] = []
     table: tuple[str, ...] = ()
     in_string: str | None = None
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(lines_of(text), start=1):
         if in_string is not None:
             if line.count(in_string) % 2 == 1:
                 in_string = None
@@ -94,7 +100,7 @@ def locate(text: str, path: tuple[str, ...], item: str | None = None) -> tuple[i
     if not path or not text:
         return None
     statements = _statements(text)
-    lines = text.splitlines()
+    lines = lines_of(text)
     for length in range(len(path), 0, -1):
         prefix = path[:length]
         # A key line wins over a header of the same path; failing both, a dotted key under the
@@ -135,7 +141,7 @@ def syntax_message(error: tomllib.TOMLDecodeError, text: str) -> tuple[int, int,
     else:
         end = _END.match(message)
         message = end["message"] if end is not None else message
-        lines = text.splitlines() or [""]
+        lines = lines_of(text)
         last = len(lines)
         while last > 1 and not lines[last - 1].strip():
             last -= 1
