@@ -330,3 +330,11 @@ def test_line_numbers_count_line_feeds_only_as_toml_does():
     assert _error(text).startswith(f"t.toml:{text.count(chr(10))}:1: unknown key 'runz'")
     broken = "# a\u2028b\n" + SPEC + "runs = \n"
     assert _error(broken).startswith(f"t.toml:{broken.count(chr(10))}:8: invalid TOML")
+
+
+@pytest.mark.parametrize("target", ["generate:rooms_grid?seed=3", "{map}"])
+def test_show_card_says_when_a_target_has_no_card(tmp_path, capsys, target):
+    path = tmp_path / "m.map"
+    path.write_text("map:\n#####\n#..G#\n#####\n", encoding="utf-8")
+    assert main(["show", target.replace("{map}", str(path)), "--card"]) == 0
+    assert capsys.readouterr().out.rstrip().endswith("(no model card for this target)")

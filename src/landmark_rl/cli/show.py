@@ -232,9 +232,10 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         print(figures.describe(model))
-    if args.card and model.card:
+    if args.card:
         print()
-        print(card_text(model.card).rstrip())
+        # A map file or a generated layout has no card: said, not left to a silent absence.
+        print(card_text(model.card).rstrip() if model.card else "(no model card for this target)")
     identified = _identify(model, args) if args.identify else None
     if args.out is not None:
         suffixes = [".png", ".svg"] if args.svg else [".png"]
