@@ -288,6 +288,19 @@ def test_a_negative_seed_names_the_flag(capsys, argv):
     assert "--seed must be " in _one_error(capsys, argv)
 
 
+@pytest.mark.parametrize(
+    ("flags", "expected"),
+    [
+        (["--rooms", "0"], "generate: --rooms must lie in 1..204, got 0"),
+        (["--room-size", "2"], "generate: --room-size must lie in 3..15, got 2"),
+        (["--room-size", "16"], "generate: --room-size must lie in 3..15, got 16"),
+    ],
+)
+def test_a_room_lattice_size_out_of_range_names_its_flag(capsys, flags, expected):
+    line = _one_error(capsys, ["generate", "--kind", "room_lattice", *flags])
+    assert line == f"error: {expected}"
+
+
 @pytest.mark.parametrize("value", [",", "sarsa_lambda,", ",sarsa_landmark"])
 def test_an_algorithm_list_with_an_empty_name_is_not_called_several(capsys, value):
     line = _one_error(capsys, ["run", "zigzag", "--episodes", "2", "--algorithm", value])

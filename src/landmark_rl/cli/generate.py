@@ -18,6 +18,7 @@ import numpy as np
 from landmark_rl.cli.options import nonempty
 from landmark_rl.domains.generator import (
     KINDS,
+    MAX_ROOM_LATTICE,
     generate_map,
     max_room_lattice_rooms,
     room_lattice_excess,
@@ -117,16 +118,20 @@ def run(args: argparse.Namespace) -> int:
     if args.room_size is None:
         args.room_size = DEFAULT_ROOM_SIZE
     if args.kind == LATTICE_KIND:
-        if (
-            1 <= args.rooms and 3 <= args.room_size <= 15
-        ):  # else room_lattice_text says what is wrong
-            excess = room_lattice_excess(args.rooms, args.room_size)
-            if excess is not None:
-                raise LandmarkRLError(
-                    f"generate: --rooms {args.rooms} with --room-size {args.room_size} gives "
-                    f"{excess}; at most {max_room_lattice_rooms(args.room_size)} rooms fit with "
-                    f"--room-size {args.room_size}"
-                )
+        # Said with the flags' names (room_lattice_text's messages name its parameters).
+        for flag, value, low, high in (
+            ("--rooms", args.rooms, 1, MAX_ROOM_LATTICE),
+            ("--room-size", args.room_size, 3, 15),
+        ):
+            if not low <= value <= high:
+                raise LandmarkRLError(f"generate: {flag} must lie in {low}..{high}, got {value}")
+        excess = room_lattice_excess(args.rooms, args.room_size)
+        if excess is not None:
+            raise LandmarkRLError(
+                f"generate: --rooms {args.rooms} with --room-size {args.room_size} gives "
+                f"{excess}; at most {max_room_lattice_rooms(args.room_size)} rooms fit with "
+                f"--room-size {args.room_size}"
+            )
         text = room_lattice_text(args.rooms, args.room_size, args.seed)
         model = build_grid_pomdp(parse_map(text, source=f"<{LATTICE_KIND}>"))
     else:
