@@ -351,3 +351,17 @@ def test_show_card_says_when_a_target_has_no_card(tmp_path, capsys, target):
     path.write_text("map:\n#####\n#..G#\n#####\n", encoding="utf-8")
     assert main(["show", target.replace("{map}", str(path)), "--card"]) == 0
     assert capsys.readouterr().out.rstrip().endswith("(no model card for this target)")
+
+
+def test_report_of_a_folder_inside_a_spec_directory_names_the_spec_directory(tmp_path, capsys):
+    spec = tmp_path / "one.toml"
+    spec.write_text(
+        SPEC.replace('"zigzag", "four_rooms"', '"zigzag"').replace("four_rooms = 5\n", "")
+    )
+    out = tmp_path / "o"
+    argv = ["reproduce", "--spec", str(spec), "--out", str(out), "--no-report", "--no-progress"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    spec_dir = next(p for p in out.iterdir() if not p.is_symlink())
+    line = _one_error(capsys, ["report", str(spec_dir / "zigzag")])
+    assert line.endswith(f"; it lies inside the spec directory {spec_dir}: give that")

@@ -543,7 +543,11 @@ def find_spec_dirs(results_dir: str | Path) -> list[Path]:
     # Name links (results/quick -> <hash>, written by `reproduce`) would list a spec twice.
     found = sorted(p.parent for p in results_dir.glob(f"*/{MANIFEST}") if not p.parent.is_symlink())
     if not found:
-        raise LandmarkRLError(f"{results_dir}: no results found (no */{MANIFEST})")
+        # Shown as the user wrote the path where it can be (``results/x/zigzag`` → ``results/x``).
+        ancestors = [*results_dir.parents, *results_dir.resolve().parents]
+        above = next((p for p in ancestors if (p / MANIFEST).is_file()), None)
+        hint = f"; it lies inside the spec directory {above}: give that" if above else ""
+        raise LandmarkRLError(f"{results_dir}: no results found (no */{MANIFEST}){hint}")
     return found
 
 
