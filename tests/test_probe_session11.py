@@ -365,3 +365,13 @@ def test_report_of_a_folder_inside_a_spec_directory_names_the_spec_directory(tmp
     spec_dir = next(p for p in out.iterdir() if not p.is_symlink())
     line = _one_error(capsys, ["report", str(spec_dir / "zigzag")])
     assert line.endswith(f"; it lies inside the spec directory {spec_dir}: give that")
+
+
+def test_no_cpu_pass_with_no_report_is_refused_before_the_sweep(tmp_path, capsys):
+    spec = tmp_path / "one.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "o"
+    argv = ["reproduce", "--spec", str(spec), "--out", str(out), "--no-report", "--no-cpu-pass"]
+    line = _one_error(capsys, argv)
+    assert line == "error: --no-cpu-pass has no effect with --no-report (no CPU pass runs)"
+    assert not out.exists()

@@ -117,6 +117,8 @@ def run(args: argparse.Namespace) -> int:
     slurm_options = _slurm_options(args.slurm_option)  # said before the sweep is announced
     if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
         raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
+    if args.no_report and args.no_cpu_pass:  # the CPU pass is part of the report
+        raise LandmarkRLError("--no-cpu-pass has no effect with --no-report (no CPU pass runs)")
 
     if args.spec:
         spec = load_spec(args.spec)
