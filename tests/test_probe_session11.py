@@ -375,3 +375,18 @@ def test_no_cpu_pass_with_no_report_is_refused_before_the_sweep(tmp_path, capsys
     line = _one_error(capsys, argv)
     assert line == "error: --no-cpu-pass has no effect with --no-report (no CPU pass runs)"
     assert not out.exists()
+
+
+def test_reproduce_and_report_out_create_their_missing_folders(tmp_path, capsys):
+    spec = tmp_path / "one.toml"
+    spec.write_text(
+        SPEC.replace('"zigzag", "four_rooms"', '"zigzag"').replace("four_rooms = 5\n", "")
+    )
+    out = tmp_path / "new" / "results"
+    argv = ["reproduce", "--spec", str(spec), "--out", str(out), "--no-report", "--no-progress"]
+    assert main(argv) == 0
+    spec_dir = next(p for p in out.iterdir() if not p.is_symlink())
+    report_out = tmp_path / "new" / "report" / "here"
+    assert main(["report", str(spec_dir), "--out", str(report_out), "--no-figures"]) == 0
+    assert (report_out / "report.md").is_file()
+    capsys.readouterr()
