@@ -18,6 +18,7 @@ import numpy as np
 from landmark_rl.cli.options import nonempty
 from landmark_rl.domains.generator import (
     KINDS,
+    MAX_ROOM_LATTICE,
     generate_map,
     max_room_lattice_rooms,
     room_lattice_excess,
@@ -26,7 +27,7 @@ from landmark_rl.domains.generator import (
 )
 from landmark_rl.domains.mapfile import build_grid_pomdp, parse_map
 from landmark_rl.errors import LandmarkRLError
-from landmark_rl.files import atomic_open, check_output_file
+from landmark_rl.files import atomic_open, check_output_writable
 from landmark_rl.targets import MAP_SUFFIX
 
 #: The scalable kind: a ``--rooms`` × ``--rooms`` lattice of square rooms.
@@ -92,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
             stacklevel=1,
         )
         args.kind = LATTICE_KIND
+    if args.seed < 0:  # the generators' messages would not name the flag
+        raise LandmarkRLError(f"generate: --seed must be an integer ≥ 0, got {args.seed}")
     if args.kind != LATTICE_KIND and args.kind not in KINDS:
         raise LandmarkRLError(
             f"generate: --kind {args.kind!r}: expected one of {', '.join(KINDS)} or {LATTICE_KIND}"
@@ -103,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
                     f"generate: {flag} applies to --kind {LATTICE_KIND} only, not {args.kind!r}"
                 )
     if args.out:
-        check_output_file(args.out, "--out")
+        check_output_writable(args.out, "--out")
         if Path(args.out).suffix.lower() != MAP_SUFFIX:
             # Every command reads a file that does not end in .map as a .POMDP file.
             raise LandmarkRLError(
@@ -115,16 +118,20 @@ def run(args: argparse.Namespace) -> int:
     if args.room_size is None:
         args.room_size = DEFAULT_ROOM_SIZE
     if args.kind == LATTICE_KIND:
-        if (
-            1 <= args.rooms and 3 <= args.room_size <= 15
-        ):  # else room_lattice_text says what is wrong
-            excess = room_lattice_excess(args.rooms, args.room_size)
-            if excess is not None:
-                raise LandmarkRLError(
-                    f"generate: --rooms {args.rooms} with --room-size {args.room_size} gives "
-                    f"{excess}; at most {max_room_lattice_rooms(args.room_size)} rooms fit with "
-                    f"--room-size {args.room_size}"
-                )
+        # Said with the flags' names (room_lattice_text's messages name its parameters).
+        for flag, value, low, high in (
+            ("--rooms", args.rooms, 1, MAX_ROOM_LATTICE),
+            ("--room-size", args.room_size, 3, 15),
+        ):
+            if not low <= value <= high:
+                raise LandmarkRLError(f"generate: {flag} must lie in {low}..{high}, got {value}")
+        excess = room_lattice_excess(args.rooms, args.room_size)
+        if excess is not None:
+            raise LandmarkRLError(
+                f"generate: --rooms {args.rooms} with --room-size {args.room_size} gives "
+                f"{excess}; at most {max_room_lattice_rooms(args.room_size)} rooms fit with "
+                f"--room-size {args.room_size}"
+            )
         text = room_lattice_text(args.rooms, args.room_size, args.seed)
         model = build_grid_pomdp(parse_map(text, source=f"<{LATTICE_KIND}>"))
     else:

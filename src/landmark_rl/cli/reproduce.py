@@ -117,6 +117,8 @@ def run(args: argparse.Namespace) -> int:
     slurm_options = _slurm_options(args.slurm_option)  # said before the sweep is announced
     if args.no_report and not args.no_cpu_pass and args.cpu_repeats is not None:
         raise LandmarkRLError("--cpu-repeats has no effect with --no-report (no CPU pass runs)")
+    if args.no_report and args.no_cpu_pass:  # the CPU pass is part of the report
+        raise LandmarkRLError("--no-cpu-pass has no effect with --no-report (no CPU pass runs)")
 
     if args.spec:
         spec = load_spec(args.spec)
@@ -151,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     stored = outcome.already_done + outcome.done_now
     rate = outcome.steps / outcome.seconds if outcome.seconds > 0 else 0.0
     print(
-        f"{outcome.done_now} runs done now, {outcome.already_done} already stored, "
+        f"{plural(outcome.done_now, 'run')} done now, {outcome.already_done} already stored, "
         f"{stored}/{outcome.total} in {outcome.spec_dir} "
         f"({outcome.seconds:.1f} s, {rate / 1e6:.1f} M steps/s)",
         file=sys.stderr,
