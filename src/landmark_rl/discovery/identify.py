@@ -62,6 +62,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DiscoveryParams,
 )
 from landmark_rl.discovery.purity_test import PurityTest
+from landmark_rl.discovery.purity_test import PurityTest as _CompiledPurity
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP, Presentation
 
@@ -286,6 +287,8 @@ class Identifier:
         self._aliasing = (
             PurityTest.for_params(model.n_actions, n, params) if params.min_purity > 0 else None
         )
+        # The compiled verdicts where the counts have them (not the reference AliasingTest).
+        self._batched_purity = isinstance(self._aliasing, _CompiledPurity)
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
         self._noisy_pass = np.zeros(n, dtype=bool)  # settled: varying next observations
         self._history = (
@@ -474,8 +477,8 @@ class Identifier:
             self.last_search = search
         self.rho *= params.rho_decay
         if params.min_purity > 0:
-            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(int(c))]
-            for c in impure:
+            landmarks = np.flatnonzero(self._landmarks)
+            for c in landmarks[~self._pure_many(landmarks)].tolist():
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
@@ -510,8 +513,8 @@ class Identifier:
         if static is not None:
             ready &= ~static
         if params.min_purity > 0:
-            for concept in np.flatnonzero(ready).tolist():
-                ready[concept] = self._pure(concept)
+            concepts = np.flatnonzero(ready)
+            ready[concepts] = self._pure_many(concepts)
         goals = np.flatnonzero(self.known_goals)
         new = np.flatnonzero(ready)
         if goals.size and new.size:
@@ -581,14 +584,24 @@ class Identifier:
         if self.params.min_purity > 0:
             # Only the concepts that could pass the threshold test this round are tested.
             impure = np.zeros(self.n_observations, dtype=bool)
-            candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
-            for c in np.flatnonzero(candidates):
-                impure[c] = not self._pure(int(c))
+            candidates = np.flatnonzero(~self._landmarks & (self.rho + 1.0 > self.params.theta))
+            impure[candidates] = ~self._pure_many(candidates)
             blocked = impure if blocked is None else blocked | impure
         return blocked
 
+    def _pure_many(self, concepts: np.ndarray) -> np.ndarray:
+        """(n,) bool: whether each concept passes the aliasing filter; :meth:`_pure` of each in
+        turn, in one compiled call when the counts are :class:`PurityTest` (the concepts asked
+        for the first time counted together in one pass over the stored episodes)."""
+        if self._aliasing is None:
+            return np.ones(len(concepts), dtype=bool)
+        if self._batched_purity:
+            return self._aliasing.verdicts(concepts, self.params, self._aliased, self._noisy_pass)
+        return np.array([self._pure(int(c)) for c in concepts], dtype=bool)
+
     def _pure(self, c: int) -> bool:
-        """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``)."""
+        """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``): the
+        plain-Python decision that :meth:`PurityTest.verdicts` compiles."""
         if self._aliasing is None:
             return True
         if self._aliased[c]:

@@ -5,9 +5,14 @@ plain numpy version, kept as the reference) gives: for a concept c, over the *gr
 action sequence of 1..depth actions taken from c) seen at least ``samples`` times, the smallest
 share of the group's most frequent end observation (the purity), and the same over groups of
 one action. The reference re-sorts a concept's records whenever it is asked; here every step of
-every episode updates the counts at once (two hash look-ups per step and sequence length), and
-each concept's two minima are kept up to date as its groups change:
+every episode updates the counts at once, and each concept's two minima are kept up to date as
+its groups change:
 
+- the groups of a concept form a trie of action sequences: a group's one-action-longer
+  successors are a dense row of A ids, so a step walks ``depth`` array reads, no hashing;
+- a group remembers the first end observation it saw and how often it saw it; only the other
+  end observations (the rare ones where next observations are single-valued) are counted in a
+  hash table of (group, observation) pairs;
 - a group's share max/total is recomputed after each of its updates (the same float division
   as the reference, so the minima are bit-identical);
 - a new or lower share lowers the minimum at once;
@@ -15,11 +20,13 @@ each concept's two minima are kept up to date as its groups change:
   marked stale and its groups are walked (a linked list per concept) when it is next asked.
 
 In the presets that use the filter a concept whose shares fall below 1 is settled for good and
-not asked again, so stale concepts are rarely walked.
+not asked again, so stale concepts are rarely walked. The concepts asked for the first time in
+one round are counted from the stored episodes together, in one pass (:meth:`PurityTest.ask`).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -27,14 +34,8 @@ from numba import njit
 
 from landmark_rl.discovery.history_test import _EMPTY, _rehash, _slot
 
-
-@njit(cache=True)
-def _group_id(keys, ids, key, n_groups):
-    """Id of group ``key`` in the table (``-1`` with its slot when new): (id, slot)."""
-    i = _slot(keys, key)
-    if keys[i] == _EMPTY:
-        return -1, i
-    return ids[i], i
+#: ``settle`` of :class:`PurityTest` as the compiled code reads it.
+SETTLE_CODES = {None: 0, "noisy": 1, "aliased": 2}
 
 
 @njit(cache=True)
@@ -49,75 +50,166 @@ def _lower(c, share, score, single, value, first, lowest, has_value, has_first):
         has_first[c] = True
 
 
+#: Columns of a group's row in the node table after its A successors (``A + k``).
+TOTAL, MOST, END, END_COUNT, NEXT, SINGLE = range(6)
+
+
 @njit(cache=True)
 def purity_episode(
-    observations, actions, n_actions, n_observations, depth, stride, samples, margin, pair_keys,
-    pair_counts, group_keys, group_ids, group_total, group_max, group_next, group_single, head,
-    n_groups, value, first, lowest, has_value, has_first, stale, tracked,
+    observations, actions, begin, end, tracked, n_observations, depth, samples, margin, counters,
+    root, nodes, head, pair_keys, pair_counts, value, first, lowest, has_value, has_first, stale,
 ):  # fmt: skip
-    """Add the (concept, action sequence, end observation) counts of steps (arrays in place).
+    """Add the (concept, action sequence, end observation) counts of steps ``begin..end-1``.
 
     ``observations`` and ``actions`` are episodes one after another, each o_0..o_T with
     a_0..a_{T-1} and a ``-1`` action after its last step (sequences stop there); only concepts
-    with ``tracked[c]`` are counted. ``n_groups`` is a (1,) array (the groups so far); the group
-    arrays and both hash tables need room for ``depth``·T more entries (the caller grows them).
-    ``lowest`` is the smallest share + ``margin``/√total (:func:`group_score`).
+    with ``tracked[c]`` are counted. ``counters`` is (groups so far, pairs in the hash table).
+    ``root`` (O, A) holds the groups of single actions; row g of ``nodes`` (groups, A + 6) is
+    group g: its A one-action-longer successors (``-1``: none yet), then its total, the count
+    of its most frequent end observation, its first end observation and that one's count, the
+    next group of its concept and whether it is a single action (columns ``A +`` :data:`TOTAL`
+    ...). One row is one or two cache lines: a step reads ``depth`` rows. ``lowest`` is the
+    smallest share + ``margin``/√total (:func:`group_score`). Arrays change in place.
 
     Returns:
-        The number of new pair keys added, for the caller's load accounting.
+        ``end`` when every step is counted; else the first step not counted, because the node
+        table (``depth`` more groups) or the pair table (``depth`` more pairs, under half
+        full) has no room: the caller grows them and calls again from there.
     """
-    horizon = len(actions)
-    new_pairs = 0
-    for t in range(horizon):
+    n_actions = root.shape[1]
+    total_, most_, end_ = n_actions + TOTAL, n_actions + MOST, n_actions + END
+    count_, next_, single_ = n_actions + END_COUNT, n_actions + NEXT, n_actions + SINGLE
+    capacity = nodes.shape[0]
+    pair_room = len(pair_keys) // 2
+    exact = margin == 0.0
+    for t in range(begin, end):
         c = observations[t]
         if not tracked[c]:
             continue
-        code = 0
+        if counters[0] + depth > capacity or counters[1] + depth > pair_room:
+            return t
+        g = -1
         for j in range(depth):
-            if t + j >= horizon or actions[t + j] < 0:
+            if t + j >= end or actions[t + j] < 0:
                 break
-            code = code * n_actions + actions[t + j]
+            a = actions[t + j]
             x = observations[t + j + 1]
-            key = (c * depth + j) * stride + code
-            g, slot = _group_id(group_keys, group_ids, key, n_groups[0])
-            if g < 0:
-                g = n_groups[0]
-                n_groups[0] = g + 1
-                group_keys[slot] = key
-                group_ids[slot] = g
-                group_total[g] = 0
-                group_max[g] = 0
-                group_single[g] = j == 0
-                group_next[g] = head[c]
-                head[c] = g
-            pair = g * n_observations + x
-            i = _slot(pair_keys, pair)
-            if pair_keys[i] == _EMPTY:
-                pair_keys[i] = pair
-                new_pairs += 1
-            n = pair_counts[i] + 1
-            pair_counts[i] = n
-            old_total = group_total[g]
+            successor = root[c, a] if j == 0 else nodes[g, a]
+            if successor < 0:
+                successor = counters[0]
+                counters[0] = successor + 1
+                if j == 0:
+                    root[c, a] = successor
+                else:
+                    nodes[g, a] = successor
+                row = nodes[successor]
+                row[:n_actions] = -1
+                row[total_] = 0
+                row[most_] = 0
+                row[end_] = x
+                row[count_] = 0
+                row[next_] = head[c]
+                row[single_] = j == 0
+                head[c] = successor
+            g = successor
+            row = nodes[g]
+            if row[end_] == x:
+                n = row[count_] + 1
+                row[count_] = n
+            else:
+                pair = g * n_observations + x
+                i = _slot(pair_keys, pair)
+                if pair_keys[i] == _EMPTY:
+                    pair_keys[i] = pair
+                    counters[1] += 1
+                n = pair_counts[i] + 1
+                pair_counts[i] = n
+            old_total = row[total_]
             sampled = old_total >= samples
-            old_share = group_max[g] / old_total if sampled else -1.0
-            old_score = group_score(group_max[g], old_total, margin) if sampled else -1.0
-            group_total[g] = old_total + 1
-            if n > group_max[g]:
-                group_max[g] = n
+            row[total_] = old_total + 1
+            if exact and sampled and n == old_total + 1:
+                # One end observation so far: the share stays 1 (and the score, without a
+                # margin), so no minimum of c moves.
+                row[most_] = n
+                continue
+            most = row[most_]
+            old_share = most / old_total if sampled else -1.0
+            old_score = group_score(most, old_total, margin) if sampled else -1.0
+            if n > most:
+                most = n
+                row[most_] = n
             if old_total + 1 < samples or stale[c]:
                 continue
-            share = group_max[g] / (old_total + 1)
-            score = group_score(group_max[g], old_total + 1, margin)
+            share = most / (old_total + 1)
+            score = group_score(most, old_total + 1, margin)
+            single = row[single_] != 0
             # A share (or score) that rises from the concept's minimum may raise the minimum.
             if sampled and (
                 (share > old_share and old_share == value[c])
-                or (share > old_share and group_single[g] and old_share == first[c])
+                or (share > old_share and single and old_share == first[c])
                 or (score > old_score and old_score == lowest[c])
             ):
                 stale[c] = True
                 continue
-            _lower(c, share, score, group_single[g], value, first, lowest, has_value, has_first)
-    return new_pairs
+            _lower(c, share, score, single, value, first, lowest, has_value, has_first)
+    return end
+
+
+@njit(cache=True)
+def purity_answers(
+    concepts, samples, margin, settle, head, nodes, n_actions, value, first, lowest, has_value,
+    has_first, stale, tracked, out,
+):  # fmt: skip
+    """(purity, single-action purity, lowest score) of each concept into ``out`` (n, 3): what
+    :meth:`PurityTest.shares` and :meth:`PurityTest.noisy_purity` give, stale concepts walked,
+    settled ones (``settle``: :data:`SETTLE_CODES`) no longer tracked. Every concept must have
+    been asked before (its counts built)."""
+    for k in range(len(concepts)):
+        c = concepts[k]
+        if stale[c]:
+            v, f, low, has_v, has_f = purity_walk(c, samples, margin, head, nodes, n_actions)
+            value[c], first[c], lowest[c], has_value[c], has_first[c] = v, f, low, has_v, has_f
+            stale[c] = False
+        if not has_value[c]:
+            out[k, 0], out[k, 1], out[k, 2] = 0.0, 0.0, 0.0
+            continue
+        v = value[c]
+        f = first[c] if has_first[c] else 0.0
+        out[k, 0], out[k, 1], out[k, 2] = v, f, lowest[c]
+        if (settle == 1 and 0.0 < f < 1.0) or (settle == 2 and 0.0 < v < 1.0):
+            tracked[c] = False
+
+
+@njit(cache=True)
+def purity_verdicts(answers, concepts, min_purity, noisy, margin, aliased, noisy_pass, out):
+    """Whether each concept passes the aliasing filter: ``Identifier._pure`` for many at once.
+
+    ``answers`` (n, 3) are :func:`purity_answers` of ``concepts`` (rows of concepts already
+    ``aliased`` or ``noisy_pass`` are not read); ``noisy`` is ``noisy_purity`` (NaN: ``None``).
+    Settles concepts in ``aliased`` and ``noisy_pass`` as ``_pure`` does; verdicts into ``out``.
+    """
+    has_noisy = not np.isnan(noisy)
+    for k in range(len(concepts)):
+        c = concepts[k]
+        if aliased[c]:
+            out[k] = False
+            continue
+        if noisy_pass[c]:
+            out[k] = True
+            continue
+        value, first = answers[k, 0], answers[k, 1]
+        threshold = min_purity
+        if has_noisy and 0.0 < first < 1.0:
+            threshold = noisy
+            if noisy == 0.0:
+                noisy_pass[c] = True
+            elif margin > 0:
+                value = answers[k, 2]
+        elif has_noisy and first < 1.0:
+            threshold = noisy
+        if not has_noisy and threshold == 1.0 and 0.0 < value < 1.0:
+            aliased[c] = True
+        out[k] = value >= threshold
 
 
 @njit(cache=True)
@@ -128,24 +220,25 @@ def group_score(most, total, margin):
 
 
 @njit(cache=True)
-def purity_walk(c, samples, margin, head, group_next, group_total, group_max, group_single):
+def purity_walk(c, samples, margin, head, nodes, n_actions):
     """(purity, single-action purity, lowest score, any sampled, any single sampled) of c."""
     value, first, lowest = 0.0, 0.0, 0.0
     has_value, has_first = False, False
     g = head[c]
     while g >= 0:
-        total = group_total[g]
+        total = nodes[g, n_actions + TOTAL]
         if total >= samples:
-            share = group_max[g] / total
-            score = group_score(group_max[g], total, margin)
+            most = nodes[g, n_actions + MOST]
+            share = most / total
+            score = group_score(most, total, margin)
             if not has_value or share < value:
                 value = share
             if not has_value or score < lowest:
                 lowest = score
             has_value = True
-            if group_single[g] and (not has_first or share < first):
+            if nodes[g, n_actions + SINGLE] != 0 and (not has_first or share < first):
                 first, has_first = share, True
-        g = group_next[g]
+        g = nodes[g, n_actions + NEXT]
     return value, first, lowest, has_value, has_first
 
 
@@ -205,19 +298,16 @@ class PurityTest:
         self.n_actions, self.n_observations = int(n_actions), int(n_observations)
         self.depth, self.samples = int(depth), int(samples)
         self.settle = settle
+        self._settle_code = SETTLE_CODES[settle]
         self.margin = float(margin)
-        self.stride = self.n_actions**self.depth  # codes of sequences of up to `depth` actions
-        if (self.n_observations * self.depth + 1) * self.stride * self.n_observations >= 2**62:
-            raise ValueError("purity test: O² · depth · A^depth does not fit in 64-bit keys")
-        self._pairs = self._table(1024)
-        self._groups = self._table(1024)
-        self._n_pairs = 0
-        self.n_groups = np.zeros(1, dtype=np.int64)
-        self._group_total = np.zeros(512, dtype=np.int64)
-        self._group_max = np.zeros(512, dtype=np.int64)
-        self._group_next = np.zeros(512, dtype=np.int64)
-        self._group_single = np.zeros(512, dtype=np.bool_)
-        n = self.n_observations
+        if (self.n_observations * self.depth + 1) * self.n_observations >= 2**62:
+            raise ValueError("purity test: O² · depth does not fit in 64-bit keys")
+        self._pair_keys, self._pair_counts = self._table(1024)
+        self.counters = np.zeros(2, dtype=np.int64)  # (groups, pairs in the table)
+        n, size = self.n_observations, 512
+        self._root = np.full((n, self.n_actions), -1, dtype=np.int32)
+        # Counts fit in 32 bits: a run stores fewer than 2³¹ steps (see purity_episode).
+        self._nodes = np.zeros((size, self.n_actions + 6), dtype=np.int32)
         self._head = np.full(n, -1, dtype=np.int64)
         self._value, self._first, self._lowest = np.zeros(n), np.zeros(n), np.zeros(n)
         self._has_value = np.zeros(n, dtype=np.bool_)
@@ -228,6 +318,13 @@ class PurityTest:
         self._obs = np.zeros(1024, dtype=np.int64)  # every episode, padded (see purity_episode)
         self._acts = np.zeros(1024, dtype=np.int64)
         self._stored = 0
+        self._answers = np.zeros((n, 3))
+        self._verdicts = np.zeros(n, dtype=np.bool_)
+
+    @property
+    def n_groups(self) -> int:
+        """Groups (concept, action sequence) counted so far."""
+        return int(self.counters[0])
 
     @classmethod
     def for_params(cls, n_actions: int, n_observations: int, params: Any) -> PurityTest:
@@ -246,61 +343,88 @@ class PurityTest:
     def _table(size: int) -> tuple[np.ndarray, np.ndarray]:
         return np.full(size, _EMPTY, dtype=np.int64), np.zeros(size, dtype=np.int64)
 
-    @staticmethod
-    def _grown(table: tuple[np.ndarray, np.ndarray], needed: int) -> tuple[np.ndarray, np.ndarray]:
-        keys, values = table
-        if needed <= len(keys) // 2:  # keep the table under half full
-            return table
-        size = len(keys)
-        while needed > size // 2:
-            size *= 2
-        new_keys, new_values = PurityTest._table(size)
-        _rehash(keys, values, new_keys, new_values)
-        return new_keys, new_values
+    def _grow(self) -> None:
+        """Room for one more step: ``depth`` more groups and pairs (the table under half full)."""
+        groups, pairs = int(self.counters[0]), int(self.counters[1])
+        size = len(self._nodes)
+        if groups + self.depth > size:
+            nodes = np.zeros((2 * size, self.n_actions + 6), dtype=np.int32)
+            nodes[:size] = self._nodes
+            self._nodes = nodes
+        if pairs + self.depth > len(self._pair_keys) // 2:
+            keys, counts = self._table(2 * len(self._pair_keys))
+            _rehash(self._pair_keys, self._pair_counts, keys, counts)
+            self._pair_keys, self._pair_counts = keys, counts
 
-    def _count(self, obs: np.ndarray, acts: np.ndarray, tracked: np.ndarray) -> None:
-        room = self.depth * int(np.count_nonzero(tracked[obs]))  # steps that are counted
-        if not room:
-            return
-        self._pairs = self._grown(self._pairs, self._n_pairs + room)
-        groups = int(self.n_groups[0])
-        self._groups = self._grown(self._groups, groups + room)
-        if groups + room > len(self._group_total):
-            size = len(self._group_total)
-            while groups + room > size:
-                size *= 2
-            for name in ("_group_total", "_group_max", "_group_next", "_group_single"):
-                old = getattr(self, name)
-                grown = np.zeros(size, dtype=old.dtype)
-                grown[: len(old)] = old
-                setattr(self, name, grown)
-        (pk, pc), (gk, gi) = self._pairs, self._groups
-        self._n_pairs += purity_episode(
-            obs, acts, self.n_actions, self.n_observations, self.depth, self.stride, self.samples,
-            self.margin, pk, pc, gk, gi, self._group_total, self._group_max, self._group_next,
-            self._group_single, self._head, self.n_groups, self._value, self._first,
-            self._lowest, self._has_value, self._has_first, self._stale, tracked,
-        )  # fmt: skip
+    def _count(self, begin: int, end: int, tracked: np.ndarray) -> None:
+        """Count the stored steps ``begin..end-1`` of the ``tracked`` concepts."""
+        while begin < end:
+            begin = purity_episode(
+                self._obs, self._acts, begin, end, tracked, self.n_observations, self.depth,
+                self.samples, self.margin, self.counters, self._root, self._nodes, self._head,
+                self._pair_keys, self._pair_counts, self._value, self._first, self._lowest,
+                self._has_value, self._has_first, self._stale,
+            )  # fmt: skip
+            if begin < end:
+                self._grow()
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
         """Store and count one episode: o_0..o_T and a_0..a_{T-1}."""
-        obs = np.asarray(observations, dtype=np.int64)
-        acts = np.full(len(obs), -1, dtype=np.int64)
-        acts[: len(actions)] = actions
-        end = self._stored + len(obs)
+        begin = self._stored
+        end = begin + len(observations)
         if end > len(self._obs):
             size = len(self._obs)
             while end > size:
                 size *= 2
             for name in ("_obs", "_acts"):
                 grown = np.zeros(size, dtype=np.int64)
-                grown[: self._stored] = getattr(self, name)[: self._stored]
+                grown[:begin] = getattr(self, name)[:begin]
                 setattr(self, name, grown)
-        self._obs[self._stored : end] = obs
-        self._acts[self._stored : end] = acts
+        self._obs[begin:end] = observations
+        self._acts[begin:end] = -1  # after the last action: sequences stop there
+        self._acts[begin : begin + len(actions)] = actions
         self._stored = end
-        if self._tracked.any():
-            self._count(obs, acts, self._tracked)
+        self._count(begin, end, self._tracked)
+
+    def ask(self, concepts: np.ndarray) -> None:
+        """Build the counts of the concepts not asked about before, in one pass over the stored
+        episodes (each concept's counts are its own: the same as one pass per concept)."""
+        new = concepts[~self._asked[concepts]]
+        if not len(new):
+            return
+        self._asked[new] = self._tracked[new] = True
+        only = np.zeros(self.n_observations, dtype=np.bool_)
+        only[new] = True
+        self._count(0, self._stored, only)
+
+    def answers(self, concepts: np.ndarray) -> np.ndarray:
+        """(n, 3): :meth:`shares` and :meth:`noisy_purity` of each concept (asked first)."""
+        concepts = np.asarray(concepts, dtype=np.int64)
+        self.ask(concepts)
+        out = self._answers[: len(concepts)]
+        purity_answers(
+            concepts, self.samples, self.margin, self._settle_code, self._head, self._nodes,
+            self.n_actions, self._value, self._first, self._lowest, self._has_value,
+            self._has_first, self._stale, self._tracked, out,
+        )  # fmt: skip
+        return out
+
+    def verdicts(
+        self, concepts: np.ndarray, params: Any, aliased: np.ndarray, noisy_pass: np.ndarray
+    ) -> np.ndarray:
+        """Whether each concept passes the filter of ``params`` (a ``DiscoveryParams``): what
+        ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
+        ``noisy_pass`` (the identifier's arrays, in place) the same way; a view, valid until
+        the next call."""
+        # A settled concept was asked before and is no longer counted: its row is not read.
+        answers = self.answers(concepts)
+        noisy = math.nan if params.noisy_purity is None else float(params.noisy_purity)
+        out = self._verdicts[: len(concepts)]
+        purity_verdicts(
+            answers, concepts, float(params.min_purity), noisy, float(params.purity_margin),
+            aliased, noisy_pass, out,
+        )  # fmt: skip
+        return out
 
     def purity(self, c: int) -> float:
         """The smallest share of the most frequent end observation over the action sequences
@@ -314,25 +438,5 @@ class PurityTest:
 
     def shares(self, c: int) -> tuple[float, float]:
         """(purity over sequences of 1..depth actions, the same over single actions only)."""
-        if not self._asked[c]:
-            self._asked[c] = self._tracked[c] = True
-            only = np.zeros(self.n_observations, dtype=np.bool_)
-            only[c] = True
-            self._count(self._obs[: self._stored], self._acts[: self._stored], only)
-        if self._stale[c]:
-            value, first, lowest, has_value, has_first = purity_walk(
-                c, self.samples, self.margin, self._head, self._group_next, self._group_total,
-                self._group_max, self._group_single,
-            )  # fmt: skip
-            self._value[c], self._first[c], self._lowest[c] = value, first, lowest
-            self._has_value[c], self._has_first[c] = has_value, has_first
-            self._stale[c] = False
-        if not self._has_value[c]:
-            return (0.0, 0.0)
-        value = float(self._value[c])
-        first = float(self._first[c]) if self._has_first[c] else 0.0
-        if (self.settle == "noisy" and 0.0 < first < 1.0) or (
-            self.settle == "aliased" and 0.0 < value < 1.0
-        ):
-            self._tracked[c] = False
-        return (value, first)
+        answer = self.answers(np.array([c], dtype=np.int64))[0]
+        return (float(answer[0]), float(answer[1]))
