@@ -58,6 +58,7 @@ TOTAL, MOST, END, END_COUNT, NEXT, SINGLE = range(6)
 def purity_episode(
     observations, actions, begin, end, tracked, n_observations, depth, samples, margin, counters,
     root, nodes, head, pair_keys, pair_counts, value, first, lowest, has_value, has_first, stale,
+    early, settled,
 ):  # fmt: skip
     """Add the (concept, action sequence, end observation) counts of steps ``begin..end-1``.
 
@@ -69,7 +70,10 @@ def purity_episode(
     of its most frequent end observation, its first end observation and that one's count, the
     next group of its concept and whether it is a single action (columns ``A +`` :data:`TOTAL`
     ...). One row is one or two cache lines: a step reads ``depth`` rows. ``lowest`` is the
-    smallest share + ``margin``/√total (:func:`group_score`). Arrays change in place.
+    smallest share + ``margin``/√total (:func:`group_score`). With ``early`` (the ``"aliased"``
+    settling) a concept stops being counted at its first sampled group with a share below 1
+    (``tracked[c]`` cleared, ``settled[c]`` and ``stale[c]`` set): its purity is then below 1
+    for good, whatever follows, so the filter's verdict is known. Arrays change in place.
 
     Returns:
         ``end`` when every step is counted; else the first step not counted, because the node
@@ -138,6 +142,10 @@ def purity_episode(
             if n > most:
                 most = n
                 row[most_] = n
+            if early and old_total + 1 >= samples and most < old_total + 1:
+                tracked[c] = False
+                settled[c] = stale[c] = True
+                break
             if old_total + 1 < samples or stale[c]:
                 continue
             share = most / (old_total + 1)
@@ -313,6 +321,8 @@ class PurityTest:
         self._has_value = np.zeros(n, dtype=np.bool_)
         self._has_first = np.zeros(n, dtype=np.bool_)
         self._stale = np.zeros(n, dtype=np.bool_)
+        self._settled = np.zeros(n, dtype=np.bool_)  # counting stopped at a share below 1
+        self._early = settle == "aliased"
         self._tracked = np.zeros(n, dtype=np.bool_)
         self._asked = np.zeros(n, dtype=np.bool_)
         self._obs = np.zeros(1024, dtype=np.int64)  # every episode, padded (see purity_episode)
@@ -356,14 +366,15 @@ class PurityTest:
             _rehash(self._pair_keys, self._pair_counts, keys, counts)
             self._pair_keys, self._pair_counts = keys, counts
 
-    def _count(self, begin: int, end: int, tracked: np.ndarray) -> None:
+    def _count(self, begin: int, end: int, tracked: np.ndarray, early: bool | None = None) -> None:
         """Count the stored steps ``begin..end-1`` of the ``tracked`` concepts."""
+        early = self._early if early is None else early
         while begin < end:
             begin = purity_episode(
                 self._obs, self._acts, begin, end, tracked, self.n_observations, self.depth,
                 self.samples, self.margin, self.counters, self._root, self._nodes, self._head,
                 self._pair_keys, self._pair_counts, self._value, self._first, self._lowest,
-                self._has_value, self._has_first, self._stale,
+                self._has_value, self._has_first, self._stale, early, self._settled,
             )  # fmt: skip
             if begin < end:
                 self._grow()
@@ -426,6 +437,16 @@ class PurityTest:
         )  # fmt: skip
         return out
 
+    def _recount(self, c: int) -> None:
+        """Count concept c again from the stored episodes, to the end: its exact shares where
+        its counting stopped at the first share below 1 (its old groups are left unused)."""
+        self._root[c] = -1
+        self._head[c] = -1
+        self._has_value[c] = self._has_first[c] = self._stale[c] = self._settled[c] = False
+        only = np.zeros(self.n_observations, dtype=np.bool_)
+        only[c] = True
+        self._count(0, self._stored, only, early=False)
+
     def purity(self, c: int) -> float:
         """The smallest share of the most frequent end observation over the action sequences
         from c with enough samples; 0.0 when none has enough samples yet (no evidence)."""
@@ -438,5 +459,7 @@ class PurityTest:
 
     def shares(self, c: int) -> tuple[float, float]:
         """(purity over sequences of 1..depth actions, the same over single actions only)."""
+        if self._settled[c]:
+            self._recount(c)
         answer = self.answers(np.array([c], dtype=np.int64))[0]
         return (float(answer[0]), float(answer[1]))
