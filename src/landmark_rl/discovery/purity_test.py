@@ -34,6 +34,8 @@ from numba import njit
 
 from landmark_rl.discovery.history_test import _EMPTY, _rehash, _slot
 
+#: Steps of one chunk of the stored episodes (a longer episode gets a chunk of its own).
+CHUNK_STEPS = 2**16
 #: ``settle`` of :class:`PurityTest` as the compiled code reads it.
 SETTLE_CODES = {None: 0, "noisy": 1, "aliased": 2}
 
@@ -308,8 +310,8 @@ class PurityTest:
         self.settle = settle
         self._settle_code = SETTLE_CODES[settle]
         self.margin = float(margin)
-        if (self.n_observations * self.depth + 1) * self.n_observations >= 2**62:
-            raise ValueError("purity test: O² · depth does not fit in 64-bit keys")
+        if self.n_observations >= 2**31 or self.n_actions >= 2**31:
+            raise ValueError("purity test: O and A must fit in 32 bits")
         self._pair_keys, self._pair_counts = self._table(1024)
         self.counters = np.zeros(2, dtype=np.int64)  # (groups, pairs in the table)
         n, size = self.n_observations, 512
@@ -325,8 +327,10 @@ class PurityTest:
         self._early = settle == "aliased"
         self._tracked = np.zeros(n, dtype=np.bool_)
         self._asked = np.zeros(n, dtype=np.bool_)
-        self._obs = np.zeros(1024, dtype=np.int64)  # every episode, padded (see purity_episode)
-        self._acts = np.zeros(1024, dtype=np.int64)
+        # Every episode, padded (see purity_episode), in chunks of whole episodes: growing
+        # never copies (fresh memory costs a page fault per page written: 32-bit entries).
+        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
+        self._used: list[int] = []  # steps used of each chunk
         self._stored = 0
         self._answers = np.zeros((n, 3))
         self._verdicts = np.zeros(n, dtype=np.bool_)
@@ -366,12 +370,15 @@ class PurityTest:
             _rehash(self._pair_keys, self._pair_counts, keys, counts)
             self._pair_keys, self._pair_counts = keys, counts
 
-    def _count(self, begin: int, end: int, tracked: np.ndarray, early: bool | None = None) -> None:
-        """Count the stored steps ``begin..end-1`` of the ``tracked`` concepts."""
+    def _count(
+        self, chunk: tuple[np.ndarray, np.ndarray], begin: int, end: int, tracked: np.ndarray,
+        early: bool | None = None,
+    ) -> None:  # fmt: skip
+        """Count the steps ``begin..end-1`` of a stored chunk of the ``tracked`` concepts."""
         early = self._early if early is None else early
         while begin < end:
             begin = purity_episode(
-                self._obs, self._acts, begin, end, tracked, self.n_observations, self.depth,
+                chunk[0], chunk[1], begin, end, tracked, self.n_observations, self.depth,
                 self.samples, self.margin, self.counters, self._root, self._nodes, self._head,
                 self._pair_keys, self._pair_counts, self._value, self._first, self._lowest,
                 self._has_value, self._has_first, self._stale, early, self._settled,
@@ -381,21 +388,23 @@ class PurityTest:
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
         """Store and count one episode: o_0..o_T and a_0..a_{T-1}."""
-        begin = self._stored
-        end = begin + len(observations)
-        if end > len(self._obs):
-            size = len(self._obs)
-            while end > size:
-                size *= 2
-            for name in ("_obs", "_acts"):
-                grown = np.zeros(size, dtype=np.int64)
-                grown[:begin] = getattr(self, name)[:begin]
-                setattr(self, name, grown)
-        self._obs[begin:end] = observations
-        self._acts[begin:end] = -1  # after the last action: sequences stop there
-        self._acts[begin : begin + len(actions)] = actions
-        self._stored = end
-        self._count(begin, end, self._tracked)
+        steps = len(observations)
+        if not self._chunks or self._used[-1] + steps > len(self._chunks[-1][0]):
+            size = max(CHUNK_STEPS, steps)
+            self._chunks.append((np.zeros(size, np.int32), np.zeros(size, np.int32)))
+            self._used.append(0)
+        chunk = self._chunks[-1]
+        begin, end = self._used[-1], self._used[-1] + steps
+        chunk[0][begin:end] = observations
+        chunk[1][begin:end] = -1  # after the last action: sequences stop there
+        chunk[1][begin : begin + len(actions)] = actions
+        self._used[-1] = end
+        self._stored += steps
+        self._count(chunk, begin, end, self._tracked)
+
+    def _count_stored(self, only: np.ndarray, early: bool | None = None) -> None:
+        for chunk, end in zip(self._chunks, self._used, strict=True):
+            self._count(chunk, 0, end, only, early)
 
     def ask(self, concepts: np.ndarray) -> None:
         """Build the counts of the concepts not asked about before, in one pass over the stored
@@ -406,7 +415,7 @@ class PurityTest:
         self._asked[new] = self._tracked[new] = True
         only = np.zeros(self.n_observations, dtype=np.bool_)
         only[new] = True
-        self._count(0, self._stored, only)
+        self._count_stored(only)
 
     def answers(self, concepts: np.ndarray) -> np.ndarray:
         """(n, 3): :meth:`shares` and :meth:`noisy_purity` of each concept (asked first)."""
@@ -445,7 +454,7 @@ class PurityTest:
         self._has_value[c] = self._has_first[c] = self._stale[c] = self._settled[c] = False
         only = np.zeros(self.n_observations, dtype=np.bool_)
         only[c] = True
-        self._count(0, self._stored, only, early=False)
+        self._count_stored(only, early=False)
 
     def purity(self, c: int) -> float:
         """The smallest share of the most frequent end observation over the action sequences
