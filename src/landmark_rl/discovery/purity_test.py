@@ -108,20 +108,20 @@ def purity_episode(
                     root[c, a] = successor
                 else:
                     nodes[g, a] = successor
-                row = nodes[successor]
-                row[:n_actions] = -1
-                row[total_] = 0
-                row[most_] = 0
-                row[end_] = x
-                row[count_] = 0
-                row[next_] = head[c]
-                row[single_] = j == 0
+                for b in range(n_actions):
+                    nodes[successor, b] = -1
+                nodes[successor, total_] = 0
+                nodes[successor, most_] = 0
+                nodes[successor, end_] = x
+                nodes[successor, count_] = 0
+                nodes[successor, next_] = head[c]
+                nodes[successor, single_] = j == 0
                 head[c] = successor
             g = successor
-            row = nodes[g]
-            if row[end_] == x:
-                n = row[count_] + 1
-                row[count_] = n
+            # (Element reads, not a row view: a view costs a reference count per group.)
+            if nodes[g, end_] == x:
+                n = nodes[g, count_] + 1
+                nodes[g, count_] = n
             else:
                 pair = g * n_observations + x
                 i = _slot(pair_keys, pair)
@@ -130,20 +130,20 @@ def purity_episode(
                     counters[1] += 1
                 n = pair_counts[i] + 1
                 pair_counts[i] = n
-            old_total = row[total_]
+            old_total = nodes[g, total_]
             sampled = old_total >= samples
-            row[total_] = old_total + 1
+            nodes[g, total_] = old_total + 1
             if exact and sampled and n == old_total + 1:
                 # One end observation so far: the share stays 1 (and the score, without a
                 # margin), so no minimum of c moves.
-                row[most_] = n
+                nodes[g, most_] = n
                 continue
-            most = row[most_]
+            most = nodes[g, most_]
             old_share = most / old_total if sampled else -1.0
             old_score = group_score(most, old_total, margin) if sampled else -1.0
             if n > most:
                 most = n
-                row[most_] = n
+                nodes[g, most_] = n
             if early and old_total + 1 >= samples and most < old_total + 1:
                 tracked[c] = False
                 settled[c] = stale[c] = True
@@ -152,7 +152,7 @@ def purity_episode(
                 continue
             share = most / (old_total + 1)
             score = group_score(most, old_total + 1, margin)
-            single = row[single_] != 0
+            single = nodes[g, single_] != 0
             # A share (or score) that rises from the concept's minimum may raise the minimum.
             if sampled and (
                 (share > old_share and old_share == value[c])
