@@ -477,8 +477,9 @@ class Identifier:
             self.last_search = search
         self.rho *= params.rho_decay
         if params.min_purity > 0:
-            landmarks = np.flatnonzero(self._landmarks)
-            for c in landmarks[~self._pure_many(landmarks)].tolist():
+            landmarks = self._landmarks
+            impure = landmarks & ~self._passing(landmarks) if landmarks.any() else landmarks
+            for c in np.flatnonzero(impure).tolist():
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
@@ -513,8 +514,7 @@ class Identifier:
         if static is not None:
             ready &= ~static
         if params.min_purity > 0:
-            concepts = np.flatnonzero(ready)
-            ready[concepts] = self._pure_many(concepts)
+            ready &= self._passing(ready)
         goals = np.flatnonzero(self.known_goals)
         new = np.flatnonzero(ready)
         if goals.size and new.size:
@@ -583,21 +583,24 @@ class Identifier:
             blocked = failed if blocked is None else blocked | failed
         if self.params.min_purity > 0:
             # Only the concepts that could pass the threshold test this round are tested.
-            impure = np.zeros(self.n_observations, dtype=bool)
-            candidates = np.flatnonzero(~self._landmarks & (self.rho + 1.0 > self.params.theta))
-            impure[candidates] = ~self._pure_many(candidates)
+            candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
+            impure = candidates & ~self._passing(candidates) if candidates.any() else candidates
             blocked = impure if blocked is None else blocked | impure
         return blocked
 
-    def _pure_many(self, concepts: np.ndarray) -> np.ndarray:
-        """(n,) bool: whether each concept passes the aliasing filter; :meth:`_pure` of each in
-        turn, in one compiled call when the counts are :class:`PurityTest` (the concepts asked
-        for the first time counted together in one pass over the stored episodes)."""
+    def _passing(self, mask: np.ndarray) -> np.ndarray:
+        """(O,) bool: for each concept of ``mask``, whether it passes the aliasing filter
+        (entries outside ``mask`` mean nothing): :meth:`_pure` of each in turn, in one compiled
+        call when the counts are :class:`PurityTest` (the concepts asked for the first time
+        counted together in one pass over the stored episodes)."""
         if self._aliasing is None:
-            return np.ones(len(concepts), dtype=bool)
+            return np.ones(self.n_observations, dtype=bool)
         if self._batched_purity:
-            return self._aliasing.verdicts(concepts, self.params, self._aliased, self._noisy_pass)
-        return np.array([self._pure(int(c)) for c in concepts], dtype=bool)
+            return self._aliasing.verdicts(mask, self.params, self._aliased, self._noisy_pass)
+        passing = np.ones(self.n_observations, dtype=bool)
+        for c in np.flatnonzero(mask).tolist():
+            passing[c] = self._pure(c)
+        return passing
 
     def _pure(self, c: int) -> bool:
         """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``): the

@@ -166,60 +166,91 @@ def purity_episode(
 
 
 @njit(cache=True)
-def purity_answers(
-    concepts, samples, margin, settle, head, nodes, n_actions, value, first, lowest, has_value,
-    has_first, stale, tracked, out,
-):  # fmt: skip
-    """(purity, single-action purity, lowest score) of each concept into ``out`` (n, 3): what
-    :meth:`PurityTest.shares` and :meth:`PurityTest.noisy_purity` give, stale concepts walked,
-    settled ones (``settle``: :data:`SETTLE_CODES`) no longer tracked. Every concept must have
-    been asked before (its counts built)."""
-    for k in range(len(concepts)):
-        c = concepts[k]
-        if stale[c]:
-            v, f, low, has_v, has_f = purity_walk(c, samples, margin, head, nodes, n_actions)
-            value[c], first[c], lowest[c], has_value[c], has_first[c] = v, f, low, has_v, has_f
-            stale[c] = False
-        if not has_value[c]:
-            out[k, 0], out[k, 1], out[k, 2] = 0.0, 0.0, 0.0
-            continue
-        v = value[c]
-        f = first[c] if has_first[c] else 0.0
-        out[k, 0], out[k, 1], out[k, 2] = v, f, lowest[c]
-        if (settle == 1 and 0.0 < f < 1.0) or (settle == 2 and 0.0 < v < 1.0):
-            tracked[c] = False
+def _answer(c, samples, margin, settle, head, nodes, value, first, lowest, has_value, has_first,
+            stale, tracked):  # fmt: skip
+    """(purity, single-action purity, lowest score) of c: stale minima walked, a settled
+    concept (``settle``: :data:`SETTLE_CODES`) no longer tracked."""
+    if stale[c]:
+        v, f, low, has_v, has_f = purity_walk(c, samples, margin, head, nodes, nodes.shape[1] - 6)
+        value[c], first[c], lowest[c], has_value[c], has_first[c] = v, f, low, has_v, has_f
+        stale[c] = False
+    if not has_value[c]:
+        return 0.0, 0.0, 0.0
+    v = value[c]
+    f = first[c] if has_first[c] else 0.0
+    if (settle == 1 and 0.0 < f < 1.0) or (settle == 2 and 0.0 < v < 1.0):
+        tracked[c] = False
+    return v, f, lowest[c]
 
 
 @njit(cache=True)
-def purity_verdicts(answers, concepts, min_purity, noisy, margin, aliased, noisy_pass, out):
-    """Whether each concept passes the aliasing filter: ``Identifier._pure`` for many at once.
-
-    ``answers`` (n, 3) are :func:`purity_answers` of ``concepts`` (rows of concepts already
-    ``aliased`` or ``noisy_pass`` are not read); ``noisy`` is ``noisy_purity`` (NaN: ``None``).
-    Settles concepts in ``aliased`` and ``noisy_pass`` as ``_pure`` does; verdicts into ``out``.
-    """
-    has_noisy = not np.isnan(noisy)
+def purity_answers(
+    concepts, samples, margin, settle, head, nodes, value, first, lowest, has_value, has_first,
+    stale, tracked, out,
+):  # fmt: skip
+    """:func:`_answer` of each concept into ``out`` (n, 3): what :meth:`PurityTest.shares` and
+    :meth:`PurityTest.noisy_purity` give. Every concept must have been asked before (its counts
+    built)."""
     for k in range(len(concepts)):
-        c = concepts[k]
+        out[k, 0], out[k, 1], out[k, 2] = _answer(
+            concepts[k], samples, margin, settle, head, nodes, value, first, lowest, has_value,
+            has_first, stale, tracked,
+        )  # fmt: skip
+
+
+@njit(cache=True)
+def _verdict(c, value, first, lowest, min_purity, noisy, margin, aliased, noisy_pass):
+    """``Identifier._pure`` of c from its answer (``noisy``: NaN for ``None``); settles c in
+    ``aliased`` or ``noisy_pass`` as it does."""
+    has_noisy = not np.isnan(noisy)
+    threshold = min_purity
+    if has_noisy and 0.0 < first < 1.0:
+        threshold = noisy
+        if noisy == 0.0:
+            noisy_pass[c] = True
+        elif margin > 0:
+            value = lowest
+    elif has_noisy and first < 1.0:
+        threshold = noisy
+    if not has_noisy and threshold == 1.0 and 0.0 < value < 1.0:
+        aliased[c] = True
+    return value >= threshold
+
+
+@njit(cache=True)
+def purity_judge(
+    mask, samples, margin, settle, head, nodes, value, first, lowest, has_value, has_first,
+    stale, tracked, asked, min_purity, noisy, aliased, noisy_pass, out,
+):  # fmt: skip
+    """Whether each concept of ``mask`` passes the aliasing filter, into ``out[c]``: what
+    ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and ``noisy_pass``
+    the same way (``noisy``: ``noisy_purity``, NaN for ``None``; ``min_purity``, ``margin``:
+    the identifier's).
+
+    Returns:
+        The concepts of ``mask`` not asked before (nothing is judged then: the caller builds
+        their counts, :meth:`PurityTest.ask`, and calls again); 0 when judged.
+    """
+    unasked = 0
+    for c in range(len(mask)):
+        if mask[c] and not asked[c] and not aliased[c] and not noisy_pass[c]:
+            unasked += 1
+    if unasked:
+        return unasked
+    for c in range(len(mask)):
+        if not mask[c]:
+            continue
         if aliased[c]:
-            out[k] = False
-            continue
-        if noisy_pass[c]:
-            out[k] = True
-            continue
-        value, first = answers[k, 0], answers[k, 1]
-        threshold = min_purity
-        if has_noisy and 0.0 < first < 1.0:
-            threshold = noisy
-            if noisy == 0.0:
-                noisy_pass[c] = True
-            elif margin > 0:
-                value = answers[k, 2]
-        elif has_noisy and first < 1.0:
-            threshold = noisy
-        if not has_noisy and threshold == 1.0 and 0.0 < value < 1.0:
-            aliased[c] = True
-        out[k] = value >= threshold
+            out[c] = False
+        elif noisy_pass[c]:
+            out[c] = True
+        else:
+            v, f, low = _answer(
+                c, samples, margin, settle, head, nodes, value, first, lowest, has_value,
+                has_first, stale, tracked,
+            )  # fmt: skip
+            out[c] = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
+    return 0
 
 
 @njit(cache=True)
@@ -424,27 +455,28 @@ class PurityTest:
         out = self._answers[: len(concepts)]
         purity_answers(
             concepts, self.samples, self.margin, self._settle_code, self._head, self._nodes,
-            self.n_actions, self._value, self._first, self._lowest, self._has_value,
-            self._has_first, self._stale, self._tracked, out,
+            self._value, self._first, self._lowest, self._has_value, self._has_first,
+            self._stale, self._tracked, out,
         )  # fmt: skip
         return out
 
     def verdicts(
-        self, concepts: np.ndarray, params: Any, aliased: np.ndarray, noisy_pass: np.ndarray
+        self, mask: np.ndarray, params: Any, aliased: np.ndarray, noisy_pass: np.ndarray
     ) -> np.ndarray:
-        """Whether each concept passes the filter of ``params`` (a ``DiscoveryParams``): what
-        ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
-        ``noisy_pass`` (the identifier's arrays, in place) the same way; a view, valid until
-        the next call."""
-        # A settled concept was asked before and is no longer counted: its row is not read.
-        answers = self.answers(concepts)
+        """(O,) bool: for each concept of ``mask``, whether it passes the filter of ``params``
+        (a ``DiscoveryParams``): what ``Identifier._pure`` answers one concept at a time,
+        settling ``aliased`` and ``noisy_pass`` (the identifier's arrays, in place) the same
+        way; the concepts asked for the first time counted together (:meth:`ask`). Entries
+        outside ``mask`` are stale; the array is reused by the next call."""
         noisy = math.nan if params.noisy_purity is None else float(params.noisy_purity)
-        out = self._verdicts[: len(concepts)]
-        purity_verdicts(
-            answers, concepts, float(params.min_purity), noisy, float(params.purity_margin),
-            aliased, noisy_pass, out,
-        )  # fmt: skip
-        return out
+        while purity_judge(
+            mask, self.samples, self.margin, self._settle_code, self._head, self._nodes,
+            self._value, self._first, self._lowest, self._has_value, self._has_first,
+            self._stale, self._tracked, self._asked, float(params.min_purity), noisy, aliased,
+            noisy_pass, self._verdicts,
+        ):  # fmt: skip
+            self.ask(np.flatnonzero(mask & ~aliased & ~noisy_pass))
+        return self._verdicts
 
     def _recount(self, c: int) -> None:
         """Count concept c again from the stored episodes, to the end: its exact shares where
