@@ -2,12 +2,14 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from landmark_rl.agents import learn
 from landmark_rl.discovery import DiscoveryParams
 from landmark_rl.discovery.identify import AliasingTest
 from landmark_rl.discovery.purity_test import PurityTest, purity_reference
-from landmark_rl.domains import generator
+from landmark_rl.domains import generator, load_domain
 
 
 def _episode(rng, n_observations, n_actions, aliased):
@@ -104,3 +106,101 @@ def test_identifiers_find_the_same_landmarks_with_either_counts(monkeypatch, pre
             run = learn(model, "sarsa_landmark_ddcf", episodes=250, seed=5, discovery=params)
             runs[name] = (run.discovery.landmarks, run.steps.tolist())
         assert runs["compiled"] == runs["reference"]
+
+
+def _episodes(seed, count, n_obs=9, n_actions=3):
+    rng = np.random.default_rng(seed)
+    return [_episode(rng, n_obs, n_actions, {1: 2, 5: 6}) for _ in range(count)]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    settle=st.sampled_from([None, "noisy", "aliased"]),
+    order=st.permutations(range(9)),
+    split=st.integers(0, 9),
+)
+def test_concepts_asked_together_get_the_answers_of_one_at_a_time(seed, settle, order, split):
+    """A first query counts a concept from the stored episodes; many counted in one pass (in
+    any order, some asked before) answer exactly what one pass per concept answers, as the
+    reference does, and keep doing so as episodes come."""
+    n_obs, n_actions, depth, samples = 9, 3, 4, 2
+    episodes = _episodes(seed, 30)
+    single = PurityTest(n_actions, n_obs, depth, samples, settle, margin=0.5)
+    together = PurityTest(n_actions, n_obs, depth, samples, settle, margin=0.5)
+    reference = AliasingTest(n_actions, n_obs, depth, samples)
+    for item in episodes[:20]:
+        for test in (single, together, reference):
+            test.add(*item)
+    first, rest = list(order[:split]), list(order[split:])
+    together.ask(np.array(first, dtype=np.int64))  # one pass for these, then one for the rest
+    answers = together.answers(np.array(first + rest, dtype=np.int64)).copy()
+    for k, c in enumerate(first + rest):
+        value, first_share = single.shares(c)
+        assert (value, first_share, single.noisy_purity(c)) == tuple(answers[k]), c
+        assert (value, first_share) == reference.shares(c), c  # first answers: exact
+    for item in episodes[20:]:
+        for test in (single, together, reference):
+            test.add(*item)
+        assert [single.shares(c) for c in order] == [together.shares(c) for c in order]
+    if settle is None:  # nothing settled: every later answer is the reference's too
+        assert all(together.shares(c) == reference.shares(c) for c in order)
+
+
+def test_counting_stopped_at_a_share_below_one_recounts_exactly():
+    """Under the ``aliased`` settling a concept is no longer counted from its first share
+    below 1 (its verdict is known); its shares are still the reference's, counted again."""
+    reference = AliasingTest(2, 4, 2, 2)
+    test = PurityTest(2, 4, 2, 2, settle="aliased")
+    for obs, acts in (([0, 1, 2], [0, 0]), ([0, 1, 3], [0, 0]), ([0, 1, 3], [0, 0])):
+        for counts in (test, reference):
+            counts.add(np.array(obs), np.array(acts))
+    assert test.ask(np.array([0])) is None and test._settled[0]  # stopped at the second episode
+    assert test.shares(0) == reference.shares(0) == (2 / 3, 1.0)
+    assert not test._settled[0] and not test._tracked[0]
+
+
+class _OneAtATime(PurityTest):
+    """The compiled counts, asked one concept at a time through ``Identifier._pure``."""
+
+
+@pytest.mark.parametrize(
+    ("preset", "overrides"),
+    [("improved", {}), ("history", {}), ("history", {"noisy_purity": 0.0, "purity_margin": 0.0})],
+    ids=["improved", "history", "history-settling"],
+)
+def test_compiled_verdicts_equal_the_plain_decisions(monkeypatch, preset, overrides):
+    """Whole runs: the identifier's verdicts of a round in one compiled call (first queries
+    counted together) decide exactly what ``Identifier._pure`` decides concept by concept:
+    the same landmarks, statistics, episodes and settled concepts."""
+    from landmark_rl.discovery import identify
+
+    models = [load_domain("four_rooms")] + [generator.generate(*m) for m in (
+        generator.DESIGN_SET_3[0], ("rooms_grid", 0))]  # fmt: skip
+    settled = found = 0
+    for model in models:
+        runs = []
+        for compiled in (identify._CompiledPurity, _OneAtATime):
+            monkeypatch.setattr(identify, "_CompiledPurity", compiled)
+            made = []
+            original = identify.Identifier.__init__
+
+            def init(self, *args, original=original, made=made, **kwargs):
+                original(self, *args, **kwargs)
+                made.append(self)
+
+            monkeypatch.setattr(identify.Identifier, "__init__", init)
+            params = DiscoveryParams.preset(preset, **overrides)
+            run = learn(model, "sarsa_landmark_ddcf", episodes=250, seed=5, discovery=params)
+            monkeypatch.setattr(identify.Identifier, "__init__", original)
+            identifier = made[-1]
+            assert identifier._batched_purity == (compiled is not _OneAtATime)
+            stats = {k: v for k, v in vars(run.discovery).items() if "cpu" not in k}
+            runs.append((stats, run.steps.tolist(), identifier._aliased.tolist(),
+                         identifier._noisy_pass.tolist()))  # fmt: skip
+        assert runs[0] == runs[1]
+        settled += sum(runs[0][2]) + sum(runs[0][3])
+        found += len(runs[0][0]["landmarks"])
+    assert found > 0  # something to agree on
+    # Some concept was settled (the same way); the history preset's noisy threshold settles none.
+    assert settled > 0 or (preset == "history" and not overrides)

@@ -452,6 +452,8 @@ class PurityTest:
         """(n, 3): :meth:`shares` and :meth:`noisy_purity` of each concept (asked first)."""
         concepts = np.asarray(concepts, dtype=np.int64)
         self.ask(concepts)
+        for c in concepts[self._settled[concepts]].tolist():
+            self._recount(c)  # exact shares, not those where counting stopped
         out = self._answers[: len(concepts)]
         purity_answers(
             concepts, self.samples, self.margin, self._settle_code, self._head, self._nodes,
@@ -500,7 +502,5 @@ class PurityTest:
 
     def shares(self, c: int) -> tuple[float, float]:
         """(purity over sequences of 1..depth actions, the same over single actions only)."""
-        if self._settled[c]:
-            self._recount(c)
         answer = self.answers(np.array([c], dtype=np.int64))[0]
         return (float(answer[0]), float(answer[1]))
