@@ -177,10 +177,11 @@ def test_compiled_verdicts_equal_the_plain_decisions(monkeypatch, preset, overri
 
     models = [load_domain("four_rooms")] + [generator.generate(*m) for m in (
         generator.DESIGN_SET_3[0], ("rooms_grid", 0))]  # fmt: skip
+    arms = (identify._CompiledPurity, _OneAtATime)
     settled = found = 0
     for model in models:
         runs = []
-        for compiled in (identify._CompiledPurity, _OneAtATime):
+        for compiled in arms:
             monkeypatch.setattr(identify, "_CompiledPurity", compiled)
             made = []
             original = identify.Identifier.__init__
