@@ -166,10 +166,12 @@ def purity_episode(
 
 
 @njit(cache=True)
-def _answer(c, samples, margin, settle, head, nodes, value, first, lowest, has_value, has_first,
-            stale, tracked):  # fmt: skip
+def _answer(c, samples, margin, settle, head, nodes, minima, flags):
     """(purity, single-action purity, lowest score) of c: stale minima walked, a settled
-    concept (``settle``: :data:`SETTLE_CODES`) no longer tracked."""
+    concept (``settle``: :data:`SETTLE_CODES`) no longer tracked. ``minima`` is (value, first,
+    lowest), ``flags`` (has_value, has_first, stale, tracked)."""
+    value, first, lowest = minima
+    has_value, has_first, stale, tracked = flags
     if stale[c]:
         v, f, low, has_v, has_f = purity_walk(c, samples, margin, head, nodes, nodes.shape[1] - 6)
         value[c], first[c], lowest[c], has_value[c], has_first[c] = v, f, low, has_v, has_f
@@ -193,8 +195,8 @@ def purity_answers(
     built)."""
     for k in range(len(concepts)):
         out[k, 0], out[k, 1], out[k, 2] = _answer(
-            concepts[k], samples, margin, settle, head, nodes, value, first, lowest, has_value,
-            has_first, stale, tracked,
+            concepts[k], samples, margin, settle, head, nodes, (value, first, lowest),
+            (has_value, has_first, stale, tracked),
         )  # fmt: skip
 
 
@@ -246,8 +248,8 @@ def purity_judge(
             out[c] = True
         else:
             v, f, low = _answer(
-                c, samples, margin, settle, head, nodes, value, first, lowest, has_value,
-                has_first, stale, tracked,
+                c, samples, margin, settle, head, nodes, (value, first, lowest),
+                (has_value, has_first, stale, tracked),
             )  # fmt: skip
             out[c] = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
     return 0
