@@ -9,8 +9,9 @@ One more replay of the preset's runs, with a process-CPU timer around each part 
 called once an episode, splits its CPU: the history test (``HistoryTest.add``), the aliasing
 filter's counts (``PurityTest.add``), DD bags and structure (what the paper preset pays too), the
 round (``Identifier._search``) and the rest (``observe_episode``'s own Python). Of the round,
-``--repeats`` more replays time the aliasing filter's queries (``PurityTest.shares`` /
-``noisy_purity``; a concept's first query replays the stored episodes for it) with wall-clock
+``--repeats`` more replays time the aliasing filter's queries (``PurityTest.verdicts``, one call
+for a round's concepts; the concepts asked for the first time replay the stored episodes together,
+in one pass; ``shares`` / ``noisy_purity`` where a reference path asks them) with wall-clock
 timers (CPU timers would cost more than many queries; the least replay, less what a timer pair
 measures around an empty call): "purity queries", approximate (time waiting for the CPU adds to it
 on a loaded machine); the rest of the round is the rule's numpy and Python and ``Identifier._pure``
@@ -48,7 +49,11 @@ PARTS = {
     "round": [("identify", "Identifier", "_search")],
 }
 #: The aliasing filter's queries, called many times a round (timed in a replay of their own).
-QUERIES = [("purity_test", "PurityTest", "shares"), ("purity_test", "PurityTest", "noisy_purity")]
+QUERIES = [
+    ("purity_test", "PurityTest", "verdicts"),
+    ("purity_test", "PurityTest", "shares"),
+    ("purity_test", "PurityTest", "noisy_purity"),
+]
 #: The columns printed, in order ("purity queries" is a part of "round").
 COLUMNS = ["history test", "purity counts", "round", "purity queries", "DD bags, structure"]
 COLUMNS += ["rest"]
