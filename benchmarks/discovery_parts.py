@@ -9,7 +9,7 @@ One more replay of the preset's runs, with a process-CPU timer around each part 
 called once an episode, splits its CPU: the history test (``HistoryTest.add``), the aliasing
 filter's counts (``PurityTest.add``), DD bags and structure (what the paper preset pays too), the
 round (``Identifier._search``) and the rest (``observe_episode``'s own Python). Of the round,
-``--repeats`` more replays time the aliasing filter's queries (``PurityTest.verdicts``, one call
+``--repeats`` more replays time the aliasing filter's queries (``PurityTest.impure``, one call
 for a round's concepts; the concepts asked for the first time replay the stored episodes together,
 in one pass; ``shares`` / ``noisy_purity`` where a reference path asks them) with wall-clock
 timers (CPU timers would cost more than many queries; the least replay, less what a timer pair
@@ -50,7 +50,7 @@ PARTS = {
 }
 #: The aliasing filter's queries, called many times a round (timed in a replay of their own).
 QUERIES = [
-    ("purity_test", "PurityTest", "verdicts"),
+    ("purity_test", "PurityTest", "impure"),
     ("purity_test", "PurityTest", "shares"),
     ("purity_test", "PurityTest", "noisy_purity"),
 ]

@@ -477,9 +477,8 @@ class Identifier:
             self.last_search = search
         self.rho *= params.rho_decay
         if params.min_purity > 0:
-            landmarks = self._landmarks
-            impure = landmarks & ~self._passing(landmarks) if landmarks.any() else landmarks
-            for c in np.flatnonzero(impure).tolist():
+            impure, failing = self._impure(self._landmarks)
+            for c in np.flatnonzero(impure).tolist() if failing else ():
                 self._landmarks[c] = False
                 del self._landmark_episodes[int(c)]
                 self.removals += 1
@@ -514,7 +513,7 @@ class Identifier:
         if static is not None:
             ready &= ~static
         if params.min_purity > 0:
-            ready &= self._passing(ready)
+            ready &= ~self._impure(ready)[0]
         goals = np.flatnonzero(self.known_goals)
         new = np.flatnonzero(ready)
         if goals.size and new.size:
@@ -583,28 +582,35 @@ class Identifier:
             blocked = failed if blocked is None else blocked | failed
         if self.params.min_purity > 0:
             # Only the concepts that could pass the threshold test this round are tested.
-            candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
-            impure = candidates & ~self._passing(candidates) if candidates.any() else candidates
-            blocked = impure if blocked is None else blocked | impure
+            impure = self._impure(self._landmarks, outside=True, rho=self.rho)[0]
+            # (a copy: the compiled judge reuses its array)
+            blocked = impure.copy() if blocked is None else blocked | impure
         return blocked
 
-    def _passing(self, mask: np.ndarray) -> np.ndarray:
-        """(O,) bool: for each concept of ``mask``, whether it passes the aliasing filter
-        (entries outside ``mask`` mean nothing): :meth:`_pure` of each in turn, in one compiled
-        call when the counts are :class:`PurityTest` (the concepts asked for the first time
-        counted together in one pass over the stored episodes)."""
+    def _impure(
+        self, mask: np.ndarray, outside: bool = False, rho: np.ndarray | None = None
+    ) -> tuple[np.ndarray, int]:
+        """(O,) bool of the concepts of ``mask`` (``outside``: not in it; given ``rho``: with
+        ρ + 1 > θ only) that fail the aliasing filter, and their number: :meth:`_pure` of each in
+        turn, in one compiled call when the counts are :class:`PurityTest` (the concepts asked
+        for the first time counted together in one pass over the stored episodes)."""
         if self._aliasing is None:
-            return np.ones(self.n_observations, dtype=bool)
+            return np.zeros(self.n_observations, dtype=bool), 0
         if self._batched_purity:
-            return self._aliasing.verdicts(mask, self.params, self._aliased, self._noisy_pass)
-        passing = np.ones(self.n_observations, dtype=bool)
-        for c in np.flatnonzero(mask).tolist():
-            passing[c] = self._pure(c)
-        return passing
+            return self._aliasing.impure(
+                mask, self.params, self._aliased, self._noisy_pass, rho, outside
+            )
+        judged = mask != outside
+        if rho is not None:
+            judged &= rho + 1.0 > self.params.theta
+        impure = np.zeros(self.n_observations, dtype=bool)
+        for c in np.flatnonzero(judged).tolist():
+            impure[c] = not self._pure(c)
+        return impure, int(impure.sum())
 
     def _pure(self, c: int) -> bool:
         """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``): the
-        plain-Python decision that :meth:`PurityTest.verdicts` compiles."""
+        plain-Python decision that :meth:`PurityTest.impure` compiles."""
         if self._aliasing is None:
             return True
         if self._aliased[c]:

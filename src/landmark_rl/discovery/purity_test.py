@@ -221,38 +221,47 @@ def _verdict(c, value, first, lowest, min_purity, noisy, margin, aliased, noisy_
 
 @njit(cache=True)
 def purity_judge(
-    mask, samples, margin, settle, head, nodes, value, first, lowest, has_value, has_first,
-    stale, tracked, asked, min_purity, noisy, aliased, noisy_pass, out,
+    mask, invert, rho, theta, samples, margin, settle, head, nodes, value, first, lowest,
+    has_value, has_first, stale, tracked, asked, min_purity, noisy, aliased, noisy_pass, impure,
 ):  # fmt: skip
-    """Whether each concept of ``mask`` passes the aliasing filter, into ``out[c]``: what
-    ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and ``noisy_pass``
-    the same way (``noisy``: ``noisy_purity``, NaN for ``None``; ``min_purity``, ``margin``:
-    the identifier's).
+    """Judge the concepts c with ``mask[c] != invert`` and ρ_c + 1 > ``theta`` by the aliasing
+    filter: ``impure[c]`` is True for those that fail, False for every other concept. A verdict
+    is what ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
+    ``noisy_pass`` the same way (``noisy``: ``noisy_purity``, NaN for ``None``; ``min_purity``,
+    ``margin``: the identifier's).
 
     Returns:
-        The concepts of ``mask`` not asked before (nothing is judged then: the caller builds
-        their counts, :meth:`PurityTest.ask`, and calls again); 0 when judged.
+        (concepts judged that were never asked before, concepts failing). With the first
+        nonzero nothing is judged: the caller builds their counts (:meth:`PurityTest.ask`) and
+        calls again.
     """
+    n = len(mask)
     unasked = 0
-    for c in range(len(mask)):
-        if mask[c] and not asked[c] and not aliased[c] and not noisy_pass[c]:
-            unasked += 1
+    for c in range(n):
+        if (mask[c] != invert) and rho[c] + 1.0 > theta:
+            if not asked[c] and not aliased[c] and not noisy_pass[c]:
+                unasked += 1
     if unasked:
-        return unasked
-    for c in range(len(mask)):
-        if not mask[c]:
+        return unasked, 0
+    failing = 0
+    for c in range(n):
+        impure[c] = False
+        if mask[c] == invert or not rho[c] + 1.0 > theta:
             continue
         if aliased[c]:
-            out[c] = False
+            passes = False
         elif noisy_pass[c]:
-            out[c] = True
+            passes = True
         else:
             v, f, low = _answer(
                 c, samples, margin, settle, head, nodes, (value, first, lowest),
                 (has_value, has_first, stale, tracked),
             )  # fmt: skip
-            out[c] = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
-    return 0
+            passes = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
+        if not passes:
+            impure[c] = True
+            failing += 1
+    return 0, failing
 
 
 @njit(cache=True)
@@ -366,7 +375,8 @@ class PurityTest:
         self._used: list[int] = []  # steps used of each chunk
         self._stored = 0
         self._answers = np.zeros((n, 3))
-        self._verdicts = np.zeros(n, dtype=np.bool_)
+        self._impure = np.zeros(n, dtype=np.bool_)
+        self._no_rho = np.zeros(n)
 
     @property
     def n_groups(self) -> int:
@@ -464,23 +474,33 @@ class PurityTest:
         )  # fmt: skip
         return out
 
-    def verdicts(
-        self, mask: np.ndarray, params: Any, aliased: np.ndarray, noisy_pass: np.ndarray
-    ) -> np.ndarray:
-        """(O,) bool: for each concept of ``mask``, whether it passes the filter of ``params``
-        (a ``DiscoveryParams``): what ``Identifier._pure`` answers one concept at a time,
-        settling ``aliased`` and ``noisy_pass`` (the identifier's arrays, in place) the same
-        way; the concepts asked for the first time counted together (:meth:`ask`). Entries
-        outside ``mask`` are stale; the array is reused by the next call."""
+    def impure(
+        self, mask: np.ndarray, params: Any, aliased: np.ndarray, noisy_pass: np.ndarray,
+        rho: np.ndarray | None = None, invert: bool = False,
+    ) -> tuple[np.ndarray, int]:  # fmt: skip
+        """(O,) bool of the judged concepts that fail the aliasing filter of ``params`` (a
+        ``DiscoveryParams``), and their number. Judged: those of ``mask`` (with ``invert``: those
+        outside it) and, given ``rho``, with ρ + 1 > θ only. A verdict is what
+        ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
+        ``noisy_pass`` (the identifier's arrays, in place) the same way; the concepts asked for
+        the first time are counted together (:meth:`ask`). The array is reused by the next
+        call."""
+        if rho is None:
+            rho, theta = self._no_rho, -math.inf
+        else:
+            theta = float(params.theta)
         noisy = math.nan if params.noisy_purity is None else float(params.noisy_purity)
-        while purity_judge(
-            mask, self.samples, self.margin, self._settle_code, self._head, self._nodes,
-            self._value, self._first, self._lowest, self._has_value, self._has_first,
-            self._stale, self._tracked, self._asked, float(params.min_purity), noisy, aliased,
-            noisy_pass, self._verdicts,
-        ):  # fmt: skip
-            self.ask(np.flatnonzero(mask & ~aliased & ~noisy_pass))
-        return self._verdicts
+        while True:
+            unasked, failing = purity_judge(
+                mask, invert, rho, theta, self.samples, self.margin, self._settle_code,
+                self._head, self._nodes, self._value, self._first, self._lowest,
+                self._has_value, self._has_first, self._stale, self._tracked, self._asked,
+                float(params.min_purity), noisy, aliased, noisy_pass, self._impure,
+            )  # fmt: skip
+            if not unasked:
+                return self._impure, int(failing)
+            judged = (mask != invert) & (rho + 1.0 > theta)
+            self.ask(np.flatnonzero(judged & ~aliased & ~noisy_pass))
 
     def _recount(self, c: int) -> None:
         """Count concept c again from the stored episodes, to the end: its exact shares where
