@@ -478,9 +478,9 @@ class Identifier:
         self.rho *= params.rho_decay
         if params.min_purity > 0:
             impure, failing = self._impure(self._landmarks)
-            for c in np.flatnonzero(impure).tolist() if failing else ():
-                self._landmarks[c] = False
-                del self._landmark_episodes[int(c)]
+            for concept in np.flatnonzero(impure).tolist() if failing else ():
+                self._landmarks[concept] = False
+                del self._landmark_episodes[concept]
                 self.removals += 1
         if self._history is not None:
             for c in np.flatnonzero(self._landmarks & self._history.dependent):
