@@ -62,6 +62,7 @@ from landmark_rl.discovery.params import (  # noqa: F401 (re-exported)
     DiscoveryParams,
 )
 from landmark_rl.discovery.purity_test import PurityTest
+from landmark_rl.discovery.purity_test import PurityTest as _CompiledPurity
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.model import MAX_DENSE_ENTRIES, FinitePOMDP, Presentation
 
@@ -286,6 +287,8 @@ class Identifier:
         self._aliasing = (
             PurityTest.for_params(model.n_actions, n, params) if params.min_purity > 0 else None
         )
+        # The compiled verdicts where the counts have them (not the reference AliasingTest).
+        self._batched_purity = isinstance(self._aliasing, _CompiledPurity)
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
         self._noisy_pass = np.zeros(n, dtype=bool)  # settled: varying next observations
         self._history = (
@@ -474,10 +477,10 @@ class Identifier:
             self.last_search = search
         self.rho *= params.rho_decay
         if params.min_purity > 0:
-            impure = [c for c in np.flatnonzero(self._landmarks) if not self._pure(int(c))]
-            for c in impure:
-                self._landmarks[c] = False
-                del self._landmark_episodes[int(c)]
+            impure, failing = self._impure(self._landmarks)
+            for concept in np.flatnonzero(impure).tolist() if failing else ():
+                self._landmarks[concept] = False
+                del self._landmark_episodes[concept]
                 self.removals += 1
         if self._history is not None:
             for c in np.flatnonzero(self._landmarks & self._history.dependent):
@@ -510,8 +513,7 @@ class Identifier:
         if static is not None:
             ready &= ~static
         if params.min_purity > 0:
-            for concept in np.flatnonzero(ready).tolist():
-                ready[concept] = self._pure(concept)
+            ready &= ~self._impure(ready)[0]
         goals = np.flatnonzero(self.known_goals)
         new = np.flatnonzero(ready)
         if goals.size and new.size:
@@ -580,15 +582,35 @@ class Identifier:
             blocked = failed if blocked is None else blocked | failed
         if self.params.min_purity > 0:
             # Only the concepts that could pass the threshold test this round are tested.
-            impure = np.zeros(self.n_observations, dtype=bool)
-            candidates = ~self._landmarks & (self.rho + 1.0 > self.params.theta)
-            for c in np.flatnonzero(candidates):
-                impure[c] = not self._pure(int(c))
-            blocked = impure if blocked is None else blocked | impure
+            impure = self._impure(self._landmarks, outside=True, rho=self.rho)[0]
+            # (a copy: the compiled judge reuses its array)
+            blocked = impure.copy() if blocked is None else blocked | impure
         return blocked
 
+    def _impure(
+        self, mask: np.ndarray, outside: bool = False, rho: np.ndarray | None = None
+    ) -> tuple[np.ndarray, int]:
+        """(O,) bool of the concepts of ``mask`` (``outside``: not in it; given ``rho``: with
+        ρ + 1 > θ only) that fail the aliasing filter, and their number: :meth:`_pure` of each in
+        turn, in one compiled call when the counts are :class:`PurityTest` (the concepts asked
+        for the first time counted together in one pass over the stored episodes)."""
+        if self._aliasing is None:
+            return np.zeros(self.n_observations, dtype=bool), 0
+        if self._batched_purity:
+            return self._aliasing.impure(
+                mask, self.params, self._aliased, self._noisy_pass, rho, outside
+            )
+        judged = mask != outside
+        if rho is not None:
+            judged &= rho + 1.0 > self.params.theta
+        impure = np.zeros(self.n_observations, dtype=bool)
+        for c in np.flatnonzero(judged).tolist():
+            impure[c] = not self._pure(c)
+        return impure, int(impure.sum())
+
     def _pure(self, c: int) -> bool:
-        """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``)."""
+        """Whether concept c passes the aliasing filter (``DiscoveryParams.min_purity``): the
+        plain-Python decision that :meth:`PurityTest.impure` compiles."""
         if self._aliasing is None:
             return True
         if self._aliased[c]:
