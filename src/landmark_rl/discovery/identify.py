@@ -287,7 +287,8 @@ class Identifier:
         self._aliasing = (
             PurityTest.for_params(model.n_actions, n, params) if params.min_purity > 0 else None
         )
-        # The compiled verdicts where the counts have them (not the reference AliasingTest).
+        # The compiled verdicts where the counts have them (not the reference AliasingTest);
+        # _CompiledPurity is its own name so that a test can swap the compiled arm out.
         self._batched_purity = isinstance(self._aliasing, _CompiledPurity)
         self._aliased = np.zeros(n, dtype=bool)  # settled by the aliasing filter (q = 1)
         self._noisy_pass = np.zeros(n, dtype=bool)  # settled: varying next observations
