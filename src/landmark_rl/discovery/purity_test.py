@@ -10,6 +10,10 @@ its groups change:
 
 - the groups of a concept form a trie of action sequences: a group's one-action-longer
   successors are a dense row of A ids, so a step walks ``depth`` array reads, no hashing;
+- a group seen once has no row (with ``samples`` >= 2 it moves no minimum, nor do its
+  successors, all seen once by the same visit): its parent points at the visit in the stored
+  episodes, and a second visit makes its row from there, so a step stops at the first group
+  it is the first to see (most action sequences of 8 steps are seen once);
 - a group remembers the first end observation it saw and how often it saw it; only the other
   end observations (the rare ones where next observations are single-valued) are counted in a
   hash table of (group, observation) pairs;
@@ -34,90 +38,137 @@ from numba import njit
 
 from landmark_rl.discovery.history_test import _EMPTY, _rehash, _slot
 
-#: Steps of one chunk of the stored episodes (a longer episode gets a chunk of its own).
-CHUNK_STEPS = 2**16
+#: Steps the stored episodes have room for at first (doubled as needed).
+STORED_STEPS = 2**20
 #: ``settle`` of :class:`PurityTest` as the compiled code reads it.
 SETTLE_CODES = {None: 0, "noisy": 1, "aliased": 2}
+#: Rows of the (3, O) minima of the concepts: purity, single-action purity, lowest score.
+VALUE, FIRST, LOWEST = range(3)
+#: Rows of the (6, O) flags of the concepts: a purity / a single-action purity exists, the
+#: minima are stale, counting stopped at a share below 1, counted, asked about before.
+HAS_VALUE, HAS_FIRST, STALE, SETTLED, TRACKED, ASKED = range(6)
+#: Columns of a group's row in the node table after its A successors (``A + k``).
+TOTAL, MOST, END, END_COUNT, NEXT = range(5)
+#: Columns of a row: the A successors and these.
+EXTRA_COLUMNS = 5
+#: A successor that is none yet; a successor below it, ``-2 - p``: a group seen once, by the
+#: visit at stored step p.
+NONE = -1
 
 
 @njit(cache=True)
-def _lower(c, share, score, single, value, first, lowest, has_value, has_first):
-    if not has_value[c] or share < value[c]:
-        value[c] = share
-    if not has_value[c] or score < lowest[c]:
-        lowest[c] = score
-    has_value[c] = True
-    if single and (not has_first[c] or share < first[c]):
-        first[c] = share
-        has_first[c] = True
+def _lower(c, share, score, single, minima, flags):
+    if not flags[HAS_VALUE, c] or share < minima[VALUE, c]:
+        minima[VALUE, c] = share
+    if not flags[HAS_VALUE, c] or score < minima[LOWEST, c]:
+        minima[LOWEST, c] = score
+    flags[HAS_VALUE, c] = True
+    if single and (not flags[HAS_FIRST, c] or share < minima[FIRST, c]):
+        minima[FIRST, c] = share
+        flags[HAS_FIRST, c] = True
 
 
-#: Columns of a group's row in the node table after its A successors (``A + k``).
-TOTAL, MOST, END, END_COUNT, NEXT, SINGLE = range(6)
+@njit(cache=True)
+def _new_group(nodes, counters, head, c, j, end, count):
+    """A row for a group of c at depth j (j + 1 actions), seen ``count`` times (0 or 1) with
+    end observation ``end``; first in c's list (a group of one action: ``j`` = 0)."""
+    g = counters[0]
+    counters[0] = g + 1
+    n_actions = nodes.shape[1] - EXTRA_COLUMNS
+    for b in range(n_actions):
+        nodes[g, b] = NONE
+    nodes[g, n_actions + TOTAL] = count
+    nodes[g, n_actions + MOST] = count
+    nodes[g, n_actions + END] = end
+    nodes[g, n_actions + END_COUNT] = count
+    # The list of c's groups (-1 ends it); a group of one action links by -3 - next.
+    nodes[g, n_actions + NEXT] = -3 - head[c] if j == 0 else head[c]
+    head[c] = g
+    return g
 
 
 @njit(cache=True)
 def purity_episode(
-    observations, actions, begin, end, tracked, n_observations, depth, samples, margin, counters,
-    root, nodes, head, pair_keys, pair_counts, value, first, lowest, has_value, has_first, stale,
-    early, settled,
+    episode_observations, episode_actions, observations, actions, begin, end, only, counters,
+    nodes, head, pairs, minima, flags, settings,
 ):  # fmt: skip
-    """Add the (concept, action sequence, end observation) counts of steps ``begin..end-1``.
+    """Add the (concept, action sequence, end observation) counts of stored steps
+    ``begin..end-1`` (of the concepts c with ``only[c]``), storing them first when
+    ``episode_observations`` is not empty (o_0..o_T, ``episode_actions`` a_0..a_{T-1}).
 
-    ``observations`` and ``actions`` are episodes one after another, each o_0..o_T with
-    a_0..a_{T-1} and a ``-1`` action after its last step (sequences stop there); only concepts
-    with ``tracked[c]`` are counted. ``counters`` is (groups so far, pairs in the hash table).
-    ``root`` (O, A) holds the groups of single actions; row g of ``nodes`` (groups, A + 6) is
-    group g: its A one-action-longer successors (``-1``: none yet), then its total, the count
-    of its most frequent end observation, its first end observation and that one's count, the
-    next group of its concept and whether it is a single action (columns ``A +`` :data:`TOTAL`
-    ...). One row is one or two cache lines: a step reads ``depth`` rows. ``lowest`` is the
-    smallest share + ``margin``/√total (:func:`group_score`). With ``early`` (the ``"aliased"``
-    settling) a concept stops being counted at its first sampled group with a share below 1
-    (``tracked[c]`` cleared, ``settled[c]`` and ``stale[c]`` set): its purity is then below 1
-    for good, whatever follows, so the filter's verdict is known. Arrays change in place.
+    ``observations`` and ``actions`` are the stored episodes one after another, each o_0..o_T
+    with a_0..a_{T-1} and a ``-1`` action after its last step (sequences stop there).
+    ``counters`` is (groups so far, pairs in the hash table ``pairs``: (2, size) keys and
+    counts of (group, end observation) pairs other than a group's first). Row c < O of
+    ``nodes`` holds the groups of single actions of concept c (A columns used); row g >= O is
+    group g: its A one-action-longer successors (:data:`NONE`: none yet; ``-2 - p``: a group
+    seen once, by the visit at stored step p), then its total, the count of its most frequent
+    end observation, its first end observation and that one's count, the next group of its
+    concept (columns ``A +`` :data:`TOTAL` ...). ``head`` is each concept's first group.
+    ``minima`` and ``flags`` are the concepts' (:data:`VALUE` ..., :data:`HAS_VALUE` ...);
+    ``lowest`` is the smallest share + ``margin``/√total (:func:`group_score`). ``settings``
+    is (depth, samples, margin, early): with ``early`` (the ``"aliased"`` settling) a concept
+    stops being counted at its first sampled group with a share below 1 (``only[c]``
+    cleared, settled and stale set): its purity is then below 1 for good, whatever follows,
+    so the filter's verdict is known. Arrays change in place.
 
     Returns:
         ``end`` when every step is counted; else the first step not counted, because the node
         table (``depth`` more groups) or the pair table (``depth`` more pairs, under half
         full) has no room: the caller grows them and calls again from there.
     """
-    n_actions = root.shape[1]
+    steps = len(episode_observations)
+    for k in range(steps):
+        observations[begin + k] = episode_observations[k]
+    for k in range(steps - 1):
+        actions[begin + k] = episode_actions[k]
+    if steps:
+        actions[begin + steps - 1] = -1  # after the last action: sequences stop there
+    depth, samples, margin, early = int(settings[0]), int(settings[1]), settings[2], settings[3]
+    early = early != 0.0
+    n_actions = nodes.shape[1] - EXTRA_COLUMNS
     total_, most_, end_ = n_actions + TOTAL, n_actions + MOST, n_actions + END
-    count_, next_, single_ = n_actions + END_COUNT, n_actions + NEXT, n_actions + SINGLE
+    count_ = n_actions + END_COUNT
+    n_observations = len(head)
     capacity = nodes.shape[0]
+    pair_keys, pair_counts = pairs[0], pairs[1]
     pair_room = len(pair_keys) // 2
     exact = margin == 0.0
-    for t in range(begin, end):
+    lazy = samples >= 2
+    t = begin - 1
+    while True:
+        t += 1
+        while t < end and not only[observations[t]]:
+            t += 1  # (a tight loop: most steps are of concepts not counted)
+        if t >= end:
+            break
         c = observations[t]
-        if not tracked[c]:
-            continue
         if counters[0] + depth > capacity or counters[1] + depth > pair_room:
             return t
-        g = -1
+        parent = c
         for j in range(depth):
             if t + j >= end or actions[t + j] < 0:
                 break
             a = actions[t + j]
             x = observations[t + j + 1]
-            successor = root[c, a] if j == 0 else nodes[g, a]
-            if successor < 0:
-                successor = counters[0]
-                counters[0] = successor + 1
-                if j == 0:
-                    root[c, a] = successor
-                else:
-                    nodes[g, a] = successor
-                for b in range(n_actions):
-                    nodes[successor, b] = -1
-                nodes[successor, total_] = 0
-                nodes[successor, most_] = 0
-                nodes[successor, end_] = x
-                nodes[successor, count_] = 0
-                nodes[successor, next_] = head[c]
-                nodes[successor, single_] = j == 0
-                head[c] = successor
-            g = successor
+            g = nodes[parent, a]
+            if g < NONE:
+                # The group seen once, by the visit at p: its row now, as counting that
+                # visit would have left it, its successor seen once by p in turn.
+                p = -2 - g
+                g = _new_group(nodes, counters, head, c, j, observations[p + j + 1], 1)
+                if j + 1 < depth and actions[p + j + 1] >= 0:
+                    nodes[g, actions[p + j + 1]] = -2 - p
+                nodes[parent, a] = g
+            elif g == NONE:
+                if lazy:
+                    # A group seen once changes no minimum (samples >= 2), nor do its
+                    # successors, seen once too: the visit's position stands for them all.
+                    nodes[parent, a] = -2 - t
+                    break
+                g = _new_group(nodes, counters, head, c, j, x, 0)
+                nodes[parent, a] = g
+            parent = g
             # (Element reads, not a row view: a view costs a reference count per group.)
             if nodes[g, end_] == x:
                 n = nodes[g, count_] + 1
@@ -145,59 +196,53 @@ def purity_episode(
                 most = n
                 nodes[g, most_] = n
             if early and old_total + 1 >= samples and most < old_total + 1:
-                tracked[c] = False
-                settled[c] = stale[c] = True
+                only[c] = False
+                flags[SETTLED, c] = flags[STALE, c] = True
                 break
-            if old_total + 1 < samples or stale[c]:
+            if old_total + 1 < samples or flags[STALE, c]:
                 continue
             share = most / (old_total + 1)
             score = group_score(most, old_total + 1, margin)
-            single = nodes[g, single_] != 0
+            single = j == 0
             # A share (or score) that rises from the concept's minimum may raise the minimum.
             if sampled and (
-                (share > old_share and old_share == value[c])
-                or (share > old_share and single and old_share == first[c])
-                or (score > old_score and old_score == lowest[c])
+                (share > old_share and old_share == minima[VALUE, c])
+                or (share > old_share and single and old_share == minima[FIRST, c])
+                or (score > old_score and old_score == minima[LOWEST, c])
             ):
-                stale[c] = True
+                flags[STALE, c] = True
                 continue
-            _lower(c, share, score, single, value, first, lowest, has_value, has_first)
+            _lower(c, share, score, single, minima, flags)
     return end
 
 
 @njit(cache=True)
 def _answer(c, samples, margin, settle, head, nodes, minima, flags):
     """(purity, single-action purity, lowest score) of c: stale minima walked, a settled
-    concept (``settle``: :data:`SETTLE_CODES`) no longer tracked. ``minima`` is (value, first,
-    lowest), ``flags`` (has_value, has_first, stale, tracked)."""
-    value, first, lowest = minima
-    has_value, has_first, stale, tracked = flags
-    if stale[c]:
-        v, f, low, has_v, has_f = purity_walk(c, samples, margin, head, nodes, nodes.shape[1] - 6)
-        value[c], first[c], lowest[c], has_value[c], has_first[c] = v, f, low, has_v, has_f
-        stale[c] = False
-    if not has_value[c]:
+    concept (``settle``: :data:`SETTLE_CODES`) no longer counted."""
+    if flags[STALE, c]:
+        v, f, low, has_v, has_f = purity_walk(c, samples, margin, head, nodes)
+        minima[VALUE, c], minima[FIRST, c], minima[LOWEST, c] = v, f, low
+        flags[HAS_VALUE, c], flags[HAS_FIRST, c] = has_v, has_f
+        flags[STALE, c] = False
+    if not flags[HAS_VALUE, c]:
         return 0.0, 0.0, 0.0
-    v = value[c]
-    f = first[c] if has_first[c] else 0.0
+    v = minima[VALUE, c]
+    f = minima[FIRST, c] if flags[HAS_FIRST, c] else 0.0
     if (settle == 1 and 0.0 < f < 1.0) or (settle == 2 and 0.0 < v < 1.0):
-        tracked[c] = False
-    return v, f, lowest[c]
+        flags[TRACKED, c] = False
+    return v, f, minima[LOWEST, c]
 
 
 @njit(cache=True)
-def purity_answers(
-    concepts, samples, margin, settle, head, nodes, value, first, lowest, has_value, has_first,
-    stale, tracked, out,
-):  # fmt: skip
+def purity_answers(concepts, samples, margin, settle, head, nodes, minima, flags, out):
     """:func:`_answer` of each concept into ``out`` (n, 3): what :meth:`PurityTest.shares` and
     :meth:`PurityTest.noisy_purity` give. Every concept must have been asked before (its counts
     built)."""
     for k in range(len(concepts)):
         out[k, 0], out[k, 1], out[k, 2] = _answer(
-            concepts[k], samples, margin, settle, head, nodes, (value, first, lowest),
-            (has_value, has_first, stale, tracked),
-        )  # fmt: skip
+            concepts[k], samples, margin, settle, head, nodes, minima, flags
+        )
 
 
 @njit(cache=True)
@@ -221,25 +266,26 @@ def _verdict(c, value, first, lowest, min_purity, noisy, margin, aliased, noisy_
 
 @njit(cache=True)
 def purity_judge(
-    mask, invert, rho, theta, samples, margin, settle, head, nodes, value, first, lowest,
-    has_value, has_first, stale, tracked, asked, min_purity, noisy, aliased, noisy_pass, impure,
+    mask, invert, rho, theta, settings, head, nodes, minima, flags, aliased, noisy_pass, impure,
 ):  # fmt: skip
     """Judge the concepts c with ``mask[c] != invert`` and ρ_c + 1 > ``theta`` by the aliasing
     filter: ``impure[c]`` is True for those that fail, False for every other concept. A verdict
     is what ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
-    ``noisy_pass`` the same way (``noisy``: ``noisy_purity``, NaN for ``None``; ``min_purity``,
-    ``margin``: the identifier's).
+    ``noisy_pass`` the same way. ``settings`` is (samples, margin, settle code, min_purity,
+    noisy_purity: NaN for ``None``), the identifier's.
 
     Returns:
         (concepts judged that were never asked before, concepts failing). With the first
         nonzero nothing is judged: the caller builds their counts (:meth:`PurityTest.ask`) and
         calls again.
     """
+    samples, margin, settle = int(settings[0]), settings[1], int(settings[2])
+    min_purity, noisy = settings[3], settings[4]
     n = len(mask)
     unasked = 0
     for c in range(n):
         if (mask[c] != invert) and rho[c] + 1.0 > theta:
-            if not asked[c] and not aliased[c] and not noisy_pass[c]:
+            if not flags[ASKED, c] and not aliased[c] and not noisy_pass[c]:
                 unasked += 1
     if unasked:
         return unasked, 0
@@ -253,10 +299,7 @@ def purity_judge(
         elif noisy_pass[c]:
             passes = True
         else:
-            v, f, low = _answer(
-                c, samples, margin, settle, head, nodes, (value, first, lowest),
-                (has_value, has_first, stale, tracked),
-            )  # fmt: skip
+            v, f, low = _answer(c, samples, margin, settle, head, nodes, minima, flags)
             passes = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
         if not passes:
             impure[c] = True
@@ -272,13 +315,16 @@ def group_score(most, total, margin):
 
 
 @njit(cache=True)
-def purity_walk(c, samples, margin, head, nodes, n_actions):
+def purity_walk(c, samples, margin, head, nodes):
     """(purity, single-action purity, lowest score, any sampled, any single sampled) of c."""
+    n_actions = nodes.shape[1] - EXTRA_COLUMNS
     value, first, lowest = 0.0, 0.0, 0.0
     has_value, has_first = False, False
     g = head[c]
     while g >= 0:
         total = nodes[g, n_actions + TOTAL]
+        link = nodes[g, n_actions + NEXT]
+        single = link <= -2
         if total >= samples:
             most = nodes[g, n_actions + MOST]
             share = most / total
@@ -288,9 +334,9 @@ def purity_walk(c, samples, margin, head, nodes, n_actions):
             if not has_value or score < lowest:
                 lowest = score
             has_value = True
-            if nodes[g, n_actions + SINGLE] != 0 and (not has_first or share < first):
+            if single and (not has_first or share < first):
                 first, has_first = share, True
-        g = nodes[g, n_actions + NEXT]
+        g = -3 - link if single else link
     return value, first, lowest, has_value, has_first
 
 
@@ -352,27 +398,29 @@ class PurityTest:
         self.settle = settle
         self._settle_code = SETTLE_CODES[settle]
         self.margin = float(margin)
-        if self.n_observations >= 2**31 or self.n_actions >= 2**31:
+        if self.n_observations >= 2**30 or self.n_actions >= 2**31:
             raise ValueError("purity test: O and A must fit in 32 bits")
-        self._pair_keys, self._pair_counts = self._table(1024)
-        self.counters = np.zeros(2, dtype=np.int64)  # (groups, pairs in the table)
-        n, size = self.n_observations, 512
-        self._root = np.full((n, self.n_actions), -1, dtype=np.int32)
-        # Counts fit in 32 bits: a run stores fewer than 2³¹ steps (see purity_episode).
-        self._nodes = np.zeros((size, self.n_actions + 6), dtype=np.int32)
-        self._head = np.full(n, -1, dtype=np.int64)
-        self._value, self._first, self._lowest = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._has_value = np.zeros(n, dtype=np.bool_)
-        self._has_first = np.zeros(n, dtype=np.bool_)
-        self._stale = np.zeros(n, dtype=np.bool_)
-        self._settled = np.zeros(n, dtype=np.bool_)  # counting stopped at a share below 1
         self._early = settle == "aliased"
-        self._tracked = np.zeros(n, dtype=np.bool_)
-        self._asked = np.zeros(n, dtype=np.bool_)
-        # Every episode, padded (see purity_episode), in chunks of whole episodes: growing
-        # never copies (fresh memory costs a page fault per page written: 32-bit entries).
-        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
-        self._used: list[int] = []  # steps used of each chunk
+        self._settings = np.array([self.depth, self.samples, self.margin, float(self._early)])
+        self._pairs = self._table(1024)
+        n = self.n_observations
+        # Rows 0..O-1: each concept's groups of one action; then the groups. Counts fit in 32
+        # bits: a run stores fewer than 2³¹ steps (see purity_episode).
+        size = 512
+        while size < 2 * n:
+            size *= 2
+        self._nodes = np.full((size, self.n_actions + EXTRA_COLUMNS), NONE, dtype=np.int32)
+        self.counters = np.array([n, 0], dtype=np.int64)  # (rows used, pairs in the table)
+        self._head = np.full(n, -1, dtype=np.int64)
+        self._minima = np.zeros((3, n))
+        self._flags = np.zeros((6, n), dtype=np.bool_)
+        self._settled = self._flags[SETTLED]  # counting stopped at a share below 1
+        self._tracked = self._flags[TRACKED]
+        self._asked = self._flags[ASKED]
+        # Every episode, padded (see purity_episode), one after another: a group seen once
+        # is the position of its visit here. 32-bit entries, doubling: few pages to fault in.
+        self._observations = np.zeros(STORED_STEPS, dtype=np.int32)
+        self._actions = np.zeros(STORED_STEPS, dtype=np.int32)
         self._stored = 0
         self._answers = np.zeros((n, 3))
         self._impure = np.zeros(n, dtype=np.bool_)
@@ -380,8 +428,9 @@ class PurityTest:
 
     @property
     def n_groups(self) -> int:
-        """Groups (concept, action sequence) counted so far."""
-        return int(self.counters[0])
+        """Groups (concept, action sequence) seen at least twice so far (or once, with
+        ``samples`` = 1), and those no longer used."""
+        return int(self.counters[0]) - self.n_observations
 
     @classmethod
     def for_params(cls, n_actions: int, n_observations: int, params: Any) -> PurityTest:
@@ -397,57 +446,62 @@ class PurityTest:
         )  # fmt: skip
 
     @staticmethod
-    def _table(size: int) -> tuple[np.ndarray, np.ndarray]:
-        return np.full(size, _EMPTY, dtype=np.int64), np.zeros(size, dtype=np.int64)
+    def _table(size: int) -> np.ndarray:
+        table = np.zeros((2, size), dtype=np.int64)
+        table[0] = _EMPTY
+        return table
 
     def _grow(self) -> None:
         """Room for one more step: ``depth`` more groups and pairs (the table under half full)."""
-        groups, pairs = int(self.counters[0]), int(self.counters[1])
+        rows, pairs = int(self.counters[0]), int(self.counters[1])
         size = len(self._nodes)
-        if groups + self.depth > size:
-            nodes = np.zeros((2 * size, self.n_actions + 6), dtype=np.int32)
-            nodes[:size] = self._nodes
+        if rows + self.depth > size:
+            nodes = np.empty((2 * size, self.n_actions + EXTRA_COLUMNS), dtype=np.int32)
+            nodes[:rows] = self._nodes[:rows]  # (a new row is written whole when made)
             self._nodes = nodes
-        if pairs + self.depth > len(self._pair_keys) // 2:
-            keys, counts = self._table(2 * len(self._pair_keys))
-            _rehash(self._pair_keys, self._pair_counts, keys, counts)
-            self._pair_keys, self._pair_counts = keys, counts
+        if pairs + self.depth > self._pairs.shape[1] // 2:
+            table = self._table(2 * self._pairs.shape[1])
+            _rehash(self._pairs[0], self._pairs[1], table[0], table[1])
+            self._pairs = table
 
     def _count(
-        self, chunk: tuple[np.ndarray, np.ndarray], begin: int, end: int, tracked: np.ndarray,
-        early: bool | None = None,
+        self, begin: int, end: int, only: np.ndarray, early: bool | None = None,
+        episode: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:  # fmt: skip
-        """Count the steps ``begin..end-1`` of a stored chunk of the ``tracked`` concepts."""
-        early = self._early if early is None else early
+        """Count the stored steps ``begin..end-1`` of the concepts of ``only`` (storing
+        ``episode`` there first)."""
+        settings = self._settings
+        if early is not None and early != self._early:
+            settings = settings.copy()
+            settings[3] = float(early)
+        observations, actions = _NO_STEPS if episode is None else episode
         while begin < end:
             begin = purity_episode(
-                chunk[0], chunk[1], begin, end, tracked, self.n_observations, self.depth,
-                self.samples, self.margin, self.counters, self._root, self._nodes, self._head,
-                self._pair_keys, self._pair_counts, self._value, self._first, self._lowest,
-                self._has_value, self._has_first, self._stale, early, self._settled,
+                observations, actions, self._observations, self._actions, begin, end, only,
+                self.counters, self._nodes, self._head, self._pairs, self._minima,
+                self._flags, settings,
             )  # fmt: skip
+            observations, actions = _NO_STEPS
             if begin < end:
                 self._grow()
 
     def add(self, observations: np.ndarray, actions: np.ndarray) -> None:
-        """Store and count one episode: o_0..o_T and a_0..a_{T-1}."""
-        steps = len(observations)
-        if not self._chunks or self._used[-1] + steps > len(self._chunks[-1][0]):
-            size = max(CHUNK_STEPS, steps)
-            self._chunks.append((np.zeros(size, np.int32), np.zeros(size, np.int32)))
-            self._used.append(0)
-        chunk = self._chunks[-1]
-        begin, end = self._used[-1], self._used[-1] + steps
-        chunk[0][begin:end] = observations
-        chunk[1][begin:end] = -1  # after the last action: sequences stop there
-        chunk[1][begin : begin + len(actions)] = actions
-        self._used[-1] = end
-        self._stored += steps
-        self._count(chunk, begin, end, self._tracked)
+        """Store and count one episode: o_0..o_T and a_0..a_{T-1} (int64)."""
+        begin = self._stored
+        end = begin + len(observations)
+        if end > len(self._observations):
+            size = 2 * len(self._observations)
+            while end > size:
+                size *= 2
+            for name in ("_observations", "_actions"):
+                grown = np.empty(size, dtype=np.int32)
+                grown[:begin] = getattr(self, name)[:begin]
+                setattr(self, name, grown)
+        self._stored = end
+        self._count(begin, end, self._tracked, episode=(observations, actions))
 
     def _count_stored(self, only: np.ndarray, early: bool | None = None) -> None:
-        for chunk, end in zip(self._chunks, self._used, strict=True):
-            self._count(chunk, 0, end, only, early)
+        self._count(0, self._stored, only, early)
 
     def ask(self, concepts: np.ndarray) -> None:
         """Build the counts of the concepts not asked about before, in one pass over the stored
@@ -469,8 +523,7 @@ class PurityTest:
         out = self._answers[: len(concepts)]
         purity_answers(
             concepts, self.samples, self.margin, self._settle_code, self._head, self._nodes,
-            self._value, self._first, self._lowest, self._has_value, self._has_first,
-            self._stale, self._tracked, out,
+            self._minima, self._flags, out,
         )  # fmt: skip
         return out
 
@@ -489,25 +542,33 @@ class PurityTest:
             rho, theta = self._no_rho, -math.inf
         else:
             theta = float(params.theta)
-        noisy = math.nan if params.noisy_purity is None else float(params.noisy_purity)
+        settings = self._judge_settings
+        if settings is None or self._judge_params is not params:
+            noisy = math.nan if params.noisy_purity is None else float(params.noisy_purity)
+            settings = np.array([
+                self.samples, self.margin, self._settle_code, float(params.min_purity), noisy,
+            ])  # fmt: skip
+            self._judge_settings, self._judge_params = settings, params
         while True:
             unasked, failing = purity_judge(
-                mask, invert, rho, theta, self.samples, self.margin, self._settle_code,
-                self._head, self._nodes, self._value, self._first, self._lowest,
-                self._has_value, self._has_first, self._stale, self._tracked, self._asked,
-                float(params.min_purity), noisy, aliased, noisy_pass, self._impure,
+                mask, invert, rho, theta, settings, self._head, self._nodes, self._minima,
+                self._flags, aliased, noisy_pass, self._impure,
             )  # fmt: skip
             if not unasked:
                 return self._impure, int(failing)
             judged = (mask != invert) & (rho + 1.0 > theta)
             self.ask(np.flatnonzero(judged & ~aliased & ~noisy_pass))
 
+    _judge_settings: np.ndarray | None = None
+    _judge_params: Any = None
+
     def _recount(self, c: int) -> None:
         """Count concept c again from the stored episodes, to the end: its exact shares where
         its counting stopped at the first share below 1 (its old groups are left unused)."""
-        self._root[c] = -1
+        self._nodes[c, : self.n_actions] = NONE
         self._head[c] = -1
-        self._has_value[c] = self._has_first[c] = self._stale[c] = self._settled[c] = False
+        for flag in (HAS_VALUE, HAS_FIRST, STALE, SETTLED):
+            self._flags[flag, c] = False
         only = np.zeros(self.n_observations, dtype=np.bool_)
         only[c] = True
         self._count_stored(only, early=False)
@@ -520,9 +581,13 @@ class PurityTest:
     def noisy_purity(self, c: int) -> float:
         """The smallest share + ``margin``/√samples over c's sampled sequences (0.0: none);
         call after :meth:`shares` of the same round."""
-        return float(self._lowest[c]) if self._has_value[c] else 0.0
+        return float(self._minima[LOWEST, c]) if self._flags[HAS_VALUE, c] else 0.0
 
     def shares(self, c: int) -> tuple[float, float]:
         """(purity over sequences of 1..depth actions, the same over single actions only)."""
         answer = self.answers(np.array([c], dtype=np.int64))[0]
         return (float(answer[0]), float(answer[1]))
+
+
+#: No episode to store (:meth:`PurityTest._count` of steps already stored).
+_NO_STEPS = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
