@@ -205,3 +205,48 @@ def test_compiled_verdicts_equal_the_plain_decisions(monkeypatch, preset, overri
     assert found > 0  # something to agree on
     # Some concept was settled (the same way); the history preset's noisy threshold settles none.
     assert settled > 0 or (preset == "history" and not overrides)
+
+
+def _groups_seen(episodes, depth, times):
+    """(concept, action sequence) groups seen at least ``times`` times (plain Python)."""
+    seen: dict[tuple[int, ...], int] = {}
+    for observations, actions in episodes:
+        for t in range(len(actions)):
+            for j in range(min(depth, len(actions) - t)):
+                group = (int(observations[t]), *actions[t : t + j + 1].tolist())
+                seen[group] = seen.get(group, 0) + 1
+    return sum(1 for count in seen.values() if count >= times)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    samples=st.integers(1, 4),
+    margin=st.sampled_from([0.0, 0.7]),
+)
+def test_groups_seen_once_have_no_row_and_change_no_answer(seed, samples, margin):
+    """A group seen once is its visit's position until a second visit (samples >= 2): the
+    answers stay the plain reference's at every depth (long shared prefixes that part late),
+    and only the groups seen twice have rows."""
+    rng = np.random.default_rng(seed)
+    n_obs, n_actions, depth = 6, 2, 8
+    test = PurityTest(n_actions, n_obs, depth, samples, margin=margin)  # none settled
+    episodes = []
+    for k in range(40):
+        # Few actions, mostly repeated: many visits share deep prefixes and part late.
+        length = int(rng.integers(1, 25))
+        actions = (rng.random(length) < 0.2).astype(np.int64)
+        observations = np.empty(length + 1, dtype=np.int64)
+        observations[0] = rng.integers(0, 2)
+        for t, a in enumerate(actions.tolist()):
+            step = 1 + a if rng.random() < 0.9 else 3
+            observations[t + 1] = (observations[t] + step) % n_obs
+        episodes.append((observations, actions))
+        test.add(observations, actions)
+        if k % 5 == 4:
+            concepts = np.arange(n_obs)
+            answers = test.answers(concepts)
+            for c in range(n_obs):
+                expected = purity_reference(episodes, n_actions, depth, samples, margin, c)
+                assert tuple(answers[c]) == expected, (k, c)
+    assert test.n_groups == _groups_seen(episodes, depth, 2 if samples >= 2 else 1)
