@@ -147,17 +147,55 @@ def test_concepts_asked_together_get_the_answers_of_one_at_a_time(seed, settle, 
         assert all(together.shares(c) == reference.shares(c) for c in order)
 
 
-def test_counting_stopped_at_a_share_below_one_recounts_exactly():
+@pytest.mark.parametrize("samples", [2, 3])
+def test_counting_stopped_at_a_share_below_one_recounts_exactly(samples):
     """Under the ``aliased`` settling a concept is no longer counted from its first share
-    below 1 (its verdict is known); its shares are still the reference's, counted again."""
-    reference = AliasingTest(2, 4, 2, 2)
-    test = PurityTest(2, 4, 2, 2, settle="aliased")
+    below 1 (its verdict is known); its shares are still the reference's, counted again (with
+    ``samples`` = 2 by a test of their own: the settling's counts are the verdicts only)."""
+    reference = AliasingTest(2, 4, 2, samples)
+    test = PurityTest(2, 4, 2, samples, settle="aliased")
     for obs, acts in (([0, 1, 2], [0, 0]), ([0, 1, 3], [0, 0]), ([0, 1, 3], [0, 0])):
         for counts in (test, reference):
             counts.add(np.array(obs), np.array(acts))
-    assert test.ask(np.array([0])) is None and test._settled[0]  # stopped at the second episode
+    assert test.ask(np.array([0])) is None and test._settled[0]  # stopped at a second end
     assert test.shares(0) == reference.shares(0) == (2 / 3, 1.0)
-    assert not test._settled[0] and not test._tracked[0]
+    assert not test._tracked[0]  # settled: no longer counted
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**16), judged=st.floats(0.1, 1.0))
+def test_verdicts_without_counts_decide_what_the_exact_shares_decide(seed, judged):
+    """The ``aliased`` settling with ``samples`` = 2 keeps no counts, only what the verdict
+    needs: a round's verdicts (random concepts judged, some first asked late) are those of
+    ``Identifier._pure`` from the reference's exact shares, settling the same concepts."""
+    params = DiscoveryParams(min_purity=1.0, purity_depth=4)
+    n_obs, n_actions = 9, 3
+    test = PurityTest.for_params(n_actions, n_obs, params)
+    assert test.settle == "aliased" and test.samples == 2
+    reference = AliasingTest(n_actions, n_obs, params.purity_depth, params.purity_samples)
+    rng = np.random.default_rng(seed)
+    aliased, noisy_pass = np.zeros(n_obs, dtype=bool), np.zeros(n_obs, dtype=bool)
+    expected_aliased = np.zeros(n_obs, dtype=bool)
+    outcomes = set()
+    for item in _episodes(seed, 40):
+        test.add(*item)
+        reference.add(*item)
+        mask = rng.random(n_obs) < judged
+        impure, failing = test.impure(mask, params, aliased, noisy_pass)
+        expected = np.zeros(n_obs, dtype=bool)
+        for c in np.flatnonzero(mask).tolist():
+            if expected_aliased[c]:
+                expected[c] = True
+                continue
+            value = reference.shares(c)[0]
+            expected_aliased[c] = 0.0 < value < 1.0
+            expected[c] = not value >= 1.0
+            outcomes.add(value if value in (0.0, 1.0) else 0.5)
+        assert impure.tolist() == expected.tolist()
+        assert failing == expected.sum()
+        assert aliased.tolist() == expected_aliased.tolist()
+    assert not noisy_pass.any()
+    assert outcomes >= {1.0, 0.5}  # passing and settled concepts both judged
 
 
 class _OneAtATime(PurityTest):

@@ -217,6 +217,66 @@ def purity_episode(
 
 
 @njit(cache=True)
+def purity_verdict_episode(
+    episode_observations, episode_actions, observations, actions, begin, end, only, counters,
+    nodes, flags, depth,
+):  # fmt: skip
+    """:func:`purity_episode` for the ``"aliased"`` settling with ``samples`` = 2: what the
+    verdict needs only. Under it a concept fails for good at its first group with two end
+    observations, and passes while it has a group seen twice and none with two: so a group's
+    row (made at its second visit, as in :func:`purity_episode`) holds its A successors and its
+    first end observation, nothing is counted, and a visit stops at the first group it is the
+    first to see. ``flags[HAS_VALUE, c]``: c has a group seen twice; at a group with a second
+    end observation c is settled (``flags[SETTLED, c]``, ``only[c]`` cleared). The node table
+    is (rows, A + 1); the return value that of :func:`purity_episode`."""
+    steps = len(episode_observations)
+    for k in range(steps):
+        observations[begin + k] = episode_observations[k]
+    for k in range(steps - 1):
+        actions[begin + k] = episode_actions[k]
+    if steps:
+        actions[begin + steps - 1] = -1
+    end_ = nodes.shape[1] - 1
+    capacity = nodes.shape[0]
+    t = begin - 1
+    while True:
+        t += 1
+        while t < end and not only[observations[t]]:
+            t += 1
+        if t >= end:
+            break
+        c = observations[t]
+        if counters[0] + depth > capacity:
+            return t
+        parent = c
+        for j in range(depth):
+            if t + j >= end or actions[t + j] < 0:
+                break
+            a = actions[t + j]
+            g = nodes[parent, a]
+            if g == NONE:
+                nodes[parent, a] = -2 - t
+                break
+            if g < NONE:
+                p = -2 - g
+                g = counters[0]
+                counters[0] = g + 1
+                for b in range(end_):
+                    nodes[g, b] = NONE
+                nodes[g, end_] = observations[p + j + 1]
+                if j + 1 < depth and actions[p + j + 1] >= 0:
+                    nodes[g, actions[p + j + 1]] = -2 - p
+                nodes[parent, a] = g
+                flags[HAS_VALUE, c] = True
+            if nodes[g, end_] != observations[t + j + 1]:
+                only[c] = False
+                flags[SETTLED, c] = True
+                break
+            parent = g
+    return end
+
+
+@njit(cache=True)
 def _answer(c, samples, margin, settle, head, nodes, minima, flags):
     """(purity, single-action purity, lowest score) of c: stale minima walked, a settled
     concept (``settle``: :data:`SETTLE_CODES`) no longer counted."""
@@ -272,7 +332,8 @@ def purity_judge(
     filter: ``impure[c]`` is True for those that fail, False for every other concept. A verdict
     is what ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
     ``noisy_pass`` the same way. ``settings`` is (samples, margin, settle code, min_purity,
-    noisy_purity: NaN for ``None``), the identifier's.
+    noisy_purity: NaN for ``None``, whether the counts are :func:`purity_verdict_episode`'s),
+    the identifier's.
 
     Returns:
         (concepts judged that were never asked before, concepts failing). With the first
@@ -280,7 +341,7 @@ def purity_judge(
         calls again.
     """
     samples, margin, settle = int(settings[0]), settings[1], int(settings[2])
-    min_purity, noisy = settings[3], settings[4]
+    min_purity, noisy, light = settings[3], settings[4], settings[5] != 0.0
     n = len(mask)
     unasked = 0
     for c in range(n):
@@ -298,6 +359,13 @@ def purity_judge(
             passes = False
         elif noisy_pass[c]:
             passes = True
+        elif light:
+            # (purity_verdict_episode) purity below 1, 1 or none sampled (0): what
+            # ``_verdict`` decides with min_purity = 1 and no noisy_purity.
+            passes = flags[HAS_VALUE, c] and not flags[SETTLED, c]
+            if flags[SETTLED, c]:
+                aliased[c] = True
+                flags[TRACKED, c] = False
         else:
             v, f, low = _answer(c, samples, margin, settle, head, nodes, minima, flags)
             passes = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
@@ -402,6 +470,11 @@ class PurityTest:
             raise ValueError("purity test: O and A must fit in 32 bits")
         self._early = settle == "aliased"
         self._settings = np.array([self.depth, self.samples, self.margin, float(self._early)])
+        # The verdicts alone where they need no counts (see purity_verdict_episode); exact
+        # shares, when asked, from a test of its own over the same stored episodes.
+        self._light = self._early and self.samples == 2
+        self._exact: PurityTest | None = None
+        columns = self.n_actions + (1 if self._light else EXTRA_COLUMNS)
         self._pairs = self._table(1024)
         n = self.n_observations
         # Rows 0..O-1: each concept's groups of one action; then the groups. Counts fit in 32
@@ -409,7 +482,7 @@ class PurityTest:
         size = 512
         while size < 2 * n:
             size *= 2
-        self._nodes = np.full((size, self.n_actions + EXTRA_COLUMNS), NONE, dtype=np.int32)
+        self._nodes = np.full((size, columns), NONE, dtype=np.int32)
         self.counters = np.array([n, 0], dtype=np.int64)  # (rows used, pairs in the table)
         self._head = np.full(n, -1, dtype=np.int64)
         self._minima = np.zeros((3, n))
@@ -456,7 +529,7 @@ class PurityTest:
         rows, pairs = int(self.counters[0]), int(self.counters[1])
         size = len(self._nodes)
         if rows + self.depth > size:
-            nodes = np.empty((2 * size, self.n_actions + EXTRA_COLUMNS), dtype=np.int32)
+            nodes = np.empty((2 * size, self._nodes.shape[1]), dtype=np.int32)
             nodes[:rows] = self._nodes[:rows]  # (a new row is written whole when made)
             self._nodes = nodes
         if pairs + self.depth > self._pairs.shape[1] // 2:
@@ -475,6 +548,14 @@ class PurityTest:
             settings = settings.copy()
             settings[3] = float(early)
         observations, actions = _NO_STEPS if episode is None else episode
+        while begin < end and self._light:
+            begin = purity_verdict_episode(
+                observations, actions, self._observations, self._actions, begin, end, only,
+                self.counters, self._nodes, self._flags, self.depth,
+            )  # fmt: skip
+            observations, actions = _NO_STEPS
+            if begin < end:
+                self._grow()
         while begin < end:
             begin = purity_episode(
                 observations, actions, self._observations, self._actions, begin, end, only,
@@ -518,6 +599,11 @@ class PurityTest:
         """(n, 3): :meth:`shares` and :meth:`noisy_purity` of each concept (asked first)."""
         concepts = np.asarray(concepts, dtype=np.int64)
         self.ask(concepts)
+        if self._light:
+            out = self._exact_test().answers(concepts)
+            # Settled as the verdict would settle it (no longer counted).
+            self._tracked[concepts[(out[:, 0] > 0.0) & (out[:, 0] < 1.0)]] = False
+            return out
         for c in concepts[self._settled[concepts]].tolist():
             self._recount(c)  # exact shares, not those where counting stopped
         out = self._answers[: len(concepts)]
@@ -545,8 +631,11 @@ class PurityTest:
         settings = self._judge_settings
         if settings is None or self._judge_params is not params:
             noisy = math.nan if params.noisy_purity is None else float(params.noisy_purity)
+            if self._light and (params.min_purity != 1.0 or params.noisy_purity is not None):
+                raise ValueError("purity test: the aliased settling judges min_purity = 1 only")
             settings = np.array([
                 self.samples, self.margin, self._settle_code, float(params.min_purity), noisy,
+                float(self._light),
             ])  # fmt: skip
             self._judge_settings, self._judge_params = settings, params
         while True:
@@ -561,6 +650,19 @@ class PurityTest:
 
     _judge_settings: np.ndarray | None = None
     _judge_params: Any = None
+
+    def _exact_test(self) -> PurityTest:
+        """A test without settling over the same stored episodes, counted up to them: the
+        exact shares of the concepts asked of it (each counted from its first question on)."""
+        if self._exact is None:
+            self._exact = PurityTest(
+                self.n_actions, self.n_observations, self.depth, self.samples, None, self.margin
+            )
+        exact = self._exact
+        exact._observations, exact._actions = self._observations, self._actions
+        exact._count(exact._stored, self._stored, exact._tracked)
+        exact._stored = self._stored
+        return exact
 
     def _recount(self, c: int) -> None:
         """Count concept c again from the stored episodes, to the end: its exact shares where
@@ -581,6 +683,8 @@ class PurityTest:
     def noisy_purity(self, c: int) -> float:
         """The smallest share + ``margin``/√samples over c's sampled sequences (0.0: none);
         call after :meth:`shares` of the same round."""
+        if self._light:
+            return self._exact_test().noisy_purity(c)
         return float(self._minima[LOWEST, c]) if self._flags[HAS_VALUE, c] else 0.0
 
     def shares(self, c: int) -> tuple[float, float]:
