@@ -135,7 +135,10 @@ def purity_episode(
     pair_room = len(pair_keys) // 2
     exact = margin == 0.0
     lazy = samples >= 2
-    t = begin - 1
+    live = 0  # concepts still counted: none left, nothing more to count
+    for c in range(len(only)):
+        live += only[c]
+    t = begin - 1 if live else end
     while True:
         t += 1
         while t < end and not only[observations[t]]:
@@ -198,6 +201,7 @@ def purity_episode(
             if early and old_total + 1 >= samples and most < old_total + 1:
                 only[c] = False
                 flags[SETTLED, c] = flags[STALE, c] = True
+                live -= 1
                 break
             if old_total + 1 < samples or flags[STALE, c]:
                 continue
@@ -213,6 +217,8 @@ def purity_episode(
                 flags[STALE, c] = True
                 continue
             _lower(c, share, score, single, minima, flags)
+        if not live:
+            break
     return end
 
 
@@ -238,7 +244,10 @@ def purity_verdict_episode(
         actions[begin + steps - 1] = -1
     end_ = nodes.shape[1] - 1
     capacity = nodes.shape[0]
-    t = begin - 1
+    live = 0  # concepts still counted: none left, nothing more to count
+    for c in range(len(only)):
+        live += only[c]
+    t = begin - 1 if live else end
     while True:
         t += 1
         while t < end and not only[observations[t]]:
@@ -271,8 +280,11 @@ def purity_verdict_episode(
             if nodes[g, end_] != observations[t + j + 1]:
                 only[c] = False
                 flags[SETTLED, c] = True
+                live -= 1
                 break
             parent = g
+        if not live:
+            break
     return end
 
 
