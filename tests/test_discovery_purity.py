@@ -162,13 +162,11 @@ def test_counting_stopped_at_a_share_below_one_recounts_exactly(samples):
     assert not test._tracked[0]  # settled: no longer counted
 
 
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**16), judged=st.floats(0.1, 1.0))
-def test_verdicts_without_counts_decide_what_the_exact_shares_decide(seed, judged):
-    """The ``aliased`` settling with ``samples`` = 2 keeps no counts, only what the verdict
-    needs: a round's verdicts (random concepts judged, some first asked late) are those of
-    ``Identifier._pure`` from the reference's exact shares, settling the same concepts."""
-    params = DiscoveryParams(min_purity=1.0, purity_depth=4)
+def _judge_rounds(seed, judged, depth):
+    """Judge random concepts after each episode (:meth:`PurityTest.impure`, the ``aliased``
+    settling, ``samples`` = 2) and check every round's verdicts against ``Identifier._pure``
+    from the reference's exact shares; the outcomes judged (0, 1 or 0.5: below 1)."""
+    params = DiscoveryParams(min_purity=1.0, purity_depth=depth)
     n_obs, n_actions = 9, 3
     test = PurityTest.for_params(n_actions, n_obs, params)
     assert test.settle == "aliased" and test.samples == 2
@@ -195,7 +193,21 @@ def test_verdicts_without_counts_decide_what_the_exact_shares_decide(seed, judge
         assert failing == expected.sum()
         assert aliased.tolist() == expected_aliased.tolist()
     assert not noisy_pass.any()
-    assert outcomes >= {1.0, 0.5}  # passing and settled concepts both judged
+    return outcomes
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**16), judged=st.floats(0.1, 1.0), depth=st.sampled_from([1, 2, 4]))
+def test_verdicts_without_counts_decide_what_the_exact_shares_decide(seed, judged, depth):
+    """The ``aliased`` settling with ``samples`` = 2 keeps no counts, only what the verdict
+    needs: a round's verdicts (random concepts judged, some first asked late) are those of
+    ``Identifier._pure`` from the reference's exact shares, settling the same concepts."""
+    _judge_rounds(seed, judged, depth)
+
+
+def test_verdicts_without_counts_see_passing_and_settled_concepts():
+    """(The rounds above judge concepts that pass, fail for want of samples and settle.)"""
+    assert _judge_rounds(0, 1.0, 1) == {0.0, 0.5, 1.0}
 
 
 class _OneAtATime(PurityTest):

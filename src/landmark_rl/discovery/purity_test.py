@@ -344,8 +344,7 @@ def purity_judge(
     filter: ``impure[c]`` is True for those that fail, False for every other concept. A verdict
     is what ``Identifier._pure`` answers one concept at a time, settling ``aliased`` and
     ``noisy_pass`` the same way. ``settings`` is (samples, margin, settle code, min_purity,
-    noisy_purity: NaN for ``None``, whether the counts are :func:`purity_verdict_episode`'s),
-    the identifier's.
+    noisy_purity: NaN for ``None``), the identifier's.
 
     Returns:
         (concepts judged that were never asked before, concepts failing). With the first
@@ -353,7 +352,7 @@ def purity_judge(
         calls again.
     """
     samples, margin, settle = int(settings[0]), settings[1], int(settings[2])
-    min_purity, noisy, light = settings[3], settings[4], settings[5] != 0.0
+    min_purity, noisy = settings[3], settings[4]
     n = len(mask)
     unasked = 0
     for c in range(n):
@@ -371,16 +370,42 @@ def purity_judge(
             passes = False
         elif noisy_pass[c]:
             passes = True
-        elif light:
-            # (purity_verdict_episode) purity below 1, 1 or none sampled (0): what
-            # ``_verdict`` decides with min_purity = 1 and no noisy_purity.
+        else:
+            v, f, low = _answer(c, samples, margin, settle, head, nodes, minima, flags)
+            passes = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
+        if not passes:
+            impure[c] = True
+            failing += 1
+    return 0, failing
+
+
+@njit(cache=True)
+def purity_verdict_judge(mask, invert, rho, theta, flags, aliased, noisy_pass, impure):
+    """:func:`purity_judge` of the counts of :func:`purity_verdict_episode` (the ``"aliased"``
+    settling, ``samples`` = 2): a concept's purity is below 1 (settled), 1 (a group seen twice)
+    or 0 (none): what ``_verdict`` decides with min_purity = 1 and no noisy_purity."""
+    n = len(mask)
+    unasked = 0
+    for c in range(n):
+        if (mask[c] != invert) and rho[c] + 1.0 > theta:
+            if not flags[ASKED, c] and not aliased[c] and not noisy_pass[c]:
+                unasked += 1
+    if unasked:
+        return unasked, 0
+    failing = 0
+    for c in range(n):
+        impure[c] = False
+        if mask[c] == invert or not rho[c] + 1.0 > theta:
+            continue
+        if aliased[c]:
+            passes = False
+        elif noisy_pass[c]:
+            passes = True
+        else:
             passes = flags[HAS_VALUE, c] and not flags[SETTLED, c]
             if flags[SETTLED, c]:
                 aliased[c] = True
                 flags[TRACKED, c] = False
-        else:
-            v, f, low = _answer(c, samples, margin, settle, head, nodes, minima, flags)
-            passes = _verdict(c, v, f, low, min_purity, noisy, margin, aliased, noisy_pass)
         if not passes:
             impure[c] = True
             failing += 1
@@ -647,14 +672,18 @@ class PurityTest:
                 raise ValueError("purity test: the aliased settling judges min_purity = 1 only")
             settings = np.array([
                 self.samples, self.margin, self._settle_code, float(params.min_purity), noisy,
-                float(self._light),
             ])  # fmt: skip
             self._judge_settings, self._judge_params = settings, params
         while True:
-            unasked, failing = purity_judge(
-                mask, invert, rho, theta, settings, self._head, self._nodes, self._minima,
-                self._flags, aliased, noisy_pass, self._impure,
-            )  # fmt: skip
+            if self._light:
+                unasked, failing = purity_verdict_judge(
+                    mask, invert, rho, theta, self._flags, aliased, noisy_pass, self._impure
+                )
+            else:
+                unasked, failing = purity_judge(
+                    mask, invert, rho, theta, settings, self._head, self._nodes, self._minima,
+                    self._flags, aliased, noisy_pass, self._impure,
+                )  # fmt: skip
             if not unasked:
                 return self._impure, int(failing)
             judged = (mask != invert) & (rho + 1.0 > theta)
