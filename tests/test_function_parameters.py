@@ -25,8 +25,6 @@ KERNEL_ENTRY_POINTS = {
     "agents.step.env_step": "compiled kernel entry point (inlined environment step)",
     "discovery.history_test.history_episode": "compiled kernel entry point",
     "discovery.purity_test.purity_episode": "compiled kernel entry point",
-    "discovery.purity_test.purity_answers": "compiled kernel entry point",
-    "discovery.purity_test.purity_judge": "compiled kernel entry point",
 }
 
 
