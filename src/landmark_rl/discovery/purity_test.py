@@ -26,6 +26,12 @@ its groups change:
 In the presets that use the filter a concept whose shares fall below 1 is settled for good and
 not asked again, so stale concepts are rarely walked. The concepts asked for the first time in
 one round are counted from the stored episodes together, in one pass (:meth:`PurityTest.ask`).
+
+Under the ``"aliased"`` settling with ``samples`` = 2 (the improved preset) the verdict needs no
+count at all: a concept fails for good at its first group with two end observations and passes
+while some group is seen twice and none has two, so :func:`purity_verdict_episode` keeps the
+trie of groups seen twice and each one's first end observation only; exact shares, when asked
+(:meth:`PurityTest.shares`), come from a test without settling over the same stored episodes.
 """
 
 from __future__ import annotations
