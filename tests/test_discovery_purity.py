@@ -300,3 +300,16 @@ def test_groups_seen_once_have_no_row_and_change_no_answer(seed, samples, margin
                 expected = purity_reference(episodes, n_actions, depth, samples, margin, c)
                 assert tuple(answers[c]) == expected, (k, c)
     assert test.n_groups == _groups_seen(episodes, depth, 2 if samples >= 2 else 1)
+
+
+@pytest.mark.parametrize("settle", [None, "aliased"])
+def test_an_episode_with_fewer_actions_counts_the_actions_given(settle):
+    """Actions missing at an episode's end stop its sequences there (the steps after them
+    are not counted), as in the reference; extra ones are not read."""
+    reference = AliasingTest(2, 4, 3, 2)
+    test = PurityTest(2, 4, 3, 2, settle=settle)
+    for obs, acts in (([0, 1, 2, 3], [0, 0]), ([0, 1, 2, 0], [0, 0, 1, 1, 1]), ([0, 1, 3], [0])):
+        test.add(np.array(obs), np.array(acts))
+        reference.add(np.array(obs), np.array(acts)[: len(obs) - 1])
+    assert [test.shares(c) for c in range(4)] == [reference.shares(c) for c in range(4)]
+    assert test.shares(0) == (1.0, 1.0)  # (0, 0) twice, ending in 2 both times

@@ -126,10 +126,11 @@ def purity_episode(
     steps = len(episode_observations)
     for k in range(steps):
         observations[begin + k] = episode_observations[k]
-    for k in range(steps - 1):
+    taken = min(len(episode_actions), steps - 1)
+    for k in range(taken):
         actions[begin + k] = episode_actions[k]
-    if steps:
-        actions[begin + steps - 1] = -1  # after the last action: sequences stop there
+    for k in range(max(taken, 0), steps):
+        actions[begin + k] = -1  # after the last action: sequences stop there
     depth, samples, margin, early = int(settings[0]), int(settings[1]), settings[2], settings[3]
     early = early != 0.0
     n_actions = nodes.shape[1] - EXTRA_COLUMNS
@@ -244,10 +245,11 @@ def purity_verdict_episode(
     steps = len(episode_observations)
     for k in range(steps):
         observations[begin + k] = episode_observations[k]
-    for k in range(steps - 1):
+    taken = min(len(episode_actions), steps - 1)
+    for k in range(taken):
         actions[begin + k] = episode_actions[k]
-    if steps:
-        actions[begin + steps - 1] = -1
+    for k in range(max(taken, 0), steps):
+        actions[begin + k] = -1
     end_ = nodes.shape[1] - 1
     capacity = nodes.shape[0]
     live = 0  # concepts still counted: none left, nothing more to count
