@@ -581,8 +581,11 @@ class Identifier:
             failed = ~self._history.candidate
             blocked = failed if blocked is None else blocked | failed
         if self.params.min_purity > 0:
-            # Only the concepts that could pass the threshold test this round are tested.
-            impure = self._impure(self._landmarks, outside=True, rho=self.rho)[0]
+            # Only the concepts that could pass the threshold test this round are tested, and
+            # of those none blocked already: its verdict would block nothing more, and a later
+            # one is the same whenever it is first asked (see _search_history).
+            kept = self._landmarks if blocked is None else self._landmarks | blocked
+            impure = self._impure(kept, outside=True, rho=self.rho)[0]
             # (a copy: the compiled judge reuses its array)
             blocked = impure.copy() if blocked is None else blocked | impure
         return blocked
