@@ -147,17 +147,67 @@ def test_concepts_asked_together_get_the_answers_of_one_at_a_time(seed, settle, 
         assert all(together.shares(c) == reference.shares(c) for c in order)
 
 
-def test_counting_stopped_at_a_share_below_one_recounts_exactly():
+@pytest.mark.parametrize("samples", [2, 3])
+def test_counting_stopped_at_a_share_below_one_recounts_exactly(samples):
     """Under the ``aliased`` settling a concept is no longer counted from its first share
-    below 1 (its verdict is known); its shares are still the reference's, counted again."""
-    reference = AliasingTest(2, 4, 2, 2)
-    test = PurityTest(2, 4, 2, 2, settle="aliased")
+    below 1 (its verdict is known); its shares are still the reference's, counted again (with
+    ``samples`` = 2 by a test of their own: the settling's counts are the verdicts only)."""
+    reference = AliasingTest(2, 4, 2, samples)
+    test = PurityTest(2, 4, 2, samples, settle="aliased")
     for obs, acts in (([0, 1, 2], [0, 0]), ([0, 1, 3], [0, 0]), ([0, 1, 3], [0, 0])):
         for counts in (test, reference):
             counts.add(np.array(obs), np.array(acts))
-    assert test.ask(np.array([0])) is None and test._settled[0]  # stopped at the second episode
+    assert test.ask(np.array([0])) is None and test._settled[0]  # stopped at a second end
     assert test.shares(0) == reference.shares(0) == (2 / 3, 1.0)
-    assert not test._settled[0] and not test._tracked[0]
+    assert not test._tracked[0]  # settled: no longer counted
+
+
+def _judge_rounds(seed, judged, depth):
+    """Judge random concepts after each episode (:meth:`PurityTest.impure`, the ``aliased``
+    settling, ``samples`` = 2) and check every round's verdicts against ``Identifier._pure``
+    from the reference's exact shares; the outcomes judged (0, 1 or 0.5: below 1)."""
+    params = DiscoveryParams(min_purity=1.0, purity_depth=depth)
+    n_obs, n_actions = 9, 3
+    test = PurityTest.for_params(n_actions, n_obs, params)
+    assert test.settle == "aliased" and test.samples == 2
+    reference = AliasingTest(n_actions, n_obs, params.purity_depth, params.purity_samples)
+    rng = np.random.default_rng(seed)
+    aliased, noisy_pass = np.zeros(n_obs, dtype=bool), np.zeros(n_obs, dtype=bool)
+    expected_aliased = np.zeros(n_obs, dtype=bool)
+    outcomes = set()
+    for item in _episodes(seed, 40):
+        test.add(*item)
+        reference.add(*item)
+        mask = rng.random(n_obs) < judged
+        impure, failing = test.impure(mask, params, aliased, noisy_pass)
+        expected = np.zeros(n_obs, dtype=bool)
+        for c in np.flatnonzero(mask).tolist():
+            if expected_aliased[c]:
+                expected[c] = True
+                continue
+            value = reference.shares(c)[0]
+            expected_aliased[c] = 0.0 < value < 1.0
+            expected[c] = not value >= 1.0
+            outcomes.add(value if value in (0.0, 1.0) else 0.5)
+        assert impure.tolist() == expected.tolist()
+        assert failing == expected.sum()
+        assert aliased.tolist() == expected_aliased.tolist()
+    assert not noisy_pass.any()
+    return outcomes
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**16), judged=st.floats(0.1, 1.0), depth=st.sampled_from([1, 2, 4]))
+def test_verdicts_without_counts_decide_what_the_exact_shares_decide(seed, judged, depth):
+    """The ``aliased`` settling with ``samples`` = 2 keeps no counts, only what the verdict
+    needs: a round's verdicts (random concepts judged, some first asked late) are those of
+    ``Identifier._pure`` from the reference's exact shares, settling the same concepts."""
+    _judge_rounds(seed, judged, depth)
+
+
+def test_verdicts_without_counts_see_passing_and_settled_concepts():
+    """(The rounds above judge concepts that pass, fail for want of samples and settle.)"""
+    assert _judge_rounds(0, 1.0, 1) == {0.0, 0.5, 1.0}
 
 
 class _OneAtATime(PurityTest):
@@ -205,3 +255,61 @@ def test_compiled_verdicts_equal_the_plain_decisions(monkeypatch, preset, overri
     assert found > 0  # something to agree on
     # Some concept was settled (the same way); the history preset's noisy threshold settles none.
     assert settled > 0 or (preset == "history" and not overrides)
+
+
+def _groups_seen(episodes, depth, times):
+    """(concept, action sequence) groups seen at least ``times`` times (plain Python)."""
+    seen: dict[tuple[int, ...], int] = {}
+    for observations, actions in episodes:
+        for t in range(len(actions)):
+            for j in range(min(depth, len(actions) - t)):
+                group = (int(observations[t]), *actions[t : t + j + 1].tolist())
+                seen[group] = seen.get(group, 0) + 1
+    return sum(1 for count in seen.values() if count >= times)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    samples=st.integers(1, 4),
+    margin=st.sampled_from([0.0, 0.7]),
+)
+def test_groups_seen_once_have_no_row_and_change_no_answer(seed, samples, margin):
+    """A group seen once is its visit's position until a second visit (samples >= 2): the
+    answers stay the plain reference's at every depth (long shared prefixes that part late),
+    and only the groups seen twice have rows."""
+    rng = np.random.default_rng(seed)
+    n_obs, n_actions, depth = 6, 2, 8
+    test = PurityTest(n_actions, n_obs, depth, samples, margin=margin)  # none settled
+    episodes = []
+    for k in range(40):
+        # Few actions, mostly repeated: many visits share deep prefixes and part late.
+        length = int(rng.integers(1, 25))
+        actions = (rng.random(length) < 0.2).astype(np.int64)
+        observations = np.empty(length + 1, dtype=np.int64)
+        observations[0] = rng.integers(0, 2)
+        for t, a in enumerate(actions.tolist()):
+            step = 1 + a if rng.random() < 0.9 else 3
+            observations[t + 1] = (observations[t] + step) % n_obs
+        episodes.append((observations, actions))
+        test.add(observations, actions)
+        if k % 5 == 4:
+            concepts = np.arange(n_obs)
+            answers = test.answers(concepts)
+            for c in range(n_obs):
+                expected = purity_reference(episodes, n_actions, depth, samples, margin, c)
+                assert tuple(answers[c]) == expected, (k, c)
+    assert test.n_groups == _groups_seen(episodes, depth, 2 if samples >= 2 else 1)
+
+
+@pytest.mark.parametrize("settle", [None, "aliased"])
+def test_an_episode_with_fewer_actions_counts_the_actions_given(settle):
+    """Actions missing at an episode's end stop its sequences there (the steps after them
+    are not counted), as in the reference; extra ones are not read."""
+    reference = AliasingTest(2, 4, 3, 2)
+    test = PurityTest(2, 4, 3, 2, settle=settle)
+    for obs, acts in (([0, 1, 2, 3], [0, 0]), ([0, 1, 2, 0], [0, 0, 1, 1, 1]), ([0, 1, 3], [0])):
+        test.add(np.array(obs), np.array(acts))
+        reference.add(np.array(obs), np.array(acts)[: len(obs) - 1])
+    assert [test.shares(c) for c in range(4)] == [reference.shares(c) for c in range(4)]
+    assert test.shares(0) == (1.0, 1.0)  # (0, 0) twice, ending in 2 both times
