@@ -16,7 +16,7 @@ from landmark_rl.experiments import cpu_pass
 from landmark_rl.experiments.spec import parse_spec
 from landmark_rl.experiments.store import RunRecord, RunStore
 from landmark_rl.experiments.worker import execute_run, run_seed
-from landmark_rl.report.build import write_report
+from landmark_rl.report.build import build_report, write_report
 from landmark_rl.report.diagnostics import (
     NOT_DISTINGUISHABLE,
     DiscoveryRun,
@@ -292,9 +292,10 @@ def test_report_has_the_diagnostics(stored, tmp_path):
         assert (tmp_path / "report" / "figures" / f"timeline_{domain}.png").exists()
 
 
-def test_cpu_pass_on_a_sweep_with_both_presets_times_the_paper_runs(tmp_path):
+def test_cpu_pass_on_a_sweep_with_both_presets_times_every_preset(tmp_path):
     # Regression: the full reproduction's pass stopped at the first *_improved entry (rule_of
-    # knew only learn()'s names); the pass now times the paper preset's runs only.
+    # knew only learn()'s names). The pass times both presets' runs, and the presets table's
+    # CPU × paper ratio comes from it (docs/decisions.md#cpu-pass-presets).
     text = SPEC.replace('domains = ["four_rooms", "zigzag"]', 'domains = ["four_rooms"]')
     text = text.replace("zigzag = 60\n", "").replace(
         "runs = 2", 'runs = 1\ndiscovery_presets = ["paper", "improved"]'
@@ -310,5 +311,17 @@ def test_cpu_pass_on_a_sweep_with_both_presets_times_the_paper_runs(tmp_path):
     content = cpu_pass.measure(store.root, repeats=1)
     assert sorted(row["algorithm"] for row in content["runs"]) == [
         "sarsa_landmark_ddcf",
+        "sarsa_landmark_ddcf_improved",
         "sarsa_landmark_mdd",
+        "sarsa_landmark_mdd_improved",
     ]
+    (store.root / cpu_pass.CPU_PASS_FILE).write_text(json.dumps(content))
+    presets = build_report(store.root).discovery_presets
+    improved = [r for r in presets if r["discovery_preset"] == "improved"]
+    assert len(improved) == 2
+    assert {r["identification_cpu_source"] for r in improved} == {"cpu pass"}
+    seconds = {r["algorithm"]: r["median_seconds"] for r in content["runs"]}
+    for row in improved:
+        base = row["algorithm"].removesuffix("_improved")
+        expected = seconds[row["algorithm"]] / seconds[base]
+        assert row["identification_cpu_ratio_to_paper"]["mean"] == pytest.approx(expected)

@@ -98,11 +98,13 @@ def test_the_layouts_runs_are_kept_apart(spec_dir):
 
 def test_the_cpu_pass_is_used_only_while_current(spec_dir):
     sweep = SweepData.load(spec_dir)
-    measured = [
-        (a, r)
-        for a, r in store.iter_records(spec_dir)
-        if a.algorithm in ("sarsa_landmark_mdd", "sarsa_landmark_ddcf")
-    ]
+    measured = [(a, r) for a, r in store.iter_records(spec_dir) if cpu_pass.measures(a.algorithm)]
+    assert {a.algorithm for a, _ in measured} == {
+        "sarsa_landmark_mdd",
+        "sarsa_landmark_ddcf",
+        "sarsa_landmark_mdd_improved",
+        "sarsa_landmark_ddcf_improved",
+    }
     content = {
         "version": cpu_pass.CPU_PASS_VERSION,
         "spec_hash": sweep.manifest["spec_hash"],
@@ -120,6 +122,57 @@ def test_the_cpu_pass_is_used_only_while_current(spec_dir):
     assert SweepData.load(spec_dir).cpu_pass is None is cpu_pass.load(spec_dir)
     path.write_text("[1, 2]")  # not a pass at all
     assert SweepData.load(spec_dir).cpu_pass is None is cpu_pass.load(spec_dir)
+
+
+def test_the_preset_cpu_ratio_comes_from_the_cpu_pass_while_current(spec_dir, tmp_path):
+    """The CPU × paper column is the CPU pass's medians, runs paired, while the pass is current;
+    the in-sweep seconds otherwise; the text says which."""
+    from landmark_rl.report.presets import render_markdown
+    from landmark_rl.report.stats import paired_comparison
+
+    sweep = SweepData.load(spec_dir)
+    records = [(a, r) for a, r in store.iter_records(spec_dir) if cpu_pass.measures(a.algorithm)]
+    # The pass's seconds: the improved entries cost exactly 1.5 + run/10 times the paper ones.
+    medians = {}
+    for a, _ in records:
+        factor = 1.5 + a.run / 10 if a.algorithm.endswith("_improved") else 1.0
+        medians[(a.algorithm, a.run)] = 0.02 * factor
+    content = {
+        "version": cpu_pass.CPU_PASS_VERSION,
+        "spec_hash": sweep.manifest["spec_hash"],
+        "repeats": 1,
+        "runs": [
+            {
+                "domain": a.domain,
+                "algorithm": a.algorithm,
+                "run": a.run,
+                "digest": r.digest,
+                "median_seconds": medians[(a.algorithm, a.run)],
+                "min_seconds": medians[(a.algorithm, a.run)],
+                "max_seconds": medians[(a.algorithm, a.run)],
+                "pass_medians": [medians[(a.algorithm, a.run)]] * 2,
+            }
+            for a, r in records
+        ],
+    }
+    (spec_dir / cpu_pass.CPU_PASS_FILE).write_text(json.dumps(content))
+    with_pass = build_report(spec_dir).discovery_presets
+    improved = [r for r in with_pass if r["discovery_preset"] == "improved"]
+    assert len(improved) == 2
+    runs = sorted({a.run for a, _ in records})
+    expected = paired_comparison(
+        [0.02 * (1.5 + i / 10) for i in runs], [0.02] * len(runs)
+    ).ratio.to_dict()
+    for row in improved:
+        assert row["identification_cpu_source"] == "cpu pass"
+        assert row["identification_cpu_ratio_to_paper"] == pytest.approx(expected)
+    assert "CPU pass" in "\n".join(render_markdown(with_pass))
+    (spec_dir / cpu_pass.CPU_PASS_FILE).unlink()
+    without = build_report(spec_dir).discovery_presets
+    for row in (r for r in without if r["discovery_preset"] == "improved"):
+        assert row["identification_cpu_source"] == "in sweep"
+        assert row["identification_cpu_ratio_to_paper"]["mean"] != pytest.approx(expected["mean"])
+    assert "(in-sweep)" in "\n".join(render_markdown(without))
 
 
 def test_report_json_holds_the_content_field_by_field(spec_dir, tmp_path):

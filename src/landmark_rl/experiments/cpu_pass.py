@@ -75,7 +75,7 @@ PASSES = 2
 #: Name of the pass's output in the spec directory.
 CPU_PASS_FILE = "cpu_pass.json"
 #: Bump when the measurement changes (an older file is then measured again).
-CPU_PASS_VERSION = 2
+CPU_PASS_VERSION = 3
 #: Work counts of ``DiscoveryStats`` reported beside the seconds (machine-independent).
 WORK_FIELDS = (
     "dd_evaluations",
@@ -262,10 +262,10 @@ class _Stored:
 
 
 def measures(algorithm: str) -> bool:
-    """Whether the pass measures the runs of an entry: the paper preset's MDD and DDCF (what the
-    Figure 4 claim judges; the improved preset's identification, about 10x dearer, keeps its
-    in-sweep seconds)."""
-    return algorithm in DISCOVERY_ALGORITHMS and algorithm_preset(algorithm)[1] == "paper"
+    """Whether the pass measures the runs of an entry: MDD and DDCF of every discovery preset
+    (the paper preset's for the Figure 4 claim, the others for their cost against it, same
+    runs; docs/decisions.md#cpu-pass-presets)."""
+    return algorithm in DISCOVERY_ALGORITHMS
 
 
 def _discovery_records(spec_dir: Path, head: int = 100_000) -> list[_Stored]:

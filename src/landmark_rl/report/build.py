@@ -454,7 +454,7 @@ def build_report(
         table3=table3(results),
         identification=discovery_table(results),
         what_drives_the_gain=gain_table(results),
-        discovery_presets=preset_table(results),
+        discovery_presets=preset_table(results, sweep.cpu_pass),
         in_context=context_table(results, lambda d: stored_domain(sweep.spec_dir, d)),
         beyond_trace_cutting=beyond_table(results),
         intervals=INTERVAL_NOTE,

@@ -200,7 +200,9 @@ def _improved_cpu(content: dict[str, Any]) -> dict[str, Any] | None:
         f"{domain_label(low[1]['domain'])}) to "
         f"{s.number(f'discovery_presets/{high[0]}/{key}/mean', digits=1)}× "
         f"({METHOD.get(high[1]['algorithm'].removesuffix('_improved'), '')} on "
-        f"{domain_label(high[1]['domain'])}) the paper preset's CPU (in-sweep seconds, same runs)."
+        f"{domain_label(high[1]['domain'])}) the paper preset's CPU ("
+        f"{'CPU pass' if high[1].get('identification_cpu_source') == 'cpu pass' else 'in-sweep'}"
+        " seconds, same runs)."
     )
     return s.done(text)
 

@@ -6,7 +6,8 @@ precision, recall and concept counts, and the ``improved`` variants against
 ``sarsa_landmark_none`` and SarsaLandmark: the paired comparison in mean steps per episode
 (runs paired by index: difference and ratio with paired bootstrap intervals, paired t p, TOST
 equivalence), whatever the outcome; and per domain and method the ratio of the ``improved``
-preset's identification CPU seconds (in-sweep) to the ``paper`` preset's.
+preset's identification CPU seconds to the ``paper`` preset's, same runs: the CPU pass's medians
+(``experiments.cpu_pass``) when it is current for the runs, else the in-sweep seconds.
 """
 
 from __future__ import annotations
@@ -52,8 +53,40 @@ def paired_difference_row(
     return out
 
 
-def preset_table(results: Results) -> list[dict[str, Any]]:
-    """One row per (domain, discovery algorithm of any preset) present in the results."""
+def _cpu_ratio(
+    results: Results, domain: str, algorithm: str, base: str, cpu_pass: dict[str, Any] | None
+) -> tuple[dict[str, Any], str]:
+    """The preset entry's identification CPU over the paper preset's, runs paired by index, and
+    where the seconds come from (``"cpu pass"`` when it measured both entries, else
+    ``"in sweep"``)."""
+    measured = {
+        (r["domain"], r["algorithm"], r["run"]): r["median_seconds"]
+        for r in (cpu_pass or {}).get("runs", ())
+        if "median_seconds" in r
+    }
+    common = sorted(
+        run
+        for (d, a, run) in measured
+        if d == domain and a == algorithm and (domain, base, run) in measured
+    )
+    if common:
+        ratio = paired_comparison(
+            [measured[(domain, algorithm, i)] for i in common],
+            [measured[(domain, base, i)] for i in common],
+        ).ratio
+        return ratio.to_dict(), "cpu pass"
+    pairs = results.paired(domain, algorithm, base, "identification_cpu_seconds")
+    return paired_comparison(*pairs).ratio.to_dict(), "in sweep"
+
+
+def preset_table(results: Results, cpu_pass: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """One row per (domain, discovery algorithm of any preset) present in the results.
+
+    Args:
+        results: the sweep's runs.
+        cpu_pass: the CPU pass (``cpu_pass.json``) when it is current for the runs; its median
+            seconds give the CPU ratio to the paper preset, else the in-sweep seconds do.
+    """
     rows: list[dict[str, Any]] = []
     algorithms = [a for a in (*BASES, *PRESET_ALGORITHMS) if a in results.algorithms]
     if not any(a in PRESET_ALGORITHMS for a in algorithms):
@@ -82,10 +115,9 @@ def preset_table(results: Results) -> list[dict[str, Any]]:
                     row[key] = paired_difference_row(results, domain, algorithm, other)
             if preset != "paper" and results.runs(domain, base):
                 # The improved preset's identification against the paper preset's, same runs.
-                ratio = paired_comparison(
-                    *results.paired(domain, algorithm, base, "identification_cpu_seconds")
-                ).ratio
-                row["identification_cpu_ratio_to_paper"] = ratio.to_dict()
+                ratio, source = _cpu_ratio(results, domain, algorithm, base, cpu_pass)
+                row["identification_cpu_ratio_to_paper"] = ratio
+                row["identification_cpu_source"] = source
             rows.append(row)
     return rows
 
@@ -100,6 +132,16 @@ def _diff(d: dict[str, Any] | None) -> str:
     if d.get("ci_low") is None:
         return f"{d['difference']:+.1f}{verdict}"
     return f"{d['difference']:+.1f} [{d['ci_low']:+.1f}, {d['ci_high']:+.1f}]{verdict}"
+
+
+def _cpu_source(rows: list[dict[str, Any]]) -> str:
+    """Where the CPU × paper column's seconds come from, in words."""
+    sources = {r["identification_cpu_source"] for r in rows if r.get("identification_cpu_source")}
+    if sources == {"cpu pass"}:
+        return "the CPU pass: one thread, median of its replays"
+    if sources <= {"in sweep"}:
+        return "in-sweep"
+    return "the CPU pass where it measured both presets, else in-sweep"
 
 
 def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
@@ -117,8 +159,8 @@ def render_markdown(rows: list[dict[str, Any]]) -> list[str]:
         "SarsaLandmark without landmarks and against SarsaLandmark (negative: faster), runs "
         "paired by index, with its 95% paired bootstrap interval, the ratio of means (×) with "
         "its interval and the TOST outcome (±5% of the reference); *CPU × paper*: the improved "
-        "preset's mean identification CPU seconds (in-sweep) over the paper preset's, same "
-        "runs, with its paired bootstrap interval.",
+        f"preset's mean identification CPU seconds ({_cpu_source(rows)}) over the paper "
+        "preset's, same runs, with its paired bootstrap interval.",
         "",
         "| domain | method | preset | mean steps | precision | recall | concepts | searched | "
         "vs no landmarks | vs SarsaLandmark | CPU × paper |",
