@@ -582,12 +582,18 @@ class SpecKeyError(LandmarkRLError):
     its list; :func:`parse_spec` puts the line and column they were written at after the file."""
 
     def __init__(
-        self, source: str, detail: str, path: tuple[str, ...], item: str | None = None
+        self,
+        source: str,
+        detail: str,
+        path: tuple[str, ...],
+        item: str | None = None,
+        occurrence: int = 1,
     ) -> None:
         super().__init__(f"{source}: {detail}")
         self.detail = detail
         self.path = path
         self.item = item
+        self.occurrence = occurrence  # which writing of ``item`` to point at (a duplicate: 2)
 
     def __reduce__(self) -> Any:  # pickled (to another process) as the plain error it reads as
         return LandmarkRLError, (str(self),)
@@ -618,7 +624,7 @@ def parse_spec(text: str, source: str = "<spec>") -> ExperimentSpec:
     try:
         return spec_from_mapping(data, source=source, text=text)
     except SpecKeyError as error:
-        place = spec_text.locate(text, error.path, error.item)
+        place = spec_text.locate(text, error.path, error.item, error.occurrence)
         if place is None:
             raise
         raise LandmarkRLError(f"{source}:{place[0]}:{place[1]}: {error.detail}") from None
@@ -691,6 +697,7 @@ def spec_from_mapping(
     )
     algorithms, plugin_refs = _algorithm_names(data, source)
     if "discovery_presets" in data:
+        _refuse_single_run_presets(data["discovery_presets"], source)
         presets = _get_names(data, "discovery_presets", DISCOVERY_PRESETS, source)
         # Every discovery algorithm listed also runs with each other preset, as its own entry.
         extra = tuple(
@@ -1169,6 +1176,22 @@ def _shown(value: Any, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
+def _refuse_single_run_presets(value: Any, source: str) -> None:
+    """A preset of ``DiscoveryParams`` that has no sweep entries (``history``) is named as such:
+    it runs with ``landmark-rl run --discovery-preset`` and the benchmarks, not in a sweep."""
+    for name in value if isinstance(value, list) else ():
+        if isinstance(name, str) and name in PRESETS and name not in DISCOVERY_PRESETS:
+            raise SpecKeyError(
+                source,
+                f"'discovery_presets' has {name!r}, a preset without sweep entries (no "
+                f"<algorithm>_{name} in the algorithm table); sweeps run: "
+                f"{', '.join(DISCOVERY_PRESETS)}; run it with 'landmark-rl run "
+                f"--discovery-preset {name}' or benchmarks/discovery_presets.py",
+                ("discovery_presets",),
+                name,
+            )
+
+
 def _get_names(
     data: Mapping[str, Any], key: str, allowed: tuple[str, ...], source: str
 ) -> tuple[str, ...]:
@@ -1187,7 +1210,7 @@ def _get_names(
             )
     if len(set(value)) != len(value):
         dup = next(v for i, v in enumerate(value) if v in value[:i])
-        raise SpecKeyError(source, f"{key!r} lists {dup!r} twice", (key,))
+        raise SpecKeyError(source, f"{key!r} lists {dup!r} twice", (key,), dup, occurrence=2)
     return tuple(value)
 
 

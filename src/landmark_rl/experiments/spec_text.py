@@ -88,14 +88,17 @@ def _statements(text: str) -> list[tuple[int, int, tuple[str, ...], bool]]:
     return found
 
 
-def locate(text: str, path: tuple[str, ...], item: str | None = None) -> tuple[int, int] | None:
+def locate(
+    text: str, path: tuple[str, ...], item: str | None = None, occurrence: int = 1
+) -> tuple[int, int] | None:
     """``(line, column)``, 1-based, where ``path`` was written in ``text``; None if nowhere.
 
     The line of the longest written prefix of ``path`` is taken when the whole path is not on a
     line of its own (a key inside an inline table, ``entry_runs = { qmdp = 20 }``: the line of
     ``entry_runs``); the column is then that of the next key name on the line where it appears.
     ``item`` is a string value of a list (a domain name): its quoted spelling is looked for from
-    the key's line to the next statement, so an item of a multi-line list gets its own line.
+    the key's line to the next statement, so an item of a multi-line list gets its own line;
+    ``occurrence`` = 2 points at its second writing (an item listed twice), the first if none.
     """
     if not path or not text:
         return None
@@ -118,13 +121,16 @@ def locate(text: str, path: tuple[str, ...], item: str | None = None) -> tuple[i
         if item is not None:
             following = [s[0] for s in statements if s[0] > number]
             end = following[0] if following else len(lines) + 1
-            for row in range(number, end):
-                for quote in ('"', "'"):
-                    at = lines[row - 1].find(
-                        f"{quote}{item}{quote}", column if row == number else 0
-                    )
-                    if at >= 0:
-                        return row, at + 1
+            found_at = [
+                (row, hit.start() + 1)
+                for row in range(number, end)
+                for hit in re.finditer(
+                    rf"([\"']){re.escape(item)}\1", lines[row - 1][column - 1 if row == number else 0 :]
+                )
+            ]
+            if found_at:
+                row, at = found_at[min(occurrence, len(found_at)) - 1]
+                return row, at + (column - 1 if row == number else 0)
         return number, column
     return None
 
