@@ -121,16 +121,17 @@ def locate(
         if item is not None:
             following = [s[0] for s in statements if s[0] > number]
             end = following[0] if following else len(lines) + 1
+            quoted = re.compile(rf"([\"']){re.escape(item)}\1")
+            # On the key's own line the search starts past the key's first character (a quoted
+            # key is not its own item).
             found_at = [
                 (row, hit.start() + 1)
                 for row in range(number, end)
-                for hit in re.finditer(
-                    rf"([\"']){re.escape(item)}\1", lines[row - 1][column - 1 if row == number else 0 :]
-                )
+                for start in (column if row == number else 0,)
+                for hit in quoted.finditer(lines[row - 1], start)
             ]
             if found_at:
-                row, at = found_at[min(occurrence, len(found_at)) - 1]
-                return row, at + (column - 1 if row == number else 0)
+                return found_at[min(occurrence, len(found_at)) - 1]
         return number, column
     return None
 
