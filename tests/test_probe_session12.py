@@ -4,6 +4,8 @@ saying why and where it does run."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from landmark_rl.errors import LandmarkRLError
@@ -62,3 +64,29 @@ def test_a_preset_without_sweep_entries_is_refused_saying_where_it_runs():
     # A name that is no preset at all keeps the plain refusal.
     text = SPEC.replace("runs = 1", 'runs = 1\ndiscovery_presets = ["paper", "histroy"]')
     assert "unknown name 'histroy'; allowed: paper, improved" in _error(text)
+
+
+@pytest.mark.parametrize("check", ["check_output_writable", "check_output_directory"])
+def test_an_output_folder_that_cannot_be_looked_at_is_named_by_both_checks(
+    tmp_path, monkeypatch, check
+):
+    """Both output checks walk the parents alike: a folder the system will not stat is one line
+    with its reason (the file check used to skip it and fail later on the probe file)."""
+    from landmark_rl import files
+
+    hidden = tmp_path / "hidden"
+    real_stat = files.os.stat
+
+    def stat(path, *args, **kwargs):
+        if Path(path) == hidden:
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_stat(path, *args, **kwargs)
+
+    monkeypatch.setattr(files.os, "stat", stat)
+    target = hidden / "out" / "x.json"
+    with pytest.raises(LandmarkRLError) as info:
+        getattr(files, check)(target, "--out")
+    assert str(info.value) == f"--out {target}: Permission denied"
+    (tmp_path / "plain").write_text("")
+    with pytest.raises(LandmarkRLError, match="is a regular file; expected a directory"):
+        getattr(files, check)(tmp_path / "plain" / "x.json", "--out")

@@ -28,7 +28,7 @@ import secrets
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
@@ -280,16 +280,7 @@ def check_output_writable(path: str | Path, what: str = "output") -> Path:
     Missing folders are fine: the write creates them. One LandmarkRLError line; nothing is left
     behind."""
     path = check_output_file(path, what)
-    for ancestor in path.parents:  # a file where a folder is needed: said now, not on the write
-        try:
-            mode = os.stat(ancestor).st_mode
-        except OSError:
-            continue
-        if not stat.S_ISDIR(mode):
-            raise LandmarkRLError(
-                f"{what} {path}: {ancestor} is {file_kind(mode)}; expected a directory"
-            )
-        break
+    _check_folders_on_the_way(path, path.parents, what)
     _check_creatable(path.parent, path, what)
     return path
 
@@ -300,7 +291,16 @@ def check_output_directory(path: str | Path, what: str = "--out") -> Path:
     (an empty probe file, removed at once); else one LandmarkRLError line. For checking
     options before any work."""
     path = Path(path)
-    for ancestor in (path, *path.parents):
+    _check_folders_on_the_way(path, (path, *path.parents), what)
+    _check_creatable(path, path, what)
+    return path
+
+
+def _check_folders_on_the_way(path: Path, ancestors: Iterable[Path], what: str) -> None:
+    """The nearest existing one of ``ancestors`` (nearest first) is a directory: a file where a
+    folder is needed is said now, not on the write. Missing ones are skipped (the write creates
+    them); one that cannot be looked at is named with the system's reason."""
+    for ancestor in ancestors:
         try:
             mode = os.stat(ancestor).st_mode
         except (FileNotFoundError, NotADirectoryError):  # the ancestor that is not is named
@@ -311,9 +311,7 @@ def check_output_directory(path: str | Path, what: str = "--out") -> Path:
             raise LandmarkRLError(
                 f"{what} {path}: {ancestor} is {file_kind(mode)}; expected a directory"
             )
-        break
-    _check_creatable(path, path, what)
-    return path
+        return
 
 
 @contextmanager
