@@ -503,7 +503,7 @@ DESIGN_SET_5 = (
     + tuple(("hidden_exit_rooms", seed) for seed in range(12))
 )
 
-#: The fifth evaluation set, fixed before the fifth design began, to be run once at its end: 10
+#: The fifth evaluation set, fixed before the fifth design began, run once (spent at 8b51ad7): 10
 #: maps each of ``noisy_rooms_grid`` (stochastic readings), ``spread_rooms_grid`` (starts spread
 #: over the map), ``equal_rooms_row`` (where the true landmarks pay off) and
 #: ``hidden_exit_rooms`` (elevator-like: a hidden exit heard through noise), map seeds 5000
