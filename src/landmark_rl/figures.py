@@ -92,7 +92,8 @@ def landmark_count_note(model: FinitePOMDP) -> str:
     """
     counts = landmark_counts(model)
     parts = [f"{counts[m]} {m}" for m in ("L", "L*", "G") if counts[m]]
-    return f"{counts['total']} landmark states (Table 1, goals included)" + (
+    states = "state" if counts["total"] == 1 else "states"
+    return f"{counts['total']} landmark {states} (Table 1, goals included)" + (
         " = " + " + ".join(parts) if parts else ""
     )
 

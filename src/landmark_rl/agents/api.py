@@ -478,6 +478,14 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
             f"{path}: damaged result file ({result.episodes} episodes but "
             f"{len(result.steps)} steps and {len(result.returns)} returns)"
         )
+    if result.q.dtype.kind == "f" and np.isnan(result.q).any():
+        # Learning never writes NaN (rewards are capped at MAX_ABS_REWARD); a greedy policy
+        # read from such a table would be argmax over NaN, a silent nonsense evaluation.
+        where = tuple(int(i) for i in np.argwhere(np.isnan(result.q))[0])
+        raise LandmarkRLError(
+            f"{path}: damaged result file (the Q table holds NaN, first at {where}); expected "
+            "finite values as run --save writes them"
+        )
     if target is None and result.target is not None:
         try:
             model = _evaluation_model(result.target, meta.get("target_options"))
@@ -794,7 +802,8 @@ def _progress(
     )
 
     columns = (
-        TextColumn("{task.description}"),
+        # The description names the user's domain (a map's name: may hold '['): plain text.
+        TextColumn("{task.description}", markup=False),
         BarColumn(),
         MofNCompleteColumn(),
         TimeElapsedColumn(),

@@ -17,6 +17,7 @@ import re
 import signal
 import sys
 import threading
+import unicodedata
 import warnings
 from pathlib import Path
 from typing import NoReturn, TextIO
@@ -49,7 +50,22 @@ class OneLineErrorParser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one ``error:`` line pointing at ``--help``."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(EXIT_BAD_INPUT, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+        message = one_line(f"{self.prog}: {message} (see {self.prog} --help)")
+        self.exit(EXIT_BAD_INPUT, f"error: {message}\n")
+
+
+def one_line(text: str) -> str:
+    """``text`` with every control character and line separator written as its escape (``\\n``,
+    ``\\x1b``, ``\\u2028``), so a message naming a file whose name holds a line feed, or quoting
+    a value with a terminal escape, is still one line and cannot move the terminal's cursor."""
+    return "".join(
+        repr(ch)[1:-1] if ch != "\t" and unicodedata.category(ch) in _BREAKING else ch
+        for ch in text
+    )
+
+
+#: Unicode categories that end a line or drive the terminal: controls and line/paragraph separators.
+_BREAKING = frozenset({"Cc", "Zl", "Zp"})
 
 
 def _version() -> str:
@@ -240,7 +256,7 @@ def _run_handler(args: argparse.Namespace) -> int:
         sys.stdout.flush()
         return status
     except LandmarkRLError as error:
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {one_line(str(error))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         _silence_stdout()
@@ -252,7 +268,7 @@ def _run_handler(args: argparse.Namespace) -> int:
         return _report_stdout_failure(error)
     except OSError as error:
         where = f"{error.filename}: " if error.filename else ""
-        print(f"error: {where}{error.strerror or error}", file=sys.stderr)
+        print(f"error: {one_line(f'{where}{error.strerror or error}')}", file=sys.stderr)
         return EXIT_OS_ERROR
 
 

@@ -63,14 +63,23 @@ def _landmarks(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Suffixes that name another kind of file the CLI reads, with what it reads it as (a result
+#: saved by ``run --save`` must not be overwritten by a model by a slip of the suffix).
+_NOT_POMDP_SUFFIXES = {
+    MAP_SUFFIX: "read as a map file",
+    ".npz": "a result file (run --save, evaluate)",
+}
+
+
 def _export(args: argparse.Namespace) -> int:
     from landmark_rl.files import check_output_writable
 
     check_output_writable(args.path, "PATH")
-    if Path(args.path).suffix.lower() == MAP_SUFFIX:
+    suffix = Path(args.path).suffix.lower()
+    if suffix in _NOT_POMDP_SUFFIXES:
         raise LandmarkRLError(
-            f"PATH {args.path}: export writes a .POMDP file, and a path ending in {MAP_SUFFIX} is "
-            "read as a map file; expected a path ending in .POMDP; not written"
+            f"PATH {args.path}: export writes a .POMDP file, and a path ending in {suffix} is "
+            f"{_NOT_POMDP_SUFFIXES[suffix]}; expected a path ending in .POMDP; not written"
         )
     model = load_target(args.target, args)
     path = write_pomdp(model, args.path)

@@ -240,6 +240,12 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
             f"--landmarks {text!r}: expected comma-separated observation names or indices, "
             "none of them empty"
         )
+    twice = next((item for i, item in enumerate(items) if item in items[:i]), None)
+    if twice is not None:
+        # As --seeds and --algorithm refuse a repeat: a slip in the list, not a wish.
+        raise LandmarkRLError(
+            f"--landmarks {text!r}: {twice!r} is named twice; expected each observation once"
+        )
     return [int(item) if re.fullmatch(r"[0-9]+", item) else item for item in items]
 
 
@@ -598,6 +604,7 @@ def print_seed_summary(
     """The mean over seeds of each algorithm, then the paired comparisons, as rich tables
     (``preset``: the --discovery-preset the discovery algorithms ran with, named in the title)."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     console = Console()
@@ -614,7 +621,10 @@ def print_seed_summary(
     shown = [m for m in SEED_METRICS if any(m in a for a in aggregate.values())]
     with_preset = f", discovery preset {preset}" if preset is not None else ""
     table = Table(
-        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}",
+        # A target is the user's text (a path may hold '[', read as rich markup otherwise).
+        title=escape(
+            f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}"
+        ),
         # "0..5" of --seeds 0,3,5 would read as six seeds.
         caption=f"seeds {seeds_text(seeds)}" if len(seeds) > 1 else f"seed {seeds[0]}",
     )
@@ -726,9 +736,12 @@ def print_summary(summary: dict[str, Any]) -> None:
     """A small rich table of the headline numbers."""
     # rich loads only when a summary is printed, not when the CLI starts.
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"{summary['algorithm']} on {summary['domain']}", show_header=False)
+    # Names come from the user's files (a map's name:, a .POMDP file's observation names): a '['
+    # in them must print as itself, not be read as rich markup (or fail as a closing tag).
+    table = Table(title=escape(f"{summary['algorithm']} on {summary['domain']}"), show_header=False)
     table.add_column("what")
     table.add_column("value", justify="right")
     rows = [
@@ -752,7 +765,7 @@ def print_summary(summary: dict[str, Any]) -> None:
             ("recall", f"{summary['recall']:.3f}"),
         ]
     for row in rows:
-        table.add_row(*row)
+        table.add_row(*(escape(cell) for cell in row))
     Console().print(table)
     for path in summary.get("curve_files", []):
         print(f"wrote {path}")

@@ -317,8 +317,15 @@ def _parse_rewards(entry: tuple[str, int, int] | None, source: str) -> tuple[flo
     if entry is None:
         return values["goal"], values["step"]
     text, ln, col = entry
+    tokens = text.replace(",", " ").split()
+    if not tokens:
+        # Like 'name:', an empty value is a slip, not a request for the defaults.
+        raise MapError(
+            f"{source}:{ln}:{col}: 'rewards:' needs a value; expected 'goal=<number> "
+            "step=<number>' (or leave the line out for goal=1.0 step=-0.01)"
+        )
     given: set[str] = set()
-    for token in text.replace(",", " ").split():
+    for token in tokens:
         key, sep, number = token.partition("=")
         if key in given:
             raise MapError(

@@ -214,6 +214,7 @@ class _Monitor:
         if self.show:
             # Only the driver's display needs rich; every worker process imports this package.
             from rich.console import Console
+            from rich.markup import escape
             from rich.progress import (
                 BarColumn,
                 Progress,
@@ -238,7 +239,8 @@ class _Monitor:
             )
             self.progress.start()
             self.bar = self.progress.add_task(
-                f"{self.store.spec.name} [{self.store.spec_hash}]",
+                # Escaped: a hash beginning with a letter ("[a1b2…]") would read as a rich style.
+                escape(f"{self.store.spec.name} [{self.store.spec_hash}]"),
                 total=self.work_total,
                 completed=self.work_done,
                 runs=f"{self.outcome.already_done}/{self.outcome.total}",

@@ -87,6 +87,11 @@ _STATEMENTS = frozenset(
 _RESERVED = _STATEMENTS | {"uniform", "identity", "reward", "cost", "include", "exclude", "reset"}
 
 
+def _article(word: str) -> str:
+    """``an`` before a word beginning with a vowel (action, observation), else ``a`` (state)."""
+    return "an" if word[:1] in "aeiou" else "a"
+
+
 def _describe(token: str | None) -> str:
     if token is None:
         return "end of file"
@@ -204,7 +209,7 @@ class _Parser:
         """A state, action or observation: a name, an index or ``*`` (all)."""
         tok = self.peek()
         if tok is None or tok == ":":
-            raise self.fail(self.pos, f"{kind} name, index or '*'")
+            raise self.fail(self.pos, f"{_article(kind)} {kind} name, index or '*'")
         if tok == "*":
             self.pos += 1
             return slice(None)
@@ -219,7 +224,7 @@ class _Parser:
                         f"0..{self.counts[kind] - 1}",
                     )
             else:
-                raise self.fail(self.pos, f"a {kind} name, index or '*'")
+                raise self.fail(self.pos, f"{_article(kind)} {kind} name, index or '*'")
         self.pos += 1
         return found
 

@@ -109,6 +109,11 @@ def read_csv_run(path: Path) -> float:
             f"{path}:1: expected a header with a 'steps' column (run --curve-out), got "
             + ("an empty file" if header is None else repr(header))
         )
+    if header.count("steps") > 1:
+        raise LandmarkRLError(
+            f"{path}:1: the header names 'steps' {header.count('steps')} times; expected one "
+            "'steps' column (run --curve-out)"
+        )
     column = header.index("steps")
     steps = []
     for number, row in enumerate(reader, start=2):

@@ -1,0 +1,181 @@
+"""Regressions for probe 12 (a new user walking the README, then a hostile one): names the user
+writes (a map's ``name:``, a path) print as written and never as rich markup, an error naming a
+path with a line feed is still one line, and a few inputs that were taken silently (an export
+onto a result file, a curve CSV naming ``steps`` twice, a result whose Q table holds NaN, an
+empty ``rewards:``, a landmark named twice) get one ``error:`` line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import landmark_rl as lrl
+from landmark_rl import cli
+from landmark_rl.cli import main
+from landmark_rl.errors import LandmarkRLError
+from landmark_rl.experiments.spec import parse_spec
+from landmark_rl.figures import landmark_count_note
+from landmark_rl.io import parse_pomdp
+
+ROOT = Path(__file__).resolve().parents[1]
+TWO_ROOMS = (ROOT / "examples" / "two_rooms.map").read_text(encoding="utf-8")
+
+POMDP = """\
+discount: 0.9
+values: reward
+states: a b c
+actions: left right
+observations: o1 o2
+start: uniform
+T: left
+1 0 0
+1 0 0
+0 1 0
+T: right
+0 1 0
+0 0 1
+0 0 1
+O: *
+1 0
+1 0
+0 1
+R: * : * : c : * 1.0
+"""
+
+
+def _map(tmp_path: Path, name: str, file: str = "m.map", text: str = TWO_ROOMS) -> Path:
+    path = tmp_path / file
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text.replace("name: two_rooms", f"name: {name}"), encoding="utf-8")
+    return path
+
+
+def _error_line(capsys, argv: list[str]) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    return lines[0]
+
+
+@pytest.mark.parametrize("name", ["[/red]", "[bold]x", "a [b] c"])
+def test_a_map_name_with_brackets_prints_as_written_in_the_run_summary(tmp_path, capsys, name):
+    path = _map(tmp_path, name)
+    argv = ["run", str(path), "--episodes", "2", "--algorithm", "sarsa_landmark_ddcf"]
+    assert main([*argv, "--show-landmarks"]) == 0
+    out = capsys.readouterr().out
+    assert f"sarsa_landmark_ddcf on {name}" in out
+
+
+def test_a_target_path_with_brackets_prints_as_written_in_the_seeds_table(
+    tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)  # a short path: the title fits on one line
+    _map(tmp_path, "two_rooms", file="[/red]x.map")  # a folder named "["
+    argv = ["run", "[/red]x.map", "--episodes", "2", "--seeds", "0-1"]
+    assert main([*argv, "--algorithm", "sarsa_lambda,sarsa_landmark"]) == 0
+    assert "[/red]x.map: mean over 2 seeds [95% BCa bootstrap interval]" in capsys.readouterr().out
+
+
+def test_the_learning_progress_bar_shows_a_bracketed_name(tmp_path, capsys):
+    result = lrl.learn(_map(tmp_path, "[/red]"), episodes=3, progress=True)
+    assert result.domain == "[/red]" and len(result.steps) == 3
+
+
+def test_the_sweep_progress_bar_names_a_hash_that_begins_with_a_letter(tmp_path, capsys):
+    text = (
+        'name = "t"\nroot_seed = {}\nruns = 1\noracles = 0\ndomains = ["four_rooms"]\n'
+        'algorithms = ["sarsa_lambda"]\n[episodes]\nfour_rooms = 2\n'
+    )
+    # A hash such as "[a1b2c3…]" reads as a rich style tag; find a root seed that gives one.
+    spec = next(
+        s
+        for s in (parse_spec(text.format(i), "t.toml") for i in range(200))
+        if s.spec_hash[0] in "abcdef"
+    )
+    path = tmp_path / "t.toml"
+    path.write_text(text.format(spec.root_seed), encoding="utf-8")
+    argv = ["reproduce", "--spec", str(path), "--out", str(tmp_path / "out")]
+    assert main([*argv, "--no-report"]) == 0
+    err = capsys.readouterr().err
+    # The announcement line says "t [hash]: 1 run"; the bar's line has the name, then the bar.
+    assert f"t [{spec.spec_hash}]: 1 run" in err and f"t [{spec.spec_hash}] ━" in err, err
+
+
+def test_an_error_naming_a_path_with_a_line_feed_is_one_line(tmp_path, capsys):
+    path = _map(tmp_path, "two_rooms", file="new\nline.map", text=TWO_ROOMS.replace("G", "x"))
+    line = _error_line(capsys, ["run", str(path)])
+    assert "new\\nline.map:" in line and "unknown character 'x'" in line
+
+
+def test_one_line_escapes_controls_and_separators_but_keeps_tabs_and_unicode():
+    assert cli.one_line("a\nb\rc\x1b[31md\u2028e\tf é") == "a\\nb\\rc\\x1b[31md\\u2028e\tf é"
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        ("T: left", "T: up", "expected an action name, index or '*', found 'up'"),
+        (": c : * 1.0", ": c : o3 1.0", "expected an observation name, index or '*'"),
+        (": c : * 1.0", ": d : * 1.0", "expected a state name, index or '*', found 'd'"),
+        ("R: * :", "R: :", "expected an action name, index or '*'"),
+    ],
+)
+def test_a_bad_reference_in_a_pomdp_file_reads_as_english(old, new, expected):
+    with pytest.raises(LandmarkRLError) as info:
+        parse_pomdp(POMDP.replace(old, new), source="p.POMDP")
+    assert expected in str(info.value)
+
+
+@pytest.mark.parametrize("file", ["saved.npz", "SAVED.NPZ"])
+def test_export_refuses_a_path_ending_in_npz_and_keeps_the_result(tmp_path, capsys, file):
+    result = tmp_path / file
+    assert main(["run", "four_rooms", "--episodes", "2", "--save", str(result)]) == 0
+    before = result.read_bytes()
+    capsys.readouterr()
+    line = _error_line(capsys, ["export", "four_rooms", str(result)])
+    assert "a result file (run --save, evaluate)" in line
+    assert "expected a path ending in .POMDP; not written" in line
+    assert result.read_bytes() == before
+
+
+def test_compare_refuses_a_curve_csv_naming_steps_twice(tmp_path, capsys):
+    (tmp_path / "a_0.csv").write_text("episode,steps,steps\n0,1,2\n", encoding="utf-8")
+    line = _error_line(capsys, ["compare", str(tmp_path)])
+    assert "a_0.csv:1: the header names 'steps' 2 times; expected one 'steps' column" in line
+
+
+def test_a_result_whose_q_table_holds_nan_is_called_damaged(tmp_path, capsys):
+    good = tmp_path / "good.npz"
+    assert main(["run", "four_rooms", "--episodes", "2", "--save", str(good)]) == 0
+    contents = dict(np.load(good, allow_pickle=False))
+    contents["q"] = contents["q"].copy()
+    contents["q"][3, 1] = np.nan
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, **contents)
+    capsys.readouterr()
+    line = _error_line(capsys, ["evaluate", str(bad), "--episodes", "2"])
+    assert "bad.npz: damaged result file (the Q table holds NaN, first at (3, 1))" in line
+    assert lrl.load_result(good).evaluate(episodes=1).episodes == 1
+
+
+@pytest.mark.parametrize("value", ["", " ", " , "])
+def test_an_empty_rewards_value_in_a_map_is_named(tmp_path, capsys, value):
+    path = tmp_path / "m.map"
+    path.write_text(TWO_ROOMS.replace("goal=1.0 step=-0.01", value), encoding="utf-8")
+    line = _error_line(capsys, ["run", str(path), "--episodes", "1"])
+    assert f"{path}:8:" in line and "'rewards:' needs a value" in line
+
+
+def test_one_landmark_state_is_counted_in_the_singular():
+    model = parse_pomdp(POMDP, source="p.POMDP")
+    assert landmark_count_note(model) == "1 landmark state (Table 1, goals included) = 1 L"
+    four = lrl.domains.load_domain("four_rooms")
+    assert landmark_count_note(four).startswith("4 landmark states ")
+
+
+def test_a_landmark_named_twice_is_refused_before_learning(capsys):
+    line = _error_line(capsys, ["run", "four_rooms", "--landmarks", "3,5,3", "--episodes", "1"])
+    assert "--landmarks '3,5,3': '3' is named twice; expected each observation once" in line
