@@ -179,3 +179,21 @@ def test_one_landmark_state_is_counted_in_the_singular():
 def test_a_landmark_named_twice_is_refused_before_learning(capsys):
     line = _error_line(capsys, ["run", "four_rooms", "--landmarks", "3,5,3", "--episodes", "1"])
     assert "--landmarks '3,5,3': '3' is named twice; expected each observation once" in line
+
+
+def test_a_result_file_as_target_says_what_it_is(tmp_path, capsys):
+    result = tmp_path / "saved.npz"
+    assert main(["run", "four_rooms", "--episodes", "2", "--save", str(result)]) == 0
+    capsys.readouterr()
+    for command in ("run", "show", "landmarks"):
+        line = _error_line(capsys, [command, str(result)])
+        assert f"TARGET {result}: a result file (run --save), not a model" in line, line
+        assert f"landmark-rl evaluate {result}" in line and "PK" not in line
+    with pytest.raises(LandmarkRLError, match="a result file"):
+        lrl.learn(result, episodes=1)
+
+
+@pytest.mark.parametrize("device", ["/dev/null", "/dev/zero"])
+def test_a_device_as_target_is_named_not_called_an_unknown_domain(capsys, device):
+    line = _error_line(capsys, ["run", device])
+    assert f"TARGET {device}: is not a regular file (a FIFO, socket or device)" in line, line

@@ -192,6 +192,13 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
         return domains.load_map(target)
+    if Path(target).suffix.lower() == ".npz" and Path(target).is_file():
+        # Read as a .POMDP file, a saved result would fail on its zip bytes, quoted as garbage.
+        raise LandmarkRLError(
+            f"TARGET {target}: a result file (run --save), not a model; expected the TARGET it "
+            f"was learned on (to evaluate the result: landmark-rl evaluate {target}, or "
+            "load_result)"
+        )
     if is_pomdp_path(target):
         try:
             return read_pomdp(target, **dict(pomdp_options or {}))
@@ -208,9 +215,14 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
             f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
             "gym:<id> or minigrid:<env-id>"
         )
-    if Path(target).is_dir():
+    if Path(target).is_dir() or Path(target).exists():
+        what = (
+            "a directory"
+            if Path(target).is_dir()
+            else "not a regular file (a FIFO, socket or device)"
+        )
         raise LandmarkRLError(
-            f"TARGET {target}: is a directory; expected a domain name "
+            f"TARGET {target}: is {what}; expected a domain name "
             f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
             "gym:<id> or minigrid:<env-id>"
         )
