@@ -197,3 +197,31 @@ def test_a_result_file_as_target_says_what_it_is(tmp_path, capsys):
 def test_a_device_as_target_is_named_not_called_an_unknown_domain(capsys, device):
     line = _error_line(capsys, ["run", device])
     assert f"TARGET {device}: is not a regular file (a FIFO, socket or device)" in line, line
+
+
+@pytest.mark.parametrize(
+    ("extra", "blocked"),
+    [
+        ([], "domain_four_rooms_observation_graph.png"),
+        (["--svg"], "domain_four_rooms_observation_graph.svg"),
+        (["--identify", "ddcf", "--episodes", "3"], "domain_four_rooms_map_identified_ddcf.png"),
+    ],
+)
+def test_show_checks_every_figure_path_before_it_writes_one(tmp_path, capsys, extra, blocked):
+    (tmp_path / blocked).mkdir()
+    line = _error_line(capsys, ["show", "four_rooms", "--out", str(tmp_path), *extra])
+    assert f"--out {tmp_path / blocked}: is a directory" in line and "not written" in line
+    assert [p.name for p in tmp_path.iterdir()] == [blocked]
+
+
+def test_compare_checks_every_output_file_before_it_writes_one(tmp_path, capsys):
+    curves = tmp_path / "curves"
+    curves.mkdir()
+    (curves / "a_0.csv").write_text("episode,steps\n0,5\n1,4\n", encoding="utf-8")
+    out = tmp_path / "out"
+    (out / "compare.svg").mkdir(parents=True)
+    line = _error_line(capsys, ["compare", str(curves), "--out", str(out)])
+    assert f"--out {out / 'compare.svg'}: is a directory" in line
+    assert [p.name for p in out.iterdir()] == ["compare.svg"]
+    assert main(["compare", str(curves), "--out", str(out), "--no-figures"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["compare.json", "compare.md", "compare.svg"]

@@ -61,9 +61,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     # scipy.stats and the store load here, not when the CLI starts.
-    from landmark_rl.files import check_output_directory
+    from landmark_rl.files import check_output_directory, check_output_file
     from landmark_rl.report.compare import (
         compare_scores,
+        comparison_paths,
         json_text,
         load_scores,
         markdown,
@@ -74,6 +75,9 @@ def run(args: argparse.Namespace) -> int:
         raise LandmarkRLError("--no-figures has no effect without --out DIR (no figure is written)")
     if args.out:
         check_output_directory(args.out)
+        # Each file too: a folder in the way of the last one would leave the others written.
+        for planned in comparison_paths(Path(args.out), figures=not args.no_figures):
+            check_output_file(planned, "--out")
     scores = load_scores(args.paths)
     comparison = compare_scores(scores, normalise=args.normalise, reference=args.reference)
     if args.json:

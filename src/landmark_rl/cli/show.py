@@ -216,6 +216,13 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:  # refuse before printing the map and before --identify's run
         figures.check_figure_size(model)
         check_graph_cost(model)
+        from landmark_rl.files import check_output_file
+
+        # Every figure's path, not only the folder: a folder in the way of the second figure
+        # would otherwise be found after the first was written.
+        for paths in _figure_paths(stem, args).values():
+            for path in paths:
+                check_output_file(path, "--out")
     print(
         f"{model.name}: {plural(model.n_states, 'state')}, {plural(model.n_actions, 'action')}, "
         f"{plural(model.n_observations, 'observation')}, "
@@ -238,26 +245,36 @@ def run(args: argparse.Namespace) -> int:
         print(card_text(model.card).rstrip() if model.card else "(no model card for this target)")
     identified = _identify(model, args) if args.identify else None
     if args.out is not None:
-        suffixes = [".png", ".svg"] if args.svg else [".png"]
         written = []
-        for suffix in suffixes:
-            map_stem = figures.figure_stem(stem, "map")
-            graph_stem = figures.figure_stem(stem, "observation graph")
-            written.append(figures.plot_domain(model, args.out / f"{map_stem}{suffix}"))
-            written.append(
-                figures.plot_observation_graph(model, args.out / f"{graph_stem}{suffix}")
-            )
+        for paths in _figure_paths(stem, args).values():
+            written.append(figures.plot_domain(model, paths[0]))
+            written.append(figures.plot_observation_graph(model, paths[1]))
             if identified is not None:
                 title = (
                     f"{model.name}: landmarks identified by {args.identify.upper()} "
                     f"(seed {args.seed}): L identified, L* ground truth missed"
                 )
-                path = args.out / f"{map_stem}_identified_{args.identify}{suffix}"
-                written.append(figures.plot_domain(identified, path, title=title))
+                written.append(figures.plot_domain(identified, paths[2], title=title))
         print()
         for path in written:
             print(f"wrote {path}")
     return 0
+
+
+def _figure_paths(stem: str, args: argparse.Namespace) -> dict[str, list[Path]]:
+    """The figures ``show --out`` writes, per suffix: the map, the observation graph and, with
+    ``--identify``, the map of what was identified."""
+    from landmark_rl import figures
+
+    map_stem = figures.figure_stem(stem, "map")
+    graph_stem = figures.figure_stem(stem, "observation graph")
+    out = Path(args.out)
+    paths = {}
+    for suffix in [".png", ".svg"] if args.svg else [".png"]:
+        paths[suffix] = [out / f"{map_stem}{suffix}", out / f"{graph_stem}{suffix}"]
+        if args.identify:
+            paths[suffix].append(out / f"{map_stem}_identified_{args.identify}{suffix}")
+    return paths
 
 
 def _identify(model: FinitePOMDP, args: argparse.Namespace) -> FinitePOMDP:

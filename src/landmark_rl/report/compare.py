@@ -563,6 +563,12 @@ def json_text(comparison: dict[str, Any], indent: int | None = None) -> str:
     return json.dumps(finite(comparison), indent=indent, allow_nan=False)
 
 
+def comparison_paths(out: Path, figures: bool = True) -> list[Path]:
+    """The files :func:`write_comparison` writes in ``out`` (to check them all before any)."""
+    names = ["compare.md", "compare.json"] + (["compare.png", "compare.svg"] if figures else [])
+    return [out / name for name in names]
+
+
 def write_comparison(comparison: dict[str, Any], out: Path, figures: bool = True) -> list[str]:
     """compare.md, compare.json and (``figures``) compare.png / compare.svg in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
