@@ -2,10 +2,12 @@
 writes (a map's ``name:``, a path) print as written and never as rich markup, an error naming a
 path with a line feed is still one line, and a few inputs that were taken silently (an export
 onto a result file, a curve CSV naming ``steps`` twice, a result whose Q table holds NaN, an
-empty ``rewards:``, a landmark named twice) get one ``error:`` line."""
+empty ``rewards:``, a landmark named twice, ``--lam`` for the landmark rule, which never reads
+it) get one ``error:`` line; ``show --out`` and ``compare --out`` check every file before any."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -225,3 +227,30 @@ def test_compare_checks_every_output_file_before_it_writes_one(tmp_path, capsys)
     assert [p.name for p in out.iterdir()] == ["compare.svg"]
     assert main(["compare", str(curves), "--out", str(out), "--no-figures"]) == 0
     assert sorted(p.name for p in out.iterdir()) == ["compare.json", "compare.md", "compare.svg"]
+
+
+def test_a_gym_target_without_discrete_spaces_is_named_by_its_id(capsys):
+    line = _error_line(capsys, ["run", "gym:Blackjack-v1", "--episodes", "1"])
+    assert line.startswith("error: TARGET gym:Blackjack-v1: the observation space must be Discrete")
+
+
+@pytest.mark.parametrize(
+    "algorithm", ["sarsa_landmark", "sarsa_landmark_none", "sarsa_landmark_ddcf", "q_landmark"]
+)
+def test_lam_with_the_landmark_rule_is_refused_as_ignored(capsys, algorithm):
+    argv = ["run", "four_rooms", "--algorithm", algorithm, "--lam", "0.5", "--episodes", "1"]
+    line = _error_line(capsys, argv)
+    assert "--lam applies to sarsa_lambda, sarsa_state, sarsa_window, q_lambda only, not " in line
+    assert "the landmark rule keeps λ = 1 between landmarks" in line
+
+
+def test_lam_still_reaches_the_learners_that_read_it(capsys):
+    steps = {}
+    for algorithm in ("sarsa_lambda", "sarsa_window", "q_lambda"):
+        for lam in ("0.0", "0.9"):
+            result = ["run", "four_rooms", "--algorithm", algorithm, "--lam", lam]
+            assert main([*result, "--episodes", "30", "--json"]) == 0
+            steps[algorithm, lam] = json.loads(capsys.readouterr().out)["mean_steps"]
+        assert steps[algorithm, "0.0"] != steps[algorithm, "0.9"], algorithm
+    line = _error_line(capsys, ["run", "four_rooms", "--algorithm", "qmdp", "--lam", "0.5"])
+    assert "--lam does not apply to qmdp" in line

@@ -644,13 +644,15 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         spec = getattr(target, "spec", None)
         if spec is not None and is_continuous(spec.id, target):
             return None, continuous_target(GYM_PREFIX + spec.id, target), GYM_PREFIX + spec.id
+        # Named by its id, as the other refusals of a gym:<id> TARGET are.
+        who = f"TARGET {GYM_PREFIX}{spec.id}" if spec is not None else "gym environment"
         for label, space in (
             ("observation", target.observation_space),
             ("action", target.action_space),
         ):
             if not isinstance(space, Discrete):
                 raise LandmarkRLError(
-                    f"gym environment: the {label} space must be Discrete, got {space}"
+                    f"{who}: the {label} space must be Discrete, got {space}"
                     + _minigrid_hint(target)
                 )
         spec = getattr(target, "spec", None)

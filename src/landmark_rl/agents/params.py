@@ -73,6 +73,16 @@ PARAMETER_LEARNERS: dict[str, tuple[str, ...]] = {
     "shaping_scale": SHAPING_ALGORITHMS,
     "memory_split": ONLINE_MEMORY_ALGORITHMS,
     "memory_cap": MEMORY_ALGORITHMS,
+    # λ decays the traces of Sarsa(λ)'s and Q(λ)'s rule only (eq. (2)); the landmark rule keeps
+    # λ = 1 between landmarks and cuts at them (eq. (5)). QMDP is refused by QMDP_UNUSED.
+    "lam": tuple(
+        a for a in ALGORITHMS if a in SARSA_LAMBDA_ALGORITHMS and a != "qmdp" or a == "q_lambda"
+    ),
+}
+#: Why a parameter is ignored by the learners outside its PARAMETER_LEARNERS entry, when the
+#: bare "it would be ignored" does not say it.
+PARAMETER_IGNORED_BECAUSE = {
+    "lam": "the landmark rule keeps λ = 1 between landmarks and cuts traces at them, eq. (5)",
 }
 #: Learning parameters QMDP does not read: it does not learn (its Q is the MDP's Q*) and acts
 #: with ``qmdp_epsilon`` in every episode.
@@ -110,16 +120,17 @@ def check_parameters_apply(
         flag: how the message spells a field (``--qmdp-epsilon`` on the command line).
     """
     for field in fields:
-        learners = PARAMETER_LEARNERS.get(field)
-        if learners is not None and algorithm not in learners:
-            raise LandmarkRLError(
-                f"{flag(field)} applies to {_short_list(learners)} only, not {algorithm} "
-                "(it would be ignored)"
-            )
         if algorithm == "qmdp" and field in QMDP_UNUSED:
             raise LandmarkRLError(
                 f"{flag(field)} does not apply to qmdp: it does not learn (its Q is the MDP's Q*) "
                 f"and acts with {flag('qmdp_epsilon')} in every episode"
+            )
+        learners = PARAMETER_LEARNERS.get(field)
+        if learners is not None and algorithm not in learners:
+            because = PARAMETER_IGNORED_BECAUSE.get(field)
+            raise LandmarkRLError(
+                f"{flag(field)} applies to {_short_list(learners)} only, not {algorithm} "
+                f"(it would be ignored{': ' + because if because else ''})"
             )
 
 
