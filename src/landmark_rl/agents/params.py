@@ -76,9 +76,7 @@ PARAMETER_LEARNERS: dict[str, tuple[str, ...]] = {
     # λ decays the traces of Sarsa(λ)'s and Q(λ)'s rule only (eq. (2)); the landmark rule keeps
     # λ = 1 between landmarks and cuts at them (eq. (5)). QMDP is refused by QMDP_UNUSED.
     "lam": tuple(
-        a
-        for a in ALGORITHMS
-        if (a in SARSA_LAMBDA_ALGORITHMS and a != "qmdp") or a == "q_lambda"
+        a for a in ALGORITHMS if (a in SARSA_LAMBDA_ALGORITHMS and a != "qmdp") or a == "q_lambda"
     ),
 }
 #: Why a parameter is ignored by the learners outside its PARAMETER_LEARNERS entry, when the
