@@ -254,3 +254,12 @@ def test_lam_still_reaches_the_learners_that_read_it(capsys):
         assert steps[algorithm, "0.0"] != steps[algorithm, "0.9"], algorithm
     line = _error_line(capsys, ["run", "four_rooms", "--algorithm", "qmdp", "--lam", "0.5"])
     assert "--lam does not apply to qmdp" in line
+
+
+@pytest.mark.parametrize("seed", ["0", "5"])
+def test_seed_beside_seeds_is_refused_not_ignored(capsys, seed):
+    argv = ["run", "four_rooms", "--episodes", "1", "--seed", seed, "--seeds", "0-1"]
+    line = _error_line(capsys, argv)
+    assert f"--seed {seed} and --seeds 0-1: --seeds runs every seed it lists" in line
+    assert main(["run", "four_rooms", "--episodes", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["seed"] == 0  # the default is still seed 0

@@ -75,7 +75,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "sarsa_landmark)",
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    # default None: a --seed given beside --seeds, which it would not change, is refused.
+    parser.add_argument("--seed", type=int, default=None, help="random seed (default: 0)")
     parser.add_argument(
         "--alpha", type=float, default=defaults.alpha, help="step size α (default: %(default)s)"
     )
@@ -386,10 +387,17 @@ def learn_once(
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.seed < 0:  # the API's message would name seed, not the flag
+    if args.seed is not None and args.seed < 0:  # the API's message would name seed, not the flag
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.seeds is not None:
+        if args.seed is not None:
+            raise LandmarkRLError(
+                f"--seed {args.seed} and --seeds {args.seeds}: --seeds runs every seed it lists "
+                "(seed i as --seed i); expected one of the two"
+            )
         return run_seeds(args)
+    if args.seed is None:
+        args.seed = 0
     if "," in args.algorithm:
         if len([name for name in args.algorithm.split(",") if name.strip()]) < 2:
             raise LandmarkRLError(
