@@ -263,3 +263,23 @@ def test_seed_beside_seeds_is_refused_not_ignored(capsys, seed):
     assert f"--seed {seed} and --seeds 0-1: --seeds runs every seed it lists" in line
     assert main(["run", "four_rooms", "--episodes", "1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["seed"] == 0  # the default is still seed 0
+
+
+def test_evaluate_counts_one_episode_in_the_singular(tmp_path, capsys):
+    saved = tmp_path / "r.npz"
+    assert main(["run", "four_rooms", "--episodes", "2", "--save", str(saved)]) == 0
+    capsys.readouterr()
+    for episodes, words in (("1", "over 1 episode (cap"), ("2", "over 2 episodes (cap")):
+        assert main(["evaluate", str(saved), "--episodes", episodes]) == 0
+        assert words in capsys.readouterr().out
+
+
+def test_generate_counts_landmark_observations_without_a_bracketed_plural(tmp_path, capsys):
+    assert (
+        main(
+            ["generate", "--kind", "room_lattice", "--rooms", "2", "--out", str(tmp_path / "a.map")]
+        )
+        == 0
+    )
+    err = capsys.readouterr().err
+    assert "0 landmark observations besides the goals" in err and "(s)" not in err, err

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from landmark_rl.cli.options import nonempty
+from landmark_rl.cli.options import nonempty, plural
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"{result.algorithm} on {summary['target']}: greedy mean steps "
             f"{greedy.mean_steps:.2f}, success rate {greedy.success_rate:.3f} over "
-            f"{greedy.episodes} episodes (cap {greedy.max_steps}, seed {args.seed})"
+            f"{plural(greedy.episodes, 'episode')} (cap {greedy.max_steps}, seed {args.seed})"
         )
     return 0
 

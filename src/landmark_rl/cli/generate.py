@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from landmark_rl.cli.options import nonempty
+from landmark_rl.cli.options import nonempty, plural
 from landmark_rl.domains.generator import (
     KINDS,
     MAX_ROOM_LATTICE,
@@ -157,8 +157,9 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     elif args.out:
         print(
-            f"wrote {args.out}: {model.n_states} states, {model.n_observations} observations, "
-            f"{len(truth)} landmark observation(s) besides the goals",
+            f"wrote {args.out}: {plural(model.n_states, 'state')}, "
+            f"{plural(model.n_observations, 'observation')}, "
+            f"{plural(len(truth), 'landmark observation')} besides the goals",
             file=sys.stderr,
         )
     else:
