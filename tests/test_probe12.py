@@ -283,3 +283,14 @@ def test_generate_counts_landmark_observations_without_a_bracketed_plural(tmp_pa
     )
     err = capsys.readouterr().err
     assert "0 landmark observations besides the goals" in err and "(s)" not in err, err
+
+
+def test_a_lam_sweep_over_the_landmark_rule_is_refused():
+    text = (
+        'name = "s"\nroot_seed = 1\nruns = 1\ndomains = ["four_rooms"]\n'
+        'algorithms = ["sarsa_lambda"]\n[episodes]\nfour_rooms = 2\n'
+        '[sweep]\nalgorithm = "{}"\nlam = [0.0, 0.5]\n'
+    )
+    with pytest.raises(LandmarkRLError, match=r"\[sweep\] lam applies to .* not sarsa_landmark"):
+        parse_spec(text.format("sarsa_landmark"), "s.toml")
+    assert len(parse_spec(text.format("sarsa_lambda"), "s.toml").algorithms) == 3
