@@ -294,3 +294,12 @@ def test_a_lam_sweep_over_the_landmark_rule_is_refused():
     with pytest.raises(LandmarkRLError, match=r"\[sweep\] lam applies to .* not sarsa_landmark"):
         parse_spec(text.format("sarsa_landmark"), "s.toml")
     assert len(parse_spec(text.format("sarsa_lambda"), "s.toml").algorithms) == 3
+
+
+def test_landmarks_counts_one_landmark_in_the_singular(tmp_path, capsys):
+    path = tmp_path / "p.POMDP"
+    path.write_text(POMDP, encoding="utf-8")
+    assert main(["landmarks", str(path)]) == 0
+    assert "\n1 landmark observation, 1 landmark state:\n" in capsys.readouterr().out
+    assert main(["landmarks", "four_rooms"]) == 0
+    assert "\n4 landmark observations, 4 landmark states:\n" in capsys.readouterr().out

@@ -12,7 +12,13 @@ import argparse
 import json
 from pathlib import Path
 
-from landmark_rl.cli.options import TARGET_HELP, add_pomdp_arguments, load_target, nonempty
+from landmark_rl.cli.options import (
+    TARGET_HELP,
+    add_pomdp_arguments,
+    load_target,
+    nonempty,
+    plural,
+)
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.io import write_pomdp
 from landmark_rl.model import FinitePOMDP
@@ -46,16 +52,17 @@ def _landmarks(args: argparse.Namespace) -> int:
         print(json.dumps(listing))
         return 0
     print(
-        f"{listing['name']}: {listing['states']} states, {listing['actions']} actions, "
-        f"{listing['observations']} observations, discount {listing['discount']:g}"
+        f"{listing['name']}: {plural(listing['states'], 'state')}, "
+        f"{plural(listing['actions'], 'action')}, "
+        f"{plural(listing['observations'], 'observation')}, discount {listing['discount']:g}"
     )
     print(
         f"terminal states: {len(listing['terminal_states'])}, "
         f"goal states: {len(listing['goal_states'])}"
     )
     print(
-        f"{len(listing['landmarks'])} landmark observations, "
-        f"{listing['landmark_states']} landmark states:"
+        f"{plural(len(listing['landmarks']), 'landmark observation')}, "
+        f"{plural(listing['landmark_states'], 'landmark state')}:"
     )
     for obs, states in listing["landmark_emitters"].items():
         shown = ", ".join(states[:8]) + (f", … ({len(states)} states)" if len(states) > 8 else "")
