@@ -303,3 +303,36 @@ def test_landmarks_counts_one_landmark_in_the_singular(tmp_path, capsys):
     assert "\n1 landmark observation, 1 landmark state:\n" in capsys.readouterr().out
     assert main(["landmarks", "four_rooms"]) == 0
     assert "\n4 landmark observations, 4 landmark states:\n" in capsys.readouterr().out
+
+
+MATHTEXT = r"a$\frac{$"  # unbalanced mathtext: matplotlib's parser raises on it
+
+
+def test_a_name_with_dollars_draws_literally_in_the_curve_and_domain_figures(tmp_path, capsys):
+    path = _map(tmp_path, MATHTEXT)
+    prefix = tmp_path / "curve"
+    assert main(["run", str(path), "--episodes", "3", "--curve-out", str(prefix)]) == 0
+    assert all((tmp_path / f"curve.{s}").stat().st_size > 0 for s in ("csv", "png", "svg"))
+    out = tmp_path / "figures"
+    argv = ["show", str(path), "--out", str(out), "--svg", "--identify", "ddcf", "--episodes", "3"]
+    assert main(argv) == 0
+    assert len(list(out.iterdir())) == 6  # map, graph, identified map; PNG and SVG each
+
+
+def test_figures_literal_text_escapes_every_dollar():
+    from landmark_rl.figures import literal_text
+
+    assert literal_text(MATHTEXT) == r"a\$\frac{\$" and literal_text("plain") == "plain"
+
+
+def test_compare_draws_an_entry_named_with_dollars(tmp_path, capsys):
+    entries = [tmp_path / MATHTEXT, tmp_path / "b"]
+    for entry in entries:
+        entry.mkdir()
+        for run, steps in enumerate((5, 3)):
+            (entry / f"x_{run}.csv").write_text(f"episode,steps\n0,{steps}\n", encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["compare", *map(str, entries), "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "compare.json", "compare.md", "compare.png", "compare.svg"
+    ]  # fmt: skip

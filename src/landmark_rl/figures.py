@@ -84,6 +84,12 @@ def landmark_counts(model: FinitePOMDP) -> dict[str, int]:
     return counts
 
 
+def literal_text(text: str) -> str:
+    """``text`` as matplotlib draws it literally: every ``$`` escaped, so a name from the user's
+    file (a map's ``name: a$\\frac{$``) is not parsed as mathtext, which fails on it."""
+    return text.replace("$", r"\$")
+
+
 def landmark_count_note(model: FinitePOMDP) -> str:
     """One line for figures and text: the landmark states and how the map marks them.
 
@@ -415,7 +421,9 @@ def _tile_figure(model: FinitePOMDP, title: str):
         handles += _legend_handles(["wall"])
         handles[-1].set_label("terminal, not a goal")
     figure.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
-    figure.suptitle(f"{title}\n{landmark_count_note(model)} (one tile per state)", fontsize=9)
+    figure.suptitle(
+        f"{literal_text(title)}\n{landmark_count_note(model)} (one tile per state)", fontsize=9
+    )
     return figure
 
 
@@ -500,7 +508,7 @@ def domain_figure(model: FinitePOMDP, *, title: str | None = None):
         handles=handles, loc="outside lower center",
         ncol=min(4, len(used)), fontsize=8, frameon=False,
     )  # fmt: skip
-    figure.suptitle(f"{title}\n{landmark_count_note(model)}", fontsize=10)
+    figure.suptitle(f"{literal_text(title)}\n{landmark_count_note(model)}", fontsize=10)
     return figure
 
 
@@ -692,5 +700,5 @@ def observation_graph_figure(model: FinitePOMDP, *, title: str | None = None):
         f"{len(edges)} edges"
     )
     # Legend counts are observations; the note gives the states Table 1 counts.
-    figure.suptitle(f"{title}\n{landmark_count_note(model)}", fontsize=10)
+    figure.suptitle(f"{literal_text(title)}\n{landmark_count_note(model)}", fontsize=10)
     return figure

@@ -827,7 +827,9 @@ def write_curve(prefix: str, result: Any) -> list[str]:
     ax.set_xlabel("episode")
     ax.set_ylabel("steps per episode")
     ax.set_yscale("log")
-    ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
+    from landmark_rl.figures import literal_text
+
+    ax.set_title(literal_text(f"{result.algorithm} on {result.domain} (seed {result.seed})"))
     legend_outside(ax)
     for path in (png_path, svg_path):
         save_figure_atomically(fig, path, dpi=FIGURE_DPI, bbox_inches="tight")

@@ -33,6 +33,7 @@ from scipy import stats as scipy_stats
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments.store import MANIFEST, find_spec_dirs, read_manifest
 from landmark_rl.experiments.worker import LOG_DIR
+from landmark_rl.figures import literal_text
 from landmark_rl.files import read_input_text, write_text_atomically
 from landmark_rl.paper import ALGORITHMS
 from landmark_rl.report import canvas
@@ -506,14 +507,17 @@ def figure(comparison: dict[str, Any]) -> Any:
         if iqm["ci_low"] is not None:
             err = [[iqm["value"] - iqm["ci_low"]], [iqm["ci_high"] - iqm["value"]]]
         ax_iqm.errorbar(iqm["value"], i, xerr=err, fmt="o", color=colours[i], capsize=4)
-    ax_iqm.set_yticks(range(len(entries)), entries)
+    # Entry names come from the user's folders and files: drawn literally, never as mathtext.
+    ax_iqm.set_yticks(range(len(entries)), [literal_text(e) for e in entries])
     ax_iqm.invert_yaxis()
     ax_iqm.set_xlabel(f"IQM of normalised steps ({comparison['normalisation']['name']})")
     ax_iqm.set_title("IQM (lower is better)")
     taus = comparison["profile"]["thresholds"]
     for i, entry in enumerate(entries):
         profile = comparison["profile"]["entries"][entry]
-        ax_profile.plot(taus, profile["fraction"], color=colours[i], ls=styles[i % 4], label=entry)
+        ax_profile.plot(
+            taus, profile["fraction"], color=colours[i], ls=styles[i % 4], label=literal_text(entry)
+        )
         if profile["method"] != "none":
             ax_profile.fill_between(
                 taus, profile["low"], profile["high"], color=colours[i], alpha=0.2
@@ -536,10 +540,10 @@ def figure(comparison: dict[str, Any]) -> Any:
             err = [[value["value"] - value["ci_low"]], [value["ci_high"] - value["value"]]]
         ax_poi.errorbar(value["value"], i, xerr=err, fmt="o", color="black", capsize=4)
     ax_poi.axvline(0.5, color="grey", lw=0.8, ls=":")
-    ax_poi.set_yticks(range(len(names)), names)
+    ax_poi.set_yticks(range(len(names)), [literal_text(n) for n in names])
     ax_poi.invert_yaxis()
     ax_poi.set_xlim(0, 1)
-    ax_poi.set_xlabel(f"P(fewer steps than {comparison['reference']})")
+    ax_poi.set_xlabel(literal_text(f"P(fewer steps than {comparison['reference']})"))
     ax_poi.set_title("probability of improvement")
     fig.tight_layout()
     return fig
