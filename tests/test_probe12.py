@@ -336,3 +336,21 @@ def test_compare_draws_an_entry_named_with_dollars(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == [
         "compare.json", "compare.md", "compare.png", "compare.svg"
     ]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["run", "four_rooms", "--episodes", "1", "--save", "{long}.npz"], "--save"),
+        (["run", "four_rooms", "--episodes", "1", "--curve-out", "{long}"], "--curve-out"),
+        (["export", "four_rooms", "{long}.POMDP"], "PATH"),
+        (["generate", "--kind", "rooms_row", "--out", "{long}.map"], "--out"),
+    ],
+)
+def test_an_output_name_too_long_is_bad_input_before_any_work(tmp_path, capsys, argv, flag):
+    long = str(tmp_path / ("a" * 300))
+    assert main([a.format(long=long) for a in argv]) == 2
+    out, err = capsys.readouterr()
+    assert err.startswith(f"error: {flag} {long}") and err.count("\n") == 1, err
+    assert "name too long; not written" in err
+    assert out == "" and list(tmp_path.iterdir()) == []  # refused before learning or writing

@@ -243,7 +243,9 @@ def check_output_file(path: str | Path, what: str = "output") -> Path:
     path = Path(path)
     try:
         mode = os.lstat(path).st_mode
-    except OSError:  # absent, or a folder in the way: the write itself says which
+    except OSError as error:  # absent, or a folder in the way: the write itself says which
+        if error.errno == errno.ENAMETOOLONG:  # no write could ever say otherwise: said now
+            raise LandmarkRLError(f"{what} {path}: {error.strerror}; not written") from None
         return path
     if stat.S_ISLNK(mode):
         try:

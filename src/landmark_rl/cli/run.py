@@ -11,6 +11,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -787,7 +788,8 @@ def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
     """PREFIX.csv, PREFIX.png and PREFIX.svg, or curve.csv, curve.png and curve.svg inside
     PREFIX when it names a directory (ends with a separator or is one)."""
     base = Path(prefix)
-    if prefix.endswith(("/", "\\")) or base.is_dir():
+    # os.path.isdir, not Path.is_dir: it says False, not OSError, for a name too long to look up.
+    if prefix.endswith(("/", "\\")) or os.path.isdir(base):
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
     elif base.suffix.lower() in (".csv", ".png", ".svg"):
         base = base.with_suffix("")  # "curve.csv" means the prefix curve, not curve.csv.csv
