@@ -354,3 +354,18 @@ def test_an_output_name_too_long_is_bad_input_before_any_work(tmp_path, capsys, 
     assert err.startswith(f"error: {flag} {long}") and err.count("\n") == 1, err
     assert "name too long; not written" in err
     assert out == "" and list(tmp_path.iterdir()) == []  # refused before learning or writing
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["compare", "{long}"], ": no such file or directory"),
+        (["report", "{long}"], ": no such results directory"),
+        (["show", "{long}"], "error: unknown domain"),
+        (["run", "{long}.npz"], "error: unknown domain"),
+    ],
+)
+def test_an_input_name_too_long_is_bad_input_not_an_os_error(tmp_path, capsys, argv, expected):
+    long = str(tmp_path / ("a" * 300))
+    line = _error_line(capsys, [a.format(long=long) for a in argv])
+    assert expected in line

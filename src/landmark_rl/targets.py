@@ -14,6 +14,7 @@ files are in :mod:`landmark_rl.cli.options`.
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -91,7 +92,8 @@ def is_pomdp_path(target: str) -> bool:
     path = Path(target)
     if path.suffix.lower() == MAP_SUFFIX:
         return False
-    return path.suffix.lower() == ".pomdp" or path.is_file()
+    # os.path.isfile: False, not OSError, for a name too long to look up.
+    return path.suffix.lower() == ".pomdp" or os.path.isfile(path)
 
 
 def parse_generate(target: str) -> tuple[str, int]:
@@ -192,7 +194,7 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
         return domains.load_map(target)
-    if Path(target).suffix.lower() == ".npz" and Path(target).is_file():
+    if Path(target).suffix.lower() == ".npz" and os.path.isfile(target):
         # Read as a .POMDP file, a saved result would fail on its zip bytes, quoted as garbage.
         raise LandmarkRLError(
             f"TARGET {target}: a result file (run --save), not a model; expected the TARGET it "
@@ -215,10 +217,10 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
             f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
             "gym:<id> or minigrid:<env-id>"
         )
-    if Path(target).is_dir() or Path(target).exists():
+    if os.path.exists(target):  # os.path: False, not OSError, for a name too long
         what = (
             "a directory"
-            if Path(target).is_dir()
+            if os.path.isdir(target)
             else "not a regular file (a FIFO, socket or device)"
         )
         raise LandmarkRLError(

@@ -533,8 +533,9 @@ def stored_domain(spec_dir: str | Path, domain: str) -> FinitePOMDP:
 def find_spec_dirs(results_dir: str | Path) -> list[Path]:
     """Spec directories under a results root, or the directory itself when it is one."""
     results_dir = Path(results_dir)
-    if not results_dir.is_dir():
-        if results_dir.exists():
+    # os.path, not Path methods: False, not OSError, for a name too long to look up.
+    if not os.path.isdir(results_dir):
+        if os.path.exists(results_dir):
             kind = file_kind(results_dir.stat().st_mode)
             raise LandmarkRLError(f"{results_dir}: is {kind}; expected a results directory")
         raise LandmarkRLError(f"{results_dir}: no such results directory")

@@ -23,6 +23,7 @@ import csv
 import io
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -154,7 +155,7 @@ def load_scores(paths: list[str | Path]) -> Scores:
     given: dict[Path, Path] = {}
     for raw in paths:
         path = Path(raw)
-        if not path.exists():
+        if not os.path.exists(path):  # False, not OSError, for a name too long to look up
             raise LandmarkRLError(f"{path}: no such file or directory")
         if path.resolve() in given:
             # A spec directory's name link and its hash directory, say: every run would be
