@@ -369,3 +369,15 @@ def test_an_input_name_too_long_is_bad_input_not_an_os_error(tmp_path, capsys, a
     long = str(tmp_path / ("a" * 300))
     line = _error_line(capsys, [a.format(long=long) for a in argv])
     assert expected in line
+
+
+def test_a_spec_domain_name_too_long_is_named_at_its_line(tmp_path, capsys):
+    long = "a" * 300 + ".map"
+    spec = tmp_path / "t.toml"
+    spec.write_text(
+        f'name = "t"\nroot_seed = 1\nruns = 1\ndomains = ["{long}"]\n'
+        f'algorithms = ["sarsa_lambda"]\n[episodes]\n"{long}" = 2\n',
+        encoding="utf-8",
+    )
+    line = _error_line(capsys, ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "r")])
+    assert f"t.toml:4:12: 'domains': domain '{long}'" in line and "File name too long" in line

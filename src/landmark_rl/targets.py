@@ -14,6 +14,7 @@ files are in :mod:`landmark_rl.cli.options`.
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 from collections.abc import Mapping
@@ -265,12 +266,17 @@ def _file_name(prefix: str, path: Path) -> str:
 
 def _not_a_file(path: Path) -> str:
     """Why ``path``, which is not a regular file, cannot be read as a model file."""
-    if path.is_dir():
+    if os.path.isdir(path):
         return f"{str(path)!r} is a directory; expected a regular file"
-    if path.is_symlink() and not path.exists():
+    if os.path.islink(path) and not os.path.exists(path):
         return f"{str(path)!r} is a symbolic link to nothing; expected a regular file"
-    if path.exists():
+    if os.path.exists(path):
         return f"{str(path)!r} is not a regular file (a FIFO, socket or device); expected one"
+    try:
+        os.lstat(path)
+    except OSError as error:
+        if error.errno == errno.ENAMETOOLONG:
+            return f"{str(path)!r}: {error.strerror}"
     return f"no such file {str(path)!r}"
 
 
@@ -300,7 +306,7 @@ def spec_domain(entry: str, base_dir: str | Path) -> SpecDomain:
     path = Path(entry)
     if not path.is_absolute():
         path = Path(base_dir) / path
-    if not path.is_file():
+    if not os.path.isfile(path):  # os.path: False, not OSError, for a name too long
         raise LandmarkRLError(f"domain {entry!r}: {_not_a_file(path)}")
     prefix = MAP_NAME_PREFIX if suffix == MAP_SUFFIX else POMDP_NAME_PREFIX
     name = _file_name(prefix, path)
