@@ -381,3 +381,13 @@ def test_a_spec_domain_name_too_long_is_named_at_its_line(tmp_path, capsys):
     )
     line = _error_line(capsys, ["reproduce", "--spec", str(spec), "--out", str(tmp_path / "r")])
     assert f"t.toml:4:12: 'domains': domain '{long}'" in line and "File name too long" in line
+
+
+def test_run_help_says_which_learners_read_lam(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert (
+        "sarsa_lambda, sarsa_state, sarsa_window and q_lambda (the landmark rule keeps λ = 1"
+        in text
+    )

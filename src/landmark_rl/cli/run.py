@@ -85,7 +85,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--gamma", type=float, default=defaults.gamma, help="discount γ (default: %(default)s)"
     )
     parser.add_argument(
-        "--lam", type=float, default=defaults.lam, help="trace decay λ (default: %(default)s)"
+        "--lam",
+        type=float,
+        default=defaults.lam,
+        help="trace decay λ of sarsa_lambda, sarsa_state, sarsa_window and q_lambda (the "
+        "landmark rule keeps λ = 1; default: %(default)s)",
     )
     parser.add_argument(
         "--epsilon-start",
