@@ -391,3 +391,12 @@ def test_run_help_says_which_learners_read_lam(capsys):
         "sarsa_lambda, sarsa_state, sarsa_window and q_lambda (the landmark rule keeps λ = 1"
         in text
     )
+
+
+@pytest.mark.parametrize("name", ["m.map", "m.POMDP", "M.MAP"])
+def test_save_refuses_a_model_path_and_keeps_the_input_map(tmp_path, capsys, name):
+    path = _map(tmp_path, "two_rooms", file=name)
+    before = path.read_bytes()
+    line = _error_line(capsys, ["run", str(path), "--episodes", "1", "--save", str(path)])
+    assert f"--save {path}: a path ending in {path.suffix} is read as a model" in line
+    assert "not written" in line and path.read_bytes() == before

@@ -421,6 +421,13 @@ def run(args: argparse.Namespace) -> int:
     check_evaluate(args.evaluate)
     if args.save:
         check_output_writable(args.save, "--save")
+        suffix = Path(args.save).suffix.lower()
+        if suffix in MODEL_SUFFIXES:
+            # A slip such as `run my.map --save my.map` would replace the map by a zip archive.
+            raise LandmarkRLError(
+                f"--save {args.save}: a path ending in {Path(args.save).suffix} is read as a model "
+                f"({MODEL_SUFFIXES[suffix]}); expected a result path such as run.npz; not written"
+            )
     target = load_run_target(args.target, args)
     if args.show_landmarks and not isinstance(target, FinitePOMDP):
         # Said before learning, not after a run whose listing cannot be printed.
@@ -786,6 +793,10 @@ def print_summary(summary: dict[str, Any]) -> None:
 
 #: File stem of the curve when ``--curve-out`` names a directory.
 CURVE_STEM = "curve"
+
+
+#: Suffixes of the model files a TARGET names, which --save must not write a result to.
+MODEL_SUFFIXES = {".map": "a map file", ".pomdp": "a .POMDP file"}
 
 
 def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
