@@ -14,6 +14,8 @@ files are in :mod:`landmark_rl.cli.options`.
 
 from __future__ import annotations
 
+import errno
+import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -91,7 +93,8 @@ def is_pomdp_path(target: str) -> bool:
     path = Path(target)
     if path.suffix.lower() == MAP_SUFFIX:
         return False
-    return path.suffix.lower() == ".pomdp" or path.is_file()
+    # os.path.isfile: False, not OSError, for a name too long to look up.
+    return path.suffix.lower() == ".pomdp" or os.path.isfile(path)
 
 
 def parse_generate(target: str) -> tuple[str, int]:
@@ -192,6 +195,13 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
         return domains.load_domain(target)
     if Path(target).suffix.lower() == MAP_SUFFIX:
         return domains.load_map(target)
+    if Path(target).suffix.lower() == ".npz" and os.path.isfile(target):
+        # Read as a .POMDP file, a saved result would fail on its zip bytes, quoted as garbage.
+        raise LandmarkRLError(
+            f"TARGET {target}: a result file (run --save), not a model; expected the TARGET it "
+            f"was learned on (to evaluate the result: landmark-rl evaluate {target}, or "
+            "load_result)"
+        )
     if is_pomdp_path(target):
         try:
             return read_pomdp(target, **dict(pomdp_options or {}))
@@ -208,9 +218,14 @@ def load_target(target: str, pomdp_options: Mapping[str, Any] | None = None) -> 
             f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
             "gym:<id> or minigrid:<env-id>"
         )
-    if Path(target).is_dir():
+    if os.path.exists(target):  # os.path: False, not OSError, for a name too long
+        what = (
+            "a directory"
+            if os.path.isdir(target)
+            else "not a regular file (a FIFO, socket or device)"
+        )
         raise LandmarkRLError(
-            f"TARGET {target}: is a directory; expected a domain name "
+            f"TARGET {target}: is {what}; expected a domain name "
             f"({', '.join(domains.DOMAIN_NAMES)}), a .map or .POMDP file, generate:<kind>, "
             "gym:<id> or minigrid:<env-id>"
         )
@@ -251,12 +266,17 @@ def _file_name(prefix: str, path: Path) -> str:
 
 def _not_a_file(path: Path) -> str:
     """Why ``path``, which is not a regular file, cannot be read as a model file."""
-    if path.is_dir():
+    if os.path.isdir(path):
         return f"{str(path)!r} is a directory; expected a regular file"
-    if path.is_symlink() and not path.exists():
+    if os.path.islink(path) and not os.path.exists(path):
         return f"{str(path)!r} is a symbolic link to nothing; expected a regular file"
-    if path.exists():
+    if os.path.exists(path):
         return f"{str(path)!r} is not a regular file (a FIFO, socket or device); expected one"
+    try:
+        os.lstat(path)
+    except OSError as error:
+        if error.errno == errno.ENAMETOOLONG:
+            return f"{str(path)!r}: {error.strerror}"
     return f"no such file {str(path)!r}"
 
 
@@ -286,7 +306,7 @@ def spec_domain(entry: str, base_dir: str | Path) -> SpecDomain:
     path = Path(entry)
     if not path.is_absolute():
         path = Path(base_dir) / path
-    if not path.is_file():
+    if not os.path.isfile(path):  # os.path: False, not OSError, for a name too long
         raise LandmarkRLError(f"domain {entry!r}: {_not_a_file(path)}")
     prefix = MAP_NAME_PREFIX if suffix == MAP_SUFFIX else POMDP_NAME_PREFIX
     name = _file_name(prefix, path)

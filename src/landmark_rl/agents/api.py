@@ -478,6 +478,14 @@ def load_result(path: Any, target: Any = None) -> LearningResult:
             f"{path}: damaged result file ({result.episodes} episodes but "
             f"{len(result.steps)} steps and {len(result.returns)} returns)"
         )
+    if result.q.dtype.kind == "f" and np.isnan(result.q).any():
+        # Learning never writes NaN (rewards are capped at MAX_ABS_REWARD); a greedy policy
+        # read from such a table would be argmax over NaN, a silent nonsense evaluation.
+        where = tuple(int(i) for i in np.argwhere(np.isnan(result.q))[0])
+        raise LandmarkRLError(
+            f"{path}: damaged result file (the Q table holds NaN, first at {where}); expected "
+            "finite values as run --save writes them"
+        )
     if target is None and result.target is not None:
         try:
             model = _evaluation_model(result.target, meta.get("target_options"))
@@ -636,13 +644,15 @@ def _resolve_target(target: Any) -> tuple[FinitePOMDP | None, Any, str]:
         spec = getattr(target, "spec", None)
         if spec is not None and is_continuous(spec.id, target):
             return None, continuous_target(GYM_PREFIX + spec.id, target), GYM_PREFIX + spec.id
+        # Named by its id, as the other refusals of a gym:<id> TARGET are.
+        who = f"TARGET {GYM_PREFIX}{spec.id}" if spec is not None else "gym environment"
         for label, space in (
             ("observation", target.observation_space),
             ("action", target.action_space),
         ):
             if not isinstance(space, Discrete):
                 raise LandmarkRLError(
-                    f"gym environment: the {label} space must be Discrete, got {space}"
+                    f"{who}: the {label} space must be Discrete, got {space}"
                     + _minigrid_hint(target)
                 )
         spec = getattr(target, "spec", None)
@@ -794,7 +804,8 @@ def _progress(
     )
 
     columns = (
-        TextColumn("{task.description}"),
+        # The description names the user's domain (a map's name: may hold '['): plain text.
+        TextColumn("{task.description}", markup=False),
         BarColumn(),
         MofNCompleteColumn(),
         TimeElapsedColumn(),

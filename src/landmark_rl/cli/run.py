@@ -11,6 +11,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -75,7 +76,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "sarsa_landmark)",
     )
     parser.add_argument("--episodes", type=int, help="episodes (default: the domain's, else 2000)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    # default None: a --seed given beside --seeds, which it would not change, is refused.
+    parser.add_argument("--seed", type=int, default=None, help="random seed (default: 0)")
     parser.add_argument(
         "--alpha", type=float, default=defaults.alpha, help="step size α (default: %(default)s)"
     )
@@ -83,7 +85,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--gamma", type=float, default=defaults.gamma, help="discount γ (default: %(default)s)"
     )
     parser.add_argument(
-        "--lam", type=float, default=defaults.lam, help="trace decay λ (default: %(default)s)"
+        "--lam",
+        type=float,
+        default=defaults.lam,
+        help="trace decay λ of sarsa_lambda, sarsa_state, sarsa_window and q_lambda (the "
+        "landmark rule keeps λ = 1; default: %(default)s)",
     )
     parser.add_argument(
         "--epsilon-start",
@@ -240,6 +246,12 @@ def _landmark_list(text: str | None) -> list[int | str] | None:
             f"--landmarks {text!r}: expected comma-separated observation names or indices, "
             "none of them empty"
         )
+    twice = next((item for i, item in enumerate(items) if item in items[:i]), None)
+    if twice is not None:
+        # As --seeds and --algorithm refuse a repeat: a slip in the list, not a wish.
+        raise LandmarkRLError(
+            f"--landmarks {text!r}: {twice!r} is named twice; expected each observation once"
+        )
     return [int(item) if re.fullmatch(r"[0-9]+", item) else item for item in items]
 
 
@@ -380,10 +392,17 @@ def learn_once(
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.seed < 0:  # the API's message would name seed, not the flag
+    if args.seed is not None and args.seed < 0:  # the API's message would name seed, not the flag
         raise LandmarkRLError(f"--seed must be a non-negative integer, got {args.seed}")
     if args.seeds is not None:
+        if args.seed is not None:
+            raise LandmarkRLError(
+                f"--seed {args.seed} and --seeds {args.seeds}: --seeds runs every seed it lists "
+                "(seed i as --seed i); expected one of the two"
+            )
         return run_seeds(args)
+    if args.seed is None:
+        args.seed = 0
     if "," in args.algorithm:
         if len([name for name in args.algorithm.split(",") if name.strip()]) < 2:
             raise LandmarkRLError(
@@ -402,6 +421,13 @@ def run(args: argparse.Namespace) -> int:
     check_evaluate(args.evaluate)
     if args.save:
         check_output_writable(args.save, "--save")
+        suffix = Path(args.save).suffix.lower()
+        if suffix in MODEL_SUFFIXES:
+            # A slip such as `run my.map --save my.map` would replace the map by a zip archive.
+            raise LandmarkRLError(
+                f"--save {args.save}: a path ending in {Path(args.save).suffix} is read as a model "
+                f"({MODEL_SUFFIXES[suffix]}); expected a result path such as run.npz; not written"
+            )
     target = load_run_target(args.target, args)
     if args.show_landmarks and not isinstance(target, FinitePOMDP):
         # Said before learning, not after a run whose listing cannot be printed.
@@ -598,6 +624,7 @@ def print_seed_summary(
     """The mean over seeds of each algorithm, then the paired comparisons, as rich tables
     (``preset``: the --discovery-preset the discovery algorithms ran with, named in the title)."""
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
     console = Console()
@@ -614,7 +641,10 @@ def print_seed_summary(
     shown = [m for m in SEED_METRICS if any(m in a for a in aggregate.values())]
     with_preset = f", discovery preset {preset}" if preset is not None else ""
     table = Table(
-        title=f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}",
+        # A target is the user's text (a path may hold '[', read as rich markup otherwise).
+        title=escape(
+            f"{target}: mean over {len(seeds)} seeds [95% BCa bootstrap interval]{with_preset}"
+        ),
         # "0..5" of --seeds 0,3,5 would read as six seeds.
         caption=f"seeds {seeds_text(seeds)}" if len(seeds) > 1 else f"seed {seeds[0]}",
     )
@@ -726,9 +756,12 @@ def print_summary(summary: dict[str, Any]) -> None:
     """A small rich table of the headline numbers."""
     # rich loads only when a summary is printed, not when the CLI starts.
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"{summary['algorithm']} on {summary['domain']}", show_header=False)
+    # Names come from the user's files (a map's name:, a .POMDP file's observation names): a '['
+    # in them must print as itself, not be read as rich markup (or fail as a closing tag).
+    table = Table(title=escape(f"{summary['algorithm']} on {summary['domain']}"), show_header=False)
     table.add_column("what")
     table.add_column("value", justify="right")
     rows = [
@@ -752,7 +785,7 @@ def print_summary(summary: dict[str, Any]) -> None:
             ("recall", f"{summary['recall']:.3f}"),
         ]
     for row in rows:
-        table.add_row(*row)
+        table.add_row(*(escape(cell) for cell in row))
     Console().print(table)
     for path in summary.get("curve_files", []):
         print(f"wrote {path}")
@@ -762,11 +795,16 @@ def print_summary(summary: dict[str, Any]) -> None:
 CURVE_STEM = "curve"
 
 
+#: Suffixes of the model files a TARGET names, which --save must not write a result to.
+MODEL_SUFFIXES = {".map": "a map file", ".pomdp": "a .POMDP file"}
+
+
 def curve_paths(prefix: str) -> tuple[Path, Path, Path]:
     """PREFIX.csv, PREFIX.png and PREFIX.svg, or curve.csv, curve.png and curve.svg inside
     PREFIX when it names a directory (ends with a separator or is one)."""
     base = Path(prefix)
-    if prefix.endswith(("/", "\\")) or base.is_dir():
+    # os.path.isdir, not Path.is_dir: it says False, not OSError, for a name too long to look up.
+    if prefix.endswith(("/", "\\")) or os.path.isdir(base):
         base = base / CURVE_STEM  # a directory: the files go inside it, not beside it
     elif base.suffix.lower() in (".csv", ".png", ".svg"):
         base = base.with_suffix("")  # "curve.csv" means the prefix curve, not curve.csv.csv
@@ -806,7 +844,9 @@ def write_curve(prefix: str, result: Any) -> list[str]:
     ax.set_xlabel("episode")
     ax.set_ylabel("steps per episode")
     ax.set_yscale("log")
-    ax.set_title(f"{result.algorithm} on {result.domain} (seed {result.seed})")
+    from landmark_rl.figures import literal_text
+
+    ax.set_title(literal_text(f"{result.algorithm} on {result.domain} (seed {result.seed})"))
     legend_outside(ax)
     for path in (png_path, svg_path):
         save_figure_atomically(fig, path, dpi=FIGURE_DPI, bbox_inches="tight")
