@@ -90,3 +90,20 @@ def test_an_output_folder_that_cannot_be_looked_at_is_named_by_both_checks(
     (tmp_path / "plain").write_text("")
     with pytest.raises(LandmarkRLError, match="is a regular file; expected a directory"):
         getattr(files, check)(tmp_path / "plain" / "x.json", "--out")
+
+
+@pytest.mark.parametrize(
+    ("name", "column", "code"), [("a\x1b[31mred", 8, "001B"), ("x\ty", 8, "0009")]
+)
+def test_a_map_name_with_a_control_character_is_refused_where_written(name, column, code):
+    """A map's name reaches tables, figure titles and terminals: an ESC in it would start a
+    terminal sequence there. Printable names, any script, still read."""
+    from landmark_rl.domains.mapfile import parse_map
+
+    grid = "map:\n#####\n#S.G#\n#####\n"
+    with pytest.raises(LandmarkRLError) as info:
+        parse_map(f"name: {name}\n{grid}", "m.map")
+    assert str(info.value) == (
+        f"m.map:1:{column}: 'name:' holds the control character U+{code}; expected printable text"
+    )
+    assert parse_map(f"name: Café 東京 ‍ok\n{grid}", "m.map").name == "Café 東京 ‍ok"

@@ -59,6 +59,7 @@ numbered in order of first appearance, row by row.
 from __future__ import annotations
 
 import re
+import unicodedata
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -156,6 +157,17 @@ def read_map(path: str | Path) -> GridMap:
     except UnicodeDecodeError:
         raise MapError(f"{path}: not a UTF-8 text file") from None
     return parse_map(text, source=str(path), default_name=path.stem)
+
+
+def _check_printable(value: str, line: int, column: int, source: str) -> None:
+    """A name is shown in tables, titles and terminals: a control character (an ESC starting a
+    terminal sequence, a stray tab) would reach them as such, so it is refused where written."""
+    for offset, char in enumerate(value):
+        if unicodedata.category(char) in ("Cc", "Zl", "Zp"):
+            raise MapError(
+                f"{source}:{line}:{column + offset}: 'name:' holds the control character "
+                f"U+{ord(char):04X}; expected printable text"
+            )
 
 
 def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -> GridMap:
@@ -272,6 +284,8 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     if not name:
         value, ln, col = header["name"]
         raise MapError(f"{source}:{ln}:{col}: 'name:' needs a value")
+    if "name" in header:
+        _check_printable(*header["name"], source)
     goal_reward, step_reward = _parse_rewards(header.get("rewards"), source)
     discount = _parse_discount(header.get("discount"), source)
 
