@@ -20,7 +20,9 @@ otherwise terminating with a reward > 0. A truncated episode (time limit) is a s
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import functools
 import io
 import json
 import os
@@ -189,6 +191,32 @@ class LearningResult:
     #: The TARGET string the run learned on, when known (kept by :meth:`save` for
     #: ``landmark-rl evaluate``); ``None`` for a model or env object.
     target: str | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # pickle cannot take an evaluator that is a local function (sarsa_window's, the
+        # learners' beyond trace cutting, a live tabular env's): it becomes a refusal saying so.
+        # The model-backed evaluators are partials of module functions and pickle whole.
+        state = dict(self.__dict__)
+        evaluator = state.get("evaluator")
+        if evaluator is not None and "<locals>" in getattr(evaluator, "__qualname__", ""):
+            state["evaluator"] = _refusal(
+                f"{self.domain}: the greedy evaluator of this {self.algorithm} result (a local "
+                "function) does not pickle; call evaluate() before pickling the result"
+            )
+        return state
+
+    def __copy__(self) -> LearningResult:
+        return dataclasses.replace(self)
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> LearningResult:
+        # As copy.deepcopy does for any function: the evaluator is shared, not pickled.
+        fields = {
+            f.name: getattr(self, f.name)
+            if f.name == "evaluator"
+            else copy.deepcopy(getattr(self, f.name), memo)
+            for f in dataclasses.fields(self)
+        }
+        return LearningResult(**fields)
 
     def save(
         self,
@@ -538,12 +566,12 @@ def _evaluation_model(target: Any, options: Mapping[str, Any] | None = None) -> 
 
 
 def _refusal(reason: str) -> Callable[[int, np.random.Generator, int], Any]:
-    """An evaluator that refuses, with ``reason``, to run."""
+    """An evaluator that refuses, with ``reason``, to run (picklable)."""
+    return functools.partial(_refuse, reason)
 
-    def refuse(n: int, rng: np.random.Generator, max_steps: int) -> Any:
-        raise LandmarkRLError(reason)
 
-    return refuse
+def _refuse(reason: str, n: int, rng: np.random.Generator, max_steps: int) -> Any:
+    raise LandmarkRLError(reason)
 
 
 def greedy_evaluator(
@@ -736,7 +764,13 @@ def _landmark_mask(
     """
     mask = np.zeros(n_observations, dtype=bool)
     if algorithm in SARSA_LAMBDA_ALGORITHMS:
-        return mask  # no landmarks; any given ones are ignored
+        if landmarks is not None:
+            # Refused, as the learners beyond trace cutting and the command line do: taken and
+            # ignored, they would make a run look like one with landmarks.
+            raise LandmarkRLError(
+                f"landmarks: {algorithm} uses no landmarks; sarsa_landmark is the run with them"
+            )
+        return mask
     if algorithm in DISCOVERY_ALGORITHMS:
         if landmarks is not None:
             raise LandmarkRLError(
@@ -782,6 +816,26 @@ def _landmark_mask(
             )
         mask[item] = True
     return mask
+
+
+def _discovery_params(discovery: Any) -> Any:
+    """``learn()``'s ``discovery`` as DiscoveryParams (a dict of its fields converted), or None."""
+    if discovery is None or isinstance(discovery, DiscoveryParams):
+        return discovery
+    if not isinstance(discovery, dict):
+        raise LandmarkRLError(
+            f"discovery: expected DiscoveryParams, a dict of its fields or None, got "
+            f"{type(discovery).__name__}"
+        )
+    known = [f.name for f in dataclasses.fields(DiscoveryParams)]
+    # "decay": the former name of rho_decay, still taken (with a FutureWarning).
+    unknown = [key for key in discovery if key not in known and key != "decay"]
+    if unknown:
+        raise LandmarkRLError(
+            f"discovery: unknown field {unknown[0]!r}; expected fields of DiscoveryParams: "
+            f"{', '.join(known)}"
+        )
+    return DiscoveryParams(**discovery)
 
 
 @contextmanager
@@ -838,17 +892,21 @@ def learn(
             or a ``gymnasium.Env`` with Discrete observation and action spaces; a Box
             observation space discretised (``gym:<id>?observe=...&bins=...``, a
             :class:`~landmark_rl.continuous.target.ContinuousTarget`, docs/continuous.md).
-        algorithm: ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
-            ``sarsa_landmark_ddcf`` or ``sarsa_landmark_none`` (SarsaLandmark with an empty
-            landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks).
+        algorithm: a name of :data:`landmark_rl.agents.ALGORITHMS`: the paper's
+            ``sarsa_lambda``, ``sarsa_landmark``, ``sarsa_landmark_mdd``,
+            ``sarsa_landmark_ddcf``; ``sarsa_landmark_none`` (SarsaLandmark with an empty
+            landmark set: Sarsa with λ = 1, the ablation that separates λ = 1 from landmarks);
+            the baselines ``sarsa_state``, ``sarsa_window``, ``qmdp``; and the learners beyond
+            trace cutting (``q_lambda``, ``q_landmark*``, ``sarsa_landmark_memory*``, ...).
         episodes: number of episodes; ``None`` → ``params.episodes``, else the domain's default
             (``landmark_rl.domains.DEFAULT_EPISODES``), else 2000.
         seed: an int, a ``np.random.SeedSequence`` or a ``np.random.Generator`` (used in place).
         params: :class:`LearningParams` (defaults: the paper's).
         landmarks: for ``sarsa_landmark``: observation indices or names, or an (O,) bool mask;
-            ``None`` → the model's designer landmarks (none for a plain Gymnasium env).
-        discovery: ``landmark_rl.discovery.DiscoveryParams`` for the discovery algorithms
-            (``None`` → its defaults).
+            ``None`` → the model's designer landmarks (none for a plain Gymnasium env). Refused
+            for a learner that uses none or identifies its own.
+        discovery: ``landmark_rl.discovery.DiscoveryParams`` (or a dict of its fields) for the
+            algorithms that identify landmarks (``None`` → its defaults).
         progress: show a rich progress bar.
 
     Raises:
@@ -870,6 +928,7 @@ def learn(
             f"discovery: {algorithm} identifies no landmarks; discovery parameters apply to "
             f"{', '.join(DISCOVERY_ALGORITHMS)} and the online learners beyond trace cutting"
         )
+    discovery = _discovery_params(discovery)
     model, env, name = _resolve_target(target)
     if isinstance(target, os.PathLike):
         target = os.fspath(target)
@@ -883,6 +942,7 @@ def learn(
     if episodes is None:
         episodes = params.episodes or _default_episodes(name, model)
     params = params.replace(episodes=episodes)  # validates episodes
+    episodes = int(episodes)  # validated above; an np.int64 given stays out of the result
     rng = _make_rng(seed)  # first: a bad seed gets its one-line error, not int()'s
     seed_data = _seed_as_data(seed)
     rule = rule_of(algorithm)
@@ -1130,27 +1190,28 @@ def _compiled_evaluator(env, name, q, params):
 
 def _kernel_evaluator(model, q, params):
     """The greedy evaluation of a (observation or state) Q table: the kernel with α = 0 and
-    ε = 0 on a copy of ``q``, so nothing changes."""
+    ε = 0 on a copy of ``q``, so nothing changes. A partial of a module function, so that a
+    result holding it pickles."""
+    return functools.partial(_evaluate_kernel, model, q, params)
 
-    def evaluate(n, rng, max_steps):
-        batch = run_episodes(
-            rng, model.kernel_arrays, q.copy(), np.zeros(model.n_observations, dtype=bool),
-            np.zeros(n), rule=RULE_SARSA_LAMBDA,
-            trace=TraceSettings.of(params, alpha=0.0, max_steps=max_steps),
-        )  # fmt: skip
-        return batch.steps, batch.success
 
-    return evaluate
+def _evaluate_kernel(model, q, params, n, rng, max_steps):
+    batch = run_episodes(
+        rng, model.kernel_arrays, q.copy(), np.zeros(model.n_observations, dtype=bool),
+        np.zeros(n), rule=RULE_SARSA_LAMBDA,
+        trace=TraceSettings.of(params, alpha=0.0, max_steps=max_steps),
+    )  # fmt: skip
+    return batch.steps, batch.success
 
 
 def _qmdp_evaluator(model, q):
-    """The greedy evaluation of QMDP: its filter and Q* with ε = 0."""
+    """The greedy evaluation of QMDP: its filter and Q* with ε = 0 (picklable, as above)."""
+    return functools.partial(_evaluate_qmdp, model, q)
 
-    def evaluate_qmdp(n, eval_rng, max_steps):
-        out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
-        return out[0], out[2]
 
-    return evaluate_qmdp
+def _evaluate_qmdp(model, q, n, eval_rng, max_steps):
+    out = run_qmdp_episodes(eval_rng, model, q, np.zeros(n), max_steps)
+    return out[0], out[2]
 
 
 def _learn_baseline(model, algorithm, params, epsilons, rng, advance, chunked):

@@ -82,7 +82,23 @@ _GENERATED_RE = re.compile(r"gen_([a-z_]+)_([0-9]+)")
 
 def register_domain(name: str, builder: Callable[[], FinitePOMDP]) -> None:
     """Make :func:`load_domain` build ``name`` with ``builder`` (called on every load: a file
-    target's builder caches by the file's content itself, so an edited file is read again)."""
+    target's builder caches by the file's content itself, so an edited file is read again).
+
+    Raises:
+        LandmarkRLError: ``name`` is not a non-empty string or names one of the paper's domains
+            (which it would replace), or ``builder`` is not callable.
+    """
+    if not isinstance(name, str) or not name:
+        raise LandmarkRLError(f"register_domain: name must be a non-empty string, got {name!r}")
+    if name in DOMAIN_NAMES:
+        raise LandmarkRLError(
+            f"register_domain: {name!r} is one of the paper's domains; choose another name"
+        )
+    if not callable(builder):
+        raise LandmarkRLError(
+            f"register_domain: builder must be a function returning a FinitePOMDP, got "
+            f"{type(builder).__name__}"
+        )
     _REGISTERED[name] = builder
 
 
@@ -99,7 +115,16 @@ def load_domain(name: Any) -> FinitePOMDP:
         LandmarkRLError: ``name`` is none of these.
     """
     if isinstance(name, str) and name in _REGISTERED:
-        return _REGISTERED[name]()
+        model = _REGISTERED[name]()
+        if not isinstance(model, FinitePOMDP):
+            raise LandmarkRLError(
+                f"domain {name!r}: its registered builder returned {type(model).__name__}; "
+                "expected a FinitePOMDP"
+            )
+        return model
+    if not isinstance(name, str):
+        # Before the cache, which would refuse an unhashable name with a TypeError.
+        raise LandmarkRLError(f"unknown domain {name!r}; expected one of {', '.join(DOMAIN_NAMES)}")
     return _load_named(name)
 
 

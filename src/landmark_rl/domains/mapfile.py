@@ -169,6 +169,11 @@ def parse_map(text: str, source: str = "<string>", default_name: str = "grid") -
     Raises:
         MapError: with file, line and column of the first problem.
     """
+    if not isinstance(text, str):
+        raise MapError(
+            f"{source}: expected the text of a map as a str, got {type(text).__name__} "
+            "(a file: load_map(path))"
+        )
     # Lines end at "\n" (or "\r\n") only: str.splitlines would also split at a form feed,
     # U+2028 and others, which would shift every line number and could start a grid row.
     # Editors on Windows may open the file with a byte-order mark: not a grid or header character.

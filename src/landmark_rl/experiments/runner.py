@@ -20,6 +20,7 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from numbers import Integral
 from pathlib import Path
 from typing import Any
 
@@ -138,8 +139,16 @@ def run_sweep(
     Ctrl-C stops the workers and returns with ``interrupted=True``; every finished run is stored,
     and rerunning does only the rest.
     """
+    if not isinstance(spec, ExperimentSpec):
+        raise LandmarkRLError(
+            f"run_sweep: spec must be an ExperimentSpec (load_spec(path), "
+            f"load_packaged_spec(name)), got {type(spec).__name__}"
+        )
     check_options(backend, address, local)
     run_backend = get_backend(backend)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, Integral)):
+        # int(2.5) would run 2 workers without a word.
+        raise LandmarkRLError(f"--workers must be a positive integer, got {workers!r}")
     workers = default_workers() if workers is None else int(workers)
     if workers < 1:
         raise LandmarkRLError(f"--workers must be a positive integer, got {workers}")

@@ -605,6 +605,11 @@ def parse_spec(text: str, source: str = "<spec>") -> ExperimentSpec:
     Errors name ``source:line:col:`` where the text locates them: a TOML syntax error at the
     parser's position, a bad value or unknown key at the key (or list item) it concerns.
     """
+    if not isinstance(text, str):
+        raise LandmarkRLError(
+            f"{source}: expected the TOML text of a spec as a str, got {type(text).__name__} "
+            "(a file: load_spec(path))"
+        )
     # Editors on Windows may save a byte-order mark, which TOML does not allow: ignored, as in
     # map and .POMDP files.
     text = text.removeprefix("\ufeff")

@@ -270,6 +270,11 @@ class RunStore:
     """
 
     def __init__(self, results_dir: str | Path, spec: ExperimentSpec):
+        if not isinstance(spec, ExperimentSpec):
+            raise LandmarkRLError(
+                f"RunStore: spec must be an ExperimentSpec (load_spec(path), "
+                f"load_packaged_spec(name)), got {type(spec).__name__}"
+            )
         self.results_dir = Path(results_dir)
         self.spec = spec
         self.spec_hash = spec.spec_hash

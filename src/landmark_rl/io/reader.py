@@ -862,10 +862,23 @@ def parse_pomdp(
 
     See :func:`read_pomdp` for the episode options; ``source`` names the text in error messages.
     """
+    if not isinstance(text, str):
+        raise PomdpFileError(
+            f"{source}: expected the text of a .POMDP file as a str, got {type(text).__name__}"
+            + (" (decode it, or give the path to read_pomdp)" if isinstance(text, bytes) else "")
+        )
     if len(text) > MAX_FILE_BYTES:
         raise PomdpFileError(
             f"{source}: {len(text)} characters, more than the cap MAX_FILE_BYTES={MAX_FILE_BYTES}"
         )
+    if success_reward is not None:
+        value = success_reward
+        try:
+            success_reward = float(value)
+        except (TypeError, ValueError):
+            success_reward = float("nan")
+        if isinstance(value, bool) or not np.isfinite(success_reward):
+            raise PomdpFileError(f"{source}: --success-reward {value!r}: expected a finite number")
     try:
         tolerance = float(tolerance)
     except (TypeError, ValueError):

@@ -174,8 +174,21 @@ def _rewards(
             )
 
 
+def _check_model(model: object) -> None:
+    if not isinstance(model, FinitePOMDP):
+        raise LandmarkRLError(
+            "expected a FinitePOMDP to write (landmark_rl.domains.load_domain(name), "
+            f"load_map(path) or read_pomdp(path)), got {type(model).__name__}"
+        )
+
+
 def format_pomdp(model: FinitePOMDP) -> str:
-    """The model as ``.POMDP`` text (see the module docstring for the encoding)."""
+    """The model as ``.POMDP`` text (see the module docstring for the encoding).
+
+    Raises:
+        LandmarkRLError: ``model`` is not a FinitePOMDP.
+    """
+    _check_model(model)
     S, A = model.n_states, model.n_actions
     lines = [
         f"# {model.name}: written by landmark-rl ({S} states, {A} actions, "
@@ -290,6 +303,7 @@ def write_pomdp(model: FinitePOMDP, path: str | Path, *, readable: bool = True) 
     Raises:
         LandmarkRLError: ``readable`` and the file could not be read back.
     """
+    _check_model(model)
     path = Path(path)
     if readable:
         check_readable(model)

@@ -290,11 +290,21 @@ class FinitePOMDP:
         return float(np.abs(self._r_val).max()) if len(self._r_val) else 0.0
 
     def reward(self, a: int, s: int, s2: int, o: int | None = None) -> float:
-        """R(s, a, s2) (or R(s, a, s2, o) when rewards depend on the observation)."""
+        """R(s, a, s2) (or R(s, a, s2, o) when rewards depend on the observation).
+
+        Raises:
+            ModelError: an index outside the model (a flat key would alias another entry).
+        """
         S = self.n_states
-        key = (int(a) * S + int(s)) * S + int(s2)
+        a, s, s2 = (
+            _index(a, self.n_actions, "action"),
+            _index(s, S, "state"),
+            _index(s2, S, "state"),
+        )
+        key = (a * S + s) * S + s2
         if self.reward_depends_on_observation:
-            key = key * self.n_observations + int(0 if o is None else o)
+            o = _index(0 if o is None else o, self.n_observations, "observation")
+            key = key * self.n_observations + o
         i = int(np.searchsorted(self._r_key, key))
         return float(self._r_val[i]) if i < len(self._r_key) and self._r_key[i] == key else 0.0
 
@@ -318,11 +328,11 @@ class FinitePOMDP:
 
     def transition_matrix(self, a: int) -> Any:
         """scipy.sparse CSR (S, S) of action ``a``: entry (s, s2) = T(s2 | s, a)."""
-        return self.sparse_transitions[int(a) :: self.n_actions]
+        return self.sparse_transitions[_index(a, self.n_actions, "action") :: self.n_actions]
 
     def observation_matrix(self, a: int) -> Any:
         """scipy.sparse CSR (S, O) of action ``a``: entry (s2, o) = O(o | a, s2)."""
-        return self.sparse_observations[int(a) :: self.n_actions]
+        return self.sparse_observations[_index(a, self.n_actions, "action") :: self.n_actions]
 
     # ----------------------------------------------------- dense, on demand
     def _dense_cap(self, what: str, shape: tuple[int, ...]) -> None:
@@ -399,7 +409,7 @@ class FinitePOMDP:
     def states_emitting(self, observation: int) -> np.ndarray:
         """Sorted states that emit ``observation`` under some action."""
         s, o = self._emission_pairs
-        return s[o == int(observation)]
+        return s[o == _index(observation, self.n_observations, "observation")]
 
     def landmark_emitters(self) -> dict[int, np.ndarray]:
         """Each landmark observation (ascending) with its sorted emitting states, in one pass
@@ -606,6 +616,15 @@ def observation_adjacency(model: FinitePOMDP) -> Any:
     adjacency.eliminate_zeros()
     adjacency.sort_indices()
     return adjacency
+
+
+def _index(value: Any, size: int, what: str) -> int:
+    """``value`` as an index in 0..size-1 (a Python or numpy integer), else one ModelError line."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ModelError(f"{what} index must be an integer in 0..{size - 1}, got {value!r}")
+    if not 0 <= value < size:
+        raise ModelError(f"{what} index {value} is out of range 0..{size - 1}")
+    return int(value)
 
 
 def _lookup(key: str | int, names: tuple[str, ...], what: str) -> int:

@@ -40,6 +40,9 @@ def as_names(names: Any, count: int, prefix: str, what: str) -> tuple[str, ...]:
     names = tuple(str(n) for n in names)
     if len(names) != count:
         raise ModelError(f"{what}: {len(names)} names given for {count} entries")
+    if "" in names:
+        # A .POMDP file has no way to write an empty name: write_pomdp's file would not read back.
+        raise ModelError(f"{what}: name {names.index('')} is empty; expected a non-empty name")
     if len(set(names)) != len(names):
         # The first repeat in order (linear: state names can number millions).
         seen: set[str] = set()
@@ -85,7 +88,11 @@ def as_coo(value: Any, label: str) -> Coo:
         index = tuple(np.concatenate(p) for p in (a_parts, r_parts, c_parts))
         return Coo((len(value), *rows_cols), index, np.concatenate(v_parts))
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        given = np.asarray(value)
+        if given.size and given.dtype.kind not in "biufO":
+            # Complex values would lose their imaginary part, strings would be parsed as numbers.
+            raise TypeError(f"dtype {given.dtype}; expected real numbers")
+        arr = np.asarray(given, dtype=np.float64)
     except (TypeError, ValueError) as error:
         raise ModelError(
             f"{label}: expected an array of probabilities or rewards (dense, per-action "
@@ -381,14 +388,28 @@ def as_places(places: Any, S: int) -> np.ndarray:
     """(S,) int64 place of every state; one place per state when ``places`` is None."""
     if places is None:
         return np.arange(S, dtype=np.int64)
-    out = np.array(places, dtype=np.int64).reshape(-1)
+    given = np.asarray(places)
+    expected = f"places must be ({S},) non-negative integers"
+    if given.size and given.dtype.kind not in "iuf":
+        raise ModelError(f"{expected}, got dtype {given.dtype}")
+    if given.dtype.kind == "f":
+        # Truncating 0.5 to 0 would merge states into a place the caller never named.
+        flat = given.reshape(-1)
+        bad = flat[~(np.isfinite(flat) & (flat == np.trunc(flat)))]
+        if len(bad):
+            raise ModelError(f"{expected}, got {bad[0].item()!r}")
+    out = np.array(given, dtype=np.int64).reshape(-1)
     if out.shape != (S,) or (out < 0).any():
-        raise ModelError(f"places must be ({S},) non-negative integers")
+        raise ModelError(expected)
     return out
 
 
 def as_discount(discount: Any) -> float:
     """The discount as a float in [0, 1]."""
+    if isinstance(discount, (bool, np.bool_)) or not isinstance(
+        discount, (int, float, np.integer, np.floating)
+    ):
+        raise ModelError(f"discount must be a number in [0, 1], got {discount!r}")
     if not (0.0 <= float(discount) <= 1.0):
         raise ModelError(f"discount must lie in [0, 1], got {discount}")
     return float(discount)
@@ -398,7 +419,30 @@ def as_observation_indices(designer_landmarks: Any, n_obs: int) -> tuple[int, ..
     """Designer landmark observations as a tuple of indices in 0..O-1 (None stays None)."""
     if designer_landmarks is None:
         return None
-    out = tuple(int(o) for o in designer_landmarks)
+    if isinstance(designer_landmarks, (str, bytes)):
+        # Iterating "12" would give the landmarks 1 and 2.
+        raise ModelError(
+            f"designer_landmarks: expected a sequence of observation indices, got "
+            f"{designer_landmarks!r}"
+        )
+    try:
+        items = np.asarray(
+            designer_landmarks
+            if isinstance(designer_landmarks, np.ndarray)
+            else list(designer_landmarks)  # a set or a generator too
+        ).reshape(-1)
+    except (TypeError, ValueError):
+        raise ModelError(
+            f"designer_landmarks: expected a sequence of observation indices, got "
+            f"{designer_landmarks!r}"
+        ) from None
+    for item in items.tolist() if items.dtype.kind not in "iu" else ():
+        # int(0.5) would be 0: a landmark the caller never named.
+        if isinstance(item, bool) or not (isinstance(item, float) and item.is_integer()):
+            raise ModelError(
+                f"designer landmark {item!r} is not an observation index (0..{n_obs - 1})"
+            )
+    out = tuple(int(o) for o in items)
     for o in out:
         if not 0 <= o < n_obs:
             raise ModelError(f"designer landmark {o} is not an observation index (0..{n_obs - 1})")
