@@ -94,7 +94,8 @@ class FinitePOMDP:
     (``state_names``, ``name``, ``layout``, ``card``...); :attr:`names` and :attr:`presentation`
     give the bundles back, so ``FinitePOMDP(..., names=model.names,
     presentation=model.presentation)`` rebuilds a model's parts, and :meth:`replace` changes a
-    single one (``model.replace(name="other")``).
+    single one (``model.replace(name="other")``). ``==`` is identity; two models with equal
+    :attr:`fingerprint` run alike (a ``.POMDP`` export read back has its model's fingerprint).
 
     Args:
         transitions: (A, S, S) array, ``transitions[a, s, s2]`` = T(s2 | s, a), or a sequence of
