@@ -18,6 +18,7 @@ from gymnasium.utils.env_checker import check_env
 
 import landmark_rl as lrl
 from landmark_rl import domains
+from landmark_rl.discovery import DiscoveryParams
 from landmark_rl.domains import DOMAIN_NAMES, GYM_IDS, MapError, load_domain, parse_map
 from landmark_rl.errors import LandmarkRLError
 from landmark_rl.experiments import RunStore, load_packaged_spec, parse_spec, run_sweep
@@ -142,14 +143,14 @@ def test_a_registered_builder_that_returns_no_model_is_named(monkeypatch):
 # ------------------------------------------------------------------------ readers and writers
 @pytest.mark.parametrize("text", [b"discount: 0.9\n", None])
 def test_parse_pomdp_of_no_text_is_one_error(text):
-    with pytest.raises(PomdpFileError, match="expected the text of a .POMDP file as a str"):
+    with pytest.raises(PomdpFileError, match=r"expected the text of a \.POMDP file as a str"):
         parse_pomdp(text)
 
 
 @pytest.mark.parametrize("reward", ["x", float("nan"), float("inf"), True])
 def test_a_success_reward_that_is_no_finite_number_is_named(reward):
     text = format_pomdp(_chain())
-    with pytest.raises(PomdpFileError, match="--success-reward .*: expected a finite number"):
+    with pytest.raises(PomdpFileError, match=r"--success-reward .*: expected a finite number"):
         parse_pomdp(text, success_reward=reward)
 
 
@@ -176,7 +177,7 @@ def test_run_store_and_run_sweep_refuse_a_spec_name(tmp_path):
         RunStore(tmp_path, "quick")  # type: ignore[arg-type]
     with pytest.raises(LandmarkRLError, match="run_sweep: spec must be an ExperimentSpec"):
         run_sweep("quick", tmp_path)  # type: ignore[arg-type]
-    with pytest.raises(LandmarkRLError, match="--workers must be a positive integer, got 2.5"):
+    with pytest.raises(LandmarkRLError, match=r"--workers must be a positive integer, got 2\.5"):
         run_sweep(load_packaged_spec("quick"), tmp_path, workers=2.5)  # type: ignore[arg-type]
     assert not any(tmp_path.iterdir())
 
@@ -241,3 +242,10 @@ def test_gymnasium_check_env_passes_on_every_registered_domain(name):
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a checker warning is a failure too
         check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_an_unhashable_schedule_or_preset_name_is_one_error():
+    with pytest.raises(LandmarkRLError, match=r"epsilon_schedule: unknown schedule \['linear'\]"):
+        lrl.LearningParams(epsilon_schedule=["linear"])  # type: ignore[arg-type]
+    with pytest.raises(LandmarkRLError, match=r"discovery preset: expected one of .*\['paper'\]"):
+        DiscoveryParams.preset(["paper"])  # type: ignore[arg-type]

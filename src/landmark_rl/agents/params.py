@@ -268,7 +268,10 @@ class LearningParams:
         set_(self, "lam", _check_range("lam", self.lam, 0.0, 1.0))
         set_(self, "epsilon_start", _check_range("epsilon_start", self.epsilon_start, 0.0, 1.0))
         set_(self, "epsilon_end", _check_range("epsilon_end", self.epsilon_end, 0.0, 1.0))
-        if self.epsilon_schedule not in EPSILON_SCHEDULES:
+        if (
+            not isinstance(self.epsilon_schedule, str)
+            or self.epsilon_schedule not in EPSILON_SCHEDULES
+        ):
             known = ", ".join(EPSILON_SCHEDULES)
             raise LandmarkRLError(
                 f"epsilon_schedule: unknown schedule {self.epsilon_schedule!r}; expected one of "

@@ -288,7 +288,7 @@ class DiscoveryParams:
         Raises:
             LandmarkRLError: unknown preset or bad parameter.
         """
-        if name not in PRESETS:
+        if not isinstance(name, str) or name not in PRESETS:  # a list would be unhashable
             raise LandmarkRLError(
                 f"discovery preset: expected one of {', '.join(PRESETS)}, got {name!r}"
             )
