@@ -64,6 +64,7 @@ from landmark_rl.continuous.target import (
     target_of_domain,
 )
 from landmark_rl.discovery import DiscoveryParams, DiscoveryStats, make_identifier
+from landmark_rl.discovery import DiscoveryParams as _DiscoveryParamsClass
 from landmark_rl.domains.gym_tabular import compile_env, is_tabular_env
 from landmark_rl.env import register_domains
 from landmark_rl.errors import LandmarkRLError
@@ -820,22 +821,25 @@ def _landmark_mask(
 
 def _discovery_params(discovery: Any) -> Any:
     """``learn()``'s ``discovery`` as DiscoveryParams (a dict of its fields converted), or None."""
-    if discovery is None or isinstance(discovery, DiscoveryParams):
+    # Types are checked against the class itself: tests put a stand-in in DiscoveryParams' place.
+    if discovery is None or isinstance(discovery, _DiscoveryParamsClass):
         return discovery
     if not isinstance(discovery, dict):
         raise LandmarkRLError(
             f"discovery: expected DiscoveryParams, a dict of its fields or None, got "
             f"{type(discovery).__name__}"
         )
-    known = [f.name for f in dataclasses.fields(DiscoveryParams)]
-    # "decay": the former name of rho_decay, still taken (with a FutureWarning).
-    unknown = [key for key in discovery if key not in known and key != "decay"]
-    if unknown:
+    try:
+        return DiscoveryParams(**discovery)
+    except TypeError as error:
+        if "unexpected keyword argument" not in str(error):
+            raise
+        known = [f.name for f in dataclasses.fields(_DiscoveryParamsClass)]
+        unknown = [key for key in discovery if key not in known and key != "decay"]
         raise LandmarkRLError(
             f"discovery: unknown field {unknown[0]!r}; expected fields of DiscoveryParams: "
             f"{', '.join(known)}"
-        )
-    return DiscoveryParams(**discovery)
+        ) from None
 
 
 @contextmanager
