@@ -1,5 +1,9 @@
 """The project's error type: one clear line for the user, never a traceback."""
 
+#: Unicode categories of the characters that end a line or drive a terminal (controls, line and
+#: paragraph separators): written as escapes in an error line, refused in a name shown to users.
+LINE_BREAKING_CATEGORIES = frozenset({"Cc", "Zl", "Zp"})
+
 
 class LandmarkRLError(ValueError):
     """Bad input: a malformed map, model or file, an unknown name, or a bad parameter value.

@@ -1296,9 +1296,7 @@ def _learn_with_discovery(model, algorithm, params, q, epsilons, rng, discovery,
     The rest run in one compiled batch with the final mask.
     """
     if discovery is None:
-        discovery = DiscoveryParams()
-    elif isinstance(discovery, dict):
-        discovery = DiscoveryParams(**discovery)
+        discovery = DiscoveryParams()  # learn() has made a dict DiscoveryParams already
     identifier = make_identifier(DISCOVERY_ALGORITHMS[algorithm], model, discovery)
     rule = rule_of(algorithm)
     n = len(epsilons)

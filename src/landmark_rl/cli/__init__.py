@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import NoReturn, TextIO
 
 from landmark_rl.cli.signals import interrupt_status, interrupted_by, terminate
-from landmark_rl.errors import LandmarkRLError
+from landmark_rl.errors import LINE_BREAKING_CATEGORIES, LandmarkRLError
 
 #: Subcommand modules, in the order ``--help`` lists them.
 COMMAND_MODULES = (
@@ -59,13 +59,11 @@ def one_line(text: str) -> str:
     ``\\x1b``, ``\\u2028``), so a message naming a file whose name holds a line feed, or quoting
     a value with a terminal escape, is still one line and cannot move the terminal's cursor."""
     return "".join(
-        repr(ch)[1:-1] if ch != "\t" and unicodedata.category(ch) in _BREAKING else ch
+        repr(ch)[1:-1]
+        if ch != "\t" and unicodedata.category(ch) in LINE_BREAKING_CATEGORIES
+        else ch
         for ch in text
     )
-
-
-#: Unicode categories that end a line or drive the terminal: controls and line/paragraph separators.
-_BREAKING = frozenset({"Cc", "Zl", "Zp"})
 
 
 def _version() -> str:

@@ -29,6 +29,7 @@ from landmark_rl.agents.params import (
     EPSILON_SCHEDULES,
     MAX_EPISODES,
     MEMORY_SPLITS,
+    PARAMETER_LEARNERS,
     LearningParams,
     check_algorithm,
 )
@@ -53,6 +54,9 @@ from landmark_rl.files import (
     save_figure_atomically,
 )
 from landmark_rl.model import FinitePOMDP
+
+#: The learners that read --lam (the others refuse it).
+LAM_LEARNERS = PARAMETER_LEARNERS["lam"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -88,7 +92,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--lam",
         type=float,
         default=defaults.lam,
-        help="trace decay λ of sarsa_lambda, sarsa_state, sarsa_window and q_lambda (the "
+        help=f"trace decay λ of {', '.join(LAM_LEARNERS[:-1])} and {LAM_LEARNERS[-1]} (the "
         "landmark rule keeps λ = 1; default: %(default)s)",
     )
     parser.add_argument(

@@ -66,7 +66,7 @@ from pathlib import Path
 
 import numpy as np
 
-from landmark_rl.errors import LandmarkRLError
+from landmark_rl.errors import LINE_BREAKING_CATEGORIES, LandmarkRLError
 from landmark_rl.files import read_input_text
 from landmark_rl.model import FinitePOMDP, GridLayout, ModelNames, Presentation
 
@@ -163,7 +163,7 @@ def _check_printable(value: str, line: int, column: int, source: str) -> None:
     """A name is shown in tables, titles and terminals: a control character (an ESC starting a
     terminal sequence, a stray tab) would reach them as such, so it is refused where written."""
     for offset, char in enumerate(value):
-        if unicodedata.category(char) in ("Cc", "Zl", "Zp"):
+        if unicodedata.category(char) in LINE_BREAKING_CATEGORIES:
             raise MapError(
                 f"{source}:{line}:{column + offset}: 'name:' holds the control character "
                 f"U+{ord(char):04X}; expected printable text"

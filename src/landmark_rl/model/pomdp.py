@@ -630,9 +630,7 @@ def _index(value: Any, size: int, what: str) -> int:
 
 def _lookup(key: str | int, names: tuple[str, ...], what: str) -> int:
     if isinstance(key, (int, np.integer)) and not isinstance(key, bool):
-        if 0 <= int(key) < len(names):
-            return int(key)
-        raise ModelError(f"{what} index {key} is out of range 0..{len(names) - 1}")
+        return _index(key, len(names), what)
     key = str(key)
     if key in names:
         return names.index(key)
