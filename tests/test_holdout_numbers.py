@@ -81,3 +81,21 @@ def test_quoted_fifth_set_numbers_are_the_committed_run(path):
             f"{100 * history['no_slower']:.0f} %"
         )
     assert quoted in text
+
+
+def test_the_history_preset_numbers_quoted_are_the_fourth_sets_run():
+    rows = json.loads((ROOT / "docs" / "holdout" / "evaluation4.json").read_text(encoding="utf-8"))
+    history = discovery_presets.summarise(rows, "ddcf/history")
+    true = discovery_presets.summarise(rows, "sarsa_landmark")
+    readme = _text("README.md")
+    assert (
+        f"recall {history['recall']:.2f}, precision {history['precision']:.2f}) but costs steps "
+        f"({history['true_ratio']:.3f} × the true landmarks', no slower than none on "
+        f"{100 * history['no_slower']:.0f} % of the maps)"
+    ) in readme
+    decisions = _text("docs/decisions.md")
+    assert (
+        f"DDCF precision {history['precision']:.2f}, recall {history['recall']:.2f}, steps "
+        f"{history['true_ratio']:.3f} × true, no slower {100 * history['no_slower']:.0f} % "
+        f"(true set {100 * true['no_slower']:.0f} %)"
+    ) in decisions
