@@ -1,6 +1,7 @@
-"""The numbers the README, decisions.md and semantics.md quote from the fifth evaluation set's
-single run are those its committed per-map output gives (docs/holdout/evaluation5.json),
-summarised by the benchmark that wrote it."""
+"""The numbers README.md, docs/semantics.md and docs/decisions.md#fifth-evaluation-set quote from
+the fifth evaluation set's single run are those its committed per-map output gives
+(docs/holdout/evaluation5.json), summarised by the benchmark that wrote it; likewise the history
+preset's fourth-set numbers (docs/holdout/evaluation4.json)."""
 
 from __future__ import annotations
 
@@ -22,8 +23,9 @@ ROWS = json.loads((ROOT / "docs" / "holdout" / "evaluation5.json").read_text(enc
 
 
 def _text(path: str) -> str:
-    """The file's text with line breaks and markdown emphasis taken out."""
-    return " ".join((ROOT / path).read_text(encoding="utf-8").split()).replace("*", "")
+    """The file's text (``path`` may name an anchor) with line breaks and emphasis taken out."""
+    text = (ROOT / path.split("#")[0]).read_text(encoding="utf-8")
+    return " ".join(text.split()).replace("*", "")
 
 
 def _true_set_significance() -> tuple[int, int]:
@@ -47,7 +49,9 @@ def test_the_run_is_the_whole_fifth_set_with_ten_seeds():
     assert all(len(v) == 10 for r in ROWS for v in r["steps"].values())
 
 
-@pytest.mark.parametrize("path", ["README.md", "docs/semantics.md", "docs/decisions.md"])
+@pytest.mark.parametrize(
+    "path", ["README.md", "docs/semantics.md", "docs/decisions.md#fifth-evaluation-set"]
+)
 def test_quoted_fifth_set_numbers_are_the_committed_run(path):
     true = discovery_presets.summarise(ROWS, "sarsa_landmark")
     improved = discovery_presets.summarise(ROWS, "ddcf/improved")
@@ -93,7 +97,7 @@ def test_the_history_preset_numbers_quoted_are_the_fourth_sets_run():
         f"({history['true_ratio']:.3f} × the true landmarks', no slower than none on "
         f"{100 * history['no_slower']:.0f} % of the maps)"
     ) in readme
-    decisions = _text("docs/decisions.md")
+    decisions = _text("docs/decisions.md#history-preset")
     assert (
         f"DDCF precision {history['precision']:.2f}, recall {history['recall']:.2f}, steps "
         f"{history['true_ratio']:.3f} × true, no slower {100 * history['no_slower']:.0f} % "
